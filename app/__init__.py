@@ -1,0 +1,1 @@
+"""CurlSculpt application layer: command line and (later) the Qt GUI."""

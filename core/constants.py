@@ -1,0 +1,28 @@
+"""Tolerances, defaults and numba flags: the one place they live."""
+
+#: numba options for every kernel in :mod:`core._kernels`.  ``fastmath`` stays
+#: off so that the kernels match the numpy references to rounding level.
+NUMBA_FLAGS = dict(cache=True, fastmath=False, nogil=True)
+NUMBA_PARALLEL_FLAGS = dict(NUMBA_FLAGS, parallel=True)
+
+#: Field falloff profiles: ``paper`` is w = (1 - |d|/R)^2, ``smooth`` is
+#: w = (1 - s)^3 (1 + 3 s) with s = |d|/R.  Integer codes go to the kernels.
+FALLOFFS = {"paper": 0, "smooth": 1}
+DEFAULT_FALLOFF = "paper"
+
+#: A substep may move the tool (or sweep a tool surface point) by at most
+#: ``SUBSTEP_FRACTION * R`` (DESIGN section 4).
+SUBSTEP_FRACTION = 0.25
+
+#: Tool kinds understood by the kernels.
+TOOL_SPHERE = 0
+TOOL_GRID = 1
+
+#: Cells of padding a signed-distance grid keeps beyond ``R_max`` so the
+#: cubic B-spline support never reaches the grid border inside the band.
+SDF_GRID_EXTRA_CELLS = 4
+#: Default number of grid cells along the longest side of a tool's box.
+SDF_DEFAULT_RESOLUTION = 64
+
+#: Relative area below which a triangle counts as degenerate.
+DEGENERATE_AREA_REL = 1e-14

@@ -1,0 +1,130 @@
+"""Triangle-mesh measures and topology checks on plain arrays.
+
+Conventions
+-----------
+vertices : (n, 3) float64
+faces : (m, 3) int64, counter-clockwise seen from outside, so that the
+    signed volume of a closed mesh is positive.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels
+
+
+class MeshError(ValueError):
+    """A mesh that cannot be used, with a message a person understands."""
+
+
+def as_vertices(vertices, what: str = "vertices") -> np.ndarray:
+    """Return ``vertices`` as a C-contiguous (n, 3) float64 array or raise.
+
+    Raises
+    ------
+    TypeError
+        If the input is not array-like numeric data.
+    ValueError
+        If the shape is not (n, 3) or a coordinate is NaN or infinite.
+    """
+    try:
+        arr = np.ascontiguousarray(vertices, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{what} must be a numeric (n, 3) array, got {type(vertices).__name__}") from exc
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{what} must have shape (n, 3), got {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = int((~np.isfinite(arr)).any(axis=1).sum())
+        raise ValueError(f"{what} has {bad} point(s) with NaN or infinite coordinates")
+    return arr
+
+
+def as_faces(faces, n_vertices: int, what: str = "faces") -> np.ndarray:
+    """Return ``faces`` as a C-contiguous (m, 3) int64 array or raise."""
+    arr = np.asarray(faces)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{what} must have shape (m, 3), got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise ValueError(f"{what} is empty: the mesh has no triangles")
+    if not np.issubdtype(arr.dtype, np.integer):
+        raise TypeError(f"{what} must hold integer vertex indices, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.int64)
+    lo, hi = int(arr.min()), int(arr.max())
+    if lo < 0 or hi >= n_vertices:
+        raise ValueError(f"{what} index vertices 0..{n_vertices - 1}, got indices from {lo} to {hi}")
+    return arr
+
+
+def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Volume enclosed by a closed, consistently oriented mesh.
+
+    ``sum_f p0 . (p1 x p2) / 6``: positive for outward-facing triangles.
+    Computed relative to the centroid of the vertices to limit rounding.
+    """
+    return float(_kernels.signed_volume(vertices, faces, vertices.mean(axis=0)))
+
+
+def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m,) float64 triangle areas."""
+    p0, p1, p2 = (vertices[faces[:, i]] for i in range(3))
+    return 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+
+
+def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Undirected edges of a triangle mesh.
+
+    Returns
+    -------
+    edges : (k, 2) int64, sorted so that ``edges[:, 0] < edges[:, 1]``
+    counts : (k,) int64, number of faces that use each edge
+    """
+    half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    half.sort(axis=1)
+    edges, counts = np.unique(half, axis=0, return_counts=True)
+    return edges, counts
+
+
+def min_angles_deg(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(m,) smallest interior angle of each triangle, in degrees."""
+    p = vertices[faces]
+    angles = []
+    for i in range(3):
+        a = p[:, (i + 1) % 3] - p[:, i]
+        b = p[:, (i + 2) % 3] - p[:, i]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-300)
+        angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return np.min(angles, axis=0)
+
+
+def closed_manifold_problems(vertices: np.ndarray, faces: np.ndarray) -> list[str]:
+    """Why a mesh is not a closed, consistently oriented 2-manifold.
+
+    Returns an empty list for a usable mesh.  Each entry is one sentence.
+    """
+    problems: list[str] = []
+    edges, counts = unique_edges(faces)
+    n_open = int((counts == 1).sum())
+    n_nonmanifold = int((counts > 2).sum())
+    if n_open:
+        problems.append(f"it has holes: {n_open} boundary edge(s) belong to a single triangle")
+    if n_nonmanifold:
+        problems.append(f"it is non-manifold: {n_nonmanifold} edge(s) are shared by more than two triangles")
+    # Orientation: every directed edge must appear exactly once.
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    n_bad = int((dcounts > 1).sum())
+    if n_bad and not n_nonmanifold:
+        problems.append(f"its orientation is inconsistent: {n_bad} edge(s) are traversed twice in the same direction")
+    if not problems:
+        vol = signed_volume(vertices, faces)
+        if vol <= 0:
+            problems.append(f"it is inside out: its signed volume is {vol:.6g} (faces point inwards)")
+    return problems
+
+
+def require_closed_manifold(vertices: np.ndarray, faces: np.ndarray, what: str = "mesh") -> None:
+    """Raise :class:`MeshError` unless the mesh is closed, manifold and outward-oriented."""
+    problems = closed_manifold_problems(vertices, faces)
+    if problems:
+        raise MeshError(f"The {what} cannot be used: " + "; ".join(problems) + ".")
