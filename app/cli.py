@@ -1,0 +1,127 @@
+"""Command line of CurlSculpt.  Imports no Qt unless the GUI is asked for.
+
+    curlsculpt                      start the GUI on the default scene
+    curlsculpt run press [...]      headless press stroke, writes a mesh
+    curlsculpt bench [--json]       benchmark table
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+
+def _tool(name: str, size: float | None, max_band: float):
+    from core.tools import make_tool
+    return make_tool(name, size=size, max_band=max_band)
+
+
+def _print_table(rows: list[dict], columns: list[str]) -> None:
+    def fmt(v):
+        if isinstance(v, float):
+            return f"{v:.4g}" if abs(v) < 1e5 else f"{v:.0f}"
+        return str(v)
+    cells = [[fmt(r.get(c, "")) for c in columns] for r in rows]
+    widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(columns)]
+    print(" | ".join(c.ljust(w) for c, w in zip(columns, widths)))
+    print("-|-".join("-" * w for w in widths))
+    for row in cells:
+        print(" | ".join(v.ljust(w) for v, w in zip(row, widths)))
+
+
+def cmd_run(args) -> int:
+    from core import io as mesh_io
+    from core.scenes import run_press
+
+    result = run_press(tool=args.tool, target=args.target, frames=args.frames, depth=args.depth,
+                       R=args.radius, falloff=args.falloff, remesh=args.remesh,
+                       tool_size=args.tool_size)
+    session = result.pop("session")
+    if args.out:
+        mesh_io.save_mesh(args.out, session.vertices, session.faces)
+        result["out"] = str(args.out)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"press: tool {result['tool']} into {result['target']}, {result['frames']} frames")
+        print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
+        print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
+              f"  (drift {result['drift_pct']:+.4f} %)")
+        print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
+        print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
+        if args.out:
+            print(f"  wrote          {args.out}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from core.bench import bench_scenarios, run_bench_scenario
+
+    rows = []
+    for scenario in bench_scenarios(quick=args.quick):
+        row = run_bench_scenario(scenario, remesh=args.remesh)
+        rows.append(row)
+        if args.json:
+            print(json.dumps(row), flush=True)
+    if not args.json:
+        _print_table(rows, ["scenario", "tris", "frames", "engine_ms_per_frame", "fps",
+                            "vertices_moved_per_frame", "ns_per_vertex_substep",
+                            "volume_before", "volume_after", "drift_pct"])
+    return 0
+
+
+def cmd_gui(args) -> int:
+    try:
+        from app.gui import main as gui_main
+    except ImportError as exc:  # GUI not available: fall back to the headless stroke
+        print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
+        ns = argparse.Namespace(tool="sphere", target="slab", frames=60, depth=None, radius=None,
+                                falloff="paper", remesh=True, tool_size=None, out=None, json=False)
+        return cmd_run(ns)
+    return gui_main(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="curlsculpt", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command")
+
+    run = sub.add_parser("run", help="run a headless scene")
+    run.add_argument("scene", choices=["press"])
+    run.add_argument("--tool", default="sphere", help="tool name or closed mesh file (default sphere)")
+    run.add_argument("--target", default="slab", help="target name or closed mesh file (default slab)")
+    run.add_argument("--tool-size", type=float, default=None, help="tool size in scene units")
+    run.add_argument("--frames", type=int, default=60)
+    run.add_argument("--depth", type=float, default=None, help="press depth (default: a third of the tool's height)")
+    run.add_argument("--radius", "-R", type=float, default=None, help="field band radius R")
+    run.add_argument("--falloff", choices=["paper", "smooth"], default="paper")
+    run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
+    run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
+    run.add_argument("--json", action="store_true", help="print one JSON object")
+    run.set_defaults(func=cmd_run)
+
+    bench = sub.add_parser("bench", help="benchmark table")
+    bench.add_argument("--json", action="store_true", help="one JSON object a line")
+    bench.add_argument("--quick", action="store_true", help="small scenarios only")
+    bench.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
+    bench.set_defaults(func=cmd_bench)
+    return p
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        return cmd_gui(args)
+    try:
+        return args.func(args)
+    except (ValueError, OSError) as exc:
+        print(f"curlsculpt: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""Benchmark scenarios for ``curlsculpt bench``.
+
+Each scenario presses a tool into an earth slab and lifts it disengaged.  All
+slabs share one top spacing ``h = 2/70`` (the 11k slab is 2 x 2 units; each
+larger slab doubles the side), so the band holds the same vertices whatever
+the slab's size: work should follow the band, not the mesh.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+#: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.
+SLAB_SIZES = {"11k": 70, "45k": 140, "180k": 280, "720k": 560}
+SLAB_SPACING = 2.0 / 70
+
+
+def bench_scenarios(quick: bool = False) -> list[dict]:
+    """The scenario list: sphere and bunny tools on each slab size."""
+    sizes = ["11k", "45k"] if quick else list(SLAB_SIZES)
+    return [{"scenario": f"{tool}-press-{size}", "tool": tool, "slab": size}
+            for tool in ("sphere", "bunny") for size in sizes]
+
+
+def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
+                       R: float = 0.1, depth: float = 0.12) -> dict:
+    """Run one scenario; returns the figures of one table row."""
+    from .engine import SculptSession
+    from .mesh import signed_volume
+    from .refine import Remesher
+    from .scenes import press_stroke
+    from .shapes import earth_slab
+    from .tools import make_tool
+
+    n = SLAB_SIZES[scenario["slab"]]
+    vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
+    spec = make_tool(scenario["tool"], max_band=0.2)
+    stroke = press_stroke(spec, R, depth, frames)
+    # Warm up the kernels (compile or load from cache) outside the timing.
+    warm = SculptSession(vertices, faces, spec.sdf,
+                         stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing) if remesh else None)
+    warm.step(stroke[len(stroke) // 2][0])
+    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R,
+                            remesher=Remesher(spec.sdf.spacing) if remesh else None)
+    stats = [session.step(p, e) for p, e in stroke[1:]]
+    live = [s for s in stats if s.engaged and s.vertices_advected]
+    engine_ms = np.array([s.engine_ms for s in live])
+    advect_ms = np.array([s.ms.get("advect", 0.0) for s in live])
+    work = np.array([s.vertices_advected * s.substeps for s in live], dtype=float)
+    med = float(np.median(engine_ms))
+    return {
+        "scenario": scenario["scenario"], "tris": int(len(faces)), "frames": len(stats),
+        "engine_ms_per_frame": med, "fps": 1e3 / med if med > 0 else float("inf"),
+        "vertices_moved_per_frame": float(np.mean([s.vertices_moved for s in live])),
+        "vertices_advected_per_frame": float(np.mean([s.vertices_advected for s in live])),
+        "ns_per_vertex_substep": float(1e6 * advect_ms.sum() / work.sum()),
+        "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
+        "drift_pct": float(session.drift_pct), "tris_after": int(len(session.faces)),
+        "remesh": bool(remesh),
+        "ms_by_stage": {k: float(np.median([s.ms.get(k, 0.0) for s in live]))
+                        for k in ("plan", "cull", "advect", "remesh", "replay", "volume")},
+    }

@@ -1,0 +1,166 @@
+"""The sculpt session: a closed target mesh deformed by a moving rigid tool.
+
+A :class:`SculptSession` holds the target (vertices, faces, rest positions),
+the tool's signed distance, its current pose and the recording of every
+engaged frame.  :meth:`SculptSession.step` moves the tool to a new pose; if
+the tool is engaged the target's vertices follow the path lines of the curl
+field, otherwise the tool moves without deforming anything (a brush lifted
+off the surface).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _kernels, constants
+from .integrate import advect_recorded
+from .mesh import as_faces, as_vertices, require_closed_manifold, signed_volume
+from .motion import Pose, Recording, plan_frame
+
+
+@dataclass
+class StepStats:
+    """What one frame did.
+
+    ``ms`` maps a stage name (``plan``, ``cull``, ``advect``, ``remesh``,
+    ``replay``, ``volume``) to milliseconds; ``engine_ms`` is their sum.
+    """
+
+    frame: int
+    engaged: bool
+    volume: float
+    drift_pct: float
+    vertices_advected: int
+    vertices_moved: int
+    substeps: int
+    tris: int
+    splits: int = 0
+    collapses: int = 0
+    ms: dict = field(default_factory=dict)
+
+    @property
+    def engine_ms(self) -> float:
+        return float(sum(self.ms.values()))
+
+
+class SculptSession:
+    """Deform a closed target with a rigid tool moving through a curl field.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+        Target vertices; the mesh must be closed, manifold and outward
+        oriented (positive volume).
+    faces : (m, 3) int64
+    tool : SphereSDF or SignedDistanceGrid
+        The tool's signed distance in its own frame.
+    pose : Pose
+        Initial tool pose.
+    R : float
+        Band radius of the field (scene units), ``0 < R <= tool.max_band``.
+    falloff : str
+        ``"paper"`` (default) or ``"smooth"``.
+    substep_fraction : float
+        A substep moves a tool surface point by at most this fraction of R.
+    remesher : object, optional
+        Called after each engaged frame as ``remesher(session, moved_index)``
+        and returns ``(splits, collapses, ms_remesh, ms_replay)``.
+    """
+
+    def __init__(self, vertices, faces, tool, pose: Pose, R: float = 0.1,
+                 falloff: str = constants.DEFAULT_FALLOFF,
+                 substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None):
+        vertices = as_vertices(vertices, "target vertices")
+        faces = as_faces(faces, len(vertices), "target faces")
+        require_closed_manifold(vertices, faces, "target")
+        R = float(R) if np.isscalar(R) else R
+        if not isinstance(R, float) or not np.isfinite(R) or R <= 0:
+            raise ValueError(f"field radius R must be a positive finite number, got {R!r}")
+        if R > tool.max_band:
+            raise ValueError(f"field radius R={R:g} exceeds what the tool's distance grid supports "
+                             f"({tool.max_band:g}); rebuild the grid with a larger max_band")
+        if falloff not in constants.FALLOFFS:
+            raise ValueError(f"falloff must be one of {sorted(constants.FALLOFFS)}, got {falloff!r}")
+        if not (0 < substep_fraction <= 1):
+            raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+        self.vertices = vertices.copy()
+        self.faces = faces.copy()
+        self.rest = vertices.copy()
+        self.tool = tool
+        self.pose = pose
+        self.R = R
+        self.falloff = falloff
+        self.substep_fraction = float(substep_fraction)
+        self.remesher = remesher
+        self.recording = Recording()
+        self.frame = 0
+        self.volume_start = signed_volume(self.vertices, self.faces)
+        self.volume = self.volume_start
+
+    # ------------------------------------------------------------------
+    def step(self, pose: Pose, engaged: bool = True) -> StepStats:
+        """Move the tool to ``pose`` over one frame.
+
+        Engaged, the target follows the field (and is remeshed if a remesher
+        is set); disengaged, only the tool moves.
+        """
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+        ms: dict[str, float] = {}
+        t0 = time.perf_counter()
+        advected = moved = substeps = 0
+        splits = collapses = 0
+        if engaged:
+            plan = plan_frame(self.pose, pose, self.tool.bounding_radius, self.R, self.substep_fraction)
+            k = self.recording.append(plan)
+            substeps = plan.substeps
+            t1 = time.perf_counter()
+            ms["plan"] = 1e3 * (t1 - t0)
+            b = plan.bound
+            index = _kernels.points_in_ball(self.vertices, b[0], b[1], b[2], b[3])
+            t2 = time.perf_counter()
+            ms["cull"] = 1e3 * (t2 - t1)
+            before = self.vertices[index]
+            advect_recorded(self.vertices, index, self.recording, k, k + 1,
+                            self.tool, self.R, self.falloff)
+            t3 = time.perf_counter()
+            ms["advect"] = 1e3 * (t3 - t2)
+            advected = len(index)
+            changed = np.any(self.vertices[index] != before, axis=1)
+            moved = int(changed.sum())
+            if self.remesher is not None and moved:
+                splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, index[changed])
+            t4 = time.perf_counter()
+            self.volume = signed_volume(self.vertices, self.faces)
+            ms["volume"] = 1e3 * (time.perf_counter() - t4)
+        self.pose = pose
+        self.frame += 1
+        return StepStats(frame=self.frame, engaged=engaged, volume=self.volume,
+                         drift_pct=self.drift_pct, vertices_advected=advected,
+                         vertices_moved=moved, substeps=substeps, tris=len(self.faces),
+                         splits=splits, collapses=collapses, ms=ms)
+
+    @property
+    def drift_pct(self) -> float:
+        """Volume change since the session started, percent of the start volume."""
+        return 100.0 * (self.volume - self.volume_start) / self.volume_start
+
+    def replay(self, rest_points) -> np.ndarray:
+        """Carry rest positions through every recorded frame.
+
+        Parameters
+        ----------
+        rest_points : (k, 3) float64, positions before any deformation
+
+        Returns
+        -------
+        (k, 3) float64, where the deformation has taken them now
+        """
+        pts = np.array(as_vertices(rest_points, "rest points"), order="C")
+        advect_recorded(pts, np.arange(len(pts), dtype=np.int64), self.recording, 0,
+                        self.recording.n_frames, self.tool, self.R, self.falloff)
+        return pts

@@ -1,0 +1,102 @@
+"""The curl vector field around a moving rigid tool (Zeng et al. 2012, eqs. 3-5).
+
+With ``r = x - c``, rigid velocity ``u = v + omega x r`` and potential
+``B = 1/2 v x r - 1/2 |r|^2 omega`` (``curl B = u``), the field is
+
+    V(x) = curl(w(d) B) = w(d) u + w'(d) grad d x B
+
+where ``d`` is the tool's signed distance (positive outside) and ``w`` a
+falloff on the band ``|d| < R``.  ``div V = 0`` wherever ``d`` is C2, ``V . grad d
+= u . grad d`` on the surface ``d = 0`` and ``V = 0`` for ``|d| >= R``.
+
+These are the plain numpy references; :mod:`core._kernels` holds the fused
+numba versions that the engine runs and the tests compare against these.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import constants
+
+
+def falloff_code(falloff: str) -> int:
+    """Integer code of a falloff name; raises ValueError for unknown names."""
+    try:
+        return constants.FALLOFFS[falloff]
+    except KeyError:
+        raise ValueError(f"falloff must be one of {sorted(constants.FALLOFFS)}, got {falloff!r}") from None
+
+
+def falloff_weight(d: np.ndarray, R: float, falloff: str = constants.DEFAULT_FALLOFF):
+    """Falloff ``w(d)`` and its derivative ``dw/dd``.
+
+    Parameters
+    ----------
+    d : (n,) float64, signed distance
+    R : float, band radius (> 0)
+    falloff : ``"paper"``: ``(1 - |d|/R)^2``; ``"smooth"``: ``(1 - s)^3 (1 + 3 s)``
+
+    Returns
+    -------
+    w, dw : (n,) float64, both zero where ``|d| >= R``
+    """
+    code = falloff_code(falloff)
+    d = np.asarray(d, dtype=np.float64)
+    inside = np.abs(d) < R
+    s = np.where(inside, np.abs(d) / R, 1.0)
+    sgn = np.sign(d)
+    q = np.where(inside, 1.0 - s, 0.0)
+    if code == 0:
+        w = q * q
+        dw = -2.0 * q * sgn / R
+    else:
+        w = q ** 3 * (1.0 + 3.0 * s)
+        dw = -12.0 * s * q * q * sgn / R
+    return np.where(inside, w, 0.0), np.where(inside, dw, 0.0)
+
+
+def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
+               falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
+    """Velocity of the curl field at world points for one tool pose.
+
+    Parameters
+    ----------
+    points : (n, 3) float64, world coordinates
+    centre : (3,) float64, tool pivot position
+    rotation : (3, 3) float64, tool frame to world
+    velocity : (3,) float64, linear velocity of the pivot (units per frame)
+    omega : (3,) float64, angular velocity (radians per frame)
+    sdf : SphereSDF or SignedDistanceGrid, in the tool frame
+    R : float, band radius
+
+    Returns
+    -------
+    V : (n, 3) float64, units per frame
+    """
+    points = np.asarray(points, dtype=np.float64)
+    r = points - centre
+    d, g_local = sdf.evaluate(r @ rotation)  # rows: Q^T r
+    grad = g_local @ rotation.T
+    u = velocity + np.cross(omega, r)
+    B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
+    finite = np.isfinite(d)
+    w, dw = falloff_weight(np.where(finite, d, np.inf), R, falloff)
+    V = w[:, None] * u + dw[:, None] * np.cross(grad, B)
+    V[~finite] = 0.0
+    return V
+
+
+def potential(points, centre, rotation, velocity, omega, sdf, R: float,
+              falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
+    """The windowed vector potential ``w(d) B`` whose curl is :func:`tool_field`.
+
+    Returns
+    -------
+    A : (n, 3) float64
+    """
+    points = np.asarray(points, dtype=np.float64)
+    r = points - centre
+    d, _ = sdf.evaluate(r @ rotation)
+    B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
+    w, _ = falloff_weight(np.where(np.isfinite(d), d, np.inf), R, falloff)
+    return w[:, None] * B

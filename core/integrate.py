@@ -1,0 +1,82 @@
+"""Path lines of the curl field: RK4 through one frame or a recorded path.
+
+A frame is integrated in ``plan.substeps`` RK4 substeps of length
+``h = 1 / substeps`` (time in frames), with the field evaluated at the
+substep's start, middle and end poses (DESIGN section 4).  Points outside the
+frame's bounding sphere of the swept band cannot move and are skipped.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels
+from .fields import falloff_code, tool_field
+from .motion import FramePlan, Recording
+
+
+def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:
+    """Plain numpy RK4 through one frame (the reference of :func:`advect`).
+
+    Parameters
+    ----------
+    points : (n, 3) float64, world coordinates at the start of the frame
+
+    Returns
+    -------
+    (n, 3) float64, positions at the end of the frame
+    """
+    x = np.array(points, dtype=np.float64)
+    b = plan.bound
+    live = ((x - b[:3]) ** 2).sum(axis=1) < b[3] ** 2
+    y = x[live]
+    h = 1.0 / plan.substeps
+    v, w = plan.velocity, plan.omega
+    for s in range(plan.substeps):
+        c0, c1, c2 = plan.centres[2 * s:2 * s + 3]
+        q0, q1, q2 = plan.rotations[2 * s:2 * s + 3]
+        k1 = tool_field(y, c0, q0, v, w, sdf, R, falloff)
+        k2 = tool_field(y + 0.5 * h * k1, c1, q1, v, w, sdf, R, falloff)
+        k3 = tool_field(y + 0.5 * h * k2, c1, q1, v, w, sdf, R, falloff)
+        k4 = tool_field(y + h * k3, c2, q2, v, w, sdf, R, falloff)
+        y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    x[live] = y
+    return x
+
+
+def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str = "paper") -> np.ndarray:
+    """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
+    kind, params, coeffs, origin, spacing = sdf.kernel_args()
+    rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
+    return _kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
+                               np.asarray(centre, np.float64), rot,
+                               np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
+                               float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing)
+
+
+def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
+                    stop: int, sdf, R: float, falloff: str = "paper") -> None:
+    """Advect ``points[index]`` in place through recorded frames ``first..stop-1``.
+
+    This one fused, parallel kernel serves both the live frame (one frame, the
+    culled vertices) and the replay of new vertices' rest positions (all
+    frames), so both follow bit-identical path lines.
+
+    Parameters
+    ----------
+    points : (n, 3) float64, C-contiguous, modified in place
+    index : (k,) int64, rows of ``points`` to advect
+    """
+    kind, params, coeffs, origin, spacing = sdf.kernel_args()
+    off, sub, v, w, b, c, r = recording.arrays()
+    _kernels.advect_frames(points, np.ascontiguousarray(index, dtype=np.int64), int(first), int(stop),
+                           off, sub, v, w, b, c, r, float(R), falloff_code(falloff),
+                           kind, params, coeffs, origin, spacing)
+
+
+def advect(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:
+    """Numba RK4 through one frame for all ``points``; returns new positions (n, 3)."""
+    rec = Recording()
+    rec.append(plan)
+    out = np.array(points, dtype=np.float64, order="C")
+    advect_recorded(out, np.arange(len(out), dtype=np.int64), rec, 0, 1, sdf, R, falloff)
+    return out

@@ -1,0 +1,184 @@
+"""Tool poses, the motion inside one frame, and the recorded path.
+
+A pose is a position ``c`` (3,) and a rotation ``Q`` (3, 3): a tool point
+``p`` in its own frame sits at ``Q p + c`` in the world.  Time is measured in
+frames: a frame moves the tool from pose k (t = 0) to pose k+1 (t = 1) with
+``c(t)`` linear and ``Q(t)`` a slerp, so the linear velocity ``v`` (scene
+units per frame) and angular velocity ``omega`` (radians per frame, world
+axis) are constant inside a frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import constants
+
+
+def rotation_matrix(axis, angle: float) -> np.ndarray:
+    """(3, 3) rotation by ``angle`` radians about ``axis`` (right-hand rule)."""
+    axis = np.asarray(axis, dtype=np.float64).reshape(3)
+    n = np.linalg.norm(axis)
+    if n == 0 or not np.isfinite(n) or not np.isfinite(angle):
+        raise ValueError(f"rotation needs a finite non-zero axis and a finite angle, got {axis}, {angle!r}")
+    return _rodrigues(axis / n * angle)
+
+
+def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
+    theta = float(np.linalg.norm(rotvec))
+    if theta < 1e-300:
+        return np.eye(3)
+    k = rotvec / theta
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * (K @ K)
+
+
+def _log_rotation(R: np.ndarray) -> np.ndarray:
+    """Rotation vector (3,) of a rotation matrix (angle in [0, pi])."""
+    from scipy.spatial.transform import Rotation
+    return Rotation.from_matrix(R).as_rotvec()
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Position (3,) and rotation (3, 3) of the tool; checked on creation."""
+
+    position: np.ndarray
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))
+
+    def __post_init__(self):
+        pos = np.asarray(self.position, dtype=np.float64)
+        rot = np.asarray(self.rotation, dtype=np.float64)
+        if pos.shape != (3,):
+            raise ValueError(f"pose position must have shape (3,), got {pos.shape}")
+        if rot.shape != (3, 3):
+            raise ValueError(f"pose rotation must have shape (3, 3), got {rot.shape}")
+        if not (np.isfinite(pos).all() and np.isfinite(rot).all()):
+            raise ValueError(f"pose must be finite, got position {pos.tolist()} and rotation {rot.tolist()}")
+        if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-6 or np.linalg.det(rot) < 0:
+            raise ValueError("pose rotation must be a proper rotation matrix (orthonormal, det +1)")
+        object.__setattr__(self, "position", pos.copy())
+        object.__setattr__(self, "rotation", rot.copy())
+
+    def moved(self, offset=(0.0, 0.0, 0.0), rotation=None) -> "Pose":
+        """A new pose translated by ``offset`` and (pre-)rotated in world axes."""
+        rot = self.rotation if rotation is None else np.asarray(rotation) @ self.rotation
+        return Pose(self.position + np.asarray(offset, dtype=np.float64), rot)
+
+
+@dataclass
+class FramePlan:
+    """Everything the kernels need to integrate one frame.
+
+    Attributes
+    ----------
+    centres : (2 n + 1, 3) float64
+        Tool position at t = 0, 1/(2n), ..., 1 (substep starts, middles, ends).
+    rotations : (2 n + 1, 3, 3) float64
+    velocity : (3,) float64, scene units per frame
+    omega : (3,) float64, radians per frame
+    substeps : int
+        n, the number of RK4 substeps.
+    bound : (4,) float64
+        Centre and radius of a sphere holding the whole swept band: a point
+        outside it at the start of the frame does not move during the frame.
+    """
+
+    centres: np.ndarray
+    rotations: np.ndarray
+    velocity: np.ndarray
+    omega: np.ndarray
+    substeps: int
+    bound: np.ndarray
+
+
+def substep_count(velocity, omega, bounding_radius: float, R: float,
+                  fraction: float = constants.SUBSTEP_FRACTION) -> int:
+    """Substeps so no tool surface point sweeps more than ``fraction * R`` in one."""
+    sweep = float(np.linalg.norm(velocity)) + float(np.linalg.norm(omega)) * bounding_radius
+    return max(1, int(np.ceil(sweep / (fraction * R) - 1e-12)))
+
+
+def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
+               fraction: float = constants.SUBSTEP_FRACTION) -> FramePlan:
+    """Lerp/slerp motion from ``start`` to ``end`` split into RK4 substeps."""
+    v = end.position - start.position
+    omega = _log_rotation(end.rotation @ start.rotation.T)
+    n = substep_count(v, omega, bounding_radius, R, fraction)
+    ts = np.linspace(0.0, 1.0, 2 * n + 1)
+    centres = start.position[None, :] + ts[:, None] * v[None, :]
+    rotations = np.stack([_rodrigues(t * omega) @ start.rotation for t in ts])
+    mid = 0.5 * (start.position + end.position)
+    radius = 0.5 * float(np.linalg.norm(v)) + bounding_radius + R
+    bound = np.array([mid[0], mid[1], mid[2], radius])
+    return FramePlan(centres, rotations, v, omega, n, bound)
+
+
+class Recording:
+    """The engaged frames of a session, packed for the replay kernel.
+
+    Arrays grow by doubling, so appending a frame is amortised O(1).
+
+    Attributes (views of the filled part)
+    ----------
+    pose_offset : (F,) int64, index of each frame's first pose
+    substeps : (F,) int64
+    velocity, omega : (F, 3) float64
+    bound : (F, 4) float64
+    centres : (P, 3) float64
+    rotations : (P, 9) float64, row-major
+    """
+
+    def __init__(self):
+        self.n_frames = 0
+        self.n_poses = 0
+        self._off = np.zeros(64, np.int64)
+        self._sub = np.zeros(64, np.int64)
+        self._v = np.zeros((64, 3))
+        self._w = np.zeros((64, 3))
+        self._b = np.zeros((64, 4))
+        self._c = np.zeros((192, 3))
+        self._r = np.zeros((192, 9))
+
+    @staticmethod
+    def _grow(arr, need):
+        if need <= len(arr):
+            return arr
+        new = np.zeros((max(need, 2 * len(arr)),) + arr.shape[1:], arr.dtype)
+        new[:len(arr)] = arr
+        return new
+
+    def append(self, plan: FramePlan) -> int:
+        """Store a frame; returns its index."""
+        f, p, k = self.n_frames, self.n_poses, len(plan.centres)
+        self._off, self._sub = self._grow(self._off, f + 1), self._grow(self._sub, f + 1)
+        self._v, self._w, self._b = (self._grow(a, f + 1) for a in (self._v, self._w, self._b))
+        self._c, self._r = self._grow(self._c, p + k), self._grow(self._r, p + k)
+        self._off[f], self._sub[f] = p, plan.substeps
+        self._v[f], self._w[f], self._b[f] = plan.velocity, plan.omega, plan.bound
+        self._c[p:p + k] = plan.centres
+        self._r[p:p + k] = plan.rotations.reshape(k, 9)
+        self.n_frames, self.n_poses = f + 1, p + k
+        return f
+
+    def truncate(self, n_frames: int) -> None:
+        """Forget every frame from ``n_frames`` on (used by undo)."""
+        if n_frames < self.n_frames:
+            # Frames are stored back to back: frame n_frames starts where
+            # the kept ones end.
+            self.n_poses = int(self._off[max(n_frames, 0)])
+            self.n_frames = max(n_frames, 0)
+
+    def arrays(self):
+        """The packed arrays (views) in the order the kernels take them."""
+        f, p = self.n_frames, self.n_poses
+        return (self._off[:f], self._sub[:f], self._v[:f], self._w[:f], self._b[:f],
+                self._c[:p], self._r[:p])
+
+    def plan(self, k: int) -> FramePlan:
+        """Frame ``k`` as a :class:`FramePlan`."""
+        off, n = int(self._off[k]), int(self._sub[k])
+        sl = slice(off, off + 2 * n + 1)
+        return FramePlan(self._c[sl].copy(), self._r[sl].reshape(-1, 3, 3).copy(),
+                         self._v[k].copy(), self._w[k].copy(), n, self._b[k].copy())

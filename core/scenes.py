@@ -1,0 +1,122 @@
+"""Scenes as data: a target, a tool and a stroke, usable headless and in the GUI.
+
+A stroke is a list of ``(Pose, engaged)`` pairs, one per frame; the first
+entry is the starting pose (its flag is ignored).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .motion import Pose
+from .tools import ToolSpec
+
+
+def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
+                 xy=(0.0, 0.0), lift: bool = True) -> list[tuple[Pose, bool]]:
+    """Press straight down into a target whose top is at z = 0, then lift.
+
+    The tool starts with its lowest point ``1.05 R`` above z = 0 (no contact),
+    goes down engaged until its lowest point is at ``z = -depth`` in
+    ``frames // 2`` frames (``frames`` if ``lift`` is False), then goes back up
+    disengaged in the remaining frames, leaving a print.
+
+    Returns
+    -------
+    list of (Pose, bool)
+    """
+    if int(frames) != frames or frames < 2:
+        raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
+    if not (np.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be a positive number, got {depth!r}")
+    down = frames // 2 if lift else frames
+    up = frames - down
+    z_start = 1.05 * R - tool.lowest
+    z_end = -depth - tool.lowest
+    zs = np.linspace(z_start, z_end, down + 1)
+    stroke = [(Pose([xy[0], xy[1], z]), True) for z in zs]
+    if lift and up:
+        for z in np.linspace(z_end, z_start, up + 1)[1:]:
+            stroke.append((Pose([xy[0], xy[1], z]), False))
+    return stroke
+
+
+def surface_height(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) -> float:
+    """Highest z where the vertical line through (x, y) meets the mesh.
+
+    Returns ``nan`` if the line misses the mesh.
+    """
+    p = vertices[faces]
+    a, b, c = p[:, 0, :2], p[:, 1, :2], p[:, 2, :2]
+    q = np.array([x, y])
+
+    def cross(u, v):
+        return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    area = cross(b - a, c - a)
+    ok = np.abs(area) > 1e-300
+    l1 = cross(c - b, q - b) / np.where(ok, area, 1.0)
+    l2 = cross(a - c, q - c) / np.where(ok, area, 1.0)
+    l3 = 1.0 - l1 - l2
+    hit = ok & (l1 >= -1e-12) & (l2 >= -1e-12) & (l3 >= -1e-12)
+    if not hit.any():
+        return float("nan")
+    z = l1[hit] * p[hit, 0, 2] + l2[hit] * p[hit, 1, 2] + l3[hit] * p[hit, 2, 2]
+    return float(z.max())
+
+
+def run_stroke(session, stroke) -> list:
+    """Play ``stroke[1:]`` on a session; returns the list of StepStats."""
+    return [session.step(pose, engaged) for pose, engaged in stroke[1:]]
+
+
+def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
+              R: float | None = None, falloff: str = "paper", remesh: bool = True,
+              tool_size: float | None = None, slab_n: int = 76) -> dict:
+    """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
+
+    Defaults: R = 0.1, press depth a third of the tool's height (at most
+    0.15), the tool centred over the target's top.
+
+    Returns
+    -------
+    dict with the summary figures and the ``session`` itself.
+    """
+    from .engine import SculptSession
+    from .mesh import signed_volume
+    from .refine import Remesher
+    from .tools import make_tool
+
+    R = 0.1 if R is None else float(R)
+    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
+    vertices, faces, top = make_target(target, slab_n=slab_n)
+    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+    stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
+    # Shift the stroke so the target's top sits at z = 0 of the stroke.
+    stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
+    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
+                            remesher=Remesher(spec.sdf.spacing) if remesh else None)
+    stats = run_stroke(session, stroke)
+    engaged = [s.engine_ms for s in stats if s.engaged]
+    height = surface_height(session.vertices, session.faces, 0.0, 0.0)
+    return {
+        "scene": "press", "tool": spec.name, "target": target if isinstance(target, str) else "mesh",
+        "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
+        "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
+        "drift_pct": float(session.drift_pct), "press_depth": depth,
+        "print_depth": float(top - height), "R": R, "falloff": falloff, "remesh": bool(remesh),
+        "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
+        "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
+        "session": session,
+    }
+
+
+def make_target(target="slab", slab_n: int = 76):
+    """Target mesh by name or file; returns (vertices, faces, top_z)."""
+    from .shapes import earth_slab
+    if isinstance(target, tuple):
+        v, f = target
+    elif target == "slab":
+        v, f = earth_slab(slab_n, size=2.0, thickness=0.5)
+    else:
+        from .library import load_target
+        v, f = load_target(target)
+    return v, f, float(v[:, 2].max())

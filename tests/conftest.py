@@ -1,0 +1,32 @@
+"""Shared fixtures: small tools and targets, and a private SDF cache."""
+import numpy as np
+import pytest
+import trimesh
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _private_cache(tmp_path_factory):
+    """Keep the SDF cache of the test run out of the user's cache directory."""
+    import os
+    path = tmp_path_factory.mktemp("sdf-cache")
+    old = os.environ.get("CURLSCULPT_CACHE")
+    os.environ["CURLSCULPT_CACHE"] = str(path)
+    yield path
+    if old is None:
+        os.environ.pop("CURLSCULPT_CACHE", None)
+    else:
+        os.environ["CURLSCULPT_CACHE"] = old
+
+
+@pytest.fixture(scope="session")
+def ico_tool_mesh():
+    """A closed icosphere of radius 0.3 centred on the origin (1,280 triangles)."""
+    m = trimesh.creation.icosphere(subdivisions=3, radius=0.3)
+    return np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
+
+
+@pytest.fixture(scope="session")
+def ico_grid(ico_tool_mesh):
+    from core.sdf import SignedDistanceGrid
+    v, f = ico_tool_mesh
+    return SignedDistanceGrid.from_mesh(v, f, max_band=0.12, resolution=32)
