@@ -7,17 +7,86 @@ import numpy as np
 from .constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _face_volume(vertices, faces, f, ox, oy, oz):
+    a = faces[f, 0]
+    b = faces[f, 1]
+    c = faces[f, 2]
+    ax = vertices[a, 0] - ox
+    ay = vertices[a, 1] - oy
+    az = vertices[a, 2] - oz
+    bx = vertices[b, 0] - ox
+    by = vertices[b, 1] - oy
+    bz = vertices[b, 2] - oz
+    cx = vertices[c, 0] - ox
+    cy = vertices[c, 1] - oy
+    cz = vertices[c, 2] - oz
+    return (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
+
+
+@nb.njit(**NUMBA_PARALLEL_FLAGS)
+def face_volumes(vertices, faces, origin):
+    """(m,) signed volume of the tetrahedron (origin, face) for every face."""
+    out = np.empty(faces.shape[0])
+    for f in nb.prange(faces.shape[0]):
+        out[f] = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+    return out
+
+
 @nb.njit(**NUMBA_FLAGS)
 def signed_volume(vertices, faces, origin):
     total = 0.0
     for f in range(faces.shape[0]):
-        a = vertices[faces[f, 0]] - origin
-        b = vertices[faces[f, 1]] - origin
-        c = vertices[faces[f, 2]] - origin
-        total += (a[0] * (b[1] * c[2] - b[2] * c[1])
-                  + a[1] * (b[2] * c[0] - b[0] * c[2])
-                  + a[2] * (b[0] * c[1] - b[1] * c[0]))
-    return total / 6.0
+        total += _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+    return total
+
+
+@nb.njit(**NUMBA_FLAGS)
+def vertex_faces(faces, n_vertices):
+    """CSR vertex -> incident faces: (offsets (n+1,), face ids (3m,))."""
+    counts = np.zeros(n_vertices + 1, np.int64)
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            counts[faces[f, k] + 1] += 1
+    for i in range(n_vertices):
+        counts[i + 1] += counts[i]
+    fill = counts[:-1].copy()
+    ids = np.empty(3 * faces.shape[0], np.int64)
+    for f in range(faces.shape[0]):
+        for k in range(3):
+            v = faces[f, k]
+            ids[fill[v]] = f
+            fill[v] += 1
+    return counts, ids
+
+
+@nb.njit(**NUMBA_FLAGS)
+def update_face_volumes(vertices, faces, origin, offsets, ids, moved, fvol, mark):
+    """Recompute ``fvol`` for faces around ``moved`` vertices; returns the change.
+
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    """
+    delta = 0.0
+    touched = np.empty(3 * moved.shape[0] * 8 + 16, np.int64)
+    nt = 0
+    for k in range(moved.shape[0]):
+        v = moved[k]
+        for j in range(offsets[v], offsets[v + 1]):
+            f = ids[j]
+            if mark[f] == 0:
+                mark[f] = 1
+                if nt == touched.shape[0]:
+                    bigger = np.empty(2 * nt, np.int64)
+                    bigger[:nt] = touched
+                    touched = bigger
+                touched[nt] = f
+                nt += 1
+                new = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+                delta += new - fvol[f]
+                fvol[f] = new
+    for k in range(nt):
+        mark[touched[k]] = 0
+    return delta
 
 
 # --------------------------------------------------------------------------
@@ -176,8 +245,26 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
 
 
 @nb.njit(**NUMBA_FLAGS)
+def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                         R, falloff, kind, params, coeffs, origin, spacing):
+    """:func:`advect_frames` on one thread, for small batches."""
+    for k in range(index.shape[0]):
+        i = index[k]
+        x, y, z = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
+                                substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
+                                params, coeffs, origin, spacing)
+        points[i, 0] = x
+        points[i, 1] = y
+        points[i, 2] = z
+
+
+@nb.njit(**NUMBA_FLAGS)
 def points_in_ball(points, cx, cy, cz, radius):
-    """Indices of points strictly inside a ball."""
+    """Indices (ascending) of points strictly inside a ball.
+
+    Serial on purpose: one pass over memory is bandwidth bound, and a
+    parallel region stalls whenever the other core is busy (rendering).
+    """
     r2 = radius * radius
     n = points.shape[0]
     out = np.empty(n, np.int64)

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _kernels, constants
 from .integrate import advect_recorded
-from .mesh import as_faces, as_vertices, require_closed_manifold, signed_volume
+from .mesh import as_faces, as_vertices, require_closed_manifold
 from .motion import Pose, Recording, plan_frame
 
 
@@ -98,8 +98,36 @@ class SculptSession:
         self.remesher = remesher
         self.recording = Recording()
         self.frame = 0
-        self.volume_start = signed_volume(self.vertices, self.faces)
-        self.volume = self.volume_start
+        # Volume bookkeeping: per-face tetrahedron volumes about a fixed
+        # origin, updated only around moved vertices (DESIGN section 6).
+        self._origin = self.vertices.mean(axis=0)
+        self._rebuild_topology()
+        self.volume_start = self.volume
+
+    # ------------------------------------------------------------------
+    def _rebuild_topology(self) -> None:
+        self._offsets, self._vf = _kernels.vertex_faces(self.faces, len(self.vertices))
+        self._fvol = _kernels.face_volumes(self.vertices, self.faces, self._origin)
+        self._mark = np.zeros(len(self.faces), np.uint8)
+        self.volume = float(self._fvol.sum())
+
+    def replace_mesh(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
+        """Swap in a remeshed target (same surface, new connectivity).
+
+        Parameters
+        ----------
+        vertices, rest : (n, 3) float64
+        faces : (m, 3) int64
+        """
+        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
+        self.rest = np.ascontiguousarray(rest, dtype=np.float64)
+        self._rebuild_topology()
+
+    def _update_volume(self, moved: np.ndarray) -> None:
+        self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
+                                                    self._offsets, self._vf, moved,
+                                                    self._fvol, self._mark)
 
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:
@@ -130,13 +158,14 @@ class SculptSession:
             t3 = time.perf_counter()
             ms["advect"] = 1e3 * (t3 - t2)
             advected = len(index)
-            changed = np.any(self.vertices[index] != before, axis=1)
-            moved = int(changed.sum())
-            if self.remesher is not None and moved:
-                splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, index[changed])
+            moved_index = index[np.any(self.vertices[index] != before, axis=1)]
+            moved = len(moved_index)
             t4 = time.perf_counter()
-            self.volume = signed_volume(self.vertices, self.faces)
+            self._update_volume(moved_index)
             ms["volume"] = 1e3 * (time.perf_counter() - t4)
+            self.pose = pose
+            if self.remesher is not None and moved:
+                splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, moved_index)
         self.pose = pose
         self.frame += 1
         return StepStats(frame=self.frame, engaged=engaged, volume=self.volume,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels
+from . import _kernels, constants
 from .fields import falloff_code, tool_field
 from .motion import FramePlan, Recording
 
@@ -68,7 +68,9 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     """
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     off, sub, v, w, b, c, r = recording.arrays()
-    _kernels.advect_frames(points, np.ascontiguousarray(index, dtype=np.int64), int(first), int(stop),
+    work = len(index) * max(1, int(stop) - int(first))
+    kernel = _kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _kernels.advect_frames_serial
+    kernel(points, np.ascontiguousarray(index, dtype=np.int64), int(first), int(stop),
                            off, sub, v, w, b, c, r, float(R), falloff_code(falloff),
                            kind, params, coeffs, origin, spacing)
 

@@ -34,8 +34,25 @@ def _rodrigues(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * (K @ K)
 
 
+def _rodrigues_many(rotvecs: np.ndarray) -> np.ndarray:
+    """(k, 3, 3) rotation matrices of (k, 3) rotation vectors."""
+    theta = np.linalg.norm(rotvecs, axis=1)
+    k = rotvecs / np.where(theta > 1e-300, theta, 1.0)[:, None]
+    K = np.zeros((len(rotvecs), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(theta)[:, None, None], (1.0 - np.cos(theta))[:, None, None]
+    return np.eye(3)[None] + s * K + c * (K @ K)
+
+
 def _log_rotation(R: np.ndarray) -> np.ndarray:
     """Rotation vector (3,) of a rotation matrix (angle in [0, pi])."""
+    cos = np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)
+    axis2s = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])  # 2 sin(t) axis
+    if cos > 0.99:  # small angles: the antisymmetric part is accurate
+        s = 0.5 * np.linalg.norm(axis2s)
+        theta = np.arcsin(min(s, 1.0))
+        return axis2s * (0.5 * theta / s) if s > 1e-300 else np.zeros(3)
     from scipy.spatial.transform import Rotation
     return Rotation.from_matrix(R).as_rotvec()
 
@@ -108,7 +125,7 @@ def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
     n = substep_count(v, omega, bounding_radius, R, fraction)
     ts = np.linspace(0.0, 1.0, 2 * n + 1)
     centres = start.position[None, :] + ts[:, None] * v[None, :]
-    rotations = np.stack([_rodrigues(t * omega) @ start.rotation for t in ts])
+    rotations = _rodrigues_many(ts[:, None] * omega[None, :]) @ start.rotation
     mid = 0.5 * (start.position + end.position)
     radius = 0.5 * float(np.linalg.norm(v)) + bounding_radius + R
     bound = np.array([mid[0], mid[1], mid[2], radius])

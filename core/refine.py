@@ -1,9 +1,141 @@
-"""Placeholder until the remesher lands."""
+"""Per-frame adaptive remeshing of a sculpt session (DESIGN section 5, paper section 4).
+
+After every engaged frame, :class:`Remesher` splits the edges that grew too
+long around the vertices that moved, places each new vertex exactly on the
+deformed surface by replaying its rest position through the recorded motion,
+and optionally collapses edges that became too short.
+
+Split length
+------------
+An edge splits when its current length exceeds
+
+* ``stretch_ratio x base_length``: ``base_length`` is the median edge length
+  of the target when the session started (the "rest length" of its
+  tessellation; a ratio of each edge's own rest length cannot be used, since
+  halving an edge halves both lengths and a stretch above the ratio would
+  never stop splitting), or
+* ``detail_size`` (absolute, scene units), when set, or
+* ``feature_size`` (the tool's SDF spacing by default) for edges whose
+  midpoint lies inside the tool's band ``d < R`` at the current pose, when
+  ``band_detail`` is on: the slab is refined ahead of the contact so that
+  a foot's toes print.
+
+Placement
+---------
+``placement="replay"`` (default): a new vertex's rest position is the
+midpoint of its edge's rest positions, and its current position that rest
+point carried through every recorded frame (frames whose swept band the
+point never reached are skipped inside the kernel).  It lies on the exact
+deformed surface, which has exactly the rest volume.
+``placement="midpoint"``: the midpoint of the current positions; the
+polyhedron, hence its volume, is unchanged by the split, but the surface
+drifts away from the exact deformed one.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .mesh import unique_edges
+
+PLACEMENTS = ("replay", "midpoint")
 
 
 class Remesher:
-    def __init__(self, feature_size):
-        self.feature_size = feature_size
+    """Split/collapse glue called by :class:`core.engine.SculptSession` each frame.
 
-    def __call__(self, session, moved):
-        return 0, 0, 0.0, 0.0
+    Parameters
+    ----------
+    feature_size : float
+        Finest edge length inside the tool's band (scene units).
+    stretch_ratio : float
+        Split edges longer than this many times the base length (> 1).
+    detail_size : float, optional
+        Absolute split length (scene units); the smaller limit wins.
+    band_detail : bool
+        Refine inside the tool's band down to ``feature_size``.
+    collapse_ratio : float or None
+        Collapse edges shorter than this fraction of the base length in
+        moved regions (None: never collapse).
+    placement : ``"replay"`` or ``"midpoint"``
+    """
+
+    def __init__(self, feature_size: float, stretch_ratio: float = 1.5,
+                 detail_size: float | None = None, band_detail: bool = False,
+                 collapse_ratio: float | None = 0.25, placement: str = "replay"):
+        if not (np.isfinite(feature_size) and feature_size > 0):
+            raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
+        if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
+            raise ValueError(f"stretch_ratio must be a number > 1, got {stretch_ratio!r}")
+        if detail_size is not None and not (np.isfinite(detail_size) and detail_size > 0):
+            raise ValueError(f"detail_size must be a positive length or None, got {detail_size!r}")
+        if collapse_ratio is not None and not (0 < collapse_ratio < 0.5):
+            raise ValueError(f"collapse_ratio must be in (0, 0.5) or None, got {collapse_ratio!r}")
+        if placement not in PLACEMENTS:
+            raise ValueError(f"placement must be one of {PLACEMENTS}, got {placement!r}")
+        self.feature_size = float(feature_size)
+        self.stretch_ratio = float(stretch_ratio)
+        self.detail_size = detail_size
+        self.band_detail = bool(band_detail)
+        self.collapse_ratio = collapse_ratio
+        self.placement = placement
+        self.base_length = None
+
+    def split_length(self) -> float:
+        """Split length outside the band (scene units)."""
+        limit = self.stretch_ratio * self.base_length
+        return min(limit, self.detail_size) if self.detail_size is not None else limit
+
+    def _edge_limit(self, session):
+        outside = self.split_length()
+        if not self.band_detail:
+            return outside
+        fine = min(self.feature_size, outside)
+        pose, sdf, R = session.pose, session.tool.evaluate, session.R
+
+        def limit(p0, p1, r0, r1):
+            mid = 0.5 * (p0 + p1)
+            d, _ = sdf((mid - pose.position) @ pose.rotation)
+            return np.where(np.abs(d) < R, fine, outside)
+        return limit
+
+    # ------------------------------------------------------------------
+    def __call__(self, session, moved: np.ndarray):
+        """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay)."""
+        from .remesh import collapse_short_edges, split_long_edges
+
+        if self.base_length is None:
+            edges, _ = unique_edges(session.faces)
+            self.base_length = float(np.median(np.linalg.norm(
+                session.rest[edges[:, 0]] - session.rest[edges[:, 1]], axis=1)))
+        t0 = time.perf_counter()
+        active = np.zeros(len(session.vertices), bool)
+        active[moved] = True
+        split = split_long_edges(session.vertices, session.faces, session.rest,
+                                 self._edge_limit(session), active=active)
+        vertices, faces, rest = split.vertices, split.faces, split.rest
+        t1 = time.perf_counter()
+        replay_ms = 0.0
+        if split.n_splits and self.placement == "replay":
+            vertices[split.new_vertices] = session.replay(rest[split.new_vertices])
+            replay_ms += 1e3 * (time.perf_counter() - t1)
+        t2 = time.perf_counter()
+        n_collapses = 0
+        if self.collapse_ratio is not None:
+            active = np.zeros(len(vertices), bool)
+            active[moved] = True
+            active[split.new_vertices] = True
+            col = collapse_short_edges(vertices, faces, rest, self.collapse_ratio * self.base_length,
+                                       active=active, max_new_length=self.split_length())
+            n_collapses = col.n_collapses
+            if n_collapses:
+                vertices, faces, rest = col.vertices, col.faces, col.rest
+                if self.placement == "replay" and len(col.merged_vertices):
+                    t3 = time.perf_counter()
+                    vertices[col.merged_vertices] = session.replay(rest[col.merged_vertices])
+                    replay_ms += 1e3 * (time.perf_counter() - t3)
+        if split.n_splits or n_collapses:
+            session.replace_mesh(vertices, faces, rest)
+        remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
+        return split.n_splits, n_collapses, remesh_ms, replay_ms
