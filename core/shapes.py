@@ -113,3 +113,493 @@ def earth_slab(n: int = 75, size: float = 2.0, thickness: float = 0.5,
     vertices = np.ascontiguousarray(np.concatenate(verts), dtype=np.float64)
     faces = np.ascontiguousarray(np.concatenate(faces), dtype=np.int64)
     return vertices, faces
+
+
+# ---------------------------------------------------------------------------
+# Boxes, rods, cube and sphere targets
+# ---------------------------------------------------------------------------
+
+def _merge_exact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices with bit-identical coordinates, keeping first-seen order."""
+    uniq, first, inverse = np.unique(vertices, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)                 # new index -> unique row, in first-seen order
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    new_faces = rank[inverse.ravel()][faces]
+    return (np.ascontiguousarray(uniq[order], dtype=np.float64),
+            np.ascontiguousarray(new_faces, dtype=np.int64))
+
+
+def _check_counts(counts, what: str = "counts") -> tuple[int, int, int]:
+    try:
+        a, b, c = (int(x) for x in counts)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{what} must be three integers, got {counts!r}") from exc
+    if tuple(counts) != (a, b, c) or min(a, b, c) < 1:
+        raise ValueError(f"{what} must be three integers >= 1, got {counts!r}")
+    return a, b, c
+
+
+def box_grid(extent, counts) -> tuple[np.ndarray, np.ndarray]:
+    """Closed box centred on the origin, each face a conforming regular grid.
+
+    Parameters
+    ----------
+    extent : (3,) float
+        Side lengths along x, y, z (all > 0).
+    counts : (3,) int
+        Grid cells along x, y, z.  The faces normal to z are ``counts[0] x
+        counts[1]`` grids, and so on, so the grids meet edge to edge (no
+        T-junctions) and the box has ``4 (a b + b c + c a)`` triangles.
+
+    Returns
+    -------
+    vertices : (2 (ab + bc + ca) + 2, 3) float64
+    faces : (4 (ab + bc + ca), 3) int64, outward oriented
+    """
+    ext = np.asarray(extent, dtype=np.float64)
+    if ext.shape != (3,) or not np.all(np.isfinite(ext)) or np.any(ext <= 0):
+        raise ValueError(f"extent must be three positive side lengths, got {extent!r}")
+    n = _check_counts(counts)
+    half = ext / 2
+    axis_coords = [np.linspace(-half[k], half[k], n[k] + 1) for k in range(3)]
+    verts, faces, base = [], [], 0
+    for k in range(3):               # normal axis
+        u, v = (k + 1) % 3, (k + 2) % 3      # (u, v, k) is a right-handed frame
+        for sign in (1.0, -1.0):
+            # Grid vertex (i, j) at coordinate u = cu[i], v = cv[j]; _grid_faces
+            # makes triangles with normal e_u x e_v = +e_k.  Flip for -e_k.
+            U, V = np.meshgrid(axis_coords[u], axis_coords[v], indexing="ij")
+            p = np.empty((U.size, 3))
+            p[:, u], p[:, v], p[:, k] = U.ravel(), V.ravel(), sign * half[k]
+            verts.append(p)
+            faces.append(_grid_faces(n[u], n[v], offset=base, flip=sign < 0))
+            base += p.shape[0]
+    return _merge_exact(np.concatenate(verts), np.concatenate(faces))
+
+
+def cube_target(size: float = 2.0, counts=(50, 50, 59)) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's cube: a ``size``-sided cube centred on the origin.
+
+    The default ``counts = (50, 50, 59)`` gives exactly 33,600 triangles (the
+    paper's count; ``4 (50*50 + 50*59 + 59*50) = 33,600``).  33,600 is not
+    ``12 n^2`` for any integer n, so the top and bottom are 50 x 50 square
+    grids and the four walls 50 x 59 grids of cells 2/50 by 2/59 (aspect
+    1.18), conforming at every cube edge.  Volume is ``size**3`` (8 for the
+    default) to rounding.
+
+    Returns
+    -------
+    vertices : (16,802, 3) float64 for the default
+    faces : (33,600, 3) int64, outward oriented
+    """
+    if not (np.isfinite(size) and size > 0):
+        raise ValueError(f"size must be a positive number, got {size!r}")
+    return box_grid((size, size, size), counts)
+
+
+def rod_target(length: float = 2.0, width: float = 0.4, n: int = 80,
+               height: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """A rectangular rod: a box elongated along x, centred on the origin.
+
+    Parameters
+    ----------
+    length : float
+        Extent along x.
+    width : float
+        Extent along y.
+    n : int
+        Cells along the length (``>= 1``).  The cross-section gets cells of
+        about the same size: ``max(2, round(width / (length / n)))`` along y
+        and likewise along z, so a twist or bend has vertices to act on.
+    height : float, optional
+        Extent along z; defaults to ``width`` (square cross-section).
+
+    Returns
+    -------
+    vertices : (k, 3) float64
+    faces : (m, 3) int64, outward oriented; volume ``length * width * height``.
+    """
+    height = width if height is None else height
+    for name, val in (("length", length), ("width", width), ("height", height)):
+        if not (isinstance(val, (int, float, np.floating, np.integer)) and np.isfinite(val) and val > 0):
+            raise ValueError(f"{name} must be a positive number, got {val!r}")
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    h = length / int(n)
+    ny = max(2, int(round(width / h)))
+    nz = max(2, int(round(height / h)))
+    return box_grid((length, width, height), (int(n), ny, nz))
+
+
+def _icosahedron() -> tuple[np.ndarray, np.ndarray]:
+    t = (1.0 + 5 ** 0.5) / 2
+    v = np.array([[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0],
+                  [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
+                  [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]], dtype=np.float64)
+    f = np.array([[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+                  [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+                  [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+                  [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]], dtype=np.int64)
+    return v / np.linalg.norm(v, axis=1, keepdims=True), f
+
+
+def _geodesic_sphere(frequency: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unit geodesic sphere: each icosahedron face cut into frequency^2 triangles."""
+    ico_v, ico_f = _icosahedron()
+    m = frequency
+    verts, faces, base = [], [], 0
+    # Barycentric lattice (i, j) with i + j <= m on each face.
+    idx = {}
+    pts = []
+    for i in range(m + 1):
+        for j in range(m + 1 - i):
+            idx[i, j] = len(pts)
+            pts.append((i, j))
+    pts = np.array(pts, dtype=np.float64) / m
+    tri = []
+    for i in range(m):
+        for j in range(m - i):
+            tri.append((idx[i, j], idx[i + 1, j], idx[i, j + 1]))
+            if i + j < m - 1:
+                tri.append((idx[i + 1, j], idx[i + 1, j + 1], idx[i, j + 1]))
+    tri = np.array(tri, dtype=np.int64)
+    for a, b, c in ico_f:
+        A, B, C = ico_v[a], ico_v[b], ico_v[c]
+        p = (1 - pts[:, :1] - pts[:, 1:]) * A + pts[:, :1] * B + pts[:, 1:] * C
+        # Snap the shared-edge points to a canonical form so duplicates are exact.
+        verts.append(p)
+        faces.append(tri + base)
+        base += p.shape[0]
+    v = np.concatenate(verts)
+    v = np.round(v, 12)
+    v, f = _merge_exact(v, np.concatenate(faces))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    return v, f
+
+
+def icosphere_target(radius: float = 0.8, frequency: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The paper's sphere target: 11,200 triangles on a sphere of ``radius``.
+
+    No geodesic (icosahedral) sphere has 11,200 triangles: those have
+    ``20 T`` with ``T = a^2 + ab + b^2``, and 560 is not of that form (the
+    prime 5 divides it once).  So the default (``frequency=None``) is a
+    *spherified cube*: a box grid of 28 x 28 x 36 cells
+    (``4 (28*28 + 28*36 + 36*28) = 11,200`` triangles) mapped with the
+    equal-angle (tangent) warp and projected onto the sphere.  Every vertex
+    lies on the sphere; cells are at most 1.29 : 1 in angle.
+
+    With an integer ``frequency`` you get a true geodesic icosphere with
+    ``20 frequency^2`` triangles instead (23 -> 10,580, 24 -> 11,520).
+
+    The default radius 0.8 gives the paper's volume, 2.132 (Table 1): the
+    polyhedron's volume lies in ``[4/3 pi h^3, 4/3 pi r^3]`` where ``h`` is
+    the smallest distance from the centre to a face plane.
+
+    Returns
+    -------
+    vertices : (n, 3) float64, all at distance ``radius`` from the origin
+    faces : (m, 3) int64, outward oriented
+    """
+    if not (isinstance(radius, (int, float, np.floating, np.integer)) and np.isfinite(radius) and radius > 0):
+        raise ValueError(f"radius must be a positive number, got {radius!r}")
+    if frequency is None:
+        v, f = box_grid((2.0, 2.0, 2.0), (28, 28, 36))
+        w = np.tan(np.pi / 4 * v)            # equal-angle warp of each face
+        v = w / np.linalg.norm(w, axis=1, keepdims=True)
+    else:
+        if int(frequency) != frequency or frequency < 1:
+            raise ValueError(f"frequency must be an integer >= 1 or None, got {frequency!r}")
+        v, f = _geodesic_sphere(int(frequency))
+    return np.ascontiguousarray(v * radius), f
+
+
+def uv_sphere(radius: float = 1.0, n_theta: int = 32, n_phi: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Latitude-longitude sphere (for display of the analytic sphere tool).
+
+    ``2 n_theta (n_phi - 1)`` triangles; vertices on the sphere; two poles.
+    """
+    z = np.cos(np.linspace(0, np.pi, n_phi + 1))[1:-1]
+    r = np.sqrt(1 - z * z)
+    profile = np.column_stack([r, z])[::-1]   # bottom to top, poles excluded
+    return _revolve(profile * radius, -radius, radius, n_theta)
+
+
+# ---------------------------------------------------------------------------
+# Surfaces of revolution: the chess pawn
+# ---------------------------------------------------------------------------
+
+def _revolve(profile: np.ndarray, z_bottom: float, z_top: float, n_theta: int) -> tuple[np.ndarray, np.ndarray]:
+    """Revolve an open profile about the z axis and close it with two poles.
+
+    Parameters
+    ----------
+    profile : (k, 2) float
+        ``(r, z)`` points from the bottom to the top, all with ``r > 0``.
+    z_bottom, z_top : float
+        Heights of the pole vertices on the axis.
+    n_theta : int
+        Vertices per ring (>= 3).
+
+    Returns
+    -------
+    vertices : (k n_theta + 2, 3) float64; faces : (2 k n_theta, 3) int64
+    """
+    k = profile.shape[0]
+    th = np.linspace(0.0, 2 * np.pi, n_theta, endpoint=False)
+    ring = np.column_stack([np.cos(th), np.sin(th)])
+    v = np.empty((k * n_theta + 2, 3))
+    v[0] = (0.0, 0.0, z_bottom)
+    v[1:-1, :2] = (profile[:, 0, None, None] * ring[None]).reshape(-1, 2)
+    v[1:-1, 2] = np.repeat(profile[:, 1], n_theta)
+    v[-1] = (0.0, 0.0, z_top)
+    top = k * n_theta + 1
+    j = np.arange(n_theta)
+    jn = (j + 1) % n_theta
+    faces = [np.column_stack([np.zeros(n_theta, np.int64), 1 + jn, 1 + j])]   # bottom fan, normal -z
+    for r in range(k - 1):
+        a, b = 1 + r * n_theta + j, 1 + r * n_theta + jn
+        c, d = a + n_theta, b + n_theta
+        # Quad a (theta, lower), b (theta+, lower), d (theta+, upper), c (theta, upper): outward.
+        faces.append(np.column_stack([a, b, d]))
+        faces.append(np.column_stack([a, d, c]))
+    base = 1 + (k - 1) * n_theta
+    faces.append(np.column_stack([base + j, base + jn, np.full(n_theta, top)]))
+    return np.ascontiguousarray(v), np.ascontiguousarray(np.concatenate(faces), dtype=np.int64)
+
+
+def _pawn_profile_polyline() -> np.ndarray:
+    """Dense (r, z) outline of a Staunton-like pawn, base at z = 0, top at 0.97.
+
+    Runs from the rim of the base to just below the top of the head; the two
+    points on the axis are added by the caller.
+    """
+    def arc(cx, cz, rad, a0, a1, n=40):
+        a = np.radians(np.linspace(a0, a1, n))
+        return np.column_stack([cx + rad * np.cos(a), cz + rad * np.sin(a)])
+
+    def line(p, q, n=10):
+        s = np.linspace(0, 1, n)[:, None]
+        return (1 - s) * np.asarray(p, float) + s * np.asarray(q, float)
+
+    head_c, head_r, neck_r = 0.80, 0.17, 0.085
+    z_neck = head_c - np.sqrt(head_r ** 2 - neck_r ** 2)
+    a_neck = np.degrees(np.arctan2(z_neck - head_c, neck_r))
+    t = np.linspace(0.0, 1.0, 60)
+    parts = [
+        line((0.33, 0.0), (0.33, 0.035)),                 # base side
+        arc(0.30, 0.035, 0.03, 0.0, 90.0),                # base bevel
+        line((0.30, 0.065), (0.265, 0.067)),              # step in
+        arc(0.265, 0.095, 0.028, -90.0, 100.0),           # bead (a torus)
+        line((0.2601, 0.1226), (0.22, 0.14)),
+        np.column_stack([0.095 + 0.125 * (1 - t) ** 2.2,  # flared, concave stem
+                         0.14 + 0.41 * t]),
+        line((0.095, 0.55), (0.18, 0.575)),               # collar underside
+        arc(0.18, 0.59, 0.015, -90.0, 90.0),              # collar rim
+        line((0.18, 0.605), (0.095, 0.62)),               # collar top
+        line((0.095, 0.62), (neck_r, z_neck)),            # neck
+        arc(0.0, head_c, head_r, a_neck, 89.0, 80),       # head
+    ]
+    pts = np.concatenate(parts)
+    keep = np.ones(len(pts), bool)
+    keep[1:] = np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9
+    return pts[keep]
+
+
+def pawn(n_theta: int = 64, n_profile: int = 80, height: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A chess pawn: a 2-D outline revolved about z, closed with pole vertices.
+
+    Parameters
+    ----------
+    n_theta : int
+        Vertices around each ring (``>= 3``).
+    n_profile : int
+        Rings along the outline, spaced evenly by arc length (``>= 2``).
+    height : float
+        Height from the base (z = 0) to the top of the head; the base
+        diameter is ``0.66 height``.
+
+    Returns
+    -------
+    vertices : (n_profile n_theta + 2, 3) float64
+    faces : (2 n_profile n_theta, 3) int64, outward oriented (10,240 for the default)
+    """
+    if int(n_theta) != n_theta or n_theta < 3:
+        raise ValueError(f"n_theta must be an integer >= 3, got {n_theta!r}")
+    if int(n_profile) != n_profile or n_profile < 2:
+        raise ValueError(f"n_profile must be an integer >= 2, got {n_profile!r}")
+    if not (np.isfinite(height) and height > 0):
+        raise ValueError(f"height must be a positive number, got {height!r}")
+    dense = _pawn_profile_polyline()
+    # Full outline includes the two axis points; resample the interior evenly.
+    top = np.array([[0.0, 0.80 + 0.17]])
+    full = np.concatenate([[[0.0, 0.0]], dense, top])
+    s = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(full, axis=0), axis=1))])
+    t = np.linspace(0, s[-1], int(n_profile) + 2)[1:-1]
+    prof = np.column_stack([np.interp(t, s, full[:, 0]), np.interp(t, s, full[:, 1])])
+    scale = height / top[0, 1]
+    return _revolve(prof * scale, 0.0, top[0, 1] * scale, int(n_theta))
+
+
+# ---------------------------------------------------------------------------
+# The open hand: an implicit function built from primitives
+# ---------------------------------------------------------------------------
+
+#: Palm: rounded box centred at the origin, half extents (x, y, z) and the
+#: rounding radius.  The hand lies in the xy plane, fingers along +y, palm
+#: facing -z (a right hand seen from above: the thumb is on the -x side).
+HAND_PALM = (np.array([0.42, 0.46, 0.11]), 0.08)
+#: Finger capsules ``(start (3,), end (3,), radius)``: pinky to index, then
+#: the thumb as two capsules.  Units: the palm is 0.92 long.
+HAND_CAPSULES = (
+    # index, middle, ring, pinky: bases on the palm's top edge, spread
+    ((-0.285, 0.36, 0.0), (-0.40, 1.05, 0.0), 0.080),
+    ((-0.095, 0.38, 0.0), (-0.11, 1.17, 0.0), 0.082),
+    ((0.095, 0.36, 0.0), (0.19, 1.08, 0.0), 0.077),
+    ((0.28, 0.30, 0.0), (0.46, 0.84, 0.0), 0.066),
+    # thumb: metacarpal then phalanges, angled out from the palm
+    ((-0.26, -0.28, 0.0), (-0.62, 0.02, 0.0), 0.100),
+    ((-0.62, 0.02, 0.0), (-0.86, 0.33, 0.0), 0.085),
+)
+#: Polynomial smooth-union width (same units).
+HAND_BLEND_K = 0.04
+
+
+def _sd_round_box(p: np.ndarray, half: np.ndarray, r: float) -> np.ndarray:
+    q = np.abs(p) - (half - r)
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+    inside = np.minimum(q.max(axis=1), 0.0)
+    return outside + inside - r
+
+
+def _sd_capsule(p: np.ndarray, a, b, r: float) -> np.ndarray:
+    a = np.asarray(a, np.float64)
+    ba = np.asarray(b, np.float64) - a
+    pa = p - a
+    h = np.clip(pa @ ba / (ba @ ba), 0.0, 1.0)
+    return np.linalg.norm(pa - h[:, None] * ba, axis=1) - r
+
+
+def _smooth_min(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
+    """Polynomial smooth minimum (quadratic, width k): equals min where |a-b| >= k."""
+    h = np.maximum(k - np.abs(a - b), 0.0) / k
+    return np.minimum(a, b) - h * h * k * 0.25
+
+
+def open_hand_sdf(points) -> np.ndarray:
+    """Signed distance to an open hand (fingers spread), positive outside.
+
+    The palm is a rounded box and each finger a capsule (thumb: two
+    capsules, angled out of the finger plane), joined with a polynomial
+    smooth union of width :data:`HAND_BLEND_K`.  Outside the hand and away
+    from the blend zones (where two pieces' distances differ by more than
+    ``HAND_BLEND_K``) this is the exact Euclidean distance to the union;
+    inside overlaps it is a lower bound on the depth; in the blend it is
+    smaller by at most ``HAND_BLEND_K / 4`` (it rounds the creases).
+
+    Build units: the hand is about 1.71 long (y), 1.47 wide (x, thumb
+    included) and 0.23 thick (z); :func:`core.library.load_tool` rescales it.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+
+    Returns
+    -------
+    (n,) float64
+    """
+    from .mesh import as_vertices
+    p = as_vertices(points, "points")
+    half, r = HAND_PALM
+    d = _sd_round_box(p, half, r)
+    for a, b, rad in HAND_CAPSULES:
+        d = _smooth_min(d, _sd_capsule(p, a, b, rad), HAND_BLEND_K)
+    return d
+
+
+def mesh_implicit(sdf, lo, hi, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Marching cubes (``igl.marching_cubes``) of ``sdf = 0`` on a regular grid.
+
+    Parameters
+    ----------
+    sdf : callable
+        ``(k, 3) -> (k,)`` signed distance, positive outside.
+    lo, hi : (3,) float
+        Corners of the sampled box; the surface must lie strictly inside.
+    spacing : float
+        Grid spacing.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64, oriented outwards (positive volume)
+    """
+    import igl
+    lo = np.asarray(lo, np.float64)
+    hi = np.asarray(hi, np.float64)
+    if not (spacing > 0):
+        raise ValueError(f"spacing must be positive, got {spacing!r}")
+    n = np.ceil((hi - lo) / spacing).astype(int) + 1
+    xs = [lo[k] + spacing * np.arange(n[k]) for k in range(3)]
+    Z, Y, X = np.meshgrid(xs[2], xs[1], xs[0], indexing="ij")   # x fastest
+    grid = np.column_stack([X.ravel(), Y.ravel(), Z.ravel()])
+    values = np.asarray(sdf(grid), dtype=np.float64)
+    border = np.concatenate([values.reshape(n[2], n[1], n[0])[idx].ravel() for idx in
+                             (np.s_[0], np.s_[-1], np.s_[:, 0], np.s_[:, -1], np.s_[:, :, 0], np.s_[:, :, -1])])
+    if border.min() <= 0:
+        raise ValueError("the implicit surface reaches the border of the sampled box: enlarge lo/hi")
+    V, F, _ = igl.marching_cubes(values, grid, int(n[0]), int(n[1]), int(n[2]), 0.0)
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    from .mesh import signed_volume
+    if signed_volume(V, F) < 0:
+        F = np.ascontiguousarray(F[:, ::-1])
+    return V, F
+
+
+def project_to_implicit(sdf, vertices: np.ndarray, steps: int = 4, h: float = 1e-5) -> np.ndarray:
+    """Move points onto ``sdf = 0`` by Newton steps along the (central-difference) gradient.
+
+    Returns a new (n, 3) float64 array; ``sdf`` must be close to a distance
+    (unit gradient) near the points.
+    """
+    p = np.array(vertices, dtype=np.float64)
+    eye = np.eye(3) * h
+    for _ in range(steps):
+        d = sdf(p)
+        g = np.column_stack([(sdf(p + eye[k]) - sdf(p - eye[k])) / (2 * h) for k in range(3)])
+        g2 = np.maximum(np.einsum("ij,ij->i", g, g), 1e-12)
+        p -= (d / g2)[:, None] * g
+    return p
+
+
+def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndarray, np.ndarray]:
+    """Triangle mesh of :func:`open_hand_sdf` (build units).
+
+    Marching cubes at ``spacing``, decimated with ``igl.decimate`` (shortest
+    edge collapse) to at most ``n_faces`` triangles, then every vertex is
+    projected back onto the implicit surface.  ``tools/build_hand.py`` ships
+    the result as ``resources/hand_open.ply``.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+    faces : (m <= n_faces, 3) int64, closed, manifold, outward oriented
+    """
+    import igl
+    from .mesh import MeshError, closed_manifold_problems
+    V, F = mesh_implicit(open_hand_sdf, (-1.05, -0.62, -0.2), (0.62, 1.32, 0.2), spacing)
+    if F.shape[0] > n_faces:
+        U, G, _, _ = igl.decimate(np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)),
+                                  int(n_faces), False)
+        V = np.ascontiguousarray(U, dtype=np.float64)
+        F = np.ascontiguousarray(G, dtype=np.int64)
+        used = np.unique(F)
+        remap = np.full(V.shape[0], -1, np.int64)
+        remap[used] = np.arange(used.size)
+        V, F = V[used], remap[F]
+    V = project_to_implicit(open_hand_sdf, V)
+    problems = closed_manifold_problems(V, F)
+    if problems:
+        raise MeshError("open hand mesh: " + "; ".join(problems))
+    return V, F

@@ -1,0 +1,272 @@
+"""Reading and writing triangle meshes: OBJ, PLY, STL (read and write), OFF (read).
+
+Conventions
+-----------
+vertices : (n, 3) float64; faces : (m, 3) int64.  Nothing is rescaled,
+re-centred or re-oriented: what is in the file is what you get.
+
+Loading goes through trimesh with ``process=False`` (no merging, no
+reordering, no dropped faces), except that STL, which stores every triangle
+with its own three corners, has its *bit-identical* corners merged so that
+the mesh is connected again.  Polygons with more than three corners are
+fan-triangulated by trimesh.
+
+Saving is done by the writers below and is atomic: the data goes to a
+temporary file in the destination's directory, is flushed to disk, then
+``os.replace`` puts it in place.  If anything fails midway the old file (if
+any) is untouched and the temporary file is removed.
+
+Round-trip tolerance
+--------------------
+* OBJ and ASCII PLY write ``%.17g``: positions come back bit-identical.
+* Binary PLY stores float64 (``property double``): bit-identical.
+* STL stores float32 by definition: each coordinate comes back to within
+  ``2**-24`` relative (about 6e-8 of its magnitude).  Two distinct vertices
+  that round to the same float32 point are merged on reload.
+Faces come back identical (same order, same winding) for OBJ and PLY; for
+STL the triangles keep their order and winding, and vertex indices are
+renumbered in first-use order.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .mesh import MeshError, as_faces, as_vertices
+
+#: Extensions :func:`load_mesh` reads.
+LOAD_FORMATS = (".obj", ".ply", ".stl", ".off")
+#: Extensions :func:`save_mesh` writes.
+SAVE_FORMATS = (".obj", ".ply", ".stl")
+
+
+def _extension(path: Path, allowed: tuple[str, ...], verb: str) -> str:
+    ext = path.suffix.lower()
+    if ext not in allowed:
+        shown = f"'{path.suffix}'" if path.suffix else "no extension"
+        raise MeshError(f"{path}: cannot {verb} a mesh with {shown}; "
+                        f"use one of {', '.join(allowed)}.")
+    return ext
+
+
+def merge_identical_vertices(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices whose coordinates are bit-identical.
+
+    Vertices are renumbered in the order the merged points first appear in
+    ``vertices``; faces keep their order and winding.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+
+    Returns
+    -------
+    vertices : (k <= n, 3) float64
+    faces : (m, 3) int64
+    """
+    if vertices.shape[0] == 0:
+        return vertices, faces
+    # -0.0 and 0.0 are the same point: normalise before comparing bits.
+    key = vertices + 0.0
+    _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    new_index = rank[inverse.ravel()]
+    return (np.ascontiguousarray(vertices[first[order]], dtype=np.float64),
+            np.ascontiguousarray(new_index[faces], dtype=np.int64))
+
+
+def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
+    """Read a triangle mesh from an OBJ, PLY, STL or OFF file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    vertices : (n, 3) float64, as stored (NaN and inf are passed through;
+        :func:`core.validate.load_checked` reports them)
+    faces : (m, 3) int64, as stored (``m`` may be 0)
+
+    Raises
+    ------
+    TypeError
+        If ``path`` is not a path.
+    FileNotFoundError
+        If there is no such file.
+    MeshError
+        For an unsupported extension, an empty file, a directory, or
+        content that cannot be parsed; the message names the file.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
+    path = Path(path)
+    ext = _extension(path, LOAD_FORMATS, "read")
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such file.")
+    if path.is_dir():
+        raise MeshError(f"{path}: is a directory, not a mesh file.")
+    if path.stat().st_size == 0:
+        raise MeshError(f"{path}: the file is empty (0 bytes).")
+    import trimesh
+    try:
+        with open(path, "rb") as fh:
+            loaded = trimesh.load(fh, file_type=ext[1:], process=False, maintain_order=True)
+    except Exception as exc:  # trimesh raises many types on bad content
+        raise MeshError(f"{path}: the {ext[1:].upper()} content cannot be read "
+                        f"({type(exc).__name__}: {exc}); the file is corrupt or not {ext[1:].upper()}.") from exc
+    if isinstance(loaded, trimesh.Scene):
+        meshes = [g for g in loaded.dump() if hasattr(g, "faces")] if loaded.geometry else []
+        loaded = trimesh.util.concatenate(meshes) if meshes else None
+    if loaded is None:
+        raise MeshError(f"{path}: no vertices or triangles could be read; the file is corrupt, "
+                        f"truncated or not {ext[1:].upper()}.")
+    vertices = np.ascontiguousarray(np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3))
+    faces = getattr(loaded, "faces", None)
+    if faces is None:           # a point cloud
+        faces = np.zeros((0, 3), dtype=np.int64)
+    faces = np.asarray(faces)
+    if faces.size == 0:
+        faces = np.zeros((0, 3), dtype=np.int64)
+    if faces.ndim != 2 or faces.shape[1] != 3:
+        raise MeshError(f"{path}: faces have shape {faces.shape}, expected (m, 3).")
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    if faces.size and (faces.min() < 0 or faces.max() >= vertices.shape[0]):
+        raise MeshError(f"{path}: faces refer to vertices {int(faces.min())}..{int(faces.max())} "
+                        f"but the file has {vertices.shape[0]} vertices.")
+    if ext == ".stl":
+        vertices, faces = merge_identical_vertices(vertices, faces)
+    return vertices, faces
+
+
+# ---------------------------------------------------------------------------
+# Writers: each takes a binary file object and validated arrays.
+# ---------------------------------------------------------------------------
+
+def _write_obj(fh, vertices: np.ndarray, faces: np.ndarray, binary: bool) -> None:
+    fh.write(b"# CurlSculpt\n")
+    lines = [b"v %.17g %.17g %.17g" % tuple(p) for p in vertices.tolist()]
+    fh.write(b"\n".join(lines) + b"\n")
+    f1 = faces + 1
+    lines = [b"f %d %d %d" % tuple(f) for f in f1.tolist()]
+    fh.write(b"\n".join(lines) + b"\n")
+
+
+def _write_ply(fh, vertices: np.ndarray, faces: np.ndarray, binary: bool) -> None:
+    fmt = "binary_little_endian" if binary else "ascii"
+    header = (f"ply\nformat {fmt} 1.0\ncomment CurlSculpt\n"
+              f"element vertex {vertices.shape[0]}\n"
+              "property double x\nproperty double y\nproperty double z\n"
+              f"element face {faces.shape[0]}\n"
+              "property list uchar int vertex_indices\nend_header\n")
+    fh.write(header.encode("ascii"))
+    if binary:
+        fh.write(vertices.astype("<f8").tobytes())
+        rec = np.empty(faces.shape[0], dtype=[("n", "u1"), ("v", "<i4", (3,))])
+        rec["n"] = 3
+        rec["v"] = faces
+        fh.write(rec.tobytes())
+    else:
+        fh.write(b"".join(b"%.17g %.17g %.17g\n" % tuple(p) for p in vertices.tolist()))
+        fh.write(b"".join(b"3 %d %d %d\n" % tuple(f) for f in faces.tolist()))
+
+
+def _write_stl(fh, vertices: np.ndarray, faces: np.ndarray, binary: bool) -> None:
+    tri = vertices[faces]
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    norm = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
+    if binary:
+        fh.write(b"CurlSculpt binary STL".ljust(80, b" "))
+        fh.write(np.uint32(faces.shape[0]).tobytes())
+        rec = np.zeros(faces.shape[0], dtype=[("n", "<f4", (3,)), ("v", "<f4", (3, 3)), ("a", "<u2")])
+        rec["n"] = n
+        rec["v"] = tri
+        fh.write(rec.tobytes())
+    else:
+        out = [b"solid curlsculpt\n"]
+        t32 = tri.astype(np.float32).astype(np.float64)
+        for nn, t in zip(n.tolist(), t32.tolist()):
+            out.append(b"facet normal %.9g %.9g %.9g\n outer loop\n" % tuple(nn))
+            for p in t:
+                out.append(b"  vertex %.9g %.9g %.9g\n" % tuple(p))
+            out.append(b" endloop\nendfacet\n")
+        out.append(b"endsolid curlsculpt\n")
+        fh.write(b"".join(out))
+
+
+#: Extension -> writer ``(file, vertices, faces, binary) -> None``.  Looked up
+#: at call time (tests replace an entry to simulate a failure midway).
+WRITERS = {".obj": _write_obj, ".ply": _write_ply, ".stl": _write_stl}
+
+
+def save_mesh(path, vertices, faces, binary: bool = True) -> Path:
+    """Write a triangle mesh to OBJ, PLY or STL, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination; the extension picks the format.  Its directory must exist.
+    vertices : (n, 3) array_like of float
+    faces : (m, 3) array_like of int, ``m >= 1``
+    binary : bool
+        Binary PLY (float64 coordinates) or STL (float32, as the format
+        defines) when True, ASCII when False.  OBJ is always text.
+
+    Returns
+    -------
+    pathlib.Path
+        The path written.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For bad arrays (shape, NaN/inf, out-of-range indices) or a path of
+        the wrong type; :class:`MeshError` for an unsupported extension or a
+        missing directory.  Nothing is written in those cases.
+    OSError
+        If writing fails; the old file, if any, is left as it was.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
+    path = Path(path)
+    ext = _extension(path, SAVE_FORMATS, "write")
+    v = as_vertices(vertices)
+    f = as_faces(faces, v.shape[0])
+    if ext == ".ply" and v.shape[0] > np.iinfo(np.int32).max:
+        raise ValueError(f"PLY stores int32 indices: {v.shape[0]} vertices is too many")
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise MeshError(f"{path}: the directory {directory} does not exist.")
+    writer = WRITERS[ext]
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            writer(fh, v, f, bool(binary))
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:   # mkstemp makes 0600 files: give the usual permissions instead
+            mode = path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask()
+            os.chmod(tmp_name, mode)
+        except OSError:
+            pass
+        os.replace(tmp_name, path)
+    except BaseException:
+        try:
+            os.unlink(tmp_name)
+        except FileNotFoundError:
+            pass
+        raise
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -1,0 +1,128 @@
+"""core.io: formats, round trips, atomic saves."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core import io
+from core.mesh import MeshError
+from core.shapes import pawn
+
+
+@pytest.fixture(scope="module")
+def mesh():
+    v, f = pawn(n_theta=24, n_profile=12)
+    # Awkward coordinates (not exactly representable in decimal or float32).
+    return v * np.pi + np.array([1e3 / 7, -2 / 3, 0.1]), f
+
+
+@pytest.mark.parametrize("name,binary", [("m.obj", True), ("m.ply", True), ("m.ply", False)])
+def test_round_trip_exact(tmp_path, mesh, name, binary):
+    v, f = mesh
+    out = io.save_mesh(tmp_path / name, v, f, binary=binary)
+    v2, f2 = io.load_mesh(out)
+    assert v2.dtype == np.float64 and f2.dtype == np.int64
+    np.testing.assert_array_equal(v2, v)          # bit-identical (%.17g / float64)
+    np.testing.assert_array_equal(f2, f)          # same order and winding
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_round_trip_stl_float32(tmp_path, mesh, binary):
+    v, f = mesh
+    io.save_mesh(tmp_path / "m.stl", v, f, binary=binary)
+    v2, f2 = io.load_mesh(tmp_path / "m.stl")
+    assert v2.shape == v.shape and f2.shape == f.shape     # corners merged back
+    # Triangle by triangle: same corners in the same order, to float32 rounding.
+    np.testing.assert_allclose(v2[f2], v[f], rtol=2.0 ** -23, atol=0)
+    assert np.abs(v2[f2] - v[f]).max() <= np.abs(v).max() * 2.0 ** -24 * 1.01
+
+
+def test_scale_and_orientation_preserved(tmp_path, mesh):
+    from core.mesh import signed_volume
+    v, f = mesh
+    for name in ("a.obj", "a.ply", "a.stl"):
+        io.save_mesh(tmp_path / name, v, f)
+        v2, f2 = io.load_mesh(tmp_path / name)
+        assert signed_volume(v2, f2) == pytest.approx(signed_volume(v, f), rel=1e-6)
+        np.testing.assert_allclose(v2.min(axis=0), v.min(axis=0), rtol=1e-7)
+
+
+def test_off_and_quads(tmp_path):
+    (tmp_path / "t.off").write_text("OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+                                    "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n")
+    v, f = io.load_mesh(tmp_path / "t.off")
+    assert v.shape == (4, 3) and f.tolist() == [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+    (tmp_path / "q.obj").write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n")
+    v, f = io.load_mesh(tmp_path / "q.obj")
+    assert f.shape == (2, 3)
+
+
+def test_atomic_save_failure_keeps_old_file(tmp_path, mesh, monkeypatch):
+    v, f = mesh
+    target = tmp_path / "keep.ply"
+    io.save_mesh(target, v, f)
+    before = target.read_bytes()
+
+    def failing_writer(fh, vertices, faces, binary):
+        fh.write(b"ply\nformat binary_little_endian 1.0\n" + b"\0" * 1000)   # half a file
+        raise OSError("disk full (simulated)")
+
+    monkeypatch.setitem(io.WRITERS, ".ply", failing_writer)
+    with pytest.raises(OSError, match="disk full"):
+        io.save_mesh(target, v[:10] * 2, f[:5])
+    assert target.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.ply"]     # no temp file left
+    # A new file that fails is not created at all.
+    with pytest.raises(OSError):
+        io.save_mesh(tmp_path / "new.ply", v, f)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.ply"]
+
+
+def test_save_replaces_and_keeps_permissions(tmp_path, mesh):
+    v, f = mesh
+    p = tmp_path / "m.obj"
+    io.save_mesh(p, v, f)
+    p.chmod(0o640)
+    io.save_mesh(p, v * 2, f)
+    assert (p.stat().st_mode & 0o777) == 0o640
+    np.testing.assert_array_equal(io.load_mesh(p)[0], v * 2)
+
+
+def test_save_rejects_bad_input_and_writes_nothing(tmp_path, mesh):
+    v, f = mesh
+    with pytest.raises(MeshError, match=r"cannot write a mesh with '\.off'"):
+        io.save_mesh(tmp_path / "m.off", v, f)
+    bad = v.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        io.save_mesh(tmp_path / "m.ply", bad, f)
+    with pytest.raises(ValueError, match=r"shape \(n, 3\), got \(4, 2\)"):
+        io.save_mesh(tmp_path / "m.ply", np.zeros((4, 2)), f)
+    with pytest.raises(ValueError, match="index vertices"):
+        io.save_mesh(tmp_path / "m.ply", v, f + len(v))
+    with pytest.raises(TypeError, match="got int"):
+        io.save_mesh(3, v, f)
+    with pytest.raises(MeshError, match="does not exist"):
+        io.save_mesh(tmp_path / "nowhere" / "m.ply", v, f)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_load_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        io.load_mesh(tmp_path / "missing.obj")
+    with pytest.raises(MeshError, match=r"cannot read a mesh with '\.3ds'"):
+        io.load_mesh(tmp_path / "x.3ds")
+    (tmp_path / "e.stl").write_bytes(b"")
+    with pytest.raises(MeshError, match="empty"):
+        io.load_mesh(tmp_path / "e.stl")
+    (tmp_path / "g.off").write_text("OFF\nhello world\n")
+    with pytest.raises(MeshError, match="g.off: the OFF content cannot be read"):
+        io.load_mesh(tmp_path / "g.off")
+
+
+def test_merge_identical_vertices_order():
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 0], [-0.0, 1, 0], [0, 1, 0]], float)
+    f = np.array([[0, 1, 3], [2, 1, 4]])
+    v2, f2 = io.merge_identical_vertices(v, f)
+    assert v2.tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+    assert f2.tolist() == [[0, 1, 2], [0, 1, 2]]
