@@ -36,6 +36,8 @@ def cmd_run(args) -> int:
     from core import io as mesh_io
     from core.scenes import run_press
 
+    if args.scene == "footprint" and args.tool == "sphere":
+        args.tool = "foot"
     result = run_press(tool=args.tool, target=args.target, frames=args.frames, depth=args.depth,
                        R=args.radius, falloff=args.falloff, remesh=args.remesh,
                        tool_size=args.tool_size)
@@ -61,7 +63,7 @@ def cmd_bench(args) -> int:
     from core.bench import bench_scenarios, run_bench_scenario
 
     rows = []
-    for scenario in bench_scenarios(quick=args.quick):
+    for scenario in bench_scenarios(quick=args.quick, tools=args.tool, target=args.target):
         row = run_bench_scenario(scenario, remesh=args.remesh)
         rows.append(row)
         if args.json:
@@ -71,6 +73,49 @@ def cmd_bench(args) -> int:
                             "vertices_moved_per_frame", "ns_per_vertex_substep",
                             "volume_before", "volume_after", "drift_pct"])
     return 0
+
+
+def cmd_info(args) -> int:
+    from core.io import load_mesh
+    from core.mesh import MeshError, signed_volume
+    from core.validate import diagnose
+
+    try:
+        vertices, faces = load_mesh(args.file)
+    except (MeshError, OSError) as exc:
+        msg = str(exc)
+        if args.json:
+            print(json.dumps({"file": str(args.file), "usable": False, "error": msg}))
+        else:
+            print(f"curlsculpt: {msg}", file=sys.stderr)
+        return 2
+    problems = diagnose(vertices, faces)
+    fatal = [p for p in problems if p.fatal]
+    closed = not any(p.kind in ("holes", "non_manifold") for p in problems)
+    finite = bool(np.isfinite(vertices).all()) and len(vertices) > 0
+    info = {
+        "file": str(args.file), "usable": not fatal,
+        "triangles": int(len(faces)), "vertices": int(len(vertices)), "closed": closed,
+        "volume": float(signed_volume(vertices, faces)) if (closed and finite and len(faces)) else None,
+        "bbox_min": vertices.min(axis=0).tolist() if finite else None,
+        "bbox_max": vertices.max(axis=0).tolist() if finite else None,
+        "problems": [{"kind": p.kind, "fatal": p.fatal, "message": str(p)} for p in problems],
+    }
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{args.file}: {info['triangles']} triangles, {info['vertices']} vertices, "
+              f"{'closed' if closed else 'open'}")
+        if info["volume"] is not None:
+            print(f"  volume   {info['volume']:.6g}")
+        if finite:
+            print(f"  bbox     {np.round(info['bbox_min'], 6).tolist()} .. {np.round(info['bbox_max'], 6).tolist()}")
+        for p in problems:
+            print(f"  {'problem' if p.fatal else 'warning'}: {p}")
+        if fatal:
+            print(f"curlsculpt: {args.file} cannot be used as a target or tool: "
+                  + "; ".join(p.message for p in fatal), file=sys.stderr)
+    return 0 if not fatal else 2
 
 
 def cmd_gui(args) -> int:
@@ -90,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command")
 
     run = sub.add_parser("run", help="run a headless scene")
-    run.add_argument("scene", choices=["press"])
+    run.add_argument("scene", choices=["press", "footprint"])
     run.add_argument("--tool", default="sphere", help="tool name or closed mesh file (default sphere)")
     run.add_argument("--target", default="slab", help="target name or closed mesh file (default slab)")
     run.add_argument("--tool-size", type=float, default=None, help="tool size in scene units")
@@ -103,10 +148,20 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=cmd_run)
 
+    info = sub.add_parser("info", help="describe a mesh file and what is wrong with it")
+    info.add_argument("file")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(func=cmd_info)
+
     bench = sub.add_parser("bench", help="benchmark table")
     bench.add_argument("--json", action="store_true", help="one JSON object a line")
     bench.add_argument("--quick", action="store_true", help="small scenarios only")
     bench.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
+    bench.add_argument("--tool", action="append", help="tool name or file (repeatable; default sphere and bunny)")
+    bench.add_argument("--target", default=None,
+                       help="target name or file instead of the slab series")
+    bench.add_argument("--replay-table", action="store_true",
+                       help="drift against split length, replay on and off (footprint)")
     bench.set_defaults(func=cmd_bench)
     return p
 

@@ -16,11 +16,18 @@ SLAB_SIZES = {"11k": 70, "45k": 140, "180k": 280, "720k": 560}
 SLAB_SPACING = 2.0 / 70
 
 
-def bench_scenarios(quick: bool = False) -> list[dict]:
-    """The scenario list: sphere and bunny tools on each slab size."""
+def bench_scenarios(quick: bool = False, tools=None, target=None) -> list[dict]:
+    """The scenario list: each tool (default sphere and bunny) on each slab size.
+
+    With ``target`` (a library name or a file) each tool presses that target
+    once instead of the slab series.
+    """
+    tools = tools or ["sphere", "bunny"]
+    if target is not None:
+        return [{"scenario": f"{tool}-press-{target}", "tool": tool, "target": target} for tool in tools]
     sizes = ["11k", "45k"] if quick else list(SLAB_SIZES)
     return [{"scenario": f"{tool}-press-{size}", "tool": tool, "slab": size}
-            for tool in ("sphere", "bunny") for size in sizes]
+            for tool in tools for size in sizes]
 
 
 def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
@@ -33,10 +40,15 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     from .shapes import earth_slab
     from .tools import make_tool
 
-    n = SLAB_SIZES[scenario["slab"]]
-    vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
+    if "slab" in scenario:
+        n = SLAB_SIZES[scenario["slab"]]
+        vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
+        top = 0.0
+    else:
+        from .scenes import make_target
+        vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
-    stroke = press_stroke(spec, R, depth, frames)
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
     # Warm up the kernels (compile or load from cache) outside the timing.
     warm = SculptSession(vertices, faces, spec.sdf,
                          stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing) if remesh else None)

@@ -1,0 +1,397 @@
+"""numba kernels of :mod:`core.remesh`.  Private: they check nothing.
+
+They assume a closed, consistently oriented 2-manifold, so that the number of
+triangles around a vertex equals its number of neighbours (its valence).
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .constants import NUMBA_FLAGS
+
+
+@nb.njit(**NUMBA_FLAGS)
+def vertex_face_csr(faces, fids, n):
+    """Triangles around each vertex among ``fids`` (k,), as
+    ``vf[offsets[v]:offsets[v + 1]]``; dead triangles (first corner < 0)
+    are skipped.  Returns offsets (n + 1,) int64, vf (<= 3k,) int64.
+    """
+    offsets = np.zeros(n + 1, np.int64)
+    for i in range(fids.shape[0]):
+        f = fids[i]
+        if faces[f, 0] < 0:
+            continue
+        for j in range(3):
+            offsets[faces[f, j] + 1] += 1
+    for v in range(n):
+        offsets[v + 1] += offsets[v]
+    fill = offsets[:-1].copy()
+    vf = np.empty(offsets[n], np.int64)
+    for i in range(fids.shape[0]):
+        f = fids[i]
+        if faces[f, 0] < 0:
+            continue
+        for j in range(3):
+            v = faces[f, j]
+            vf[fill[v]] = f
+            fill[v] += 1
+    return offsets, vf
+
+
+@nb.njit(**NUMBA_FLAGS)
+def apply_collapses(faces, offsets, vf, ca, cb):
+    """Merge cb[i] into ca[i] in ``faces`` (m, 3), in place.
+
+    The two triangles on each edge die (first corner set to -1); the other
+    triangles around cb[i] take ca[i] instead.  The collapses must be
+    independent (see :func:`select_independent`).
+    """
+    for i in range(ca.shape[0]):
+        a = ca[i]
+        b = cb[i]
+        for k in range(offsets[b], offsets[b + 1]):
+            f = vf[k]
+            if _has(faces, f, a):
+                faces[f, 0] = -1
+                faces[f, 1] = -1
+                faces[f, 2] = -1
+            else:
+                for j in range(3):
+                    if faces[f, j] == b:
+                        faces[f, j] = a
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _has(faces, f, v):
+    return faces[f, 0] == v or faces[f, 1] == v or faces[f, 2] == v
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _third(faces, f, a, b):
+    for j in range(3):
+        if faces[f, j] != a and faces[f, j] != b:
+            return faces[f, j]
+    return -1
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2):
+    """Twice-area normal of a triangle and its longest edge squared."""
+    ux, uy, uz = x1 - x0, y1 - y0, z1 - z0
+    vx, vy, vz = x2 - x0, y2 - y0, z2 - z0
+    wx, wy, wz = x2 - x1, y2 - y1, z2 - z1
+    e2 = max(ux * ux + uy * uy + uz * uz, max(vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz))
+    return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx, e2
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _link_ok(faces, offsets, vf, a, b):
+    """Link condition plus valence bounds for collapsing edge (a, b)."""
+    fa0, fa1 = offsets[a], offsets[a + 1]
+    fb0, fb1 = offsets[b], offsets[b + 1]
+    if (fa1 - fa0) + (fb1 - fb0) - 4 < 3:      # merged vertex valence
+        return False
+    # Triangles on the edge: exactly two, their third vertices c != d.
+    n_shared = 0
+    c = -1
+    d = -1
+    for k in range(fa0, fa1):
+        f = vf[k]
+        if _has(faces, f, b):
+            n_shared += 1
+            if c < 0:
+                c = _third(faces, f, a, b)
+            else:
+                d = _third(faces, f, a, b)
+    if n_shared != 2 or c == d:
+        return False
+    if offsets[c + 1] - offsets[c] < 4 or offsets[d + 1] - offsets[d] < 4:
+        return False
+    # Common neighbours of a and b must be exactly {c, d}.
+    for k in range(fa0, fa1):
+        f = vf[k]
+        for j in range(3):
+            u = faces[f, j]
+            if u == a or u == b or u == c or u == d:
+                continue
+            for kk in range(fb0, fb1):
+                if _has(faces, vf[kk], u):
+                    return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _ring_ok(vertices, faces, offsets, vf, v, other, mx, my, mz, cos_min, degenerate_rel):
+    """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?"""
+    for k in range(offsets[v], offsets[v + 1]):
+        f = vf[k]
+        i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
+        if i0 == other or i1 == other or i2 == other:
+            continue                  # removed by the collapse
+        x0, y0, z0 = vertices[i0, 0], vertices[i0, 1], vertices[i0, 2]
+        x1, y1, z1 = vertices[i1, 0], vertices[i1, 1], vertices[i1, 2]
+        x2, y2, z2 = vertices[i2, 0], vertices[i2, 1], vertices[i2, 2]
+        ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+        if i0 == v:
+            x0, y0, z0 = mx, my, mz
+        elif i1 == v:
+            x1, y1, z1 = mx, my, mz
+        else:
+            x2, y2, z2 = mx, my, mz
+        nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+        n_new2 = nx * nx + ny * ny + nz * nz
+        if n_new2 <= (degenerate_rel * e2) ** 2:
+            return False
+        n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if ox * nx + oy * ny + oz * nz <= cos_min * n_old * np.sqrt(n_new2):
+            return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def collapse_ok(vertices, faces, offsets, vf, ca, cb, cos_min, degenerate_rel):
+    """(c,) bool: edge (ca[i], cb[i]) may collapse to its midpoint.
+
+    Checks the link condition, the valences (no vertex left with fewer than
+    three neighbours) and that no surviving triangle around either endpoint
+    turns its normal by more than ``arccos(cos_min)`` or becomes degenerate
+    (twice its area below ``degenerate_rel`` times its longest edge squared).
+    """
+    c = ca.shape[0]
+    ok = np.zeros(c, np.bool_)
+    for i in range(c):
+        a = ca[i]
+        b = cb[i]
+        if not _link_ok(faces, offsets, vf, a, b):
+            continue
+        mx = 0.5 * (vertices[a, 0] + vertices[b, 0])
+        my = 0.5 * (vertices[a, 1] + vertices[b, 1])
+        mz = 0.5 * (vertices[a, 2] + vertices[b, 2])
+        if not _ring_ok(vertices, faces, offsets, vf, a, b, mx, my, mz, cos_min, degenerate_rel):
+            continue
+        if not _ring_ok(vertices, faces, offsets, vf, b, a, mx, my, mz, cos_min, degenerate_rel):
+            continue
+        ok[i] = True
+    return ok
+
+
+@nb.njit(**NUMBA_FLAGS)
+def ring_pairs(faces, offsets, vf, ca, cb):
+    """Edges a collapse would create: (candidate index, neighbour vertex) pairs.
+
+    For each candidate i, every distinct vertex of the triangles around
+    ca[i] or cb[i], other than ca[i] and cb[i], once.  Returns two (p,) int64.
+    """
+    c = ca.shape[0]
+    total = 0
+    for i in range(c):
+        total += 3 * (offsets[ca[i] + 1] - offsets[ca[i]] + offsets[cb[i] + 1] - offsets[cb[i]])
+    cand = np.empty(total, np.int64)
+    verts = np.empty(total, np.int64)
+    p = 0
+    for i in range(c):
+        a = ca[i]
+        b = cb[i]
+        start = p
+        for v in (a, b):
+            for k in range(offsets[v], offsets[v + 1]):
+                f = vf[k]
+                for j in range(3):
+                    u = faces[f, j]
+                    if u == a or u == b:
+                        continue
+                    seen = False
+                    for q in range(start, p):
+                        if verts[q] == u:
+                            seen = True
+                            break
+                    if not seen:
+                        cand[p] = i
+                        verts[p] = u
+                        p += 1
+    return cand[:p], verts[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def select_independent(faces, offsets, vf, ca, cb, order, n):
+    """Greedy independent set of collapses, in the given priority order.
+
+    A collapse claims every vertex of the triangles around both endpoints;
+    a later candidate that touches a claimed vertex is skipped.  So no two
+    selected collapses share a vertex of their 1-rings, and each one's checks
+    stay valid when all are applied at once.  Returns (c,) bool.
+    """
+    locked = np.zeros(n, np.bool_)
+    chosen = np.zeros(ca.shape[0], np.bool_)
+    for idx in range(order.shape[0]):
+        i = order[idx]
+        a = ca[i]
+        b = cb[i]
+        free = True
+        for v in (a, b):
+            for k in range(offsets[v], offsets[v + 1]):
+                f = vf[k]
+                for j in range(3):
+                    if locked[faces[f, j]]:
+                        free = False
+        if not free:
+            continue
+        for v in (a, b):
+            for k in range(offsets[v], offsets[v + 1]):
+                f = vf[k]
+                for j in range(3):
+                    locked[faces[f, j]] = True
+        chosen[i] = True
+    return chosen
+
+
+# --------------------------------------------------------------------------
+# Splitting
+# --------------------------------------------------------------------------
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_touching(faces, fids, mask):
+    """Those of the triangles ``fids`` (k,) with a vertex where ``mask`` (n,) is set."""
+    out = np.empty(fids.shape[0], np.int64)
+    p = 0
+    for i in range(fids.shape[0]):
+        f = fids[i]
+        if mask[faces[f, 0]] or mask[faces[f, 1]] or mask[faces[f, 2]]:
+            out[p] = f
+            p += 1
+    return out[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_touching_all(faces, mask):
+    """(k,) int64 indices of the triangles with a vertex where ``mask`` is set."""
+    out = np.empty(faces.shape[0], np.int64)
+    p = 0
+    for f in range(faces.shape[0]):
+        if mask[faces[f, 0]] or mask[faces[f, 1]] or mask[faces[f, 2]]:
+            out[p] = f
+            p += 1
+    return out[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def local_halfedges(vertices, faces, fids):
+    """Half-edges of the triangles ``fids`` (k,): half-edge 3 i + j runs from
+    corner j to corner j + 1 of ``faces[fids[i]]``.
+
+    Returns a, b (3k,) tail and head vertex; twin (3k,) the opposite
+    half-edge or -1 when its triangle is not among ``fids``; length (3k,);
+    longest (k,) the longest half-edge of each triangle, ties going to the
+    edge with the larger (min, max) vertex pair so that both triangles of an
+    edge rank it alike; bad, the number of half-edges with two twins
+    (non-manifold edges).
+    """
+    k = fids.shape[0]
+    nh = 3 * k
+    n = vertices.shape[0]
+    a = np.empty(nh, np.int64)
+    b = np.empty(nh, np.int64)
+    length = np.empty(nh, np.float64)
+    for i in range(k):
+        f = fids[i]
+        for j in range(3):
+            h = 3 * i + j
+            a[h] = faces[f, j]
+            b[h] = faces[f, (j + 1) % 3]
+            s = 0.0
+            for c in range(3):
+                d = vertices[b[h], c] - vertices[a[h], c]
+                s += d * d
+            length[h] = np.sqrt(s)
+    # Outgoing half-edges of each tail vertex (counting sort), then twins.
+    start = np.zeros(n + 1, np.int64)
+    for h in range(nh):
+        start[a[h] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    out = np.empty(nh, np.int64)
+    for h in range(nh):
+        out[fill[a[h]]] = h
+        fill[a[h]] += 1
+    twin = np.full(nh, -1, np.int64)
+    bad = 0
+    for h in range(nh):
+        t = a[h]
+        if t > b[h]:
+            continue                  # found from the other side
+        for q in range(start[b[h]], start[b[h] + 1]):
+            g = out[q]
+            if b[g] == t:
+                if twin[h] >= 0:
+                    bad += 1
+                twin[h] = g
+                twin[g] = h
+    longest = np.empty(k, np.int64)
+    for i in range(k):
+        best = 3 * i
+        for j in range(1, 3):
+            h = 3 * i + j
+            if length[h] > length[best] or (length[h] == length[best] and _edge_after(a, b, h, best)):
+                best = h
+        longest[i] = best
+    return a, b, twin, length, longest, bad
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _edge_after(a, b, h, g):
+    """Is edge h after edge g in (min vertex, max vertex) order?"""
+    h0, h1 = min(a[h], b[h]), max(a[h], b[h])
+    g0, g1 = min(a[g], b[g]), max(a[g], b[g])
+    return h0 > g0 or (h0 == g0 and h1 > g1)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def propagate_wanted(longest, twin, wanted):
+    """Close ``wanted`` (3k,) bool in place under: a triangle with a wanted
+    edge wants its longest edge (both half-edges of it).
+
+    Returns the wanted half-edges whose twin is outside the local triangles
+    (empty when the closure is complete).
+    """
+    k = longest.shape[0]
+    stack = np.empty(2 * k, np.int64)   # k at start + one per longest edge set
+    top = 0
+    for i in range(k):
+        if wanted[3 * i] or wanted[3 * i + 1] or wanted[3 * i + 2]:
+            stack[top] = i
+            top += 1
+    outside = np.empty(k, np.int64)
+    n_out = 0
+    while top > 0:
+        top -= 1
+        h = longest[stack[top]]
+        if wanted[h]:
+            continue
+        wanted[h] = True
+        g = twin[h]
+        if g < 0:
+            outside[n_out] = h
+            n_out += 1
+            continue
+        wanted[g] = True
+        t = g // 3
+        if not wanted[longest[t]]:
+            stack[top] = t
+            top += 1
+    return outside[:n_out]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def compact_faces(faces, old_to_new):
+    """The live triangles (first corner >= 0) of ``faces``, renumbered by ``old_to_new``."""
+    out = np.empty_like(faces)
+    p = 0
+    for f in range(faces.shape[0]):
+        if faces[f, 0] < 0:
+            continue
+        for j in range(3):
+            out[p, j] = old_to_new[faces[f, j]]
+        p += 1
+    return out[:p].copy()

@@ -1,0 +1,557 @@
+"""Adaptive remeshing: split long edges, collapse short ones (DESIGN section 5).
+
+Both operations are pure functions on arrays and keep a closed, manifold,
+consistently oriented mesh closed, manifold and consistently oriented.
+
+Conventions
+-----------
+vertices, rest : (n, 3) float64 -- current and rest position of each vertex.
+faces : (m, 3) int64, counter-clockwise seen from outside.
+An *edge-length function* is a callable ``f(p0, p1, r0, r1) -> (k,)`` taking
+the current (p) and rest (r) positions of the two ends of k edges, each
+(k, 3); a plain positive number stands for the constant function.
+
+Splitting (:func:`split_long_edges`) is longest-edge bisection (Rivara): a
+triangle is only ever cut from the midpoint of its longest edge to the
+opposite corner.  A long edge that is not the longest edge of a triangle it
+borders first has that triangle's longest edge split (and so on along the
+"longest-edge propagation path"), so every split is 2-to-4 and conforming.
+Each pass splits every *terminal* edge (the longest edge of both of its
+triangles) at once: no triangle holds two of them, so the splits of a pass
+are independent.  Because every triangle descends from an input triangle by
+longest-edge bisections, no angle falls below half the smallest angle of the
+input (Rosenberg & Stenger 1975) as long as the new vertices stay at the
+midpoints of the current positions.  A midpoint split keeps the polyhedron,
+hence its volume, exactly.
+
+Collapsing (:func:`collapse_short_edges`) merges both ends of an edge at its
+midpoint, under the link condition, valence bounds and a normal-turn test,
+for an independent set of edges per pass.  It changes the polyhedron: the
+caller should measure the volume cost.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _remesh_kernels as _k
+from .constants import DEGENERATE_AREA_REL
+from .mesh import MeshError, as_faces, as_vertices
+
+__all__ = ["SplitResult", "CollapseResult", "split_long_edges", "collapse_short_edges"]
+
+
+@dataclass(frozen=True)
+class SplitResult:
+    """Outcome of :func:`split_long_edges`.
+
+    Attributes
+    ----------
+    vertices, rest : (n', 3) float64
+        The input vertices first (same indices), then the new ones.
+    faces : (m', 3) int64
+    new_vertices : (k,) int64
+        Indices of the created vertices, ``n .. n' - 1`` in creation order.
+    parents : (k, 2) int64
+        The edge each new vertex was created on, as indices into the
+        returned arrays (a parent may itself be an earlier new vertex; it
+        then comes before its child in ``new_vertices``).
+    n_splits : int
+        Number of edges split (= k).
+    n_passes : int
+        Passes that split something.
+    converged : bool
+        True when no considered edge exceeds its limit any more; False when
+        ``max_passes`` ran out first.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    rest: np.ndarray
+    new_vertices: np.ndarray
+    parents: np.ndarray
+    n_splits: int
+    n_passes: int
+    converged: bool
+
+
+@dataclass(frozen=True)
+class CollapseResult:
+    """Outcome of :func:`collapse_short_edges`.
+
+    Attributes
+    ----------
+    vertices, rest : (n', 3) float64
+        Compacted: the surviving vertices in their old order.
+    faces : (m', 3) int64
+    old_to_new : (n,) int64
+        New index of each input vertex, -1 for a removed one (the survivor
+        of a collapse keeps an entry, now at the midpoint).
+    merged_vertices : (k,) int64
+        Sorted new indices of the vertices placed at an edge midpoint
+        (candidates for an exact replay of the motion).
+    n_collapses : int
+    n_passes : int
+        Passes that collapsed something.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    rest: np.ndarray
+    old_to_new: np.ndarray
+    merged_vertices: np.ndarray
+    n_collapses: int
+    n_passes: int
+
+
+# --------------------------------------------------------------------------
+# Input checks
+# --------------------------------------------------------------------------
+
+def _check_mesh(vertices, faces, rest, active):
+    """Validated copies-or-views: (n,3) f64, (m,3) i64, (n,3) f64, (n,) bool."""
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, vertices.shape[0])
+    rest = as_vertices(rest, "rest")
+    if rest.shape != vertices.shape:
+        raise ValueError(f"rest must have the same shape as vertices {vertices.shape}, got {rest.shape}")
+    n = vertices.shape[0]
+    if active is None:
+        active = np.ones(n, dtype=bool)
+    else:
+        active = np.asarray(active)
+        if active.dtype != np.bool_:
+            raise TypeError(f"active must be a boolean mask, got dtype {active.dtype}")
+        if active.shape != (n,):
+            raise ValueError(f"active must have shape ({n},), got {active.shape}")
+    return vertices, faces, rest, active
+
+
+def _as_length_fn(limit, what):
+    """Turn a positive number or a callable into an edge-length function."""
+    if callable(limit):
+        return limit
+    try:
+        value = float(limit)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{what} must be a positive number or a callable, got {type(limit).__name__}") from exc
+    if not value > 0:        # also rejects NaN
+        raise ValueError(f"{what} must be positive, got {limit!r}")
+    return lambda p0, p1, r0, r1: np.full(p0.shape[0], value)
+
+
+def _eval_lengths(fn, what, p0, p1, r0, r1):
+    """(k,) float64 value of an edge-length function on k edges, checked."""
+    out = np.asarray(fn(p0, p1, r0, r1), dtype=np.float64)
+    k = p0.shape[0]
+    if out.shape != (k,):
+        raise ValueError(f"{what} returned shape {out.shape} for {k} edges, expected ({k},)")
+    if np.isnan(out).any() or (out <= 0).any():
+        raise ValueError(f"{what} must return positive lengths (inf allowed), got NaN or values <= 0")
+    return out
+
+
+def _eval_on_edges(fn, what, vertices, rest, a, b):
+    """:func:`_eval_lengths` on the edges (a[i], b[i]) of a mesh."""
+    return _eval_lengths(fn, what, vertices[a], vertices[b], rest[a], rest[b])
+
+
+def _edge_lengths(vertices, a, b):
+    d = vertices[b] - vertices[a]
+    return np.sqrt(np.einsum("ij,ij->i", d, d))
+
+
+# --------------------------------------------------------------------------
+# Splitting
+# --------------------------------------------------------------------------
+
+@dataclass
+class _Local:
+    """Half-edge view of some triangles (see :func:`_remesh_kernels.local_halfedges`).
+
+    Half-edge ``h = 3 i + j`` of local triangle i runs from corner j to
+    corner j + 1 of ``faces[fids[i]]``.
+    """
+
+    fids: np.ndarray      # (k,) global indices of the local triangles
+    a: np.ndarray         # (3k,) tail vertex of each half-edge
+    b: np.ndarray         # (3k,) head vertex
+    twin: np.ndarray      # (3k,) opposite half-edge, -1 if not local
+    length: np.ndarray    # (3k,) current length
+    longest: np.ndarray   # (k,) longest half-edge of each triangle
+
+
+def _local_halfedges(vertices, faces, fids):
+    """:class:`_Local` for the triangles ``fids``; MeshError on a non-manifold edge."""
+    a, b, twin, length, longest, bad = _k.local_halfedges(vertices, faces, fids)
+    if bad:
+        raise MeshError("The mesh cannot be remeshed: some edge is shared by more than two triangles.")
+    return _Local(fids, a, b, twin, length, longest)
+
+
+_HOLES = "The mesh cannot be remeshed: it has holes (an edge belongs to a single triangle)."
+_KEY = np.int64(1) << 32      # edge key: min vertex * _KEY + max vertex
+
+
+def _edge_keys(a, b):
+    """(k,) int64 key of each undirected edge (a[i], b[i])."""
+    return np.minimum(a, b) * _KEY + np.maximum(a, b)
+
+
+def _long_halfedges(loc, vertices, rest, test, pending, limit_fn):
+    """(3k,) bool: both half-edges of each long edge.
+
+    An edge is long if it is in ``pending`` (sorted (p,) keys of edges known
+    to be long) or has an end where ``test`` (n,) is set and is longer than
+    its limit.
+    """
+    first = loc.a < loc.b                      # each local edge once
+    cand = np.flatnonzero(first & (test[loc.a] | test[loc.b]))
+    long_h = np.zeros(loc.a.shape[0], dtype=bool)
+    if cand.size:
+        lim = _eval_on_edges(limit_fn, "edge_limit", vertices, rest, loc.a[cand], loc.b[cand])
+        long_h[cand[loc.length[cand] > lim]] = True
+    if pending.size:
+        h = np.flatnonzero(first)
+        long_h[h[np.isin(_edge_keys(loc.a[h], loc.b[h]), pending, assume_unique=True)]] = True
+    hit = np.flatnonzero(long_h)
+    if (loc.twin[hit] < 0).any():
+        raise MeshError(_HOLES)
+    long_h[loc.twin[hit]] = True
+    return long_h
+
+
+def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_fn):
+    """Half-edges, long and wanted sets of one pass, or None if no edge is long.
+
+    Parameters
+    ----------
+    region : (n,) bool
+        Vertices around which to look; it must include an end of every edge
+        that can be long (see :func:`_long_halfedges` for ``test`` and
+        ``pending``), and ``candidates`` (c,) every triangle around it.
+
+    If a longest-edge path leaves the triangles around the region, the
+    region grows by the ends of the edges where it left and the plan is
+    redone (a scan of all triangles, rarely needed).
+    """
+    fids = _k.faces_touching(faces, candidates, region)
+    while True:
+        loc = _local_halfedges(vertices, faces, fids)
+        long_h = _long_halfedges(loc, vertices, rest, test, pending, limit_fn)
+        if not long_h.any():
+            return None
+        wanted = long_h.copy()
+        outside = _k.propagate_wanted(loc.longest, loc.twin, wanted)
+        if outside.size == 0:
+            return loc, long_h, wanted
+        ends = np.concatenate([loc.a[outside], loc.b[outside]])
+        if region[ends].all():
+            raise MeshError(_HOLES)
+        region = region.copy()
+        region[ends] = True
+        fids = _k.faces_touching_all(faces, region)
+
+
+def _apply_splits(vertices, faces, rest, loc, long_h, wanted):
+    """Split every terminal wanted edge 2-to-4; ``faces`` rows are replaced in place.
+
+    A terminal edge is the longest edge of both of its triangles, so no
+    triangle has two.  Each cut triangle (a, b, c), a->b its terminal
+    half-edge and m the new vertex, becomes (a, m, c) in place plus (m, b, c).
+
+    Returns new vertices (t, 3), their rest (t, 3), parents (t, 2), the
+    extra triangles (2t, 3) and the sorted keys of the long edges left
+    unsplit; new vertex i gets index ``len(vertices) + i``.
+    """
+    is_longest = np.zeros(wanted.shape[0], dtype=bool)
+    is_longest[loc.longest] = True
+    twin = loc.twin
+    terminal = wanted & is_longest & (twin >= 0)
+    terminal &= is_longest[np.maximum(twin, 0)]
+    rep = np.flatnonzero(terminal & (loc.a < loc.b))
+    new_id = np.full(wanted.shape[0], -1, dtype=np.int64)
+    new_id[rep] = vertices.shape[0] + np.arange(rep.size)
+    new_id[twin[rep]] = new_id[rep]
+    pa, pb = loc.a[rep], loc.b[rep]
+    new_v = 0.5 * (vertices[pa] + vertices[pb])
+    new_r = 0.5 * (rest[pa] + rest[pb])
+    h = np.flatnonzero(terminal)
+    rows = loc.fids[h // 3]
+    m = new_id[h]
+    va, vb = loc.a[h], loc.b[h]
+    vc = loc.b[3 * (h // 3) + (h % 3 + 1) % 3]
+    faces[rows] = np.stack([va, m, vc], axis=1)
+    extra = np.stack([m, vb, vc], axis=1)
+    left = np.flatnonzero(long_h & ~terminal & (loc.a < loc.b))
+    pending = np.sort(_edge_keys(loc.a[left], loc.b[left]))
+    return new_v, new_r, np.stack([pa, pb], axis=1), extra, pending
+
+
+def _reserve(buf, used, extra):
+    """``buf`` with room for ``used + extra`` rows (amortised doubling)."""
+    if used + extra <= buf.shape[0]:
+        return buf
+    grown = np.empty((max(2 * buf.shape[0], used + extra),) + buf.shape[1:], dtype=buf.dtype)
+    grown[:used] = buf[:used]
+    return grown
+
+
+def _with_room(arr, extra):
+    """A copy of ``arr`` with ``extra`` spare rows at the end."""
+    out = np.empty((arr.shape[0] + extra,) + arr.shape[1:], dtype=arr.dtype)
+    out[:arr.shape[0]] = arr
+    return out
+
+
+def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=8) -> SplitResult:
+    """Split every edge longer than its limit, by longest-edge bisection.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+        Current positions.
+    faces : (m, 3) int64
+        Closed, manifold, outward-oriented triangles (not re-checked here:
+        an open or non-manifold edge met on the way raises MeshError).
+    rest : (n, 3) float64
+        Rest position of each vertex.
+    edge_limit : callable or float
+        ``edge_limit(p0, p1, r0, r1) -> (k,)`` largest allowed current length
+        of each edge; p0, p1 current and r0, r1 rest positions of its ends,
+        each (k, 3).  Must return positive values (inf allowed).  A pure
+        stretch-ratio limit (ratio x rest length) never converges where the
+        stretch exceeds the ratio, since halving an edge halves both
+        lengths: combine it with an absolute size (e.g. a maximum).
+    active : (n,) bool, optional
+        Only edges with at least one active end are tested (default: all).
+        New vertices are active.  Edges elsewhere may still be split to keep
+        the bisection conforming.
+    max_passes : int
+        Most passes of simultaneous terminal-edge splits.
+
+    Returns
+    -------
+    SplitResult
+        New vertices are appended; old indices are unchanged.  A new vertex
+        has rest = midpoint of its edge's rest positions and current position
+        = midpoint of the current positions.  When nothing is split the
+        returned arrays are the (validated) inputs themselves, not copies;
+        otherwise they are new arrays that share nothing with the inputs.
+
+    Raises
+    ------
+    ValueError, TypeError
+        Bad shapes, NaN/inf coordinates, bad indices, bad limit values.
+    MeshError
+        An open or non-manifold edge met while splitting.
+
+    Notes
+    -----
+    Cost per pass is proportional to the triangles around the active
+    vertices, plus one scan of all triangles at the start.
+    """
+    vertices, faces, rest, active = _check_mesh(vertices, faces, rest, active)
+    limit_fn = _as_length_fn(edge_limit, "edge_limit")
+    if int(max_passes) != max_passes or max_passes < 0:
+        raise ValueError(f"max_passes must be a non-negative integer, got {max_passes!r}")
+    n0, m0 = vertices.shape[0], faces.shape[0]
+    nv, nf = n0, m0
+    V, R, F, act = vertices, rest, faces, active   # copied on the first split
+    candidates = _k.faces_touching_all(F, act)
+    # Pass 1 tests every edge with an active end; a later pass only the new
+    # edges (all at new vertices, which are active) and the long edges left.
+    region, test, pending = act, act, np.empty(0, dtype=np.int64)
+    parents, n_passes, converged = [], 0, False
+    for p in range(int(max_passes) + 1):
+        plan = _plan_pass(V[:nv], F[:nf], R[:nv], region, candidates, test, pending, limit_fn)
+        if plan is None:
+            converged = True
+            break
+        if p == max_passes:
+            break
+        loc = plan[0]
+        if F is faces:                        # first split: leave the inputs alone
+            F = _with_room(faces, m0 // 4)
+            V, R, act = (_with_room(x, n0 // 8) for x in (vertices, rest, active))
+        new_v, new_r, par, extra, pending = _apply_splits(V[:nv], F[:nf], R[:nv], *plan)
+        t = new_v.shape[0]
+        V, R, act = (_reserve(x, nv, t) for x in (V, R, act))
+        F = _reserve(F, nf, 2 * t)
+        V[nv:nv + t], R[nv:nv + t], act[nv:nv + t] = new_v, new_r, True
+        F[nf:nf + 2 * t] = extra
+        candidates = np.concatenate([loc.fids, np.arange(nf, nf + 2 * t)])
+        nv, nf = nv + t, nf + 2 * t
+        test = np.zeros(nv, dtype=bool)
+        test[nv - t:] = True
+        region = test.copy()
+        pa, pb = pending // _KEY, pending % _KEY
+        region[np.where(act[pa], pa, pb)] = True
+        parents.append(par)
+        n_passes += 1
+    parents = np.concatenate(parents) if parents else np.empty((0, 2), dtype=np.int64)
+    return SplitResult(vertices=V[:nv], faces=F[:nf], rest=R[:nv],
+                       new_vertices=np.arange(n0, nv, dtype=np.int64),
+                       parents=parents, n_splits=int(parents.shape[0]),
+                       n_passes=n_passes, converged=converged)
+
+
+# --------------------------------------------------------------------------
+# Collapsing
+# --------------------------------------------------------------------------
+
+def _short_edges(vertices, faces, rest, active, fids, min_fn):
+    """Edges among triangles ``fids`` with both ends active and shorter than
+    ``min_fn``: a, b (c,) int64 with a < b, and length (c,)."""
+    local = faces[fids]
+    local = local[local[:, 0] >= 0]
+    a = local.ravel()
+    b = local[:, [1, 2, 0]].ravel()
+    keep = (a < b) & active[a] & active[b]      # each undirected edge once
+    a, b = a[keep], b[keep]
+    if a.size == 0:
+        return a, b, np.empty(0)
+    length = _edge_lengths(vertices, a, b)
+    short = length < _eval_on_edges(min_fn, "min_length", vertices, rest, a, b)
+    return a[short], b[short], length[short]
+
+
+def _new_edges_ok(vertices, faces, rest, offsets, vf, a, b, max_fn):
+    """(c,) bool: no edge from the midpoint of (a, b) to its ring exceeds max_fn."""
+    cand, u = _k.ring_pairs(faces, offsets, vf, a, b)
+    mid_v = 0.5 * (vertices[a] + vertices[b])[cand]
+    mid_r = 0.5 * (rest[a] + rest[b])[cand]
+    d = vertices[u] - mid_v
+    length = np.sqrt(np.einsum("ij,ij->i", d, d))
+    limit = _eval_lengths(max_fn, "max_new_length", mid_v, vertices[u], mid_r, rest[u])
+    too_long = np.zeros(a.shape[0], dtype=bool)
+    np.logical_or.at(too_long, cand, length > limit)
+    return ~too_long
+
+
+def _collapse_pass(V, F, R, active, merged, inner, outer, min_fn, max_fn, cos_min, short=None):
+    """One pass of independent collapses, applied in place.
+
+    ``inner`` (k,) are the triangles around active vertices, ``outer`` (K,)
+    those around the vertices of ``inner`` (so the valence of every vertex a
+    collapse looks at is known).  Dead triangles are marked, not removed;
+    removed vertices get ``active`` False.  ``short`` may bring the output
+    of :func:`_short_edges` if already known.  Returns the number of
+    collapses and the indices of the removed vertices.
+    """
+    a, b, length = _short_edges(V, F, R, active, inner, min_fn) if short is None else short
+    if a.size == 0:
+        return 0, a
+    offsets, vf = _k.vertex_face_csr(F, outer, V.shape[0])
+    ok = _k.collapse_ok(V, F, offsets, vf, a, b, cos_min, DEGENERATE_AREA_REL)
+    a, b, length = a[ok], b[ok], length[ok]
+    if max_fn is not None and a.size:
+        ok = _new_edges_ok(V, F, R, offsets, vf, a, b, max_fn)
+        a, b, length = a[ok], b[ok], length[ok]
+    if a.size == 0:
+        return 0, a
+    chosen = _k.select_independent(F, offsets, vf, a, b, np.argsort(length, kind="stable"), V.shape[0])
+    a, b = a[chosen], b[chosen]
+    V[a] = 0.5 * (V[a] + V[b])
+    R[a] = 0.5 * (R[a] + R[b])
+    merged[a] = True
+    active[b] = False
+    _k.apply_collapses(F, offsets, vf, a, b)
+    return int(a.size), b
+
+
+def _compact(V, F, R, merged, removed):
+    """Drop dead triangles and removed vertices; returns the arrays and old_to_new."""
+    keep = np.ones(V.shape[0], dtype=bool)
+    keep[removed] = False
+    old_to_new = np.cumsum(keep) - 1
+    old_to_new[~keep] = -1
+    faces = _k.compact_faces(F, old_to_new)
+    return V[keep], faces, R[keep], np.flatnonzero(merged[keep]), old_to_new
+
+
+def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new_length=None,
+                         max_normal_turn_deg=60.0, max_passes=8) -> CollapseResult:
+    """Collapse edges shorter than ``min_length`` to their midpoints.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+        Closed, manifold, outward-oriented (not re-checked here).
+    rest : (n, 3) float64
+    min_length : float or callable
+        Edge-length function (see module docstring): an edge collapses when
+        its current length is below it.
+    active : (n,) bool, optional
+        Only edges with both ends active collapse (default: all).
+    max_new_length : float or callable, optional
+        Reject a collapse that would make an edge from the midpoint longer
+        than this (pass the split limit to avoid split/collapse ping-pong).
+    max_normal_turn_deg : float
+        Reject a collapse that turns the normal of a surviving triangle
+        around either end by more than this angle (0 < angle <= 180), or
+        makes one degenerate.
+    max_passes : int
+        Most passes; each applies an independent set of collapses (no two
+        sharing a vertex of the triangles around their ends), shortest first.
+
+    Returns
+    -------
+    CollapseResult
+        Each collapse keeps the lower-index end at the midpoint of the
+        current positions (rest: midpoint of the rest positions) and removes
+        the other end and the two triangles on the edge.  When no edge is
+        short the returned arrays are the (validated) inputs themselves;
+        otherwise new arrays that share nothing with the inputs.
+
+    Raises
+    ------
+    ValueError, TypeError
+        Bad shapes, NaN/inf coordinates, bad indices or parameters.
+
+    Notes
+    -----
+    A collapse is accepted only if the link condition holds (the two ends
+    share exactly the two opposite vertices as neighbours), no vertex is
+    left with fewer than three neighbours, and no surviving triangle turns
+    its normal too far or becomes degenerate; so the result stays closed,
+    manifold and oriented.  Passes cost in proportion to the triangles near
+    the active vertices; the final compaction is one O(n + m) step.
+    """
+    vertices, faces, rest, active = _check_mesh(vertices, faces, rest, active)
+    min_fn = _as_length_fn(min_length, "min_length")
+    max_fn = None if max_new_length is None else _as_length_fn(max_new_length, "max_new_length")
+    turn = float(max_normal_turn_deg)
+    if not 0 < turn <= 180:
+        raise ValueError(f"max_normal_turn_deg must be in (0, 180], got {max_normal_turn_deg!r}")
+    if int(max_passes) != max_passes or max_passes < 0:
+        raise ValueError(f"max_passes must be a non-negative integer, got {max_passes!r}")
+    cos_min = float(np.cos(np.radians(turn)))
+    n = vertices.shape[0]
+    inner = _k.faces_touching_all(faces, active)
+    short = _short_edges(vertices, faces, rest, active, inner, min_fn)
+    if short[0].size == 0 or max_passes == 0:
+        return CollapseResult(vertices=vertices, faces=faces, rest=rest,
+                              old_to_new=np.arange(n, dtype=np.int64),
+                              merged_vertices=np.empty(0, dtype=np.int64), n_collapses=0, n_passes=0)
+    V, F, R, active = vertices.copy(), faces.copy(), rest.copy(), active.copy()
+    ring = np.zeros(n, dtype=bool)
+    ring[F[inner].ravel()] = True
+    outer = _k.faces_touching_all(F, ring)
+    merged = np.zeros(n, dtype=bool)
+    removed, total, n_passes = [], 0, 0
+    for _ in range(int(max_passes)):
+        count, gone = _collapse_pass(V, F, R, active, merged, inner, outer, min_fn, max_fn, cos_min, short)
+        short = None
+        if count == 0:
+            break
+        removed.append(gone)
+        total += count
+        n_passes += 1
+    removed = np.concatenate(removed) if removed else np.empty(0, dtype=np.int64)
+    V, F, R, merged_new, old_to_new = _compact(V, F, R, merged, removed)
+    return CollapseResult(vertices=V, faces=F, rest=R, old_to_new=old_to_new,
+                          merged_vertices=merged_new.astype(np.int64),
+                          n_collapses=total, n_passes=n_passes)
