@@ -36,11 +36,12 @@ def cmd_run(args) -> int:
     from core import io as mesh_io
     from core.scenes import run_press
 
-    if args.scene == "footprint" and args.tool == "sphere":
-        args.tool = "foot"
-    result = run_press(tool=args.tool, target=args.target, frames=args.frames, depth=args.depth,
-                       R=args.radius, falloff=args.falloff, remesh=args.remesh,
-                       tool_size=args.tool_size)
+    from core.scenes import run_footprint
+    given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
+                                   depth=args.depth, R=args.radius, falloff=args.falloff,
+                                   remesh=args.remesh, tool_size=args.tool_size).items()
+             if v is not None}
+    result = (run_footprint if args.scene == "footprint" else run_press)(**given)
     session = result.pop("session")
     if args.out:
         mesh_io.save_mesh(args.out, session.vertices, session.faces)
@@ -123,8 +124,8 @@ def cmd_gui(args) -> int:
         from app.gui import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
-        ns = argparse.Namespace(tool="sphere", target="slab", frames=60, depth=None, radius=None,
-                                falloff="paper", remesh=True, tool_size=None, out=None, json=False)
+        ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,
+                                falloff=None, remesh=True, tool_size=None, out=None, json=False)
         return cmd_run(ns)
     return gui_main(args)
 
@@ -136,13 +137,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a headless scene")
     run.add_argument("scene", choices=["press", "footprint"])
-    run.add_argument("--tool", default="sphere", help="tool name or closed mesh file (default sphere)")
-    run.add_argument("--target", default="slab", help="target name or closed mesh file (default slab)")
+    run.add_argument("--tool", default=None,
+                     help="tool name (sphere, bunny, foot, foot_right, fist, hand, pawn) or closed mesh file "
+                          "(default: sphere; foot for footprint)")
+    run.add_argument("--target", default=None, help="target name (slab, sphere, cube, rod, pawn) or closed mesh file (default slab)")
     run.add_argument("--tool-size", type=float, default=None, help="tool size in scene units")
-    run.add_argument("--frames", type=int, default=60)
+    run.add_argument("--frames", type=int, default=None, help="frames (default 60)")
     run.add_argument("--depth", type=float, default=None, help="press depth (default: a third of the tool's height)")
     run.add_argument("--radius", "-R", type=float, default=None, help="field band radius R")
-    run.add_argument("--falloff", choices=["paper", "smooth"], default="paper")
+    run.add_argument("--falloff", choices=["paper", "smooth"], default=None,
+                     help="field falloff (default paper; smooth for footprint)")
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
     run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
     run.add_argument("--json", action="store_true", help="print one JSON object")

@@ -24,11 +24,11 @@ def _face_volume(vertices, faces, f, ox, oy, oz):
     return (ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)) / 6.0
 
 
-@nb.njit(**NUMBA_PARALLEL_FLAGS)
+@nb.njit(**NUMBA_FLAGS)
 def face_volumes(vertices, faces, origin):
     """(m,) signed volume of the tetrahedron (origin, face) for every face."""
     out = np.empty(faces.shape[0])
-    for f in nb.prange(faces.shape[0]):
+    for f in range(faces.shape[0]):
         out[f] = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
     return out
 
@@ -277,3 +277,14 @@ def points_in_ball(points, cx, cy, cz, radius):
             out[m] = i
             m += 1
     return out[:m]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_around(offsets, ids, vertices_index, n_faces):
+    """Sorted unique ids of the faces incident on the given vertices."""
+    mark = np.zeros(n_faces, np.bool_)
+    for k in range(vertices_index.shape[0]):
+        v = vertices_index[k]
+        for j in range(offsets[v], offsets[v + 1]):
+            mark[ids[j]] = True
+    return np.flatnonzero(mark)

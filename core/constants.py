@@ -27,6 +27,6 @@ SDF_DEFAULT_RESOLUTION = 64
 #: Relative area below which a triangle counts as degenerate.
 DEGENERATE_AREA_REL = 1e-14
 
-#: Below this many point-frames, kernels run on one thread: a parallel
-#: region's start-up and its wait for a busy core cost more than it saves.
-PARALLEL_MIN_WORK = 2048
+#: Below this many points, kernels run on one thread: a parallel region's
+#: start-up, and its wait for a core busy rendering, cost more than it saves.
+PARALLEL_MIN_WORK = 20_000

@@ -68,8 +68,8 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     """
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     off, sub, v, w, b, c, r = recording.arrays()
-    work = len(index) * max(1, int(stop) - int(first))
-    kernel = _kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _kernels.advect_frames_serial
+    parallel = len(index) >= constants.PARALLEL_MIN_WORK
+    kernel = _kernels.advect_frames if parallel else _kernels.advect_frames_serial
     kernel(points, np.ascontiguousarray(index, dtype=np.int64), int(first), int(stop),
                            off, sub, v, w, b, c, r, float(R), falloff_code(falloff),
                            kind, params, coeffs, origin, spacing)

@@ -37,7 +37,8 @@ import time
 
 import numpy as np
 
-from .mesh import unique_edges
+from . import _kernels
+from .mesh import min_angles_deg, unique_edges
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -81,6 +82,12 @@ class Remesher:
         self.collapse_ratio = collapse_ratio
         self.placement = placement
         self.base_length = None
+        self.fallbacks = 0
+        #: A replayed vertex may turn an incident triangle's normal at most
+        #: this far (cosine) and leave its smallest angle at least this many
+        #: degrees; otherwise it stays at its edge's midpoint.
+        self.min_normal_cos = 0.5
+        self.min_angle_deg = 2.0
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -100,6 +107,46 @@ class Remesher:
             return np.where(np.abs(d) < R, fine, outside)
         return limit
 
+    def _place_by_replay(self, session, vertices, faces, rest, new):
+        """Move ``new`` vertices from their midpoints to their replayed positions.
+
+        A replayed vertex lies on the exact deformed surface, but the
+        neighbouring triangles are chords of it: where the surface bends
+        sharply within one edge, the exact point can fold a triangle over.
+        Each vertex whose replay would flip an incident triangle's normal
+        (against the midpoint placement) or make it nearly degenerate stays at
+        its midpoint; ``self.fallbacks`` counts them.
+        """
+        exact = session.replay(rest[new])
+        mid = vertices[new].copy()
+        fids = np.flatnonzero(np.isin(faces, new).any(axis=1))
+        tri = faces[fids]
+        before = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
+        vertices[new] = exact
+        after = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
+        bad_face = (np.einsum("ij,ij->i", before, after)
+                    <= self.min_normal_cos * np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1))
+        bad_face |= min_angles_deg(vertices, tri) < self.min_angle_deg
+        if bad_face.any():
+            bad = np.isin(new, tri[bad_face])
+            vertices[new[bad]] = mid[bad]
+            self.fallbacks += int(bad.sum())
+
+    def _needs_work(self, session, moved):
+        """Cheap test on the faces around ``moved``: any edge too long / too short?"""
+        fids = _kernels.faces_around(session._offsets, session._vf, moved, len(session.faces))
+        tri = session.faces[fids]
+        a = tri.ravel()
+        b = np.roll(tri, -1, axis=1).ravel()
+        p, r = session.vertices, session.rest
+        length = np.linalg.norm(p[a] - p[b], axis=1)
+        limit = self._edge_limit(session)
+        limit = limit(p[a], p[b], r[a], r[b]) if callable(limit) else limit
+        need_split = bool(np.any(length > limit))
+        need_collapse = (self.collapse_ratio is not None
+                         and bool(np.any(length < self.collapse_ratio * self.base_length)))
+        return need_split, need_collapse
+
     # ------------------------------------------------------------------
     def __call__(self, session, moved: np.ndarray):
         """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay)."""
@@ -110,6 +157,9 @@ class Remesher:
             self.base_length = float(np.median(np.linalg.norm(
                 session.rest[edges[:, 0]] - session.rest[edges[:, 1]], axis=1)))
         t0 = time.perf_counter()
+        need_split, need_collapse = self._needs_work(session, moved)
+        if not (need_split or need_collapse):
+            return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
         active = np.zeros(len(session.vertices), bool)
         active[moved] = True
         split = split_long_edges(session.vertices, session.faces, session.rest,
@@ -118,11 +168,11 @@ class Remesher:
         t1 = time.perf_counter()
         replay_ms = 0.0
         if split.n_splits and self.placement == "replay":
-            vertices[split.new_vertices] = session.replay(rest[split.new_vertices])
+            self._place_by_replay(session, vertices, faces, rest, split.new_vertices)
             replay_ms += 1e3 * (time.perf_counter() - t1)
         t2 = time.perf_counter()
         n_collapses = 0
-        if self.collapse_ratio is not None:
+        if need_collapse:
             active = np.zeros(len(vertices), bool)
             active[moved] = True
             active[split.new_vertices] = True
@@ -133,7 +183,7 @@ class Remesher:
                 vertices, faces, rest = col.vertices, col.faces, col.rest
                 if self.placement == "replay" and len(col.merged_vertices):
                     t3 = time.perf_counter()
-                    vertices[col.merged_vertices] = session.replay(rest[col.merged_vertices])
+                    self._place_by_replay(session, vertices, faces, rest, col.merged_vertices)
                     replay_ms += 1e3 * (time.perf_counter() - t3)
         if split.n_splits or n_collapses:
             session.replace_mesh(vertices, faces, rest)

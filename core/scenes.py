@@ -63,6 +63,22 @@ def surface_height(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) 
     return float(z.max())
 
 
+def drag_stroke(tool: ToolSpec, R: float, depth: float, length: float, frames: int,
+                direction=(1.0, 0.0)) -> list[tuple[Pose, bool]]:
+    """Press to ``depth`` in a quarter of the frames, then drag ``length`` along ``direction``.
+
+    All frames engaged.  The tool starts centred over the origin.
+    """
+    press = max(2, frames // 4)
+    stroke = press_stroke(tool, R, depth, press, lift=False)
+    end = stroke[-1][0]
+    d = np.array([direction[0], direction[1], 0.0])
+    d /= np.linalg.norm(d)
+    for k in range(1, frames - press + 1):
+        stroke.append((end.moved(d * length * k / (frames - press)), True))
+    return stroke
+
+
 def run_stroke(session, stroke) -> list:
     """Play ``stroke[1:]`` on a session; returns the list of StepStats."""
     return [session.step(pose, engaged) for pose, engaged in stroke[1:]]
@@ -70,7 +86,7 @@ def run_stroke(session, stroke) -> list:
 
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
-              tool_size: float | None = None, slab_n: int = 76) -> dict:
+              tool_size: float | None = None, slab_n: int = 76, remesher=None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = 0.1, press depth a third of the tool's height (at most
@@ -93,7 +109,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     # Shift the stroke so the target's top sits at z = 0 of the stroke.
     stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
-                            remesher=Remesher(spec.sdf.spacing) if remesh else None)
+                            remesher=(remesher or Remesher(spec.sdf.spacing)) if remesh else None)
     stats = run_stroke(session, stroke)
     engaged = [s.engine_ms for s in stats if s.engaged]
     height = surface_height(session.vertices, session.faces, 0.0, 0.0)
@@ -107,6 +123,22 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
         "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
         "session": session,
     }
+
+
+#: The footprint demo: a left foot pressed 0.08 into the default earth slab
+#: (16,654 triangles) and lifted disengaged.  R = 0.15 with the smooth
+#: falloff: with the paper falloff and R = 0.1 the shear at the toe tips
+#: folds triangles between remeshing passes (measured: 12 intersecting pairs).
+FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "frames": 60}
+
+
+def run_footprint(**overrides) -> dict:
+    """:func:`run_press` with the :data:`FOOTPRINT` settings (overridable)."""
+    kwargs = dict(FOOTPRINT)
+    kwargs.update({k: v for k, v in overrides.items() if v is not None})
+    result = run_press(**kwargs)
+    result["scene"] = "footprint"
+    return result
 
 
 def make_target(target="slab", slab_n: int = 76):

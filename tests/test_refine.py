@@ -1,0 +1,134 @@
+"""Adaptive remeshing inside sculpt sessions (issue 3's must-shows)."""
+import igl.predicates
+import numpy as np
+import pytest
+import trimesh
+
+from core.engine import SculptSession
+from core.mesh import closed_manifold_problems, min_angles_deg, unique_edges
+from core.refine import Remesher
+from core.scenes import drag_stroke, run_footprint, run_stroke
+from core.sdf import SphereSDF
+from core.shapes import earth_slab
+from core.tools import ToolSpec
+
+R = 0.1
+#: Smallest triangle angle allowed anywhere during the long stroke (degrees).
+#: Advection shears triangles (no remesher can prevent that between two
+#: frames); remeshing must keep them from collapsing to slivers.
+MIN_ANGLE_BOUND_DEG = 1.0
+#: Replayed vertices sit on the exact surface, off their edge's chord, so an
+#: edge may end a frame slightly above the split length.
+SPLIT_TOLERANCE = 1.10
+
+
+@pytest.fixture(scope="module")
+def long_stroke_session():
+    """Sphere pressed 0.08 into a slab and dragged 0.5 across it, checked after every frame."""
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing)
+    s = SculptSession(v, f, tool.sdf, drag_stroke(tool, R, 0.08, 0.5, 60)[0][0], R=R, remesher=remesher)
+    records = []
+    for pose, engaged in drag_stroke(tool, R, 0.08, 0.5, 60)[1:]:
+        st = s.step(pose, engaged)
+        edges, counts = unique_edges(s.faces)
+        length = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+        d, _ = tool.sdf.evaluate((s.vertices - s.pose.position) @ s.pose.rotation)
+        in_band = (np.abs(d[edges[:, 0]]) < R) | (np.abs(d[edges[:, 1]]) < R)
+        records.append({
+            "problems": closed_manifold_problems(s.vertices, s.faces),
+            "edge_counts": set(np.unique(counts).tolist()),
+            "watertight": trimesh.Trimesh(s.vertices, s.faces, process=False).is_watertight,
+            "min_angle": float(min_angles_deg(s.vertices, s.faces).min()),
+            "max_band_edge": float(length[in_band].max() / remesher.split_length()),
+            "splits": st.splits,
+        })
+    return s, remesher, records
+
+
+def test_every_frame_stays_closed_manifold_oriented(long_stroke_session):
+    _, _, records = long_stroke_session
+    assert sum(r["splits"] for r in records) > 100  # the remesher did work
+    for k, r in enumerate(records):
+        assert r["problems"] == [], f"frame {k}: {r['problems']}"
+        assert r["edge_counts"] == {2}, f"frame {k}"
+        assert r["watertight"], f"frame {k}"
+
+
+def test_every_frame_has_no_sliver_triangles(long_stroke_session):
+    _, _, records = long_stroke_session
+    assert min(r["min_angle"] for r in records) > MIN_ANGLE_BOUND_DEG
+
+
+def test_every_edge_is_at_most_the_split_length(long_stroke_session):
+    """Edges with an end in the tool's band |d| < R, after each frame."""
+    s, remesher, records = long_stroke_session
+    assert max(r["max_band_edge"] for r in records) <= SPLIT_TOLERANCE
+
+
+def test_remeshed_drag_keeps_volume(long_stroke_session):
+    s, _, _ = long_stroke_session
+    assert abs(s.drift_pct) < 0.05
+
+
+def test_replay_reproduces_original_and_new_vertices():
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing, collapse_ratio=None)
+    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    run_stroke(s, stroke)
+    assert len(s.vertices) > len(v)
+    replayed = s.replay(s.rest)
+    np.testing.assert_allclose(replayed[:len(v)], s.vertices[:len(v)], rtol=0, atol=1e-6)
+    exact = np.all(replayed == s.vertices, axis=1)
+    # every new vertex is exact except the few kept at a midpoint against folds
+    assert (~exact[len(v):]).sum() <= remesher.fallbacks
+
+
+def test_midpoint_splits_never_change_the_polyhedron_volume():
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    inner = Remesher(tool.sdf.spacing, collapse_ratio=None, placement="midpoint")
+    changes = []
+
+    def watched(session, moved):
+        before = session.volume
+        out = inner(session, moved)
+        if out[0]:
+            changes.append(abs(session.volume - before) / before)
+        return out
+
+    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=watched)
+    run_stroke(s, stroke)
+    assert len(changes) > 5
+    assert max(changes) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def footprint():
+    return run_footprint()
+
+
+def test_footprint_has_no_self_intersections(footprint):
+    s = footprint["session"]
+    found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+    assert not found and len(pairs) == 0
+
+
+def test_footprint_keeps_volume_and_prints(footprint):
+    assert footprint["tris_before"] <= 20_000
+    assert abs(footprint["drift_pct"]) <= 0.05
+    assert footprint["print_depth"] >= 0.8 * footprint["press_depth"]
+    assert closed_manifold_problems(footprint["session"].vertices, footprint["session"].faces) == []
+
+
+def test_bad_remesher_settings_are_refused():
+    with pytest.raises(ValueError, match="stretch_ratio"):
+        Remesher(0.01, stretch_ratio=1.0)
+    with pytest.raises(ValueError, match="placement"):
+        Remesher(0.01, placement="nearest")
+    with pytest.raises(ValueError, match="feature_size"):
+        Remesher(-1.0)
