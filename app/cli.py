@@ -61,8 +61,27 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from core.bench import bench_scenarios, run_bench_scenario
+    from core.bench import bench_scenarios, footprint_table, long_stroke, run_bench_scenario
 
+    if args.replay_table:
+        rows = footprint_table()
+        if args.json:
+            for row in rows:
+                print(json.dumps(row))
+        else:
+            _print_table(rows, ["scenario", "split_length", "placement", "tris_before", "tris_after",
+                                "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
+                                "remesh_share_pct"])
+        return 0
+    if args.long:
+        result = long_stroke(circle=args.long == "circle")
+        if args.json:
+            print(json.dumps(result))
+        else:
+            print(f"long {result['stroke']} stroke, {result['frames']} frames, slab {result['tris_before']} "
+                  f"triangles, drift {result['drift_pct']:+.4f} %")
+            _print_table(result["windows"], ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris"])
+        return 0
     rows = []
     for scenario in bench_scenarios(quick=args.quick, tools=args.tool, target=args.target):
         row = run_bench_scenario(scenario, remesh=args.remesh)
@@ -72,7 +91,7 @@ def cmd_bench(args) -> int:
     if not args.json:
         _print_table(rows, ["scenario", "tris", "frames", "engine_ms_per_frame", "fps",
                             "vertices_moved_per_frame", "ns_per_vertex_substep",
-                            "volume_before", "volume_after", "drift_pct"])
+                            "volume_before", "volume_after", "drift_pct", "remesh_share_pct"])
     return 0
 
 
@@ -166,6 +185,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="target name or file instead of the slab series")
     bench.add_argument("--replay-table", action="store_true",
                        help="drift against split length, replay on and off (footprint)")
+    bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
+                       help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
     bench.set_defaults(func=cmd_bench)
     return p
 

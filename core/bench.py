@@ -70,6 +70,86 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
         "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
         "drift_pct": float(session.drift_pct), "tris_after": int(len(session.faces)),
         "remesh": bool(remesh),
+        "remesh_share_pct": float(100.0 * sum(s.ms.get("remesh", 0.0) + s.ms.get("replay", 0.0) for s in live)
+                                  / sum(s.engine_ms for s in live)),
         "ms_by_stage": {k: float(np.median([s.ms.get(k, 0.0) for s in live]))
                         for k in ("plan", "cull", "advect", "remesh", "replay", "volume")},
     }
+
+
+def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
+    """Drift against split length, replay on and off, for the footprint scene."""
+    import igl.predicates
+
+    from .refine import Remesher
+    from .scenes import run_footprint
+    from .tools import make_tool
+
+    spacing = make_tool("foot", max_band=0.2).sdf.spacing
+    rows = []
+    for ratio in ratios:
+        for placement in ("replay", "midpoint"):
+            remesher = Remesher(spacing, stretch_ratio=ratio, placement=placement)
+            r = run_footprint(remesher=remesher)
+            s = r.pop("session")
+            found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+            rows.append({"scenario": f"footprint-split{ratio:g}-{placement}",
+                         "split_length": ratio * remesher.base_length, "placement": placement,
+                         "tris_before": r["tris_before"], "tris_after": r["tris_after"],
+                         "drift_pct": r["drift_pct"], "self_intersections": int(len(pairs)),
+                         "fallbacks": remesher.fallbacks, "splits": r["splits"],
+                         "collapses": r["collapses"], "engine_ms_per_frame": r["engine_ms_per_frame"],
+                         "remesh_share_pct": r["remesh_share_pct"]})
+    return rows
+
+
+def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: float = 0.005,
+                circle: bool = False) -> dict:
+    """A long engaged stroke: the replay cost of new vertices against the frame number.
+
+    Default: the sphere pressed ``depth`` into a long slab (h = 2/76) and
+    dragged straight along x at ``speed`` units per frame, so no region is
+    swept twice.  ``circle=True`` circles over the default slab instead, the
+    worst case: every lap sweeps the same material again and an exact
+    replay has to integrate through every earlier visit.
+    """
+    from .engine import SculptSession
+    from .motion import Pose
+    from .refine import Remesher
+    from .shapes import earth_slab
+    from .tools import make_tool
+
+    spec = make_tool("sphere")
+    h = 2.0 / 76
+    if circle:
+        v, f = earth_slab(76)
+        radius = 0.45
+        start = np.array([radius, 0.0])
+    else:
+        length = frames * speed + 1.6
+        v, f = earth_slab(int(round(length / h)), size=length, size_y=1.2)
+        start = np.array([-length / 2 + 0.8, 0.0])
+    z = -depth - spec.lowest
+    lead = 10  # frames to press in
+
+    def pose(k):
+        s = speed * max(k - lead, 0)
+        if circle:
+            a = s / radius
+            xy = radius * np.array([np.cos(a), np.sin(a)])
+        else:
+            xy = start + np.array([s, 0.0])
+        return Pose([xy[0], xy[1], z + (1.05 * R + depth) * max(lead - k, 0) / lead])
+
+    s = SculptSession(v, f, spec.sdf, pose(0), R=R, remesher=Remesher(spec.sdf.spacing))
+    stats = [s.step(pose(k)) for k in range(1, frames + 1)]
+
+    def window(c):
+        part = stats[c - 50:c + 50]
+        return {"frame": c, "replay_ms": float(np.median([x.ms.get("replay", 0.0) for x in part])),
+                "remesh_ms": float(np.median([x.ms.get("remesh", 0.0) for x in part])),
+                "engine_ms": float(np.median([x.engine_ms for x in part])),
+                "tris": int(np.median([x.tris for x in part]))}
+    return {"stroke": "circle" if circle else "straight", "frames": frames,
+            "tris_before": int(len(f)), "windows": [window(c) for c in (100, 1000, 2000)],
+            "drift_pct": float(s.drift_pct)}

@@ -1,0 +1,73 @@
+"""The command line: JSON outputs carry the promised keys and true values."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from app.cli import main
+from core.io import load_mesh
+from core.mesh import closed_manifold_problems, signed_volume
+
+
+def run_json(capsys, argv):
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_run_press_json_and_output_file(capsys, tmp_path):
+    out = tmp_path / "pressed.ply"
+    r = run_json(capsys, ["run", "press", "--frames", "20", "--out", str(out), "--json"])
+    for key in ("tris_before", "tris_after", "volume_before", "volume_after", "drift_pct", "frames",
+                "engine_ms_per_frame"):
+        assert key in r
+    v, f = load_mesh(out)
+    assert len(f) == r["tris_after"]
+    assert closed_manifold_problems(v, f) == []
+    assert signed_volume(v, f) == pytest.approx(r["volume_after"], rel=1e-12)
+    assert r["drift_pct"] == pytest.approx(100 * (r["volume_after"] - r["volume_before"]) / r["volume_before"])
+
+
+def test_run_without_remesh_keeps_triangles(capsys):
+    r = run_json(capsys, ["run", "press", "--frames", "10", "--no-remesh", "--json"])
+    assert r["tris_before"] == r["tris_after"]
+
+
+def test_bench_quick_json_rows(capsys):
+    assert main(["bench", "--quick", "--tool", "sphere", "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
+    assert [r["scenario"] for r in rows] == ["sphere-press-11k", "sphere-press-45k"]
+    for r in rows:
+        for key in ("scenario", "tris", "frames", "engine_ms_per_frame", "fps", "vertices_moved_per_frame",
+                    "ns_per_vertex_substep", "volume_before", "volume_after", "drift_pct"):
+            assert key in r
+        assert r["fps"] == pytest.approx(1000.0 / r["engine_ms_per_frame"])
+        assert r["vertices_moved_per_frame"] > 0
+
+
+def test_info_reports_good_and_bad_files(capsys, tmp_path):
+    from core.io import save_mesh
+    from core.shapes import earth_slab
+    v, f = earth_slab(10)
+    good = tmp_path / "slab.obj"
+    save_mesh(good, v, f)
+    r = run_json(capsys, ["info", str(good), "--json"])
+    assert r["usable"] and r["closed"] and r["triangles"] == len(f)
+    assert r["volume"] == pytest.approx(2.0, rel=1e-12)
+    bad = tmp_path / "open.obj"
+    save_mesh(bad, v, f[:-1])
+    assert main(["info", str(bad)]) == 2
+    assert "hole" in capsys.readouterr().err.lower()
+
+
+def test_unknown_tool_is_a_clear_error(capsys):
+    assert main(["run", "press", "--tool", "teapot", "--frames", "4"]) == 2
+    err = capsys.readouterr().err
+    assert "teapot" in err and "Traceback" not in err
+
+
+def test_cli_module_runs_as_console_script():
+    out = subprocess.run([sys.executable, "-m", "app.cli", "run", "press", "--frames", "6", "--json"],
+                         capture_output=True, text=True, check=True)
+    assert json.loads(out.stdout)["frames"] == 6

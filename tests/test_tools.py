@@ -1,0 +1,38 @@
+"""Tools ready for sessions: library meshes become signed-distance grids."""
+import numpy as np
+import pytest
+
+from core.tools import make_tool
+
+
+def test_open_hand_implicit_sdf_agrees_with_grid_of_shipped_mesh():
+    from core.library import load_tool
+    spec = make_tool("hand", max_band=0.1)
+    implicit = load_tool("hand").implicit
+    grid = spec.sdf
+    rng = np.random.default_rng(30)
+    lo, hi = spec.vertices.min(axis=0) - 0.08, spec.vertices.max(axis=0) + 0.08
+    p = rng.uniform(lo, hi, size=(20000, 3))
+    d_grid, _ = grid.evaluate(p)
+    d_exact = implicit(p)
+    band = np.abs(d_exact) < 0.08
+    assert band.sum() > 2000
+    assert np.abs(d_grid[band] - d_exact[band]).max() <= grid.spacing
+
+
+def test_foot_alias_and_tool_geometry():
+    spec = make_tool("foot")
+    assert spec.name == "foot_left"
+    assert spec.lowest == pytest.approx(spec.vertices[:, 2].min())
+    d, _ = spec.sdf.evaluate(spec.vertices)
+    assert np.abs(d).max() < 0.5 * spec.sdf.spacing  # zero set within half a cell of every vertex
+
+
+def test_sphere_tool_is_analytic():
+    spec = make_tool("sphere", size=0.25)
+    assert spec.sdf.radius == 0.25 and spec.lowest == -0.25 and spec.vertices is None
+
+
+def test_unknown_tool_lists_known_ones():
+    with pytest.raises(ValueError, match="bunny"):
+        make_tool("teapot")
