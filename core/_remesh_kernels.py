@@ -395,3 +395,363 @@ def compact_faces(faces, old_to_new):
             out[p, j] = old_to_new[faces[f, j]]
         p += 1
     return out[:p].copy()
+
+
+# --------------------------------------------------------------------------
+# Fused per-pass steps (fewer numpy round trips on the small local sets)
+# --------------------------------------------------------------------------
+
+_KEY = np.int64(1) << 32      # edge key, as core.remesh._KEY
+
+@nb.njit(**NUMBA_FLAGS)
+def long_candidates(a, b, test):
+    """Half-edges h with a[h] < b[h] (each local edge once) and an end where ``test`` is set."""
+    out = np.empty(a.shape[0], np.int64)
+    p = 0
+    for h in range(a.shape[0]):
+        if a[h] < b[h] and (test[a[h]] or test[b[h]]):
+            out[p] = h
+            p += 1
+    return out[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def mark_long(a, b, twin, cand, hit, pending):
+    """(3k,) bool long half-edges, and whether one of them has no local twin.
+
+    Marks ``cand[hit]``, the first half-edges (a < b) whose key is in the
+    sorted ``pending`` keys, then the twins of all of them.
+    """
+    nh = a.shape[0]
+    long_h = np.zeros(nh, np.bool_)
+    for i in range(cand.shape[0]):
+        if hit[i]:
+            long_h[cand[i]] = True
+    npend = pending.shape[0]
+    if npend > 0:
+        for h in range(nh):
+            if a[h] < b[h]:
+                key = a[h] * _KEY + b[h]
+                j = np.searchsorted(pending, key)
+                if j < npend and pending[j] == key:
+                    long_h[h] = True
+    holes = False
+    for h in range(nh):
+        if long_h[h]:
+            if twin[h] < 0:
+                holes = True
+    if not holes:
+        for h in range(nh):
+            if long_h[h]:
+                long_h[twin[h]] = True
+    return long_h, holes
+
+
+
+@nb.njit(**NUMBA_FLAGS)
+def apply_splits(a, b, twin, longest, fids, wanted, long_h, nv, faces):
+    """Split every terminal wanted edge 2-to-4 (see ``core.remesh._apply_splits``).
+
+    Rows of ``faces`` are replaced in place.  Returns parents pa, pb (t,),
+    the extra triangles (2t, 3) and the sorted keys of the long edges left
+    unsplit; new vertex i gets index ``nv + i``.
+    """
+    nh = a.shape[0]
+    is_longest = np.zeros(nh, np.bool_)
+    for i in range(longest.shape[0]):
+        is_longest[longest[i]] = True
+    terminal = np.zeros(nh, np.bool_)
+    n_term = 0
+    for h in range(nh):
+        g = twin[h]
+        if wanted[h] and is_longest[h] and g >= 0 and is_longest[g]:
+            terminal[h] = True
+            n_term += 1
+    new_id = np.full(nh, -1, np.int64)
+    pa = np.empty(n_term, np.int64)
+    pb = np.empty(n_term, np.int64)
+    t = 0
+    n_left = 0
+    for h in range(nh):
+        if a[h] < b[h]:
+            if terminal[h]:
+                new_id[h] = nv + t
+                new_id[twin[h]] = nv + t
+                pa[t] = a[h]
+                pb[t] = b[h]
+                t += 1
+            elif long_h[h]:
+                n_left += 1
+    extra = np.empty((n_term, 3), np.int64)
+    e = 0
+    for h in range(nh):
+        if terminal[h]:
+            i = h // 3
+            row = fids[i]
+            m = new_id[h]
+            vc = b[3 * i + (h % 3 + 1) % 3]
+            faces[row, 0] = a[h]
+            faces[row, 1] = m
+            faces[row, 2] = vc
+            extra[e, 0] = m
+            extra[e, 1] = b[h]
+            extra[e, 2] = vc
+            e += 1
+    pending = np.empty(n_left, np.int64)
+    q = 0
+    for h in range(nh):
+        if a[h] < b[h] and long_h[h] and not terminal[h]:
+            pending[q] = a[h] * _KEY + b[h]
+            q += 1
+    pending.sort()
+    return pa[:t], pb[:t], extra, pending
+
+
+@nb.njit(**NUMBA_FLAGS)
+def short_refresh(vertices, faces, fids, active, touched, everything, value, ha, hb, hl, short_h):
+    """(Re)compute the short-edge state of the half-edges of triangles ``fids`` (k,).
+
+    Half-edge 3 i + j runs from corner j to corner j + 1 of ``faces[fids[i]]``;
+    ha, hb, hl (3k,) hold its ends and current length, short_h (3k,) bool
+    whether it is a candidate short edge (a < b, both ends active, shorter
+    than the limit).  Only dead triangles (cleared) and, unless
+    ``everything``, triangles with a vertex where ``touched`` is set are
+    recomputed.  With ``value > 0`` the limit is that constant and the
+    half-edges are decided here; otherwise they are returned, (p,) int64,
+    for the caller to decide (``short_h`` left False for them).
+    """
+    k = fids.shape[0]
+    cand = np.empty(3 * k, np.int64)
+    p = 0
+    for i in range(k):
+        f = fids[i]
+        if faces[f, 0] < 0:
+            short_h[3 * i] = False
+            short_h[3 * i + 1] = False
+            short_h[3 * i + 2] = False
+            continue
+        if not everything and not (touched[faces[f, 0]] or touched[faces[f, 1]] or touched[faces[f, 2]]):
+            continue
+        for j in range(3):
+            h = 3 * i + j
+            u = faces[f, j]
+            w = faces[f, (j + 1) % 3]
+            short_h[h] = False
+            if u < w and active[u] and active[w]:
+                dx = vertices[w, 0] - vertices[u, 0]
+                dy = vertices[w, 1] - vertices[u, 1]
+                dz = vertices[w, 2] - vertices[u, 2]
+                # Same summation order as numpy's einsum("ij,ij->i") on 3 columns.
+                length = np.sqrt((dx * dx + dz * dz) + dy * dy)
+                ha[h] = u
+                hb[h] = w
+                hl[h] = length
+                if value > 0:
+                    short_h[h] = length < value
+                else:
+                    cand[p] = h
+                    p += 1
+    return cand[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def compact_mesh(vertices, faces, rest, merged, removed):
+    """Drop dead triangles and the ``removed`` vertices (k,) in one sweep.
+
+    Returns vertices, faces, rest (new arrays), the new indices of the
+    ``merged`` vertices (sorted) and old_to_new (n,) (-1 for removed).
+    """
+    n = vertices.shape[0]
+    keep = np.ones(n, np.bool_)
+    for i in range(removed.shape[0]):
+        keep[removed[i]] = False
+    old_to_new = np.empty(n, np.int64)
+    p = 0
+    n_merged = 0
+    for v in range(n):
+        if keep[v]:
+            old_to_new[v] = p
+            p += 1
+            if merged[v]:
+                n_merged += 1
+        else:
+            old_to_new[v] = -1
+    V = np.empty((p, 3), np.float64)
+    R = np.empty((p, 3), np.float64)
+    mi = np.empty(n_merged, np.int64)
+    q = 0
+    for v in range(n):
+        o = old_to_new[v]
+        if o >= 0:
+            for c in range(3):
+                V[o, c] = vertices[v, c]
+                R[o, c] = rest[v, c]
+            if merged[v]:
+                mi[q] = o
+                q += 1
+    m_live = 0
+    for f in range(faces.shape[0]):
+        if faces[f, 0] >= 0:
+            m_live += 1
+    F = np.empty((m_live, 3), np.int64)
+    q = 0
+    for f in range(faces.shape[0]):
+        if faces[f, 0] < 0:
+            continue
+        for j in range(3):
+            F[q, j] = old_to_new[faces[f, j]]
+        q += 1
+    return V, F, R, mi, old_to_new
+
+
+@nb.njit(**NUMBA_FLAGS)
+def edges_at(vertices, faces, fids, test):
+    """Edges of the triangles ``fids`` with an end where ``test`` is set, each once.
+
+    Returns a, b (c,) int64 with a < b and their current length (c,),
+    computed exactly as in :func:`local_halfedges`.
+    """
+    k = fids.shape[0]
+    a = np.empty(3 * k, np.int64)
+    b = np.empty(3 * k, np.int64)
+    length = np.empty(3 * k, np.float64)
+    p = 0
+    for i in range(k):
+        f = fids[i]
+        for j in range(3):
+            u = faces[f, j]
+            w = faces[f, (j + 1) % 3]
+            if u < w and (test[u] or test[w]):
+                s = 0.0
+                for c in range(3):
+                    d = vertices[w, c] - vertices[u, c]
+                    s += d * d
+                a[p] = u
+                b[p] = w
+                length[p] = np.sqrt(s)
+                p += 1
+    return a[:p], b[:p], length[:p]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def mesh_arrays_ok(vertices, rest, faces):
+    """True when every coordinate is finite and every index in 0 .. n - 1
+    (C-contiguous inputs; branch-free sweeps)."""
+    n = vertices.shape[0]
+    v = vertices.ravel()
+    r = rest.ravel()
+    finite = True
+    for i in range(v.shape[0]):
+        # x - x is 0 for a finite x, NaN for NaN and inf.
+        finite &= (v[i] - v[i] == 0.0) & (r[i] - r[i] == 0.0)
+    f = faces.ravel()
+    lo = f[0]
+    hi = f[0]
+    for i in range(f.shape[0]):
+        lo = min(lo, f[i])
+        hi = max(hi, f[i])
+    return finite and lo >= 0 and hi < n
+
+
+@nb.njit(**NUMBA_FLAGS)
+def new_edges_ok_const(vertices, faces, offsets, vf, ca, cb, value):
+    """(c,) bool: no edge from the midpoint of (ca[i], cb[i]) to a vertex of
+    the triangles around its ends is longer than ``value``.
+
+    Same arithmetic as ``core.remesh._new_edges_ok`` with a constant limit.
+    """
+    c = ca.shape[0]
+    ok = np.ones(c, np.bool_)
+    for i in range(c):
+        a = ca[i]
+        b = cb[i]
+        mx = 0.5 * (vertices[a, 0] + vertices[b, 0])
+        my = 0.5 * (vertices[a, 1] + vertices[b, 1])
+        mz = 0.5 * (vertices[a, 2] + vertices[b, 2])
+        for v in (a, b):
+            for k in range(offsets[v], offsets[v + 1]):
+                f = vf[k]
+                for j in range(3):
+                    u = faces[f, j]
+                    if u == a or u == b:
+                        continue
+                    dx = vertices[u, 0] - mx
+                    dy = vertices[u, 1] - my
+                    dz = vertices[u, 2] - mz
+                    if np.sqrt((dx * dx + dz * dz) + dy * dy) > value:
+                        ok[i] = False
+    return ok
+
+
+@nb.njit(**NUMBA_FLAGS)
+def ring_csr(faces, fids, ca, cb, n):
+    """:func:`vertex_face_csr` of the triangles among ``fids`` around the
+    vertices of the triangles around ca, cb: complete for those ends and
+    their neighbours when ``fids`` holds every triangle around them."""
+    seed = np.zeros(n, np.bool_)
+    for i in range(ca.shape[0]):
+        seed[ca[i]] = True
+        seed[cb[i]] = True
+    ring = np.zeros(n, np.bool_)
+    for i in range(fids.shape[0]):
+        f = fids[i]
+        if faces[f, 0] < 0:
+            continue
+        if seed[faces[f, 0]] or seed[faces[f, 1]] or seed[faces[f, 2]]:
+            ring[faces[f, 0]] = True
+            ring[faces[f, 1]] = True
+            ring[faces[f, 2]] = True
+    sel = np.empty(fids.shape[0], np.int64)
+    p = 0
+    for i in range(fids.shape[0]):
+        f = fids[i]
+        if faces[f, 0] < 0:
+            continue
+        if ring[faces[f, 0]] or ring[faces[f, 1]] or ring[faces[f, 2]]:
+            sel[p] = f
+            p += 1
+    return vertex_face_csr(faces, sel[:p], n)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def compact_mesh_inplace(vertices, faces, rest, merged, removed):
+    """:func:`compact_mesh` writing into the leading rows of its (scratch) inputs.
+
+    Returns the row counts (n', m'), the new indices of the merged vertices
+    and old_to_new.
+    """
+    n = vertices.shape[0]
+    keep = np.ones(n, np.bool_)
+    for i in range(removed.shape[0]):
+        keep[removed[i]] = False
+    old_to_new = np.empty(n, np.int64)
+    p = 0
+    n_merged = 0
+    for v in range(n):
+        if keep[v]:
+            old_to_new[v] = p
+            p += 1
+            if merged[v]:
+                n_merged += 1
+        else:
+            old_to_new[v] = -1
+    mi = np.empty(n_merged, np.int64)
+    q = 0
+    for v in range(n):
+        o = old_to_new[v]
+        if o >= 0:
+            if o != v:
+                for c in range(3):
+                    vertices[o, c] = vertices[v, c]
+                    rest[o, c] = rest[v, c]
+            if merged[v]:
+                mi[q] = o
+                q += 1
+    q = 0
+    for f in range(faces.shape[0]):
+        if faces[f, 0] < 0:
+            continue
+        for j in range(3):
+            faces[q, j] = old_to_new[faces[f, j]]
+        q += 1
+    return p, q, mi, old_to_new

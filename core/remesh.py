@@ -109,13 +109,28 @@ class CollapseResult:
 # Input checks
 # --------------------------------------------------------------------------
 
+def _is_plain(arr, dtype):
+    return (type(arr) is np.ndarray and arr.dtype == dtype and arr.ndim == 2 and arr.shape[1] == 3
+            and arr.flags.c_contiguous)
+
+
+def _plain_mesh_ok(vertices, faces, rest):
+    """Fast test (one numba sweep) that the arrays need no conversion and
+    pass every check of :func:`as_vertices` / :func:`as_faces`."""
+    return (_is_plain(vertices, np.float64) and _is_plain(rest, np.float64) and _is_plain(faces, np.int64)
+            and rest.shape == vertices.shape and faces.shape[0] > 0
+            and _k.mesh_arrays_ok(vertices, rest, faces))
+
+
 def _check_mesh(vertices, faces, rest, active):
     """Validated copies-or-views: (n,3) f64, (m,3) i64, (n,3) f64, (n,) bool."""
-    vertices = as_vertices(vertices)
-    faces = as_faces(faces, vertices.shape[0])
-    rest = as_vertices(rest, "rest")
-    if rest.shape != vertices.shape:
-        raise ValueError(f"rest must have the same shape as vertices {vertices.shape}, got {rest.shape}")
+    if not _plain_mesh_ok(vertices, faces, rest):
+        # Slow path: converts, and raises the detailed errors.
+        vertices = as_vertices(vertices)
+        faces = as_faces(faces, vertices.shape[0])
+        rest = as_vertices(rest, "rest")
+        if rest.shape != vertices.shape:
+            raise ValueError(f"rest must have the same shape as vertices {vertices.shape}, got {rest.shape}")
     n = vertices.shape[0]
     if active is None:
         active = np.ones(n, dtype=bool)
@@ -138,7 +153,28 @@ def _as_length_fn(limit, what):
         raise TypeError(f"{what} must be a positive number or a callable, got {type(limit).__name__}") from exc
     if not value > 0:        # also rejects NaN
         raise ValueError(f"{what} must be positive, got {limit!r}")
-    return lambda p0, p1, r0, r1: np.full(p0.shape[0], value)
+    return _Constant(value)
+
+
+class _Constant:
+    """The constant edge-length function ``value`` (> 0, inf allowed).
+
+    The passes recognise it and compare lengths with ``value`` directly
+    instead of gathering the end positions of every candidate edge.
+    """
+
+    __slots__ = ("value",)
+
+    def __init__(self, value):
+        self.value = value
+
+    def __call__(self, p0, p1, r0, r1):
+        return np.full(p0.shape[0], self.value)
+
+
+def _constant(fn):
+    """The value of a :class:`_Constant` edge-length function, else 0.0."""
+    return fn.value if isinstance(fn, _Constant) else 0.0
 
 
 def _eval_lengths(fn, what, p0, p1, r0, r1):
@@ -206,20 +242,36 @@ def _long_halfedges(loc, vertices, rest, test, pending, limit_fn):
     to be long) or has an end where ``test`` (n,) is set and is longer than
     its limit.
     """
-    first = loc.a < loc.b                      # each local edge once
-    cand = np.flatnonzero(first & (test[loc.a] | test[loc.b]))
-    long_h = np.zeros(loc.a.shape[0], dtype=bool)
-    if cand.size:
+    cand = _k.long_candidates(loc.a, loc.b, test)      # each local edge once
+    value = _constant(limit_fn)
+    if value > 0:
+        hit = loc.length[cand] > value
+    elif cand.size:
         lim = _eval_on_edges(limit_fn, "edge_limit", vertices, rest, loc.a[cand], loc.b[cand])
-        long_h[cand[loc.length[cand] > lim]] = True
-    if pending.size:
-        h = np.flatnonzero(first)
-        long_h[h[np.isin(_edge_keys(loc.a[h], loc.b[h]), pending, assume_unique=True)]] = True
-    hit = np.flatnonzero(long_h)
-    if (loc.twin[hit] < 0).any():
+        hit = loc.length[cand] > lim
+    else:
+        hit = np.zeros(0, dtype=bool)
+    long_h, holes = _k.mark_long(loc.a, loc.b, loc.twin, cand, hit, pending)
+    if holes:
         raise MeshError(_HOLES)
-    long_h[loc.twin[hit]] = True
     return long_h
+
+
+def _long_edge_ends(vertices, rest, faces, fids, test, limit_fn):
+    """(n,) bool: the ends of the edges of triangles ``fids`` that have an end
+    where ``test`` is set and are longer than their limit."""
+    a, b, length = _k.edges_at(vertices, faces, fids, test)
+    value = _constant(limit_fn)
+    if value > 0:
+        hit = length > value
+    elif a.size:
+        hit = length > _eval_on_edges(limit_fn, "edge_limit", vertices, rest, a, b)
+    else:
+        hit = np.zeros(0, dtype=bool)
+    ends = np.zeros(vertices.shape[0], dtype=bool)
+    ends[a[hit]] = True
+    ends[b[hit]] = True
+    return ends
 
 
 def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_fn):
@@ -265,27 +317,10 @@ def _apply_splits(vertices, faces, rest, loc, long_h, wanted):
     extra triangles (2t, 3) and the sorted keys of the long edges left
     unsplit; new vertex i gets index ``len(vertices) + i``.
     """
-    is_longest = np.zeros(wanted.shape[0], dtype=bool)
-    is_longest[loc.longest] = True
-    twin = loc.twin
-    terminal = wanted & is_longest & (twin >= 0)
-    terminal &= is_longest[np.maximum(twin, 0)]
-    rep = np.flatnonzero(terminal & (loc.a < loc.b))
-    new_id = np.full(wanted.shape[0], -1, dtype=np.int64)
-    new_id[rep] = vertices.shape[0] + np.arange(rep.size)
-    new_id[twin[rep]] = new_id[rep]
-    pa, pb = loc.a[rep], loc.b[rep]
+    pa, pb, extra, pending = _k.apply_splits(loc.a, loc.b, loc.twin, loc.longest, loc.fids,
+                                             wanted, long_h, vertices.shape[0], faces)
     new_v = 0.5 * (vertices[pa] + vertices[pb])
     new_r = 0.5 * (rest[pa] + rest[pb])
-    h = np.flatnonzero(terminal)
-    rows = loc.fids[h // 3]
-    m = new_id[h]
-    va, vb = loc.a[h], loc.b[h]
-    vc = loc.b[3 * (h // 3) + (h % 3 + 1) % 3]
-    faces[rows] = np.stack([va, m, vc], axis=1)
-    extra = np.stack([m, vb, vc], axis=1)
-    left = np.flatnonzero(long_h & ~terminal & (loc.a < loc.b))
-    pending = np.sort(_edge_keys(loc.a[left], loc.b[left]))
     return new_v, new_r, np.stack([pa, pb], axis=1), extra, pending
 
 
@@ -362,7 +397,11 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
     candidates = _k.faces_touching_all(F, act)
     # Pass 1 tests every edge with an active end; a later pass only the new
     # edges (all at new vertices, which are active) and the long edges left.
-    region, test, pending = act, act, np.empty(0, dtype=np.int64)
+    # Pass 1 builds its half-edges only around the ends of the long edges
+    # found by a quick look at the edges around the active vertices (the
+    # plan depends only on the long edges and their longest-edge paths).
+    region = _long_edge_ends(V, R, F, candidates, act, limit_fn)
+    test, pending = act, np.empty(0, dtype=np.int64)
     parents, n_passes, converged = [], 0, False
     for p in range(int(max_passes) + 1):
         plan = _plan_pass(V[:nv], F[:nf], R[:nv], region, candidates, test, pending, limit_fn)
@@ -401,24 +440,51 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
 # Collapsing
 # --------------------------------------------------------------------------
 
-def _short_edges(vertices, faces, rest, active, fids, min_fn):
-    """Edges among triangles ``fids`` with both ends active and shorter than
-    ``min_fn``: a, b (c,) int64 with a < b, and length (c,)."""
-    local = faces[fids]
-    local = local[local[:, 0] >= 0]
-    a = local.ravel()
-    b = local[:, [1, 2, 0]].ravel()
-    keep = (a < b) & active[a] & active[b]      # each undirected edge once
-    a, b = a[keep], b[keep]
-    if a.size == 0:
-        return a, b, np.empty(0)
-    length = _edge_lengths(vertices, a, b)
-    short = length < _eval_on_edges(min_fn, "min_length", vertices, rest, a, b)
-    return a[short], b[short], length[short]
+class _ShortEdges:
+    """Short-edge candidates among the half-edges of triangles ``fids``, kept up to date.
+
+    Half-edge ``3 i + j`` runs from corner j to corner j + 1 of triangle
+    ``fids[i]``; it stands for its undirected edge when its tail is the lower
+    index (so each edge of a closed mesh once).  An edge is a candidate when
+    both ends are active and it is shorter than ``min_fn``.  After a pass of
+    collapses only the triangles around the merged vertices (and the dead
+    ones) are looked at again: nothing else moved or changed ends.
+    """
+
+    def __init__(self, vertices, faces, rest, active, fids, min_fn):
+        self.fids, self.min_fn = fids, min_fn
+        nh = 3 * fids.shape[0]
+        self.a = np.empty(nh, dtype=np.int64)
+        self.b = np.empty(nh, dtype=np.int64)
+        self.length = np.empty(nh, dtype=np.float64)
+        self.short = np.zeros(nh, dtype=bool)
+        self._refresh(vertices, faces, rest, active, active, True)
+
+    def _refresh(self, vertices, faces, rest, active, touched, everything):
+        value = _constant(self.min_fn)
+        cand = _k.short_refresh(vertices, faces, self.fids, active, touched, everything, value,
+                                self.a, self.b, self.length, self.short)
+        if value <= 0 and cand.size:
+            lim = _eval_on_edges(self.min_fn, "min_length", vertices, rest, self.a[cand], self.b[cand])
+            self.short[cand] = self.length[cand] < lim
+
+    def update(self, vertices, faces, rest, active, merged_at):
+        """Redo the triangles around the vertices ``merged_at`` (and drop dead ones)."""
+        touched = np.zeros(vertices.shape[0], dtype=bool)
+        touched[merged_at] = True
+        self._refresh(vertices, faces, rest, active, touched, False)
+
+    def edges(self):
+        """a, b (c,) int64 with a < b and length (c,) of the candidates, in half-edge order."""
+        h = np.flatnonzero(self.short)
+        return self.a[h], self.b[h], self.length[h]
 
 
 def _new_edges_ok(vertices, faces, rest, offsets, vf, a, b, max_fn):
     """(c,) bool: no edge from the midpoint of (a, b) to its ring exceeds max_fn."""
+    value = _constant(max_fn)
+    if value > 0:
+        return _k.new_edges_ok_const(vertices, faces, offsets, vf, a, b, value)
     cand, u = _k.ring_pairs(faces, offsets, vf, a, b)
     mid_v = 0.5 * (vertices[a] + vertices[b])[cand]
     mid_r = 0.5 * (rest[a] + rest[b])[cand]
@@ -430,27 +496,28 @@ def _new_edges_ok(vertices, faces, rest, offsets, vf, a, b, max_fn):
     return ~too_long
 
 
-def _collapse_pass(V, F, R, active, merged, inner, outer, min_fn, max_fn, cos_min, short=None):
+def _collapse_pass(V, F, R, active, merged, outer, max_fn, cos_min, short):
     """One pass of independent collapses, applied in place.
 
-    ``inner`` (k,) are the triangles around active vertices, ``outer`` (K,)
-    those around the vertices of ``inner`` (so the valence of every vertex a
-    collapse looks at is known).  Dead triangles are marked, not removed;
-    removed vertices get ``active`` False.  ``short`` may bring the output
-    of :func:`_short_edges` if already known.  Returns the number of
-    collapses and the indices of the removed vertices.
+    ``short`` is the :class:`_ShortEdges` of the triangles around active
+    vertices, ``outer`` (K,) the triangles around their vertices (so the
+    valence of every vertex a collapse looks at is known).  Dead triangles
+    are marked, not removed; removed vertices get ``active`` False.
+    Returns the number of collapses and the indices of the kept and of the
+    removed vertices.
     """
-    a, b, length = _short_edges(V, F, R, active, inner, min_fn) if short is None else short
+    a, b, length = short.edges()
     if a.size == 0:
-        return 0, a
-    offsets, vf = _k.vertex_face_csr(F, outer, V.shape[0])
+        return 0, a, b
+    # Triangles around the ends and their neighbours only (all a pass looks at).
+    offsets, vf = _k.ring_csr(F, outer, a, b, V.shape[0])
     ok = _k.collapse_ok(V, F, offsets, vf, a, b, cos_min, DEGENERATE_AREA_REL)
     a, b, length = a[ok], b[ok], length[ok]
     if max_fn is not None and a.size:
         ok = _new_edges_ok(V, F, R, offsets, vf, a, b, max_fn)
         a, b, length = a[ok], b[ok], length[ok]
     if a.size == 0:
-        return 0, a
+        return 0, a, b
     chosen = _k.select_independent(F, offsets, vf, a, b, np.argsort(length, kind="stable"), V.shape[0])
     a, b = a[chosen], b[chosen]
     V[a] = 0.5 * (V[a] + V[b])
@@ -458,17 +525,17 @@ def _collapse_pass(V, F, R, active, merged, inner, outer, min_fn, max_fn, cos_mi
     merged[a] = True
     active[b] = False
     _k.apply_collapses(F, offsets, vf, a, b)
-    return int(a.size), b
+    return int(a.size), a, b
 
 
 def _compact(V, F, R, merged, removed):
-    """Drop dead triangles and removed vertices; returns the arrays and old_to_new."""
-    keep = np.ones(V.shape[0], dtype=bool)
-    keep[removed] = False
-    old_to_new = np.cumsum(keep) - 1
-    old_to_new[~keep] = -1
-    faces = _k.compact_faces(F, old_to_new)
-    return V[keep], faces, R[keep], np.flatnonzero(merged[keep]), old_to_new
+    """Drop dead triangles and removed vertices; returns the arrays, merged indices and old_to_new.
+
+    ``V``, ``F``, ``R`` are scratch copies: compacted in place, the results
+    are their leading rows.
+    """
+    nv, nf, merged_new, old_to_new = _k.compact_mesh_inplace(V, F, R, merged, removed)
+    return V[:nv], F[:nf], R[:nv], merged_new, old_to_new
 
 
 def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new_length=None,
@@ -531,8 +598,8 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
     cos_min = float(np.cos(np.radians(turn)))
     n = vertices.shape[0]
     inner = _k.faces_touching_all(faces, active)
-    short = _short_edges(vertices, faces, rest, active, inner, min_fn)
-    if short[0].size == 0 or max_passes == 0:
+    short = _ShortEdges(vertices, faces, rest, active, inner, min_fn)
+    if not short.short.any() or max_passes == 0:
         return CollapseResult(vertices=vertices, faces=faces, rest=rest,
                               old_to_new=np.arange(n, dtype=np.int64),
                               merged_vertices=np.empty(0, dtype=np.int64), n_collapses=0, n_passes=0)
@@ -542,9 +609,10 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
     outer = _k.faces_touching_all(F, ring)
     merged = np.zeros(n, dtype=bool)
     removed, total, n_passes = [], 0, 0
-    for _ in range(int(max_passes)):
-        count, gone = _collapse_pass(V, F, R, active, merged, inner, outer, min_fn, max_fn, cos_min, short)
-        short = None
+    for p in range(int(max_passes)):
+        if p:
+            short.update(V, F, R, active, kept)
+        count, kept, gone = _collapse_pass(V, F, R, active, merged, outer, max_fn, cos_min, short)
         if count == 0:
             break
         removed.append(gone)
