@@ -1,0 +1,403 @@
+"""Input -> tool poses -> ``SculptSession.step``: the GUI's controller.
+
+The controller owns the sculpt session and everything that is "state" in the
+application (tool, target, field settings, engaged flag, undo stack, a stroke
+being played).  It does no rendering and no Qt: the window calls
+:meth:`SculptController.tick` from a QTimer and draws what it returns, so the
+controller is easy to drive from tests.
+
+Motion is rate limited: the tool moves toward a *goal* pose by at most
+``speed`` scene units (and ``max_turn`` radians) per tick, so a big jump of
+the goal (a mouse drag, a held key) becomes several engine frames, each of a
+size the integrator handles with few substeps.
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from core.engine import SculptSession, StepStats
+from core.motion import Pose, rotation_matrix
+from core.refine import Remesher
+from core.tools import ToolSpec, make_tool
+
+#: Names of the held-key directions :meth:`SculptController.key_down` takes.
+DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
+
+FALLOFF_NAMES = ("paper", "smooth")
+
+
+def target_names() -> list[str]:
+    """The built-in targets the GUI offers (slab only if the library is missing)."""
+    try:
+        from core.library import target_names as names
+        return list(names())
+    except Exception:  # library not there (yet): the slab is always available
+        return ["slab"]
+
+
+def load_target(name: str):
+    """(vertices, faces) of a built-in target or a mesh file."""
+    if name == "slab":
+        from core.shapes import earth_slab
+        return earth_slab(76, size=2.0, thickness=0.5)
+    try:
+        from core.library import load_target as lib_load
+    except ImportError:
+        lib_load = None
+    if lib_load is not None:
+        return lib_load(name)
+    from core.io import load_mesh  # no library: read the file, the session validates it
+    return load_mesh(name)
+
+
+@dataclass
+class Snapshot:
+    """What undo needs to put the target back as it was at an engage start."""
+
+    session: SculptSession
+    vertices: np.ndarray
+    faces: np.ndarray
+    rest: np.ndarray
+    n_frames: int
+
+
+@dataclass
+class TickResult:
+    """What one tick did, for the window to draw."""
+
+    stats: StepStats | None      # None when the engine was not stepped
+    pose_changed: bool
+    mesh_changed: bool
+    stroke_finished: bool = False
+
+
+class SculptController:
+    """Tool/target/session state driven by key, mouse and timer input.
+
+    Parameters
+    ----------
+    tool : ToolSpec, optional (the 0.3 sphere)
+    target : str, the built-in target name (``slab`` by default)
+    R : float, field band radius
+    falloff : ``"paper"`` or ``"smooth"``
+    remesh : bool, adaptive remeshing after each engaged frame
+    speed : float, largest tool translation per tick (scene units)
+    max_turn : float, largest tool rotation per tick (radians)
+    """
+
+    def __init__(self, tool: ToolSpec | None = None, target: str = "slab", R: float = 0.1,
+                 falloff: str = "paper", remesh: bool = True, speed: float = 0.01,
+                 max_turn: float = np.radians(2.0), undo_depth: int = 32):
+        self.tool = tool if tool is not None else make_tool("sphere")
+        self.R = float(R)
+        self.falloff = falloff
+        self.remesh = bool(remesh)
+        self.speed = float(speed)
+        self.max_turn = float(max_turn)
+        self.undo_depth = int(undo_depth)
+        self.engaged = False
+        self.fine = False                      # slow motion (Shift held)
+        self.held: set[str] = set()
+        self.view_forward = np.array([0.0, 1.0, 0.0])   # set by the viewport's camera
+        self.view_right = np.array([1.0, 0.0, 0.0])
+        self.undo_stack: list[Snapshot] = []
+        self._snapshot_pending = False
+        self._stroke: deque | None = None
+        self._stroke_started = False
+        self.last_stats: StepStats | None = None
+        self.set_target(target)
+
+    # ------------------------------------------------------------------ scene
+    def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None) -> SculptSession:
+        tool = self.tool if tool is None else tool
+        return SculptSession(vertices, faces, tool.sdf, pose,
+                             R=self.R if R is None else R,
+                             falloff=self.falloff if falloff is None else falloff,
+                             remesher=Remesher(tool.sdf.spacing) if self.remesh else None)
+
+    def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
+        """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
+        tool = self.tool if tool is None else tool
+        v = self.session.vertices if vertices is None else vertices
+        top = float(np.max(v[:, 2]))
+        return Pose([xy[0], xy[1], top + 1.05 * self.R - tool.lowest])
+
+    def set_target(self, target, name: str | None = None) -> None:
+        """Load a target by name, or from ``(vertices, faces)``; starts a fresh session.
+
+        Raises ValueError/OSError (and leaves the current scene untouched) if
+        the target cannot be loaded or is not a closed manifold mesh.
+        """
+        if isinstance(target, str):
+            vertices, faces = load_target(target)
+            name = target if name is None else name
+        else:
+            vertices, faces = target
+            name = "mesh" if name is None else name
+        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+        pose = self.start_pose(vertices, xy=centre[:2])
+        session = self._new_session(vertices, faces, pose)   # validates before anything changes
+        self.target_name = name
+        self.base = (vertices.copy(), faces.copy())
+        self._install(session, pose)
+        self.undo_stack.clear()
+        self.volume_origin = session.volume_start
+
+    def _install(self, session: SculptSession, pose: Pose) -> None:
+        self.session = session
+        self.pose = pose
+        self.goal = pose
+        self.engaged = False
+        self._snapshot_pending = False
+        self._stroke = None
+        self.held.clear()
+        self.last_stats = None
+
+    def reset(self) -> None:
+        """Back to the target as loaded, tool over it, undo history cleared."""
+        self.set_target(self.base, name=self.target_name)
+
+    def set_tool(self, tool: ToolSpec) -> None:
+        """Swap the tool (keeps the deformed target, lifts the tool above it)."""
+        if tool.sdf.max_band < self.R:
+            raise ValueError(f"tool {tool.name!r} supports R up to {tool.sdf.max_band:g}, "
+                             f"the field radius is {self.R:g}")
+        pose = self.start_pose(tool=tool, xy=self.pose.position[:2])
+        session = self._new_session(self.session.vertices, self.session.faces, pose, tool=tool)
+        self.tool = tool
+        self._install(session, pose)
+
+    def _restart(self, **kw) -> None:
+        """Continue from the current shape with new field settings (a fresh session).
+
+        The recorded motion is only valid for the R and falloff it was
+        recorded with, so changing either starts a new session whose rest
+        shape is the current one.  Undo snapshots of earlier sessions stay
+        valid.
+        """
+        s = self.session
+        session = self._new_session(s.vertices, s.faces, self.pose, **kw)
+        self.R = session.R
+        self.falloff = session.falloff
+        self.session = session
+        self._snapshot_pending = self.engaged
+        self.last_stats = None
+
+    def set_R(self, R: float) -> None:
+        R = float(R)
+        if R != self.R:
+            self._restart(R=R)
+
+    def set_falloff(self, falloff: str) -> None:
+        if falloff not in FALLOFF_NAMES:
+            raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")
+        if falloff != self.falloff:
+            self._restart(falloff=falloff)
+
+    def set_remesh(self, on: bool) -> None:
+        self.remesh = bool(on)
+        self.session.remesher = Remesher(self.tool.sdf.spacing) if self.remesh else None
+
+    # ------------------------------------------------------------------ input
+    def set_engaged(self, on: bool) -> None:
+        on = bool(on)
+        if on and not self.engaged:
+            self._snapshot_pending = True   # taken at the first engaged frame
+        self.engaged = on
+
+    def toggle_engaged(self) -> bool:
+        self.set_engaged(not self.engaged)
+        return self.engaged
+
+    def key_down(self, direction: str) -> None:
+        """Start moving the tool; a key press also moves the goal one step at once."""
+        if direction not in DIRECTIONS:
+            raise ValueError(f"unknown direction {direction!r}")
+        self.held.add(direction)
+        self._nudge_goal({direction})
+
+    def key_up(self, direction: str) -> None:
+        self.held.discard(direction)
+
+    def release_all(self) -> None:
+        self.held.clear()
+
+    def set_view_axes(self, forward, right) -> None:
+        """Horizontal unit vectors of the camera, for camera-relative arrow keys."""
+        self.view_forward = np.asarray(forward, dtype=np.float64)
+        self.view_right = np.asarray(right, dtype=np.float64)
+
+    def set_goal_position(self, position) -> None:
+        """Move the goal (mouse drags); the tool follows at the bounded speed."""
+        p = np.asarray(position, dtype=np.float64)
+        if p.shape != (3,) or not np.isfinite(p).all():
+            return
+        self.goal = Pose(self._clamp(p), self.goal.rotation)
+
+    def _clamp(self, p):
+        v = self.session.vertices
+        lo, hi = v.min(axis=0) - 1.0, v.max(axis=0) + 1.0
+        return np.clip(p, lo, hi)
+
+    def _nudge_goal(self, directions) -> None:
+        step = self.speed * (0.25 if self.fine else 1.0)
+        offset = np.zeros(3)
+        turn = 0.0
+        for d in directions:
+            if d == "left":
+                offset -= self.view_right
+            elif d == "right":
+                offset += self.view_right
+            elif d == "forward":
+                offset += self.view_forward
+            elif d == "back":
+                offset -= self.view_forward
+            elif d == "up":
+                offset[2] += 1.0
+            elif d == "down":
+                offset[2] -= 1.0
+            elif d == "turn_left":
+                turn += 1.0
+            elif d == "turn_right":
+                turn -= 1.0
+        n = np.linalg.norm(offset)
+        # Keys move the goal relative to where the tool is now, so releasing
+        # a key stops the tool at once.
+        position = self.pose.position + (offset / n * step if n > 0 else 0.0)
+        rotation = self.pose.rotation
+        if turn:
+            angle = np.sign(turn) * self.max_turn * (0.25 if self.fine else 1.0)
+            rotation = rotation_matrix((0.0, 0.0, 1.0), angle) @ rotation
+        self.goal = Pose(self._clamp(position), rotation)
+
+    # ------------------------------------------------------------------ strokes
+    def play_stroke(self, stroke) -> None:
+        """Play a ``[(Pose, engaged), ...]`` stroke (``core.scenes`` format), one frame a tick.
+
+        The tool first travels lifted to the stroke's first pose at the
+        bounded speed.
+        """
+        stroke = list(stroke)
+        if len(stroke) < 2:
+            raise ValueError("a stroke needs at least two poses")
+        self.held.clear()
+        self.set_engaged(False)
+        self.goal = stroke[0][0]
+        self._stroke = deque(stroke[1:])
+        self._stroke_started = False
+
+    @property
+    def playing(self) -> bool:
+        return self._stroke is not None
+
+    def stop_stroke(self) -> None:
+        self._stroke = None
+        self.set_engaged(False)
+        self.goal = self.pose
+
+    # ------------------------------------------------------------------ undo
+    def _push_snapshot(self) -> None:
+        s = self.session
+        self.undo_stack.append(Snapshot(s, s.vertices.copy(), s.faces.copy(), s.rest.copy(),
+                                        s.recording.n_frames))
+        del self.undo_stack[:-self.undo_depth]
+
+    def undo(self) -> bool:
+        """Put the target back as it was when the last engaged stroke began.
+
+        Within the same session the recording is cut back and the mesh
+        restored; a snapshot from an earlier session (R, falloff or tool
+        changed since) becomes a fresh session on the snapshot's shape.
+        Returns False if there is nothing to undo.
+        """
+        if not self.undo_stack:
+            return False
+        snap = self.undo_stack.pop()
+        self._stroke = None
+        self.held.clear()
+        self.engaged = False
+        self._snapshot_pending = False
+        s = self.session
+        if snap.session is s:
+            s.recording.truncate(snap.n_frames)
+            s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
+            s.pose = self.pose
+        else:
+            self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
+        self.goal = self.pose
+        self.last_stats = None
+        return True
+
+    # ------------------------------------------------------------------ timer
+    def _approach(self, current: Pose, goal: Pose) -> Pose:
+        step = self.speed * (0.25 if self.fine else 1.0) if self._stroke is None else self.speed
+        d = goal.position - current.position
+        n = float(np.linalg.norm(d))
+        position = goal.position if n <= step else current.position + d * (step / n)
+        rel = goal.rotation @ current.rotation.T
+        rotvec = Rotation.from_matrix(rel).as_rotvec()
+        angle = float(np.linalg.norm(rotvec))
+        if angle <= self.max_turn:
+            rotation = goal.rotation
+        else:
+            rotation = Rotation.from_rotvec(rotvec * (self.max_turn / angle)).as_matrix() @ current.rotation
+            u, _, vt = np.linalg.svd(rotation)   # keep it exactly orthonormal
+            rotation = u @ vt
+        return Pose(position, rotation)
+
+    @staticmethod
+    def _same(a: Pose, b: Pose) -> bool:
+        return np.array_equal(a.position, b.position) and np.array_equal(a.rotation, b.rotation)
+
+    def tick(self) -> TickResult:
+        """One timer tick: move the tool one bounded step and step the engine."""
+        finished = False
+        engaged = self.engaged
+        if self._stroke is not None and self._same(self.pose, self.goal):
+            pose, engaged = self._stroke.popleft()
+            self.set_engaged(engaged)
+            self.goal = pose
+            if not self._stroke:
+                self._stroke = None
+                finished = True
+                self.engaged = False
+        else:
+            if self._stroke is None and self.held:
+                self._nudge_goal(self.held)
+            pose = self._approach(self.pose, self.goal)
+            engaged = self.engaged if self._stroke is None else False
+        if self._same(pose, self.pose):
+            return TickResult(None, False, False, finished)
+        if engaged and self._snapshot_pending:
+            self._push_snapshot()
+            self._snapshot_pending = False
+        faces_before = self.session.faces
+        stats = self.session.step(pose, engaged=engaged)
+        self.pose = pose
+        self.last_stats = stats
+        mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)
+        return TickResult(stats, True, mesh_changed, finished)
+
+    # ------------------------------------------------------------------ figures
+    @property
+    def volume(self) -> float:
+        return float(self.session.volume)
+
+    @property
+    def drift_pct(self) -> float:
+        """Volume change since the target was loaded, percent."""
+        return 100.0 * (self.session.volume - self.volume_origin) / self.volume_origin
+
+    @property
+    def tris(self) -> int:
+        return int(len(self.session.faces))
+
+
+__all__ = ["SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
+           "target_names", "load_target"]

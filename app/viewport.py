@@ -1,0 +1,213 @@
+"""The 3D viewport: a pyvistaqt QtInteractor showing the target and the tool.
+
+Draws only.  The target's polydata is updated in place each frame (points,
+and faces when remeshing changed the topology); smooth shading comes from a
+``vtkPolyDataNormals`` filter in the render pipeline, so normals follow the
+deformation without the GUI computing any geometry.  The tool is drawn in
+its own frame and placed with the actor's user matrix.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+from pyvistaqt import QtInteractor
+from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
+
+EARTH = (0.60, 0.44, 0.29)
+TOOL_LIFTED = (0.55, 0.72, 0.95)
+TOOL_ENGAGED = (1.00, 0.55, 0.18)
+
+
+def _pv_faces(faces: np.ndarray) -> np.ndarray:
+    faces = np.asarray(faces, dtype=np.int64)
+    return np.hstack([np.full((len(faces), 1), 3, np.int64), faces]).ravel()
+
+
+def _polydata(vertices, faces) -> pv.PolyData:
+    return pv.PolyData(np.ascontiguousarray(vertices, dtype=np.float64), _pv_faces(faces))
+
+
+def pose_matrix(pose) -> np.ndarray:
+    """4x4 homogeneous matrix of a :class:`core.motion.Pose`."""
+    m = np.eye(4)
+    m[:3, :3] = pose.rotation
+    m[:3, 3] = pose.position
+    return m
+
+
+class Viewport:
+    """Owns the QtInteractor widget (``self.plotter``, a QWidget) and the scene actors."""
+
+    def __init__(self, parent=None):
+        # multi_samples=0: software OpenGL is 3x slower with MSAA (DESIGN 8).
+        # auto_update=False: the window renders when something changed.
+        self.plotter = QtInteractor(parent, multi_samples=0, auto_update=False)
+        self.widget = self.plotter
+        self.plotter.set_background((0.16, 0.18, 0.22), top=(0.52, 0.60, 0.70))
+        # No FXAA: on software OpenGL it doubles the render time.
+        self._setup_lights()
+        self.target_mesh: pv.PolyData | None = None
+        self._faces_ref = None
+        self._normals = vtkPolyDataNormals()
+        self._normals.SetFeatureAngle(50.0)
+        self._normals.SplittingOn()
+        self._normals.ConsistencyOff()
+        self._normals.AutoOrientNormalsOff()
+        self._normals.ComputeCellNormalsOff()
+        mapper = vtkPolyDataMapper()
+        mapper.SetInputConnection(self._normals.GetOutputPort())
+        mapper.ScalarVisibilityOff()
+        self.target_actor = vtkActor()
+        self.target_actor.SetMapper(mapper)
+        prop = self.target_actor.GetProperty()
+        prop.SetColor(*EARTH)
+        prop.SetInterpolationToPhong()
+        prop.SetAmbient(0.12)
+        prop.SetDiffuse(0.85)
+        prop.SetSpecular(0.12)
+        prop.SetSpecularPower(18.0)
+        self.plotter.add_actor(self.target_actor, reset_camera=False, name="target")
+        self.tool_actor = None
+        self.renders = 0
+
+    def _setup_lights(self) -> None:
+        """A raking key light (relief reads well) plus a dim headlight.
+
+        Two lights only: every light costs fragment-shader time on software
+        OpenGL.
+        """
+        self.plotter.remove_all_lights()
+        self.plotter.add_light(pv.Light(position=(2.0, -1.0, 2.2), focal_point=(0.0, 0.0, 0.0),
+                                        intensity=0.9, light_type="scene light"))
+        self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.35))
+
+    # ------------------------------------------------------------------ target
+    def set_target(self, vertices, faces, reset_camera: bool = True) -> None:
+        """Show a new target (any size/topology)."""
+        mesh = _polydata(vertices, faces)
+        if self.target_mesh is None:
+            self.target_mesh = mesh
+            self._normals.SetInputData(self.target_mesh)
+        else:
+            self.target_mesh.copy_from(mesh)
+            self.target_mesh.Modified()
+        self._faces_ref = faces
+        if reset_camera:
+            self.reset_camera()
+
+    def update_target(self, vertices, faces) -> None:
+        """Follow the session's mesh: positions only, or points and faces after remeshing."""
+        mesh = self.target_mesh
+        if faces is self._faces_ref and len(vertices) == mesh.n_points:
+            mesh.points = vertices
+        else:
+            mesh.points = np.ascontiguousarray(vertices, dtype=np.float64)
+            mesh.faces = _pv_faces(faces)
+            self._faces_ref = faces
+        mesh.Modified()
+
+    # ------------------------------------------------------------------ tool
+    def set_tool(self, tool, pose=None, engaged: bool = False) -> None:
+        """Show a tool (:class:`core.tools.ToolSpec`) in its own frame."""
+        if tool.vertices is None:   # analytic sphere
+            mesh = pv.Sphere(radius=float(tool.sdf.radius), theta_resolution=48, phi_resolution=24)
+        else:
+            mesh = _polydata(tool.vertices, tool.faces).compute_normals(
+                split_vertices=True, feature_angle=60.0, consistent_normals=False,
+                auto_orient_normals=False, inplace=False)
+        if self.tool_actor is not None:
+            self.plotter.remove_actor(self.tool_actor, render=False)
+        self.tool_actor = self.plotter.add_mesh(
+            mesh, color=TOOL_LIFTED, opacity=1.0, smooth_shading=True, specular=0.4,
+            specular_power=30, name="tool", reset_camera=False, render=False)
+        if pose is not None:
+            self.set_tool_pose(pose, engaged)
+
+    def set_tool_pose(self, pose, engaged: bool) -> None:
+        if self.tool_actor is None:
+            return
+        self.tool_actor.user_matrix = pose_matrix(pose)
+        prop = self.tool_actor.prop
+        prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
+        # Opaque when lifted (cheaper to draw); see-through when engaged so
+        # the print forming under the tool stays visible.
+        prop.opacity = 0.6 if engaged else 1.0
+
+    # ------------------------------------------------------------------ camera
+    def reset_camera(self) -> None:
+        """A 3/4 view from above framing the target and the tool hovering over it."""
+        if self.target_mesh is None:
+            return
+        b = np.array(self.target_mesh.bounds, dtype=float).reshape(3, 2)
+        if self.tool_actor is not None and self.tool_actor.visibility:
+            tb = np.array(self.tool_actor.bounds, dtype=float).reshape(3, 2)
+            b = np.column_stack([np.minimum(b[:, 0], tb[:, 0]), np.maximum(b[:, 1], tb[:, 1])])
+        centre = b.mean(axis=1)
+        radius = 0.5 * float(np.linalg.norm(b[:, 1] - b[:, 0]))
+        direction = np.array([0.9, -1.35, 1.15])
+        direction /= np.linalg.norm(direction)
+        cam = self.plotter.camera
+        cam.view_angle = 30.0
+        distance = 0.95 * radius / np.sin(np.radians(cam.view_angle / 2))
+        cam.focal_point = tuple(centre)
+        cam.position = tuple(centre + direction * distance)
+        cam.up = (0.0, 0.0, 1.0)
+        self.plotter.reset_camera_clipping_range()
+
+    def horizontal_axes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Unit (forward, right) vectors of the camera projected on the xy plane."""
+        cam = self.plotter.camera
+        f = np.asarray(cam.focal_point) - np.asarray(cam.position)
+        f[2] = 0.0
+        n = np.linalg.norm(f)
+        f = f / n if n > 1e-9 else np.array([0.0, 1.0, 0.0])
+        right = np.array([f[1], -f[0], 0.0])
+        return f, right
+
+    def mouse_ray(self, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+        """World points (near, far) under widget pixel (x, y) (Qt coordinates)."""
+        ren = self.plotter.renderer
+        ratio = self.plotter.devicePixelRatioF()
+        h = self.plotter.height() * ratio
+        dx, dy = x * ratio, h - 1 - y * ratio
+        out = []
+        for depth in (0.0, 1.0):
+            ren.SetDisplayPoint(dx, dy, depth)
+            ren.DisplayToWorld()
+            w = np.array(ren.GetWorldPoint(), dtype=float)
+            out.append(w[:3] / w[3] if w[3] else w[:3])
+        return out[0], out[1]
+
+    def plane_point(self, x: float, y: float, z: float):
+        """Where the mouse ray at (x, y) meets the horizontal plane at height z, or None."""
+        near, far = self.mouse_ray(x, y)
+        d = far - near
+        if abs(d[2]) < 1e-12:
+            return None
+        t = (z - near[2]) / d[2]
+        if t < 0:
+            return None
+        return near + t * d
+
+    def pixels_per_unit(self, point) -> float:
+        """Screen pixels spanned by one scene unit at ``point`` (for depth drags)."""
+        ren = self.plotter.renderer
+        pts = []
+        for p in (np.asarray(point, float), np.asarray(point, float) + [0.0, 0.0, 1.0]):
+            ren.SetWorldPoint(p[0], p[1], p[2], 1.0)
+            ren.WorldToDisplay()
+            pts.append(np.array(ren.GetDisplayPoint()[:2]))
+        return max(float(np.linalg.norm(pts[1] - pts[0])), 1e-6) / self.plotter.devicePixelRatioF()
+
+    # ------------------------------------------------------------------ misc
+    def render(self) -> None:
+        self.plotter.render()
+        self.renders += 1
+
+    def screenshot(self) -> np.ndarray:
+        """(h, w, 3) uint8 image of the current view."""
+        return self.plotter.screenshot(return_img=True)
+
+    def close(self) -> None:
+        self.plotter.close()

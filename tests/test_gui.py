@@ -1,0 +1,288 @@
+"""The GUI under a real X server (pytest-xvfb starts Xvfb; never QT_QPA_PLATFORM=offscreen).
+
+Keys go to the viewport widget, which keeps the keyboard focus.  Motion is a
+bounded step per timer tick, so "hold a key for N ticks" is a key press, a
+wait until the session has stepped N frames, and a key release.
+"""
+import re
+
+import numpy as np
+import pytest
+from PySide6 import QtWidgets
+from PySide6.QtCore import Qt
+
+from app.gui import MainWindow
+
+
+@pytest.fixture
+def window(qtbot):
+    w = MainWindow()
+    qtbot.addWidget(w)
+    w.resize(760, 520)
+    w.show()
+    qtbot.waitExposed(w)
+    w.viewport.widget.setFocus()
+    return w
+
+
+@pytest.fixture
+def boxes(monkeypatch):
+    """Capture QMessageBox calls instead of opening modal dialogs."""
+    seen = []
+
+    def fake(parent, title, text, *args, **kwargs):
+        seen.append((title, text))
+        return QtWidgets.QMessageBox.Ok
+    for name in ("warning", "critical", "information"):
+        monkeypatch.setattr(QtWidgets.QMessageBox, name, fake)
+    return seen
+
+
+def hold(qtbot, window, key, frames, timeout=60000):
+    """Hold ``key`` on the viewport until the session has stepped ``frames`` more frames."""
+    session = window.controller.session
+    start = session.frame
+    qtbot.keyPress(window.viewport.widget, key)
+    try:
+        qtbot.waitUntil(lambda: window.controller.session.frame - start >= frames, timeout=timeout)
+    finally:
+        qtbot.keyRelease(window.viewport.widget, key)
+
+
+def press_into_target(qtbot, window, frames=8):
+    """Space (engage), then hold PageDown: the field band reaches into the slab."""
+    qtbot.keyClick(window.viewport.widget, Qt.Key_Space)
+    assert window.controller.engaged
+    hold(qtbot, window, Qt.Key_PageDown, frames)
+
+
+def label_number(label):
+    m = re.search(r"[-+]?\d+\.\d+", label.text())
+    assert m, label.text()
+    return float(m.group())
+
+
+def test_window_opens_with_default_scene(window):
+    c = window.controller
+    assert c.tool.name == "sphere"
+    assert c.target_name == "slab"
+    assert c.tris == len(c.session.faces) > 10000
+    assert not c.engaged
+    # The tool starts clear of the slab's top (z = 0).
+    assert c.pose.position[2] + c.tool.lowest > 0
+    assert window.tool_combo.currentText() == "sphere"
+    assert window.target_combo.currentText() == "slab"
+    assert window.timer.isActive()
+    assert window.viewport.target_mesh.n_cells == c.tris
+
+
+def test_viewport_renders_non_black_pixels(window, qtbot):
+    qtbot.wait(100)
+    img = np.asarray(window.viewport.screenshot())
+    assert img.ndim == 3 and img.shape[0] > 100 and img.shape[1] > 100
+    assert img.max() > 60, "viewport is black"
+    assert img.reshape(-1, img.shape[2]).std(axis=0).max() > 10, "viewport is uniform"
+    # Earth-coloured pixels (red > green > blue) are on screen: the slab is drawn.
+    rgb = img[..., :3].astype(int)
+    earth = (rgb[..., 0] > rgb[..., 1] + 15) & (rgb[..., 1] > rgb[..., 2] + 10)
+    assert earth.mean() > 0.05
+    # And so is the tool (blue-ish when lifted).
+    tool = (rgb[..., 2] > rgb[..., 0] + 40)
+    assert tool.sum() > 200
+    # QWidget.grab() of the whole window shows the viewport too.
+    grab = window.grab().toImage()
+    assert not grab.isNull() and grab.width() > 500
+
+
+def test_space_and_held_key_deform_target(window, qtbot):
+    c = window.controller
+    before = c.session.vertices.copy()
+    z0 = c.pose.position[2]
+    press_into_target(qtbot, window)
+    assert c.pose.position[2] < z0 - 0.07
+    # Bounded speed: no more than 0.01 units a frame.
+    assert z0 - c.pose.position[2] <= 0.01 * (c.session.frame + 1e-9) + 1e-12
+    v = c.session.vertices
+    changed = len(v) != len(before) or not np.array_equal(v, before)
+    assert changed, "the target did not deform"
+    assert np.abs(v[:, 2]).max() >= 0.0
+    assert v[:, 2].min() < -0.01 or v[:, 2].max() > 0.01
+    assert abs(c.drift_pct) < 0.5
+    qtbot.wait(50)
+    assert abs(label_number(window.labels["volume"]) - c.volume) < 1e-5
+    assert "drift" in window.labels["drift"].text()
+    assert re.search(r"\d", window.labels["tris"].text())
+    assert re.search(r"\d", window.labels["engine"].text())
+    # The viewport follows the session's mesh.
+    assert window.viewport.target_mesh.n_points == len(c.session.vertices)
+    assert np.allclose(window.viewport.target_mesh.points, c.session.vertices)
+
+
+def test_lifted_tool_moves_without_deforming(window, qtbot):
+    c = window.controller
+    before = c.session.vertices.copy()
+    x0 = c.pose.position[0]
+    hold(qtbot, window, Qt.Key_Right, 5)
+    hold(qtbot, window, Qt.Key_PageDown, 15)   # lowest point goes below the top: still no change
+    assert c.pose.position[0] != x0
+    assert np.array_equal(c.session.vertices, before)
+    assert not c.engaged
+
+
+def test_undo_restores_vertices_exactly(window, qtbot):
+    c = window.controller
+    v0, f0 = c.session.vertices.copy(), c.session.faces.copy()
+    press_into_target(qtbot, window)
+    assert len(c.undo_stack) == 1
+    qtbot.keyClick(window.viewport.widget, Qt.Key_Space)        # lift
+    hold(qtbot, window, Qt.Key_PageUp, 3)
+    qtbot.keyClick(window.viewport.widget, Qt.Key_Z, Qt.ControlModifier)   # Ctrl+Z
+    qtbot.wait(30)
+    assert not c.undo_stack
+    assert np.array_equal(c.session.faces, f0)
+    assert np.array_equal(c.session.vertices, v0)
+    assert abs(c.drift_pct) < 1e-9
+    assert np.array_equal(window.viewport.target_mesh.points, v0)
+    # Sculpting still works after the undo.
+    press_into_target(qtbot, window, frames=6)
+    assert not np.array_equal(c.session.vertices, v0) or len(c.session.vertices) != len(v0)
+
+
+def test_switch_falloff_and_radius(window, qtbot):
+    c = window.controller
+    window.falloff_combo.setCurrentText("smooth")
+    assert c.falloff == "smooth" and c.session.falloff == "smooth"
+    window.r_slider.setValue(window.r_slider.value() + 6)        # +0.03
+    assert c.R == pytest.approx(0.13)
+    assert c.session.R == pytest.approx(0.13)
+    assert window.r_label.text() == "0.130"
+    press_into_target(qtbot, window, frames=8)
+    assert abs(c.drift_pct) < 0.5
+    window.remesh_check.setChecked(False)
+    assert c.session.remesher is None
+    tris = c.tris
+    hold(qtbot, window, Qt.Key_Right, 5)
+    assert c.tris == tris                                          # no remeshing: topology fixed
+    window.remesh_check.setChecked(True)
+    assert c.session.remesher is not None
+
+
+def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
+    from core.io import load_mesh
+    press_into_target(qtbot, window, frames=6)
+    out = tmp_path / "result"
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
+                        lambda *a, **k: (str(out), "OBJ (*.obj)"))
+    window.buttons["save"].click()
+    written = tmp_path / "result.obj"
+    assert written.exists() and written.stat().st_size > 0
+    v, f = load_mesh(written)
+    assert len(f) == window.controller.tris
+    assert np.allclose(v[f].mean(axis=1), window.controller.session.vertices[window.controller.session.faces].mean(axis=1), atol=1e-5)
+    assert not boxes
+    # A bad destination is a message box, not a traceback.
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
+                        lambda *a, **k: (str(tmp_path / "missing-dir" / "x.ply"), "PLY (*.ply)"))
+    window.buttons["save"].click()
+    assert boxes and boxes[-1][0] == "Save result"
+
+
+def test_corrupt_load_shows_message_and_keeps_target(window, qtbot, tmp_path, monkeypatch, boxes):
+    c = window.controller
+    bad = tmp_path / "corrupt.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nthis is not obj\nf 1 2 99\n")
+    session, vertices = c.session, c.session.vertices.copy()
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName",
+                        lambda *a, **k: (str(bad), "Meshes (*.obj *.ply *.stl *.off)"))
+    window.buttons["load"].click()
+    assert len(boxes) == 1
+    assert boxes[0][0] == "Load target"
+    assert "corrupt.obj" in boxes[0][1]
+    assert c.session is session
+    assert np.array_equal(c.session.vertices, vertices)
+    assert c.target_name == "slab"
+    # A good file loads.
+    from core.io import save_mesh
+    from core.shapes import earth_slab
+    good = tmp_path / "small.ply"
+    save_mesh(good, *earth_slab(12))
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName", lambda *a, **k: (str(good), ""))
+    window.buttons["load"].click()
+    assert len(boxes) == 1
+    assert c.target_name == "small.ply"
+    assert window.viewport.target_mesh.n_cells == c.tris
+
+
+def test_tool_and_target_choosers(window, qtbot, boxes):
+    c = window.controller
+    window.choose_target("sphere")
+    assert c.target_name == "sphere" and not boxes
+    assert c.pose.position[2] + c.tool.lowest > c.session.vertices[:, 2].max()
+    window.choose_target("no-such-target")
+    assert boxes and c.target_name == "sphere"
+    n = len(boxes)
+    window.choose_tool("no-such-tool")                      # built on the worker thread
+    qtbot.waitUntil(lambda: not window.busy, timeout=10000)
+    assert len(boxes) == n + 1 and "no-such-tool" in boxes[-1][1]
+    assert c.tool.name == "sphere"
+    assert window.tool_combo.isEnabled()
+
+
+def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
+    c = window.controller
+    before = c.session.vertices.copy()
+    window.footprint_demo(tool="sphere")    # the button presses foot_left (an SDF build)
+    assert c.playing
+    qtbot.waitUntil(lambda: not c.playing, timeout=60000)
+    assert not boxes
+    assert not c.engaged
+    assert len(c.session.vertices) != len(before) or not np.array_equal(c.session.vertices, before)
+    assert c.session.vertices[:, 2].min() < -0.05            # a print below the top
+    assert c.pose.position[2] + c.tool.lowest > 0            # lifted clear again
+    assert abs(c.drift_pct) < 1.0
+    assert len(c.undo_stack) == 1
+    window.undo()
+    assert np.array_equal(c.session.vertices, before)
+
+
+def test_mouse_drag_moves_tool(window, qtbot):
+    c = window.controller
+    vp = window.viewport.widget
+    x0 = c.pose.position.copy()
+    centre = vp.rect().center()
+    qtbot.mousePress(vp, Qt.LeftButton, Qt.ControlModifier, centre)
+    target = centre + type(centre)(120, 0)
+    qtbot.mouseMove(vp, target)
+    qtbot.mouseRelease(vp, Qt.LeftButton, Qt.ControlModifier, target)
+    qtbot.waitUntil(lambda: np.linalg.norm(c.pose.position - x0) > 0.05, timeout=5000)
+    assert c.pose.position[2] == pytest.approx(x0[2])         # horizontal plane
+    assert not c.engaged
+
+
+def test_reset_clears_history(window, qtbot):
+    c = window.controller
+    v0 = c.session.vertices.copy()
+    press_into_target(qtbot, window, frames=6)
+    qtbot.keyClick(window.viewport.widget, Qt.Key_R, Qt.ControlModifier)
+    qtbot.wait(30)
+    assert np.array_equal(c.session.vertices, v0)
+    assert not c.undo_stack and not c.engaged
+
+
+def test_main_runs_event_loop(qapp, qtbot):
+    """``app.gui.main`` opens the window on the default scene and runs the event loop."""
+    from PySide6.QtCore import QTimer
+
+    from app import gui
+    seen = {}
+
+    def quit_soon():
+        wins = [w for w in qapp.topLevelWidgets() if isinstance(w, gui.MainWindow) and w.isVisible()]
+        seen["windows"] = wins
+        seen["tool"] = wins[0].controller.tool.name if wins else None
+        for w in wins:
+            w.close()
+        qapp.quit()
+    QTimer.singleShot(300, quit_soon)
+    assert gui.main([]) == 0
+    assert len(seen["windows"]) == 1 and seen["tool"] == "sphere"
