@@ -80,7 +80,9 @@ def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """
     half = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     half.sort(axis=1)
-    edges, counts = np.unique(half, axis=0, return_counts=True)
+    n = int(half.max()) + 1 if len(half) else 1
+    keys, counts = np.unique(half[:, 0] * n + half[:, 1], return_counts=True)
+    edges = np.stack([keys // n, keys % n], axis=1)
     return edges, counts
 
 
@@ -112,7 +114,8 @@ def closed_manifold_problems(vertices: np.ndarray, faces: np.ndarray) -> list[st
         problems.append(f"it is non-manifold: {n_nonmanifold} edge(s) are shared by more than two triangles")
     # Orientation: every directed edge must appear exactly once.
     directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    n = int(faces.max()) + 1
+    _, dcounts = np.unique(directed[:, 0] * n + directed[:, 1], return_counts=True)
     n_bad = int((dcounts > 1).sum())
     if n_bad and not n_nonmanifold:
         problems.append(f"its orientation is inconsistent: {n_bad} edge(s) are traversed twice in the same direction")
