@@ -90,71 +90,27 @@ def update_face_volumes(vertices, faces, origin, offsets, ids, moved, fvol, mark
 
 
 # --------------------------------------------------------------------------
-# Tool signed distance (tool frame).  kind 0: sphere, params[0] = radius;
-# kind 1: cubic B-spline grid.  Returns (d, gx, gy, gz); d = inf outside the
-# grid's valid support.
+# The curl field and its path lines.
 
 
-@nb.njit(**NUMBA_FLAGS)
-def _bspline(t):
-    s = 1.0 - t
-    t2 = t * t
-    t3 = t2 * t
-    return ((s * s * s / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-             (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0, t3 / 6.0),
-            (-0.5 * s * s, 0.5 * (3.0 * t2 - 4.0 * t),
-             0.5 * (-3.0 * t2 + 2.0 * t + 1.0), 0.5 * t2))
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
+                 kind, params, coeffs, origin, inv_sp, nx, ny, nz):
+    """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
-
-@nb.njit(**NUMBA_FLAGS)
-def tool_distance(x, y, z, kind, params, coeffs, origin, spacing):
-    if kind == 0:
-        r = np.sqrt(x * x + y * y + z * z)
-        if r > 0.0:
-            return r - params[0], x / r, y / r, z / r
-        return -params[0], 0.0, 0.0, 0.0
-    ux = (x - origin[0]) / spacing
-    uy = (y - origin[1]) / spacing
-    uz = (z - origin[2]) / spacing
-    ix = int(np.floor(ux))
-    iy = int(np.floor(uy))
-    iz = int(np.floor(uz))
-    nx, ny, nz = coeffs.shape
-    if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
-        return np.inf, 0.0, 0.0, 0.0
-    wx, dx = _bspline(ux - ix)
-    wy, dy = _bspline(uy - iy)
-    wz, dz = _bspline(uz - iz)
-    d = 0.0
-    gx = 0.0
-    gy = 0.0
-    gz = 0.0
-    for a in range(4):
-        for b in range(4):
-            s0 = 0.0
-            s1 = 0.0
-            for c in range(4):
-                co = coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c]
-                s0 += co * wz[c]
-                s1 += co * dz[c]
-            wab = wx[a] * wy[b]
-            d += wab * s0
-            gx += dx[a] * wy[b] * s0
-            gy += wx[a] * dy[b] * s0
-            gz += wab * s1
-    return d, gx / spacing, gy / spacing, gz / spacing
-
-
-@nb.njit(**NUMBA_FLAGS)
-def field_at(x, y, z, centres, rots, pi, fv, fw, f, R, falloff, kind, params, coeffs, origin, spacing):
-    """Curl field at one world point for pose ``pi`` of frame ``f``.
-
-    Poses and velocities are read in place (no array views), so the
-    hot loop does no reference counting.
+    The same maths as :func:`core.fields.tool_field`.  Poses are read in
+    place (no array views) and the function is inlined into its callers at
+    numba IR level: numba compiles each cached function into a module of its
+    own, so an ordinary call is never inlined and costs more than the maths.
+    Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
+    B-spline grid; outside the grid's valid support the field is zero.
     """
-    rx = x - centres[pi, 0]
-    ry = y - centres[pi, 1]
-    rz = z - centres[pi, 2]
+    kx = 0.0
+    ky = 0.0
+    kz = 0.0
+    rx = px - centres[pi, 0]
+    ry = py - centres[pi, 1]
+    rz = pz - centres[pi, 2]
     q0 = rots[pi, 0]
     q1 = rots[pi, 1]
     q2 = rots[pi, 2]
@@ -164,69 +120,120 @@ def field_at(x, y, z, centres, rots, pi, fv, fw, f, R, falloff, kind, params, co
     q6 = rots[pi, 6]
     q7 = rots[pi, 7]
     q8 = rots[pi, 8]
-    # local = Q^T r
     lx = q0 * rx + q3 * ry + q6 * rz
     ly = q1 * rx + q4 * ry + q7 * rz
     lz = q2 * rx + q5 * ry + q8 * rz
-    d, glx, gly, glz = tool_distance(lx, ly, lz, kind, params, coeffs, origin, spacing)
-    ad = abs(d)
-    if not ad < R:
-        return 0.0, 0.0, 0.0
-    s = ad / R
-    q = 1.0 - s
-    sg = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
-    if falloff == 0:
-        wt = q * q
-        dwt = -2.0 * q * sg / R
+    valid = True
+    d = 0.0
+    glx = 0.0
+    gly = 0.0
+    glz = 0.0
+    if kind == 0:
+        rr = np.sqrt(lx * lx + ly * ly + lz * lz)
+        d = rr - params[0]
+        if rr > 0.0:
+            inv = 1.0 / rr
+            glx = lx * inv
+            gly = ly * inv
+            glz = lz * inv
     else:
-        wt = q * q * q * (1.0 + 3.0 * s)
-        dwt = -12.0 * s * q * q * sg / R
-    gx = q0 * glx + q1 * gly + q2 * glz
-    gy = q3 * glx + q4 * gly + q5 * glz
-    gz = q6 * glx + q7 * gly + q8 * glz
-    v0 = fv[f, 0]
-    v1 = fv[f, 1]
-    v2 = fv[f, 2]
-    w0 = fw[f, 0]
-    w1 = fw[f, 1]
-    w2 = fw[f, 2]
-    ux = v0 + (w1 * rz - w2 * ry)
-    uy = v1 + (w2 * rx - w0 * rz)
-    uz = v2 + (w0 * ry - w1 * rx)
-    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
-    bx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
-    by = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
-    bz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
-    return (wt * ux + dwt * (gy * bz - gz * by),
-            wt * uy + dwt * (gz * bx - gx * bz),
-            wt * uz + dwt * (gx * by - gy * bx))
+        ux = (lx - origin[0]) * inv_sp
+        uy = (ly - origin[1]) * inv_sp
+        uz = (lz - origin[2]) * inv_sp
+        ix = int(np.floor(ux))
+        iy = int(np.floor(uy))
+        iz = int(np.floor(uz))
+        if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
+            valid = False
+        else:
+            tx = ux - ix
+            ty = uy - iy
+            tz = uz - iz
+            s_ = 1.0 - tx
+            t2 = tx * tx
+            t3 = t2 * tx
+            wx = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+                  (-3.0 * t3 + 3.0 * t2 + 3.0 * tx + 1.0) / 6.0, t3 / 6.0)
+            dxw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tx),
+                   0.5 * (-3.0 * t2 + 2.0 * tx + 1.0), 0.5 * t2)
+            s_ = 1.0 - ty
+            t2 = ty * ty
+            t3 = t2 * ty
+            wy = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+                  (-3.0 * t3 + 3.0 * t2 + 3.0 * ty + 1.0) / 6.0, t3 / 6.0)
+            dyw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * ty),
+                   0.5 * (-3.0 * t2 + 2.0 * ty + 1.0), 0.5 * t2)
+            s_ = 1.0 - tz
+            t2 = tz * tz
+            t3 = t2 * tz
+            wz = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+                  (-3.0 * t3 + 3.0 * t2 + 3.0 * tz + 1.0) / 6.0, t3 / 6.0)
+            dzw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tz),
+                   0.5 * (-3.0 * t2 + 2.0 * tz + 1.0), 0.5 * t2)
+            for a in range(4):
+                for b in range(4):
+                    s0 = 0.0
+                    s1 = 0.0
+                    for c in range(4):
+                        co = coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c]
+                        s0 += co * wz[c]
+                        s1 += co * dzw[c]
+                    wab = wx[a] * wy[b]
+                    d += wab * s0
+                    glx += dxw[a] * wy[b] * s0
+                    gly += wx[a] * dyw[b] * s0
+                    glz += wab * s1
+            glx *= inv_sp
+            gly *= inv_sp
+            glz *= inv_sp
+    ad = abs(d)
+    if valid and ad < R:
+        sr = ad * inv_r
+        q = 1.0 - sr
+        sg = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
+        if falloff == 0:
+            wt = q * q
+            dwt = -2.0 * q * sg * inv_r
+        else:
+            wt = q * q * q * (1.0 + 3.0 * sr)
+            dwt = -12.0 * sr * q * q * sg * inv_r
+        gx = q0 * glx + q1 * gly + q2 * glz
+        gy = q3 * glx + q4 * gly + q5 * glz
+        gz = q6 * glx + q7 * gly + q8 * glz
+        uxx = v0 + (w1 * rz - w2 * ry)
+        uyy = v1 + (w2 * rx - w0 * rz)
+        uzz = v2 + (w0 * ry - w1 * rx)
+        r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+        bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
+        bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
+        bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
+        kx = wt * uxx + dwt * (gy * bbz - gz * bby)
+        ky = wt * uyy + dwt * (gz * bbx - gx * bbz)
+        kz = wt * uzz + dwt * (gx * bby - gy * bbx)
+    return kx, ky, kz
 
 
 @nb.njit(**NUMBA_FLAGS)
 def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing):
+    """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
     centres = c.reshape(1, 3)
     rots = rot.reshape(1, 9)
-    fv = v.reshape(1, 3)
-    fw = w.reshape(1, 3)
+    nx, ny, nz = coeffs.shape
     for i in range(points.shape[0]):
-        a, b, cc = field_at(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0, fv, fw, 0,
-                            R, falloff, kind, params, coeffs, origin, spacing)
-        out[i, 0] = a
-        out[i, 1] = b
-        out[i, 2] = cc
+        kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
+                                  v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff,
+                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz)
+        out[i, 0] = kx
+        out[i, 1] = ky
+        out[i, 2] = kz
     return out
 
 
 @nb.njit(**NUMBA_FLAGS)
 def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
                   R, falloff, kind, params, coeffs, origin, spacing):
-    """RK4 through frames f0..f1-1 for one point.
-
-    The field (:func:`field_at`) is written out inline here: numba compiles
-    each cached function into its own module, so calls between them are
-    never inlined and cost more than the maths.
-    """
+    """RK4 through frames f0..f1-1 for one point."""
     nx, ny, nz = coeffs.shape
     inv_r = 1.0 / R
     inv_sp = 1.0 / spacing
@@ -263,112 +270,9 @@ def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, 
                     px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
                 else:
                     px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
-                # ---- field at (px, py, pz), pose pi (same maths as field_at)
-                kx = 0.0
-                ky = 0.0
-                kz = 0.0
-                rx = px - centres[pi, 0]
-                ry = py - centres[pi, 1]
-                rz = pz - centres[pi, 2]
-                q0 = rots[pi, 0]
-                q1 = rots[pi, 1]
-                q2 = rots[pi, 2]
-                q3 = rots[pi, 3]
-                q4 = rots[pi, 4]
-                q5 = rots[pi, 5]
-                q6 = rots[pi, 6]
-                q7 = rots[pi, 7]
-                q8 = rots[pi, 8]
-                lx = q0 * rx + q3 * ry + q6 * rz
-                ly = q1 * rx + q4 * ry + q7 * rz
-                lz = q2 * rx + q5 * ry + q8 * rz
-                valid = True
-                d = 0.0
-                glx = 0.0
-                gly = 0.0
-                glz = 0.0
-                if kind == 0:
-                    rr = np.sqrt(lx * lx + ly * ly + lz * lz)
-                    d = rr - params[0]
-                    if rr > 0.0:
-                        inv = 1.0 / rr
-                        glx = lx * inv
-                        gly = ly * inv
-                        glz = lz * inv
-                else:
-                    ux = (lx - origin[0]) * inv_sp
-                    uy = (ly - origin[1]) * inv_sp
-                    uz = (lz - origin[2]) * inv_sp
-                    ix = int(np.floor(ux))
-                    iy = int(np.floor(uy))
-                    iz = int(np.floor(uz))
-                    if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
-                        valid = False
-                    else:
-                        tx = ux - ix
-                        ty = uy - iy
-                        tz = uz - iz
-                        s_ = 1.0 - tx
-                        t2 = tx * tx
-                        t3 = t2 * tx
-                        wx = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                              (-3.0 * t3 + 3.0 * t2 + 3.0 * tx + 1.0) / 6.0, t3 / 6.0)
-                        dxw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tx),
-                               0.5 * (-3.0 * t2 + 2.0 * tx + 1.0), 0.5 * t2)
-                        s_ = 1.0 - ty
-                        t2 = ty * ty
-                        t3 = t2 * ty
-                        wy = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                              (-3.0 * t3 + 3.0 * t2 + 3.0 * ty + 1.0) / 6.0, t3 / 6.0)
-                        dyw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * ty),
-                               0.5 * (-3.0 * t2 + 2.0 * ty + 1.0), 0.5 * t2)
-                        s_ = 1.0 - tz
-                        t2 = tz * tz
-                        t3 = t2 * tz
-                        wz = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                              (-3.0 * t3 + 3.0 * t2 + 3.0 * tz + 1.0) / 6.0, t3 / 6.0)
-                        dzw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tz),
-                               0.5 * (-3.0 * t2 + 2.0 * tz + 1.0), 0.5 * t2)
-                        for a in range(4):
-                            for b in range(4):
-                                s0 = 0.0
-                                s1 = 0.0
-                                for c in range(4):
-                                    co = coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c]
-                                    s0 += co * wz[c]
-                                    s1 += co * dzw[c]
-                                wab = wx[a] * wy[b]
-                                d += wab * s0
-                                glx += dxw[a] * wy[b] * s0
-                                gly += wx[a] * dyw[b] * s0
-                                glz += wab * s1
-                        glx *= inv_sp
-                        gly *= inv_sp
-                        glz *= inv_sp
-                ad = abs(d)
-                if valid and ad < R:
-                    sr = ad * inv_r
-                    q = 1.0 - sr
-                    sg = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
-                    if falloff == 0:
-                        wt = q * q
-                        dwt = -2.0 * q * sg * inv_r
-                    else:
-                        wt = q * q * q * (1.0 + 3.0 * sr)
-                        dwt = -12.0 * sr * q * q * sg * inv_r
-                    gx = q0 * glx + q1 * gly + q2 * glz
-                    gy = q3 * glx + q4 * gly + q5 * glz
-                    gz = q6 * glx + q7 * gly + q8 * glz
-                    uxx = v0 + (w1 * rz - w2 * ry)
-                    uyy = v1 + (w2 * rx - w0 * rz)
-                    uzz = v2 + (w0 * ry - w1 * rx)
-                    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
-                    bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
-                    bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
-                    bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
-                    kx = wt * uxx + dwt * (gy * bbz - gz * bby)
-                    ky = wt * uyy + dwt * (gz * bbx - gx * bbz)
-                    kz = wt * uzz + dwt * (gx * bby - gy * bbx)
+                kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
+                                          inv_r, falloff, kind, params, coeffs, origin, inv_sp,
+                                          nx, ny, nz)
                 sx += wgt * kx
                 sy += wgt * ky
                 sz += wgt * kz
