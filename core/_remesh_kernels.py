@@ -383,25 +383,12 @@ def propagate_wanted(longest, twin, wanted):
     return outside[:n_out]
 
 
-@nb.njit(**NUMBA_FLAGS)
-def compact_faces(faces, old_to_new):
-    """The live triangles (first corner >= 0) of ``faces``, renumbered by ``old_to_new``."""
-    out = np.empty_like(faces)
-    p = 0
-    for f in range(faces.shape[0]):
-        if faces[f, 0] < 0:
-            continue
-        for j in range(3):
-            out[p, j] = old_to_new[faces[f, j]]
-        p += 1
-    return out[:p].copy()
-
-
 # --------------------------------------------------------------------------
 # Fused per-pass steps (fewer numpy round trips on the small local sets)
 # --------------------------------------------------------------------------
 
 _KEY = np.int64(1) << 32      # edge key, as core.remesh._KEY
+
 
 @nb.njit(**NUMBA_FLAGS)
 def long_candidates(a, b, test):
@@ -555,56 +542,6 @@ def short_refresh(vertices, faces, fids, active, touched, everything, value, ha,
 
 
 @nb.njit(**NUMBA_FLAGS)
-def compact_mesh(vertices, faces, rest, merged, removed):
-    """Drop dead triangles and the ``removed`` vertices (k,) in one sweep.
-
-    Returns vertices, faces, rest (new arrays), the new indices of the
-    ``merged`` vertices (sorted) and old_to_new (n,) (-1 for removed).
-    """
-    n = vertices.shape[0]
-    keep = np.ones(n, np.bool_)
-    for i in range(removed.shape[0]):
-        keep[removed[i]] = False
-    old_to_new = np.empty(n, np.int64)
-    p = 0
-    n_merged = 0
-    for v in range(n):
-        if keep[v]:
-            old_to_new[v] = p
-            p += 1
-            if merged[v]:
-                n_merged += 1
-        else:
-            old_to_new[v] = -1
-    V = np.empty((p, 3), np.float64)
-    R = np.empty((p, 3), np.float64)
-    mi = np.empty(n_merged, np.int64)
-    q = 0
-    for v in range(n):
-        o = old_to_new[v]
-        if o >= 0:
-            for c in range(3):
-                V[o, c] = vertices[v, c]
-                R[o, c] = rest[v, c]
-            if merged[v]:
-                mi[q] = o
-                q += 1
-    m_live = 0
-    for f in range(faces.shape[0]):
-        if faces[f, 0] >= 0:
-            m_live += 1
-    F = np.empty((m_live, 3), np.int64)
-    q = 0
-    for f in range(faces.shape[0]):
-        if faces[f, 0] < 0:
-            continue
-        for j in range(3):
-            F[q, j] = old_to_new[faces[f, j]]
-        q += 1
-    return V, F, R, mi, old_to_new
-
-
-@nb.njit(**NUMBA_FLAGS)
 def edges_at(vertices, faces, fids, test):
     """Edges of the triangles ``fids`` with an end where ``test`` is set, each once.
 
@@ -715,10 +652,11 @@ def ring_csr(faces, fids, ca, cb, n):
 
 @nb.njit(**NUMBA_FLAGS)
 def compact_mesh_inplace(vertices, faces, rest, merged, removed):
-    """:func:`compact_mesh` writing into the leading rows of its (scratch) inputs.
+    """Drop dead triangles and the ``removed`` vertices (k,) in one sweep.
 
-    Returns the row counts (n', m'), the new indices of the merged vertices
-    and old_to_new.
+    Writes into the leading rows of its (scratch) inputs and returns the row
+    counts (n', m'), the new indices of the merged vertices (sorted) and
+    old_to_new (n,) (-1 for removed).
     """
     n = vertices.shape[0]
     keep = np.ones(n, np.bool_)
