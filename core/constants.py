@@ -30,3 +30,10 @@ DEGENERATE_AREA_REL = 1e-14
 #: Below this many points, kernels run on one thread: a parallel region's
 #: start-up, and its wait for a core busy rendering, cost more than it saves.
 PARALLEL_MIN_WORK = 20_000
+
+#: The engine's cull to the swept band uses a cell index of the vertices on
+#: meshes of at least this many vertices, once their topology has stayed the
+#: same for this many frames (remeshing renumbers vertices; each rebuild is
+#: one O(n) pass).
+CULL_INDEX_MIN_VERTICES = 50_000
+CULL_INDEX_AFTER_FRAMES = 4

@@ -106,6 +106,13 @@ class SculptSession:
 
     # ------------------------------------------------------------------
     def _rebuild_topology(self) -> None:
+        # The cull index buckets reference positions (the vertices as they
+        # are now); it is built lazily once the topology has stayed the same
+        # for a few frames, since remeshing renumbers vertices.
+        self._cell_index = None
+        self._index_ref = None
+        self._index_slack = 0.0
+        self._steady_frames = 0
         self._offsets, self._vf = _kernels.vertex_faces(self.faces, len(self.vertices))
         self._fvol = _kernels.face_volumes(self.vertices, self.faces, self._origin)
         self._mark = np.zeros(len(self.faces), np.uint8)
@@ -123,6 +130,32 @@ class SculptSession:
         self.faces = np.ascontiguousarray(faces, dtype=np.int64)
         self.rest = np.ascontiguousarray(rest, dtype=np.float64)
         self._rebuild_topology()
+
+    def _cull(self, bound: np.ndarray) -> np.ndarray:
+        """Indices (sorted) of the vertices inside a frame's bounding ball.
+
+        A plain pass over all vertices, until the topology has been steady
+        for ``CULL_INDEX_AFTER_FRAMES`` frames on a mesh of at least
+        ``CULL_INDEX_MIN_VERTICES``: then a cell index of the current
+        positions is built, and later culls visit only the cells within the
+        ball's radius plus the farthest any vertex has moved since.
+        """
+        cx, cy, cz, radius = bound
+        if self._cell_index is None:
+            self._steady_frames += 1
+            if (len(self.vertices) >= constants.CULL_INDEX_MIN_VERTICES
+                    and self._steady_frames > constants.CULL_INDEX_AFTER_FRAMES):
+                self._index_ref = self.vertices.copy()
+                self._index_slack = 0.0
+                self._cell_index = _kernels.build_cell_index(self._index_ref, self._cell_size())
+            else:
+                return _kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
+        lo, dims, start, items = self._cell_index
+        return _kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items, self._cell_size(),
+                                               self._index_slack, cx, cy, cz, radius)
+
+    def _cell_size(self) -> float:
+        return 2.0 * self.R
 
     def _update_volume(self, moved: np.ndarray) -> None:
         self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
@@ -149,7 +182,7 @@ class SculptSession:
             t1 = time.perf_counter()
             ms["plan"] = 1e3 * (t1 - t0)
             b = plan.bound
-            index = _kernels.points_in_ball(self.vertices, b[0], b[1], b[2], b[3])
+            index = self._cull(b)
             t2 = time.perf_counter()
             ms["cull"] = 1e3 * (t2 - t1)
             before = self.vertices[index]
@@ -162,6 +195,9 @@ class SculptSession:
             moved = len(moved_index)
             t4 = time.perf_counter()
             self._update_volume(moved_index)
+            if self._cell_index is not None and moved:
+                self._index_slack = max(self._index_slack, _kernels.max_distance(
+                    self.vertices, self._index_ref, moved_index))
             ms["volume"] = 1e3 * (time.perf_counter() - t4)
             self.pose = pose
             if self.remesher is not None and moved:

@@ -134,3 +134,33 @@ def test_wrong_shapes_are_refused(slab):
 def test_surface_height_of_flat_slab(slab):
     v, f = slab
     assert surface_height(v, f, 0.1, -0.2) == pytest.approx(0.0, abs=1e-15)
+
+
+def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
+    from core import _kernels
+    rng = np.random.default_rng(40)
+    ref = rng.uniform(-2, 2, (50_000, 3))
+    cur = ref.copy()
+    moved = rng.choice(len(ref), 5000, replace=False)
+    cur[moved] += rng.normal(scale=0.05, size=(5000, 3))
+    slack = _kernels.max_distance(cur, ref, moved)
+    lo, dims, start, items = _kernels.build_cell_index(ref, 0.2)
+    for c in rng.uniform(-2.5, 2.5, (20, 3)):
+        plain = _kernels.points_in_ball(cur, c[0], c[1], c[2], 0.45)
+        fast = _kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45)
+        np.testing.assert_array_equal(fast, plain)
+
+
+def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, slab):
+    from core import constants
+    v, f = slab
+    tool = sphere_tool()
+    stroke = press_stroke(tool, R, 0.1, 30)
+    plain = SculptSession(v, f, tool.sdf, stroke[0][0], R=R)
+    run_stroke(plain, stroke)
+    monkeypatch.setattr(constants, "CULL_INDEX_MIN_VERTICES", 0)
+    indexed = SculptSession(v, f, tool.sdf, stroke[0][0], R=R)
+    run_stroke(indexed, stroke)
+    assert indexed._cell_index is not None
+    np.testing.assert_array_equal(indexed.vertices, plain.vertices)
+    assert indexed.volume == plain.volume
