@@ -111,32 +111,33 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     rx = px - centres[pi, 0]
     ry = py - centres[pi, 1]
     rz = pz - centres[pi, 2]
-    q0 = rots[pi, 0]
-    q1 = rots[pi, 1]
-    q2 = rots[pi, 2]
-    q3 = rots[pi, 3]
-    q4 = rots[pi, 4]
-    q5 = rots[pi, 5]
-    q6 = rots[pi, 6]
-    q7 = rots[pi, 7]
-    q8 = rots[pi, 8]
-    lx = q0 * rx + q3 * ry + q6 * rz
-    ly = q1 * rx + q4 * ry + q7 * rz
-    lz = q2 * rx + q5 * ry + q8 * rz
     valid = True
     d = 0.0
-    glx = 0.0
-    gly = 0.0
-    glz = 0.0
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
     if kind == 0:
-        rr = np.sqrt(lx * lx + ly * ly + lz * lz)
+        # The sphere is centred on the pivot: no rotation needed.
+        rr = np.sqrt(rx * rx + ry * ry + rz * rz)
         d = rr - params[0]
         if rr > 0.0:
             inv = 1.0 / rr
-            glx = lx * inv
-            gly = ly * inv
-            glz = lz * inv
+            gx = rx * inv
+            gy = ry * inv
+            gz = rz * inv
     else:
+        q0 = rots[pi, 0]
+        q1 = rots[pi, 1]
+        q2 = rots[pi, 2]
+        q3 = rots[pi, 3]
+        q4 = rots[pi, 4]
+        q5 = rots[pi, 5]
+        q6 = rots[pi, 6]
+        q7 = rots[pi, 7]
+        q8 = rots[pi, 8]
+        lx = q0 * rx + q3 * ry + q6 * rz  # local = Q^T r
+        ly = q1 * rx + q4 * ry + q7 * rz
+        lz = q2 * rx + q5 * ry + q8 * rz
         ux = (lx - origin[0]) * inv_sp
         uy = (ly - origin[1]) * inv_sp
         uz = (lz - origin[2]) * inv_sp
@@ -146,6 +147,9 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
             valid = False
         else:
+            glx = 0.0
+            gly = 0.0
+            glz = 0.0
             tx = ux - ix
             ty = uy - iy
             tz = uz - iz
@@ -186,6 +190,9 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
             glx *= inv_sp
             gly *= inv_sp
             glz *= inv_sp
+            gx = q0 * glx + q1 * gly + q2 * glz
+            gy = q3 * glx + q4 * gly + q5 * glz
+            gz = q6 * glx + q7 * gly + q8 * glz
     ad = abs(d)
     if valid and ad < R:
         sr = ad * inv_r
@@ -197,9 +204,6 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         else:
             wt = q * q * q * (1.0 + 3.0 * sr)
             dwt = -12.0 * sr * q * q * sg * inv_r
-        gx = q0 * glx + q1 * gly + q2 * glz
-        gy = q3 * glx + q4 * gly + q5 * glz
-        gz = q6 * glx + q7 * gly + q8 * glz
         uxx = v0 + (w1 * rz - w2 * ry)
         uyy = v1 + (w2 * rx - w0 * rz)
         uzz = v2 + (w0 * ry - w1 * rx)
@@ -230,10 +234,25 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
     return out
 
 
-@nb.njit(**NUMBA_FLAGS)
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
                   R, falloff, kind, params, coeffs, origin, spacing):
-    """RK4 through frames f0..f1-1 for one point."""
+    """RK4 through frames f0..f1-1 for one point.
+
+    Each branch inlines :func:`_rk4_frames` with a constant tool kind, so the
+    compiler drops the other kind's code from the loop.
+    """
+    if kind == 0:
+        return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                           R, falloff, 0, params, coeffs, origin, spacing)
+    return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                       R, falloff, 1, params, coeffs, origin, spacing)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                R, falloff, kind, params, coeffs, origin, spacing):
+    """RK4 through frames f0..f1-1 for one point (inlined into :func:`_advect_point`)."""
     nx, ny, nz = coeffs.shape
     inv_r = 1.0 / R
     inv_sp = 1.0 / spacing
@@ -284,13 +303,17 @@ def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing):
-    """Advect ``points[index]`` in place through recorded frames f0..f1-1."""
+                  R, falloff, kind, params, coeffs, origin, spacing, changed):
+    """Advect ``points[index]`` in place through recorded frames f0..f1-1.
+
+    ``changed`` (k,) bool receives whether each point moved at all.
+    """
     for k in nb.prange(index.shape[0]):
         i = index[k]
         x, y, z = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
                                 substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
                                 params, coeffs, origin, spacing)
+        changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
         points[i, 0] = x
         points[i, 1] = y
         points[i, 2] = z
@@ -298,13 +321,14 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kind, params, coeffs, origin, spacing):
+                         R, falloff, kind, params, coeffs, origin, spacing, changed):
     """:func:`advect_frames` on one thread, for small batches."""
     for k in range(index.shape[0]):
         i = index[k]
         x, y, z = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
                                 substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
                                 params, coeffs, origin, spacing)
+        changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
         points[i, 0] = x
         points[i, 1] = y
         points[i, 2] = z

@@ -185,13 +185,12 @@ class SculptSession:
             index = self._cull(b)
             t2 = time.perf_counter()
             ms["cull"] = 1e3 * (t2 - t1)
-            before = self.vertices[index]
-            advect_recorded(self.vertices, index, self.recording, k, k + 1,
-                            self.tool, self.R, self.falloff)
+            changed = advect_recorded(self.vertices, index, self.recording, k, k + 1,
+                                      self.tool, self.R, self.falloff)
             t3 = time.perf_counter()
             ms["advect"] = 1e3 * (t3 - t2)
             advected = len(index)
-            moved_index = index[np.any(self.vertices[index] != before, axis=1)]
+            moved_index = index[changed]
             moved = len(moved_index)
             t4 = time.perf_counter()
             self._update_volume(moved_index)

@@ -54,7 +54,7 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
 
 
 def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
-                    stop: int, sdf, R: float, falloff: str = "paper") -> None:
+                    stop: int, sdf, R: float, falloff: str = "paper") -> np.ndarray:
     """Advect ``points[index]`` in place through recorded frames ``first..stop-1``.
 
     This one fused, parallel kernel serves both the live frame (one frame, the
@@ -65,14 +65,20 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     ----------
     points : (n, 3) float64, C-contiguous, modified in place
     index : (k,) int64, rows of ``points`` to advect
+
+    Returns
+    -------
+    changed : (k,) bool, whether each advected point moved at all
     """
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     off, sub, v, w, b, c, r = recording.arrays()
     parallel = len(index) >= constants.PARALLEL_MIN_WORK
     kernel = _kernels.advect_frames if parallel else _kernels.advect_frames_serial
-    kernel(points, np.ascontiguousarray(index, dtype=np.int64), int(first), int(stop),
-                           off, sub, v, w, b, c, r, float(R), falloff_code(falloff),
-                           kind, params, coeffs, origin, spacing)
+    index = np.ascontiguousarray(index, dtype=np.int64)
+    changed = np.empty(len(index), dtype=np.bool_)
+    kernel(points, index, int(first), int(stop), off, sub, v, w, b, c, r, float(R),
+           falloff_code(falloff), kind, params, coeffs, origin, spacing, changed)
+    return changed
 
 
 def advect(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:

@@ -47,6 +47,8 @@ class SphereSDF:
         self.bounding_radius = radius
         self.max_band = np.inf
         self.spacing = radius / 16.0  # feature size used for detail refinement
+        # Built once: the kernels read them every frame.
+        self._args = (self.kind, np.array([radius]), np.zeros((1, 1, 1)), np.zeros(3), 1.0)
 
     def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance and gradient at local points.
@@ -66,9 +68,7 @@ class SphereSDF:
         return r - self.radius, grad
 
     def kernel_args(self):
-        params = np.array([self.radius], dtype=np.float64)
-        dummy = np.zeros((1, 1, 1), dtype=np.float64)
-        return self.kind, params, dummy, np.zeros(3), 1.0
+        return self._args
 
     def __repr__(self) -> str:
         return f"SphereSDF(radius={self.radius:g})"
