@@ -458,3 +458,24 @@ def max_distance(a, b, index):
         dz = a[i, 2] - b[i, 2]
         best = max(best, np.sqrt(dx * dx + dy * dy + dz * dz))
     return best
+
+
+@nb.njit(**NUMBA_FLAGS)
+def edge_length_range(vertices, faces, offsets, ids, around):
+    """(shortest, longest) edge of the faces incident on ``around`` vertices."""
+    lo = np.inf
+    hi = 0.0
+    for k in range(around.shape[0]):
+        v = around[k]
+        for j in range(offsets[v], offsets[v + 1]):
+            f = ids[j]
+            for e in range(3):
+                a = faces[f, e]
+                b = faces[f, (e + 1) % 3]
+                dx = vertices[a, 0] - vertices[b, 0]
+                dy = vertices[a, 1] - vertices[b, 1]
+                dz = vertices[a, 2] - vertices[b, 2]
+                length = np.sqrt(dx * dx + dy * dy + dz * dz)
+                lo = min(lo, length)
+                hi = max(hi, length)
+    return lo, hi

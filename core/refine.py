@@ -119,8 +119,9 @@ class Remesher:
         """
         exact = session.replay(rest[new])
         mid = vertices[new].copy()
-        fids = np.flatnonzero(np.isin(faces, new).any(axis=1))
-        tri = faces[fids]
+        is_new = np.zeros(len(vertices), bool)
+        is_new[new] = True
+        tri = faces[is_new[faces].any(axis=1)]
         before = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
         vertices[new] = exact
         after = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
@@ -134,18 +135,19 @@ class Remesher:
 
     def _needs_work(self, session, moved):
         """Cheap test on the faces around ``moved``: any edge too long / too short?"""
+        limit = self._edge_limit(session)
+        short = self.collapse_ratio * self.base_length if self.collapse_ratio is not None else 0.0
+        if not callable(limit):
+            lo, hi = _kernels.edge_length_range(session.vertices, session.faces, session._offsets,
+                                                session._vf, moved)
+            return bool(hi > limit), bool(lo < short)
         fids = _kernels.faces_around(session._offsets, session._vf, moved, len(session.faces))
         tri = session.faces[fids]
         a = tri.ravel()
         b = np.roll(tri, -1, axis=1).ravel()
         p, r = session.vertices, session.rest
         length = np.linalg.norm(p[a] - p[b], axis=1)
-        limit = self._edge_limit(session)
-        limit = limit(p[a], p[b], r[a], r[b]) if callable(limit) else limit
-        need_split = bool(np.any(length > limit))
-        need_collapse = (self.collapse_ratio is not None
-                         and bool(np.any(length < self.collapse_ratio * self.base_length)))
-        return need_split, need_collapse
+        return bool(np.any(length > limit(p[a], p[b], r[a], r[b]))), bool(np.any(length < short))
 
     # ------------------------------------------------------------------
     def __call__(self, session, moved: np.ndarray):
