@@ -289,6 +289,7 @@ def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_f
     redone (a scan of all triangles, rarely needed).
     """
     fids = _k.faces_touching(faces, candidates, region)
+    all_around_region = False  # fids holds every triangle around the region
     while True:
         loc = _local_halfedges(vertices, faces, fids)
         long_h = _long_halfedges(loc, vertices, rest, test, pending, limit_fn)
@@ -300,10 +301,16 @@ def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_f
             return loc, long_h, wanted
         ends = np.concatenate([loc.a[outside], loc.b[outside]])
         if region[ends].all():
-            raise MeshError(_HOLES)
-        region = region.copy()
-        region[ends] = True
+            # The first look only took the candidate triangles around the
+            # region; a path can leave through a region vertex's other
+            # triangles.  Only with all of them is a missing twin a hole.
+            if all_around_region:
+                raise MeshError(_HOLES)
+        else:
+            region = region.copy()
+            region[ends] = True
         fids = _k.faces_touching_all(faces, region)
+        all_around_region = True
 
 
 def _apply_splits(vertices, faces, rest, loc, long_h, wanted):

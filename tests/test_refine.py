@@ -132,3 +132,19 @@ def test_bad_remesher_settings_are_refused():
         Remesher(0.01, placement="nearest")
     with pytest.raises(ValueError, match="feature_size"):
         Remesher(-1.0)
+
+
+def test_split_does_not_report_false_holes_on_a_deep_sphere_press():
+    """Regression: the fast split's first look took only the triangles around
+    the active vertices; a longest-edge path leaving through a region vertex's
+    other triangles was reported as a hole (frame 50 of this press)."""
+    from core.motion import Pose
+    from core.scenes import make_target
+    v, f, top = make_target("slab")
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    start = top + 1.05 * R + 0.3
+    s = SculptSession(v, f, tool.sdf, Pose([0, 0, start]), R=R, remesher=Remesher(tool.sdf.spacing))
+    for k in range(1, 61):
+        s.step(Pose([0.0, 0.0, start - 0.01 * k]))
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert abs(s.drift_pct) < 0.05
