@@ -138,8 +138,20 @@ def cmd_info(args) -> int:
     return 0 if not fatal else 2
 
 
+def _no_display() -> str | None:
+    """Why no window can open here, or None (Qt would abort without a display)."""
+    import os
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                  or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display (DISPLAY is not set; try xvfb-run)"
+    return None
+
+
 def cmd_gui(args) -> int:
+    reason = _no_display()
     try:
+        if reason:
+            raise ImportError(reason)
         from app.gui import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")

@@ -71,3 +71,11 @@ def test_cli_module_runs_as_console_script():
     out = subprocess.run([sys.executable, "-m", "app.cli", "run", "press", "--frames", "6", "--json"],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["frames"] == 6
+
+
+def test_app_without_display_falls_back_to_headless_press(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main([]) == 0
+    out = capsys.readouterr().out
+    assert "GUI unavailable" in out and "volume" in out
