@@ -41,38 +41,142 @@ def signed_volume(vertices, faces, origin):
     return total
 
 
-@nb.njit(**NUMBA_FLAGS)
-def vertex_faces(faces, n_vertices):
-    """CSR vertex -> incident faces: (offsets (n+1,), face ids (3m,))."""
-    counts = np.zeros(n_vertices + 1, np.int64)
-    for f in range(faces.shape[0]):
-        for k in range(3):
-            counts[faces[f, k] + 1] += 1
-    for i in range(n_vertices):
-        counts[i + 1] += counts[i]
-    fill = counts[:-1].copy()
-    ids = np.empty(3 * faces.shape[0], np.int64)
-    for f in range(faces.shape[0]):
-        for k in range(3):
-            v = faces[f, k]
-            ids[fill[v]] = f
-            fill[v] += 1
-    return counts, ids
+# --------------------------------------------------------------------------
+# Vertex -> face incidence as corner lists, editable in place.
+#
+# Corner ``c = 3 f + j`` is corner j of face f.  ``head[v]`` is the first
+# corner at vertex v (-1: none), ``nxt[c]`` the next corner at the same
+# vertex (-1: last) and ``prv[c]`` the previous one, or ``-(v + 1)`` when c
+# is the first corner of v.  Changing a face row costs O(1) per corner.
 
 
 @nb.njit(**NUMBA_FLAGS)
-def update_face_volumes(vertices, faces, origin, offsets, ids, moved, fvol, mark):
+def build_corner_lists(faces, n_vertices, head, nxt, prv):
+    """Fill ``head`` (>= n,), ``nxt``, ``prv`` (>= 3m,) for ``faces`` (m, 3).
+
+    A counting sort of the corners by vertex, then each vertex's run is
+    chained in ascending corner order.
+    """
+    m = faces.shape[0]
+    start = np.zeros(n_vertices + 1, np.int64)
+    for f in range(m):
+        for j in range(3):
+            start[faces[f, j] + 1] += 1
+    for v in range(n_vertices):
+        start[v + 1] += start[v]
+    fill = start[:-1].copy()
+    order = np.empty(3 * m, np.int64)
+    for c in range(3 * m):
+        v = faces[c // 3, c % 3]
+        order[fill[v]] = c
+        fill[v] += 1
+    for v in range(n_vertices):
+        lo = start[v]
+        hi = start[v + 1]
+        if lo == hi:
+            head[v] = -1
+            continue
+        head[v] = order[lo]
+        prv[order[lo]] = -(v + 1)
+        for q in range(lo, hi - 1):
+            nxt[order[q]] = order[q + 1]
+            prv[order[q + 1]] = order[q]
+        nxt[order[hi - 1]] = -1
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _link_corner(faces, f, j, head, nxt, prv):
+    c = 3 * f + j
+    v = faces[f, j]
+    h = head[v]
+    nxt[c] = h
+    prv[c] = -(v + 1)
+    if h >= 0:
+        prv[h] = c
+    head[v] = c
+
+
+@nb.njit(**NUMBA_FLAGS)
+def relink_rows(faces, rows, m_old, head, nxt, prv):
+    """Re-file the corners of face ``rows`` (unique, (k,)) after their rows changed.
+
+    Rows below ``m_old`` were filed before (under their old vertices) and
+    are unlinked first; rows from ``m_old`` on are new.  ``head`` of every
+    new vertex must be -1 beforehand.
+    """
+    for i in range(rows.shape[0]):
+        f = rows[i]
+        for j in range(3):
+            c = 3 * f + j
+            if f < m_old:
+                p = prv[c]
+                q = nxt[c]
+                if p >= 0:
+                    nxt[p] = q
+                else:
+                    head[-p - 1] = q
+                if q >= 0:
+                    prv[q] = p
+            _link_corner(faces, f, j, head, nxt, prv)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_around(head, nxt, vertices_index, mark):
+    """Sorted unique ids of the faces incident on the given vertices.
+
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    """
+    out = np.empty(8 * vertices_index.shape[0] + 16, np.int64)
+    nt = 0
+    for k in range(vertices_index.shape[0]):
+        c = head[vertices_index[k]]
+        while c >= 0:
+            f = c // 3
+            if mark[f] == 0:
+                mark[f] = 1
+                if nt == out.shape[0]:
+                    bigger = np.empty(2 * nt, np.int64)
+                    bigger[:nt] = out
+                    out = bigger
+                out[nt] = f
+                nt += 1
+            c = nxt[c]
+    res = out[:nt].copy()
+    for k in range(nt):
+        mark[res[k]] = 0
+    res.sort()
+    return res
+
+
+@nb.njit(**NUMBA_FLAGS)
+def rows_volume_delta(vertices, faces, origin, rows, fvol):
+    """Recompute ``fvol`` on face ``rows`` (unique); returns the change of their sum.
+
+    ``fvol`` entries of rows that did not exist before must be zero.
+    """
+    delta = 0.0
+    for k in range(rows.shape[0]):
+        f = rows[k]
+        new = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+        delta += new - fvol[f]
+        fvol[f] = new
+    return delta
+
+
+@nb.njit(**NUMBA_FLAGS)
+def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
     """Recompute ``fvol`` for faces around ``moved`` vertices; returns the change.
 
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
     """
     delta = 0.0
-    touched = np.empty(3 * moved.shape[0] * 8 + 16, np.int64)
+    touched = np.empty(8 * moved.shape[0] + 16, np.int64)
     nt = 0
     for k in range(moved.shape[0]):
-        v = moved[k]
-        for j in range(offsets[v], offsets[v + 1]):
-            f = ids[j]
+        c = head[moved[k]]
+        while c >= 0:
+            f = c // 3
+            c = nxt[c]
             if mark[f] == 0:
                 mark[f] = 1
                 if nt == touched.shape[0]:
@@ -356,17 +460,6 @@ def points_in_ball(points, cx, cy, cz, radius):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def faces_around(offsets, ids, vertices_index, n_faces):
-    """Sorted unique ids of the faces incident on the given vertices."""
-    mark = np.zeros(n_faces, np.bool_)
-    for k in range(vertices_index.shape[0]):
-        v = vertices_index[k]
-        for j in range(offsets[v], offsets[v + 1]):
-            mark[ids[j]] = True
-    return np.flatnonzero(mark)
-
-
-@nb.njit(**NUMBA_FLAGS)
 def build_cell_index(points, cell):
     """Bucket points (n, 3) in a regular grid of cubes of side ``cell``.
 
@@ -449,10 +542,12 @@ def points_in_ball_indexed(points, lo, dims, start, items, cell, slack, cx, cy, 
 
 @nb.njit(**NUMBA_FLAGS)
 def max_distance(a, b, index):
-    """Largest |a[i] - b[i]| over ``index``."""
+    """Largest |a[i] - b[i]| over ``index``; indices past the end of ``b`` are skipped."""
     best = 0.0
     for k in range(index.shape[0]):
         i = index[k]
+        if i >= b.shape[0]:
+            continue
         dx = a[i, 0] - b[i, 0]
         dy = a[i, 1] - b[i, 1]
         dz = a[i, 2] - b[i, 2]
@@ -461,14 +556,15 @@ def max_distance(a, b, index):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def edge_length_range(vertices, faces, offsets, ids, around):
+def edge_length_range(vertices, faces, head, nxt, around):
     """(shortest, longest) edge of the faces incident on ``around`` vertices."""
     lo = np.inf
     hi = 0.0
     for k in range(around.shape[0]):
-        v = around[k]
-        for j in range(offsets[v], offsets[v + 1]):
-            f = ids[j]
+        c = head[around[k]]
+        while c >= 0:
+            f = c // 3
+            c = nxt[c]
             for e in range(3):
                 a = faces[f, e]
                 b = faces[f, (e + 1) % 3]

@@ -693,3 +693,78 @@ def compact_mesh_inplace(vertices, faces, rest, merged, removed):
             faces[q, j] = old_to_new[faces[f, j]]
         q += 1
     return p, q, mi, old_to_new
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _tri_normal(vertices, faces, f):
+    a = faces[f, 0]
+    b = faces[f, 1]
+    c = faces[f, 2]
+    ux = vertices[b, 0] - vertices[a, 0]
+    uy = vertices[b, 1] - vertices[a, 1]
+    uz = vertices[b, 2] - vertices[a, 2]
+    wx = vertices[c, 0] - vertices[a, 0]
+    wy = vertices[c, 1] - vertices[a, 1]
+    wz = vertices[c, 2] - vertices[a, 2]
+    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _min_angle_cos(vertices, faces, f):
+    """Cosine of the smallest interior angle of triangle f (the largest cosine)."""
+    best = -1.0
+    for i in range(3):
+        p = faces[f, i]
+        q = faces[f, (i + 1) % 3]
+        r = faces[f, (i + 2) % 3]
+        ax = vertices[q, 0] - vertices[p, 0]
+        ay = vertices[q, 1] - vertices[p, 1]
+        az = vertices[q, 2] - vertices[p, 2]
+        bx = vertices[r, 0] - vertices[p, 0]
+        by = vertices[r, 1] - vertices[p, 1]
+        bz = vertices[r, 2] - vertices[p, 2]
+        den = max(np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz)), 1e-300)
+        best = max(best, min(1.0, (ax * bx + ay * by + az * bz) / den))
+    return best
+
+
+@nb.njit(**NUMBA_FLAGS)
+def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_angle_cos):
+    """Move vertices ``new`` (k,) to ``exact`` (k, 3) unless that folds a triangle.
+
+    ``tri`` (t,) are the ids of every triangle around a new vertex.  A new
+    vertex stays where it is (its edge midpoint) if one of its triangles
+    would turn its normal by more than arccos(min_normal_cos) or get an angle
+    whose cosine exceeds ``max_angle_cos``.  Returns how many stayed.
+    """
+    t = tri.shape[0]
+    before = np.empty((t, 3))
+    for i in range(t):
+        before[i, 0], before[i, 1], before[i, 2] = _tri_normal(vertices, faces, tri[i])
+    mid = np.empty((new.shape[0], 3))
+    is_new = np.zeros(vertices.shape[0], np.bool_)
+    for i in range(new.shape[0]):
+        v = new[i]
+        is_new[v] = True
+        for c in range(3):
+            mid[i, c] = vertices[v, c]
+            vertices[v, c] = exact[i, c]
+    bad = np.zeros(vertices.shape[0], np.bool_)
+    for i in range(t):
+        f = tri[i]
+        nx, ny, nz = _tri_normal(vertices, faces, f)
+        bx, by, bz = before[i, 0], before[i, 1], before[i, 2]
+        dot = nx * bx + ny * by + nz * bz
+        lim = min_normal_cos * np.sqrt((nx * nx + ny * ny + nz * nz) * (bx * bx + by * by + bz * bz))
+        if dot <= lim or _min_angle_cos(vertices, faces, f) > max_angle_cos:
+            for j in range(3):
+                if is_new[faces[f, j]]:
+                    bad[faces[f, j]] = True
+    stayed = 0
+    for i in range(new.shape[0]):
+        v = new[i]
+        if bad[v]:
+            stayed += 1
+            for c in range(3):
+                vertices[v, c] = mid[i, c]
+    return stayed

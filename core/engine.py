@@ -87,9 +87,6 @@ class SculptSession:
             raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
-        self.vertices = vertices.copy()
-        self.faces = faces.copy()
-        self.rest = vertices.copy()
         self.tool = tool
         self.pose = pose
         self.R = R
@@ -100,36 +97,97 @@ class SculptSession:
         self.frame = 0
         # Volume bookkeeping: per-face tetrahedron volumes about a fixed
         # origin, updated only around moved vertices (DESIGN section 6).
-        self._origin = self.vertices.mean(axis=0)
-        self._rebuild_topology()
+        self._origin = vertices.mean(axis=0)
+        self.replace_mesh(vertices, faces, vertices)
         self.volume_start = self.volume
+        if hasattr(remesher, "attach"):
+            remesher.attach(self)
 
     # ------------------------------------------------------------------
-    def _rebuild_topology(self) -> None:
-        # The cull index buckets reference positions (the vertices as they
-        # are now); it is built lazily once the topology has stayed the same
-        # for a few frames, since remeshing renumbers vertices.
-        self._cell_index = None
-        self._index_ref = None
-        self._index_slack = 0.0
-        self._steady_frames = 0
-        self._offsets, self._vf = _kernels.vertex_faces(self.faces, len(self.vertices))
-        self._fvol = _kernels.face_volumes(self.vertices, self.faces, self._origin)
-        self._mark = np.zeros(len(self.faces), np.uint8)
-        self.volume = float(self._fvol.sum())
+    # Storage.  The mesh lives in the leading rows of buffers with spare
+    # capacity (``vertices``, ``rest`` and ``faces`` are views of them), so
+    # that a remesher can append vertices and faces and rewrite face rows in
+    # place; vertex -> face incidence is kept as corner lists
+    # (``core._kernels.build_corner_lists``) that such edits update in
+    # O(1) per corner, and the per-face volumes are updated on the edited
+    # rows only.  A frame that only splits therefore costs in proportion to
+    # the edited region, not to the mesh.
 
     def replace_mesh(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
-        """Swap in a remeshed target (same surface, new connectivity).
+        """Swap in a remeshed target (same surface, new connectivity); O(n + m).
 
         Parameters
         ----------
         vertices, rest : (n, 3) float64
         faces : (m, 3) int64
         """
-        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
-        self.rest = np.ascontiguousarray(rest, dtype=np.float64)
-        self._rebuild_topology()
+        n, m = len(vertices), len(faces)
+        cap, fcap = n + n // 4 + 64, m + m // 4 + 128
+        self._V = np.empty((cap, 3))
+        self._R = np.empty((cap, 3))
+        self._F = np.empty((fcap, 3), np.int64)
+        self._V[:n], self._R[:n], self._F[:m] = vertices, rest, faces
+        self._head = np.empty(cap, np.int64)
+        self._next = np.empty(3 * fcap, np.int64)
+        self._prev = np.empty(3 * fcap, np.int64)
+        self._fvol = np.zeros(fcap)
+        self._mark = np.zeros(fcap, np.uint8)
+        self._set_counts(n, m)
+        _kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
+        self._fvol[:m] = _kernels.face_volumes(self.vertices, self.faces, self._origin)
+        self.volume = float(self._fvol[:m].sum())
+        # The cull index buckets reference positions (the vertices as they
+        # are now); it is built lazily once the numbering has stayed the same
+        # for a few frames.  Splits append vertices and keep it; vertices
+        # added since it was built are scanned plainly.
+        self._cell_index = None
+        self._index_ref = None
+        self._index_slack = 0.0
+        self._steady_frames = 0
+
+    def _set_counts(self, n: int, m: int) -> None:
+        self.vertices = self._V[:n]
+        self.rest = self._R[:n]
+        self.faces = self._F[:m]
+
+    def _grow_face_arrays(self, fcap: int) -> None:
+        old = self._fvol.shape[0]
+        if fcap <= old:
+            return
+        for name, fill in (("_fvol", 0.0), ("_mark", 0)):
+            arr = getattr(self, name)
+            bigger = np.full(fcap, fill, dtype=arr.dtype)
+            bigger[:old] = arr
+            setattr(self, name, bigger)
+        for name in ("_next", "_prev"):
+            arr = getattr(self, name)
+            bigger = np.empty(3 * fcap, np.int64)
+            bigger[:3 * old] = arr
+            setattr(self, name, bigger)
+
+    def adopt_split(self, split) -> None:
+        """Take over the buffers of a :func:`core.remesh.split_in_buffers` run on this session's.
+
+        The split appended vertices (with their rest positions) and faces and
+        rewrote some face rows; incidence and volume are updated on
+        ``split.touched_faces`` only.
+        """
+        n_old, m_old = len(self.vertices), len(self.faces)
+        self._V, self._R, self._F = split.vertices, split.rest, split.faces
+        if self._head.shape[0] < self._V.shape[0]:
+            bigger = np.empty(self._V.shape[0], np.int64)
+            bigger[:n_old] = self._head[:n_old]
+            self._head = bigger
+        self._grow_face_arrays(self._F.shape[0])
+        self._head[n_old:split.n_vertices] = -1
+        self._set_counts(split.n_vertices, split.n_faces)
+        rows = split.touched_faces
+        _kernels.relink_rows(self.faces, rows, m_old, self._head, self._next, self._prev)
+        self.volume += _kernels.rows_volume_delta(self.vertices, self.faces, self._origin, rows, self._fvol)
+
+    def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
+        """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
+        return _kernels.faces_around(self._head, self._next, vertex_index, self._mark)
 
     def _cull(self, bound: np.ndarray) -> np.ndarray:
         """Indices (sorted) of the vertices inside a frame's bounding ball.
@@ -138,28 +196,45 @@ class SculptSession:
         for ``CULL_INDEX_AFTER_FRAMES`` frames on a mesh of at least
         ``CULL_INDEX_MIN_VERTICES``: then a cell index of the current
         positions is built, and later culls visit only the cells within the
-        ball's radius plus the farthest any vertex has moved since.
+        ball's radius plus the farthest any vertex has moved since.  Vertices
+        appended since the index was built are tested one by one; past an
+        eighth of the indexed count the index is rebuilt.
         """
         cx, cy, cz, radius = bound
         if self._cell_index is None:
             self._steady_frames += 1
             if (len(self.vertices) >= constants.CULL_INDEX_MIN_VERTICES
                     and self._steady_frames > constants.CULL_INDEX_AFTER_FRAMES):
-                self._index_ref = self.vertices.copy()
-                self._index_slack = 0.0
-                self._cell_index = _kernels.build_cell_index(self._index_ref, self._cell_size())
+                self._build_cell_index()
             else:
                 return _kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
+        n_ref = len(self._index_ref)
+        if len(self.vertices) - n_ref > n_ref // 8:
+            self._build_cell_index()       # too many vertices added since: rebuild
+            n_ref = len(self._index_ref)
         lo, dims, start, items = self._cell_index
-        return _kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items, self._cell_size(),
-                                               self._index_slack, cx, cy, cz, radius)
+        found = _kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items, self._cell_size(),
+                                                self._index_slack, cx, cy, cz, radius)
+        if len(self.vertices) == n_ref:
+            return found
+        tail = _kernels.points_in_ball(self.vertices[n_ref:], cx, cy, cz, radius)
+        return np.concatenate([found, tail + n_ref])
+
+    def _build_cell_index(self) -> None:
+        self._index_ref = self.vertices.copy()
+        self._index_slack = 0.0
+        self._cell_index = _kernels.build_cell_index(self._index_ref, self._cell_size())
 
     def _cell_size(self) -> float:
         return 2.0 * self.R
 
+    def refresh_volume(self, vertex_index: np.ndarray) -> None:
+        """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
+        self._update_volume(vertex_index)
+
     def _update_volume(self, moved: np.ndarray) -> None:
         self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
-                                                    self._offsets, self._vf, moved,
+                                                    self._head, self._next, moved,
                                                     self._fvol, self._mark)
 
     # ------------------------------------------------------------------

@@ -38,7 +38,8 @@ import time
 import numpy as np
 
 from . import _kernels
-from .mesh import min_angles_deg, unique_edges
+from . import _remesh_kernels as _kernels_remesh
+from .mesh import unique_edges
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -107,87 +108,101 @@ class Remesher:
             return np.where(np.abs(d) < R, fine, outside)
         return limit
 
-    def _place_by_replay(self, session, vertices, faces, rest, new):
+    def _place_by_replay(self, session, vertices, faces, rest, new, tri):
         """Move ``new`` vertices from their midpoints to their replayed positions.
 
-        A replayed vertex lies on the exact deformed surface, but the
-        neighbouring triangles are chords of it: where the surface bends
+        ``tri`` (t,) int64 holds the ids of every triangle incident on a new
+        vertex.  A replayed vertex lies on the exact deformed surface, but
+        the neighbouring triangles are chords of it: where the surface bends
         sharply within one edge, the exact point can fold a triangle over.
-        Each vertex whose replay would flip an incident triangle's normal
-        (against the midpoint placement) or make it nearly degenerate stays at
-        its midpoint; ``self.fallbacks`` counts them.
+        Each vertex whose replay would turn an incident triangle's normal by
+        more than 60 degrees (against the midpoint placement) or leave it an
+        angle under ``min_angle_deg`` stays at its midpoint;
+        ``self.fallbacks`` counts them.
         """
         exact = session.replay(rest[new])
-        mid = vertices[new].copy()
-        is_new = np.zeros(len(vertices), bool)
-        is_new[new] = True
-        tri = faces[is_new[faces].any(axis=1)]
-        before = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
-        vertices[new] = exact
-        after = np.cross(vertices[tri[:, 1]] - vertices[tri[:, 0]], vertices[tri[:, 2]] - vertices[tri[:, 0]])
-        bad_face = (np.einsum("ij,ij->i", before, after)
-                    <= self.min_normal_cos * np.linalg.norm(before, axis=1) * np.linalg.norm(after, axis=1))
-        bad_face |= min_angles_deg(vertices, tri) < self.min_angle_deg
-        if bad_face.any():
-            bad = np.isin(new, tri[bad_face])
-            vertices[new[bad]] = mid[bad]
-            self.fallbacks += int(bad.sum())
+        self.fallbacks += int(_kernels_remesh.place_unless_folding(
+            vertices, faces, tri, new, exact, self.min_normal_cos,
+            float(np.cos(np.radians(self.min_angle_deg)))))
 
     def _needs_work(self, session, moved):
         """Cheap test on the faces around ``moved``: any edge too long / too short?"""
         limit = self._edge_limit(session)
         short = self.collapse_ratio * self.base_length if self.collapse_ratio is not None else 0.0
         if not callable(limit):
-            lo, hi = _kernels.edge_length_range(session.vertices, session.faces, session._offsets,
-                                                session._vf, moved)
+            lo, hi = _kernels.edge_length_range(session.vertices, session.faces, session._head,
+                                                session._next, moved)
             return bool(hi > limit), bool(lo < short)
-        fids = _kernels.faces_around(session._offsets, session._vf, moved, len(session.faces))
-        tri = session.faces[fids]
+        tri = session.faces[session.faces_around(moved)]
         a = tri.ravel()
         b = np.roll(tri, -1, axis=1).ravel()
         p, r = session.vertices, session.rest
         length = np.linalg.norm(p[a] - p[b], axis=1)
         return bool(np.any(length > limit(p[a], p[b], r[a], r[b]))), bool(np.any(length < short))
 
+    def attach(self, session) -> None:
+        """Fix the base length from the session's rest mesh (called when the session starts)."""
+        edges, _ = unique_edges(session.faces)
+        self.base_length = float(np.median(np.linalg.norm(
+            session.rest[edges[:, 0]] - session.rest[edges[:, 1]], axis=1)))
+
     # ------------------------------------------------------------------
     def __call__(self, session, moved: np.ndarray):
-        """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay)."""
-        from .remesh import collapse_short_edges, split_long_edges
+        """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay).
+
+        Splits are made in place in the session's buffers
+        (:func:`core.remesh.split_in_buffers`, then
+        :meth:`SculptSession.adopt_split`), so a frame that only splits costs
+        in proportion to the region around ``moved``.  A frame that
+        collapses compacts the mesh and rebuilds the session's tables, O(n + m).
+        """
+        from .remesh import _as_length_fn, collapse_short_edges, split_in_buffers
 
         if self.base_length is None:
-            edges, _ = unique_edges(session.faces)
-            self.base_length = float(np.median(np.linalg.norm(
-                session.rest[edges[:, 0]] - session.rest[edges[:, 1]], axis=1)))
+            self.attach(session)
         t0 = time.perf_counter()
         need_split, need_collapse = self._needs_work(session, moved)
         if not (need_split or need_collapse):
             return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
-        active = np.zeros(len(session.vertices), bool)
-        active[moved] = True
-        split = split_long_edges(session.vertices, session.faces, session.rest,
-                                 self._edge_limit(session), active=active)
-        vertices, faces, rest = split.vertices, split.faces, split.rest
-        t1 = time.perf_counter()
         replay_ms = 0.0
-        if split.n_splits and self.placement == "replay":
-            self._place_by_replay(session, vertices, faces, rest, split.new_vertices)
-            replay_ms += 1e3 * (time.perf_counter() - t1)
-        t2 = time.perf_counter()
+        n_splits = 0
+        new = np.empty(0, dtype=np.int64)
+        if need_split:
+            n0 = len(session.vertices)
+            act = np.zeros(session._V.shape[0], bool)
+            act[moved] = True
+            split = split_in_buffers(session._V, session._R, session._F, act, n0, len(session.faces),
+                                     session.faces_around(moved),
+                                     _as_length_fn(self._edge_limit(session), "edge_limit"), 8)
+            n_splits = int(split.parents.shape[0])
+            if n_splits:
+                session.adopt_split(split)
+                new = np.arange(n0, len(session.vertices), dtype=np.int64)
+                if self.placement == "replay":
+                    t1 = time.perf_counter()
+                    self._place_by_replay(session, session.vertices, session.faces, session.rest, new,
+                                          session.faces_around(new))
+                    session.refresh_volume(new)
+                    replay_ms += 1e3 * (time.perf_counter() - t1)
         n_collapses = 0
         if need_collapse:
-            active = np.zeros(len(vertices), bool)
+            active = np.zeros(len(session.vertices), bool)
             active[moved] = True
-            active[split.new_vertices] = True
-            col = collapse_short_edges(vertices, faces, rest, self.collapse_ratio * self.base_length,
+            active[new] = True
+            col = collapse_short_edges(session.vertices, session.faces, session.rest,
+                                       self.collapse_ratio * self.base_length,
                                        active=active, max_new_length=self.split_length())
             n_collapses = col.n_collapses
             if n_collapses:
                 vertices, faces, rest = col.vertices, col.faces, col.rest
-                if self.placement == "replay" and len(col.merged_vertices):
+                merged = col.merged_vertices
+                if self.placement == "replay" and len(merged):
                     t3 = time.perf_counter()
-                    self._place_by_replay(session, vertices, faces, rest, col.merged_vertices)
+                    is_merged = np.zeros(len(vertices), bool)
+                    is_merged[merged] = True
+                    tri = _kernels_remesh.faces_touching_all(faces, is_merged)
+                    self._place_by_replay(session, vertices, faces, rest, merged, tri)
                     replay_ms += 1e3 * (time.perf_counter() - t3)
-        if split.n_splits or n_collapses:
-            session.replace_mesh(vertices, faces, rest)
+                session.replace_mesh(vertices, faces, rest)
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
-        return split.n_splits, n_collapses, remesh_ms, replay_ms
+        return n_splits, n_collapses, remesh_ms, replay_ms

@@ -39,7 +39,8 @@ from . import _remesh_kernels as _k
 from .constants import DEGENERATE_AREA_REL
 from .mesh import MeshError, as_faces, as_vertices
 
-__all__ = ["SplitResult", "CollapseResult", "split_long_edges", "collapse_short_edges"]
+__all__ = ["SplitResult", "CollapseResult", "BufferSplit", "split_long_edges", "split_in_buffers",
+           "collapse_short_edges"]
 
 
 @dataclass(frozen=True)
@@ -399,18 +400,69 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
     if int(max_passes) != max_passes or max_passes < 0:
         raise ValueError(f"max_passes must be a non-negative integer, got {max_passes!r}")
     n0, m0 = vertices.shape[0], faces.shape[0]
-    nv, nf = n0, m0
-    V, R, F, act = vertices, rest, faces, active   # copied on the first split
-    candidates = _k.faces_touching_all(F, act)
+    candidates = _k.faces_touching_all(faces, active)
+    run = split_in_buffers(vertices, rest, faces, active, n0, m0, candidates, limit_fn,
+                           int(max_passes), in_place=False)
+    nv, nf = run.n_vertices, run.n_faces
+    return SplitResult(vertices=run.vertices[:nv], faces=run.faces[:nf], rest=run.rest[:nv],
+                       new_vertices=np.arange(n0, nv, dtype=np.int64),
+                       parents=run.parents, n_splits=int(run.parents.shape[0]),
+                       n_passes=run.n_passes, converged=run.converged)
+
+
+@dataclass(frozen=True)
+class BufferSplit:
+    """Outcome of :func:`split_in_buffers`: the (possibly regrown) buffers and counts.
+
+    ``touched_faces`` (sorted, unique) holds every face row that may differ
+    from before (rows below the old face count that were cut) and every new
+    row; the first ``n_vertices`` / ``n_faces`` rows of the buffers are the
+    mesh.
+    """
+
+    vertices: np.ndarray
+    rest: np.ndarray
+    faces: np.ndarray
+    n_vertices: int
+    n_faces: int
+    parents: np.ndarray
+    touched_faces: np.ndarray
+    n_passes: int
+    converged: bool
+
+
+def split_in_buffers(V, R, F, act, nv, nf, candidates, limit_fn, max_passes, in_place=True) -> BufferSplit:
+    """The passes of :func:`split_long_edges` on preallocated buffers (no input checks).
+
+    Parameters
+    ----------
+    V, R : (cap, 3) float64 and F : (fcap, 3) int64
+        Buffers whose first ``nv`` / ``nf`` rows are a valid closed mesh.
+    act : (>= nv,) bool
+        Active vertices (see :func:`split_long_edges`); overwritten.
+    candidates : (c,) int64
+        Every triangle with an active vertex.
+    limit_fn : edge-length function (see :func:`_as_length_fn`)
+    in_place : bool
+        True: new rows are written into the spare rows of the buffers and
+        cut rows are rewritten in place (a buffer is replaced by a bigger
+        copy only when it is full).  False: the buffers are left alone and
+        copied on the first split.
+
+    Cost per pass is proportional to the triangles around the active
+    vertices, not to the mesh.
+    """
+    n0, m0 = nv, nf
+    copied = in_place
     # Pass 1 tests every edge with an active end; a later pass only the new
     # edges (all at new vertices, which are active) and the long edges left.
     # Pass 1 builds its half-edges only around the ends of the long edges
     # found by a quick look at the edges around the active vertices (the
     # plan depends only on the long edges and their longest-edge paths).
-    region = _long_edge_ends(V, R, F, candidates, act, limit_fn)
-    test, pending = act, np.empty(0, dtype=np.int64)
-    parents, n_passes, converged = [], 0, False
-    for p in range(int(max_passes) + 1):
+    region = _long_edge_ends(V[:nv], R[:nv], F[:nf], candidates, act[:nv], limit_fn)
+    test, pending = act[:nv], np.empty(0, dtype=np.int64)
+    parents, touched, n_passes, converged = [], [], 0, False
+    for p in range(max_passes + 1):
         plan = _plan_pass(V[:nv], F[:nf], R[:nv], region, candidates, test, pending, limit_fn)
         if plan is None:
             converged = True
@@ -418,15 +470,17 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
         if p == max_passes:
             break
         loc = plan[0]
-        if F is faces:                        # first split: leave the inputs alone
-            F = _with_room(faces, m0 // 4)
-            V, R, act = (_with_room(x, n0 // 8) for x in (vertices, rest, active))
+        if not copied:                        # first split: leave the inputs alone
+            F = _with_room(F[:nf], m0 // 4)
+            V, R, act = (_with_room(x[:nv], n0 // 8) for x in (V, R, act))
+            copied = True
         new_v, new_r, par, extra, pending = _apply_splits(V[:nv], F[:nf], R[:nv], *plan)
         t = new_v.shape[0]
         V, R, act = (_reserve(x, nv, t) for x in (V, R, act))
         F = _reserve(F, nf, 2 * t)
         V[nv:nv + t], R[nv:nv + t], act[nv:nv + t] = new_v, new_r, True
         F[nf:nf + 2 * t] = extra
+        touched.append(loc.fids[loc.fids < m0])
         candidates = np.concatenate([loc.fids, np.arange(nf, nf + 2 * t)])
         nv, nf = nv + t, nf + 2 * t
         test = np.zeros(nv, dtype=bool)
@@ -437,10 +491,10 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
         parents.append(par)
         n_passes += 1
     parents = np.concatenate(parents) if parents else np.empty((0, 2), dtype=np.int64)
-    return SplitResult(vertices=V[:nv], faces=F[:nf], rest=R[:nv],
-                       new_vertices=np.arange(n0, nv, dtype=np.int64),
-                       parents=parents, n_splits=int(parents.shape[0]),
-                       n_passes=n_passes, converged=converged)
+    touched.append(np.arange(m0, nf, dtype=np.int64))
+    touched = np.unique(np.concatenate(touched)) if n_passes else np.empty(0, dtype=np.int64)
+    return BufferSplit(vertices=V, rest=R, faces=F, n_vertices=nv, n_faces=nf, parents=parents,
+                       touched_faces=touched, n_passes=n_passes, converged=converged)
 
 
 # --------------------------------------------------------------------------

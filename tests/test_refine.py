@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from core import _kernels
 from core.engine import SculptSession
 from core.mesh import closed_manifold_problems, min_angles_deg, unique_edges
 from core.refine import Remesher
@@ -20,6 +21,29 @@ MIN_ANGLE_BOUND_DEG = 1.0
 #: Replayed vertices sit on the exact surface, off their edge's chord, so an
 #: edge may end a frame slightly above the split length.
 SPLIT_TOLERANCE = 1.10
+
+
+def incidence_problems(s):
+    """How the session's in-place tables differ from ones rebuilt from scratch."""
+    n, m = len(s.vertices), len(s.faces)
+    problems = []
+    walked = [[] for _ in range(n)]
+    for v in range(n):
+        c, prev = s._head[v], -(v + 1)
+        while c >= 0:
+            if s._prev[c] != prev or s.faces[c // 3, c % 3] != v:
+                problems.append(f"corner {c} misfiled at vertex {v}")
+                break
+            walked[v].append(c)
+            prev, c = c, s._next[c]
+    if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
+        problems.append("corners lost or duplicated")
+    fvol = _kernels.face_volumes(s.vertices, s.faces, s._origin)
+    if not np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15):
+        problems.append("face volumes out of date")
+    if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
+        problems.append(f"volume {s.volume!r} against {fvol.sum()!r}")
+    return problems
 
 
 @pytest.fixture(scope="module")
@@ -43,6 +67,8 @@ def long_stroke_session():
             "min_angle": float(min_angles_deg(s.vertices, s.faces).min()),
             "max_band_edge": float(length[in_band].max() / remesher.split_length()),
             "splits": st.splits,
+            "collapses": st.collapses,
+            "tables": incidence_problems(s),
         })
     return s, remesher, records
 
@@ -54,6 +80,14 @@ def test_every_frame_stays_closed_manifold_oriented(long_stroke_session):
         assert r["problems"] == [], f"frame {k}: {r['problems']}"
         assert r["edge_counts"] == {2}, f"frame {k}"
         assert r["watertight"], f"frame {k}"
+
+
+def test_in_place_remeshing_keeps_incidence_and_volumes_exact(long_stroke_session):
+    """After every frame the corner lists, face volumes and volume equal a rebuild."""
+    _, _, records = long_stroke_session
+    assert sum(r["collapses"] for r in records) > 0   # both edits were exercised
+    for k, r in enumerate(records):
+        assert r["tables"] == [], f"frame {k}: {r['tables']}"
 
 
 def test_every_frame_has_no_sliver_triangles(long_stroke_session):
