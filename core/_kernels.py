@@ -120,13 +120,120 @@ def relink_rows(faces, rows, m_old, head, nxt, prv):
             _link_corner(faces, f, j, head, nxt, prv)
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _unlink_corner(c, head, nxt, prv):
+    p = prv[c]
+    q = nxt[c]
+    if p >= 0:
+        nxt[p] = q
+    else:
+        head[-p - 1] = q
+    if q >= 0:
+        prv[q] = p
+
+
+@nb.njit(**NUMBA_FLAGS)
+def compact_collapsed(vertices, rest, faces, nv, nf, touched, removed, merged, head, nxt, prv,
+                      fvol, origin):
+    """Re-file and compact after in-place collapses (``core.remesh.collapse_in_place``).
+
+    ``faces[:nf]`` has dead rows (corner -1) among ``touched`` (sorted,
+    unique: every row whose corners or volume may have changed, each still
+    filed under its old vertices), and ``removed`` (sorted) lists
+    the vertices no face uses.  Every dead face slot is filled with the last
+    live row and every removed vertex with the last live vertex, so the mesh
+    ends up in rows ``[:nv']`` / ``[:nf']`` with the corner lists and
+    ``fvol`` kept exact.  ``merged`` (k,) is renumbered in place.  Returns
+    (nv', nf', volume change).
+    """
+    delta = 0.0
+    for i in range(touched.shape[0]):
+        f = touched[i]
+        delta -= fvol[f]
+        fvol[f] = 0.0
+        for j in range(3):
+            _unlink_corner(3 * f + j, head, nxt, prv)
+    for i in range(touched.shape[0]):
+        f = touched[i]
+        if faces[f, 0] >= 0:
+            fvol[f] = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+            delta += fvol[f]
+            for j in range(3):
+                _link_corner(faces, f, j, head, nxt, prv)
+    m = nf
+    for i in range(touched.shape[0]):
+        d = touched[i]
+        if faces[d, 0] >= 0:
+            continue
+        while m > 0 and faces[m - 1, 0] < 0:
+            m -= 1
+        if d >= m:
+            break
+        last = m - 1
+        for j in range(3):
+            _unlink_corner(3 * last + j, head, nxt, prv)
+            faces[d, j] = faces[last, j]
+            faces[last, j] = -1
+            _link_corner(faces, d, j, head, nxt, prv)
+        fvol[d] = fvol[last]
+        fvol[last] = 0.0
+        m -= 1
+    while m > 0 and faces[m - 1, 0] < 0:
+        m -= 1
+    gone = np.zeros(nv, np.bool_)
+    for i in range(removed.shape[0]):
+        gone[removed[i]] = True
+    n = nv
+    for i in range(removed.shape[0]):
+        h = removed[i]
+        while n > 0 and gone[n - 1]:
+            n -= 1
+        if h >= n:
+            break
+        last = n - 1
+        for c in range(3):
+            vertices[h, c] = vertices[last, c]
+            rest[h, c] = rest[last, c]
+        c = head[last]
+        head[h] = c
+        if c >= 0:
+            prv[c] = -(h + 1)
+        while c >= 0:
+            faces[c // 3, c % 3] = h
+            c = nxt[c]
+        head[last] = -1
+        gone[h] = False
+        gone[last] = True
+        for k in range(merged.shape[0]):
+            if merged[k] == last:
+                merged[k] = h
+        n -= 1
+    while n > 0 and gone[n - 1]:
+        n -= 1
+    return n, m, delta
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _corner_count(head, nxt, vertices_index):
+    total = 0
+    for k in range(vertices_index.shape[0]):
+        c = head[vertices_index[k]]
+        while c >= 0:
+            total += 1
+            c = nxt[c]
+    return total
+
+
 @nb.njit(**NUMBA_FLAGS)
 def faces_around(head, nxt, vertices_index, mark):
-    """Sorted unique ids of the faces incident on the given vertices.
+    """Unique ids (unsorted) of the faces incident on the given vertices.
 
-    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.  Sort
+    outside with ``np.sort`` if needed.  (The output is sized by a first
+    walk: growing it inside the loop makes numba reload and refcount the
+    array every iteration, ten times slower.)
     """
-    out = np.empty(8 * vertices_index.shape[0] + 16, np.int64)
+    out = np.empty(_corner_count(head, nxt, vertices_index), np.int64)
     nt = 0
     for k in range(vertices_index.shape[0]):
         c = head[vertices_index[k]]
@@ -134,18 +241,12 @@ def faces_around(head, nxt, vertices_index, mark):
             f = c // 3
             if mark[f] == 0:
                 mark[f] = 1
-                if nt == out.shape[0]:
-                    bigger = np.empty(2 * nt, np.int64)
-                    bigger[:nt] = out
-                    out = bigger
                 out[nt] = f
                 nt += 1
             c = nxt[c]
-    res = out[:nt].copy()
     for k in range(nt):
-        mark[res[k]] = 0
-    res.sort()
-    return res
+        mark[out[k]] = 0
+    return out[:nt]
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -169,28 +270,7 @@ def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
 
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
     """
-    delta = 0.0
-    touched = np.empty(8 * moved.shape[0] + 16, np.int64)
-    nt = 0
-    for k in range(moved.shape[0]):
-        c = head[moved[k]]
-        while c >= 0:
-            f = c // 3
-            c = nxt[c]
-            if mark[f] == 0:
-                mark[f] = 1
-                if nt == touched.shape[0]:
-                    bigger = np.empty(2 * nt, np.int64)
-                    bigger[:nt] = touched
-                    touched = bigger
-                touched[nt] = f
-                nt += 1
-                new = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
-                delta += new - fvol[f]
-                fvol[f] = new
-    for k in range(nt):
-        mark[touched[k]] = 0
-    return delta
+    return rows_volume_delta(vertices, faces, origin, faces_around(head, nxt, moved, mark), fvol)
 
 
 # --------------------------------------------------------------------------
@@ -505,7 +585,8 @@ def points_in_ball_indexed(points, lo, dims, start, items, cell, slack, cx, cy, 
     """:func:`points_in_ball` through a cell index of *reference* positions.
 
     Every point lies within ``slack`` of its reference position, so only the
-    cells within ``radius + slack`` of the centre are visited.  Sorted output.
+    cells within ``radius + slack`` of the centre are visited.  Unsorted
+    output (in cell order): sort it outside with ``np.sort``.
     """
     r2 = radius * radius
     reach = radius + slack
@@ -515,9 +596,16 @@ def points_in_ball_indexed(points, lo, dims, start, items, cell, slack, cx, cy, 
     i1 = min(dims[0] - 1, int(np.floor((cx + reach - lo[0]) / cell)))
     j1 = min(dims[1] - 1, int(np.floor((cy + reach - lo[1]) / cell)))
     k1 = min(dims[2] - 1, int(np.floor((cz + reach - lo[2]) / cell)))
-    m = 0
-    cap = 1024
+    cap = 0
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            for k in range(k0, k1 + 1):
+                c = (i * dims[1] + j) * dims[2] + k
+                cap += start[c + 1] - start[c]
+    # Sized up front: an array grown inside the loop is reloaded and
+    # refcounted every iteration.
     out = np.empty(cap, np.int64)
+    m = 0
     for i in range(i0, i1 + 1):
         for j in range(j0, j1 + 1):
             for k in range(k0, k1 + 1):
@@ -528,16 +616,9 @@ def points_in_ball_indexed(points, lo, dims, start, items, cell, slack, cx, cy, 
                     dy = points[v, 1] - cy
                     dz = points[v, 2] - cz
                     if dx * dx + dy * dy + dz * dz < r2:
-                        if m == cap:
-                            cap *= 2
-                            bigger = np.empty(cap, np.int64)
-                            bigger[:m] = out[:m]
-                            out = bigger
                         out[m] = v
                         m += 1
-    res = out[:m].copy()
-    res.sort()
-    return res
+    return out[:m]
 
 
 @nb.njit(**NUMBA_FLAGS)

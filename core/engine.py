@@ -185,9 +185,37 @@ class SculptSession:
         _kernels.relink_rows(self.faces, rows, m_old, self._head, self._next, self._prev)
         self.volume += _kernels.rows_volume_delta(self.vertices, self.faces, self._origin, rows, self._fvol)
 
+    def adopt_collapse(self, collapse) -> np.ndarray:
+        """Compact after :func:`core.remesh.collapse_in_place` ran on this session's arrays.
+
+        Dead face rows are filled with the last live rows and removed
+        vertices with the last live vertices (so only the moved rows change
+        index); incidence and volumes are updated on the edited rows only.
+        The cull index is dropped, since vertex numbers changed.
+
+        Returns
+        -------
+        (k,) int64, the new indices of ``collapse.merged_vertices``
+        """
+        merged = collapse.merged_vertices.copy()
+        # The corner lists still hold the rows as they were: the rows around
+        # the removed vertices are exactly those the collapses rewrote or
+        # killed, and with the rows around the merged vertices they are all
+        # the rows whose volume changed.
+        rows = self.faces_around(np.concatenate([collapse.removed_vertices, merged]))
+        n, m, delta = _kernels.compact_collapsed(
+            self._V, self._R, self._F, len(self.vertices), len(self.faces), rows,
+            collapse.removed_vertices, merged, self._head, self._next, self._prev, self._fvol, self._origin)
+        self.volume += delta
+        self._set_counts(n, m)
+        self._cell_index = None
+        self._index_ref = None
+        self._steady_frames = 0
+        return np.sort(merged)
+
     def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
         """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
-        return _kernels.faces_around(self._head, self._next, vertex_index, self._mark)
+        return np.sort(_kernels.faces_around(self._head, self._next, vertex_index, self._mark))
 
     def _cull(self, bound: np.ndarray) -> np.ndarray:
         """Indices (sorted) of the vertices inside a frame's bounding ball.
@@ -213,8 +241,9 @@ class SculptSession:
             self._build_cell_index()       # too many vertices added since: rebuild
             n_ref = len(self._index_ref)
         lo, dims, start, items = self._cell_index
-        found = _kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items, self._cell_size(),
-                                                self._index_slack, cx, cy, cz, radius)
+        found = np.sort(_kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items,
+                                                        self._cell_size(), self._index_slack,
+                                                        cx, cy, cz, radius))
         if len(self.vertices) == n_ref:
             return found
         tail = _kernels.points_in_ball(self.vertices[n_ref:], cx, cy, cz, radius)

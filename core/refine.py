@@ -153,10 +153,12 @@ class Remesher:
         Splits are made in place in the session's buffers
         (:func:`core.remesh.split_in_buffers`, then
         :meth:`SculptSession.adopt_split`), so a frame that only splits costs
-        in proportion to the region around ``moved``.  A frame that
-        collapses compacts the mesh and rebuilds the session's tables, O(n + m).
+        in proportion to the region around ``moved``.  Collapses are made in
+        place too (:func:`core.remesh.collapse_in_place`, then
+        :meth:`SculptSession.adopt_collapse`, which fills the holes they
+        leave with the last rows).
         """
-        from .remesh import _as_length_fn, collapse_short_edges, split_in_buffers
+        from .remesh import _as_length_fn, collapse_in_place, split_in_buffers, unique_ints
 
         if self.base_length is None:
             self.attach(session)
@@ -189,20 +191,19 @@ class Remesher:
             active = np.zeros(len(session.vertices), bool)
             active[moved] = True
             active[new] = True
-            col = collapse_short_edges(session.vertices, session.faces, session.rest,
-                                       self.collapse_ratio * self.base_length,
-                                       active=active, max_new_length=self.split_length())
+            inner = session.faces_around(np.concatenate([moved, new]))
+            ring = session.faces_around(unique_ints(session.faces[inner].ravel()))
+            col = collapse_in_place(session.vertices, session.faces, session.rest, active, inner, ring,
+                                    self.collapse_ratio * self.base_length,
+                                    max_new_length=self.split_length())
             n_collapses = col.n_collapses
             if n_collapses:
-                vertices, faces, rest = col.vertices, col.faces, col.rest
-                merged = col.merged_vertices
+                merged = session.adopt_collapse(col)
                 if self.placement == "replay" and len(merged):
                     t3 = time.perf_counter()
-                    is_merged = np.zeros(len(vertices), bool)
-                    is_merged[merged] = True
-                    tri = _kernels_remesh.faces_touching_all(faces, is_merged)
-                    self._place_by_replay(session, vertices, faces, rest, merged, tri)
+                    self._place_by_replay(session, session.vertices, session.faces, session.rest, merged,
+                                          session.faces_around(merged))
+                    session.refresh_volume(merged)
                     replay_ms += 1e3 * (time.perf_counter() - t3)
-                session.replace_mesh(vertices, faces, rest)
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
         return n_splits, n_collapses, remesh_ms, replay_ms

@@ -40,7 +40,8 @@ from .constants import DEGENERATE_AREA_REL
 from .mesh import MeshError, as_faces, as_vertices
 
 __all__ = ["SplitResult", "CollapseResult", "BufferSplit", "split_long_edges", "split_in_buffers",
-           "collapse_short_edges"]
+           "collapse_short_edges",
+           "InPlaceCollapse", "collapse_in_place"]
 
 
 @dataclass(frozen=True)
@@ -192,6 +193,17 @@ def _eval_lengths(fn, what, p0, p1, r0, r1):
 def _eval_on_edges(fn, what, vertices, rest, a, b):
     """:func:`_eval_lengths` on the edges (a[i], b[i]) of a mesh."""
     return _eval_lengths(fn, what, vertices[a], vertices[b], rest[a], rest[b])
+
+
+def unique_ints(a):
+    """Sorted unique values of an int64 array (k,); faster than ``np.unique`` on small arrays."""
+    x = np.sort(a, kind="stable")
+    if x.size < 2:
+        return x
+    keep = np.empty(x.size, dtype=bool)
+    keep[0] = True
+    np.not_equal(x[1:], x[:-1], out=keep[1:])
+    return x[keep]
 
 
 def _edge_lengths(vertices, a, b):
@@ -492,7 +504,7 @@ def split_in_buffers(V, R, F, act, nv, nf, candidates, limit_fn, max_passes, in_
         n_passes += 1
     parents = np.concatenate(parents) if parents else np.empty((0, 2), dtype=np.int64)
     touched.append(np.arange(m0, nf, dtype=np.int64))
-    touched = np.unique(np.concatenate(touched)) if n_passes else np.empty(0, dtype=np.int64)
+    touched = unique_ints(np.concatenate(touched)) if n_passes else np.empty(0, dtype=np.int64)
     return BufferSplit(vertices=V, rest=R, faces=F, n_vertices=nv, n_faces=nf, parents=parents,
                        touched_faces=touched, n_passes=n_passes, converged=converged)
 
@@ -669,8 +681,18 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
     ring[F[inner].ravel()] = True
     outer = _k.faces_touching_all(F, ring)
     merged = np.zeros(n, dtype=bool)
+    total, n_passes, removed = _collapse_passes(V, F, R, active, merged, short, outer, max_fn, cos_min,
+                                                int(max_passes))
+    V, F, R, merged_new, old_to_new = _compact(V, F, R, merged, removed)
+    return CollapseResult(vertices=V, faces=F, rest=R, old_to_new=old_to_new,
+                          merged_vertices=merged_new.astype(np.int64),
+                          n_collapses=total, n_passes=n_passes)
+
+
+def _collapse_passes(V, F, R, active, merged, short, outer, max_fn, cos_min, max_passes):
+    """Passes of :func:`_collapse_pass` until none collapses; returns (count, passes, removed (r,))."""
     removed, total, n_passes = [], 0, 0
-    for p in range(int(max_passes)):
+    for p in range(max_passes):
         if p:
             short.update(V, F, R, active, kept)
         count, kept, gone = _collapse_pass(V, F, R, active, merged, outer, max_fn, cos_min, short)
@@ -680,7 +702,67 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
         total += count
         n_passes += 1
     removed = np.concatenate(removed) if removed else np.empty(0, dtype=np.int64)
-    V, F, R, merged_new, old_to_new = _compact(V, F, R, merged, removed)
-    return CollapseResult(vertices=V, faces=F, rest=R, old_to_new=old_to_new,
-                          merged_vertices=merged_new.astype(np.int64),
-                          n_collapses=total, n_passes=n_passes)
+    return total, n_passes, removed
+
+
+@dataclass(frozen=True)
+class InPlaceCollapse:
+    """Outcome of :func:`collapse_in_place`.
+
+    The faces given keep their row count: a collapsed triangle's row is
+    dead (all corners -1) and removed vertices are unreferenced, so that
+    a caller with its own tables can compact them its way.
+
+    Attributes
+    ----------
+    n_collapses, n_passes : int
+    touched_faces : (t,) int64
+        Sorted rows that may have changed (dead ones included).
+    merged_vertices : (k,) int64
+        Sorted survivors placed at an edge midpoint.
+    removed_vertices : (r,) int64
+        Sorted vertices no face uses any more.
+    """
+
+    n_collapses: int
+    n_passes: int
+    touched_faces: np.ndarray
+    merged_vertices: np.ndarray
+    removed_vertices: np.ndarray
+
+
+def collapse_in_place(vertices, faces, rest, active, inner, ring_faces, min_length, max_new_length=None,
+                      max_normal_turn_deg=60.0, max_passes=8) -> InPlaceCollapse:
+    """The passes of :func:`collapse_short_edges` applied to the arrays themselves (no input checks).
+
+    Parameters
+    ----------
+    vertices, rest : (n, 3) float64 and faces : (m, 3) int64
+        A valid closed mesh, modified in place.
+    active : (n,) bool
+        As in :func:`collapse_short_edges`; overwritten.
+    inner : (i,) int64
+        Every triangle with an active vertex.
+    ring_faces : (o,) int64
+        Every triangle with a vertex of a triangle in ``inner``, sorted and
+        unique.
+    min_length, max_new_length, max_normal_turn_deg, max_passes
+        As in :func:`collapse_short_edges`.
+
+    Passes cost in proportion to ``ring_faces``; nothing is compacted.
+    """
+    min_fn = _as_length_fn(min_length, "min_length")
+    max_fn = None if max_new_length is None else _as_length_fn(max_new_length, "max_new_length")
+    cos_min = float(np.cos(np.radians(float(max_normal_turn_deg))))
+    short = _ShortEdges(vertices, faces, rest, active, inner, min_fn)
+    none = np.empty(0, dtype=np.int64)
+    if not short.short.any():
+        return InPlaceCollapse(0, 0, none, none, none)
+    merged = np.zeros(vertices.shape[0], dtype=bool)
+    total, n_passes, removed = _collapse_passes(vertices, faces, rest, active, merged, short, ring_faces,
+                                                max_fn, cos_min, int(max_passes))
+    if total == 0:
+        return InPlaceCollapse(0, 0, none, none, none)
+    removed = np.sort(removed)
+    merged[removed] = False
+    return InPlaceCollapse(total, n_passes, ring_faces, np.flatnonzero(merged), removed)

@@ -147,7 +147,7 @@ def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
     lo, dims, start, items = _kernels.build_cell_index(ref, 0.2)
     for c in rng.uniform(-2.5, 2.5, (20, 3)):
         plain = _kernels.points_in_ball(cur, c[0], c[1], c[2], 0.45)
-        fast = _kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45)
+        fast = np.sort(_kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45))
         np.testing.assert_array_equal(fast, plain)
 
 
