@@ -656,3 +656,105 @@ def edge_length_range(vertices, faces, head, nxt, around):
                 lo = min(lo, length)
                 hi = max(hi, length)
     return lo, hi
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp):
+    """Tool signed distance at one world point (see :func:`tool_distance_many`)."""
+    rx = px - centre[0]
+    ry = py - centre[1]
+    rz = pz - centre[2]
+    if kind == 0:
+        return np.sqrt(rx * rx + ry * ry + rz * rz) - params[0]
+    nx, ny, nz = coeffs.shape
+    lx = rot[0] * rx + rot[3] * ry + rot[6] * rz
+    ly = rot[1] * rx + rot[4] * ry + rot[7] * rz
+    lz = rot[2] * rx + rot[5] * ry + rot[8] * rz
+    ux = (lx - origin[0]) * inv_sp
+    uy = (ly - origin[1]) * inv_sp
+    uz = (lz - origin[2]) * inv_sp
+    ix = int(np.floor(ux))
+    iy = int(np.floor(uy))
+    iz = int(np.floor(uz))
+    if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
+        return np.inf
+    d = 0.0
+    tx = ux - ix
+    ty = uy - iy
+    tz = uz - iz
+    s_ = 1.0 - tx
+    t2 = tx * tx
+    t3 = t2 * tx
+    wx = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+          (-3.0 * t3 + 3.0 * t2 + 3.0 * tx + 1.0) / 6.0, t3 / 6.0)
+    s_ = 1.0 - ty
+    t2 = ty * ty
+    t3 = t2 * ty
+    wy = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+          (-3.0 * t3 + 3.0 * t2 + 3.0 * ty + 1.0) / 6.0, t3 / 6.0)
+    s_ = 1.0 - tz
+    t2 = tz * tz
+    t3 = t2 * tz
+    wz = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+          (-3.0 * t3 + 3.0 * t2 + 3.0 * tz + 1.0) / 6.0, t3 / 6.0)
+    for a in range(4):
+        for b in range(4):
+            s0 = 0.0
+            for c in range(4):
+                s0 += coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c] * wz[c]
+            d += wx[a] * wy[b] * s0
+    return d
+
+
+@nb.njit(**NUMBA_FLAGS)
+def tool_distance_many(points, centre, rot, kind, params, coeffs, origin, spacing):
+    """Tool signed distance (k,) at world ``points`` (k, 3) for one pose.
+
+    ``rot`` (9,) is the row-major tool rotation; the same spline as
+    :func:`_field_point` (+inf where its support leaves the grid).
+    """
+    out = np.empty(points.shape[0])
+    inv_sp = 1.0 / spacing
+    for p in range(points.shape[0]):
+        out[p] = _tool_distance(points[p, 0], points[p, 1], points[p, 2], centre, rot, kind, params,
+                                coeffs, origin, inv_sp)
+    return out
+
+
+@nb.njit(**NUMBA_FLAGS)
+def band_edge_range(vertices, faces, head, nxt, around, centre, rot, kind, params, coeffs, origin,
+                    spacing, R, fine, outside):
+    """(any edge too long, shortest edge) over the faces around ``around``.
+
+    An edge is too long above ``fine`` where its midpoint is in the tool's
+    band ``|d| < R``, above ``outside`` elsewhere; the distance is only
+    evaluated for edges between the two.
+    """
+    inv_sp = 1.0 / spacing
+    lo = np.inf
+    long_found = False
+    for k in range(around.shape[0]):
+        c = head[around[k]]
+        while c >= 0:
+            f = c // 3
+            c = nxt[c]
+            for e in range(3):
+                a = faces[f, e]
+                b = faces[f, (e + 1) % 3]
+                dx = vertices[a, 0] - vertices[b, 0]
+                dy = vertices[a, 1] - vertices[b, 1]
+                dz = vertices[a, 2] - vertices[b, 2]
+                length = np.sqrt(dx * dx + dy * dy + dz * dz)
+                lo = min(lo, length)
+                if long_found or length <= fine:
+                    continue
+                if length > outside:
+                    long_found = True
+                    continue
+                d = _tool_distance(0.5 * (vertices[a, 0] + vertices[b, 0]),
+                                   0.5 * (vertices[a, 1] + vertices[b, 1]),
+                                   0.5 * (vertices[a, 2] + vertices[b, 2]),
+                                   centre, rot, kind, params, coeffs, origin, inv_sp)
+                if abs(d) < R:
+                    long_found = True
+    return long_found, lo

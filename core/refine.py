@@ -95,18 +95,56 @@ class Remesher:
         limit = self.stretch_ratio * self.base_length
         return min(limit, self.detail_size) if self.detail_size is not None else limit
 
+    def collapse_length(self) -> float:
+        """Edges shorter than this collapse (scene units; 0 when collapsing is off).
+
+        ``collapse_ratio x base_length``, scaled down by the ratio of the
+        finest split length to the outside one when ``band_detail`` is on:
+        bisection leaves edges down to about half the split length, and a
+        collapse threshold above that would undo the band's refinement
+        every frame (split/collapse ping-pong).
+        """
+        if self.collapse_ratio is None:
+            return 0.0
+        short = self.collapse_ratio * self.base_length
+        if self.band_detail:
+            short *= min(1.0, self.feature_size / self.split_length())
+        return short
+
     def _edge_limit(self, session):
+        """The split length: a number, or with ``band_detail`` an edge-length function.
+
+        The function returns ``feature_size`` for an edge whose midpoint lies
+        in the tool's band ``|d| < R`` at the current pose and the outside
+        length elsewhere, but only evaluates the distance for edges whose
+        current length lies between the two: for the others it returns the
+        outside length, which decides ``length > limit`` exactly as the
+        true limit would (all callers compare the current length of the same
+        edge).
+        """
         outside = self.split_length()
         if not self.band_detail:
             return outside
-        fine = min(self.feature_size, outside)
-        pose, sdf, R = session.pose, session.tool.evaluate, session.R
+        fine, R, args = self._band_args(session)
 
         def limit(p0, p1, r0, r1):
-            mid = 0.5 * (p0 + p1)
-            d, _ = sdf((mid - pose.position) @ pose.rotation)
-            return np.where(np.abs(d) < R, fine, outside)
+            length = np.linalg.norm(p1 - p0, axis=1)
+            out = np.full(len(length), outside)
+            test = np.flatnonzero((length > fine) & (length <= outside))
+            if test.size:
+                mid = np.ascontiguousarray(0.5 * (p0[test] + p1[test]))
+                d = _kernels.tool_distance_many(mid, *args)
+                out[test] = np.where(np.abs(d) < R, fine, outside)
+            return out
         return limit
+
+    def _band_args(self, session):
+        """(fine length, R, kernel arguments of the tool at its current pose)."""
+        fine = min(self.feature_size, self.split_length())
+        kind, params, coeffs, origin, spacing = session.tool.kernel_args()
+        centre = np.ascontiguousarray(session.pose.position, dtype=np.float64)
+        rot = np.ascontiguousarray(session.pose.rotation, dtype=np.float64).reshape(9)
+        return fine, session.R, (centre, rot, kind, params, coeffs, origin, spacing)
 
     def _place_by_replay(self, session, vertices, faces, rest, new, tri):
         """Move ``new`` vertices from their midpoints to their replayed positions.
@@ -127,18 +165,16 @@ class Remesher:
 
     def _needs_work(self, session, moved):
         """Cheap test on the faces around ``moved``: any edge too long / too short?"""
-        limit = self._edge_limit(session)
-        short = self.collapse_ratio * self.base_length if self.collapse_ratio is not None else 0.0
-        if not callable(limit):
+        short = self.collapse_length()
+        if not self.band_detail:
             lo, hi = _kernels.edge_length_range(session.vertices, session.faces, session._head,
                                                 session._next, moved)
-            return bool(hi > limit), bool(lo < short)
-        tri = session.faces[session.faces_around(moved)]
-        a = tri.ravel()
-        b = np.roll(tri, -1, axis=1).ravel()
-        p, r = session.vertices, session.rest
-        length = np.linalg.norm(p[a] - p[b], axis=1)
-        return bool(np.any(length > limit(p[a], p[b], r[a], r[b]))), bool(np.any(length < short))
+            return bool(hi > self.split_length()), bool(lo < short)
+        fine, R, (centre, rot, kind, params, coeffs, origin, spacing) = self._band_args(session)
+        long_found, lo = _kernels.band_edge_range(session.vertices, session.faces, session._head,
+                                                  session._next, moved, centre, rot, kind, params,
+                                                  coeffs, origin, spacing, R, fine, self.split_length())
+        return bool(long_found), bool(lo < short)
 
     def attach(self, session) -> None:
         """Fix the base length from the session's rest mesh (called when the session starts)."""
@@ -194,8 +230,7 @@ class Remesher:
             inner = session.faces_around(np.concatenate([moved, new]))
             ring = session.faces_around(unique_ints(session.faces[inner].ravel()))
             col = collapse_in_place(session.vertices, session.faces, session.rest, active, inner, ring,
-                                    self.collapse_ratio * self.base_length,
-                                    max_new_length=self.split_length())
+                                    self.collapse_length(), max_new_length=self._edge_limit(session))
             n_collapses = col.n_collapses
             if n_collapses:
                 merged = session.adopt_collapse(col)
