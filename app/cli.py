@@ -39,7 +39,8 @@ def cmd_run(args) -> int:
     from core.scenes import run_footprint
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
-                                   remesh=args.remesh, tool_size=args.tool_size).items()
+                                   remesh=args.remesh, tool_size=args.tool_size,
+                                   band_detail=args.band_detail).items()
              if v is not None}
     result = (run_footprint if args.scene == "footprint" else run_press)(**given)
     session = result.pop("session")
@@ -49,12 +50,14 @@ def cmd_run(args) -> int:
     if args.json:
         print(json.dumps(result))
     else:
-        print(f"press: tool {result['tool']} into {result['target']}, {result['frames']} frames")
+        print(f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames")
         print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
         print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
               f"  (drift {result['drift_pct']:+.4f} %)")
         print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
         print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
+        print(f"  remeshing      {result['splits']} splits, {result['collapses']} collapses, "
+              f"{result['remesh_share_pct']:.0f} % of the engine time")
         if args.out:
             print(f"  wrote          {args.out}")
     return 0
@@ -179,6 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--falloff", choices=["paper", "smooth"], default=None,
                      help="field falloff (default paper; smooth for footprint)")
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
+    run.add_argument("--band-detail", action=argparse.BooleanOptionalAction, default=None,
+                     help="refine under the tool down to its SDF spacing (default: on for footprint, off for press)")
     run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=cmd_run)

@@ -85,17 +85,20 @@ class SculptController:
     R : float, field band radius
     falloff : ``"paper"`` or ``"smooth"``
     remesh : bool, adaptive remeshing after each engaged frame
+    band_detail : bool, refine under the tool down to its SDF spacing (with remesh)
     speed : float, largest tool translation per tick (scene units)
     max_turn : float, largest tool rotation per tick (radians)
     """
 
     def __init__(self, tool: ToolSpec | None = None, target: str = "slab", R: float = 0.1,
-                 falloff: str = "paper", remesh: bool = True, speed: float = 0.01,
+                 falloff: str = "paper", remesh: bool = True, band_detail: bool = False,
+                 speed: float = 0.01,
                  max_turn: float = np.radians(2.0), undo_depth: int = 32):
         self.tool = tool if tool is not None else make_tool("sphere")
         self.R = float(R)
         self.falloff = falloff
         self.remesh = bool(remesh)
+        self.band_detail = bool(band_detail)
         self.speed = float(speed)
         self.max_turn = float(max_turn)
         self.undo_depth = int(undo_depth)
@@ -117,7 +120,7 @@ class SculptController:
         return SculptSession(vertices, faces, tool.sdf, pose,
                              R=self.R if R is None else R,
                              falloff=self.falloff if falloff is None else falloff,
-                             remesher=Remesher(tool.sdf.spacing) if self.remesh else None)
+                             remesher=self._remesher(tool))
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -200,9 +203,25 @@ class SculptController:
         if falloff != self.falloff:
             self._restart(falloff=falloff)
 
+    def _remesher(self, tool: ToolSpec) -> Remesher | None:
+        if not self.remesh:
+            return None
+        return Remesher(tool.sdf.spacing, band_detail=self.band_detail)
+
+    def _set_remesher(self) -> None:
+        remesher = self._remesher(self.tool)
+        if remesher is not None:
+            remesher.attach(self.session)
+        self.session.remesher = remesher
+
     def set_remesh(self, on: bool) -> None:
         self.remesh = bool(on)
-        self.session.remesher = Remesher(self.tool.sdf.spacing) if self.remesh else None
+        self._set_remesher()
+
+    def set_band_detail(self, on: bool) -> None:
+        """Refine under the tool down to its SDF spacing (fine prints, more triangles)."""
+        self.band_detail = bool(on)
+        self._set_remesher()
 
     # ------------------------------------------------------------------ input
     def set_engaged(self, on: bool) -> None:

@@ -10,6 +10,7 @@ Keys (the viewport has the focus; panel widgets never take it):
     Ctrl+Z              undo the last engaged stroke
     Ctrl+R              reset the scene         F   footprint demo
     M                   toggle Sculpt mode      Home  reset the camera
+    D                   toggle fine detail under the tool
     Esc                 stop a playing stroke, lift the tool
 
 Mouse: left drag orbits, middle drag pans, wheel / right drag zooms (VTK's
@@ -158,6 +159,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.remesh_check.setToolTip("Split stretched edges / collapse short ones after each engaged frame")
         self.remesh_check.toggled.connect(self.set_remesh)
         form.addRow(self.remesh_check)
+        self.detail_check = QtWidgets.QCheckBox("Fine detail under the tool", field)
+        self.detail_check.setChecked(self.controller.band_detail)
+        self.detail_check.setToolTip("Refine the target inside the tool's band down to the tool's own "
+                                     "resolution, so small features (toes) print; more triangles (D)")
+        self.detail_check.toggled.connect(self.set_band_detail)
+        form.addRow(self.detail_check)
         v.addWidget(field)
 
         sculpt = QtWidgets.QGroupBox("Sculpt", self.panel)
@@ -256,7 +263,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _sync_widgets(self) -> None:
         c = self.controller
-        for w, value in ((self.engaged_check, c.engaged),):
+        for w, value in ((self.engaged_check, c.engaged), (self.detail_check, c.band_detail)):
             if w.isChecked() != value:
                 w.blockSignals(True)
                 w.setChecked(value)
@@ -318,7 +325,12 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def set_remesh(self, on: bool) -> None:
         self.controller.set_remesh(on)
+        self.detail_check.setEnabled(bool(on))
         self._status("Remeshing on" if on else "Remeshing off")
+
+    def set_band_detail(self, on: bool) -> None:
+        self.controller.set_band_detail(on)
+        self._status("Fine detail under the tool on" if on else "Fine detail under the tool off")
 
     def reset(self) -> None:
         try:
@@ -404,9 +416,15 @@ class MainWindow(QtWidgets.QMainWindow):
             then()
 
     def footprint_demo(self, tool: str | None = None) -> None:
-        """Press a foot (or ``tool``) into the target under the tool and lift it, lifted."""
+        """Press a foot (or ``tool``) into the target under the tool and lift it, lifted.
+
+        Turns fine detail under the tool on (when remeshing is on), so the
+        toes print.
+        """
         name = tool or (self.controller.tool.name
                         if self.controller.tool.name in ("foot_left", "foot_right") else "foot_left")
+        if self.controller.remesh and not self.controller.band_detail:
+            self.detail_check.setChecked(True)
         self.choose_tool(name, then=self._start_press)
 
     def _start_press(self) -> None:
@@ -572,6 +590,8 @@ class MainWindow(QtWidgets.QMainWindow):
             self.footprint_demo()
         elif key == Qt.Key_M:
             self.sculpt_check.toggle()
+        elif key == Qt.Key_D:
+            self.detail_check.toggle()
         elif key == Qt.Key_Home:
             self.viewport.reset_camera()
             self._dirty = True

@@ -89,7 +89,7 @@ def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     rows = []
     for ratio in ratios:
         for placement in ("replay", "midpoint"):
-            remesher = Remesher(spacing, stretch_ratio=ratio, placement=placement)
+            remesher = Remesher(spacing, stretch_ratio=ratio, placement=placement, band_detail=True)
             r = run_footprint(remesher=remesher)
             s = r.pop("session")
             found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)

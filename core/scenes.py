@@ -86,11 +86,14 @@ def run_stroke(session, stroke) -> list:
 
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
-              tool_size: float | None = None, slab_n: int = 76, remesher=None) -> dict:
+              tool_size: float | None = None, slab_n: int = 76, remesher=None,
+              band_detail: bool = False) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = 0.1, press depth a third of the tool's height (at most
-    0.15), the tool centred over the target's top.
+    0.15), the tool centred over the target's top.  ``band_detail`` refines
+    the target inside the tool's band down to the tool's SDF spacing (see
+    :class:`core.refine.Remesher`); ignored when ``remesher`` is given.
 
     Returns
     -------
@@ -109,7 +112,8 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     # Shift the stroke so the target's top sits at z = 0 of the stroke.
     stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
-                            remesher=(remesher or Remesher(spec.sdf.spacing)) if remesh else None)
+                            remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
+                            if remesh else None)
     stats = run_stroke(session, stroke)
     engaged = [s.engine_ms for s in stats if s.engaged]
     height = surface_height(session.vertices, session.faces, 0.0, 0.0)
@@ -131,7 +135,10 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
 #: (16,654 triangles) and lifted disengaged.  R = 0.15 with the smooth
 #: falloff: with the paper falloff and R = 0.1 the shear at the toe tips
 #: folds triangles between remeshing passes (measured: 12 intersecting pairs).
-FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "frames": 60}
+#: Band detail refines under the foot to its SDF spacing (0.0125), so the
+#: toes print: the slab ends near 67k triangles instead of 20k.
+FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "frames": 60,
+             "band_detail": True}
 
 
 def run_footprint(**overrides) -> dict:

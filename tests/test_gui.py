@@ -241,8 +241,21 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert c.pose.position[2] + c.tool.lowest > 0            # lifted clear again
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
+    assert window.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
     window.undo()
     assert np.array_equal(c.session.vertices, before)
+    window.detail_check.setChecked(False)
+    assert not c.session.remesher.band_detail
+
+
+def test_d_key_toggles_fine_detail_under_the_tool(window, qtbot):
+    c = window.controller
+    was = c.band_detail
+    qtbot.keyClick(window.viewport.widget, Qt.Key_D)
+    assert c.band_detail is not was and c.session.remesher.band_detail is not was
+    assert c.session.remesher.base_length > 0
+    qtbot.keyClick(window.viewport.widget, Qt.Key_D)
+    assert c.band_detail is was and window.detail_check.isChecked() is was
 
 
 def test_mouse_drag_moves_tool(window, qtbot):

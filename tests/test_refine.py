@@ -182,3 +182,25 @@ def test_split_does_not_report_false_holes_on_a_deep_sphere_press():
         s.step(Pose([0.0, 0.0, start - 0.01 * k]))
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert abs(s.drift_pct) < 0.05
+
+
+def test_band_detail_refines_under_the_tool_down_to_its_feature_size():
+    """Every edge whose midpoint is in the band ends the frame at most the fine length."""
+    from core.motion import Pose
+    v, f = earth_slab(30, size=1.2, thickness=0.3)
+    tool = ToolSpec("sphere", SphereSDF(0.2), -0.2)
+    fine = 0.02
+    remesher = Remesher(fine, band_detail=True)
+    s = SculptSession(v, f, tool.sdf, Pose([0, 0, 0.2 + 1.05 * R]), R=R, remesher=remesher)
+    for k in range(1, 16):
+        s.step(Pose([0.0, 0.0, 0.2 + 1.05 * R - 0.01 * k]))
+        edges, _ = unique_edges(s.faces)
+        mid = 0.5 * (s.vertices[edges[:, 0]] + s.vertices[edges[:, 1]])
+        d, _ = tool.sdf.evaluate(mid - s.pose.position)
+        length = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+        assert length[np.abs(d) < R].max() <= SPLIT_TOLERANCE * fine, f"frame {k}"
+    assert fine < remesher.split_length() / 2             # the band really is finer
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert abs(s.drift_pct) < 0.05
+    found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+    assert len(pairs) == 0
