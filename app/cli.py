@@ -159,7 +159,8 @@ def cmd_gui(args) -> int:
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
         ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,
-                                falloff=None, remesh=True, tool_size=None, out=None, json=False)
+                                falloff=None, remesh=True, band_detail=None, tool_size=None, out=None,
+                                json=False)
         return cmd_run(ns)
     return gui_main(args)
 
