@@ -758,3 +758,192 @@ def band_edge_range(vertices, faces, head, nxt, around, centre, rot, kind, param
                 if abs(d) < R:
                     long_found = True
     return long_found, lo
+
+
+# --------------------------------------------------------------------------
+# Edge flips (mesh quality in sheared regions).
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _max_angle_cos(vertices, p, q, r):
+    """Largest cosine of the three angles of triangle (p, q, r): its smallest angle's cosine."""
+    best = -1.0
+    for i in range(3):
+        if i == 0:
+            o, s, t = p, q, r
+        elif i == 1:
+            o, s, t = q, r, p
+        else:
+            o, s, t = r, p, q
+        ax = vertices[s, 0] - vertices[o, 0]
+        ay = vertices[s, 1] - vertices[o, 1]
+        az = vertices[s, 2] - vertices[o, 2]
+        bx = vertices[t, 0] - vertices[o, 0]
+        by = vertices[t, 1] - vertices[o, 1]
+        bz = vertices[t, 2] - vertices[o, 2]
+        den = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+        if den <= 0.0:
+            return 1.0
+        best = max(best, (ax * bx + ay * by + az * bz) / den)
+    return best
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _valence(head, nxt, v):
+    n = 0
+    c = head[v]
+    while c >= 0:
+        n += 1
+        c = nxt[c]
+    return n
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _has_edge(faces, head, nxt, p, q):
+    c = head[p]
+    while c >= 0:
+        f = c // 3
+        if faces[f, 0] == q or faces[f, 1] == q or faces[f, 2] == q:
+            return True
+        c = nxt[c]
+    return False
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _cross(vertices, p, q, r):
+    ux = vertices[q, 0] - vertices[p, 0]
+    uy = vertices[q, 1] - vertices[p, 1]
+    uz = vertices[q, 2] - vertices[p, 2]
+    wx = vertices[r, 0] - vertices[p, 0]
+    wy = vertices[r, 1] - vertices[p, 1]
+    wz = vertices[r, 2] - vertices[p, 2]
+    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _flat_enough(vertices, u, v, c, d, planar_cos):
+    """Can the quad's diagonal (u, v) become (c, d) without creasing the surface?
+
+    The old pair (u, v, c), (v, u, d) and the new pair (c, u, d), (d, v, c)
+    must all face within arccos(planar_cos) of the quad's area-weighted
+    normal.  Triangles under a thousandth of the quad's larger area are
+    exempt: their normals are rounding noise, and slivers are what flips
+    are for.  Each new triangle must still face the same way (no fold).
+    """
+    ax, ay, az = _cross(vertices, u, v, c)
+    bx, by, bz = _cross(vertices, v, u, d)
+    cx, cy, cz = _cross(vertices, c, u, d)
+    dx, dy, dz = _cross(vertices, d, v, c)
+    mx = ax + bx
+    my = ay + by
+    mz = az + bz
+    m = np.sqrt(mx * mx + my * my + mz * mz)
+    if m <= 0.0:
+        return False
+    big = max(np.sqrt(ax * ax + ay * ay + az * az), np.sqrt(bx * bx + by * by + bz * bz))
+    for i in range(4):
+        if i == 0:
+            x, y, z = ax, ay, az
+        elif i == 1:
+            x, y, z = bx, by, bz
+        elif i == 2:
+            x, y, z = cx, cy, cz
+        else:
+            x, y, z = dx, dy, dz
+        s = np.sqrt(x * x + y * y + z * z)
+        dot = x * mx + y * my + z * mz
+        if i >= 2 and dot <= 0.0:
+            return False            # a new triangle would fold over
+        if s > 1e-3 * big and dot <= planar_cos * s * m:
+            return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigger_cos, planar_cos,
+               gain_cos, max_flips):
+    """Flip edges of badly shaped triangles around the ``seeds`` vertices.
+
+    A triangle is looked at when its smallest angle's cosine exceeds
+    ``trigger_cos``.  Its edge (u, v), shared with the triangle on the other
+    side, is flipped to the other diagonal (c, d) of the quad when
+
+    * old and new triangles all face within arccos(``planar_cos``) of the
+      quad's normal, slivers excepted (:func:`_flat_enough`), so the
+      surface barely changes and nothing folds;
+    * (c, d) is not an edge already and u, v keep at least three
+      neighbours (the mesh stays a 2-manifold);
+    * the smallest angle of the pair grows (its cosine drops by more than
+      ``gain_cos``), which also makes the process terminate.
+
+    Rows are rewritten in place; corner lists and ``fvol`` are kept exact.
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    Returns (number of flips, volume change).
+    """
+    queue = faces_around(head, nxt, seeds, mark)
+    stack = np.empty(queue.shape[0] + 2 * max_flips + 2, np.int64)
+    top = queue.shape[0]
+    stack[:top] = queue
+    for i in range(top):
+        mark[stack[i]] = 1
+    flips = 0
+    delta = 0.0
+    while top > 0:
+        top -= 1
+        f = stack[top]
+        mark[f] = 0
+        if flips >= max_flips:
+            continue
+        if _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) <= trigger_cos:
+            continue
+        for j in range(3):
+            u = faces[f, j]
+            v = faces[f, (j + 1) % 3]
+            c = faces[f, (j + 2) % 3]
+            # The triangle across (u, v) holds the half-edge v -> u.
+            g = -1
+            d = -1
+            k = head[v]
+            while k >= 0:
+                h = k // 3
+                i = k % 3
+                if h != f and faces[h, (i + 1) % 3] == u:
+                    g = h
+                    d = faces[h, (i + 2) % 3]
+                    break
+                k = nxt[k]
+            if g < 0 or d == c:
+                continue
+            old = max(_max_angle_cos(vertices, u, v, c), _max_angle_cos(vertices, v, u, d))
+            new = max(_max_angle_cos(vertices, c, u, d), _max_angle_cos(vertices, d, v, c))
+            if new >= old - gain_cos:
+                continue
+            if not _flat_enough(vertices, u, v, c, d, planar_cos):
+                continue
+            if _valence(head, nxt, u) <= 3 or _valence(head, nxt, v) <= 3:
+                continue
+            if _has_edge(faces, head, nxt, c, d):
+                continue
+            for r in (f, g):
+                delta -= fvol[r]
+                for q in range(3):
+                    _unlink_corner(3 * r + q, head, nxt, prv)
+            faces[f, 0] = c
+            faces[f, 1] = u
+            faces[f, 2] = d
+            faces[g, 0] = d
+            faces[g, 1] = v
+            faces[g, 2] = c
+            for r in (f, g):
+                for q in range(3):
+                    _link_corner(faces, r, q, head, nxt, prv)
+                fvol[r] = _face_volume(vertices, faces, r, origin[0], origin[1], origin[2])
+                delta += fvol[r]
+            flips += 1
+            for r in (f, g):
+                if mark[r] == 0:
+                    mark[r] = 1
+                    stack[top] = r
+                    top += 1
+            break
+    return flips, delta

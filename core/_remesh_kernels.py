@@ -8,6 +8,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ._kernels import _tool_distance
 from .constants import NUMBA_FLAGS
 
 
@@ -768,3 +769,25 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
             for c in range(3):
                 vertices[v, c] = mid[i, c]
     return stayed
+
+
+@nb.njit(**NUMBA_FLAGS)
+def band_limits(vertices, a, b, centre, rot, kind, params, coeffs, origin, spacing, R, fine, outside):
+    """(k,) split limit of edges (a[i], b[i]): see ``core.remesh.BandLimit``."""
+    out = np.empty(a.shape[0])
+    inv_sp = 1.0 / spacing
+    for i in range(a.shape[0]):
+        p = a[i]
+        q = b[i]
+        dx = vertices[p, 0] - vertices[q, 0]
+        dy = vertices[p, 1] - vertices[q, 1]
+        dz = vertices[p, 2] - vertices[q, 2]
+        length = np.sqrt(dx * dx + dy * dy + dz * dz)
+        out[i] = outside
+        if fine < length <= outside:
+            d = _tool_distance(0.5 * (vertices[p, 0] + vertices[q, 0]), 0.5 * (vertices[p, 1] + vertices[q, 1]),
+                               0.5 * (vertices[p, 2] + vertices[q, 2]), centre, rot, kind, params, coeffs,
+                               origin, inv_sp)
+            if abs(d) < R:
+                out[i] = fine
+    return out

@@ -37,3 +37,12 @@ PARALLEL_MIN_WORK = 20_000
 #: one O(n) pass).
 CULL_INDEX_MIN_VERTICES = 50_000
 CULL_INDEX_AFTER_FRAMES = 4
+
+#: Edge flips after remeshing (``core._kernels.flip_edges``): a triangle
+#: whose smallest angle is under ``FLIP_TRIGGER_DEG`` gets its edges
+#: flipped when the two triangles on the edge are within
+#: ``FLIP_PLANAR_DEG`` of coplanar and the flip raises their smallest angle
+#: (its cosine drops by at least ``FLIP_GAIN_COS``).
+FLIP_TRIGGER_DEG = 30.0
+FLIP_PLANAR_DEG = 20.0
+FLIP_GAIN_COS = 1e-3

@@ -213,6 +213,22 @@ class SculptSession:
         self._steady_frames = 0
         return np.sort(merged)
 
+    def flip_edges(self, seeds: np.ndarray) -> int:
+        """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.
+
+        See :func:`core._kernels.flip_edges` and the ``FLIP_*`` constants.
+        The volume is updated by what the flips change (the tetrahedron
+        between the two diagonals of each flipped quad).
+        """
+        c = constants
+        flips, delta = _kernels.flip_edges(
+            self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self._origin,
+            np.ascontiguousarray(seeds, dtype=np.int64), self._mark,
+            float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))), float(np.cos(np.radians(c.FLIP_PLANAR_DEG))),
+            c.FLIP_GAIN_COS, 4 * len(seeds) + 16)
+        self.volume += delta
+        return int(flips)
+
     def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
         """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
         return np.sort(_kernels.faces_around(self._head, self._next, vertex_index, self._mark))

@@ -40,6 +40,7 @@ import numpy as np
 from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
 from .mesh import unique_edges
+from .remesh import BandLimit
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -61,11 +62,20 @@ class Remesher:
         Collapse edges shorter than this fraction of the base length in
         moved regions (None: never collapse).
     placement : ``"replay"`` or ``"midpoint"``
+    max_triangles : int
+        No splits once the target has this many triangles (a guard that
+        keeps the window responsive; ``capped`` turns True when it bites).
+    flips : bool
+        After splitting and collapsing, flip edges of badly shaped
+        triangles around the moved vertices (see
+        :func:`core._kernels.flip_edges`).  Without flips, a deep drag shears
+        triangles into needles that splits and collapses only multiply.
     """
 
     def __init__(self, feature_size: float, stretch_ratio: float = 1.5,
                  detail_size: float | None = None, band_detail: bool = False,
-                 collapse_ratio: float | None = 0.25, placement: str = "replay"):
+                 collapse_ratio: float | None = 0.25, placement: str = "replay", flips: bool = True,
+                 max_triangles: int = 2_000_000):
         if not (np.isfinite(feature_size) and feature_size > 0):
             raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
         if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
@@ -82,6 +92,12 @@ class Remesher:
         self.band_detail = bool(band_detail)
         self.collapse_ratio = collapse_ratio
         self.placement = placement
+        self.flips = bool(flips)
+        self.n_flips = 0
+        if int(max_triangles) != max_triangles or max_triangles < 1:
+            raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
+        self.max_triangles = int(max_triangles)
+        self.capped = False
         self.base_length = None
         self.fallbacks = 0
         #: A replayed vertex may turn an incident triangle's normal at most
@@ -89,6 +105,10 @@ class Remesher:
         #: degrees; otherwise it stays at its edge's midpoint.
         self.min_normal_cos = 0.5
         self.min_angle_deg = 2.0
+        #: New or merged vertices inside the tool are put back outside at
+        #: this many R from its surface (see :meth:`_push_out_of_tool`).
+        self.inside_margin = 1e-3
+        self.pushed_out = 0
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -114,29 +134,15 @@ class Remesher:
     def _edge_limit(self, session):
         """The split length: a number, or with ``band_detail`` an edge-length function.
 
-        The function returns ``feature_size`` for an edge whose midpoint lies
-        in the tool's band ``|d| < R`` at the current pose and the outside
-        length elsewhere, but only evaluates the distance for edges whose
-        current length lies between the two: for the others it returns the
-        outside length, which decides ``length > limit`` exactly as the
-        true limit would (all callers compare the current length of the same
-        edge).
+        The function (:class:`core.remesh.BandLimit`) is ``feature_size`` for
+        an edge whose midpoint lies in the tool's band ``|d| < R`` at the
+        current pose and the outside length elsewhere.
         """
         outside = self.split_length()
         if not self.band_detail:
             return outside
         fine, R, args = self._band_args(session)
-
-        def limit(p0, p1, r0, r1):
-            length = np.linalg.norm(p1 - p0, axis=1)
-            out = np.full(len(length), outside)
-            test = np.flatnonzero((length > fine) & (length <= outside))
-            if test.size:
-                mid = np.ascontiguousarray(0.5 * (p0[test] + p1[test]))
-                d = _kernels.tool_distance_many(mid, *args)
-                out[test] = np.where(np.abs(d) < R, fine, outside)
-            return out
-        return limit
+        return BandLimit(fine, outside, R, args)
 
     def _band_args(self, session):
         """(fine length, R, kernel arguments of the tool at its current pose)."""
@@ -162,6 +168,29 @@ class Remesher:
         self.fallbacks += int(_kernels_remesh.place_unless_folding(
             vertices, faces, tri, new, exact, self.min_normal_cos,
             float(np.cos(np.radians(self.min_angle_deg)))))
+        self._push_out_of_tool(session, vertices, new)
+
+    def _push_out_of_tool(self, session, vertices, index):
+        """Move vertices ``index`` that ended inside the tool onto its surface.
+
+        A vertex kept at its edge's midpoint (above), or merged at a midpoint
+        by a collapse, lies on a chord; where the target wraps the tool the
+        chord passes inside it.  Inside the tool the field carries a point
+        rigidly with it or not at all, so such a vertex would stay inside for
+        good and drag the surface through the tool.  It is put back at
+        ``d = inside_margin`` along the distance gradient.
+        """
+        if len(index) == 0:
+            return
+        pose = session.pose
+        local = (vertices[index] - pose.position) @ pose.rotation
+        d, grad = session.tool.evaluate(local)
+        bad = d < 0.0
+        if bad.any():
+            g = grad[bad] @ pose.rotation.T
+            g /= np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-300)
+            vertices[index[bad]] += (self.inside_margin * session.R - d[bad])[:, None] * g
+            self.pushed_out += int(bad.sum())
 
     def _needs_work(self, session, moved):
         """Cheap test on the faces around ``moved``: any edge too long / too short?"""
@@ -200,6 +229,8 @@ class Remesher:
             self.attach(session)
         t0 = time.perf_counter()
         need_split, need_collapse = self._needs_work(session, moved)
+        if need_split and len(session.faces) >= self.max_triangles:
+            need_split, self.capped = False, True
         if not (need_split or need_collapse):
             return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
         replay_ms = 0.0
@@ -240,5 +271,9 @@ class Remesher:
                                           session.faces_around(merged))
                     session.refresh_volume(merged)
                     replay_ms += 1e3 * (time.perf_counter() - t3)
+        if self.flips:
+            seeds = np.concatenate([moved, new])
+            seeds = seeds[seeds < len(session.vertices)]
+            self.n_flips += session.flip_edges(seeds)
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
         return n_splits, n_collapses, remesh_ms, replay_ms

@@ -192,12 +192,50 @@ def _eval_lengths(fn, what, p0, p1, r0, r1):
 
 def _eval_on_edges(fn, what, vertices, rest, a, b):
     """:func:`_eval_lengths` on the edges (a[i], b[i]) of a mesh."""
+    if isinstance(fn, BandLimit):
+        return fn.on_edges(vertices, a, b)
     return _eval_lengths(fn, what, vertices[a], vertices[b], rest[a], rest[b])
+
+
+class BandLimit:
+    """Edge-length function: ``fine`` where an edge's midpoint lies in a tool's
+    band ``|d| < R``, ``outside`` elsewhere (``0 < fine <= outside``).
+
+    The distance is evaluated in a numba kernel, and only for edges whose
+    current length lies between the two lengths; for the others the value
+    returned is ``outside``, which decides ``length > limit`` exactly as the
+    true limit would.  Callers must therefore compare the result with the
+    current length of the same edge (every pass of this module does).
+
+    Parameters
+    ----------
+    fine, outside : float
+    R : float
+    tool_args : tuple
+        ``(centre (3,), rotation (9,) row-major, kind, params, coeffs,
+        origin, spacing)``: the tool's kernel arguments at its pose.
+    """
+
+    def __init__(self, fine, outside, R, tool_args):
+        self.fine, self.outside, self.R = float(fine), float(outside), float(R)
+        self.tool_args = tool_args
+
+    def on_edges(self, vertices, a, b):
+        """(k,) limits of the edges (a[i], b[i]) of ``vertices``."""
+        return _k.band_limits(vertices, np.ascontiguousarray(a, dtype=np.int64),
+                              np.ascontiguousarray(b, dtype=np.int64), *self.tool_args,
+                              self.R, self.fine, self.outside)
+
+    def __call__(self, p0, p1, r0, r1):
+        k = p0.shape[0]
+        pts = np.ascontiguousarray(np.concatenate([p0, p1]), dtype=np.float64)
+        idx = np.arange(k, dtype=np.int64)
+        return self.on_edges(pts, idx, idx + k)
 
 
 def unique_ints(a):
     """Sorted unique values of an int64 array (k,); faster than ``np.unique`` on small arrays."""
-    x = np.sort(a, kind="stable")
+    x = np.sort(a)
     if x.size < 2:
         return x
     keep = np.empty(x.size, dtype=bool)

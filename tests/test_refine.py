@@ -124,7 +124,7 @@ def test_replay_reproduces_original_and_new_vertices():
 def test_midpoint_splits_never_change_the_polyhedron_volume():
     v, f = earth_slab(40, size=1.6, thickness=0.4)
     tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
-    inner = Remesher(tool.sdf.spacing, collapse_ratio=None, placement="midpoint")
+    inner = Remesher(tool.sdf.spacing, collapse_ratio=None, placement="midpoint", flips=False)
     changes = []
 
     def watched(session, moved):
@@ -204,3 +204,63 @@ def test_band_detail_refines_under_the_tool_down_to_its_feature_size():
     assert abs(s.drift_pct) < 0.05
     found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
     assert len(pairs) == 0
+
+
+def test_deep_drag_leaves_no_vertex_inside_the_tool_and_stays_bounded():
+    """Regression: a sphere pressed as deep as its radius and dragged left vertices
+    at chord midpoints inside the tool; they never left it, dragged the surface
+    through the tool and the slab grew without bound (194k triangles by frame 120,
+    50 s for that frame)."""
+    v, f = earth_slab(40, size=1.6, thickness=0.5)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing)
+    stroke = drag_stroke(tool, R, 0.3, 0.4, 100)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    inside = []
+    for pose, engaged in stroke[1:]:
+        s.step(pose, engaged)
+        d, _ = tool.sdf.evaluate(s.vertices - s.pose.position)
+        inside.append(int((d < 0).sum()))
+    assert remesher.pushed_out > 0           # the case arose and was handled
+    assert max(inside) == 0
+    assert len(s.faces) < 3 * len(f)
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+
+
+def test_flips_raise_the_smallest_angle_of_a_sheared_flat_top():
+    """On a flat top, flips only re-triangulate: volume and surface unchanged."""
+    from core.motion import Pose
+    v, f = earth_slab(12, size=1.0, thickness=0.3)
+    top = np.flatnonzero(v[:, 2] > -1e-12)
+    inner = top[np.all(np.abs(v[top, :2]) < 0.5 - 1e-9, axis=1)]    # off the rim
+    v = v.copy()
+    v[top, 0] += 2.5 * v[top, 1]               # shear: long, thin triangles
+    s = SculptSession(v, f, SphereSDF(0.1), Pose([0, 0, 5.0]), R=R)
+    before = float(min_angles_deg(s.vertices, s.faces[np.all(np.isin(s.faces, top), axis=1)]).min())
+    volume = s.volume
+    flips = s.flip_edges(inner)
+    after_faces = s.faces[np.all(np.isin(s.faces, top), axis=1)]
+    assert flips > 10
+    assert float(min_angles_deg(s.vertices, after_faces).min()) > before + 5.0
+    assert abs(s.volume - volume) < 1e-12 * volume
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+    assert s.flip_edges(inner) == 0            # nothing left to improve
+
+
+def test_triangle_cap_stops_splitting():
+    v, f = earth_slab(20, size=1.0, thickness=0.3)
+    tool = ToolSpec("sphere", SphereSDF(0.2), -0.2)
+    stroke = drag_stroke(tool, R, 0.1, 0.3, 30)
+    free = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=Remesher(tool.sdf.spacing))
+    growth = [len(free.faces)] + [st.tris for st in run_stroke(free, stroke)]
+    cap = len(f) + (growth[-1] - len(f)) // 4
+    remesher = Remesher(tool.sdf.spacing, max_triangles=cap)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    run_stroke(s, stroke)
+    assert remesher.capped and not free.remesher.capped
+    assert len(s.faces) <= cap + max(np.diff(growth))   # only the frame that crossed the cap
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    with pytest.raises(ValueError, match="max_triangles"):
+        Remesher(0.01, max_triangles=0)
