@@ -212,6 +212,7 @@ class MainWindow(QtWidgets.QMainWindow):
             "Shift: fine motion<br>"
             "Ctrl+Z undo, Ctrl+R reset<br>"
             "F footprint demo, M sculpt mode<br>"
+            "D: fine detail under the tool<br>"
             "Home: reset camera, Esc: stop<br><br>"
             "<b>Mouse</b><br>"
             "Left drag: orbit, middle: pan,<br>wheel / right: zoom<br>"
