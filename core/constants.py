@@ -44,5 +44,5 @@ CULL_INDEX_AFTER_FRAMES = 4
 #: ``FLIP_PLANAR_DEG`` of coplanar and the flip raises their smallest angle
 #: (its cosine drops by at least ``FLIP_GAIN_COS``).
 FLIP_TRIGGER_DEG = 30.0
-FLIP_PLANAR_DEG = 20.0
+FLIP_PLANAR_DEG = 10.0
 FLIP_GAIN_COS = 1e-3
