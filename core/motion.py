@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 from . import constants
@@ -119,16 +121,28 @@ def substep_count(velocity, omega, bounding_radius: float, R: float,
 
 def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
                fraction: float = constants.SUBSTEP_FRACTION) -> FramePlan:
-    """Lerp/slerp motion from ``start`` to ``end`` split into RK4 substeps."""
+    """Lerp/slerp motion from ``start`` to ``end`` split into RK4 substeps.
+
+    A frame without rotation (the two rotations are equal, the common case
+    of a press or a drag) skips the slerp: ω is exactly zero and every
+    substep pose keeps the start rotation.
+    """
     v = end.position - start.position
-    omega = _log_rotation(end.rotation @ start.rotation.T)
-    n = substep_count(v, omega, bounding_radius, R, fraction)
-    ts = np.linspace(0.0, 1.0, 2 * n + 1)
+    speed = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if np.array_equal(end.rotation, start.rotation):
+        omega = np.zeros(3)
+        n = max(1, int(math.ceil(speed / (fraction * R) - 1e-12)))
+        ts = np.linspace(0.0, 1.0, 2 * n + 1)
+        rotations = np.empty((2 * n + 1, 3, 3))
+        rotations[:] = start.rotation
+    else:
+        omega = _log_rotation(end.rotation @ start.rotation.T)
+        n = substep_count(v, omega, bounding_radius, R, fraction)
+        ts = np.linspace(0.0, 1.0, 2 * n + 1)
+        rotations = _rodrigues_many(ts[:, None] * omega[None, :]) @ start.rotation
     centres = start.position[None, :] + ts[:, None] * v[None, :]
-    rotations = _rodrigues_many(ts[:, None] * omega[None, :]) @ start.rotation
     mid = 0.5 * (start.position + end.position)
-    radius = 0.5 * float(np.linalg.norm(v)) + bounding_radius + R
-    bound = np.array([mid[0], mid[1], mid[2], radius])
+    bound = np.array([mid[0], mid[1], mid[2], 0.5 * speed + bounding_radius + R])
     return FramePlan(centres, rotations, v, omega, n, bound)
 
 
