@@ -810,6 +810,71 @@ def _has_edge(faces, head, nxt, p, q):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _smallest_angle_below(vertices, p, q, r, sin2):
+    """Is the smallest angle of triangle (p, q, r) under the angle whose sine squared is ``sin2``?
+
+    No root or division: the smallest angle (at most 60 degrees) lies
+    between the two longest edges a, b, and sin^2 = |a x b|^2 / (|a|^2 |b|^2).
+    """
+    ax = vertices[q, 0] - vertices[p, 0]
+    ay = vertices[q, 1] - vertices[p, 1]
+    az = vertices[q, 2] - vertices[p, 2]
+    bx = vertices[r, 0] - vertices[q, 0]
+    by = vertices[r, 1] - vertices[q, 1]
+    bz = vertices[r, 2] - vertices[q, 2]
+    cx = vertices[p, 0] - vertices[r, 0]
+    cy = vertices[p, 1] - vertices[r, 1]
+    cz = vertices[p, 2] - vertices[r, 2]
+    la = ax * ax + ay * ay + az * az
+    lb = bx * bx + by * by + bz * bz
+    lc = cx * cx + cy * cy + cz * cz
+    nx = ay * bz - az * by
+    ny = az * bx - ax * bz
+    nz = ax * by - ay * bx
+    n2 = nx * nx + ny * ny + nz * nz       # |a x b|^2 = |b x c|^2 = |c x a|^2 (twice the area)
+    shortest = min(la, min(lb, lc))
+    if shortest == la:
+        prod = lb * lc
+    elif shortest == lb:
+        prod = la * lc
+    else:
+        prod = la * lb
+    return n2 < sin2 * prod
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _non_delaunay(vertices, u, v, c, d):
+    """Do the angles at c and d facing edge (u, v) sum to more than pi?
+
+    cot(alpha) + cot(beta) < 0, written without divisions.  A flip can
+    only raise the smallest angle of the pair where this holds.
+    """
+    ax = vertices[u, 0] - vertices[c, 0]
+    ay = vertices[u, 1] - vertices[c, 1]
+    az = vertices[u, 2] - vertices[c, 2]
+    bx = vertices[v, 0] - vertices[c, 0]
+    by = vertices[v, 1] - vertices[c, 1]
+    bz = vertices[v, 2] - vertices[c, 2]
+    dot1 = ax * bx + ay * by + az * bz
+    x = ay * bz - az * by
+    y = az * bx - ax * bz
+    z = ax * by - ay * bx
+    cr1 = np.sqrt(x * x + y * y + z * z)
+    ax = vertices[u, 0] - vertices[d, 0]
+    ay = vertices[u, 1] - vertices[d, 1]
+    az = vertices[u, 2] - vertices[d, 2]
+    bx = vertices[v, 0] - vertices[d, 0]
+    by = vertices[v, 1] - vertices[d, 1]
+    bz = vertices[v, 2] - vertices[d, 2]
+    dot2 = ax * bx + ay * by + az * bz
+    x = ay * bz - az * by
+    y = az * bx - ax * bz
+    z = ax * by - ay * bx
+    cr2 = np.sqrt(x * x + y * y + z * z)
+    return dot1 * cr2 + dot2 * cr1 < 0.0
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _cross(vertices, p, q, r):
     ux = vertices[q, 0] - vertices[p, 0]
     uy = vertices[q, 1] - vertices[p, 1]
@@ -873,13 +938,15 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
       surface barely changes and nothing folds;
     * (c, d) is not an edge already and u, v keep at least three
       neighbours (the mesh stays a 2-manifold);
-    * the smallest angle of the pair grows (its cosine drops by more than
-      ``gain_cos``), which also makes the process terminate.
+    * the edge is not Delaunay (the angles facing it sum to more than pi)
+      and the smallest angle of the pair grows (its cosine drops by more
+      than ``gain_cos``), which also makes the process terminate.
 
     Rows are rewritten in place; corner lists and ``fvol`` are kept exact.
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
     Returns (number of flips, volume change).
     """
+    trigger_sin2 = 1.0 - trigger_cos * trigger_cos
     queue = faces_around(head, nxt, seeds, mark)
     stack = np.empty(queue.shape[0] + 2 * max_flips + 2, np.int64)
     top = queue.shape[0]
@@ -894,7 +961,7 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
         mark[f] = 0
         if flips >= max_flips:
             continue
-        if _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) <= trigger_cos:
+        if not _smallest_angle_below(vertices, faces[f, 0], faces[f, 1], faces[f, 2], trigger_sin2):
             continue
         for j in range(3):
             u = faces[f, j]
@@ -913,6 +980,8 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
                     break
                 k = nxt[k]
             if g < 0 or d == c:
+                continue
+            if not _non_delaunay(vertices, u, v, c, d):
                 continue
             old = max(_max_angle_cos(vertices, u, v, c), _max_angle_cos(vertices, v, u, d))
             new = max(_max_angle_cos(vertices, c, u, d), _max_angle_cos(vertices, d, v, c))
