@@ -46,3 +46,6 @@ CULL_INDEX_AFTER_FRAMES = 4
 FLIP_TRIGGER_DEG = 30.0
 FLIP_PLANAR_DEG = 10.0
 FLIP_GAIN_COS = 1e-3
+#: Each remeshed frame looks for flips around every ``FLIP_EVERY``-th moved
+#: vertex (a different share each frame) and around every new vertex.
+FLIP_EVERY = 4

@@ -39,6 +39,7 @@ import numpy as np
 
 from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
+from .constants import FLIP_EVERY
 from .mesh import unique_edges
 from .remesh import BandLimit
 
@@ -94,6 +95,7 @@ class Remesher:
         self.placement = placement
         self.flips = bool(flips)
         self.n_flips = 0
+        self._flip_phase = 0
         if int(max_triangles) != max_triangles or max_triangles < 1:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
@@ -272,7 +274,10 @@ class Remesher:
                     session.refresh_volume(merged)
                     replay_ms += 1e3 * (time.perf_counter() - t3)
         if self.flips:
-            seeds = np.concatenate([moved, new])
+            # Advection shears triangles slowly: each frame looks at a
+            # quarter of the moved vertices in turn (and every new one).
+            self._flip_phase = (self._flip_phase + 1) % FLIP_EVERY
+            seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
             seeds = seeds[seeds < len(session.vertices)]
             self.n_flips += session.flip_edges(seeds)
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
