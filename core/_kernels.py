@@ -278,6 +278,24 @@ def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _bspline_weights(t):
+    """Cubic B-spline weights (4,) at fraction t of a cell."""
+    s_ = 1.0 - t
+    t2 = t * t
+    t3 = t2 * t
+    return (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+            (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0, t3 / 6.0)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _bspline_slopes(t):
+    """Derivatives (4,) of :func:`_bspline_weights` with respect to t."""
+    s_ = 1.0 - t
+    t2 = t * t
+    return (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * t), 0.5 * (-3.0 * t2 + 2.0 * t + 1.0), 0.5 * t2)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
                  kind, params, coeffs, origin, inv_sp, nx, ny, nz):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
@@ -337,27 +355,12 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
             tx = ux - ix
             ty = uy - iy
             tz = uz - iz
-            s_ = 1.0 - tx
-            t2 = tx * tx
-            t3 = t2 * tx
-            wx = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                  (-3.0 * t3 + 3.0 * t2 + 3.0 * tx + 1.0) / 6.0, t3 / 6.0)
-            dxw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tx),
-                   0.5 * (-3.0 * t2 + 2.0 * tx + 1.0), 0.5 * t2)
-            s_ = 1.0 - ty
-            t2 = ty * ty
-            t3 = t2 * ty
-            wy = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                  (-3.0 * t3 + 3.0 * t2 + 3.0 * ty + 1.0) / 6.0, t3 / 6.0)
-            dyw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * ty),
-                   0.5 * (-3.0 * t2 + 2.0 * ty + 1.0), 0.5 * t2)
-            s_ = 1.0 - tz
-            t2 = tz * tz
-            t3 = t2 * tz
-            wz = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-                  (-3.0 * t3 + 3.0 * t2 + 3.0 * tz + 1.0) / 6.0, t3 / 6.0)
-            dzw = (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * tz),
-                   0.5 * (-3.0 * t2 + 2.0 * tz + 1.0), 0.5 * t2)
+            wx = _bspline_weights(tx)
+            dxw = _bspline_slopes(tx)
+            wy = _bspline_weights(ty)
+            dyw = _bspline_slopes(ty)
+            wz = _bspline_weights(tz)
+            dzw = _bspline_slopes(tz)
             for a in range(4):
                 for b in range(4):
                     s0 = 0.0
@@ -636,28 +639,6 @@ def max_distance(a, b, index):
     return best
 
 
-@nb.njit(**NUMBA_FLAGS)
-def edge_length_range(vertices, faces, head, nxt, around):
-    """(shortest, longest) edge of the faces incident on ``around`` vertices."""
-    lo = np.inf
-    hi = 0.0
-    for k in range(around.shape[0]):
-        c = head[around[k]]
-        while c >= 0:
-            f = c // 3
-            c = nxt[c]
-            for e in range(3):
-                a = faces[f, e]
-                b = faces[f, (e + 1) % 3]
-                dx = vertices[a, 0] - vertices[b, 0]
-                dy = vertices[a, 1] - vertices[b, 1]
-                dz = vertices[a, 2] - vertices[b, 2]
-                length = np.sqrt(dx * dx + dy * dy + dz * dz)
-                lo = min(lo, length)
-                hi = max(hi, length)
-    return lo, hi
-
-
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp):
     """Tool signed distance at one world point (see :func:`tool_distance_many`)."""
@@ -682,21 +663,9 @@ def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp
     tx = ux - ix
     ty = uy - iy
     tz = uz - iz
-    s_ = 1.0 - tx
-    t2 = tx * tx
-    t3 = t2 * tx
-    wx = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-          (-3.0 * t3 + 3.0 * t2 + 3.0 * tx + 1.0) / 6.0, t3 / 6.0)
-    s_ = 1.0 - ty
-    t2 = ty * ty
-    t3 = t2 * ty
-    wy = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-          (-3.0 * t3 + 3.0 * t2 + 3.0 * ty + 1.0) / 6.0, t3 / 6.0)
-    s_ = 1.0 - tz
-    t2 = tz * tz
-    t3 = t2 * tz
-    wz = (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-          (-3.0 * t3 + 3.0 * t2 + 3.0 * tz + 1.0) / 6.0, t3 / 6.0)
+    wx = _bspline_weights(tx)
+    wy = _bspline_weights(ty)
+    wz = _bspline_weights(tz)
     for a in range(4):
         for b in range(4):
             s0 = 0.0
@@ -843,35 +812,30 @@ def _smallest_angle_below(vertices, p, q, r, sin2):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _angle_parts(vertices, u, v, o):
+    """(cos, sin) of the angle at o facing (u, v), both times |u - o| |v - o|."""
+    ax = vertices[u, 0] - vertices[o, 0]
+    ay = vertices[u, 1] - vertices[o, 1]
+    az = vertices[u, 2] - vertices[o, 2]
+    bx = vertices[v, 0] - vertices[o, 0]
+    by = vertices[v, 1] - vertices[o, 1]
+    bz = vertices[v, 2] - vertices[o, 2]
+    x = ay * bz - az * by
+    y = az * bx - ax * bz
+    z = ax * by - ay * bx
+    return ax * bx + ay * by + az * bz, np.sqrt(x * x + y * y + z * z)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _non_delaunay(vertices, u, v, c, d):
     """Do the angles at c and d facing edge (u, v) sum to more than pi?
 
     cot(alpha) + cot(beta) < 0, written without divisions.  A flip can
     only raise the smallest angle of the pair where this holds.
     """
-    ax = vertices[u, 0] - vertices[c, 0]
-    ay = vertices[u, 1] - vertices[c, 1]
-    az = vertices[u, 2] - vertices[c, 2]
-    bx = vertices[v, 0] - vertices[c, 0]
-    by = vertices[v, 1] - vertices[c, 1]
-    bz = vertices[v, 2] - vertices[c, 2]
-    dot1 = ax * bx + ay * by + az * bz
-    x = ay * bz - az * by
-    y = az * bx - ax * bz
-    z = ax * by - ay * bx
-    cr1 = np.sqrt(x * x + y * y + z * z)
-    ax = vertices[u, 0] - vertices[d, 0]
-    ay = vertices[u, 1] - vertices[d, 1]
-    az = vertices[u, 2] - vertices[d, 2]
-    bx = vertices[v, 0] - vertices[d, 0]
-    by = vertices[v, 1] - vertices[d, 1]
-    bz = vertices[v, 2] - vertices[d, 2]
-    dot2 = ax * bx + ay * by + az * bz
-    x = ay * bz - az * by
-    y = az * bx - ax * bz
-    z = ax * by - ay * bx
-    cr2 = np.sqrt(x * x + y * y + z * z)
-    return dot1 * cr2 + dot2 * cr1 < 0.0
+    cos1, sin1 = _angle_parts(vertices, u, v, c)
+    cos2, sin2 = _angle_parts(vertices, u, v, d)
+    return cos1 * sin2 + cos2 * sin1 < 0.0
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)

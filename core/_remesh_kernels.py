@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import _tool_distance
+from ._kernels import _cross, _max_angle_cos, _tool_distance
 from .constants import NUMBA_FLAGS
 
 
@@ -696,39 +696,6 @@ def compact_mesh_inplace(vertices, faces, rest, merged, removed):
     return p, q, mi, old_to_new
 
 
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _tri_normal(vertices, faces, f):
-    a = faces[f, 0]
-    b = faces[f, 1]
-    c = faces[f, 2]
-    ux = vertices[b, 0] - vertices[a, 0]
-    uy = vertices[b, 1] - vertices[a, 1]
-    uz = vertices[b, 2] - vertices[a, 2]
-    wx = vertices[c, 0] - vertices[a, 0]
-    wy = vertices[c, 1] - vertices[a, 1]
-    wz = vertices[c, 2] - vertices[a, 2]
-    return uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
-
-
-@nb.njit(**NUMBA_FLAGS)
-def _min_angle_cos(vertices, faces, f):
-    """Cosine of the smallest interior angle of triangle f (the largest cosine)."""
-    best = -1.0
-    for i in range(3):
-        p = faces[f, i]
-        q = faces[f, (i + 1) % 3]
-        r = faces[f, (i + 2) % 3]
-        ax = vertices[q, 0] - vertices[p, 0]
-        ay = vertices[q, 1] - vertices[p, 1]
-        az = vertices[q, 2] - vertices[p, 2]
-        bx = vertices[r, 0] - vertices[p, 0]
-        by = vertices[r, 1] - vertices[p, 1]
-        bz = vertices[r, 2] - vertices[p, 2]
-        den = max(np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz)), 1e-300)
-        best = max(best, min(1.0, (ax * bx + ay * by + az * bz) / den))
-    return best
-
-
 @nb.njit(**NUMBA_FLAGS)
 def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_angle_cos):
     """Move vertices ``new`` (k,) to ``exact`` (k, 3) unless that folds a triangle.
@@ -741,7 +708,8 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
     t = tri.shape[0]
     before = np.empty((t, 3))
     for i in range(t):
-        before[i, 0], before[i, 1], before[i, 2] = _tri_normal(vertices, faces, tri[i])
+        f = tri[i]
+        before[i, 0], before[i, 1], before[i, 2] = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
     mid = np.empty((new.shape[0], 3))
     is_new = np.zeros(vertices.shape[0], np.bool_)
     for i in range(new.shape[0]):
@@ -753,11 +721,11 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
     bad = np.zeros(vertices.shape[0], np.bool_)
     for i in range(t):
         f = tri[i]
-        nx, ny, nz = _tri_normal(vertices, faces, f)
+        nx, ny, nz = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
         bx, by, bz = before[i, 0], before[i, 1], before[i, 2]
         dot = nx * bx + ny * by + nz * bz
         lim = min_normal_cos * np.sqrt((nx * nx + ny * ny + nz * nz) * (bx * bx + by * by + bz * bz))
-        if dot <= lim or _min_angle_cos(vertices, faces, f) > max_angle_cos:
+        if dot <= lim or _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) > max_angle_cos:
             for j in range(3):
                 if is_new[faces[f, j]]:
                     bad[faces[f, j]] = True

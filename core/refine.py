@@ -195,16 +195,19 @@ class Remesher:
             self.pushed_out += int(bad.sum())
 
     def _needs_work(self, session, moved):
-        """Cheap test on the faces around ``moved``: any edge too long / too short?"""
+        """Cheap test on the faces around ``moved``: any edge too long / too short?
+
+        Without band detail the fine and outside lengths are the same, so
+        the kernel never evaluates the tool's distance.
+        """
         short = self.collapse_length()
-        if not self.band_detail:
-            lo, hi = _kernels.edge_length_range(session.vertices, session.faces, session._head,
-                                                session._next, moved)
-            return bool(hi > self.split_length()), bool(lo < short)
         fine, R, (centre, rot, kind, params, coeffs, origin, spacing) = self._band_args(session)
+        outside = self.split_length()
+        if not self.band_detail:
+            fine = outside
         long_found, lo = _kernels.band_edge_range(session.vertices, session.faces, session._head,
                                                   session._next, moved, centre, rot, kind, params,
-                                                  coeffs, origin, spacing, R, fine, self.split_length())
+                                                  coeffs, origin, spacing, R, fine, outside)
         return bool(long_found), bool(lo < short)
 
     def attach(self, session) -> None:
