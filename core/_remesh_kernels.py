@@ -290,7 +290,6 @@ def local_halfedges(vertices, faces, fids):
     """
     k = fids.shape[0]
     nh = 3 * k
-    n = vertices.shape[0]
     a = np.empty(nh, np.int64)
     b = np.empty(nh, np.int64)
     length = np.empty(nh, np.float64)
@@ -305,24 +304,33 @@ def local_halfedges(vertices, faces, fids):
                 d = vertices[b[h], c] - vertices[a[h], c]
                 s += d * d
             length[h] = np.sqrt(s)
-    # Outgoing half-edges of each tail vertex (counting sort), then twins.
-    start = np.zeros(n + 1, np.int64)
-    for h in range(nh):
-        start[a[h] + 1] += 1
-    for v in range(n):
-        start[v + 1] += start[v]
-    fill = start[:-1].copy()
-    out = np.empty(nh, np.int64)
-    for h in range(nh):
-        out[fill[a[h]]] = h
-        fill[a[h]] += 1
+    # Half-edges sorted by tail vertex (stable), then each twin by binary
+    # search.  A counting sort over all n vertices is fastest while n is
+    # small next to the half-edges; on a large mesh a merge sort of the 3k
+    # tails keeps the cost with the triangles given, not the mesh.
+    n = vertices.shape[0]
+    if n <= 16 * nh:
+        start = np.zeros(n + 1, np.int64)
+        for h in range(nh):
+            start[a[h] + 1] += 1
+        for v in range(n):
+            start[v + 1] += start[v]
+        out = np.empty(nh, np.int64)
+        for h in range(nh):
+            out[start[a[h]]] = h
+            start[a[h]] += 1
+    else:
+        out = np.argsort(a, kind="mergesort")
+    tails = a[out]
     twin = np.full(nh, -1, np.int64)
     bad = 0
     for h in range(nh):
         t = a[h]
         if t > b[h]:
             continue                  # found from the other side
-        for q in range(start[b[h]], start[b[h] + 1]):
+        lo = np.searchsorted(tails, b[h], side="left")
+        hi = np.searchsorted(tails, b[h], side="right")
+        for q in range(lo, hi):
             g = out[q]
             if b[g] == t:
                 if twin[h] >= 0:
