@@ -87,6 +87,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._render_times: deque[float] = deque(maxlen=60)
         self._drag = None
         self._closing = False
+        self._cap_reported = None       # the remesher whose triangle cap was reported
 
         self.viewport = Viewport(self)
         self._build_panel()
@@ -509,6 +510,11 @@ class MainWindow(QtWidgets.QMainWindow):
             self.viewport.update_target(c.session.vertices, c.session.faces)
         if result.stroke_finished:
             self._status("Footprint done (Ctrl+Z undoes it)")
+        remesher = c.session.remesher
+        if remesher is not None and remesher.capped and remesher is not self._cap_reported:
+            self._cap_reported = remesher
+            self._status(f"{remesher.max_triangles:,} triangles reached: edges are no longer split "
+                         "(Reset or Undo to go on refining)", 10000)
         if result.stats is not None or result.stroke_finished:
             self._sync_widgets()
         if self._dirty:

@@ -299,3 +299,23 @@ def test_main_runs_event_loop(qapp, qtbot):
     QTimer.singleShot(300, quit_soon)
     assert gui.main([]) == 0
     assert len(seen["windows"]) == 1 and seen["tool"] == "sphere"
+
+
+def test_triangle_cap_is_reported_in_the_status_bar(window, qtbot):
+    c = window.controller
+    c.session.remesher.max_triangles = len(c.session.faces)     # the first split would cross it
+    tris = len(c.session.faces)
+    c.set_engaged(True)
+    c.key_down("down")
+    for _ in range(200):                          # ticks by hand: this test must not wait on the timer
+        window.tick()
+        if c.session.remesher.capped:
+            break
+    c.key_up("down")
+    c.set_engaged(False)
+    window.tick()
+    assert c.session.remesher.capped
+    assert "triangles reached" in window.statusBar().currentMessage()
+    assert len(c.session.faces) <= tris           # capped before any split
+    window.reset()
+    assert not c.session.remesher.capped
