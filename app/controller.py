@@ -197,6 +197,14 @@ class SculptController:
         if R != self.R:
             self._restart(R=R)
 
+    def set_field(self, R: float, falloff: str) -> None:
+        """Set R and the falloff together (one restart at most)."""
+        if falloff not in FALLOFF_NAMES:
+            raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")
+        R = float(R)
+        if R != self.R or falloff != self.falloff:
+            self._restart(R=R, falloff=falloff)
+
     def set_falloff(self, falloff: str) -> None:
         if falloff not in FALLOFF_NAMES:
             raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")

@@ -242,6 +242,10 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
     assert window.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
+    from core.scenes import FOOTPRINT
+    assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
+    assert window.falloff_combo.currentText() == FOOTPRINT["falloff"]
+    assert abs(window._slider_R() - FOOTPRINT["R"]) < 1e-9
     window.undo()
     assert np.array_equal(c.session.vertices, before)
     window.detail_check.setChecked(False)
