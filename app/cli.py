@@ -64,7 +64,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from core.bench import bench_scenarios, footprint_table, long_stroke, run_bench_scenario
+    from core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
 
     if args.replay_table:
         rows = footprint_table()
@@ -75,6 +75,16 @@ def cmd_bench(args) -> int:
             _print_table(rows, ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                 "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                 "remesh_share_pct"])
+        return 0
+    if args.drag_table:
+        rows = drag_table()
+        if args.json:
+            for row in rows:
+                print(json.dumps(row))
+        else:
+            _print_table(rows, ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
+                                "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
+                                "closed_manifold"])
         return 0
     if args.long:
         result = long_stroke(circle=args.long == "circle")
@@ -203,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="target name or file instead of the slab series")
     bench.add_argument("--replay-table", action="store_true",
                        help="drift against split length, replay on and off (footprint)")
+    bench.add_argument("--drag-table", action="store_true",
+                       help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
     bench.set_defaults(func=cmd_bench)

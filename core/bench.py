@@ -103,6 +103,43 @@ def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     return rows
 
 
+def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.6,
+               frames: int = 160) -> list[dict]:
+    """Sphere drags at several depths: mesh growth, cost and self-intersections.
+
+    The sphere (radius 0.3) is pressed ``depth`` into the default slab in a
+    quarter of the frames, then dragged ``length`` along x.  Drags deeper
+    than R squeeze two sheets of the surface against the tool's front,
+    where chords of the sheets can cross (see the README's known limits).
+    """
+    import igl.predicates
+
+    from .engine import SculptSession
+    from .mesh import closed_manifold_problems, min_angles_deg
+    from .refine import Remesher
+    from .scenes import drag_stroke, make_target
+    from .tools import make_tool
+
+    v, f, top = make_target("slab")
+    spec = make_tool("sphere")
+    rows = []
+    for depth in depths:
+        stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, depth, length, frames)]
+        remesher = Remesher(spec.sdf.spacing)
+        s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+        ms = [s.step(p, e).engine_ms for p, e in stroke[1:]]
+        d, _ = spec.sdf.evaluate((s.vertices - s.pose.position) @ s.pose.rotation)
+        _, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+        rows.append({"scenario": f"sphere-drag-{depth:g}", "depth": depth, "tris_before": int(len(f)),
+                     "tris_after": int(len(s.faces)), "engine_ms_per_frame": float(np.median(ms)),
+                     "max_frame_ms": float(max(ms)), "drift_pct": float(s.drift_pct),
+                     "min_angle_deg": float(min_angles_deg(s.vertices, s.faces).min()),
+                     "vertices_inside_tool": int((d < 0).sum()), "self_intersections": int(len(pairs)),
+                     "closed_manifold": not closed_manifold_problems(s.vertices, s.faces),
+                     "flips": remesher.n_flips, "pushed_out": remesher.pushed_out})
+    return rows
+
+
 def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: float = 0.005,
                 circle: bool = False) -> dict:
     """A long engaged stroke: the replay cost of new vertices against the frame number.

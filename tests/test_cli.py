@@ -79,3 +79,17 @@ def test_app_without_display_falls_back_to_headless_press(monkeypatch, capsys):
     assert main([]) == 0
     out = capsys.readouterr().out
     assert "GUI unavailable" in out and "volume" in out
+
+
+def test_bench_drag_table_rows(capsys, monkeypatch):
+    """A shallow drag (depth < R) stays free of self-intersections, nothing inside the tool."""
+    import core.bench
+    real = core.bench.drag_table
+    monkeypatch.setattr(core.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
+    assert main(["bench", "--drag-table", "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
+    assert [r["scenario"] for r in rows] == ["sphere-drag-0.08"]
+    r = rows[0]
+    assert r["tris_after"] > r["tris_before"]
+    assert r["self_intersections"] == 0 and r["vertices_inside_tool"] == 0 and r["closed_manifold"]
+    assert abs(r["drift_pct"]) < 0.05
