@@ -7,8 +7,6 @@ the slab's size: work should follow the band, not the mesh.
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 #: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.

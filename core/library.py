@@ -46,7 +46,6 @@ from typing import Callable
 import numpy as np
 
 from . import shapes
-from .mesh import MeshError
 
 #: Where the shipped meshes live.
 RESOURCES = Path(__file__).resolve().parent.parent / "resources"

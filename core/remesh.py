@@ -729,10 +729,10 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
 
 def _collapse_passes(V, F, R, active, merged, short, outer, max_fn, cos_min, max_passes):
     """Passes of :func:`_collapse_pass` until none collapses; returns (count, passes, removed (r,))."""
-    removed, total, n_passes = [], 0, 0
+    removed, total, n_passes, kept = [], 0, 0, None
     for p in range(max_passes):
         if p:
-            short.update(V, F, R, active, kept)
+            short.update(V, F, R, active, kept)      # around the survivors of the last pass
         count, kept, gone = _collapse_pass(V, F, R, active, merged, outer, max_fn, cos_min, short)
         if count == 0:
             break
