@@ -296,6 +296,24 @@ def _bspline_slopes(t):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz):
+    """Cell of a tool-frame point in a B-spline grid of shape (nx, ny, nz).
+
+    Returns (inside, ix, iy, iz, tx, ty, tz): the cell's lower corner and
+    the fractions within it; ``inside`` is False where the 4x4x4 support
+    would leave the grid.
+    """
+    ux = (lx - origin[0]) * inv_sp
+    uy = (ly - origin[1]) * inv_sp
+    uz = (lz - origin[2]) * inv_sp
+    ix = int(np.floor(ux))
+    iy = int(np.floor(uy))
+    iz = int(np.floor(uz))
+    inside = not (ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3)
+    return inside, ix, iy, iz, ux - ix, uy - iy, uz - iz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
                  kind, params, coeffs, origin, inv_sp, nx, ny, nz):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
@@ -340,21 +358,13 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         lx = q0 * rx + q3 * ry + q6 * rz  # local = Q^T r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
-        ux = (lx - origin[0]) * inv_sp
-        uy = (ly - origin[1]) * inv_sp
-        uz = (lz - origin[2]) * inv_sp
-        ix = int(np.floor(ux))
-        iy = int(np.floor(uy))
-        iz = int(np.floor(uz))
-        if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
+        inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
+        if not inside:
             valid = False
         else:
             glx = 0.0
             gly = 0.0
             glz = 0.0
-            tx = ux - ix
-            ty = uy - iy
-            tz = uz - iz
             wx = _bspline_weights(tx)
             dxw = _bspline_slopes(tx)
             wy = _bspline_weights(ty)
@@ -651,18 +661,10 @@ def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp
     lx = rot[0] * rx + rot[3] * ry + rot[6] * rz
     ly = rot[1] * rx + rot[4] * ry + rot[7] * rz
     lz = rot[2] * rx + rot[5] * ry + rot[8] * rz
-    ux = (lx - origin[0]) * inv_sp
-    uy = (ly - origin[1]) * inv_sp
-    uz = (lz - origin[2]) * inv_sp
-    ix = int(np.floor(ux))
-    iy = int(np.floor(uy))
-    iz = int(np.floor(uz))
-    if ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3:
+    inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
+    if not inside:
         return np.inf
     d = 0.0
-    tx = ux - ix
-    ty = uy - iy
-    tz = uz - iz
     wx = _bspline_weights(tx)
     wy = _bspline_weights(ty)
     wz = _bspline_weights(tz)
