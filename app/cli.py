@@ -65,26 +65,22 @@ def cmd_run(args) -> int:
 def cmd_bench(args) -> int:
     from core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
 
+    def emit(rows, columns):
+        if args.json:
+            for row in rows:
+                print(json.dumps(row))
+        else:
+            _print_table(rows, columns)
+        return 0
+
     if args.replay_table:
-        rows = footprint_table()
-        if args.json:
-            for row in rows:
-                print(json.dumps(row))
-        else:
-            _print_table(rows, ["scenario", "split_length", "placement", "tris_before", "tris_after",
-                                "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
-                                "remesh_share_pct"])
-        return 0
+        return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
+                                        "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
+                                        "remesh_share_pct"])
     if args.drag_table:
-        rows = drag_table()
-        if args.json:
-            for row in rows:
-                print(json.dumps(row))
-        else:
-            _print_table(rows, ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
-                                "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
-                                "closed_manifold"])
-        return 0
+        return emit(drag_table(), ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
+                                   "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
+                                   "closed_manifold"])
     if args.long:
         result = long_stroke(circle=args.long == "circle")
         if args.json:

@@ -193,9 +193,10 @@ class SculptController:
         self.last_stats = None
 
     def set_R(self, R: float) -> None:
-        R = float(R)
-        if R != self.R:
-            self._restart(R=R)
+        self.set_field(R, self.falloff)
+
+    def set_falloff(self, falloff: str) -> None:
+        self.set_field(self.R, falloff)
 
     def set_field(self, R: float, falloff: str) -> None:
         """Set R and the falloff together (one restart at most)."""
@@ -204,12 +205,6 @@ class SculptController:
         R = float(R)
         if R != self.R or falloff != self.falloff:
             self._restart(R=R, falloff=falloff)
-
-    def set_falloff(self, falloff: str) -> None:
-        if falloff not in FALLOFF_NAMES:
-            raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")
-        if falloff != self.falloff:
-            self._restart(falloff=falloff)
 
     def _remesher(self, tool: ToolSpec) -> Remesher | None:
         if not self.remesh:

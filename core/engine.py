@@ -136,10 +136,14 @@ class SculptSession:
         _kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
         self._fvol[:m] = _kernels.face_volumes(self.vertices, self.faces, self._origin)
         self.volume = float(self._fvol[:m].sum())
+        self._drop_cell_index()
+
+    def _drop_cell_index(self) -> None:
         # The cull index buckets reference positions (the vertices as they
         # are now); it is built lazily once the numbering has stayed the same
-        # for a few frames.  Splits append vertices and keep it; vertices
-        # added since it was built are scanned plainly.
+        # for a few frames.  Splits append vertices and keep it (vertices
+        # added since it was built are scanned plainly); replacing the mesh
+        # or a collapse renumbers vertices and drops it.
         self._cell_index = None
         self._index_ref = None
         self._index_slack = 0.0
@@ -208,9 +212,7 @@ class SculptSession:
             collapse.removed_vertices, merged, self._head, self._next, self._prev, self._fvol, self._origin)
         self.volume += delta
         self._set_counts(n, m)
-        self._cell_index = None
-        self._index_ref = None
-        self._steady_frames = 0
+        self._drop_cell_index()
         return np.sort(merged)
 
     def flip_edges(self, seeds: np.ndarray) -> int:
@@ -275,11 +277,8 @@ class SculptSession:
 
     def refresh_volume(self, vertex_index: np.ndarray) -> None:
         """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
-        self._update_volume(vertex_index)
-
-    def _update_volume(self, moved: np.ndarray) -> None:
         self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
-                                                    self._head, self._next, moved,
+                                                    self._head, self._next, vertex_index,
                                                     self._fvol, self._mark)
 
     # ------------------------------------------------------------------
@@ -313,7 +312,7 @@ class SculptSession:
             moved_index = index[changed]
             moved = len(moved_index)
             t4 = time.perf_counter()
-            self._update_volume(moved_index)
+            self.refresh_volume(moved_index)
             if self._cell_index is not None and moved:
                 self._index_slack = max(self._index_slack, _kernels.max_distance(
                     self.vertices, self._index_ref, moved_index))

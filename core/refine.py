@@ -154,23 +154,28 @@ class Remesher:
         rot = np.ascontiguousarray(session.pose.rotation, dtype=np.float64).reshape(9)
         return fine, session.R, (centre, rot, kind, params, coeffs, origin, spacing)
 
-    def _place_by_replay(self, session, vertices, faces, rest, new, tri):
-        """Move ``new`` vertices from their midpoints to their replayed positions.
+    def _place_by_replay(self, session, new) -> float:
+        """Move the vertices ``new`` (k,) int64 from their midpoints to their replayed positions.
 
-        ``tri`` (t,) int64 holds the ids of every triangle incident on a new
-        vertex.  A replayed vertex lies on the exact deformed surface, but
+        Does nothing with ``placement="midpoint"``; returns the milliseconds
+        spent.  A replayed vertex lies on the exact deformed surface, but
         the neighbouring triangles are chords of it: where the surface bends
         sharply within one edge, the exact point can fold a triangle over.
         Each vertex whose replay would turn an incident triangle's normal by
         more than 60 degrees (against the midpoint placement) or leave it an
         angle under ``min_angle_deg`` stays at its midpoint;
-        ``self.fallbacks`` counts them.
+        ``self.fallbacks`` counts them.  The session's volume is updated.
         """
-        exact = session.replay(rest[new])
+        if self.placement != "replay" or len(new) == 0:
+            return 0.0
+        t0 = time.perf_counter()
+        exact = session.replay(session.rest[new])
         self.fallbacks += int(_kernels_remesh.place_unless_folding(
-            vertices, faces, tri, new, exact, self.min_normal_cos,
+            session.vertices, session.faces, session.faces_around(new), new, exact, self.min_normal_cos,
             float(np.cos(np.radians(self.min_angle_deg)))))
-        self._push_out_of_tool(session, vertices, new)
+        self._push_out_of_tool(session, session.vertices, new)
+        session.refresh_volume(new)
+        return 1e3 * (time.perf_counter() - t0)
 
     def _push_out_of_tool(self, session, vertices, index):
         """Move vertices ``index`` that ended inside the tool onto its surface.
@@ -252,12 +257,7 @@ class Remesher:
             if n_splits:
                 session.adopt_split(split)
                 new = np.arange(n0, len(session.vertices), dtype=np.int64)
-                if self.placement == "replay":
-                    t1 = time.perf_counter()
-                    self._place_by_replay(session, session.vertices, session.faces, session.rest, new,
-                                          session.faces_around(new))
-                    session.refresh_volume(new)
-                    replay_ms += 1e3 * (time.perf_counter() - t1)
+                replay_ms += self._place_by_replay(session, new)
         n_collapses = 0
         if need_collapse:
             active = np.zeros(len(session.vertices), bool)
@@ -269,13 +269,7 @@ class Remesher:
                                     self.collapse_length(), max_new_length=self._edge_limit(session))
             n_collapses = col.n_collapses
             if n_collapses:
-                merged = session.adopt_collapse(col)
-                if self.placement == "replay" and len(merged):
-                    t3 = time.perf_counter()
-                    self._place_by_replay(session, session.vertices, session.faces, session.rest, merged,
-                                          session.faces_around(merged))
-                    session.refresh_volume(merged)
-                    replay_ms += 1e3 * (time.perf_counter() - t3)
+                replay_ms += self._place_by_replay(session, session.adopt_collapse(col))
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).
