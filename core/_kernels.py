@@ -96,6 +96,18 @@ def _link_corner(faces, f, j, head, nxt, prv):
     head[v] = c
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _unlink_corner(c, head, nxt, prv):
+    p = prv[c]
+    q = nxt[c]
+    if p >= 0:
+        nxt[p] = q
+    else:
+        head[-p - 1] = q
+    if q >= 0:
+        prv[q] = p
+
+
 @nb.njit(**NUMBA_FLAGS)
 def relink_rows(faces, rows, m_old, head, nxt, prv):
     """Re-file the corners of face ``rows`` (unique, (k,)) after their rows changed.
@@ -107,29 +119,9 @@ def relink_rows(faces, rows, m_old, head, nxt, prv):
     for i in range(rows.shape[0]):
         f = rows[i]
         for j in range(3):
-            c = 3 * f + j
             if f < m_old:
-                p = prv[c]
-                q = nxt[c]
-                if p >= 0:
-                    nxt[p] = q
-                else:
-                    head[-p - 1] = q
-                if q >= 0:
-                    prv[q] = p
+                _unlink_corner(3 * f + j, head, nxt, prv)
             _link_corner(faces, f, j, head, nxt, prv)
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _unlink_corner(c, head, nxt, prv):
-    p = prv[c]
-    q = nxt[c]
-    if p >= 0:
-        nxt[p] = q
-    else:
-        head[-p - 1] = q
-    if q >= 0:
-        prv[q] = p
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -816,16 +808,11 @@ def _smallest_angle_below(vertices, p, q, r, sin2):
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _angle_parts(vertices, u, v, o):
     """(cos, sin) of the angle at o facing (u, v), both times |u - o| |v - o|."""
-    ax = vertices[u, 0] - vertices[o, 0]
-    ay = vertices[u, 1] - vertices[o, 1]
-    az = vertices[u, 2] - vertices[o, 2]
-    bx = vertices[v, 0] - vertices[o, 0]
-    by = vertices[v, 1] - vertices[o, 1]
-    bz = vertices[v, 2] - vertices[o, 2]
-    x = ay * bz - az * by
-    y = az * bx - ax * bz
-    z = ax * by - ay * bx
-    return ax * bx + ay * by + az * bz, np.sqrt(x * x + y * y + z * z)
+    dot = 0.0
+    for c in range(3):
+        dot += (vertices[u, c] - vertices[o, c]) * (vertices[v, c] - vertices[o, c])
+    x, y, z = _cross(vertices, o, u, v)
+    return dot, np.sqrt(x * x + y * y + z * z)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
