@@ -684,45 +684,6 @@ def tool_distance_many(points, centre, rot, kind, params, coeffs, origin, spacin
     return out
 
 
-@nb.njit(**NUMBA_FLAGS)
-def band_edge_range(vertices, faces, head, nxt, around, centre, rot, kind, params, coeffs, origin,
-                    spacing, R, fine, outside):
-    """(any edge too long, shortest edge) over the faces around ``around``.
-
-    An edge is too long above ``fine`` where its midpoint is in the tool's
-    band ``|d| < R``, above ``outside`` elsewhere; the distance is only
-    evaluated for edges between the two.
-    """
-    inv_sp = 1.0 / spacing
-    lo = np.inf
-    long_found = False
-    for k in range(around.shape[0]):
-        c = head[around[k]]
-        while c >= 0:
-            f = c // 3
-            c = nxt[c]
-            for e in range(3):
-                a = faces[f, e]
-                b = faces[f, (e + 1) % 3]
-                dx = vertices[a, 0] - vertices[b, 0]
-                dy = vertices[a, 1] - vertices[b, 1]
-                dz = vertices[a, 2] - vertices[b, 2]
-                length = np.sqrt(dx * dx + dy * dy + dz * dz)
-                lo = min(lo, length)
-                if long_found or length <= fine:
-                    continue
-                if length > outside:
-                    long_found = True
-                    continue
-                d = _tool_distance(0.5 * (vertices[a, 0] + vertices[b, 0]),
-                                   0.5 * (vertices[a, 1] + vertices[b, 1]),
-                                   0.5 * (vertices[a, 2] + vertices[b, 2]),
-                                   centre, rot, kind, params, coeffs, origin, inv_sp)
-                if abs(d) < R:
-                    long_found = True
-    return long_found, lo
-
-
 # --------------------------------------------------------------------------
 # Edge flips (mesh quality in sheared regions).
 

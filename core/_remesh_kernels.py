@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import _cross, _max_angle_cos, _tool_distance
+from ._kernels import _cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance, _unlink_corner
 from .constants import NUMBA_FLAGS
 
 
@@ -767,3 +767,232 @@ def band_limits(vertices, a, b, centre, rot, kind, params, coeffs, origin, spaci
             if abs(d) < R:
                 out[i] = fine
     return out
+
+
+# --------------------------------------------------------------------------
+# In-place longest-edge bisection on a session's buffers (corner lists)
+# --------------------------------------------------------------------------
+
+@nb.njit(**NUMBA_FLAGS)
+def _midpoint_in_band(V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R):
+    """Whether the midpoint of edge (a, b) lies in the tool's band ``|d| < R``.
+
+    An edge of squared length l2 is too long (:func:`split_around`) when
+    ``l2 > fine**2 and (l2 > outside**2 or _midpoint_in_band(...))``.  That
+    test is written out where it is used: wrapped in an inlined function
+    that takes the tool's arrays, it made the loops calling it fivefold
+    slower, whether the distance was evaluated or not.
+    """
+    d = _tool_distance(0.5 * (V[a, 0] + V[b, 0]), 0.5 * (V[a, 1] + V[b, 1]), 0.5 * (V[a, 2] + V[b, 2]),
+                       centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+    return abs(d) < R
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _len2(V, a, b):
+    dx = V[a, 0] - V[b, 0]
+    dy = V[a, 1] - V[b, 1]
+    dz = V[a, 2] - V[b, 2]
+    return dx * dx + dy * dy + dz * dz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _edge_faces(F, head, nxt, a, b):
+    """(f1, j1, f2, j2): the face with half-edge a->b (a at corner j1) and the
+    face with b->a (b at corner j2); -1 where there is none."""
+    f1 = -1
+    j1 = -1
+    f2 = -1
+    j2 = -1
+    c = head[a]
+    while c >= 0:
+        f = c // 3
+        j = c % 3
+        if F[f, (j + 1) % 3] == b:
+            f1 = f
+            j1 = j
+        elif F[f, (j + 2) % 3] == b:
+            f2 = f
+            j2 = (j + 2) % 3
+        c = nxt[c]
+    return f1, j1, f2, j2
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _longest_corner(V, F, f):
+    """Corner j whose half-edge (j -> j + 1) is face f's longest edge.
+
+    Ties go to the larger (min, max) vertex pair, so both faces of an edge,
+    and every visit, rank it alike: longest-edge paths cannot cycle.
+    """
+    best = -1
+    bl = -1.0
+    bk = -1
+    for j in range(3):
+        a = F[f, j]
+        b = F[f, (j + 1) % 3]
+        l2 = _len2(V, a, b)
+        key = min(a, b) * 4294967296 + max(a, b)
+        if l2 > bl or (l2 == bl and key > bk):
+            best = j
+            bl = l2
+            bk = key
+    return best
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _refile_corner(F, f, j, v, head, nxt, prv):
+    _unlink_corner(3 * f + j, head, nxt, prv)
+    F[f, j] = v
+    _link_corner(F, f, j, head, nxt, prv)
+
+
+#: Longest-edge paths longer than this are left for the next frame (each
+#: step along a path is to a strictly longer edge, so real paths are short).
+_LEPP_MAX = 4096
+
+
+@nb.njit(**NUMBA_FLAGS)
+def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
+                 centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine, outside, max_splits):
+    """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
+
+    The edges of the faces around ``seeds`` (k,) and every edge a split
+    creates are tested: an edge is too long above ``fine`` where its
+    midpoint lies in the tool's band ``|d| < R``, above ``outside`` elsewhere.  A long edge is split
+    once it is the longest edge of both its faces (a terminal edge, Rivara's
+    longest-edge propagation path): the two faces are bisected through the
+    new vertex, so no T-junction is ever made.  The new vertex is the
+    midpoint of its edge, in current and in rest positions.  Rows and corner
+    lists (``head``, ``nxt``, ``prv``), face volumes ``fvol`` about
+    ``origin`` are updated in place; new vertices and faces are appended at
+    ``nv`` / ``nf``.  ``mark`` is a zeroed uint8 scratch array of the face
+    capacity (unused, kept for a uniform signature).
+
+    Stops after ``max_splits`` splits or when a buffer is full.  Returns
+    (nv, nf, splits, any long edge around the seeds, shortest edge length
+    around the seeds before splitting, volume change, stopped early).
+    """
+    cap_v = V.shape[0]
+    cap_f = F.shape[0]
+    inv_sp = 1.0 / spacing
+    fine2 = fine * fine
+    outside2 = outside * outside
+    # Long edges at the seeds, and the shortest there.  Each corner of a
+    # seed looks at its outgoing half-edge: every edge with a seed end is
+    # seen (from either end), and no edge without one can have changed.
+    # Work lists are sized up front: an array grown inside the loops makes
+    # numba reload and refcount it at every access.
+    n_around = 0
+    for k in range(seeds.shape[0]):
+        c = head[seeds[k]]
+        while c >= 0:
+            n_around += 1
+            c = nxt[c]
+    room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
+    work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
+    top = 0
+    shortest = np.inf
+    for k in range(seeds.shape[0]):
+        c = head[seeds[k]]
+        while c >= 0:
+            f = c // 3
+            j = c - 3 * f
+            c = nxt[c]
+            a = F[f, j]
+            b = F[f, j + 1 if j < 2 else 0]
+            l2 = _len2(V, a, b)
+            if l2 < shortest:
+                shortest = l2
+            if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                    V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                work[top] = a
+                work[top + 1] = b
+                top += 2
+    any_long = top > 0
+    splits = 0
+    delta = 0.0
+    full = False
+    path = np.empty(2 * _LEPP_MAX, np.int64)
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    while top > 0 and not full:
+        top -= 2
+        a0 = work[top]
+        b0 = work[top + 1]
+        f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
+        if f1 < 0 or f2 < 0:
+            continue                      # split since it was listed
+        l2 = _len2(V, a0, b0)
+        if not (l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                V, a0, b0, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R))):
+            continue
+        path[0] = a0
+        path[1] = b0
+        ptop = 2
+        while ptop > 0:
+            u = path[ptop - 2]
+            w = path[ptop - 1]
+            f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
+            if f1 < 0 or f2 < 0:
+                ptop -= 2
+                continue
+            step = -1
+            jl = _longest_corner(V, F, f1)
+            if jl != j1:
+                step = f1
+            else:
+                jl = _longest_corner(V, F, f2)
+                if jl != j2:
+                    step = f2
+            if step >= 0:                 # walk on along the longest-edge path
+                if ptop == path.shape[0]:
+                    break                 # (never seen) leave this edge to the next frame
+                path[ptop] = F[step, jl]
+                path[ptop + 1] = F[step, (jl + 1) % 3]
+                ptop += 2
+                continue
+            if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
+                full = True
+                break
+            # Terminal edge u-w: f1 = (u, w, c) and f2 = (w, u, d) become
+            # (u, m, c), (m, w, c), (w, m, d), (m, u, d).
+            c1 = F[f1, (j1 + 2) % 3]
+            c2 = F[f2, (j2 + 2) % 3]
+            m = nv
+            nv += 1
+            for q in range(3):
+                V[m, q] = 0.5 * (V[u, q] + V[w, q])
+                Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
+            head[m] = -1
+            delta -= fvol[f1] + fvol[f2]
+            _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
+            _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+            g1 = nf
+            g2 = nf + 1
+            nf += 2
+            F[g1, 0] = m
+            F[g1, 1] = w
+            F[g1, 2] = c1
+            F[g2, 0] = m
+            F[g2, 1] = u
+            F[g2, 2] = c2
+            for q in range(3):
+                _link_corner(F, g1, q, head, nxt, prv)
+                _link_corner(F, g2, q, head, nxt, prv)
+            for g in (f1, f2, g1, g2):
+                fvol[g] = _face_volume(V, F, g, ox, oy, oz)
+                delta += fvol[g]
+            splits += 1
+            ptop -= 2
+            # The four edges at m may still be too long.
+            for e in range(4):
+                o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
+                l2 = _len2(V, m, o)
+                if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                        V, m, o, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                    work[top] = m
+                    work[top + 1] = o
+                    top += 2
+    return nv, nf, splits, any_long, np.sqrt(shortest), delta, full

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernels, constants
+from . import _kernels, _remesh_kernels, constants
 from .integrate import advect_recorded
 from .mesh import as_faces, as_vertices, require_closed_manifold
 from .motion import Pose, Recording, plan_frame
@@ -169,25 +169,71 @@ class SculptSession:
             bigger[:3 * old] = arr
             setattr(self, name, bigger)
 
-    def adopt_split(self, split) -> None:
-        """Take over the buffers of a :func:`core.remesh.split_in_buffers` run on this session's.
+    def _reserve(self, extra_vertices: int, extra_faces: int) -> None:
+        """Make room for ``extra_vertices`` more vertices and ``extra_faces`` faces (doubling)."""
+        n, m = len(self.vertices), len(self.faces)
+        if n + extra_vertices > self._V.shape[0]:
+            cap = max(2 * self._V.shape[0], n + extra_vertices)
+            for name in ("_V", "_R"):
+                bigger = np.empty((cap, 3))
+                bigger[:n] = getattr(self, name)[:n]
+                setattr(self, name, bigger)
+            head = np.empty(cap, np.int64)
+            head[:n] = self._head[:n]
+            self._head = head
+        if m + extra_faces > self._F.shape[0]:
+            fcap = max(2 * self._F.shape[0], m + extra_faces)
+            faces = np.empty((fcap, 3), np.int64)
+            faces[:m] = self._F[:m]
+            self._F = faces
+            self._grow_face_arrays(fcap)
+        self._set_counts(n, m)
 
-        The split appended vertices (with their rest positions) and faces and
-        rewrote some face rows; incidence and volume are updated on
-        ``split.touched_faces`` only.
+    def split_around(self, seeds: np.ndarray, fine: float, outside: float,
+                     max_splits: int) -> tuple[np.ndarray, bool, float, bool]:
+        """Split the too-long edges around ``seeds`` (k,) int64 in place (longest-edge bisection).
+
+        An edge is too long above ``fine`` (scene units) where its midpoint
+        lies in the tool's band ``|d| < R`` at the current pose, above
+        ``outside`` elsewhere (``fine >= outside`` turns the band test off);
+        see :func:`core._remesh_kernels.split_around`.  New vertices sit at
+        their edges' midpoints (current and rest); the volume is updated by
+        the splits' rounding.
+
+        Returns
+        -------
+        new : (t,) int64, indices of the new vertices (appended)
+        any_long : bool, whether an edge around ``seeds`` was too long
+        shortest : float, the shortest edge around ``seeds`` before splitting
+        stopped : bool, whether ``max_splits`` stopped splitting with work left
         """
-        n_old, m_old = len(self.vertices), len(self.faces)
-        self._V, self._R, self._F = split.vertices, split.rest, split.faces
-        if self._head.shape[0] < self._V.shape[0]:
-            bigger = np.empty(self._V.shape[0], np.int64)
-            bigger[:n_old] = self._head[:n_old]
-            self._head = bigger
-        self._grow_face_arrays(self._F.shape[0])
-        self._head[n_old:split.n_vertices] = -1
-        self._set_counts(split.n_vertices, split.n_faces)
-        rows = split.touched_faces
-        _kernels.relink_rows(self.faces, rows, m_old, self._head, self._next, self._prev)
-        self.volume += _kernels.rows_volume_delta(self.vertices, self.faces, self._origin, rows, self._fvol)
+        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
+        centre = np.ascontiguousarray(self.pose.position, dtype=np.float64)
+        rot = np.ascontiguousarray(self.pose.rotation, dtype=np.float64).reshape(9)
+        seeds = np.ascontiguousarray(seeds, dtype=np.int64)
+        n0 = len(self.vertices)
+        first = None
+        total = 0
+        while True:
+            room = max(256, len(self.vertices) // 16)
+            self._reserve(room, 2 * room)
+            nv, nf, k, any_long, shortest, delta, full = _remesh_kernels.split_around(
+                self._V, self._R, self._F, len(self.vertices), len(self.faces), self._head, self._next,
+                self._prev, self._fvol, self._origin, self._mark, seeds, centre, rot, kind, params,
+                coeffs, origin, spacing, self.R, float(fine), float(outside), int(max_splits) - total)
+            self._set_counts(nv, nf)
+            self.volume += delta
+            total += k
+            if first is None:
+                first = (bool(any_long), float(shortest))
+            if not full:
+                break
+            if total >= max_splits:
+                return np.arange(n0, nv, dtype=np.int64), first[0], first[1], True
+            # A buffer filled up: grow it and go on from the seeds and the new vertices.
+            self._reserve(2 * (nv - n0) + room, 4 * (nv - n0) + 2 * room)
+            seeds = np.concatenate([seeds, np.arange(n0, nv, dtype=np.int64)])
+        return np.arange(n0, len(self.vertices), dtype=np.int64), first[0], first[1], False
 
     def adopt_collapse(self, collapse) -> np.ndarray:
         """Compact after :func:`core.remesh.collapse_in_place` ran on this session's arrays.

@@ -37,7 +37,6 @@ import time
 
 import numpy as np
 
-from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
 from .constants import FLIP_EVERY
 from .mesh import unique_edges
@@ -199,21 +198,15 @@ class Remesher:
             vertices[index[bad]] += (self.inside_margin * session.R - d[bad])[:, None] * g
             self.pushed_out += int(bad.sum())
 
-    def _needs_work(self, session, moved):
-        """Cheap test on the faces around ``moved``: any edge too long / too short?
+    def _split_lengths(self):
+        """(fine, outside): the split lengths inside and outside the tool's band.
 
-        Without band detail the fine and outside lengths are the same, so
-        the kernel never evaluates the tool's distance.
+        Without band detail they are the same, so the split kernel never
+        evaluates the tool's distance.
         """
-        short = self.collapse_length()
-        fine, R, (centre, rot, kind, params, coeffs, origin, spacing) = self._band_args(session)
         outside = self.split_length()
-        if not self.band_detail:
-            fine = outside
-        long_found, lo = _kernels.band_edge_range(session.vertices, session.faces, session._head,
-                                                  session._next, moved, centre, rot, kind, params,
-                                                  coeffs, origin, spacing, R, fine, outside)
-        return bool(long_found), bool(lo < short)
+        fine = min(self.feature_size, outside) if self.band_detail else outside
+        return fine, outside
 
     def attach(self, session) -> None:
         """Fix the base length from the session's rest mesh (called when the session starts)."""
@@ -225,39 +218,29 @@ class Remesher:
     def __call__(self, session, moved: np.ndarray):
         """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay).
 
-        Splits are made in place in the session's buffers
-        (:func:`core.remesh.split_in_buffers`, then
-        :meth:`SculptSession.adopt_split`), so a frame that only splits costs
-        in proportion to the region around ``moved``.  Collapses are made in
-        place too (:func:`core.remesh.collapse_in_place`, then
+        Splits are made in place in the session's buffers by one kernel
+        (:meth:`SculptSession.split_around`: longest-edge bisection on the
+        corner lists), so a frame costs in proportion to the faces around
+        ``moved``.  Collapses are made in place too
+        (:func:`core.remesh.collapse_in_place`, then
         :meth:`SculptSession.adopt_collapse`, which fills the holes they
         leave with the last rows).
         """
-        from .remesh import _as_length_fn, collapse_in_place, split_in_buffers, unique_ints
+        from .remesh import collapse_in_place, unique_ints
 
         if self.base_length is None:
             self.attach(session)
         t0 = time.perf_counter()
-        need_split, need_collapse = self._needs_work(session, moved)
-        if need_split and len(session.faces) >= self.max_triangles:
-            need_split, self.capped = False, True
-        if not (need_split or need_collapse):
+        fine, outside = self._split_lengths()
+        budget = max(0, (self.max_triangles - len(session.faces)) // 2)
+        new, any_long, shortest, stopped = session.split_around(moved, fine, outside, budget)
+        if stopped:
+            self.capped = True
+        need_collapse = shortest < self.collapse_length()
+        if not (any_long or need_collapse):
             return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
-        replay_ms = 0.0
-        n_splits = 0
-        new = np.empty(0, dtype=np.int64)
-        if need_split:
-            n0 = len(session.vertices)
-            act = np.zeros(session._V.shape[0], bool)
-            act[moved] = True
-            split = split_in_buffers(session._V, session._R, session._F, act, n0, len(session.faces),
-                                     session.faces_around(moved),
-                                     _as_length_fn(self._edge_limit(session), "edge_limit"), 8)
-            n_splits = int(split.parents.shape[0])
-            if n_splits:
-                session.adopt_split(split)
-                new = np.arange(n0, len(session.vertices), dtype=np.int64)
-                replay_ms += self._place_by_replay(session, new)
+        n_splits = len(new)
+        replay_ms = self._place_by_replay(session, new)
         n_collapses = 0
         if need_collapse:
             active = np.zeros(len(session.vertices), bool)
