@@ -125,87 +125,6 @@ def relink_rows(faces, rows, m_old, head, nxt, prv):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def compact_collapsed(vertices, rest, faces, nv, nf, touched, removed, merged, head, nxt, prv,
-                      fvol, origin):
-    """Re-file and compact after in-place collapses (``core.remesh.collapse_in_place``).
-
-    ``faces[:nf]`` has dead rows (corner -1) among ``touched`` (sorted,
-    unique: every row whose corners or volume may have changed, each still
-    filed under its old vertices), and ``removed`` (sorted) lists
-    the vertices no face uses.  Every dead face slot is filled with the last
-    live row and every removed vertex with the last live vertex, so the mesh
-    ends up in rows ``[:nv']`` / ``[:nf']`` with the corner lists and
-    ``fvol`` kept exact.  ``merged`` (k,) is renumbered in place.  Returns
-    (nv', nf', volume change).
-    """
-    delta = 0.0
-    for i in range(touched.shape[0]):
-        f = touched[i]
-        delta -= fvol[f]
-        fvol[f] = 0.0
-        for j in range(3):
-            _unlink_corner(3 * f + j, head, nxt, prv)
-    for i in range(touched.shape[0]):
-        f = touched[i]
-        if faces[f, 0] >= 0:
-            fvol[f] = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
-            delta += fvol[f]
-            for j in range(3):
-                _link_corner(faces, f, j, head, nxt, prv)
-    m = nf
-    for i in range(touched.shape[0]):
-        d = touched[i]
-        if faces[d, 0] >= 0:
-            continue
-        while m > 0 and faces[m - 1, 0] < 0:
-            m -= 1
-        if d >= m:
-            break
-        last = m - 1
-        for j in range(3):
-            _unlink_corner(3 * last + j, head, nxt, prv)
-            faces[d, j] = faces[last, j]
-            faces[last, j] = -1
-            _link_corner(faces, d, j, head, nxt, prv)
-        fvol[d] = fvol[last]
-        fvol[last] = 0.0
-        m -= 1
-    while m > 0 and faces[m - 1, 0] < 0:
-        m -= 1
-    gone = np.zeros(nv, np.bool_)
-    for i in range(removed.shape[0]):
-        gone[removed[i]] = True
-    n = nv
-    for i in range(removed.shape[0]):
-        h = removed[i]
-        while n > 0 and gone[n - 1]:
-            n -= 1
-        if h >= n:
-            break
-        last = n - 1
-        for c in range(3):
-            vertices[h, c] = vertices[last, c]
-            rest[h, c] = rest[last, c]
-        c = head[last]
-        head[h] = c
-        if c >= 0:
-            prv[c] = -(h + 1)
-        while c >= 0:
-            faces[c // 3, c % 3] = h
-            c = nxt[c]
-        head[last] = -1
-        gone[h] = False
-        gone[last] = True
-        for k in range(merged.shape[0]):
-            if merged[k] == last:
-                merged[k] = h
-        n -= 1
-    while n > 0 and gone[n - 1]:
-        n -= 1
-    return n, m, delta
-
-
-@nb.njit(**NUMBA_FLAGS)
 def _corner_count(head, nxt, vertices_index):
     total = 0
     for k in range(vertices_index.shape[0]):
@@ -667,6 +586,21 @@ def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp
                 s0 += coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c] * wz[c]
             d += wx[a] * wy[b] * s0
     return d
+
+
+@nb.njit(**NUMBA_FLAGS)
+def points_inside_tool(points, index, centre, rot, kind, params, coeffs, origin, spacing):
+    """Those of ``index`` (k,) whose point lies inside the tool (d < 0) at one pose."""
+    out = np.empty(index.shape[0], np.int64)
+    inv_sp = 1.0 / spacing
+    m = 0
+    for k in range(index.shape[0]):
+        i = index[k]
+        if _tool_distance(points[i, 0], points[i, 1], points[i, 2], centre, rot, kind, params, coeffs,
+                          origin, inv_sp) < 0.0:
+            out[m] = i
+            m += 1
+    return out[:m]
 
 
 @nb.njit(**NUMBA_FLAGS)

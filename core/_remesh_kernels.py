@@ -8,7 +8,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import _cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance, _unlink_corner
+from ._kernels import (_cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance, _unlink_corner,
+                       _valence)
 from .constants import NUMBA_FLAGS
 
 
@@ -996,3 +997,296 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
                     work[top + 1] = o
                     top += 2
     return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
+
+
+# --------------------------------------------------------------------------
+# In-place edge collapses on a session's buffers (corner lists)
+# --------------------------------------------------------------------------
+
+_ACTIVE = 1       # vertex flags in the ``vmark`` scratch array
+_NEIGHBOUR = 2
+_GONE = 4
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _link_sound(F, head, nxt, vmark, a, b, c, d):
+    """Link condition of edge (a, b) with opposite vertices c, d: a and b
+    share no neighbour but c and d.  Each corner's next vertex lists a
+    vertex's neighbours once each on a closed manifold."""
+    k = head[a]
+    while k >= 0:
+        f = k // 3
+        vmark[F[f, (k - 3 * f + 1) % 3]] |= _NEIGHBOUR
+        k = nxt[k]
+    ok = True
+    k = head[b]
+    while k >= 0:
+        f = k // 3
+        u = F[f, (k - 3 * f + 1) % 3]
+        if u != a and u != c and u != d and (vmark[u] & _NEIGHBOUR):
+            ok = False
+        k = nxt[k]
+    k = head[a]
+    while k >= 0:
+        f = k // 3
+        vmark[F[f, (k - 3 * f + 1) % 3]] &= ~_NEIGHBOUR
+        k = nxt[k]
+    return ok
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
+    """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?
+
+    Sound: the normal turns by at most arccos(cos_min) and the triangle
+    does not become degenerate (see :func:`_ring_ok`).
+    """
+    k = head[v]
+    while k >= 0:
+        f = k // 3
+        k = nxt[k]
+        i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
+        if i0 == other or i1 == other or i2 == other:
+            continue
+        x0, y0, z0 = V[i0, 0], V[i0, 1], V[i0, 2]
+        x1, y1, z1 = V[i1, 0], V[i1, 1], V[i1, 2]
+        x2, y2, z2 = V[i2, 0], V[i2, 1], V[i2, 2]
+        ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+        if i0 == v:
+            x0, y0, z0 = mx, my, mz
+        elif i1 == v:
+            x1, y1, z1 = mx, my, mz
+        else:
+            x2, y2, z2 = mx, my, mz
+        nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+        n_new2 = nx * nx + ny * ny + nz * nz
+        if n_new2 <= (degenerate_rel * e2) ** 2:
+            return False
+        n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
+        if ox * nx + oy * ny + oz * nz <= cos_min * n_old * np.sqrt(n_new2):
+            return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, coeffs, sdf_origin,
+                     inv_sp, R, fine2, outside2):
+    """No edge from m to a neighbour of ``v`` would be too long (split test of :func:`split_around`)."""
+    k = head[v]
+    while k >= 0:
+        f = k // 3
+        u = F[f, (k - 3 * f + 1) % 3]
+        k = nxt[k]
+        dx = V[u, 0] - mx
+        dy = V[u, 1] - my
+        dz = V[u, 2] - mz
+        l2 = dx * dx + dy * dy + dz * dz
+        if l2 > fine2:
+            if l2 > outside2:
+                return False
+            d = _tool_distance(0.5 * (V[u, 0] + mx), 0.5 * (V[u, 1] + my), 0.5 * (V[u, 2] + mz),
+                               centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+            if abs(d) < R:
+                return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
+    """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
+    n = 0
+    for k in range(verts.shape[0]):
+        c = head[verts[k]]
+        while c >= 0:
+            n += 1
+            c = nxt[c]
+    ea = np.empty(n, np.int64)
+    eb = np.empty(n, np.int64)
+    el = np.empty(n)
+    m = 0
+    for k in range(verts.shape[0]):
+        c = head[verts[k]]
+        while c >= 0:
+            f = c // 3
+            j = c - 3 * f
+            c = nxt[c]
+            a = F[f, j]
+            b = F[f, (j + 1) % 3]
+            if a >= b or not (vmark[a] & _ACTIVE) or not (vmark[b] & _ACTIVE):
+                continue
+            l2 = _len2(V, a, b)
+            if l2 < short2:
+                ea[m] = a
+                eb[m] = b
+                el[m] = l2
+                m += 1
+    order = np.argsort(el[:m])
+    return ea[order], eb[order]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def collapse_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds, short, cos_min,
+                    degenerate_rel, centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine,
+                    outside, max_rounds):
+    """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
+
+    Candidates go shortest first, each checked against the mesh as it is
+    then: the link condition, valences (every vertex keeps at least three
+    neighbours), no surviving triangle around either end turning its normal
+    by more than arccos(cos_min) or becoming degenerate, and no edge from
+    the midpoint too long for :func:`split_around` (``fine``/``outside``),
+    which would undo the collapse.  A collapse keeps the lower-index end at
+    the midpoint (current and rest) and removes the other end and the two
+    triangles on the edge.  Later rounds look at the edges around the
+    merged vertices.  Dead rows are then filled with the last live rows and
+    removed vertices with the last live vertices; corner lists and ``fvol``
+    stay exact.  ``vmark`` is a zeroed uint8 scratch array of the vertex
+    capacity, left zeroed.
+
+    Returns (nv, nf, collapses, merged (t,) int64 renumbered, volume change).
+    """
+    inv_sp = 1.0 / spacing
+    fine2 = fine * fine
+    outside2 = outside * outside
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] |= _ACTIVE
+    dead = np.empty(2 * seeds.shape[0] + 2, np.int64)
+    removed = np.empty(seeds.shape[0] + 1, np.int64)
+    merged = np.empty(seeds.shape[0] + 1, np.int64)
+    count = 0
+    delta = 0.0
+    verts = seeds
+    for rnd in range(max_rounds):
+        ca, cb = _short_edges_at(V, F, head, nxt, vmark, verts, short * short)
+        first = count
+        for i in range(ca.shape[0]):
+            a = ca[i]
+            b = cb[i]
+            if (vmark[a] & _GONE) or (vmark[b] & _GONE):
+                continue
+            f1, j1, f2, j2 = _edge_faces(F, head, nxt, a, b)
+            if f1 < 0 or f2 < 0 or _len2(V, a, b) >= short * short:
+                continue
+            c = F[f1, (j1 + 2) % 3]
+            d = F[f2, (j2 + 2) % 3]
+            if c == d:
+                continue
+            va = _valence(head, nxt, a)
+            vb = _valence(head, nxt, b)
+            if va + vb - 4 < 3 or _valence(head, nxt, c) < 4 or _valence(head, nxt, d) < 4:
+                continue
+            if not _link_sound(F, head, nxt, vmark, a, b, c, d):
+                continue
+            mx = 0.5 * (V[a, 0] + V[b, 0])
+            my = 0.5 * (V[a, 1] + V[b, 1])
+            mz = 0.5 * (V[a, 2] + V[b, 2])
+            if not (_ring_sound(V, F, head, nxt, a, b, mx, my, mz, cos_min, degenerate_rel)
+                    and _ring_sound(V, F, head, nxt, b, a, mx, my, mz, cos_min, degenerate_rel)):
+                continue
+            if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
+                                     sdf_origin, inv_sp, R, fine2, outside2)
+                    and _new_edges_short(V, F, head, nxt, b, mx, my, mz, centre, rot, kind, params,
+                                         coeffs, sdf_origin, inv_sp, R, fine2, outside2)):
+                continue
+            keep = min(a, b)
+            gone = max(a, b)
+            V[keep, 0] = mx
+            V[keep, 1] = my
+            V[keep, 2] = mz
+            for q in range(3):
+                Rr[keep, q] = 0.5 * (Rr[a, q] + Rr[b, q])
+            for r in (f1, f2):
+                delta -= fvol[r]
+                fvol[r] = 0.0
+                for q in range(3):
+                    _unlink_corner(3 * r + q, head, nxt, prv)
+                    F[r, q] = -1
+                dead[2 * count + (0 if r == f1 else 1)] = r
+            k = head[gone]
+            while k >= 0:
+                nk = nxt[k]
+                f = k // 3
+                j = k - 3 * f
+                _unlink_corner(k, head, nxt, prv)
+                F[f, j] = keep
+                _link_corner(F, f, j, head, nxt, prv)
+                k = nk
+            k = head[keep]
+            while k >= 0:
+                f = k // 3
+                k = nxt[k]
+                delta -= fvol[f]
+                fvol[f] = _face_volume(V, F, f, ox, oy, oz)
+                delta += fvol[f]
+            vmark[gone] = _GONE
+            removed[count] = gone
+            merged[count] = keep
+            count += 1
+        if count == first:
+            break
+        verts = merged[first:count].copy()
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] &= ~_ACTIVE
+    # Compact the faces: each dead row takes the last live row.
+    deads = np.sort(dead[:2 * count])
+    m = nf
+    for i in range(deads.shape[0]):
+        dr = deads[i]
+        while m > 0 and F[m - 1, 0] < 0:
+            m -= 1
+        if dr >= m:
+            break
+        last = m - 1
+        for q in range(3):
+            _unlink_corner(3 * last + q, head, nxt, prv)
+            F[dr, q] = F[last, q]
+            F[last, q] = -1
+        for q in range(3):
+            _link_corner(F, dr, q, head, nxt, prv)
+        fvol[dr] = fvol[last]
+        fvol[last] = 0.0
+        m -= 1
+    while m > 0 and F[m - 1, 0] < 0:
+        m -= 1
+    # Keep the merged vertices that survived, then compact the vertices.
+    out = np.empty(count, np.int64)
+    t = 0
+    for i in range(count):
+        if not (vmark[merged[i]] & _GONE):
+            out[t] = merged[i]
+            t += 1
+    out = out[:t]
+    gone_sorted = np.sort(removed[:count])
+    n = nv
+    for i in range(gone_sorted.shape[0]):
+        h = gone_sorted[i]
+        while n > 0 and (vmark[n - 1] & _GONE):
+            n -= 1
+        if h >= n:
+            break
+        last = n - 1
+        for q in range(3):
+            V[h, q] = V[last, q]
+            Rr[h, q] = Rr[last, q]
+        k = head[last]
+        head[h] = k
+        if k >= 0:
+            prv[k] = -(h + 1)
+        while k >= 0:
+            F[k // 3, k % 3] = h
+            k = nxt[k]
+        head[last] = -1
+        vmark[h] = 0
+        vmark[last] = _GONE
+        for q in range(t):
+            if out[q] == last:
+                out[q] = h
+        n -= 1
+    while n > 0 and (vmark[n - 1] & _GONE):
+        n -= 1
+    for v in range(n, nv):
+        vmark[v] = 0
+    return n, m, count, out, delta

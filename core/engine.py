@@ -132,6 +132,7 @@ class SculptSession:
         self._prev = np.empty(3 * fcap, np.int64)
         self._fvol = np.zeros(fcap)
         self._mark = np.zeros(fcap, np.uint8)
+        self._vmark = np.zeros(cap, np.uint8)
         self._set_counts(n, m)
         _kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
         self._fvol[:m] = _kernels.face_volumes(self.vertices, self.faces, self._origin)
@@ -181,6 +182,7 @@ class SculptSession:
             head = np.empty(cap, np.int64)
             head[:n] = self._head[:n]
             self._head = head
+            self._vmark = np.zeros(cap, np.uint8)
         if m + extra_faces > self._F.shape[0]:
             fcap = max(2 * self._F.shape[0], m + extra_faces)
             faces = np.empty((fcap, 3), np.int64)
@@ -235,31 +237,36 @@ class SculptSession:
             seeds = np.concatenate([seeds, np.arange(n0, nv, dtype=np.int64)])
         return np.arange(n0, len(self.vertices), dtype=np.int64), first[0], first[1], False
 
-    def adopt_collapse(self, collapse) -> np.ndarray:
-        """Compact after :func:`core.remesh.collapse_in_place` ran on this session's arrays.
+    def collapse_around(self, seeds: np.ndarray, short: float, fine: float, outside: float,
+                        max_normal_turn_deg: float = 60.0, max_rounds: int = 8) -> tuple[np.ndarray, int]:
+        """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
 
-        Dead face rows are filled with the last live rows and removed
-        vertices with the last live vertices (so only the moved rows change
-        index); incidence and volumes are updated on the edited rows only.
-        The cull index is dropped, since vertex numbers changed.
+        See :func:`core._remesh_kernels.collapse_around`: shortest first,
+        each collapse checked for the link condition, valences, normal turns
+        above ``max_normal_turn_deg`` and new edges too long for
+        :meth:`split_around` with ``fine``/``outside``.  The buffers are
+        compacted (vertices and faces renumbered), so the cull index is
+        dropped; the volume is updated.
 
         Returns
         -------
-        (k,) int64, the new indices of ``collapse.merged_vertices``
+        merged : (t,) int64, sorted indices of the vertices placed at an edge midpoint
+        count : int, the number of collapses
         """
-        merged = collapse.merged_vertices.copy()
-        # The corner lists still hold the rows as they were: the rows around
-        # the removed vertices are exactly those the collapses rewrote or
-        # killed, and with the rows around the merged vertices they are all
-        # the rows whose volume changed.
-        rows = self.faces_around(np.concatenate([collapse.removed_vertices, merged]))
-        n, m, delta = _kernels.compact_collapsed(
-            self._V, self._R, self._F, len(self.vertices), len(self.faces), rows,
-            collapse.removed_vertices, merged, self._head, self._next, self._prev, self._fvol, self._origin)
+        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
+        nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
+            self._V, self._R, self._F, len(self.vertices), len(self.faces), self._head, self._next,
+            self._prev, self._fvol, self._origin, self._vmark, np.ascontiguousarray(seeds, dtype=np.int64),
+            float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
+            np.ascontiguousarray(self.pose.position, dtype=np.float64),
+            np.ascontiguousarray(self.pose.rotation, dtype=np.float64).reshape(9), kind, params, coeffs,
+            origin, spacing, self.R, float(fine), float(outside), int(max_rounds))
+        if count == 0:
+            return merged, 0
+        self._set_counts(nv, nf)
         self.volume += delta
-        self._set_counts(n, m)
         self._drop_cell_index()
-        return np.sort(merged)
+        return np.unique(merged), int(count)
 
     def flip_edges(self, seeds: np.ndarray) -> int:
         """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.

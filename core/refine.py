@@ -37,6 +37,7 @@ import time
 
 import numpy as np
 
+from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
 from .constants import FLIP_EVERY
 from .mesh import unique_edges
@@ -189,13 +190,19 @@ class Remesher:
         if len(index) == 0:
             return
         pose = session.pose
-        local = (vertices[index] - pose.position) @ pose.rotation
+        kind, params, coeffs, origin, spacing = session.tool.kernel_args()
+        inside = _kernels.points_inside_tool(
+            vertices, np.ascontiguousarray(index, dtype=np.int64), np.ascontiguousarray(pose.position, dtype=np.float64),
+            np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9), kind, params, coeffs, origin, spacing)
+        if len(inside) == 0:
+            return
+        local = (vertices[inside] - pose.position) @ pose.rotation
         d, grad = session.tool.evaluate(local)
         bad = d < 0.0
         if bad.any():
             g = grad[bad] @ pose.rotation.T
             g /= np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-300)
-            vertices[index[bad]] += (self.inside_margin * session.R - d[bad])[:, None] * g
+            vertices[inside[bad]] += (self.inside_margin * session.R - d[bad])[:, None] * g
             self.pushed_out += int(bad.sum())
 
     def _split_lengths(self):
@@ -222,12 +229,9 @@ class Remesher:
         (:meth:`SculptSession.split_around`: longest-edge bisection on the
         corner lists), so a frame costs in proportion to the faces around
         ``moved``.  Collapses are made in place too
-        (:func:`core.remesh.collapse_in_place`, then
-        :meth:`SculptSession.adopt_collapse`, which fills the holes they
-        leave with the last rows).
+        (:meth:`SculptSession.collapse_around`, which then fills the holes
+        they leave with the last rows).
         """
-        from .remesh import collapse_in_place, unique_ints
-
         if self.base_length is None:
             self.attach(session)
         t0 = time.perf_counter()
@@ -243,16 +247,10 @@ class Remesher:
         replay_ms = self._place_by_replay(session, new)
         n_collapses = 0
         if need_collapse:
-            active = np.zeros(len(session.vertices), bool)
-            active[moved] = True
-            active[new] = True
-            inner = session.faces_around(np.concatenate([moved, new]))
-            ring = session.faces_around(unique_ints(session.faces[inner].ravel()))
-            col = collapse_in_place(session.vertices, session.faces, session.rest, active, inner, ring,
-                                    self.collapse_length(), max_new_length=self._edge_limit(session))
-            n_collapses = col.n_collapses
-            if n_collapses:
-                replay_ms += self._place_by_replay(session, session.adopt_collapse(col))
+            merged, n_collapses = session.collapse_around(np.concatenate([moved, new]),
+                                                          self.collapse_length(), fine, outside)
+            if len(merged):
+                replay_ms += self._place_by_replay(session, merged)
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).

@@ -40,8 +40,7 @@ from .constants import DEGENERATE_AREA_REL
 from .mesh import MeshError, as_faces, as_vertices
 
 __all__ = ["SplitResult", "CollapseResult", "BufferSplit", "split_long_edges", "split_in_buffers",
-           "collapse_short_edges",
-           "InPlaceCollapse", "collapse_in_place"]
+           "collapse_short_edges"]
 
 
 @dataclass(frozen=True)
@@ -741,66 +740,3 @@ def _collapse_passes(V, F, R, active, merged, short, outer, max_fn, cos_min, max
         n_passes += 1
     removed = np.concatenate(removed) if removed else np.empty(0, dtype=np.int64)
     return total, n_passes, removed
-
-
-@dataclass(frozen=True)
-class InPlaceCollapse:
-    """Outcome of :func:`collapse_in_place`.
-
-    The faces given keep their row count: a collapsed triangle's row is
-    dead (all corners -1) and removed vertices are unreferenced, so that
-    a caller with its own tables can compact them its way.
-
-    Attributes
-    ----------
-    n_collapses, n_passes : int
-    touched_faces : (t,) int64
-        Sorted rows that may have changed (dead ones included).
-    merged_vertices : (k,) int64
-        Sorted survivors placed at an edge midpoint.
-    removed_vertices : (r,) int64
-        Sorted vertices no face uses any more.
-    """
-
-    n_collapses: int
-    n_passes: int
-    touched_faces: np.ndarray
-    merged_vertices: np.ndarray
-    removed_vertices: np.ndarray
-
-
-def collapse_in_place(vertices, faces, rest, active, inner, ring_faces, min_length, max_new_length=None,
-                      max_normal_turn_deg=60.0, max_passes=8) -> InPlaceCollapse:
-    """The passes of :func:`collapse_short_edges` applied to the arrays themselves (no input checks).
-
-    Parameters
-    ----------
-    vertices, rest : (n, 3) float64 and faces : (m, 3) int64
-        A valid closed mesh, modified in place.
-    active : (n,) bool
-        As in :func:`collapse_short_edges`; overwritten.
-    inner : (i,) int64
-        Every triangle with an active vertex.
-    ring_faces : (o,) int64
-        Every triangle with a vertex of a triangle in ``inner``, sorted and
-        unique.
-    min_length, max_new_length, max_normal_turn_deg, max_passes
-        As in :func:`collapse_short_edges`.
-
-    Passes cost in proportion to ``ring_faces``; nothing is compacted.
-    """
-    min_fn = _as_length_fn(min_length, "min_length")
-    max_fn = None if max_new_length is None else _as_length_fn(max_new_length, "max_new_length")
-    cos_min = float(np.cos(np.radians(float(max_normal_turn_deg))))
-    short = _ShortEdges(vertices, faces, rest, active, inner, min_fn)
-    none = np.empty(0, dtype=np.int64)
-    if not short.short.any():
-        return InPlaceCollapse(0, 0, none, none, none)
-    merged = np.zeros(vertices.shape[0], dtype=bool)
-    total, n_passes, removed = _collapse_passes(vertices, faces, rest, active, merged, short, ring_faces,
-                                                max_fn, cos_min, int(max_passes))
-    if total == 0:
-        return InPlaceCollapse(0, 0, none, none, none)
-    removed = np.sort(removed)
-    merged[removed] = False
-    return InPlaceCollapse(total, n_passes, ring_faces, np.flatnonzero(merged), removed)
