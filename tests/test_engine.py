@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from core.engine import SculptSession
+from core.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from core.motion import Pose, rotation_matrix
 from core.scenes import press_stroke, run_press, run_stroke, surface_height
 from core.sdf import SphereSDF
@@ -164,3 +165,127 @@ def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, sl
     assert indexed._cell_index is not None
     np.testing.assert_array_equal(indexed.vertices, plain.vertices)
     assert indexed.volume == plain.volume
+
+
+# --------------------------------------------------------------------------
+# In-place splits and collapses on the session's buffers (the remesher's kernels)
+
+def _deformed_session(cur, faces, rest):
+    """A session whose target is ``cur`` with rest positions ``rest``."""
+    s = SculptSession(rest, faces, SphereSDF(0.3), Pose([0.0, 0.0, 5.0]), R=0.1)
+    s.replace_mesh(cur, faces, rest)
+    return s
+
+
+def _tables_match_rebuild(s):
+    """The session's corner lists and face volumes equal a rebuild from its faces."""
+    from core import _kernels
+    n, m = len(s.vertices), len(s.faces)
+    head = np.empty(n, np.int64)
+    nxt = np.empty(3 * m, np.int64)
+    prv = np.empty(3 * m, np.int64)
+    _kernels.build_corner_lists(s.faces, n, head, nxt, prv)
+
+    def corners(h, x):
+        out = []
+        for v in range(n):
+            c, cs = h[v], []
+            while c >= 0:
+                cs.append(int(c))
+                c = x[c]
+            out.append(sorted(cs))
+        return out
+    fvol = _kernels.face_volumes(s.vertices, s.faces, s._origin)
+    return (corners(s._head, s._next) == corners(head, nxt)
+            and np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15)
+            and abs(s.volume - fvol.sum()) <= 1e-12 * abs(fvol.sum()))
+
+
+def _stretched_slab(n=30, size=2.0):
+    from scipy.special import erf
+    rest, faces = earth_slab(n, size=size, thickness=0.5)
+    cur = rest.copy()
+    cur[:, 0] = rest[:, 0] + 1.5 * 0.4 * np.sqrt(np.pi) / 2 * erf(rest[:, 0] / 0.4)   # up to 2.5x along x
+    return cur, faces, rest, size / n
+
+
+def test_split_around_bisects_every_long_edge_and_keeps_the_polyhedron():
+    cur, faces, rest, h = _stretched_slab()
+    s = _deformed_session(cur, faces, rest)
+    v0 = s.volume
+    new, any_long, shortest, stopped = s.split_around(np.arange(len(cur)), 1.2 * h, 1.2 * h, 10 ** 6)
+    assert any_long and not stopped and len(new) > 100
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    edges, _ = unique_edges(s.faces)
+    assert np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1).max() <= 1.2 * h
+    # Midpoint splits cut triangles in their planes: the polyhedron is unchanged.
+    assert abs(signed_volume(s.vertices, s.faces) - v0) <= 1e-12 * v0
+    assert abs(s.volume - v0) <= 1e-12 * v0
+    assert _tables_match_rebuild(s)
+    # Old vertices keep their indices and positions.
+    np.testing.assert_array_equal(s.vertices[:len(cur)], cur)
+    assert min_angles_deg(s.vertices, s.faces).min() > 10.0
+    assert shortest == pytest.approx(np.linalg.norm(cur[faces[:, [0, 1, 2]]] - cur[faces[:, [1, 2, 0]]],
+                                                    axis=2).min())
+
+
+def test_split_around_stops_at_max_splits():
+    cur, faces, rest, h = _stretched_slab()
+    s = _deformed_session(cur, faces, rest)
+    new, any_long, _, stopped = s.split_around(np.arange(len(cur)), 1.2 * h, 1.2 * h, 7)
+    assert any_long and stopped and len(new) == 7
+    assert closed_manifold_problems(s.vertices, s.faces) == [] and _tables_match_rebuild(s)
+
+
+def _squeezed_slab(height=0.1, n=30, size=2.0):
+    rest, faces = earth_slab(n, size=size, thickness=0.5)
+    top = np.abs(rest[:, 2]) < 1e-12
+    g = np.exp(-(rest[:, 0] ** 2 + rest[:, 1] ** 2) / (2 * 0.15 ** 2)) * top
+    cur = rest.copy()
+    cur[:, :2] *= (1 - 0.6 * g)[:, None]
+    cur[:, 2] += height * g
+    return cur, faces, rest, size / n, top
+
+
+def test_collapse_around_keeps_closed_manifold_normals_and_tables():
+    cur, faces, rest, h, top = _squeezed_slab()
+    s = _deformed_session(cur, faces, rest)
+    merged, count = s.collapse_around(np.arange(len(cur)), 0.8 * h, np.inf, np.inf)
+    assert count >= 10
+    assert len(s.vertices) == len(cur) - count and len(s.faces) == len(faces) - 2 * count
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert min_angles_deg(s.vertices, s.faces).min() > 1.0
+    assert _tables_match_rebuild(s)
+    # The deformed top stays a height field: no triangle turned over.
+    up = (np.abs(s.rest[:, 2]) < 1e-12)[s.faces].all(axis=1)
+    p = s.vertices[s.faces[up]]
+    assert (np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] > 0).all()
+    # Merged vertices sit at midpoints: their rest positions are on the rest top.
+    assert len(merged) and (np.abs(s.rest[merged, 2]) < 1e-12).all()
+
+
+def test_collapse_around_in_a_plane_keeps_the_volume_and_only_touches_seeds():
+    cur, faces, rest, h, top = _squeezed_slab(height=0.0)
+    s = _deformed_session(cur, faces, rest)
+    v0 = s.volume
+    seeds = np.flatnonzero(np.linalg.norm(rest[:, :2], axis=1) < 0.25)
+    outside = np.setdiff1d(np.arange(len(cur)), seeds)
+    merged, count = s.collapse_around(seeds, 0.6 * h, np.inf, np.inf)
+    assert count > 0
+    assert abs(signed_volume(s.vertices, s.faces) - v0) <= 1e-12 * v0
+    assert abs(s.volume - v0) <= 1e-12 * v0 and _tables_match_rebuild(s)
+    # Vertices outside the seeds survive unmoved (compaction may renumber them).
+    kept = {tuple(p) for p in s.vertices}
+    assert all(tuple(p) in kept for p in cur[outside])
+
+
+def test_collapse_around_never_makes_an_edge_too_long_to_keep():
+    cur, faces, rest, h, top = _squeezed_slab()
+    s = _deformed_session(cur, faces, rest)
+    cap = 1.1 * h
+    merged, count = s.collapse_around(np.arange(len(cur)), 0.6 * h, cap, cap)
+    assert count > 0
+    edges, _ = unique_edges(s.faces)
+    at_merged = np.isin(edges, merged).any(axis=1)
+    lengths = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+    assert (lengths[at_merged] <= cap).all()
