@@ -124,6 +124,29 @@ def _link_ok(faces, offsets, vf, a, b):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def _triangle_stays_sound(vertices, i0, i1, i2, v, mx, my, mz, cos_min, degenerate_rel):
+    """Triangle (i0, i1, i2) with its corner ``v`` moved to m: its normal turns by
+    at most arccos(cos_min) and twice its area stays above ``degenerate_rel``
+    times its longest edge squared."""
+    x0, y0, z0 = vertices[i0, 0], vertices[i0, 1], vertices[i0, 2]
+    x1, y1, z1 = vertices[i1, 0], vertices[i1, 1], vertices[i1, 2]
+    x2, y2, z2 = vertices[i2, 0], vertices[i2, 1], vertices[i2, 2]
+    ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+    if i0 == v:
+        x0, y0, z0 = mx, my, mz
+    elif i1 == v:
+        x1, y1, z1 = mx, my, mz
+    else:
+        x2, y2, z2 = mx, my, mz
+    nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+    n_new2 = nx * nx + ny * ny + nz * nz
+    if n_new2 <= (degenerate_rel * e2) ** 2:
+        return False
+    n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
+    return ox * nx + oy * ny + oz * nz > cos_min * n_old * np.sqrt(n_new2)
+
+
+@nb.njit(**NUMBA_FLAGS)
 def _ring_ok(vertices, faces, offsets, vf, v, other, mx, my, mz, cos_min, degenerate_rel):
     """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?"""
     for k in range(offsets[v], offsets[v + 1]):
@@ -131,22 +154,7 @@ def _ring_ok(vertices, faces, offsets, vf, v, other, mx, my, mz, cos_min, degene
         i0, i1, i2 = faces[f, 0], faces[f, 1], faces[f, 2]
         if i0 == other or i1 == other or i2 == other:
             continue                  # removed by the collapse
-        x0, y0, z0 = vertices[i0, 0], vertices[i0, 1], vertices[i0, 2]
-        x1, y1, z1 = vertices[i1, 0], vertices[i1, 1], vertices[i1, 2]
-        x2, y2, z2 = vertices[i2, 0], vertices[i2, 1], vertices[i2, 2]
-        ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
-        if i0 == v:
-            x0, y0, z0 = mx, my, mz
-        elif i1 == v:
-            x1, y1, z1 = mx, my, mz
-        else:
-            x2, y2, z2 = mx, my, mz
-        nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
-        n_new2 = nx * nx + ny * ny + nz * nz
-        if n_new2 <= (degenerate_rel * e2) ** 2:
-            return False
-        n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
-        if ox * nx + oy * ny + oz * nz <= cos_min * n_old * np.sqrt(n_new2):
+        if not _triangle_stays_sound(vertices, i0, i1, i2, v, mx, my, mz, cos_min, degenerate_rel):
             return False
     return True
 
@@ -1038,8 +1046,8 @@ def _link_sound(F, head, nxt, vmark, a, b, c, d):
 def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
     """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?
 
-    Sound: the normal turns by at most arccos(cos_min) and the triangle
-    does not become degenerate (see :func:`_ring_ok`).
+    See :func:`_triangle_stays_sound`; :func:`_ring_ok` is the same test
+    over a vertex -> face table.
     """
     k = head[v]
     while k >= 0:
@@ -1048,22 +1056,7 @@ def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
         i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
         if i0 == other or i1 == other or i2 == other:
             continue
-        x0, y0, z0 = V[i0, 0], V[i0, 1], V[i0, 2]
-        x1, y1, z1 = V[i1, 0], V[i1, 1], V[i1, 2]
-        x2, y2, z2 = V[i2, 0], V[i2, 1], V[i2, 2]
-        ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
-        if i0 == v:
-            x0, y0, z0 = mx, my, mz
-        elif i1 == v:
-            x1, y1, z1 = mx, my, mz
-        else:
-            x2, y2, z2 = mx, my, mz
-        nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
-        n_new2 = nx * nx + ny * ny + nz * nz
-        if n_new2 <= (degenerate_rel * e2) ** 2:
-            return False
-        n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
-        if ox * nx + oy * ny + oz * nz <= cos_min * n_old * np.sqrt(n_new2):
+        if not _triangle_stays_sound(V, i0, i1, i2, v, mx, my, mz, cos_min, degenerate_rel):
             return False
     return True
 
