@@ -8,8 +8,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import (_cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance, _unlink_corner,
-                       _valence)
+from ._kernels import (_corner_count, _cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance,
+                       _unlink_corner, _valence)
 from .constants import NUMBA_FLAGS
 
 
@@ -769,12 +769,9 @@ def band_limits(vertices, a, b, centre, rot, kind, params, coeffs, origin, spaci
         dz = vertices[p, 2] - vertices[q, 2]
         length = np.sqrt(dx * dx + dy * dy + dz * dz)
         out[i] = outside
-        if fine < length <= outside:
-            d = _tool_distance(0.5 * (vertices[p, 0] + vertices[q, 0]), 0.5 * (vertices[p, 1] + vertices[q, 1]),
-                               0.5 * (vertices[p, 2] + vertices[q, 2]), centre, rot, kind, params, coeffs,
-                               origin, inv_sp)
-            if abs(d) < R:
-                out[i] = fine
+        if fine < length <= outside and _midpoint_in_band(vertices, p, q, centre, rot, kind, params,
+                                                          coeffs, origin, inv_sp, R):
+            out[i] = fine
     return out
 
 
@@ -892,12 +889,7 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
     # seen (from either end), and no edge without one can have changed.
     # Work lists are sized up front: an array grown inside the loops makes
     # numba reload and refcount it at every access.
-    n_around = 0
-    for k in range(seeds.shape[0]):
-        c = head[seeds[k]]
-        while c >= 0:
-            n_around += 1
-            c = nxt[c]
+    n_around = _corner_count(head, nxt, seeds)
     room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
     top = 0
@@ -1087,12 +1079,7 @@ def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, 
 @nb.njit(**NUMBA_FLAGS)
 def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
     """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
-    n = 0
-    for k in range(verts.shape[0]):
-        c = head[verts[k]]
-        while c >= 0:
-            n += 1
-            c = nxt[c]
+    n = _corner_count(head, nxt, verts)
     ea = np.empty(n, np.int64)
     eb = np.empty(n, np.int64)
     el = np.empty(n)

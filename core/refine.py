@@ -41,7 +41,6 @@ from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
 from .constants import FLIP_EVERY
 from .mesh import unique_edges
-from .remesh import BandLimit
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -132,27 +131,6 @@ class Remesher:
         if self.band_detail:
             short *= min(1.0, self.feature_size / self.split_length())
         return short
-
-    def _edge_limit(self, session):
-        """The split length: a number, or with ``band_detail`` an edge-length function.
-
-        The function (:class:`core.remesh.BandLimit`) is ``feature_size`` for
-        an edge whose midpoint lies in the tool's band ``|d| < R`` at the
-        current pose and the outside length elsewhere.
-        """
-        outside = self.split_length()
-        if not self.band_detail:
-            return outside
-        fine, R, args = self._band_args(session)
-        return BandLimit(fine, outside, R, args)
-
-    def _band_args(self, session):
-        """(fine length, R, kernel arguments of the tool at its current pose)."""
-        fine = min(self.feature_size, self.split_length())
-        kind, params, coeffs, origin, spacing = session.tool.kernel_args()
-        centre = np.ascontiguousarray(session.pose.position, dtype=np.float64)
-        rot = np.ascontiguousarray(session.pose.rotation, dtype=np.float64).reshape(9)
-        return fine, session.R, (centre, rot, kind, params, coeffs, origin, spacing)
 
     def _place_by_replay(self, session, new) -> float:
         """Move the vertices ``new`` (k,) int64 from their midpoints to their replayed positions.

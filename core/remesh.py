@@ -39,8 +39,7 @@ from . import _remesh_kernels as _k
 from .constants import DEGENERATE_AREA_REL
 from .mesh import MeshError, as_faces, as_vertices
 
-__all__ = ["SplitResult", "CollapseResult", "BufferSplit", "split_long_edges", "split_in_buffers",
-           "collapse_short_edges"]
+__all__ = ["SplitResult", "CollapseResult", "split_long_edges", "collapse_short_edges"]
 
 
 @dataclass(frozen=True)
@@ -230,17 +229,6 @@ class BandLimit:
         pts = np.ascontiguousarray(np.concatenate([p0, p1]), dtype=np.float64)
         idx = np.arange(k, dtype=np.int64)
         return self.on_edges(pts, idx, idx + k)
-
-
-def unique_ints(a):
-    """Sorted unique values of an int64 array (k,); faster than ``np.unique`` on small arrays."""
-    x = np.sort(a)
-    if x.size < 2:
-        return x
-    keep = np.empty(x.size, dtype=bool)
-    keep[0] = True
-    np.not_equal(x[1:], x[:-1], out=keep[1:])
-    return x[keep]
 
 
 def _edge_lengths(vertices, a, b):
@@ -449,69 +437,19 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
     if int(max_passes) != max_passes or max_passes < 0:
         raise ValueError(f"max_passes must be a non-negative integer, got {max_passes!r}")
     n0, m0 = vertices.shape[0], faces.shape[0]
-    candidates = _k.faces_touching_all(faces, active)
-    run = split_in_buffers(vertices, rest, faces, active, n0, m0, candidates, limit_fn,
-                           int(max_passes), in_place=False)
-    nv, nf = run.n_vertices, run.n_faces
-    return SplitResult(vertices=run.vertices[:nv], faces=run.faces[:nf], rest=run.rest[:nv],
-                       new_vertices=np.arange(n0, nv, dtype=np.int64),
-                       parents=run.parents, n_splits=int(run.parents.shape[0]),
-                       n_passes=run.n_passes, converged=run.converged)
-
-
-@dataclass(frozen=True)
-class BufferSplit:
-    """Outcome of :func:`split_in_buffers`: the (possibly regrown) buffers and counts.
-
-    ``touched_faces`` (sorted, unique) holds every face row that may differ
-    from before (rows below the old face count that were cut) and every new
-    row; the first ``n_vertices`` / ``n_faces`` rows of the buffers are the
-    mesh.
-    """
-
-    vertices: np.ndarray
-    rest: np.ndarray
-    faces: np.ndarray
-    n_vertices: int
-    n_faces: int
-    parents: np.ndarray
-    touched_faces: np.ndarray
-    n_passes: int
-    converged: bool
-
-
-def split_in_buffers(V, R, F, act, nv, nf, candidates, limit_fn, max_passes, in_place=True) -> BufferSplit:
-    """The passes of :func:`split_long_edges` on preallocated buffers (no input checks).
-
-    Parameters
-    ----------
-    V, R : (cap, 3) float64 and F : (fcap, 3) int64
-        Buffers whose first ``nv`` / ``nf`` rows are a valid closed mesh.
-    act : (>= nv,) bool
-        Active vertices (see :func:`split_long_edges`); overwritten.
-    candidates : (c,) int64
-        Every triangle with an active vertex.
-    limit_fn : edge-length function (see :func:`_as_length_fn`)
-    in_place : bool
-        True: new rows are written into the spare rows of the buffers and
-        cut rows are rewritten in place (a buffer is replaced by a bigger
-        copy only when it is full).  False: the buffers are left alone and
-        copied on the first split.
-
-    Cost per pass is proportional to the triangles around the active
-    vertices, not to the mesh.
-    """
-    n0, m0 = nv, nf
-    copied = in_place
+    V, R, F, act = vertices, rest, faces, active
+    nv, nf = n0, m0
+    candidates = _k.faces_touching_all(F, act)
+    copied = False
     # Pass 1 tests every edge with an active end; a later pass only the new
     # edges (all at new vertices, which are active) and the long edges left.
     # Pass 1 builds its half-edges only around the ends of the long edges
     # found by a quick look at the edges around the active vertices (the
     # plan depends only on the long edges and their longest-edge paths).
-    region = _long_edge_ends(V[:nv], R[:nv], F[:nf], candidates, act[:nv], limit_fn)
-    test, pending = act[:nv], np.empty(0, dtype=np.int64)
-    parents, touched, n_passes, converged = [], [], 0, False
-    for p in range(max_passes + 1):
+    region = _long_edge_ends(V, R, F, candidates, act, limit_fn)
+    test, pending = act, np.empty(0, dtype=np.int64)
+    parents, n_passes, converged = [], 0, False
+    for p in range(int(max_passes) + 1):
         plan = _plan_pass(V[:nv], F[:nf], R[:nv], region, candidates, test, pending, limit_fn)
         if plan is None:
             converged = True
@@ -529,7 +467,6 @@ def split_in_buffers(V, R, F, act, nv, nf, candidates, limit_fn, max_passes, in_
         F = _reserve(F, nf, 2 * t)
         V[nv:nv + t], R[nv:nv + t], act[nv:nv + t] = new_v, new_r, True
         F[nf:nf + 2 * t] = extra
-        touched.append(loc.fids[loc.fids < m0])
         candidates = np.concatenate([loc.fids, np.arange(nf, nf + 2 * t)])
         nv, nf = nv + t, nf + 2 * t
         test = np.zeros(nv, dtype=bool)
@@ -540,10 +477,10 @@ def split_in_buffers(V, R, F, act, nv, nf, candidates, limit_fn, max_passes, in_
         parents.append(par)
         n_passes += 1
     parents = np.concatenate(parents) if parents else np.empty((0, 2), dtype=np.int64)
-    touched.append(np.arange(m0, nf, dtype=np.int64))
-    touched = unique_ints(np.concatenate(touched)) if n_passes else np.empty(0, dtype=np.int64)
-    return BufferSplit(vertices=V, rest=R, faces=F, n_vertices=nv, n_faces=nf, parents=parents,
-                       touched_faces=touched, n_passes=n_passes, converged=converged)
+    return SplitResult(vertices=V[:nv], faces=F[:nf], rest=R[:nv],
+                       new_vertices=np.arange(n0, nv, dtype=np.int64),
+                       parents=parents, n_splits=int(parents.shape[0]),
+                       n_passes=n_passes, converged=converged)
 
 
 # --------------------------------------------------------------------------
