@@ -20,6 +20,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from core.engine import SculptSession, StepStats
+from core.mesh import median_edge_length
 from core.motion import Pose, rotation_matrix
 from core.refine import Remesher
 from core.tools import ToolSpec, make_tool
@@ -112,15 +113,22 @@ class SculptController:
         self._stroke: deque | None = None
         self._stroke_started = False
         self.last_stats: StepStats | None = None
+        #: A message for the user (set when an action was refused); the
+        #: window shows it and sets it back to None.
+        self.notice: str | None = None
+        #: Median edge length of the target as loaded: the base of every
+        #: session's split length (see ``set_target``).
+        self.base_length: float | None = None
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
-    def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None) -> SculptSession:
+    def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None,
+                     base_length=None) -> SculptSession:
         tool = self.tool if tool is None else tool
         return SculptSession(vertices, faces, tool.sdf, pose,
                              R=self.R if R is None else R,
                              falloff=self.falloff if falloff is None else falloff,
-                             remesher=self._remesher(tool))
+                             remesher=self._remesher(tool, base_length))
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -145,7 +153,12 @@ class SculptController:
         faces = np.ascontiguousarray(faces, dtype=np.int64)
         centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
         pose = self.start_pose(vertices, xy=centre[:2])
-        session = self._new_session(vertices, faces, pose)   # validates before anything changes
+        # Every session on this target splits at the same length: a ratio of
+        # the target's tessellation as loaded, not of whatever a later
+        # session starts from (a refined print would shrink it).
+        base_length = median_edge_length(vertices, faces) if len(faces) else None
+        session = self._new_session(vertices, faces, pose, base_length=base_length)   # validates first
+        self.base_length = base_length
         self.target_name = name
         self.base = (vertices.copy(), faces.copy())
         self._install(session, pose)
@@ -206,10 +219,11 @@ class SculptController:
         if R != self.R or falloff != self.falloff:
             self._restart(R=R, falloff=falloff)
 
-    def _remesher(self, tool: ToolSpec) -> Remesher | None:
+    def _remesher(self, tool: ToolSpec, base_length=None) -> Remesher | None:
         if not self.remesh:
             return None
-        return Remesher(tool.sdf.spacing, band_detail=self.band_detail)
+        base_length = self.base_length if base_length is None else base_length
+        return Remesher(tool.sdf.spacing, band_detail=self.band_detail, base_length=base_length)
 
     def _set_remesher(self) -> None:
         remesher = self._remesher(self.tool)
@@ -227,11 +241,24 @@ class SculptController:
         self._set_remesher()
 
     # ------------------------------------------------------------------ input
-    def set_engaged(self, on: bool) -> None:
+    def set_engaged(self, on: bool) -> bool:
+        """Engage or lift the tool; returns whether it is engaged now.
+
+        Engaging is refused while target vertices lie inside the tool (moved
+        there lifted): the field would drag that material through the tool
+        (``SculptSession.step`` raises for it).  ``self.notice`` then says
+        what to do.
+        """
         on = bool(on)
         if on and not self.engaged:
+            inside = self.session.vertices_inside_tool(self.pose)
+            if len(inside):
+                self.notice = (f"The tool is inside the target ({len(inside):,} vertices): "
+                               "raise it clear of the surface before engaging")
+                return False
             self._snapshot_pending = True   # taken at the first engaged frame
         self.engaged = on
+        return self.engaged
 
     def toggle_engaged(self) -> bool:
         self.set_engaged(not self.engaged)
@@ -383,7 +410,9 @@ class SculptController:
         engaged = self.engaged
         if self._stroke is not None and self._same(self.pose, self.goal):
             pose, engaged = self._stroke.popleft()
-            self.set_engaged(engaged)
+            if self.set_engaged(engaged) != engaged:
+                self.stop_stroke()          # the stroke would start inside the target
+                return TickResult(None, False, False, True)
             self.goal = pose
             if not self._stroke:
                 self._stroke = None

@@ -300,8 +300,15 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def toggle_engaged(self) -> None:
         self.set_engaged(not self.controller.engaged)
+        if self.controller.notice:
+            self._show_notice()
+            return
         self._status("Engaged: moving the tool deforms the target" if self.controller.engaged
                      else "Lifted: the tool moves without deforming")
+
+    def _show_notice(self) -> None:
+        self._status(self.controller.notice, 8000)
+        self.controller.notice = None
 
     def set_R(self, R: float) -> None:
         try:
@@ -431,7 +438,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.choose_tool(name, then=self._start_press)
 
     def _start_press(self) -> None:
-        from core.scenes import FOOTPRINT, press_stroke, surface_height
+        from core.scenes import FOOTPRINT, highest_under, press_stroke, surface_height
         c = self.controller
         x, y = c.pose.position[:2]
         top = surface_height(c.session.vertices, c.session.faces, x, y)
@@ -445,7 +452,9 @@ class MainWindow(QtWidgets.QMainWindow):
         # toe tips fold the slab (92,299 intersecting pairs measured).
         c.set_field(FOOTPRINT["R"], FOOTPRINT["falloff"])
         depth = FOOTPRINT["depth"]
-        stroke = press_stroke(c.tool, c.R, depth, FOOTPRINT["frames"], xy=(x, y))
+        # Start clear of whatever rises under the foot (an earlier print's rim).
+        rim = max(0.0, highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top)
+        stroke = press_stroke(c.tool, c.R, depth, FOOTPRINT["frames"], xy=(x, y), rim=rim)
         stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in stroke]
         c.play_stroke(stroke)
         self._status(f"Footprint demo: pressing {c.tool.name} {depth:.3f} deep, lifting it lifted")
@@ -513,7 +522,9 @@ class MainWindow(QtWidgets.QMainWindow):
             self._dirty = True
         if result.mesh_changed:
             self.viewport.update_target(c.session.vertices, c.session.faces)
-        if result.stroke_finished:
+        if c.notice:
+            self._show_notice()
+        elif result.stroke_finished:
             self._status("Footprint done (Ctrl+Z undoes it)")
         remesher = c.session.remesher
         if remesher is not None and remesher.capped and remesher is not self._cap_reported:

@@ -858,8 +858,11 @@ def _refile_corner(F, f, j, v, head, nxt, prv):
 _LEPP_MAX = 4096
 
 
+_NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
+
+
 @nb.njit(**NUMBA_FLAGS)
-def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
+def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
                  centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine, outside, max_splits):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
@@ -872,8 +875,15 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
     midpoint of its edge, in current and in rest positions.  Rows and corner
     lists (``head``, ``nxt``, ``prv``), face volumes ``fvol`` about
     ``origin`` are updated in place; new vertices and faces are appended at
-    ``nv`` / ``nf``.  ``mark`` is a zeroed uint8 scratch array of the face
-    capacity (unused, kept for a uniform signature).
+    ``nv`` / ``nf``.
+
+    Only splits of edges with an end at a seed or at a vertex such a split
+    made put their new edges back on the work list; the new vertex of a
+    propagation step elsewhere does not.  Otherwise, where every edge is
+    over the limit (a target refined unevenly), each split would feed the
+    next across the whole mesh in one frame.  ``vmark`` is a zeroed uint8
+    scratch array of the vertex capacity (bit ``_NEAR``; zeroed again on
+    return).
 
     Stops after ``max_splits`` splits or when a buffer is full.  Returns
     (nv, nf, splits, any long edge around the seeds, shortest edge length
@@ -894,6 +904,9 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
     top = 0
     shortest = np.inf
+    nv0 = nv
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] |= _NEAR
     for k in range(seeds.shape[0]):
         c = head[seeds[k]]
         while c >= 0:
@@ -987,6 +1000,9 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
                 delta += fvol[g]
             splits += 1
             ptop -= 2
+            if not ((vmark[u] | vmark[w]) & _NEAR):
+                continue                  # a propagation step away from the seeds
+            vmark[m] |= _NEAR
             # The four edges at m may still be too long.
             for e in range(4):
                 o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
@@ -996,6 +1012,10 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, mark, seeds,
                     work[top] = m
                     work[top + 1] = o
                     top += 2
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] = 0
+    for m in range(nv0, nv):
+        vmark[m] = 0
     return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
 
 

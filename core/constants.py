@@ -14,6 +14,12 @@ DEFAULT_FALLOFF = "paper"
 #: ``SUBSTEP_FRACTION * R`` (DESIGN section 4).
 SUBSTEP_FRACTION = 0.25
 
+#: An engaged stroke may not begin with target vertices deeper inside the
+#: tool than this fraction of R (``SculptSession.vertices_inside_tool``):
+#: inside the tool the field carries material with the tool or not at all,
+#: so such a start drags the surface through the tool.
+INSIDE_TOLERANCE = 0.01
+
 #: Tool kinds understood by the kernels.
 TOOL_SPHERE = 0
 TOOL_GRID = 1

@@ -95,6 +95,7 @@ class SculptSession:
         self.remesher = remesher
         self.recording = Recording()
         self.frame = 0
+        self._was_engaged = False
         # Volume bookkeeping: per-face tetrahedron volumes about a fixed
         # origin, updated only around moved vertices (DESIGN section 6).
         self._origin = vertices.mean(axis=0)
@@ -121,6 +122,7 @@ class SculptSession:
         vertices, rest : (n, 3) float64
         faces : (m, 3) int64
         """
+        self._was_engaged = False          # the next engaged frame checks the start again
         n, m = len(vertices), len(faces)
         cap, fcap = n + n // 4 + 64, m + m // 4 + 128
         self._V = np.empty((cap, 3))
@@ -221,7 +223,7 @@ class SculptSession:
             self._reserve(room, 2 * room)
             nv, nf, k, any_long, shortest, delta, full = _remesh_kernels.split_around(
                 self._V, self._R, self._F, len(self.vertices), len(self.faces), self._head, self._next,
-                self._prev, self._fvol, self._origin, self._mark, seeds, centre, rot, kind, params,
+                self._prev, self._fvol, self._origin, self._vmark, seeds, centre, rot, kind, params,
                 coeffs, origin, spacing, self.R, float(fine), float(outside), int(max_splits) - total)
             self._set_counts(nv, nf)
             self.volume += delta
@@ -328,6 +330,29 @@ class SculptSession:
     def _cell_size(self) -> float:
         return 2.0 * self.R
 
+    def vertices_inside_tool(self, pose: Pose | None = None, depth: float | None = None) -> np.ndarray:
+        """Indices (k,) int64 of the target vertices deeper than ``depth`` inside the tool.
+
+        ``pose`` defaults to the current tool pose, ``depth`` (scene units,
+        >= 0) to ``constants.INSIDE_TOLERANCE * R``.
+        """
+        pose = self.pose if pose is None else pose
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+        depth = constants.INSIDE_TOLERANCE * self.R if depth is None else float(depth)
+        if not (np.isfinite(depth) and depth >= 0):
+            raise ValueError(f"depth must be a length >= 0, got {depth!r}")
+        c = np.ascontiguousarray(pose.position, dtype=np.float64)
+        near = _kernels.points_in_ball(self.vertices, c[0], c[1], c[2], self.tool.bounding_radius)
+        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
+        inside = _kernels.points_inside_tool(
+            self.vertices, near, c, np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9),
+            kind, params, coeffs, origin, spacing)
+        if len(inside) == 0 or depth == 0:
+            return inside
+        d, _ = self.tool.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
+        return inside[d < -depth]
+
     def refresh_volume(self, vertex_index: np.ndarray) -> None:
         """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
         self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
@@ -340,9 +365,20 @@ class SculptSession:
 
         Engaged, the target follows the field (and is remeshed if a remesher
         is set); disengaged, only the tool moves.
+
+        Raises ValueError, and changes nothing, when an engaged frame follows
+        a disengaged one (or starts the session) while target vertices lie
+        inside the tool (:meth:`vertices_inside_tool`): moved there lifted,
+        the tool would drag that material through itself.
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+        if engaged and not self._was_engaged:
+            inside = self.vertices_inside_tool()
+            if len(inside):
+                raise ValueError(f"the tool is inside the target ({len(inside)} vertices deeper than "
+                                 f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
+        self._was_engaged = bool(engaged)
         ms: dict[str, float] = {}
         t0 = time.perf_counter()
         advected = moved = substeps = 0

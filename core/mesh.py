@@ -70,6 +70,13 @@ def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
 
 
+def median_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """Median length of the unique edges of a mesh (scene units)."""
+    edges, _ = unique_edges(faces)
+    v = np.asarray(vertices, dtype=np.float64)
+    return float(np.median(np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1)))
+
+
 def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Undirected edges of a triangle mesh.
 

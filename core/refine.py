@@ -40,7 +40,7 @@ import numpy as np
 from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
 from .constants import FLIP_EVERY
-from .mesh import unique_edges
+from .mesh import median_edge_length
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -65,6 +65,13 @@ class Remesher:
     max_triangles : int
         No splits once the target has this many triangles (a guard that
         keeps the window responsive; ``capped`` turns True when it bites).
+    base_length : float, optional
+        The base length (scene units).  By default the median edge length of
+        the session's rest mesh when it starts; a session that continues from
+        an already refined shape should pass the target's original one, or
+        the split length shrinks to the refined region's edges and every
+        edge elsewhere is split at once (see
+        ``test_new_session_on_a_refined_print_keeps_the_split_length``).
     flips : bool
         After splitting and collapsing, flip edges of badly shaped
         triangles around the moved vertices (see
@@ -75,7 +82,7 @@ class Remesher:
     def __init__(self, feature_size: float, stretch_ratio: float = 1.5,
                  detail_size: float | None = None, band_detail: bool = False,
                  collapse_ratio: float | None = 0.25, placement: str = "replay", flips: bool = True,
-                 max_triangles: int = 2_000_000):
+                 max_triangles: int = 2_000_000, base_length: float | None = None):
         if not (np.isfinite(feature_size) and feature_size > 0):
             raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
         if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
@@ -99,7 +106,9 @@ class Remesher:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
         self.capped = False
-        self.base_length = None
+        if base_length is not None and not (np.isfinite(base_length) and base_length > 0):
+            raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
+        self.base_length = None if base_length is None else float(base_length)
         self.fallbacks = 0
         #: A replayed vertex may turn an incident triangle's normal at most
         #: this far (cosine) and leave its smallest angle at least this many
@@ -194,10 +203,9 @@ class Remesher:
         return fine, outside
 
     def attach(self, session) -> None:
-        """Fix the base length from the session's rest mesh (called when the session starts)."""
-        edges, _ = unique_edges(session.faces)
-        self.base_length = float(np.median(np.linalg.norm(
-            session.rest[edges[:, 0]] - session.rest[edges[:, 1]], axis=1)))
+        """Fix the base length, unless given, from the session's rest mesh (called when the session starts)."""
+        if self.base_length is None:
+            self.base_length = median_edge_length(session.rest, session.faces)
 
     # ------------------------------------------------------------------
     def __call__(self, session, moved: np.ndarray):

@@ -12,13 +12,15 @@ from .tools import ToolSpec
 
 
 def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
-                 xy=(0.0, 0.0), lift: bool = True) -> list[tuple[Pose, bool]]:
+                 xy=(0.0, 0.0), lift: bool = True, rim: float = 0.0) -> list[tuple[Pose, bool]]:
     """Press straight down into a target whose top is at z = 0, then lift.
 
-    The tool starts with its lowest point ``1.05 R`` above z = 0 (no contact),
-    goes down engaged until its lowest point is at ``z = -depth`` in
-    ``frames // 2`` frames (``frames`` if ``lift`` is False), then goes back up
-    disengaged in the remaining frames, leaving a print.
+    The tool starts with its lowest point ``1.05 R`` above z = ``rim`` (no
+    contact), goes down engaged until its lowest point is at ``z = -depth``
+    in ``frames // 2`` frames (``frames`` if ``lift`` is False), then goes
+    back up disengaged in the remaining frames, leaving a print.  ``rim``
+    (>= 0) is how far the target rises above z = 0 under the tool (see
+    :func:`highest_under`), e.g. the raised edge of an earlier print.
 
     Returns
     -------
@@ -28,9 +30,11 @@ def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
         raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
     if not (np.isfinite(depth) and depth > 0):
         raise ValueError(f"depth must be a positive number, got {depth!r}")
+    if not (np.isfinite(rim) and rim >= 0):
+        raise ValueError(f"rim must be a height >= 0, got {rim!r}")
     down = frames // 2 if lift else frames
     up = frames - down
-    z_start = 1.05 * R - tool.lowest
+    z_start = rim + 1.05 * R - tool.lowest
     z_end = -depth - tool.lowest
     zs = np.linspace(z_start, z_end, down + 1)
     stroke = [(Pose([xy[0], xy[1], z]), True) for z in zs]
@@ -38,6 +42,17 @@ def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
         for z in np.linspace(z_end, z_start, up + 1)[1:]:
             stroke.append((Pose([xy[0], xy[1], z]), False))
     return stroke
+
+
+def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> float:
+    """Highest z of the ``vertices`` (n, 3) within horizontal distance ``radius`` of (x, y).
+
+    Returns ``-inf`` if there is none.  With the tool's bounding radius it
+    tells how high a press must start to begin clear of the target.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= radius * radius
+    return float(v[near, 2].max()) if near.any() else -np.inf
 
 
 def surface_height(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) -> float:

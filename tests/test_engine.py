@@ -5,7 +5,7 @@ import pytest
 from core.engine import SculptSession
 from core.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from core.motion import Pose, rotation_matrix
-from core.scenes import press_stroke, run_press, run_stroke, surface_height
+from core.scenes import highest_under, press_stroke, run_press, run_stroke, surface_height
 from core.sdf import SphereSDF
 from core.shapes import earth_slab
 from core.tools import ToolSpec
@@ -132,6 +132,72 @@ def test_wrong_shapes_are_refused(slab):
         Pose([0.0, 0.0])
 
 
+def test_vertices_inside_tool_are_those_a_plain_distance_test_finds(slab):
+    v, f = slab
+    tool = sphere_tool()
+    pose = Pose([0.1, -0.05, 0.3 - 0.08])          # sphere sunk 0.08 into the slab's top
+    s = SculptSession(v, f, tool.sdf, pose, R=R)
+    d = np.linalg.norm(v - pose.position, axis=1) - 0.3
+    for depth in (0.0, 0.001, 0.03):
+        np.testing.assert_array_equal(s.vertices_inside_tool(depth=depth), np.nonzero(d < -depth)[0])
+    assert len(s.vertices_inside_tool(depth=0.03)) > 0
+    assert len(s.vertices_inside_tool(Pose([0.0, 0.0, 0.3 + 1.05 * R]))) == 0
+
+
+def test_engaging_with_the_tool_inside_the_target_is_refused_and_changes_nothing(slab):
+    v, f = slab
+    tool = sphere_tool()
+    s = SculptSession(v, f, tool.sdf, Pose([0.0, 0.0, 0.3 + 1.05 * R]), R=R)
+    s.step(Pose([0.0, 0.0, 0.3 - 0.05]), engaged=False)      # lowered into the target lifted
+    volume = s.volume
+    with pytest.raises(ValueError, match="inside the target"):
+        s.step(Pose([0.0, 0.0, 0.3 - 0.06]))
+    assert s.recording.n_frames == 0 and s.volume == volume
+    np.testing.assert_array_equal(s.vertices, v)
+    s.step(Pose([0.0, 0.0, 0.3 + 1.05 * R]), engaged=False)  # raised clear: engaging works
+    s.step(Pose([0.0, 0.0, 0.3 + 1.0 * R]))
+    assert s.recording.n_frames == 1
+
+
+def test_second_press_at_the_same_spot_does_not_run_away():
+    """Regression: a second footprint pressed into the first began with the print's
+    rim inside the foot, and splits fed on themselves to the 2M-triangle cap."""
+    from core.refine import Remesher
+    from core.tools import make_tool
+    v, f = earth_slab(70, size=2.0, thickness=0.5)
+    spec = make_tool("bunny", max_band=0.2)
+    s = None
+    tris = []
+    for press in range(2):
+        top = 0.0 if s is None else surface_height(s.vertices, s.faces, 0.0, 0.0)
+        rim = 0.0 if s is None else highest_under(s.vertices, 0.0, 0.0, spec.sdf.bounding_radius) - top
+        stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, 0.1, 30, rim=max(rim, 0.0))]
+        if s is None:
+            s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing))
+        else:
+            s.step(stroke[0][0], engaged=False)
+        assert len(s.vertices_inside_tool()) == 0
+        run_stroke(s, stroke)
+        tris.append(len(s.faces))
+    assert rim > 0.05                          # the first print did raise a rim
+    assert tris[1] < 2 * tris[0]               # it ran to 3.3x, then 100x, before
+    assert not closed_manifold_problems(s.vertices, s.faces)
+    assert abs(s.drift_pct) < 0.05
+
+
+def test_highest_under_and_press_stroke_start_clear_of_the_rim():
+    v = np.array([[0.0, 0.0, 0.1], [0.3, 0.0, 0.5], [2.0, 0.0, 9.0]])
+    assert highest_under(v, 0.0, 0.0, 0.5) == 0.5
+    assert highest_under(v, 0.0, 0.0, 0.2) == 0.1
+    assert highest_under(v, 5.0, 5.0, 0.1) == -np.inf
+    tool = sphere_tool()
+    stroke = press_stroke(tool, R, 0.1, 10, rim=0.25)
+    assert stroke[0][0].position[2] - 0.3 == pytest.approx(0.25 + 1.05 * R)
+    assert min(p.position[2] for p, _ in stroke) - 0.3 == pytest.approx(-0.1)
+    with pytest.raises(ValueError, match="rim"):
+        press_stroke(tool, R, 0.1, 10, rim=-1.0)
+
+
 def test_surface_height_of_flat_slab(slab):
     v, f = slab
     assert surface_height(v, f, 0.1, -0.2) == pytest.approx(0.0, abs=1e-15)
@@ -227,6 +293,27 @@ def test_split_around_bisects_every_long_edge_and_keeps_the_polyhedron():
     assert min_angles_deg(s.vertices, s.faces).min() > 10.0
     assert shortest == pytest.approx(np.linalg.norm(cur[faces[:, [0, 1, 2]]] - cur[faces[:, [1, 2, 0]]],
                                                     axis=2).min())
+
+
+def test_split_around_refines_only_around_the_seeds_where_every_edge_is_too_long():
+    """Regression: on a target refined unevenly, the split length fell below
+    every coarse edge and one frame split its way over the whole slab."""
+    v, f = earth_slab(30, size=2.0, thickness=0.5)
+    h = 2.0 / 30
+    s = _deformed_session(v, f, v)
+    seed = int(np.argmin(np.linalg.norm(v - [0.0, 0.0, 0.0], axis=1)))
+    new, any_long, _, stopped = s.split_around(np.array([seed]), 0.3 * h, 0.3 * h, 10 ** 6)
+    assert any_long and not stopped
+    edges, _ = unique_edges(s.faces)
+    at_seed = (edges == seed).any(axis=1)
+    lengths = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+    assert lengths[at_seed].max() <= 0.3 * h            # the seed's edges are refined...
+    reach = np.linalg.norm(s.vertices[new] - v[seed], axis=1).max()
+    assert reach < 4 * h                                 # ...and nothing far away is touched
+    assert len(new) < 500                                # (the whole slab would need ~40,000)
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert _tables_match_rebuild(s)
+    assert not s._vmark.any()                            # the scratch flags are cleared
 
 
 def test_split_around_stops_at_max_splits():

@@ -129,6 +129,20 @@ def test_lifted_tool_moves_without_deforming(window, qtbot):
     assert not c.engaged
 
 
+def test_engaging_with_the_tool_inside_the_target_is_refused_with_a_message(window, qtbot, boxes):
+    c = window.controller
+    before = c.session.vertices.copy()
+    hold(qtbot, window, Qt.Key_PageDown, 15)   # lifted, the sphere sinks 0.045 into the slab
+    qtbot.keyClick(window.viewport.widget, Qt.Key_Space)
+    assert not c.engaged
+    assert "inside the target" in window.statusBar().currentMessage()
+    qtbot.wait(100)
+    assert np.array_equal(c.session.vertices, before) and not boxes
+    hold(qtbot, window, Qt.Key_PageUp, 15)     # back clear of the surface: engaging works
+    qtbot.keyClick(window.viewport.widget, Qt.Key_Space)
+    assert c.engaged
+
+
 def test_undo_restores_vertices_exactly(window, qtbot):
     c = window.controller
     v0, f0 = c.session.vertices.copy(), c.session.faces.copy()
@@ -250,6 +264,20 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert np.array_equal(c.session.vertices, before)
     window.detail_check.setChecked(False)
     assert not c.session.remesher.band_detail
+
+
+def test_second_footprint_at_the_same_spot_starts_clear_of_the_first(window, qtbot, boxes):
+    """Regression: the second press began with the first print's rim inside the tool."""
+    c = window.controller
+    tris = []
+    for press in range(2):
+        window.footprint_demo(tool="sphere")
+        qtbot.waitUntil(lambda: not c.playing, timeout=60000)
+        tris.append(c.tris)
+    assert not boxes
+    assert len(c.undo_stack) == 2
+    assert tris[1] < 2 * tris[0]
+    assert abs(c.drift_pct) < 0.05
 
 
 def test_d_key_toggles_fine_detail_under_the_tool(window, qtbot):

@@ -1,0 +1,45 @@
+"""The GUI's controller without a window: sessions, split length, engaging."""
+
+from app.controller import SculptController
+from core.mesh import median_edge_length
+from core.scenes import press_stroke
+from core.tools import make_tool
+
+
+def _play(c, stroke, limit=2000):
+    c.play_stroke(stroke)
+    for _ in range(limit):
+        if not c.playing:
+            return
+        c.tick()
+    raise AssertionError("the stroke did not finish")
+
+
+def test_new_session_on_a_refined_print_keeps_the_split_length():
+    """Regression: a tool change after a detailed print started a session whose
+    split length came from the print's fine edges; the next touch split the
+    slab around it into 550,000 triangles."""
+    c = SculptController(band_detail=True, R=0.15, falloff="smooth")
+    loaded = median_edge_length(*c.base)
+    assert c.session.remesher.base_length == loaded
+    top = float(c.session.vertices[:, 2].max())
+    stroke = press_stroke(c.tool, c.R, 0.1, 30)
+    _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+    assert median_edge_length(c.session.vertices, c.session.faces) < 0.8 * loaded   # refined
+    c.set_tool(make_tool("sphere", size=0.4))                                        # a new session
+    assert c.session.remesher.base_length == loaded
+    tris = c.tris
+    x = 0.6                                              # press beside the first print
+    stroke = press_stroke(c.tool, c.R, 0.05, 20, xy=(x, 0.0))
+    _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+    assert c.tris < tris + 20000
+
+
+def test_engaging_inside_the_target_is_refused_with_a_notice():
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    c.pose = c.goal = c.pose.moved((0.0, 0.0, top - (c.pose.position[2] + c.tool.lowest) - 0.05))
+    assert not c.set_engaged(True)
+    assert not c.engaged and "inside the target" in c.notice
+    c.pose = c.goal = c.start_pose()
+    assert c.set_engaged(True) and c.engaged
