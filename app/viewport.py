@@ -1,18 +1,23 @@
 """The 3D viewport: a pyvistaqt QtInteractor showing the target and the tool.
 
 Draws only.  The target's polydata is updated in place each frame (points,
-and faces when remeshing changed the topology); smooth shading comes from a
-``vtkPolyDataNormals`` filter in the render pipeline, so normals follow the
-deformation without the GUI computing any geometry.  The tool is drawn in
-its own frame and placed with the actor's user matrix.
+and faces when remeshing changed the topology); its smooth-shading normals
+come from :func:`core.mesh.vertex_normals` (a numba pass, about 4 ms at
+180k triangles).  ``vtkPolyDataNormals`` in the pipeline cost 250 ms a frame
+at 126k triangles (feature-edge splitting rebuilds cell links every frame)
+and turned the footprint demo into a slide show; the price is that the
+slab's box edges shade rounded, not sharp.  The tool is drawn in its own
+frame and placed with the actor's user matrix.
 """
 from __future__ import annotations
 
 import numpy as np
 import pyvista as pv
 from pyvistaqt import QtInteractor
-from vtkmodules.vtkFiltersCore import vtkPolyDataNormals
+from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
+
+from core.mesh import vertex_normals
 
 EARTH = (0.60, 0.44, 0.29)
 TOOL_LIFTED = (0.55, 0.72, 0.95)
@@ -49,14 +54,9 @@ class Viewport:
         self._setup_lights()
         self.target_mesh: pv.PolyData | None = None
         self._faces_ref = None
-        self._normals = vtkPolyDataNormals()
-        self._normals.SetFeatureAngle(50.0)
-        self._normals.SplittingOn()
-        self._normals.ConsistencyOff()
-        self._normals.AutoOrientNormalsOff()
-        self._normals.ComputeCellNormalsOff()
-        mapper = vtkPolyDataMapper()
-        mapper.SetInputConnection(self._normals.GetOutputPort())
+        self._normals = None               # (n, 3) float64 shared with the polydata
+        self._normals_vtk = None
+        self._mapper = mapper = vtkPolyDataMapper()
         mapper.ScalarVisibilityOff()
         self.target_actor = vtkActor()
         self.target_actor.SetMapper(mapper)
@@ -88,11 +88,13 @@ class Viewport:
         mesh = _polydata(vertices, faces)
         if self.target_mesh is None:
             self.target_mesh = mesh
-            self._normals.SetInputData(self.target_mesh)
+            self._mapper.SetInputData(self.target_mesh)
         else:
             self.target_mesh.copy_from(mesh)
-            self.target_mesh.Modified()
         self._faces_ref = faces
+        self._normals = None               # copy_from dropped the point data: attach anew
+        self._update_normals(vertices, faces)
+        self.target_mesh.Modified()
         if reset_camera:
             self.reset_camera()
 
@@ -105,7 +107,21 @@ class Viewport:
             mesh.points = np.ascontiguousarray(vertices, dtype=np.float64)
             mesh.faces = _pv_faces(faces)
             self._faces_ref = faces
+        self._update_normals(vertices, faces)
         mesh.Modified()
+
+    def _update_normals(self, vertices, faces) -> None:
+        """Recompute the target's point normals in place (a new array when the count changed)."""
+        n = len(vertices)
+        if self._normals is None or len(self._normals) != n:
+            self._normals = np.zeros((n, 3))
+            vertex_normals(vertices, faces, self._normals)
+            self._normals_vtk = numpy_to_vtk(self._normals, deep=False)
+            self._normals_vtk.SetName("Normals")
+            self.target_mesh.GetPointData().SetNormals(self._normals_vtk)
+        else:
+            vertex_normals(vertices, faces, self._normals)
+            self._normals_vtk.Modified()
 
     # ------------------------------------------------------------------ tool
     def set_tool(self, tool, pose=None, engaged: bool = False) -> None:

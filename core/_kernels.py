@@ -34,6 +34,58 @@ def face_volumes(vertices, faces, origin):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def vertex_normals(vertices, faces, out):
+    """Unit angle-weighted vertex normals into ``out`` (n, 3); zero where undefined.
+
+    Each face adds its unit normal times its angle at the corner
+    (Thurmer and Wuthrich 1998): unlike area weights, the result does not
+    depend on how the faces around a vertex are cut.
+    """
+    out[:] = 0.0
+    for f in range(faces.shape[0]):
+        a = faces[f, 0]
+        b = faces[f, 1]
+        c = faces[f, 2]
+        ux = vertices[b, 0] - vertices[a, 0]
+        uy = vertices[b, 1] - vertices[a, 1]
+        uz = vertices[b, 2] - vertices[a, 2]
+        vx = vertices[c, 0] - vertices[a, 0]
+        vy = vertices[c, 1] - vertices[a, 1]
+        vz = vertices[c, 2] - vertices[a, 2]
+        nx = uy * vz - uz * vy
+        ny = uz * vx - ux * vz
+        nz = ux * vy - uy * vx
+        area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
+        if area2 == 0.0:
+            continue
+        nx /= area2
+        ny /= area2
+        nz /= area2
+        for j in range(3):
+            p = faces[f, j]
+            q = faces[f, (j + 1) % 3]
+            r = faces[f, (j + 2) % 3]
+            ex = vertices[q, 0] - vertices[p, 0]
+            ey = vertices[q, 1] - vertices[p, 1]
+            ez = vertices[q, 2] - vertices[p, 2]
+            gx = vertices[r, 0] - vertices[p, 0]
+            gy = vertices[r, 1] - vertices[p, 1]
+            gz = vertices[r, 2] - vertices[p, 2]
+            # angle at p = atan2(|e x g|, e . g), and |e x g| = area2 at every corner
+            angle = np.arctan2(area2, ex * gx + ey * gy + ez * gz)
+            out[p, 0] += angle * nx
+            out[p, 1] += angle * ny
+            out[p, 2] += angle * nz
+    for v in range(out.shape[0]):
+        n = np.sqrt(out[v, 0] * out[v, 0] + out[v, 1] * out[v, 1] + out[v, 2] * out[v, 2])
+        if n > 0.0:
+            out[v, 0] /= n
+            out[v, 1] /= n
+            out[v, 2] /= n
+    return out
+
+
+@nb.njit(**NUMBA_FLAGS)
 def signed_volume(vertices, faces, origin):
     total = 0.0
     for f in range(faces.shape[0]):

@@ -33,9 +33,12 @@ SDF_DEFAULT_RESOLUTION = 64
 #: Relative area below which a triangle counts as degenerate.
 DEGENERATE_AREA_REL = 1e-14
 
-#: Below this many points, kernels run on one thread: a parallel region's
-#: start-up, and its wait for a core busy rendering, cost more than it saves.
-PARALLEL_MIN_WORK = 20_000
+#: Below this many point-substeps (points x substeps of the frames they
+#: may reach) the advect kernels run on one thread.  Waking the second
+#: thread costs about 0.08 ms when it has slept since the last frame (the
+#: GUI's case: the frame is rendered in between), which 2 cores win back
+#: from about 3,000 point-substeps on (measured on the sphere tool).
+PARALLEL_MIN_WORK = 4_000
 
 #: The engine's cull to the swept band uses a cell index of the vertices on
 #: meshes of at least this many vertices, once their topology has stayed the

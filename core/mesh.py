@@ -77,6 +77,30 @@ def median_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(np.median(np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1)))
 
 
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Unit vertex normals: the incident face normals weighted by the face's angle at the vertex.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64, counter-clockwise seen from outside
+    out : (n, 3) float64, optional, filled and returned (saves an allocation a frame)
+
+    Returns
+    -------
+    (n, 3) float64, pointing outwards; zero rows for vertices without an area.
+    """
+    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    if vertices.ndim != 2 or vertices.shape[1:] != (3,):
+        raise ValueError(f"vertices must have shape (n, 3), got {vertices.shape}")
+    if faces.ndim != 2 or faces.shape[1:] != (3,):
+        raise ValueError(f"faces must have shape (m, 3), got {faces.shape}")
+    if out is None or out.shape != vertices.shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+        out = np.empty_like(vertices)
+    return _kernels.vertex_normals(vertices, faces, out)
+
+
 def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Undirected edges of a triangle mesh.
 

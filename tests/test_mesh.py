@@ -1,0 +1,52 @@
+"""core.mesh: vertex normals (the viewport's shading)."""
+import numpy as np
+import pytest
+import trimesh
+
+from core.mesh import vertex_normals
+from core.shapes import earth_slab
+
+
+def _angle_weighted_reference(v, f):
+    out = np.zeros_like(v)
+    for tri in f:
+        p = v[tri]
+        n = np.cross(p[1] - p[0], p[2] - p[0])
+        n /= np.linalg.norm(n)
+        for j in range(3):
+            e, g = p[(j + 1) % 3] - p[j], p[(j + 2) % 3] - p[j]
+            out[tri[j]] += np.arccos(np.dot(e, g) / np.linalg.norm(e) / np.linalg.norm(g)) * n
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def test_vertex_normals_match_a_plain_angle_weighted_reference():
+    sphere = trimesh.creation.icosphere(2)
+    rng = np.random.default_rng(3)
+    v = sphere.vertices * rng.uniform(0.8, 1.2, size=(len(sphere.vertices), 1))
+    np.testing.assert_allclose(vertex_normals(v, sphere.faces), _angle_weighted_reference(v, sphere.faces),
+                               rtol=0, atol=1e-12)
+
+
+def test_vertex_normals_of_a_sphere_point_outwards_and_fill_out():
+    s = trimesh.creation.icosphere(4)
+    out = np.empty_like(s.vertices)
+    n = vertex_normals(s.vertices, s.faces, out=out)
+    assert n is out
+    radial = s.vertices / np.linalg.norm(s.vertices, axis=1, keepdims=True)
+    assert np.einsum("ij,ij->i", n, radial).min() > 0.9999
+
+
+def test_vertex_normals_at_a_box_edge_do_not_depend_on_the_cut():
+    """On the slab's rim the fine top and the coarse sides meet: the normal is the
+    bisector of the two faces at every rim vertex, whatever the triangles' sizes."""
+    v, f = earth_slab(20, size=2.0, thickness=0.5)
+    n = vertex_normals(v, f)
+    rim = (np.abs(v[:, 2]) < 1e-12) & (np.abs(np.abs(v[:, 0]) - 1.0) < 1e-12) & (np.abs(v[:, 1]) < 0.9)
+    assert rim.sum() > 10
+    expected = np.column_stack([np.sign(v[rim, 0]), np.zeros(rim.sum()), np.ones(rim.sum())]) / np.sqrt(2)
+    np.testing.assert_allclose(n[rim], expected, atol=1e-12)
+
+
+def test_vertex_normals_refuse_wrong_shapes():
+    with pytest.raises(ValueError, match="shape"):
+        vertex_normals(np.zeros((4, 2)), np.zeros((1, 3), np.int64))
