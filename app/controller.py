@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from core.engine import SculptSession, StepStats
+from core.engine import SculptSession, StepStats, ToolInsideTargetError
 from core.mesh import median_edge_length
 from core.motion import Pose, rotation_matrix
 from core.refine import Remesher
@@ -429,7 +429,15 @@ class SculptController:
             self._push_snapshot()
             self._snapshot_pending = False
         faces_before = self.session.faces
-        stats = self.session.step(pose, engaged=engaged)
+        try:
+            stats = self.session.step(pose, engaged=engaged)
+        except ToolInsideTargetError:
+            # Engaged while a new session began (R or falloff changed) with the
+            # tool in the target: lift it, as set_engaged would have refused.
+            self.stop_stroke()
+            self.notice = ("The tool is inside the target: raise it clear of the surface "
+                           "before engaging")
+            return TickResult(None, False, False, finished)
         self.pose = pose
         self.last_stats = stats
         mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)

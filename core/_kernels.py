@@ -495,6 +495,33 @@ def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbou
 
 
 @nb.njit(**NUMBA_FLAGS)
+def reached_frames(points, index, substeps, bound, first, stop):
+    """(substeps, first frame) of the frames first..stop-1 whose bounding sphere meets the box of ``points[index]``.
+
+    The first frame is ``stop`` when none does.
+    """
+    lo = np.full(3, np.inf)
+    hi = np.full(3, -np.inf)
+    for k in range(index.shape[0]):
+        i = index[k]
+        for c in range(3):
+            lo[c] = min(lo[c], points[i, c])
+            hi[c] = max(hi[c], points[i, c])
+    total = 0
+    start = stop
+    for f in range(first, stop):
+        g2 = 0.0
+        for c in range(3):
+            g = max(lo[c] - bound[f, c], 0.0) + max(bound[f, c] - hi[c], 0.0)
+            g2 += g * g
+        if g2 < bound[f, 3] * bound[f, 3]:
+            total += substeps[f]
+            if start == stop:
+                start = f
+    return total, start
+
+
+@nb.njit(**NUMBA_FLAGS)
 def points_in_ball(points, cx, cy, cz, radius):
     """Indices (ascending) of points strictly inside a ball.
 

@@ -20,6 +20,10 @@ from .mesh import as_faces, as_vertices, require_closed_manifold
 from .motion import Pose, Recording, plan_frame
 
 
+class ToolInsideTargetError(ValueError):
+    """An engaged frame would start with target vertices inside the tool."""
+
+
 @dataclass
 class StepStats:
     """What one frame did.
@@ -366,7 +370,8 @@ class SculptSession:
         Engaged, the target follows the field (and is remeshed if a remesher
         is set); disengaged, only the tool moves.
 
-        Raises ValueError, and changes nothing, when an engaged frame follows
+        Raises :class:`ToolInsideTargetError` (a ValueError), and changes
+        nothing, when an engaged frame follows
         a disengaged one (or starts the session) while target vertices lie
         inside the tool (:meth:`vertices_inside_tool`): moved there lifted,
         the tool would drag that material through itself.
@@ -376,8 +381,9 @@ class SculptSession:
         if engaged and not self._was_engaged:
             inside = self.vertices_inside_tool()
             if len(inside):
-                raise ValueError(f"the tool is inside the target ({len(inside)} vertices deeper than "
-                                 f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
+                raise ToolInsideTargetError(
+                    f"the tool is inside the target ({len(inside)} vertices deeper than "
+                    f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
         self._was_engaged = bool(engaged)
         ms: dict[str, float] = {}
         t0 = time.perf_counter()

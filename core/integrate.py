@@ -73,31 +73,26 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     off, sub, v, w, b, c, r = recording.arrays()
     index = np.ascontiguousarray(index, dtype=np.int64)
-    parallel = _substep_work(points, index, sub, b, int(first), int(stop)) >= constants.PARALLEL_MIN_WORK
-    kernel = _kernels.advect_frames if parallel else _kernels.advect_frames_serial
-    changed = np.empty(len(index), dtype=np.bool_)
-    kernel(points, index, int(first), int(stop), off, sub, v, w, b, c, r, float(R),
+    first, stop = int(first), int(stop)
+    changed = np.zeros(len(index), dtype=np.bool_)
+    if len(index) == 0 or first >= stop:
+        return changed
+    if stop - first == 1:
+        work = len(index) * int(sub[first])
+    else:
+        # Frames before the first one whose bounding sphere meets the box
+        # of the points cannot move any of them: start there (exact, and it
+        # keeps a long recording's replay from testing every frame).
+        # Later frames are still tested point by point, since the points
+        # move.  The reached substeps bound the work.
+        reached, first = _kernels.reached_frames(points, index, sub, b, first, stop)
+        if first >= stop:
+            return changed
+        work = len(index) * int(reached)
+    kernel = _kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _kernels.advect_frames_serial
+    kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
            falloff_code(falloff), kind, params, coeffs, origin, spacing, changed)
     return changed
-
-
-def _substep_work(points, index, substeps, bound, first: int, stop: int) -> int:
-    """Point-substeps a call to the advect kernels will integrate (an upper bound).
-
-    Frames whose bounding sphere misses the box around ``points[index]`` are
-    not counted: the kernels skip them for every point.  This is what
-    decides between the one-thread and the parallel kernel.
-    """
-    k = len(index)
-    total = int(substeps[first:stop].sum())
-    if k * total < constants.PARALLEL_MIN_WORK or k == 0:
-        return k * total
-    pts = points[index]
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    sphere = bound[first:stop]
-    gap = np.maximum(lo - sphere[:, :3], 0.0) + np.maximum(sphere[:, :3] - hi, 0.0)
-    reached = (gap * gap).sum(axis=1) < sphere[:, 3] ** 2
-    return k * int(substeps[first:stop][reached].sum())
 
 
 def advect(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from core.engine import SculptSession
+from core.engine import SculptSession, ToolInsideTargetError
 from core.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from core.motion import Pose, rotation_matrix
 from core.scenes import highest_under, press_stroke, run_press, run_stroke, surface_height
@@ -150,7 +150,7 @@ def test_engaging_with_the_tool_inside_the_target_is_refused_and_changes_nothing
     s = SculptSession(v, f, tool.sdf, Pose([0.0, 0.0, 0.3 + 1.05 * R]), R=R)
     s.step(Pose([0.0, 0.0, 0.3 - 0.05]), engaged=False)      # lowered into the target lifted
     volume = s.volume
-    with pytest.raises(ValueError, match="inside the target"):
+    with pytest.raises(ToolInsideTargetError, match="inside the target"):
         s.step(Pose([0.0, 0.0, 0.3 - 0.06]))
     assert s.recording.n_frames == 0 and s.volume == volume
     np.testing.assert_array_equal(s.vertices, v)
