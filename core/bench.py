@@ -29,8 +29,16 @@ def bench_scenarios(quick: bool = False, tools=None, target=None) -> list[dict]:
 
 
 def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
-                       R: float = 0.1, depth: float = 0.12) -> dict:
-    """Run one scenario; returns the figures of one table row."""
+                       R: float = 0.1, depth: float = 0.12, repeats: int = 3) -> dict:
+    """Run one scenario ``repeats`` times; returns the figures of one table row.
+
+    A press has only 20 engaged frames, so one run's timings move by 20 %
+    with the machine; the row pools the frames of all runs (median frame,
+    share of the summed times).  The mesh figures are those of the last
+    run (every run does the same work).
+    """
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
     from .engine import SculptSession
     from .mesh import signed_volume
     from .refine import Remesher
@@ -47,14 +55,18 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
         vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
-    # Warm up the kernels (compile or load from cache) outside the timing.
+    # Warm up every kernel the stroke calls (compile or load from cache:
+    # milliseconds each, once a process) outside the timing.
     warm = SculptSession(vertices, faces, spec.sdf,
                          stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing) if remesh else None)
-    warm.step(stroke[len(stroke) // 2][0])
-    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R,
-                            remesher=Remesher(spec.sdf.spacing) if remesh else None)
-    stats = [session.step(p, e) for p, e in stroke[1:]]
-    live = [s for s in stats if s.engaged and s.vertices_advected]
+    for p, e in stroke[1:]:
+        warm.step(p, e)
+    live = []
+    for _ in range(int(repeats)):
+        session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R,
+                                remesher=Remesher(spec.sdf.spacing) if remesh else None)
+        stats = [session.step(p, e) for p, e in stroke[1:]]
+        live += [s for s in stats if s.engaged and s.vertices_advected]
     engine_ms = np.array([s.engine_ms for s in live])
     advect_ms = np.array([s.ms.get("advect", 0.0) for s in live])
     work = np.array([s.vertices_advected * s.substeps for s in live], dtype=float)
