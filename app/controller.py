@@ -156,9 +156,8 @@ class SculptController:
         # Every session on this target splits at the same length: a ratio of
         # the target's tessellation as loaded, not of whatever a later
         # session starts from (a refined print would shrink it).
-        base_length = median_edge_length(vertices, faces) if len(faces) else None
-        session = self._new_session(vertices, faces, pose, base_length=base_length)   # validates first
-        self.base_length = base_length
+        session = self._new_session(vertices, faces, pose, base_length=None)   # validates first
+        self.base_length = median_edge_length(session.rest, session.faces)
         self.target_name = name
         self.base = (vertices.copy(), faces.copy())
         self._install(session, pose)
@@ -351,10 +350,12 @@ class SculptController:
         self.goal = self.pose
 
     # ------------------------------------------------------------------ undo
-    def _push_snapshot(self) -> None:
+    def _snapshot(self) -> Snapshot:
         s = self.session
-        self.undo_stack.append(Snapshot(s, s.vertices.copy(), s.faces.copy(), s.rest.copy(),
-                                        s.recording.n_frames))
+        return Snapshot(s, s.vertices.copy(), s.faces.copy(), s.rest.copy(), s.recording.n_frames)
+
+    def _push_snapshot(self, snapshot: Snapshot) -> None:
+        self.undo_stack.append(snapshot)
         del self.undo_stack[:-self.undo_depth]
 
     def undo(self) -> bool:
@@ -412,7 +413,7 @@ class SculptController:
             pose, engaged = self._stroke.popleft()
             if self.set_engaged(engaged) != engaged:
                 self.stop_stroke()          # the stroke would start inside the target
-                return TickResult(None, False, False, True)
+                return TickResult(None, False, False, False)
             self.goal = pose
             if not self._stroke:
                 self._stroke = None
@@ -425,9 +426,7 @@ class SculptController:
             engaged = self.engaged if self._stroke is None else False
         if self._same(pose, self.pose):
             return TickResult(None, False, False, finished)
-        if engaged and self._snapshot_pending:
-            self._push_snapshot()
-            self._snapshot_pending = False
+        snapshot = self._snapshot() if engaged and self._snapshot_pending else None
         faces_before = self.session.faces
         try:
             stats = self.session.step(pose, engaged=engaged)
@@ -438,6 +437,9 @@ class SculptController:
             self.notice = ("The tool is inside the target: raise it clear of the surface "
                            "before engaging")
             return TickResult(None, False, False, finished)
+        if snapshot is not None:          # only once the stroke's first frame went through
+            self._push_snapshot(snapshot)
+            self._snapshot_pending = False
         self.pose = pose
         self.last_stats = stats
         mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)

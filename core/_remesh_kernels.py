@@ -881,9 +881,11 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
     made put their new edges back on the work list; the new vertex of a
     propagation step elsewhere does not.  Otherwise, where every edge is
     over the limit (a target refined unevenly), each split would feed the
-    next across the whole mesh in one frame.  ``vmark`` is a zeroed uint8
-    scratch array of the vertex capacity (bit ``_NEAR``; zeroed again on
-    return).
+    next across the whole mesh in one frame.  ``vmark`` is a uint8 scratch
+    array of the vertex capacity whose ``_NEAR`` bits are clear; they are
+    cleared again on return, except, when a buffer filled (``full``), on
+    the new vertices that may still refine, so that the caller can go on
+    from exactly those.
 
     Stops after ``max_splits`` splits or when a buffer is full.  Returns
     (nv, nf, splits, any long edge around the seeds, shortest edge length
@@ -1013,9 +1015,10 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
                     work[top + 1] = o
                     top += 2
     for k in range(seeds.shape[0]):
-        vmark[seeds[k]] = 0
-    for m in range(nv0, nv):
-        vmark[m] = 0
+        vmark[seeds[k]] &= ~_NEAR
+    if not full:                          # (full: the caller goes on from the flagged ones)
+        for m in range(nv0, nv):
+            vmark[m] &= ~_NEAR
     return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
 
 

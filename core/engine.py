@@ -236,11 +236,15 @@ class SculptSession:
                 first = (bool(any_long), float(shortest))
             if not full:
                 break
+            # Stopped early: the kernel left flagged the new vertices that may
+            # still refine.  Go on from the seeds and those, in bigger buffers.
+            made = np.arange(n0, nv, dtype=np.int64)
+            near = made[(self._vmark[made] & _remesh_kernels._NEAR) != 0]
+            self._vmark[made] = 0
             if total >= max_splits:
-                return np.arange(n0, nv, dtype=np.int64), first[0], first[1], True
-            # A buffer filled up: grow it and go on from the seeds and the new vertices.
+                return made, first[0], first[1], True
             self._reserve(2 * (nv - n0) + room, 4 * (nv - n0) + 2 * room)
-            seeds = np.concatenate([seeds, np.arange(n0, nv, dtype=np.int64)])
+            seeds = np.concatenate([seeds, near])
         return np.arange(n0, len(self.vertices), dtype=np.int64), first[0], first[1], False
 
     def collapse_around(self, seeds: np.ndarray, short: float, fine: float, outside: float,

@@ -72,8 +72,8 @@ def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 def median_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Median length of the unique edges of a mesh (scene units)."""
-    edges, _ = unique_edges(faces)
-    v = np.asarray(vertices, dtype=np.float64)
+    v = as_vertices(vertices)
+    edges, _ = unique_edges(as_faces(faces, len(v)))
     return float(np.median(np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1)))
 
 
@@ -90,14 +90,15 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray | No
     -------
     (n, 3) float64, pointing outwards; zero rows for vertices without an area.
     """
-    vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-    faces = np.ascontiguousarray(faces, dtype=np.int64)
-    if vertices.ndim != 2 or vertices.shape[1:] != (3,):
-        raise ValueError(f"vertices must have shape (n, 3), got {vertices.shape}")
-    if faces.ndim != 2 or faces.shape[1:] != (3,):
-        raise ValueError(f"faces must have shape (m, 3), got {faces.shape}")
-    if out is None or out.shape != vertices.shape or out.dtype != np.float64 or not out.flags.c_contiguous:
+    vertices = as_vertices(vertices)
+    faces = as_faces(faces, len(vertices))
+    if out is None:
         out = np.empty_like(vertices)
+    elif not (isinstance(out, np.ndarray) and out.shape == vertices.shape and out.dtype == np.float64
+              and out.flags.c_contiguous and out.flags.writeable):
+        raise ValueError("out must be a writeable C-contiguous float64 array of shape "
+                         f"{vertices.shape}, got {getattr(out, 'dtype', type(out).__name__)} "
+                         f"{getattr(out, 'shape', '')}")
     return _kernels.vertex_normals(vertices, faces, out)
 
 

@@ -106,7 +106,8 @@ class Remesher:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
         self.capped = False
-        if base_length is not None and not (np.isfinite(base_length) and base_length > 0):
+        if base_length is not None and not (isinstance(base_length, (int, float, np.integer, np.floating))
+                                            and np.isfinite(base_length) and base_length > 0):
             raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
         self.base_length = None if base_length is None else float(base_length)
         self.fallbacks = 0

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mesh import as_vertices
 from .motion import Pose
 from .tools import ToolSpec
 
@@ -30,7 +31,7 @@ def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
         raise ValueError(f"frames must be an integer >= 2, got {frames!r}")
     if not (np.isfinite(depth) and depth > 0):
         raise ValueError(f"depth must be a positive number, got {depth!r}")
-    if not (np.isfinite(rim) and rim >= 0):
+    if not (isinstance(rim, (int, float, np.integer, np.floating)) and np.isfinite(rim) and rim >= 0):
         raise ValueError(f"rim must be a height >= 0, got {rim!r}")
     down = frames // 2 if lift else frames
     up = frames - down
@@ -50,7 +51,10 @@ def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> fl
     Returns ``-inf`` if there is none.  With the tool's bounding radius it
     tells how high a press must start to begin clear of the target.
     """
-    v = np.asarray(vertices, dtype=np.float64)
+    v = as_vertices(vertices)
+    if not all(isinstance(a, (int, float, np.integer, np.floating)) and np.isfinite(a) for a in (x, y, radius)) \
+            or radius < 0:
+        raise ValueError(f"x, y must be finite and radius a finite length >= 0, got {x!r}, {y!r}, {radius!r}")
     near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= radius * radius
     return float(v[near, 2].max()) if near.any() else -np.inf
 

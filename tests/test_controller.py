@@ -1,4 +1,5 @@
 """The GUI's controller without a window: sessions, split length, engaging."""
+import numpy as np
 
 from app.controller import SculptController
 from core.mesh import median_edge_length
@@ -59,3 +60,14 @@ def test_a_new_session_starting_engaged_inside_the_target_lifts_the_tool_with_a_
     assert result.stats is None and not c.engaged
     assert "inside the target" in c.notice
     assert (c.session.vertices == before).all()
+    assert c.undo_stack == []                 # the refused frame left no snapshot behind
+
+
+def test_a_target_with_bad_indices_is_refused_and_the_scene_kept():
+    import pytest
+    c = SculptController()
+    v, f = c.base
+    before = c.session
+    with pytest.raises(ValueError, match="index vertices"):
+        c.set_target((v, np.vstack([f, [[0, 1, 10 ** 6]]])))
+    assert c.session is before and c.base_length == median_edge_length(v, f)

@@ -196,6 +196,8 @@ def test_highest_under_and_press_stroke_start_clear_of_the_rim():
     assert min(p.position[2] for p, _ in stroke) - 0.3 == pytest.approx(-0.1)
     with pytest.raises(ValueError, match="rim"):
         press_stroke(tool, R, 0.1, 10, rim=-1.0)
+    with pytest.raises(ValueError, match="radius"):
+        highest_under(v, 0.0, 0.0, float("nan"))
 
 
 def test_surface_height_of_flat_slab(slab):
@@ -314,6 +316,35 @@ def test_split_around_refines_only_around_the_seeds_where_every_edge_is_too_long
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert _tables_match_rebuild(s)
     assert not s._vmark.any()                            # the scratch flags are cleared
+
+
+def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
+    """When a buffer fills, the session goes on from the seeds and the new
+    vertices still flagged near them; a restart from every new vertex used to
+    bring back the cascade (17,142 splits against 5,532)."""
+    import core._remesh_kernels as rk
+    v, f = earth_slab(30, size=2.0, thickness=0.5)
+    h = 2.0 / 30
+    top = np.nonzero(np.abs(v[:, 2]) < 1e-12)[0]
+    seeds = np.sort(np.random.default_rng(0).choice(top, 40, replace=False))
+    results = []
+    for reserve in (False, True):
+        s = _deformed_session(v, f, v)
+        if reserve:
+            s._reserve(10 ** 5, 2 * 10 ** 5)
+        calls = []
+        real = rk.split_around
+        monkeypatch.setattr(rk, "split_around", lambda *a: calls.append(1) or real(*a))
+        new, _, _, stopped = s.split_around(seeds, 0.3 * h, 0.3 * h, 10 ** 6)
+        monkeypatch.setattr(rk, "split_around", real)
+        reach = np.linalg.norm(s.vertices[new][:, None, :] - v[seeds][None], axis=2).min(axis=1).max()
+        results.append((len(calls), len(new), reach))
+        assert not stopped and not s._vmark.any()
+        assert closed_manifold_problems(s.vertices, s.faces) == [] and _tables_match_rebuild(s)
+    (calls_small, splits_small, reach_small), (calls_big, splits_big, reach_big) = results
+    assert calls_small > 1 and calls_big == 1
+    assert abs(splits_small - splits_big) <= 0.05 * splits_big      # work order differs a little
+    assert reach_small <= 1.05 * reach_big
 
 
 def test_split_around_stops_at_max_splits():

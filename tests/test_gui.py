@@ -143,6 +143,32 @@ def test_engaging_with_the_tool_inside_the_target_is_refused_with_a_message(wind
     assert c.engaged
 
 
+def _normals_follow_the_mesh(window):
+    mesh = window.viewport.target_mesh
+    normals = mesh.GetPointData().GetNormals()
+    if normals is None or normals.GetNumberOfTuples() != mesh.n_points:
+        return False
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from core.mesh import vertex_normals
+    c = window.controller
+    return np.allclose(vtk_to_numpy(normals), vertex_normals(c.session.vertices, c.session.faces), atol=1e-12)
+
+
+def test_viewport_normals_stay_attached_through_remeshing_undo_and_reset(window, qtbot):
+    c = window.controller
+    assert _normals_follow_the_mesh(window)
+    n0 = c.tris
+    press_into_target(qtbot, window, frames=12)
+    qtbot.wait(50)
+    assert c.tris != n0 and _normals_follow_the_mesh(window)     # remeshed: new point count
+    window.undo()
+    qtbot.wait(50)
+    assert _normals_follow_the_mesh(window)
+    window.reset()
+    qtbot.wait(50)
+    assert _normals_follow_the_mesh(window)
+
+
 def test_undo_restores_vertices_exactly(window, qtbot):
     c = window.controller
     v0, f0 = c.session.vertices.copy(), c.session.faces.copy()

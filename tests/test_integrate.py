@@ -61,3 +61,50 @@ def test_recording_truncate_keeps_earlier_frames():
     np.testing.assert_array_equal(rec.plan(39).centres, plans[39].centres)
     rec.append(plans[77])
     np.testing.assert_array_equal(rec.plan(40).centres, plans[77].centres)
+
+
+def _drag_recording(n=40):
+    rec = Recording()
+    sdf = SphereSDF(0.3)
+    start = Pose([-0.6, 0.0, 0.25])
+    for k in range(n):
+        a = Pose([-0.6 + 0.03 * k, 0.01 * k, 0.25 - 0.002 * k], rotation_matrix([0, 0, 1], 0.01 * k))
+        b = Pose([-0.6 + 0.03 * (k + 1), 0.01 * (k + 1), 0.25 - 0.002 * (k + 1)],
+                 rotation_matrix([0, 0, 1], 0.01 * (k + 1)))
+        rec.append(plan_frame(a if k else start, b, 0.3, 0.1))
+    return rec, sdf
+
+
+def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical(monkeypatch):
+    """advect_recorded starts at the first frame whose bounding sphere meets the
+    batch's box; the kernels run from frame 0 must give the very same bits,
+    on one thread and on two."""
+    from core import _kernels, constants
+    rec, sdf = _drag_recording()
+    rng = np.random.default_rng(5)
+    pts = np.column_stack([rng.uniform(0.0, 0.9, 300), rng.uniform(-0.2, 0.6, 300), rng.uniform(-0.1, 0.0, 300)])
+    kind, params, coeffs, origin, spacing = sdf.kernel_args()
+    off, sub, v, w, b, c, r = rec.arrays()
+    reached, first = _kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
+    assert 0 < first < rec.n_frames // 2               # the early frames are skipped
+    full = {}
+    for name in ("advect_frames_serial", "advect_frames"):
+        out = pts.copy()
+        getattr(_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, kind,
+                                params, coeffs, origin, spacing, np.empty(300, np.bool_))
+        full[name] = out
+    assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
+    np.testing.assert_array_equal(full["advect_frames"], full["advect_frames_serial"])
+    for threshold in (0, 10 ** 12):                    # parallel, then serial
+        monkeypatch.setattr(constants, "PARALLEL_MIN_WORK", threshold)
+        out = pts.copy()
+        integrate.advect_recorded(out, np.arange(300), rec, 0, rec.n_frames, sdf, 0.1)
+        np.testing.assert_array_equal(out, full["advect_frames_serial"])
+
+
+def test_replay_of_a_batch_no_frame_reaches_changes_nothing():
+    rec, sdf = _drag_recording()
+    pts = np.array([[5.0, 5.0, 5.0], [6.0, 5.0, 5.0]])
+    out = pts.copy()
+    changed = integrate.advect_recorded(out, np.arange(2), rec, 0, rec.n_frames, sdf, 0.1)
+    assert not changed.any() and np.array_equal(out, pts)

@@ -47,6 +47,11 @@ def test_vertex_normals_at_a_box_edge_do_not_depend_on_the_cut():
     np.testing.assert_allclose(n[rim], expected, atol=1e-12)
 
 
-def test_vertex_normals_refuse_wrong_shapes():
+def test_vertex_normals_refuse_bad_input():
+    v = np.eye(3)
     with pytest.raises(ValueError, match="shape"):
         vertex_normals(np.zeros((4, 2)), np.zeros((1, 3), np.int64))
+    with pytest.raises(ValueError, match="index vertices 0..2"):       # once a segfault in the kernel
+        vertex_normals(v, np.array([[0, 1, 2], [0, 2, 10 ** 9]]))
+    with pytest.raises(ValueError, match="out must be"):
+        vertex_normals(v, np.array([[0, 1, 2]]), out=np.zeros((3, 3), np.float32))
