@@ -378,6 +378,8 @@ class SculptController:
             s.recording.truncate(snap.n_frames)
             s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
             s.pose = self.pose
+            if s.remesher is not None:
+                s.remesher.resume()
         else:
             self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
         self.goal = self.pose

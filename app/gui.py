@@ -88,6 +88,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._drag = None
         self._closing = False
         self._cap_reported = None       # the remesher whose triangle cap was reported
+        self._stop_reported = None      # the remeshing stop (its reason) last reported
 
         self.viewport = Viewport(self)
         self._build_panel()
@@ -531,6 +532,10 @@ class MainWindow(QtWidgets.QMainWindow):
             self._cap_reported = remesher
             self._status(f"{remesher.max_triangles:,} triangles reached: edges are no longer split "
                          "(Reset or Undo to go on refining)", 10000)
+        if remesher is not None and remesher.stopped_reason and remesher.stopped_reason is not self._stop_reported:
+            self._stop_reported = remesher.stopped_reason
+            self._status(remesher.stopped_reason[0].upper() + remesher.stopped_reason[1:]
+                         + " (Undo or Reset to remesh again)", 10000)
         if result.stats is not None or result.stroke_finished:
             self._sync_widgets()
         if self._dirty:

@@ -47,6 +47,16 @@ PARALLEL_MIN_WORK = 4_000
 CULL_INDEX_MIN_VERTICES = 50_000
 CULL_INDEX_AFTER_FRAMES = 4
 
+#: A remesher stops remeshing for the rest of its session when, in one
+#: frame, more than ``FOLD_STOP_FRACTION`` of at least ``FOLD_STOP_MIN``
+#: new vertices stay at their midpoints because their replayed positions
+#: would fold a triangle: the surface is folding around the tool, and
+#: each further split only feeds the next (a bunny drag 0.1 deep went
+#: from 96k to 700k triangles in four frames, 12 s a frame).  Healthy
+#: strokes keep under 6 % (footprint: 11 of 22,831 in all).
+FOLD_STOP_FRACTION = 0.5
+FOLD_STOP_MIN = 200
+
 #: Edge flips after remeshing (``core._kernels.flip_edges``): a triangle
 #: whose smallest angle is under ``FLIP_TRIGGER_DEG`` gets its edges
 #: flipped when the two triangles on the edge are within

@@ -39,7 +39,7 @@ import numpy as np
 
 from . import _kernels
 from . import _remesh_kernels as _kernels_remesh
-from .constants import FLIP_EVERY
+from .constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
 from .mesh import median_edge_length
 
 PLACEMENTS = ("replay", "midpoint")
@@ -106,6 +106,10 @@ class Remesher:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
         self.capped = False
+        #: Set (with a reason for the user) when remeshing stopped because
+        #: replayed vertices fold (see ``constants.FOLD_STOP_FRACTION``);
+        #: :meth:`resume` clears it.
+        self.stopped_reason: str | None = None
         if base_length is not None and not (isinstance(base_length, (int, float, np.integer, np.floating))
                                             and np.isfinite(base_length) and base_length > 0):
             raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
@@ -120,6 +124,10 @@ class Remesher:
         #: this many R from its surface (see :meth:`_push_out_of_tool`).
         self.inside_margin = 1e-3
         self.pushed_out = 0
+
+    def resume(self) -> None:
+        """Remesh again after a stop for folding (called when the shape is undone)."""
+        self.stopped_reason = None
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -221,6 +229,8 @@ class Remesher:
         """
         if self.base_length is None:
             self.attach(session)
+        if self.stopped_reason is not None:
+            return 0, 0, 0.0, 0.0
         t0 = time.perf_counter()
         fine, outside = self._split_lengths()
         budget = max(0, (self.max_triangles - len(session.faces)) // 2)
@@ -231,7 +241,12 @@ class Remesher:
         if not (any_long or need_collapse):
             return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
         n_splits = len(new)
+        kept = self.fallbacks
         replay_ms = self._place_by_replay(session, new)
+        kept = self.fallbacks - kept
+        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits:
+            self.stopped_reason = (f"remeshing stopped: the surface folds around the tool ({kept:,} of "
+                                   f"{n_splits:,} new vertices would fold a triangle)")
         n_collapses = 0
         if need_collapse:
             merged, n_collapses = session.collapse_around(np.concatenate([moved, new]),

@@ -71,3 +71,13 @@ def test_a_target_with_bad_indices_is_refused_and_the_scene_kept():
     with pytest.raises(ValueError, match="index vertices"):
         c.set_target((v, np.vstack([f, [[0, 1, 10 ** 6]]])))
     assert c.session is before and c.base_length == median_edge_length(v, f)
+
+
+def test_undo_resumes_remeshing_stopped_for_folding():
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.05, 10)])
+    remesher = c.session.remesher
+    remesher.stopped_reason = "remeshing stopped: the surface folds around the tool"
+    assert c.undo()
+    assert c.session.remesher is remesher and remesher.stopped_reason is None

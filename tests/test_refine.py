@@ -264,3 +264,23 @@ def test_triangle_cap_stops_splitting():
     assert closed_manifold_problems(s.vertices, s.faces) == []
     with pytest.raises(ValueError, match="max_triangles"):
         Remesher(0.01, max_triangles=0)
+
+
+def test_bunny_drag_stops_remeshing_when_the_surface_folds_instead_of_running_away():
+    """Regression: a bunny dragged 0.1 deep with band detail went from 96k to
+    700k triangles in four frames (12 s a frame), nearly every replayed
+    vertex folding a triangle."""
+    from core.scenes import make_target
+    from core.tools import make_tool
+    v, f, top = make_target("slab")
+    spec = make_tool("bunny", max_band=0.2)
+    stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
+    remesher = Remesher(spec.sdf.spacing, band_detail=True)
+    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+    tris = [st.tris for st in run_stroke(s, stroke)]
+    assert remesher.stopped_reason is not None and "folds" in remesher.stopped_reason
+    assert max(tris) < 150_000
+    assert tris[-1] == tris[-2]                          # no more remeshing once stopped
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    remesher.resume()
+    assert remesher.stopped_reason is None
