@@ -714,13 +714,16 @@ def compact_mesh_inplace(vertices, faces, rest, merged, removed):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_angle_cos):
+def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_angle_cos, vmark):
     """Move vertices ``new`` (k,) to ``exact`` (k, 3) unless that folds a triangle.
 
     ``tri`` (t,) are the ids of every triangle around a new vertex.  A new
     vertex stays where it is (its edge midpoint) if one of its triangles
     would turn its normal by more than arccos(min_normal_cos) or get an angle
-    whose cosine exceeds ``max_angle_cos``.  Returns how many stayed.
+    whose cosine exceeds ``max_angle_cos``.  ``vmark`` is a zeroed uint8
+    scratch array over the vertices (bits ``_IS_NEW`` and ``_KEEP``), left
+    zeroed, so the work follows ``tri``, not the mesh.  Returns how many
+    stayed.
     """
     t = tri.shape[0]
     before = np.empty((t, 3))
@@ -728,14 +731,12 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
         f = tri[i]
         before[i, 0], before[i, 1], before[i, 2] = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
     mid = np.empty((new.shape[0], 3))
-    is_new = np.zeros(vertices.shape[0], np.bool_)
     for i in range(new.shape[0]):
         v = new[i]
-        is_new[v] = True
+        vmark[v] |= _IS_NEW
         for c in range(3):
             mid[i, c] = vertices[v, c]
             vertices[v, c] = exact[i, c]
-    bad = np.zeros(vertices.shape[0], np.bool_)
     for i in range(t):
         f = tri[i]
         nx, ny, nz = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
@@ -744,16 +745,21 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
         lim = min_normal_cos * np.sqrt((nx * nx + ny * ny + nz * nz) * (bx * bx + by * by + bz * bz))
         if dot <= lim or _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) > max_angle_cos:
             for j in range(3):
-                if is_new[faces[f, j]]:
-                    bad[faces[f, j]] = True
+                if vmark[faces[f, j]] & _IS_NEW:
+                    vmark[faces[f, j]] |= _KEEP
     stayed = 0
     for i in range(new.shape[0]):
         v = new[i]
-        if bad[v]:
+        if vmark[v] & _KEEP:
             stayed += 1
             for c in range(3):
                 vertices[v, c] = mid[i, c]
+        vmark[v] &= ~(_IS_NEW | _KEEP)
     return stayed
+
+
+_IS_NEW = 1       # ``place_unless_folding`` flags in ``vmark``
+_KEEP = 2
 
 
 @nb.njit(**NUMBA_FLAGS)

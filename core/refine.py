@@ -168,7 +168,7 @@ class Remesher:
         exact = session.replay(session.rest[new])
         self.fallbacks += int(_kernels_remesh.place_unless_folding(
             session.vertices, session.faces, session.faces_around(new), new, exact, self.min_normal_cos,
-            float(np.cos(np.radians(self.min_angle_deg)))))
+            float(np.cos(np.radians(self.min_angle_deg))), session._vmark))
         self._push_out_of_tool(session, session.vertices, new)
         session.refresh_volume(new)
         return 1e3 * (time.perf_counter() - t0)
