@@ -46,36 +46,36 @@ def vertex_normals(vertices, faces, out):
         a = faces[f, 0]
         b = faces[f, 1]
         c = faces[f, 2]
-        ux = vertices[b, 0] - vertices[a, 0]
-        uy = vertices[b, 1] - vertices[a, 1]
-        uz = vertices[b, 2] - vertices[a, 2]
-        vx = vertices[c, 0] - vertices[a, 0]
-        vy = vertices[c, 1] - vertices[a, 1]
-        vz = vertices[c, 2] - vertices[a, 2]
-        nx = uy * vz - uz * vy
-        ny = uz * vx - ux * vz
-        nz = ux * vy - uy * vx
+        # edges a->b, b->c, c->a
+        e0x = vertices[b, 0] - vertices[a, 0]
+        e0y = vertices[b, 1] - vertices[a, 1]
+        e0z = vertices[b, 2] - vertices[a, 2]
+        e1x = vertices[c, 0] - vertices[b, 0]
+        e1y = vertices[c, 1] - vertices[b, 1]
+        e1z = vertices[c, 2] - vertices[b, 2]
+        e2x = -e0x - e1x
+        e2y = -e0y - e1y
+        e2z = -e0z - e1z
+        nx = e0y * e1z - e0z * e1y
+        ny = e0z * e1x - e0x * e1z
+        nz = e0x * e1y - e0y * e1x
         area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
         if area2 == 0.0:
             continue
-        nx /= area2
-        ny /= area2
-        nz /= area2
-        for j in range(3):
-            p = faces[f, j]
-            q = faces[f, (j + 1) % 3]
-            r = faces[f, (j + 2) % 3]
-            ex = vertices[q, 0] - vertices[p, 0]
-            ey = vertices[q, 1] - vertices[p, 1]
-            ez = vertices[q, 2] - vertices[p, 2]
-            gx = vertices[r, 0] - vertices[p, 0]
-            gy = vertices[r, 1] - vertices[p, 1]
-            gz = vertices[r, 2] - vertices[p, 2]
-            # angle at p = atan2(|e x g|, e . g), and |e x g| = area2 at every corner
-            angle = np.arctan2(area2, ex * gx + ey * gy + ez * gz)
-            out[p, 0] += angle * nx
-            out[p, 1] += angle * ny
-            out[p, 2] += angle * nz
+        # The angle at a corner is atan2(|e x g|, e . g) for its two outgoing
+        # edges; |e x g| is twice the area at every corner.
+        wa = np.arctan2(area2, -(e2x * e0x + e2y * e0y + e2z * e0z)) / area2
+        wb = np.arctan2(area2, -(e0x * e1x + e0y * e1y + e0z * e1z)) / area2
+        wc = np.arctan2(area2, -(e1x * e2x + e1y * e2y + e1z * e2z)) / area2
+        out[a, 0] += wa * nx
+        out[a, 1] += wa * ny
+        out[a, 2] += wa * nz
+        out[b, 0] += wb * nx
+        out[b, 1] += wb * ny
+        out[b, 2] += wb * nz
+        out[c, 0] += wc * nx
+        out[c, 1] += wc * ny
+        out[c, 2] += wc * nz
     for v in range(out.shape[0]):
         n = np.sqrt(out[v, 0] * out[v, 0] + out[v, 1] * out[v, 1] + out[v, 2] * out[v, 2])
         if n > 0.0:
