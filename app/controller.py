@@ -123,12 +123,14 @@ class SculptController:
 
     # ------------------------------------------------------------------ scene
     def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None,
-                     base_length=None) -> SculptSession:
+                     new_target: bool = False) -> SculptSession:
+        """A session on ``vertices, faces``; its remesher splits at the loaded
+        target's length, or, for a ``new_target``, at one taken from this mesh."""
         tool = self.tool if tool is None else tool
         return SculptSession(vertices, faces, tool.sdf, pose,
                              R=self.R if R is None else R,
                              falloff=self.falloff if falloff is None else falloff,
-                             remesher=self._remesher(tool, base_length))
+                             remesher=self._remesher(tool, None if new_target else self.base_length))
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -156,7 +158,7 @@ class SculptController:
         # Every session on this target splits at the same length: a ratio of
         # the target's tessellation as loaded, not of whatever a later
         # session starts from (a refined print would shrink it).
-        session = self._new_session(vertices, faces, pose, base_length=None)   # validates first
+        session = self._new_session(vertices, faces, pose, new_target=True)   # validates first
         self.base_length = median_edge_length(session.rest, session.faces)
         self.target_name = name
         self.base = (vertices.copy(), faces.copy())
@@ -218,14 +220,14 @@ class SculptController:
         if R != self.R or falloff != self.falloff:
             self._restart(R=R, falloff=falloff)
 
-    def _remesher(self, tool: ToolSpec, base_length=None) -> Remesher | None:
+    def _remesher(self, tool: ToolSpec, base_length: float | None) -> Remesher | None:
+        """None with remeshing off; ``base_length`` None: taken from the session's mesh."""
         if not self.remesh:
             return None
-        base_length = self.base_length if base_length is None else base_length
         return Remesher(tool.sdf.spacing, band_detail=self.band_detail, base_length=base_length)
 
     def _set_remesher(self) -> None:
-        remesher = self._remesher(self.tool)
+        remesher = self._remesher(self.tool, self.base_length)
         if remesher is not None:
             remesher.attach(self.session)
         self.session.remesher = remesher

@@ -81,3 +81,13 @@ def test_undo_resumes_remeshing_stopped_for_folding():
     remesher.stopped_reason = "remeshing stopped: the surface folds around the tool"
     assert c.undo()
     assert c.session.remesher is remesher and remesher.stopped_reason is None
+
+
+def test_loading_another_target_takes_its_own_split_length():
+    """Regression: a new target's session kept the previous target's base length."""
+    from core.shapes import earth_slab
+    c = SculptController()
+    v, f = earth_slab(20, size=2.0, thickness=0.5)
+    assert median_edge_length(v, f) > 2 * c.base_length
+    c.set_target((v, f))
+    assert c.base_length == c.session.remesher.base_length == median_edge_length(v, f)
