@@ -851,6 +851,28 @@ def _flat_enough(vertices, u, v, c, d, planar_cos):
     return True
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _edge_faces(F, head, nxt, a, b):
+    """(f1, j1, f2, j2): the face with half-edge a->b (a at corner j1) and the
+    face with b->a (b at corner j2); -1 where there is none."""
+    f1 = -1
+    j1 = -1
+    f2 = -1
+    j2 = -1
+    c = head[a]
+    while c >= 0:
+        f = c // 3
+        j = c % 3
+        if F[f, (j + 1) % 3] == b:
+            f1 = f
+            j1 = j
+        elif F[f, (j + 2) % 3] == b:
+            f2 = f
+            j2 = (j + 2) % 3
+        c = nxt[c]
+    return f1, j1, f2, j2
+
+
 @nb.njit(**NUMBA_FLAGS)
 def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigger_cos, planar_cos,
                gain_cos, max_flips):
@@ -895,18 +917,11 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
             v = faces[f, (j + 1) % 3]
             c = faces[f, (j + 2) % 3]
             # The triangle across (u, v) holds the half-edge v -> u.
-            g = -1
-            d = -1
-            k = head[v]
-            while k >= 0:
-                h = k // 3
-                i = k % 3
-                if h != f and faces[h, (i + 1) % 3] == u:
-                    g = h
-                    d = faces[h, (i + 2) % 3]
-                    break
-                k = nxt[k]
-            if g < 0 or d == c:
+            g, i, _, _ = _edge_faces(faces, head, nxt, v, u)
+            if g < 0:
+                continue
+            d = faces[g, (i + 2) % 3]
+            if d == c:
                 continue
             if not _non_delaunay(vertices, u, v, c, d):
                 continue

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import (_corner_count, _cross, _face_volume, _link_corner, _max_angle_cos, _tool_distance,
-                       _unlink_corner, _valence)
+from ._kernels import (_corner_count, _cross, _edge_faces, _face_volume, _link_corner, _max_angle_cos,
+                       _tool_distance, _unlink_corner, _valence)
 from .constants import NUMBA_FLAGS
 
 
@@ -806,28 +806,6 @@ def _len2(V, a, b):
     dy = V[a, 1] - V[b, 1]
     dz = V[a, 2] - V[b, 2]
     return dx * dx + dy * dy + dz * dz
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _edge_faces(F, head, nxt, a, b):
-    """(f1, j1, f2, j2): the face with half-edge a->b (a at corner j1) and the
-    face with b->a (b at corner j2); -1 where there is none."""
-    f1 = -1
-    j1 = -1
-    f2 = -1
-    j2 = -1
-    c = head[a]
-    while c >= 0:
-        f = c // 3
-        j = c % 3
-        if F[f, (j + 1) % 3] == b:
-            f1 = f
-            j1 = j
-        elif F[f, (j + 2) % 3] == b:
-            f2 = f
-            j2 = (j + 2) % 3
-        c = nxt[c]
-    return f1, j1, f2, j2
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
