@@ -1,0 +1,27 @@
+"""Golden figures of the engine, pinned so that a refactor that claims to
+change no behaviour shows it: the same triangle counts, splits, collapses
+and drift to the last digits, from the same commands a user runs.
+
+These are regression pins, not physics: a change that is meant to alter
+the remeshing updates them in its own commit and says why.
+"""
+import pytest
+
+from core.bench import drag_table
+from core.scenes import run_footprint
+
+#: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).
+DRAG_GOLDEN = [(0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38504, 15188), (0.3, 34666, 9420)]
+
+
+def test_drag_table_triangle_counts_and_crossings_are_unchanged():
+    rows = drag_table()
+    got = [(r["depth"], r["tris_after"], r["self_intersections"]) for r in rows]
+    assert got == DRAG_GOLDEN
+    assert all(r["closed_manifold"] and r["vertices_inside_tool"] == 0 for r in rows)
+
+
+def test_footprint_figures_are_unchanged():
+    r = run_footprint()
+    assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == (16654, 61946, 22832, 186)
+    assert r["drift_pct"] == pytest.approx(0.0007019748556880144, rel=1e-6)
