@@ -12,10 +12,12 @@ import sys
 
 import numpy as np
 
-
-def _tool(name: str, size: float | None, max_band: float):
-    from core.tools import make_tool
-    return make_tool(name, size=size, max_band=max_band)
+from core.constants import FALLOFFS
+from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from core.io import load_mesh, save_mesh
+from core.mesh import MeshError, signed_volume
+from core.scenes import PRINT_SCENES, run_effect, run_press, run_print
+from core.validate import diagnose
 
 
 def _print_table(rows: list[dict], columns: list[str]) -> None:
@@ -32,8 +34,6 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
 
 
 def cmd_effect(args) -> int:
-    from core import io as mesh_io
-    from core.scenes import run_effect
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail}
     given = [name for name, value in press_only.items() if value is not None]
@@ -51,7 +51,7 @@ def cmd_effect(args) -> int:
         return 2
     vertices, faces = result.pop("vertices"), result.pop("faces")
     if args.out:
-        mesh_io.save_mesh(args.out, vertices, faces)
+        save_mesh(args.out, vertices, faces)
         result["out"] = str(args.out)
     if args.json:
         print(json.dumps(result))
@@ -69,10 +69,6 @@ def cmd_effect(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from core import io as mesh_io
-    from core.effects import EFFECTS
-    from core.scenes import run_press
-
     if args.scene in EFFECTS:
         return cmd_effect(args)
     effect_only = [name for name, value in (("--angle", args.angle), ("--axis", args.axis),
@@ -82,7 +78,6 @@ def cmd_run(args) -> int:
         print(f"curlsculpt: {', '.join(effect_only)} {verb} only to twist, bend and rotate", file=sys.stderr)
         return 2
 
-    from core.scenes import PRINT_SCENES, run_print
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
                                    remesh=args.remesh, tool_size=args.tool_size,
@@ -91,7 +86,7 @@ def cmd_run(args) -> int:
     result = run_print(args.scene, **given) if args.scene in PRINT_SCENES else run_press(**given)
     session = result.pop("session")
     if args.out:
-        mesh_io.save_mesh(args.out, session.vertices, session.faces)
+        save_mesh(args.out, session.vertices, session.faces)
         result["out"] = str(args.out)
     if args.json:
         print(json.dumps(result))
@@ -110,6 +105,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    # Imported when the command runs: the tests swap core.bench's tables for small ones.
     from core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
 
     def emit(rows, columns):
@@ -153,10 +149,6 @@ def cmd_bench(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from core.io import load_mesh
-    from core.mesh import MeshError, signed_volume
-    from core.validate import diagnose
-
     try:
         vertices, faces = load_mesh(args.file)
     except (MeshError, OSError) as exc:
@@ -209,7 +201,7 @@ def cmd_gui(args) -> int:
     try:
         if reason:
             raise ImportError(reason)
-        from app.gui import main as gui_main
+        from app.window import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
         ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,
@@ -220,9 +212,6 @@ def cmd_gui(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-    from core.scenes import PRINT_SCENES
-
     p = argparse.ArgumentParser(prog="curlsculpt", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command")
@@ -237,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--frames", type=int, default=None, help="frames (default 60)")
     run.add_argument("--depth", type=float, default=None, help="press depth (default: a third of the tool's height)")
     run.add_argument("--radius", "-R", type=float, default=None, help="field band radius R")
-    run.add_argument("--falloff", choices=["paper", "smooth"], default=None,
+    run.add_argument("--falloff", choices=list(FALLOFFS), default=None,
                      help="field falloff (default paper; smooth for the prints)")
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
     run.add_argument("--band-detail", action=argparse.BooleanOptionalAction, default=None,

@@ -21,45 +21,27 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from core.constants import FALLOFFS
 from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
 from core.engine import SculptSession, StepStats, ToolInsideTargetError
 from core.mesh import median_edge_length
 from core.motion import Pose, rotation_matrix
 from core.refine import Remesher
-from core.tools import ToolSpec, make_tool
+from core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, surface_height
+from core.tools import ALIASES, ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
 
-FALLOFF_NAMES = ("paper", "smooth")
+FALLOFF_NAMES = tuple(FALLOFFS)
 
 #: A held effect key turns the fastest-turning point of the target by this
 #: much per tick (radians).
 EFFECT_TURN_PER_TICK = float(np.radians(1.5))
 
-
-def target_names() -> list[str]:
-    """The built-in targets the GUI offers (slab only if the library is missing)."""
-    try:
-        from core.library import target_names as names
-        return list(names())
-    except Exception:  # library not there (yet): the slab is always available
-        return ["slab"]
-
-
-def load_target(name: str):
-    """(vertices, faces) of a built-in target or a mesh file."""
-    if name == "slab":
-        from core.shapes import earth_slab
-        return earth_slab(76, size=2.0, thickness=0.5)
-    try:
-        from core.library import load_target as lib_load
-    except ImportError:
-        lib_load = None
-    if lib_load is not None:
-        return lib_load(name)
-    from core.io import load_mesh  # no library: read the file, the session validates it
-    return load_mesh(name)
+#: The effect's axis is drawn this many box diagonals of the target either
+#: side of its pivot (through the target, out of both ends).
+EFFECT_AXIS_HALF_LENGTH = 0.6
 
 
 @dataclass
@@ -140,6 +122,9 @@ class SculptController:
         self._effect: EffectStroke | None = None
         self._effect_dir = 0
         self._effect_snapshot: Snapshot | None = None
+        # The triangle cap and the remeshing stop last reported by limit_notices.
+        self._cap_reported = None
+        self._stop_reported = None
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -167,7 +152,7 @@ class SculptController:
         the target cannot be loaded or is not a closed manifold mesh.
         """
         if isinstance(target, str):
-            vertices, faces = load_target(target)
+            vertices, faces, _ = make_target(target)
             name = target if name is None else name
         else:
             vertices, faces = target
@@ -317,6 +302,15 @@ class SculptController:
             return
         self.goal = Pose(self._clamp(p), self.goal.rotation)
 
+    def set_goal_xy(self, x: float, y: float) -> None:
+        """Move the goal in its horizontal plane (a drag of the tool)."""
+        self.set_goal_position([x, y, self.goal.position[2]])
+
+    def set_goal_z(self, z: float) -> None:
+        """Move the goal to height ``z`` (a drag of the tool in depth)."""
+        g = self.goal.position
+        self.set_goal_position([g[0], g[1], z])
+
     def _clamp(self, p):
         v = self.session.vertices
         lo, hi = v.min(axis=0) - 1.0, v.max(axis=0) + 1.0
@@ -420,6 +414,22 @@ class SculptController:
         """The effect being applied (None when no effect key is held)."""
         return self._effect.effect if self._effect is not None else None
 
+    @property
+    def effect_axis_name(self) -> str | None:
+        """``x``, ``y`` or ``z``: the axis of the effect being applied (None when none is)."""
+        effect = self.current_effect
+        return None if effect is None else "xyz"[int(np.argmax(np.abs(effect.axis)))]
+
+    def effect_axis_line(self) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """(pivot, unit axis, half length) of the axis to draw for the effect being
+        applied (``EFFECT_AXIS_HALF_LENGTH`` box diagonals), or None."""
+        effect = self.current_effect
+        if effect is None:
+            return None
+        v = self.session.vertices
+        diagonal = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+        return effect.pivot, effect.axis, EFFECT_AXIS_HALF_LENGTH * diagonal
+
     def _effect_tick(self) -> TickResult:
         t0 = time.perf_counter()
         if self._effect_snapshot is not None:
@@ -459,6 +469,54 @@ class SculptController:
         self._stroke = None
         self.set_engaged(False)
         self.goal = self.pose
+
+    # ------------------------------------------------------------------ prints
+    def print_tool(self, scene: str) -> str:
+        """The tool a print scene (``core.scenes.PRINT_SCENES``) presses: the current
+        one when it is of the scene's kind (either foot for ``foot``), else the scene's."""
+        kind = PRINT_SCENES[scene]["tool"]
+        name = self.tool.name
+        if name == kind or name.startswith(kind + "_"):
+            return name
+        return ALIASES.get(kind, kind)
+
+    def press_site(self) -> tuple[float, float, float]:
+        """(x, y, top): where a press goes down and the height of the surface there.
+
+        Under the tool; where the tool is not over the target, the middle
+        of the target's box; where no face lies over that either, ``top``
+        is the target's highest vertex.
+        """
+        v, f = self.session.vertices, self.session.faces
+        x, y = self.pose.position[:2]
+        top = surface_height(v, f, x, y)
+        if not np.isfinite(top):
+            x, y = 0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2])
+            top = surface_height(v, f, x, y)
+            if not np.isfinite(top):
+                top = float(v[:, 2].max())
+        return x, y, top
+
+    def start_print(self, scene: str) -> float:
+        """Play the press of a print scene (``core.scenes.PRINT_SCENES``) at :meth:`press_site`
+        with the current tool, lifting it after; returns the press depth.
+
+        Fine detail under the tool goes on where the scene asks for it and
+        remeshing is on, so the toes print, and the field takes the scene's
+        R and falloff: with R = 0.1, the paper falloff and a third of the
+        foot's height, the toe tips fold the slab (92,299 intersecting pairs
+        measured).  The press starts clear of whatever rises under the tool
+        (an earlier print's rim).
+        """
+        settings = PRINT_SCENES[scene]
+        if settings.get("band_detail") and self.remesh and not self.band_detail:
+            self.set_band_detail(True)
+        x, y, top = self.press_site()
+        self.set_field(settings["R"], settings["falloff"])
+        rim = max(0.0, highest_under(self.session.vertices, x, y, self.tool.sdf.bounding_radius) - top)
+        stroke = press_stroke(self.tool, self.R, settings["depth"], settings["frames"], xy=(x, y), rim=rim)
+        self.play_stroke([(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+        return settings["depth"]
 
     # ------------------------------------------------------------------ undo
     def _snapshot(self, same_session: bool = True) -> Snapshot:
@@ -593,6 +651,24 @@ class SculptController:
         self.last_stats = stats
         return TickResult(stats, True, mesh_changed, finished)
 
+    def limit_notices(self) -> list[str]:
+        """Messages for the limits reached since the last call: a triangle cap of the
+        effect or the remesher, remeshing stopped (each reported once)."""
+        notices = []
+        remesher, effect = self.session.remesher, self._effect
+        if effect is not None and effect.capped and effect is not self._cap_reported:
+            self._cap_reported = effect
+            notices.append(f"{effect.max_triangles:,} triangles reached: the effect no longer splits edges")
+        if remesher is not None and remesher.capped and remesher is not self._cap_reported:
+            self._cap_reported = remesher
+            notices.append(f"{remesher.max_triangles:,} triangles reached: edges are no longer split "
+                           "(Reset or Undo to go on refining)")
+        reason = remesher.stopped_reason if remesher is not None else None
+        if reason and reason is not self._stop_reported:
+            self._stop_reported = reason
+            notices.append(reason[0].upper() + reason[1:] + " (Undo or Reset to remesh again)")
+        return notices
+
     # ------------------------------------------------------------------ figures
     @property
     def volume(self) -> float:
@@ -609,4 +685,4 @@ class SculptController:
 
 
 __all__ = ["SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
-           "target_names", "load_target"]
+           "EFFECT_TURN_PER_TICK"]

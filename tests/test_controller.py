@@ -1,5 +1,6 @@
 """The GUI's controller without a window: sessions, split length, engaging."""
 import numpy as np
+import pytest
 
 from app.controller import SculptController
 from core.mesh import median_edge_length
@@ -9,6 +10,11 @@ from core.tools import make_tool
 
 def _play(c, stroke, limit=2000):
     c.play_stroke(stroke)
+    _finish(c, limit)
+
+
+def _finish(c, limit=2000):
+    """Tick until the stroke playing ends."""
     for _ in range(limit):
         if not c.playing:
             return
@@ -223,3 +229,92 @@ def test_moving_engaged_in_the_air_is_no_edit_and_keeps_redo():
     c.set_engaged(False)
     assert c.redo()
     np.testing.assert_array_equal(c.session.vertices, twisted)
+
+
+def test_falloff_names_are_the_engine_s():
+    from app.controller import FALLOFF_NAMES
+    from core.constants import FALLOFFS
+    assert FALLOFF_NAMES == tuple(FALLOFFS)
+    with pytest.raises(ValueError, match="falloff"):
+        SculptController().set_falloff("no-such-falloff")
+
+
+def test_press_site_is_under_the_tool_or_the_middle_of_the_target():
+    from core.motion import Pose
+    c = SculptController()
+    c.pose = c.goal = Pose([0.3, -0.2, c.pose.position[2]])
+    x, y, top = c.press_site()
+    assert (x, y) == (0.3, -0.2) and top == 0.0                     # the slab's top is z = 0
+    c.pose = c.goal = Pose([5.0, 5.0, c.pose.position[2]])          # beside the slab
+    x, y, top = c.press_site()
+    v = c.session.vertices
+    np.testing.assert_array_equal([x, y], 0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2]))
+    assert top == 0.0
+
+
+def test_print_tool_keeps_a_tool_of_the_scene_s_kind():
+    import dataclasses
+    c = SculptController()
+    assert (c.print_tool("footprint"), c.print_tool("handprint")) == ("foot_left", "hand")
+    c.tool = dataclasses.replace(c.tool, name="foot_right")         # only its name is read
+    assert (c.print_tool("footprint"), c.print_tool("handprint")) == ("foot_right", "hand")
+
+
+def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_first():
+    from core.scenes import FOOTPRINT, highest_under
+    c = SculptController()
+    assert not c.band_detail
+    assert c.start_print("footprint") == FOOTPRINT["depth"]
+    assert c.playing and c.band_detail and c.session.remesher.band_detail
+    assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])
+    x, y, top = c.press_site()
+    _finish(c)
+    assert not c.playing and not c.engaged and len(c.undo_stack) == 1
+    assert c.session.vertices[:, 2].min() < -0.05                     # a print below the top
+    assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
+    rim = highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top
+    assert rim > 0                                                    # the print raised a rim
+    c.start_print("footprint")
+    assert c.goal.position[2] + c.tool.lowest == pytest.approx(top + rim + 1.05 * c.R)
+
+
+def test_start_print_leaves_fine_detail_off_without_remeshing():
+    c = SculptController(remesh=False)
+    c.start_print("handprint")
+    assert not c.band_detail and c.session.remesher is None and c.playing
+
+
+def test_effect_axis_of_the_applied_effect():
+    c = SculptController(target="rod")
+    assert c.effect_axis_name is None and c.effect_axis_line() is None
+    c.set_effect("bend", axis="auto")
+    c.effect_key(+1)
+    pivot, axis, half = c.effect_axis_line()
+    v = c.session.vertices
+    assert c.effect_axis_name == "x"                                  # the rod lies along x
+    np.testing.assert_array_equal(axis, [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(pivot, 0.5 * (v.min(axis=0) + v.max(axis=0)))
+    assert half == pytest.approx(0.6 * np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+    c.effect_release()
+    assert c.effect_axis_name is None
+
+
+def test_goal_moves_in_its_plane_or_in_depth():
+    c = SculptController()
+    z = c.goal.position[2]
+    c.set_goal_xy(0.2, -0.1)
+    np.testing.assert_array_equal(c.goal.position, [0.2, -0.1, z])
+    c.set_goal_z(z + 0.05)
+    np.testing.assert_array_equal(c.goal.position, [0.2, -0.1, z + 0.05])
+
+
+def test_limit_notices_report_each_limit_once():
+    c = SculptController()
+    assert c.limit_notices() == []
+    remesher = c.session.remesher
+    remesher.capped = True
+    remesher.stopped_reason = "remeshing stopped: the surface folds around the tool"
+    notices = c.limit_notices()
+    assert len(notices) == 2 and "triangles reached" in notices[0]
+    assert notices[1].startswith("Remeshing stopped") and "Undo or Reset" in notices[1]
+    assert c.limit_notices() == []

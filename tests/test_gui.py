@@ -11,7 +11,7 @@ import pytest
 from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
-from app.gui import MainWindow
+from app.window import MainWindow
 
 
 @pytest.fixture
@@ -70,8 +70,8 @@ def test_window_opens_with_default_scene(window):
     assert not c.engaged
     # The tool starts clear of the slab's top (z = 0).
     assert c.pose.position[2] + c.tool.lowest > 0
-    assert window.tool_combo.currentText() == "sphere"
-    assert window.target_combo.currentText() == "slab"
+    assert window.panel.tool_combo.currentText() == "sphere"
+    assert window.panel.target_combo.currentText() == "slab"
     assert window.timer.isActive()
     assert window.viewport.target_mesh.n_cells == c.tris
 
@@ -195,20 +195,20 @@ def test_undo_restores_vertices_exactly(window, qtbot):
 
 def test_switch_falloff_and_radius(window, qtbot):
     c = window.controller
-    window.falloff_combo.setCurrentText("smooth")
+    window.panel.falloff_combo.setCurrentText("smooth")
     assert c.falloff == "smooth" and c.session.falloff == "smooth"
-    window.r_slider.setValue(window.r_slider.value() + 6)        # +0.03
+    window.panel.r_slider.setValue(window.panel.r_slider.value() + 6)        # +0.03
     assert c.R == pytest.approx(0.13)
     assert c.session.R == pytest.approx(0.13)
-    assert window.r_label.text() == "0.130"
+    assert window.panel.r_label.text() == "0.130"
     press_into_target(qtbot, window, frames=8)
     assert abs(c.drift_pct) < 0.5
-    window.remesh_check.setChecked(False)
+    window.panel.remesh_check.setChecked(False)
     assert c.session.remesher is None
     tris = c.tris
     hold(qtbot, window, Qt.Key_Right, 5)
     assert c.tris == tris                                          # no remeshing: topology fixed
-    window.remesh_check.setChecked(True)
+    window.panel.remesh_check.setChecked(True)
     assert c.session.remesher is not None
 
 
@@ -218,7 +218,7 @@ def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
     out = tmp_path / "result"
     monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
                         lambda *a, **k: (str(out), "OBJ (*.obj)"))
-    window.buttons["save"].click()
+    window.panel.buttons["save"].click()
     written = tmp_path / "result.obj"
     assert written.exists() and written.stat().st_size > 0
     v, f = load_mesh(written)
@@ -228,7 +228,7 @@ def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
     # A bad destination is a message box, not a traceback.
     monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
                         lambda *a, **k: (str(tmp_path / "missing-dir" / "x.ply"), "PLY (*.ply)"))
-    window.buttons["save"].click()
+    window.panel.buttons["save"].click()
     assert boxes and boxes[-1][0] == "Save result"
 
 
@@ -239,7 +239,7 @@ def test_corrupt_load_shows_message_and_keeps_target(window, qtbot, tmp_path, mo
     session, vertices = c.session, c.session.vertices.copy()
     monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName",
                         lambda *a, **k: (str(bad), "Meshes (*.obj *.ply *.stl *.off)"))
-    window.buttons["load"].click()
+    window.panel.buttons["load"].click()
     assert len(boxes) == 1
     assert boxes[0][0] == "Load target"
     assert "corrupt.obj" in boxes[0][1]
@@ -252,7 +252,7 @@ def test_corrupt_load_shows_message_and_keeps_target(window, qtbot, tmp_path, mo
     good = tmp_path / "small.ply"
     save_mesh(good, *earth_slab(12))
     monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName", lambda *a, **k: (str(good), ""))
-    window.buttons["load"].click()
+    window.panel.buttons["load"].click()
     assert len(boxes) == 1
     assert c.target_name == "small.ply"
     assert window.viewport.target_mesh.n_cells == c.tris
@@ -270,7 +270,7 @@ def test_tool_and_target_choosers(window, qtbot, boxes):
     qtbot.waitUntil(lambda: not window.busy, timeout=10000)
     assert len(boxes) == n + 1 and "no-such-tool" in boxes[-1][1]
     assert c.tool.name == "sphere"
-    assert window.tool_combo.isEnabled()
+    assert window.panel.tool_combo.isEnabled()
 
 
 def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
@@ -286,14 +286,14 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert c.pose.position[2] + c.tool.lowest > 0            # lifted clear again
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
-    assert window.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
+    assert window.panel.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
     from core.scenes import FOOTPRINT
     assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
-    assert window.falloff_combo.currentText() == FOOTPRINT["falloff"]
-    assert abs(window._slider_R() - FOOTPRINT["R"]) < 1e-9
+    assert window.panel.falloff_combo.currentText() == FOOTPRINT["falloff"]
+    assert abs(window.panel.slider_R() - FOOTPRINT["R"]) < 1e-9
     window.undo()
     assert np.array_equal(c.session.vertices, before)
-    window.detail_check.setChecked(False)
+    window.panel.detail_check.setChecked(False)
     assert not c.session.remesher.band_detail
 
 
@@ -318,7 +318,7 @@ def test_d_key_toggles_fine_detail_under_the_tool(window, qtbot):
     assert c.band_detail is not was and c.session.remesher.band_detail is not was
     assert c.session.remesher.base_length > 0
     qtbot.keyClick(window.viewport.widget, Qt.Key_D)
-    assert c.band_detail is was and window.detail_check.isChecked() is was
+    assert c.band_detail is was and window.panel.detail_check.isChecked() is was
 
 
 def test_mouse_drag_moves_tool(window, qtbot):
@@ -414,8 +414,8 @@ def test_holding_t_twists_the_rod_and_undo_restores_it(window, qtbot, boxes):
     c = window.controller
     window.choose_target("rod")
     before = c.session.vertices.copy()
-    window.effect_combo.setCurrentText("twist")
-    window.axis_combo.setCurrentText("auto")
+    window.panel.effect_combo.setCurrentText("twist")
+    window.panel.axis_combo.setCurrentText("auto")
     assert (c.effect_kind, c.effect_axis) == ("twist", "auto")
     window.viewport.widget.setFocus()
     qtbot.keyPress(window.viewport.widget, Qt.Key_T)
@@ -461,15 +461,15 @@ def test_losing_focus_stops_a_held_effect_and_held_motion(window, qtbot):
 def test_a_demo_asked_for_while_the_tool_builds_does_not_change_the_playing_one(window, qtbot, boxes, monkeypatch):
     """Regression: F then H at once pressed the foot at the handprint's depth
     and called it a handprint (the scene was set before the refusal)."""
-    import core.scenes
+    import app.controller
     from core.scenes import FOOTPRINT
     seen = []
-    real = core.scenes.press_stroke
+    real = app.controller.press_stroke
 
     def spy(tool, R, depth, frames, **kw):
         seen.append((tool.name, R, depth))
         return real(tool, R, depth, frames, **kw)
-    monkeypatch.setattr(core.scenes, "press_stroke", spy)
+    monkeypatch.setattr(app.controller, "press_stroke", spy)
     c = window.controller
     window.footprint_demo()
     assert window.busy                                   # foot_left's grid is being built
@@ -486,10 +486,11 @@ def test_a_wheel_over_the_panel_scrolls_it_and_changes_no_setting(window, qtbot)
     combo loaded another target (and cleared the undo history)."""
     from PySide6 import QtCore, QtGui
     c = window.controller
-    bar = window.panel_scroll.verticalScrollBar()
+    bar = window.panel.verticalScrollBar()
     assert bar.maximum() > 0                                  # the 760x520 window is shorter than the panel
     before = (c.target_name, c.tool.name, c.R, c.falloff, c.effect_kind)
-    for w in (window.target_combo, window.tool_combo, window.r_slider, window.falloff_combo, window.effect_combo):
+    panel = window.panel
+    for w in (panel.target_combo, panel.tool_combo, panel.r_slider, panel.falloff_combo, panel.effect_combo):
         bar.setValue(0)
         centre = QtCore.QPointF(w.rect().center())
         event = QtGui.QWheelEvent(centre, w.mapToGlobal(centre), QtCore.QPoint(), QtCore.QPoint(0, -120),
@@ -500,24 +501,115 @@ def test_a_wheel_over_the_panel_scrolls_it_and_changes_no_setting(window, qtbot)
     assert not window.busy
 
 
+def _names_key(text, sequence):
+    """Whether ``text`` names the key ``sequence`` (as a whole: F1 is not F10, T is not Shift+T)."""
+    return re.search(rf"(?<![\w+]){re.escape(sequence)}(?![\w+])", text) is not None
+
+
+def _texts(widget):
+    """What a widget shows of itself: its tooltip, text or title."""
+    texts = [widget.toolTip()]
+    if isinstance(widget, (QtWidgets.QLabel, QtWidgets.QAbstractButton)):
+        texts.append(widget.text())
+    if isinstance(widget, QtWidgets.QGroupBox):
+        texts.append(widget.title())
+    return " ".join(texts)
+
+
+def test_tooltips_and_help_take_their_keys_from_the_keymap(qtbot, monkeypatch):
+    """Every shortcut the panel and the status bar name comes from ``app.keymap.KEYMAP``:
+    with other keys in the table, they name those, and none of the keys it had before."""
+    from app import keymap
+    original = keymap.KEYMAP
+    spare = iter(f"F{i}" for i in range(1, 36))
+    swapped = tuple(row._replace(keys=tuple(next(spare) for _ in row.keys)) for row in original)
+    for table in (original, swapped):
+        monkeypatch.setattr(keymap, "KEYMAP", table)
+        w = MainWindow()
+        qtbot.addWidget(w)
+        assert {action for _, action in w.panel.hints} >= {"undo", "redo", "reset", "toggle_engaged", "effect"}
+        for widget, action in w.panel.hints:
+            assert all(_names_key(_texts(widget), k) for k in keymap.entry(action).keys), (action, _texts(widget))
+        assert _names_key(w.labels["crossings"].toolTip(), keymap.key("undo"))
+        shown = " ".join(_texts(widget) for widget in w.findChildren(QtWidgets.QWidget))
+        assert all(_names_key(shown, k) for row in table for k in row.keys)        # the help text
+        w.close()
+    stale = [k for row in original for k in row.keys if _names_key(shown, k)]
+    assert not stale, f"named outside the keymap: {stale}"
+
+
+def test_every_keymap_entry_is_bound(window, qtbot, monkeypatch):
+    """Each key of ``app.keymap.KEYMAP`` runs its action when pressed on the viewport
+    (the held ones until the release), and each Ctrl key is a QShortcut of the window too."""
+    from app import keymap
+    from app.controller import DIRECTIONS
+    from app.input import EFFECT_ACTIONS, key_combination
+    calls = []
+    for row in keymap.KEYMAP:
+        if row.action not in DIRECTIONS and row.action not in EFFECT_ACTIONS:
+            monkeypatch.setattr(window, row.action, lambda a=row.action: calls.append(a))
+    monkeypatch.setattr(window, "start_effect", lambda d: calls.append(("effect", d)))
+    monkeypatch.setattr(window, "stop_effect", lambda: calls.append("stop effect"))
+    c, vp = window.controller, window.viewport.widget
+    for row in keymap.KEYMAP:
+        for sequence in row.keys:
+            key, mods = key_combination(sequence)
+            calls.clear()
+            qtbot.keyPress(vp, key, mods)
+            held = set(c.held)
+            qtbot.keyRelease(vp, key, mods)
+            if row.action in DIRECTIONS:
+                assert held == {row.action} and not c.held and not calls, sequence
+            elif row.action in EFFECT_ACTIONS:
+                assert calls == [("effect", EFFECT_ACTIONS[row.action]), "stop effect"], sequence
+            else:
+                assert calls == [row.action], sequence
+    shortcuts = {s.key().toString(): s for s in window.input.shortcuts}
+    assert sorted(shortcuts) == sorted(k for row in keymap.KEYMAP for k in row.keys if k.startswith("Ctrl+"))
+    for row in keymap.KEYMAP:
+        for sequence in set(row.keys) & set(shortcuts):
+            calls.clear()
+            shortcuts[sequence].activated.emit()
+            assert calls == [row.action], sequence
+
+
+def test_shift_is_fine_motion_unless_the_keymap_binds_it(window):
+    look = window.input.action_for
+    assert look(Qt.Key_Left, Qt.ShiftModifier) == look(Qt.Key_Left, Qt.KeypadModifier) == "left"
+    assert (look(Qt.Key_T, Qt.NoModifier), look(Qt.Key_T, Qt.ShiftModifier)) == ("effect", "effect_reverse")
+    assert (look(Qt.Key_Z, Qt.ControlModifier), look(Qt.Key_Z, Qt.ControlModifier | Qt.ShiftModifier)) \
+        == ("undo", "redo")
+    assert look(Qt.Key_S, Qt.ControlModifier | Qt.ShiftModifier) == "save_dialog"
+    assert look(Qt.Key_Left, Qt.ControlModifier) is None and look(Qt.Key_X, Qt.NoModifier) is None
+
+
+def test_every_print_scene_has_a_demo_button_and_a_key(window):
+    from app import keymap
+    from core.scenes import PRINT_SCENES
+    for scene in PRINT_SCENES:
+        assert callable(getattr(window, f"{scene}_demo")) and keymap.hint(f"{scene}_demo")
+        button = window.panel.buttons[scene]
+        assert button.text() == f"{scene.capitalize()} demo" and button in window.panel.demo_buttons
+
+
 def test_main_runs_event_loop(qapp, qtbot):
-    """``app.gui.main`` opens the window on the default scene and runs the event loop.
+    """``app.window.main`` opens the window on the default scene and runs the event loop.
 
     Last in the file on purpose: once the application's event loop has been
     quit, ``qtbot.wait`` returns at once and no timer fires in later tests.
     """
     from PySide6.QtCore import QTimer
 
-    from app import gui
+    from app import window as window_module
     seen = {}
 
     def quit_soon():
-        wins = [w for w in qapp.topLevelWidgets() if isinstance(w, gui.MainWindow) and w.isVisible()]
+        wins = [w for w in qapp.topLevelWidgets() if isinstance(w, window_module.MainWindow) and w.isVisible()]
         seen["windows"] = wins
         seen["tool"] = wins[0].controller.tool.name if wins else None
         for w in wins:
             w.close()
         qapp.quit()
     QTimer.singleShot(300, quit_soon)
-    assert gui.main([]) == 0
+    assert window_module.main([]) == 0
     assert len(seen["windows"]) == 1 and seen["tool"] == "sphere"

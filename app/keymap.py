@@ -1,0 +1,107 @@
+"""The keyboard shortcuts of the window: one table, and the text made from it.
+
+:data:`KEYMAP` is the only place a shortcut is written down.  Each row gives
+the key sequences (Qt's portable text, as ``QKeySequence`` reads it), the
+action they run and what it does.  :mod:`app.input` binds every row (the
+Ctrl rows also as the window's QShortcuts); the panel's tooltips, its help
+text and the status messages that name a key are made from it with
+:func:`hint`, :func:`key` and :func:`help_html`.  ``python -m app.keymap``
+prints the table in Markdown, for the README.
+
+Actions: a name in :data:`app.controller.DIRECTIONS` moves the tool while
+the key is held; ``effect`` and ``effect_reverse`` apply the chosen effect
+while held; any other name is a method of the main window, run once per
+press.
+"""
+from __future__ import annotations
+
+import html
+from typing import NamedTuple
+
+
+class Shortcut(NamedTuple):
+    """One row of the keymap."""
+
+    keys: tuple[str, ...]      # key sequences, e.g. ("PgUp", "W")
+    action: str
+    description: str
+
+
+KEYMAP: tuple[Shortcut, ...] = (
+    Shortcut(("Space",), "toggle_engaged", "engage / lift the tool (field on / off)"),
+    Shortcut(("Left",), "left", "move the tool left (camera relative)"),
+    Shortcut(("Right",), "right", "move the tool right (camera relative)"),
+    Shortcut(("Up",), "forward", "move the tool away from the camera"),
+    Shortcut(("Down",), "back", "move the tool toward the camera"),
+    Shortcut(("PgUp", "W"), "up", "move the tool up"),
+    Shortcut(("PgDown", "S"), "down", "move the tool down"),
+    Shortcut(("Q",), "turn_left", "rotate the tool about z (counter-clockwise)"),
+    Shortcut(("E",), "turn_right", "rotate the tool about z (clockwise)"),
+    Shortcut(("T",), "effect", "apply the chosen effect while held"),
+    Shortcut(("Shift+T",), "effect_reverse", "apply the chosen effect the other way while held"),
+    Shortcut(("Ctrl+Z",), "undo", "undo the last engaged stroke or effect"),
+    Shortcut(("Ctrl+Shift+Z", "Ctrl+Y"), "redo", "redo what Undo took back"),
+    Shortcut(("Ctrl+R",), "reset", "reset the scene to the target as loaded"),
+    Shortcut(("Ctrl+O",), "load_target_dialog", "load a closed mesh (OBJ, PLY, STL, OFF) as the target"),
+    Shortcut(("Ctrl+S",), "save_dialog", "save the sculpted target as OBJ, PLY or STL"),
+    Shortcut(("F",), "footprint_demo", "press a foot into the target and lift it"),
+    Shortcut(("H",), "handprint_demo", "press an open hand, palm down, into the target and lift it"),
+    Shortcut(("M",), "toggle_sculpt_mode", "sculpt mode on / off (a left drag moves the tool)"),
+    Shortcut(("D",), "toggle_band_detail", "fine detail under the tool on / off"),
+    Shortcut(("Home",), "reset_camera", "reset the camera"),
+    Shortcut(("Esc",), "stop_stroke", "stop a playing stroke, lift the tool"),
+)
+
+#: What the modifiers and the mouse do: help text only (the camera is VTK's
+#: trackball; the tool drags are bound in :mod:`app.input`).
+GESTURES: tuple[tuple[str, str], ...] = (
+    ("Shift (held)", "fine motion: a quarter of the speed"),
+    ("left drag, middle drag, wheel or right drag", "orbit, pan, zoom"),
+    ("Ctrl+left drag (left drag in sculpt mode)", "move the tool in its horizontal plane; "
+                                                  "with Shift, in depth"),
+    ("Ctrl+wheel", "move the tool up / down"),
+)
+
+
+def entry(action: str) -> Shortcut:
+    """The row of ``action``; KeyError if no key runs it."""
+    for row in KEYMAP:
+        if row.action == action:
+            return row
+    raise KeyError(f"no shortcut runs {action!r}")
+
+
+def key(action: str) -> str:
+    """The first key sequence of ``action``: the one a message names."""
+    return entry(action).keys[0]
+
+
+def hint(action: str) -> str:
+    """All key sequences of ``action``, as a tooltip names them: ``Ctrl+Shift+Z or Ctrl+Y``."""
+    return " or ".join(entry(action).keys)
+
+
+def tooltip(action: str) -> str:
+    """The description of ``action`` as a sentence, its keys in brackets."""
+    text = entry(action).description
+    return f"{text[0].upper()}{text[1:]} ({hint(action)})"
+
+
+def _rows():
+    """(keys, description) of every shortcut, then of every gesture."""
+    return [(" / ".join(row.keys), row.description) for row in KEYMAP] + list(GESTURES)
+
+
+def help_html() -> str:
+    """The help text of the panel: a line a shortcut or gesture."""
+    return "<b>Keys</b> (viewport) <b>and mouse</b><br>" + "<br>".join(
+        f"<b>{html.escape(k)}</b>: {html.escape(d)}" for k, d in _rows())
+
+
+def markdown_table() -> str:
+    """The keymap and gestures as a Markdown table."""
+    return "\n".join(["| input | action |", "|---|---|"] + [f"| {k} | {d} |" for k, d in _rows()])
+
+
+if __name__ == "__main__":
+    print(markdown_table())

@@ -1,0 +1,247 @@
+"""The side panel of the window: its widgets, and their sync from the controller.
+
+The panel scrolls, so the window fits a short screen (768 px).  Its widgets
+never take the keyboard focus (the viewport keeps it), and a wheel over a
+chooser or the R slider scrolls the panel instead of changing the setting:
+a stray wheel over "Target" loaded another target.  Every shortcut a widget
+names comes from :mod:`app.keymap`.
+"""
+from __future__ import annotations
+
+from contextlib import contextmanager
+
+from PySide6 import QtCore, QtWidgets
+from PySide6.QtCore import Qt
+
+from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from core.library import target_names
+from core.scenes import PRINT_SCENES
+
+from . import keymap
+from .controller import FALLOFF_NAMES
+
+TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
+R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
+WIDTH = 250
+
+
+@contextmanager
+def _quiet(widget):
+    """Set ``widget`` from the program without its signals firing."""
+    widget.blockSignals(True)
+    try:
+        yield widget
+    finally:
+        widget.blockSignals(False)
+
+
+class Panel(QtWidgets.QScrollArea):
+    """Scene, field, sculpt and effect settings, the action buttons and the key help.
+
+    ``main`` is the window: the widgets call its actions (``main.set_R``,
+    ``main.trigger("undo")``...).  ``hints`` lists each widget that names a
+    shortcut with the action whose keys it names.
+    """
+
+    def __init__(self, main):
+        super().__init__(main)
+        self.main = main
+        self.hints: list[tuple[QtWidgets.QWidget, str]] = []
+        self.buttons: dict[str, QtWidgets.QPushButton] = {}
+        body = QtWidgets.QWidget(self)
+        body.setFixedWidth(WIDTH)
+        v = QtWidgets.QVBoxLayout(body)
+        v.setContentsMargins(6, 6, 6, 6)
+        for build in (self._scene_group, self._field_group, self._sculpt_group, self._effect_group):
+            v.addWidget(build(body))
+        v.addLayout(self._button_grid(body))
+        v.addWidget(self._help_label(body))
+        v.addStretch(1)
+        for w in body.findChildren(QtWidgets.QWidget):
+            w.setFocusPolicy(Qt.NoFocus)
+        self.setWidget(body)
+        self.setWidgetResizable(True)
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
+        self.setFrameShape(QtWidgets.QFrame.NoFrame)
+        self.setFocusPolicy(Qt.NoFocus)
+        self.setFixedWidth(WIDTH + self.verticalScrollBar().sizeHint().width())
+        for w in body.findChildren(QtWidgets.QComboBox) + body.findChildren(QtWidgets.QSlider):
+            w.installEventFilter(self)
+
+    # ------------------------------------------------------------------ builders
+    def _hinted(self, widget, *actions: str):
+        self.hints.extend((widget, action) for action in actions)
+        return widget
+
+    def _combo(self, parent, items, tip: str, slot) -> QtWidgets.QComboBox:
+        box = QtWidgets.QComboBox(parent)
+        box.addItems(items)
+        box.setToolTip(tip)
+        if slot is not None:
+            box.currentTextChanged.connect(slot)
+        return box
+
+    def _check(self, parent, text: str, tip: str, checked: bool, slot=None) -> QtWidgets.QCheckBox:
+        box = QtWidgets.QCheckBox(text, parent)
+        box.setChecked(checked)
+        box.setToolTip(tip)
+        if slot is not None:
+            box.toggled.connect(slot)
+        return box
+
+    def _scene_group(self, parent) -> QtWidgets.QGroupBox:
+        group = QtWidgets.QGroupBox("Scene", parent)
+        form = QtWidgets.QFormLayout(group)
+        self.tool_combo = self._combo(group, TOOL_NAMES, "Tool (deforming object). Mesh tools build a "
+                                      "distance grid the first time (a few seconds, cached on disk).", None)
+        self.tool_combo.activated.connect(lambda i: self.main.choose_tool(self.tool_combo.itemText(i)))
+        form.addRow("Tool", self.tool_combo)
+        self.target_combo = self._combo(group, target_names(), "Target (the object being sculpted)", None)
+        self.target_combo.activated.connect(lambda i: self.main.choose_target(self.target_combo.itemText(i)))
+        form.addRow("Target", self.target_combo)
+        return group
+
+    def _field_group(self, parent) -> QtWidgets.QGroupBox:
+        c = self.main.controller
+        group = QtWidgets.QGroupBox("Field", parent)
+        form = QtWidgets.QFormLayout(group)
+        row = QtWidgets.QHBoxLayout()
+        self.r_slider = QtWidgets.QSlider(Qt.Horizontal, group)
+        self.r_slider.setRange(0, round((R_MAX - R_MIN) / R_STEP))
+        self.r_slider.setToolTip("Field band radius R (scene units): how far from the tool "
+                                 "surface the target is dragged along")
+        self.r_label = QtWidgets.QLabel(group)
+        self.r_label.setMinimumWidth(42)
+        row.addWidget(self.r_slider, 1)
+        row.addWidget(self.r_label)
+        form.addRow("R", row)
+        self.show_R(c.R)
+        self.r_slider.valueChanged.connect(self._r_moved)
+        self.r_slider.sliderReleased.connect(lambda: self.main.set_R(self.slider_R()))
+        self.falloff_combo = self._combo(group, FALLOFF_NAMES, "paper: w = (1 - d/R)^2;  smooth: C2 "
+                                         "Wendland profile", self.main.set_falloff)
+        form.addRow("Falloff", self.falloff_combo)
+        self.remesh_check = self._check(group, "Adaptive remeshing", "Split stretched edges / collapse short "
+                                        "ones after each engaged frame", c.remesh, self._remesh_toggled)
+        form.addRow(self.remesh_check)
+        self.detail_check = self._hinted(self._check(
+            group, "Fine detail under the tool", "Refine the target inside the tool's band down to the "
+            "tool's own resolution, so small features (toes) print; more triangles "
+            f"({keymap.hint('toggle_band_detail')})", c.band_detail, self.main.set_band_detail),
+            "toggle_band_detail")
+        form.addRow(self.detail_check)
+        return group
+
+    def _sculpt_group(self, parent) -> QtWidgets.QGroupBox:
+        group = QtWidgets.QGroupBox("Sculpt", parent)
+        sv = QtWidgets.QVBoxLayout(group)
+        engage, sculpt = keymap.hint("toggle_engaged"), keymap.hint("toggle_sculpt_mode")
+        self.engaged_check = self._hinted(self._check(
+            group, f"Engaged, field on ({engage})", f"{engage}: engage / lift the tool. Lifted, it moves "
+            "without deforming.", False, self.main.set_engaged), "toggle_engaged")
+        sv.addWidget(self.engaged_check)
+        self.sculpt_check = self._hinted(self._check(
+            group, f"Sculpt mode ({sculpt})", f"{sculpt}: in Sculpt mode a left drag moves the tool in its "
+            "horizontal plane (Shift + drag: depth); otherwise use Ctrl + left drag", False),
+            "toggle_sculpt_mode")
+        sv.addWidget(self.sculpt_check)
+        return group
+
+    def _effect_group(self, parent) -> QtWidgets.QGroupBox:
+        hold, reverse = keymap.hint("effect"), keymap.hint("effect_reverse")
+        group = self._hinted(QtWidgets.QGroupBox(f"Effect (hold {hold})", parent), "effect")
+        form = QtWidgets.QFormLayout(group)
+
+        def chooser(label, items, tip, choose):
+            box = self._combo(group, items, tip, lambda t: self.main.controller.set_effect(**{choose: t}))
+            form.addRow(label, box)
+            return box
+        self.effect_combo = self._hinted(chooser(
+            "Effect", EFFECTS, f"Global effect (paper section 3.3) while {hold} is held, {reverse} the "
+            "other way: twist turns each slice by its height along the axis, bend (the Tai Chi swirl) "
+            "by the square of its distance from the centre, rotate turns the region rigidly. "
+            "Volume-preserving.", "kind"), "effect", "effect_reverse")
+        self.axis_combo = chooser("Axis", EFFECT_AXES, "Axis of the effect, through the centre of the "
+                                  "target's bounding box (auto: its longest side)", "axis")
+        self.region_combo = chooser("Region", EFFECT_REGIONS, "whole: the whole target; upper half: only "
+                                    "beyond the centre along the axis, fading out below it", "region")
+        return group
+
+    def _button(self, parent, name: str, text: str, action: str) -> QtWidgets.QPushButton:
+        b = self._hinted(QtWidgets.QPushButton(text, parent), action)
+        b.setToolTip(keymap.tooltip(action))
+        b.clicked.connect(lambda: self.main.trigger(action))
+        self.buttons[name] = b
+        return b
+
+    def _button_grid(self, parent) -> QtWidgets.QGridLayout:
+        rows = [[("undo", "Undo", "undo"), ("redo", "Redo", "redo")],
+                [(scene, f"{scene.capitalize()} demo", f"{scene}_demo") for scene in PRINT_SCENES],
+                [("load", "Load target...", "load_target_dialog"), ("save", "Save result...", "save_dialog")]]
+        grid = QtWidgets.QGridLayout()
+        for r, row in enumerate(rows):
+            for col, spec in enumerate(row):
+                grid.addWidget(self._button(parent, *spec), r, col)
+        grid.addWidget(self._button(parent, "reset", "Reset", "reset"), len(rows), 0, 1, 2)
+        return grid
+
+    def _help_label(self, parent) -> QtWidgets.QLabel:
+        label = QtWidgets.QLabel(keymap.help_html(), parent)
+        label.setWordWrap(True)
+        label.setTextFormat(Qt.RichText)
+        return label
+
+    # ------------------------------------------------------------------ events
+    def _r_moved(self, _value) -> None:
+        self.r_label.setText(f"{self.slider_R():.3f}")
+        if not self.r_slider.isSliderDown():   # keyboard / click on the groove / programmatic
+            self.main.set_R(self.slider_R())
+
+    def _remesh_toggled(self, on: bool) -> None:
+        self.main.set_remesh(on)
+        self.detail_check.setEnabled(bool(on))
+
+    def eventFilter(self, obj, event):  # noqa: N802 - Qt API
+        """A wheel over a chooser or the R slider scrolls the panel instead."""
+        if event.type() == QtCore.QEvent.Wheel and isinstance(obj, (QtWidgets.QComboBox, QtWidgets.QSlider)):
+            bar = self.verticalScrollBar()
+            bar.setValue(bar.value() - event.angleDelta().y() // 2)
+            return True
+        return super().eventFilter(obj, event)
+
+    # ------------------------------------------------------------------ state
+    @property
+    def demo_buttons(self) -> list[QtWidgets.QPushButton]:
+        return [self.buttons[scene] for scene in PRINT_SCENES]
+
+    @property
+    def sculpt_mode(self) -> bool:
+        """Sculpt mode: a left drag moves the tool (not the camera)."""
+        return self.sculpt_check.isChecked()
+
+    def slider_R(self) -> float:
+        return round(R_MIN + self.r_slider.value() * R_STEP, 6)
+
+    def show_R(self, R: float) -> None:
+        self.r_slider.setValue(round((R - R_MIN) / R_STEP))
+        self.r_label.setText(f"{R:.3f}")
+
+    def set_building(self, on: bool) -> None:
+        """While a tool's grid is built: no other tool, no demo (it would switch tools)."""
+        for w in [self.tool_combo, *self.demo_buttons]:
+            w.setEnabled(not on)
+
+    def sync(self, c) -> None:
+        """Show the state of the controller ``c`` (no widget signals fire)."""
+        for w, value in ((self.engaged_check, c.engaged), (self.detail_check, c.band_detail)):
+            if w.isChecked() != value:
+                with _quiet(w):
+                    w.setChecked(value)
+        with _quiet(self.falloff_combo):
+            self.falloff_combo.setCurrentText(c.falloff)
+        with _quiet(self.r_slider):
+            self.show_R(c.R)
+        self.tool_combo.setCurrentText(c.tool.name)
+        if self.target_combo.findText(c.target_name) < 0:
+            self.target_combo.addItem(c.target_name)      # a loaded file
+        self.target_combo.setCurrentText(c.target_name)
