@@ -1,9 +1,9 @@
 """Self-intersection checks of the target in a worker process.
 
-The exact-predicate test (``core.mesh.self_intersections``, libigl) holds
+The exact-predicate test (``curlsculpt.core.geometry.mesh.self_intersections``, libigl) holds
 Python's GIL for its whole run (0.4 s at 120k triangles), which in a
 thread would still freeze the window.  Each check runs in a fresh
-``python -m app.crossings_worker`` process instead, fed through a
+``python -m curlsculpt.app.crossings_worker`` process instead, fed through a
 temporary ``.npz`` file.  A plain subprocess, not ``multiprocessing``:
 its spawn start method re-imports the launching script, which a script
 without a ``__main__`` guard would run again.  The window submits the
@@ -55,7 +55,7 @@ class IntersectionCheck:
                 np.savez(fh, vertices=np.asarray(vertices, np.float64), faces=np.asarray(faces, np.int64))
             # stderr is dropped: a pipe nobody reads until the exit could
             # fill up and block the worker; the window only needs the count.
-            self._proc = subprocess.Popen([sys.executable, "-m", "app.crossings_worker", self._path],
+            self._proc = subprocess.Popen([sys.executable, "-m", "curlsculpt.app.crossings_worker", self._path],
                                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
                                           stdin=subprocess.DEVNULL)
             self._started = time.monotonic()

@@ -14,7 +14,7 @@ import numpy as np
 
 
 def _tool(name: str, size: float | None, max_band: float):
-    from core.tools import make_tool
+    from curlsculpt.core.tool.spec import make_tool
     return make_tool(name, size=size, max_band=max_band)
 
 
@@ -32,8 +32,8 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
 
 
 def cmd_effect(args) -> int:
-    from core import io as mesh_io
-    from core.scenes import run_effect
+    from curlsculpt.core.geometry import io as mesh_io
+    from curlsculpt.core.scenes import run_effect
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail}
     given = [name for name, value in press_only.items() if value is not None]
@@ -69,9 +69,9 @@ def cmd_effect(args) -> int:
 
 
 def cmd_run(args) -> int:
-    from core import io as mesh_io
-    from core.effects import EFFECTS
-    from core.scenes import run_press
+    from curlsculpt.core.flow.effects import EFFECTS
+    from curlsculpt.core.geometry import io as mesh_io
+    from curlsculpt.core.scenes import run_press
 
     if args.scene in EFFECTS:
         return cmd_effect(args)
@@ -82,7 +82,7 @@ def cmd_run(args) -> int:
         print(f"curlsculpt: {', '.join(effect_only)} {verb} only to twist, bend and rotate", file=sys.stderr)
         return 2
 
-    from core.scenes import PRINT_SCENES, run_print
+    from curlsculpt.core.scenes import PRINT_SCENES, run_print
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
                                    remesh=args.remesh, tool_size=args.tool_size,
@@ -110,7 +110,13 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
+    from curlsculpt.core.bench import (
+        bench_scenarios,
+        drag_table,
+        footprint_table,
+        long_stroke,
+        run_bench_scenario,
+    )
 
     def emit(rows, columns):
         if args.json:
@@ -153,9 +159,9 @@ def cmd_bench(args) -> int:
 
 
 def cmd_info(args) -> int:
-    from core.io import load_mesh
-    from core.mesh import MeshError, signed_volume
-    from core.validate import diagnose
+    from curlsculpt.core.geometry.io import load_mesh
+    from curlsculpt.core.geometry.mesh import MeshError, signed_volume
+    from curlsculpt.core.geometry.validate import diagnose
 
     try:
         vertices, faces = load_mesh(args.file)
@@ -209,7 +215,7 @@ def cmd_gui(args) -> int:
     try:
         if reason:
             raise ImportError(reason)
-        from app.gui import main as gui_main
+        from curlsculpt.app.gui import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
         ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,
@@ -220,8 +226,8 @@ def cmd_gui(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-    from core.scenes import PRINT_SCENES
+    from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+    from curlsculpt.core.scenes import PRINT_SCENES
 
     p = argparse.ArgumentParser(prog="curlsculpt", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -21,12 +21,23 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
-from core.engine import SculptSession, StepStats, ToolInsideTargetError
-from core.mesh import median_edge_length
-from core.motion import Pose, rotation_matrix
-from core.refine import Remesher
-from core.tools import ToolSpec, make_tool
+from curlsculpt.core.flow.effects import (
+    EFFECT_AXES,
+    EFFECT_REGIONS,
+    EFFECTS,
+    Effect,
+    EffectStroke,
+    effect_for,
+)
+from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import (
+    SculptSession,
+    StepStats,
+    ToolInsideTargetError,
+)
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
@@ -41,7 +52,7 @@ EFFECT_TURN_PER_TICK = float(np.radians(1.5))
 def target_names() -> list[str]:
     """The built-in targets the GUI offers (slab only if the library is missing)."""
     try:
-        from core.library import target_names as names
+        from curlsculpt.core.tool.library import target_names as names
         return list(names())
     except Exception:  # library not there (yet): the slab is always available
         return ["slab"]
@@ -50,15 +61,17 @@ def target_names() -> list[str]:
 def load_target(name: str):
     """(vertices, faces) of a built-in target or a mesh file."""
     if name == "slab":
-        from core.shapes import earth_slab
+        from curlsculpt.core.geometry.shapes import earth_slab
         return earth_slab(76, size=2.0, thickness=0.5)
     try:
-        from core.library import load_target as lib_load
+        from curlsculpt.core.tool.library import load_target as lib_load
     except ImportError:
         lib_load = None
     if lib_load is not None:
         return lib_load(name)
-    from core.io import load_mesh  # no library: read the file, the session validates it
+    from curlsculpt.core.geometry.io import (
+        load_mesh,  # no library: read the file, the session validates it
+    )
     return load_mesh(name)
 
 
@@ -133,7 +146,7 @@ class SculptController:
         #: Median edge length of the target as loaded: the base of every
         #: session's split length (see ``set_target``).
         self.base_length: float | None = None
-        #: The global effect T applies (``core.effects``), its axis and region.
+        #: The global effect T applies (``curlsculpt.core.flow.effects``), its axis and region.
         self.effect_kind = "twist"
         self.effect_axis = "auto"
         self.effect_region = "whole"
@@ -355,7 +368,7 @@ class SculptController:
 
     # ------------------------------------------------------------------ effects
     def set_effect(self, kind: str | None = None, axis: str | None = None, region: str | None = None) -> None:
-        """Choose what :meth:`effect_key` applies (``core.effects``): kind, axis, region."""
+        """Choose what :meth:`effect_key` applies (``curlsculpt.core.flow.effects``): kind, axis, region."""
         if kind is not None and kind not in EFFECTS:
             raise ValueError(f"effect must be one of {EFFECTS}, got {kind!r}")
         if axis is not None and axis not in EFFECT_AXES:
@@ -371,7 +384,7 @@ class SculptController:
         """The chosen effect sized to ``vertices`` (the current target by default).
 
         Its rate turns the target's fastest point by ``EFFECT_TURN_PER_TICK``
-        per tick (time is counted in ticks); see ``core.effects.effect_for``.
+        per tick (time is counted in ticks); see ``curlsculpt.core.flow.effects.effect_for``.
         """
         v = self.session.vertices if vertices is None else vertices
         return effect_for(v, self.effect_kind, self.effect_axis, self.effect_region, EFFECT_TURN_PER_TICK)
@@ -437,7 +450,7 @@ class SculptController:
 
     # ------------------------------------------------------------------ strokes
     def play_stroke(self, stroke) -> None:
-        """Play a ``[(Pose, engaged), ...]`` stroke (``core.scenes`` format), one frame a tick.
+        """Play a ``[(Pose, engaged), ...]`` stroke (``curlsculpt.core.scenes`` format), one frame a tick.
 
         The tool first travels lifted to the stroke's first pose at the
         bounded speed.

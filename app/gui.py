@@ -24,16 +24,16 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
 import time
 from collections import deque
-import threading
 
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 from PySide6.QtCore import Qt
 
-from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from core.tools import make_tool
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from curlsculpt.core.tool.spec import make_tool
 
 from .checker import IntersectionCheck
 from .controller import FALLOFF_NAMES, SculptController, target_names
@@ -543,7 +543,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
         Turns fine detail under the tool on (when remeshing is on), so the
         toes print, and switches the field to the footprint scene's R and
-        falloff (``core.scenes.FOOTPRINT``).
+        falloff (``curlsculpt.core.scenes.FOOTPRINT``).
         """
         name = tool or (self.controller.tool.name
                         if self.controller.tool.name in ("foot_left", "foot_right") else "foot_left")
@@ -551,7 +551,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def handprint_demo(self, tool: str | None = None) -> None:
         """Press the open hand (or ``tool``), palm down, into the target and lift it
-        (``core.scenes.HANDPRINT``; fine detail on, as for the footprint)."""
+        (``curlsculpt.core.scenes.HANDPRINT``; fine detail on, as for the footprint)."""
         self._print_demo("handprint", tool or "hand")
 
     def _print_demo(self, scene: str, tool: str) -> None:
@@ -560,7 +560,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self.choose_tool(tool, then=lambda: self._start_press(scene))
 
     def _start_press(self, scene: str) -> None:
-        from core.scenes import PRINT_SCENES, highest_under, press_stroke, surface_height
+        from curlsculpt.core.scenes import (
+            PRINT_SCENES,
+            highest_under,
+            press_stroke,
+            surface_height,
+        )
         settings = PRINT_SCENES[scene]
         self._demo_scene = scene
         if self.controller.remesh and not self.controller.band_detail:
@@ -573,7 +578,7 @@ class MainWindow(QtWidgets.QMainWindow):
             top = surface_height(c.session.vertices, c.session.faces, x, y)
             if not np.isfinite(top):
                 top = float(c.session.vertices[:, 2].max())
-        # The print scene's field and depth (core.scenes.FOOTPRINT, HANDPRINT):
+        # The print scene's field and depth (curlsculpt.core.scenes.FOOTPRINT, HANDPRINT):
         # with R = 0.1, the paper falloff and a third of the foot's height,
         # the toe tips fold the slab (92,299 intersecting pairs measured).
         c.set_field(settings["R"], settings["falloff"])
@@ -618,7 +623,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.save_result(path)
 
     def save_result(self, path: str) -> bool:
-        from core.io import save_mesh
+        from curlsculpt.core.geometry.io import save_mesh
         s = self.controller.session
         try:
             written = save_mesh(path, s.vertices, s.faces)

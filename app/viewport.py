@@ -2,7 +2,7 @@
 
 Draws only.  The target is drawn from a render mesh whose vertices are split
 along creases (faces meeting at more than ``FEATURE_DEG``), so box edges
-shade sharp and smooth regions smooth: :func:`core.mesh.crease_split_normals`,
+shade sharp and smooth regions smooth: :func:`curlsculpt.core.geometry.mesh.crease_split_normals`,
 a numba pass of about 12 ms at 62k triangles.  Its polydata is updated in
 place each frame (points and normals), and its faces too when remeshing or
 a crease changed the render mesh.  ``vtkPolyDataNormals`` in the pipeline
@@ -18,7 +18,7 @@ from pyvistaqt import QtInteractor
 from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
-from core.mesh import crease_split_normals
+from curlsculpt.core.geometry.mesh import crease_split_normals
 
 #: Faces meeting at more than this angle (degrees) shade as a sharp crease.
 FEATURE_DEG = 60.0
@@ -38,7 +38,7 @@ def _polydata(vertices, faces) -> pv.PolyData:
 
 
 def pose_matrix(pose) -> np.ndarray:
-    """4x4 homogeneous matrix of a :class:`core.motion.Pose`."""
+    """4x4 homogeneous matrix of a :class:`curlsculpt.core.flow.motion.Pose`."""
     m = np.eye(4)
     m[:3, :3] = pose.rotation
     m[:3, 3] = pose.position
@@ -131,7 +131,7 @@ class Viewport:
 
     # ------------------------------------------------------------------ tool
     def set_tool(self, tool, pose=None, engaged: bool = False) -> None:
-        """Show a tool (:class:`core.tools.ToolSpec`) in its own frame."""
+        """Show a tool (:class:`curlsculpt.core.tool.spec.ToolSpec`) in its own frame."""
         if tool.vertices is None:   # analytic sphere
             mesh = pv.Sphere(radius=float(tool.sdf.radius), theta_resolution=48, phi_resolution=24)
         else:

@@ -39,19 +39,19 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     """
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
-    from .engine import SculptSession
-    from .mesh import signed_volume
-    from .refine import Remesher
-    from .scenes import press_stroke
-    from .shapes import earth_slab
-    from .tools import make_tool
+    from curlsculpt.core.geometry.mesh import signed_volume
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.scenes import press_stroke
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
 
     if "slab" in scenario:
         n = SLAB_SIZES[scenario["slab"]]
         vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
         top = 0.0
     else:
-        from .scenes import make_target
+        from curlsculpt.core.scenes import make_target
         vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
@@ -107,10 +107,10 @@ def replay_per_advect(stats) -> float:
 
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
-    from .mesh import self_intersections
-    from .refine import Remesher
-    from .scenes import run_footprint
-    from .tools import make_tool
+    from curlsculpt.core.geometry.mesh import self_intersections
+    from curlsculpt.core.scenes import run_footprint
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.tool.spec import make_tool
 
     spacing = make_tool("foot", max_band=0.2).sdf.spacing
     rows = []
@@ -140,11 +140,15 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     than R squeeze two sheets of the surface against the tool's front,
     where chords of the sheets can cross (see the README's known limits).
     """
-    from .engine import SculptSession
-    from .mesh import closed_manifold_problems, min_angles_deg, self_intersections
-    from .refine import Remesher
-    from .scenes import drag_stroke, make_target
-    from .tools import make_tool
+    from curlsculpt.core.geometry.mesh import (
+        closed_manifold_problems,
+        min_angles_deg,
+        self_intersections,
+    )
+    from curlsculpt.core.scenes import drag_stroke, make_target
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
 
     v, f, top = make_target("slab")
     spec = make_tool("sphere")
@@ -176,11 +180,11 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     worst case: every lap sweeps the same material again and an exact
     replay has to integrate through every earlier visit.
     """
-    from .engine import SculptSession
-    from .motion import Pose
-    from .refine import Remesher
-    from .shapes import earth_slab
-    from .tools import make_tool
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
 
     spec = make_tool("sphere")
     h = 2.0 / 76

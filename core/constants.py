@@ -1,6 +1,6 @@
 """Tolerances, defaults and numba flags: the one place they live."""
 
-#: numba options for every kernel in :mod:`core._kernels`.  ``fastmath`` stays
+#: numba options for every kernel (the ``_kernels`` modules of each layer).  ``fastmath`` stays
 #: off so that the kernels match the numpy references to rounding level.
 NUMBA_FLAGS = dict(cache=True, fastmath=False, nogil=True)
 NUMBA_PARALLEL_FLAGS = dict(NUMBA_FLAGS, parallel=True)
@@ -11,7 +11,7 @@ FALLOFFS = {"paper": 0, "smooth": 1}
 DEFAULT_FALLOFF = "paper"
 
 #: A substep may move the tool (or sweep a tool surface point) by at most
-#: ``SUBSTEP_FRACTION * R`` (DESIGN section 4).
+#: ``SUBSTEP_FRACTION * R``.
 SUBSTEP_FRACTION = 0.25
 
 #: An engaged stroke may not begin with target vertices deeper inside the
@@ -29,6 +29,16 @@ TOOL_GRID = 1
 SDF_GRID_EXTRA_CELLS = 4
 #: Default number of grid cells along the longest side of a tool's box.
 SDF_DEFAULT_RESOLUTION = 64
+#: Sampling a mesh's distance onto the grid (``tool.sdf._sample_band_distance``):
+#: triangles per BVH leaf; exact (to rounding) below ``SDF_EXACT_CELLS``
+#: cells of |d|, within ``SDF_TOL_CELLS`` cells above; far nodes searched
+#: ``SDF_FAR_SKIP_CELLS`` cells beyond the cap; a grid component's sign is
+#: propagated above ``SDF_SIGN_SAFE_CELLS`` cells (must exceed 1/2).
+SDF_BVH_LEAF_SIZE = 8
+SDF_EXACT_CELLS = 3.0
+SDF_TOL_CELLS = 0.015
+SDF_FAR_SKIP_CELLS = 6.0
+SDF_SIGN_SAFE_CELLS = 0.51
 
 #: Relative area below which a triangle counts as degenerate.
 DEGENERATE_AREA_REL = 1e-14
@@ -57,7 +67,7 @@ CULL_INDEX_AFTER_FRAMES = 4
 FOLD_STOP_FRACTION = 0.5
 FOLD_STOP_MIN = 200
 
-#: Edge flips after remeshing (``core._kernels.flip_edges``): a triangle
+#: Edge flips after remeshing (``sculpt._kernels.flip_edges``): a triangle
 #: whose smallest angle is under ``FLIP_TRIGGER_DEG`` gets its edges
 #: flipped when the two triangles on the edge are within
 #: ``FLIP_PLANAR_DEG`` of coplanar and the flip raises their smallest angle

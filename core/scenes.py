@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import as_vertices
-from .motion import Pose
-from .tools import ToolSpec
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.mesh import as_vertices
+from curlsculpt.core.tool.spec import ToolSpec
 
 
 def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
@@ -112,17 +112,17 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     Defaults: R = 0.1, press depth a third of the tool's height (at most
     0.15), the tool centred over the target's top.  ``band_detail`` refines
     the target inside the tool's band down to the tool's SDF spacing (see
-    :class:`core.refine.Remesher`); ignored when ``remesher`` is given.
+    :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when ``remesher`` is given.
 
     Returns
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    from .bench import remesh_share_pct, replay_per_advect
-    from .engine import SculptSession
-    from .mesh import signed_volume
-    from .refine import Remesher
-    from .tools import make_tool
+    from curlsculpt.core.bench import remesh_share_pct, replay_per_advect
+    from curlsculpt.core.geometry.mesh import signed_volume
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
 
     R = 0.1 if R is None else float(R)
     spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
@@ -190,7 +190,7 @@ def run_footprint(**overrides) -> dict:
 
 def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: str = "whole",
                angle_deg: float = 180.0, frames: int = 60, remesh: bool = True, stretch_ratio: float = 1.5) -> dict:
-    """Apply a global effect (``core.effects``) to a target in ``frames`` steps.
+    """Apply a global effect (``curlsculpt.core.flow.effects``) to a target in ``frames`` steps.
 
     The fastest point of the target turns by ``angle_deg`` in all; with
     ``remesh``, edges longer than ``stretch_ratio`` times the target's
@@ -199,8 +199,12 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
     """
     import time
 
-    from .effects import EffectStroke, effect_for
-    from .mesh import median_edge_length, self_intersections, signed_volume
+    from curlsculpt.core.flow.effects import EffectStroke, effect_for
+    from curlsculpt.core.geometry.mesh import (
+        median_edge_length,
+        self_intersections,
+        signed_volume,
+    )
     if int(frames) != frames or frames < 1:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
     vertices, faces, _ = make_target(target)
@@ -223,12 +227,12 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
 
 def make_target(target="slab", slab_n: int = 76):
     """Target mesh by name or file; returns (vertices, faces, top_z)."""
-    from .shapes import earth_slab
+    from curlsculpt.core.geometry.shapes import earth_slab
     if isinstance(target, tuple):
         v, f = target
     elif target == "slab":
         v, f = earth_slab(slab_n, size=2.0, thickness=0.5)
     else:
-        from .library import load_target
+        from curlsculpt.core.tool.library import load_target
         v, f = load_target(target)
     return v, f, float(v[:, 2].max())

@@ -27,6 +27,6 @@ def ico_tool_mesh():
 
 @pytest.fixture(scope="session")
 def ico_grid(ico_tool_mesh):
-    from core.sdf import SignedDistanceGrid
+    from curlsculpt.core.tool.sdf import SignedDistanceGrid
     v, f = ico_tool_mesh
     return SignedDistanceGrid.from_mesh(v, f, max_band=0.12, resolution=32)

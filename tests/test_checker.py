@@ -1,11 +1,11 @@
-"""app.checker: the self-intersection count comes from a worker process."""
+"""curlsculpt.app.checker: the self-intersection count comes from a worker process."""
 import time
 
 import numpy as np
 
-from app.checker import IntersectionCheck
-from core.mesh import self_intersections
-from core.shapes import earth_slab
+from curlsculpt.app.checker import IntersectionCheck
+from curlsculpt.core.geometry.mesh import self_intersections
+from curlsculpt.core.geometry.shapes import earth_slab
 
 
 def _wait(check, timeout=60.0):

@@ -5,9 +5,9 @@ import sys
 
 import pytest
 
-from app.cli import main
-from core.io import load_mesh
-from core.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.app.cli import main
+from curlsculpt.core.geometry.io import load_mesh
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
 
 
 def run_json(capsys, argv):
@@ -46,8 +46,8 @@ def test_bench_quick_json_rows(capsys):
 
 
 def test_info_reports_good_and_bad_files(capsys, tmp_path):
-    from core.io import save_mesh
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.geometry.shapes import earth_slab
     v, f = earth_slab(10)
     good = tmp_path / "slab.obj"
     save_mesh(good, v, f)
@@ -67,7 +67,7 @@ def test_unknown_tool_is_a_clear_error(capsys):
 
 
 def test_cli_module_runs_as_console_script():
-    out = subprocess.run([sys.executable, "-m", "app.cli", "run", "press", "--frames", "6", "--json"],
+    out = subprocess.run([sys.executable, "-m", "curlsculpt.app.cli", "run", "press", "--frames", "6", "--json"],
                          capture_output=True, text=True, check=True)
     assert json.loads(out.stdout)["frames"] == 6
 
@@ -82,9 +82,9 @@ def test_app_without_display_falls_back_to_headless_press(monkeypatch, capsys):
 
 def test_bench_drag_table_rows(capsys, monkeypatch):
     """A shallow drag (depth < R) stays free of self-intersections, nothing inside the tool."""
-    import core.bench
-    real = core.bench.drag_table
-    monkeypatch.setattr(core.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
+    import curlsculpt.core.bench
+    real = curlsculpt.core.bench.drag_table
+    monkeypatch.setattr(curlsculpt.core.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
     assert main(["bench", "--drag-table", "--json"]) == 0
     rows = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
     assert [r["scenario"] for r in rows] == ["sphere-drag-0.08"]

@@ -1,10 +1,10 @@
 """The GUI's controller without a window: sessions, split length, engaging."""
 import numpy as np
 
-from app.controller import SculptController
-from core.mesh import median_edge_length
-from core.scenes import press_stroke
-from core.tools import make_tool
+from curlsculpt.app.controller import SculptController
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.scenes import press_stroke
+from curlsculpt.core.tool.spec import make_tool
 
 
 def _play(c, stroke, limit=2000):
@@ -85,7 +85,7 @@ def test_undo_resumes_remeshing_stopped_for_folding():
 
 def test_loading_another_target_takes_its_own_split_length():
     """Regression: a new target's session kept the previous target's base length."""
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.shapes import earth_slab
     c = SculptController()
     v, f = earth_slab(20, size=2.0, thickness=0.5)
     assert median_edge_length(v, f) > 2 * c.base_length
@@ -96,8 +96,8 @@ def test_loading_another_target_takes_its_own_split_length():
 def test_held_twist_turns_the_rod_ends_and_undo_puts_it_back():
     """T held for 60 ticks twists the rod about its long axis: the fastest
     points (the ends) turn 1.5 degrees a tick, so 90 degrees, opposite ways."""
-    from app.controller import EFFECT_TURN_PER_TICK
-    from core.mesh import closed_manifold_problems
+    from curlsculpt.app.controller import EFFECT_TURN_PER_TICK
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems
     c = SculptController(target="rod")
     before_v, before_f = c.session.vertices.copy(), c.session.faces.copy()
     c.set_effect("twist", axis="auto", region="whole")

@@ -1,10 +1,15 @@
-"""core.effects: the twist / bend / rotate fields and their exact flows."""
+"""curlsculpt.core.flow.effects: the twist / bend / rotate fields and their exact flows."""
 import numpy as np
 import pytest
 
-from core.effects import EFFECTS, Effect, EffectStroke
-from core.library import load_target
-from core.mesh import closed_manifold_problems, median_edge_length, self_intersections, signed_volume
+from curlsculpt.core.flow.effects import EFFECTS, Effect, EffectStroke
+from curlsculpt.core.geometry.mesh import (
+    closed_manifold_problems,
+    median_edge_length,
+    self_intersections,
+    signed_volume,
+)
+from curlsculpt.core.tool.library import load_target
 
 RNG = np.random.default_rng(3)
 POINTS = RNG.uniform(-0.8, 0.8, (200, 3))

@@ -2,13 +2,24 @@
 import numpy as np
 import pytest
 
-from core.engine import SculptSession, ToolInsideTargetError
-from core.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
-from core.motion import Pose, rotation_matrix
-from core.scenes import highest_under, press_stroke, run_press, run_stroke, surface_height
-from core.sdf import SphereSDF
-from core.shapes import earth_slab
-from core.tools import ToolSpec
+from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.geometry.mesh import (
+    closed_manifold_problems,
+    min_angles_deg,
+    signed_volume,
+    unique_edges,
+)
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.scenes import (
+    highest_under,
+    press_stroke,
+    run_press,
+    run_stroke,
+    surface_height,
+)
+from curlsculpt.core.sculpt.session import SculptSession, ToolInsideTargetError
+from curlsculpt.core.tool.sdf import SphereSDF
+from curlsculpt.core.tool.spec import ToolSpec
 
 R = 0.1
 
@@ -62,8 +73,8 @@ def test_step_counts_the_integration_of_advection_and_replay(slab):
     """Each frame reports the point-substeps its advection and its replay
     integrated: every culled vertex for every substep, and what the
     remesher's replays added to the session's running count."""
-    from core.bench import replay_per_advect
-    from core.refine import Remesher
+    from curlsculpt.core.bench import replay_per_advect
+    from curlsculpt.core.sculpt.remesher import Remesher
     v, f = slab
     tool = sphere_tool()
     stroke = press_stroke(tool, R, 0.12, 30)
@@ -181,8 +192,8 @@ def test_engaging_with_the_tool_inside_the_target_is_refused_and_changes_nothing
 def test_second_press_at_the_same_spot_does_not_run_away():
     """Regression: a second footprint pressed into the first began with the print's
     rim inside the foot, and splits fed on themselves to the 2M-triangle cap."""
-    from core.refine import Remesher
-    from core.tools import make_tool
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.tool.spec import make_tool
     v, f = earth_slab(70, size=2.0, thickness=0.5)
     spec = make_tool("bunny", max_band=0.2)
     s = None
@@ -225,22 +236,22 @@ def test_surface_height_of_flat_slab(slab):
 
 
 def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
-    from core import _kernels
+    from curlsculpt.core.sculpt import _culling_kernels
     rng = np.random.default_rng(40)
     ref = rng.uniform(-2, 2, (50_000, 3))
     cur = ref.copy()
     moved = rng.choice(len(ref), 5000, replace=False)
     cur[moved] += rng.normal(scale=0.05, size=(5000, 3))
-    slack = _kernels.max_distance(cur, ref, moved)
-    lo, dims, start, items = _kernels.build_cell_index(ref, 0.2)
+    slack = _culling_kernels.max_distance(cur, ref, moved)
+    lo, dims, start, items = _culling_kernels.build_cell_index(ref, 0.2)
     for c in rng.uniform(-2.5, 2.5, (20, 3)):
-        plain = _kernels.points_in_ball(cur, c[0], c[1], c[2], 0.45)
-        fast = np.sort(_kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45))
+        plain = _culling_kernels.points_in_ball(cur, c[0], c[1], c[2], 0.45)
+        fast = np.sort(_culling_kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45))
         np.testing.assert_array_equal(fast, plain)
 
 
 def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, slab):
-    from core import constants
+    from curlsculpt.core import constants
     v, f = slab
     tool = sphere_tool()
     stroke = press_stroke(tool, R, 0.1, 30)
@@ -266,12 +277,13 @@ def _deformed_session(cur, faces, rest):
 
 def _tables_match_rebuild(s):
     """The session's corner lists and face volumes equal a rebuild from its faces."""
-    from core import _kernels
+    from curlsculpt.core.geometry import _kernels as _geometry_kernels
+    from curlsculpt.core.sculpt import _kernels as _edit_kernels
     n, m = len(s.vertices), len(s.faces)
     head = np.empty(n, np.int64)
     nxt = np.empty(3 * m, np.int64)
     prv = np.empty(3 * m, np.int64)
-    _kernels.build_corner_lists(s.faces, n, head, nxt, prv)
+    _edit_kernels.build_corner_lists(s.faces, n, head, nxt, prv)
 
     def corners(h, x):
         out = []
@@ -282,7 +294,7 @@ def _tables_match_rebuild(s):
                 c = x[c]
             out.append(sorted(cs))
         return out
-    fvol = _kernels.face_volumes(s.vertices, s.faces, s._origin)
+    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s._origin)
     return (corners(s._head, s._next) == corners(head, nxt)
             and np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15)
             and abs(s.volume - fvol.sum()) <= 1e-12 * abs(fvol.sum()))
@@ -341,7 +353,7 @@ def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
     """When a buffer fills, the session goes on from the seeds and the new
     vertices still flagged near them; a restart from every new vertex used to
     bring back the cascade (17,142 splits against 5,532)."""
-    import core._remesh_kernels as rk
+    from curlsculpt.core.sculpt import _remesh_kernels
     v, f = earth_slab(30, size=2.0, thickness=0.5)
     h = 2.0 / 30
     top = np.nonzero(np.abs(v[:, 2]) < 1e-12)[0]
@@ -352,10 +364,10 @@ def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
         if reserve:
             s._reserve(10 ** 5, 2 * 10 ** 5)
         calls = []
-        real = rk.split_around
-        monkeypatch.setattr(rk, "split_around", lambda *a: calls.append(1) or real(*a))
+        real = _remesh_kernels.split_around
+        monkeypatch.setattr(_remesh_kernels, "split_around", lambda *a: calls.append(1) or real(*a))
         new, _, _, stopped = s.split_around(seeds, 0.3 * h, 0.3 * h, 10 ** 6)
-        monkeypatch.setattr(rk, "split_around", real)
+        monkeypatch.setattr(_remesh_kernels, "split_around", real)
         reach = np.linalg.norm(s.vertices[new][:, None, :] - v[seeds][None], axis=2).min(axis=1).max()
         results.append((len(calls), len(new), reach))
         assert not stopped and not s._vmark.any()

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from core import fields, integrate
-from core.motion import rotation_matrix
-from core.sdf import SphereSDF
+from curlsculpt.core.flow import fields, integrate
+from curlsculpt.core.flow.motion import rotation_matrix
+from curlsculpt.core.tool.sdf import SphereSDF
 
 R = 0.1
 CENTRE = np.array([0.1, -0.05, 0.2])

@@ -7,8 +7,8 @@ the remeshing updates them in its own commit and says why.
 """
 import pytest
 
-from core.bench import drag_table
-from core.scenes import run_footprint
+from curlsculpt.core.bench import drag_table
+from curlsculpt.core.scenes import run_footprint
 
 #: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).
 DRAG_GOLDEN = [(0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38504, 15188), (0.3, 34666, 9420)]

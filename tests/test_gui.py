@@ -11,7 +11,7 @@ import pytest
 from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
-from app.gui import MainWindow
+from curlsculpt.app.gui import MainWindow
 
 
 @pytest.fixture
@@ -150,8 +150,9 @@ def _normals_follow_the_mesh(window):
     if normals is None or normals.GetNumberOfTuples() != mesh.n_points:
         return False
     from vtkmodules.util.numpy_support import vtk_to_numpy
-    from app.viewport import FEATURE_DEG
-    from core.mesh import crease_split_normals
+
+    from curlsculpt.app.viewport import FEATURE_DEG
+    from curlsculpt.core.geometry.mesh import crease_split_normals
     c = window.controller
     src, render_faces, expected = crease_split_normals(c.session.vertices, c.session.faces, FEATURE_DEG)
     return (mesh.n_points == len(src) and np.array_equal(mesh.points, c.session.vertices[src])
@@ -213,7 +214,7 @@ def test_switch_falloff_and_radius(window, qtbot):
 
 
 def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
-    from core.io import load_mesh
+    from curlsculpt.core.geometry.io import load_mesh
     press_into_target(qtbot, window, frames=6)
     out = tmp_path / "result"
     monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
@@ -247,8 +248,8 @@ def test_corrupt_load_shows_message_and_keeps_target(window, qtbot, tmp_path, mo
     assert np.array_equal(c.session.vertices, vertices)
     assert c.target_name == "slab"
     # A good file loads.
-    from core.io import save_mesh
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.geometry.shapes import earth_slab
     good = tmp_path / "small.ply"
     save_mesh(good, *earth_slab(12))
     monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName", lambda *a, **k: (str(good), ""))
@@ -287,7 +288,7 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
     assert window.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
-    from core.scenes import FOOTPRINT
+    from curlsculpt.core.scenes import FOOTPRINT
     assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
     assert window.falloff_combo.currentText() == FOOTPRINT["falloff"]
     assert abs(window._slider_R() - FOOTPRINT["R"]) < 1e-9
@@ -371,7 +372,7 @@ def test_crossings_are_checked_after_each_change_and_reported(window, qtbot):
     side) with a message; the check runs in a worker process.  The
     predicates tick the window themselves: once an earlier test has quit
     the application's event loop, ``qtbot.wait`` no longer runs timers."""
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.shapes import earth_slab
 
     def checked():
         window.tick()
@@ -394,7 +395,7 @@ def test_crossings_are_checked_after_each_change_and_reported(window, qtbot):
 
 
 def test_handprint_demo_presses_the_open_hand_and_lifts(window, qtbot, boxes):
-    from core.scenes import HANDPRINT
+    from curlsculpt.core.scenes import HANDPRINT
     c = window.controller
     before = c.session.vertices.copy()
     window.viewport.widget.setFocus()
@@ -461,15 +462,15 @@ def test_losing_focus_stops_a_held_effect_and_held_motion(window, qtbot):
 def test_a_demo_asked_for_while_the_tool_builds_does_not_change_the_playing_one(window, qtbot, boxes, monkeypatch):
     """Regression: F then H at once pressed the foot at the handprint's depth
     and called it a handprint (the scene was set before the refusal)."""
-    import core.scenes
-    from core.scenes import FOOTPRINT
+    import curlsculpt.core.scenes
+    from curlsculpt.core.scenes import FOOTPRINT
     seen = []
-    real = core.scenes.press_stroke
+    real = curlsculpt.core.scenes.press_stroke
 
     def spy(tool, R, depth, frames, **kw):
         seen.append((tool.name, R, depth))
         return real(tool, R, depth, frames, **kw)
-    monkeypatch.setattr(core.scenes, "press_stroke", spy)
+    monkeypatch.setattr(curlsculpt.core.scenes, "press_stroke", spy)
     c = window.controller
     window.footprint_demo()
     assert window.busy                                   # foot_left's grid is being built
@@ -501,7 +502,7 @@ def test_a_wheel_over_the_panel_scrolls_it_and_changes_no_setting(window, qtbot)
 
 
 def test_main_runs_event_loop(qapp, qtbot):
-    """``app.gui.main`` opens the window on the default scene and runs the event loop.
+    """``curlsculpt.app.gui.main`` opens the window on the default scene and runs the event loop.
 
     Last in the file on purpose: once the application's event loop has been
     quit, ``qtbot.wait`` returns at once and no timer fires in later tests.

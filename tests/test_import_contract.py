@@ -10,7 +10,7 @@ def test_core_imports_no_gui_toolkit():
         "import importlib, pkgutil, sys, core\n"
         "for m in pkgutil.iter_modules(core.__path__):\n"
         "    importlib.import_module('core.' + m.name)\n"
-        "import app.cli\n"
+        "import curlsculpt.app.cli\n"
         f"bad = [m for m in sys.modules if m.split('.')[0] in {FORBIDDEN!r}]\n"
         "print(','.join(bad))\n"
     )

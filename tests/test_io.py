@@ -1,12 +1,12 @@
-"""core.io: formats, round trips, atomic saves."""
+"""curlsculpt.core.geometry.io: formats, round trips, atomic saves."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from core import io
-from core.mesh import MeshError
-from core.shapes import pawn
+from curlsculpt.core.geometry import io
+from curlsculpt.core.geometry.mesh import MeshError
+from curlsculpt.core.geometry.shapes import pawn
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +38,7 @@ def test_round_trip_stl_float32(tmp_path, mesh, binary):
 
 
 def test_scale_and_orientation_preserved(tmp_path, mesh):
-    from core.mesh import signed_volume
+    from curlsculpt.core.geometry.mesh import signed_volume
     v, f = mesh
     for name in ("a.obj", "a.ply", "a.stl"):
         io.save_mesh(tmp_path / name, v, f)

@@ -1,17 +1,17 @@
-"""core.library and the shipped resources: every tool and target is a usable closed solid."""
+"""curlsculpt.core.tool.library and the shipped resources: every tool and target is a usable closed solid."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 import trimesh
 
-from core import library, shapes
-from core.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.core.geometry import shapes
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.core.tool import library
 
-RES = Path(library.__file__).resolve().parent.parent / "resources"
+RES = library.RESOURCES
 
 
 def _check_solid(v, f):
@@ -94,7 +94,7 @@ def test_hand_implicit_matches_mesh(tools):
 
 
 def _hand_build_length():
-    from core.io import load_mesh
+    from curlsculpt.core.geometry.io import load_mesh
     v, _ = load_mesh(RES / "hand_open.ply")
     return float(np.ptp(v, axis=0).max())
 
@@ -183,7 +183,7 @@ def test_unknown_names_list_the_known_ones():
 
 
 def test_tool_and_target_from_file(tmp_path):
-    from core.io import save_mesh
+    from curlsculpt.core.geometry.io import save_mesh
     v, f = shapes.icosphere_target(2.0, frequency=3)
     p = save_mesh(tmp_path / "ball.stl", v + 5.0, f)
     t = library.load_tool(p)

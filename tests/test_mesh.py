@@ -1,10 +1,10 @@
-"""core.mesh: vertex normals (the viewport's shading)."""
+"""curlsculpt.core.geometry.mesh: vertex normals (the viewport's shading)."""
 import numpy as np
 import pytest
 import trimesh
 
-from core.mesh import vertex_normals
-from core.shapes import earth_slab
+from curlsculpt.core.geometry.mesh import vertex_normals
+from curlsculpt.core.geometry.shapes import earth_slab
 
 
 def _angle_weighted_reference(v, f):
@@ -58,7 +58,7 @@ def test_vertex_normals_refuse_bad_input():
 
 
 def test_self_intersections_finds_a_vertex_pushed_through_the_far_side():
-    from core.mesh import self_intersections
+    from curlsculpt.core.geometry.mesh import self_intersections
     v, f = earth_slab(8, size=2.0, thickness=0.5)
     assert self_intersections(v, f).shape == (0, 2)
     top = int(np.argmin(np.linalg.norm(v - [0.0, 0.0, 0.0], axis=1)))     # centre of the top
@@ -76,7 +76,7 @@ def test_self_intersections_finds_a_vertex_pushed_through_the_far_side():
 
 
 def test_self_intersections_refuse_bad_input():
-    from core.mesh import self_intersections
+    from curlsculpt.core.geometry.mesh import self_intersections
     v, f = earth_slab(4)
     with pytest.raises(ValueError, match="NaN"):
         self_intersections(np.where(np.arange(len(v))[:, None] == 3, np.nan, v), f)
@@ -90,7 +90,7 @@ def _face_normals(v, f):
 
 
 def test_crease_split_normals_of_a_box_are_its_face_normals_at_every_corner():
-    from core.mesh import crease_split_normals
+    from curlsculpt.core.geometry.mesh import crease_split_normals
     v, f = earth_slab(6, size=2.0, thickness=0.5)
     src, rf, nrm = crease_split_normals(v, f, 60.0)
     np.testing.assert_allclose(nrm[rf], np.repeat(_face_normals(v, f)[:, None, :], 3, axis=1), atol=1e-12)
@@ -103,7 +103,7 @@ def test_crease_split_normals_of_a_box_are_its_face_normals_at_every_corner():
 
 
 def test_crease_split_normals_of_a_smooth_sphere_split_nothing():
-    from core.mesh import crease_split_normals
+    from curlsculpt.core.geometry.mesh import crease_split_normals
     s = trimesh.creation.icosphere(subdivisions=3)
     v, f = np.asarray(s.vertices), np.asarray(s.faces, dtype=np.int64)
     src, rf, nrm = crease_split_normals(v, f, 60.0)
@@ -120,7 +120,10 @@ def test_crease_split_normals_of_a_smooth_sphere_split_nothing():
 def test_crease_split_normals_a_zero_area_face_on_a_crease_keeps_the_crease_sharp():
     """Regression (review): a sliver along a box edge joined the faces of
     both sides, so the corner shaded rounded."""
-    from core.mesh import closed_manifold_problems, crease_split_normals
+    from curlsculpt.core.geometry.mesh import (
+        closed_manifold_problems,
+        crease_split_normals,
+    )
     box = trimesh.creation.box()
     v, f = np.asarray(box.vertices, dtype=np.float64), np.asarray(box.faces, dtype=np.int64)
     fn = _face_normals(v, f)

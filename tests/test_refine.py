@@ -4,14 +4,18 @@ import numpy as np
 import pytest
 import trimesh
 
-from core import _kernels
-from core.engine import SculptSession
-from core.mesh import closed_manifold_problems, min_angles_deg, unique_edges
-from core.refine import Remesher
-from core.scenes import drag_stroke, run_footprint, run_stroke
-from core.sdf import SphereSDF
-from core.shapes import earth_slab
-from core.tools import ToolSpec
+from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.geometry.mesh import (
+    closed_manifold_problems,
+    min_angles_deg,
+    unique_edges,
+)
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.scenes import drag_stroke, run_footprint, run_stroke
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.sdf import SphereSDF
+from curlsculpt.core.tool.spec import ToolSpec
 
 R = 0.1
 #: Smallest triangle angle allowed anywhere during the long stroke (degrees).
@@ -38,7 +42,7 @@ def incidence_problems(s):
             prev, c = c, s._next[c]
     if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
         problems.append("corners lost or duplicated")
-    fvol = _kernels.face_volumes(s.vertices, s.faces, s._origin)
+    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s._origin)
     if not np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15):
         problems.append("face volumes out of date")
     if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
@@ -160,8 +164,8 @@ def test_footprint_keeps_volume_and_prints(footprint):
 
 
 def test_handprint_keeps_volume_prints_and_does_not_cross_itself():
-    from core.mesh import self_intersections
-    from core.scenes import run_print
+    from curlsculpt.core.geometry.mesh import self_intersections
+    from curlsculpt.core.scenes import run_print
     r = run_print("handprint")
     s = r["session"]
     assert r["scene"] == "handprint" and r["tool"] == "hand" and r["tris_before"] <= 20_000
@@ -184,8 +188,8 @@ def test_split_does_not_report_false_holes_on_a_deep_sphere_press():
     """Regression: the fast split's first look took only the triangles around
     the active vertices; a longest-edge path leaving through a region vertex's
     other triangles was reported as a hole (frame 50 of this press)."""
-    from core.motion import Pose
-    from core.scenes import make_target
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.scenes import make_target
     v, f, top = make_target("slab")
     tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
     start = top + 1.05 * R + 0.3
@@ -198,7 +202,7 @@ def test_split_does_not_report_false_holes_on_a_deep_sphere_press():
 
 def test_band_detail_refines_under_the_tool_down_to_its_feature_size():
     """Every edge whose midpoint is in the band ends the frame at most the fine length."""
-    from core.motion import Pose
+    from curlsculpt.core.flow.motion import Pose
     v, f = earth_slab(30, size=1.2, thickness=0.3)
     tool = ToolSpec("sphere", SphereSDF(0.2), -0.2)
     fine = 0.02
@@ -242,7 +246,7 @@ def test_deep_drag_leaves_no_vertex_inside_the_tool_and_stays_bounded():
 
 def test_flips_raise_the_smallest_angle_of_a_sheared_flat_top():
     """On a flat top, flips only re-triangulate: volume and surface unchanged."""
-    from core.motion import Pose
+    from curlsculpt.core.flow.motion import Pose
     v, f = earth_slab(12, size=1.0, thickness=0.3)
     top = np.flatnonzero(v[:, 2] > -1e-12)
     inner = top[np.all(np.abs(v[top, :2]) < 0.5 - 1e-9, axis=1)]    # off the rim
@@ -282,8 +286,8 @@ def test_bunny_drag_stops_remeshing_when_the_surface_folds_instead_of_running_aw
     """Regression: a bunny dragged 0.1 deep with band detail went from 96k to
     700k triangles in four frames (12 s a frame), nearly every replayed
     vertex folding a triangle."""
-    from core.scenes import make_target
-    from core.tools import make_tool
+    from curlsculpt.core.scenes import make_target
+    from curlsculpt.core.tool.spec import make_tool
     v, f, top = make_target("slab")
     spec = make_tool("bunny", max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]

@@ -1,13 +1,19 @@
-"""Tests of core.remesh: longest-edge splitting and short-edge collapse."""
+"""Tests of curlsculpt.core.geometry.remesh: longest-edge splitting and short-edge collapse."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import trimesh
 
-from core.mesh import MeshError, closed_manifold_problems, face_areas, min_angles_deg, signed_volume
-from core.remesh import collapse_short_edges, split_long_edges
-from core.shapes import earth_slab
+from curlsculpt.core.geometry.mesh import (
+    MeshError,
+    closed_manifold_problems,
+    face_areas,
+    min_angles_deg,
+    signed_volume,
+)
+from curlsculpt.core.geometry.remesh import collapse_short_edges, split_long_edges
+from curlsculpt.core.geometry.shapes import earth_slab
 
 N = 30                      # top grid squares per side: ~2,400 triangles, fast
 SIZE = 2.0

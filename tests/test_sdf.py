@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from scipy.ndimage import map_coordinates
 
-from core.mesh import MeshError
-from core.sdf import SignedDistanceGrid, SphereSDF, cached_grid
+from curlsculpt.core.geometry.mesh import MeshError
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF, cached_grid
 
 
 def test_sphere_sdf_is_analytic():
@@ -92,8 +92,8 @@ def test_cache_hit_returns_same_grid_and_rebuilds_corrupt_file(ico_tool_mesh, tm
 @pytest.mark.parametrize("kind", ["grid", "sphere"])
 def test_numba_tool_distance_matches_evaluate_at_a_pose(ico_grid, kind):
     """The band-detail kernel's distance equals the reference in the tool's frame."""
-    from core import _kernels
-    from core.motion import Pose
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.tool import _kernels as _tool_kernels
     sdf = ico_grid if kind == "grid" else SphereSDF(0.25)
     from scipy.spatial.transform import Rotation
     pose = Pose([0.1, -0.2, 0.3], Rotation.from_rotvec([0.3, 0.6, 0.15]).as_matrix())
@@ -101,7 +101,7 @@ def test_numba_tool_distance_matches_evaluate_at_a_pose(ico_grid, kind):
     world = pose.position + rng.uniform(-0.5, 0.5, size=(2000, 3))
     ref, _ = sdf.evaluate((world - pose.position) @ pose.rotation)
     kind_, params, coeffs, origin, spacing = sdf.kernel_args()
-    d = _kernels.tool_distance_many(world, pose.position, np.ascontiguousarray(pose.rotation).reshape(9),
+    d = _tool_kernels.tool_distance_many(world, pose.position, np.ascontiguousarray(pose.rotation).reshape(9),
                                     kind_, params, coeffs, origin, spacing)
     assert np.isfinite(ref).mean() > 0.5
     np.testing.assert_array_equal(np.isinf(d), np.isinf(ref))

@@ -3,8 +3,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from core import constants
-from core.sdf import SignedDistanceGrid, _sample_band_distance, _sample_band_distance_libigl
+from curlsculpt.core import constants
+from curlsculpt.core.tool.sdf import (
+    SignedDistanceGrid,
+    _sample_band_distance,
+    _sample_band_distance_libigl,
+)
 
 
 def _grid_params(v, max_band, resolution):

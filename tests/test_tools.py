@@ -2,11 +2,11 @@
 import numpy as np
 import pytest
 
-from core.tools import make_tool
+from curlsculpt.core.tool.spec import make_tool
 
 
 def test_open_hand_implicit_sdf_agrees_with_grid_of_shipped_mesh():
-    from core.library import load_tool
+    from curlsculpt.core.tool.library import load_tool
     spec = make_tool("hand", max_band=0.1)
     implicit = load_tool("hand").implicit
     grid = spec.sdf

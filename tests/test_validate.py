@@ -1,13 +1,17 @@
-"""core.validate: one real broken file per problem kind, and the safe repairs."""
+"""curlsculpt.core.geometry.validate: one real broken file per problem kind, and the safe repairs."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from core.io import load_mesh, save_mesh
-from core.mesh import MeshError, closed_manifold_problems, signed_volume
-from core.shapes import icosphere_target
-from core.validate import diagnose, load_checked
+from curlsculpt.core.geometry.io import load_mesh, save_mesh
+from curlsculpt.core.geometry.mesh import (
+    MeshError,
+    closed_manifold_problems,
+    signed_volume,
+)
+from curlsculpt.core.geometry.shapes import icosphere_target
+from curlsculpt.core.geometry.validate import diagnose, load_checked
 
 
 @pytest.fixture(scope="module")

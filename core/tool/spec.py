@@ -5,8 +5,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import constants
-from .sdf import SphereSDF, cached_grid
+from curlsculpt.core import constants
+from curlsculpt.core.tool.sdf import SphereSDF, cached_grid
 
 #: Short names accepted on the command line.
 ALIASES = {"foot": "foot_left"}
@@ -52,7 +52,7 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
     ----------
     size : float, optional
         Sphere radius, or the mesh tool's normalised size (see
-        :func:`core.library.load_tool`); library defaults when omitted.
+        :func:`curlsculpt.core.tool.library.load_tool`); library defaults when omitted.
     max_band : float
         Largest field radius R a mesh tool's distance grid supports.
     """
@@ -61,7 +61,7 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
         radius = SPHERE_RADIUS if size is None else float(size)
         sdf = SphereSDF(radius)
         return ToolSpec("sphere", sdf, -radius)
-    from .library import load_tool
+    from curlsculpt.core.tool.library import load_tool
     mesh = load_tool(name, size=size)
     vertices = mesh.vertices - mesh.pivot
     grid, _ = cached_grid(vertices, mesh.faces, max_band=max_band, resolution=resolution)

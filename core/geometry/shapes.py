@@ -498,7 +498,7 @@ def open_hand_sdf(points) -> np.ndarray:
     smaller by at most ``HAND_BLEND_K / 4`` (it rounds the creases).
 
     Build units: the hand is about 1.71 long (y), 1.47 wide (x, thumb
-    included) and 0.23 thick (z); :func:`core.library.load_tool` rescales it.
+    included) and 0.23 thick (z); :func:`curlsculpt.core.tool.library.load_tool` rescales it.
 
     Parameters
     ----------
@@ -508,7 +508,7 @@ def open_hand_sdf(points) -> np.ndarray:
     -------
     (n,) float64
     """
-    from .mesh import as_vertices
+    from curlsculpt.core.geometry.mesh import as_vertices
     p = as_vertices(points, "points")
     half, r = HAND_PALM
     d = _sd_round_box(p, half, r)
@@ -551,7 +551,7 @@ def mesh_implicit(sdf, lo, hi, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     V, F, _ = igl.marching_cubes(values, grid, int(n[0]), int(n[1]), int(n[2]), 0.0)
     V = np.ascontiguousarray(V, dtype=np.float64)
     F = np.ascontiguousarray(F, dtype=np.int64)
-    from .mesh import signed_volume
+    from curlsculpt.core.geometry.mesh import signed_volume
     if signed_volume(V, F) < 0:
         F = np.ascontiguousarray(F[:, ::-1])
     return V, F
@@ -587,7 +587,8 @@ def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndar
     faces : (m <= n_faces, 3) int64, closed, manifold, outward oriented
     """
     import igl
-    from .mesh import MeshError, closed_manifold_problems
+
+    from curlsculpt.core.geometry.mesh import MeshError, closed_manifold_problems
     V, F = mesh_implicit(open_hand_sdf, (-1.05, -0.62, -0.2), (0.62, 1.32, 0.2), spacing)
     if F.shape[0] > n_faces:
         U, G, _, _ = igl.decimate(np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)),

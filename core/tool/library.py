@@ -25,18 +25,19 @@ pawn     0.6          chess pawn (tall, base facing -z)
 Targets
 -------
 ====== =====================================================================
-slab   :func:`core.shapes.earth_slab` defaults: 2 x 2 top at z = 0, 0.5 deep
-sphere :func:`core.shapes.icosphere_target`: radius 0.8, 11,200 triangles
-cube   :func:`core.shapes.cube_target`: 2 x 2 x 2, 33,600 triangles, volume 8
-rod    :func:`core.shapes.rod_target`: 2 long (x), 0.4 x 0.4, volume 0.32
-pawn   :func:`core.shapes.pawn`: 1 tall, base at z = 0 (the paper's chess scene)
+slab   :func:`curlsculpt.core.geometry.shapes.earth_slab` defaults: 2 x 2 top at z = 0, 0.5 deep
+sphere :func:`curlsculpt.core.geometry.shapes.icosphere_target`: radius 0.8, 11,200 triangles
+cube   :func:`curlsculpt.core.geometry.shapes.cube_target`: 2 x 2 x 2, 33,600 triangles, volume 8
+rod    :func:`curlsculpt.core.geometry.shapes.rod_target`: 2 long (x), 0.4 x 0.4, volume 0.32
+pawn   :func:`curlsculpt.core.geometry.shapes.pawn`: 1 tall, base at z = 0 (the paper's chess scene)
 ====== =====================================================================
 
 Any other string or path is read as a file with
-:func:`core.validate.load_checked`.
+:func:`curlsculpt.core.geometry.validate.load_checked`.
 """
 from __future__ import annotations
 
+import importlib.resources
 import os
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -45,10 +46,11 @@ from typing import Callable
 
 import numpy as np
 
-from . import shapes
+from curlsculpt.core.geometry import shapes
 
-#: Where the shipped meshes live.
-RESOURCES = Path(__file__).resolve().parent.parent / "resources"
+#: The shipped meshes: package data of ``curlsculpt.resources`` (the
+#: repository's ``resources/`` folder), found wherever the package is installed.
+RESOURCES = Path(str(importlib.resources.files("curlsculpt.resources")))
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,7 +176,7 @@ def _check_size(size, default: float) -> float:
 
 @lru_cache(maxsize=16)
 def _read_resource(filename: str) -> tuple[np.ndarray, np.ndarray]:
-    from .validate import load_checked
+    from curlsculpt.core.geometry.validate import load_checked
     v, f, _ = load_checked(RESOURCES / filename, role="tool")
     v.setflags(write=False)
     f.setflags(write=False)
@@ -224,7 +226,7 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
     ValueError
         For an unknown name (the message lists the known ones) or a bad size.
     MeshError
-        If the file cannot be used (see :func:`core.validate.load_checked`).
+        If the file cannot be used (see :func:`curlsculpt.core.geometry.validate.load_checked`).
     """
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise TypeError(f"name_or_path must be a tool name or a path, got {type(name_or_path).__name__}")
@@ -235,7 +237,7 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
         if path.suffix == "" and not path.exists():
             raise ValueError(f"unknown tool {key!r}: known tools are {', '.join(TOOLS)} "
                              "(or give the path of a mesh file)")
-        from .validate import load_checked
+        from curlsculpt.core.geometry.validate import load_checked
         v, f, _ = load_checked(path, role="tool")
         size = None if size is None else _check_size(size, 1.0)
         v, _, _ = _normalise(v, size)
@@ -248,10 +250,10 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
         v, f = shapes.uv_sphere(radius, 48, 24)
         implicit = lambda p, r=radius: np.linalg.norm(np.asarray(p, np.float64), axis=1) - r  # noqa: E731
         return ToolMesh(v, f, key, np.zeros(3), size, spec.default_size, analytic="sphere", radius=radius,
-                        implicit=implicit, source="core.shapes.uv_sphere")
+                        implicit=implicit, source="curlsculpt.core.geometry.shapes.uv_sphere")
     if key == "pawn":
         v, f = shapes.pawn()
-        source = "core.shapes.pawn"
+        source = "curlsculpt.core.geometry.shapes.pawn"
     else:
         v, f = _read_resource(spec.source)
         source = str(RESOURCES / spec.source)
@@ -274,7 +276,7 @@ def load_target(name_or_path, repair: bool = False) -> tuple[np.ndarray, np.ndar
         path to an OBJ, PLY, STL or OFF file (kept at its own scale and
         position).
     repair : bool
-        For files: apply the safe repairs of :func:`core.validate.load_checked`.
+        For files: apply the safe repairs of :func:`curlsculpt.core.geometry.validate.load_checked`.
 
     Returns
     -------
@@ -298,6 +300,6 @@ def load_target(name_or_path, repair: bool = False) -> tuple[np.ndarray, np.ndar
     if path.suffix == "" and not path.exists():
         raise ValueError(f"unknown target {key!r}: known targets are {', '.join(TARGETS)} "
                          "(or give the path of a mesh file)")
-    from .validate import load_checked
+    from curlsculpt.core.geometry.validate import load_checked
     v, f, _ = load_checked(path, repair=repair, role="target")
     return v, f

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import as_vertices
+from curlsculpt.core.geometry.mesh import as_vertices
 
 EFFECTS = ("twist", "bend", "rotate")
 
@@ -213,9 +213,9 @@ class EffectStroke:
 
     def __init__(self, vertices, faces, effect: Effect, split_length: float | None = None,
                  max_triangles: int = 2_000_000):
-        from .mesh import as_faces, require_closed_manifold
+        from curlsculpt.core.geometry.mesh import as_faces, require_closed_manifold
         if not isinstance(effect, Effect):
-            raise TypeError(f"effect must be a core.effects.Effect, got {type(effect).__name__}")
+            raise TypeError(f"effect must be a curlsculpt.core.flow.effects.Effect, got {type(effect).__name__}")
         if split_length is not None and not (np.isfinite(split_length) and split_length > 0):
             raise ValueError(f"split_length must be a positive length or None, got {split_length!r}")
         self.rest = as_vertices(vertices).copy()
@@ -233,7 +233,7 @@ class EffectStroke:
 
     def advance(self, dt: float) -> int:
         """Move on by ``dt`` (either sign); returns the number of edges split."""
-        from .remesh import split_long_edges
+        from curlsculpt.core.geometry.remesh import split_long_edges
         if not np.isfinite(dt):
             raise ValueError(f"dt must be a finite time, got {dt!r}")
         self.t += float(dt)

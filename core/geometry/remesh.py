@@ -35,9 +35,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _remesh_kernels as _k
-from .constants import DEGENERATE_AREA_REL
-from .mesh import MeshError, as_faces, as_vertices
+from curlsculpt.core.constants import DEGENERATE_AREA_REL
+from curlsculpt.core.geometry import _remesh_kernels as _array_remesh_kernels
+from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices
 
 __all__ = ["SplitResult", "CollapseResult", "split_long_edges", "collapse_short_edges"]
 
@@ -119,7 +119,7 @@ def _plain_mesh_ok(vertices, faces, rest):
     pass every check of :func:`as_vertices` / :func:`as_faces`."""
     return (_is_plain(vertices, np.float64) and _is_plain(rest, np.float64) and _is_plain(faces, np.int64)
             and rest.shape == vertices.shape and faces.shape[0] > 0
-            and _k.mesh_arrays_ok(vertices, rest, faces))
+            and _array_remesh_kernels.mesh_arrays_ok(vertices, rest, faces))
 
 
 def _check_mesh(vertices, faces, rest, active):
@@ -190,45 +190,7 @@ def _eval_lengths(fn, what, p0, p1, r0, r1):
 
 def _eval_on_edges(fn, what, vertices, rest, a, b):
     """:func:`_eval_lengths` on the edges (a[i], b[i]) of a mesh."""
-    if isinstance(fn, BandLimit):
-        return fn.on_edges(vertices, a, b)
     return _eval_lengths(fn, what, vertices[a], vertices[b], rest[a], rest[b])
-
-
-class BandLimit:
-    """Edge-length function: ``fine`` where an edge's midpoint lies in a tool's
-    band ``|d| < R``, ``outside`` elsewhere (``0 < fine <= outside``).
-
-    The distance is evaluated in a numba kernel, and only for edges whose
-    current length lies between the two lengths; for the others the value
-    returned is ``outside``, which decides ``length > limit`` exactly as the
-    true limit would.  Callers must therefore compare the result with the
-    current length of the same edge (every pass of this module does).
-
-    Parameters
-    ----------
-    fine, outside : float
-    R : float
-    tool_args : tuple
-        ``(centre (3,), rotation (9,) row-major, kind, params, coeffs,
-        origin, spacing)``: the tool's kernel arguments at its pose.
-    """
-
-    def __init__(self, fine, outside, R, tool_args):
-        self.fine, self.outside, self.R = float(fine), float(outside), float(R)
-        self.tool_args = tool_args
-
-    def on_edges(self, vertices, a, b):
-        """(k,) limits of the edges (a[i], b[i]) of ``vertices``."""
-        return _k.band_limits(vertices, np.ascontiguousarray(a, dtype=np.int64),
-                              np.ascontiguousarray(b, dtype=np.int64), *self.tool_args,
-                              self.R, self.fine, self.outside)
-
-    def __call__(self, p0, p1, r0, r1):
-        k = p0.shape[0]
-        pts = np.ascontiguousarray(np.concatenate([p0, p1]), dtype=np.float64)
-        idx = np.arange(k, dtype=np.int64)
-        return self.on_edges(pts, idx, idx + k)
 
 
 def _edge_lengths(vertices, a, b):
@@ -242,7 +204,7 @@ def _edge_lengths(vertices, a, b):
 
 @dataclass
 class _Local:
-    """Half-edge view of some triangles (see :func:`_remesh_kernels.local_halfedges`).
+    """Half-edge view of some triangles (see :func:`_array_remesh_kernels.local_halfedges`).
 
     Half-edge ``h = 3 i + j`` of local triangle i runs from corner j to
     corner j + 1 of ``faces[fids[i]]``.
@@ -258,7 +220,7 @@ class _Local:
 
 def _local_halfedges(vertices, faces, fids):
     """:class:`_Local` for the triangles ``fids``; MeshError on a non-manifold edge."""
-    a, b, twin, length, longest, bad = _k.local_halfedges(vertices, faces, fids)
+    a, b, twin, length, longest, bad = _array_remesh_kernels.local_halfedges(vertices, faces, fids)
     if bad:
         raise MeshError("The mesh cannot be remeshed: some edge is shared by more than two triangles.")
     return _Local(fids, a, b, twin, length, longest)
@@ -280,7 +242,7 @@ def _long_halfedges(loc, vertices, rest, test, pending, limit_fn):
     to be long) or has an end where ``test`` (n,) is set and is longer than
     its limit.
     """
-    cand = _k.long_candidates(loc.a, loc.b, test)      # each local edge once
+    cand = _array_remesh_kernels.long_candidates(loc.a, loc.b, test)      # each local edge once
     value = _constant(limit_fn)
     if value > 0:
         hit = loc.length[cand] > value
@@ -289,7 +251,7 @@ def _long_halfedges(loc, vertices, rest, test, pending, limit_fn):
         hit = loc.length[cand] > lim
     else:
         hit = np.zeros(0, dtype=bool)
-    long_h, holes = _k.mark_long(loc.a, loc.b, loc.twin, cand, hit, pending)
+    long_h, holes = _array_remesh_kernels.mark_long(loc.a, loc.b, loc.twin, cand, hit, pending)
     if holes:
         raise MeshError(_HOLES)
     return long_h
@@ -298,7 +260,7 @@ def _long_halfedges(loc, vertices, rest, test, pending, limit_fn):
 def _long_edge_ends(vertices, rest, faces, fids, test, limit_fn):
     """(n,) bool: the ends of the edges of triangles ``fids`` that have an end
     where ``test`` is set and are longer than their limit."""
-    a, b, length = _k.edges_at(vertices, faces, fids, test)
+    a, b, length = _array_remesh_kernels.edges_at(vertices, faces, fids, test)
     value = _constant(limit_fn)
     if value > 0:
         hit = length > value
@@ -326,7 +288,7 @@ def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_f
     region grows by the ends of the edges where it left and the plan is
     redone (a scan of all triangles, rarely needed).
     """
-    fids = _k.faces_touching(faces, candidates, region)
+    fids = _array_remesh_kernels.faces_touching(faces, candidates, region)
     all_around_region = False  # fids holds every triangle around the region
     while True:
         loc = _local_halfedges(vertices, faces, fids)
@@ -334,7 +296,7 @@ def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_f
         if not long_h.any():
             return None
         wanted = long_h.copy()
-        outside = _k.propagate_wanted(loc.longest, loc.twin, wanted)
+        outside = _array_remesh_kernels.propagate_wanted(loc.longest, loc.twin, wanted)
         if outside.size == 0:
             return loc, long_h, wanted
         ends = np.concatenate([loc.a[outside], loc.b[outside]])
@@ -347,7 +309,7 @@ def _plan_pass(vertices, faces, rest, region, candidates, test, pending, limit_f
         else:
             region = region.copy()
             region[ends] = True
-        fids = _k.faces_touching_all(faces, region)
+        fids = _array_remesh_kernels.faces_touching_all(faces, region)
         all_around_region = True
 
 
@@ -362,7 +324,7 @@ def _apply_splits(vertices, faces, rest, loc, long_h, wanted):
     extra triangles (2t, 3) and the sorted keys of the long edges left
     unsplit; new vertex i gets index ``len(vertices) + i``.
     """
-    pa, pb, extra, pending = _k.apply_splits(loc.a, loc.b, loc.twin, loc.longest, loc.fids,
+    pa, pb, extra, pending = _array_remesh_kernels.apply_splits(loc.a, loc.b, loc.twin, loc.longest, loc.fids,
                                              wanted, long_h, vertices.shape[0], faces)
     new_v = 0.5 * (vertices[pa] + vertices[pb])
     new_r = 0.5 * (rest[pa] + rest[pb])
@@ -439,7 +401,7 @@ def split_long_edges(vertices, faces, rest, edge_limit, active=None, max_passes=
     n0, m0 = vertices.shape[0], faces.shape[0]
     V, R, F, act = vertices, rest, faces, active
     nv, nf = n0, m0
-    candidates = _k.faces_touching_all(F, act)
+    candidates = _array_remesh_kernels.faces_touching_all(F, act)
     copied = False
     # Pass 1 tests every edge with an active end; a later pass only the new
     # edges (all at new vertices, which are active) and the long edges left.
@@ -509,7 +471,7 @@ class _ShortEdges:
 
     def _refresh(self, vertices, faces, rest, active, touched, everything):
         value = _constant(self.min_fn)
-        cand = _k.short_refresh(vertices, faces, self.fids, active, touched, everything, value,
+        cand = _array_remesh_kernels.short_refresh(vertices, faces, self.fids, active, touched, everything, value,
                                 self.a, self.b, self.length, self.short)
         if value <= 0 and cand.size:
             lim = _eval_on_edges(self.min_fn, "min_length", vertices, rest, self.a[cand], self.b[cand])
@@ -531,8 +493,8 @@ def _new_edges_ok(vertices, faces, rest, offsets, vf, a, b, max_fn):
     """(c,) bool: no edge from the midpoint of (a, b) to its ring exceeds max_fn."""
     value = _constant(max_fn)
     if value > 0:
-        return _k.new_edges_ok_const(vertices, faces, offsets, vf, a, b, value)
-    cand, u = _k.ring_pairs(faces, offsets, vf, a, b)
+        return _array_remesh_kernels.new_edges_ok_const(vertices, faces, offsets, vf, a, b, value)
+    cand, u = _array_remesh_kernels.ring_pairs(faces, offsets, vf, a, b)
     mid_v = 0.5 * (vertices[a] + vertices[b])[cand]
     mid_r = 0.5 * (rest[a] + rest[b])[cand]
     d = vertices[u] - mid_v
@@ -557,21 +519,21 @@ def _collapse_pass(V, F, R, active, merged, outer, max_fn, cos_min, short):
     if a.size == 0:
         return 0, a, b
     # Triangles around the ends and their neighbours only (all a pass looks at).
-    offsets, vf = _k.ring_csr(F, outer, a, b, V.shape[0])
-    ok = _k.collapse_ok(V, F, offsets, vf, a, b, cos_min, DEGENERATE_AREA_REL)
+    offsets, vf = _array_remesh_kernels.ring_csr(F, outer, a, b, V.shape[0])
+    ok = _array_remesh_kernels.collapse_ok(V, F, offsets, vf, a, b, cos_min, DEGENERATE_AREA_REL)
     a, b, length = a[ok], b[ok], length[ok]
     if max_fn is not None and a.size:
         ok = _new_edges_ok(V, F, R, offsets, vf, a, b, max_fn)
         a, b, length = a[ok], b[ok], length[ok]
     if a.size == 0:
         return 0, a, b
-    chosen = _k.select_independent(F, offsets, vf, a, b, np.argsort(length, kind="stable"), V.shape[0])
+    chosen = _array_remesh_kernels.select_independent(F, offsets, vf, a, b, np.argsort(length, kind="stable"), V.shape[0])
     a, b = a[chosen], b[chosen]
     V[a] = 0.5 * (V[a] + V[b])
     R[a] = 0.5 * (R[a] + R[b])
     merged[a] = True
     active[b] = False
-    _k.apply_collapses(F, offsets, vf, a, b)
+    _array_remesh_kernels.apply_collapses(F, offsets, vf, a, b)
     return int(a.size), a, b
 
 
@@ -581,7 +543,7 @@ def _compact(V, F, R, merged, removed):
     ``V``, ``F``, ``R`` are scratch copies: compacted in place, the results
     are their leading rows.
     """
-    nv, nf, merged_new, old_to_new = _k.compact_mesh_inplace(V, F, R, merged, removed)
+    nv, nf, merged_new, old_to_new = _array_remesh_kernels.compact_mesh_inplace(V, F, R, merged, removed)
     return V[:nv], F[:nf], R[:nv], merged_new, old_to_new
 
 
@@ -644,7 +606,7 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
         raise ValueError(f"max_passes must be a non-negative integer, got {max_passes!r}")
     cos_min = float(np.cos(np.radians(turn)))
     n = vertices.shape[0]
-    inner = _k.faces_touching_all(faces, active)
+    inner = _array_remesh_kernels.faces_touching_all(faces, active)
     short = _ShortEdges(vertices, faces, rest, active, inner, min_fn)
     if not short.short.any() or max_passes == 0:
         return CollapseResult(vertices=vertices, faces=faces, rest=rest,
@@ -653,7 +615,7 @@ def collapse_short_edges(vertices, faces, rest, min_length, active=None, max_new
     V, F, R, active = vertices.copy(), faces.copy(), rest.copy(), active.copy()
     ring = np.zeros(n, dtype=bool)
     ring[F[inner].ravel()] = True
-    outer = _k.faces_touching_all(F, ring)
+    outer = _array_remesh_kernels.faces_touching_all(F, ring)
     merged = np.zeros(n, dtype=bool)
     total, n_passes, removed = _collapse_passes(V, F, R, active, merged, short, outer, max_fn, cos_min,
                                                 int(max_passes))

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels, constants
-from .fields import falloff_code, tool_field
-from .motion import FramePlan, Recording
+from curlsculpt.core import constants
+from curlsculpt.core.flow import _kernels as _flow_kernels
+from curlsculpt.core.flow.fields import falloff_code, tool_field
+from curlsculpt.core.flow.motion import FramePlan, Recording
 
 
 def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:
@@ -47,7 +48,7 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
-    return _kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
+    return _flow_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
                                np.asarray(centre, np.float64), rot,
                                np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
                                float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing)
@@ -89,11 +90,11 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         # keeps a long recording's replay from testing every frame).
         # Later frames are still tested point by point, since the points
         # move.  The reached substeps bound the work.
-        reached, first = _kernels.reached_frames(points, index, sub, b, first, stop)
+        reached, first = _flow_kernels.reached_frames(points, index, sub, b, first, stop)
         if first >= stop:
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
-    kernel = _kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _kernels.advect_frames_serial
+    kernel = _flow_kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _flow_kernels.advect_frames_serial
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
            falloff_code(falloff), kind, params, coeffs, origin, spacing, changed, done)
     return (changed, int(done.sum())) if return_work else changed

@@ -4,10 +4,10 @@ Run from the repository root::
 
     .venv/bin/python tools/build_hand.py [--spacing 0.01] [--faces 16000] [--check]
 
-The mesh is :func:`core.shapes.open_hand_mesh` (marching cubes of
-:func:`core.shapes.open_hand_sdf`, decimated, projected back onto the
+The mesh is :func:`curlsculpt.core.geometry.shapes.open_hand_mesh` (marching cubes of
+:func:`curlsculpt.core.geometry.shapes.open_hand_sdf`, decimated, projected back onto the
 surface), in the implicit function's build units;
-:func:`core.library.load_tool` rescales it.  ``--check`` rebuilds and compares
+:func:`curlsculpt.core.tool.library.load_tool` rescales it.  ``--check`` rebuilds and compares
 with the shipped file instead of writing.
 """
 from __future__ import annotations
@@ -21,9 +21,13 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
-from core.io import load_mesh, save_mesh  # noqa: E402
-from core.mesh import closed_manifold_problems, min_angles_deg, signed_volume  # noqa: E402
-from core.shapes import open_hand_mesh, open_hand_sdf  # noqa: E402
+from curlsculpt.core.geometry.io import load_mesh, save_mesh  # noqa: E402
+from curlsculpt.core.geometry.mesh import (  # noqa: E402
+    closed_manifold_problems,
+    min_angles_deg,
+    signed_volume,
+)
+from curlsculpt.core.geometry.shapes import open_hand_mesh, open_hand_sdf  # noqa: E402
 
 OUT = ROOT / "resources" / "hand_open.ply"
 

@@ -14,10 +14,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernels, _remesh_kernels, constants
-from .integrate import advect_recorded
-from .mesh import as_faces, as_vertices, require_closed_manifold
-from .motion import Pose, Recording, plan_frame
+from curlsculpt.core import constants
+from curlsculpt.core.flow.integrate import advect_recorded
+from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
+from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
+from curlsculpt.core.sculpt import _culling_kernels, _remesh_kernels
+from curlsculpt.core.sculpt import _kernels as _edit_kernels
+from curlsculpt.core.tool import _kernels as _tool_kernels
 
 
 class ToolInsideTargetError(ValueError):
@@ -96,7 +100,7 @@ class SculptSession:
         if not (0 < substep_fraction <= 1):
             raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
         if not isinstance(pose, Pose):
-            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         self.tool = tool
         self.pose = pose
         self.R = R
@@ -148,8 +152,8 @@ class SculptSession:
         self._mark = np.zeros(fcap, np.uint8)
         self._vmark = np.zeros(cap, np.uint8)
         self._set_counts(n, m)
-        _kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
-        self._fvol[:m] = _kernels.face_volumes(self.vertices, self.faces, self._origin)
+        _edit_kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
+        self._fvol[:m] = _geometry_kernels.face_volumes(self.vertices, self.faces, self._origin)
         self.volume = float(self._fvol[:m].sum())
         self._drop_cell_index()
 
@@ -294,7 +298,7 @@ class SculptSession:
         between the two diagonals of each flipped quad).
         """
         c = constants
-        flips, delta = _kernels.flip_edges(
+        flips, delta = _edit_kernels.flip_edges(
             self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self._origin,
             np.ascontiguousarray(seeds, dtype=np.int64), self._mark,
             float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))), float(np.cos(np.radians(c.FLIP_PLANAR_DEG))),
@@ -304,7 +308,7 @@ class SculptSession:
 
     def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
         """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
-        return np.sort(_kernels.faces_around(self._head, self._next, vertex_index, self._mark))
+        return np.sort(_edit_kernels.faces_around(self._head, self._next, vertex_index, self._mark))
 
     def _cull(self, bound: np.ndarray) -> np.ndarray:
         """Indices (sorted) of the vertices inside a frame's bounding ball.
@@ -324,24 +328,24 @@ class SculptSession:
                     and self._steady_frames > constants.CULL_INDEX_AFTER_FRAMES):
                 self._build_cell_index()
             else:
-                return _kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
+                return _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
         n_ref = len(self._index_ref)
         if len(self.vertices) - n_ref > n_ref // 8:
             self._build_cell_index()       # too many vertices added since: rebuild
             n_ref = len(self._index_ref)
         lo, dims, start, items = self._cell_index
-        found = np.sort(_kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items,
+        found = np.sort(_culling_kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items,
                                                         self._cell_size(), self._index_slack,
                                                         cx, cy, cz, radius))
         if len(self.vertices) == n_ref:
             return found
-        tail = _kernels.points_in_ball(self.vertices[n_ref:], cx, cy, cz, radius)
+        tail = _culling_kernels.points_in_ball(self.vertices[n_ref:], cx, cy, cz, radius)
         return np.concatenate([found, tail + n_ref])
 
     def _build_cell_index(self) -> None:
         self._index_ref = self.vertices.copy()
         self._index_slack = 0.0
-        self._cell_index = _kernels.build_cell_index(self._index_ref, self._cell_size())
+        self._cell_index = _culling_kernels.build_cell_index(self._index_ref, self._cell_size())
 
     def _cell_size(self) -> float:
         return 2.0 * self.R
@@ -354,14 +358,14 @@ class SculptSession:
         """
         pose = self.pose if pose is None else pose
         if not isinstance(pose, Pose):
-            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         depth = constants.INSIDE_TOLERANCE * self.R if depth is None else float(depth)
         if not (np.isfinite(depth) and depth >= 0):
             raise ValueError(f"depth must be a length >= 0, got {depth!r}")
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
-        near = _kernels.points_in_ball(self.vertices, c[0], c[1], c[2], self.tool.bounding_radius)
+        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], self.tool.bounding_radius)
         kind, params, coeffs, origin, spacing = self.tool.kernel_args()
-        inside = _kernels.points_inside_tool(
+        inside = _tool_kernels.points_inside_tool(
             self.vertices, near, c, np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9),
             kind, params, coeffs, origin, spacing)
         if len(inside) == 0 or depth == 0:
@@ -371,7 +375,7 @@ class SculptSession:
 
     def refresh_volume(self, vertex_index: np.ndarray) -> None:
         """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
-        self.volume += _kernels.update_face_volumes(self.vertices, self.faces, self._origin,
+        self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self._origin,
                                                     self._head, self._next, vertex_index,
                                                     self._fvol, self._mark)
 
@@ -389,7 +393,7 @@ class SculptSession:
         the tool would drag that material through itself.
         """
         if not isinstance(pose, Pose):
-            raise TypeError(f"pose must be a core.motion.Pose, got {type(pose).__name__}")
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         if engaged and not self._was_engaged:
             inside = self.vertices_inside_tool()
             if len(inside):
@@ -422,7 +426,7 @@ class SculptSession:
             t4 = time.perf_counter()
             self.refresh_volume(moved_index)
             if self._cell_index is not None and moved:
-                self._index_slack = max(self._index_slack, _kernels.max_distance(
+                self._index_slack = max(self._index_slack, _culling_kernels.max_distance(
                     self.vertices, self._index_ref, moved_index))
             ms["volume"] = 1e3 * (time.perf_counter() - t4)
             self.pose = pose

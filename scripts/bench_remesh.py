@@ -13,7 +13,11 @@ import time
 
 import numpy as np
 
-from core import engine, refine, remesh, scenes, shapes, tools
+from curlsculpt.core import scenes
+from curlsculpt.core.geometry import remesh, shapes
+from curlsculpt.core.sculpt import remesher as refine
+from curlsculpt.core.sculpt import session as engine
+from curlsculpt.core.tool import spec as tools
 
 TIMES = {"split": [], "collapse": []}
 COUNTS = {"split": [], "collapse": []}

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import constants
+from curlsculpt.core import constants
 
 
 def falloff_code(falloff: str) -> int:

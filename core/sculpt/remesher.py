@@ -37,16 +37,16 @@ import time
 
 import numpy as np
 
-from . import _kernels
-from . import _remesh_kernels as _kernels_remesh
-from .constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
-from .mesh import median_edge_length
+from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.sculpt import _remesh_kernels
+from curlsculpt.core.tool import _kernels as _tool_kernels
 
 PLACEMENTS = ("replay", "midpoint")
 
 
 class Remesher:
-    """Split/collapse glue called by :class:`core.engine.SculptSession` each frame.
+    """Split/collapse glue called by :class:`curlsculpt.core.sculpt.session.SculptSession` each frame.
 
     Parameters
     ----------
@@ -166,7 +166,7 @@ class Remesher:
             return 0.0
         t0 = time.perf_counter()
         exact = session.replay(session.rest[new])
-        self.fallbacks += int(_kernels_remesh.place_unless_folding(
+        self.fallbacks += int(_remesh_kernels.place_unless_folding(
             session.vertices, session.faces, session.faces_around(new), new, exact, self.min_normal_cos,
             float(np.cos(np.radians(self.min_angle_deg))), session._vmark))
         self._push_out_of_tool(session, session.vertices, new)
@@ -187,7 +187,7 @@ class Remesher:
             return
         pose = session.pose
         kind, params, coeffs, origin, spacing = session.tool.kernel_args()
-        inside = _kernels.points_inside_tool(
+        inside = _tool_kernels.points_inside_tool(
             vertices, np.ascontiguousarray(index, dtype=np.int64), np.ascontiguousarray(pose.position, dtype=np.float64),
             np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9), kind, params, coeffs, origin, spacing)
         if len(inside) == 0:

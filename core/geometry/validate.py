@@ -3,7 +3,7 @@
 :func:`diagnose` lists what is wrong with a pair of arrays;
 :func:`load_checked` reads a file, diagnoses it, optionally applies the safe
 repairs, and either returns a usable mesh with a report or raises
-:class:`core.mesh.MeshError` with one line naming the file, the problem and
+:class:`curlsculpt.core.geometry.mesh.MeshError` with one line naming the file, the problem and
 what to do about it.
 
 A *target* must enclose a volume: closed, manifold, consistently oriented,
@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .constants import DEGENERATE_AREA_REL
-from .mesh import MeshError, signed_volume
+from curlsculpt.core.constants import DEGENERATE_AREA_REL
+from curlsculpt.core.geometry.mesh import MeshError, signed_volume
 
 #: Problem kinds that make a mesh unusable (as a target or a tool).
 FATAL_KINDS = ("nonfinite", "no_faces", "bad_index", "degenerate", "non_manifold",
@@ -429,7 +429,7 @@ def repair_mesh(vertices, faces, max_hole_edges: int = MAX_HOLE_EDGES) -> tuple[
     repairs : list[str]
         One sentence per change; empty if nothing changed.
     """
-    from .io import merge_identical_vertices
+    from curlsculpt.core.geometry.io import merge_identical_vertices
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
     notes: list[str] = []
@@ -541,7 +541,7 @@ def load_checked(path, repair: bool = False, role: str = "target",
     """
     if role not in ROLES:
         raise ValueError(f"role must be one of {ROLES}, got {role!r}")
-    from .io import load_mesh
+    from curlsculpt.core.geometry.io import load_mesh
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
     path = Path(path)

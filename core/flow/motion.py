@@ -9,13 +9,12 @@ axis) are constant inside a frame.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import constants
+from curlsculpt.core import constants
 
 
 def rotation_matrix(axis, angle: float) -> np.ndarray:

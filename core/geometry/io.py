@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .mesh import MeshError, as_faces, as_vertices
+from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices
 
 #: Extensions :func:`load_mesh` reads.
 LOAD_FORMATS = (".obj", ".ply", ".stl", ".off")
@@ -91,7 +91,7 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     vertices : (n, 3) float64, as stored (NaN and inf are passed through;
-        :func:`core.validate.load_checked` reports them)
+        :func:`curlsculpt.core.geometry.validate.load_checked` reports them)
     faces : (m, 3) int64, as stored (``m`` may be 0)
 
     Raises

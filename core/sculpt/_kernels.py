@@ -1,0 +1,361 @@
+"""numba kernels of :mod:`curlsculpt.core.sculpt.editable`: corner lists (vertex -> face incidence),
+per-face volumes and edge flips.  Private: they check nothing.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.geometry._kernels import (
+    _corners_by_vertex,
+    _cross,
+    _face_volume,
+    _max_angle_cos,
+)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def build_corner_lists(faces, n_vertices, head, nxt, prv):
+    """Fill ``head`` (>= n,), ``nxt``, ``prv`` (>= 3m,) for ``faces`` (m, 3).
+
+    A counting sort of the corners by vertex, then each vertex's run is
+    chained in ascending corner order.
+    """
+    start, order = _corners_by_vertex(faces, n_vertices)
+    for v in range(n_vertices):
+        lo = start[v]
+        hi = start[v + 1]
+        if lo == hi:
+            head[v] = -1
+            continue
+        head[v] = order[lo]
+        prv[order[lo]] = -(v + 1)
+        for q in range(lo, hi - 1):
+            nxt[order[q]] = order[q + 1]
+            prv[order[q + 1]] = order[q]
+        nxt[order[hi - 1]] = -1
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _link_corner(faces, f, j, head, nxt, prv):
+    c = 3 * f + j
+    v = faces[f, j]
+    h = head[v]
+    nxt[c] = h
+    prv[c] = -(v + 1)
+    if h >= 0:
+        prv[h] = c
+    head[v] = c
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _unlink_corner(c, head, nxt, prv):
+    p = prv[c]
+    q = nxt[c]
+    if p >= 0:
+        nxt[p] = q
+    else:
+        head[-p - 1] = q
+    if q >= 0:
+        prv[q] = p
+
+
+@nb.njit(**NUMBA_FLAGS)
+def relink_rows(faces, rows, m_old, head, nxt, prv):
+    """Re-file the corners of face ``rows`` (unique, (k,)) after their rows changed.
+
+    Rows below ``m_old`` were filed before (under their old vertices) and
+    are unlinked first; rows from ``m_old`` on are new.  ``head`` of every
+    new vertex must be -1 beforehand.
+    """
+    for i in range(rows.shape[0]):
+        f = rows[i]
+        for j in range(3):
+            if f < m_old:
+                _unlink_corner(3 * f + j, head, nxt, prv)
+            _link_corner(faces, f, j, head, nxt, prv)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _corner_count(head, nxt, vertices_index):
+    total = 0
+    for k in range(vertices_index.shape[0]):
+        c = head[vertices_index[k]]
+        while c >= 0:
+            total += 1
+            c = nxt[c]
+    return total
+
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_around(head, nxt, vertices_index, mark):
+    """Unique ids (unsorted) of the faces incident on the given vertices.
+
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.  Sort
+    outside with ``np.sort`` if needed.  (The output is sized by a first
+    walk: growing it inside the loop makes numba reload and refcount the
+    array every iteration, ten times slower.)
+    """
+    out = np.empty(_corner_count(head, nxt, vertices_index), np.int64)
+    nt = 0
+    for k in range(vertices_index.shape[0]):
+        c = head[vertices_index[k]]
+        while c >= 0:
+            f = c // 3
+            if mark[f] == 0:
+                mark[f] = 1
+                out[nt] = f
+                nt += 1
+            c = nxt[c]
+    for k in range(nt):
+        mark[out[k]] = 0
+    return out[:nt]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def rows_volume_delta(vertices, faces, origin, rows, fvol):
+    """Recompute ``fvol`` on face ``rows`` (unique); returns the change of their sum.
+
+    ``fvol`` entries of rows that did not exist before must be zero.
+    """
+    delta = 0.0
+    for k in range(rows.shape[0]):
+        f = rows[k]
+        new = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
+        delta += new - fvol[f]
+        fvol[f] = new
+    return delta
+
+
+@nb.njit(**NUMBA_FLAGS)
+def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
+    """Recompute ``fvol`` for faces around ``moved`` vertices; returns the change.
+
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    """
+    return rows_volume_delta(vertices, faces, origin, faces_around(head, nxt, moved, mark), fvol)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _valence(head, nxt, v):
+    n = 0
+    c = head[v]
+    while c >= 0:
+        n += 1
+        c = nxt[c]
+    return n
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _has_edge(faces, head, nxt, p, q):
+    c = head[p]
+    while c >= 0:
+        f = c // 3
+        if faces[f, 0] == q or faces[f, 1] == q or faces[f, 2] == q:
+            return True
+        c = nxt[c]
+    return False
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _smallest_angle_below(vertices, p, q, r, sin2):
+    """Is the smallest angle of triangle (p, q, r) under the angle whose sine squared is ``sin2``?
+
+    No root or division: the smallest angle (at most 60 degrees) lies
+    between the two longest edges a, b, and sin^2 = |a x b|^2 / (|a|^2 |b|^2).
+    """
+    ax = vertices[q, 0] - vertices[p, 0]
+    ay = vertices[q, 1] - vertices[p, 1]
+    az = vertices[q, 2] - vertices[p, 2]
+    bx = vertices[r, 0] - vertices[q, 0]
+    by = vertices[r, 1] - vertices[q, 1]
+    bz = vertices[r, 2] - vertices[q, 2]
+    cx = vertices[p, 0] - vertices[r, 0]
+    cy = vertices[p, 1] - vertices[r, 1]
+    cz = vertices[p, 2] - vertices[r, 2]
+    la = ax * ax + ay * ay + az * az
+    lb = bx * bx + by * by + bz * bz
+    lc = cx * cx + cy * cy + cz * cz
+    nx = ay * bz - az * by
+    ny = az * bx - ax * bz
+    nz = ax * by - ay * bx
+    n2 = nx * nx + ny * ny + nz * nz       # |a x b|^2 = |b x c|^2 = |c x a|^2 (twice the area)
+    shortest = min(la, min(lb, lc))
+    if shortest == la:
+        prod = lb * lc
+    elif shortest == lb:
+        prod = la * lc
+    else:
+        prod = la * lb
+    return n2 < sin2 * prod
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _angle_parts(vertices, u, v, o):
+    """(cos, sin) of the angle at o facing (u, v), both times |u - o| |v - o|."""
+    dot = 0.0
+    for c in range(3):
+        dot += (vertices[u, c] - vertices[o, c]) * (vertices[v, c] - vertices[o, c])
+    x, y, z = _cross(vertices, o, u, v)
+    return dot, np.sqrt(x * x + y * y + z * z)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _non_delaunay(vertices, u, v, c, d):
+    """Do the angles at c and d facing edge (u, v) sum to more than pi?
+
+    cot(alpha) + cot(beta) < 0, written without divisions.  A flip can
+    only raise the smallest angle of the pair where this holds.
+    """
+    cos1, sin1 = _angle_parts(vertices, u, v, c)
+    cos2, sin2 = _angle_parts(vertices, u, v, d)
+    return cos1 * sin2 + cos2 * sin1 < 0.0
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _flat_enough(vertices, u, v, c, d, planar_cos):
+    """Can the quad's diagonal (u, v) become (c, d) without creasing the surface?
+
+    The old pair (u, v, c), (v, u, d) and the new pair (c, u, d), (d, v, c)
+    must all face within arccos(planar_cos) of the quad's area-weighted
+    normal.  Triangles under a thousandth of the quad's larger area are
+    exempt: their normals are rounding noise, and slivers are what flips
+    are for.  Each new triangle must still face the same way (no fold).
+    """
+    ax, ay, az = _cross(vertices, u, v, c)
+    bx, by, bz = _cross(vertices, v, u, d)
+    cx, cy, cz = _cross(vertices, c, u, d)
+    dx, dy, dz = _cross(vertices, d, v, c)
+    mx = ax + bx
+    my = ay + by
+    mz = az + bz
+    m = np.sqrt(mx * mx + my * my + mz * mz)
+    if m <= 0.0:
+        return False
+    big = max(np.sqrt(ax * ax + ay * ay + az * az), np.sqrt(bx * bx + by * by + bz * bz))
+    for i in range(4):
+        if i == 0:
+            x, y, z = ax, ay, az
+        elif i == 1:
+            x, y, z = bx, by, bz
+        elif i == 2:
+            x, y, z = cx, cy, cz
+        else:
+            x, y, z = dx, dy, dz
+        s = np.sqrt(x * x + y * y + z * z)
+        dot = x * mx + y * my + z * mz
+        if i >= 2 and dot <= 0.0:
+            return False            # a new triangle would fold over
+        if s > 1e-3 * big and dot <= planar_cos * s * m:
+            return False
+    return True
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _edge_faces(F, head, nxt, a, b):
+    """(f1, j1, f2, j2): the face with half-edge a->b (a at corner j1) and the
+    face with b->a (b at corner j2); -1 where there is none."""
+    f1 = -1
+    j1 = -1
+    f2 = -1
+    j2 = -1
+    c = head[a]
+    while c >= 0:
+        f = c // 3
+        j = c % 3
+        if F[f, (j + 1) % 3] == b:
+            f1 = f
+            j1 = j
+        elif F[f, (j + 2) % 3] == b:
+            f2 = f
+            j2 = (j + 2) % 3
+        c = nxt[c]
+    return f1, j1, f2, j2
+
+
+@nb.njit(**NUMBA_FLAGS)
+def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigger_cos, planar_cos,
+               gain_cos, max_flips):
+    """Flip edges of badly shaped triangles around the ``seeds`` vertices.
+
+    A triangle is looked at when its smallest angle's cosine exceeds
+    ``trigger_cos``.  Its edge (u, v), shared with the triangle on the other
+    side, is flipped to the other diagonal (c, d) of the quad when
+
+    * old and new triangles all face within arccos(``planar_cos``) of the
+      quad's normal, slivers excepted (:func:`_flat_enough`), so the
+      surface barely changes and nothing folds;
+    * (c, d) is not an edge already and u, v keep at least three
+      neighbours (the mesh stays a 2-manifold);
+    * the edge is not Delaunay (the angles facing it sum to more than pi)
+      and the smallest angle of the pair grows (its cosine drops by more
+      than ``gain_cos``), which also makes the process terminate.
+
+    Rows are rewritten in place; corner lists and ``fvol`` are kept exact.
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
+    Returns (number of flips, volume change).
+    """
+    trigger_sin2 = 1.0 - trigger_cos * trigger_cos
+    queue = faces_around(head, nxt, seeds, mark)
+    stack = np.empty(queue.shape[0] + 2 * max_flips + 2, np.int64)
+    top = queue.shape[0]
+    stack[:top] = queue
+    for i in range(top):
+        mark[stack[i]] = 1
+    flips = 0
+    delta = 0.0
+    while top > 0:
+        top -= 1
+        f = stack[top]
+        mark[f] = 0
+        if flips >= max_flips:
+            continue
+        if not _smallest_angle_below(vertices, faces[f, 0], faces[f, 1], faces[f, 2], trigger_sin2):
+            continue
+        for j in range(3):
+            u = faces[f, j]
+            v = faces[f, (j + 1) % 3]
+            c = faces[f, (j + 2) % 3]
+            # The triangle across (u, v) holds the half-edge v -> u.
+            g, i, _, _ = _edge_faces(faces, head, nxt, v, u)
+            if g < 0:
+                continue
+            d = faces[g, (i + 2) % 3]
+            if d == c:
+                continue
+            if not _non_delaunay(vertices, u, v, c, d):
+                continue
+            old = max(_max_angle_cos(vertices, u, v, c), _max_angle_cos(vertices, v, u, d))
+            new = max(_max_angle_cos(vertices, c, u, d), _max_angle_cos(vertices, d, v, c))
+            if new >= old - gain_cos:
+                continue
+            if not _flat_enough(vertices, u, v, c, d, planar_cos):
+                continue
+            if _valence(head, nxt, u) <= 3 or _valence(head, nxt, v) <= 3:
+                continue
+            if _has_edge(faces, head, nxt, c, d):
+                continue
+            for r in (f, g):
+                delta -= fvol[r]
+                for q in range(3):
+                    _unlink_corner(3 * r + q, head, nxt, prv)
+            faces[f, 0] = c
+            faces[f, 1] = u
+            faces[f, 2] = d
+            faces[g, 0] = d
+            faces[g, 1] = v
+            faces[g, 2] = c
+            for r in (f, g):
+                for q in range(3):
+                    _link_corner(faces, r, q, head, nxt, prv)
+                fvol[r] = _face_volume(vertices, faces, r, origin[0], origin[1], origin[2])
+                delta += fvol[r]
+            flips += 1
+            for r in (f, g):
+                if mark[r] == 0:
+                    mark[r] = 1
+                    stack[top] = r
+                    top += 1
+            break
+    return flips, delta

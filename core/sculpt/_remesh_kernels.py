@@ -1,0 +1,571 @@
+"""numba kernels of the in-place remeshing (:meth:`curlsculpt.core.sculpt.editable.EditableMesh.split_around`,
+``collapse_around``) and of the replay placement (:mod:`curlsculpt.core.sculpt.remesher`).  Private: they
+check nothing.
+
+They assume a closed, consistently oriented 2-manifold.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.geometry._kernels import (
+    _cross,
+    _face_volume,
+    _max_angle_cos,
+    _triangle_stays_sound,
+)
+from curlsculpt.core.sculpt._kernels import (
+    _corner_count,
+    _edge_faces,
+    _link_corner,
+    _unlink_corner,
+    _valence,
+)
+from curlsculpt.core.tool._kernels import _tool_distance
+
+
+@nb.njit(**NUMBA_FLAGS)
+def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_angle_cos, vmark):
+    """Move vertices ``new`` (k,) to ``exact`` (k, 3) unless that folds a triangle.
+
+    ``tri`` (t,) are the ids of every triangle around a new vertex.  A new
+    vertex stays where it is (its edge midpoint) if one of its triangles
+    would turn its normal by more than arccos(min_normal_cos) or get an angle
+    whose cosine exceeds ``max_angle_cos``.  ``vmark`` is a zeroed uint8
+    scratch array over the vertices (bits ``_IS_NEW`` and ``_KEEP``), left
+    zeroed, so the work follows ``tri``, not the mesh.  Returns how many
+    stayed.
+    """
+    t = tri.shape[0]
+    before = np.empty((t, 3))
+    for i in range(t):
+        f = tri[i]
+        before[i, 0], before[i, 1], before[i, 2] = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
+    mid = np.empty((new.shape[0], 3))
+    for i in range(new.shape[0]):
+        v = new[i]
+        vmark[v] |= _IS_NEW
+        for c in range(3):
+            mid[i, c] = vertices[v, c]
+            vertices[v, c] = exact[i, c]
+    for i in range(t):
+        f = tri[i]
+        nx, ny, nz = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
+        bx, by, bz = before[i, 0], before[i, 1], before[i, 2]
+        dot = nx * bx + ny * by + nz * bz
+        lim = min_normal_cos * np.sqrt((nx * nx + ny * ny + nz * nz) * (bx * bx + by * by + bz * bz))
+        if dot <= lim or _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) > max_angle_cos:
+            for j in range(3):
+                if vmark[faces[f, j]] & _IS_NEW:
+                    vmark[faces[f, j]] |= _KEEP
+    stayed = 0
+    for i in range(new.shape[0]):
+        v = new[i]
+        if vmark[v] & _KEEP:
+            stayed += 1
+            for c in range(3):
+                vertices[v, c] = mid[i, c]
+        vmark[v] &= ~(_IS_NEW | _KEEP)
+    return stayed
+
+
+_IS_NEW = 1       # ``place_unless_folding`` flags in ``vmark``
+
+
+_KEEP = 2
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _midpoint_in_band(V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R):
+    """Whether the midpoint of edge (a, b) lies in the tool's band ``|d| < R``.
+
+    An edge of squared length l2 is too long (:func:`split_around`) when
+    ``l2 > fine**2 and (l2 > outside**2 or _midpoint_in_band(...))``.  That
+    test is written out where it is used: wrapped in an inlined function
+    that takes the tool's arrays, it made the loops calling it fivefold
+    slower, whether the distance was evaluated or not.
+    """
+    d = _tool_distance(0.5 * (V[a, 0] + V[b, 0]), 0.5 * (V[a, 1] + V[b, 1]), 0.5 * (V[a, 2] + V[b, 2]),
+                       centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+    return abs(d) < R
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _len2(V, a, b):
+    dx = V[a, 0] - V[b, 0]
+    dy = V[a, 1] - V[b, 1]
+    dz = V[a, 2] - V[b, 2]
+    return dx * dx + dy * dy + dz * dz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _longest_corner(V, F, f):
+    """Corner j whose half-edge (j -> j + 1) is face f's longest edge.
+
+    Ties go to the larger (min, max) vertex pair, so both faces of an edge,
+    and every visit, rank it alike: longest-edge paths cannot cycle.
+    """
+    best = -1
+    bl = -1.0
+    bk = -1
+    for j in range(3):
+        a = F[f, j]
+        b = F[f, (j + 1) % 3]
+        l2 = _len2(V, a, b)
+        key = min(a, b) * 4294967296 + max(a, b)
+        if l2 > bl or (l2 == bl and key > bk):
+            best = j
+            bl = l2
+            bk = key
+    return best
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _refile_corner(F, f, j, v, head, nxt, prv):
+    _unlink_corner(3 * f + j, head, nxt, prv)
+    F[f, j] = v
+    _link_corner(F, f, j, head, nxt, prv)
+
+
+#: Longest-edge paths longer than this are left for the next frame (each
+#: step along a path is to a strictly longer edge, so real paths are short).
+_LEPP_MAX = 4096
+
+
+_NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
+
+
+@nb.njit(**NUMBA_FLAGS)
+def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
+                 centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine, outside, max_splits):
+    """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
+
+    The edges of the faces around ``seeds`` (k,) and every edge a split
+    creates are tested: an edge is too long above ``fine`` where its
+    midpoint lies in the tool's band ``|d| < R``, above ``outside`` elsewhere.  A long edge is split
+    once it is the longest edge of both its faces (a terminal edge, Rivara's
+    longest-edge propagation path): the two faces are bisected through the
+    new vertex, so no T-junction is ever made.  The new vertex is the
+    midpoint of its edge, in current and in rest positions.  Rows and corner
+    lists (``head``, ``nxt``, ``prv``), face volumes ``fvol`` about
+    ``origin`` are updated in place; new vertices and faces are appended at
+    ``nv`` / ``nf``.
+
+    Only splits of edges with an end at a seed or at a vertex such a split
+    made put their new edges back on the work list; the new vertex of a
+    propagation step elsewhere does not.  Otherwise, where every edge is
+    over the limit (a target refined unevenly), each split would feed the
+    next across the whole mesh in one frame.  ``vmark`` is a uint8 scratch
+    array of the vertex capacity whose ``_NEAR`` bits are clear; they are
+    cleared again on return, except, when a buffer filled (``full``), on
+    the new vertices that may still refine, so that the caller can go on
+    from exactly those.
+
+    Stops after ``max_splits`` splits or when a buffer is full.  Returns
+    (nv, nf, splits, any long edge around the seeds, shortest edge length
+    around the seeds before splitting, volume change, stopped early).
+    """
+    cap_v = V.shape[0]
+    cap_f = F.shape[0]
+    inv_sp = 1.0 / spacing
+    fine2 = fine * fine
+    outside2 = outside * outside
+    # Long edges at the seeds, and the shortest there.  Each corner of a
+    # seed looks at its outgoing half-edge: every edge with a seed end is
+    # seen (from either end), and no edge without one can have changed.
+    # Work lists are sized up front: an array grown inside the loops makes
+    # numba reload and refcount it at every access.
+    n_around = _corner_count(head, nxt, seeds)
+    room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
+    work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
+    top = 0
+    shortest = np.inf
+    nv0 = nv
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] |= _NEAR
+    for k in range(seeds.shape[0]):
+        c = head[seeds[k]]
+        while c >= 0:
+            f = c // 3
+            j = c - 3 * f
+            c = nxt[c]
+            a = F[f, j]
+            b = F[f, j + 1 if j < 2 else 0]
+            l2 = _len2(V, a, b)
+            if l2 < shortest:
+                shortest = l2
+            if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                    V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                work[top] = a
+                work[top + 1] = b
+                top += 2
+    any_long = top > 0
+    splits = 0
+    delta = 0.0
+    full = False
+    path = np.empty(2 * _LEPP_MAX, np.int64)
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    while top > 0 and not full:
+        top -= 2
+        a0 = work[top]
+        b0 = work[top + 1]
+        f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
+        if f1 < 0 or f2 < 0:
+            continue                      # split since it was listed
+        l2 = _len2(V, a0, b0)
+        if not (l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                V, a0, b0, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R))):
+            continue
+        path[0] = a0
+        path[1] = b0
+        ptop = 2
+        while ptop > 0:
+            u = path[ptop - 2]
+            w = path[ptop - 1]
+            f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
+            if f1 < 0 or f2 < 0:
+                ptop -= 2
+                continue
+            step = -1
+            jl = _longest_corner(V, F, f1)
+            if jl != j1:
+                step = f1
+            else:
+                jl = _longest_corner(V, F, f2)
+                if jl != j2:
+                    step = f2
+            if step >= 0:                 # walk on along the longest-edge path
+                if ptop == path.shape[0]:
+                    break                 # (never seen) leave this edge to the next frame
+                path[ptop] = F[step, jl]
+                path[ptop + 1] = F[step, (jl + 1) % 3]
+                ptop += 2
+                continue
+            if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
+                full = True
+                break
+            # Terminal edge u-w: f1 = (u, w, c) and f2 = (w, u, d) become
+            # (u, m, c), (m, w, c), (w, m, d), (m, u, d).
+            c1 = F[f1, (j1 + 2) % 3]
+            c2 = F[f2, (j2 + 2) % 3]
+            m = nv
+            nv += 1
+            for q in range(3):
+                V[m, q] = 0.5 * (V[u, q] + V[w, q])
+                Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
+            head[m] = -1
+            delta -= fvol[f1] + fvol[f2]
+            _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
+            _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+            g1 = nf
+            g2 = nf + 1
+            nf += 2
+            F[g1, 0] = m
+            F[g1, 1] = w
+            F[g1, 2] = c1
+            F[g2, 0] = m
+            F[g2, 1] = u
+            F[g2, 2] = c2
+            for q in range(3):
+                _link_corner(F, g1, q, head, nxt, prv)
+                _link_corner(F, g2, q, head, nxt, prv)
+            for g in (f1, f2, g1, g2):
+                fvol[g] = _face_volume(V, F, g, ox, oy, oz)
+                delta += fvol[g]
+            splits += 1
+            ptop -= 2
+            if not ((vmark[u] | vmark[w]) & _NEAR):
+                continue                  # a propagation step away from the seeds
+            vmark[m] |= _NEAR
+            # The four edges at m may still be too long.
+            for e in range(4):
+                o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
+                l2 = _len2(V, m, o)
+                if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                        V, m, o, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                    work[top] = m
+                    work[top + 1] = o
+                    top += 2
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] &= ~_NEAR
+    if not full:                          # (full: the caller goes on from the flagged ones)
+        for m in range(nv0, nv):
+            vmark[m] &= ~_NEAR
+    return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
+
+
+_ACTIVE = 1       # vertex flags in the ``vmark`` scratch array
+
+
+_NEIGHBOUR = 2
+
+
+_GONE = 4
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _link_sound(F, head, nxt, vmark, a, b, c, d):
+    """Link condition of edge (a, b) with opposite vertices c, d: a and b
+    share no neighbour but c and d.  Each corner's next vertex lists a
+    vertex's neighbours once each on a closed manifold."""
+    k = head[a]
+    while k >= 0:
+        f = k // 3
+        vmark[F[f, (k - 3 * f + 1) % 3]] |= _NEIGHBOUR
+        k = nxt[k]
+    ok = True
+    k = head[b]
+    while k >= 0:
+        f = k // 3
+        u = F[f, (k - 3 * f + 1) % 3]
+        if u != a and u != c and u != d and (vmark[u] & _NEIGHBOUR):
+            ok = False
+        k = nxt[k]
+    k = head[a]
+    while k >= 0:
+        f = k // 3
+        vmark[F[f, (k - 3 * f + 1) % 3]] &= ~_NEIGHBOUR
+        k = nxt[k]
+    return ok
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
+    """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?
+
+    See :func:`_triangle_stays_sound`; :func:`_ring_ok` is the same test
+    over a vertex -> face table.
+    """
+    k = head[v]
+    while k >= 0:
+        f = k // 3
+        k = nxt[k]
+        i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
+        if i0 == other or i1 == other or i2 == other:
+            continue
+        if not _triangle_stays_sound(V, i0, i1, i2, v, mx, my, mz, cos_min, degenerate_rel):
+            return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, coeffs, sdf_origin,
+                     inv_sp, R, fine2, outside2):
+    """No edge from m to a neighbour of ``v`` would be too long (split test of :func:`split_around`)."""
+    k = head[v]
+    while k >= 0:
+        f = k // 3
+        u = F[f, (k - 3 * f + 1) % 3]
+        k = nxt[k]
+        dx = V[u, 0] - mx
+        dy = V[u, 1] - my
+        dz = V[u, 2] - mz
+        l2 = dx * dx + dy * dy + dz * dz
+        if l2 > fine2:
+            if l2 > outside2:
+                return False
+            d = _tool_distance(0.5 * (V[u, 0] + mx), 0.5 * (V[u, 1] + my), 0.5 * (V[u, 2] + mz),
+                               centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+            if abs(d) < R:
+                return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
+    """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
+    n = _corner_count(head, nxt, verts)
+    ea = np.empty(n, np.int64)
+    eb = np.empty(n, np.int64)
+    el = np.empty(n)
+    m = 0
+    for k in range(verts.shape[0]):
+        c = head[verts[k]]
+        while c >= 0:
+            f = c // 3
+            j = c - 3 * f
+            c = nxt[c]
+            a = F[f, j]
+            b = F[f, (j + 1) % 3]
+            if a >= b or not (vmark[a] & _ACTIVE) or not (vmark[b] & _ACTIVE):
+                continue
+            l2 = _len2(V, a, b)
+            if l2 < short2:
+                ea[m] = a
+                eb[m] = b
+                el[m] = l2
+                m += 1
+    order = np.argsort(el[:m])
+    return ea[order], eb[order]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def collapse_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds, short, cos_min,
+                    degenerate_rel, centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine,
+                    outside, max_rounds):
+    """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
+
+    Candidates go shortest first, each checked against the mesh as it is
+    then: the link condition, valences (every vertex keeps at least three
+    neighbours), no surviving triangle around either end turning its normal
+    by more than arccos(cos_min) or becoming degenerate, and no edge from
+    the midpoint too long for :func:`split_around` (``fine``/``outside``),
+    which would undo the collapse.  A collapse keeps the lower-index end at
+    the midpoint (current and rest) and removes the other end and the two
+    triangles on the edge.  Later rounds look at the edges around the
+    merged vertices.  Dead rows are then filled with the last live rows and
+    removed vertices with the last live vertices; corner lists and ``fvol``
+    stay exact.  ``vmark`` is a zeroed uint8 scratch array of the vertex
+    capacity, left zeroed.
+
+    Returns (nv, nf, collapses, merged (t,) int64 renumbered, volume change).
+    """
+    inv_sp = 1.0 / spacing
+    fine2 = fine * fine
+    outside2 = outside * outside
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] |= _ACTIVE
+    dead = np.empty(2 * seeds.shape[0] + 2, np.int64)
+    removed = np.empty(seeds.shape[0] + 1, np.int64)
+    merged = np.empty(seeds.shape[0] + 1, np.int64)
+    count = 0
+    delta = 0.0
+    verts = seeds
+    for rnd in range(max_rounds):
+        ca, cb = _short_edges_at(V, F, head, nxt, vmark, verts, short * short)
+        first = count
+        for i in range(ca.shape[0]):
+            a = ca[i]
+            b = cb[i]
+            if (vmark[a] & _GONE) or (vmark[b] & _GONE):
+                continue
+            f1, j1, f2, j2 = _edge_faces(F, head, nxt, a, b)
+            if f1 < 0 or f2 < 0 or _len2(V, a, b) >= short * short:
+                continue
+            c = F[f1, (j1 + 2) % 3]
+            d = F[f2, (j2 + 2) % 3]
+            if c == d:
+                continue
+            va = _valence(head, nxt, a)
+            vb = _valence(head, nxt, b)
+            if va + vb - 4 < 3 or _valence(head, nxt, c) < 4 or _valence(head, nxt, d) < 4:
+                continue
+            if not _link_sound(F, head, nxt, vmark, a, b, c, d):
+                continue
+            mx = 0.5 * (V[a, 0] + V[b, 0])
+            my = 0.5 * (V[a, 1] + V[b, 1])
+            mz = 0.5 * (V[a, 2] + V[b, 2])
+            if not (_ring_sound(V, F, head, nxt, a, b, mx, my, mz, cos_min, degenerate_rel)
+                    and _ring_sound(V, F, head, nxt, b, a, mx, my, mz, cos_min, degenerate_rel)):
+                continue
+            if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
+                                     sdf_origin, inv_sp, R, fine2, outside2)
+                    and _new_edges_short(V, F, head, nxt, b, mx, my, mz, centre, rot, kind, params,
+                                         coeffs, sdf_origin, inv_sp, R, fine2, outside2)):
+                continue
+            keep = min(a, b)
+            gone = max(a, b)
+            V[keep, 0] = mx
+            V[keep, 1] = my
+            V[keep, 2] = mz
+            for q in range(3):
+                Rr[keep, q] = 0.5 * (Rr[a, q] + Rr[b, q])
+            for r in (f1, f2):
+                delta -= fvol[r]
+                fvol[r] = 0.0
+                for q in range(3):
+                    _unlink_corner(3 * r + q, head, nxt, prv)
+                    F[r, q] = -1
+                dead[2 * count + (0 if r == f1 else 1)] = r
+            k = head[gone]
+            while k >= 0:
+                nk = nxt[k]
+                f = k // 3
+                j = k - 3 * f
+                _unlink_corner(k, head, nxt, prv)
+                F[f, j] = keep
+                _link_corner(F, f, j, head, nxt, prv)
+                k = nk
+            k = head[keep]
+            while k >= 0:
+                f = k // 3
+                k = nxt[k]
+                delta -= fvol[f]
+                fvol[f] = _face_volume(V, F, f, ox, oy, oz)
+                delta += fvol[f]
+            vmark[gone] = _GONE
+            removed[count] = gone
+            merged[count] = keep
+            count += 1
+        if count == first:
+            break
+        verts = merged[first:count].copy()
+    for k in range(seeds.shape[0]):
+        vmark[seeds[k]] &= ~_ACTIVE
+    # Compact the faces: each dead row takes the last live row.
+    deads = np.sort(dead[:2 * count])
+    m = nf
+    for i in range(deads.shape[0]):
+        dr = deads[i]
+        while m > 0 and F[m - 1, 0] < 0:
+            m -= 1
+        if dr >= m:
+            break
+        last = m - 1
+        for q in range(3):
+            _unlink_corner(3 * last + q, head, nxt, prv)
+            F[dr, q] = F[last, q]
+            F[last, q] = -1
+        for q in range(3):
+            _link_corner(F, dr, q, head, nxt, prv)
+        fvol[dr] = fvol[last]
+        fvol[last] = 0.0
+        m -= 1
+    while m > 0 and F[m - 1, 0] < 0:
+        m -= 1
+    # Keep the merged vertices that survived, then compact the vertices.
+    out = np.empty(count, np.int64)
+    t = 0
+    for i in range(count):
+        if not (vmark[merged[i]] & _GONE):
+            out[t] = merged[i]
+            t += 1
+    out = out[:t]
+    gone_sorted = np.sort(removed[:count])
+    n = nv
+    for i in range(gone_sorted.shape[0]):
+        h = gone_sorted[i]
+        while n > 0 and (vmark[n - 1] & _GONE):
+            n -= 1
+        if h >= n:
+            break
+        last = n - 1
+        for q in range(3):
+            V[h, q] = V[last, q]
+            Rr[h, q] = Rr[last, q]
+        k = head[last]
+        head[h] = k
+        if k >= 0:
+            prv[k] = -(h + 1)
+        while k >= 0:
+            F[k // 3, k % 3] = h
+            k = nxt[k]
+        head[last] = -1
+        vmark[h] = 0
+        vmark[last] = _GONE
+        for q in range(t):
+            if out[q] == last:
+                out[q] = h
+        n -= 1
+    while n > 0 and (vmark[n - 1] & _GONE):
+        n -= 1
+    for v in range(n, nv):
+        vmark[v] = 0
+    return n, m, count, out, delta

@@ -1,0 +1,1 @@
+"""The meshes CurlSculpt ships (tools and targets), as package data; see NOTICE.md."""
