@@ -110,13 +110,7 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from curlsculpt.core.bench import (
-        bench_scenarios,
-        drag_table,
-        footprint_table,
-        long_stroke,
-        run_bench_scenario,
-    )
+    from curlsculpt.core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
 
     def emit(rows, columns):
         if args.json:

@@ -21,22 +21,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from curlsculpt.core.flow.effects import (
-    EFFECT_AXES,
-    EFFECT_REGIONS,
-    EFFECTS,
-    Effect,
-    EffectStroke,
-    effect_for,
-)
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.sculpt.remesher import Remesher
-from curlsculpt.core.sculpt.session import (
-    SculptSession,
-    StepStats,
-    ToolInsideTargetError,
-)
+from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
 from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
@@ -69,9 +58,7 @@ def load_target(name: str):
         lib_load = None
     if lib_load is not None:
         return lib_load(name)
-    from curlsculpt.core.geometry.io import (
-        load_mesh,  # no library: read the file, the session validates it
-    )
+    from curlsculpt.core.geometry.io import load_mesh  # no library: read the file, the session validates it
     return load_mesh(name)
 
 

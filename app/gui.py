@@ -560,12 +560,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.choose_tool(tool, then=lambda: self._start_press(scene))
 
     def _start_press(self, scene: str) -> None:
-        from curlsculpt.core.scenes import (
-            PRINT_SCENES,
-            highest_under,
-            press_stroke,
-            surface_height,
-        )
+        from curlsculpt.core.scenes import PRINT_SCENES, highest_under, press_stroke, surface_height
         settings = PRINT_SCENES[scene]
         self._demo_scene = scene
         if self.controller.remesh and not self.controller.band_detail:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
+
 #: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.
 SLAB_SIZES = {"11k": 70, "45k": 140, "180k": 280, "720k": 560}
 SLAB_SPACING = 2.0 / 70
@@ -87,24 +89,6 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     }
 
 
-def remesh_share_pct(stats) -> float:
-    """Remeshing plus replay milliseconds over the engine milliseconds of ``stats``, percent."""
-    return float(100.0 * sum(s.ms.get("remesh", 0.0) + s.ms.get("replay", 0.0) for s in stats)
-                 / max(sum(s.engine_ms for s in stats), 1e-12))
-
-
-def replay_per_advect(stats) -> float:
-    """Point-substeps integrated by the replay over those of the advection, summed over ``stats``.
-
-    Exact replay integrates every new vertex through each recorded frame
-    it reached, which costs as much per point-substep as advecting: at a
-    ratio q, the replay's integration alone is q / (1 + q) of all the
-    integration the frames did (0 when nothing was advected).
-    """
-    advected = sum(s.advect_substeps for s in stats)
-    return float(sum(s.replay_substeps for s in stats) / advected) if advected else 0.0
-
-
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
     from curlsculpt.core.geometry.mesh import self_intersections
@@ -140,11 +124,7 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     than R squeeze two sheets of the surface against the tool's front,
     where chords of the sheets can cross (see the README's known limits).
     """
-    from curlsculpt.core.geometry.mesh import (
-        closed_manifold_problems,
-        min_angles_deg,
-        self_intersections,
-    )
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections
     from curlsculpt.core.scenes import drag_stroke, make_target
     from curlsculpt.core.sculpt.remesher import Remesher
     from curlsculpt.core.sculpt.session import SculptSession

@@ -118,10 +118,10 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    from curlsculpt.core.bench import remesh_share_pct, replay_per_advect
     from curlsculpt.core.geometry.mesh import signed_volume
     from curlsculpt.core.sculpt.remesher import Remesher
     from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
     from curlsculpt.core.tool.spec import make_tool
 
     R = 0.1 if R is None else float(R)
@@ -200,11 +200,7 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
     import time
 
     from curlsculpt.core.flow.effects import EffectStroke, effect_for
-    from curlsculpt.core.geometry.mesh import (
-        median_edge_length,
-        self_intersections,
-        signed_volume,
-    )
+    from curlsculpt.core.geometry.mesh import median_edge_length, self_intersections, signed_volume
     if int(frames) != frames or frames < 1:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
     vertices, faces, _ = make_target(target)

@@ -23,11 +23,7 @@ import trimesh
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from curlsculpt.core import constants  # noqa: E402
-from curlsculpt.core.tool.sdf import (  # noqa: E402
-    SignedDistanceGrid,
-    _sample_band_distance,
-    _sample_band_distance_libigl,
-)
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, _sample_band_distance, _sample_band_distance_libigl  # noqa: E402
 
 ASSETS = Path("/work/shared/assets")
 CASES = {

@@ -22,11 +22,7 @@ sys.path.insert(0, str(ROOT))
 import numpy as np  # noqa: E402
 
 from curlsculpt.core.geometry.io import load_mesh, save_mesh  # noqa: E402
-from curlsculpt.core.geometry.mesh import (  # noqa: E402
-    closed_manifold_problems,
-    min_angles_deg,
-    signed_volume,
-)
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume  # noqa: E402
 from curlsculpt.core.geometry.shapes import open_hand_mesh, open_hand_sdf  # noqa: E402
 
 OUT = ROOT / "resources" / "hand_open.ply"

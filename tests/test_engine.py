@@ -3,20 +3,9 @@ import numpy as np
 import pytest
 
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
-from curlsculpt.core.geometry.mesh import (
-    closed_manifold_problems,
-    min_angles_deg,
-    signed_volume,
-    unique_edges,
-)
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
-from curlsculpt.core.scenes import (
-    highest_under,
-    press_stroke,
-    run_press,
-    run_stroke,
-    surface_height,
-)
+from curlsculpt.core.scenes import highest_under, press_stroke, run_press, run_stroke, surface_height
 from curlsculpt.core.sculpt.session import SculptSession, ToolInsideTargetError
 from curlsculpt.core.tool.sdf import SphereSDF
 from curlsculpt.core.tool.spec import ToolSpec
@@ -73,8 +62,8 @@ def test_step_counts_the_integration_of_advection_and_replay(slab):
     """Each frame reports the point-substeps its advection and its replay
     integrated: every culled vertex for every substep, and what the
     remesher's replays added to the session's running count."""
-    from curlsculpt.core.bench import replay_per_advect
     from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.stats import replay_per_advect
     v, f = slab
     tool = sphere_tool()
     stroke = press_stroke(tool, R, 0.12, 30)
@@ -260,7 +249,7 @@ def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, sl
     monkeypatch.setattr(constants, "CULL_INDEX_MIN_VERTICES", 0)
     indexed = SculptSession(v, f, tool.sdf, stroke[0][0], R=R)
     run_stroke(indexed, stroke)
-    assert indexed._cell_index is not None
+    assert indexed.culler.indexed
     np.testing.assert_array_equal(indexed.vertices, plain.vertices)
     assert indexed.volume == plain.volume
 
@@ -294,9 +283,9 @@ def _tables_match_rebuild(s):
                 c = x[c]
             out.append(sorted(cs))
         return out
-    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s._origin)
-    return (corners(s._head, s._next) == corners(head, nxt)
-            and np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15)
+    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    return (corners(s.mesh._head, s.mesh._next) == corners(head, nxt)
+            and np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15)
             and abs(s.volume - fvol.sum()) <= 1e-12 * abs(fvol.sum()))
 
 
@@ -346,7 +335,7 @@ def test_split_around_refines_only_around_the_seeds_where_every_edge_is_too_long
     assert len(new) < 500                                # (the whole slab would need ~40,000)
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert _tables_match_rebuild(s)
-    assert not s._vmark.any()                            # the scratch flags are cleared
+    assert not s.mesh._vmark.any()                            # the scratch flags are cleared
 
 
 def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
@@ -362,7 +351,7 @@ def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
     for reserve in (False, True):
         s = _deformed_session(v, f, v)
         if reserve:
-            s._reserve(10 ** 5, 2 * 10 ** 5)
+            s.mesh.reserve(10 ** 5, 2 * 10 ** 5)
         calls = []
         real = _remesh_kernels.split_around
         monkeypatch.setattr(_remesh_kernels, "split_around", lambda *a: calls.append(1) or real(*a))
@@ -370,7 +359,7 @@ def test_split_around_in_small_buffers_refines_like_one_call(monkeypatch):
         monkeypatch.setattr(_remesh_kernels, "split_around", real)
         reach = np.linalg.norm(s.vertices[new][:, None, :] - v[seeds][None], axis=2).min(axis=1).max()
         results.append((len(calls), len(new), reach))
-        assert not stopped and not s._vmark.any()
+        assert not stopped and not s.mesh._vmark.any()
         assert closed_manifold_problems(s.vertices, s.faces) == [] and _tables_match_rebuild(s)
     (calls_small, splits_small, reach_small), (calls_big, splits_big, reach_big) = results
     assert calls_small > 1 and calls_big == 1

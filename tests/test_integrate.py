@@ -2,13 +2,7 @@ import numpy as np
 import pytest
 
 from curlsculpt.core.flow import integrate
-from curlsculpt.core.flow.motion import (
-    Pose,
-    Recording,
-    plan_frame,
-    rotation_matrix,
-    substep_count,
-)
+from curlsculpt.core.flow.motion import Pose, Recording, plan_frame, rotation_matrix, substep_count
 from curlsculpt.core.tool.sdf import SphereSDF
 
 R = 0.1

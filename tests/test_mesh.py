@@ -120,10 +120,7 @@ def test_crease_split_normals_of_a_smooth_sphere_split_nothing():
 def test_crease_split_normals_a_zero_area_face_on_a_crease_keeps_the_crease_sharp():
     """Regression (review): a sliver along a box edge joined the faces of
     both sides, so the corner shaded rounded."""
-    from curlsculpt.core.geometry.mesh import (
-        closed_manifold_problems,
-        crease_split_normals,
-    )
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems, crease_split_normals
     box = trimesh.creation.box()
     v, f = np.asarray(box.vertices, dtype=np.float64), np.asarray(box.faces, dtype=np.int64)
     fn = _face_normals(v, f)

@@ -5,11 +5,7 @@ import pytest
 import trimesh
 
 from curlsculpt.core.geometry import _kernels as _geometry_kernels
-from curlsculpt.core.geometry.mesh import (
-    closed_manifold_problems,
-    min_angles_deg,
-    unique_edges,
-)
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import drag_stroke, run_footprint, run_stroke
 from curlsculpt.core.sculpt.remesher import Remesher
@@ -33,17 +29,17 @@ def incidence_problems(s):
     problems = []
     walked = [[] for _ in range(n)]
     for v in range(n):
-        c, prev = s._head[v], -(v + 1)
+        c, prev = s.mesh._head[v], -(v + 1)
         while c >= 0:
-            if s._prev[c] != prev or s.faces[c // 3, c % 3] != v:
+            if s.mesh._prev[c] != prev or s.faces[c // 3, c % 3] != v:
                 problems.append(f"corner {c} misfiled at vertex {v}")
                 break
             walked[v].append(c)
-            prev, c = c, s._next[c]
+            prev, c = c, s.mesh._next[c]
     if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
         problems.append("corners lost or duplicated")
-    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s._origin)
-    if not np.allclose(s._fvol[:m], fvol, rtol=0, atol=1e-15):
+    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    if not np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15):
         problems.append("face volumes out of date")
     if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
         problems.append(f"volume {s.volume!r} against {fvol.sum()!r}")
@@ -255,14 +251,14 @@ def test_flips_raise_the_smallest_angle_of_a_sheared_flat_top():
     s = SculptSession(v, f, SphereSDF(0.1), Pose([0, 0, 5.0]), R=R)
     before = float(min_angles_deg(s.vertices, s.faces[np.all(np.isin(s.faces, top), axis=1)]).min())
     volume = s.volume
-    flips = s.flip_edges(inner)
+    flips = s.mesh.flip_edges(inner)
     after_faces = s.faces[np.all(np.isin(s.faces, top), axis=1)]
     assert flips > 10
     assert float(min_angles_deg(s.vertices, after_faces).min()) > before + 5.0
     assert abs(s.volume - volume) < 1e-12 * volume
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert incidence_problems(s) == []
-    assert s.flip_edges(inner) == 0            # nothing left to improve
+    assert s.mesh.flip_edges(inner) == 0            # nothing left to improve
 
 
 def test_triangle_cap_stops_splitting():

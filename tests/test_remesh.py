@@ -5,13 +5,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from curlsculpt.core.geometry.mesh import (
-    MeshError,
-    closed_manifold_problems,
-    face_areas,
-    min_angles_deg,
-    signed_volume,
-)
+from curlsculpt.core.geometry.mesh import MeshError, closed_manifold_problems, face_areas, min_angles_deg, signed_volume
 from curlsculpt.core.geometry.remesh import collapse_short_edges, split_long_edges
 from curlsculpt.core.geometry.shapes import earth_slab
 

@@ -4,11 +4,7 @@ import pytest
 import trimesh
 
 from curlsculpt.core import constants
-from curlsculpt.core.tool.sdf import (
-    SignedDistanceGrid,
-    _sample_band_distance,
-    _sample_band_distance_libigl,
-)
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, _sample_band_distance, _sample_band_distance_libigl
 
 
 def _grid_params(v, max_band, resolution):

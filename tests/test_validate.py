@@ -5,11 +5,7 @@ import numpy as np
 import pytest
 
 from curlsculpt.core.geometry.io import load_mesh, save_mesh
-from curlsculpt.core.geometry.mesh import (
-    MeshError,
-    closed_manifold_problems,
-    signed_volume,
-)
+from curlsculpt.core.geometry.mesh import MeshError, closed_manifold_problems, signed_volume
 from curlsculpt.core.geometry.shapes import icosphere_target
 from curlsculpt.core.geometry.validate import diagnose, load_checked
 

@@ -7,12 +7,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.geometry._kernels import (
-    _corners_by_vertex,
-    _cross,
-    _face_volume,
-    _max_angle_cos,
-)
+from curlsculpt.core.geometry._kernels import _corners_by_vertex, _cross, _face_volume, _max_angle_cos
 
 
 @nb.njit(**NUMBA_FLAGS)

@@ -6,24 +6,32 @@ They assume a closed, consistently oriented 2-manifold.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.geometry._kernels import (
-    _cross,
-    _face_volume,
-    _max_angle_cos,
-    _triangle_stays_sound,
-)
-from curlsculpt.core.sculpt._kernels import (
-    _corner_count,
-    _edge_faces,
-    _link_corner,
-    _unlink_corner,
-    _valence,
-)
+from curlsculpt.core.geometry._kernels import _cross, _face_volume, _max_angle_cos, _triangle_stays_sound
+from curlsculpt.core.sculpt._kernels import _corner_count, _edge_faces, _link_corner, _unlink_corner, _valence
 from curlsculpt.core.tool._kernels import _tool_distance
+
+
+class EditBuffers(NamedTuple):
+    """The buffers of an editable mesh, passed to the kernels as one argument.
+
+    Rows past the mesh's live counts are spare capacity.
+    """
+
+    vertices: np.ndarray    # (cap_v, 3) float64, current positions
+    rest: np.ndarray        # (cap_v, 3) float64, rest positions
+    faces: np.ndarray       # (cap_f, 3) int64
+    head: np.ndarray        # (cap_v,) int64, first corner of each vertex (-1: none)
+    nxt: np.ndarray         # (3 cap_f,) int64, next corner of the same vertex
+    prv: np.ndarray         # (3 cap_f,) int64, previous corner (-(v + 1) at the head)
+    fvol: np.ndarray        # (cap_f,) float64, tetrahedron volume of each face about ``origin``
+    origin: np.ndarray      # (3,) float64
+    vmark: np.ndarray       # (cap_v,) uint8 scratch flags, zero between calls
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -134,12 +142,11 @@ def _refile_corner(F, f, j, v, head, nxt, prv):
 _LEPP_MAX = 4096
 
 
-_NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
+NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
-                 centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine, outside, max_splits):
+def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
     The edges of the faces around ``seeds`` (k,) and every edge a split
@@ -158,7 +165,7 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
     propagation step elsewhere does not.  Otherwise, where every edge is
     over the limit (a target refined unevenly), each split would feed the
     next across the whole mesh in one frame.  ``vmark`` is a uint8 scratch
-    array of the vertex capacity whose ``_NEAR`` bits are clear; they are
+    array of the vertex capacity whose ``NEAR`` bits are clear; they are
     cleared again on return, except, when a buffer filled (``full``), on
     the new vertices that may still refine, so that the caller can go on
     from exactly those.
@@ -166,7 +173,14 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
     Stops after ``max_splits`` splits or when a buffer is full.  Returns
     (nv, nf, splits, any long edge around the seeds, shortest edge length
     around the seeds before splitting, volume change, stopped early).
+
+    ``mesh`` is an :class:`EditBuffers` of the buffers (capacity rows) and
+    ``tool`` a :class:`ToolAtPose`.
     """
+    V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
+    fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
+    centre, rot, kind, params, coeffs = tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs
+    sdf_origin, spacing = tool.origin, tool.spacing
     cap_v = V.shape[0]
     cap_f = F.shape[0]
     inv_sp = 1.0 / spacing
@@ -184,7 +198,7 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
     shortest = np.inf
     nv0 = nv
     for k in range(seeds.shape[0]):
-        vmark[seeds[k]] |= _NEAR
+        vmark[seeds[k]] |= NEAR
     for k in range(seeds.shape[0]):
         c = head[seeds[k]]
         while c >= 0:
@@ -278,9 +292,9 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
                 delta += fvol[g]
             splits += 1
             ptop -= 2
-            if not ((vmark[u] | vmark[w]) & _NEAR):
+            if not ((vmark[u] | vmark[w]) & NEAR):
                 continue                  # a propagation step away from the seeds
-            vmark[m] |= _NEAR
+            vmark[m] |= NEAR
             # The four edges at m may still be too long.
             for e in range(4):
                 o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
@@ -291,10 +305,10 @@ def split_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds,
                     work[top + 1] = o
                     top += 2
     for k in range(seeds.shape[0]):
-        vmark[seeds[k]] &= ~_NEAR
+        vmark[seeds[k]] &= ~NEAR
     if not full:                          # (full: the caller goes on from the flagged ones)
         for m in range(nv0, nv):
-            vmark[m] &= ~_NEAR
+            vmark[m] &= ~NEAR
     return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
 
 
@@ -404,9 +418,7 @@ def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def collapse_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds, short, cos_min,
-                    degenerate_rel, centre, rot, kind, params, coeffs, sdf_origin, spacing, R, fine,
-                    outside, max_rounds):
+def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds):
     """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
 
     Candidates go shortest first, each checked against the mesh as it is
@@ -423,7 +435,12 @@ def collapse_around(V, Rr, F, nv, nf, head, nxt, prv, fvol, origin, vmark, seeds
     capacity, left zeroed.
 
     Returns (nv, nf, collapses, merged (t,) int64 renumbered, volume change).
+    ``mesh`` and ``tool`` as in :func:`split_around`.
     """
+    V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
+    fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
+    centre, rot, kind, params, coeffs = tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs
+    sdf_origin, spacing = tool.origin, tool.spacing
     inv_sp = 1.0 / spacing
     fine2 = fine * fine
     outside2 = outside * outside

@@ -39,7 +39,6 @@ import numpy as np
 
 from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
 from curlsculpt.core.geometry.mesh import median_edge_length
-from curlsculpt.core.sculpt import _remesh_kernels
 from curlsculpt.core.tool import _kernels as _tool_kernels
 
 PLACEMENTS = ("replay", "midpoint")
@@ -166,11 +165,10 @@ class Remesher:
             return 0.0
         t0 = time.perf_counter()
         exact = session.replay(session.rest[new])
-        self.fallbacks += int(_remesh_kernels.place_unless_folding(
-            session.vertices, session.faces, session.faces_around(new), new, exact, self.min_normal_cos,
-            float(np.cos(np.radians(self.min_angle_deg))), session._vmark))
+        self.fallbacks += session.mesh.place_unless_folding(new, exact, self.min_normal_cos,
+                                                            float(np.cos(np.radians(self.min_angle_deg))))
         self._push_out_of_tool(session, session.vertices, new)
-        session.refresh_volume(new)
+        session.mesh.refresh_volume(new)
         return 1e3 * (time.perf_counter() - t0)
 
     def _push_out_of_tool(self, session, vertices, index):
@@ -186,10 +184,8 @@ class Remesher:
         if len(index) == 0:
             return
         pose = session.pose
-        kind, params, coeffs, origin, spacing = session.tool.kernel_args()
-        inside = _tool_kernels.points_inside_tool(
-            vertices, np.ascontiguousarray(index, dtype=np.int64), np.ascontiguousarray(pose.position, dtype=np.float64),
-            np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9), kind, params, coeffs, origin, spacing)
+        inside = _tool_kernels.points_inside_tool(vertices, np.ascontiguousarray(index, dtype=np.int64),
+                                                  *session.tool_at_pose())
         if len(inside) == 0:
             return
         local = (vertices[inside] - pose.position) @ pose.rotation
@@ -259,6 +255,6 @@ class Remesher:
             self._flip_phase = (self._flip_phase + 1) % FLIP_EVERY
             seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
             seeds = seeds[seeds < len(session.vertices)]
-            self.n_flips += session.flip_edges(seeds)
+            self.n_flips += session.mesh.flip_edges(seeds)
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
         return n_splits, n_collapses, remesh_ms, replay_ms

@@ -10,53 +10,23 @@ off the surface).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.flow.integrate import advect_recorded
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
-from curlsculpt.core.sculpt import _culling_kernels, _remesh_kernels
-from curlsculpt.core.sculpt import _kernels as _edit_kernels
+from curlsculpt.core.sculpt import _culling_kernels
+from curlsculpt.core.sculpt.culling import BandCuller
+from curlsculpt.core.sculpt.editable import EditableMesh
+from curlsculpt.core.sculpt.stats import StepStats
 from curlsculpt.core.tool import _kernels as _tool_kernels
+from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
 
 
 class ToolInsideTargetError(ValueError):
     """An engaged frame would start with target vertices inside the tool."""
-
-
-@dataclass
-class StepStats:
-    """What one frame did.
-
-    ``ms`` maps a stage name (``plan``, ``cull``, ``advect``, ``remesh``,
-    ``replay``, ``volume``) to milliseconds; ``engine_ms`` is their sum.
-    ``advect_substeps`` and ``replay_substeps`` count the point-substeps
-    of RK4 integrated by the frame's advection and by the replay of its
-    new (and merged) vertices: the replay integrates each new vertex
-    through every recorded frame whose band it reached.
-    """
-
-    frame: int
-    engaged: bool
-    volume: float
-    drift_pct: float
-    vertices_advected: int
-    vertices_moved: int
-    substeps: int
-    tris: int
-    splits: int = 0
-    collapses: int = 0
-    ms: dict = field(default_factory=dict)
-    advect_substeps: int = 0
-    replay_substeps: int = 0
-
-    @property
-    def engine_ms(self) -> float:
-        return float(sum(self.ms.values()))
 
 
 class SculptSession:
@@ -112,23 +82,38 @@ class SculptSession:
         #: Point-substeps integrated by :meth:`replay` so far.
         self.replay_work = 0
         self._was_engaged = False
-        # Volume bookkeeping: per-face tetrahedron volumes about a fixed
-        # origin, updated only around moved vertices (DESIGN section 6).
-        self._origin = vertices.mean(axis=0)
-        self.replace_mesh(vertices, faces, vertices)
+        self.mesh = EditableMesh(vertices, faces)
+        self.culler = BandCuller(2.0 * R)
         self.volume_start = self.volume
         if hasattr(remesher, "attach"):
             remesher.attach(self)
 
     # ------------------------------------------------------------------
-    # Storage.  The mesh lives in the leading rows of buffers with spare
-    # capacity (``vertices``, ``rest`` and ``faces`` are views of them), so
-    # that a remesher can append vertices and faces and rewrite face rows in
-    # place; vertex -> face incidence is kept as corner lists
-    # (``core._kernels.build_corner_lists``) that such edits update in
-    # O(1) per corner, and the per-face volumes are updated on the edited
-    # rows only.  A frame that only splits therefore costs in proportion to
-    # the edited region, not to the mesh.
+    # The mesh and its edits live in ``self.mesh`` (an :class:`EditableMesh`);
+    # the session's own edit methods apply them with the tool at its pose.
+    @property
+    def vertices(self) -> np.ndarray:
+        """(n, 3) float64, the target's current positions (a view of the mesh's buffer)."""
+        return self.mesh.vertices
+
+    @property
+    def rest(self) -> np.ndarray:
+        """(n, 3) float64, the target's rest positions."""
+        return self.mesh.rest
+
+    @property
+    def faces(self) -> np.ndarray:
+        """(m, 3) int64."""
+        return self.mesh.faces
+
+    @property
+    def volume(self) -> float:
+        """The target's enclosed volume now."""
+        return self.mesh.volume
+
+    def tool_at_pose(self) -> ToolAtPose:
+        """The kernels' bundle of the tool at its current pose."""
+        return tool_at_pose(self.tool, self.pose.position, self.pose.rotation)
 
     def replace_mesh(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
         """Swap in a remeshed target (same surface, new connectivity); O(n + m).
@@ -139,216 +124,18 @@ class SculptSession:
         faces : (m, 3) int64
         """
         self._was_engaged = False          # the next engaged frame checks the start again
-        n, m = len(vertices), len(faces)
-        cap, fcap = n + n // 4 + 64, m + m // 4 + 128
-        self._V = np.empty((cap, 3))
-        self._R = np.empty((cap, 3))
-        self._F = np.empty((fcap, 3), np.int64)
-        self._V[:n], self._R[:n], self._F[:m] = vertices, rest, faces
-        self._head = np.empty(cap, np.int64)
-        self._next = np.empty(3 * fcap, np.int64)
-        self._prev = np.empty(3 * fcap, np.int64)
-        self._fvol = np.zeros(fcap)
-        self._mark = np.zeros(fcap, np.uint8)
-        self._vmark = np.zeros(cap, np.uint8)
-        self._set_counts(n, m)
-        _edit_kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
-        self._fvol[:m] = _geometry_kernels.face_volumes(self.vertices, self.faces, self._origin)
-        self.volume = float(self._fvol[:m].sum())
-        self._drop_cell_index()
-
-    def _drop_cell_index(self) -> None:
-        # The cull index buckets reference positions (the vertices as they
-        # are now); it is built lazily once the numbering has stayed the same
-        # for a few frames.  Splits append vertices and keep it (vertices
-        # added since it was built are scanned plainly); replacing the mesh
-        # or a collapse renumbers vertices and drops it.
-        self._cell_index = None
-        self._index_ref = None
-        self._index_slack = 0.0
-        self._steady_frames = 0
-
-    def _set_counts(self, n: int, m: int) -> None:
-        self.vertices = self._V[:n]
-        self.rest = self._R[:n]
-        self.faces = self._F[:m]
-
-    def _grow_face_arrays(self, fcap: int) -> None:
-        old = self._fvol.shape[0]
-        if fcap <= old:
-            return
-        for name, fill in (("_fvol", 0.0), ("_mark", 0)):
-            arr = getattr(self, name)
-            bigger = np.full(fcap, fill, dtype=arr.dtype)
-            bigger[:old] = arr
-            setattr(self, name, bigger)
-        for name in ("_next", "_prev"):
-            arr = getattr(self, name)
-            bigger = np.empty(3 * fcap, np.int64)
-            bigger[:3 * old] = arr
-            setattr(self, name, bigger)
-
-    def _reserve(self, extra_vertices: int, extra_faces: int) -> None:
-        """Make room for ``extra_vertices`` more vertices and ``extra_faces`` faces (doubling)."""
-        n, m = len(self.vertices), len(self.faces)
-        if n + extra_vertices > self._V.shape[0]:
-            cap = max(2 * self._V.shape[0], n + extra_vertices)
-            for name in ("_V", "_R"):
-                bigger = np.empty((cap, 3))
-                bigger[:n] = getattr(self, name)[:n]
-                setattr(self, name, bigger)
-            head = np.empty(cap, np.int64)
-            head[:n] = self._head[:n]
-            self._head = head
-            self._vmark = np.zeros(cap, np.uint8)
-        if m + extra_faces > self._F.shape[0]:
-            fcap = max(2 * self._F.shape[0], m + extra_faces)
-            faces = np.empty((fcap, 3), np.int64)
-            faces[:m] = self._F[:m]
-            self._F = faces
-            self._grow_face_arrays(fcap)
-        self._set_counts(n, m)
+        self.mesh.replace(vertices, faces, rest)
 
     def split_around(self, seeds: np.ndarray, fine: float, outside: float,
                      max_splits: int) -> tuple[np.ndarray, bool, float, bool]:
-        """Split the too-long edges around ``seeds`` (k,) int64 in place (longest-edge bisection).
-
-        An edge is too long above ``fine`` (scene units) where its midpoint
-        lies in the tool's band ``|d| < R`` at the current pose, above
-        ``outside`` elsewhere (``fine >= outside`` turns the band test off);
-        see :func:`core._remesh_kernels.split_around`.  New vertices sit at
-        their edges' midpoints (current and rest); the volume is updated by
-        the splits' rounding.
-
-        Returns
-        -------
-        new : (t,) int64, indices of the new vertices (appended)
-        any_long : bool, whether an edge around ``seeds`` was too long
-        shortest : float, the shortest edge around ``seeds`` before splitting
-        stopped : bool, whether ``max_splits`` stopped splitting with work left
-        """
-        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
-        centre = np.ascontiguousarray(self.pose.position, dtype=np.float64)
-        rot = np.ascontiguousarray(self.pose.rotation, dtype=np.float64).reshape(9)
-        seeds = np.ascontiguousarray(seeds, dtype=np.int64)
-        n0 = len(self.vertices)
-        first = None
-        total = 0
-        while True:
-            room = max(256, len(self.vertices) // 16)
-            self._reserve(room, 2 * room)
-            nv, nf, k, any_long, shortest, delta, full = _remesh_kernels.split_around(
-                self._V, self._R, self._F, len(self.vertices), len(self.faces), self._head, self._next,
-                self._prev, self._fvol, self._origin, self._vmark, seeds, centre, rot, kind, params,
-                coeffs, origin, spacing, self.R, float(fine), float(outside), int(max_splits) - total)
-            self._set_counts(nv, nf)
-            self.volume += delta
-            total += k
-            if first is None:
-                first = (bool(any_long), float(shortest))
-            if not full:
-                break
-            # Stopped early: the kernel left flagged the new vertices that may
-            # still refine.  Go on from the seeds and those, in bigger buffers.
-            made = np.arange(n0, nv, dtype=np.int64)
-            near = made[(self._vmark[made] & _remesh_kernels._NEAR) != 0]
-            self._vmark[made] = 0
-            if total >= max_splits:
-                return made, first[0], first[1], True
-            self._reserve(2 * (nv - n0) + room, 4 * (nv - n0) + 2 * room)
-            seeds = np.concatenate([seeds, near])
-        return np.arange(n0, len(self.vertices), dtype=np.int64), first[0], first[1], False
+        """:meth:`EditableMesh.split_around` with the tool's band at its current pose."""
+        return self.mesh.split_around(seeds, self.tool_at_pose(), self.R, fine, outside, max_splits)
 
     def collapse_around(self, seeds: np.ndarray, short: float, fine: float, outside: float,
                         max_normal_turn_deg: float = 60.0, max_rounds: int = 8) -> tuple[np.ndarray, int]:
-        """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
-
-        See :func:`core._remesh_kernels.collapse_around`: shortest first,
-        each collapse checked for the link condition, valences, normal turns
-        above ``max_normal_turn_deg`` and new edges too long for
-        :meth:`split_around` with ``fine``/``outside``.  The buffers are
-        compacted (vertices and faces renumbered), so the cull index is
-        dropped; the volume is updated.
-
-        Returns
-        -------
-        merged : (t,) int64, sorted indices of the vertices placed at an edge midpoint
-        count : int, the number of collapses
-        """
-        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
-        nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
-            self._V, self._R, self._F, len(self.vertices), len(self.faces), self._head, self._next,
-            self._prev, self._fvol, self._origin, self._vmark, np.ascontiguousarray(seeds, dtype=np.int64),
-            float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
-            np.ascontiguousarray(self.pose.position, dtype=np.float64),
-            np.ascontiguousarray(self.pose.rotation, dtype=np.float64).reshape(9), kind, params, coeffs,
-            origin, spacing, self.R, float(fine), float(outside), int(max_rounds))
-        if count == 0:
-            return merged, 0
-        self._set_counts(nv, nf)
-        self.volume += delta
-        self._drop_cell_index()
-        return np.unique(merged), int(count)
-
-    def flip_edges(self, seeds: np.ndarray) -> int:
-        """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.
-
-        See :func:`core._kernels.flip_edges` and the ``FLIP_*`` constants.
-        The volume is updated by what the flips change (the tetrahedron
-        between the two diagonals of each flipped quad).
-        """
-        c = constants
-        flips, delta = _edit_kernels.flip_edges(
-            self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self._origin,
-            np.ascontiguousarray(seeds, dtype=np.int64), self._mark,
-            float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))), float(np.cos(np.radians(c.FLIP_PLANAR_DEG))),
-            c.FLIP_GAIN_COS, 4 * len(seeds) + 16)
-        self.volume += delta
-        return int(flips)
-
-    def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
-        """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
-        return np.sort(_edit_kernels.faces_around(self._head, self._next, vertex_index, self._mark))
-
-    def _cull(self, bound: np.ndarray) -> np.ndarray:
-        """Indices (sorted) of the vertices inside a frame's bounding ball.
-
-        A plain pass over all vertices, until the topology has been steady
-        for ``CULL_INDEX_AFTER_FRAMES`` frames on a mesh of at least
-        ``CULL_INDEX_MIN_VERTICES``: then a cell index of the current
-        positions is built, and later culls visit only the cells within the
-        ball's radius plus the farthest any vertex has moved since.  Vertices
-        appended since the index was built are tested one by one; past an
-        eighth of the indexed count the index is rebuilt.
-        """
-        cx, cy, cz, radius = bound
-        if self._cell_index is None:
-            self._steady_frames += 1
-            if (len(self.vertices) >= constants.CULL_INDEX_MIN_VERTICES
-                    and self._steady_frames > constants.CULL_INDEX_AFTER_FRAMES):
-                self._build_cell_index()
-            else:
-                return _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
-        n_ref = len(self._index_ref)
-        if len(self.vertices) - n_ref > n_ref // 8:
-            self._build_cell_index()       # too many vertices added since: rebuild
-            n_ref = len(self._index_ref)
-        lo, dims, start, items = self._cell_index
-        found = np.sort(_culling_kernels.points_in_ball_indexed(self.vertices, lo, dims, start, items,
-                                                        self._cell_size(), self._index_slack,
-                                                        cx, cy, cz, radius))
-        if len(self.vertices) == n_ref:
-            return found
-        tail = _culling_kernels.points_in_ball(self.vertices[n_ref:], cx, cy, cz, radius)
-        return np.concatenate([found, tail + n_ref])
-
-    def _build_cell_index(self) -> None:
-        self._index_ref = self.vertices.copy()
-        self._index_slack = 0.0
-        self._cell_index = _culling_kernels.build_cell_index(self._index_ref, self._cell_size())
-
-    def _cell_size(self) -> float:
-        return 2.0 * self.R
+        """:meth:`EditableMesh.collapse_around` with the tool's band at its current pose."""
+        return self.mesh.collapse_around(seeds, short, self.tool_at_pose(), self.R, fine, outside,
+                                         max_normal_turn_deg, max_rounds)
 
     def vertices_inside_tool(self, pose: Pose | None = None, depth: float | None = None) -> np.ndarray:
         """Indices (k,) int64 of the target vertices deeper than ``depth`` inside the tool.
@@ -364,20 +151,12 @@ class SculptSession:
             raise ValueError(f"depth must be a length >= 0, got {depth!r}")
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
         near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], self.tool.bounding_radius)
-        kind, params, coeffs, origin, spacing = self.tool.kernel_args()
-        inside = _tool_kernels.points_inside_tool(
-            self.vertices, near, c, np.ascontiguousarray(pose.rotation, dtype=np.float64).reshape(9),
-            kind, params, coeffs, origin, spacing)
+        inside = _tool_kernels.points_inside_tool(self.vertices, near,
+                                                  *tool_at_pose(self.tool, c, pose.rotation))
         if len(inside) == 0 or depth == 0:
             return inside
         d, _ = self.tool.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
         return inside[d < -depth]
-
-    def refresh_volume(self, vertex_index: np.ndarray) -> None:
-        """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
-        self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self._origin,
-                                                    self._head, self._next, vertex_index,
-                                                    self._fvol, self._mark)
 
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:
@@ -413,7 +192,7 @@ class SculptSession:
             t1 = time.perf_counter()
             ms["plan"] = 1e3 * (t1 - t0)
             b = plan.bound
-            index = self._cull(b)
+            index = self.culler.cull(self.vertices, b, self.mesh.renumbered)
             t2 = time.perf_counter()
             ms["cull"] = 1e3 * (t2 - t1)
             changed, advect_work = advect_recorded(self.vertices, index, self.recording, k, k + 1,
@@ -424,10 +203,8 @@ class SculptSession:
             moved_index = index[changed]
             moved = len(moved_index)
             t4 = time.perf_counter()
-            self.refresh_volume(moved_index)
-            if self._cell_index is not None and moved:
-                self._index_slack = max(self._index_slack, _culling_kernels.max_distance(
-                    self.vertices, self._index_ref, moved_index))
+            self.mesh.refresh_volume(moved_index)
+            self.culler.note_moved(self.vertices, moved_index)
             ms["volume"] = 1e3 * (time.perf_counter() - t4)
             self.pose = pose
             if self.remesher is not None and moved:

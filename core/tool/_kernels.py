@@ -3,14 +3,24 @@ at points, and the BVH that samples a mesh's distance onto the grid.  Private: t
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
-from curlsculpt.core.constants import (
-    NUMBA_FLAGS,
-    NUMBA_PARALLEL_FLAGS,
-    SDF_FAR_SKIP_CELLS,
-)
+from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS, SDF_FAR_SKIP_CELLS
+
+
+class ToolAtPose(NamedTuple):
+    """A tool's distance and its pose, passed to the kernels as one argument."""
+
+    centre: np.ndarray      # (3,) float64, tool position
+    rot: np.ndarray         # (9,) float64, rotation matrix, row-major (local -> world)
+    kind: int               # constants.TOOL_SPHERE or TOOL_GRID
+    params: np.ndarray      # (p,) float64, the sphere's radius (kind sphere)
+    coeffs: np.ndarray      # (nx, ny, nz) float64, B-spline coefficients (kind grid)
+    origin: np.ndarray      # (3,) float64, grid origin in the tool's frame
+    spacing: float          # grid spacing
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)

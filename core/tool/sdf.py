@@ -25,23 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.constants import (
-    SDF_BVH_LEAF_SIZE,
-    SDF_EXACT_CELLS,
-    SDF_SIGN_SAFE_CELLS,
-    SDF_TOL_CELLS,
-)
-from curlsculpt.core.geometry.mesh import (
-    MeshError,
-    as_faces,
-    as_vertices,
-    closed_manifold_problems,
-)
-from curlsculpt.core.tool._kernels import (
-    _bvh_bounds,
-    _bvh_build,
-    _grid_unsigned_distance,
-)
+from curlsculpt.core.constants import SDF_BVH_LEAF_SIZE, SDF_EXACT_CELLS, SDF_SIGN_SAFE_CELLS, SDF_TOL_CELLS
+from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices, closed_manifold_problems
+from curlsculpt.core.tool._kernels import ToolAtPose, _bvh_bounds, _bvh_build, _grid_unsigned_distance
 
 
 class SphereSDF:
@@ -422,3 +408,18 @@ def cached_grid(vertices, faces, max_band: float = 0.2,
     except OSError:
         pass  # a read-only cache directory only costs speed
     return grid, False
+
+
+def tool_at_pose(tool, position, rotation) -> ToolAtPose:
+    """The kernels' bundle of a tool's distance at a pose.
+
+    Parameters
+    ----------
+    tool : SphereSDF or SignedDistanceGrid
+    position : (3,) float64, the tool's centre in scene coordinates
+    rotation : (3, 3) float64, local -> scene rotation
+    """
+    kind, params, coeffs, origin, spacing = tool.kernel_args()
+    return ToolAtPose(np.ascontiguousarray(position, dtype=np.float64).reshape(3),
+                      np.ascontiguousarray(rotation, dtype=np.float64).reshape(9),
+                      int(kind), params, coeffs, origin, float(spacing))

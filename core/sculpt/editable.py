@@ -1,0 +1,243 @@
+"""An editable closed triangle mesh: growable buffers, incidence and volume.
+
+:class:`EditableMesh` keeps the target of a sculpt session in the leading
+rows of buffers with spare capacity (``vertices``, ``rest`` and ``faces``
+are views of them), so that remeshing can append vertices and faces and
+rewrite face rows in place.  Vertex -> face incidence is kept as corner
+lists (:func:`curlsculpt.core.sculpt._kernels.build_corner_lists`) that
+such edits update in O(1) per corner, and the per-face tetrahedron volumes
+about a fixed origin are updated on the edited rows only.  An edit
+therefore costs in proportion to the edited region, not to the mesh.
+
+The class checks nothing about the mesh it is given (the session does):
+it must be closed, manifold and outward oriented.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from curlsculpt.core import constants
+from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.sculpt import _kernels as _edit_kernels
+from curlsculpt.core.sculpt import _remesh_kernels
+from curlsculpt.core.sculpt._remesh_kernels import EditBuffers
+from curlsculpt.core.tool._kernels import ToolAtPose
+
+
+class EditableMesh:
+    """A closed mesh edited in place: split, collapse, flip, move vertices.
+
+    Parameters
+    ----------
+    vertices, rest : (n, 3) float64
+        Current and rest (undeformed) positions.
+    faces : (m, 3) int64
+    origin : (3,) float64, optional
+        Origin of the per-face tetrahedron volumes (default: the vertices'
+        mean); fixed for the mesh's life so that volume updates stay exact
+        under edits.
+
+    Attributes
+    ----------
+    vertices, rest : (n, 3) float64 views of the buffers
+    faces : (m, 3) int64 view
+    volume : float, the enclosed volume, kept up to date by every edit
+    renumbered : int, counts the edits that renumbered vertices (a
+        replacement or a collapse); a cache keyed on vertex ids compares it
+    """
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray | None = None,
+                 origin: np.ndarray | None = None):
+        self.origin = np.ascontiguousarray(np.mean(vertices, axis=0) if origin is None else origin,
+                                           dtype=np.float64)
+        self.renumbered = 0
+        self.replace(vertices, faces, vertices if rest is None else rest)
+
+    def replace(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
+        """Swap in new contents (same origin); O(n + m).
+
+        Parameters
+        ----------
+        vertices, rest : (n, 3) float64
+        faces : (m, 3) int64
+        """
+        n, m = len(vertices), len(faces)
+        cap, fcap = n + n // 4 + 64, m + m // 4 + 128
+        self._V = np.empty((cap, 3))
+        self._R = np.empty((cap, 3))
+        self._F = np.empty((fcap, 3), np.int64)
+        self._V[:n], self._R[:n], self._F[:m] = vertices, rest, faces
+        self._head = np.empty(cap, np.int64)
+        self._next = np.empty(3 * fcap, np.int64)
+        self._prev = np.empty(3 * fcap, np.int64)
+        self._fvol = np.zeros(fcap)
+        self._fmark = np.zeros(fcap, np.uint8)
+        self._vmark = np.zeros(cap, np.uint8)
+        self._set_counts(n, m)
+        _edit_kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
+        self._fvol[:m] = _geometry_kernels.face_volumes(self.vertices, self.faces, self.origin)
+        self.volume = float(self._fvol[:m].sum())
+        self.renumbered += 1
+
+    def _set_counts(self, n: int, m: int) -> None:
+        self.vertices = self._V[:n]
+        self.rest = self._R[:n]
+        self.faces = self._F[:m]
+
+    def _buffers(self) -> EditBuffers:
+        return EditBuffers(self._V, self._R, self._F, self._head, self._next, self._prev, self._fvol,
+                           self.origin, self._vmark)
+
+    def _grow_face_arrays(self, fcap: int) -> None:
+        old = self._fvol.shape[0]
+        if fcap <= old:
+            return
+        for name, fill in (("_fvol", 0.0), ("_fmark", 0)):
+            arr = getattr(self, name)
+            bigger = np.full(fcap, fill, dtype=arr.dtype)
+            bigger[:old] = arr
+            setattr(self, name, bigger)
+        for name in ("_next", "_prev"):
+            arr = getattr(self, name)
+            bigger = np.empty(3 * fcap, np.int64)
+            bigger[:3 * old] = arr
+            setattr(self, name, bigger)
+
+    def reserve(self, extra_vertices: int, extra_faces: int) -> None:
+        """Make room for ``extra_vertices`` more vertices and ``extra_faces`` faces (doubling)."""
+        n, m = len(self.vertices), len(self.faces)
+        if n + extra_vertices > self._V.shape[0]:
+            cap = max(2 * self._V.shape[0], n + extra_vertices)
+            for name in ("_V", "_R"):
+                bigger = np.empty((cap, 3))
+                bigger[:n] = getattr(self, name)[:n]
+                setattr(self, name, bigger)
+            head = np.empty(cap, np.int64)
+            head[:n] = self._head[:n]
+            self._head = head
+            self._vmark = np.zeros(cap, np.uint8)
+        if m + extra_faces > self._F.shape[0]:
+            fcap = max(2 * self._F.shape[0], m + extra_faces)
+            faces = np.empty((fcap, 3), np.int64)
+            faces[:m] = self._F[:m]
+            self._F = faces
+            self._grow_face_arrays(fcap)
+        self._set_counts(n, m)
+
+    # ------------------------------------------------------------------
+    def split_around(self, seeds: np.ndarray, tool: ToolAtPose, R: float, fine: float, outside: float,
+                     max_splits: int) -> tuple[np.ndarray, bool, float, bool]:
+        """Split the too-long edges around ``seeds`` (k,) int64 in place (longest-edge bisection).
+
+        An edge is too long above ``fine`` (scene units) where its midpoint
+        lies in the band ``|d| < R`` of ``tool``, above ``outside``
+        elsewhere (``fine >= outside`` turns the band test off); see
+        :func:`curlsculpt.core.sculpt._remesh_kernels.split_around`.  New
+        vertices sit at their edges' midpoints (current and rest); the
+        volume is updated by the splits' rounding.
+
+        Returns
+        -------
+        new : (t,) int64, indices of the new vertices (appended)
+        any_long : bool, whether an edge around ``seeds`` was too long
+        shortest : float, the shortest edge around ``seeds`` before splitting
+        stopped : bool, whether ``max_splits`` stopped splitting with work left
+        """
+        seeds = np.ascontiguousarray(seeds, dtype=np.int64)
+        n0 = len(self.vertices)
+        first = None
+        total = 0
+        while True:
+            room = max(256, len(self.vertices) // 16)
+            self.reserve(room, 2 * room)
+            nv, nf, k, any_long, shortest, delta, full = _remesh_kernels.split_around(
+                self._buffers(), len(self.vertices), len(self.faces), seeds, tool, float(R), float(fine),
+                float(outside), int(max_splits) - total)
+            self._set_counts(nv, nf)
+            self.volume += delta
+            total += k
+            if first is None:
+                first = (bool(any_long), float(shortest))
+            if not full:
+                break
+            # Stopped early: the kernel left flagged the new vertices that may
+            # still refine.  Go on from the seeds and those, in bigger buffers.
+            made = np.arange(n0, nv, dtype=np.int64)
+            near = made[(self._vmark[made] & _remesh_kernels.NEAR) != 0]
+            self._vmark[made] = 0
+            if total >= max_splits:
+                return made, first[0], first[1], True
+            self.reserve(2 * (nv - n0) + room, 4 * (nv - n0) + 2 * room)
+            seeds = np.concatenate([seeds, near])
+        return np.arange(n0, len(self.vertices), dtype=np.int64), first[0], first[1], False
+
+    def collapse_around(self, seeds: np.ndarray, short: float, tool: ToolAtPose, R: float, fine: float,
+                        outside: float, max_normal_turn_deg: float = 60.0,
+                        max_rounds: int = 8) -> tuple[np.ndarray, int]:
+        """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
+
+        See :func:`curlsculpt.core.sculpt._remesh_kernels.collapse_around`:
+        shortest first, each collapse checked for the link condition,
+        valences, normal turns above ``max_normal_turn_deg`` and new edges
+        too long for :meth:`split_around` with ``tool``, ``R``,
+        ``fine``/``outside``.  The buffers are compacted (vertices and faces
+        renumbered: ``renumbered`` goes up); the volume is updated.
+
+        Returns
+        -------
+        merged : (t,) int64, sorted indices of the vertices placed at an edge midpoint
+        count : int, the number of collapses
+        """
+        nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
+            self._buffers(), len(self.vertices), len(self.faces), np.ascontiguousarray(seeds, dtype=np.int64),
+            float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
+            tool, float(R), float(fine), float(outside), int(max_rounds))
+        if count == 0:
+            return merged, 0
+        self._set_counts(nv, nf)
+        self.volume += delta
+        self.renumbered += 1
+        return np.unique(merged), int(count)
+
+    def flip_edges(self, seeds: np.ndarray) -> int:
+        """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.
+
+        See :func:`curlsculpt.core.sculpt._kernels.flip_edges` and the
+        ``FLIP_*`` constants.  The volume is updated by what the flips
+        change (the tetrahedron between the two diagonals of each flipped
+        quad).
+        """
+        c = constants
+        flips, delta = _edit_kernels.flip_edges(
+            self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self.origin,
+            np.ascontiguousarray(seeds, dtype=np.int64), self._fmark,
+            float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))), float(np.cos(np.radians(c.FLIP_PLANAR_DEG))),
+            c.FLIP_GAIN_COS, 4 * len(seeds) + 16)
+        self.volume += delta
+        return int(flips)
+
+    def place_unless_folding(self, index: np.ndarray, positions: np.ndarray, min_normal_cos: float,
+                             max_angle_cos: float) -> int:
+        """Move vertices ``index`` (k,) int64 to ``positions`` (k, 3) unless that folds a triangle.
+
+        See :func:`curlsculpt.core.sculpt._remesh_kernels.place_unless_folding`.
+        The volume is not updated: call :meth:`refresh_volume` with ``index``.
+
+        Returns
+        -------
+        int, the vertices left where they were
+        """
+        index = np.ascontiguousarray(index, dtype=np.int64)
+        return int(_remesh_kernels.place_unless_folding(
+            self.vertices, self.faces, self.faces_around(index), index,
+            np.ascontiguousarray(positions, dtype=np.float64), float(min_normal_cos), float(max_angle_cos),
+            self._vmark))
+
+    def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
+        """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
+        return np.sort(_edit_kernels.faces_around(self._head, self._next, vertex_index, self._fmark))
+
+    def refresh_volume(self, vertex_index: np.ndarray) -> None:
+        """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
+        self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self.origin, self._head,
+                                                         self._next, vertex_index, self._fvol, self._fmark)
