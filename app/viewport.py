@@ -49,7 +49,7 @@ class Viewport:
     """Owns the QtInteractor widget (``self.plotter``, a QWidget) and the scene actors."""
 
     def __init__(self, parent=None):
-        # multi_samples=0: software OpenGL is 3x slower with MSAA (DESIGN 8).
+        # multi_samples=0: software OpenGL is 3x slower with MSAA (docs/benchmarks.md).
         # auto_update=False: the window renders when something changed.
         self.plotter = QtInteractor(parent, multi_samples=0, auto_update=False)
         self.widget = self.plotter

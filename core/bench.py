@@ -9,7 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_footprint
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
+from curlsculpt.core.tool.spec import make_tool
 
 #: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.
 SLAB_SIZES = {"11k": 70, "45k": 140, "180k": 280, "720k": 560}
@@ -41,19 +48,12 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     """
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
-    from curlsculpt.core.geometry.mesh import signed_volume
-    from curlsculpt.core.geometry.shapes import earth_slab
-    from curlsculpt.core.scenes import press_stroke
-    from curlsculpt.core.sculpt.remesher import Remesher
-    from curlsculpt.core.sculpt.session import SculptSession
-    from curlsculpt.core.tool.spec import make_tool
 
     if "slab" in scenario:
         n = SLAB_SIZES[scenario["slab"]]
         vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
         top = 0.0
     else:
-        from curlsculpt.core.scenes import make_target
         vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
@@ -91,10 +91,6 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
 
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
-    from curlsculpt.core.geometry.mesh import self_intersections
-    from curlsculpt.core.scenes import run_footprint
-    from curlsculpt.core.sculpt.remesher import Remesher
-    from curlsculpt.core.tool.spec import make_tool
 
     spacing = make_tool("foot", max_band=0.2).sdf.spacing
     rows = []
@@ -124,11 +120,6 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     than R squeeze two sheets of the surface against the tool's front,
     where chords of the sheets can cross (see the README's known limits).
     """
-    from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections
-    from curlsculpt.core.scenes import drag_stroke, make_target
-    from curlsculpt.core.sculpt.remesher import Remesher
-    from curlsculpt.core.sculpt.session import SculptSession
-    from curlsculpt.core.tool.spec import make_tool
 
     v, f, top = make_target("slab")
     spec = make_tool("sphere")
@@ -160,11 +151,6 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     worst case: every lap sweeps the same material again and an exact
     replay has to integrate through every earlier visit.
     """
-    from curlsculpt.core.flow.motion import Pose
-    from curlsculpt.core.geometry.shapes import earth_slab
-    from curlsculpt.core.sculpt.remesher import Remesher
-    from curlsculpt.core.sculpt.session import SculptSession
-    from curlsculpt.core.tool.spec import make_tool
 
     spec = make_tool("sphere")
     h = 2.0 / 76

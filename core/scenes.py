@@ -7,9 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from curlsculpt.core.flow.effects import EffectStroke, effect_for
 from curlsculpt.core.flow.motion import Pose
-from curlsculpt.core.geometry.mesh import as_vertices
-from curlsculpt.core.tool.spec import ToolSpec
+from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
+from curlsculpt.core.tool.library import load_target
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 
 def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
@@ -118,11 +124,6 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    from curlsculpt.core.geometry.mesh import signed_volume
-    from curlsculpt.core.sculpt.remesher import Remesher
-    from curlsculpt.core.sculpt.session import SculptSession
-    from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
-    from curlsculpt.core.tool.spec import make_tool
 
     R = 0.1 if R is None else float(R)
     spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
@@ -199,8 +200,6 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
     """
     import time
 
-    from curlsculpt.core.flow.effects import EffectStroke, effect_for
-    from curlsculpt.core.geometry.mesh import median_edge_length, self_intersections, signed_volume
     if int(frames) != frames or frames < 1:
         raise ValueError(f"frames must be a positive integer, got {frames!r}")
     vertices, faces, _ = make_target(target)
@@ -223,12 +222,10 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
 
 def make_target(target="slab", slab_n: int = 76):
     """Target mesh by name or file; returns (vertices, faces, top_z)."""
-    from curlsculpt.core.geometry.shapes import earth_slab
     if isinstance(target, tuple):
         v, f = target
     elif target == "slab":
         v, f = earth_slab(slab_n, size=2.0, thickness=0.5)
     else:
-        from curlsculpt.core.tool.library import load_target
         v, f = load_target(target)
     return v, f, float(v[:, 2].max())

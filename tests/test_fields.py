@@ -1,4 +1,4 @@
-"""Properties of the curl field V = curl(w(d) B) (DESIGN section 1)."""
+"""Properties of the curl field V = curl(w(d) B) (docs/method.md, paper eqs. 3-5)."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Global effects: twist and bend (paper section 3.3, DESIGN section 2).
+"""Global effects: twist and bend (paper section 3.3, eqs. 6-8; docs/method.md).
 
 An effect is a divergence-free field about an axis ``a`` (unit) through a
 pivot ``o``.  With ``r = x - o``, ``s = r . a`` (the axial coordinate) and
@@ -35,7 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from curlsculpt.core.geometry.mesh import as_vertices
+from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
+from curlsculpt.core.geometry.remesh import split_long_edges
 
 EFFECTS = ("twist", "bend", "rotate")
 
@@ -213,7 +214,6 @@ class EffectStroke:
 
     def __init__(self, vertices, faces, effect: Effect, split_length: float | None = None,
                  max_triangles: int = 2_000_000):
-        from curlsculpt.core.geometry.mesh import as_faces, require_closed_manifold
         if not isinstance(effect, Effect):
             raise TypeError(f"effect must be a curlsculpt.core.flow.effects.Effect, got {type(effect).__name__}")
         if split_length is not None and not (np.isfinite(split_length) and split_length > 0):
@@ -233,7 +233,6 @@ class EffectStroke:
 
     def advance(self, dt: float) -> int:
         """Move on by ``dt`` (either sign); returns the number of edges split."""
-        from curlsculpt.core.geometry.remesh import split_long_edges
         if not np.isfinite(dt):
             raise ValueError(f"dt must be a finite time, got {dt!r}")
         self.t += float(dt)

@@ -2,7 +2,7 @@
 
 A frame is integrated in ``plan.substeps`` RK4 substeps of length
 ``h = 1 / substeps`` (time in frames), with the field evaluated at the
-substep's start, middle and end poses (DESIGN section 4).  Points outside the
+substep's start, middle and end poses (docs/method.md, "Path lines").  Points outside the
 frame's bounding sphere of the swept band cannot move and are skipped.
 """
 from __future__ import annotations

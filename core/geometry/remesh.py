@@ -1,4 +1,4 @@
-"""Adaptive remeshing: split long edges, collapse short ones (DESIGN section 5).
+"""Adaptive remeshing: split long edges, collapse short ones (docs/remeshing.md).
 
 Both operations are pure functions on arrays and keep a closed, manifold,
 consistently oriented mesh closed, manifold and consistently oriented.

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from curlsculpt.core.geometry.mesh import MeshError, as_vertices, closed_manifold_problems, signed_volume
+
 
 def _grid_faces(nu: int, nv: int, offset: int = 0, flip: bool = False) -> np.ndarray:
     """Faces of a (nu+1) x (nv+1) vertex grid indexed ``offset + i*(nv+1) + j``."""
@@ -508,7 +510,6 @@ def open_hand_sdf(points) -> np.ndarray:
     -------
     (n,) float64
     """
-    from curlsculpt.core.geometry.mesh import as_vertices
     p = as_vertices(points, "points")
     half, r = HAND_PALM
     d = _sd_round_box(p, half, r)
@@ -551,7 +552,6 @@ def mesh_implicit(sdf, lo, hi, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     V, F, _ = igl.marching_cubes(values, grid, int(n[0]), int(n[1]), int(n[2]), 0.0)
     V = np.ascontiguousarray(V, dtype=np.float64)
     F = np.ascontiguousarray(F, dtype=np.int64)
-    from curlsculpt.core.geometry.mesh import signed_volume
     if signed_volume(V, F) < 0:
         F = np.ascontiguousarray(F[:, ::-1])
     return V, F
@@ -588,7 +588,6 @@ def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndar
     """
     import igl
 
-    from curlsculpt.core.geometry.mesh import MeshError, closed_manifold_problems
     V, F = mesh_implicit(open_hand_sdf, (-1.05, -0.62, -0.2), (0.62, 1.32, 0.2), spacing)
     if F.shape[0] > n_faces:
         U, G, _, _ = igl.decimate(np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)),

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from curlsculpt.core.constants import DEGENERATE_AREA_REL
+from curlsculpt.core.geometry.io import load_mesh, merge_identical_vertices
 from curlsculpt.core.geometry.mesh import MeshError, signed_volume
 
 #: Problem kinds that make a mesh unusable (as a target or a tool).
@@ -429,7 +430,6 @@ def repair_mesh(vertices, faces, max_hole_edges: int = MAX_HOLE_EDGES) -> tuple[
     repairs : list[str]
         One sentence per change; empty if nothing changed.
     """
-    from curlsculpt.core.geometry.io import merge_identical_vertices
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
     notes: list[str] = []
@@ -541,7 +541,6 @@ def load_checked(path, repair: bool = False, role: str = "target",
     """
     if role not in ROLES:
         raise ValueError(f"role must be one of {ROLES}, got {role!r}")
-    from curlsculpt.core.geometry.io import load_mesh
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
     path = Path(path)

@@ -1,4 +1,4 @@
-"""Per-frame adaptive remeshing of a sculpt session (DESIGN section 5, paper section 4).
+"""Per-frame adaptive remeshing of a sculpt session (paper section 4; docs/remeshing.md).
 
 After every engaged frame, :class:`Remesher` splits the edges that grew too
 long around the vertices that moved, places each new vertex exactly on the

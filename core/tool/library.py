@@ -47,6 +47,7 @@ from typing import Callable
 import numpy as np
 
 from curlsculpt.core.geometry import shapes
+from curlsculpt.core.geometry.validate import load_checked
 
 #: The shipped meshes: package data of ``curlsculpt.resources`` (the
 #: repository's ``resources/`` folder), found wherever the package is installed.
@@ -128,21 +129,21 @@ def _foot_forward(v: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class _ToolSpec:
+class _LibraryEntry:
     source: str                      # file in RESOURCES, or "" for procedural
     default_size: float
     orient: Callable | None = None
 
 
 TOOLS = {
-    "sphere": _ToolSpec("", 0.6),
-    "bunny": _ToolSpec("bunny.off", 0.6, _bunny_up),
-    "bunny_low": _ToolSpec("bunny_low.ply", 0.6, _bunny_up),
-    "foot_left": _ToolSpec("foot_left.obj", 0.8, _foot_forward),
-    "foot_right": _ToolSpec("foot_right.obj", 0.8, _foot_forward),
-    "fist": _ToolSpec("hand_fist.off", 0.6, _fist_down),
-    "hand": _ToolSpec("hand_open.ply", 0.6),
-    "pawn": _ToolSpec("", 0.6),
+    "sphere": _LibraryEntry("", 0.6),
+    "bunny": _LibraryEntry("bunny.off", 0.6, _bunny_up),
+    "bunny_low": _LibraryEntry("bunny_low.ply", 0.6, _bunny_up),
+    "foot_left": _LibraryEntry("foot_left.obj", 0.8, _foot_forward),
+    "foot_right": _LibraryEntry("foot_right.obj", 0.8, _foot_forward),
+    "fist": _LibraryEntry("hand_fist.off", 0.6, _fist_down),
+    "hand": _LibraryEntry("hand_open.ply", 0.6),
+    "pawn": _LibraryEntry("", 0.6),
 }
 
 TARGETS = {
@@ -176,7 +177,6 @@ def _check_size(size, default: float) -> float:
 
 @lru_cache(maxsize=16)
 def _read_resource(filename: str) -> tuple[np.ndarray, np.ndarray]:
-    from curlsculpt.core.geometry.validate import load_checked
     v, f, _ = load_checked(RESOURCES / filename, role="tool")
     v.setflags(write=False)
     f.setflags(write=False)
@@ -237,7 +237,6 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
         if path.suffix == "" and not path.exists():
             raise ValueError(f"unknown tool {key!r}: known tools are {', '.join(TOOLS)} "
                              "(or give the path of a mesh file)")
-        from curlsculpt.core.geometry.validate import load_checked
         v, f, _ = load_checked(path, role="tool")
         size = None if size is None else _check_size(size, 1.0)
         v, _, _ = _normalise(v, size)
@@ -300,6 +299,5 @@ def load_target(name_or_path, repair: bool = False) -> tuple[np.ndarray, np.ndar
     if path.suffix == "" and not path.exists():
         raise ValueError(f"unknown target {key!r}: known targets are {', '.join(TARGETS)} "
                          "(or give the path of a mesh file)")
-    from curlsculpt.core.geometry.validate import load_checked
     v, f, _ = load_checked(path, repair=repair, role="target")
     return v, f

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from curlsculpt.core import constants
+from curlsculpt.core.tool.library import load_tool
 from curlsculpt.core.tool.sdf import SphereSDF, cached_grid
 
 #: Short names accepted on the command line.
@@ -61,7 +62,6 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
         radius = SPHERE_RADIUS if size is None else float(size)
         sdf = SphereSDF(radius)
         return ToolSpec("sphere", sdf, -radius)
-    from curlsculpt.core.tool.library import load_tool
     mesh = load_tool(name, size=size)
     vertices = mesh.vertices - mesh.pivot
     grid, _ = cached_grid(vertices, mesh.faces, max_band=max_band, resolution=resolution)
