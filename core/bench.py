@@ -155,7 +155,7 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     spec = make_tool("sphere")
     h = 2.0 / 76
     if circle:
-        v, f = earth_slab(76)
+        v, f = earth_slab()
         radius = 0.45
         start = np.array([radius, 0.0])
     else:

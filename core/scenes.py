@@ -111,7 +111,7 @@ def run_stroke(session, stroke) -> list:
 
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
-              tool_size: float | None = None, slab_n: int = 76, remesher=None,
+              tool_size: float | None = None, slab_n: int | None = None, remesher=None,
               band_detail: bool = False) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
@@ -220,12 +220,16 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
             "ms_per_frame": float(np.median(ms)), "vertices": stroke.vertices, "faces": stroke.faces}
 
 
-def make_target(target="slab", slab_n: int = 76):
-    """Target mesh by name or file; returns (vertices, faces, top_z)."""
+def make_target(target="slab", slab_n: int | None = None):
+    """Target mesh by library name, file or ``(vertices, faces)``; returns (vertices, faces, top_z).
+
+    ``slab_n`` (with ``target="slab"``) sets the squares along each side of
+    the slab's top instead of the default slab's.
+    """
     if isinstance(target, tuple):
         v, f = target
-    elif target == "slab":
-        v, f = earth_slab(slab_n, size=2.0, thickness=0.5)
+    elif target == "slab" and slab_n is not None:
+        v, f = earth_slab(slab_n)
     else:
         v, f = load_target(target)
     return v, f, float(v[:, 2].max())

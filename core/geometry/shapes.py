@@ -27,7 +27,7 @@ def _grid_faces(nu: int, nv: int, offset: int = 0, flip: bool = False) -> np.nda
     return np.ascontiguousarray(faces, dtype=np.int64)
 
 
-def earth_slab(n: int = 75, size: float = 2.0, thickness: float = 0.5,
+def earth_slab(n: int = 76, size: float = 2.0, thickness: float = 0.5,
                size_y: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A closed box of "earth" whose top face is finely tessellated.
 

@@ -146,6 +146,9 @@ TOOLS = {
     "pawn": _LibraryEntry("", 0.6),
 }
 
+#: Short names accepted wherever a tool name is (the command line, the app).
+TOOL_ALIASES = {"foot": "foot_left"}
+
 TARGETS = {
     "slab": lambda: shapes.earth_slab(),
     "sphere": lambda: shapes.icosphere_target(0.8),
@@ -231,6 +234,7 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
     if not isinstance(name_or_path, (str, os.PathLike)):
         raise TypeError(f"name_or_path must be a tool name or a path, got {type(name_or_path).__name__}")
     key = os.fspath(name_or_path)
+    key = TOOL_ALIASES.get(key, key)
     spec = TOOLS.get(key)
     if spec is None:
         path = Path(key)

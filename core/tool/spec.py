@@ -6,11 +6,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.tool.library import load_tool
+from curlsculpt.core.tool.library import TOOL_ALIASES, load_tool
 from curlsculpt.core.tool.sdf import SphereSDF, cached_grid
-
-#: Short names accepted on the command line.
-ALIASES = {"foot": "foot_left"}
 
 #: Default sphere radius in scene units.
 SPHERE_RADIUS = 0.3
@@ -57,7 +54,7 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
     max_band : float
         Largest field radius R a mesh tool's distance grid supports.
     """
-    name = ALIASES.get(name, name)
+    name = TOOL_ALIASES.get(name, name)
     if name == "sphere":
         radius = SPHERE_RADIUS if size is None else float(size)
         sdf = SphereSDF(radius)
