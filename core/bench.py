@@ -7,6 +7,10 @@ the slab's size: work should follow the band, not the mesh.
 """
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import numpy as np
 
 from curlsculpt.core.flow.motion import Pose
@@ -188,3 +192,46 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     return {"stroke": "circle" if circle else "straight", "frames": frames,
             "tris_before": int(len(f)), "windows": [window(c) for c in (100, 1000, 2000)],
             "drift_pct": float(s.drift_pct)}
+
+
+def format_cell(value) -> str:
+    """A table cell: floats to 4 significant digits (integers past 1e5 in full), the rest as str."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}" if abs(value) < 1e5 else f"{value:.0f}"
+    return str(value)
+
+
+def markdown_table(rows: list[dict], columns: list[str]) -> str:
+    """``rows`` as a GitHub markdown table of ``columns`` (missing cells empty)."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(format_cell(r.get(c, "")) for c in columns) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_docs_table(path, name: str, table: str) -> None:
+    """Replace the text between ``<!-- bench:NAME -->`` and ``<!-- /bench:NAME -->`` in ``path``.
+
+    The file is rewritten atomically (temporary file, then rename).
+
+    Raises
+    ------
+    ValueError
+        If the file lacks the pair of markers.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    start, end = f"<!-- bench:{name} -->\n", f"<!-- /bench:{name} -->"
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{path} has no '{start.strip()}' ... '{end}' markers for the {name} table")
+    new = text[:i + len(start)] + table + text[j:]
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(new)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
