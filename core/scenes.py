@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from curlsculpt.core.flow.effects import EffectStroke, effect_for
-from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.remesher import Remesher
@@ -89,18 +89,37 @@ def surface_height(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) 
 
 
 def drag_stroke(tool: ToolSpec, R: float, depth: float, length: float, frames: int,
-                direction=(1.0, 0.0)) -> list[tuple[Pose, bool]]:
+                direction=(1.0, 0.0), spin_deg: float = 0.0, lift_frames: int = 0) -> list[tuple[Pose, bool]]:
     """Press to ``depth`` in a quarter of the frames, then drag ``length`` along ``direction``.
 
-    All frames engaged.  The tool starts centred over the origin.
+    The press and the drag are engaged; during the drag the tool turns by
+    ``spin_deg`` degrees about the vertical axis through its centre
+    (right-hand rule).  With ``lift_frames`` > 0 the tool then goes back up
+    to its start height disengaged in that many frames, leaving the mark.
+    The tool starts centred over the origin, its lowest point ``1.05 R``
+    above z = 0.
+
+    Returns
+    -------
+    list of (Pose, bool)
     """
+    if not (np.isfinite(spin_deg) and np.isfinite(length) and length >= 0):
+        raise ValueError(f"length must be a finite length >= 0 and spin_deg finite, got {length!r}, {spin_deg!r}")
+    if int(lift_frames) != lift_frames or lift_frames < 0:
+        raise ValueError(f"lift_frames must be an integer >= 0, got {lift_frames!r}")
     press = max(2, frames // 4)
     stroke = press_stroke(tool, R, depth, press, lift=False)
-    end = stroke[-1][0]
+    start, end = stroke[0][0], stroke[-1][0]
     d = np.array([direction[0], direction[1], 0.0])
     d /= np.linalg.norm(d)
-    for k in range(1, frames - press + 1):
-        stroke.append((end.moved(d * length * k / (frames - press)), True))
+    drag = frames - press
+    for k in range(1, drag + 1):
+        turn = rotation_matrix((0.0, 0.0, 1.0), np.radians(spin_deg) * k / drag)
+        stroke.append((Pose(end.position + d * length * k / drag, turn @ end.rotation), True))
+    last = stroke[-1][0]
+    for k in range(1, int(lift_frames) + 1):
+        z = last.position[2] + (start.position[2] - last.position[2]) * k / lift_frames
+        stroke.append((Pose([last.position[0], last.position[1], z], last.rotation), False))
     return stroke
 
 
@@ -118,37 +137,77 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     Defaults: R = 0.1, press depth a third of the tool's height (at most
     0.15), the tool centred over the target's top.  ``band_detail`` refines
     the target inside the tool's band down to the tool's SDF spacing (see
-    :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when ``remesher`` is given.
+    :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when
+    ``remesher`` is given.
 
     Returns
     -------
     dict with the summary figures and the ``session`` itself.
     """
-
     R = 0.1 if R is None else float(R)
     spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
-    vertices, faces, top = make_target(target, slab_n=slab_n)
     depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
-    # Shift the stroke so the target's top sits at z = 0 of the stroke.
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail)
+    session = result["session"]
+    height = surface_height(session.vertices, session.faces, 0.0, 0.0)
+    result.update(scene="press", press_depth=depth, print_depth=float(result.pop("top") - height))
+    return result
+
+
+def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | None = None,
+             distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
+             falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
+             band_detail: bool = False, remesher=None) -> dict:
+    """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
+
+    Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
+    a drag of twice the tool's height along +x, no turn.  The press takes a
+    quarter of ``frames``; the lift a further eighth.
+
+    Returns
+    -------
+    dict with the summary figures and the ``session`` itself.
+    """
+    R = 0.1 if R is None else float(R)
+    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
+    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+    distance = 2.0 * spec.height if distance is None else float(distance)
+    stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
+                         lift_frames=max(2, frames // 8))
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail)
+    result.pop("top")
+    result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
+    return result
+
+
+def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
+                slab_n: int | None = None, remesher=None, band_detail: bool = False) -> dict:
+    """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
+
+    The stroke is shifted up to the target's top.  The figures: triangles
+    and volume before and after, drift, the median engaged frame's engine
+    time, splits, collapses, the remeshing share and ``replay_per_advect``,
+    plus ``top`` (the target's top z) and the ``session``.
+    """
+    vertices, faces, top = make_target(target, slab_n=slab_n)
     stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
                             if remesh else None)
     stats = run_stroke(session, stroke)
     engaged = [s.engine_ms for s in stats if s.engaged]
-    height = surface_height(session.vertices, session.faces, 0.0, 0.0)
     return {
-        "scene": "press", "tool": spec.name, "target": target if isinstance(target, str) else "mesh",
+        "tool": spec.name, "target": target if isinstance(target, str) else "mesh",
         "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
         "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
-        "drift_pct": float(session.drift_pct), "press_depth": depth,
-        "print_depth": float(top - height), "R": R, "falloff": falloff, "remesh": bool(remesh),
+        "drift_pct": float(session.drift_pct), "R": R, "falloff": falloff, "remesh": bool(remesh),
         "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
+        "max_frame_ms": float(max(engaged)) if engaged else 0.0,
         "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
         "remesh_share_pct": remesh_share_pct(stats),
         "replay_per_advect": replay_per_advect(stats),
-        "session": session,
+        "top": top, "session": session,
     }
 
 
