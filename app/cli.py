@@ -12,12 +12,12 @@ import sys
 
 import numpy as np
 
-from core.constants import FALLOFFS
-from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from core.io import load_mesh, save_mesh
-from core.mesh import MeshError, signed_volume
-from core.scenes import PRINT_SCENES, run_effect, run_press, run_print
-from core.validate import diagnose
+from curlsculpt.core.constants import FALLOFFS
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from curlsculpt.core.geometry.io import load_mesh, save_mesh
+from curlsculpt.core.geometry.mesh import MeshError, signed_volume
+from curlsculpt.core.geometry.validate import diagnose
+from curlsculpt.core.scenes import PRINT_SCENES, run_effect, run_press, run_print
 
 
 def _print_table(rows: list[dict], columns: list[str]) -> None:
@@ -105,8 +105,8 @@ def cmd_run(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    # Imported when the command runs: the tests swap core.bench's tables for small ones.
-    from core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
+    # Imported when the command runs: the tests swap curlsculpt.core.bench's tables for small ones.
+    from curlsculpt.core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
 
     def emit(rows, columns):
         if args.json:
@@ -201,7 +201,7 @@ def cmd_gui(args) -> int:
     try:
         if reason:
             raise ImportError(reason)
-        from app.window import main as gui_main
+        from curlsculpt.app.window import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
         ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,

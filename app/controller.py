@@ -21,14 +21,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from core.constants import FALLOFFS
-from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
-from core.engine import SculptSession, StepStats, ToolInsideTargetError
-from core.mesh import median_edge_length
-from core.motion import Pose, rotation_matrix
-from core.refine import Remesher
-from core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, surface_height
-from core.tools import ALIASES, ToolSpec, make_tool
+from curlsculpt.core.constants import FALLOFFS
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
+from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, surface_height
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
+from curlsculpt.core.tool.library import TOOL_ALIASES
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
@@ -115,7 +116,7 @@ class SculptController:
         #: Median edge length of the target as loaded: the base of every
         #: session's split length (see ``set_target``).
         self.base_length: float | None = None
-        #: The global effect T applies (``core.effects``), its axis and region.
+        #: The global effect T applies (``curlsculpt.core.flow.effects``), its axis and region.
         self.effect_kind = "twist"
         self.effect_axis = "auto"
         self.effect_region = "whole"
@@ -349,7 +350,7 @@ class SculptController:
 
     # ------------------------------------------------------------------ effects
     def set_effect(self, kind: str | None = None, axis: str | None = None, region: str | None = None) -> None:
-        """Choose what :meth:`effect_key` applies (``core.effects``): kind, axis, region."""
+        """Choose what :meth:`effect_key` applies (``curlsculpt.core.flow.effects``): kind, axis, region."""
         if kind is not None and kind not in EFFECTS:
             raise ValueError(f"effect must be one of {EFFECTS}, got {kind!r}")
         if axis is not None and axis not in EFFECT_AXES:
@@ -365,7 +366,7 @@ class SculptController:
         """The chosen effect sized to ``vertices`` (the current target by default).
 
         Its rate turns the target's fastest point by ``EFFECT_TURN_PER_TICK``
-        per tick (time is counted in ticks); see ``core.effects.effect_for``.
+        per tick (time is counted in ticks); see ``curlsculpt.core.flow.effects.effect_for``.
         """
         v = self.session.vertices if vertices is None else vertices
         return effect_for(v, self.effect_kind, self.effect_axis, self.effect_region, EFFECT_TURN_PER_TICK)
@@ -447,7 +448,7 @@ class SculptController:
 
     # ------------------------------------------------------------------ strokes
     def play_stroke(self, stroke) -> None:
-        """Play a ``[(Pose, engaged), ...]`` stroke (``core.scenes`` format), one frame a tick.
+        """Play a ``[(Pose, engaged), ...]`` stroke (``curlsculpt.core.scenes`` format), one frame a tick.
 
         The tool first travels lifted to the stroke's first pose at the
         bounded speed.
@@ -472,13 +473,13 @@ class SculptController:
 
     # ------------------------------------------------------------------ prints
     def print_tool(self, scene: str) -> str:
-        """The tool a print scene (``core.scenes.PRINT_SCENES``) presses: the current
+        """The tool a print scene (``curlsculpt.core.scenes.PRINT_SCENES``) presses: the current
         one when it is of the scene's kind (either foot for ``foot``), else the scene's."""
         kind = PRINT_SCENES[scene]["tool"]
         name = self.tool.name
         if name == kind or name.startswith(kind + "_"):
             return name
-        return ALIASES.get(kind, kind)
+        return TOOL_ALIASES.get(kind, kind)
 
     def press_site(self) -> tuple[float, float, float]:
         """(x, y, top): where a press goes down and the height of the surface there.
@@ -498,7 +499,7 @@ class SculptController:
         return x, y, top
 
     def start_print(self, scene: str) -> float:
-        """Play the press of a print scene (``core.scenes.PRINT_SCENES``) at :meth:`press_site`
+        """Play the press of a print scene (``curlsculpt.core.scenes.PRINT_SCENES``) at :meth:`press_site`
         with the current tool, lifting it after; returns the press depth.
 
         Fine detail under the tool goes on where the scene asks for it and

@@ -1,11 +1,11 @@
 """Keyboard and mouse on the viewport: the keymap's keys, the tool drags.
 
-The viewport keeps the keyboard focus.  Every key of :data:`app.keymap.KEYMAP`
+The viewport keeps the keyboard focus.  Every key of :data:`curlsculpt.app.keymap.KEYMAP`
 is bound here: a key is looked up with its Ctrl and Shift modifiers, then
 without Shift (Shift held is fine motion: Shift+Left moves left, slowly).
 Every other plain key is swallowed, so VTK's own bindings (q/e quit, w/s
 wireframe...) never fire inside the app.  The mouse drags of the tool
-(:data:`app.keymap.GESTURES`) are handled here too; the camera's are VTK's.
+(:data:`curlsculpt.app.keymap.GESTURES`) are handled here too; the camera's are VTK's.
 """
 from __future__ import annotations
 

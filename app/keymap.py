@@ -2,13 +2,13 @@
 
 :data:`KEYMAP` is the only place a shortcut is written down.  Each row gives
 the key sequences (Qt's portable text, as ``QKeySequence`` reads it), the
-action they run and what it does.  :mod:`app.input` binds every row (the
+action they run and what it does.  :mod:`curlsculpt.app.input` binds every row (the
 Ctrl rows also as the window's QShortcuts); the panel's tooltips, its help
 text and the status messages that name a key are made from it with
-:func:`hint`, :func:`key` and :func:`help_html`.  ``python -m app.keymap``
+:func:`hint`, :func:`key` and :func:`help_html`.  ``python -m curlsculpt.app.keymap``
 prints the table in Markdown, for the README.
 
-Actions: a name in :data:`app.controller.DIRECTIONS` moves the tool while
+Actions: a name in :data:`curlsculpt.app.controller.DIRECTIONS` moves the tool while
 the key is held; ``effect`` and ``effect_reverse`` apply the chosen effect
 while held; any other name is a method of the main window, run once per
 press.
@@ -53,7 +53,7 @@ KEYMAP: tuple[Shortcut, ...] = (
 )
 
 #: What the modifiers and the mouse do: help text only (the camera is VTK's
-#: trackball; the tool drags are bound in :mod:`app.input`).
+#: trackball; the tool drags are bound in :mod:`curlsculpt.app.input`).
 GESTURES: tuple[tuple[str, str], ...] = (
     ("Shift (held)", "fine motion: a quarter of the speed"),
     ("left drag, middle drag, wheel or right drag", "orbit, pan, zoom"),

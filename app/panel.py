@@ -4,7 +4,7 @@ The panel scrolls, so the window fits a short screen (768 px).  Its widgets
 never take the keyboard focus (the viewport keeps it), and a wheel over a
 chooser or the R slider scrolls the panel instead of changing the setting:
 a stray wheel over "Target" loaded another target.  Every shortcut a widget
-names comes from :mod:`app.keymap`.
+names comes from :mod:`curlsculpt.app.keymap`.
 """
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ from contextlib import contextmanager
 from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
-from core.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from core.library import target_names
-from core.scenes import PRINT_SCENES
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from curlsculpt.core.scenes import PRINT_SCENES
+from curlsculpt.core.tool.library import target_names
 
 from . import keymap
 from .controller import FALLOFF_NAMES

@@ -1,8 +1,8 @@
 """CurlSculpt main window: the viewport, the side panel, the status bar and the timer.
 
-All sculpt state lives in the controller (:mod:`app.controller`, no Qt):
-the window runs the actions that the panel (:mod:`app.panel`) and the keys
-and mouse (:mod:`app.input`, with the shortcuts of :mod:`app.keymap`) ask
+All sculpt state lives in the controller (:mod:`curlsculpt.app.controller`, no Qt):
+the window runs the actions that the panel (:mod:`curlsculpt.app.panel`) and the keys
+and mouse (:mod:`curlsculpt.app.input`, with the shortcuts of :mod:`curlsculpt.app.keymap`) ask
 for, steps the controller from a 16 ms timer and shows what it did.
 """
 from __future__ import annotations
@@ -16,8 +16,8 @@ from collections import deque
 from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
-from core.io import save_mesh
-from core.tools import make_tool
+from curlsculpt.core.geometry.io import save_mesh
+from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap
 from .checker import IntersectionCheck
@@ -147,7 +147,7 @@ class MainWindow(QtWidgets.QMainWindow):
 
     # ================================================================== actions
     def trigger(self, action: str) -> None:
-        """Run the action a shortcut or button names (``app.keymap``)."""
+        """Run the action a shortcut or button names (``curlsculpt.app.keymap``)."""
         getattr(self, action)()
 
     def set_engaged(self, on: bool) -> None:
@@ -327,16 +327,16 @@ class MainWindow(QtWidgets.QMainWindow):
     # ------------------------------------------------------------------ demos
     def footprint_demo(self, tool: str | None = None) -> None:
         """Press a foot (or ``tool``) into the target under the tool and lift it, lifted
-        (``core.scenes.FOOTPRINT``; see ``SculptController.start_print``)."""
+        (``curlsculpt.core.scenes.FOOTPRINT``; see ``SculptController.start_print``)."""
         self.print_demo("footprint", tool)
 
     def handprint_demo(self, tool: str | None = None) -> None:
         """Press the open hand (or ``tool``), palm down, into the target and lift it
-        (``core.scenes.HANDPRINT``)."""
+        (``curlsculpt.core.scenes.HANDPRINT``)."""
         self.print_demo("handprint", tool)
 
     def print_demo(self, scene: str, tool: str | None = None) -> None:
-        """Play a print scene of ``core.scenes.PRINT_SCENES`` with its tool (or ``tool``)."""
+        """Play a print scene of ``curlsculpt.core.scenes.PRINT_SCENES`` with its tool (or ``tool``)."""
         # The scene rides with the callback: a second demo asked for while
         # this tool still builds is refused and must not change it.
         tool = tool or self.controller.print_tool(scene)

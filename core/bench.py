@@ -7,7 +7,20 @@ the slab's size: work should follow the band, not the mesh.
 """
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import numpy as np
+
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_footprint
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
+from curlsculpt.core.tool.spec import make_tool
 
 #: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.
 SLAB_SIZES = {"11k": 70, "45k": 140, "180k": 280, "720k": 560}
@@ -39,19 +52,12 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     """
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
-    from .engine import SculptSession
-    from .mesh import signed_volume
-    from .refine import Remesher
-    from .scenes import press_stroke
-    from .shapes import earth_slab
-    from .tools import make_tool
 
     if "slab" in scenario:
         n = SLAB_SIZES[scenario["slab"]]
         vertices, faces = earth_slab(n, size=n * SLAB_SPACING, thickness=0.5)
         top = 0.0
     else:
-        from .scenes import make_target
         vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
@@ -87,30 +93,8 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     }
 
 
-def remesh_share_pct(stats) -> float:
-    """Remeshing plus replay milliseconds over the engine milliseconds of ``stats``, percent."""
-    return float(100.0 * sum(s.ms.get("remesh", 0.0) + s.ms.get("replay", 0.0) for s in stats)
-                 / max(sum(s.engine_ms for s in stats), 1e-12))
-
-
-def replay_per_advect(stats) -> float:
-    """Point-substeps integrated by the replay over those of the advection, summed over ``stats``.
-
-    Exact replay integrates every new vertex through each recorded frame
-    it reached, which costs as much per point-substep as advecting: at a
-    ratio q, the replay's integration alone is q / (1 + q) of all the
-    integration the frames did (0 when nothing was advected).
-    """
-    advected = sum(s.advect_substeps for s in stats)
-    return float(sum(s.replay_substeps for s in stats) / advected) if advected else 0.0
-
-
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
-    from .mesh import self_intersections
-    from .refine import Remesher
-    from .scenes import run_footprint
-    from .tools import make_tool
 
     spacing = make_tool("foot", max_band=0.2).sdf.spacing
     rows = []
@@ -140,11 +124,6 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     than R squeeze two sheets of the surface against the tool's front,
     where chords of the sheets can cross (see the README's known limits).
     """
-    from .engine import SculptSession
-    from .mesh import closed_manifold_problems, min_angles_deg, self_intersections
-    from .refine import Remesher
-    from .scenes import drag_stroke, make_target
-    from .tools import make_tool
 
     v, f, top = make_target("slab")
     spec = make_tool("sphere")
@@ -176,16 +155,11 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     worst case: every lap sweeps the same material again and an exact
     replay has to integrate through every earlier visit.
     """
-    from .engine import SculptSession
-    from .motion import Pose
-    from .refine import Remesher
-    from .shapes import earth_slab
-    from .tools import make_tool
 
     spec = make_tool("sphere")
     h = 2.0 / 76
     if circle:
-        v, f = earth_slab(76)
+        v, f = earth_slab()
         radius = 0.45
         start = np.array([radius, 0.0])
     else:
@@ -218,3 +192,46 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
     return {"stroke": "circle" if circle else "straight", "frames": frames,
             "tris_before": int(len(f)), "windows": [window(c) for c in (100, 1000, 2000)],
             "drift_pct": float(s.drift_pct)}
+
+
+def format_cell(value) -> str:
+    """A table cell: floats to 4 significant digits (integers past 1e5 in full), the rest as str."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.4g}" if abs(value) < 1e5 else f"{value:.0f}"
+    return str(value)
+
+
+def markdown_table(rows: list[dict], columns: list[str]) -> str:
+    """``rows`` as a GitHub markdown table of ``columns`` (missing cells empty)."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(format_cell(r.get(c, "")) for c in columns) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_docs_table(path, name: str, table: str) -> None:
+    """Replace the text between ``<!-- bench:NAME -->`` and ``<!-- /bench:NAME -->`` in ``path``.
+
+    The file is rewritten atomically (temporary file, then rename).
+
+    Raises
+    ------
+    ValueError
+        If the file lacks the pair of markers.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    start, end = f"<!-- bench:{name} -->\n", f"<!-- /bench:{name} -->"
+    i, j = text.find(start), text.find(end)
+    if i < 0 or j < i:
+        raise ValueError(f"{path} has no '{start.strip()}' ... '{end}' markers for the {name} table")
+    new = text[:i + len(start)] + table + text[j:]
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(new)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise

@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from app.controller import SculptController
-from core.mesh import median_edge_length
-from core.scenes import press_stroke
-from core.tools import make_tool
+from curlsculpt.app.controller import SculptController
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.scenes import press_stroke
+from curlsculpt.core.tool.spec import make_tool
 
 
 def _play(c, stroke, limit=2000):
@@ -91,7 +91,7 @@ def test_undo_resumes_remeshing_stopped_for_folding():
 
 def test_loading_another_target_takes_its_own_split_length():
     """Regression: a new target's session kept the previous target's base length."""
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.shapes import earth_slab
     c = SculptController()
     v, f = earth_slab(20, size=2.0, thickness=0.5)
     assert median_edge_length(v, f) > 2 * c.base_length
@@ -102,8 +102,8 @@ def test_loading_another_target_takes_its_own_split_length():
 def test_held_twist_turns_the_rod_ends_and_undo_puts_it_back():
     """T held for 60 ticks twists the rod about its long axis: the fastest
     points (the ends) turn 1.5 degrees a tick, so 90 degrees, opposite ways."""
-    from app.controller import EFFECT_TURN_PER_TICK
-    from core.mesh import closed_manifold_problems
+    from curlsculpt.app.controller import EFFECT_TURN_PER_TICK
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems
     c = SculptController(target="rod")
     before_v, before_f = c.session.vertices.copy(), c.session.faces.copy()
     c.set_effect("twist", axis="auto", region="whole")
@@ -232,15 +232,15 @@ def test_moving_engaged_in_the_air_is_no_edit_and_keeps_redo():
 
 
 def test_falloff_names_are_the_engine_s():
-    from app.controller import FALLOFF_NAMES
-    from core.constants import FALLOFFS
+    from curlsculpt.app.controller import FALLOFF_NAMES
+    from curlsculpt.core.constants import FALLOFFS
     assert FALLOFF_NAMES == tuple(FALLOFFS)
     with pytest.raises(ValueError, match="falloff"):
         SculptController().set_falloff("no-such-falloff")
 
 
 def test_press_site_is_under_the_tool_or_the_middle_of_the_target():
-    from core.motion import Pose
+    from curlsculpt.core.flow.motion import Pose
     c = SculptController()
     c.pose = c.goal = Pose([0.3, -0.2, c.pose.position[2]])
     x, y, top = c.press_site()
@@ -261,7 +261,7 @@ def test_print_tool_keeps_a_tool_of_the_scene_s_kind():
 
 
 def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_first():
-    from core.scenes import FOOTPRINT, highest_under
+    from curlsculpt.core.scenes import FOOTPRINT, highest_under
     c = SculptController()
     assert not c.band_detail
     assert c.start_print("footprint") == FOOTPRINT["depth"]

@@ -11,7 +11,7 @@ import pytest
 from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
-from app.window import MainWindow
+from curlsculpt.app.window import MainWindow
 
 
 @pytest.fixture
@@ -150,8 +150,9 @@ def _normals_follow_the_mesh(window):
     if normals is None or normals.GetNumberOfTuples() != mesh.n_points:
         return False
     from vtkmodules.util.numpy_support import vtk_to_numpy
-    from app.viewport import FEATURE_DEG
-    from core.mesh import crease_split_normals
+
+    from curlsculpt.app.viewport import FEATURE_DEG
+    from curlsculpt.core.geometry.mesh import crease_split_normals
     c = window.controller
     src, render_faces, expected = crease_split_normals(c.session.vertices, c.session.faces, FEATURE_DEG)
     return (mesh.n_points == len(src) and np.array_equal(mesh.points, c.session.vertices[src])
@@ -213,7 +214,7 @@ def test_switch_falloff_and_radius(window, qtbot):
 
 
 def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
-    from core.io import load_mesh
+    from curlsculpt.core.geometry.io import load_mesh
     press_into_target(qtbot, window, frames=6)
     out = tmp_path / "result"
     monkeypatch.setattr(QtWidgets.QFileDialog, "getSaveFileName",
@@ -247,8 +248,8 @@ def test_corrupt_load_shows_message_and_keeps_target(window, qtbot, tmp_path, mo
     assert np.array_equal(c.session.vertices, vertices)
     assert c.target_name == "slab"
     # A good file loads.
-    from core.io import save_mesh
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.geometry.shapes import earth_slab
     good = tmp_path / "small.ply"
     save_mesh(good, *earth_slab(12))
     monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName", lambda *a, **k: (str(good), ""))
@@ -287,7 +288,7 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
     assert window.panel.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
-    from core.scenes import FOOTPRINT
+    from curlsculpt.core.scenes import FOOTPRINT
     assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
     assert window.panel.falloff_combo.currentText() == FOOTPRINT["falloff"]
     assert abs(window.panel.slider_R() - FOOTPRINT["R"]) < 1e-9
@@ -371,7 +372,7 @@ def test_crossings_are_checked_after_each_change_and_reported(window, qtbot):
     side) with a message; the check runs in a worker process.  The
     predicates tick the window themselves: once an earlier test has quit
     the application's event loop, ``qtbot.wait`` no longer runs timers."""
-    from core.shapes import earth_slab
+    from curlsculpt.core.geometry.shapes import earth_slab
 
     def checked():
         window.tick()
@@ -394,7 +395,7 @@ def test_crossings_are_checked_after_each_change_and_reported(window, qtbot):
 
 
 def test_handprint_demo_presses_the_open_hand_and_lifts(window, qtbot, boxes):
-    from core.scenes import HANDPRINT
+    from curlsculpt.core.scenes import HANDPRINT
     c = window.controller
     before = c.session.vertices.copy()
     window.viewport.widget.setFocus()
@@ -461,15 +462,15 @@ def test_losing_focus_stops_a_held_effect_and_held_motion(window, qtbot):
 def test_a_demo_asked_for_while_the_tool_builds_does_not_change_the_playing_one(window, qtbot, boxes, monkeypatch):
     """Regression: F then H at once pressed the foot at the handprint's depth
     and called it a handprint (the scene was set before the refusal)."""
-    import app.controller
-    from core.scenes import FOOTPRINT
+    import curlsculpt.app.controller
+    from curlsculpt.core.scenes import FOOTPRINT
     seen = []
-    real = app.controller.press_stroke
+    real = curlsculpt.app.controller.press_stroke
 
     def spy(tool, R, depth, frames, **kw):
         seen.append((tool.name, R, depth))
         return real(tool, R, depth, frames, **kw)
-    monkeypatch.setattr(app.controller, "press_stroke", spy)
+    monkeypatch.setattr(curlsculpt.app.controller, "press_stroke", spy)
     c = window.controller
     window.footprint_demo()
     assert window.busy                                   # foot_left's grid is being built
@@ -517,9 +518,9 @@ def _texts(widget):
 
 
 def test_tooltips_and_help_take_their_keys_from_the_keymap(qtbot, monkeypatch):
-    """Every shortcut the panel and the status bar name comes from ``app.keymap.KEYMAP``:
+    """Every shortcut the panel and the status bar name comes from ``curlsculpt.app.keymap.KEYMAP``:
     with other keys in the table, they name those, and none of the keys it had before."""
-    from app import keymap
+    from curlsculpt.app import keymap
     original = keymap.KEYMAP
     spare = iter(f"F{i}" for i in range(1, 36))
     swapped = tuple(row._replace(keys=tuple(next(spare) for _ in row.keys)) for row in original)
@@ -539,11 +540,11 @@ def test_tooltips_and_help_take_their_keys_from_the_keymap(qtbot, monkeypatch):
 
 
 def test_every_keymap_entry_is_bound(window, qtbot, monkeypatch):
-    """Each key of ``app.keymap.KEYMAP`` runs its action when pressed on the viewport
+    """Each key of ``curlsculpt.app.keymap.KEYMAP`` runs its action when pressed on the viewport
     (the held ones until the release), and each Ctrl key is a QShortcut of the window too."""
-    from app import keymap
-    from app.controller import DIRECTIONS
-    from app.input import EFFECT_ACTIONS, key_combination
+    from curlsculpt.app import keymap
+    from curlsculpt.app.controller import DIRECTIONS
+    from curlsculpt.app.input import EFFECT_ACTIONS, key_combination
     calls = []
     for row in keymap.KEYMAP:
         if row.action not in DIRECTIONS and row.action not in EFFECT_ACTIONS:
@@ -584,8 +585,8 @@ def test_shift_is_fine_motion_unless_the_keymap_binds_it(window):
 
 
 def test_every_print_scene_has_a_demo_button_and_a_key(window):
-    from app import keymap
-    from core.scenes import PRINT_SCENES
+    from curlsculpt.app import keymap
+    from curlsculpt.core.scenes import PRINT_SCENES
     for scene in PRINT_SCENES:
         assert callable(getattr(window, f"{scene}_demo")) and keymap.hint(f"{scene}_demo")
         button = window.panel.buttons[scene]
@@ -593,14 +594,14 @@ def test_every_print_scene_has_a_demo_button_and_a_key(window):
 
 
 def test_main_runs_event_loop(qapp, qtbot):
-    """``app.window.main`` opens the window on the default scene and runs the event loop.
+    """``curlsculpt.app.window.main`` opens the window on the default scene and runs the event loop.
 
     Last in the file on purpose: once the application's event loop has been
     quit, ``qtbot.wait`` returns at once and no timer fires in later tests.
     """
     from PySide6.QtCore import QTimer
 
-    from app import window as window_module
+    from curlsculpt.app import window as window_module
     seen = {}
 
     def quit_soon():
