@@ -15,9 +15,9 @@ import numpy as np
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import load_mesh, save_mesh
-from curlsculpt.core.geometry.mesh import MeshError, signed_volume
+from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume
 from curlsculpt.core.geometry.validate import diagnose
-from curlsculpt.core.scenes import PRINT_SCENES, run_effect, run_press, run_print
+from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press, run_print
 
 
 def _print_table(rows: list[dict], columns: list[str]) -> None:
@@ -83,8 +83,19 @@ def cmd_run(args) -> int:
                                    remesh=args.remesh, tool_size=args.tool_size,
                                    band_detail=args.band_detail).items()
              if v is not None}
-    result = run_print(args.scene, **given) if args.scene in PRINT_SCENES else run_press(**given)
+    drag_only = [name for name, value in (("--distance", args.distance), ("--spin", args.spin))
+                 if value is not None]
+    if drag_only and args.scene != "drag":
+        print(f"curlsculpt: {', '.join(drag_only)} applies only to drag", file=sys.stderr)
+        return 2
+    if args.scene in PRINT_SCENES:
+        result = run_print(args.scene, **given)
+    elif args.scene == "drag":
+        result = run_drag(**given, distance=args.distance, spin_deg=args.spin or 0.0)
+    else:
+        result = run_press(**given)
     session = result.pop("session")
+    result["crossings"] = int(len(self_intersections(session.vertices, session.faces)))
     if args.out:
         save_mesh(args.out, session.vertices, session.faces)
         result["out"] = str(args.out)
@@ -95,7 +106,12 @@ def cmd_run(args) -> int:
         print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
         print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
               f"  (drift {result['drift_pct']:+.4f} %)")
-        print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
+        if "print_depth" in result:
+            print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
+        else:
+            print(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
+                  f"turning {result['spin_deg']:g} degrees")
+        print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
         print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
         print(f"  remeshing      {result['splits']} splits, {result['collapses']} collapses, "
               f"{result['remesh_share_pct']:.0f} % of the engine time")
@@ -106,45 +122,62 @@ def cmd_run(args) -> int:
 
 def cmd_bench(args) -> int:
     # Imported when the command runs: the tests swap curlsculpt.core.bench's tables for small ones.
-    from curlsculpt.core.bench import bench_scenarios, drag_table, footprint_table, long_stroke, run_bench_scenario
+    from curlsculpt.core.bench import (
+        bench_scenarios,
+        drag_table,
+        footprint_table,
+        long_stroke,
+        markdown_table,
+        run_bench_scenario,
+        write_docs_table,
+    )
 
-    def emit(rows, columns):
+    def emit(rows, columns, table=None):
         if args.json:
             for row in rows:
                 print(json.dumps(row))
         else:
             _print_table(rows, columns)
+        if args.write_docs:
+            write_docs_table(args.write_docs, table, markdown_table(rows, columns))
+            if not args.json:
+                print(f"wrote the {table} table into {args.write_docs}")
         return 0
 
     if args.replay_table:
         return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
-                                        "remesh_share_pct", "replay_per_advect"])
+                                        "remesh_share_pct", "replay_per_advect"], "replay-table")
     if args.drag_table:
         return emit(drag_table(), ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
                                    "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
-                                   "closed_manifold"])
+                                   "closed_manifold"], "drag-table")
     if args.long:
         result = long_stroke(circle=args.long == "circle")
         if args.json:
             print(json.dumps(result))
+            args.json = False if args.write_docs else args.json
         else:
             print(f"long {result['stroke']} stroke, {result['frames']} frames, slab {result['tris_before']} "
                   f"triangles, drift {result['drift_pct']:+.4f} %")
-            _print_table(result["windows"], ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris",
-                                             "remesh_share_pct", "replay_per_advect"])
-        return 0
+        windows = result["windows"]
+        columns = ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris", "remesh_share_pct", "replay_per_advect"]
+        if args.json:
+            return 0
+        return emit(windows, columns, "long" if args.long == "straight" else "long-circle")
     rows = []
     for scenario in bench_scenarios(quick=args.quick, tools=args.tool, target=args.target):
         row = run_bench_scenario(scenario, remesh=args.remesh)
         rows.append(row)
         if args.json:
             print(json.dumps(row), flush=True)
+    columns = ["scenario", "tris", "frames", "engine_ms_per_frame", "fps", "vertices_moved_per_frame",
+               "ns_per_vertex_substep", "volume_before", "volume_after", "drift_pct", "remesh_share_pct",
+               "replay_per_advect"]
     if not args.json:
-        _print_table(rows, ["scenario", "tris", "frames", "engine_ms_per_frame", "fps",
-                            "vertices_moved_per_frame", "ns_per_vertex_substep",
-                            "volume_before", "volume_after", "drift_pct", "remesh_share_pct",
-                            "replay_per_advect"])
+        _print_table(rows, columns)
+    if args.write_docs:
+        write_docs_table(args.write_docs, "press" if args.remesh else "no-remesh", markdown_table(rows, columns))
     return 0
 
 
@@ -217,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command")
 
     run = sub.add_parser("run", help="run a headless scene")
-    run.add_argument("scene", choices=["press", *PRINT_SCENES, *EFFECTS])
+    run.add_argument("scene", choices=["press", "drag", *PRINT_SCENES, *EFFECTS])
     run.add_argument("--tool", default=None,
                      help="tool name (sphere, bunny, foot, foot_right, fist, hand, pawn) or closed mesh file "
                           "(default: sphere; foot for footprint, hand for handprint)")
@@ -231,6 +264,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
     run.add_argument("--band-detail", action=argparse.BooleanOptionalAction, default=None,
                      help="refine under the tool down to its SDF spacing (default: on for the prints, off for press)")
+    run.add_argument("--distance", type=float, default=None,
+                     help="drag: how far the tool moves sideways (default: twice its height)")
+    run.add_argument("--spin", type=float, default=None,
+                     help="drag: degrees the tool turns about the vertical while it moves (default 0)")
     run.add_argument("--angle", type=float, default=None,
                      help="twist/bend/rotate: total turn of the fastest point, degrees (default 180)")
     run.add_argument("--axis", choices=EFFECT_AXES, default=None,
@@ -259,6 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
+    bench.add_argument("--write-docs", nargs="?", const="docs/benchmarks.md", default=None, metavar="FILE",
+                       help="also write the table between its markers in FILE (default docs/benchmarks.md)")
     bench.set_defaults(func=cmd_bench)
     return p
 

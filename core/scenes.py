@@ -144,9 +144,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    R = 0.1 if R is None else float(R)
-    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
-    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail)
     session = result["session"]
@@ -169,9 +167,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    R = 0.1 if R is None else float(R)
-    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
-    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth)
     distance = 2.0 * spec.height if distance is None else float(distance)
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
@@ -179,6 +175,14 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
     return result
+
+
+def _tool_field_depth(tool, tool_size, R, depth):
+    """The scenes' defaults: R = 0.1 and a depth of a third of the tool's height, at most 0.15."""
+    R = 0.1 if R is None else float(R)
+    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
+    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+    return spec, R, depth
 
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
