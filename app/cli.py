@@ -237,10 +237,7 @@ def cmd_gui(args) -> int:
         from curlsculpt.app.window import main as gui_main
     except ImportError as exc:  # GUI not available: fall back to the headless stroke
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
-        ns = argparse.Namespace(scene="press", tool=None, target=None, frames=None, depth=None, radius=None,
-                                falloff=None, remesh=True, band_detail=None, tool_size=None, out=None,
-                                json=False, angle=None, axis=None, region=None)
-        return cmd_run(ns)
+        return cmd_run(build_parser().parse_args(["run", "press"]))
     return gui_main(args)
 
 
