@@ -78,3 +78,15 @@ FLIP_GAIN_COS = 1e-3
 #: Each remeshed frame looks for flips around every ``FLIP_EVERY``-th moved
 #: vertex (a different share each frame) and around every new vertex.
 FLIP_EVERY = 4
+
+#: Crossing triangles (``geometry.crossings``), libigl's rules: two faces on
+#: one edge cross when their normals are within ``CROSSING_SHARED_EDGE_EPS``
+#: rad of opposite (folded flat); two faces on one vertex when an opposite
+#: edge meets the other face (ray test with ``CROSSING_SHARED_VERTEX_EPS``).
+#: The search grid's cells are ``CROSSING_CELL_FACTOR`` times the query
+#: faces' median edge; queries of ``CROSSING_PARALLEL_MIN_QUERY`` faces or
+#: more run on numba's threads.
+CROSSING_SHARED_EDGE_EPS = 1e-8
+CROSSING_SHARED_VERTEX_EPS = 1e-14
+CROSSING_CELL_FACTOR = 2.0
+CROSSING_PARALLEL_MIN_QUERY = 8192

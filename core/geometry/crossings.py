@@ -1,0 +1,115 @@
+"""Crossing triangles of a mesh: a global check, or a local one around an edited band.
+
+:func:`find_crossings` reports the same pairs as libigl's
+``igl.predicates.find_self_intersections`` (exact orientation predicates for
+triangles that share no vertex; libigl's own tolerances for neighbours), but
+with ``query`` faces its cost follows the band, not the mesh.  What counts
+as a crossing is written out in :mod:`curlsculpt.core.geometry._crossing_kernels`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from curlsculpt.core.constants import CROSSING_CELL_FACTOR, CROSSING_PARALLEL_MIN_QUERY
+from curlsculpt.core.geometry._crossing_kernels import crossing_pairs, crossing_pairs_parallel, merge_stream
+
+
+def _as_mesh(V, F):
+    V = np.asarray(V)
+    F = np.asarray(F)
+    if V.ndim != 2 or V.shape[1] != 3 or not (
+            np.issubdtype(V.dtype, np.floating)
+            or np.issubdtype(V.dtype, np.integer)):
+        raise ValueError(
+            f"V must be an (n, 3) array of real numbers; got shape "
+            f"{V.shape}, dtype {V.dtype}")
+    if F.ndim != 2 or F.shape[1] != 3 or not np.issubdtype(F.dtype,
+                                                           np.integer):
+        raise ValueError(
+            f"F must be an (m, 3) integer array; got shape {F.shape}, "
+            f"dtype {F.dtype}")
+    V = np.ascontiguousarray(V, dtype=np.float64)
+    F = np.ascontiguousarray(F, dtype=np.int64)
+    if not np.isfinite(V).all():
+        bad = int(np.count_nonzero(~np.isfinite(V).all(axis=1)))
+        raise ValueError(f"V must be finite; got {bad} vertices with NaN/inf")
+    if F.size and (F.min() < 0 or F.max() >= len(V)):
+        raise ValueError(
+            f"F must index V's {len(V)} vertices; got ids in "
+            f"[{F.min()}, {F.max()}]")
+    return V, F
+
+
+def _as_face_ids(ids, m, name):
+    ids = np.asarray(ids)
+    if ids.ndim != 1 or not (np.issubdtype(ids.dtype, np.integer)
+                             or ids.size == 0):
+        raise ValueError(
+            f"{name} must be a 1-D array of face ids; got shape {ids.shape}, "
+            f"dtype {ids.dtype}")
+    ids = ids.astype(np.int64, copy=False)
+    if ids.size and (ids.min() < 0 or ids.max() >= m):
+        raise ValueError(
+            f"{name} must hold face ids in [0, {m}); got ids in "
+            f"[{ids.min()}, {ids.max()}]")
+    return np.unique(ids)
+
+
+#: Query size from which :func:`find_crossings` uses numba's threads by
+#: default; below it one thread is faster (no wake-up / barrier cost).
+
+
+def find_crossings(V, F, query=None, candidates=None, parallel=None):
+    """Pairs of crossing triangles, as libigl's find_self_intersections.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+        Vertex positions, finite.
+    F : (m, 3) int
+        Triangles, ids into V.
+    query : (k,) int, optional
+        Face ids of the edited band.  Only pairs with at least one face in
+        ``query`` are returned.  None (default): all faces, a global check.
+    candidates : (c,) int, optional
+        Face ids that may cross a query face (e.g. the faces within reach of
+        the band).  Pairs whose other face is not in ``query`` or
+        ``candidates`` are missed, so this must be a superset of them; it
+        saves the O(m) box pass over all faces.  Ignored when ``query`` is
+        None.
+    parallel : bool, optional
+        Use numba's threads.  None (default): when the query has at least
+        ``CROSSING_PARALLEL_MIN_QUERY`` faces.
+
+    Returns
+    -------
+    (p, 2) int64
+        Pairs ``i < j`` of crossing faces, sorted, unique.
+
+    Raises
+    ------
+    ValueError
+        On arrays of the wrong shape or type, non-finite V, or ids out of
+        range.
+    """
+    V, F = _as_mesh(V, F)
+    m = len(F)
+    if query is None:
+        q = np.arange(m, dtype=np.int64)
+        stream = q
+        is_query = np.ones(m, dtype=np.bool_)
+    else:
+        q = _as_face_ids(query, m, "query")
+        if candidates is None:
+            stream = np.arange(m, dtype=np.int64)
+            is_query = np.zeros(m, dtype=np.bool_)
+            is_query[q] = True
+        else:
+            c = _as_face_ids(candidates, m, "candidates")
+            stream, is_query = merge_stream(q, c)
+    if len(q) == 0:
+        return np.empty((0, 2), dtype=np.int64)
+    if parallel is None:
+        parallel = len(q) >= CROSSING_PARALLEL_MIN_QUERY
+    kernel = crossing_pairs_parallel if parallel else crossing_pairs
+    return kernel(V, F, q, stream, is_query, CROSSING_CELL_FACTOR)

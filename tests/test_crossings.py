@@ -1,0 +1,448 @@
+"""curlsculpt.core.geometry.crossings: find_crossings against igl.predicates.find_self_intersections."""
+
+import zlib
+
+import igl.predicates
+import numpy as np
+import pytest
+import trimesh
+
+from curlsculpt.core.geometry import _crossing_kernels as _k
+from curlsculpt.core.geometry import crossings as itg
+from curlsculpt.core.geometry.mesh import self_intersections
+
+
+def _reference(V, F):
+    """libigl's pairs, sorted and unique (``mesh.self_intersections``)."""
+    if len(F) == 0:
+        return np.empty((0, 2), dtype=np.int64)
+    pairs = np.sort(self_intersections(np.asarray(V, dtype=np.float64), np.asarray(F, dtype=np.int64)), axis=1)
+    return np.unique(pairs, axis=0).reshape(-1, 2)
+
+
+# --------------------------------------------------------------------------
+# Meshes
+# --------------------------------------------------------------------------
+
+
+def icosphere(subdivisions):
+    """Unit icosphere, outward oriented: V (n, 3) float64, F (m, 3) int64."""
+    m = trimesh.creation.icosphere(subdivisions=subdivisions)
+    return np.array(m.vertices, dtype=np.float64), np.array(m.faces,
+                                                            dtype=np.int64)
+
+
+def cube_mesh(n, sphere=False):
+    """Box [-1, 1]^3 with each side split into n x n quads (12 n^2 faces).
+
+    With ``sphere`` the vertices are pushed onto the unit sphere.  Outward
+    oriented, closed.
+
+    Returns
+    -------
+    V : (6 n^2 + 2, 3) float64
+    F : (12 n^2, 3) int64
+    """
+    t = np.linspace(-1.0, 1.0, n + 1)
+    u, v = np.meshgrid(t, t, indexing="ij")
+    u, v = u.ravel(), v.ravel()
+    one = np.ones_like(u)
+    idx = np.arange((n + 1) ** 2).reshape(n + 1, n + 1)
+    a = idx[:-1, :-1].ravel()
+    b = idx[1:, :-1].ravel()
+    c = idx[1:, 1:].ravel()
+    d = idx[:-1, 1:].ravel()
+    tri = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    verts = []
+    faces = []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            p = np.empty((len(u), 3))
+            p[:, axis] = sign * one
+            p[:, (axis + 1) % 3] = u
+            p[:, (axis + 2) % 3] = v
+            f = tri if sign > 0 else tri[:, ::-1]
+            faces.append(f + sum(len(x) for x in verts))
+            verts.append(p)
+    V = np.concatenate(verts)
+    F = np.concatenate(faces)
+    # merge the copies of the vertices on the cube's edges (bit-identical)
+    V, inv = np.unique(V, axis=0, return_inverse=True)
+    F = inv.reshape(-1)[F]
+    if sphere:
+        V = V / np.linalg.norm(V, axis=1, keepdims=True)
+    return V.astype(np.float64), F.astype(np.int64)
+
+
+def mean_edge(V, F):
+    e = V[F] - V[np.roll(F, 1, axis=1)]
+    return float(np.linalg.norm(e, axis=2).mean())
+
+
+def jitter(V, F, frac, seed):
+    rng = np.random.default_rng(seed)
+    return V + rng.uniform(-1.0, 1.0, V.shape) * frac * mean_edge(V, F)
+
+
+def push_through(V, depth=1.8, axis=0, cap=0.6):
+    """Push the cap ``V[:, axis] > cap`` through the opposite side."""
+    V = V.copy()
+    sel = V[:, axis] > cap
+    V[sel, axis] -= depth
+    return V
+
+
+def dent_fold(V, center, radius, depth, spread):
+    """Push a disc around ``center`` inward and stretch it sideways past its
+    rim, so the surface folds over itself."""
+    V = V.copy()
+    n = center / np.linalg.norm(center)
+    w = np.clip(1.0 - np.linalg.norm(V - center, axis=1) / radius, 0.0, 1.0)
+    rel = V - center
+    tangential = rel - (rel @ n)[:, None] * n
+    return V - (depth * w)[:, None] * n + (spread * w)[:, None] * tangential
+
+
+def patch_faces(V, F, center_vertex, count):
+    """The ``count`` faces whose centroids are nearest a vertex."""
+    cen = V[F].mean(axis=1)
+    d = np.linalg.norm(cen - V[center_vertex], axis=1)
+    return np.argsort(d, kind="stable")[:count].astype(np.int64)
+
+
+def igl_pairs(V, F):
+    return _reference(V, F)
+
+
+def involving(pairs, query):
+    mask = np.isin(pairs[:, 0], query) | np.isin(pairs[:, 1], query)
+    return pairs[mask]
+
+
+def assert_same(ours, ref):
+    ours = np.asarray(ours)
+    assert ours.dtype == np.int64 and ours.ndim == 2 and ours.shape[1] == 2
+    a = set(map(tuple, ours.tolist()))
+    b = set(map(tuple, ref.tolist()))
+    assert len(a) == len(ours), "repeated pairs"
+    assert np.all(ours[:, 0] < ours[:, 1])
+    assert np.array_equal(ours, np.unique(ours, axis=0)), "not sorted"
+    assert a == b, (f"only ours: {sorted(a - b)[:10]}, "
+                    f"only igl: {sorted(b - a)[:10]}")
+
+
+# --------------------------------------------------------------------------
+# Predicates
+# --------------------------------------------------------------------------
+
+
+def _near_degenerate_points(rng, n, scale=1.0, offset=0.0):
+    """Quadruples with d (almost) in the plane of a, b, c: signs decided by
+    rounding, so the filter fails and the exact path runs."""
+    a, b, c = (rng.normal(size=(n, 3)) * scale + offset for _ in range(3))
+    s, t = rng.uniform(size=(2, n, 1))
+    d = a + s * (b - a) + t * (c - a)
+    # some exactly coplanar quadruples on a coarse lattice
+    k = n // 4
+    lat = rng.integers(-8, 8, size=(4, k, 3)).astype(float) * 0.125
+    lat[3] = lat[0] + (lat[1] - lat[0]) * 0.5 + (lat[2] - lat[0]) * 0.25
+    a[:k], b[:k], c[:k], d[:k] = lat
+    return a, b, c, d
+
+
+@pytest.mark.parametrize("scale,offset", [(1.0, 0.0), (1e-3, 1.0),
+                                          (10.0, 1e3)])
+def test_orient3d_matches_igl(scale, offset):
+    rng = np.random.default_rng(1)
+    a, b, c, d = _near_degenerate_points(rng, 4000, scale, offset)
+    ours = np.array([_k.orient3d(tuple(a[i]), tuple(b[i]), tuple(c[i]),
+                                  tuple(d[i])) for i in range(len(a))])
+    ref = np.array([int(igl.predicates.orient3d(a[i], b[i], c[i], d[i]).value)
+                    for i in range(len(a))])
+    assert np.array_equal(ours, ref)
+    assert (ref == 0).sum() > 0 and (ref != 0).sum() > 0
+
+
+def test_orient2d_matches_igl():
+    rng = np.random.default_rng(2)
+    n = 4000
+    a, b = rng.normal(size=(2, n, 2))
+    c = a + rng.uniform(size=(n, 1)) * (b - a)
+    lat = rng.integers(-8, 8, size=(2, n // 4, 2)) * 0.25
+    a[: n // 4], b[: n // 4] = lat
+    c[: n // 4] = 0.5 * (lat[0] + lat[1])
+    ours = np.array([_k.orient2d(tuple(a[i]), tuple(b[i]), tuple(c[i]))
+                     for i in range(n)])
+    ref = np.array([int(igl.predicates.orient2d(a[i], b[i], c[i]).value)
+                    for i in range(n)])
+    assert np.array_equal(ours, ref)
+    assert (ref == 0).sum() > 0 and (ref != 0).sum() > 0
+
+
+def test_tri_tri_matches_igl_on_random_and_touching_pairs():
+    rng = np.random.default_rng(3)
+    for trial in range(3000):
+        T = rng.integers(-3, 4, size=(6, 3)).astype(float) * 0.5
+        if trial % 3 == 0:  # coplanar pairs
+            T[:, 2] = 0.0
+        elif trial % 3 == 1:  # a vertex of one on the other
+            T[3] = (T[0] + T[1] + T[2]) / 3.0 if trial % 2 else \
+                0.5 * (T[0] + T[1])
+        ref, _ = igl.predicates.triangle_triangle_intersect(*T)
+        ours = _k.tri_tri_intersect(*map(tuple, T))
+        assert ours == ref, T
+
+
+# --------------------------------------------------------------------------
+# Global check
+# --------------------------------------------------------------------------
+
+
+def _mesh_cases():
+    cases = []
+    V, F = icosphere(3)
+    for frac, seed in [(0.05, 0), (0.5, 1), (0.7, 2), (1.0, 3)]:
+        cases.append((f"ico3-jitter{frac}", jitter(V, F, frac, seed), F))
+    V, F = icosphere(4)
+    cases.append(("ico4-jitter0.5", jitter(V, F, 0.5, 4), F))
+    cases.append(("ico4-pushed", push_through(V), F))
+    cases.append(("ico4-pushed-jitter", jitter(push_through(V), F, 0.2, 5),
+                  F))
+    cases.append(("ico4-dent", dent_fold(V, V[7], 0.5, 0.3, 2.0), F))
+    Vb, Fb = cube_mesh(20)
+    cases.append(("box-jitter0.7", jitter(Vb, Fb, 0.7, 6), Fb))
+    cases.append(("box-jitter0.05", jitter(Vb, Fb, 0.05, 7), Fb))
+    cases.append(("box-pushed", push_through(Vb, depth=1.9, cap=0.5), Fb))
+    cases.append(("box-pushed-far", push_through(Vb, depth=2.0, cap=0.95),
+                  Fb))  # a flat side moved exactly onto the opposite one
+    Vs, Fs = cube_mesh(24, sphere=True)
+    cases.append(("cubesphere-offset",
+                  jitter(Vs, Fs, 0.5, 8) * 10.0 + 1000.0, Fs))
+    return cases
+
+
+MESH_CASES = _mesh_cases()
+
+
+@pytest.mark.parametrize("parallel", [False, True], ids=["serial", "threads"])
+@pytest.mark.parametrize("name,V,F", MESH_CASES,
+                         ids=[c[0] for c in MESH_CASES])
+def test_global_matches_igl(name, V, F, parallel):
+    ref = igl_pairs(V, F)
+    ours = itg.find_crossings(V, F, parallel=parallel)
+    assert_same(ours, ref)
+    if name not in ("ico3-jitter0.05", "box-jitter0.05"):
+        assert len(ref) > 0, "case meant to cross"
+
+
+def test_global_many_seeds():
+    V, F = icosphere(2)
+    for seed in range(40):
+        Vj = jitter(V, F, 0.15 + 0.02 * seed, 100 + seed)
+        assert_same(itg.find_crossings(Vj, F), igl_pairs(Vj, F))
+
+
+@pytest.mark.parametrize("mesh", ["ico", "box", "cubesphere"])
+def test_clean_meshes_have_no_crossings(mesh):
+    V, F = {"ico": lambda: icosphere(4), "box": lambda: cube_mesh(16),
+            "cubesphere": lambda: cube_mesh(16, sphere=True)}[mesh]()
+    tm = trimesh.Trimesh(V, F, process=False)
+    assert tm.is_watertight and tm.is_winding_consistent and tm.volume > 0
+    assert len(igl_pairs(V, F)) == 0
+    assert itg.find_crossings(V, F).shape == (0, 2)
+    q = patch_faces(V, F, 0, 200)
+    assert itg.find_crossings(V, F, query=q).shape == (0, 2)
+
+
+# --------------------------------------------------------------------------
+# Local check
+# --------------------------------------------------------------------------
+
+
+LOCAL_CASES = [c for c in MESH_CASES
+               if c[0] in ("ico3-jitter0.7", "ico4-pushed", "ico4-dent",
+                           "box-jitter0.7", "box-pushed", "cubesphere-offset")]
+
+
+@pytest.mark.parametrize("name,V,F", LOCAL_CASES,
+                         ids=[c[0] for c in LOCAL_CASES])
+def test_local_matches_igl_subset(name, V, F):
+    ref = igl_pairs(V, F)
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    hit_nonempty = False
+    for trial in range(6):
+        count = int(rng.integers(1, 400))
+        q = patch_faces(V, F, int(rng.integers(len(V))), count)
+        want = involving(ref, q)
+        hit_nonempty |= len(want) > 0
+        assert_same(itg.find_crossings(V, F, query=q), want)
+        # with a candidate set: faces whose boxes meet the query's box
+        lo = V[F[q]].min(axis=(0, 1))
+        hi = V[F[q]].max(axis=(0, 1))
+        flo, fhi = V[F].min(axis=1), V[F].max(axis=1)
+        cand = np.nonzero(np.all((flo <= hi) & (fhi >= lo), axis=1))[0]
+        assert_same(itg.find_crossings(V, F, query=q, candidates=cand), want)
+        assert_same(itg.find_crossings(V, F, query=q, parallel=True), want)
+    assert hit_nonempty
+
+
+def test_local_query_as_list_with_repeats_and_all_faces():
+    V, F = MESH_CASES[2][1], MESH_CASES[2][2]
+    ref = igl_pairs(V, F)
+    q = [5, 5, 17, 3, 17]
+    assert_same(itg.find_crossings(V, F, query=q), involving(ref, np.array(q)))
+    assert_same(itg.find_crossings(V, F, query=np.arange(len(F))), ref)
+    assert itg.find_crossings(V, F, query=[]).shape == (0, 2)
+
+
+# --------------------------------------------------------------------------
+# Edge cases (small meshes): agreement with igl and the expected answer
+# --------------------------------------------------------------------------
+
+
+EDGE_CASES = {
+    # shared edge 0-1, consistent orientation
+    "shared-edge-flat": ([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
+                         [[0, 1, 2], [1, 3, 2]], False),
+    "shared-edge-folded-flat": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.4, 0]],
+        [[0, 1, 2], [1, 0, 3]], True),
+    "shared-edge-almost-folded-1e-9": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.4, 1e-9]],
+        [[0, 1, 2], [1, 0, 3]], True),  # within libigl's 1e-8 rad
+    "shared-edge-almost-folded-1e-7": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.4, 1e-7]],
+        [[0, 1, 2], [1, 0, 3]], False),
+    "shared-edge-sharp-fold": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.4, 0.01]],
+        [[0, 1, 2], [1, 0, 3]], False),
+    # libigl compares normals only: inconsistent orientation flips the answer
+    "shared-edge-flat-inconsistent": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
+        [[0, 1, 2], [1, 2, 3]], True),
+    "shared-edge-folded-inconsistent": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.4, 0]],
+        [[0, 1, 2], [0, 1, 3]], False),
+    "duplicate-face-reversed": ([[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                                [[0, 1, 2], [0, 2, 1]], True),
+    "duplicate-face": ([[0, 0, 0], [1, 0, 0], [0, 1, 0]],
+                       [[0, 1, 2], [0, 1, 2]], False),
+    # one shared vertex (0)
+    "shared-vertex-crossing": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.5, 0.5, -1], [0.5, 0.5, 1]],
+        [[0, 1, 2], [0, 3, 4]], True),
+    "shared-vertex-apart": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [-0.2, -0.2, -1], [-0.2, -0.3, 1]],
+        [[0, 1, 2], [0, 3, 4]], False),
+    "shared-vertex-touch-only-there": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 1], [0, -1, 1]],
+        [[0, 1, 2], [0, 3, 4]], False),
+    "shared-vertex-vertex-on-opposite-edge": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.5, 0.5, 0], [0.6, 0.6, 1]],
+        [[0, 1, 2], [0, 3, 4]], True),
+    "shared-vertex-coplanar-overlap": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0.5, 0], [0.5, 1, 0]],
+        [[0, 1, 2], [0, 3, 4]], True),
+    "shared-vertex-coplanar-inside": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.1, 0.1, 0], [0.2, 0.1, 0]],
+        [[0, 1, 2], [0, 3, 4]], True),
+    "shared-vertex-coplanar-apart": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0.5, 0], [-0.5, -1, 0]],
+        [[0, 1, 2], [0, 3, 4]], False),
+    # no shared vertex id: closed triangles, exact
+    "disjoint-crossing": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.2, 0.2, -1], [0.3, 0.2, 1],
+         [0.2, 0.3, 1]], [[0, 1, 2], [3, 4, 5]], True),
+    "disjoint-apart": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.2, 0.2, 0.1], [0.3, 0.2, 1],
+         [0.2, 0.3, 1]], [[0, 1, 2], [3, 4, 5]], False),
+    "touch-vertex-in-face": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.2, 0.2, 0], [0.3, 0.2, 1],
+         [0.2, 0.3, 1]], [[0, 1, 2], [3, 4, 5]], True),
+    "touch-edge-on-edge": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.5, -1, 0], [0.5, 0, 0],
+         [0.5, -1, 1]], [[0, 1, 2], [3, 4, 5]], True),
+    "near-touch-1ulp-above": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.2, 0.2, 1e-17],
+         [0.3, 0.2, 1], [0.2, 0.3, 1]], [[0, 1, 2], [3, 4, 5]], False),
+    "coplanar-overlap": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.1, 0.1, 0], [1.1, 0.1, 0],
+         [0.1, 1.1, 0]], [[0, 1, 2], [3, 4, 5]], True),
+    "coplanar-touch-vertex-on-edge": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.5, 0.5, 0], [1.5, 0.5, 0],
+         [0.5, 1.5, 0]], [[0, 1, 2], [3, 4, 5]], True),
+    "coplanar-apart": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.6, 0.6, 0], [1.5, 0.6, 0],
+         [0.6, 1.5, 0]], [[0, 1, 2], [3, 4, 5]], False),
+    "coincident-vertex-distinct-ids": (
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 0], [-1, 0, 0],
+         [0, -1, 0]], [[0, 1, 2], [3, 4, 5]], True),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EDGE_CASES))
+def test_edge_cases(name):
+    V, F, expected = EDGE_CASES[name]
+    V = np.array(V, dtype=np.float64)
+    F = np.array(F, dtype=np.int64)
+    ref = igl_pairs(V, F)
+    assert (len(ref) == 1) == expected, "igl changed its mind"
+    ours = itg.find_crossings(V, F)
+    assert_same(ours, ref)
+    assert_same(itg.find_crossings(V, F, query=[1]), ref)
+    # and rotated / translated copies (other projection axes, other rounding)
+    rng = np.random.default_rng(len(name))
+    for perm in ([1, 2, 0], [2, 0, 1]):
+        Vp = V[:, perm] + rng.integers(-4, 4, 3)
+        assert_same(itg.find_crossings(Vp, F), igl_pairs(Vp, F))
+
+
+def test_folded_flat_pair_inside_a_mesh():
+    """Move a vertex so that two neighbours fold exactly flat onto each
+    other."""
+    V, F = icosphere(3)
+    V = V.copy()
+    f0 = 0
+    # the face across edge (F[f0,0], F[f0,1])
+    a, b, c = F[f0]
+    g = [i for i in range(len(F)) if i != f0 and a in F[i] and b in F[i]][0]
+    d = [x for x in F[g] if x not in (a, b)][0]
+    V[d] = V[a] + 0.25 * (V[b] - V[a]) + 0.25 * (V[c] - V[a])
+    ref = igl_pairs(V, F)
+    assert (min(f0, g), max(f0, g)) in set(map(tuple, ref.tolist()))
+    assert_same(itg.find_crossings(V, F), ref)
+    assert_same(itg.find_crossings(V, F, query=[g]), involving(ref, [g]))
+
+
+# --------------------------------------------------------------------------
+# Input checks
+# --------------------------------------------------------------------------
+
+
+def test_input_errors_quote_what_was_received():
+    V, F = icosphere(1)
+    with pytest.raises(ValueError, match=r"shape \(42, 2\)"):
+        itg.find_crossings(V[:, :2], F)
+    with pytest.raises(ValueError, match="dtype float64"):
+        itg.find_crossings(V, F.astype(float))
+    with pytest.raises(ValueError, match=r"ids in \[0, 42\]"):
+        F2 = F.copy()
+        F2[0, 0] = 42
+        itg.find_crossings(V, F2)
+    with pytest.raises(ValueError, match="1 vertices with NaN"):
+        V2 = V.copy()
+        V2[3, 1] = np.nan
+        itg.find_crossings(V2, F)
+    with pytest.raises(ValueError,
+                       match=r"query must hold face ids in \[0, 80\)"):
+        itg.find_crossings(V, F, query=[0, 80])
+    with pytest.raises(ValueError,
+                       match=r"query must be a 1-D.*shape \(1, 2\)"):
+        itg.find_crossings(V, F, query=[[0, 1]])
+    with pytest.raises(ValueError, match="candidates"):
+        itg.find_crossings(V, F, query=[0], candidates=[-1])
+
+
+def test_empty_mesh():
+    assert itg.find_crossings(np.zeros((0, 3)), np.zeros((0, 3), int)).shape \
+        == (0, 2)
