@@ -427,3 +427,22 @@ def test_collapse_around_never_makes_an_edge_too_long_to_keep():
     at_merged = np.isin(edges, merged).any(axis=1)
     lengths = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
     assert (lengths[at_merged] <= cap).all()
+
+
+@pytest.mark.parametrize("tool", ["sphere", "foot"])
+def test_per_frame_crossing_check_sees_what_the_exact_check_finds_after_the_stroke(tool):
+    """With check_crossings, a frame that leaves crossing faces reports them; a clean stroke reports none."""
+    from curlsculpt.core.geometry.mesh import self_intersections
+    from curlsculpt.core.scenes import make_target, press_stroke
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.tool.spec import make_tool
+    spec = make_tool(tool, max_band=0.2)
+    v, f, top = make_target("slab")
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, 0.1, min(spec.height / 3, 0.15), 60)]
+    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=0.1, remesher=Remesher(spec.sdf.spacing),
+                      check_crossings=True)
+    stats = [s.step(p, e) for p, e in stroke[1:]]
+    final = len(self_intersections(s.vertices, s.faces))
+    assert (final > 0) == any(st.crossings for st in stats)
+    engaged = [st for st in stats if st.engaged and st.vertices_moved]
+    assert all("check" in st.ms for st in engaged)

@@ -16,6 +16,7 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.flow.integrate import advect_recorded
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
+from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _culling_kernels
 from curlsculpt.core.sculpt.culling import BandCuller
@@ -51,11 +52,22 @@ class SculptSession:
     remesher : object, optional
         Called after each engaged frame as ``remesher(session, moved_index)``
         and returns ``(splits, collapses, ms_remesh, ms_replay)``.
+    check_crossings : bool
+        After each engaged frame that moved vertices, find the crossing
+        triangle pairs among the faces the frame changed (around the moved
+        and the new vertices; after a collapse, which renumbers vertices,
+        every face with a vertex in the frame's bounding ball), against
+        every face of the mesh
+        (:func:`curlsculpt.core.geometry.crossings.find_crossings`);
+        ``StepStats.crossings`` reports them and ``ms["check"]`` the time.
+        A crossing a frame makes involves a face it changed, so it is found
+        in that frame.
     """
 
     def __init__(self, vertices, faces, tool, pose: Pose, R: float = 0.1,
                  falloff: str = constants.DEFAULT_FALLOFF,
-                 substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None):
+                 substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None,
+                 check_crossings: bool = False):
         vertices = as_vertices(vertices, "target vertices")
         faces = as_faces(faces, len(vertices), "target faces")
         require_closed_manifold(vertices, faces, "target")
@@ -77,6 +89,7 @@ class SculptSession:
         self.falloff = falloff
         self.substep_fraction = float(substep_fraction)
         self.remesher = remesher
+        self.check_crossings = bool(check_crossings)
         self.recording = Recording()
         self.frame = 0
         #: Point-substeps integrated by :meth:`replay` so far.
@@ -182,7 +195,7 @@ class SculptSession:
         self._was_engaged = bool(engaged)
         ms: dict[str, float] = {}
         t0 = time.perf_counter()
-        advected = moved = substeps = advect_work = 0
+        advected = moved = substeps = advect_work = crossings = 0
         splits = collapses = 0
         replay_work = self.replay_work
         if engaged:
@@ -207,15 +220,30 @@ class SculptSession:
             self.culler.note_moved(self.vertices, moved_index)
             ms["volume"] = 1e3 * (time.perf_counter() - t4)
             self.pose = pose
+            numbering, n_before = self.mesh.renumbered, len(self.vertices)
             if self.remesher is not None and moved:
                 splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, moved_index)
+            if self.check_crossings and moved:
+                t5 = time.perf_counter()
+                if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices
+                    changed = np.concatenate([moved_index, np.arange(n_before, len(self.vertices))])
+                    crossings = len(find_crossings(self.vertices, self.faces, self.mesh.faces_around(changed)))
+                else:
+                    crossings = len(self.crossings_in_ball(b))
+                ms["check"] = 1e3 * (time.perf_counter() - t5)
         self.pose = pose
         self.frame += 1
         return StepStats(frame=self.frame, engaged=engaged, volume=self.volume,
                          drift_pct=self.drift_pct, vertices_advected=advected,
                          vertices_moved=moved, substeps=substeps, tris=len(self.faces),
                          splits=splits, collapses=collapses, ms=ms, advect_substeps=advect_work,
-                         replay_substeps=self.replay_work - replay_work)
+                         replay_substeps=self.replay_work - replay_work, crossings=crossings)
+
+    def crossings_in_ball(self, bound) -> np.ndarray:
+        """Crossing face pairs (p, 2) int64 with a face that has a vertex in ``bound`` = (cx, cy, cz, radius)."""
+        cx, cy, cz, radius = bound
+        near = _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
+        return find_crossings(self.vertices, self.faces, self.mesh.faces_around(near))
 
     @property
     def drift_pct(self) -> float:

@@ -29,6 +29,9 @@ class StepStats:
     ms: dict = field(default_factory=dict)
     advect_substeps: int = 0
     replay_substeps: int = 0
+    #: Crossing triangle pairs found around the frame's band (0 unless the
+    #: session checks every frame: ``SculptSession(check_crossings=True)``).
+    crossings: int = 0
 
     @property
     def engine_ms(self) -> float:
