@@ -218,6 +218,11 @@ def orient3d(a, b, c, d):
     permanent = ((abs(bdxcdy) + abs(cdxbdy)) * abs(adz)
                  + (abs(cdxady) + abs(adxcdy)) * abs(bdz)
                  + (abs(adxbdy) + abs(bdxady)) * abs(cdz))
+    if permanent == 0.0:
+        # Every term has a factor that is a difference of two equal
+        # coordinates (a float difference is zero only then): det is 0
+        # exactly.  Flat regions (a slab's top) hit this all the time.
+        return 0
     errbound = _O3D_ERRBOUND_A * permanent
     if det > errbound:
         return 1
