@@ -1,1 +1,1 @@
-"""CurlSculpt application layer: command line and (later) the Qt GUI."""
+"""CurlSculpt application layer: the command line and the Qt GUI."""

@@ -1,15 +1,15 @@
 """Self-intersection checks of the target in a worker process.
 
 The exact-predicate test (``curlsculpt.core.geometry.mesh.self_intersections``, libigl) holds
-Python's GIL for its whole run (0.4 s at 120k triangles), which in a
-thread would still freeze the window.  Each check runs in a fresh
+Python's GIL for its whole run, which in a thread would still freeze the
+window (docs/app.md, "Crossings").  Each check runs in a fresh
 ``python -m curlsculpt.app.crossings_worker`` process instead, fed through a
 temporary ``.npz`` file.  A plain subprocess, not ``multiprocessing``:
 its spawn start method re-imports the launching script, which a script
 without a ``__main__`` guard would run again.  The window submits the
 target after each stroke (tool lifted) and polls on its timer.  The file is
-written on the caller's thread: about 20 ms at 120k triangles (the
-2,000,000-triangle cap makes it some 70 MB and a noticeable pause).
+written on the caller's thread: it costs a copy of the arrays, far less than
+the check (at the 2,000,000-triangle cap it is some 70 MB, a noticeable pause).
 """
 from __future__ import annotations
 

@@ -505,9 +505,9 @@ class SculptController:
         Fine detail under the tool goes on where the scene asks for it and
         remeshing is on, so the toes print, and the field takes the scene's
         R and falloff: with R = 0.1, the paper falloff and a third of the
-        foot's height, the toe tips fold the slab (92,299 intersecting pairs
-        measured).  The press starts clear of whatever rises under the tool
-        (an earlier print's rim).
+        foot's height, the toe tips fold the slab (docs/app.md, "The
+        footprint demo").  The press starts clear of whatever rises under the
+        tool (an earlier print's rim).
         """
         settings = PRINT_SCENES[scene]
         if settings.get("band_detail") and self.remesh and not self.band_detail:

@@ -3,7 +3,7 @@
 The panel scrolls, so the window fits a short screen (768 px).  Its widgets
 never take the keyboard focus (the viewport keeps it), and a wheel over a
 chooser or the R slider scrolls the panel instead of changing the setting:
-a stray wheel over "Target" loaded another target.  Every shortcut a widget
+a stray wheel over "Target" would load another target.  Every shortcut a widget
 names comes from :mod:`curlsculpt.app.keymap`.
 """
 from __future__ import annotations

@@ -3,12 +3,12 @@
 Draws only.  The target is drawn from a render mesh whose vertices are split
 along creases (faces meeting at more than ``FEATURE_DEG``), so box edges
 shade sharp and smooth regions smooth: :func:`curlsculpt.core.geometry.mesh.crease_split_normals`,
-a numba pass of about 12 ms at 62k triangles.  Its polydata is updated in
-place each frame (points and normals), and its faces too when remeshing or
-a crease changed the render mesh.  ``vtkPolyDataNormals`` in the pipeline
-cost 250 ms a frame at 126k triangles (it rebuilds cell links every frame)
-and turned the footprint demo into a slide show.  The tool is drawn in its
-own frame and placed with the actor's user matrix.
+one numba pass.  Its polydata is updated in place each frame (points and
+normals), and its faces too when remeshing or a crease changed the render
+mesh.  The normals do not come from ``vtkPolyDataNormals`` in the
+pipeline: with feature splitting it rebuilds its cell links every frame,
+over the whole mesh (docs/app.md, "Speed of the window").  The tool is
+drawn in its own frame and placed with the actor's user matrix.
 """
 from __future__ import annotations
 
@@ -49,12 +49,12 @@ class Viewport:
     """Owns the QtInteractor widget (``self.plotter``, a QWidget) and the scene actors."""
 
     def __init__(self, parent=None):
-        # multi_samples=0: software OpenGL is 3x slower with MSAA (docs/benchmarks.md).
+        # multi_samples=0: MSAA is expensive on software OpenGL (docs/app.md, "Speed of the window").
         # auto_update=False: the window renders when something changed.
         self.plotter = QtInteractor(parent, multi_samples=0, auto_update=False)
         self.widget = self.plotter
         self.plotter.set_background((0.16, 0.18, 0.22), top=(0.52, 0.60, 0.70))
-        # No FXAA: on software OpenGL it doubles the render time.
+        # No FXAA: it is expensive on software OpenGL too (the same section).
         self._setup_lights()
         self.target_mesh: pv.PolyData | None = None
         self._render_faces = None          # (m, 3) faces of the render mesh

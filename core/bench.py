@@ -45,10 +45,10 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
                        R: float = 0.1, depth: float = 0.12, repeats: int = 3) -> dict:
     """Run one scenario ``repeats`` times; returns the figures of one table row.
 
-    A press has only 20 engaged frames, so one run's timings move by 20 %
-    with the machine; the row pools the frames of all runs (median frame,
-    share of the summed times).  The mesh figures are those of the last
-    run (every run does the same work).
+    A press has only 20 engaged frames, too few for one run's timings to
+    be steady (docs/benchmarks.md, "Remeshing on"); the row pools the
+    frames of all runs (median frame, share of the summed times).  The mesh
+    figures are those of the last run (every run does the same work).
     """
     if int(repeats) != repeats or repeats < 1:
         raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
@@ -61,8 +61,8 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
         vertices, faces, top = make_target(scenario["target"])
     spec = make_tool(scenario["tool"], max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
-    # Warm up every kernel the stroke calls (compile or load from cache:
-    # milliseconds each, once a process) outside the timing.
+    # Warm up every kernel the stroke calls (compile or load from cache,
+    # once a process) outside the timing.
     warm = SculptSession(vertices, faces, spec.sdf,
                          stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing) if remesh else None)
     for p, e in stroke[1:]:

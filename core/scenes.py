@@ -216,19 +216,18 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
 
 
 #: The footprint demo: a left foot pressed 0.08 into the default earth slab
-#: (16,654 triangles) and lifted disengaged.  R = 0.15 with the smooth
-#: falloff: with the paper falloff and R = 0.1 the shear at the toe tips
-#: folds triangles between remeshing passes (measured: 12 intersecting pairs).
-#: Band detail refines under the foot to its SDF spacing (0.0125), so the
-#: toes print: the slab ends near 67k triangles instead of 20k.
+#: and lifted disengaged.  R = 0.15 with the smooth falloff: with the paper
+#: falloff and R = 0.1 the shear at the toe tips folds triangles between
+#: remeshing passes (docs/remeshing.md, "The footprint's field").  Band
+#: detail refines under the foot to its SDF spacing (0.0125), so the toes
+#: print.
 FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "frames": 60,
              "band_detail": True}
 
 
 #: The handprint demo: the open right hand, palm down, pressed 0.06 into the
-#: default slab with the footprint's field.  Measured: 16,654 -> 98,848
-#: triangles, drift +0.0004 %, no crossings; with R = 0.1 (depth 0.05) the
-#: finger tips fold the slab (9 crossing pairs).
+#: default slab with the footprint's field: with R = 0.1 (depth 0.05) the
+#: finger tips fold the slab (docs/app.md, "The handprint demo").
 HANDPRINT = {"tool": "hand", "R": 0.15, "falloff": "smooth", "depth": 0.06, "frames": 60,
              "band_detail": True}
 

@@ -1,6 +1,6 @@
 """Per-call cost of split_long_edges / collapse_short_edges in the footprint stroke.
 
-    cd /work/main && PYTHONPATH=. .venv/bin/python tools/bench_remesh.py [runs]
+    cd /work/main && PYTHONPATH=. .venv/bin/python scripts/bench_remesh.py [runs]
 
 Runs the foot press stroke ``runs`` times (default 4; the first one compiles
 or loads the numba caches and is discarded) with the remesh entry points

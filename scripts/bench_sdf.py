@@ -1,13 +1,14 @@
 """Benchmark SignedDistanceGrid.from_mesh (fast band sampler) against full libigl sampling.
 
-    .venv/bin/python tools/bench_sdf.py [--repeat 3] [--cases bunny64,fist]
+    .venv/bin/python scripts/bench_sdf.py [--repeat 3] [--cases bunny64,fist]
 
-Columns: cold build seconds of ``from_mesh`` (median of --repeat; numba
-kernels already compiled, no SDF cache), the same for the old all-libigl
-sampler (one run; it is also the accuracy reference), exact queries (numba
-exact-to-rounding + libigl) of the new sampler and libigl queries of the old,
-max |error| / h on nodes with |d| < 3h and on 3h <= |d| < cap, and the
-number of nodes whose sign differs.
+Columns: cold build seconds of ``from_mesh`` (``new s``: the band sampler,
+median of --repeat; numba kernels already compiled, no SDF cache), the same
+for the all-libigl reference sampler (``old s``: one run; it is also the
+accuracy reference), exact queries (numba exact-to-rounding + libigl) of the
+band sampler and libigl queries of the reference, max |error| / h on nodes
+with |d| < 3h and on 3h <= |d| < cap, and the number of nodes whose sign
+differs.
 """
 from __future__ import annotations
 

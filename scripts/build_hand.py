@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    .venv/bin/python tools/build_hand.py [--spacing 0.01] [--faces 16000] [--check]
+    .venv/bin/python scripts/build_hand.py [--spacing 0.01] [--faces 16000] [--check]
 
 The mesh is :func:`curlsculpt.core.geometry.shapes.open_hand_mesh` (marching cubes of
 :func:`curlsculpt.core.geometry.shapes.open_hand_sdf`, decimated, projected back onto the

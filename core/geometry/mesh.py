@@ -206,8 +206,8 @@ def self_intersections(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     Returns
     -------
     (k, 2) int64, face index pairs (neighbours that only share an edge or a
-    vertex do not count).  About 30 ms at 20k triangles, 0.4 s at 120k; it
-    holds Python's GIL throughout, so the GUI runs it in another process.
+    vertex do not count).  It holds Python's GIL throughout, so the GUI
+    runs it in another process.
     """
     import igl.predicates
 

@@ -578,7 +578,7 @@ def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndar
 
     Marching cubes at ``spacing``, decimated with ``igl.decimate`` (shortest
     edge collapse) to at most ``n_faces`` triangles, then every vertex is
-    projected back onto the implicit surface.  ``tools/build_hand.py`` ships
+    projected back onto the implicit surface.  ``scripts/build_hand.py`` ships
     the result as ``resources/hand_open.ply``.
 
     Returns

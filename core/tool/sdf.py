@@ -320,7 +320,8 @@ def _sample_band_distance(vertices, faces, origin, h, shape, cap, stats=None):
 def _sample_band_distance_libigl(vertices, faces, origin, h, shape, cap, stats=None):
     """Reference sampler: exact libigl on every node whose Lipschitz bound allows |d| < cap.
 
-    The original (slow) implementation, kept for tests and benchmarks.
+    Slow; the tests and ``scripts/bench_sdf.py`` compare
+    :func:`_sample_band_distance` against it.
     """
     import igl
 
