@@ -122,7 +122,7 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     The sphere (radius 0.3) is pressed ``depth`` into the default slab in a
     quarter of the frames, then dragged ``length`` along x.  Drags deeper
     than R squeeze two sheets of the surface against the tool's front,
-    where chords of the sheets can cross (see the README's known limits).
+    where chords of the sheets can cross (see docs/limits.md).
     """
 
     v, f, top = make_target("slab")

@@ -15,7 +15,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
                  kind, params, coeffs, origin, inv_sp, nx, ny, nz):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
-    The same maths as :func:`core.fields.tool_field`.  Poses are read in
+    The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
     place (no array views) and the function is inlined into its callers at
     numba IR level: numba compiles each cached function into a module of its
     own, so an ordinary call is never inlined and costs more than the maths.

@@ -9,7 +9,7 @@ where ``d`` is the tool's signed distance (positive outside) and ``w`` a
 falloff on the band ``|d| < R``.  ``div V = 0`` wherever ``d`` is C2, ``V . grad d
 = u . grad d`` on the surface ``d = 0`` and ``V = 0`` for ``|d| >= R``.
 
-These are the plain numpy references; :mod:`core._kernels` holds the fused
+These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
 numba versions that the engine runs and the tests compare against these.
 """
 from __future__ import annotations

@@ -364,7 +364,7 @@ def propagate_wanted(longest, twin, wanted):
     return outside[:n_out]
 
 
-_KEY = np.int64(1) << 32      # edge key, as core.remesh._KEY
+_KEY = np.int64(1) << 32      # edge key, as geometry.remesh._KEY
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -413,7 +413,7 @@ def mark_long(a, b, twin, cand, hit, pending):
 
 @nb.njit(**NUMBA_FLAGS)
 def apply_splits(a, b, twin, longest, fids, wanted, long_h, nv, faces):
-    """Split every terminal wanted edge 2-to-4 (see ``core.remesh._apply_splits``).
+    """Split every terminal wanted edge 2-to-4 (see ``geometry.remesh._apply_splits``).
 
     Rows of ``faces`` are replaced in place.  Returns parents pa, pb (t,),
     the extra triangles (2t, 3) and the sorted keys of the long edges left
@@ -571,7 +571,7 @@ def new_edges_ok_const(vertices, faces, offsets, vf, ca, cb, value):
     """(c,) bool: no edge from the midpoint of (ca[i], cb[i]) to a vertex of
     the triangles around its ends is longer than ``value``.
 
-    Same arithmetic as ``core.remesh._new_edges_ok`` with a constant limit.
+    Same arithmetic as ``geometry.remesh._new_edges_ok`` with a constant limit.
     """
     c = ca.shape[0]
     ok = np.ones(c, np.bool_)

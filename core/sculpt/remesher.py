@@ -74,7 +74,7 @@ class Remesher:
     flips : bool
         After splitting and collapsing, flip edges of badly shaped
         triangles around the moved vertices (see
-        :func:`core._kernels.flip_edges`).  Without flips, a deep drag shears
+        :func:`curlsculpt.core.sculpt._kernels.flip_edges`).  Without flips, a deep drag shears
         triangles into needles that splits and collapses only multiply.
     """
 
