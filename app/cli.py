@@ -126,6 +126,7 @@ def cmd_bench(args) -> int:
         bench_scenarios,
         drag_table,
         footprint_table,
+        integrity_table,
         long_stroke,
         markdown_table,
         run_bench_scenario,
@@ -148,6 +149,11 @@ def cmd_bench(args) -> int:
         return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                         "remesh_share_pct", "replay_per_advect"], "replay-table")
+    if args.integrity:
+        rows = integrity_table()
+        return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
+                           "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "first_crossing_frame",
+                           "check_ms_per_frame"], "integrity")
     if args.drag_table:
         return emit(drag_table(), ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
                                    "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
@@ -291,6 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="drift against split length, replay on and off (footprint)")
     bench.add_argument("--drag-table", action="store_true",
                        help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
+    bench.add_argument("--integrity", action="store_true",
+                       help="the strokes that used to cross: crossings after each (exact), drift, growth, cost, "
+                            "and the per-frame check's first crossing frame")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
     bench.add_argument("--write-docs", nargs="?", const="docs/benchmarks.md", default=None, metavar="FILE",

@@ -16,7 +16,7 @@ import numpy as np
 from curlsculpt.core.flow.motion import Pose
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
-from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_footprint
+from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_drag, run_footprint, run_press, run_print
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
@@ -235,3 +235,57 @@ def write_docs_table(path, name: str, table: str) -> None:
     except BaseException:
         os.unlink(tmp)
         raise
+
+
+#: The strokes of ``curlsculpt bench --integrity``: (name, what it plays).
+#: Each is a stroke a user can make with the defaults (R = 0.1, paper
+#: falloff unless a print scene says otherwise).
+INTEGRITY_CASES = (
+    ("press-foot", lambda c: run_press(tool="foot", check_crossings=c)),
+    ("press-bunny", lambda c: run_press(tool="bunny", check_crossings=c)),
+    ("spin-sphere-0.03-180", lambda c: run_drag(depth=0.03, distance=0.0, spin_deg=180.0, check_crossings=c)),
+    ("spin-sphere-0.05-60", lambda c: run_drag(depth=0.05, distance=0.0, spin_deg=60.0, check_crossings=c)),
+    ("drag-bunny-0.085", lambda c: run_drag(tool="bunny", depth=0.085, distance=0.6, check_crossings=c)),
+    ("drag-sphere-R-deep", lambda c: run_drag(depth=0.1, distance=0.6, check_crossings=c)),
+    ("drag-sphere-0.15", lambda c: run_drag(depth=0.15, distance=0.6, check_crossings=c)),
+    ("footprint-on-handprint", lambda c: _print_on_print(("handprint", "footprint"), c)),
+    ("three-footprints", lambda c: _print_on_print(("footprint",) * 3, c)),
+)
+
+
+def _print_on_print(scenes, check_crossings: bool) -> dict:
+    """Print scenes played one after the other at the same spot, each on the last one's result."""
+    target, first, splits = "slab", None, 0
+    for scene in scenes:
+        result = run_print(scene, target=target, check_crossings=check_crossings)
+        first = first or result
+        splits += result["splits"]
+        s = result["session"]
+        target = (s.vertices.copy(), s.faces.copy())
+    result.update(tris_before=first["tris_before"], volume_before=first["volume_before"], splits=splits,
+                  drift_pct=100.0 * (result["volume_after"] - first["volume_before"]) / first["volume_before"])
+    return result
+
+
+def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
+    """Every :data:`INTEGRITY_CASES` stroke: crossings after it (exact predicates), drift, growth, cost.
+
+    Columns: triangles before and after, drift, crossing pairs after the
+    stroke, closed and manifold, engine ms per engaged frame (median and
+    max, the crossing check excluded), and with ``check_crossings`` the
+    frames that left crossings, the first such frame and the check's
+    median ms per frame.  ``names`` picks cases by name.
+    """
+    rows = []
+    for name, play in INTEGRITY_CASES:
+        if names and name not in names:
+            continue
+        r = play(check_crossings)
+        s = r.pop("session")
+        rows.append({"case": name, "tris_before": r["tris_before"], "tris_after": r["tris_after"],
+                     "drift_pct": r["drift_pct"], "crossings": int(len(self_intersections(s.vertices, s.faces))),
+                     "closed_manifold": not closed_manifold_problems(s.vertices, s.faces),
+                     "engine_ms_per_frame": r["engine_ms_per_frame"], "max_frame_ms": r["max_frame_ms"],
+                     **{k: r[k] for k in ("crossing_frames", "first_crossing_frame", "check_ms_per_frame")
+                        if k in r}})
+    return rows

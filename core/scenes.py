@@ -131,7 +131,7 @@ def run_stroke(session, stroke) -> list:
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
-              band_detail: bool = False) -> dict:
+              band_detail: bool = False, check_crossings: bool = False) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = 0.1, press depth a third of the tool's height (at most
@@ -146,7 +146,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     """
     spec, R, depth = _tool_field_depth(tool, tool_size, R, depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail)
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings)
     session = result["session"]
     height = surface_height(session.vertices, session.faces, 0.0, 0.0)
     result.update(scene="press", press_depth=depth, print_depth=float(result.pop("top") - height))
@@ -156,7 +156,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
 def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | None = None,
              distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
-             band_detail: bool = False, remesher=None) -> dict:
+             band_detail: bool = False, remesher=None, check_crossings: bool = False) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
@@ -171,7 +171,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     distance = 2.0 * spec.height if distance is None else float(distance)
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail)
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings)
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
     return result
@@ -186,22 +186,32 @@ def _tool_field_depth(tool, tool_size, R, depth):
 
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
-                slab_n: int | None = None, remesher=None, band_detail: bool = False) -> dict:
+                slab_n: int | None = None, remesher=None, band_detail: bool = False,
+                check_crossings: bool = False) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
     and volume before and after, drift, the median engaged frame's engine
     time, splits, collapses, the remeshing share and ``replay_per_advect``,
-    plus ``top`` (the target's top z) and the ``session``.
+    plus ``top`` (the target's top z) and the ``session``.  With
+    ``check_crossings`` every engaged frame is checked for crossing
+    triangles (:class:`SculptSession`'s ``check_crossings``): then also
+    ``crossing_frames`` (frames that left crossings), ``first_crossing_frame``
+    (None if none) and ``check_ms_per_frame`` (median).
     """
     vertices, faces, top = make_target(target, slab_n=slab_n)
     stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
-                            if remesh else None)
+                            if remesh else None, check_crossings=check_crossings)
     stats = run_stroke(session, stroke)
     engaged = [s.engine_ms for s in stats if s.engaged]
-    return {
+    checked = {}
+    if check_crossings:
+        crossed = [s.frame for s in stats if s.crossings]
+        checked = {"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None,
+                   "check_ms_per_frame": float(np.median([s.ms.get("check", 0.0) for s in stats if s.engaged]))}
+    return {**checked,
         "tool": spec.name, "target": target if isinstance(target, str) else "mesh",
         "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
         "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),

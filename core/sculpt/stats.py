@@ -9,7 +9,8 @@ class StepStats:
     """What one frame did.
 
     ``ms`` maps a stage name (``plan``, ``cull``, ``advect``, ``remesh``,
-    ``replay``, ``volume``) to milliseconds; ``engine_ms`` is their sum.
+    ``replay``, ``volume``, ``check``) to milliseconds; ``engine_ms`` is their sum
+    without ``check``.
     ``advect_substeps`` and ``replay_substeps`` count the point-substeps
     of RK4 integrated by the frame's advection and by the replay of its
     new (and merged) vertices: the replay integrates each new vertex
@@ -35,7 +36,8 @@ class StepStats:
 
     @property
     def engine_ms(self) -> float:
-        return float(sum(self.ms.values()))
+        """Milliseconds of the frame's stages, the optional crossing check (``ms["check"]``) excluded."""
+        return float(sum(v for k, v in self.ms.items() if k != "check"))
 
 
 def remesh_share_pct(stats) -> float:
