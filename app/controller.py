@@ -34,6 +34,10 @@ from curlsculpt.core.tool.spec import ToolSpec, make_tool
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
 
+#: With remeshing off, the window warns (once each time it is passed) when
+#: the volume drift exceeds this many percent.
+DRIFT_WARNING_PCT = 0.5
+
 FALLOFF_NAMES = tuple(FALLOFFS)
 
 #: A held effect key turns the fastest-turning point of the target by this
@@ -126,6 +130,7 @@ class SculptController:
         # The triangle cap and the remeshing stop last reported by limit_notices.
         self._cap_reported = None
         self._stop_reported = None
+        self._drift_reported = False
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -668,6 +673,11 @@ class SculptController:
         if reason and reason is not self._stop_reported:
             self._stop_reported = reason
             notices.append(reason[0].upper() + reason[1:] + " (Undo or Reset to remesh again)")
+        drifting = not self.remesh and abs(self.drift_pct) > DRIFT_WARNING_PCT
+        if drifting and not self._drift_reported:
+            notices.append(f"Volume drift {self.drift_pct:+.2f} % with remeshing off: stretched triangles no "
+                           "longer follow the volume-preserving flow; turn Adaptive remeshing on, or Undo")
+        self._drift_reported = drifting
         return notices
 
     # ------------------------------------------------------------------ figures
@@ -685,5 +695,5 @@ class SculptController:
         return int(len(self.session.faces))
 
 
-__all__ = ["SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
+__all__ = ["DRIFT_WARNING_PCT", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
            "EFFECT_TURN_PER_TICK"]

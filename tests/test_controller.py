@@ -318,3 +318,22 @@ def test_limit_notices_report_each_limit_once():
     assert len(notices) == 2 and "triangles reached" in notices[0]
     assert notices[1].startswith("Remeshing stopped") and "Undo or Reset" in notices[1]
     assert c.limit_notices() == []
+
+
+def test_drift_past_half_a_percent_with_remeshing_off_is_reported_once():
+    from curlsculpt.app.controller import DRIFT_WARNING_PCT
+    c = SculptController()
+    mesh = c.session.mesh
+    start = mesh.volume
+    mesh.volume = start * (1 + 2 * DRIFT_WARNING_PCT / 100)       # remeshing on: drift is not the warning's business
+    assert c.limit_notices() == []
+    c.set_remesh(False)
+    mesh = c.session.mesh
+    mesh.volume = start * (1 - 2 * DRIFT_WARNING_PCT / 100)
+    (notice,) = c.limit_notices()
+    assert "-1.00 %" in notice and "remeshing off" in notice
+    assert c.limit_notices() == []                                  # once, while it stays past the bound
+    mesh.volume = start
+    assert c.limit_notices() == []
+    mesh.volume = start * (1 + 2 * DRIFT_WARNING_PCT / 100)
+    assert len(c.limit_notices()) == 1                              # again, once it is passed again
