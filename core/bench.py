@@ -123,6 +123,8 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     quarter of the frames, then dragged ``length`` along x.  Drags deeper
     than R squeeze two sheets of the surface against the tool's front,
     where chords of the sheets can cross (see docs/limits.md).
+    ``vertices_inside_tool`` counts the vertices deeper inside the tool
+    than ``constants.INSIDE_TOLERANCE * R`` (the session's own test).
     """
 
     v, f, top = make_target("slab")
@@ -133,13 +135,12 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
         remesher = Remesher(spec.sdf.spacing)
         s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
         ms = [s.step(p, e).engine_ms for p, e in stroke[1:]]
-        d, _ = spec.sdf.evaluate((s.vertices - s.pose.position) @ s.pose.rotation)
         pairs = self_intersections(s.vertices, s.faces)
         rows.append({"scenario": f"sphere-drag-{depth:g}", "depth": depth, "tris_before": int(len(f)),
                      "tris_after": int(len(s.faces)), "engine_ms_per_frame": float(np.median(ms)),
                      "max_frame_ms": float(max(ms)), "drift_pct": float(s.drift_pct),
                      "min_angle_deg": float(min_angles_deg(s.vertices, s.faces).min()),
-                     "vertices_inside_tool": int((d < 0).sum()), "self_intersections": int(len(pairs)),
+                     "vertices_inside_tool": int(len(s.vertices_inside_tool())), "self_intersections": int(len(pairs)),
                      "closed_manifold": not closed_manifold_problems(s.vertices, s.faces),
                      "flips": remesher.n_flips, "pushed_out": remesher.pushed_out})
     return rows

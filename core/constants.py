@@ -5,8 +5,10 @@
 NUMBA_FLAGS = dict(cache=True, fastmath=False, nogil=True)
 NUMBA_PARALLEL_FLAGS = dict(NUMBA_FLAGS, parallel=True)
 
-#: Field falloff profiles: ``paper`` is w = (1 - |d|/R)^2, ``smooth`` is
-#: w = (1 - s)^3 (1 + 3 s) with s = |d|/R.  Integer codes go to the kernels.
+#: Field falloff profiles for d < R: ``paper`` is w = (1 - d/R)^2, ``smooth``
+#: is w = (1 - s)^3 (1 + 3 s) with s = d/R (inside the tool, d < 0, the
+#: paper polynomial goes on and the smooth one is mirrored; see
+#: ``flow.fields.falloff_weight``).  Integer codes go to the kernels.
 FALLOFFS = {"paper": 0, "smooth": 1}
 DEFAULT_FALLOFF = "paper"
 

@@ -13,10 +13,10 @@ VEL = np.array([0.02, -0.01, -0.03])
 OMEGA = np.array([0.05, 0.1, -0.08])
 
 
-def band_points_sphere(n, rng, radius=0.3, lo=0.02, hi=0.98):
+def band_points_sphere(n, rng, radius=0.3, lo=0.02, hi=0.98, sides=(-1.0, 1.0)):
     u = rng.normal(size=(n, 3))
     u /= np.linalg.norm(u, axis=1)[:, None]
-    d = rng.uniform(lo * R, hi * R, n) * rng.choice([-1.0, 1.0], n)
+    d = rng.uniform(lo * R, hi * R, n) * rng.choice(sides, n)
     return CENTRE + (u * (radius + d)[:, None]) @ ROT.T
 
 
@@ -117,17 +117,33 @@ def test_normal_velocity_matches_tool_on_mesh_surface(ico_tool_mesh, ico_grid):
 def test_field_vanishes_outside_band_and_is_continuous_at_its_edge(falloff):
     rng = np.random.default_rng(14)
     sdf = SphereSDF(0.3)
-    outside = band_points_sphere(2000, rng, lo=1.0, hi=3.0)
+    outside = band_points_sphere(2000, rng, lo=1.0, hi=3.0, sides=(1.0,))
     V = fields.tool_field(outside, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
     assert np.all(V == 0.0)
-    inner = band_points_sphere(2000, rng, lo=1.0, hi=1.0)  # exactly |d| = R
+    inner = band_points_sphere(2000, rng, lo=1.0, hi=1.0, sides=(1.0,))  # exactly d = R
     for eps in (1e-3, 1e-5):
         u = (inner - CENTRE) / np.linalg.norm(inner - CENTRE, axis=1)[:, None]
         sign = np.sign(np.linalg.norm(inner - CENTRE, axis=1) - 0.3)[:, None]
         near = inner - sign * eps * R * u
         Vn = fields.tool_field(near, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
-        # |V| <= C * eps: w and w' both vanish at |d| = R
+        # |V| <= C * eps: w and w' both vanish at d = R
         assert np.linalg.norm(Vn, axis=1).max() < 20 * eps * np.linalg.norm(VEL) + 20 * eps * 0.5 * np.linalg.norm(OMEGA)
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_field_is_continuous_across_the_tool_surface(falloff):
+    """Regression: a falloff mirrored in |d| made w' jump at d = 0 (by 4/R for the paper
+    falloff), so the tangential field did too, and RK4 substeps that looked inside the
+    tool carried points near its surface wrongly (folded triangles in a foot press)."""
+    rng = np.random.default_rng(16)
+    sdf = SphereSDF(0.3)
+    surface = band_points_sphere(500, rng, lo=0.0, hi=0.0, sides=(1.0,))
+    u = (surface - CENTRE) / 0.3
+    scale = np.linalg.norm(VEL) + 0.5 * np.linalg.norm(OMEGA)
+    for eps in (1e-4, 1e-6):
+        out = fields.tool_field(surface + eps * u, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
+        inn = fields.tool_field(surface - eps * u, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
+        assert np.linalg.norm(out - inn, axis=1).max() < 100 * eps / R * scale
 
 
 @pytest.mark.parametrize("falloff", ["paper", "smooth"])

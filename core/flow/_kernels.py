@@ -87,11 +87,13 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
             gx = q0 * glx + q1 * gly + q2 * glz
             gy = q3 * glx + q4 * gly + q5 * glz
             gz = q6 * glx + q7 * gly + q8 * glz
-    ad = abs(d)
-    if valid and ad < R:
+    # paper: (1 - d/R)^2 for d < R, continued inside the tool (C-infinity
+    # across d = 0); smooth: mirrored in |d| (already C1 there: w'(0) = 0).
+    ad = d if falloff == 0 else abs(d)
+    if valid and ad < R and d < R:
         sr = ad * inv_r
         q = 1.0 - sr
-        sg = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else 0.0)
+        sg = 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
         if falloff == 0:
             wt = q * q
             dwt = -2.0 * q * sg * inv_r

@@ -6,8 +6,9 @@ With ``r = x - c``, rigid velocity ``u = v + omega x r`` and potential
     V(x) = curl(w(d) B) = w(d) u + w'(d) grad d x B
 
 where ``d`` is the tool's signed distance (positive outside) and ``w`` a
-falloff on the band ``|d| < R``.  ``div V = 0`` wherever ``d`` is C2, ``V . grad d
-= u . grad d`` on the surface ``d = 0`` and ``V = 0`` for ``|d| >= R``.
+falloff on the band ``d < R`` (how it goes on inside the tool: see
+:func:`falloff_weight`).  ``div V = 0`` wherever ``d`` is C2,
+``V . grad d = u . grad d`` on the surface ``d = 0`` and ``V = 0`` for ``d >= R``.
 
 These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
 numba versions that the engine runs and the tests compare against these.
@@ -30,28 +31,40 @@ def falloff_code(falloff: str) -> int:
 def falloff_weight(d: np.ndarray, R: float, falloff: str = constants.DEFAULT_FALLOFF):
     """Falloff ``w(d)`` and its derivative ``dw/dd``.
 
+    Outside the tool (``0 <= d < R``) the falloff is ``w = (1 - d/R)^2``
+    (``"paper"``) or ``w = (1 - s)^3 (1 + 3 s)`` with ``s = d/R``
+    (``"smooth"``), and zero from ``d = R`` on.  Inside the tool (``d < 0``)
+    the paper falloff goes on as the same polynomial in ``d``; the smooth
+    one is mirrored (``s = |d|/R``, zero again from ``d = -R``).  Either
+    way ``w`` is C1 across the tool's surface: the target never lies inside
+    the tool, but RK4's intermediate evaluations of points near the surface
+    do, and the paper falloff mirrored in ``|d|`` would make ``w'`` jump
+    there (from ``-2/R`` to ``2/R``) and with it the tangential field.
+
     Parameters
     ----------
     d : (n,) float64, signed distance
     R : float, band radius (> 0)
-    falloff : ``"paper"``: ``(1 - |d|/R)^2``; ``"smooth"``: ``(1 - s)^3 (1 + 3 s)``
+    falloff : ``"paper"`` or ``"smooth"``
 
     Returns
     -------
-    w, dw : (n,) float64, both zero where ``|d| >= R``
+    w, dw : (n,) float64, both zero where ``d >= R`` (and, smooth, ``d <= -R``)
     """
     code = falloff_code(falloff)
     d = np.asarray(d, dtype=np.float64)
-    inside = np.abs(d) < R
-    s = np.where(inside, np.abs(d) / R, 1.0)
-    sgn = np.sign(d)
-    q = np.where(inside, 1.0 - s, 0.0)
+    a = d if code == 0 else np.abs(d)
+    inside = (a < R) & (d < R)
+    sgn = np.ones_like(d) if code == 0 else np.sign(d)
+    inv_r = 1.0 / R                      # as the kernels: products with 1/R, not quotients
+    s = np.where(inside, a * inv_r, 1.0)
+    q = 1.0 - s
     if code == 0:
         w = q * q
-        dw = -2.0 * q * sgn / R
+        dw = -2.0 * q * sgn * inv_r
     else:
-        w = q ** 3 * (1.0 + 3.0 * s)
-        dw = -12.0 * s * q * q * sgn / R
+        w = q * q * q * (1.0 + 3.0 * s)
+        dw = -12.0 * s * q * q * sgn * inv_r
     return np.where(inside, w, 0.0), np.where(inside, dw, 0.0)
 
 
