@@ -446,3 +446,21 @@ def test_input_errors_quote_what_was_received():
 def test_empty_mesh():
     assert itg.find_crossings(np.zeros((0, 3)), np.zeros((0, 3), int)).shape \
         == (0, 2)
+
+
+def test_a_face_covering_more_cells_than_the_query_has_faces_is_tested_directly():
+    """A coarse face beside a refined band spans many of the grid's cells; past the
+    query's face count it is tested against the query faces directly (bounded cost),
+    with the same answer."""
+    V1, F1 = icosphere(5)
+    V1 = V1 * 1e-2                                   # 20,480 faces with edges of about 4e-4
+    big = trimesh.creation.box(extents=(10.0, 10.0, 10.0))
+    V2 = np.array(big.vertices) + (5.0, 0.0, 0.0)   # one face plane (x = 0) cuts the sphere
+    V = np.concatenate([V1, V2])
+    F = np.concatenate([F1, np.array(big.faces) + len(V1)])
+    x = V1[F1].mean(axis=1)[:, 0]
+    query = np.flatnonzero((np.abs(x) < 4e-4) | (x > 9.5e-3))      # two far-apart strips: a wide, fine region
+    got = itg.find_crossings(V, F, query)
+    ref = _reference(V, F)
+    np.testing.assert_array_equal(got, ref[np.isin(ref, query).any(axis=1)])
+    assert np.isin(got, len(F1) + np.arange(len(big.faces))).any()   # the box's faces were found

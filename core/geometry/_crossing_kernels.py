@@ -945,6 +945,28 @@ def _scan(V, F, stream, stream_is_query, sel, use_sel, begin, end, query,
         base = offsets[si] if write else 0
         count = 0
         x0, x1, y0, y1, z0, z1 = _cell_range(lo, hi, rlo, inv_h, dims)
+        if (x1 - x0 + 1) * (y1 - y0 + 1) * (z1 - z0 + 1) > query.shape[0]:
+            # A face much larger than the grid's cells (a coarse face next to
+            # a refined band): its cells outnumber the query faces, so test
+            # those directly.  Each pair is still seen once.
+            for qi in range(query.shape[0]):
+                g = query[qi]
+                if g == s or (s_is_query and s < g):
+                    continue
+                if _outside(lo, hi, (boxes[qi, 0], boxes[qi, 1], boxes[qi, 2]),
+                            (boxes[qi, 3], boxes[qi, 4], boxes[qi, 5])):
+                    continue
+                fg = _face_ids(F, g)
+                Pg = _face_points(V, fg)
+                hit = pair_crosses(fs, fg, Ps, Pg) if s < g else pair_crosses(fg, fs, Pg, Ps)
+                if hit:
+                    if write:
+                        out[base + count, 0] = min(s, g)
+                        out[base + count, 1] = max(s, g)
+                    count += 1
+            if not write:
+                counts[si] = count
+            continue
         for iz in range(z0, z1 + 1):
             for iy in range(y0, y1 + 1):
                 for ix in range(x0, x1 + 1):
