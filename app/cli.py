@@ -149,6 +149,23 @@ def cmd_bench(args) -> int:
         return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                         "remesh_share_pct", "replay_per_advect"], "replay-table")
+    if args.soak:
+        from curlsculpt.app.soak import soak
+
+        def progress(i, row):
+            if not args.json and (i + 1) % 50 == 0:
+                print(f"  {i + 1} strokes", file=sys.stderr, flush=True)
+        result = soak(args.strokes, args.seed, progress=progress)
+        result.pop("rows")
+        if args.json:
+            print(json.dumps(result))
+        else:
+            for key, value in result.items():
+                print(f"{key:24s} {value if not isinstance(value, float) else f'{value:.4g}'}")
+        if args.write_docs:
+            write_docs_table(args.write_docs, "soak", markdown_table([result], [k for k in result
+                                                                                if k != "exception_samples"]))
+        return 0
     if args.integrity:
         rows = integrity_table()
         return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
@@ -297,6 +314,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="drift against split length, replay on and off (footprint)")
     bench.add_argument("--drag-table", action="store_true",
                        help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
+    bench.add_argument("--soak", action="store_true",
+                       help="random strokes through the app's controller: exceptions, crossings, drift")
+    bench.add_argument("--strokes", type=int, default=1000, help="--soak: how many strokes (default 1000)")
+    bench.add_argument("--seed", type=int, default=0, help="--soak: random seed (default 0)")
     bench.add_argument("--integrity", action="store_true",
                        help="the strokes that used to cross: crossings after each (exact), drift, growth, cost, "
                             "and the per-frame check's first crossing frame")

@@ -34,6 +34,9 @@ from curlsculpt.core.tool.spec import ToolSpec, make_tool
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
 
+#: The field radius R the window offers (scene units): the R slider's range and step.
+R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
+
 #: With remeshing off, the window warns (once each time it is passed) when
 #: the volume drift exceeds this many percent.
 DRIFT_WARNING_PCT = 0.5
@@ -695,5 +698,5 @@ class SculptController:
         return int(len(self.session.faces))
 
 
-__all__ = ["DRIFT_WARNING_PCT", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
+__all__ = ["DRIFT_WARNING_PCT", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
            "EFFECT_TURN_PER_TICK"]

@@ -18,10 +18,9 @@ from curlsculpt.core.scenes import PRINT_SCENES
 from curlsculpt.core.tool.library import target_names
 
 from . import keymap
-from .controller import FALLOFF_NAMES
+from .controller import FALLOFF_NAMES, R_MAX, R_MIN, R_STEP
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
-R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
 WIDTH = 250
 
 

@@ -21,9 +21,9 @@ from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap
 from .checker import IntersectionCheck
-from .controller import SculptController
+from .controller import R_MAX, SculptController
 from .input import InputHandler
-from .panel import R_MAX, Panel
+from .panel import Panel
 from .viewport import Viewport
 
 TICK_MS = 16
