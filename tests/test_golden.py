@@ -11,7 +11,7 @@ from curlsculpt.core.bench import drag_table
 from curlsculpt.core.scenes import run_footprint
 
 #: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).
-DRAG_GOLDEN = [(0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38018, 17483), (0.3, 33850, 7783)]
+DRAG_GOLDEN = [(0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38026, 17494), (0.3, 33874, 7867)]
 
 
 def test_drag_table_triangle_counts_and_crossings_are_unchanged():

@@ -296,3 +296,38 @@ def test_bunny_drag_stops_remeshing_when_the_surface_folds_instead_of_running_aw
     assert closed_manifold_problems(s.vertices, s.faces) == []
     remesher.resume()
     assert remesher.stopped_reason is None
+
+
+def _ridge_quad(with_piercing_face: bool):
+    """A flip candidate: the thin pair (u, v, c), (v, u, d) with its ridge u-v 0.05 above the
+    diagonal c-d, fans that give u and v four faces, and, optionally, a face at c whose edge
+    a-b runs inside the tetrahedron (u, v, c, d): it misses the ridge pair but would cross
+    the flipped pair (c, u, d), (d, v, c)."""
+    V = np.array([[-1.0, 0, 0.05], [1.0, 0, 0.05], [0, -0.3, 0], [0, 0.3, 0],
+                  [-1.5, -0.3, 0], [-1.5, 0.3, 0], [1.5, -0.3, 0], [1.5, 0.3, 0],
+                  [-0.5, 0, 0.01], [0.5, 0, 0.01]])
+    u, v, c, d, p1, p2, q1, q2, a, b = range(10)
+    F = [(u, v, c), (v, u, d), (u, c, p1), (u, p1, p2), (u, p2, d), (v, q1, c), (v, q2, q1), (v, d, q2)]
+    if with_piercing_face:
+        F.append((c, a, b))
+    return V, np.array(F, dtype=np.int64)
+
+
+@pytest.mark.parametrize("with_piercing_face", [False, True])
+def test_a_flip_that_would_make_a_crossing_is_rejected(with_piercing_face):
+    from curlsculpt.core import constants as c
+    from curlsculpt.core.geometry.crossings import find_crossings
+    from curlsculpt.core.sculpt import _kernels as k
+    V, F = _ridge_quad(with_piercing_face)
+    assert len(find_crossings(V, F)) == 0
+    head = np.empty(len(V), np.int64)
+    nxt, prv = np.empty(3 * len(F), np.int64), np.empty(3 * len(F), np.int64)
+    k.build_corner_lists(F, len(V), head, nxt, prv)
+    flips, _ = k.flip_edges(V, F, head, nxt, prv, np.zeros(len(F)), np.zeros(3), np.array([0, 1]),
+                            np.zeros(len(F), np.uint8), float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))),
+                            float(np.cos(np.radians(c.FLIP_PLANAR_DEG))), c.FLIP_GAIN_COS, 10)
+    if with_piercing_face:
+        assert flips == 0 and {tuple(F[0]), tuple(F[1])} == {(0, 1, 2), (1, 0, 3)}
+    else:
+        assert flips == 1 and {tuple(F[0]), tuple(F[1])} == {(2, 0, 3), (3, 1, 2)}
+    assert len(find_crossings(V, F)) == 0

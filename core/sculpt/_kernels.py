@@ -7,6 +7,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.geometry._crossing_kernels import _face_ids, _face_points, pair_crosses
 from curlsculpt.core.geometry._kernels import _corners_by_vertex, _cross, _face_volume, _max_angle_cos
 
 
@@ -270,6 +271,34 @@ def _edge_faces(F, head, nxt, a, b):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
+    """Would flipping (u, v) of faces ``f`` = (u, v, c) and ``g`` = (v, u, d) to (c, d) make
+    the new faces (c, u, d) (row f) and (d, v, c) (row g) cross each other or a face around
+    u, v, c or d (libigl's definition, :func:`curlsculpt.core.geometry._crossing_kernels.pair_crosses`)?
+    """
+    n1 = (c, u, d)
+    n2 = (d, v, c)
+    p1 = _face_points(vertices, n1)
+    p2 = _face_points(vertices, n2)
+    if pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1):
+        return True
+    for w in (u, v, c, d):
+        corner = head[w]
+        while corner >= 0:
+            h = corner // 3
+            corner = nxt[corner]
+            if h == f or h == g:
+                continue
+            fh = _face_ids(faces, h)
+            ph = _face_points(vertices, fh)
+            if pair_crosses(n1, fh, p1, ph) if f < h else pair_crosses(fh, n1, ph, p1):
+                return True
+            if pair_crosses(n2, fh, p2, ph) if g < h else pair_crosses(fh, n2, ph, p2):
+                return True
+    return False
+
+
+@nb.njit(**NUMBA_FLAGS)
 def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigger_cos, planar_cos,
                gain_cos, max_flips):
     """Flip edges of badly shaped triangles around the ``seeds`` vertices.
@@ -283,6 +312,8 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
       surface barely changes and nothing folds;
     * (c, d) is not an edge already and u, v keep at least three
       neighbours (the mesh stays a 2-manifold);
+    * the new triangles cross neither each other nor any triangle around
+      u, v, c or d (:func:`_flip_would_cross`);
     * the edge is not Delaunay (the angles facing it sum to more than pi)
       and the smallest angle of the pair grows (its cosine drops by more
       than ``gain_cos``), which also makes the process terminate.
@@ -330,6 +361,8 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
             if _valence(head, nxt, u) <= 3 or _valence(head, nxt, v) <= 3:
                 continue
             if _has_edge(faces, head, nxt, c, d):
+                continue
+            if _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
                 continue
             for r in (f, g):
                 delta -= fvol[r]
