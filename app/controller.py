@@ -134,6 +134,12 @@ class SculptController:
         self._cap_reported = None
         self._stop_reported = None
         self._drift_reported = False
+        #: The most crossing triangle pairs one frame of the current stroke
+        #: left, by the session's per-frame check (``SculptSession``'s
+        #: ``check_crossings``); 0 when a stroke begins and after undo, redo,
+        #: reset or load.  Live feedback: the exact check of the whole
+        #: target after the stroke is the window's second opinion.
+        self.stroke_crossings = 0
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -145,7 +151,8 @@ class SculptController:
         return SculptSession(vertices, faces, tool.sdf, pose,
                              R=self.R if R is None else R,
                              falloff=self.falloff if falloff is None else falloff,
-                             remesher=self._remesher(tool, None if new_target else self.base_length))
+                             remesher=self._remesher(tool, None if new_target else self.base_length),
+                             check_crossings=True)
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -184,6 +191,7 @@ class SculptController:
 
     def _install(self, session: SculptSession, pose: Pose) -> None:
         self.session = session
+        self.stroke_crossings = 0
         self.pose = pose
         self.goal = pose
         self.engaged = False
@@ -539,6 +547,7 @@ class SculptController:
 
     def _push_snapshot(self, snapshot: Snapshot, new_edit: bool = True) -> None:
         """Keep ``snapshot`` for undo; a ``new_edit`` (a stroke or effect starting) drops the redo history."""
+        self.stroke_crossings = 0
         self.undo_stack.append(snapshot)
         del self.undo_stack[:-self.undo_depth]
         if new_edit:
@@ -576,6 +585,7 @@ class SculptController:
             self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
         self.goal = self.pose
         self.last_stats = None
+        self.stroke_crossings = 0
         return True
 
     def redo(self) -> bool:
@@ -658,6 +668,7 @@ class SculptController:
             self._snapshot_pending = False
         self.pose = pose
         self.last_stats = stats
+        self.stroke_crossings = max(self.stroke_crossings, stats.crossings)
         return TickResult(stats, True, mesh_changed, finished)
 
     def limit_notices(self) -> list[str]:

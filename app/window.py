@@ -477,6 +477,8 @@ class MainWindow(QtWidgets.QMainWindow):
     def _crossings_text(self) -> str:
         n = self.crossings
         if n is None:
+            if self.controller.stroke_crossings:        # the per-frame check, while the stroke goes on
+                return f"{self.controller.stroke_crossings:,}+ crossings"
             return "crossings ?" if self._checked_version == self._shape_version else "crossings ..."
         return "no crossings" if n == 0 else f"{n:,} crossings"
 
@@ -490,7 +492,8 @@ class MainWindow(QtWidgets.QMainWindow):
         lab["drift"].setText(f"drift {c.drift_pct:+.4f} %")
         lab["tris"].setText(f"{c.tris:,} tris")
         lab["crossings"].setText(self._crossings_text())
-        lab["crossings"].setStyleSheet("color: #d02020; font-weight: bold;" if self.crossings else "")
+        crossed = self.crossings if self.crossings is not None else self.controller.stroke_crossings
+        lab["crossings"].setStyleSheet("color: #d02020; font-weight: bold;" if crossed else "")
         lab["engine"].setText(f"engine {st.engine_ms:.1f} ms" if st is not None else "engine - ms")
         fps = self.fps
         lab["fps"].setText(f"{fps:.0f} fps" if fps > 0 else "idle")

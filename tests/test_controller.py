@@ -337,3 +337,21 @@ def test_drift_past_half_a_percent_with_remeshing_off_is_reported_once():
     assert c.limit_notices() == []
     mesh.volume = start * (1 + 2 * DRIFT_WARNING_PCT / 100)
     assert len(c.limit_notices()) == 1                              # again, once it is passed again
+
+
+def test_stroke_crossings_come_from_the_per_frame_check_and_clear_on_undo():
+    """The default foot press folds the slab (the per-frame check sees it while the
+    stroke goes on); the sphere press does not; undo clears the figure."""
+    for name, crosses in (("sphere", False), ("foot", True)):
+        tool = make_tool(name)
+        c = SculptController(tool)
+        seen = 0
+        c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
+                       for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
+        for _ in range(4000):
+            if not c.playing:
+                break
+            c.tick()
+            seen = max(seen, c.stroke_crossings)
+        assert (seen > 0) == crosses
+        assert c.undo() and c.stroke_crossings == 0

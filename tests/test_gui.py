@@ -614,3 +614,11 @@ def test_main_runs_event_loop(qapp, qtbot):
     QTimer.singleShot(300, quit_soon)
     assert window_module.main([]) == 0
     assert len(seen["windows"]) == 1 and seen["tool"] == "sphere"
+
+
+def test_crossings_label_shows_the_live_count_until_the_exact_check_answers(window):
+    window.controller.stroke_crossings = 7
+    window._shape_version += 1                          # a new shape, not checked yet
+    window._update_labels()
+    assert window.labels["crossings"].text() == "7+ crossings"
+    assert "d02020" in window.labels["crossings"].styleSheet()
