@@ -12,6 +12,7 @@ import sys
 
 import numpy as np
 
+from curlsculpt.core.bench import format_cell
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import load_mesh, save_mesh
@@ -21,10 +22,8 @@ from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press
 
 
 def _print_table(rows: list[dict], columns: list[str]) -> None:
-    def fmt(v):
-        if isinstance(v, float):
-            return f"{v:.4g}" if abs(v) < 1e5 else f"{v:.0f}"
-        return str(v)
+    def fmt(v):     # the docs tables' cells, with booleans as Python prints them
+        return str(v) if isinstance(v, bool) else format_cell(v)
     cells = [[fmt(r.get(c, "")) for c in columns] for r in rows]
     widths = [max(len(c), *(len(row[i]) for row in cells)) for i, c in enumerate(columns)]
     print(" | ".join(c.ljust(w) for c, w in zip(columns, widths)))
@@ -133,16 +132,19 @@ def cmd_bench(args) -> int:
         write_docs_table,
     )
 
-    def emit(rows, columns, table=None):
+    def write_docs(table, rows, columns):
+        if args.write_docs:
+            write_docs_table(args.write_docs, table, markdown_table(rows, columns))
+            if not args.json:
+                print(f"wrote the {table} table into {args.write_docs}")
+
+    def emit(rows, columns, table):
         if args.json:
             for row in rows:
                 print(json.dumps(row))
         else:
             _print_table(rows, columns)
-        if args.write_docs:
-            write_docs_table(args.write_docs, table, markdown_table(rows, columns))
-            if not args.json:
-                print(f"wrote the {table} table into {args.write_docs}")
+        write_docs(table, rows, columns)
         return 0
 
     if args.replay_table:
@@ -162,9 +164,7 @@ def cmd_bench(args) -> int:
         else:
             for key, value in result.items():
                 print(f"{key:24s} {value if not isinstance(value, float) else f'{value:.4g}'}")
-        if args.write_docs:
-            write_docs_table(args.write_docs, "soak", markdown_table([result], [k for k in result
-                                                                                if k != "exception_samples"]))
+        write_docs("soak", [result], [k for k in result if k != "exception_samples"])
         return 0
     if args.integrity:
         rows = integrity_table()
@@ -177,17 +177,15 @@ def cmd_bench(args) -> int:
                                    "closed_manifold"], "drag-table")
     if args.long:
         result = long_stroke(circle=args.long == "circle")
+        columns = ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris", "remesh_share_pct", "replay_per_advect"]
         if args.json:
             print(json.dumps(result))
-            args.json = False if args.write_docs else args.json
         else:
             print(f"long {result['stroke']} stroke, {result['frames']} frames, slab {result['tris_before']} "
                   f"triangles, drift {result['drift_pct']:+.4f} %")
-        windows = result["windows"]
-        columns = ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris", "remesh_share_pct", "replay_per_advect"]
-        if args.json:
-            return 0
-        return emit(windows, columns, "long" if args.long == "straight" else "long-circle")
+            _print_table(result["windows"], columns)
+        write_docs("long" if args.long == "straight" else "long-circle", result["windows"], columns)
+        return 0
     rows = []
     for scenario in bench_scenarios(quick=args.quick, tools=args.tool, target=args.target):
         row = run_bench_scenario(scenario, remesh=args.remesh)
@@ -199,8 +197,7 @@ def cmd_bench(args) -> int:
                "replay_per_advect"]
     if not args.json:
         _print_table(rows, columns)
-    if args.write_docs:
-        write_docs_table(args.write_docs, "press" if args.remesh else "no-remesh", markdown_table(rows, columns))
+    write_docs("press" if args.remesh else "no-remesh", rows, columns)
     return 0
 
 

@@ -93,7 +93,9 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
         try:
             if kind in ("press", "drag"):
                 name = str(rng.choice(names))
-                spec = specs.get(name) or specs.setdefault(name, make_tool(name, max_band=R_MAX))
+                if name not in specs:
+                    specs[name] = make_tool(name, max_band=R_MAX)
+                spec = specs[name]
                 stroke, params = _stroke(c, spec, rng, kind)
                 row.update(tool=name, **params)
                 c.play_stroke(stroke)

@@ -7,13 +7,12 @@ the slab's size: work should follow the band, not the mesh.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_drag, run_footprint, run_press, run_print
@@ -228,14 +227,7 @@ def write_docs_table(path, name: str, table: str) -> None:
     if i < 0 or j < i:
         raise ValueError(f"{path} has no '{start.strip()}' ... '{end}' markers for the {name} table")
     new = text[:i + len(start)] + table + text[j:]
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(new)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    write_atomically(path, lambda fh: fh.write(new), mode="w")
 
 
 #: The strokes of ``curlsculpt bench --integrity``: (name, what it plays).

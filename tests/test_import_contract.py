@@ -1,5 +1,6 @@
 """The layers of the code hold: import-linter contracts in pyproject.toml,
 and core never loads a GUI toolkit at run time."""
+import os
 import shutil
 import subprocess
 import sys
@@ -14,10 +15,7 @@ FORBIDDEN = ("PySide6", "pyvista", "pyvistaqt", "vtk", "vtkmodules", "qtpy", "Py
 
 
 def _lint(cwd: Path, pythonpath: Path | None = None) -> subprocess.CompletedProcess:
-    env = None
-    if pythonpath is not None:
-        import os
-        env = dict(os.environ, PYTHONPATH=str(pythonpath))
+    env = None if pythonpath is None else dict(os.environ, PYTHONPATH=str(pythonpath))
     return subprocess.run(LINT + [str(ROOT / "pyproject.toml"), "--no-cache"],
                           cwd=cwd, env=env, capture_output=True, text=True)
 

@@ -245,15 +245,35 @@ def save_mesh(path, vertices, faces, binary: bool = True) -> Path:
     if not directory.is_dir():
         raise MeshError(f"{path}: the directory {directory} does not exist.")
     writer = WRITERS[ext]
+    write_atomically(path, lambda fh: writer(fh, v, f, bool(binary)))
+    return path
+
+
+def write_atomically(path, write, mode: str = "wb") -> None:
+    """Write a file through ``write(fh)`` into a temporary file beside ``path``, then rename it.
+
+    The temporary file is flushed to disk and given the permissions the
+    file has (or a new file would get) before ``os.replace`` puts it in
+    place.  If anything fails, the temporary file is removed and the old
+    file, if any, is left as it was.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, whose directory must exist
+    write : callable taking the open file
+    mode : ``"wb"`` or ``"w"`` (text, UTF-8)
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
     fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            writer(fh, v, f, bool(binary))
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         try:   # mkstemp makes 0600 files: give the usual permissions instead
-            mode = path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask()
-            os.chmod(tmp_name, mode)
+            perm = path.stat().st_mode & 0o777 if path.exists() else 0o666 & ~_umask()
+            os.chmod(tmp_name, perm)
         except OSError:
             pass
         os.replace(tmp_name, path)
@@ -263,7 +283,6 @@ def save_mesh(path, vertices, faces, binary: bool = True) -> Path:
         except FileNotFoundError:
             pass
         raise
-    return path
 
 
 def _umask() -> int:

@@ -19,13 +19,13 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.constants import SDF_BVH_LEAF_SIZE, SDF_EXACT_CELLS, SDF_SIGN_SAFE_CELLS, SDF_TOL_CELLS
+from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices, closed_manifold_problems
 from curlsculpt.core.tool._kernels import ToolAtPose, _bvh_bounds, _bvh_build, _grid_unsigned_distance
 
@@ -219,16 +219,9 @@ class SignedDistanceGrid:
         """Write the grid atomically (temporary file, then rename)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, coeffs=self.coeffs, origin=self.origin,
-                         meta=np.array([self.spacing, self.max_band, self.bounding_radius]))
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        write_atomically(path, lambda fh: np.savez(fh, coeffs=self.coeffs, origin=self.origin,
+                                                   meta=np.array([self.spacing, self.max_band,
+                                                                  self.bounding_radius])))
 
     @classmethod
     def from_npz(cls, path: str | os.PathLike) -> "SignedDistanceGrid":
