@@ -111,6 +111,10 @@ def cmd_run(args) -> int:
             print(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
                   f"turning {result['spin_deg']:g} degrees")
         print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
+        print(f"  off surface    {result['off_surface']} vertices not where replaying their rest "
+              "position puts them (kept at a chord midpoint or pushed out of the tool)")
+        if result.get("stopped"):
+            print(f"  stopped        {result['stopped']}")
         print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
         print(f"  remeshing      {result['splits']} splits, {result['collapses']} collapses, "
               f"{result['remesh_share_pct']:.0f} % of the engine time")

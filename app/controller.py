@@ -130,9 +130,9 @@ class SculptController:
         self._effect: EffectStroke | None = None
         self._effect_dir = 0
         self._effect_snapshot: Snapshot | None = None
-        # The triangle cap and the remeshing stop last reported by limit_notices.
+        # The effect's triangle cap last reported, and a stroke stop to report, by limit_notices.
         self._cap_reported = None
-        self._stop_reported = None
+        self._stop_notice: str | None = None
         self._drift_reported = False
         #: The most crossing triangle pairs one frame of the current stroke
         #: left, by the session's per-frame check (``SculptSession``'s
@@ -579,8 +579,9 @@ class SculptController:
             s.recording.truncate(snap.n_frames)
             s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
             s.pose = self.pose
+            s.stroke_stopped = None
             if s.remesher is not None:
-                s.remesher.resume()
+                s.remesher.new_stroke()
         else:
             self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
         self.goal = self.pose
@@ -669,24 +670,26 @@ class SculptController:
         self.pose = pose
         self.last_stats = stats
         self.stroke_crossings = max(self.stroke_crossings, stats.crossings)
+        if self.session.stroke_stopped is not None and (self.engaged or self._stroke is not None):
+            # The engine ended the stroke (triangle cap, or folding faster
+            # than refinement): lift the tool so it stays a clean stop.
+            self._stop_notice = self.session.stroke_stopped
+            finished = finished or self._stroke is not None
+            self.stop_stroke()
         return TickResult(stats, True, mesh_changed, finished)
 
     def limit_notices(self) -> list[str]:
         """Messages for the limits reached since the last call: a triangle cap of the
-        effect or the remesher, remeshing stopped (each reported once)."""
+        effect, a stroke the engine stopped (the remesher's triangle cap, or
+        folding faster than refinement), drift with remeshing off (each once)."""
         notices = []
-        remesher, effect = self.session.remesher, self._effect
+        effect = self._effect
         if effect is not None and effect.capped and effect is not self._cap_reported:
             self._cap_reported = effect
             notices.append(f"{effect.max_triangles:,} triangles reached: the effect no longer splits edges")
-        if remesher is not None and remesher.capped and remesher is not self._cap_reported:
-            self._cap_reported = remesher
-            notices.append(f"{remesher.max_triangles:,} triangles reached: edges are no longer split "
-                           "(Reset or Undo to go on refining)")
-        reason = remesher.stopped_reason if remesher is not None else None
-        if reason and reason is not self._stop_reported:
-            self._stop_reported = reason
-            notices.append(reason[0].upper() + reason[1:] + " (Undo or Reset to remesh again)")
+        if self._stop_notice:
+            reason, self._stop_notice = self._stop_notice, None
+            notices.append(reason[0].upper() + reason[1:])
         drifting = not self.remesh and abs(self.drift_pct) > DRIFT_WARNING_PCT
         if drifting and not self._drift_reported:
             notices.append(f"Volume drift {self.drift_pct:+.2f} % with remeshing off: stretched triangles no "

@@ -22,6 +22,11 @@ SUBSTEP_FRACTION = 0.25
 #: so such a start drags the surface through the tool.
 INSIDE_TOLERANCE = 0.01
 
+#: A vertex counts as off the exact deformed surface
+#: (``SculptSession.off_surface``) farther than this fraction of the
+#: target's size from where replaying its rest position puts it.
+OFF_SURFACE_TOLERANCE = 1e-9
+
 #: Tool kinds understood by the kernels.
 TOOL_SPHERE = 0
 TOOL_GRID = 1
@@ -59,13 +64,14 @@ PARALLEL_MIN_WORK = 4_000
 CULL_INDEX_MIN_VERTICES = 50_000
 CULL_INDEX_AFTER_FRAMES = 4
 
-#: A remesher stops remeshing for the rest of its session when, in one
-#: frame, more than ``FOLD_STOP_FRACTION`` of at least ``FOLD_STOP_MIN``
-#: new vertices stay at their midpoints because their replayed positions
-#: would fold a triangle: the surface is folding around the tool, and
-#: each further split only feeds the next (a bunny drag 0.1 deep went
-#: from 96k to 700k triangles in four frames, 12 s a frame).  Healthy
-#: strokes keep under 6 % (footprint: 11 of 22,831 in all).
+#: A frame in which more than ``FOLD_STOP_FRACTION`` of at least
+#: ``FOLD_STOP_MIN`` new vertices stay at their midpoints, because their
+#: replayed positions would fold a triangle, ends the stroke (the surface
+#: is folding around the tool faster than splitting resolves it, and each
+#: further split only feeds the next: a bunny drag 0.1 deep went from 96k
+#: to 700k triangles in four frames, 12 s a frame).  Remeshing stays on:
+#: the next stroke remeshes.  Healthy strokes keep under 6 % (footprint:
+#: 11 of 22,831 in all).
 FOLD_STOP_FRACTION = 0.5
 FOLD_STOP_MIN = 200
 

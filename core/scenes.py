@@ -204,7 +204,11 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
                             if remesh else None, check_crossings=check_crossings)
-    stats = run_stroke(session, stroke)
+    stopped = None
+    stats = []
+    for pose, on in stroke[1:]:
+        stats.append(session.step(pose, on))
+        stopped = stopped or session.stroke_stopped
     engaged = [s.engine_ms for s in stats if s.engaged]
     checked = {}
     if check_crossings:
@@ -221,6 +225,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
         "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
         "remesh_share_pct": remesh_share_pct(stats),
         "replay_per_advect": replay_per_advect(stats),
+        "stopped": stopped, "off_surface": int(len(session.off_surface())),
         "top": top, "session": session,
     }
 

@@ -79,14 +79,36 @@ def test_a_target_with_bad_indices_is_refused_and_the_scene_kept():
     assert c.session is before and c.base_length == median_edge_length(v, f)
 
 
-def test_undo_resumes_remeshing_stopped_for_folding():
+def test_undo_clears_a_stopped_stroke():
     c = SculptController()
     top = float(c.session.vertices[:, 2].max())
     _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.05, 10)])
     remesher = c.session.remesher
-    remesher.stopped_reason = "remeshing stopped: the surface folds around the tool"
+    remesher.stop_reason = c.session.stroke_stopped = "stroke stopped: the surface folds around the tool"
     assert c.undo()
-    assert c.session.remesher is remesher and remesher.stopped_reason is None
+    assert c.session.remesher is remesher and remesher.stop_reason is None and c.session.stroke_stopped is None
+
+
+def test_a_stroke_the_engine_stops_lifts_the_tool_and_says_why():
+    """Regression: remeshing used to switch itself off for the session; now
+    the stroke ends (the tool lifts) with a message and the next one remeshes."""
+    c = SculptController()
+    c.session.remesher.max_triangles = len(c.session.faces)      # the first split reaches the cap
+    top = float(c.session.vertices[:, 2].max())
+    c.goal = c.pose = c.pose.moved((0.0, 0.0, top + c.R - c.pose.position[2] - c.tool.lowest))
+    c.session.pose = c.pose
+    assert c.set_engaged(True)
+    c.key_down("down")
+    for _ in range(200):
+        c.tick()
+        if not c.engaged:
+            break
+    c.key_up("down")
+    assert not c.engaged
+    notices = c.limit_notices()
+    assert any(n.startswith("Stroke stopped") and "triangles reached" in n for n in notices)
+    assert c.limit_notices() == []
+    assert c.session.remesher.stop_reason is not None       # until the next stroke begins
 
 
 def test_loading_another_target_takes_its_own_split_length():
@@ -311,12 +333,9 @@ def test_goal_moves_in_its_plane_or_in_depth():
 def test_limit_notices_report_each_limit_once():
     c = SculptController()
     assert c.limit_notices() == []
-    remesher = c.session.remesher
-    remesher.capped = True
-    remesher.stopped_reason = "remeshing stopped: the surface folds around the tool"
+    c._stop_notice = "stroke stopped: 2,000,000 triangles reached"
     notices = c.limit_notices()
-    assert len(notices) == 2 and "triangles reached" in notices[0]
-    assert notices[1].startswith("Remeshing stopped") and "Undo or Reset" in notices[1]
+    assert notices == ["Stroke stopped: 2,000,000 triangles reached"]
     assert c.limit_notices() == []
 
 

@@ -121,6 +121,23 @@ def test_replay_reproduces_original_and_new_vertices():
     assert (~exact[len(v):]).sum() <= remesher.fallbacks
 
 
+def test_off_surface_lists_exactly_the_vertices_replay_does_not_reproduce():
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing, collapse_ratio=None)
+    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    run_stroke(s, stroke)
+    off = s.off_surface()
+    replayed = s.replay(s.rest)
+    far = np.flatnonzero(np.linalg.norm(replayed - s.vertices, axis=1) > 1e-9 * np.ptp(s.vertices, axis=0).max())
+    np.testing.assert_array_equal(off, far)
+    assert len(off) <= remesher.fallbacks + remesher.pushed_out
+    moved = int(np.argmax(np.linalg.norm(s.vertices - s.rest, axis=1)))
+    s.vertices[moved] += 1e-6                       # a vertex nudged off the exact surface is listed
+    assert moved in s.off_surface() and moved not in off
+
+
 def test_midpoint_splits_never_change_the_polyhedron_volume():
     v, f = earth_slab(40, size=1.6, thickness=0.4)
     tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
@@ -278,10 +295,11 @@ def test_triangle_cap_stops_splitting():
         Remesher(0.01, max_triangles=0)
 
 
-def test_bunny_drag_stops_remeshing_when_the_surface_folds_instead_of_running_away():
+def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_away():
     """Regression: a bunny dragged 0.1 deep with band detail went from 96k to
     700k triangles in four frames (12 s a frame), nearly every replayed
-    vertex folding a triangle."""
+    vertex folding a triangle.  The stroke now stops there (the tool goes on
+    lifted, nothing deforms) and remeshing stays on for the next stroke."""
     from curlsculpt.core.scenes import make_target
     from curlsculpt.core.tool.spec import make_tool
     v, f, top = make_target("slab")
@@ -289,13 +307,16 @@ def test_bunny_drag_stops_remeshing_when_the_surface_folds_instead_of_running_aw
     stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
     remesher = Remesher(spec.sdf.spacing, band_detail=True)
     s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
-    tris = [st.tris for st in run_stroke(s, stroke)]
-    assert remesher.stopped_reason is not None and "folds" in remesher.stopped_reason
-    assert max(tris) < 150_000
-    assert tris[-1] == tris[-2]                          # no more remeshing once stopped
+    stats = run_stroke(s, stroke)
+    assert s.stroke_stopped is not None and "folds" in s.stroke_stopped
+    stopped_at = next(i for i, st in enumerate(stats) if not st.engaged)
+    assert all(not st.engaged for st in stats[stopped_at:])        # the rest of the stroke is lifted
+    assert max(st.tris for st in stats) < 150_000
     assert closed_manifold_problems(s.vertices, s.faces) == []
-    remesher.resume()
-    assert remesher.stopped_reason is None
+    s.step(s.pose.moved((0, 0, 0.5)), engaged=False)                # lifting ends the stopped stroke
+    assert s.stroke_stopped is None
+    s.step(s.pose, engaged=True)                                   # a new stroke remeshes again
+    assert remesher.stop_reason is None
 
 
 def _ridge_quad(with_piercing_face: bool):

@@ -105,10 +105,12 @@ class Remesher:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
         self.capped = False
-        #: Set (with a reason for the user) when remeshing stopped because
-        #: replayed vertices fold (see ``constants.FOLD_STOP_FRACTION``);
-        #: :meth:`resume` clears it.
-        self.stopped_reason: str | None = None
+        #: Set (with a reason for the user) in the frame that reaches the
+        #: triangle cap or in which replayed vertices fold faster than
+        #: splitting resolves them (``constants.FOLD_STOP_FRACTION``): the
+        #: session then ends the stroke (:attr:`SculptSession.stroke_stopped`).
+        #: Remeshing itself never switches off; :meth:`new_stroke` clears it.
+        self.stop_reason: str | None = None
         if base_length is not None and not (isinstance(base_length, (int, float, np.integer, np.floating))
                                             and np.isfinite(base_length) and base_length > 0):
             raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
@@ -124,9 +126,9 @@ class Remesher:
         self.inside_margin = 1e-3
         self.pushed_out = 0
 
-    def resume(self) -> None:
-        """Remesh again after a stop for folding (called when the shape is undone)."""
-        self.stopped_reason = None
+    def new_stroke(self) -> None:
+        """Forget the last stroke's stop (called by the session when a stroke begins)."""
+        self.stop_reason = None
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -225,7 +227,7 @@ class Remesher:
         """
         if self.base_length is None:
             self.attach(session)
-        if self.stopped_reason is not None:
+        if self.stop_reason is not None:
             return 0, 0, 0.0, 0.0
         t0 = time.perf_counter()
         fine, outside = self._split_lengths()
@@ -233,6 +235,8 @@ class Remesher:
         new, any_long, shortest, stopped = session.split_around(moved, fine, outside, budget)
         if stopped:
             self.capped = True
+            self.stop_reason = (f"stroke stopped: {self.max_triangles:,} triangles reached, the most this "
+                                "session refines to (Undo, or Reset, to go on)")
         need_collapse = shortest < self.collapse_length()
         if not (any_long or need_collapse):
             return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
@@ -240,9 +244,10 @@ class Remesher:
         kept = self.fallbacks
         replay_ms = self._place_by_replay(session, new)
         kept = self.fallbacks - kept
-        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits:
-            self.stopped_reason = (f"remeshing stopped: the surface folds around the tool ({kept:,} of "
-                                   f"{n_splits:,} new vertices would fold a triangle)")
+        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits and self.stop_reason is None:
+            self.stop_reason = (f"stroke stopped: the surface folds around the tool faster than it can be "
+                                f"refined ({kept:,} of {n_splits:,} new vertices would fold a triangle); "
+                                "lift the tool or press less deep")
         n_collapses = 0
         if need_collapse:
             merged, n_collapses = session.collapse_around(np.concatenate([moved, new]),

@@ -95,6 +95,12 @@ class SculptSession:
         #: Point-substeps integrated by :meth:`replay` so far.
         self.replay_work = 0
         self._was_engaged = False
+        #: Why the current stroke was stopped (the remesher's
+        #: ``stop_reason``: the triangle cap, or folding faster than
+        #: refinement), else None.  Until the next disengaged frame, engaged
+        #: frames move the tool as if lifted and deform nothing: the
+        #: stroke ends cleanly instead of degrading.  A new stroke clears it.
+        self.stroke_stopped: str | None = None
         self.mesh = EditableMesh(vertices, faces)
         self.culler = BandCuller(2.0 * R)
         self.volume_start = self.volume
@@ -178,6 +184,9 @@ class SculptSession:
         Engaged, the target follows the field (and is remeshed if a remesher
         is set); disengaged, only the tool moves.
 
+        An engaged frame after the stroke was stopped
+        (:attr:`stroke_stopped`) is played disengaged.
+
         Raises :class:`ToolInsideTargetError` (a ValueError), and changes
         nothing, when an engaged frame follows
         a disengaged one (or starts the session) while target vertices lie
@@ -186,12 +195,18 @@ class SculptSession:
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        if not engaged:
+            self.stroke_stopped = None         # a lifted frame ends a stopped stroke
+        elif self.stroke_stopped is not None:
+            engaged = False                    # stopped: the tool moves on as if lifted
         if engaged and not self._was_engaged:
             inside = self.vertices_inside_tool()
             if len(inside):
                 raise ToolInsideTargetError(
                     f"the tool is inside the target ({len(inside)} vertices deeper than "
                     f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
+        if engaged and not self._was_engaged and hasattr(self.remesher, "new_stroke"):
+            self.remesher.new_stroke()
         self._was_engaged = bool(engaged)
         ms: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -223,6 +238,7 @@ class SculptSession:
             numbering, n_before = self.mesh.renumbered, len(self.vertices)
             if self.remesher is not None and moved:
                 splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, moved_index)
+                self.stroke_stopped = getattr(self.remesher, "stop_reason", None)
             if self.check_crossings and moved:
                 t5 = time.perf_counter()
                 if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices
@@ -244,6 +260,25 @@ class SculptSession:
         cx, cy, cz, radius = bound
         near = _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
         return find_crossings(self.vertices, self.faces, self.mesh.faces_around(near))
+
+    def off_surface(self, tolerance: float | None = None) -> np.ndarray:
+        """Indices (k,) int64 of the vertices off the exact deformed surface.
+
+        A vertex is on it when it lies where replaying its own rest position
+        through the recording puts it (advected vertices, and new ones
+        placed by replay, are there to rounding).  The remesher leaves a
+        vertex off it where the exact position would fold a triangle (kept
+        at its chord midpoint) or lies inside the tool (pushed out).
+        ``tolerance`` (scene units) defaults to
+        ``constants.OFF_SURFACE_TOLERANCE`` times the target's size.  Costs
+        one replay of every vertex (not counted in :attr:`replay_work`).
+        """
+        if tolerance is None:
+            tolerance = constants.OFF_SURFACE_TOLERANCE * float(np.ptp(self.vertices, axis=0).max())
+        pts = np.array(self.rest, order="C")
+        advect_recorded(pts, np.arange(len(pts), dtype=np.int64), self.recording, 0,
+                        self.recording.n_frames, self.tool, self.R, self.falloff)
+        return np.flatnonzero(np.linalg.norm(pts - self.vertices, axis=1) > tolerance).astype(np.int64)
 
     @property
     def drift_pct(self) -> float:
