@@ -255,6 +255,9 @@ def _no_display() -> str | None:
 
 def cmd_gui(args) -> int:
     reason = _no_display()
+    if reason and getattr(args, "command", None) == "gui":
+        print(f"curlsculpt gui: {reason}", file=sys.stderr)
+        return 2
     try:
         if reason:
             raise ImportError(reason)
@@ -269,6 +272,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="curlsculpt", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command")
+
+    gui = sub.add_parser("gui", help="open the window (scripted runs for docs and checks)")
+    gui.add_argument("--scene", choices=list(PRINT_SCENES), default=None, help="a demo scene")
+    gui.add_argument("--tool", default=None, help="tool name or closed mesh file")
+    gui.add_argument("--target", default=None, help="target name or closed mesh file")
+    gui.add_argument("--play", action="store_true", help="play the scene's demo")
+    gui.add_argument("--screenshot", default=None, help="write a PNG of the window's viewport after the last frame")
+    gui.add_argument("--exit-after-frames", type=int, default=None,
+                     help="exit (status 0) after this many frames drawn (or when the played scene ends)")
+    gui.set_defaults(func=cmd_gui)
 
     run = sub.add_parser("run", help="run a headless scene")
     run.add_argument("scene", choices=["press", "drag", *PRINT_SCENES, *EFFECTS])

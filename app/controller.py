@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 import weakref
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -32,7 +32,8 @@ from curlsculpt.core.tool.library import TOOL_ALIASES
 from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
-DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right")
+DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right",
+              "tilt_forward", "tilt_back", "roll_left", "roll_right")
 
 #: The field radius R the window offers (scene units): the R slider's range and step.
 R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
@@ -103,6 +104,9 @@ class SculptController:
         self.remesh = bool(remesh)
         self.band_detail = bool(band_detail)
         self.speed = float(speed)
+        self._pointer_goal = False      # the goal came from a mouse drag (followed at once)
+        #: (R, falloff, band_detail) before the demo playing now, put back after it.
+        self._demo_settings: tuple | None = None
         self.max_turn = float(max_turn)
         self.undo_depth = int(undo_depth)
         self.engaged = False
@@ -313,11 +317,18 @@ class SculptController:
         self.view_right = np.asarray(right, dtype=np.float64)
 
     def set_goal_position(self, position) -> None:
-        """Move the goal (mouse drags); the tool follows at the bounded speed."""
+        """Move the goal (mouse drags): the tool is there at the next tick, however far.
+
+        A long move in one frame costs the engine more substeps
+        (:func:`curlsculpt.core.flow.motion.plan_frame` bounds each by a
+        fraction of R), not a lag behind the pointer: the pointer-to-tool
+        lag is one tick at any frame rate.
+        """
         p = np.asarray(position, dtype=np.float64)
         if p.shape != (3,) or not np.isfinite(p).all():
             return
         self.goal = Pose(self._clamp(p), self.goal.rotation)
+        self._pointer_goal = True
 
     def set_goal_xy(self, x: float, y: float) -> None:
         """Move the goal in its horizontal plane (a drag of the tool)."""
@@ -336,7 +347,7 @@ class SculptController:
     def _nudge_goal(self, directions) -> None:
         step = self.speed * (0.25 if self.fine else 1.0)
         offset = np.zeros(3)
-        turn = 0.0
+        turn = tilt = roll = 0.0
         for d in directions:
             if d == "left":
                 offset -= self.view_right
@@ -354,15 +365,29 @@ class SculptController:
                 turn += 1.0
             elif d == "turn_right":
                 turn -= 1.0
+            elif d == "tilt_forward":
+                tilt += 1.0
+            elif d == "tilt_back":
+                tilt -= 1.0
+            elif d == "roll_left":
+                roll -= 1.0
+            elif d == "roll_right":
+                roll += 1.0
         n = np.linalg.norm(offset)
         # Keys move the goal relative to where the tool is now, so releasing
         # a key stops the tool at once.
         position = self.pose.position + (offset / n * step if n > 0 else 0.0)
         rotation = self.pose.rotation
-        if turn:
-            angle = np.sign(turn) * self.max_turn * (0.25 if self.fine else 1.0)
-            rotation = rotation_matrix((0.0, 0.0, 1.0), angle) @ rotation
+        angle = self.max_turn * (0.25 if self.fine else 1.0)
+        # Turn about the vertical, tilt about the camera's horizontal right
+        # axis (the far side goes down), roll about its forward axis: all
+        # about the tool's pivot, in world axes, so a key does the same
+        # whatever the tool's orientation.
+        for amount, axis in ((turn, (0.0, 0.0, 1.0)), (tilt, -self.view_right), (roll, self.view_forward)):
+            if amount:
+                rotation = rotation_matrix(axis, np.sign(amount) * angle) @ rotation
         self.goal = Pose(self._clamp(position), rotation)
+        self._pointer_goal = False
 
     # ------------------------------------------------------------------ effects
     def set_effect(self, kind: str | None = None, axis: str | None = None, region: str | None = None) -> None:
@@ -486,6 +511,7 @@ class SculptController:
         self._stroke = None
         self.set_engaged(False)
         self.goal = self.pose
+        self._end_demo()
 
     # ------------------------------------------------------------------ prints
     def print_tool(self, scene: str) -> str:
@@ -526,14 +552,34 @@ class SculptController:
         tool (an earlier print's rim).
         """
         settings = PRINT_SCENES[scene]
+        if self._demo_settings is None:
+            self._demo_settings = (self.R, self.falloff, self.band_detail)
         if settings.get("band_detail") and self.remesh and not self.band_detail:
             self.set_band_detail(True)
         x, y, top = self.press_site()
         self.set_field(settings["R"], settings["falloff"])
         rim = max(0.0, highest_under(self.session.vertices, x, y, self.tool.sdf.bounding_radius) - top)
-        stroke = press_stroke(self.tool, self.R, settings["depth"], settings["frames"], xy=(x, y), rim=rim)
-        self.play_stroke([(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+        # The tool keeps the orientation the user gave it (a heel-first step,
+        # a rolled hand): the press starts clear of its lowest point as turned.
+        rotation = self.pose.rotation
+        turned = self.tool if self.tool.vertices is None else replace(
+            self.tool, lowest=float((self.tool.vertices @ rotation.T)[:, 2].min()))
+        stroke = press_stroke(turned, self.R, settings["depth"], settings["frames"], xy=(x, y), rim=rim)
+        stroke = [(Pose(p.position + (0.0, 0.0, top), rotation), e) for p, e in stroke]
+        # Then rise, lifted, a tool's height and R more, so that the print is in view.
+        last = stroke[-1][0]
+        stroke.append((Pose(last.position + (0.0, 0.0, self.tool.height + self.R), rotation), False))
+        self.play_stroke(stroke)
         return settings["depth"]
+
+    def _end_demo(self) -> None:
+        """Put back the R, falloff and fine-detail settings a demo changed (at its end or on Esc)."""
+        if self._demo_settings is None:
+            return
+        (R, falloff, detail), self._demo_settings = self._demo_settings, None
+        if detail != self.band_detail:
+            self.set_band_detail(detail)
+        self.set_field(R, falloff)
 
     # ------------------------------------------------------------------ undo
     def _snapshot(self, same_session: bool = True) -> Snapshot:
@@ -608,6 +654,8 @@ class SculptController:
     # ------------------------------------------------------------------ timer
     def _approach(self, current: Pose, goal: Pose) -> Pose:
         step = self.speed * (0.25 if self.fine else 1.0) if self._stroke is None else self.speed
+        if self._pointer_goal and self._stroke is None:
+            step = np.inf                      # follow the pointer at once (see set_goal_position)
         d = goal.position - current.position
         n = float(np.linalg.norm(d))
         position = goal.position if n <= step else current.position + d * (step / n)
@@ -676,6 +724,8 @@ class SculptController:
             self._stop_notice = self.session.stroke_stopped
             finished = finished or self._stroke is not None
             self.stop_stroke()
+        if finished:
+            self._end_demo()
         return TickResult(stats, True, mesh_changed, finished)
 
     def limit_notices(self) -> list[str]:

@@ -1,7 +1,7 @@
 """Keyboard and mouse on the viewport: the keymap's keys, the tool drags.
 
 The viewport keeps the keyboard focus.  Every key of :data:`curlsculpt.app.keymap.KEYMAP`
-is bound here: a key is looked up with its Ctrl and Shift modifiers, then
+is bound here: a key is looked up with its Ctrl, Shift and Alt modifiers, then
 without Shift (Shift held is fine motion: Shift+Left moves left, slowly).
 Every other plain key is swallowed, so VTK's own bindings (q/e quit, w/s
 wireframe...) never fire inside the app.  The mouse drags of the tool
@@ -15,7 +15,7 @@ from PySide6.QtCore import Qt
 from . import keymap
 from .controller import DIRECTIONS
 
-_MODIFIERS = Qt.ControlModifier | Qt.ShiftModifier
+_MODIFIERS = Qt.ControlModifier | Qt.ShiftModifier | Qt.AltModifier
 
 #: The held actions that apply the chosen effect, and their direction.
 EFFECT_ACTIONS = {"effect": 1, "effect_reverse": -1}
@@ -30,7 +30,7 @@ def is_held(action: str) -> bool:
 
 
 def key_combination(sequence: str) -> tuple[Qt.Key, Qt.KeyboardModifier]:
-    """(key, Ctrl/Shift modifiers) of a one-key sequence such as ``"Ctrl+Shift+Z"``."""
+    """(key, Ctrl/Shift/Alt modifiers) of a one-key sequence such as ``"Ctrl+Shift+Z"``."""
     seq = QtGui.QKeySequence(sequence)
     if seq.count() != 1 or seq[0].key() == Qt.Key_unknown:
         raise ValueError(f"keymap: {sequence!r} is not a single key sequence")

@@ -9,16 +9,31 @@ mesh.  The normals do not come from ``vtkPolyDataNormals`` in the
 pipeline: with feature splitting it rebuilds its cell links every frame,
 over the whole mesh (docs/app.md, "Speed of the window").  The tool is
 drawn in its own frame and placed with the actor's user matrix.
+
+Display options: the field's band around the tool (the translucent surface
+where the tool's signed distance equals R, drawn in the tool frame and placed
+with the tool's matrix), the target's triangle edges, the tool's visibility,
+Blender-like camera presets (:data:`VIEW_PRESETS`) and PNG screenshots
+written atomically.
 """
 from __future__ import annotations
 
+import io
+import numbers
+import os
+from collections import OrderedDict
+from pathlib import Path
+
 import numpy as np
 import pyvista as pv
+from PIL import Image  # a dependency of pyvista's (its screenshots)
 from pyvistaqt import QtInteractor
 from vtkmodules.util.numpy_support import numpy_to_vtk
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
+from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import crease_split_normals
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF
 
 #: Faces meeting at more than this angle (degrees) shade as a sharp crease.
 FEATURE_DEG = 60.0
@@ -26,6 +41,23 @@ FEATURE_DEG = 60.0
 EARTH = (0.60, 0.44, 0.29)
 TOOL_LIFTED = (0.55, 0.72, 0.95)
 TOOL_ENGAGED = (1.00, 0.55, 0.18)
+BAND_COLOUR = (0.62, 0.93, 1.00)
+BAND_OPACITY = 0.18
+EDGE_COLOUR = (0.10, 0.08, 0.06)
+
+#: Camera presets of :meth:`Viewport.view_preset`, as Blender's numpad 1, 3 and 7.
+VIEW_PRESETS = ("front", "right", "top")
+# name -> (direction of projection, view up)
+_PRESET_AXES = {
+    "front": ((0.0, 1.0, 0.0), (0.0, 0.0, 1.0)),    # camera on -y looking toward +y
+    "right": ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)),   # camera on +x looking toward -x
+    "top": ((0.0, 0.0, -1.0), (0.0, 1.0, 0.0)),     # camera above looking down
+}
+
+#: Most samples of the distance grid the band of a mesh tool is contoured from.
+BAND_MAX_SAMPLES = 80 ** 3
+#: Band meshes kept per (tool, R).
+BAND_CACHE_SIZE = 8
 
 
 def _pv_faces(faces: np.ndarray) -> np.ndarray:
@@ -43,6 +75,150 @@ def pose_matrix(pose) -> np.ndarray:
     m[:3, :3] = pose.rotation
     m[:3, 3] = pose.position
     return m
+
+
+def _check_flag(value, what: str) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise TypeError(f"{what} must be True or False, got {value!r} ({type(value).__name__})")
+
+
+def _bspline_weights(t: np.ndarray) -> np.ndarray:
+    """(n, 4) cubic B-spline weights of the coefficients i-1 .. i+2 for fractions ``t`` in [0, 1).
+
+    The same basis as :meth:`curlsculpt.core.tool.sdf.SignedDistanceGrid.evaluate`
+    (tests/test_viewport.py checks the two agree).
+    """
+    t2, t3 = t * t, t * t * t
+    s = 1.0 - t
+    return np.stack([s * s * s / 6.0,
+                     (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
+                     (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0,
+                     t3 / 6.0], axis=1)
+
+
+def _axis_weights(x: np.ndarray, origin: float, h: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Dense (len(x), n) spline weight matrix of one axis, and which samples lie in the valid region."""
+    u = (x - origin) / h
+    i = np.floor(u).astype(np.int64)
+    ok = (i >= 1) & (i <= n - 3)          # the 4-wide support is inside the grid (as in evaluate)
+    B = np.zeros((len(x), n))
+    rows = np.nonzero(ok)[0]
+    w = _bspline_weights(u[rows] - i[rows])
+    for k in range(4):
+        B[rows, i[rows] - 1 + k] = w[:, k]
+    return B, ok
+
+
+def sample_grid_distance(sdf: SignedDistanceGrid, axes) -> np.ndarray:
+    """The spline distance of ``sdf`` on the regular grid ``axes[0] x axes[1] x axes[2]``.
+
+    Equal to ``sdf.evaluate`` at the grid points (``+inf`` outside the
+    grid's valid region) but separable: three small matrix products instead
+    of a 64-coefficient gather per point, about 50x faster for 80^3 samples.
+
+    Returns
+    -------
+    (len(axes[0]), len(axes[1]), len(axes[2])) float64
+    """
+    mats = [_axis_weights(np.asarray(axes[a], dtype=np.float64), sdf.origin[a], sdf.spacing,
+                          sdf.coeffs.shape[a]) for a in range(3)]
+    d = np.tensordot(mats[0][0], sdf.coeffs, axes=(1, 0))            # (i, ny, nz)
+    d = np.einsum("jb,ibc->ijc", mats[1][0], d, optimize=True)       # (i, j, nz)
+    d = np.einsum("kc,ijc->ijk", mats[2][0], d, optimize=True)       # (i, j, k)
+    ok = mats[0][1][:, None, None] & mats[1][1][None, :, None] & mats[2][1][None, None, :]
+    d[~ok] = np.inf
+    return d
+
+
+def _orient_outward(mesh: pv.PolyData) -> pv.PolyData:
+    """Make a closed contour's triangles wind outward (for back-face culling) and its normals agree."""
+    tri = mesh.regular_faces
+    if len(tri) == 0:
+        return mesh
+    v = np.asarray(mesh.points, dtype=np.float64)
+    a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+    if np.einsum("ij,ij->", a, np.cross(b, c)) < 0:      # negative signed volume: inward
+        mesh.faces = _pv_faces(tri[:, ::-1])
+        tri = tri[:, ::-1]
+        a, b, c = v[tri[:, 0]], v[tri[:, 1]], v[tri[:, 2]]
+    normals = mesh.point_data.get("Normals")
+    if normals is not None:
+        face_n = np.cross(b - a, c - a)
+        vertex_n = np.asarray(normals)[tri].sum(axis=1)
+        if np.einsum("ij,ij->", face_n, vertex_n) < 0:
+            mesh.point_data["Normals"] = -np.asarray(normals)
+        mesh.point_data.active_normals_name = "Normals"
+    return mesh
+
+
+def check_band_args(tool, R) -> float:
+    """``R`` as a float, after checking (tool, R) can make a band; see :func:`make_band_mesh` for the errors."""
+    sdf = getattr(tool, "sdf", None)
+    if isinstance(R, (bool, np.bool_)) or not isinstance(R, numbers.Real):
+        raise TypeError(f"R must be a real number, got {R!r} ({type(R).__name__})")
+    R = float(R)
+    if not (np.isfinite(R) and R > 0):
+        raise ValueError(f"R must be a positive finite number, got {R!r}")
+    if isinstance(sdf, SphereSDF):
+        return R
+    if not isinstance(sdf, SignedDistanceGrid):
+        got = f"{tool!r} (no sdf)" if sdf is None else f"a tool whose sdf is a {type(sdf).__name__}"
+        raise TypeError(f"tool must be a ToolSpec whose sdf is a SphereSDF or a SignedDistanceGrid, got {got}")
+    if R > sdf.max_band * (1 + 1e-9):
+        raise ValueError(f"R = {R:g} is beyond the band the tool's distance grid supports "
+                         f"(max_band = {sdf.max_band:g}); build the tool with a larger max_band")
+    vertices = getattr(tool, "vertices", None)
+    if vertices is None:
+        raise TypeError(f"a grid tool needs its vertices (for its bounding box), got {tool!r}")
+    return R
+
+
+def make_band_mesh(tool, R: float) -> pv.PolyData:
+    """The surface where ``tool``'s signed distance equals ``R``, in the tool frame.
+
+    Parameters
+    ----------
+    tool : ToolSpec
+        Its ``sdf`` is a :class:`~curlsculpt.core.tool.sdf.SphereSDF` (the band
+        is a sphere of radius ``radius + R``) or a
+        :class:`~curlsculpt.core.tool.sdf.SignedDistanceGrid` (the band is the
+        iso-surface at ``R`` of the distance sampled on a regular grid over
+        the tool's bounding box grown by ``R`` and two cells, at about the
+        grid's spacing but at most :data:`BAND_MAX_SAMPLES` samples).
+    R : float
+        Field band radius, ``0 < R`` (and ``R <= sdf.max_band`` for a grid).
+
+    Raises
+    ------
+    TypeError
+        If ``tool`` has no sphere or grid ``sdf`` (or a grid tool has no vertices).
+    ValueError
+        If ``R`` is not a positive finite number, or exceeds the grid's ``max_band``.
+    """
+    R = check_band_args(tool, R)
+    sdf = tool.sdf
+    if isinstance(sdf, SphereSDF):
+        # 25 rings: one on the equator, so the bounds are exactly +-(radius + R).
+        return pv.Sphere(radius=float(sdf.radius) + R, theta_resolution=48, phi_resolution=25)
+    vertices = np.asarray(tool.vertices, dtype=np.float64)
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    h = float(sdf.spacing)
+    while True:   # grow the spacing until the sample count fits
+        n = np.ceil((hi - lo + 2 * R + 4 * h) / h).astype(np.int64) + 1
+        if int(np.prod(n)) <= BAND_MAX_SAMPLES:
+            break
+        h *= 1.001 * (float(np.prod(n)) / BAND_MAX_SAMPLES) ** (1.0 / 3.0)
+    start = lo - R - 2 * h
+    axes = [start[a] + h * np.arange(n[a]) for a in range(3)]
+    d = sample_grid_distance(sdf, axes)
+    far = R + 10.0 * h + float(np.ptp(vertices, axis=0).max())
+    d = np.where(np.isfinite(d), d, far)      # outside the grid's valid region: far outside the band
+    image = pv.ImageData(dimensions=tuple(int(k) for k in n), spacing=(h, h, h), origin=tuple(start))
+    image.point_data["d"] = d.ravel(order="F")          # VTK: x varies fastest
+    mesh = image.contour([R], scalars="d", method="flying_edges", compute_normals=True,
+                         compute_scalars=False)
+    return _orient_outward(mesh)
 
 
 class Viewport:
@@ -77,6 +253,16 @@ class Viewport:
         self.tool_actor = None
         self.axis_actor = None
         self.renders = 0
+        self._tool_matrix = np.eye(4)      # the tool actor's user matrix
+        self._tool_visible = True
+        # The field's band: shown by default, drawn from the first set_band.
+        self.band_actor = None
+        self._band_on = True
+        self._band_R = None                # last R given to set_band
+        self._band_tool = None             # the tool the band is for (set_band, then set_tool)
+        self._band_key = None              # (tool, R) the band actor shows, None when stale
+        self._band_polydata = None         # the mesh the band actor shows
+        self._band_cache: OrderedDict = OrderedDict()   # (id(tool), R) -> (tool, mesh)
 
     def _setup_lights(self) -> None:
         """A raking key light (relief reads well) plus a dim headlight.
@@ -143,18 +329,183 @@ class Viewport:
         self.tool_actor = self.plotter.add_mesh(
             mesh, color=TOOL_LIFTED, opacity=1.0, smooth_shading=True, specular=0.4,
             specular_power=30, name="tool", reset_camera=False, render=False)
+        self.tool_actor.SetVisibility(self._tool_visible)
+        self._tool_matrix = np.eye(4)
+        self._band_tool = tool
+        self._refresh_band()
         if pose is not None:
             self.set_tool_pose(pose, engaged)
 
     def set_tool_pose(self, pose, engaged: bool) -> None:
+        """Place the tool (and its band) at ``pose``; orange and see-through when ``engaged``."""
         if self.tool_actor is None:
             return
-        self.tool_actor.user_matrix = pose_matrix(pose)
+        self._tool_matrix = pose_matrix(pose)
+        self.tool_actor.user_matrix = self._tool_matrix
+        if self.band_actor is not None:
+            self.band_actor.user_matrix = self._tool_matrix
         prop = self.tool_actor.prop
         prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
         # Opaque when lifted (cheaper to draw); see-through when engaged so
         # the print forming under the tool stays visible.
         prop.opacity = 0.6 if engaged else 1.0
+
+    @property
+    def tool_visible(self) -> bool:
+        """Whether the tool (and its band) is drawn; kept across :meth:`set_tool`."""
+        return self._tool_visible
+
+    def set_tool_visible(self, on: bool) -> None:
+        """Hide or show the tool actor, and its band with it.
+
+        Parameters
+        ----------
+        on : bool
+
+        Raises
+        ------
+        TypeError
+            If ``on`` is not a bool.
+        """
+        self._tool_visible = _check_flag(on, "set_tool_visible(on)")
+        if self.tool_actor is not None:
+            self.tool_actor.SetVisibility(self._tool_visible)
+        self._refresh_band()
+
+    # ------------------------------------------------------------------ band
+    @property
+    def band_visible(self) -> bool:
+        """Whether the band is to be shown (drawn only while the tool is visible too)."""
+        return self._band_on
+
+    @property
+    def band_mesh(self) -> pv.PolyData | None:
+        """The band surface now drawn, in the tool frame, or None."""
+        return None if self._band_key is None else self._band_polydata
+
+    def set_band(self, tool, R: float) -> None:
+        """Draw the field's band around ``tool``: the surface where its signed distance is ``R``.
+
+        The band is the outer edge of the region ``|d| < R`` the field acts
+        in, drawn translucent in the tool frame and placed with the tool's
+        matrix (it follows :meth:`set_tool_pose`).  Band meshes are cached per
+        (tool, R): calling again with the same values costs nothing.  If the
+        band is hidden (:meth:`show_band`), it is built when shown.
+
+        Parameters
+        ----------
+        tool : ToolSpec
+            A sphere tool (band: a sphere of radius ``radius + R``) or a mesh
+            tool with a :class:`~curlsculpt.core.tool.sdf.SignedDistanceGrid`
+            (band: an iso-surface, see :func:`make_band_mesh`).
+        R : float
+            Field band radius, positive, at most the grid's ``max_band``.
+
+        Raises
+        ------
+        TypeError
+            If ``tool`` is not such a tool or ``R`` not a real number.
+        ValueError
+            If ``R`` is not positive and finite, or beyond the grid's ``max_band``.
+        """
+        R = check_band_args(tool, R)           # raises before anything changes
+        self._band_tool = tool
+        self._band_R = R
+        self._refresh_band()
+
+    def show_band(self, on: bool) -> None:
+        """Show or hide the band (it is shown by default).
+
+        Parameters
+        ----------
+        on : bool
+
+        Raises
+        ------
+        TypeError
+            If ``on`` is not a bool.
+        """
+        self._band_on = _check_flag(on, "show_band(on)")
+        self._refresh_band()
+
+    def _band_mesh(self, tool, R) -> pv.PolyData:
+        """The band of (tool, R), from the cache or built (and cached)."""
+        k = (id(tool), float(R))
+        hit = self._band_cache.get(k)
+        if hit is not None and hit[0] is tool:
+            self._band_cache.move_to_end(k)
+            return hit[1]
+        mesh = make_band_mesh(tool, R)
+        self._band_cache[k] = (tool, mesh)
+        while len(self._band_cache) > BAND_CACHE_SIZE:
+            self._band_cache.popitem(last=False)
+        return mesh
+
+    def _show_band_mesh(self, tool, R: float, mesh: pv.PolyData) -> None:
+        if self.band_actor is None:
+            mapper = pv.DataSetMapper(mesh)
+            mapper.scalar_visibility = False
+            actor = pv.Actor(mapper=mapper)
+            prop = actor.prop
+            prop.color = BAND_COLOUR
+            prop.opacity = BAND_OPACITY
+            prop.ambient = 0.25
+            prop.diffuse = 0.7
+            prop.specular = 0.0
+            prop.interpolation = "gouraud"
+            # Only the near shell: one even layer of translucency, and half the
+            # fragments.  No depth peeling (expensive on software OpenGL).
+            prop.backface_culling = True
+            actor.SetPickable(False)
+            self.band_actor = actor
+            self.plotter.add_actor(actor, reset_camera=False, name="band", pickable=False, render=False)
+        else:
+            self.band_actor.mapper.SetInputData(mesh)
+        self.band_actor.user_matrix = self._tool_matrix
+        self._band_polydata = mesh
+        self._band_key = (tool, R)
+
+    def _refresh_band(self) -> None:
+        """Bring the band actor in line with the flags, the tool and R (building it if shown and stale)."""
+        want = self._band_on and self._tool_visible
+        key = (self._band_tool, self._band_R)
+        current = self._band_key is not None and self._band_key[0] is key[0] and self._band_key[1] == key[1]
+        if not current:
+            self._band_key = None
+            if want and key[0] is not None and key[1] is not None:
+                try:
+                    self._show_band_mesh(key[0], key[1], self._band_mesh(key[0], key[1]))
+                except (TypeError, ValueError):
+                    # A tool from set_tool whose grid does not reach the last R: no band
+                    # until set_band gives an R it supports.
+                    pass
+        if self.band_actor is not None:
+            self.band_actor.user_matrix = self._tool_matrix
+            self.band_actor.SetVisibility(want and self._band_key is not None)
+
+    # ------------------------------------------------------------------ wireframe
+    @property
+    def wireframe(self) -> bool:
+        """Whether the target's triangle edges are drawn over its surface."""
+        return bool(self.target_actor.GetProperty().GetEdgeVisibility())
+
+    def set_wireframe(self, on: bool) -> None:
+        """Draw the target's triangle edges (dark, one pixel) on top of its shaded surface, or not.
+
+        Parameters
+        ----------
+        on : bool
+
+        Raises
+        ------
+        TypeError
+            If ``on`` is not a bool.
+        """
+        on = _check_flag(on, "set_wireframe(on)")
+        prop = self.target_actor.GetProperty()
+        prop.SetEdgeColor(*EDGE_COLOUR)
+        prop.SetLineWidth(1.0)
+        prop.SetEdgeVisibility(on)
 
     # ------------------------------------------------------------------ effect axis
     def show_effect_axis(self, pivot, axis, half_length: float) -> None:
@@ -191,6 +542,57 @@ class Viewport:
         cam.focal_point = tuple(centre)
         cam.position = tuple(centre + direction * distance)
         cam.up = (0.0, 0.0, 1.0)
+        self.plotter.reset_camera_clipping_range()
+
+    def view_preset(self, name: str) -> None:
+        """Look along a world axis, as Blender's numpad 1, 3 and 7.
+
+        The focal point is the centre of the target's bounds (of all visible
+        props when there is no target) and the distance frames the target and
+        the visible tool, with a 10% margin.
+
+        Parameters
+        ----------
+        name : str
+            ``"front"`` (camera on the -y side looking toward +y, z up),
+            ``"right"`` (on the +x side looking toward -x, z up) or
+            ``"top"`` (above, looking down -z, y up): :data:`VIEW_PRESETS`.
+
+        Raises
+        ------
+        TypeError
+            If ``name`` is not a string.
+        ValueError
+            If ``name`` is not one of :data:`VIEW_PRESETS`.
+        """
+        if not isinstance(name, str):
+            raise TypeError(f"view preset name must be a string, got {name!r} ({type(name).__name__})")
+        if name not in _PRESET_AXES:
+            raise ValueError(f"unknown view preset {name!r}; valid presets: {', '.join(VIEW_PRESETS)}")
+        dop, up = (np.array(v, dtype=float) for v in _PRESET_AXES[name])
+        if self.target_mesh is not None:
+            b = np.array(self.target_mesh.bounds, dtype=float).reshape(3, 2)
+        else:
+            b = np.array(self.plotter.renderer.ComputeVisiblePropBounds(), dtype=float).reshape(3, 2)
+            if not np.isfinite(b).all() or (b[:, 1] < b[:, 0]).any():
+                b = np.array([[-1.0, 1.0]] * 3)
+        centre = b.mean(axis=1)
+        if self.tool_actor is not None and self.tool_actor.visibility:   # keep the tool in view too
+            tb = np.array(self.tool_actor.bounds, dtype=float).reshape(3, 2)
+            if np.isfinite(tb).all() and (tb[:, 1] >= tb[:, 0]).all():
+                b = np.column_stack([np.minimum(b[:, 0], tb[:, 0]), np.maximum(b[:, 1], tb[:, 1])])
+        half = np.abs(b - centre[:, None]).max(axis=1)   # half extents about the target's centre
+        right = np.cross(dop, up)
+        cam = self.plotter.camera
+        cam.view_angle = 30.0
+        tan = np.tan(np.radians(cam.view_angle / 2))
+        w, h = max(self.plotter.width(), 1), max(self.plotter.height(), 1)
+        half_w, half_h, half_d = (float(np.abs(v) @ half) for v in (right, up, dop))
+        # The near face of the bounds fills the view with a 10% margin.
+        distance = 1.1 * max(half_h / tan, half_w / (tan * w / h), 1e-6) + half_d
+        cam.focal_point = tuple(centre)
+        cam.position = tuple(centre - dop * distance)
+        cam.up = tuple(up)
         self.plotter.reset_camera_clipping_range()
 
     def horizontal_axes(self) -> tuple[np.ndarray, np.ndarray]:
@@ -246,6 +648,44 @@ class Viewport:
     def screenshot(self) -> np.ndarray:
         """(h, w, 3) uint8 image of the current view."""
         return self.plotter.screenshot(return_img=True)
+
+    def save_screenshot(self, path) -> Path:
+        """Render the viewport and write it to ``path`` as a PNG, atomically.
+
+        The image goes to a temporary file beside ``path`` that is then
+        renamed over it (:func:`curlsculpt.core.geometry.io.write_atomically`):
+        an existing file is replaced whole or left as it was.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Ends in ``.png``; its folder must exist.
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+
+        Raises
+        ------
+        TypeError
+            If ``path`` is not a str or os.PathLike.
+        ValueError
+            If ``path`` does not end in ``.png``.
+        FileNotFoundError
+            If its folder does not exist.
+        """
+        if not isinstance(path, (str, os.PathLike)):
+            raise TypeError(f"screenshot path must be a str or os.PathLike, got {path!r} ({type(path).__name__})")
+        path = Path(path)
+        if path.suffix.lower() != ".png":
+            raise ValueError(f"screenshots are written as PNG: the path must end in .png, got {str(path)!r}")
+        self.render()
+        img = np.ascontiguousarray(self.screenshot())
+        buf = io.BytesIO()
+        Image.fromarray(img).save(buf, format="PNG")
+        write_atomically(path, lambda fh: fh.write(buf.getvalue()))
+        return path
 
     def close(self) -> None:
         self.plotter.close()

@@ -8,6 +8,7 @@ for, steps the controller from a 16 ms timer and shows what it did.
 from __future__ import annotations
 
 import os
+import re
 import sys
 import threading
 import time
@@ -17,16 +18,23 @@ from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.geometry.io import save_mesh
+from curlsculpt.core.geometry.validate import load_checked
 from curlsculpt.core.tool.spec import make_tool
 
-from . import keymap
+from . import keymap, settings
 from .checker import IntersectionCheck
-from .controller import R_MAX, SculptController
+from .controller import R_MAX, R_MIN, R_STEP, SculptController
 from .input import InputHandler
+from .menus import build_menus
 from .panel import Panel
 from .viewport import Viewport
 
 TICK_MS = 16
+
+#: A pause between two renders longer than this starts a new frame-rate count (seconds).
+FPS_GAP_S = 0.25
+
+MESH_FILTER = "Meshes (*.obj *.ply *.stl *.off);;All files (*)"
 
 #: The status bar's permanent labels and their minimum widths (pixels).
 STATUS_LABELS = (("state", 70), ("volume", 130), ("drift", 130), ("tris", 110),
@@ -62,6 +70,11 @@ def _make_tool_job(name: str, max_band: float):
     return make_tool(name, max_band=max_band)
 
 
+def user_reason(text: str) -> str:
+    """A loader's refusal in a window's words: the repairs are the dialog's Repair, not an argument."""
+    return re.sub(r"load it with repair=True to ", "Repair (offered when it is enough) can ", text)
+
+
 class MainWindow(QtWidgets.QMainWindow):
     """The CurlSculpt window.  ``self.controller`` holds all sculpt state."""
 
@@ -72,6 +85,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self.controller = SculptController(make_tool(tool, max_band=R_MAX), target=target)
         self._job = None            # (future, name, then) of a tool being built
         self._render_times: deque[float] = deque(maxlen=60)
+        self.frames_drawn = 0
         self._closing = False
         self._demo_scene = "footprint"  # the print scene of the stroke playing (or played last)
         # Self-intersection check after each stroke, in a worker process:
@@ -80,6 +94,12 @@ class MainWindow(QtWidgets.QMainWindow):
         self._shape_version = 0
         self._checked_version = -1
         self._crossing_count: int | None = None     # None after a failed check
+
+        self.settings = settings.app_settings()
+        #: Ask before closing with unsaved changes (the tests' windows turn it off).
+        self.confirm_close = True
+        self._saved_shape = 0           # the shape version last saved or loaded
+        self._autosaved_shape = 0
 
         self.viewport = Viewport(self)
         self.panel = Panel(self)
@@ -91,10 +111,16 @@ class MainWindow(QtWidgets.QMainWindow):
         self.setCentralWidget(central)
         self._build_status()
         self.input = InputHandler(self)
+        self.menu_actions = build_menus(self)
+        # pyvistaqt's own drop handler adds a dropped file as an extra actor
+        # that no reset removes; drops go to the window instead.
+        self.viewport.widget.setAcceptDrops(False)
+        self.setAcceptDrops(True)
 
         self.viewport.widget.setFocusPolicy(Qt.StrongFocus)
         self.viewport.set_tool(self.controller.tool, self.controller.pose, False)
         self.viewport.set_target(self.controller.session.vertices, self.controller.session.faces)
+        self._show_band()
         self.sync_view_axes()
         self._dirty = True
 
@@ -102,6 +128,10 @@ class MainWindow(QtWidgets.QMainWindow):
         self.timer.setInterval(TICK_MS)
         self.timer.timeout.connect(self.tick)
         self.timer.start()
+        self.autosave_timer = QtCore.QTimer(self)
+        self.autosave_timer.setInterval(int(settings.AUTOSAVE_S * 1000))
+        self.autosave_timer.timeout.connect(self.autosave)
+        self.autosave_timer.start()
         self.viewport.widget.setFocus()
 
     def _build_status(self) -> None:
@@ -166,10 +196,13 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def stop_stroke(self) -> None:
         """Stop a playing stroke and whatever held keys do; the tool is lifted."""
+        playing = self.controller.playing
         self.controller.stop_stroke()
         self.controller.release_all()
         self._sync_widgets()
         self._dirty = True
+        self._status(f"{self._demo_scene.capitalize()} demo stopped; the tool is lifted" if playing
+                     else "Stopped; the tool is lifted", 6000)
 
     def toggle_sculpt_mode(self) -> None:
         self.panel.sculpt_check.toggle()
@@ -179,7 +212,92 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def reset_camera(self) -> None:
         self.viewport.reset_camera()
+        self.sync_view_axes()
         self._dirty = True
+
+    # ------------------------------------------------------------------ view
+    def _view(self, name: str) -> None:
+        self.viewport.view_preset(name)
+        self.sync_view_axes()
+        self._dirty = True
+        self._status(f"View from the {name}")
+
+    def view_front(self) -> None:
+        self._view("front")
+
+    def view_right(self) -> None:
+        self._view("right")
+
+    def view_top(self) -> None:
+        self._view("top")
+
+    @property
+    def wireframe(self) -> bool:
+        return self.viewport.wireframe
+
+    @property
+    def tool_visible(self) -> bool:
+        return self.viewport.tool_visible
+
+    @property
+    def band_visible(self) -> bool:
+        return self.viewport.band_visible
+
+    @property
+    def sculpt_mode(self) -> bool:
+        return self.panel.sculpt_mode
+
+    @property
+    def band_detail(self) -> bool:
+        return self.controller.band_detail
+
+    def toggle_wireframe(self) -> None:
+        self.viewport.set_wireframe(not self.viewport.wireframe)
+        self._dirty = True
+        self._status("Triangle edges shown" if self.viewport.wireframe else "Triangle edges hidden")
+
+    def toggle_tool_visible(self) -> None:
+        self.viewport.set_tool_visible(not self.viewport.tool_visible)
+        self._dirty = True
+        self._status("Tool shown" if self.viewport.tool_visible
+                     else f"Tool hidden ({keymap.key('toggle_tool_visible')} shows it)")
+
+    def toggle_band(self) -> None:
+        self.viewport.show_band(not self.viewport.band_visible)
+        self._dirty = True
+        self._status(f"Field band (R = {self.controller.R:.3f}) shown" if self.viewport.band_visible
+                     else "Field band hidden")
+
+    def _show_band(self) -> None:
+        """Draw the band of the current tool and R (after either changed)."""
+        self.viewport.set_band(self.controller.tool, self.controller.R)
+        self._dirty = True
+
+    def smaller_R(self) -> None:  # noqa: N802 - R is the paper's name
+        self._step_R(-1)
+
+    def larger_R(self) -> None:  # noqa: N802
+        self._step_R(+1)
+
+    def _step_R(self, sign: int) -> None:  # noqa: N802
+        R = min(max(self.controller.R + sign * R_STEP, R_MIN), R_MAX)
+        if abs(R - self.controller.R) > 1e-12:
+            self.set_R(round(R / R_STEP) * R_STEP)
+        self._status(f"Field radius R = {self.controller.R:.3f}")
+
+    def show_shortcuts(self) -> None:
+        box = QtWidgets.QMessageBox(self)
+        box.setWindowTitle("Keys and mouse")
+        box.setTextFormat(Qt.RichText)
+        box.setText(keymap.help_html())
+        box.open()
+
+    def about(self) -> None:
+        QtWidgets.QMessageBox.about(
+            self, "About CurlSculpt",
+            "CurlSculpt: sculpting by a rigid tool moving through a curl (divergence-free) vector field, "
+            "after Zeng et al. 2012. The target keeps its volume; the status bar shows the volume, its "
+            "drift and crossing triangles.")
 
     def start_effect(self, direction: int) -> None:
         """Apply the chosen effect (its key held; ``direction`` -1: the other way) until :meth:`stop_effect`."""
@@ -212,8 +330,9 @@ class MainWindow(QtWidgets.QMainWindow):
             c.effect_release()
             self._status(f"{c.effect_kind.capitalize()} done ({keymap.key('undo')} undoes it)")
 
-    def set_R(self, R: float) -> None:
+    def set_R(self, R: float) -> None:  # noqa: N802
         self._set_field("Field radius", self.controller.set_R, R)
+        self._show_band()
 
     def set_falloff(self, name: str) -> None:
         self._set_field("Falloff", self.controller.set_falloff, name)
@@ -268,6 +387,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return
         finally:
             QtWidgets.QApplication.restoreOverrideCursor()
+        self._saved_shape = self._shape_version + 1        # as loaded: nothing to save yet
         self._scene_replaced(reset_camera=True)
         self._status(f"Target {name}: {self.controller.tris:,} triangles")
 
@@ -318,6 +438,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self.panel.tool_combo.setCurrentText(self.controller.tool.name)
             return
         self.viewport.set_tool(tool, self.controller.pose, self.controller.engaged)
+        self._show_band()
         self._sync_widgets()
         self._dirty = True
         self._status(f"Tool {tool.name}")
@@ -353,9 +474,83 @@ class MainWindow(QtWidgets.QMainWindow):
     # ------------------------------------------------------------------ files
     def load_target_dialog(self) -> None:
         path, _ = QtWidgets.QFileDialog.getOpenFileName(
-            self, "Load target", os.getcwd(), "Meshes (*.obj *.ply *.stl *.off);;All files (*)")
+            self, "Load target", settings.last_folder(self.settings), MESH_FILTER)
         if path:
             self.load_target_file(path)
+
+    def _offer_repair(self, path: str, exc: Exception) -> bool:
+        """A file refused as a target: offer its safe repairs when they make it usable.
+
+        The file itself is never changed; True when the repaired mesh was loaded.
+        """
+        reason = user_reason(str(exc))
+        try:
+            vertices, faces, report = load_checked(path, repair=True, role="target")
+        except (ValueError, OSError, TypeError):
+            self._error("Load target", f"Could not use {path} as a target:\n{reason}")
+            return False
+        repairs = "\n".join(f"- {r}" for r in report.repairs)
+        answer = QtWidgets.QMessageBox.question(
+            self, "Load target", f"{path} cannot be used as it is:\n{reason}\n\nThese safe repairs make it "
+            f"usable:\n{repairs}\n\nRepair and load it? (The file is not changed.)",
+            QtWidgets.QMessageBox.Yes | QtWidgets.QMessageBox.No, QtWidgets.QMessageBox.Yes)
+        if answer != QtWidgets.QMessageBox.Yes:
+            return False
+        try:
+            self.controller.set_target((vertices, faces), name=os.path.basename(path))
+        except (ValueError, TypeError) as err:
+            self._error("Load target", f"The repaired mesh of {path} cannot be used either:\n{err}")
+            return False
+        return True
+
+    def load_tool_dialog(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(
+            self, "Load tool", settings.last_folder(self.settings), MESH_FILTER)
+        if path:
+            self.load_tool_file(path)
+
+    def load_tool_file(self, path: str) -> None:
+        """Use a closed mesh file as the tool (its distance grid is built off the GUI thread)."""
+        settings.remember_file(self.settings, path, recent=False)
+        self.choose_tool(path)
+
+    def screenshot_dialog(self) -> None:
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self, "Save screenshot", os.path.join(settings.last_folder(self.settings), "curlsculpt.png"),
+            "PNG (*.png)")
+        if path:
+            self.save_screenshot(path if path.lower().endswith(".png") else path + ".png")
+
+    def save_screenshot(self, path: str) -> bool:
+        try:
+            self.viewport.save_screenshot(path)
+        except (ValueError, OSError) as exc:
+            self._error("Screenshot", f"Could not save {path}:\n{exc}")
+            return False
+        settings.remember_file(self.settings, path, recent=False)
+        self._status(f"Saved {path}")
+        return True
+
+    # ------------------------------------------------------------------ drops
+    def dragEnterEvent(self, event):  # noqa: N802 - Qt API
+        if self._dropped_path(event.mimeData()) is not None:
+            event.acceptProposedAction()
+        else:
+            event.ignore()
+
+    def dropEvent(self, event):  # noqa: N802 - Qt API
+        """A mesh file dropped anywhere on the window loads as the target."""
+        path = self._dropped_path(event.mimeData())
+        if path is None:
+            event.ignore()
+            return
+        event.acceptProposedAction()
+        self.load_target_file(path)
+
+    @staticmethod
+    def _dropped_path(mime) -> str | None:
+        urls = [u for u in mime.urls() if u.isLocalFile()] if mime.hasUrls() else []
+        return urls[0].toLocalFile() if len(urls) == 1 else None
 
     def load_target_file(self, path: str) -> bool:
         QtWidgets.QApplication.setOverrideCursor(Qt.WaitCursor)
@@ -363,16 +558,19 @@ class MainWindow(QtWidgets.QMainWindow):
             self.controller.set_target(path, name=os.path.basename(path))
         except (ValueError, OSError, TypeError) as exc:
             QtWidgets.QApplication.restoreOverrideCursor()
-            self._error("Load target", f"Could not use {path} as a target:\n{exc}")
-            return False
-        QtWidgets.QApplication.restoreOverrideCursor()
+            if not self._offer_repair(path, exc):
+                return False
+        else:
+            QtWidgets.QApplication.restoreOverrideCursor()
+        settings.remember_file(self.settings, path)
+        self._saved_shape = self._shape_version + 1        # as loaded: nothing to save yet
         self._scene_replaced(reset_camera=True)
         self._status(f"Loaded {path}: {self.controller.tris:,} triangles")
         return True
 
     def save_dialog(self) -> None:
         path, selected = QtWidgets.QFileDialog.getSaveFileName(
-            self, "Save result", os.path.join(os.getcwd(), "sculpt.ply"),
+            self, "Save result", os.path.join(settings.last_folder(self.settings), "sculpt.ply"),
             "PLY (*.ply);;OBJ (*.obj);;STL (*.stl)")
         if not path:
             return
@@ -388,6 +586,8 @@ class MainWindow(QtWidgets.QMainWindow):
         except (ValueError, OSError, TypeError) as exc:
             self._error("Save result", f"Could not save {path}:\n{exc}")
             return False
+        settings.remember_file(self.settings, str(written))
+        self._saved_shape = self._shape_version
         self._status(f"Saved {written} ({len(s.faces):,} triangles)")
         return True
 
@@ -410,6 +610,7 @@ class MainWindow(QtWidgets.QMainWindow):
             self._dirty = False
             self.viewport.render()
             self._render_times.append(time.perf_counter())
+            self.frames_drawn += 1
         self._update_labels()
 
     def _step(self):
@@ -469,10 +670,21 @@ class MainWindow(QtWidgets.QMainWindow):
 
     @property
     def fps(self) -> float:
-        t = self._render_times
+        """Frames drawn per second over the last second of continuous drawing.
+
+        Renders before a pause (a gap of over ``FPS_GAP_S``) do not count:
+        otherwise, for seconds after an idle spell, the rate read a fraction
+        of the real one.
+        """
+        t = list(self._render_times)
         if len(t) < 2 or time.perf_counter() - t[-1] > 0.5:
             return 0.0
-        return (len(t) - 1) / (t[-1] - t[0])
+        first = len(t) - 1
+        while first > 0 and t[first] - t[first - 1] < FPS_GAP_S and t[-1] - t[first - 1] <= 1.0:
+            first -= 1
+        if first == len(t) - 1:
+            return 0.0
+        return (len(t) - 1 - first) / (t[-1] - t[first])
 
     def _crossings_text(self) -> str:
         n = self.crossings
@@ -498,8 +710,69 @@ class MainWindow(QtWidgets.QMainWindow):
         fps = self.fps
         lab["fps"].setText(f"{fps:.0f} fps" if fps > 0 else "idle")
 
+    # ================================================================== unsaved work
+    @property
+    def unsaved(self) -> bool:
+        """Whether the target changed since it was loaded or saved (and Undo has something to undo)."""
+        return bool(self.controller.undo_stack) and self._shape_version != self._saved_shape
+
+    def autosave(self) -> bool:
+        """Write the target to the autosave file (atomically) if it changed since the last one."""
+        if not self.unsaved or self._shape_version == self._autosaved_shape:
+            return False
+        path = settings.autosave_path()
+        s = self.controller.session
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            save_mesh(path, s.vertices, s.faces)
+        except (OSError, ValueError) as exc:
+            self._status(f"Autosave failed: {exc}", 8000)
+            return False
+        self._autosaved_shape = self._shape_version
+        return True
+
+    def offer_recovery(self) -> bool:
+        """After a session that did not end normally: offer its autosave as the target."""
+        path = settings.autosave_path()
+        if not path.is_file():
+            return False
+        answer = QtWidgets.QMessageBox.question(
+            self, "Recover", "CurlSculpt did not close normally last time. Restore the sculpt it "
+            f"saved automatically?\n({path})",
+            QtWidgets.QMessageBox.Yes | QtWidgets.QMessageBox.No, QtWidgets.QMessageBox.Yes)
+        if answer != QtWidgets.QMessageBox.Yes:
+            path.unlink(missing_ok=True)
+            return False
+        try:
+            self.controller.set_target(str(path), name="recovered")
+        except (ValueError, OSError) as exc:
+            self._error("Recover", f"The autosave could not be read:\n{exc}")
+            return False
+        path.unlink(missing_ok=True)
+        self._scene_replaced(reset_camera=True)
+        self._status("Restored the autosaved sculpt")
+        return True
+
+    def _confirm_close(self) -> bool:
+        """Ask about unsaved changes; False keeps the window open."""
+        if not (self.confirm_close and self.unsaved):
+            return True
+        answer = QtWidgets.QMessageBox.question(
+            self, "Unsaved changes", "The sculpt has changes that are not saved. Save them before closing?",
+            QtWidgets.QMessageBox.Save | QtWidgets.QMessageBox.Discard | QtWidgets.QMessageBox.Cancel,
+            QtWidgets.QMessageBox.Save)
+        if answer == QtWidgets.QMessageBox.Save:
+            self.save_dialog()
+            return not self.unsaved
+        return answer == QtWidgets.QMessageBox.Discard
+
     # ================================================================== close
     def closeEvent(self, event):  # noqa: N802 - Qt API
+        if not self._closing and not self._confirm_close():
+            event.ignore()
+            return
+        settings.autosave_path().unlink(missing_ok=True)     # a normal end: nothing to recover
+        self.autosave_timer.stop()
         self._closing = True
         self.timer.stop()
         self._crossings.cancel()
@@ -510,19 +783,65 @@ class MainWindow(QtWidgets.QMainWindow):
 
 
 def main(args=None) -> int:
-    """Start the GUI on the default scene (sphere tool over the earth slab)."""
+    """Start the GUI: the default scene, or the one ``args`` names (``curlsculpt gui``).
+
+    ``args`` may carry ``tool``, ``target``, ``scene``, ``play``,
+    ``screenshot`` and ``exit_after_frames`` (see :func:`curlsculpt.app.cli.build_parser`);
+    with ``screenshot`` or ``exit_after_frames`` the run is scripted: it
+    writes the screenshot after the last frame (after the played scene
+    ends, or after that many frames drawn) and exits 0.
+    """
     if os.environ.get("QT_QPA_PLATFORM") == "offscreen":
         print("curlsculpt: QT_QPA_PLATFORM=offscreen renders an empty viewport; "
               "use a display or xvfb-run", file=sys.stderr)
+    opt = {k: getattr(args, k, None) for k in ("tool", "target", "scene", "play", "screenshot",
+                                                "exit_after_frames")}
+    scripted = bool(opt["screenshot"] or opt["exit_after_frames"])
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
     app.setApplicationName("CurlSculpt")
     try:
-        window = MainWindow()
+        window = MainWindow(tool=opt["tool"] or "sphere", target=opt["target"] or "slab")
     except Exception as exc:  # noqa: BLE001
+        if scripted:
+            print(f"curlsculpt gui: could not start: {exc}", file=sys.stderr)
+            return 1
         QtWidgets.QMessageBox.critical(None, "CurlSculpt", f"Could not start:\n{type(exc).__name__}: {exc}")
         return 1
     window.show()
     window.viewport.widget.setFocus()
+    if scripted:
+        window.confirm_close = False
+    else:
+        window.offer_recovery()
+    if opt["scene"]:
+        if opt["play"]:
+            window.print_demo(opt["scene"], tool=opt["tool"])
+        else:
+            window.choose_tool(opt["tool"] or window.controller.print_tool(opt["scene"]))
+    if scripted:
+        outcome = {"rc": 0}
+        limit = opt["exit_after_frames"]
+
+        def check():
+            c = window.controller
+            playing = bool(opt["scene"] and opt["play"]) and (c.playing or window.busy)
+            if (limit is not None and window.frames_drawn < limit) or playing:
+                return
+            if limit is None and not window.frames_drawn:
+                return
+            watch.stop()
+            window.tick()
+            if opt["screenshot"] and not window.save_screenshot(opt["screenshot"]):
+                outcome["rc"] = 1
+            window.close()
+            app.quit()
+        watch = QtCore.QTimer(window)
+        watch.setInterval(50)
+        watch.timeout.connect(check)
+        watch.start()
+        window._error = lambda title, text: print(f"curlsculpt gui: {title}: {text}", file=sys.stderr)
+        app.exec()
+        return outcome["rc"]
     return int(app.exec())
 
 

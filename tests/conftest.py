@@ -18,6 +18,15 @@ def _private_cache(tmp_path_factory):
         os.environ["CURLSCULPT_CACHE"] = old
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _qt_test_paths():
+    """Qt's settings and data folders in test mode: the window's recent files,
+    last folder and autosave never touch the user's own."""
+    from PySide6 import QtCore
+    QtCore.QStandardPaths.setTestModeEnabled(True)
+    yield
+
+
 @pytest.fixture(scope="session")
 def ico_tool_mesh():
     """A closed icosphere of radius 0.3 centred on the origin (1,280 triangles)."""

@@ -292,12 +292,16 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     x, y, top = c.press_site()
     _finish(c)
     assert not c.playing and not c.engaged and len(c.undo_stack) == 1
+    assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False)     # the demo's settings put back
     assert c.session.vertices[:, 2].min() < -0.05                     # a print below the top
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
     rim = highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top
     assert rim > 0                                                    # the print raised a rim
+    assert c.pose.position[2] + c.tool.lowest > top + c.tool.height       # risen clear: the print shows
     c.start_print("footprint")
     assert c.goal.position[2] + c.tool.lowest == pytest.approx(top + rim + 1.05 * c.R)
+    c.stop_stroke()                                                   # Esc: settings back at once
+    assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False) and not c.playing
 
 
 def test_start_print_leaves_fine_detail_off_without_remeshing():
@@ -374,3 +378,79 @@ def test_stroke_crossings_come_from_the_per_frame_check_and_clear_on_undo():
             seen = max(seen, c.stroke_crossings)
         assert (seen > 0) == crosses
         assert c.undo() and c.stroke_crossings == 0
+
+
+def test_tilt_and_roll_keys_turn_the_tool_about_horizontal_axes():
+    c = SculptController()
+    up = np.array([0.0, 0.0, 1.0])
+    for direction, axis in (("tilt_back", c.view_right), ("roll_right", c.view_forward)):
+        c.pose = c.goal = c.pose.__class__(c.pose.position)
+        c.key_down(direction)
+        for _ in range(5):
+            c.tick()
+        c.key_up(direction)
+        tilted = c.pose.rotation @ up
+        assert np.degrees(np.arccos(tilted @ up)) > 2.0                  # no longer upright
+        assert abs(tilted @ axis) < 1e-12                               # turned about that axis
+    c.key_down("tilt_back")
+    c.tick()
+    c.key_up("tilt_back")
+    assert c.pose.rotation @ c.view_forward @ up > 0                    # tilting back raises the far side
+
+
+def test_a_foot_tilted_back_prints_deeper_at_the_heel_than_at_the_toes():
+    from curlsculpt.core.flow.motion import Pose, rotation_matrix
+    tool = make_tool("foot_left", max_band=0.2)
+    c = SculptController(tool)
+    for _ in range(4):                                   # tilt back: the heel (-y) goes down
+        c.key_down("tilt_back")
+        c.tick()
+        c.key_up("tilt_back")
+    rot = c.pose.rotation
+    tilt = np.degrees(np.arccos(rot[2, 2]))
+    assert 3.0 < tilt < 30.0
+    np.testing.assert_allclose(rot, rotation_matrix(c.view_right, np.radians(tilt)), atol=1e-9)
+    top = float(c.session.vertices[:, 2].max())
+    lowest = float((tool.vertices @ rot.T)[:, 2].min())
+    zs = np.linspace(top + 1.05 * c.R - lowest, top - 0.06 - lowest, 25)
+    stroke = [(Pose([0.0, 0.0, z], rot), True) for z in zs] + [(Pose([0.0, 0.0, zs[0]], rot), False)]
+    _play(c, stroke)
+    v = c.session.vertices
+    near = (np.abs(v[:, 0]) < 0.1) & (v[:, 2] > top - 0.2)        # the print, not the slab's walls
+    heel = v[near & (v[:, 1] < -0.25) & (v[:, 1] > -0.45), 2].min()
+    toes = v[near & (v[:, 1] > 0.25) & (v[:, 1] < 0.45), 2].min()
+    assert top - heel > 0.03 and heel < toes - 0.02
+
+
+def test_the_tool_reaches_a_dragged_goal_at_the_next_tick_however_far():
+    """Regression: the tool's speed was capped per tick, so at 12 fps it reached
+    the end of a 1.45 s drag 6.8 s late.  A drag now costs substeps, not lag."""
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    c.set_goal_z(top + c.R - c.tool.lowest + 0.01)
+    c.tick()
+    assert c.set_engaged(True)
+    start = c.session.recording.n_frames
+    far = c.pose.position[:2] + [0.5, 0.0]
+    c.set_goal_xy(*far)
+    c.tick()
+    np.testing.assert_array_equal(c.pose.position[:2], far)
+    assert c.session.recording.n_frames == start + 1
+    c.key_down("left")                      # keys still move a bounded step per tick
+    c.tick()
+    c.key_up("left")
+    assert 0 < np.linalg.norm(c.pose.position[:2] - far) <= c.speed + 1e-12
+
+
+def test_a_demo_keeps_the_tool_s_orientation():
+    """Regression: the footprint demo turned a user's 60 degree yaw back to 0."""
+    from curlsculpt.core.flow.motion import Pose, rotation_matrix
+    c = SculptController()
+    turned = rotation_matrix((0.0, 0.0, 1.0), np.radians(60.0))
+    c.pose = c.goal = Pose(c.pose.position, turned)
+    c.session.pose = c.pose
+    c.start_print("footprint")
+    rotations = [p.rotation for p, _ in c._stroke]
+    assert all(np.array_equal(r, turned) for r in rotations)
+    _finish(c)
+    np.testing.assert_array_equal(c.pose.rotation, turned)

@@ -17,6 +17,7 @@ from curlsculpt.app.window import MainWindow
 @pytest.fixture
 def window(qtbot):
     w = MainWindow()
+    w.confirm_close = False          # test_close_with_unsaved_changes_asks turns it back on
     qtbot.addWidget(w)
     w.resize(760, 520)
     w.show()
@@ -277,8 +278,12 @@ def test_tool_and_target_choosers(window, qtbot, boxes):
 def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     c = window.controller
     before = c.session.vertices.copy()
+    settings = (c.R, c.falloff, c.band_detail)
     window.footprint_demo(tool="sphere")    # the button presses foot_left (an SDF build)
     assert c.playing
+    from curlsculpt.core.scenes import FOOTPRINT
+    assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
+    assert c.band_detail and window.panel.detail_check.isChecked()           # toes print
     qtbot.waitUntil(lambda: not c.playing, timeout=60000)
     assert not boxes
     assert not c.engaged
@@ -287,15 +292,13 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert c.pose.position[2] + c.tool.lowest > 0            # lifted clear again
     assert abs(c.drift_pct) < 1.0
     assert len(c.undo_stack) == 1
-    assert window.panel.detail_check.isChecked() and c.session.remesher.band_detail   # toes print
-    from curlsculpt.core.scenes import FOOTPRINT
-    assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])        # the scene that does not fold
-    assert window.panel.falloff_combo.currentText() == FOOTPRINT["falloff"]
-    assert abs(window.panel.slider_R() - FOOTPRINT["R"]) < 1e-9
+    # The demo's settings (R 0.15, smooth falloff, fine detail) are put back afterwards.
+    assert (c.R, c.falloff, c.band_detail) == settings
+    assert not window.panel.detail_check.isChecked() and not c.session.remesher.band_detail
+    assert window.panel.falloff_combo.currentText() == settings[1]
+    assert abs(window.panel.slider_R() - settings[0]) < 1e-9
     window.undo()
     assert np.array_equal(c.session.vertices, before)
-    window.panel.detail_check.setChecked(False)
-    assert not c.session.remesher.band_detail
 
 
 def test_second_footprint_at_the_same_spot_starts_clear_of_the_first(window, qtbot, boxes):
@@ -399,11 +402,13 @@ def test_handprint_demo_presses_the_open_hand_and_lifts(window, qtbot, boxes):
     c = window.controller
     before = c.session.vertices.copy()
     window.viewport.widget.setFocus()
+    settings = (c.R, c.falloff, c.band_detail)
     qtbot.keyClick(window.viewport.widget, Qt.Key_H)          # the H shortcut
     qtbot.waitUntil(lambda: c.tool.name == "hand" and not window.busy, timeout=60000)
+    assert c.playing and (c.R, c.falloff) == (HANDPRINT["R"], HANDPRINT["falloff"]) and c.band_detail
     qtbot.waitUntil(lambda: not c.playing, timeout=120000)
     assert not boxes and not c.engaged
-    assert (c.R, c.falloff) == (HANDPRINT["R"], HANDPRINT["falloff"]) and c.session.remesher.band_detail
+    assert (c.R, c.falloff, c.band_detail) == settings           # the demo's settings put back
     assert c.session.vertices[:, 2].min() < -0.5 * HANDPRINT["depth"]      # a print below the top
     assert abs(c.drift_pct) < 0.05
     assert "Handprint done" in window.statusBar().currentMessage()
@@ -522,7 +527,7 @@ def test_tooltips_and_help_take_their_keys_from_the_keymap(qtbot, monkeypatch):
     with other keys in the table, they name those, and none of the keys it had before."""
     from curlsculpt.app import keymap
     original = keymap.KEYMAP
-    spare = iter(f"F{i}" for i in range(1, 36))
+    spare = iter([f"Alt+F{i}" for i in range(1, 36)] + [f"Shift+Alt+F{i}" for i in range(1, 36)])
     swapped = tuple(row._replace(keys=tuple(next(spare) for _ in row.keys)) for row in original)
     for table in (original, swapped):
         monkeypatch.setattr(keymap, "KEYMAP", table)
@@ -535,7 +540,8 @@ def test_tooltips_and_help_take_their_keys_from_the_keymap(qtbot, monkeypatch):
         shown = " ".join(_texts(widget) for widget in w.findChildren(QtWidgets.QWidget))
         assert all(_names_key(shown, k) for row in table for k in row.keys)        # the help text
         w.close()
-    stale = [k for row in original for k in row.keys if _names_key(shown, k)]
+    # (digit keys are left out: the window shows figures such as "R 0.1")
+    stale = [k for row in original for k in row.keys if not k.isdigit() and _names_key(shown, k)]
     assert not stale, f"named outside the keymap: {stale}"
 
 

@@ -1,0 +1,93 @@
+"""The window's menu bar: File, Edit, View, Tool, Demos, Help.
+
+Each entry runs a window action (:meth:`MainWindow.trigger`).  Entries that
+have a key show it, taken from :data:`curlsculpt.app.keymap.KEYMAP`, in the
+menu's shortcut column; the key itself stays bound by
+:mod:`curlsculpt.app.input` (a QAction shortcut beside those bindings
+would make Qt report the key as ambiguous and run neither).
+"""
+from __future__ import annotations
+
+import os
+
+from PySide6 import QtGui, QtWidgets
+
+from . import keymap, settings
+from .panel import TOOL_NAMES
+
+#: Menu title, then entries: an action name, None (a separator), "@recent"
+#: (the recent files) or "@tools" (the built-in tools).
+MENUS: tuple[tuple[str, tuple], ...] = (
+    ("&File", ("load_target_dialog", "@recent", "load_tool_dialog", None, "save_dialog", "screenshot_dialog",
+               None, "close")),
+    ("&Edit", ("undo", "redo", None, "reset")),
+    ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", None, "view_front", "view_right",
+               "view_top", "reset_camera")),
+    ("&Tool", ("@tools", None, "load_tool_dialog", None, "smaller_R", "larger_R", None, "toggle_sculpt_mode",
+               "toggle_band_detail")),
+    ("&Demos", ("footprint_demo", "handprint_demo", None, "stop_stroke")),
+    ("&Help", ("show_shortcuts", "about")),
+)
+
+#: Texts of the entries no key runs.
+TEXTS = {"close": "Quit", "about": "About CurlSculpt"}
+
+#: Entries with a check mark: action -> name of the window property it shows.
+CHECKED = {"toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",
+           "toggle_sculpt_mode": "sculpt_mode", "toggle_band_detail": "band_detail"}
+
+
+def entry_text(action: str) -> str:
+    """The menu text of ``action``: its keymap description, capitalised, and its keys after a tab."""
+    if action in TEXTS:
+        return TEXTS[action]
+    row = keymap.entry(action)
+    text = row.description[0].upper() + row.description[1:]
+    return f"{text}\t{keymap.hint(action)}"
+
+
+def build_menus(main) -> dict[str, QtGui.QAction]:
+    """Fill ``main``'s menu bar; returns its actions by name."""
+    bar = main.menuBar()
+    actions: dict[str, QtGui.QAction] = {}
+    for title, entries in MENUS:
+        menu = bar.addMenu(title)
+        for name in entries:
+            if name is None:
+                menu.addSeparator()
+            elif name == "@recent":
+                recent = menu.addMenu("Open &recent")
+                recent.aboutToShow.connect(lambda recent=recent: _fill_recent(main, recent))
+                actions["@recent"] = recent.menuAction()
+            elif name == "@tools":
+                for tool in TOOL_NAMES:
+                    act = menu.addAction(tool.replace("_", " ").capitalize())
+                    act.triggered.connect(lambda _=False, tool=tool: main.choose_tool(tool))
+                    actions[f"tool:{tool}"] = act
+            elif name not in actions:
+                act = menu.addAction(entry_text(name))
+                act.setCheckable(name in CHECKED)
+                act.triggered.connect(lambda _=False, name=name: main.trigger(name))
+                actions[name] = act
+            else:
+                menu.addAction(actions[name])
+        menu.aboutToShow.connect(lambda: sync_checks(main, actions))
+    return actions
+
+
+def sync_checks(main, actions) -> None:
+    """Tick the check-mark entries as the window's state is now."""
+    for name, prop in CHECKED.items():
+        if name in actions:
+            actions[name].setChecked(bool(getattr(main, prop)))
+
+
+def _fill_recent(main, menu: QtWidgets.QMenu) -> None:
+    menu.clear()
+    files = settings.recent_files(main.settings)
+    if not files:
+        menu.addAction("(none)").setEnabled(False)
+    for path in files:
+        act = menu.addAction(os.path.basename(path))
+        act.setToolTip(path)
+        act.triggered.connect(lambda _=False, path=path: main.load_target_file(path))

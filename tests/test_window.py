@@ -1,0 +1,252 @@
+"""The window as a desktop app: menus, drops, files, unsaved work, view keys (pytest-qt under Xvfb)."""
+import numpy as np
+import pytest
+import trimesh
+from PySide6 import QtCore, QtGui, QtWidgets
+
+from curlsculpt.app import keymap, settings
+from curlsculpt.app.controller import R_STEP
+from curlsculpt.app.menus import CHECKED, MENUS, TEXTS, entry_text
+from curlsculpt.app.window import MainWindow
+
+
+@pytest.fixture
+def window(qtbot):
+    w = MainWindow()
+    w.confirm_close = False
+    qtbot.addWidget(w)
+    w.resize(760, 520)
+    w.show()
+    qtbot.waitExposed(w)
+    w.viewport.widget.setFocus()
+    return w
+
+
+@pytest.fixture
+def ball_file(tmp_path):
+    path = tmp_path / "ball.ply"
+    trimesh.creation.icosphere(subdivisions=2, radius=0.4).export(path)
+    return path
+
+
+def _press(window, frames=6):
+    """Engage and push the tool down ``frames`` ticks: the target changes."""
+    c = window.controller
+    c.set_engaged(True)
+    c.key_down("down")
+    for _ in range(frames):
+        window.tick()
+    c.key_up("down")
+    c.set_engaged(False)
+    window.tick()
+    assert c.undo_stack
+
+
+def _answer(monkeypatch, button):
+    asked = []
+
+    def fake(parent, title, text, *args, **kwargs):
+        asked.append((title, text))
+        return button
+    monkeypatch.setattr(QtWidgets.QMessageBox, "question", fake)
+    return asked
+
+
+def test_menu_bar_has_the_sculptor_menus_and_each_entry_shows_its_key(window):
+    titles = [a.text() for a in window.menuBar().actions()]
+    assert titles == ["&File", "&Edit", "&View", "&Tool", "&Demos", "&Help"]
+    for _, entries in MENUS:
+        for name in entries:
+            if name is None or name.startswith("@"):
+                continue
+            assert callable(getattr(window, name)), name
+            text = window.menu_actions[name].text()
+            assert text == entry_text(name)
+            if name not in TEXTS:
+                assert text.endswith("\t" + keymap.hint(name))
+    for name, prop in CHECKED.items():
+        assert isinstance(getattr(window, prop), bool)
+
+
+def test_view_menu_toggles_follow_the_viewport(window):
+    for action, prop in (("toggle_wireframe", "wireframe"), ("toggle_tool_visible", "tool_visible"),
+                         ("toggle_band", "band_visible")):
+        before = getattr(window, prop)
+        window.menu_actions[action].trigger()
+        assert getattr(window, prop) is (not before)
+        window.trigger(action)
+        assert getattr(window, prop) is before
+
+
+def test_a_file_dropped_on_the_window_loads_as_the_target_and_adds_nothing_else(window, ball_file):
+    """Regression: pyvistaqt's own drop handler added the dropped file as a ghost actor."""
+    assert not window.viewport.widget.acceptDrops() and window.acceptDrops()
+    actors = len(window.viewport.plotter.renderer.actors)
+    mime = QtCore.QMimeData()
+    mime.setUrls([QtCore.QUrl.fromLocalFile(str(ball_file))])
+    pos = QtCore.QPointF(10, 10)
+    enter = QtGui.QDragEnterEvent(QtCore.QPoint(10, 10), QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton,
+                                  QtCore.Qt.NoModifier)
+    window.dragEnterEvent(enter)
+    assert enter.isAccepted()
+    drop = QtGui.QDropEvent(pos, QtCore.Qt.CopyAction, mime, QtCore.Qt.LeftButton, QtCore.Qt.NoModifier)
+    window.dropEvent(drop)
+    assert window.controller.tris == 320 and window.controller.target_name == "ball.ply"
+    assert len(window.viewport.plotter.renderer.actors) == actors
+    assert settings.recent_files(window.settings)[0] == str(ball_file)
+
+
+def test_dialogs_open_in_the_last_folder_never_the_working_directory(window, ball_file, tmp_path,
+                                                                      monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    window.settings.remove("last_folder")
+    assert settings.last_folder(window.settings) == settings.default_folder() != str(tmp_path)
+    assert window.load_target_file(str(ball_file))
+    assert settings.last_folder(window.settings) == str(ball_file.parent)
+    seen = []
+    monkeypatch.setattr(QtWidgets.QFileDialog, "getOpenFileName",
+                        lambda parent, title, folder, filt: (seen.append(folder), ("", ""))[1])
+    window.load_target_dialog()
+    assert seen == [str(ball_file.parent)]
+
+
+def test_close_with_unsaved_changes_asks(window, monkeypatch, qtbot):
+    window.confirm_close = True
+    assert not window.unsaved
+    _press(window)
+    assert window.unsaved
+    asked = _answer(monkeypatch, QtWidgets.QMessageBox.Cancel)
+    assert not window.close()
+    assert window.isVisible() and asked and asked[0][0] == "Unsaved changes"
+    _answer(monkeypatch, QtWidgets.QMessageBox.Discard)
+    assert window.close()
+
+
+def test_saving_clears_the_unsaved_mark(window, tmp_path):
+    _press(window)
+    assert window.unsaved
+    assert window.save_result(str(tmp_path / "out.ply"))
+    assert not window.unsaved
+
+
+def test_autosave_is_offered_after_a_crash_and_restores_the_exact_mesh(qtbot, monkeypatch):
+    a = MainWindow()
+    a.confirm_close = False
+    qtbot.addWidget(a)
+    _press(a)
+    path = settings.autosave_path()
+    assert a.autosave() and path.is_file()
+    assert not a.autosave()                      # nothing new since
+    left_behind = path.read_bytes()
+    v, f = a.controller.session.vertices.copy(), a.controller.session.faces.copy()
+    a.close()
+    assert not path.exists()                     # a normal close leaves nothing to recover
+    path.write_bytes(left_behind)                # ... a crash would have
+    b = MainWindow()
+    b.confirm_close = False
+    qtbot.addWidget(b)
+    asked = _answer(monkeypatch, QtWidgets.QMessageBox.Yes)
+    assert b.offer_recovery()
+    assert asked and asked[0][0] == "Recover"
+    np.testing.assert_array_equal(b.controller.session.vertices, v)
+    np.testing.assert_array_equal(b.controller.session.faces, f)
+    assert not path.exists()
+    assert not b.offer_recovery()                # offered once
+
+
+def test_bracket_keys_step_R_and_the_band_follows(window, qtbot):
+    c = window.controller
+    R = c.R
+    box = np.array(window.viewport.band_actor.GetBounds())
+    window.trigger("larger_R")
+    assert c.R == pytest.approx(R + R_STEP)
+    grown = np.array(window.viewport.band_actor.GetBounds())
+    np.testing.assert_allclose(grown[1::2] - grown[::2], box[1::2] - box[::2] + 2 * R_STEP, atol=2e-3)
+    window.trigger("smaller_R")
+    assert c.R == pytest.approx(R)
+
+
+def test_view_keys_look_along_blenders_axes(window):
+    cam = window.viewport.plotter.camera
+    for action, direction in (("view_front", (0, 1, 0)), ("view_right", (-1, 0, 0)), ("view_top", (0, 0, -1))):
+        window.trigger(action)
+        np.testing.assert_allclose(cam.direction, direction, atol=1e-6)
+    # the arrow keys follow the camera: "forward" is away from it
+    window.trigger("view_front")
+    np.testing.assert_allclose(window.controller.view_forward[:2], [0, 1], atol=1e-6)
+    window.trigger("view_right")
+    np.testing.assert_allclose(window.controller.view_forward[:2], [-1, 0], atol=1e-6)
+
+
+def test_a_refused_file_that_repairs_is_offered_repair(window, tmp_path, monkeypatch):
+    m = trimesh.creation.icosphere(subdivisions=2, radius=0.4)
+    faces = m.faces.copy()
+    faces[:40] = faces[:40, ::-1]                 # inconsistent winding: a safe repair
+    path = tmp_path / "wound.ply"
+    trimesh.Trimesh(m.vertices, faces, process=False).export(path)
+    monkeypatch.setattr(QtWidgets.QMessageBox, "warning", lambda *a, **k: pytest.fail(f"warned: {a[2]}"))
+    asked = _answer(monkeypatch, QtWidgets.QMessageBox.Yes)
+    before = path.read_bytes()
+    assert window.load_target_file(str(path))
+    assert "Repair and load it?" in asked[0][1] and "repair=True" not in asked[0][1]
+    assert window.controller.tris == 320 and window.controller.session.volume > 0
+    assert path.read_bytes() == before            # the file itself is not changed
+
+
+def test_an_unrepairable_file_says_why_and_keeps_the_scene(window, tmp_path, monkeypatch):
+    path = tmp_path / "sheet.ply"
+    m = trimesh.creation.icosphere(subdivisions=4, radius=0.4)
+    keep = m.triangles_center[:, 2] < 0.0                  # a bowl: one hole of ~100 edges, too big to fill
+    trimesh.Trimesh(m.vertices, m.faces[keep], process=False).export(path)
+    errors = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "warning", lambda parent, title, text, *a: errors.append(text))
+    monkeypatch.setattr(QtWidgets.QMessageBox, "question", lambda *a, **k: pytest.fail("offered a repair"))
+    tris = window.controller.tris
+    assert not window.load_target_file(str(path))
+    assert errors and str(path) in errors[0] and "repair=True" not in errors[0]
+    assert window.controller.tris == tris
+
+
+def test_fps_counts_only_the_frames_since_the_last_pause(window, monkeypatch):
+    """Regression: after an idle spell the label read 2-8 fps while the real rate was 15-17."""
+    import time as _time
+    now = _time.perf_counter()
+    window._render_times.clear()
+    window._render_times.extend([now - 5.0 + 0.06 * i for i in range(10)])      # before a 4 s pause
+    window._render_times.extend([now - 0.5 + 0.0625 * i for i in range(9)])     # 16 fps since
+    assert window.fps == pytest.approx(16.0)
+
+
+def test_esc_stops_a_demo_with_a_message_and_its_settings_back(window, monkeypatch):
+    errors = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "warning", lambda parent, title, text, *a: errors.append(text))
+    c = window.controller
+    settings_before = (c.R, c.falloff, c.band_detail)
+    window.footprint_demo(tool="sphere")
+    for _ in range(200):                 # ticks by hand: this test must not wait on the timer
+        if c.engaged or not c.playing:
+            break
+        window.tick()
+    assert c.playing and c.engaged and not errors
+    assert (c.R, c.band_detail) != settings_before[::2]
+    window.trigger("stop_stroke")
+    assert not c.playing and not c.engaged
+    assert "stopped" in window.statusBar().currentMessage()
+    assert (c.R, c.falloff, c.band_detail) == settings_before
+
+
+def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path):
+    """``curlsculpt gui --scene footprint --tool sphere --play --screenshot F`` plays the demo, writes F and exits 0."""
+    import subprocess
+    import sys
+
+    from PIL import Image
+    out = tmp_path / "shot.png"
+    run = subprocess.run([sys.executable, "-m", "curlsculpt.app.cli", "gui", "--scene", "footprint", "--tool",
+                          "sphere", "--play", "--screenshot", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    rgb = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    earth = (r > g + 25) & (g > b + 15)               # the brown slab
+    tool = (b > r + 40) & (b > 150)                  # the pale blue tool, lifted
+    assert earth.mean() > 0.05 and tool.mean() > 0.002, (earth.mean(), tool.mean())
