@@ -330,6 +330,15 @@ class SculptController:
         self.goal = Pose(self._clamp(p), self.goal.rotation)
         self._pointer_goal = True
 
+    def set_goal_rotation(self, rotation) -> None:
+        """Turn the goal to ``rotation`` (3, 3), a right-drag trackball on the tool: reached at the next tick."""
+        q = np.asarray(rotation, dtype=np.float64)
+        if q.shape != (3, 3) or not np.isfinite(q).all():
+            return
+        u, _, vt = np.linalg.svd(q)                    # exactly orthonormal
+        self.goal = Pose(self.goal.position, u @ vt)
+        self._pointer_goal = True
+
     def set_goal_xy(self, x: float, y: float) -> None:
         """Move the goal in its horizontal plane (a drag of the tool)."""
         self.set_goal_position([x, y, self.goal.position[2]])
@@ -662,7 +671,7 @@ class SculptController:
         rel = goal.rotation @ current.rotation.T
         rotvec = Rotation.from_matrix(rel).as_rotvec()
         angle = float(np.linalg.norm(rotvec))
-        if angle <= self.max_turn:
+        if angle <= self.max_turn or step == np.inf:
             rotation = goal.rotation
         else:
             rotation = Rotation.from_rotvec(rotvec * (self.max_turn / angle)).as_matrix() @ current.rotation

@@ -9,8 +9,11 @@ wireframe...) never fire inside the app.  The mouse drags of the tool
 """
 from __future__ import annotations
 
+import numpy as np
 from PySide6 import QtCore, QtGui
 from PySide6.QtCore import Qt
+
+from curlsculpt.core.flow.motion import rotation_matrix
 
 from . import keymap
 from .controller import DIRECTIONS
@@ -149,15 +152,21 @@ class InputHandler(QtCore.QObject):
 
     # ------------------------------------------------------------------ mouse
     def _mouse_press(self, event) -> bool:
-        if event.button() != Qt.LeftButton:
-            return False
         mods = event.modifiers()
+        if event.button() not in (Qt.LeftButton, Qt.RightButton):
+            return False
         if not (mods & Qt.ControlModifier or self.main.panel.sculpt_mode):
             return False
         pos = event.position()
+        if event.button() == Qt.RightButton:
+            # A trackball on the tool: sideways turns it about the vertical,
+            # up and down tilts it about the camera's horizontal axis.
+            self._drag = {"rotate": True, "x": pos.x(), "y": pos.y(),
+                          "rotation": self.main.controller.pose.rotation.copy()}
+            return True
         depth = bool(mods & Qt.ShiftModifier)
         start = self.main.controller.pose.position.copy()
-        self._drag = {"depth": depth, "y": pos.y(), "start": start,
+        self._drag = {"rotate": False, "depth": depth, "y": pos.y(), "start": start,
                       "ppu": self.main.viewport.pixels_per_unit(start)}
         if not depth:
             self._drag_plane(pos.x(), pos.y())
@@ -171,6 +180,15 @@ class InputHandler(QtCore.QObject):
 
     def _mouse_move(self, event) -> bool:
         pos = event.position()
+        if self._drag["rotate"]:
+            c = self.main.controller
+            per_pixel = np.pi / max(1, self.main.viewport.widget.height())     # half a turn per viewport height
+            turn = (pos.x() - self._drag["x"]) * per_pixel
+            tilt = (pos.y() - self._drag["y"]) * per_pixel       # drag down: the far side comes up
+            rotation = rotation_matrix(c.view_right, tilt) @ rotation_matrix((0.0, 0.0, 1.0), turn) \
+                @ self._drag["rotation"]
+            c.set_goal_rotation(rotation)
+            return True
         if self._drag["depth"]:
             dz = (self._drag["y"] - pos.y()) / self._drag["ppu"]
             self.main.controller.set_goal_z(self._drag["start"][2] + dz)

@@ -75,6 +75,8 @@ GESTURES: tuple[tuple[str, str], ...] = (
     ("Ctrl+left drag (left drag in sculpt mode)", "move the tool in its horizontal plane; "
                                                   "with Shift, in depth"),
     ("Ctrl+wheel", "move the tool up / down"),
+    ("Ctrl+right drag (right drag in sculpt mode)", "turn the tool: sideways about the vertical, "
+                                                    "up and down about the camera's horizontal axis"),
 )
 
 

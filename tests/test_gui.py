@@ -339,6 +339,26 @@ def test_mouse_drag_moves_tool(window, qtbot):
     assert not c.engaged
 
 
+def test_ctrl_right_drag_turns_the_tool_about_a_horizontal_axis(window, qtbot):
+    c = window.controller
+    vp = window.viewport.widget
+    position = c.pose.position.copy()
+    centre = vp.rect().center()
+    qtbot.mousePress(vp, Qt.RightButton, Qt.ControlModifier, centre)
+    end = centre + type(centre)(0, vp.height() // 6)           # down a sixth of the view: 30 degrees
+    qtbot.mouseMove(vp, end)
+    qtbot.mouseRelease(vp, Qt.RightButton, Qt.ControlModifier, end)
+    for _ in range(3):
+        window.tick()
+    up = c.pose.rotation @ [0.0, 0.0, 1.0]
+    tilt = np.degrees(np.arccos(up[2]))
+    assert tilt == pytest.approx(180.0 * (vp.height() // 6) / vp.height(), abs=1.0)
+    assert abs(up @ c.view_right) < 1e-9                      # about the camera's horizontal axis
+    assert up @ c.view_forward < 0                            # drag down: the far side comes up
+    np.testing.assert_array_equal(c.pose.position, position)  # turned about its pivot
+    assert not c.engaged
+
+
 def test_reset_clears_history(window, qtbot):
     c = window.controller
     v0 = c.session.vertices.copy()
