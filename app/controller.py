@@ -575,9 +575,11 @@ class SculptController:
             self.tool, lowest=float((self.tool.vertices @ rotation.T)[:, 2].min()))
         stroke = press_stroke(turned, self.R, settings["depth"], settings["frames"], xy=(x, y), rim=rim)
         stroke = [(Pose(p.position + (0.0, 0.0, top), rotation), e) for p, e in stroke]
-        # Then rise, lifted, a tool's height and R more, so that the print is in view.
+        # Then rise, lifted, two bounding radii and R more: seen from above at
+        # an angle, the tool no longer hides its print.
         last = stroke[-1][0]
-        stroke.append((Pose(last.position + (0.0, 0.0, self.tool.height + self.R), rotation), False))
+        rise = 2.0 * self.tool.sdf.bounding_radius + self.R
+        stroke.append((Pose(last.position + (0.0, 0.0, rise), rotation), False))
         self.play_stroke(stroke)
         return settings["depth"]
 

@@ -297,7 +297,7 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
     rim = highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top
     assert rim > 0                                                    # the print raised a rim
-    assert c.pose.position[2] + c.tool.lowest > top + c.tool.height       # risen clear: the print shows
+    assert c.pose.position[2] + c.tool.lowest > top + 1.5 * c.tool.sdf.bounding_radius   # risen clear: the print shows
     c.start_print("footprint")
     assert c.goal.position[2] + c.tool.lowest == pytest.approx(top + rim + 1.05 * c.R)
     c.stop_stroke()                                                   # Esc: settings back at once
