@@ -173,6 +173,7 @@ def cmd_bench(args) -> int:
     if args.integrity:
         rows = integrity_table()
         return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
+                           "off_surface", "stopped",
                            "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "first_crossing_frame",
                            "check_ms_per_frame"], "integrity")
     if args.drag_table:

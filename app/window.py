@@ -19,6 +19,7 @@ from PySide6.QtCore import Qt
 
 from curlsculpt.core.geometry.io import save_mesh
 from curlsculpt.core.geometry.validate import load_checked
+from curlsculpt.core.tool.library import load_target
 from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap, settings
@@ -33,6 +34,9 @@ TICK_MS = 16
 
 #: A pause between two renders longer than this starts a new frame-rate count (seconds).
 FPS_GAP_S = 0.25
+
+#: Mesh files larger than this load on a worker thread (bytes).
+LARGE_FILE_BYTES = 8_000_000
 
 MESH_FILTER = "Meshes (*.obj *.ply *.stl *.off);;All files (*)"
 
@@ -73,6 +77,22 @@ def _make_tool_job(name: str, max_band: float):
 def user_reason(text: str) -> str:
     """A loader's refusal in a window's words: the repairs are the dialog's Repair, not an argument."""
     return re.sub(r"load it with repair=True to ", "Repair (offered when it is enough) can ", text)
+
+
+class _LoadTarget:
+    """What to do when a background load of ``path`` is done (see :meth:`MainWindow.load_target_file`)."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def __call__(self, main, job) -> None:
+        try:
+            vertices, faces = job.result()
+            main.controller.set_target((vertices, faces), name=os.path.basename(self.path))
+        except (ValueError, OSError, TypeError) as exc:
+            if not main._offer_repair(self.path, exc):
+                return
+        main._loaded(self.path)
 
 
 class MainWindow(QtWidgets.QMainWindow):
@@ -136,6 +156,18 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def _build_status(self) -> None:
         bar = self.statusBar()
+        # Shown while a tool's grid builds or a large file loads (off the GUI thread).
+        self.progress = QtWidgets.QProgressBar(bar)
+        self.progress.setRange(0, 0)               # busy: the builds report no fraction
+        self.progress.setMaximumWidth(160)
+        self.progress.setTextVisible(False)
+        self.cancel_button = QtWidgets.QPushButton("Cancel", bar)
+        self.cancel_button.setToolTip("Stop waiting: the result of the build or load is thrown away")
+        self.cancel_button.clicked.connect(self.cancel_job)
+        bar.addPermanentWidget(self.progress)
+        bar.addPermanentWidget(self.cancel_button)
+        self.progress.hide()
+        self.cancel_button.hide()
         self.labels = {}
         for key, width in STATUS_LABELS:
             lab = QtWidgets.QLabel(bar)
@@ -404,11 +436,34 @@ class MainWindow(QtWidgets.QMainWindow):
         if name == "sphere":
             self._tool_ready(make_tool("sphere", max_band=R_MAX), then)
             return
+        self._start_job(_Job(_make_tool_job, name, R_MAX), name, then,
+                        f"Building the distance grid of {os.path.basename(name)} "
+                        "(first time a few seconds, then cached)...")
+
+    def _start_job(self, job, name, then, message: str) -> None:
         QtWidgets.QApplication.setOverrideCursor(Qt.BusyCursor)
         self.panel.set_building(True)
-        self.statusBar().showMessage(f"Building the distance grid of {name} "
-                                     "(first time a few seconds, then cached)...")
-        self._job = (_Job(_make_tool_job, name, R_MAX), name, then)
+        self.progress.show()
+        self.cancel_button.show()
+        self.statusBar().showMessage(message)
+        self._job = (job, name, then)
+
+    def _end_job(self) -> None:
+        self._job = None
+        QtWidgets.QApplication.restoreOverrideCursor()
+        self.panel.set_building(False)
+        self.progress.hide()
+        self.cancel_button.hide()
+        self.statusBar().clearMessage()
+
+    def cancel_job(self) -> None:
+        """Stop waiting for the tool build or file load running now; its result is dropped."""
+        if self._job is None:
+            return
+        name = self._job[1]
+        self._end_job()
+        self.panel.tool_combo.setCurrentText(self.controller.tool.name)
+        self._status(f"Cancelled: {os.path.basename(str(name))}")
 
     @property
     def busy(self) -> bool:
@@ -418,10 +473,10 @@ class MainWindow(QtWidgets.QMainWindow):
         future, name, then = self._job
         if not future.done():
             return
-        self._job = None
-        QtWidgets.QApplication.restoreOverrideCursor()
-        self.panel.set_building(False)
-        self.statusBar().clearMessage()
+        self._end_job()
+        if isinstance(then, _LoadTarget):
+            then(self, future)
+            return
         try:
             tool = future.result()
         except Exception as exc:  # noqa: BLE001
@@ -552,7 +607,26 @@ class MainWindow(QtWidgets.QMainWindow):
         urls = [u for u in mime.urls() if u.isLocalFile()] if mime.hasUrls() else []
         return urls[0].toLocalFile() if len(urls) == 1 else None
 
-    def load_target_file(self, path: str) -> bool:
+    def load_target_file(self, path: str, background: bool | None = None) -> bool:
+        """Load a mesh file as the target; False (with a message) if it cannot be used.
+
+        Files over ``LARGE_FILE_BYTES`` (or with ``background``) are read and
+        checked on a worker thread with a progress bar and Cancel; then this
+        returns True once the load has started, and the target changes when
+        it is done.
+        """
+        if background is None:
+            try:
+                background = os.path.getsize(path) > LARGE_FILE_BYTES
+            except OSError:
+                background = False
+        if background:
+            if self._job is not None:
+                self._status("Still busy with the previous build or load...")
+                return False
+            self._start_job(_Job(load_target, path), path, _LoadTarget(path),
+                            f"Loading {os.path.basename(path)}...")
+            return True
         QtWidgets.QApplication.setOverrideCursor(Qt.WaitCursor)
         try:
             self.controller.set_target(path, name=os.path.basename(path))
@@ -562,11 +636,14 @@ class MainWindow(QtWidgets.QMainWindow):
                 return False
         else:
             QtWidgets.QApplication.restoreOverrideCursor()
+        self._loaded(path)
+        return True
+
+    def _loaded(self, path: str) -> None:
         settings.remember_file(self.settings, path)
         self._saved_shape = self._shape_version + 1        # as loaded: nothing to save yet
         self._scene_replaced(reset_camera=True)
         self._status(f"Loaded {path}: {self.controller.tris:,} triangles")
-        return True
 
     def save_dialog(self) -> None:
         path, selected = QtWidgets.QFileDialog.getSaveFileName(

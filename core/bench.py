@@ -264,7 +264,9 @@ def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
     """Every :data:`INTEGRITY_CASES` stroke: crossings after it (exact predicates), drift, growth, cost.
 
     Columns: triangles before and after, drift, crossing pairs after the
-    stroke, closed and manifold, engine ms per engaged frame (median and
+    stroke, closed and manifold, the vertices off the exact surface
+    (``SculptSession.off_surface``), whether the engine stopped the stroke,
+    engine ms per engaged frame (median and
     max, the crossing check excluded), and with ``check_crossings`` the
     frames that left crossings, the first such frame and the check's
     median ms per frame.  ``names`` picks cases by name.
@@ -278,6 +280,7 @@ def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
         rows.append({"case": name, "tris_before": r["tris_before"], "tris_after": r["tris_after"],
                      "drift_pct": r["drift_pct"], "crossings": int(len(self_intersections(s.vertices, s.faces))),
                      "closed_manifold": not closed_manifold_problems(s.vertices, s.faces),
+                     "off_surface": r["off_surface"], "stopped": bool(r["stopped"]),
                      "engine_ms_per_frame": r["engine_ms_per_frame"], "max_frame_ms": r["max_frame_ms"],
                      **{k: r[k] for k in ("crossing_frames", "first_crossing_frame", "check_ms_per_frame")
                         if k in r}})

@@ -250,3 +250,26 @@ def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path):
     earth = (r > g + 25) & (g > b + 15)               # the brown slab
     tool = (b > r + 40) & (b > 150)                  # the pale blue tool, lifted
     assert earth.mean() > 0.05 and tool.mean() > 0.002, (earth.mean(), tool.mean())
+
+
+def test_a_large_file_loads_off_the_gui_thread_with_a_progress_bar(window, ball_file, qtbot):
+    assert window.load_target_file(str(ball_file), background=True)
+    assert window.busy and window.progress.isVisible() and window.cancel_button.isVisible()
+    qtbot.waitUntil(lambda: window.tick() or not window.busy, timeout=30000)
+    assert window.controller.tris == 320 and window.controller.target_name == "ball.ply"
+    assert not window.progress.isVisible() and not window.cancel_button.isVisible()
+    assert QtWidgets.QApplication.overrideCursor() is None
+
+
+def test_cancel_drops_a_load_and_keeps_the_scene(window, ball_file, qtbot):
+    tris = window.controller.tris
+    assert window.load_target_file(str(ball_file), background=True)
+    job = window._job[0]
+    window.cancel_job()
+    assert not window.busy and not window.progress.isVisible()
+    assert "Cancelled" in window.statusBar().currentMessage()
+    qtbot.waitUntil(job.done, timeout=30000)
+    for _ in range(3):
+        window.tick()
+    assert window.controller.tris == tris
+    assert QtWidgets.QApplication.overrideCursor() is None
