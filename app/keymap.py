@@ -61,6 +61,8 @@ KEYMAP: tuple[Shortcut, ...] = (
     Shortcut(("B",), "toggle_band", "show / hide the field band around the tool"),
     Shortcut(("Alt+H",), "toggle_tool_visible", "show / hide the tool"),
     Shortcut(("Alt+Z",), "toggle_wireframe", "show / hide the target's triangle edges"),
+    Shortcut(("Alt+A",), "toggle_antialiasing", "anti-aliasing (FXAA) on / off (off: software OpenGL draws "
+                                                 "twice as fast)"),
     Shortcut(("F12",), "screenshot_dialog", "save a screenshot of the viewport (PNG)"),
     Shortcut(("Ctrl+Shift+O",), "load_tool_dialog", "load a closed mesh file as the tool"),
     Shortcut(("F1",), "show_shortcuts", "list the keys and mouse gestures"),

@@ -21,7 +21,8 @@ MENUS: tuple[tuple[str, tuple], ...] = (
     ("&File", ("load_target_dialog", "@recent", "load_tool_dialog", None, "save_dialog", "screenshot_dialog",
                None, "close")),
     ("&Edit", ("undo", "redo", None, "reset")),
-    ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", None, "view_front", "view_right",
+    ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", "toggle_antialiasing", None,
+               "view_front", "view_right",
                "view_top", "reset_camera")),
     ("&Tool", ("@tools", None, "load_tool_dialog", None, "smaller_R", "larger_R", None, "toggle_sculpt_mode",
                "toggle_band_detail")),
@@ -33,7 +34,7 @@ MENUS: tuple[tuple[str, tuple], ...] = (
 TEXTS = {"close": "Quit", "about": "About CurlSculpt"}
 
 #: Entries with a check mark: action -> name of the window property it shows.
-CHECKED = {"toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",
+CHECKED = {"toggle_antialiasing": "antialiasing", "toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",
            "toggle_sculpt_mode": "sculpt_mode", "toggle_band_detail": "band_detail"}
 
 

@@ -253,6 +253,7 @@ class Viewport:
         self.tool_actor = None
         self.axis_actor = None
         self.renders = 0
+        self._fxaa = False
         self._tool_matrix = np.eye(4)      # the tool actor's user matrix
         self._tool_visible = True
         # The field's band: shown by default, drawn from the first set_band.
@@ -488,6 +489,28 @@ class Viewport:
     def wireframe(self) -> bool:
         """Whether the target's triangle edges are drawn over its surface."""
         return bool(self.target_actor.GetProperty().GetEdgeVisibility())
+
+    @property
+    def antialiasing(self) -> bool:
+        """Whether FXAA smooths the image (off by default; see :meth:`set_antialiasing`)."""
+        return self._fxaa
+
+    def set_antialiasing(self, on: bool) -> None:
+        """FXAA on or off.
+
+        Off by default: under software OpenGL it nearly doubles the draw
+        (measured 85-89 ms to 163 ms a frame at 1300x850); with a GPU it
+        is cheap.
+        """
+        if not isinstance(on, bool):
+            raise TypeError(f"antialiasing must be True or False, got {on!r}")
+        if on == self._fxaa:
+            return
+        if on:
+            self.plotter.enable_anti_aliasing("fxaa")
+        else:
+            self.plotter.disable_anti_aliasing()
+        self._fxaa = on
 
     def set_wireframe(self, on: bool) -> None:
         """Draw the target's triangle edges (dark, one pixel) on top of its shaded surface, or not.

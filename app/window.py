@@ -288,6 +288,16 @@ class MainWindow(QtWidgets.QMainWindow):
         self._dirty = True
         self._status("Triangle edges shown" if self.viewport.wireframe else "Triangle edges hidden")
 
+    @property
+    def antialiasing(self) -> bool:
+        return self.viewport.antialiasing
+
+    def toggle_antialiasing(self) -> None:
+        self.viewport.set_antialiasing(not self.viewport.antialiasing)
+        self._dirty = True
+        self._status("Anti-aliasing (FXAA) on: smoother edges, a slower frame without a GPU"
+                     if self.viewport.antialiasing else "Anti-aliasing off")
+
     def toggle_tool_visible(self) -> None:
         self.viewport.set_tool_visible(not self.viewport.tool_visible)
         self._dirty = True

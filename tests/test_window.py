@@ -70,7 +70,7 @@ def test_menu_bar_has_the_sculptor_menus_and_each_entry_shows_its_key(window):
 
 def test_view_menu_toggles_follow_the_viewport(window):
     for action, prop in (("toggle_wireframe", "wireframe"), ("toggle_tool_visible", "tool_visible"),
-                         ("toggle_band", "band_visible")):
+                         ("toggle_band", "band_visible"), ("toggle_antialiasing", "antialiasing")):
         before = getattr(window, prop)
         window.menu_actions[action].trigger()
         assert getattr(window, prop) is (not before)
