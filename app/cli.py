@@ -155,6 +155,10 @@ def cmd_bench(args) -> int:
         return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                         "remesh_share_pct", "replay_per_advect"], "replay-table")
+    if args.window:
+        from curlsculpt.app.window_bench import window_table
+        rows = window_table()
+        return emit(rows, sorted({k for row in rows for k in row}, key=lambda k: (k != "case", k)), "window")
     if args.soak:
         from curlsculpt.app.soak import soak
 
@@ -329,6 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="drift against split length, replay on and off (footprint)")
     bench.add_argument("--drag-table", action="store_true",
                        help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
+    bench.add_argument("--window", action="store_true",
+                       help="drive the real window (needs a display or xvfb-run): pointer lag, CPU per frame")
     bench.add_argument("--soak", action="store_true",
                        help="random strokes through the app's controller: exceptions, crossings, drift")
     bench.add_argument("--strokes", type=int, default=1000, help="--soak: how many strokes (default 1000)")

@@ -273,3 +273,13 @@ def test_cancel_drops_a_load_and_keeps_the_scene(window, ball_file, qtbot):
         window.tick()
     assert window.controller.tris == tris
     assert QtWidgets.QApplication.overrideCursor() is None
+
+
+def test_window_bench_pointer_drag_ends_with_the_tool_at_the_pointer(window):
+    from curlsculpt.app.window_bench import DRAG_LENGTH, pointer_lag
+    app = QtWidgets.QApplication.instance()
+    start = window.controller.pose.position[0]
+    row = pointer_lag(app, window)
+    assert window.controller.pose.position[0] == pytest.approx(start + DRAG_LENGTH)
+    assert row["lag_s"] >= 0 and row["fps"] > 0 and row["tris"] >= 16654
+    assert window.controller.undo_stack                     # the engaged drag sculpted the slab

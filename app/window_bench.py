@@ -1,0 +1,124 @@
+"""A benchmark that drives the real window (``curlsculpt bench --window``; needs a display or Xvfb).
+
+Two measurements, both on the window's own timer and render path:
+
+* **Pointer lag.** A scripted drag moves the pointer goal in a straight
+  line, 0.6 units in 1.45 s of wall time, with the tool engaged a little
+  way into the slab; at each tick the goal is where the pointer is then.
+  The lag is the wall time from the pointer reaching its end to the tool
+  being there (``SculptController.set_goal_position``: the tool follows at
+  the next tick, so the lag is about one frame, whatever the frame rate).
+* **CPU per frame in the footprint demo.** Per tick of the demo's press:
+  the engine (``SculptController.tick``), the render-mesh preparation and
+  upload of the changed points and normals to VTK's arrays
+  (``Viewport.update_target``), and the GL draw (``Viewport.render``, which
+  under software OpenGL is the draw itself; VTK's copy of the arrays to
+  the GPU also happens inside it).  The CPU time outside the draw is the
+  engine plus the preparation.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+DRAG_LENGTH = 0.6
+DRAG_SECONDS = 1.45
+
+
+def _timed(obj, name: str, into: list, keep=None):
+    """Wrap ``obj.name`` so that each call appends its wall time (ms) to ``into``
+    (with ``keep``, only the calls whose result ``keep`` accepts)."""
+    original = getattr(obj, name)
+
+    def wrapper(*args, **kwargs):
+        t0 = time.perf_counter()
+        out = original(*args, **kwargs)
+        if keep is None or keep(out):
+            into.append(1e3 * (time.perf_counter() - t0))
+        return out
+    setattr(obj, name, wrapper)
+
+
+def _spin(app, seconds: float) -> None:
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        app.processEvents()
+        time.sleep(0.001)
+
+
+def pointer_lag(app, window) -> dict:
+    c = window.controller
+    top = float(c.session.vertices[:, 2].max())
+    c.set_goal_z(top + 0.02 - c.tool.lowest)           # its lowest point 0.02 above the top: the band reaches in
+    _spin(app, 0.5)
+    if not c.set_engaged(True):
+        raise RuntimeError(f"could not engage for the drag: {c.notice}")
+    start = c.pose.position.copy()
+    end = start + [DRAG_LENGTH, 0.0, 0.0]
+    frames0 = window.frames_drawn
+    t0 = time.perf_counter()
+    while True:
+        now = time.perf_counter()
+        s = min(1.0, (now - t0) / DRAG_SECONDS)
+        p = start + s * (end - start)
+        c.set_goal_xy(p[0], p[1])
+        if s >= 1.0:
+            t_end = now                    # the pointer is at its end from here on
+            break
+        app.processEvents()
+        time.sleep(0.002)
+    while np.linalg.norm(c.pose.position - end) > 1e-9 and time.perf_counter() - t_end < 30.0:
+        app.processEvents()
+        time.sleep(0.001)
+    lag = time.perf_counter() - t_end
+    fps = (window.frames_drawn - frames0) / (time.perf_counter() - t0)
+    c.set_engaged(False)
+    return {"case": "pointer drag 0.6 in 1.45 s (engaged)", "lag_s": lag, "fps": fps,
+            "tris": int(c.tris)}
+
+
+def footprint_frames(app, window, tool: str = "foot_left") -> dict:
+    c, vp = window.controller, window.viewport
+    engine, prepare, draw = [], [], []
+    _timed(c, "tick", engine, keep=lambda result: result.mesh_changed)
+    _timed(vp, "update_target", prepare)
+    _timed(vp, "render", draw)
+    window.print_demo("footprint", tool=tool)
+    t0 = time.perf_counter()
+    while (c.playing or window.busy) and time.perf_counter() - t0 < 600:
+        app.processEvents()
+        time.sleep(0.001)
+    # Each tick that changed the mesh is followed by one preparation of it.
+    n = min(len(engine), len(prepare))
+    if n == 0:
+        raise RuntimeError("the footprint demo changed no frame")
+    e, p = np.array(engine[-n:]), np.array(prepare[-n:])
+    outside = e + p
+    peak = int(np.argmax(outside))
+    return {"case": "footprint demo, press frames", "frames": int(len(p)), "tris_after": int(c.tris),
+            "engine_ms_median": float(np.median(e)), "prepare_ms_median": float(np.median(p)),
+            "cpu_outside_draw_ms_median": float(np.median(outside)),
+            "cpu_outside_draw_ms_peak": float(outside[peak]),
+            "draw_ms_median": float(np.median(draw)) if draw else 0.0}
+
+
+def window_table(size=(1300, 850), tool: str = "foot_left") -> list[dict]:
+    """Open a window of ``size`` and run both measurements; rows for the table."""
+    from PySide6 import QtWidgets
+
+    from curlsculpt.app.window import MainWindow
+    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
+    window = MainWindow()
+    window.confirm_close = False
+    window.resize(*size)
+    window.show()
+    _spin(app, 1.0)
+    try:
+        rows = [pointer_lag(app, window)]
+        window.reset()
+        _spin(app, 0.3)
+        rows.append(footprint_frames(app, window, tool))
+    finally:
+        window.close()
+    return rows
