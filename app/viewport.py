@@ -41,6 +41,8 @@ FEATURE_DEG = 60.0
 EARTH = (0.60, 0.44, 0.29)
 TOOL_LIFTED = (0.55, 0.72, 0.95)
 TOOL_ENGAGED = (1.00, 0.55, 0.18)
+#: The target where the field acts (its vertices with d < R): a lighter, warmer earth.
+CONTACT = (0.86, 0.62, 0.36)
 BAND_COLOUR = (0.62, 0.93, 1.00)
 BAND_OPACITY = 0.18
 EDGE_COLOUR = (0.10, 0.08, 0.06)
@@ -254,6 +256,8 @@ class Viewport:
         self.axis_actor = None
         self.renders = 0
         self._fxaa = False
+        #: Render vertices tinted as the contact region (:meth:`set_contact`).
+        self.contact_count = 0
         self._tool_matrix = np.eye(4)      # the tool actor's user matrix
         self._tool_visible = True
         # The field's band: shown by default, drawn from the first set_band.
@@ -290,6 +294,9 @@ class Viewport:
         self._render_faces = render_faces
         self.render_source = src
         self._attach_normals(normals)          # copy_from dropped the point data
+        if self.contact_count:
+            self._mapper.ScalarVisibilityOff()
+            self.contact_count = 0
         self.target_mesh.Modified()
         if reset_camera:
             self.reset_camera()
@@ -308,7 +315,51 @@ class Viewport:
             mesh.faces = _pv_faces(render_faces)
             self._render_faces = render_faces
             self._attach_normals(normals)
+        self._drop_stale_contact()
         mesh.Modified()
+
+    # ------------------------------------------------------------------ contact
+    def set_contact(self, vertex_index) -> None:
+        """Tint the target vertices ``vertex_index`` (k,) int64, target numbering: where the field acts.
+
+        An empty index removes the tint.  The colours are one uint8 RGB
+        array over the render vertices, rebuilt per call (O(render
+        vertices)).
+        """
+        if self.target_mesh is None or self.render_source is None:
+            return
+        index = np.asarray(vertex_index, dtype=np.int64).ravel()
+        point_data = self.target_mesh.GetPointData()
+        if len(index) == 0:
+            if self.contact_count:
+                point_data.RemoveArray("Contact")
+                self._mapper.ScalarVisibilityOff()
+                self.contact_count = 0
+                self.target_mesh.Modified()
+            return
+        size = max(int(self.render_source.max()) + 1, int(index.max()) + 1)
+        mask = np.zeros(size, dtype=bool)
+        mask[index] = True
+        tinted = mask[self.render_source]
+        colours = np.empty((len(tinted), 3), dtype=np.uint8)
+        colours[:] = np.round(255 * np.asarray(EARTH)).astype(np.uint8)
+        colours[tinted] = np.round(255 * np.asarray(CONTACT)).astype(np.uint8)
+        array = numpy_to_vtk(colours, deep=True)
+        array.SetName("Contact")
+        point_data.SetScalars(array)
+        self._mapper.SetColorModeToDirectScalars()
+        self._mapper.SetScalarModeToUsePointData()
+        self._mapper.ScalarVisibilityOn()
+        self.contact_count = int(tinted.sum())
+        self.target_mesh.Modified()
+
+    def _drop_stale_contact(self) -> None:
+        """After the render mesh changed size, the tint's array no longer fits it: drop it."""
+        if self.contact_count and self.target_mesh.GetPointData().GetArray("Contact") is not None \
+                and self.target_mesh.GetPointData().GetArray("Contact").GetNumberOfTuples() != self.target_mesh.n_points:
+            self.target_mesh.GetPointData().RemoveArray("Contact")
+            self._mapper.ScalarVisibilityOff()
+            self.contact_count = 0
 
     def _attach_normals(self, normals: np.ndarray) -> None:
         self._normals = np.ascontiguousarray(normals)

@@ -192,6 +192,7 @@ class MainWindow(QtWidgets.QMainWindow):
         c = self.controller
         self.viewport.set_tool_pose(c.pose, c.engaged)
         self.viewport.set_target(c.session.vertices, c.session.faces, reset_camera=reset_camera)
+        self._show_contact()
         self._shape_version += 1
         self._sync_widgets()
         self._dirty = True
@@ -300,19 +301,30 @@ class MainWindow(QtWidgets.QMainWindow):
 
     def toggle_tool_visible(self) -> None:
         self.viewport.set_tool_visible(not self.viewport.tool_visible)
+        self._show_contact()
         self._dirty = True
         self._status("Tool shown" if self.viewport.tool_visible
                      else f"Tool hidden ({keymap.key('toggle_tool_visible')} shows it)")
 
     def toggle_band(self) -> None:
         self.viewport.show_band(not self.viewport.band_visible)
+        self._show_contact()
         self._dirty = True
         self._status(f"Field band (R = {self.controller.R:.3f}) shown" if self.viewport.band_visible
                      else "Field band hidden")
 
+    def _show_contact(self) -> None:
+        """Tint the target where the field would act now (with the band shown and the tool visible)."""
+        vp = self.viewport
+        index = self.controller.session.vertices_in_band() if vp.band_visible and vp.tool_visible else ()
+        if len(index) or vp.contact_count:
+            vp.set_contact(index)
+            self._dirty = True
+
     def _show_band(self) -> None:
-        """Draw the band of the current tool and R (after either changed)."""
+        """Draw the band of the current tool and R (after either changed), and its contact region."""
         self.viewport.set_band(self.controller.tool, self.controller.R)
+        self._show_contact()
         self._dirty = True
 
     def smaller_R(self) -> None:  # noqa: N802 - R is the paper's name
@@ -689,6 +701,8 @@ class MainWindow(QtWidgets.QMainWindow):
         if result is None:
             return
         self._show(result)
+        if result.pose_changed or result.mesh_changed:
+            self._show_contact()
         self._check_crossings()
         self._report(result)
         if result.stats is not None or result.stroke_finished:

@@ -446,3 +446,19 @@ def test_per_frame_crossing_check_sees_what_the_exact_check_finds_after_the_stro
     assert (final > 0) == any(st.crossings for st in stats)
     engaged = [st for st in stats if st.engaged and st.vertices_moved]
     assert all("check" in st.ms for st in engaged)
+
+
+def test_vertices_in_band_are_exactly_those_closer_than_R():
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.sdf import SphereSDF
+    v, f = earth_slab(30, size=1.6, thickness=0.4)
+    top = v[:, 2].max()
+    R = 0.1
+    s = SculptSession(v, f, SphereSDF(0.3), Pose([0.1, 0.0, top + 0.3 + 0.4 * R]), R=R)
+    inside = s.vertices_in_band()
+    d = np.linalg.norm(v - s.pose.position, axis=1) - 0.3
+    np.testing.assert_array_equal(np.sort(inside), np.flatnonzero(d < R))
+    assert len(inside) > 0
+    assert len(s.vertices_in_band(Pose([0.1, 0.0, top + 0.3 + 1.5 * R]))) == 0

@@ -283,3 +283,22 @@ def test_window_bench_pointer_drag_ends_with_the_tool_at_the_pointer(window):
     assert window.controller.pose.position[0] == pytest.approx(start + DRAG_LENGTH)
     assert row["lag_s"] >= 0 and row["fps"] > 0 and row["tris"] >= 16654
     assert window.controller.undo_stack                     # the engaged drag sculpted the slab
+
+
+def test_the_target_is_tinted_where_the_field_acts_and_follows_the_band(window):
+    c, vp = window.controller, window.viewport
+    assert vp.contact_count == 0                              # hovering 1.05 R above: nothing in reach
+    top = float(c.session.vertices[:, 2].max())
+    c.set_goal_z(top + 0.5 * c.R - c.tool.lowest)             # lowest point half R above the top
+    window.tick()
+    inside = c.session.vertices_in_band()
+    assert len(inside) > 0 and vp.contact_count > 0
+    tinted = vp.target_mesh.point_data["Contact"]
+    from curlsculpt.app.viewport import CONTACT, EARTH
+    expected = np.where(np.isin(vp.render_source, inside)[:, None], np.round(255 * np.array(CONTACT)),
+                        np.round(255 * np.array(EARTH)))
+    np.testing.assert_array_equal(tinted, expected)
+    window.trigger("toggle_band")                             # no band shown: no tint
+    assert vp.contact_count == 0
+    window.trigger("toggle_band")
+    assert vp.contact_count > 0

@@ -177,6 +177,25 @@ class SculptSession:
         d, _ = self.tool.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
         return inside[d < -depth]
 
+    def vertices_in_band(self, pose: Pose | None = None) -> np.ndarray:
+        """Indices (k,) int64 of the target vertices where the field acts: ``d < R`` at ``pose``.
+
+        ``d`` is the tool's signed distance (negative inside); ``pose``
+        defaults to the current one.  The window tints them (the contact
+        region).  Costs a ball cull over the vertices and one distance
+        evaluation per vertex near the tool.
+        """
+        pose = self.pose if pose is None else pose
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        c = np.ascontiguousarray(pose.position, dtype=np.float64)
+        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2],
+                                               self.tool.bounding_radius + self.R)
+        if len(near) == 0:
+            return near
+        d, _ = self.tool.evaluate((self.vertices[near] - c) @ pose.rotation)
+        return near[d < self.R]
+
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:
         """Move the tool to ``pose`` over one frame.
