@@ -15,10 +15,30 @@ import numpy as np
 from curlsculpt.core.bench import format_cell
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from curlsculpt.core.geometry.io import load_mesh, save_mesh
+from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume
 from curlsculpt.core.geometry.validate import diagnose
 from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press, run_print
+
+
+def _finite(value):
+    """``value`` with every non-finite float as None (JSON has no NaN or Infinity)."""
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def to_json(value) -> str:
+    """Strict JSON of ``value``: non-finite numbers become ``null``."""
+    return json.dumps(_finite(value), allow_nan=False)
 
 
 def _print_table(rows: list[dict], columns: list[str]) -> None:
@@ -41,6 +61,8 @@ def cmd_effect(args) -> int:
         print(f"curlsculpt: {', '.join(given)} {verb} not apply to {args.scene} (a global effect, no tool)",
               file=sys.stderr)
         return 2
+    if args.out:
+        check_writable(args.out)             # before the effect runs, not after
     try:
         result = run_effect(args.scene, target=args.target or "rod", axis=args.axis or "auto",
                             region=args.region or "whole", angle_deg=180.0 if args.angle is None else args.angle,
@@ -53,7 +75,7 @@ def cmd_effect(args) -> int:
         save_mesh(args.out, vertices, faces)
         result["out"] = str(args.out)
     if args.json:
-        print(json.dumps(result))
+        print(to_json(result))
     else:
         print(f"{result['scene']}: {result['target']} about {result['axis']} ({result['region']}), "
               f"{result['angle_deg']:g} degrees in {result['frames']} frames")
@@ -87,6 +109,8 @@ def cmd_run(args) -> int:
     if drag_only and args.scene != "drag":
         print(f"curlsculpt: {', '.join(drag_only)} applies only to drag", file=sys.stderr)
         return 2
+    if args.out:
+        check_writable(args.out)             # before the scene runs, not after
     if args.scene in PRINT_SCENES:
         result = run_print(args.scene, **given)
     elif args.scene == "drag":
@@ -99,7 +123,7 @@ def cmd_run(args) -> int:
         save_mesh(args.out, session.vertices, session.faces)
         result["out"] = str(args.out)
     if args.json:
-        print(json.dumps(result))
+        print(to_json(result))
     else:
         print(f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames")
         print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
@@ -145,7 +169,7 @@ def cmd_bench(args) -> int:
     def emit(rows, columns, table):
         if args.json:
             for row in rows:
-                print(json.dumps(row))
+                print(to_json(row))
         else:
             _print_table(rows, columns)
         write_docs(table, rows, columns)
@@ -168,7 +192,7 @@ def cmd_bench(args) -> int:
         result = soak(args.strokes, args.seed, progress=progress)
         result.pop("rows")
         if args.json:
-            print(json.dumps(result))
+            print(to_json(result))
         else:
             for key, value in result.items():
                 print(f"{key:24s} {value if not isinstance(value, float) else f'{value:.4g}'}")
@@ -188,7 +212,7 @@ def cmd_bench(args) -> int:
         result = long_stroke(circle=args.long == "circle")
         columns = ["frame", "replay_ms", "remesh_ms", "engine_ms", "tris", "remesh_share_pct", "replay_per_advect"]
         if args.json:
-            print(json.dumps(result))
+            print(to_json(result))
         else:
             print(f"long {result['stroke']} stroke, {result['frames']} frames, slab {result['tris_before']} "
                   f"triangles, drift {result['drift_pct']:+.4f} %")
@@ -200,7 +224,7 @@ def cmd_bench(args) -> int:
         row = run_bench_scenario(scenario, remesh=args.remesh)
         rows.append(row)
         if args.json:
-            print(json.dumps(row), flush=True)
+            print(to_json(row), flush=True)
     columns = ["scenario", "tris", "frames", "engine_ms_per_frame", "fps", "vertices_moved_per_frame",
                "ns_per_vertex_substep", "volume_before", "volume_after", "drift_pct", "remesh_share_pct",
                "replay_per_advect"]
@@ -216,7 +240,7 @@ def cmd_info(args) -> int:
     except (MeshError, OSError) as exc:
         msg = str(exc)
         if args.json:
-            print(json.dumps({"file": str(args.file), "usable": False, "error": msg}))
+            print(to_json({"file": str(args.file), "usable": False, "error": msg}))
         else:
             print(f"curlsculpt: {msg}", file=sys.stderr)
         return 2
@@ -233,7 +257,7 @@ def cmd_info(args) -> int:
         "problems": [{"kind": p.kind, "fatal": p.fatal, "message": str(p)} for p in problems],
     }
     if args.json:
-        print(json.dumps(info))
+        print(to_json(info))
     else:
         print(f"{args.file}: {info['triangles']} triangles, {info['vertices']} vertices, "
               f"{'closed' if closed else 'open'}")

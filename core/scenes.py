@@ -65,6 +65,25 @@ def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> fl
     return float(v[near, 2].max()) if near.any() else -np.inf
 
 
+def aim_site(vertices: np.ndarray, reach: float) -> tuple[float, float, float]:
+    """(x, y, top): where a headless press or drag goes down on a target.
+
+    Above the middle of the target's box (in x and y, wherever the target
+    lies), starting from the highest vertex within ``reach`` (the tool's
+    bounding radius) of that vertical line.  Raises ValueError, naming the
+    place, when nothing of the target is within reach there (a ring seen
+    from above, say): the stroke would miss it.
+    """
+    v = as_vertices(vertices)
+    x, y = (0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2])).tolist()
+    top = highest_under(v, x, y, reach)
+    if not np.isfinite(top):
+        raise ValueError(f"nothing of the target lies within the tool's reach ({reach:.4g}) of the "
+                         f"vertical through the middle of its box (x={x:.4g}, y={y:.4g}): a press there "
+                         "would miss it (is it a ring?)")
+    return x, y, top
+
+
 def surface_height(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) -> float:
     """Highest z where the vertical line through (x, y) meets the mesh.
 
@@ -148,7 +167,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings)
     session = result["session"]
-    height = surface_height(session.vertices, session.faces, 0.0, 0.0)
+    height = surface_height(session.vertices, session.faces, *result["aim"])
     result.update(scene="press", press_depth=depth, print_depth=float(result.pop("top") - height))
     return result
 
@@ -199,8 +218,9 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     ``crossing_frames`` (frames that left crossings), ``first_crossing_frame``
     (None if none) and ``check_ms_per_frame`` (median).
     """
-    vertices, faces, top = make_target(target, slab_n=slab_n)
-    stroke = [(p.moved((0, 0, top)), e) for p, e in stroke]
+    vertices, faces, _ = make_target(target, slab_n=slab_n)
+    x, y, top = aim_site(vertices, spec.sdf.bounding_radius)
+    stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
                             if remesh else None, check_crossings=check_crossings)
@@ -226,7 +246,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
         "remesh_share_pct": remesh_share_pct(stats),
         "replay_per_advect": replay_per_advect(stats),
         "stopped": stopped, "off_surface": int(len(session.off_surface())),
-        "top": top, "session": session,
+        "top": top, "aim": [float(x), float(y)], "session": session,
     }
 
 

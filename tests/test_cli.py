@@ -114,3 +114,50 @@ def test_run_refuses_options_of_the_other_kind_of_scene(capsys):
     assert "--angle, --axis apply only to twist" in capsys.readouterr().err
     assert main(["run", "bend", "--frames", "0"]) == 2
     assert "frames must be a positive integer" in capsys.readouterr().err
+
+
+def test_out_is_checked_before_the_scene_runs(tmp_path, capsys, monkeypatch):
+    """Regression: --out was checked only after the whole scene had run."""
+    import curlsculpt.app.cli as cli
+    ran = []
+    monkeypatch.setattr(cli, "run_press", lambda **k: ran.append(k))
+    for out, cause in ((tmp_path / "missing" / "x.ply", "does not exist"), (tmp_path / "x.xyz", "cannot write"),
+                       (tmp_path, "is a folder")):
+        assert cli.main(["run", "press", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert str(out) in err and cause in err, err
+    assert not ran and list(tmp_path.iterdir()) == []
+
+
+def test_a_target_the_press_would_miss_says_so_and_json_stays_valid(tmp_path, capsys):
+    import json
+
+    import trimesh
+
+    import curlsculpt.app.cli as cli
+    ring = tmp_path / "ring.ply"
+    trimesh.creation.annulus(r_min=0.8, r_max=1.0, height=0.2).export(ring)
+    assert cli.main(["run", "press", "--target", str(ring), "--json"]) == 2
+    err = capsys.readouterr()
+    assert "would miss" in err.err and err.out == ""
+    assert json.loads(cli.to_json({"a": float("nan"), "b": [1.0, float("inf")]})) == {"a": None, "b": [1.0, None]}
+
+
+def test_a_target_far_from_the_origin_is_pressed_where_it_is(tmp_path, capsys):
+    import json
+
+    import curlsculpt.app.cli as cli
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.geometry.shapes import earth_slab
+    v, f = earth_slab(24)
+    results = []
+    for name, shift in (("here.ply", [0.0, 0.0, 0.0]), ("far.ply", [1000.0, -500.0, 20.0])):
+        save_mesh(tmp_path / name, v + shift, f)
+        assert cli.main(["run", "press", "--target", str(tmp_path / name), "--frames", "30", "--json"]) == 0
+        results.append(json.loads(capsys.readouterr().out))
+    here, far = results
+    assert far["aim"] == pytest.approx([1000.0, -500.0]) and here["aim"] == pytest.approx([0.0, 0.0])
+    assert here["print_depth"] > 0.05
+    assert far["print_depth"] == pytest.approx(here["print_depth"], abs=1e-6)
+    assert abs(far["tris_after"] - here["tris_after"]) <= 0.01 * here["tris_after"]
+    assert far["drift_pct"] == pytest.approx(here["drift_pct"], abs=1e-3)

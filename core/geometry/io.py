@@ -206,6 +206,29 @@ def _write_stl(fh, vertices: np.ndarray, faces: np.ndarray, binary: bool) -> Non
 WRITERS = {".obj": _write_obj, ".ply": _write_ply, ".stl": _write_stl}
 
 
+def check_writable(path) -> Path:
+    """Check, before any work, that :func:`save_mesh` could write ``path``; returns it as a Path.
+
+    The extension must be one :func:`save_mesh` writes, the folder must
+    exist and be writable, and the path must not be a folder.  Raises
+    :class:`MeshError` (a ValueError) naming the file and the cause.
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
+    path = Path(path)
+    if path.is_dir():
+        raise MeshError(f"{path}: is a folder; give a file name ending in one of {', '.join(SAVE_FORMATS)}")
+    _extension(path, SAVE_FORMATS, "write")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise MeshError(f"{path}: the folder {folder} does not exist; create it first or choose another")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise MeshError(f"{path}: the folder {folder} is not writable (permission denied)")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise MeshError(f"{path}: the file exists and is not writable (permission denied)")
+    return path
+
+
 def save_mesh(path, vertices, faces, binary: bool = True) -> Path:
     """Write a triangle mesh to OBJ, PLY or STL, atomically.
 
