@@ -1,6 +1,8 @@
 """curlsculpt.core.geometry.io: formats, round trips, atomic saves."""
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -126,3 +128,35 @@ def test_merge_identical_vertices_order():
     v2, f2 = io.merge_identical_vertices(v, f)
     assert v2.tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
     assert f2.tolist() == [[0, 1, 2], [0, 1, 2]]
+
+
+def test_an_unreadable_file_says_permission_not_corrupt(tmp_path, mesh, monkeypatch):
+    """Regression: a permission error was reported as "the file is corrupt or not PLY"."""
+    path = tmp_path / "m.ply"
+    io.save_mesh(path, *mesh)
+
+    def refuse(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(io, "open", refuse, raising=False)
+    with pytest.raises(MeshError, match="permission denied") as info:
+        io.load_mesh(path)
+    assert str(path) in str(info.value) and "corrupt" not in str(info.value)
+
+
+@pytest.mark.parametrize("code, words", [(28, "the disk is full"), (27, "larger than this file system allows"),
+                                         (30, "read-only")])
+def test_a_failed_save_names_the_file_and_the_cause_and_keeps_the_old_one(tmp_path, mesh, monkeypatch, code,
+                                                                         words):
+    """Regression: out-of-space and too-large errors did not name the file; read-only named the temporary one."""
+    path = tmp_path / "m.ply"
+    io.save_mesh(path, *mesh)
+    before = path.read_bytes()
+
+    def fail(fd):
+        raise OSError(code, os.strerror(code))
+    monkeypatch.setattr(io.os, "fsync", fail)
+    with pytest.raises(OSError) as info:
+        io.save_mesh(path, mesh[0] * 2.0, mesh[1])
+    text = str(info.value)
+    assert str(path) in text and words in text and ".tmp" not in text
+    assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["m.ply"]

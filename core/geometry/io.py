@@ -116,7 +116,13 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         raise MeshError(f"{path}: the file is empty (0 bytes).")
     import trimesh
     try:
-        with open(path, "rb") as fh:
+        fh = open(path, "rb")
+    except PermissionError as exc:
+        raise MeshError(f"{path}: permission denied: this user may not read the file.") from exc
+    except OSError as exc:
+        raise MeshError(f"{path}: cannot be opened: {exc.strerror or exc}.") from exc
+    try:
+        with fh:
             loaded = trimesh.load(fh, file_type=ext[1:], process=False, maintain_order=True)
     except Exception as exc:  # trimesh raises many types on bad content
         raise MeshError(f"{path}: the {ext[1:].upper()} content cannot be read "
@@ -288,7 +294,10 @@ def write_atomically(path, write, mode: str = "wb") -> None:
     """
     path = Path(path)
     directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:
+        raise _write_error(path, exc) from exc
     try:
         with os.fdopen(fd, mode, **({} if "b" in mode else {"encoding": "utf-8"})) as fh:
             write(fh)
@@ -300,12 +309,24 @@ def write_atomically(path, write, mode: str = "wb") -> None:
         except OSError:
             pass
         os.replace(tmp_name, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp_name)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError):
+            raise _write_error(path, exc) from exc
         raise
+
+
+def _write_error(path: Path, exc: OSError) -> OSError:
+    """The OSError of a failed write, in words naming the file the user chose (not the temporary one)."""
+    import errno
+    why = {errno.ENOSPC: "the disk is full", errno.EDQUOT: "the disk quota is exceeded",
+           errno.EFBIG: "the file would be larger than this file system allows",
+           errno.EACCES: "permission denied", errno.EPERM: "permission denied",
+           errno.EROFS: "the file system is read-only"}.get(exc.errno, exc.strerror or str(exc))
+    return type(exc)(exc.errno, f"{path}: could not be written: {why}; the old file, if any, is unchanged")
 
 
 def _umask() -> int:
