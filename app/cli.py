@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 import numpy as np
@@ -17,7 +18,7 @@ from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume
-from curlsculpt.core.geometry.validate import diagnose
+from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
 from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press, run_print
 
 
@@ -111,6 +112,11 @@ def cmd_run(args) -> int:
         return 2
     if args.out:
         check_writable(args.out)             # before the scene runs, not after
+    if args.repair and args.target and os.path.isfile(args.target):
+        v, f, report = load_checked(args.target, repair=True, role="target")
+        given["target"] = (v, f)
+        if report.repairs and not args.json:
+            print(f"repaired {args.target}: " + "; ".join(report.repairs))
     if args.scene in PRINT_SCENES:
         result = run_print(args.scene, **given)
     elif args.scene == "drag":
@@ -245,6 +251,16 @@ def cmd_info(args) -> int:
             print(f"curlsculpt: {msg}", file=sys.stderr)
         return 2
     problems = diagnose(vertices, faces)
+    repair = _repair_report(vertices, faces, problems)
+    if args.repair and repair is not None:
+        if args.out:
+            check_writable(args.out)
+        vertices, faces = repair.pop("mesh")
+        problems = diagnose(vertices, faces)
+        if args.out and not [p for p in problems if p.fatal]:
+            save_mesh(args.out, vertices, faces)
+    elif repair is not None:
+        repair.pop("mesh")
     fatal = [p for p in problems if p.fatal]
     closed = not any(p.kind in ("holes", "non_manifold") for p in problems)
     finite = bool(np.isfinite(vertices).all()) and len(vertices) > 0
@@ -255,6 +271,7 @@ def cmd_info(args) -> int:
         "bbox_min": vertices.min(axis=0).tolist() if finite else None,
         "bbox_max": vertices.max(axis=0).tolist() if finite else None,
         "problems": [{"kind": p.kind, "fatal": p.fatal, "message": str(p)} for p in problems],
+        "repair": repair, "repaired": bool(args.repair and repair is not None),
     }
     if args.json:
         print(to_json(info))
@@ -267,15 +284,35 @@ def cmd_info(args) -> int:
             print(f"  bbox     {np.round(info['bbox_min'], 6).tolist()} .. {np.round(info['bbox_max'], 6).tolist()}")
         for p in problems:
             print(f"  {'problem' if p.fatal else 'warning'}: {p}")
+        if repair is not None and not info["repaired"]:
+            print("  repair would: " + "; ".join(repair["changes"]) + " -> "
+                  + ("usable" if repair["usable_after"] else "still not usable")
+                  + (f" (curlsculpt info {args.file} --repair --out FILE writes it)" if repair["usable_after"] else ""))
+        elif info["repaired"]:
+            print("  repaired: " + "; ".join(repair["changes"])
+                  + (f"; wrote {args.out}" if args.out and not fatal else ""))
         if fatal:
             print(f"curlsculpt: {args.file} cannot be used as a target or tool: "
                   + "; ".join(p.message for p in fatal), file=sys.stderr)
     return 0 if not fatal else 2
 
 
+def _repair_report(vertices, faces, problems) -> dict | None:
+    """What the safe repairs would change (None when there is nothing to repair or they cannot run)."""
+    if not problems or not np.isfinite(vertices).all() or not len(faces):
+        return None
+    try:
+        v, f, changes = repair_mesh(vertices, faces)
+    except (ValueError, MeshError):
+        return None
+    if not changes:
+        return None
+    after = diagnose(v, f)
+    return {"changes": changes, "usable_after": not [p for p in after if p.fatal], "mesh": (v, f)}
+
+
 def _no_display() -> str | None:
     """Why no window can open here, or None (Qt would abort without a display)."""
-    import os
     if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
                                                   or os.environ.get("WAYLAND_DISPLAY")):
         return "no display (DISPLAY is not set; try xvfb-run)"
@@ -338,10 +375,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--region", choices=EFFECT_REGIONS, default=None,
                      help="twist/bend/rotate: the whole target or the half beyond its centre")
     run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
+    run.add_argument("--repair", action="store_true",
+                     help="apply the safe repairs to a target file before using it (the file is not changed)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=cmd_run)
 
     info = sub.add_parser("info", help="describe a mesh file and what is wrong with it")
+    info.add_argument("--repair", action="store_true",
+                      help="apply the safe repairs and describe the repaired mesh (with --out, write it)")
+    info.add_argument("--out", default=None, help="with --repair: write the repaired mesh (.ply, .obj or .stl)")
     info.add_argument("file")
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(func=cmd_info)
@@ -382,7 +424,10 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except (ValueError, OSError) as exc:
-        print(f"curlsculpt: error: {exc}", file=sys.stderr)
+        hint = ""
+        if REPAIR_ADVICE in str(exc) and args.command in ("run", "info") and not getattr(args, "repair", False):
+            hint = " Run it again with --repair to apply the safe repairs (the file is not changed)."
+        print(f"curlsculpt: error: {exc}{hint}", file=sys.stderr)
         return 2
 
 

@@ -8,7 +8,6 @@ for, steps the controller from a 16 ms timer and shows what it did.
 from __future__ import annotations
 
 import os
-import re
 import sys
 import threading
 import time
@@ -18,7 +17,7 @@ from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.geometry.io import save_mesh
-from curlsculpt.core.geometry.validate import load_checked
+from curlsculpt.core.geometry.validate import REPAIR_ADVICE, load_checked
 from curlsculpt.core.tool.library import load_target
 from curlsculpt.core.tool.spec import make_tool
 
@@ -75,8 +74,8 @@ def _make_tool_job(name: str, max_band: float):
 
 
 def user_reason(text: str) -> str:
-    """A loader's refusal in a window's words: the repairs are the dialog's Repair, not an argument."""
-    return re.sub(r"load it with repair=True to ", "Repair (offered when it is enough) can ", text)
+    """A loader's refusal in a window's words: the safe repairs are the dialog's Repair."""
+    return text.replace(REPAIR_ADVICE, "Repair (offered when it is enough) can")
 
 
 class _LoadTarget:

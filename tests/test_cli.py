@@ -161,3 +161,41 @@ def test_a_target_far_from_the_origin_is_pressed_where_it_is(tmp_path, capsys):
     assert far["print_depth"] == pytest.approx(here["print_depth"], abs=1e-6)
     assert abs(far["tris_after"] - here["tris_after"]) <= 0.01 * here["tris_after"]
     assert far["drift_pct"] == pytest.approx(here["drift_pct"], abs=1e-3)
+
+
+def _wound_ball(path):
+    import trimesh
+    m = trimesh.creation.icosphere(subdivisions=2, radius=0.4)
+    faces = m.faces.copy()
+    faces[:40] = faces[:40, ::-1]                       # inconsistent winding: safe repair fixes it
+    trimesh.Trimesh(m.vertices, faces, process=False).export(path)
+    return path
+
+
+def test_info_lists_what_repair_would_change_and_repair_writes_the_fixed_mesh(tmp_path, capsys):
+    bad = _wound_ball(tmp_path / "wound.ply")
+    before = bad.read_bytes()
+    assert main(["info", str(bad), "--json"]) == 2
+    info = json.loads(capsys.readouterr().out)
+    assert not info["usable"] and info["repair"]["usable_after"] and info["repair"]["changes"]
+    out = tmp_path / "fixed.ply"
+    assert main(["info", str(bad), "--repair", "--out", str(out), "--json"]) == 0
+    fixed = json.loads(capsys.readouterr().out)
+    assert fixed["usable"] and fixed["repaired"] and fixed["volume"] > 0
+    v, f = load_mesh(out)
+    assert closed_manifold_problems(v, f) == [] and signed_volume(v, f) > 0
+    assert bad.read_bytes() == before                   # the file itself is not changed
+
+
+def test_run_repair_uses_a_repairable_target_and_refuses_an_unrepairable_one(tmp_path, capsys):
+    import trimesh
+    bad = _wound_ball(tmp_path / "wound.ply")
+    assert main(["run", "press", "--target", str(bad), "--frames", "10", "--json"]) == 2
+    assert "repair" in capsys.readouterr().err
+    assert main(["run", "press", "--target", str(bad), "--frames", "10", "--repair", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["tris_before"] == 320
+    m = trimesh.creation.icosphere(subdivisions=4, radius=0.4)
+    bowl = tmp_path / "bowl.ply"
+    trimesh.Trimesh(m.vertices, m.faces[m.triangles_center[:, 2] < 0], process=False).export(bowl)
+    assert main(["run", "press", "--target", str(bowl), "--repair", "--json"]) == 2
+    assert "hole" in capsys.readouterr().err

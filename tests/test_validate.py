@@ -149,7 +149,7 @@ def test_holes_small_filled_large_refused(tmp_path, ball):
     keep[far] = False
     p = _write(tmp_path, "holey.stl", v, f[keep])
     msg = _refused(p, "it has 2 hole(s)", role="target")
-    assert "volume is undefined" in msg and "repair=True to fill holes" in msg
+    assert "volume is undefined" in msg and "the safe repairs can fill holes" in msg
     v2, f2, report = load_checked(p, repair=True)
     assert any(r.startswith("filled 2 hole(s) of 3-5 edges, adding ") for r in report.repairs), report.repairs
     assert closed_manifold_problems(v2, f2) == []

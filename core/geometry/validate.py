@@ -42,6 +42,10 @@ FATAL_KINDS = ("nonfinite", "no_faces", "bad_index", "degenerate", "non_manifold
                "holes", "inconsistent", "inverted")
 #: Problem kinds that are reported but do not stop the mesh being used.
 WARNING_KINDS = ("components", "duplicate_vertices", "unreferenced")
+#: What a refusal's advice says when the safe repairs can fix a problem; the
+#: command line adds "run it again with --repair", the window offers Repair.
+REPAIR_ADVICE = "the safe repairs can"
+
 #: Default largest hole (in boundary edges) that ``repair=True`` fills.
 MAX_HOLE_EDGES = 64
 
@@ -243,7 +247,7 @@ def diagnose(vertices, faces) -> list[Problem]:
         problems.append(Problem("degenerate", f"{n_deg} of its {m} triangles are degenerate (zero area"
                                 f"{', ' + str(int(repeated.sum())) + ' repeat a vertex' if repeated.any() else ''})",
                                 n_deg, True,
-                                "load it with repair=True to drop triangles that repeat a vertex or sit on "
+                                "the safe repairs can drop triangles that repeat a vertex or sit on "
                                 "duplicate points; remove the others in a mesh editor"))
 
     # Edge topology.
@@ -262,7 +266,7 @@ def diagnose(vertices, faces) -> list[Problem]:
         largest = max(len(lp) for lp in loops)
         problems.append(Problem("holes", f"it has {len(loops)} hole(s) ({n_open} boundary edges, the largest "
                                 f"hole has {largest})", len(loops), True,
-                                f"load it with repair=True to fill holes of up to {MAX_HOLE_EDGES} edges, or "
+                                f"the safe repairs can fill holes of up to {MAX_HOLE_EDGES} edges, or "
                                 "close them in a mesh editor"))
     if not n_nonman:
         _, dcounts = np.unique(_edge_key(half, n, directed=True), return_counts=True)
@@ -270,13 +274,13 @@ def diagnose(vertices, faces) -> list[Problem]:
         if n_same:
             problems.append(Problem("inconsistent", f"its orientation is inconsistent ({n_same} edges are "
                                     "traversed twice in the same direction)", n_same, True,
-                                    "load it with repair=True to make the winding consistent"))
+                                    "the safe repairs can make the winding consistent"))
     if not any(p.kind in ("nonfinite", "non_manifold", "holes", "inconsistent") for p in problems):
         vol = signed_volume(v, good)
         if vol <= 0:
             problems.append(Problem("inverted", f"it is inside out (signed volume {vol:.6g} <= 0: its triangles "
                                     "face inwards)", 1, True,
-                                    "load it with repair=True to reverse the triangles"))
+                                    "the safe repairs can reverse the triangles"))
 
     # Non-fatal.
     n_parts, _ = _components(n, good) if good.size else (0, None)
@@ -287,11 +291,11 @@ def diagnose(vertices, faces) -> list[Problem]:
         n_dup = n - _count_distinct_points(v)
         if n_dup:
             problems.append(Problem("duplicate_vertices", f"{n_dup} of its vertices repeat another's position "
-                                    "exactly", n_dup, False, "load it with repair=True to merge them"))
+                                    "exactly", n_dup, False, "the safe repairs can merge them"))
     n_unused = n - np.unique(f).size
     if n_unused:
         problems.append(Problem("unreferenced", f"{n_unused} of its vertices are used by no triangle", n_unused,
-                                False, "load it with repair=True to drop them"))
+                                False, "the safe repairs can drop them"))
     problems.sort(key=lambda p: not p.fatal)
     return problems
 
@@ -499,7 +503,7 @@ def _refusal(path: Path, role: str, fatal: list[Problem], repaired: bool) -> str
         reason = ""
     advice = "; ".join(dict.fromkeys(p.advice for p in fatal))
     if repaired:
-        advice = advice.replace("load it with repair=True to", "repair=True could not")
+        advice = advice.replace("the safe repairs can", "the safe repairs could not")
         advice = f"left after the safe repairs; {advice}"
     text = f"{path}: cannot use it as a {role}: {what}"
     if reason:
