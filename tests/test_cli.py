@@ -3,6 +3,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from curlsculpt.app.cli import main
@@ -199,3 +200,16 @@ def test_run_repair_uses_a_repairable_target_and_refuses_an_unrepairable_one(tmp
     trimesh.Trimesh(m.vertices, m.faces[m.triangles_center[:, 2] < 0], process=False).export(bowl)
     assert main(["run", "press", "--target", str(bowl), "--repair", "--json"]) == 2
     assert "hole" in capsys.readouterr().err
+
+
+def test_a_huge_mesh_prints_no_numpy_warnings(tmp_path, capfd):
+    """Regression: a 1e200-scale mesh printed 20 lines of numpy warnings."""
+    import trimesh
+
+    from curlsculpt.core.geometry.io import save_mesh
+    m = trimesh.creation.icosphere(subdivisions=1)
+    save_mesh(tmp_path / "huge.ply", np.asarray(m.vertices) * 1e200, np.asarray(m.faces))
+    main(["info", str(tmp_path / "huge.ply"), "--json"])
+    out, err = capfd.readouterr()
+    assert "Warning" not in err and "warn" not in err.lower()
+    json.loads(out)                                    # strict JSON whatever the figures
