@@ -39,3 +39,21 @@ def ico_grid(ico_tool_mesh):
     from curlsculpt.core.tool.sdf import SignedDistanceGrid
     v, f = ico_tool_mesh
     return SignedDistanceGrid.from_mesh(v, f, max_band=0.12, resolution=32)
+
+
+@pytest.fixture
+def window(qtbot):
+    """The main window, shown under the test run's X server, the viewport focused.
+
+    It does not ask about unsaved changes when the test ends (a test of that
+    prompt turns ``confirm_close`` back on).
+    """
+    from curlsculpt.app.window import MainWindow
+    w = MainWindow()
+    w.confirm_close = False
+    qtbot.addWidget(w)
+    w.resize(760, 520)
+    w.show()
+    qtbot.waitExposed(w)
+    w.viewport.widget.setFocus()
+    return w

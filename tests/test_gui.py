@@ -15,18 +15,6 @@ from curlsculpt.app.window import MainWindow
 
 
 @pytest.fixture
-def window(qtbot):
-    w = MainWindow()
-    w.confirm_close = False          # test_close_with_unsaved_changes_asks turns it back on
-    qtbot.addWidget(w)
-    w.resize(760, 520)
-    w.show()
-    qtbot.waitExposed(w)
-    w.viewport.widget.setFocus()
-    return w
-
-
-@pytest.fixture
 def boxes(monkeypatch):
     """Capture QMessageBox calls instead of opening modal dialogs."""
     seen = []

@@ -11,18 +11,6 @@ from curlsculpt.app.window import MainWindow
 
 
 @pytest.fixture
-def window(qtbot):
-    w = MainWindow()
-    w.confirm_close = False
-    qtbot.addWidget(w)
-    w.resize(760, 520)
-    w.show()
-    qtbot.waitExposed(w)
-    w.viewport.widget.setFocus()
-    return w
-
-
-@pytest.fixture
 def ball_file(tmp_path):
     path = tmp_path / "ball.ply"
     trimesh.creation.icosphere(subdivisions=2, radius=0.4).export(path)
