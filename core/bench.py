@@ -92,6 +92,39 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     }
 
 
+#: ``bench --scales``: the scale factors and the offset of the moved run.
+SCALES = (1e-3, 1.0, 1e3)
+MOVED_BY = 1e3
+
+
+def scales_table(scenes=("press", "footprint"), scales=SCALES, moved_by: float = MOVED_BY) -> list[dict]:
+    """The default press and the footprint on the default slab scaled by ``scales`` and moved by ``moved_by``.
+
+    Tool, R and depths follow the target's scale (``scenes.scene_unit``).
+    Columns: the scene, the scale and offset, triangles after, against the
+    unit run (percent), drift, crossing pairs (exact), and the print depth
+    divided by the scale.
+    """
+    v, f = earth_slab()
+    rows = []
+    for scene in scenes:
+        unit_tris = None
+        for scale, offset in [(sc, 0.0) for sc in scales] + [(1.0, moved_by)]:
+            target = (v * scale + offset, f)
+            r = run_press(target=target) if scene == "press" else run_print(scene, target=target)
+            s = r.pop("session")
+            if scale == 1.0 and offset == 0.0:
+                unit_tris = r["tris_after"]
+            rows.append({"scene": scene, "scale": scale, "moved_by": offset, "unit": r["unit"],
+                         "tris_after": r["tris_after"], "drift_pct": r["drift_pct"],
+                         "crossings": int(len(self_intersections(s.vertices, s.faces))),
+                         "print_depth_over_scale": r["print_depth"] / scale})
+        for row in rows:
+            if row["scene"] == scene:
+                row["tris_vs_unit_pct"] = 100.0 * (row["tris_after"] - unit_tris) / unit_tris
+    return rows
+
+
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
 

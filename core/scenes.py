@@ -14,8 +14,8 @@ from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
-from curlsculpt.core.tool.library import load_target
-from curlsculpt.core.tool.spec import ToolSpec, make_tool
+from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, load_target
+from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, make_tool
 
 
 def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
@@ -163,9 +163,13 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth)
+    loaded = make_target(target, slab_n=slab_n)[:2]
+    unit = scene_unit(loaded[0])
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings)
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
+                         loaded=loaded)
+    result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
     result.update(scene="press", press_depth=depth, print_depth=float(result.pop("top") - height))
@@ -186,27 +190,64 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth)
+    loaded = make_target(target)[:2]
+    unit = scene_unit(loaded[0])
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
     distance = 2.0 * spec.height if distance is None else float(distance)
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings)
+    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
+                         loaded=loaded)
+    result["unit"] = unit
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
     return result
 
 
-def _tool_field_depth(tool, tool_size, R, depth):
-    """The scenes' defaults: R = 0.1 and a depth of a third of the tool's height, at most 0.15."""
-    R = 0.1 if R is None else float(R)
-    spec = tool if isinstance(tool, ToolSpec) else make_tool(tool, size=tool_size, max_band=max(R, 0.2))
-    depth = min(spec.height / 3.0, 0.15) if depth is None else float(depth)
+#: The size (box diagonal) of the scene the defaults are stated for: the default earth slab's.
+UNIT_SCENE_DIAGONAL = float(np.sqrt(2.0 ** 2 + 2.0 ** 2 + 0.5 ** 2))
+
+
+def scene_unit(vertices: np.ndarray) -> float:
+    """The power of ten that brings a target to the size the defaults are stated for.
+
+    The headless scenes' defaults (R 0.1, a library tool's size, depths,
+    the grid's band) are stated for a target of about the default slab's
+    size (box diagonal ``UNIT_SCENE_DIAGONAL``, 2.87).  A target within a
+    factor of about 3 of that takes them as they are (unit 1); one in other
+    units (millimetres, kilometres) takes them scaled by the power of ten
+    nearest its size ratio, so that the same shape in millimetres and in
+    metres is sculpted alike.  Values given explicitly are used as given.
+    """
+    v = as_vertices(vertices)
+    diagonal = float(np.linalg.norm(np.ptp(v, axis=0)))
+    if not (np.isfinite(diagonal) and diagonal > 0):
+        raise ValueError(f"the target has no size (box diagonal {diagonal!r})")
+    return float(10.0 ** round(np.log10(diagonal / UNIT_SCENE_DIAGONAL)))
+
+
+def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0):
+    """The scenes' defaults, times the scene's ``unit`` (:func:`scene_unit`): R = 0.1, a library
+    tool at its library size, a depth of a third of the tool's height, at most 0.15."""
+    R = 0.1 * unit if R is None else float(R)
+    if isinstance(tool, ToolSpec):
+        spec = tool
+    else:
+        size = tool_size
+        if size is None and unit != 1.0:
+            name = TOOL_ALIASES.get(tool, tool)
+            if name == "sphere":
+                size = SPHERE_RADIUS * unit
+            elif name in TOOLS:
+                size = TOOLS[name].default_size * unit
+        spec = make_tool(tool, size=size, max_band=max(R, 0.2 * unit))
+    depth = min(spec.height / 3.0, 0.15 * unit) if depth is None else float(depth)
     return spec, R, depth
 
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
-                check_crossings: bool = False) -> dict:
+                check_crossings: bool = False, loaded=None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -218,7 +259,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     ``crossing_frames`` (frames that left crossings), ``first_crossing_frame``
     (None if none) and ``check_ms_per_frame`` (median).
     """
-    vertices, faces, _ = make_target(target, slab_n=slab_n)
+    vertices, faces = loaded if loaded is not None else make_target(target, slab_n=slab_n)[:2]
     x, y, top = aim_site(vertices, spec.sdf.bounding_radius)
     stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
@@ -275,7 +316,12 @@ def run_print(scene: str = "footprint", **overrides) -> dict:
     if scene not in PRINT_SCENES:
         raise ValueError(f"scene must be one of {sorted(PRINT_SCENES)}, got {scene!r}")
     kwargs = dict(PRINT_SCENES[scene])
-    kwargs.update({k: v for k, v in overrides.items() if v is not None})
+    given = {k: v for k, v in overrides.items() if v is not None}
+    # The scene's lengths are stated for the unit scene: scaled to the target's.
+    unit = scene_unit(make_target(given.get("target", "slab"), slab_n=given.get("slab_n"))[0])
+    for key in ("R", "depth"):
+        kwargs[key] = kwargs[key] * unit
+    kwargs.update(given)
     result = run_press(**kwargs)
     result["scene"] = scene
     return result
