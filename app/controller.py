@@ -25,11 +25,11 @@ from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import median_edge_length
-from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, surface_height
+from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, scene_unit, surface_height
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
-from curlsculpt.core.tool.library import TOOL_ALIASES
-from curlsculpt.core.tool.spec import ToolSpec, make_tool
+from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS
+from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right",
@@ -99,6 +99,12 @@ class SculptController:
                  speed: float = 0.01,
                  max_turn: float = np.radians(2.0), undo_depth: int = 32):
         self.tool = tool if tool is not None else make_tool("sphere")
+        #: The scene's unit (``curlsculpt.core.scenes.scene_unit`` of the target
+        #: as loaded): R, its range, the tool's library size and the key speed
+        #: are stated for unit 1 and scaled by it.
+        self.unit = 1.0
+        #: A mesh tool swapped for the sphere when the unit changed, for the window to rebuild at the new scale.
+        self.tool_to_rebuild: str | None = None
         self.R = float(R)
         self.falloff = falloff
         self.remesh = bool(remesh)
@@ -158,12 +164,13 @@ class SculptController:
                              remesher=self._remesher(tool, None if new_target else self.base_length),
                              check_crossings=True)
 
-    def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0)) -> Pose:
+    def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0), R=None) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
         tool = self.tool if tool is None else tool
+        R = self.R if R is None else R
         v = self.session.vertices if vertices is None else vertices
         top = float(np.max(v[:, 2]))
-        return Pose([xy[0], xy[1], top + 1.05 * self.R - tool.lowest])
+        return Pose([xy[0], xy[1], top + 1.05 * R - tool.lowest])
 
     def set_target(self, target, name: str | None = None) -> None:
         """Load a target by name, or from ``(vertices, faces)``; starts a fresh session.
@@ -179,12 +186,19 @@ class SculptController:
             name = "mesh" if name is None else name
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         faces = np.ascontiguousarray(faces, dtype=np.int64)
+        unit = scene_unit(vertices)
+        R, tool = self.R, self.tool
+        if unit != self.unit:                   # a target in other units: the scene scales with it
+            R = self.R * unit / self.unit
+            tool = make_tool("sphere", size=SPHERE_RADIUS * unit, max_band=R_MAX * unit)
         centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-        pose = self.start_pose(vertices, xy=centre[:2])
+        pose = self.start_pose(vertices, tool=tool, xy=centre[:2], R=R)
         # Every session on this target splits at the same length: a ratio of
         # the target's tessellation as loaded, not of whatever a later
         # session starts from (a refined print would shrink it).
-        session = self._new_session(vertices, faces, pose, new_target=True)   # validates first
+        session = self._new_session(vertices, faces, pose, R=R, tool=tool, new_target=True)   # validates first
+        if unit != self.unit:
+            self._rescale(unit, tool)
         self.base_length = median_edge_length(session.rest, session.faces)
         self.target_name = name
         self.base = (vertices.copy(), faces.copy())
@@ -192,6 +206,36 @@ class SculptController:
         self.undo_stack.clear()
         self.redo_stack.clear()
         self.volume_origin = session.volume_start
+
+    def _rescale(self, unit: float, sphere: ToolSpec) -> None:
+        """Take the scene's new ``unit`` (a target in other units was loaded).
+
+        R and the key speed scale with it.  The tool is rebuilt at its
+        library size times the unit when it is a library tool that is quick
+        to build (the sphere); a mesh tool is replaced by the sphere at that
+        scale, and :attr:`tool_to_rebuild` names it so the window can build
+        it again at the new scale off the GUI thread (``make_tool(name,
+        size=library_size(name, unit), max_band=R_MAX * unit)``).
+        """
+        ratio = unit / self.unit
+        self.R *= ratio
+        self.speed *= ratio
+        old = self.tool
+        self.unit = unit
+        self.tool = sphere
+        self.tool_to_rebuild = None if old.name == "sphere" else old.name
+
+    @property
+    def R_range(self) -> tuple[float, float, float]:  # noqa: N802 - R is the paper's name
+        """(smallest, largest, step) of R in this scene's units (``R_MIN``, ``R_MAX``, ``R_STEP`` times the unit)."""
+        return R_MIN * self.unit, R_MAX * self.unit, R_STEP * self.unit
+
+    def library_size(self, name: str) -> float | None:
+        """The size to build library tool ``name`` at in this scene (None: a file keeps its own)."""
+        name = TOOL_ALIASES.get(name, name)
+        if name == "sphere":
+            return SPHERE_RADIUS * self.unit
+        return TOOLS[name].default_size * self.unit if name in TOOLS else None
 
     def _install(self, session: SculptSession, pose: Pose) -> None:
         self.session = session
@@ -350,7 +394,7 @@ class SculptController:
 
     def _clamp(self, p):
         v = self.session.vertices
-        lo, hi = v.min(axis=0) - 1.0, v.max(axis=0) + 1.0
+        lo, hi = v.min(axis=0) - self.unit, v.max(axis=0) + self.unit
         return np.clip(p, lo, hi)
 
     def _nudge_goal(self, directions) -> None:
@@ -560,7 +604,9 @@ class SculptController:
         footprint demo").  The press starts clear of whatever rises under the
         tool (an earlier print's rim).
         """
-        settings = PRINT_SCENES[scene]
+        settings = dict(PRINT_SCENES[scene])
+        settings["R"] *= self.unit              # the scene's lengths are stated for unit 1
+        settings["depth"] *= self.unit
         if self._demo_settings is None:
             self._demo_settings = (self.R, self.falloff, self.band_detail)
         if settings.get("band_detail") and self.remesh and not self.band_detail:

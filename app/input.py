@@ -109,7 +109,7 @@ class InputHandler(QtCore.QObject):
             return True
         if et == QtCore.QEvent.Wheel and event.modifiers() & Qt.ControlModifier:
             c = self.main.controller
-            c.set_goal_position(c.pose.position + [0.0, 0.0, WHEEL_DZ * (event.angleDelta().y() / 120.0)])
+            c.set_goal_position(c.pose.position + [0.0, 0.0, WHEEL_DZ * c.unit * (event.angleDelta().y() / 120.0)])
             return True
         return False
 

@@ -192,7 +192,7 @@ class Panel(QtWidgets.QScrollArea):
 
     # ------------------------------------------------------------------ events
     def _r_moved(self, _value) -> None:
-        self.r_label.setText(f"{self.slider_R():.3f}")
+        self.r_label.setText(f"{self.slider_R():.3g}")
         if not self.r_slider.isSliderDown():   # keyboard / click on the groove / programmatic
             self.main.set_R(self.slider_R())
 
@@ -219,11 +219,14 @@ class Panel(QtWidgets.QScrollArea):
         return self.sculpt_check.isChecked()
 
     def slider_R(self) -> float:
-        return round(R_MIN + self.r_slider.value() * R_STEP, 6)
+        """The R the slider shows, in the scene's units (``SculptController.R_range``)."""
+        lo, _, step = self.main.controller.R_range
+        return float(f"{lo + self.r_slider.value() * step:.6g}")
 
     def show_R(self, R: float) -> None:
-        self.r_slider.setValue(round((R - R_MIN) / R_STEP))
-        self.r_label.setText(f"{R:.3f}")
+        lo, _, step = self.main.controller.R_range
+        self.r_slider.setValue(round((R - lo) / step))
+        self.r_label.setText(f"{R:.3g}")
 
     def set_building(self, on: bool) -> None:
         """While a tool's grid is built: no other tool, no demo (it would switch tools)."""

@@ -23,7 +23,7 @@ from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap, settings
 from .checker import IntersectionCheck
-from .controller import R_MAX, R_MIN, R_STEP, SculptController
+from .controller import R_MAX, SculptController
 from .input import InputHandler
 from .menus import build_menus
 from .panel import Panel
@@ -69,8 +69,8 @@ class _Job:
         return self._result
 
 
-def _make_tool_job(name: str, max_band: float):
-    return make_tool(name, max_band=max_band)
+def _make_tool_job(name: str, size: float | None, max_band: float):
+    return make_tool(name, size=size, max_band=max_band)
 
 
 def user_reason(text: str) -> str:
@@ -333,10 +333,11 @@ class MainWindow(QtWidgets.QMainWindow):
         self._step_R(+1)
 
     def _step_R(self, sign: int) -> None:  # noqa: N802
-        R = min(max(self.controller.R + sign * R_STEP, R_MIN), R_MAX)
-        if abs(R - self.controller.R) > 1e-12:
-            self.set_R(round(R / R_STEP) * R_STEP)
-        self._status(f"Field radius R = {self.controller.R:.3f}")
+        lo, hi, step = self.controller.R_range
+        R = min(max(self.controller.R + sign * step, lo), hi)
+        if abs(R - self.controller.R) > 1e-9 * step:
+            self.set_R(float(f"{round(R / step) * step:.6g}"))
+        self._status(f"Field radius R = {self.controller.R:.3g}")
 
     def show_shortcuts(self) -> None:
         box = QtWidgets.QMessageBox(self)
@@ -443,6 +444,7 @@ class MainWindow(QtWidgets.QMainWindow):
         self._saved_shape = self._shape_version + 1        # as loaded: nothing to save yet
         self._scene_replaced(reset_camera=True)
         self._status(f"Target {name}: {self.controller.tris:,} triangles")
+        self._follow_unit()
 
     # ------------------------------------------------------------------ tools
     def choose_tool(self, name: str, then=None) -> None:
@@ -454,10 +456,11 @@ class MainWindow(QtWidgets.QMainWindow):
             if then is not None:
                 then()
             return
+        c = self.controller
         if name == "sphere":
-            self._tool_ready(make_tool("sphere", max_band=R_MAX), then)
+            self._tool_ready(make_tool("sphere", size=c.library_size("sphere"), max_band=R_MAX * c.unit), then)
             return
-        self._start_job(_Job(_make_tool_job, name, R_MAX), name, then,
+        self._start_job(_Job(_make_tool_job, name, c.library_size(name), R_MAX * c.unit), name, then,
                         f"Building the distance grid of {os.path.basename(name)} "
                         "(first time a few seconds, then cached)...")
 
@@ -665,6 +668,19 @@ class MainWindow(QtWidgets.QMainWindow):
         self._saved_shape = self._shape_version + 1        # as loaded: nothing to save yet
         self._scene_replaced(reset_camera=True)
         self._status(f"Loaded {path}: {self.controller.tris:,} triangles")
+        self._follow_unit()
+
+    def _follow_unit(self) -> None:
+        """After a target in other units: show the rescaled tool, and rebuild a mesh tool at the new scale."""
+        c = self.controller
+        self.viewport.set_tool(c.tool, c.pose, c.engaged)
+        self._show_band()
+        self._sync_widgets()
+        if c.tool_to_rebuild is not None:
+            name, c.tool_to_rebuild = c.tool_to_rebuild, None
+            self.choose_tool(name)
+            self._status(f"The target is {c.unit:g} times the unit scene: tool, R and speeds scaled to it; "
+                         f"rebuilding {name} at that scale...", 8000)
 
     def save_dialog(self) -> None:
         path, selected = QtWidgets.QFileDialog.getSaveFileName(
@@ -850,6 +866,7 @@ class MainWindow(QtWidgets.QMainWindow):
             return False
         path.unlink(missing_ok=True)
         self._scene_replaced(reset_camera=True)
+        self._follow_unit()
         self._status("Restored the autosaved sculpt")
         return True
 

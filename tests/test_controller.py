@@ -454,3 +454,39 @@ def test_a_demo_keeps_the_tool_s_orientation():
     assert all(np.array_equal(r, turned) for r in rotations)
     _finish(c)
     np.testing.assert_array_equal(c.pose.rotation, turned)
+
+
+def test_a_target_in_other_units_scales_the_scene_with_it(ico_tool_mesh, ico_grid):
+    """A slab in millimetres (a thousandth of the unit one) gets R, the tool, the key speed and
+    the R range a thousandth as large, and a press into it prints like the unit press."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.tool.spec import SPHERE_RADIUS
+    v, f = earth_slab()
+    unit_run = SculptController()
+    prints = []
+    for scale in (1.0, 1e-3):
+        from curlsculpt.core.tool.spec import ToolSpec
+        mesh_tool = ToolSpec("ico", ico_grid, -0.3, *ico_tool_mesh)
+        c = SculptController() if scale == 1.0 else SculptController(mesh_tool, R=0.1)
+        c.set_target((v * scale, f), name="slab")
+        assert c.unit == scale and c.R == pytest.approx(0.1 * scale)
+        assert c.tool.name == "sphere" and c.tool.sdf.radius == pytest.approx(SPHERE_RADIUS * scale)
+        assert c.speed == pytest.approx(unit_run.speed * scale)
+        assert c.R_range == pytest.approx(tuple(x * scale for x in unit_run.R_range))
+        assert c.tool_to_rebuild == (None if scale == 1.0 else "ico")       # the window rebuilds it at that scale
+        top = float(c.session.vertices[:, 2].max())
+        _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.1 * scale, 30)])
+        prints.append((top - c.session.vertices[:, 2][np.abs(c.session.vertices[:, 2] - top) < 0.2 * scale].min())
+                      / scale)
+        assert abs(c.drift_pct) < 0.05
+    assert prints[1] == pytest.approx(prints[0], rel=1e-6)
+    c.set_target("slab")                                  # back to the unit scene
+    assert c.unit == 1.0 and c.R == pytest.approx(0.1)
+
+
+def test_a_target_in_other_units_that_cannot_be_used_changes_nothing():
+    c = SculptController()
+    R, tool, unit = c.R, c.tool, c.unit
+    with pytest.raises(ValueError):
+        c.set_target((np.array([[0, 0, 0], [1e3, 0, 0], [0, 1e3, 0.0]]), np.array([[0, 1, 2]])))
+    assert (c.R, c.tool, c.unit) == (R, tool, unit)

@@ -190,7 +190,7 @@ def test_switch_falloff_and_radius(window, qtbot):
     window.panel.r_slider.setValue(window.panel.r_slider.value() + 6)        # +0.03
     assert c.R == pytest.approx(0.13)
     assert c.session.R == pytest.approx(0.13)
-    assert window.panel.r_label.text() == "0.130"
+    assert window.panel.r_label.text() == "0.13"
     press_into_target(qtbot, window, frames=8)
     assert abs(c.drift_pct) < 0.5
     window.panel.remesh_check.setChecked(False)

@@ -290,3 +290,20 @@ def test_the_target_is_tinted_where_the_field_acts_and_follows_the_band(window):
     assert vp.contact_count == 0
     window.trigger("toggle_band")
     assert vp.contact_count > 0
+
+
+def test_a_target_in_millimetres_scales_the_tool_R_and_the_band(window, tmp_path):
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.geometry.shapes import earth_slab
+    v, f = earth_slab()
+    path = tmp_path / "slab_mm.ply"
+    save_mesh(path, v * 1e-3, f)
+    c = window.controller
+    assert window.load_target_file(str(path))
+    assert c.unit == 1e-3 and c.R == pytest.approx(1e-4) and c.tool.sdf.radius == pytest.approx(3e-4)
+    assert window.panel.slider_R() == pytest.approx(c.R)
+    box = np.array(window.viewport.band_actor.GetBounds())
+    np.testing.assert_allclose(box[1::2] - box[::2], 2 * (3e-4 + 1e-4), rtol=1e-3)
+    window.trigger("larger_R")
+    assert c.R == pytest.approx(1e-4 + c.R_range[2])
+    assert "0.000105" in window.panel.r_label.text()
