@@ -152,6 +152,9 @@ class MainWindow(QtWidgets.QMainWindow):
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start()
         self.viewport.widget.setFocus()
+        self._status(f"{keymap.key('toggle_engaged')} engages the tool; Ctrl+left drag moves it "
+                     f"({keymap.key('toggle_sculpt_mode')}: sculpt mode, a left drag alone); "
+                     f"{keymap.key('show_shortcuts')} lists every key", 20000)
 
     def _build_status(self) -> None:
         bar = self.statusBar()

@@ -307,3 +307,11 @@ def test_a_target_in_millimetres_scales_the_tool_R_and_the_band(window, tmp_path
     window.trigger("larger_R")
     assert c.R == pytest.approx(1e-4 + c.R_range[2])
     assert "0.000105" in window.panel.r_label.text()
+
+
+def test_the_window_opens_with_a_hint_of_how_to_sculpt(window):
+    """Regression: left drag orbits, and nothing said that Ctrl (or sculpt mode) moves the tool."""
+    text = window.statusBar().currentMessage()
+    for action in ("toggle_engaged", "toggle_sculpt_mode", "show_shortcuts"):
+        assert keymap.key(action) in text
+    assert "Ctrl+left drag" in text
