@@ -140,6 +140,17 @@ def test_non_manifold_edge(tmp_path):
     assert "volume is undefined" in msg and "cannot be repaired automatically" in msg
 
 
+def test_a_duplicated_triangle_is_called_repairable_and_repair_fixes_it(tmp_path, ball):
+    """Regression: a repeated copy of a triangle was reported as a non-manifold edge that
+    "cannot be repaired automatically", although the safe repairs drop it."""
+    v, f = ball
+    p = _write(tmp_path, "twice.ply", v, np.vstack([f, f[:1]]))
+    msg = _refused(p, "1 of its triangles repeat another triangle's three vertices")
+    assert "the safe repairs can drop the copies" in msg and "non-manifold" not in msg
+    v2, f2, report = load_checked(p, repair=True)
+    assert "dropped 1 repeated copies of triangles" in report.repairs and closed_manifold_problems(v2, f2) == []
+
+
 def test_holes_small_filled_large_refused(tmp_path, ball):
     v, f = ball
     # Remove the fan of triangles around vertex 0: a hole of 5 edges, and one more triangle far away.

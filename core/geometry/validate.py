@@ -38,7 +38,7 @@ from curlsculpt.core.geometry.io import load_mesh, merge_identical_vertices
 from curlsculpt.core.geometry.mesh import MeshError, signed_volume
 
 #: Problem kinds that make a mesh unusable (as a target or a tool).
-FATAL_KINDS = ("nonfinite", "no_faces", "bad_index", "degenerate", "non_manifold",
+FATAL_KINDS = ("nonfinite", "no_faces", "bad_index", "degenerate", "duplicate_faces", "non_manifold",
                "holes", "inconsistent", "inverted")
 #: Problem kinds that are reported but do not stop the mesh being used.
 WARNING_KINDS = ("components", "duplicate_vertices", "unreferenced")
@@ -252,6 +252,15 @@ def diagnose(vertices, faces) -> list[Problem]:
 
     # Edge topology.
     good = f[~repeated]
+    # Repeated copies of a triangle make their edges look non-manifold; the
+    # safe repairs drop the copies, so they are a problem of their own.
+    if len(good):
+        _, first = np.unique(np.sort(good, axis=1), axis=0, return_index=True)
+        n_copies = len(good) - len(first)
+        if n_copies:
+            problems.append(Problem("duplicate_faces", f"{n_copies} of its triangles repeat another triangle's "
+                                    "three vertices", n_copies, True, "the safe repairs can drop the copies"))
+            good = good[np.sort(first)]
     half = np.concatenate([good[:, [0, 1]], good[:, [1, 2]], good[:, [2, 0]]])
     _, counts = np.unique(_edge_key(half, n), return_counts=True)
     n_nonman = int((counts > 2).sum())
