@@ -272,7 +272,7 @@ def cmd_info(args) -> int:
     info = {
         "file": str(args.file), "usable": not fatal,
         "triangles": int(len(faces)), "vertices": int(len(vertices)), "closed": closed,
-        "volume": float(signed_volume(vertices, faces)) if (closed and finite and len(faces)) else None,
+        "volume": _volume(vertices, faces) if (closed and finite and len(faces)) else None,
         "bbox_min": vertices.min(axis=0).tolist() if finite else None,
         "bbox_max": vertices.max(axis=0).tolist() if finite else None,
         "problems": [{"kind": p.kind, "fatal": p.fatal, "message": str(p)} for p in problems],
@@ -285,8 +285,11 @@ def cmd_info(args) -> int:
               f"{'closed' if closed else 'open'}")
         if info["volume"] is not None:
             print(f"  volume   {info['volume']:.6g}")
+        elif closed and finite and len(faces):
+            print("  volume   beyond the range of floating point (the mesh is fine; rescale it to work with it)")
         if finite:
-            print(f"  bbox     {np.round(info['bbox_min'], 6).tolist()} .. {np.round(info['bbox_max'], 6).tolist()}")
+            lo, hi = (", ".join(f"{x:.6g}" for x in info[k]) for k in ("bbox_min", "bbox_max"))
+            print(f"  bbox     [{lo}] .. [{hi}]")
         for p in problems:
             print(f"  {'problem' if p.fatal else 'warning'}: {p}")
         if repair is not None and not info["repaired"]:
@@ -300,6 +303,18 @@ def cmd_info(args) -> int:
             print(f"curlsculpt: {args.file} cannot be used as a target or tool: "
                   + "; ".join(p.message for p in fatal), file=sys.stderr)
     return 0 if not fatal else 2
+
+
+def _volume(vertices, faces) -> float | None:
+    """The enclosed volume, computed on the mesh scaled to unit size (no overflow at 1e200 or
+    underflow at 1e-200); None when the volume itself is beyond float range."""
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    size = float(np.abs(vertices - centre).max())
+    if not size > 0:
+        return 0.0
+    unit_volume = float(signed_volume((vertices - centre) / size, faces))
+    volume = float(np.float64(unit_volume) * np.float64(size) ** 3)      # numpy: inf or 0, never an exception
+    return volume if np.isfinite(volume) and (volume != 0 or unit_volume == 0) else None
 
 
 def _repair_report(vertices, faces, problems) -> dict | None:

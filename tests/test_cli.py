@@ -213,3 +213,15 @@ def test_a_huge_mesh_prints_no_numpy_warnings(tmp_path, capfd):
     out, err = capfd.readouterr()
     assert "Warning" not in err and "warn" not in err.lower()
     json.loads(out)                                    # strict JSON whatever the figures
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_info_at_extreme_scales_says_closed_and_usable_without_a_traceback(tmp_path, capsys, scale):
+    import trimesh
+
+    from curlsculpt.core.geometry.io import save_mesh
+    m = trimesh.creation.icosphere(subdivisions=1)
+    save_mesh(tmp_path / "m.ply", np.asarray(m.vertices) * scale, np.asarray(m.faces))
+    assert main(["info", str(tmp_path / "m.ply"), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["usable"] and info["closed"] and info["problems"] == [] and info["volume"] is None

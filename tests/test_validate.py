@@ -225,3 +225,12 @@ def test_bad_arguments():
         diagnose(np.zeros((3, 3)), np.zeros((2, 4), int))
     with pytest.raises(TypeError, match="integer vertex indices"):
         diagnose(np.zeros((3, 3)), np.zeros((1, 3)))
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e200])
+def test_a_clean_mesh_at_any_scale_has_no_problems(ball, scale):
+    """Regression: at 1e200 a clean ball had 72 zero-area triangles and volume nan; at 1e-200
+    the whole mesh was zero-area and inside out."""
+    v, f = ball
+    assert diagnose(v * scale, f) == []
+    assert diagnose(v * scale + 1e3 * scale, f) == []

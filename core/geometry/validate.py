@@ -232,6 +232,16 @@ def diagnose(vertices, faces) -> list[Problem]:
                                 "the file is corrupt; re-export it"))
         return problems
 
+    if not bad.any():
+        # Geometry is judged on the mesh moved to the origin and scaled to unit
+        # size: at 1e200 products overflow and at 1e-200 they underflow, which
+        # made whole meshes look degenerate or inside out.
+        used = v[np.unique(f)]
+        centre = 0.5 * (used.min(axis=0) + used.max(axis=0))
+        size = float(np.abs(used - centre).max())
+        if np.isfinite(size) and size > 0:
+            v = (v - centre) / size
+
     # Degenerate triangles: a repeated corner, or (numerically) zero area.
     repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
     if not bad.any():
