@@ -56,7 +56,8 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
 
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
-                  "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail}
+                  "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail,
+                  "--max-triangles": args.max_triangles}
     given = [name for name, value in press_only.items() if value is not None]
     if given:
         verb = "does" if len(given) == 1 else "do"
@@ -104,7 +105,7 @@ def cmd_run(args) -> int:
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
                                    remesh=args.remesh, tool_size=args.tool_size,
-                                   band_detail=args.band_detail).items()
+                                   band_detail=args.band_detail, max_triangles=args.max_triangles).items()
              if v is not None}
     drag_only = [name for name, value in (("--distance", args.distance), ("--spin", args.spin))
                  if value is not None]
@@ -395,6 +396,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--region", choices=EFFECT_REGIONS, default=None,
                      help="twist/bend/rotate: the whole target or the half beyond its centre")
     run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
+    run.add_argument("--max-triangles", type=int, default=None,
+                     help="the target's triangle budget: a stroke reaching it ends there, with the reason in "
+                          "'stopped' (default 2,000,000)")
     run.add_argument("--repair", action="store_true",
                      help="apply the safe repairs to a target file before using it (the file is not changed)")
     run.add_argument("--json", action="store_true", help="print one JSON object")

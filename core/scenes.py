@@ -150,7 +150,8 @@ def run_stroke(session, stroke) -> list:
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
-              band_detail: bool = False, check_crossings: bool = False) -> dict:
+              band_detail: bool = False, check_crossings: bool = False,
+              max_triangles: int | None = None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = 0.1, press depth a third of the tool's height (at most
@@ -168,7 +169,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
-                         loaded=loaded)
+                         loaded=loaded, max_triangles=max_triangles)
     result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
@@ -179,7 +180,8 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
 def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | None = None,
              distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
-             band_detail: bool = False, remesher=None, check_crossings: bool = False) -> dict:
+             band_detail: bool = False, remesher=None, check_crossings: bool = False,
+             max_triangles: int | None = None) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
@@ -197,7 +199,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
-                         loaded=loaded)
+                         loaded=loaded, max_triangles=max_triangles)
     result["unit"] = unit
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
@@ -247,7 +249,7 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0):
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
-                check_crossings: bool = False, loaded=None) -> dict:
+                check_crossings: bool = False, loaded=None, max_triangles: int | None = None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -263,7 +265,9 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     x, y, top = aim_site(vertices, spec.sdf.bounding_radius)
     stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
-                            remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail))
+                            remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail,
+                                                           **({} if max_triangles is None
+                                                              else {"max_triangles": max_triangles})))
                             if remesh else None, check_crossings=check_crossings)
     stopped = None
     stats = []

@@ -225,3 +225,12 @@ def test_info_at_extreme_scales_says_closed_and_usable_without_a_traceback(tmp_p
     assert main(["info", str(tmp_path / "m.ply"), "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["usable"] and info["closed"] and info["problems"] == [] and info["volume"] is None
+
+
+def test_max_triangles_ends_the_stroke_at_the_budget_with_the_reason(tmp_path, capsys):
+    out = tmp_path / "capped.ply"
+    assert main(["run", "press", "--max-triangles", "17000", "--out", str(out), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["tris_after"] <= 17000 and "17,000 triangles reached" in result["stopped"]
+    v, f = load_mesh(out)
+    assert closed_manifold_problems(v, f) == [] and abs(result["drift_pct"]) < 0.05
