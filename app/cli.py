@@ -74,6 +74,7 @@ def cmd_effect(args) -> int:
         print(f"curlsculpt: {exc}", file=sys.stderr)
         return 2
     vertices, faces = result.pop("vertices"), result.pop("faces")
+    result["crossings"] = result["self_intersections"]       # the name every scene reports it under
     if args.out:
         save_mesh(args.out, vertices, faces)
         result["out"] = str(args.out)
