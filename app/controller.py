@@ -28,8 +28,8 @@ from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, scene_unit, surface_height
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
-from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS
-from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, make_tool
+from curlsculpt.core.tool.library import TOOL_ALIASES
+from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right",
@@ -232,10 +232,7 @@ class SculptController:
 
     def library_size(self, name: str) -> float | None:
         """The size to build library tool ``name`` at in this scene (None: a file keeps its own)."""
-        name = TOOL_ALIASES.get(name, name)
-        if name == "sphere":
-            return SPHERE_RADIUS * self.unit
-        return TOOLS[name].default_size * self.unit if name in TOOLS else None
+        return library_tool_size(name, self.unit)
 
     def _install(self, session: SculptSession, pose: Pose) -> None:
         self.session = session

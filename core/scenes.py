@@ -14,8 +14,8 @@ from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
-from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, load_target
-from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, make_tool
+from curlsculpt.core.tool.library import load_target
+from curlsculpt.core.tool.spec import ToolSpec, library_tool_size, make_tool
 
 
 def press_stroke(tool: ToolSpec, R: float, depth: float, frames: int,
@@ -151,11 +151,14 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
               band_detail: bool = False, check_crossings: bool = False,
-              max_triangles: int | None = None) -> dict:
+              max_triangles: int | None = None, unit_R: float = 0.1,
+              unit_depth: float | None = None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
-    Defaults: R = 0.1, press depth a third of the tool's height (at most
-    0.15), the tool centred over the target's top.  ``band_detail`` refines
+    Defaults: R = ``unit_R`` (0.1), press depth ``unit_depth`` or else a
+    third of the tool's height (at most 0.15), both for the unit scene and
+    scaled to the target's (:func:`scene_unit`); the tool centred over the
+    target's top.  ``band_detail`` refines
     the target inside the tool's band down to the tool's SDF spacing (see
     :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when
     ``remesher`` is given.
@@ -166,7 +169,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     """
     loaded = make_target(target, slab_n=slab_n)[:2]
     unit = scene_unit(loaded[0])
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit, unit_R, unit_depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
                          loaded=loaded, max_triangles=max_triangles)
@@ -228,23 +231,20 @@ def scene_unit(vertices: np.ndarray) -> float:
     return float(10.0 ** round(np.log10(diagonal / UNIT_SCENE_DIAGONAL)))
 
 
-def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0):
-    """The scenes' defaults, times the scene's ``unit`` (:func:`scene_unit`): R = 0.1, a library
-    tool at its library size, a depth of a third of the tool's height, at most 0.15."""
-    R = 0.1 * unit if R is None else float(R)
+def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: float = 0.1,
+                      unit_depth: float | None = None):
+    """The scenes' defaults, stated for the unit scene and times the scene's ``unit``
+    (:func:`scene_unit`): R = ``unit_R``, a library tool at its library size, a depth of
+    ``unit_depth`` or else a third of the tool's height, at most 0.15."""
+    R = unit_R * unit if R is None else float(R)
     if isinstance(tool, ToolSpec):
         spec = tool
     else:
-        size = tool_size
-        if size is None and unit != 1.0:
-            name = TOOL_ALIASES.get(tool, tool)
-            if name == "sphere":
-                size = SPHERE_RADIUS * unit
-            elif name in TOOLS:
-                size = TOOLS[name].default_size * unit
+        size = tool_size if tool_size is not None or unit == 1.0 else library_tool_size(tool, unit)
         spec = make_tool(tool, size=size, max_band=max(R, 0.2 * unit))
-    depth = min(spec.height / 3.0, 0.15 * unit) if depth is None else float(depth)
-    return spec, R, depth
+    if depth is None:
+        depth = min(spec.height / 3.0, 0.15 * unit) if unit_depth is None else unit_depth * unit
+    return spec, R, float(depth)
 
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
@@ -320,12 +320,9 @@ def run_print(scene: str = "footprint", **overrides) -> dict:
     if scene not in PRINT_SCENES:
         raise ValueError(f"scene must be one of {sorted(PRINT_SCENES)}, got {scene!r}")
     kwargs = dict(PRINT_SCENES[scene])
-    given = {k: v for k, v in overrides.items() if v is not None}
-    # The scene's lengths are stated for the unit scene: scaled to the target's.
-    unit = scene_unit(make_target(given.get("target", "slab"), slab_n=given.get("slab_n"))[0])
-    for key in ("R", "depth"):
-        kwargs[key] = kwargs[key] * unit
-    kwargs.update(given)
+    # The scene's lengths are stated for the unit scene: run_press scales them to the target's.
+    kwargs["unit_R"], kwargs["unit_depth"] = kwargs.pop("R"), kwargs.pop("depth")
+    kwargs.update({k: v for k, v in overrides.items() if v is not None})
     result = run_press(**kwargs)
     result["scene"] = scene
     return result

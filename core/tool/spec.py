@@ -6,7 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.tool.library import TOOL_ALIASES, load_tool
+from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, load_tool
 from curlsculpt.core.tool.sdf import SphereSDF, cached_grid
 
 #: Default sphere radius in scene units.
@@ -40,6 +40,19 @@ class ToolSpec:
         if self.vertices is None:
             return 2.0 * self.sdf.radius
         return float(np.ptp(self.vertices[:, 2]))
+
+
+def library_tool_size(name, unit: float = 1.0) -> float | None:
+    """The size :func:`make_tool` builds library tool ``name`` at in a scene of ``unit``.
+
+    The sphere's radius, or a library mesh's ``default_size``, times
+    ``unit`` (``curlsculpt.core.scenes.scene_unit``); None for a mesh file,
+    which keeps its own size.
+    """
+    key = TOOL_ALIASES.get(name, name) if isinstance(name, str) else None
+    if key == "sphere":
+        return SPHERE_RADIUS * unit
+    return TOOLS[key].default_size * unit if key in TOOLS else None
 
 
 def make_tool(name: str = "sphere", size: float | None = None, max_band: float = 0.2,
