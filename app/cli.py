@@ -18,7 +18,7 @@ from curlsculpt.core.bench import format_cell
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
-from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume
+from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
 from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press, run_print
 
@@ -310,8 +310,7 @@ def cmd_info(args) -> int:
 def _volume(vertices, faces) -> float | None:
     """The enclosed volume, computed on the mesh scaled to unit size (no overflow at 1e200 or
     underflow at 1e-200); None when the volume itself is beyond float range."""
-    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-    size = float(np.abs(vertices - centre).max())
+    centre, size = unit_frame(vertices[np.unique(faces)])
     if not size > 0:
         return 0.0
     unit_volume = float(signed_volume((vertices - centre) / size, faces))

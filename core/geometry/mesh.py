@@ -64,6 +64,19 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(_geometry_kernels.signed_volume(vertices, faces, vertices.mean(axis=0)))
 
 
+def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """(centre (3,), size): ``(p - centre) / size`` puts ``points`` (k, 3) in the box [-1, 1]^3.
+
+    ``centre`` is the middle of their box and ``size`` the largest distance
+    of a coordinate from it.  Geometry judged in that frame neither
+    overflows (coordinates near 1e200) nor underflows (near 1e-200).
+    ``size`` is 0 for a single point and not finite when the points are not.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    centre = 0.5 * (p.min(axis=0) + p.max(axis=0))
+    return centre, float(np.abs(p - centre).max())
+
+
 def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(m,) float64 triangle areas."""
     p0, p1, p2 = (vertices[faces[:, i]] for i in range(3))

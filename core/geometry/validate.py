@@ -35,7 +35,7 @@ import numpy as np
 
 from curlsculpt.core.constants import DEGENERATE_AREA_REL
 from curlsculpt.core.geometry.io import load_mesh, merge_identical_vertices
-from curlsculpt.core.geometry.mesh import MeshError, signed_volume
+from curlsculpt.core.geometry.mesh import MeshError, signed_volume, unit_frame
 
 #: Problem kinds that make a mesh unusable (as a target or a tool).
 FATAL_KINDS = ("nonfinite", "no_faces", "bad_index", "degenerate", "duplicate_faces", "non_manifold",
@@ -236,9 +236,7 @@ def diagnose(vertices, faces) -> list[Problem]:
         # Geometry is judged on the mesh moved to the origin and scaled to unit
         # size: at 1e200 products overflow and at 1e-200 they underflow, which
         # made whole meshes look degenerate or inside out.
-        used = v[np.unique(f)]
-        centre = 0.5 * (used.min(axis=0) + used.max(axis=0))
-        size = float(np.abs(used - centre).max())
+        centre, size = unit_frame(v[np.unique(f)])
         if np.isfinite(size) and size > 0:
             v = (v - centre) / size
 
