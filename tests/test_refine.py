@@ -106,13 +106,19 @@ def test_remeshed_drag_keeps_volume(long_stroke_session):
     assert abs(s.drift_pct) < 0.05
 
 
-def test_replay_reproduces_original_and_new_vertices():
+def _shallow_drag():
+    """(rest vertices, session, remesher) after a sphere dragged 0.08 deep, no collapses."""
     v, f = earth_slab(40, size=1.6, thickness=0.4)
     tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
     remesher = Remesher(tool.sdf.spacing, collapse_ratio=None)
     stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
     s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
     run_stroke(s, stroke)
+    return v, s, remesher
+
+
+def test_replay_reproduces_original_and_new_vertices():
+    v, s, remesher = _shallow_drag()
     assert len(s.vertices) > len(v)
     replayed = s.replay(s.rest)
     np.testing.assert_allclose(replayed[:len(v)], s.vertices[:len(v)], rtol=0, atol=1e-6)
@@ -122,15 +128,12 @@ def test_replay_reproduces_original_and_new_vertices():
 
 
 def test_off_surface_lists_exactly_the_vertices_replay_does_not_reproduce():
-    v, f = earth_slab(40, size=1.6, thickness=0.4)
-    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
-    remesher = Remesher(tool.sdf.spacing, collapse_ratio=None)
-    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
-    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
-    run_stroke(s, stroke)
+    from curlsculpt.core.constants import OFF_SURFACE_TOLERANCE
+    _, s, remesher = _shallow_drag()
     off = s.off_surface()
     replayed = s.replay(s.rest)
-    far = np.flatnonzero(np.linalg.norm(replayed - s.vertices, axis=1) > 1e-9 * np.ptp(s.vertices, axis=0).max())
+    tolerance = OFF_SURFACE_TOLERANCE * np.ptp(s.vertices, axis=0).max()
+    far = np.flatnonzero(np.linalg.norm(replayed - s.vertices, axis=1) > tolerance)
     np.testing.assert_array_equal(off, far)
     assert len(off) <= remesher.fallbacks + remesher.pushed_out
     moved = int(np.argmax(np.linalg.norm(s.vertices - s.rest, axis=1)))
