@@ -65,6 +65,8 @@ class MainWindow(FileActions, ViewActions, QtWidgets.QMainWindow):
         self.settings = settings.app_settings()
         #: Ask before closing with unsaved changes (the tests' windows turn it off).
         self.confirm_close = True
+        #: Errors go to stderr instead of a dialog (``curlsculpt gui --screenshot``, scripted runs).
+        self.errors_to_stderr = False
         self._saved_shape = 0           # the shape version last saved or loaded
         self._autosaved_shape = 0
 
@@ -133,6 +135,9 @@ class MainWindow(FileActions, ViewActions, QtWidgets.QMainWindow):
 
     # ================================================================== helpers
     def _error(self, title: str, text: str) -> None:
+        if self.errors_to_stderr:              # a scripted run: no dialog waits for a click
+            print(f"curlsculpt gui: {title}: {text}", file=sys.stderr)
+            return
         QtWidgets.QMessageBox.warning(self, title, text)
 
     def _status(self, text: str, ms: int = 4000) -> None:
@@ -564,6 +569,7 @@ def main(args=None) -> int:
     window.viewport.widget.setFocus()
     if scripted:
         window.confirm_close = False
+        window.errors_to_stderr = True
     else:
         window.offer_recovery()
     if opt["scene"]:
@@ -592,7 +598,6 @@ def main(args=None) -> int:
         watch.setInterval(50)
         watch.timeout.connect(check)
         watch.start()
-        window._error = lambda title, text: print(f"curlsculpt gui: {title}: {text}", file=sys.stderr)
         app.exec()
         return outcome["rc"]
     return int(app.exec())
