@@ -643,7 +643,7 @@ class SculptController:
         s = self.session
         if not same_session:
             return Snapshot(weakref.ref(s), s.vertices.copy(), s.faces.copy(), None, -1)
-        return Snapshot(weakref.ref(s), s.vertices.copy(), s.faces.copy(), s.rest.copy(), s.recording.n_frames)
+        return Snapshot(weakref.ref(s), s.vertices.copy(), s.faces.copy(), s.rest.copy(), s.recorded_frames)
 
     def _push_snapshot(self, snapshot: Snapshot, new_edit: bool = True) -> None:
         """Keep ``snapshot`` for undo; a ``new_edit`` (a stroke or effect starting) drops the redo history."""
@@ -676,7 +676,7 @@ class SculptController:
         del self.redo_stack[:-self.undo_depth]
         s = self.session
         if snap.session() is s:
-            s.recording.truncate(snap.n_frames)
+            s.truncate_recording(snap.n_frames)
             s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
             s.pose = self.pose
             s.stroke_stopped = None

@@ -377,3 +377,183 @@ def make_target(target="slab", slab_n: int | None = None):
     else:
         v, f = load_target(target)
     return v, f, float(v[:, 2].max())
+
+
+# ----------------------------------------------------------------------
+# Several tools at once (SculptSession.add_tool / step_tools).
+#
+# A several-tool stroke is a list of frames; a frame is a list with one
+# ``(Pose, engaged)`` pair per tool.  The first frame holds the starting
+# poses (its flags are ignored).
+
+def _rot_y(deg: float) -> np.ndarray:
+    return rotation_matrix((0.0, 1.0, 0.0), np.radians(deg))
+
+
+def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "paper",
+                     remesh: bool = True, band_detail: bool = False, remesher=None,
+                     check_crossings: bool = False, max_triangles: int | None = None) -> dict:
+    """Play a several-tool stroke on a target; returns its figures (those of :func:`play_stroke`).
+
+    Parameters
+    ----------
+    specs : sequence of ToolSpec, one per tool
+    vertices : (n, 3) float64, faces : (m, 3) int64, the closed target
+    frames : list of lists of (Pose, bool), ``frames[k][t]`` tool t's pose
+        and engaged flag in frame k (frame 0: the starting poses)
+    """
+    specs = list(specs)
+    if not specs or not all(isinstance(s, ToolSpec) for s in specs):
+        raise TypeError(f"specs must be a non-empty sequence of ToolSpec, got {specs!r}")
+    if len(frames) < 2 or any(len(f) != len(specs) for f in frames):
+        raise ValueError(f"frames must be at least 2 frames of one (Pose, engaged) pair per tool ({len(specs)})")
+    feature = min(s.sdf.spacing for s in specs)
+    if remesh and remesher is None:
+        remesher = Remesher(feature, band_detail=band_detail,
+                            **({} if max_triangles is None else {"max_triangles": max_triangles}))
+    session = SculptSession(vertices, faces, specs[0].sdf, frames[0][0][0], R=R, falloff=falloff,
+                            remesher=remesher if remesh else None, check_crossings=check_crossings)
+    for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
+        session.add_tool(spec.sdf, pose)
+    stats, stopped = [], None
+    for frame in frames[1:]:
+        stats.append(session.step_tools([p for p, _ in frame], [e for _, e in frame]))
+        stopped = stopped or session.stroke_stopped
+    engaged = [s.engine_ms for s in stats if s.engaged]
+    crossed = [s.frame for s in stats if s.crossings]
+    return {"tools": [s.name for s in specs], "frames": len(stats),
+            "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
+            "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
+            "drift_pct": float(session.drift_pct), "R": R, "falloff": falloff, "remesh": bool(remesh),
+            "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
+            "max_frame_ms": float(max(engaged)) if engaged else 0.0,
+            "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
+            "remesh_share_pct": remesh_share_pct(stats), "replay_per_advect": replay_per_advect(stats),
+            "stopped": stopped, "off_surface": int(len(session.off_surface())),
+            **({"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None}
+               if check_crossings else {}),
+            "session": session}
+
+
+#: The walk: left and right foot stepping alternately along +y across a
+#: long slab (2 x 4.4), each pressing 0.06 and lifting, leaving a trail of
+#: prints; the footprint's field (R 0.15, smooth falloff, band detail).
+WALK = {"steps": 4, "stride": 0.95, "gauge": 0.36, "depth": 0.06, "R": 0.15, "falloff": "smooth",
+        "press_frames": 40, "swing_frames": 12, "band_detail": True}
+
+
+def walk_frames(left: ToolSpec, right: ToolSpec, steps: int = 4, stride: float = 0.95, gauge: float = 0.36,
+                depth: float = 0.06, R: float = 0.15, press_frames: int = 40, swing_frames: int = 12):
+    """The several-tool stroke of a walk on a slab whose top is z = 0 (see :data:`WALK`).
+
+    Step ``i`` (left foot on even steps) goes down engaged at
+    ``(+-gauge / 2, (i - (steps - 1) / 2) * stride)`` until its sole is
+    ``depth`` deep in ``press_frames // 2`` frames, lifts disengaged in the
+    rest, then swings (lifted) over the spot two steps ahead in
+    ``swing_frames`` while the other foot steps.  Lifted feet hover with
+    their soles ``1.05 R + depth`` above z = 0, clear of the raised rims.
+
+    Returns
+    -------
+    list of [ (Pose, bool), (Pose, bool) ] frames (frame 0: the start)
+    """
+    if int(steps) != steps or steps < 1:
+        raise ValueError(f"steps must be a positive integer, got {steps!r}")
+    if int(press_frames) != press_frames or press_frames < 4 or int(swing_frames) != swing_frames or swing_frames < 1:
+        raise ValueError(f"press_frames must be an integer >= 4 and swing_frames >= 1, got "
+                         f"{press_frames!r}, {swing_frames!r}")
+    feet = (left, right)
+    spots = [np.array([(-0.5 if i % 2 == 0 else 0.5) * gauge, (i - (steps - 1) / 2.0) * stride])
+             for i in range(steps + 2)]
+    hover = [1.05 * R + depth - f.lowest for f in feet]
+    low = [-depth - f.lowest for f in feet]
+    pose = [Pose([*spots[0], hover[0]]), Pose([*spots[1], hover[1]])]
+    frames = [[(pose[0], False), (pose[1], False)]]
+    down = press_frames // 2
+    for i in range(steps):
+        f, other = i % 2, 1 - i % 2
+        # the other foot swings forward over its next spot while this one presses
+        swing_from, swing_to = pose[other].position, np.array([*spots[i + 1], hover[other]])
+        heights = np.concatenate([np.linspace(hover[f], low[f], down + 1)[1:],
+                                  np.linspace(low[f], hover[f], press_frames - down + 1)[1:]])
+        for k, z in enumerate(heights):
+            a = min(1.0, (k + 1) / swing_frames) if i > 0 else 1.0
+            pose[other] = Pose(swing_from + a * (swing_to - swing_from))
+            pose[f] = Pose([*spots[i], z])
+            on = k < down
+            frames.append([(pose[0], on and f == 0), (pose[1], on and f == 1)])
+    return frames
+
+
+def run_walk(steps: int | None = None, check_crossings: bool = False, band_detail: bool | None = None,
+             slab_n: int = 60, **overrides) -> dict:
+    """The ``curlsculpt run walk`` scene: :func:`walk_frames` with :data:`WALK` on a 2 x 4.4 slab."""
+    cfg = dict(WALK)
+    cfg.update({k: v for k, v in overrides.items() if v is not None})
+    if steps is not None:
+        cfg["steps"] = steps
+    if band_detail is not None:
+        cfg["band_detail"] = band_detail
+    R = float(cfg["R"])
+    left, right = (make_tool(name, max_band=max(R, 0.2)) for name in ("foot_left", "foot_right"))
+    length = cfg["steps"] * cfg["stride"] + 0.6
+    vertices, faces = earth_slab(int(slab_n), size=2.0, size_y=length)
+    frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
+                         cfg["press_frames"], cfg["swing_frames"])
+    result = play_tool_frames([left, right], vertices, faces, frames, R, cfg["falloff"],
+                              band_detail=cfg["band_detail"], check_crossings=check_crossings)
+    session = result["session"]
+    spots = [((-0.5 if i % 2 == 0 else 0.5) * cfg["gauge"], (i - (cfg["steps"] - 1) / 2.0) * cfg["stride"])
+             for i in range(cfg["steps"])]
+    result.update(scene="walk", target="slab", steps=cfg["steps"],
+                  print_depths=[float(-surface_height(session.vertices, session.faces, x, y)) for x, y in spots])
+    return result
+
+
+#: The clap: two fists pressing a ball of clay (the sphere target, radius
+#: 0.8) 0.15 deep from both sides at once, then lifting; the prints' field
+#: (R 0.15, smooth falloff) with band detail, so the knuckles print (with
+#: R 0.1 and the paper falloff the knuckles fold the ball's coarse
+#: triangles: 3 frames leave crossings).
+CLAP = {"depth": 0.15, "R": 0.15, "falloff": "smooth", "frames": 40, "band_detail": True}
+
+
+def clap_frames(fist: ToolSpec, radius: float = 0.8, depth: float = 0.15, R: float = 0.1, frames: int = 40):
+    """Two fists, knuckles first, from -x and +x into a ball of ``radius`` centred on the origin.
+
+    Tool 0 is the left fist (turned so its knuckles, -z in its own frame,
+    face +x), tool 1 the right (knuckles facing -x).  They start ``1.05 R``
+    clear of the ball, go in together engaged until their knuckles are
+    ``depth`` inside its original surface in ``frames // 2`` frames, then
+    go back out lifted.
+    """
+    if int(frames) != frames or frames < 4:
+        raise ValueError(f"frames must be an integer >= 4, got {frames!r}")
+    rot = (_rot_y(-90.0), _rot_y(90.0))
+    side = (-1.0, 1.0)
+    start = [side[t] * (radius + 1.05 * R - fist.lowest) for t in range(2)]
+    end = [side[t] * (radius - depth - fist.lowest) for t in range(2)]
+    down = frames // 2
+    out = [[(Pose([start[t], 0.0, 0.0], rot[t]), False) for t in range(2)]]
+    for k in range(1, frames + 1):
+        a = k / down if k <= down else 1.0 - (k - down) / (frames - down)
+        out.append([(Pose([start[t] + a * (end[t] - start[t]), 0.0, 0.0], rot[t]), k <= down) for t in range(2)])
+    return out
+
+
+def run_clap(check_crossings: bool = False, **overrides) -> dict:
+    """The ``curlsculpt run clap`` scene: :func:`clap_frames` with :data:`CLAP` on the sphere target."""
+    cfg = dict(CLAP)
+    cfg.update({k: v for k, v in overrides.items() if v is not None})
+    R = float(cfg["R"])
+    fist = make_tool("fist", max_band=max(R, 0.2))
+    vertices, faces = load_target("sphere")
+    radius = float(np.linalg.norm(vertices, axis=1).max())
+    frames = clap_frames(fist, radius, cfg["depth"], R, cfg["frames"])
+    result = play_tool_frames([fist, fist], vertices, faces, frames, R, cfg["falloff"],
+                              band_detail=cfg["band_detail"], check_crossings=check_crossings)
+    v = result["session"].vertices
+    on_axis = np.abs(v[:, 1]) + np.abs(v[:, 2]) < 0.05
+    result.update(scene="clap", target="sphere",
+                  dents=[float(radius + v[on_axis, 0].min()), float(radius - v[on_axis, 0].max())])
+    return result

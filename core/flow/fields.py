@@ -113,3 +113,29 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
     w, _ = falloff_weight(np.where(np.isfinite(d), d, np.inf), R, falloff)
     return w[:, None] * B
+
+
+def summed_field(points, motions, R: float, falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
+    """The field of several tools at once: the sum of their :func:`tool_field`.
+
+    Each term is the curl of its windowed potential, so the sum is the curl
+    of the summed potential and is divergence-free too.  On a tool's surface
+    ``V . n = u . n`` still holds wherever no other tool's band reaches
+    (there the other terms are zero); inside another band it does not.
+
+    Parameters
+    ----------
+    points : (n, 3) float64, world coordinates
+    motions : sequence of (centre, rotation, velocity, omega, sdf), one per tool,
+        as :func:`tool_field` takes them
+    R : float, the band radius shared by the tools
+
+    Returns
+    -------
+    V : (n, 3) float64, units per frame
+    """
+    points = np.asarray(points, dtype=np.float64)
+    V = np.zeros_like(points)
+    for centre, rotation, velocity, omega, sdf in motions:
+        V += tool_field(points, centre, rotation, velocity, omega, sdf, R, falloff)
+    return V

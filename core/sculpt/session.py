@@ -83,18 +83,29 @@ class SculptSession:
             raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
-        self.tool = tool
-        self.pose = pose
         self.R = R
+        #: The tools' signed distances, their poses and their recordings
+        #: (tool 0 is the one given here; :meth:`add_tool` adds more).
+        self.tools = [tool]
+        self.poses = [pose]
+        self.recordings = [Recording()]
+        #: The tool the per-tool methods act on (:attr:`tool`, :attr:`pose`,
+        #: :meth:`tool_at_pose`, the remesher's band): 0 outside a frame;
+        #: during :meth:`step_tools`, the tool whose part of the frame runs.
+        self.active = 0
+        self._engaged_before = [False]
+        # The order of every recorded frame: the tool of each, and the runs
+        # of consecutive frames of one tool, [tool, first, stop] in that
+        # tool's recording (what replay walks through).
+        self._timeline: list[int] = []
+        self._runs: list[list[int]] = []
         self.falloff = falloff
         self.substep_fraction = float(substep_fraction)
         self.remesher = remesher
         self.check_crossings = bool(check_crossings)
-        self.recording = Recording()
         self.frame = 0
         #: Point-substeps integrated by :meth:`replay` so far.
         self.replay_work = 0
-        self._was_engaged = False
         #: Why the current stroke was stopped (the remesher's
         #: ``stop_reason``: the triangle cap, or folding faster than
         #: refinement), else None.  Until the next disengaged frame, engaged
@@ -110,6 +121,74 @@ class SculptSession:
     # ------------------------------------------------------------------
     # The mesh and its edits live in ``self.mesh`` (an :class:`EditableMesh`);
     # the session's own edit methods apply them with the tool at its pose.
+    @property
+    def tool(self):
+        """The active tool's signed distance (tool 0 outside :meth:`step_tools`)."""
+        return self.tools[self.active]
+
+    @property
+    def pose(self) -> Pose:
+        """The active tool's pose (tool 0's outside :meth:`step_tools`)."""
+        return self.poses[self.active]
+
+    @pose.setter
+    def pose(self, pose: Pose) -> None:
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        self.poses[self.active] = pose
+
+    @property
+    def recording(self) -> Recording:
+        """The active tool's recording (tool 0's outside a frame)."""
+        return self.recordings[self.active]
+
+    @property
+    def recorded_frames(self) -> int:
+        """Engaged tool-frames recorded so far, all tools together (what undo truncates to)."""
+        return len(self._timeline)
+
+    def add_tool(self, tool, pose: Pose) -> int:
+        """Add another tool, lifted, at ``pose``; returns its index (tool 0 is the first).
+
+        Several tools act together through :meth:`step_tools`; the field
+        they make is the sum of theirs (docs/method.md, "Several tools").
+        ``tool`` must support the session's R (``R <= tool.max_band``).
+        """
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        if not hasattr(tool, "kernel_args") or not hasattr(tool, "max_band"):
+            raise TypeError(f"tool must be a SphereSDF or SignedDistanceGrid, got {type(tool).__name__}")
+        if self.R > tool.max_band:
+            raise ValueError(f"field radius R={self.R:g} exceeds what the new tool's distance grid supports "
+                             f"({tool.max_band:g}); rebuild its grid with a larger max_band")
+        self.tools.append(tool)
+        self.poses.append(pose)
+        self.recordings.append(Recording())
+        self._engaged_before.append(False)
+        return len(self.tools) - 1
+
+    def truncate_recording(self, n_frames: int) -> None:
+        """Forget every recorded tool-frame from ``n_frames`` (a :attr:`recorded_frames` count) on (undo)."""
+        n_frames = max(0, int(n_frames))
+        if n_frames >= len(self._timeline):
+            return
+        del self._timeline[n_frames:]
+        counts = np.bincount(np.asarray(self._timeline, dtype=np.int64), minlength=len(self.tools))
+        for t, rec in enumerate(self.recordings):
+            rec.truncate(int(counts[t]))
+        self._runs = []
+        seen = [0] * len(self.tools)
+        for t in self._timeline:
+            self._note_run(t, seen[t])
+            seen[t] += 1
+
+    def _note_run(self, t: int, k: int) -> None:
+        """Frame ``k`` of tool ``t``'s recording was recorded next."""
+        if self._runs and self._runs[-1][0] == t and self._runs[-1][2] == k:
+            self._runs[-1][2] = k + 1
+        else:
+            self._runs.append([t, k, k + 1])
+
     @property
     def vertices(self) -> np.ndarray:
         """(n, 3) float64, the target's current positions (a view of the mesh's buffer)."""
@@ -142,7 +221,7 @@ class SculptSession:
         vertices, rest : (n, 3) float64
         faces : (m, 3) int64
         """
-        self._was_engaged = False          # the next engaged frame checks the start again
+        self._engaged_before = [False] * len(self.tools)   # the next engaged frame checks the start again
         self.mesh.replace(vertices, faces, rest)
 
     def split_around(self, seeds: np.ndarray, fine: float, outside: float,
@@ -198,7 +277,7 @@ class SculptSession:
 
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:
-        """Move the tool to ``pose`` over one frame.
+        """Move tool 0 to ``pose`` over one frame (other tools stay where they are, lifted).
 
         Engaged, the target follows the field (and is remeshed if a remesher
         is set); disengaged, only the tool moves.
@@ -214,65 +293,135 @@ class SculptSession:
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
-        if not engaged:
-            self.stroke_stopped = None         # a lifted frame ends a stopped stroke
+        return self._frame([(0, pose, bool(engaged))])
+
+    def step_tools(self, poses, engaged) -> StepStats:
+        """Move every tool over one frame: tool ``t`` to ``poses[t]``, deforming if ``engaged[t]``.
+
+        The field of a frame is the sum of the engaged tools' fields, each
+        divergence-free, so the sum is too.  It is integrated by splitting:
+        the tools act one after the other within the frame, in index order,
+        each with its own substeps (its sweep against R), its own band cull,
+        its own recorded frame and the remesher's pass with that tool's band
+        (:attr:`active`).  Each part is a volume-keeping map, so their
+        composition keeps volume.  Where only one tool's band reaches a
+        point, the point moves exactly as it would under that tool alone
+        (the other parts leave it bit-for-bit where it is), so on the tool's
+        surface there ``V . n = u . n`` holds as for one tool.  Where two
+        bands overlap the sum holds neither tool's condition (each adds its
+        slip to the other's surface), and the split differs from the exact
+        flow of the sum by O(frame step squared): keep tools' bands apart
+        where a surface condition matters (docs/method.md, "Several tools").
+
+        Parameters
+        ----------
+        poses : sequence of Pose, one per tool (:attr:`tools`)
+        engaged : sequence of bool, one per tool
+
+        Returns
+        -------
+        StepStats of the whole frame (sums over the tools' parts).
+
+        Raises :class:`ToolInsideTargetError`, and changes nothing, when a
+        tool that engages in this frame starts with target vertices inside it.
+        """
+        poses, engaged = list(poses), list(engaged)
+        if len(poses) != len(self.tools) or len(engaged) != len(self.tools):
+            raise ValueError(f"step_tools needs one pose and one engaged flag per tool ({len(self.tools)}), "
+                             f"got {len(poses)} poses and {len(engaged)} flags")
+        for t, p in enumerate(poses):
+            if not isinstance(p, Pose):
+                raise TypeError(f"poses[{t}] must be a curlsculpt.core.flow.motion.Pose, got {type(p).__name__}")
+        return self._frame([(t, p, bool(e)) for t, (p, e) in enumerate(zip(poses, engaged))])
+
+    def _frame(self, moves) -> StepStats:
+        """One frame: ``moves`` is a list of (tool index, pose, engaged) in the order they act."""
+        if not any(e for _, _, e in moves):
+            self.stroke_stopped = None         # a frame with every tool lifted ends a stopped stroke
         elif self.stroke_stopped is not None:
-            engaged = False                    # stopped: the tool moves on as if lifted
-        if engaged and not self._was_engaged:
-            inside = self.vertices_inside_tool()
-            if len(inside):
-                raise ToolInsideTargetError(
-                    f"the tool is inside the target ({len(inside)} vertices deeper than "
-                    f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
-        if engaged and not self._was_engaged and hasattr(self.remesher, "new_stroke"):
+            moves = [(t, p, False) for t, p, _ in moves]   # stopped: the tools move on as if lifted
+        for t, p, e in moves:
+            if e and not self._engaged_before[t]:
+                self.active = t
+                inside = self.vertices_inside_tool()
+                self.active = 0
+                if len(inside):
+                    which = "the tool" if len(self.tools) == 1 else f"tool {t}"
+                    raise ToolInsideTargetError(
+                        f"{which} is inside the target ({len(inside)} vertices deeper than "
+                        f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
+        if any(e for _, _, e in moves) and not any(self._engaged_before) and hasattr(self.remesher, "new_stroke"):
             self.remesher.new_stroke()
-        self._was_engaged = bool(engaged)
         ms: dict[str, float] = {}
-        t0 = time.perf_counter()
-        advected = moved = substeps = advect_work = crossings = 0
-        splits = collapses = 0
+        sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0)
         replay_work = self.replay_work
-        if engaged:
-            plan = plan_frame(self.pose, pose, self.tool.bounding_radius, self.R, self.substep_fraction)
-            k = self.recording.append(plan)
-            substeps = plan.substeps
-            t1 = time.perf_counter()
-            ms["plan"] = 1e3 * (t1 - t0)
-            b = plan.bound
-            index = self.culler.cull(self.vertices, b, self.mesh.renumbered)
-            t2 = time.perf_counter()
-            ms["cull"] = 1e3 * (t2 - t1)
-            changed, advect_work = advect_recorded(self.vertices, index, self.recording, k, k + 1,
-                                                   self.tool, self.R, self.falloff, return_work=True)
-            t3 = time.perf_counter()
-            ms["advect"] = 1e3 * (t3 - t2)
-            advected = len(index)
-            moved_index = index[changed]
-            moved = len(moved_index)
-            t4 = time.perf_counter()
-            self.mesh.refresh_volume(moved_index)
-            self.culler.note_moved(self.vertices, moved_index)
-            ms["volume"] = 1e3 * (time.perf_counter() - t4)
-            self.pose = pose
-            numbering, n_before = self.mesh.renumbered, len(self.vertices)
-            if self.remesher is not None and moved:
-                splits, collapses, ms["remesh"], ms["replay"] = self.remesher(self, moved_index)
-                self.stroke_stopped = getattr(self.remesher, "stop_reason", None)
-            if self.check_crossings and moved:
-                t5 = time.perf_counter()
-                if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices
-                    changed = np.concatenate([moved_index, np.arange(n_before, len(self.vertices))])
-                    crossings = len(find_crossings(self.vertices, self.faces, self.mesh.faces_around(changed)))
-                else:
-                    crossings = len(self.crossings_in_ball(b))
-                ms["check"] = 1e3 * (time.perf_counter() - t5)
-        self.pose = pose
+        any_engaged = False
+        try:
+            for t, p, e in moves:
+                self.active = t
+                if e and self.stroke_stopped is not None:
+                    e = False                  # an earlier tool's part stopped the stroke
+                self._engaged_before[t] = e
+                if e:
+                    any_engaged = True
+                    self._tool_part(t, p, ms, sums)
+                self.poses[t] = p
+        finally:
+            self.active = 0
         self.frame += 1
-        return StepStats(frame=self.frame, engaged=engaged, volume=self.volume,
-                         drift_pct=self.drift_pct, vertices_advected=advected,
-                         vertices_moved=moved, substeps=substeps, tris=len(self.faces),
-                         splits=splits, collapses=collapses, ms=ms, advect_substeps=advect_work,
-                         replay_substeps=self.replay_work - replay_work, crossings=crossings)
+        return StepStats(frame=self.frame, engaged=any_engaged, volume=self.volume,
+                         drift_pct=self.drift_pct, vertices_advected=sums["advected"],
+                         vertices_moved=sums["moved"], substeps=sums["substeps"], tris=len(self.faces),
+                         splits=sums["splits"], collapses=sums["collapses"], ms=ms,
+                         advect_substeps=sums["advect_work"],
+                         replay_substeps=self.replay_work - replay_work, crossings=sums["crossings"])
+
+    def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict) -> None:
+        """Tool ``t``'s engaged part of a frame, ending at ``pose``: plan, cull, advect, remesh, check."""
+        def add(key, value):
+            ms[key] = ms.get(key, 0.0) + value
+        t0 = time.perf_counter()
+        tool, rec = self.tools[t], self.recordings[t]
+        plan = plan_frame(self.poses[t], pose, tool.bounding_radius, self.R, self.substep_fraction)
+        k = rec.append(plan)
+        self._timeline.append(t)
+        self._note_run(t, k)
+        sums["substeps"] += plan.substeps
+        t1 = time.perf_counter()
+        add("plan", 1e3 * (t1 - t0))
+        b = plan.bound
+        index = self.culler.cull(self.vertices, b, self.mesh.renumbered)
+        t2 = time.perf_counter()
+        add("cull", 1e3 * (t2 - t1))
+        changed, advect_work = advect_recorded(self.vertices, index, rec, k, k + 1,
+                                               tool, self.R, self.falloff, return_work=True)
+        add("advect", 1e3 * (time.perf_counter() - t2))
+        sums["advect_work"] += advect_work
+        sums["advected"] += len(index)
+        moved_index = index[changed]
+        moved = len(moved_index)
+        sums["moved"] += moved
+        t4 = time.perf_counter()
+        self.mesh.refresh_volume(moved_index)
+        self.culler.note_moved(self.vertices, moved_index)
+        add("volume", 1e3 * (time.perf_counter() - t4))
+        self.poses[t] = pose
+        numbering, n_before = self.mesh.renumbered, len(self.vertices)
+        if self.remesher is not None and moved:
+            splits, collapses, remesh_ms, replay_ms = self.remesher(self, moved_index)
+            sums["splits"] += splits
+            sums["collapses"] += collapses
+            add("remesh", remesh_ms)
+            add("replay", replay_ms)
+            self.stroke_stopped = getattr(self.remesher, "stop_reason", None)
+        if self.check_crossings and moved:
+            t5 = time.perf_counter()
+            if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices
+                changed = np.concatenate([moved_index, np.arange(n_before, len(self.vertices))])
+                sums["crossings"] += len(find_crossings(self.vertices, self.faces, self.mesh.faces_around(changed)))
+            else:
+                sums["crossings"] += len(self.crossings_in_ball(b))
+            add("check", 1e3 * (time.perf_counter() - t5))
 
     def crossings_in_ball(self, bound) -> np.ndarray:
         """Crossing face pairs (p, 2) int64 with a face that has a vertex in ``bound`` = (cx, cy, cz, radius)."""
@@ -295,8 +444,7 @@ class SculptSession:
         if tolerance is None:
             tolerance = constants.OFF_SURFACE_TOLERANCE * float(np.ptp(self.vertices, axis=0).max())
         pts = np.array(self.rest, order="C")
-        advect_recorded(pts, np.arange(len(pts), dtype=np.int64), self.recording, 0,
-                        self.recording.n_frames, self.tool, self.R, self.falloff)
+        self._replay_in_place(pts)
         return np.flatnonzero(np.linalg.norm(pts - self.vertices, axis=1) > tolerance).astype(np.int64)
 
     @property
@@ -316,7 +464,24 @@ class SculptSession:
         (k, 3) float64, where the deformation has taken them now
         """
         pts = np.array(as_vertices(rest_points, "rest points"), order="C")
-        _, work = advect_recorded(pts, np.arange(len(pts), dtype=np.int64), self.recording, 0,
-                                  self.recording.n_frames, self.tool, self.R, self.falloff, return_work=True)
-        self.replay_work += work
+        self.replay_work += self._replay_in_place(pts)
         return pts
+
+    def _replay_in_place(self, pts: np.ndarray) -> int:
+        """Carry ``pts`` (k, 3) through every recorded tool-frame in the order they were made; returns the work.
+
+        One tool: one kernel call over its whole recording.  Several: one
+        call per run of consecutive frames of one tool, the same kernel and
+        the same frames as the live advection, so replayed points follow
+        bit-identical path lines.
+        """
+        index = np.arange(len(pts), dtype=np.int64)
+        if len(self.tools) == 1:
+            rec = self.recordings[0]
+            return advect_recorded(pts, index, rec, 0, rec.n_frames, self.tools[0], self.R, self.falloff,
+                                   return_work=True)[1]
+        work = 0
+        for t, first, stop in self._runs:
+            work += advect_recorded(pts, index, self.recordings[t], first, stop, self.tools[t], self.R,
+                                    self.falloff, return_work=True)[1]
+        return work
