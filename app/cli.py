@@ -20,7 +20,10 @@ from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
-from curlsculpt.core.scenes import PRINT_SCENES, run_drag, run_effect, run_press, run_print
+from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
+
+#: The scenes that move several tools at once, and what ``run`` takes for them.
+SEVERAL_TOOL_SCENES = {"walk": run_walk, "clap": run_clap}
 
 
 def _finite(value):
@@ -96,6 +99,8 @@ def cmd_effect(args) -> int:
 def cmd_run(args) -> int:
     if args.scene in EFFECTS:
         return cmd_effect(args)
+    if args.scene in SEVERAL_TOOL_SCENES:
+        return cmd_several_tools(args)
     effect_only = [name for name, value in (("--angle", args.angle), ("--axis", args.axis),
                                             ("--region", args.region)) if value is not None]
     if effect_only:
@@ -153,6 +158,44 @@ def cmd_run(args) -> int:
               f"{result['remesh_share_pct']:.0f} % of the engine time")
         if args.out:
             print(f"  wrote          {args.out}")
+    return 0
+
+
+def cmd_several_tools(args) -> int:
+    """``run walk`` and ``run clap``: their tools, target and motion are the scene's own."""
+    fixed = [name for name, value in (("--tool", args.tool), ("--target", args.target), ("--tool-size", args.tool_size),
+                                      ("--frames", args.frames), ("--distance", args.distance),
+                                      ("--spin", args.spin), ("--angle", args.angle), ("--axis", args.axis),
+                                      ("--region", args.region), ("--band-detail", args.band_detail),
+                                      ("--max-triangles", args.max_triangles))
+             if value is not None] + (["--no-remesh"] if not args.remesh else []) + (["--repair"] if args.repair else [])
+    if fixed:
+        verb = "does" if len(fixed) == 1 else "do"
+        print(f"curlsculpt: {', '.join(fixed)} {verb} not apply to {args.scene}: its tools, target and motion "
+              "are the scene's own (--depth, --radius and --falloff do)", file=sys.stderr)
+        return 2
+    if args.out:
+        check_writable(args.out)
+    result = SEVERAL_TOOL_SCENES[args.scene](depth=args.depth, R=args.radius, falloff=args.falloff)
+    session = result.pop("session")
+    result["crossings"] = int(len(self_intersections(session.vertices, session.faces)))
+    if args.out:
+        save_mesh(args.out, session.vertices, session.faces)
+        result["out"] = str(args.out)
+    if args.json:
+        print(to_json(result))
+        return 0
+    print(f"{result['scene']}: tools {' and '.join(result['tools'])} into {result['target']}, "
+          f"{result['frames']} frames")
+    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
+    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
+          f"  (drift {result['drift_pct']:+.4f} %)")
+    depths = result.get("print_depths", result.get("dents", []))
+    print(f"  prints         {', '.join(f'{d:.4f}' for d in depths)} deep")
+    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
+    print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
+    if args.out:
+        print(f"  wrote          {args.out}")
     return 0
 
 
@@ -371,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     gui.set_defaults(func=cmd_gui)
 
     run = sub.add_parser("run", help="run a headless scene")
-    run.add_argument("scene", choices=["press", "drag", *PRINT_SCENES, *EFFECTS])
+    run.add_argument("scene", choices=["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES])
     run.add_argument("--tool", default=None,
                      help="tool name (sphere, bunny, foot, foot_right, fist, hand, pawn) or closed mesh file "
                           "(default: sphere; foot for footprint, hand for handprint)")

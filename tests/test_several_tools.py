@@ -192,3 +192,17 @@ def test_clap_dents_the_ball_from_both_sides_alike():
     left, right = r["dents"]
     assert left > 0.5 * 0.15 and right > 0.5 * 0.15
     assert left == pytest.approx(right, rel=0.05)        # the two fists mirror each other
+
+
+def test_run_clap_json_and_refusal_of_options_the_scene_fixes(capsys, tmp_path):
+    import json
+
+    from curlsculpt.app.cli import main
+    out = tmp_path / "clap.ply"
+    assert main(["run", "clap", "--json", "--out", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["scene"] == "clap" and r["tools"] == ["fist", "fist"] and r["crossings"] == 0
+    assert out.exists()
+    assert main(["run", "walk", "--tool", "foot", "--frames", "9"]) == 2
+    err = capsys.readouterr().err
+    assert "--tool, --frames do not apply to walk" in err
