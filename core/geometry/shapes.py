@@ -443,6 +443,46 @@ def pawn(n_theta: int = 64, n_profile: int = 80, height: float = 1.0) -> tuple[n
     return _revolve(prof * scale, 0.0, top[0, 1] * scale, int(n_theta))
 
 
+def capsule(length: float = 1.0, radius: float = 0.08, n_theta: int = 48,
+            n_profile: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """A capsule (a rod with hemispherical ends) along x, centred on the origin.
+
+    Parameters
+    ----------
+    length : float
+        Tip to tip, ``> 2 radius``.
+    radius : float
+        Of the cylinder and the two caps (``> 0``).
+    n_theta : int
+        Vertices around each ring (``>= 3``).
+    n_profile : int
+        Rings along the outline, spaced evenly by arc length (``>= 4``).
+
+    Returns
+    -------
+    vertices : (n_profile n_theta + 2, 3) float64
+    faces : (2 n_profile n_theta, 3) int64, outward oriented
+    """
+    if not (np.isfinite(radius) and radius > 0 and np.isfinite(length) and length > 2 * radius):
+        raise ValueError(f"a capsule needs radius > 0 and length > 2 radius, got length={length!r}, "
+                         f"radius={radius!r}")
+    if int(n_theta) != n_theta or n_theta < 3:
+        raise ValueError(f"n_theta must be an integer >= 3, got {n_theta!r}")
+    if int(n_profile) != n_profile or n_profile < 4:
+        raise ValueError(f"n_profile must be an integer >= 4, got {n_profile!r}")
+    half = 0.5 * length - radius                      # half the cylinder's length
+    cap = 0.5 * np.pi * radius
+    # Arc length along the outline from the bottom pole: cap, cylinder, cap.
+    t = np.linspace(0.0, 2 * cap + 2 * half, int(n_profile) + 2)[1:-1]
+    a = np.where(t < cap, t / radius, np.where(t > cap + 2 * half, (t - 2 * half) / radius, 0.5 * np.pi))
+    r = radius * np.sin(a)
+    z = np.where(t < cap, -half - radius * np.cos(a),
+                 np.where(t > cap + 2 * half, half - radius * np.cos(a), t - cap - half))
+    v, f = _revolve(np.column_stack([r, z]), -half - radius, half + radius, int(n_theta))
+    # About y by +90 degrees: the axis z goes to x, keeping the orientation.
+    return np.ascontiguousarray(np.column_stack([v[:, 2], v[:, 1], -v[:, 0]])), f
+
+
 # ---------------------------------------------------------------------------
 # The open hand: an implicit function built from primitives
 # ---------------------------------------------------------------------------

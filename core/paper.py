@@ -1,0 +1,629 @@
+"""The paper's evidence, made by the product: Table 1 and Figs. 5-14 as named scenes.
+
+Table 1 (``curlsculpt bench --table1``)
+---------------------------------------
+:data:`TABLE1_ROWS` holds the paper's six rows (Zeng et al. 2012, Table 1:
+triangles, volume before and after, frame rate); :func:`table1` plays one
+scene per row and returns our figures beside the paper's, and
+:func:`table1_markdown` makes ``docs/table1.md`` from them.  The targets
+(:func:`table1_target`):
+
+=========== ===================================================================
+sphere      the library's sphere target (radius 0.8, 11,200 triangles)
+bunny       ``resources/bunny.off`` decimated to 23,380 triangles (libigl's
+            edge-collapse ``igl.decimate``: deterministic, closed and manifold)
+pawn        :func:`curlsculpt.core.geometry.shapes.pawn` at 148 x 79 rings:
+            23,384 triangles
+fandisk     stand-in for the rocker arm: ``resources/fandisk.off`` (a CAD part)
+            refined by longest-edge bisection to about 43,468 triangles
+cube        the library's 2 x 2 x 2 cube target (33,600 triangles)
+man         stand-in for the Venus: ``resources/man.off``, refined to about
+            36,396 triangles
+=========== ===================================================================
+
+Decision: the bunny, pawn, fandisk and man are scaled (about their box
+centre) so that their volume before is the paper's; the library's sphere
+and cube have the paper's volume already (2.13 and 8).  The colliding rows
+press the analytic sphere tool into the target's top and lift it (the
+paper's collisions); the rotating rows play the global effects of
+:mod:`curlsculpt.core.flow.effects` (the paper's section 3.3, its "rotating
+deformation"): the cube bent, the statue's upper body twisted.
+
+The figures, per row: triangles and volume before and after, drift;
+``crossings`` the crossing triangle pairs of the result (exact predicates,
+:func:`curlsculpt.core.geometry.crossings.find_crossings`), with
+``crossings_input`` those of the target as loaded and ``crossings_made``
+the pairs that cross in the result but not in the rest mesh (the result's
+faces at their rest positions: the same surface as the input, subdivided);
+``engine_fps`` is 1000 over the median engine time of the frames that moved
+vertices (pooled over ``repeats`` runs after one warm-up run);
+``end_to_end_fps`` is the frames over the wall time of the whole scene:
+the session (or effect stroke) built from the loaded target, every frame,
+engaged and lifted, remeshing included; rendering, loading the target and
+the crossing checks are not counted.
+
+The figure scenes (``curlsculpt run NAME``)
+-------------------------------------------
+:data:`PAPER_SCENES` names one scene per figure; :func:`run_paper_scene`
+plays one headless and returns the figures every scene reports (``scene``,
+``tool``, ``target``, ``frames``, triangles and volume before and after,
+``drift_pct``, ``crossings``) plus ``closed_manifold``, ``crossings_made``
+and the result's ``vertices`` and ``faces``.
+"""
+from __future__ import annotations
+
+import os
+import platform
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+from curlsculpt.core.bench import markdown_table
+from curlsculpt.core.flow.effects import Effect, EffectStroke
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.io import write_atomically
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
+from curlsculpt.core.geometry.remesh import split_long_edges
+from curlsculpt.core.geometry.shapes import capsule, pawn
+from curlsculpt.core.scenes import aim_site, press_stroke, run_drag, run_press, run_print
+from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.library import RESOURCES, load_target
+from curlsculpt.core.tool.sdf import cached_grid
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
+
+# ---------------------------------------------------------------------------
+# The paper's rows
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PaperRow:
+    """One row of the paper's Table 1 and the scene that stands for it here.
+
+    ``kind`` is ``"colliding"`` (a tool pressed into the target) or
+    ``"rotating"`` (a global effect); ``settings`` are the scene's
+    (see :func:`run_table1_row`); ``stand_in`` says what replaces the
+    paper's object when we do not have it (None: the same object).
+    """
+
+    key: str
+    paper: str
+    kind: str
+    tris: int
+    volume_before: float
+    volume_after: float
+    fps: float
+    target: str
+    ours: str
+    settings: dict
+    stand_in: str | None = None
+
+
+#: The scenes' settings.  Colliding: the analytic sphere tool of radius
+#: ``tool_radius`` pressed ``depth`` into the target's top in half the
+#: ``frames`` and lifted disengaged in the other half, field radius ``R``.
+#: Rotating: the effect turns its fastest point by ``angle_deg`` in
+#: ``frames`` equal steps, edges longer than 1.5 times the target's ``split``
+#: edge (see :func:`_effect_run`) split after every step; ``waist``: the
+#: effect acts from that fraction of the height up.
+TABLE1_ROWS = (
+    PaperRow("sphere", "Sphere (C)", "colliding", 11_200, 2.132, 2.127, 78, "sphere",
+             "a sphere tool (radius 0.3) pressed into the sphere target",
+             dict(tool_radius=0.3, R=0.1, depth=0.12, frames=40)),
+    PaperRow("bunny", "Bunny (C)", "colliding", 23_380, 1.997, 1.988, 36, "bunny",
+             "a sphere tool pressed into the bunny's back (the bunny as the target, decimated)",
+             dict(tool_radius=0.3, R=0.1, depth=0.12, frames=40)),
+    PaperRow("chess", "Chess (C)", "colliding", 23_384, 0.576, 0.572, 36, "pawn",
+             "a sphere tool pressed into the pawn's head (the pawn as the target)",
+             dict(tool_radius=0.3, R=0.1, depth=0.1, frames=40)),
+    PaperRow("rocker-arm", "Rocker-arm (C)", "colliding", 43_468, 0.143, 0.142, 30, "fandisk",
+             "a sphere tool (radius 0.2) pressed into the top of the fandisk",
+             dict(tool_radius=0.2, R=0.06, depth=0.08, frames=40),
+             stand_in="fandisk (a CAD part with sharp creases) for the rocker arm"),
+    PaperRow("cube", "Cube (R)", "rotating", 33_600, 8.000, 8.033, 39, "cube",
+             "the cube bent about x (bend effect, 90 degrees)",
+             dict(effect="bend", axis="x", angle_deg=90.0, frames=60, split="longest")),
+    PaperRow("venus", "Venus (R)", "rotating", 36_396, 74.811, 74.324, 37, "man",
+             "the statue's upper body twisted about the vertical above the waist (twist effect, 90 degrees)",
+             dict(effect="twist", axis="z", angle_deg=90.0, frames=60, waist=0.55, split="longest"),
+             stand_in="man.off (a standing human figure) for the Venus"),
+)
+
+#: Engine fps asked of every row: this many times the paper's frame rate.
+FPS_FACTOR = 20.0
+#: Drift asked of every row (percent, absolute).
+DRIFT_BAR_PCT = 0.05
+
+# ---------------------------------------------------------------------------
+# Targets
+# ---------------------------------------------------------------------------
+
+
+def _scaled_to_volume(v: np.ndarray, f: np.ndarray, volume: float) -> np.ndarray:
+    """``v`` centred on its box centre and scaled so that the mesh encloses ``volume``."""
+    centre = 0.5 * (v.min(axis=0) + v.max(axis=0))
+    return (v - centre) * (volume / signed_volume(v, f)) ** (1.0 / 3.0)
+
+
+def refine_to(vertices: np.ndarray, faces: np.ndarray, triangles: int) -> tuple[np.ndarray, np.ndarray]:
+    """Split long edges (longest-edge bisection) until the mesh has about ``triangles`` triangles.
+
+    The edge-length limit is found by bisection (30 halvings; deterministic),
+    keeping the limit whose count is nearest ``triangles``.  Every new vertex
+    is an edge midpoint, so the surface is unchanged.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, faces : (m, 3) int64, closed and manifold
+    triangles : int, at least ``m``
+    """
+    if int(triangles) != triangles or triangles < len(faces):
+        raise ValueError(f"triangles must be an integer >= the mesh's {len(faces)}, got {triangles!r}")
+    e = vertices[faces] - vertices[np.roll(faces, -1, axis=1)]
+    lo, hi = 0.0, float(np.linalg.norm(e, axis=2).max()) * 1.01
+    best = (len(faces), vertices, faces)
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        split = split_long_edges(vertices, faces, vertices, mid, max_passes=64)
+        m = len(split.faces)
+        if abs(m - triangles) < abs(best[0] - triangles):
+            best = (m, split.vertices, split.faces)
+        if m == triangles:
+            break
+        lo, hi = (mid, hi) if m > triangles else (lo, mid)
+    return best[1], best[2]
+
+
+@lru_cache(maxsize=8)
+def _table1_target(name: str) -> tuple[np.ndarray, np.ndarray]:
+    volume = {r.target: r.volume_before for r in TABLE1_ROWS}
+    if name in ("sphere", "cube"):
+        v, f = load_target(name)
+    elif name == "bunny":
+        import igl
+
+        v, f = load_target(RESOURCES / "bunny.off")
+        v = np.ascontiguousarray(np.column_stack([v[:, 0], -v[:, 2], v[:, 1]]))   # y up -> z up
+        v, f = igl.decimate(v, f, 23_380)[:2]
+        v, f = _scaled_to_volume(v, f, volume[name]), f.astype(np.int64)
+    elif name == "pawn":
+        v, f = pawn(148, 79)                         # 2 x 148 x 79 = 23,384 triangles
+        v = _scaled_to_volume(v, f, volume[name])
+    elif name in ("fandisk", "man"):
+        v, f = load_target(RESOURCES / f"{name}.off")
+        tris = next(r.tris for r in TABLE1_ROWS if r.target == name)
+        v, f = refine_to(v, f, tris)
+        v = _scaled_to_volume(v, f, volume[name])
+    else:
+        raise ValueError(f"unknown Table 1 target {name!r}: known are {sorted(volume)}")
+    v, f = np.ascontiguousarray(v, dtype=np.float64), np.ascontiguousarray(f, dtype=np.int64)
+    problems = closed_manifold_problems(v, f)
+    if problems:                                    # a library or decimation fault, not user input
+        raise ValueError(f"the Table 1 target {name!r} is not closed and manifold: {'; '.join(problems)}")
+    v.setflags(write=False)
+    f.setflags(write=False)
+    return v, f
+
+
+def table1_target(name: str) -> tuple[np.ndarray, np.ndarray]:
+    """A Table 1 target by name (see the module docstring): (vertices (n, 3), faces (m, 3)), fresh copies.
+
+    Built once a process (cached) and deterministically.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a Table 1 target name, got {type(name).__name__}")
+    v, f = _table1_target(name)
+    return v.copy(), f.copy()
+
+
+# ---------------------------------------------------------------------------
+# Figures common to every scene
+# ---------------------------------------------------------------------------
+
+
+def crossing_figures(vertices, faces, rest, crossings_input: int) -> dict:
+    """The crossing figures of a result: ``crossings``, ``crossings_made``, ``made_near_input``.
+
+    ``crossings`` are the result's crossing pairs (exact predicates) and
+    ``crossings_input`` (given) the input's.  On an input without crossings
+    every crossing was made by the scene.  On one with crossings, ``rest``
+    (n, 3), the result's vertices at their rest positions, tells them
+    apart: after an effect stroke (splits only) the faces at ``rest`` are
+    the input surface subdivided, so a pair that crosses in the result and
+    not at rest was made (``crossings_made``).  ``made_near_input`` counts
+    the made pairs with a face within three median edge lengths (at rest)
+    of a face that crosses at rest: where the input already passes through
+    itself, moving the two sheets changes which of their triangles cross.
+    """
+    after = find_crossings(vertices, faces)
+    figures = {"crossings": int(len(after)), "crossings_input": int(crossings_input),
+               "crossings_made": int(len(after)), "made_near_input": 0}
+    if len(after) and crossings_input:
+        before = find_crossings(rest, faces)
+        at_rest = {tuple(p) for p in before.tolist()}
+        made = np.array([p for p in after.tolist() if tuple(p) not in at_rest], dtype=np.int64).reshape(-1, 2)
+        figures["crossings_made"] = int(len(made))
+        if len(made) and len(before):
+            from scipy.spatial import cKDTree
+
+            centroids = rest[faces].mean(axis=1)
+            tree = cKDTree(centroids[np.unique(before)])
+            reach = 3.0 * median_edge_length(rest, faces)
+            d = np.minimum(*(tree.query(centroids[made[:, i]])[0] for i in (0, 1)))
+            figures["made_near_input"] = int(np.count_nonzero(d <= reach))
+    return figures
+
+
+def _mesh_figures(vertices, faces, rest, v0, f0) -> dict:
+    vol0, vol1 = float(signed_volume(v0, f0)), float(signed_volume(vertices, faces))
+    return {"tris_before": int(len(f0)), "tris_after": int(len(faces)), "volume_before": vol0,
+            "volume_after": vol1, "drift_pct": 100.0 * (vol1 - vol0) / vol0,
+            "closed_manifold": not closed_manifold_problems(vertices, faces),
+            **crossing_figures(vertices, faces, rest, len(find_crossings(v0, f0)))}
+
+
+# ---------------------------------------------------------------------------
+# Table 1
+# ---------------------------------------------------------------------------
+
+
+def _colliding_run(v, f, settings: dict, check_crossings: bool = False):
+    """One press of the sphere tool into (v, f): (session, stats, wall seconds)."""
+    spec = make_tool("sphere", size=settings["tool_radius"])
+    R = settings["R"]
+    x, y, top = aim_site(v, spec.sdf.bounding_radius)
+    stroke = [(p.moved((x, y, top)), e) for p, e in press_stroke(spec, R, settings["depth"], settings["frames"])]
+    t0 = time.perf_counter()
+    session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing),
+                            check_crossings=check_crossings)
+    stats = [session.step(p, e) for p, e in stroke[1:]]
+    return session, stats, time.perf_counter() - t0
+
+
+def _effect_for_row(v, settings: dict, per_frame: float) -> Effect:
+    """The row's effect, its rate turning the fastest vertex of ``v`` by ``per_frame`` radians a frame."""
+    k = "xyz".index(settings["axis"])
+    axis = np.eye(3)[k]
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    pivot = 0.5 * (lo + hi)
+    window = {}
+    if "waist" in settings:                          # from the waist up, fading in over 5 % of the height
+        pivot[k] = lo[k] + settings["waist"] * (hi[k] - lo[k])
+        window = dict(lo=0.0, ramp=0.05 * float(hi[k] - lo[k]))
+    unit = Effect(settings["effect"], axis, pivot, 1.0, **window)
+    return Effect(settings["effect"], axis, pivot, per_frame / float(np.abs(unit.angular_speed(v)).max()), **window)
+
+
+def _effect_run(v, f, effect: Effect, frames: int, split: str = "longest", stretch_ratio: float = 1.5):
+    """An effect stroke over ``frames`` unit steps: (stroke, per-frame ms, wall seconds).
+
+    Edges longer than ``stretch_ratio`` times the input's ``split`` edge
+    (``"longest"`` or ``"median"``) are split after every step.  Decision:
+    ``"median"`` is ``curlsculpt run twist``'s rule and suits a regular
+    grid such as the rod; on an input with uneven edges (the man: its
+    longest edge is many times its median) it refines every edge the
+    effect merely carries, so the cube and the man use ``"longest"``: the
+    mesh keeps its own resolution and only what the effect stretches splits.
+    """
+    if split not in ("longest", "median"):
+        raise ValueError(f"split must be 'longest' or 'median', got {split!r}")
+    t0 = time.perf_counter()
+    edge = (float(np.linalg.norm(v[f] - v[np.roll(f, -1, axis=1)], axis=2).max()) if split == "longest"
+            else median_edge_length(v, f))
+    stroke = EffectStroke(v, f, effect, split_length=stretch_ratio * edge)
+    ms = []
+    for _ in range(int(frames)):
+        t1 = time.perf_counter()
+        stroke.advance(1.0)
+        ms.append(1e3 * (time.perf_counter() - t1))
+    return stroke, ms, time.perf_counter() - t0
+
+
+def run_table1_row(row: PaperRow, quick: bool = False, repeats: int = 3) -> dict:
+    """Play ``row``'s scene; returns the Table 1 figures (module docstring) beside the paper's.
+
+    One warm-up run (kernels compiled or loaded), then ``repeats`` timed
+    runs; the mesh figures are the last run's (every run does the same
+    work).  The full run (``quick`` False) adds a run with the session's
+    per-frame crossing check (colliding rows: ``crossing_frames``, the
+    frames that left a crossing).  ``quick`` plays a quarter of the frames
+    (at least 8), one timed run, no per-frame check: the same columns, for
+    tests.
+    """
+    if not isinstance(row, PaperRow):
+        raise TypeError(f"row must be a PaperRow from TABLE1_ROWS, got {type(row).__name__}")
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
+    repeats = 1 if quick else int(repeats)
+    settings = dict(row.settings)
+    if quick:
+        settings["frames"] = max(8, settings["frames"] // 4)
+    v, f = table1_target(row.target)
+    frames = int(settings["frames"])
+    extra = {}
+    if row.kind == "colliding":
+        _colliding_run(v, f, settings)                                   # warm-up
+        live, walls = [], []
+        for _ in range(repeats):
+            session, stats, wall = _colliding_run(v, f, settings)
+            live += [s.engine_ms for s in stats if s.engaged and s.vertices_moved]
+            walls.append(wall)
+        result, rest = (session.vertices, session.faces), session.rest
+        if not quick:
+            _, checked, _ = _colliding_run(v, f, settings, check_crossings=True)
+            extra["crossing_frames"] = int(sum(1 for s in checked if s.crossings))
+        extra["contact_frames"] = int(len(live) // repeats)
+    else:
+        per_frame = np.radians(settings["angle_deg"]) / frames
+        effect = _effect_for_row(v, settings, per_frame)
+        _effect_run(v, f, effect, min(frames, 3), settings["split"])     # warm-up
+        live, walls = [], []
+        for _ in range(repeats):
+            stroke, ms, wall = _effect_run(v, f, effect, frames, settings["split"])
+            live += ms
+            walls.append(wall)
+        result, rest = (stroke.vertices, stroke.faces), stroke.rest
+        extra["contact_frames"] = frames
+    engine_ms = float(np.median(live))
+    figures = _mesh_figures(*result, rest, v, f)
+    paper_drift = 100.0 * (row.volume_after - row.volume_before) / row.volume_before
+    engine_fps = 1e3 / engine_ms if engine_ms > 0 else float("inf")
+    return {"row": row.paper, "key": row.key, "kind": row.kind, "object": row.ours,
+            "stand_in": row.stand_in or "", "frames": frames, **figures, **extra,
+            "engine_ms_per_frame": engine_ms, "engine_fps": engine_fps,
+            "end_to_end_fps": frames / float(np.median(walls)),
+            "paper_tris": row.tris, "paper_volume_before": row.volume_before,
+            "paper_volume_after": row.volume_after, "paper_drift_pct": paper_drift, "paper_fps": row.fps,
+            "engine_vs_paper": engine_fps / row.fps,
+            "meets_drift": abs(figures["drift_pct"]) <= DRIFT_BAR_PCT,
+            "meets_crossings": figures["crossings_made"] == 0,
+            "meets_fps": engine_fps >= FPS_FACTOR * row.fps,
+            "settings": settings}
+
+
+def table1(quick: bool = False, rows=None, progress: Callable | None = None) -> list[dict]:
+    """:func:`run_table1_row` for every row of :data:`TABLE1_ROWS` (or those whose ``key`` is in ``rows``)."""
+    keys = [r.key for r in TABLE1_ROWS]
+    if rows is not None:
+        unknown = [k for k in rows if k not in keys]
+        if unknown:
+            raise ValueError(f"unknown Table 1 rows {unknown}: known are {keys}")
+    out = []
+    for row in TABLE1_ROWS:
+        if rows is None or row.key in rows:
+            out.append(run_table1_row(row, quick=quick))
+            if progress is not None:
+                progress(out[-1])
+    return out
+
+
+#: The columns of ``docs/table1.md``'s main table (and of ``bench --table1``'s printout).
+TABLE1_COLUMNS = ["row", "tris_before", "tris_after", "volume_before", "volume_after", "drift_pct",
+                  "crossings", "crossings_made", "engine_fps", "end_to_end_fps", "paper_tris",
+                  "paper_volume_before", "paper_volume_after", "paper_drift_pct", "paper_fps", "engine_vs_paper"]
+
+
+def _settings_text(s: dict) -> str:
+    return ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in s.items())
+
+
+def table1_markdown(rows: list[dict]) -> str:
+    """The text of ``docs/table1.md`` for ``rows`` (from :func:`table1`)."""
+    def bar(ok):
+        return "yes" if ok else "**no**"
+    lines = [
+        "<!-- Generated by `curlsculpt bench --table1` (curlsculpt.core.paper). Do not edit by hand: "
+        "run the command again. -->",
+        "# Table 1, regenerated",
+        "",
+        "This file is written by `curlsculpt bench --table1`; it is never edited by hand.",
+        "Each row of the paper's Table 1 (Zeng et al. 2012: triangles, volume before and after, frame rate)",
+        "is played as one scene here, and our figures stand beside the paper's.",
+        "",
+        markdown_table(rows, TABLE1_COLUMNS).rstrip("\n"),
+        "",
+        "## The bars",
+        "",
+        f"Every row: drift within {DRIFT_BAR_PCT:g} % (the paper's rows drift 0.2-0.7 %), no crossing made, "
+        f"engine fps at least {FPS_FACTOR:g} times the paper's frame rate.",
+        "",
+        markdown_table([{"row": r["row"], "drift within 0.05 %": bar(r["meets_drift"]),
+                         "no crossing made": bar(r["meets_crossings"]),
+                         f"engine fps >= {FPS_FACTOR:g}x paper": bar(r["meets_fps"]),
+                         "engine fps needed": FPS_FACTOR * r["paper_fps"], "engine fps": r["engine_fps"],
+                         "engine ms per frame": r["engine_ms_per_frame"]} for r in rows],
+                       ["row", "drift within 0.05 %", "no crossing made", f"engine fps >= {FPS_FACTOR:g}x paper",
+                        "engine fps needed", "engine fps", "engine ms per frame"]).rstrip("\n"),
+        "",
+        "## The scenes",
+        "",
+        markdown_table([{"row": r["row"], "what": r["object"], "stand-in": r["stand_in"] or "no (the same object)",
+                         "settings": _settings_text(r["settings"]), "frames that moved vertices": r["contact_frames"],
+                         "frames that left a crossing (per-frame check)": r.get("crossing_frames", "not checked")}
+                        for r in rows],
+                       ["row", "what", "stand-in", "settings", "frames that moved vertices",
+                        "frames that left a crossing (per-frame check)"]).rstrip("\n"),
+        "",
+        "## The columns",
+        "",
+        "- `tris_before`, `volume_before`: the target as the scene starts. The bunny, pawn, fandisk and man are",
+        "  scaled so that their volume before is the paper's (the sphere and the cube have it already); the",
+        "  bunny is `resources/bunny.off` decimated to 23,380 triangles by edge collapse (`igl.decimate`), the",
+        "  pawn the procedural one at 23,384, the fandisk and the man refined by longest-edge bisection.",
+        "- `drift_pct`: 100 (volume after - volume before) / volume before.",
+        "- `crossings`: crossing triangle pairs of the result, exact predicates",
+        "  (`curlsculpt.core.geometry.crossings.find_crossings`). `crossings_made`: those that do not cross",
+        "  when the result's faces are put at their rest positions (the input surface, subdivided): the",
+        "  crossings the deformation made. They differ only where the input already crosses itself",
+        "  (the man: its arms pass into its sides, its hands into its thighs).",
+        "- `engine_fps`: 1000 / the median engine milliseconds of the frames that moved vertices (colliding:",
+        "  `SculptSession.step`'s engine time, field, advection, remeshing and replay; rotating: one",
+        "  `EffectStroke.advance`, the exact flow and the splits), pooled over 3 timed runs after a warm-up.",
+        "- `end_to_end_fps`: the scene's frames / the median wall time of a whole run: the session (or",
+        "  effect stroke) built from the loaded target, every frame (engaged and lifted), remeshing",
+        "  included. Rendering is not counted (there is none headless), nor are loading the target and",
+        "  the crossing checks.",
+        "- `paper_*`: the paper's Table 1; `paper_drift_pct` computed from its two volumes.",
+        "  `engine_vs_paper`: our engine fps over the paper's frame rate (its machine: a 2.66 GHz Xeon, 2010).",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
+        f" (`{platform.processor() or platform.system()}`).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_table1(path, rows: list[dict]) -> None:
+    """Write :func:`table1_markdown` of ``rows`` to ``path``, atomically."""
+    text = table1_markdown(rows)
+    write_atomically(path, lambda fh: fh.write(text), mode="w")
+
+
+# ---------------------------------------------------------------------------
+# The figure scenes
+# ---------------------------------------------------------------------------
+
+
+def rod_tool(length: float = 0.8, radius: float = 0.05, max_band: float = 0.2) -> ToolSpec:
+    """A capsule tool along x (:func:`curlsculpt.core.geometry.shapes.capsule`), centred on its pivot.
+
+    Decision: built here, not added to the library's tool list, so the
+    library's names (and the soak's random draw of tools) stay as they are.
+    """
+    v, f = capsule(length, radius)
+    grid, _ = cached_grid(v, f, max_band=max_band)
+    return ToolSpec("rod", grid, float(v[:, 2].min()), v, f)
+
+
+def _session_scene(result: dict, name: str) -> dict:
+    session = result.pop("session")
+    out = {k: result[k] for k in ("tool", "target", "frames", "tris_before", "tris_after", "volume_before",
+                                  "volume_after", "drift_pct", "R", "falloff", "engine_ms_per_frame",
+                                  "splits", "collapses", "stopped", "off_surface") if k in result}
+    v0, f0 = load_target(result["target"])              # every session scene's target is a library one
+    out.update(crossing_figures(session.vertices, session.faces, session.rest, len(find_crossings(v0, f0))))
+    out.update(scene=name, closed_manifold=not closed_manifold_problems(session.vertices, session.faces),
+               vertices=session.vertices.copy(), faces=session.faces.copy())
+    return out
+
+
+def _fig5(tool: str, quick: bool) -> dict:
+    """A tool pressed 0.15 into the top of the sphere target and lifted (Fig. 5's collisions).
+
+    R = 0.15 with the smooth falloff (the print scenes' field): with the
+    paper falloff and R = 0.1 the bunny's ears leave a few crossing pairs.
+    """
+    return run_press(tool=tool, target="sphere", depth=0.15, R=0.15, falloff="smooth", frames=24 if quick else 60)
+
+
+def _fig7(quick: bool) -> dict:
+    """The rod (0.8 long, radius 0.1) pressed 0.03 into the slab, turned 90 degrees about the vertical
+    through its middle, and lifted; R = 0.15, smooth falloff."""
+    return run_drag(tool=rod_tool(radius=0.1), target="slab", depth=0.03, distance=0.0, spin_deg=90.0, R=0.15,
+                    falloff="smooth", frames=120 if quick else 160)
+
+
+def taiji_path(radius: float = 0.5, n: int = 240) -> np.ndarray:
+    """(n, 2) points of the Tai Chi figure's outline, drawn in one line.
+
+    From the top of a circle of ``radius`` about the origin: the S (two
+    half circles of radius ``radius / 2``, through the centre to the
+    bottom), then once around the outer circle back to the bottom.
+    Points are spaced evenly by arc length.
+    """
+    r2 = 0.5 * radius
+    a = np.linspace(0.0, 1.0, 400)
+    s1 = np.column_stack([r2 * np.sin(np.pi * a), r2 + r2 * np.cos(np.pi * a)])          # top -> centre, bulging +x
+    s2 = np.column_stack([-r2 * np.sin(np.pi * a), -r2 + r2 * np.cos(np.pi * a)])        # centre -> bottom, bulging -x
+    ring = np.column_stack([radius * np.sin(2 * np.pi * a), -radius * np.cos(2 * np.pi * a)])  # bottom, round
+    pts = np.concatenate([s1, s2[1:], ring[1:]])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    t = np.linspace(0.0, s[-1], int(n))
+    return np.column_stack([np.interp(t, s, pts[:, 0]), np.interp(t, s, pts[:, 1])])
+
+
+def _fig12(quick: bool, radius: float = 0.1, R: float = 0.06, depth: float = 0.03, falloff: str = "paper",
+           n: int | None = None) -> dict:
+    """A small sphere pressed into the slab and drawn along :func:`taiji_path`, then lifted."""
+    from curlsculpt.core.scenes import make_target, play_stroke
+
+    spec = make_tool("sphere", size=radius)
+    path = taiji_path(0.5, n or (120 if quick else 360))
+    stroke = press_stroke(spec, R, depth, 16, xy=tuple(path[0]), lift=False)
+    z = stroke[-1][0].position[2]
+    stroke += [(Pose([x, y, z]), True) for x, y in path[1:]]
+    stroke += [(Pose([path[-1, 0], path[-1, 1], zz]), False) for zz in np.linspace(z, stroke[0][0].position[2], 9)[1:]]
+    # play_stroke aims at the middle of the slab's top, where the path is drawn about.
+    return play_stroke(spec, "slab", stroke, R, falloff, loaded=make_target("slab")[:2])
+
+
+def _effect_scene(name: str, target, effect_settings: dict, quick: bool) -> dict:
+    v, f = load_target(target) if isinstance(target, str) else target
+    frames = 20 if quick else effect_settings["frames"]
+    effect = _effect_for_row(v, effect_settings, np.radians(effect_settings["angle_deg"]) / frames)
+    stroke, ms, _ = _effect_run(v, f, effect, frames, effect_settings["split"])
+    out = {"scene": name, "tool": None, "target": target if isinstance(target, str) else "mesh",
+           "effect": effect.kind, "axis": effect_settings["axis"], "angle_deg": effect_settings["angle_deg"],
+           "frames": int(frames), **_mesh_figures(stroke.vertices, stroke.faces, stroke.rest, v, f),
+           "splits": int(stroke.splits), "ms_per_frame": float(np.median(ms)),
+           "vertices": stroke.vertices, "faces": stroke.faces}
+    return out
+
+
+def _fig10(quick: bool) -> dict:
+    venus = next(r for r in TABLE1_ROWS if r.key == "venus")
+    out = _effect_scene("fig10", table1_target("man"), venus.settings, quick)
+    out["target"] = "man"
+    return out
+
+
+@dataclass(frozen=True)
+class PaperScene:
+    """A figure of the paper as a headless scene: ``run(quick)`` plays it."""
+
+    figure: str
+    what: str
+    run: Callable[[bool], dict]
+    kind: str = "session"
+
+
+#: The paper's figures by name (``curlsculpt run NAME``).
+PAPER_SCENES = {
+    "fig5_sphere": PaperScene("Fig. 5", "a sphere tool colliding with the sphere target", lambda q: _fig5("sphere", q)),
+    "fig5_bunny": PaperScene("Fig. 5", "the bunny tool colliding with the sphere target", lambda q: _fig5("bunny", q)),
+    "fig5_pawn": PaperScene("Fig. 5", "the pawn tool colliding with the sphere target", lambda q: _fig5("pawn", q)),
+    "fig7": PaperScene("Fig. 7", "a rod pressed into the slab and rotated about the vertical through its middle",
+                       _fig7),
+    "fig9": PaperScene("Fig. 9", "the rod target twisted 180 degrees about its long axis",
+                       lambda q: _effect_scene("fig9", "rod", dict(effect="twist", axis="x", angle_deg=180.0,
+                                                                   frames=60, split="median"), q), "effect"),
+    "fig10": PaperScene("Fig. 10", "a statue (man.off) twisted 90 degrees above the waist", _fig10, "effect"),
+    "fig11": PaperScene("Fig. 11", "the cube target bent 90 degrees about x",
+                        lambda q: _effect_scene("fig11", "cube", dict(effect="bend", axis="x", angle_deg=90.0,
+                                                                      frames=60, split="longest"), q), "effect"),
+    "fig12": PaperScene("Fig. 12", "the Tai Chi figure drawn into the slab by a small sphere in one line", _fig12),
+    "fig13": PaperScene("Fig. 13", "the footprint scene", lambda q: run_print("footprint")),
+    "fig14": PaperScene("Fig. 14", "the handprint scene", lambda q: run_print("handprint")),
+}
+
+
+def run_paper_scene(name: str, quick: bool = False) -> dict:
+    """Play the figure scene ``name`` (:data:`PAPER_SCENES`) headless; returns its figures (module docstring).
+
+    ``quick`` plays fewer frames (same motion, coarser steps) where a scene
+    has many, for tests.
+    """
+    if name not in PAPER_SCENES:
+        raise ValueError(f"unknown paper scene {name!r}: known are {', '.join(PAPER_SCENES)}")
+    scene = PAPER_SCENES[name]
+    result = scene.run(bool(quick))
+    if scene.kind == "effect":
+        return result
+    out = _session_scene(result, name)
+    out["figure"] = scene.figure
+    return out
