@@ -11,7 +11,9 @@ from curlsculpt.core.bench import drag_table
 from curlsculpt.core.scenes import run_footprint
 
 #: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).
-DRAG_GOLDEN = [(0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38026, 17494), (0.3, 33874, 7867)]
+#: The remesher coarsens the drag's trail (Remesher.coarsen_ratio, issue 14):
+#: before it, (0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38026, 17494), (0.3, 33874, 7867).
+DRAG_GOLDEN = [(0.1, 19472, 0), (0.12, 20032, 0), (0.15, 33898, 17565), (0.3, 31470, 7894)]
 
 
 def test_drag_table_triangle_counts_and_crossings_are_unchanged():

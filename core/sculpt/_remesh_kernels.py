@@ -390,6 +390,19 @@ def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, 
 
 
 @nb.njit(**NUMBA_FLAGS)
+def _ring_flat(V, F, head, nxt, v, rx, ry, rz, flat_cos):
+    """Every triangle around ``v`` has its unit normal within arccos(flat_cos) of the unit (rx, ry, rz)."""
+    k = head[v]
+    while k >= 0:
+        f = k // 3
+        k = nxt[k]
+        nx, ny, nz = _cross(V, F[f, 0], F[f, 1], F[f, 2])
+        if nx * rx + ny * ry + nz * rz < flat_cos * np.sqrt(nx * nx + ny * ny + nz * nz):
+            return False
+    return True
+
+
+@nb.njit(**NUMBA_FLAGS)
 def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
     """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
     n = _corner_count(head, nxt, verts)
@@ -418,7 +431,8 @@ def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds):
+def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds,
+                    flat_cos=-2.0):
     """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
 
     Candidates go shortest first, each checked against the mesh as it is
@@ -426,7 +440,10 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
     neighbours), no surviving triangle around either end turning its normal
     by more than arccos(cos_min) or becoming degenerate, and no edge from
     the midpoint too long for :func:`split_around` (``fine``/``outside``),
-    which would undo the collapse.  A collapse keeps the lower-index end at
+    which would undo the collapse.  With ``flat_cos`` > -1 (coarsening) the
+    surface around the edge must also be flat: every triangle around either
+    end within arccos(flat_cos) of the normal of the edge's first triangle.
+    A collapse keeps the lower-index end at
     the midpoint (current and rest) and removes the other end and the two
     triangles on the edge.  Later rounds look at the edges around the
     merged vertices.  Dead rows are then filled with the last live rows and
@@ -476,6 +493,15 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
                 continue
             if not _link_sound(F, head, nxt, vmark, a, b, c, d):
                 continue
+            if flat_cos > -1.0:
+                rx, ry, rz = _cross(V, F[f1, 0], F[f1, 1], F[f1, 2])
+                rn = np.sqrt(rx * rx + ry * ry + rz * rz)
+                if rn == 0.0:
+                    continue
+                rx, ry, rz = rx / rn, ry / rn, rz / rn
+                if not (_ring_flat(V, F, head, nxt, a, rx, ry, rz, flat_cos)
+                        and _ring_flat(V, F, head, nxt, b, rx, ry, rz, flat_cos)):
+                    continue
             mx = 0.5 * (V[a, 0] + V[b, 0])
             my = 0.5 * (V[a, 1] + V[b, 1])
             mz = 0.5 * (V[a, 2] + V[b, 2])

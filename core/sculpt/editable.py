@@ -173,14 +173,16 @@ class EditableMesh:
 
     def collapse_around(self, seeds: np.ndarray, short: float, tool: ToolAtPose, R: float, fine: float,
                         outside: float, max_normal_turn_deg: float = 60.0,
-                        max_rounds: int = 8) -> tuple[np.ndarray, int]:
+                        max_rounds: int = 8, flat_deg: float | None = None) -> tuple[np.ndarray, int]:
         """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
 
         See :func:`curlsculpt.core.sculpt._remesh_kernels.collapse_around`:
         shortest first, each collapse checked for the link condition,
         valences, normal turns above ``max_normal_turn_deg`` and new edges
         too long for :meth:`split_around` with ``tool``, ``R``,
-        ``fine``/``outside``.  The buffers are compacted (vertices and faces
+        ``fine``/``outside``; with ``flat_deg`` (coarsening), also only where
+        every triangle around both ends lies within that many degrees of the
+        edge's first triangle (a flat patch).  The buffers are compacted (vertices and faces
         renumbered: ``renumbered`` goes up); the volume is updated.
 
         Returns
@@ -191,7 +193,8 @@ class EditableMesh:
         nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
             self._buffers(), len(self.vertices), len(self.faces), np.ascontiguousarray(seeds, dtype=np.int64),
             float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
-            tool, float(R), float(fine), float(outside), int(max_rounds))
+            tool, float(R), float(fine), float(outside), int(max_rounds),
+            -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))))
         if count == 0:
             return merged, 0
         self._set_counts(nv, nf)

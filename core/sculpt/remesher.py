@@ -20,6 +20,23 @@ An edge splits when its current length exceeds
   ``band_detail`` is on: the slab is refined ahead of the contact so that
   a foot's toes print.
 
+Coarsening and budgets
+----------------------
+Splits only add triangles; a drag leaves a trail of fine triangles behind
+the tool (sheared, refined under it) where the result is flat.  With
+``coarsen_ratio`` set, each frame also collapses, in the ring just outside
+the tool's reach (``bounding_radius + R`` from its centre, out to two split
+lengths beyond: where the tool just passed and nothing moves any more),
+the edges shorter than ``coarsen_ratio x base_length`` whose surroundings
+are flat (every triangle around both ends within ``coarsen_flat_deg`` of
+the edge's own, and none turning more than ``coarsen_turn_deg`` under the
+collapse) and
+whose new edges stay below ``coarsen_new_edge`` times the split length (so
+splits and collapses never undo each other).  Merged vertices are placed by
+replay, on the exact surface.  Two triangle budgets end a stroke cleanly
+when reached (:attr:`Remesher.stop_reason`): ``max_triangles`` for the
+target (the session) and ``stroke_triangles`` for what one stroke may add.
+
 Placement
 ---------
 ``placement="replay"`` (default): a new vertex's rest position is the
@@ -39,9 +56,17 @@ import numpy as np
 
 from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
 from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.sculpt import _culling_kernels
 from curlsculpt.core.tool import _kernels as _tool_kernels
 
 PLACEMENTS = ("replay", "midpoint")
+
+#: The session's triangle budget (``Remesher.max_triangles``, ``run --max-triangles``).
+DEFAULT_MAX_TRIANGLES = 2_000_000
+#: What one stroke may add (``Remesher.stroke_triangles``, ``run --stroke-triangles``).
+DEFAULT_STROKE_TRIANGLES = 1_000_000
+#: Trail coarsening's collapse length, a fraction of the base length (``run --coarsen``).
+DEFAULT_COARSEN_RATIO = 0.7
 
 
 class Remesher:
@@ -59,11 +84,29 @@ class Remesher:
         Refine inside the tool's band down to ``feature_size``.
     collapse_ratio : float or None
         Collapse edges shorter than this fraction of the base length in
-        moved regions (None: never collapse).
+        moved regions (None: never collapse, and no coarsening either).
     placement : ``"replay"`` or ``"midpoint"``
     max_triangles : int
-        No splits once the target has this many triangles (a guard that
-        keeps the window responsive; ``capped`` turns True when it bites).
+        The session's budget: no splits once the target has this many
+        triangles (a guard that keeps the window responsive; ``capped``
+        turns True when it bites, and the stroke stops).
+    stroke_triangles : int or None
+        The stroke's budget: one stroke may add at most this many triangles
+        (net of its collapses) before it stops with a reason; None: only
+        ``max_triangles`` limits it.
+    coarsen_ratio : float or None
+        Coarsen the tool's trail (module docstring): collapse flat edges
+        shorter than this fraction of the base length (0 < ratio < 1;
+        None: no coarsening).
+    coarsen_turn_deg : float
+        A coarsening collapse may turn no triangle's normal by more than
+        this (degrees, 0 < angle < 90): the shape the fine edges carry stays.
+    coarsen_flat_deg : float
+        ... and needs a flat patch: every triangle around both ends within
+        this many degrees of the edge's first triangle.
+    coarsen_new_edge : float
+        A coarsening collapse's new edges must stay below this fraction of
+        the outside split length (0 < fraction <= 1).
     base_length : float, optional
         The base length (scene units).  By default the median edge length of
         the session's rest mesh when it starts; a session that continues from
@@ -81,7 +124,10 @@ class Remesher:
     def __init__(self, feature_size: float, stretch_ratio: float = 1.5,
                  detail_size: float | None = None, band_detail: bool = False,
                  collapse_ratio: float | None = 0.25, placement: str = "replay", flips: bool = True,
-                 max_triangles: int = 2_000_000, base_length: float | None = None):
+                 max_triangles: int = DEFAULT_MAX_TRIANGLES, base_length: float | None = None,
+                 stroke_triangles: int | None = DEFAULT_STROKE_TRIANGLES,
+                 coarsen_ratio: float | None = DEFAULT_COARSEN_RATIO, coarsen_turn_deg: float = 5.0,
+                 coarsen_new_edge: float = 0.8, coarsen_flat_deg: float = 15.0):
         if not (np.isfinite(feature_size) and feature_size > 0):
             raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
         if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
@@ -104,6 +150,25 @@ class Remesher:
         if int(max_triangles) != max_triangles or max_triangles < 1:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
+        if stroke_triangles is not None and (int(stroke_triangles) != stroke_triangles or stroke_triangles < 1):
+            raise ValueError(f"stroke_triangles must be a positive integer or None, got {stroke_triangles!r}")
+        self.stroke_triangles = None if stroke_triangles is None else int(stroke_triangles)
+        if coarsen_ratio is not None and not (isinstance(coarsen_ratio, (int, float, np.integer, np.floating))
+                                              and 0 < coarsen_ratio < 1):
+            raise ValueError(f"coarsen_ratio must be in (0, 1) or None, got {coarsen_ratio!r}")
+        if not (isinstance(coarsen_turn_deg, (int, float, np.integer, np.floating)) and 0 < coarsen_turn_deg < 90):
+            raise ValueError(f"coarsen_turn_deg must be an angle in (0, 90) degrees, got {coarsen_turn_deg!r}")
+        if not (isinstance(coarsen_new_edge, (int, float, np.integer, np.floating)) and 0 < coarsen_new_edge <= 1):
+            raise ValueError(f"coarsen_new_edge must be in (0, 1], got {coarsen_new_edge!r}")
+        self.coarsen_ratio = None if coarsen_ratio is None else float(coarsen_ratio)
+        self.coarsen_turn_deg = float(coarsen_turn_deg)
+        if not (isinstance(coarsen_flat_deg, (int, float, np.integer, np.floating)) and 0 < coarsen_flat_deg < 90):
+            raise ValueError(f"coarsen_flat_deg must be an angle in (0, 90) degrees, got {coarsen_flat_deg!r}")
+        self.coarsen_flat_deg = float(coarsen_flat_deg)
+        self.coarsen_new_edge = float(coarsen_new_edge)
+        #: Collapses made by coarsening, all strokes together.
+        self.coarsened = 0
+        self._stroke_start: int | None = None
         self.capped = False
         #: Set (with a reason for the user) in the frame that reaches the
         #: triangle cap or in which replayed vertices fold faster than
@@ -129,6 +194,7 @@ class Remesher:
     def new_stroke(self) -> None:
         """Forget the last stroke's stop (called by the session when a stroke begins)."""
         self.stop_reason = None
+        self._stroke_start = None
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -209,6 +275,49 @@ class Remesher:
         fine = min(self.feature_size, outside) if self.band_detail else outside
         return fine, outside
 
+    def coarsen_length(self) -> float:
+        """Flat edges shorter than this are collapsed in the tool's trail (scene units; 0: off)."""
+        if self.coarsen_ratio is None or self.collapse_ratio is None:
+            return 0.0
+        return self.coarsen_ratio * self.base_length
+
+    def trail(self, session) -> np.ndarray:
+        """Indices (k,) int64 of the vertices coarsening looks at: the ring just outside the tool's reach.
+
+        Between ``bounding_radius + R`` and two outside split lengths more
+        from the tool's centre: the field no longer moves them (it acts only
+        within ``R`` of the tool), and on a drag they are where the tool
+        just passed.  Only vertices the sculpting moved are listed (current
+        position not the rest one): the target's own tessellation, where
+        nothing moved it, is never coarsened.
+        """
+        reach = session.tool.bounding_radius + session.R
+        c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
+        ring = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2],
+                                               reach + 2.0 * self.split_length())
+        if len(ring) == 0:
+            return ring
+        d = session.vertices[ring] - c
+        ring = ring[np.einsum("ij,ij->i", d, d) >= reach * reach]
+        # Only what the sculpting moved (or made where it moved): the
+        # target's own tessellation elsewhere is the user's and stays.
+        return ring[np.any(session.vertices[ring] != session.rest[ring], axis=1)]
+
+    def _coarsen(self, session) -> tuple[int, float]:
+        """Collapse the flat short edges of :meth:`trail`; returns (collapses, ms of the replay placement)."""
+        short = self.coarsen_length()
+        if short <= 0:
+            return 0, 0.0
+        seeds = self.trail(session)
+        if len(seeds) < 2:
+            return 0, 0.0
+        longest = self.coarsen_new_edge * self.split_length()
+        merged, count = session.mesh.collapse_around(seeds, short, session.tool_at_pose(), session.R, longest,
+                                                     longest, max_normal_turn_deg=self.coarsen_turn_deg,
+                                                     flat_deg=self.coarsen_flat_deg)
+        self.coarsened += count
+        return count, self._place_by_replay(session, merged) if len(merged) else 0.0
+
     def attach(self, session) -> None:
         """Fix the base length, unless given, from the session's rest mesh (called when the session starts)."""
         if self.base_length is None:
@@ -231,15 +340,25 @@ class Remesher:
             return 0, 0, 0.0, 0.0
         t0 = time.perf_counter()
         fine, outside = self._split_lengths()
-        budget = max(0, (self.max_triangles - len(session.faces)) // 2)
+        if self._stroke_start is None:
+            self._stroke_start = len(session.faces)
+        room = self.max_triangles - len(session.faces)
+        stroke_room = (np.inf if self.stroke_triangles is None
+                       else self._stroke_start + self.stroke_triangles - len(session.faces))
+        budget = int(max(0, min(room, stroke_room) // 2))
         new, any_long, shortest, stopped = session.split_around(moved, fine, outside, budget)
         if stopped:
             self.capped = True
-            self.stop_reason = (f"stroke stopped: {self.max_triangles:,} triangles reached, the most this "
-                                "session refines to (Undo, or Reset, to go on)")
+            if room <= stroke_room:
+                self.stop_reason = (f"stroke stopped: {self.max_triangles:,} triangles reached, the most this "
+                                    "session refines to (Undo, or Reset, to go on)")
+            else:
+                self.stop_reason = (f"stroke stopped: it added {self.stroke_triangles:,} triangles, the most one "
+                                    "stroke may add (lift the tool and stroke again to go on)")
         need_collapse = shortest < self.collapse_length()
         if not (any_long or need_collapse):
-            return 0, 0, 1e3 * (time.perf_counter() - t0), 0.0
+            n_coarse, coarse_ms = self._coarsen(session)
+            return 0, n_coarse, 1e3 * (time.perf_counter() - t0) - coarse_ms, coarse_ms
         n_splits = len(new)
         kept = self.fallbacks
         replay_ms = self._place_by_replay(session, new)
@@ -254,6 +373,9 @@ class Remesher:
                                                           self.collapse_length(), fine, outside)
             if len(merged):
                 replay_ms += self._place_by_replay(session, merged)
+        n_coarse, coarse_ms = self._coarsen(session)
+        n_collapses += n_coarse
+        replay_ms += coarse_ms
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).
