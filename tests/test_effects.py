@@ -70,7 +70,9 @@ def test_window_is_one_inside_zero_outside_and_smooth():
 def test_twisting_a_rod_turns_its_ends_by_the_angle_and_keeps_it_closed():
     v, f = load_target("rod")                          # along x, from -1 to 1
     e = Effect("twist", (1, 0, 0), (0, 0, 0), rate=np.pi)   # half a turn per unit of x and time
-    stroke = EffectStroke(v, f, e, split_length=1.5 * median_edge_length(v, f))
+    # Every moved edge over the length splits (stretch_ratio=None): the twist stretches the rod's
+    # edges by only about 5 %, under the default stretch test; tests/test_growth.py tests that one.
+    stroke = EffectStroke(v, f, e, split_length=1.5 * median_edge_length(v, f), stretch_ratio=None)
     for _ in range(50):
         stroke.advance(0.01)                           # t = 0.5: the ends turn by +-pi/2
     V, F = stroke.vertices, stroke.faces

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
-from curlsculpt.core.geometry.remesh import split_long_edges
+from curlsculpt.core.geometry.remesh import collapse_short_edges, split_long_edges
 
 EFFECTS = ("twist", "bend", "rotate")
 
@@ -209,11 +209,29 @@ class EffectStroke:
         Edges longer than this (scene units) are split after every step;
         None: never split.
     max_triangles : int
-        No splits beyond this many triangles.
+        The stroke's triangle budget: no splits beyond this many triangles
+        (``capped`` says when it bit).
+    stretch_ratio : float or None
+        Split only edges the effect stretched: longer than ``split_length``
+        *and* than this many times their own rest length.  A statue's
+        own long edges, which a bend carries along unstretched, stay whole
+        (a bend of the 75k-triangle bunny split every edge over the limit:
+        250k triangles).  Splitting still stops, since a half edge halves
+        both lengths while the split length stays.  None: every edge over
+        ``split_length``.
+    coarsen_ratio : float or None
+        After each step's splits, collapse the edges between vertices this
+        stroke made that are shorter than this fraction of
+        ``split_length`` (where the effect compresses what it refined),
+        when no triangle turns more than ``coarsen_turn_deg`` and no new
+        edge reaches ``0.8 x split_length``; merged vertices go to the
+        exact flow of their rest positions.  None: no coarsening.
+    coarsen_turn_deg : float
     """
 
     def __init__(self, vertices, faces, effect: Effect, split_length: float | None = None,
-                 max_triangles: int = 2_000_000):
+                 max_triangles: int = 2_000_000, stretch_ratio: float | None = 1.5,
+                 coarsen_ratio: float | None = 0.45, coarsen_turn_deg: float = 5.0):
         if not isinstance(effect, Effect):
             raise TypeError(f"effect must be a curlsculpt.core.flow.effects.Effect, got {type(effect).__name__}")
         if split_length is not None and not (np.isfinite(split_length) and split_length > 0):
@@ -223,7 +241,21 @@ class EffectStroke:
         require_closed_manifold(self.rest, self.faces, "target")
         self.effect = effect
         self.split_length = split_length
+        if int(max_triangles) != max_triangles or max_triangles < 1:
+            raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
         self.max_triangles = int(max_triangles)
+        if stretch_ratio is not None and not (np.isfinite(stretch_ratio) and stretch_ratio >= 1):
+            raise ValueError(f"stretch_ratio must be a number >= 1 or None, got {stretch_ratio!r}")
+        if coarsen_ratio is not None and not (np.isfinite(coarsen_ratio) and 0 < coarsen_ratio < 0.8):
+            raise ValueError(f"coarsen_ratio must be in (0, 0.8) or None, got {coarsen_ratio!r}")
+        if not (np.isfinite(coarsen_turn_deg) and 0 < coarsen_turn_deg < 90):
+            raise ValueError(f"coarsen_turn_deg must be an angle in (0, 90) degrees, got {coarsen_turn_deg!r}")
+        self.stretch_ratio = stretch_ratio
+        self.coarsen_ratio = coarsen_ratio
+        self.coarsen_turn_deg = float(coarsen_turn_deg)
+        #: Collapses made by coarsening.
+        self.collapses = 0
+        self._made = np.zeros(len(self.rest), dtype=bool)   # vertices this stroke's splits made
         self.t = 0.0
         self.vertices = self.rest.copy()
         self.splits = 0
@@ -246,7 +278,7 @@ class EffectStroke:
         moved = np.any(self.vertices != before, axis=1)
         if not moved.any():
             return 0
-        result = split_long_edges(self.vertices, self.faces, self.rest, float(self.split_length), active=moved)
+        result = split_long_edges(self.vertices, self.faces, self.rest, self._edge_limit(), active=moved)
         new = result.new_vertices
         if len(new) == 0:
             return 0
@@ -256,4 +288,34 @@ class EffectStroke:
         vertices[new] = self.effect.flow(self.rest[new], self.t)
         self.vertices = vertices
         self.splits += len(new)
+        self._made = np.concatenate([self._made, np.ones(len(new), dtype=bool)])
+        self._coarsen()
         return int(len(new))
+
+    def _edge_limit(self):
+        """The split test: ``split_length``, or with ``stretch_ratio`` also the edge's stretch."""
+        split = float(self.split_length)
+        if self.stretch_ratio is None:
+            return split
+        ratio = float(self.stretch_ratio)
+        return lambda p0, p1, r0, r1: np.maximum(split, ratio * np.linalg.norm(r1 - r0, axis=1))
+
+    def _coarsen(self) -> None:
+        """Collapse the short edges between vertices this stroke made (``coarsen_ratio``)."""
+        if self.coarsen_ratio is None or self._made.sum() < 2:
+            return
+        split = float(self.split_length)
+        result = collapse_short_edges(self.vertices, self.faces, self.rest, self.coarsen_ratio * split,
+                                      active=self._made, max_new_length=0.8 * split,
+                                      max_normal_turn_deg=self.coarsen_turn_deg)
+        if result.n_collapses == 0:
+            return
+        keep = result.old_to_new >= 0
+        made = np.zeros(len(result.vertices), dtype=bool)
+        made[result.old_to_new[keep]] = self._made[keep]
+        self._made = made
+        self.rest, self.faces, vertices = result.rest, result.faces, result.vertices
+        merged = result.merged_vertices
+        vertices[merged] = self.effect.flow(self.rest[merged], self.t)
+        self.vertices = vertices
+        self.collapses += result.n_collapses
