@@ -151,7 +151,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
               R: float | None = None, falloff: str = "paper", remesh: bool = True,
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
               band_detail: bool = False, check_crossings: bool = False,
-              max_triangles: int | None = None, unit_R: float = 0.1,
+              max_triangles: int | None = None, unit_R: float = 0.1, stroke_triangles: int | None = None,
               unit_depth: float | None = None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
@@ -172,7 +172,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit, unit_R, unit_depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles)
     result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
@@ -184,7 +184,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
              distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
              band_detail: bool = False, remesher=None, check_crossings: bool = False,
-             max_triangles: int | None = None) -> dict:
+             max_triangles: int | None = None, stroke_triangles: int | None = None) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
@@ -202,7 +202,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles)
     result["unit"] = unit
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
@@ -249,7 +249,8 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
 
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
-                check_crossings: bool = False, loaded=None, max_triangles: int | None = None) -> dict:
+                check_crossings: bool = False, loaded=None, max_triangles: int | None = None,
+                stroke_triangles: int | None = None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -267,7 +268,9 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail,
                                                            **({} if max_triangles is None
-                                                              else {"max_triangles": max_triangles})))
+                                                              else {"max_triangles": max_triangles}),
+                                                           **({} if stroke_triangles is None
+                                                              else {"stroke_triangles": stroke_triangles})))
                             if remesh else None, check_crossings=check_crossings)
     stopped = None
     stats = []
@@ -334,13 +337,17 @@ def run_footprint(**overrides) -> dict:
 
 
 def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: str = "whole",
-               angle_deg: float = 180.0, frames: int = 60, remesh: bool = True, stretch_ratio: float = 1.5) -> dict:
+               angle_deg: float = 180.0, frames: int = 60, remesh: bool = True, stretch_ratio: float = 1.5,
+               max_triangles: int | None = None) -> dict:
     """Apply a global effect (``curlsculpt.core.flow.effects``) to a target in ``frames`` steps.
 
     The fastest point of the target turns by ``angle_deg`` in all; with
     ``remesh``, edges longer than ``stretch_ratio`` times the target's
-    median edge length are split after every step (new vertices on the
-    exact flow).  Returns the figures of ``curlsculpt run twist``.
+    median edge length, and stretched by more than that ratio, are split
+    after every step, and the short edges the stroke made coarsened
+    (:class:`EffectStroke`; new and merged vertices on the exact flow);
+    ``max_triangles`` is the stroke's triangle budget (default 2,000,000).
+    Returns the figures of ``curlsculpt run twist``.
     """
     import time
 
@@ -349,7 +356,8 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
     vertices, faces, _ = make_target(target)
     effect = effect_for(vertices, kind, axis, region, np.radians(float(angle_deg)) / int(frames))
     split = stretch_ratio * median_edge_length(vertices, faces) if remesh else None
-    stroke = EffectStroke(vertices, faces, effect, split_length=split)
+    stroke = EffectStroke(vertices, faces, effect, split_length=split,
+                          **({} if max_triangles is None else {"max_triangles": max_triangles}))
     ms = []
     for _ in range(int(frames)):
         t0 = time.perf_counter()
@@ -360,7 +368,7 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
             "axis": "xyz"[int(np.argmax(np.abs(effect.axis)))], "region": region, "angle_deg": float(angle_deg),
             "frames": int(frames), "tris_before": int(len(faces)), "tris_after": int(len(stroke.faces)),
             "volume_before": float(v0), "volume_after": float(v1), "drift_pct": float(100 * (v1 - v0) / v0),
-            "splits": int(stroke.splits), "self_intersections": int(len(self_intersections(stroke.vertices, stroke.faces))),
+            "splits": int(stroke.splits), "collapses": int(stroke.collapses), "self_intersections": int(len(self_intersections(stroke.vertices, stroke.faces))),
             "ms_per_frame": float(np.median(ms)), "vertices": stroke.vertices, "faces": stroke.faces}
 
 
