@@ -60,7 +60,7 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail,
-                  "--max-triangles": args.max_triangles}
+                  "--stroke-triangles": args.stroke_triangles}
     given = [name for name, value in press_only.items() if value is not None]
     if given:
         verb = "does" if len(given) == 1 else "do"
@@ -72,7 +72,8 @@ def cmd_effect(args) -> int:
     try:
         result = run_effect(args.scene, target=args.target or "rod", axis=args.axis or "auto",
                             region=args.region or "whole", angle_deg=180.0 if args.angle is None else args.angle,
-                            frames=60 if args.frames is None else args.frames, remesh=args.remesh)
+                            frames=60 if args.frames is None else args.frames, remesh=args.remesh,
+                            max_triangles=args.max_triangles)
     except ValueError as exc:
         print(f"curlsculpt: {exc}", file=sys.stderr)
         return 2
@@ -111,7 +112,8 @@ def cmd_run(args) -> int:
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
                                    remesh=args.remesh, tool_size=args.tool_size,
-                                   band_detail=args.band_detail, max_triangles=args.max_triangles).items()
+                                   band_detail=args.band_detail, max_triangles=args.max_triangles,
+                                   stroke_triangles=args.stroke_triangles).items()
              if v is not None}
     drag_only = [name for name, value in (("--distance", args.distance), ("--spin", args.spin))
                  if value is not None]
@@ -440,8 +442,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="twist/bend/rotate: the whole target or the half beyond its centre")
     run.add_argument("--out", help="write the result (.ply, .obj or .stl)")
     run.add_argument("--max-triangles", type=int, default=None,
-                     help="the target's triangle budget: a stroke reaching it ends there, with the reason in "
-                          "'stopped' (default 2,000,000)")
+                     help="the target's triangle budget (the session's): a stroke reaching it ends there, with "
+                          "the reason in 'stopped' (default 2,000,000; for twist/bend/rotate, no splits past it)")
+    run.add_argument("--stroke-triangles", type=int, default=None,
+                     help="the stroke's triangle budget: a stroke that adds this many ends there, with the reason "
+                          "in 'stopped' (default 1,000,000); the remesher also coarsens the flat fine trail the "
+                          "tool leaves (docs/remeshing.md)")
     run.add_argument("--repair", action="store_true",
                      help="apply the safe repairs to a target file before using it (the file is not changed)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
