@@ -150,6 +150,9 @@ class SculptController:
         #: reset or load.  Live feedback: the exact check of the whole
         #: target after the stroke is the window's second opinion.
         self.stroke_crossings = 0
+        #: The other tools in the scene, parked where they were left (lifted,
+        #: never deforming): (ToolSpec, Pose) pairs, next to move first.
+        self.parked: list[tuple[ToolSpec, Pose]] = []
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -224,6 +227,7 @@ class SculptController:
         self.unit = unit
         self.tool = sphere
         self.tool_to_rebuild = None if old.name == "sphere" else old.name
+        self.parked.clear()                  # built for the old unit
 
     @property
     def R_range(self) -> tuple[float, float, float]:  # noqa: N802 - R is the paper's name
@@ -259,6 +263,57 @@ class SculptController:
         session = self._new_session(self.session.vertices, self.session.faces, pose, tool=tool)
         self.tool = tool
         self._install(session, pose)
+
+    # ------------------------------------------------------------ more tools
+    #: At most this many tools in the scene, the one moving included.
+    MAX_TOOLS = 4
+
+    def add_tool(self, tool: ToolSpec | None = None) -> None:
+        """Put another tool in the scene beside this one and move it from now on.
+
+        The tool moving now is parked where it is (lifted: a parked tool
+        never deforms the target) and stays in the scene
+        (:attr:`parked`); the new one (``tool``, or the same kind) hovers
+        clear of the target to the camera's right of the parked one, their
+        bands 10 % apart.  :meth:`switch_tool` moves the next one.  Raises
+        ValueError with ``MAX_TOOLS`` tools in the scene.
+        """
+        tool = self.tool if tool is None else tool
+        if 1 + len(self.parked) >= self.MAX_TOOLS:
+            raise ValueError(f"the scene has {self.MAX_TOOLS} tools, the most it takes")
+        if tool.sdf.max_band < self.R:
+            raise ValueError(f"tool {tool.name!r} supports R up to {tool.sdf.max_band:g}, "
+                             f"the field radius is {self.R:g}")
+        width = 1.1 * (float(tool.sdf.bounding_radius + self.tool.sdf.bounding_radius) + 2.0 * self.R)  # bands apart
+        xy = self.pose.position[:2] + width * self.view_right[:2] / max(np.linalg.norm(self.view_right[:2]), 1e-12)
+        self.parked.append((self.tool, self.pose))
+        pose = self.start_pose(tool=tool, xy=self._clamp(np.array([*xy, 0.0]))[:2])
+        session = self._new_session(self.session.vertices, self.session.faces, pose, tool=tool)
+        self.tool = tool
+        self._install(session, pose)
+
+    def switch_tool(self) -> bool:
+        """Park the moving tool where it is and move the next parked one; False if there is none.
+
+        The target keeps its shape; the next tool takes over at its parked
+        pose (a fresh session continues from the current shape, as after a
+        change of R; undo still goes back across the switch).
+        """
+        if not self.parked:
+            return False
+        self.stop_stroke()
+        self.parked.append((self.tool, self.pose))
+        tool, pose = self.parked.pop(0)
+        session = self._new_session(self.session.vertices, self.session.faces, pose, tool=tool)
+        self.tool = tool
+        self._install(session, pose)
+        return True
+
+    def remove_parked_tools(self) -> int:
+        """Take every parked tool out of the scene; returns how many there were."""
+        n = len(self.parked)
+        self.parked.clear()
+        return n
 
     def _restart(self, **kw) -> None:
         """Continue from the current shape with new field settings (a fresh session).

@@ -65,6 +65,8 @@ KEYMAP: tuple[Shortcut, ...] = (
                                                  "twice as fast)"),
     Shortcut(("F12",), "screenshot_dialog", "save a screenshot of the viewport (PNG)"),
     Shortcut(("Ctrl+Shift+O",), "load_tool_dialog", "load a closed mesh file as the tool"),
+    Shortcut(("Shift+A",), "add_tool", "add another tool beside this one (it moves; the other stays)"),
+    Shortcut(("N",), "switch_tool", "move the next tool (the one moving now stays where it is)"),
     Shortcut(("F1",), "show_shortcuts", "list the keys and mouse gestures"),
     Shortcut(("Esc",), "stop_stroke", "stop a playing stroke, lift the tool"),
 )

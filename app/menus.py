@@ -24,14 +24,14 @@ MENUS: tuple[tuple[str, tuple], ...] = (
     ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", "toggle_antialiasing", None,
                "view_front", "view_right",
                "view_top", "reset_camera")),
-    ("&Tool", ("@tools", None, "load_tool_dialog", None, "smaller_R", "larger_R", None, "toggle_sculpt_mode",
-               "toggle_band_detail")),
+    ("&Tool", ("@tools", None, "load_tool_dialog", None, "add_tool", "switch_tool", "remove_parked_tools", None,
+               "smaller_R", "larger_R", None, "toggle_sculpt_mode", "toggle_band_detail")),
     ("&Demos", ("footprint_demo", "handprint_demo", None, "stop_stroke")),
     ("&Help", ("show_shortcuts", "about")),
 )
 
 #: Texts of the entries no key runs.
-TEXTS = {"close": "Quit", "about": "About CurlSculpt"}
+TEXTS = {"close": "Quit", "about": "About CurlSculpt", "remove_parked_tools": "Remove the parked tools"}
 
 #: Entries with a check mark: action -> name of the window property it shows.
 CHECKED = {"toggle_antialiasing": "antialiasing", "toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",

@@ -41,6 +41,7 @@ FEATURE_DEG = 60.0
 EARTH = (0.60, 0.44, 0.29)
 TOOL_LIFTED = (0.55, 0.72, 0.95)
 TOOL_ENGAGED = (1.00, 0.55, 0.18)
+TOOL_PARKED = (0.62, 0.64, 0.68)   # a parked tool: grey, it does not act
 #: The target where the field acts (its vertices with d < R): a lighter, warmer earth.
 CONTACT = (0.86, 0.62, 0.36)
 BAND_COLOUR = (0.62, 0.93, 1.00)
@@ -268,6 +269,8 @@ class Viewport:
         self._band_key = None              # (tool, R) the band actor shows, None when stale
         self._band_polydata = None         # the mesh the band actor shows
         self._band_cache: OrderedDict = OrderedDict()   # (id(tool), R) -> (tool, mesh)
+        #: Actors of the parked tools (:meth:`set_parked_tools`), in order.
+        self.parked_actors: list = []
 
     def _setup_lights(self) -> None:
         """A raking key light (relief reads well) plus a dim headlight.
@@ -370,12 +373,7 @@ class Viewport:
     # ------------------------------------------------------------------ tool
     def set_tool(self, tool, pose=None, engaged: bool = False) -> None:
         """Show a tool (:class:`curlsculpt.core.tool.spec.ToolSpec`) in its own frame."""
-        if tool.vertices is None:   # analytic sphere
-            mesh = pv.Sphere(radius=float(tool.sdf.radius), theta_resolution=48, phi_resolution=24)
-        else:
-            mesh = _polydata(tool.vertices, tool.faces).compute_normals(
-                split_vertices=True, feature_angle=60.0, consistent_normals=False,
-                auto_orient_normals=False, inplace=False)
+        mesh = self._tool_polydata(tool)
         if self.tool_actor is not None:
             self.plotter.remove_actor(self.tool_actor, render=False)
         self.tool_actor = self.plotter.add_mesh(
@@ -387,6 +385,33 @@ class Viewport:
         self._refresh_band()
         if pose is not None:
             self.set_tool_pose(pose, engaged)
+
+    @staticmethod
+    def _tool_polydata(tool) -> pv.PolyData:
+        """The display mesh of a ToolSpec in its own frame (a UV sphere for the analytic sphere)."""
+        if tool.vertices is None:
+            return pv.Sphere(radius=float(tool.sdf.radius), theta_resolution=48, phi_resolution=24)
+        return _polydata(tool.vertices, tool.faces).compute_normals(
+            split_vertices=True, feature_angle=60.0, consistent_normals=False,
+            auto_orient_normals=False, inplace=False)
+
+    def set_parked_tools(self, parked) -> None:
+        """Show the parked tools: ``parked`` is a list of (ToolSpec, Pose), drawn grey and lifted.
+
+        A parked tool stands where it was left and does not act on the
+        target (``SculptController.parked``); an empty list removes them.
+        Follows :meth:`set_tool_visible`.
+        """
+        for actor in self.parked_actors:
+            self.plotter.remove_actor(actor, render=False)
+        self.parked_actors = []
+        for k, (tool, pose) in enumerate(parked):
+            actor = self.plotter.add_mesh(self._tool_polydata(tool), color=TOOL_PARKED, opacity=1.0,
+                                          smooth_shading=True, specular=0.2, name=f"parked{k}",
+                                          reset_camera=False, render=False)
+            actor.user_matrix = pose_matrix(pose)
+            actor.SetVisibility(self._tool_visible)
+            self.parked_actors.append(actor)
 
     def set_tool_pose(self, pose, engaged: bool) -> None:
         """Place the tool (and its band) at ``pose``; orange and see-through when ``engaged``."""
@@ -422,6 +447,8 @@ class Viewport:
         self._tool_visible = _check_flag(on, "set_tool_visible(on)")
         if self.tool_actor is not None:
             self.tool_actor.SetVisibility(self._tool_visible)
+        for actor in self.parked_actors:
+            actor.SetVisibility(self._tool_visible)
         self._refresh_band()
 
     # ------------------------------------------------------------------ band

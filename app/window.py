@@ -25,6 +25,7 @@ from .input import InputHandler
 from .jobs import Job
 from .menus import build_menus
 from .panel import Panel
+from .tool_actions import ToolActions
 from .view_actions import ViewActions
 from .viewport import Viewport
 
@@ -42,7 +43,7 @@ def _make_tool_job(name: str, size: float | None, max_band: float):
     return make_tool(name, size=size, max_band=max_band)
 
 
-class MainWindow(FileActions, ViewActions, QtWidgets.QMainWindow):
+class MainWindow(FileActions, ViewActions, ToolActions, QtWidgets.QMainWindow):
     """The CurlSculpt window.  ``self.controller`` holds all sculpt state."""
 
     def __init__(self, tool: str = "sphere", target: str = "slab", parent=None):
@@ -154,6 +155,7 @@ class MainWindow(FileActions, ViewActions, QtWidgets.QMainWindow):
 
     def _sync_widgets(self) -> None:
         self.panel.sync(self.controller)
+        self._sync_parked()
 
     def sync_view_axes(self) -> None:
         """Give the controller the camera's horizontal axes (for the arrow keys)."""

@@ -1,0 +1,57 @@
+"""The window's actions for more than one tool: add one, move the next, remove the others.
+
+:class:`ToolActions` is a mixin of :class:`curlsculpt.app.window.MainWindow`.
+One tool moves at a time (the pointer and the keys drive it); the others
+are parked where they were left, drawn grey, and do not act on the target
+(:attr:`curlsculpt.app.controller.SculptController.parked`).  Several tools
+acting at once are the headless scenes' (``curlsculpt run walk``,
+``curlsculpt run clap``).
+"""
+from __future__ import annotations
+
+from . import keymap
+
+
+class ToolActions:
+    """Add a tool, switch to the next, remove the parked ones (a mixin of the main window)."""
+
+    def _sync_parked(self) -> None:
+        """Redraw the parked tools if they changed (added, switched, cleared by a change of unit)."""
+        key = [(id(tool), pose.position.tobytes(), pose.rotation.tobytes()) for tool, pose in self.controller.parked]
+        if key != getattr(self, "_parked_shown", []):
+            self.viewport.set_parked_tools(self.controller.parked)
+            self._parked_shown = key
+            self._dirty = True
+
+    def _show_tools(self) -> None:
+        c = self.controller
+        self.viewport.set_tool(c.tool, c.pose, c.engaged)
+        self._show_band()
+        self._sync_widgets()
+        self._dirty = True
+
+    def add_tool(self) -> None:
+        """Another tool of the current kind beside this one; it moves from now on."""
+        try:
+            self.controller.add_tool()
+        except ValueError as exc:
+            self._status(f"No tool added: {exc}")
+            return
+        self._show_tools()
+        n = 1 + len(self.controller.parked)
+        self._status(f"{n} tools: the new one moves, the others stay where they are "
+                     f"({keymap.key('switch_tool')} moves the next)")
+
+    def switch_tool(self) -> None:
+        """Park the moving tool and move the next one."""
+        if not self.controller.switch_tool():
+            self._status(f"There is only one tool: {keymap.key('add_tool')} adds another")
+            return
+        self._show_tools()
+        self._status(f"Moving the next tool ({self.controller.tool.name}); the other stays where it is")
+
+    def remove_parked_tools(self) -> None:
+        """Take the parked tools out of the scene (the moving one stays)."""
+        n = self.controller.remove_parked_tools()
+        self._sync_parked()
+        self._status(f"Removed {n} parked tool{'s' if n != 1 else ''}" if n else "No parked tools to remove")
