@@ -98,6 +98,11 @@ def cmd_effect(args) -> int:
 
 
 def cmd_run(args) -> int:
+    names = getattr(args, "scene_names", None) or build_parser().parse_args(["run", "press"]).scene_names
+    if args.scene not in names:
+        return cmd_scene_file(args, names)
+    if getattr(args, "export_scene", None):
+        return cmd_export_scene(args)
     if args.scene in EFFECTS:
         return cmd_effect(args)
     if args.scene in SEVERAL_TOOL_SCENES:
@@ -160,6 +165,76 @@ def cmd_run(args) -> int:
               f"{result['remesh_share_pct']:.0f} % of the engine time")
         if args.out:
             print(f"  wrote          {args.out}")
+    return 0
+
+
+#: ``run`` options and the attributes they set; a scene file or an export takes none of them.
+_SCENE_OPTIONS = (("--tool", "tool"), ("--target", "target"), ("--tool-size", "tool_size"), ("--frames", "frames"),
+                  ("--depth", "depth"), ("--radius", "radius"), ("--falloff", "falloff"),
+                  ("--band-detail", "band_detail"), ("--distance", "distance"), ("--spin", "spin"),
+                  ("--angle", "angle"), ("--axis", "axis"), ("--region", "region"),
+                  ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"))
+
+
+def _options_given(args) -> list[str]:
+    given = [flag for flag, attr in _SCENE_OPTIONS if getattr(args, attr, None) is not None]
+    return given + (["--no-remesh"] if not args.remesh else []) + (["--repair"] if args.repair else [])
+
+
+def cmd_export_scene(args) -> int:
+    """``run NAME --export-scene FILE``: the built-in scene as a scene file, to copy and edit."""
+    from curlsculpt.core.scene_file import BUILTIN_SCENES, builtin_scene, save_scene
+    if args.scene not in BUILTIN_SCENES:
+        print(f"curlsculpt: --export-scene writes {', '.join(BUILTIN_SCENES)}; {args.scene} has no scene file "
+              "form yet", file=sys.stderr)
+        return 2
+    given = _options_given(args) + [flag for flag, value in (("--out", args.out), ("--json", args.json)) if value]
+    if given:
+        verb = "is" if len(given) == 1 else "are"
+        print(f"curlsculpt: --export-scene writes {args.scene} with its defaults; {', '.join(given)} {verb} not "
+              "written into it (edit the file instead)", file=sys.stderr)
+        return 2
+    path = save_scene(builtin_scene(args.scene), args.export_scene)
+    print(f"wrote {path} (curlsculpt run {path} plays it)")
+    return 0
+
+
+def cmd_scene_file(args, names) -> int:
+    """``run FILE``: play a scene file (docs/scene_files.md)."""
+    from curlsculpt.core.scene_file import is_scene_file, load_scene, play_scene
+    if not os.path.isfile(args.scene):
+        why = "no such file" if is_scene_file(args.scene) else "not a file"
+        print(f"curlsculpt: {args.scene!r} is neither a scene name ({', '.join(names)}) nor a scene file "
+              f"({why})", file=sys.stderr)
+        return 2
+    given = _options_given(args) + (["--export-scene"] if args.export_scene else [])
+    if given:
+        verb = "does" if len(given) == 1 else "do"
+        print(f"curlsculpt: {', '.join(given)} {verb} not apply to a scene file: it sets its own tools, target, "
+              "field and motion (edit the file; --out and --json do apply)", file=sys.stderr)
+        return 2
+    if args.out:
+        check_writable(args.out)
+    result = play_scene(load_scene(args.scene))
+    result.pop("session", None)
+    vertices, faces = result.pop("vertices"), result.pop("faces")
+    result["crossings"] = int(len(self_intersections(vertices, faces)))
+    result["file"] = str(args.scene)
+    if args.out:
+        save_mesh(args.out, vertices, faces)
+        result["out"] = str(args.out)
+    if args.json:
+        print(to_json(result))
+        return 0
+    print(f"{result['scene'] or args.scene}: {args.scene}, {result['frames']} frames on {result['target']}")
+    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
+    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
+          f"  (drift {result['drift_pct']:+.4f} %)")
+    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
+    if result.get("stopped"):
+        print(f"  stopped        {result['stopped']}")
+    if args.out:
+        print(f"  wrote          {args.out}")
     return 0
 
 
@@ -415,8 +490,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="exit (status 0) after this many frames drawn (or when the played scene ends)")
     gui.set_defaults(func=cmd_gui)
 
-    run = sub.add_parser("run", help="run a headless scene")
-    run.add_argument("scene", choices=["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES])
+    run = sub.add_parser("run", help="run a headless scene: a name, or a scene file (docs/scene_files.md)")
+    # The scene names `run` knows; any other argument is a scene file's path (cmd_run tells them apart).
+    scene_names = ["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES]
+    run.add_argument("scene", metavar="SCENE",
+                     help=f"a scene name ({', '.join(scene_names)}) or a scene file (.toml)")
+    run.set_defaults(scene_names=scene_names)
+    run.add_argument("--export-scene", default=None, metavar="FILE",
+                     help="write the named scene, with its defaults, as a scene file (.toml) instead of running it")
     run.add_argument("--tool", default=None,
                      help="tool name (sphere, bunny, foot, foot_right, fist, hand, pawn) or closed mesh file "
                           "(default: sphere; foot for footprint, hand for handprint)")
