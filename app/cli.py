@@ -475,6 +475,21 @@ def cmd_gui(args) -> int:
     return gui_main(args)
 
 
+def cmd_render(args) -> int:
+    reason = _no_display()
+    if reason:
+        print(f"curlsculpt render: {reason}", file=sys.stderr)
+        return 2
+    from curlsculpt.app.render import render_scene, scene_names
+    if args.scene not in scene_names():
+        print(f"curlsculpt render: unknown scene {args.scene!r}; known are {', '.join(scene_names())}",
+              file=sys.stderr)
+        return 2
+    out = render_scene(args.scene, args.out, (args.width, args.height))
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="curlsculpt", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -533,6 +548,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help="apply the safe repairs to a target file before using it (the file is not changed)")
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=cmd_run)
+
+    render = sub.add_parser("render", help="play a named scene headless and draw its result to a PNG "
+                                           "(needs a display or xvfb-run)")
+    render.add_argument("scene", help="a scene name, as run takes it (press, footprint, walk, fig5_bunny ...)")
+    render.add_argument("--out", required=True, help="the PNG to write")
+    render.add_argument("--width", type=int, default=960, help="pixels (default 960)")
+    render.add_argument("--height", type=int, default=640, help="pixels (default 640)")
+    render.set_defaults(func=cmd_render)
 
     info = sub.add_parser("info", help="describe a mesh file and what is wrong with it")
     info.add_argument("--repair", action="store_true",
