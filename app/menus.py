@@ -13,10 +13,13 @@ import os
 from PySide6 import QtGui, QtWidgets
 
 from . import keymap, settings
+from curlsculpt.core.paper import PAPER_SCENES
+
 from .panel import TOOL_NAMES
 
 #: Menu title, then entries: an action name, None (a separator), "@recent"
-#: (the recent files) or "@tools" (the built-in tools).
+#: (the recent files), "@tools" (the built-in tools) or "@figures" (the
+#: paper's figure scenes, :mod:`curlsculpt.app.figure_demos`).
 MENUS: tuple[tuple[str, tuple], ...] = (
     ("&File", ("load_target_dialog", "@recent", "load_tool_dialog", None, "save_dialog", "screenshot_dialog",
                None, "close")),
@@ -26,7 +29,7 @@ MENUS: tuple[tuple[str, tuple], ...] = (
                "view_top", "reset_camera")),
     ("&Tool", ("@tools", None, "load_tool_dialog", None, "add_tool", "switch_tool", "remove_parked_tools", None,
                "smaller_R", "larger_R", None, "toggle_sculpt_mode", "toggle_band_detail")),
-    ("&Demos", ("footprint_demo", "handprint_demo", None, "stop_stroke")),
+    ("&Demos", ("footprint_demo", "handprint_demo", None, "@figures", None, "stop_stroke")),
     ("&Help", ("show_shortcuts", "about")),
 )
 
@@ -60,6 +63,12 @@ def build_menus(main) -> dict[str, QtGui.QAction]:
                 recent = menu.addMenu("Open &recent")
                 recent.aboutToShow.connect(lambda recent=recent: _fill_recent(main, recent))
                 actions["@recent"] = recent.menuAction()
+            elif name == "@figures":
+                figures = menu.addMenu("The paper's &figures")
+                for scene, entry in PAPER_SCENES.items():
+                    act = figures.addAction(f"{entry.figure}: {entry.what}")
+                    act.triggered.connect(lambda _=False, scene=scene: main.figure_demo(scene))
+                    actions[f"figure:{scene}"] = act
             elif name == "@tools":
                 for tool in TOOL_NAMES:
                     act = menu.addAction(tool.replace("_", " ").capitalize())

@@ -20,6 +20,7 @@ from curlsculpt.core.tool.spec import make_tool
 from . import keymap, settings
 from .checker import IntersectionCheck
 from .controller import R_MAX, SculptController
+from .figure_demos import FigureDemos, FigureResult
 from .files import FileActions, LoadTarget
 from .input import InputHandler
 from .jobs import Job
@@ -43,7 +44,7 @@ def _make_tool_job(name: str, size: float | None, max_band: float):
     return make_tool(name, size=size, max_band=max_band)
 
 
-class MainWindow(FileActions, ViewActions, ToolActions, QtWidgets.QMainWindow):
+class MainWindow(FileActions, ViewActions, ToolActions, FigureDemos, QtWidgets.QMainWindow):
     """The CurlSculpt window.  ``self.controller`` holds all sculpt state."""
 
     def __init__(self, tool: str = "sphere", target: str = "slab", parent=None):
@@ -347,7 +348,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, QtWidgets.QMainWindow):
         if not future.done():
             return
         self._end_job()
-        if isinstance(then, LoadTarget):
+        if isinstance(then, (LoadTarget, FigureResult)):
             then(self, future)
             return
         try:

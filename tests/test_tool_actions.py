@@ -76,3 +76,17 @@ def test_the_scene_takes_at_most_max_tools(window):
     window.trigger("add_tool")
     assert len(c.parked) == c.MAX_TOOLS - 1
     assert "the most it takes" in window.statusBar().currentMessage()
+
+
+def test_a_paper_figure_from_the_demos_menu_plays_off_the_gui_thread_and_becomes_the_target(window, qtbot):
+    from curlsculpt.core.paper import PAPER_SCENES
+    scene = PAPER_SCENES["fig9"]
+    window.menu_actions["figure:fig9"].trigger()              # Demos > The paper's figures > Fig. 9
+    assert window._job is not None and window.progress.isVisible()   # waits with a progress bar
+    qtbot.waitUntil(lambda: window._job is None, timeout=120_000)
+    c = window.controller
+    assert c.target_name == "fig9"
+    message = window.statusBar().currentMessage()
+    assert scene.figure in message and " 0 crossing pairs" in message
+    assert len(window.viewport.target_mesh.points) >= len(c.session.vertices)   # shown (crease-split copies)
+    assert not window.figure_demo("nosuch")
