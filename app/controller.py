@@ -315,6 +315,13 @@ class SculptController:
         self.parked.clear()
         return n
 
+    def restart_session(self) -> None:
+        """Continue from the current shape in a fresh session (its rest shape the current one; nothing moves).
+
+        A recording (``curlsculpt.app.recording``) starts so, to be replayed from that shape.
+        """
+        self._restart()
+
     def _restart(self, **kw) -> None:
         """Continue from the current shape with new field settings (a fresh session).
 

@@ -12,9 +12,9 @@ import os
 
 from PySide6 import QtGui, QtWidgets
 
-from . import keymap, settings
 from curlsculpt.core.paper import PAPER_SCENES
 
+from . import keymap, settings
 from .panel import TOOL_NAMES
 
 #: Menu title, then entries: an action name, None (a separator), "@recent"
@@ -22,7 +22,7 @@ from .panel import TOOL_NAMES
 #: paper's figure scenes, :mod:`curlsculpt.app.figure_demos`).
 MENUS: tuple[tuple[str, tuple], ...] = (
     ("&File", ("load_target_dialog", "@recent", "load_tool_dialog", None, "save_dialog", "screenshot_dialog",
-               None, "close")),
+               None, "record_dialog", "play_scene_dialog", None, "close")),
     ("&Edit", ("undo", "redo", None, "reset")),
     ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", "toggle_antialiasing", None,
                "view_front", "view_right",
@@ -34,7 +34,8 @@ MENUS: tuple[tuple[str, tuple], ...] = (
 )
 
 #: Texts of the entries no key runs.
-TEXTS = {"close": "Quit", "about": "About CurlSculpt", "remove_parked_tools": "Remove the parked tools"}
+TEXTS = {"close": "Quit", "about": "About CurlSculpt", "remove_parked_tools": "Remove the parked tools",
+         "record_dialog": "Record strokes to a scene file...", "play_scene_dialog": "Play a scene file..."}
 
 #: Entries with a check mark: action -> name of the window property it shows.
 CHECKED = {"toggle_antialiasing": "antialiasing", "toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",

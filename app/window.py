@@ -26,6 +26,7 @@ from .input import InputHandler
 from .jobs import Job
 from .menus import build_menus
 from .panel import Panel
+from .recording import RecordingActions
 from .tool_actions import ToolActions
 from .view_actions import ViewActions
 from .viewport import Viewport
@@ -44,7 +45,7 @@ def _make_tool_job(name: str, size: float | None, max_band: float):
     return make_tool(name, size=size, max_band=max_band)
 
 
-class MainWindow(FileActions, ViewActions, ToolActions, FigureDemos, QtWidgets.QMainWindow):
+class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, FigureDemos, QtWidgets.QMainWindow):
     """The CurlSculpt window.  ``self.controller`` holds all sculpt state."""
 
     def __init__(self, tool: str = "sphere", target: str = "slab", parent=None):
@@ -411,7 +412,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, FigureDemos, QtWidgets.Q
             return
         if self._job is not None:
             self._poll_job()
+        self.record_before_tick()
         result = self._step()
+        self.record_after_tick(result)
         if result is None:
             return
         self._show(result)
@@ -532,6 +535,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, FigureDemos, QtWidgets.Q
         if not self._closing and not self._confirm_close():
             event.ignore()
             return
+        self.stop_recording("the window closed")
         settings.autosave_path().unlink(missing_ok=True)     # a normal end: nothing to recover
         self.autosave_timer.stop()
         self._closing = True

@@ -1,0 +1,286 @@
+"""File ▸ Record and File ▸ Play: the window's strokes to a scene file, and a scene file played in the window.
+
+:class:`RecordingActions` is a mixin of :class:`curlsculpt.app.window.MainWindow`
+(it uses the window's controller, status helpers, error dialog and tool
+jobs).  The format is ``curlsculpt.core.scene_file``'s (docs/scene_files.md).
+
+Recording
+---------
+Record asks for a file, then keeps every engine step of the moving tool:
+its pose and engaged flag each frame (``curlsculpt.core.scene_file.Key``,
+one a frame, world coordinates), with the tool, the target as the
+recording began and the field settings.  Recording again stops it and
+writes the file.  The recording starts a fresh session on the current
+shape (as a change of R does; nothing moves), so that the file, played
+headless from that shape, repeats every step: the same mesh to rounding.
+The shape is the library target by name when it is that target untouched,
+else a PLY beside the scene file (``NAME.target.ply``, exact doubles); a
+tool that is not a library tool at its library size is written the same
+way (``NAME.tool.ply``).
+
+A scene file holds one tool, one field and uninterrupted strokes, so
+the recording ends, and the file is written with what was recorded, when
+any of them changes: R, falloff, remeshing or fine detail changed, another
+tool (or the next parked one) taken, an undo, redo, reset, effect or load.
+The status bar says why.
+
+Playing
+-------
+Play loads a scene file (a refused file is a dialog naming each problem;
+the scene is kept), takes its target, builds its tool (on the tool thread),
+sets R, falloff, remeshing and fine detail, and plays the tool's frames one
+a tick (``SculptController.play_stroke``: the tool first travels lifted to
+the first key).  The window stays live; Esc stops it.  Scenes of several
+tools or of effects play headless only (``curlsculpt run FILE``); the
+window's triangle budgets stay its own.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from PySide6 import QtWidgets
+
+from curlsculpt.core.geometry.io import save_mesh
+from curlsculpt.core.scene_file import (
+    FieldSettings,
+    Key,
+    Scene,
+    SceneFileError,
+    TargetEntry,
+    ToolEntry,
+    load_scene,
+    save_scene,
+    scene_strokes,
+    scene_target,
+    scene_tool,
+)
+from curlsculpt.core.scenes import make_target
+from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS
+
+from . import settings
+from .jobs import Job
+
+SCENE_FILTER = "Scene files (*.toml);;All files (*)"
+
+
+def pose_key(frame: int, pose, engaged: bool) -> Key:
+    """A keyframe of ``pose`` (rotation as axis and degrees; none for the identity)."""
+    if np.array_equal(pose.rotation, np.eye(3)):
+        return Key(frame, tuple(pose.position.tolist()), bool(engaged))
+    from scipy.spatial.transform import Rotation
+    rotvec = Rotation.from_matrix(pose.rotation).as_rotvec()
+    angle = float(np.linalg.norm(rotvec))
+    if angle == 0.0:
+        return Key(frame, tuple(pose.position.tolist()), bool(engaged))
+    return Key(frame, tuple(pose.position.tolist()), bool(engaged), tuple((rotvec / angle).tolist()),
+               float(np.degrees(angle)))
+
+
+def _frames_recorded(session) -> int:
+    return int(getattr(session, "recorded_frames", None) or session.recording.n_frames)
+
+
+@dataclass
+class Recording:
+    """A recording in progress: where it goes, what it started from and the keys so far."""
+
+    path: Path
+    session: object
+    remesher: object
+    tool: object
+    undo_len: int
+    vertices: np.ndarray
+    faces: np.ndarray
+    target_name: str | None
+    field: FieldSettings
+    keys: list
+
+
+class RecordingActions:
+    """Record the session's strokes to a scene file, play a scene file (a mixin of the main window)."""
+
+    recording: Recording | None = None
+
+    # ------------------------------------------------------------ record
+    def record_dialog(self) -> None:
+        """Start recording (asks for the scene file) or, while recording, stop and write it."""
+        if self.recording is not None:
+            self.stop_recording()
+            return
+        path, _ = QtWidgets.QFileDialog.getSaveFileName(
+            self, "Record strokes to a scene file", settings.last_folder(self.settings), SCENE_FILTER)
+        if path:
+            self.start_recording(path if path.lower().endswith(".toml") else path + ".toml")
+
+    def start_recording(self, path) -> bool:
+        """Record from now on into ``path``; False (and a status message) when it cannot start now."""
+        c = self.controller
+        if self.busy or c.playing or c.applying_effect:
+            self._status("Wait for the tool build, the playing stroke or the effect to end before recording")
+            return False
+        session = c.session
+        if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):
+            c.restart_session()             # the recording replays from this shape as its rest shape
+            session = c.session
+        target_name = None
+        if c.target_name in TARGETS:
+            v, f, _ = make_target(c.target_name)
+            if np.array_equal(v, session.vertices) and np.array_equal(f, session.faces):
+                target_name = c.target_name
+        remesher = session.remesher
+        field = FieldSettings(R=float(session.R), falloff=session.falloff, remesh=remesher is not None,
+                              band_detail=bool(c.band_detail), base_length=c.base_length)
+        if remesher is not None:
+            field.max_triangles = remesher.max_triangles
+            if getattr(remesher, "stroke_triangles", None) is not None:
+                field.stroke_triangles = remesher.stroke_triangles
+        self.recording = Recording(Path(path), session, remesher, c.tool, len(c.undo_stack),
+                                   session.vertices.copy(), session.faces.copy(), target_name, field,
+                                   [pose_key(0, c.pose, False)])
+        self._set_record_text("Stop recording and write the scene file")
+        self._status(f"Recording to {os.path.basename(str(path))}: File ▸ Stop recording writes it", 8000)
+        return True
+
+    def _recording_broken(self) -> str | None:
+        """Why the session can no longer be recorded into this scene file, or None."""
+        rec, c = self.recording, self.controller
+        if c.applying_effect:
+            return "an effect was applied"
+        if c.tool is not rec.tool:
+            return "the tool changed"
+        if c.session is not rec.session:
+            return "the session started again (R, falloff, the tool, undo, redo, reset or a load)"
+        if c.session.remesher is not rec.remesher:
+            return "remeshing or fine detail changed"
+        if len(c.undo_stack) < rec.undo_len:
+            return "a stroke was undone"
+        return None
+
+    def record_before_tick(self) -> None:
+        """Before the engine steps: end the recording if what it records has changed."""
+        if self.recording is not None:
+            why = self._recording_broken()
+            if why is not None:
+                self.stop_recording(why)
+
+    def record_after_tick(self, result) -> None:
+        """After the engine stepped: keep the frame (the tool's pose and engaged flag)."""
+        rec = self.recording
+        if rec is None or result is None or result.stats is None:
+            return
+        why = self._recording_broken()
+        if why is not None:                # the step went to another session: not part of this recording
+            self.stop_recording(why)
+            return
+        rec.keys.append(pose_key(len(rec.keys), self.controller.pose, result.stats.engaged))
+        rec.undo_len = len(self.controller.undo_stack)
+
+    def recorded_scene(self, rec: Recording) -> tuple[Scene, dict]:
+        """``rec`` as a Scene, and the meshes to write beside it ({file name: (vertices, faces)})."""
+        stem = rec.path.stem
+        meshes = {}
+        if rec.target_name is not None:
+            target = TargetEntry(name=rec.target_name)
+        else:
+            meshes[f"{stem}.target.ply"] = (rec.vertices, rec.faces)
+            target = TargetEntry(file=f"{stem}.target.ply")
+        tool = rec.tool
+        name = TOOL_ALIASES.get(tool.name, tool.name)
+        band = float(tool.sdf.max_band) if np.isfinite(tool.sdf.max_band) else None
+        if name == "sphere":
+            entry = ToolEntry(rec.keys, name="sphere", size=float(tool.sdf.radius))
+        elif name in TOOLS and np.isclose(float(np.ptp(tool.vertices, axis=0).max()),
+                                          self.controller.library_size(name) or -1.0, rtol=1e-12):
+            entry = ToolEntry(rec.keys, name=name, size=self.controller.library_size(name), max_band=band)
+        else:
+            meshes[f"{stem}.tool.ply"] = (tool.vertices, tool.faces)
+            entry = ToolEntry(rec.keys, file=f"{stem}.tool.ply", max_band=band)
+        scene = Scene(target, [entry], field=rec.field, name=stem,
+                      description=f"recorded in the CurlSculpt window: {len(rec.keys) - 1} frames of "
+                                  f"{tool.name} on {self.controller.target_name}", base=str(rec.path.parent))
+        return scene, meshes
+
+    def stop_recording(self, why: str | None = None) -> Path | None:
+        """Stop recording and write the scene file (``why``: the reason it stopped by itself)."""
+        rec = self.recording
+        if rec is None:
+            return None
+        self.recording = None
+        self._set_record_text(None)
+        scene, meshes = self.recorded_scene(rec)
+        try:
+            for name, (v, f) in meshes.items():
+                save_mesh(rec.path.parent / name, v, f)
+            save_scene(scene, rec.path)
+        except (OSError, ValueError) as exc:
+            self._error("Record", f"The recording could not be written:\n{exc}")
+            return None
+        frames = len(rec.keys) - 1
+        ended = f"Recording ended ({why}): " if why else ""
+        self._status(f"{ended}{frames} frames written to {rec.path.name}", 12000)
+        return rec.path
+
+    def _set_record_text(self, text: str | None) -> None:
+        from .menus import entry_text
+        act = getattr(self, "menu_actions", {}).get("record_dialog")
+        if act is not None:
+            act.setText(text or entry_text("record_dialog"))
+
+    # ------------------------------------------------------------ play
+    def play_scene_dialog(self) -> None:
+        """Ask for a scene file and play it."""
+        path, _ = QtWidgets.QFileDialog.getOpenFileName(
+            self, "Play a scene file", settings.last_folder(self.settings), SCENE_FILTER)
+        if path:
+            self.play_scene_file(path)
+
+    def play_scene_file(self, path) -> bool:
+        """Load ``path`` and play it in the window; False (a dialog, the scene kept) if it cannot be played."""
+        c = self.controller
+        if self.busy or c.playing or c.applying_effect or self.recording is not None:
+            self._status("Wait for the tool build, the playing stroke or the effect to end, or stop recording")
+            return False
+        try:
+            scene = load_scene(path)
+            if scene.effects:
+                raise ValueError("it applies effects; the window plays tool strokes (curlsculpt run FILE plays it)")
+            if len(scene.tools) > 1:
+                raise ValueError(f"it moves {len(scene.tools)} tools at once; the window moves one "
+                                 "(curlsculpt run FILE plays it)")
+            vertices, faces = scene_target(scene)
+        except (SceneFileError, ValueError, OSError) as exc:
+            self._error("Play scene", f"Could not play {path}:\n{exc}")
+            return False
+        name = scene.name or Path(path).stem
+        try:
+            c.set_target((vertices, faces), name=name)
+        except (ValueError, OSError) as exc:
+            self._error("Play scene", f"Could not play {path}: its target cannot be used:\n{exc}")
+            return False
+        self._saved_shape = self._shape_version + 1
+        self._scene_replaced(reset_camera=True)
+        self._start_job(Job(scene_tool, scene, 0), name, lambda: self._play_scene(scene, name),
+                        f"Building the tool of {os.path.basename(str(path))}...")
+        return True
+
+    def _play_scene(self, scene: Scene, name: str) -> None:
+        c = self.controller
+        fs = scene.field
+        try:
+            c.set_remesh(fs.remesh)
+            c.set_band_detail(fs.band_detail)
+            if fs.base_length is not None:
+                c.base_length = fs.base_length
+                c.set_remesh(fs.remesh)          # its remesher takes the scene's base length
+            c.set_field(fs.R, fs.falloff)
+            stroke = scene_strokes(scene, c.session.vertices, [c.tool])[0]
+            c.play_stroke(stroke)
+        except ValueError as exc:
+            self._error("Play scene", f"Could not play {name}:\n{exc}")
+            return
+        self._demo_scene = name
+        self._sync_widgets()
+        self._status(f"Playing {name}: {scene.frames} frames ({len(scene.tools[0].keys)} keys)", 8000)
