@@ -108,9 +108,9 @@ class PaperRow:
 #: ``tool_radius`` pressed ``depth`` into the target's top in half the
 #: ``frames`` and lifted disengaged in the other half, field radius ``R``.
 #: Rotating: the effect turns its fastest point by ``angle_deg`` in
-#: ``frames`` equal steps, edges longer than 1.5 times the target's ``split``
-#: edge (see :func:`_effect_run`) split after every step; ``waist``: the
-#: effect acts from that fraction of the height up.
+#: ``frames`` equal steps, stretched edges longer than 1.5 times the
+#: target's median edge split after every step (:func:`_effect_run`);
+#: ``waist``: the effect acts from that fraction of the height up.
 TABLE1_ROWS = (
     PaperRow("sphere", "Sphere (C)", "colliding", 11_200, 2.132, 2.127, 78, "sphere",
              "a sphere tool (radius 0.3) pressed into the sphere target",
@@ -127,10 +127,10 @@ TABLE1_ROWS = (
              stand_in="fandisk (a CAD part with sharp creases) for the rocker arm"),
     PaperRow("cube", "Cube (R)", "rotating", 33_600, 8.000, 8.033, 39, "cube",
              "the cube bent about x (bend effect, 90 degrees)",
-             dict(effect="bend", axis="x", angle_deg=90.0, frames=60, split="longest")),
+             dict(effect="bend", axis="x", angle_deg=90.0, frames=60)),
     PaperRow("venus", "Venus (R)", "rotating", 36_396, 74.811, 74.324, 37, "man",
              "the statue's upper body twisted about the vertical above the waist (twist effect, 90 degrees)",
-             dict(effect="twist", axis="z", angle_deg=90.0, frames=60, waist=0.55, split="longest"),
+             dict(effect="twist", axis="z", angle_deg=90.0, frames=60, waist=0.55),
              stand_in="man.off (a standing human figure) for the Venus"),
 )
 
@@ -299,29 +299,40 @@ def _effect_for_row(v, settings: dict, per_frame: float) -> Effect:
     return Effect(settings["effect"], axis, pivot, per_frame / float(np.abs(unit.angular_speed(v)).max()), **window)
 
 
-def _effect_run(v, f, effect: Effect, frames: int, split: str = "longest", stretch_ratio: float = 1.5):
+def _effect_stroke(v, f, effect: Effect, settings: dict) -> EffectStroke:
+    stretch = {"stretch_ratio": settings["stretch"]} if "stretch" in settings else {}
+    return EffectStroke(v, f, effect, split_length=1.5 * median_edge_length(v, f), **stretch)
+
+
+def _effect_run(v, f, effect: Effect, frames: int, settings: dict):
     """An effect stroke over ``frames`` unit steps: (stroke, per-frame ms, wall seconds).
 
-    Edges longer than ``stretch_ratio`` times the input's ``split`` edge
-    (``"longest"`` or ``"median"``) are split after every step.  Decision:
-    ``"median"`` is ``curlsculpt run twist``'s rule and suits a regular
-    grid such as the rod; on an input with uneven edges (the man: its
-    longest edge is many times its median) it refines every edge the
-    effect merely carries, so the cube and the man use ``"longest"``: the
-    mesh keeps its own resolution and only what the effect stretches splits.
+    The stroke is ``curlsculpt run twist``'s: edges longer than 1.5 times
+    the input's median edge split after every step where the effect
+    stretched them more than ``settings["stretch"]`` times their rest
+    length (default :class:`EffectStroke`'s; None: wherever they are over
+    the length, e.g. the rod, whose edges across it are long and which the
+    twist shears without stretching).
     """
-    if split not in ("longest", "median"):
-        raise ValueError(f"split must be 'longest' or 'median', got {split!r}")
     t0 = time.perf_counter()
-    edge = (float(np.linalg.norm(v[f] - v[np.roll(f, -1, axis=1)], axis=2).max()) if split == "longest"
-            else median_edge_length(v, f))
-    stroke = EffectStroke(v, f, effect, split_length=stretch_ratio * edge)
+    stroke = _effect_stroke(v, f, effect, settings)
     ms = []
     for _ in range(int(frames)):
         t1 = time.perf_counter()
         stroke.advance(1.0)
         ms.append(1e3 * (time.perf_counter() - t1))
     return stroke, ms, time.perf_counter() - t0
+
+
+def _effect_crossing_frames(v, f, effect: Effect, frames: int, settings: dict) -> int:
+    """The frames of an effect stroke after which its mesh has a crossing it did not have at rest."""
+    crossed = 0
+    stroke = _effect_stroke(v, f, effect, settings)
+    n_input = len(find_crossings(v, f))
+    for _ in range(int(frames)):
+        stroke.advance(1.0)
+        crossed += crossing_figures(stroke.vertices, stroke.faces, stroke.rest, n_input)["crossings_made"] > 0
+    return int(crossed)
 
 
 def run_table1_row(row: PaperRow, quick: bool = False, repeats: int = 3) -> dict:
@@ -361,13 +372,15 @@ def run_table1_row(row: PaperRow, quick: bool = False, repeats: int = 3) -> dict
     else:
         per_frame = np.radians(settings["angle_deg"]) / frames
         effect = _effect_for_row(v, settings, per_frame)
-        _effect_run(v, f, effect, min(frames, 3), settings["split"])     # warm-up
+        _effect_run(v, f, effect, min(frames, 3), settings)     # warm-up
         live, walls = [], []
         for _ in range(repeats):
-            stroke, ms, wall = _effect_run(v, f, effect, frames, settings["split"])
+            stroke, ms, wall = _effect_run(v, f, effect, frames, settings)
             live += ms
             walls.append(wall)
         result, rest = (stroke.vertices, stroke.faces), stroke.rest
+        if not quick:
+            extra["crossing_frames"] = _effect_crossing_frames(v, f, effect, frames, settings)
         extra["contact_frames"] = frames
     engine_ms = float(np.median(live))
     figures = _mesh_figures(*result, rest, v, f)
@@ -412,10 +425,38 @@ def _settings_text(s: dict) -> str:
     return ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in s.items())
 
 
+def _display(row: dict) -> dict:
+    """``row`` with the volumes to 6 significant digits, the fps whole (the table's cells)."""
+    out = dict(row)
+    for k in ("volume_before", "volume_after", "paper_volume_before", "paper_volume_after"):
+        out[k] = f"{row[k]:.6g}"
+    for k in ("engine_fps", "end_to_end_fps"):
+        out[k] = f"{row[k]:.0f}"
+    out["engine_vs_paper"] = f"{row['engine_vs_paper']:.1f}x"
+    return out
+
+
 def table1_markdown(rows: list[dict]) -> str:
     """The text of ``docs/table1.md`` for ``rows`` (from :func:`table1`)."""
     def bar(ok):
         return "yes" if ok else "**no**"
+    shown = [_display(r) for r in rows]
+    notes = []
+    slow = [r["row"] for r in rows if not r["meets_fps"]]
+    if slow:
+        kinds = {r["kind"] for r in rows if not r["meets_fps"]}
+        why = (" A rotating row's effect is global: every frame, `EffectStroke.advance` carries every vertex of"
+               " the target and tests the edges it moved, so its work follows the whole mesh, where a colliding"
+               " frame's follows the tool's band." if kinds == {"rotating"} else "")
+        notes.append(f"- Engine fps below {FPS_FACTOR:g} times the paper's: {', '.join(slow)}.{why}")
+    crossed = [r for r in rows if not r["meets_crossings"]]
+    for r in crossed:
+        notes.append(f"- {r['row']}: {r['crossings_made']} crossing pair(s) made, {r['made_near_input']} of them "
+                     f"within three edge lengths of the {r['crossings_input']} pairs the target crosses itself in "
+                     "as loaded.")
+    drifted = [r["row"] for r in rows if not r["meets_drift"]]
+    if drifted:
+        notes.append(f"- Drift beyond {DRIFT_BAR_PCT:g} %: {', '.join(drifted)}.")
     lines = [
         "<!-- Generated by `curlsculpt bench --table1` (curlsculpt.core.paper). Do not edit by hand: "
         "run the command again. -->",
@@ -423,9 +464,11 @@ def table1_markdown(rows: list[dict]) -> str:
         "",
         "This file is written by `curlsculpt bench --table1`; it is never edited by hand.",
         "Each row of the paper's Table 1 (Zeng et al. 2012: triangles, volume before and after, frame rate)",
-        "is played as one scene here, and our figures stand beside the paper's.",
+        "is played as one scene here, and our figures stand beside the paper's. Stand-ins (objects we do",
+        "not have): " + "; ".join(r["stand_in"] for r in rows if r["stand_in"]) + ".",
+        "Frame rates exclude rendering (the scenes run headless).",
         "",
-        markdown_table(rows, TABLE1_COLUMNS).rstrip("\n"),
+        markdown_table(shown, TABLE1_COLUMNS).rstrip("\n"),
         "",
         "## The bars",
         "",
@@ -435,19 +478,26 @@ def table1_markdown(rows: list[dict]) -> str:
         markdown_table([{"row": r["row"], "drift within 0.05 %": bar(r["meets_drift"]),
                          "no crossing made": bar(r["meets_crossings"]),
                          f"engine fps >= {FPS_FACTOR:g}x paper": bar(r["meets_fps"]),
-                         "engine fps needed": FPS_FACTOR * r["paper_fps"], "engine fps": r["engine_fps"],
+                         "engine fps needed": f"{FPS_FACTOR * r['paper_fps']:.0f}",
+                         "engine fps": f"{r['engine_fps']:.0f}",
                          "engine ms per frame": r["engine_ms_per_frame"]} for r in rows],
                        ["row", "drift within 0.05 %", "no crossing made", f"engine fps >= {FPS_FACTOR:g}x paper",
                         "engine fps needed", "engine fps", "engine ms per frame"]).rstrip("\n"),
         "",
+        *notes,
+        *([""] if notes else []),
         "## The scenes",
         "",
         markdown_table([{"row": r["row"], "what": r["object"], "stand-in": r["stand_in"] or "no (the same object)",
                          "settings": _settings_text(r["settings"]), "frames that moved vertices": r["contact_frames"],
-                         "frames that left a crossing (per-frame check)": r.get("crossing_frames", "not checked")}
+                         "crossings in the target as loaded": r["crossings_input"],
+                         "made, near the target's own": r["made_near_input"],
+                         "frames that left a crossing made (per-frame check)": r.get("crossing_frames",
+                                                                                      "not checked")}
                         for r in rows],
                        ["row", "what", "stand-in", "settings", "frames that moved vertices",
-                        "frames that left a crossing (per-frame check)"]).rstrip("\n"),
+                        "crossings in the target as loaded", "made, near the target's own",
+                        "frames that left a crossing made (per-frame check)"]).rstrip("\n"),
         "",
         "## The columns",
         "",
@@ -457,25 +507,36 @@ def table1_markdown(rows: list[dict]) -> str:
         "  pawn the procedural one at 23,384, the fandisk and the man refined by longest-edge bisection.",
         "- `drift_pct`: 100 (volume after - volume before) / volume before.",
         "- `crossings`: crossing triangle pairs of the result, exact predicates",
-        "  (`curlsculpt.core.geometry.crossings.find_crossings`). `crossings_made`: those that do not cross",
-        "  when the result's faces are put at their rest positions (the input surface, subdivided): the",
-        "  crossings the deformation made. They differ only where the input already crosses itself",
-        "  (the man: its arms pass into its sides, its hands into its thighs).",
+        "  (`curlsculpt.core.geometry.crossings.find_crossings`). `crossings_made`: the pairs the scene made:",
+        "  all of them on a target without crossings; on one with crossings (the man: its arms pass into its",
+        "  sides, its hands into its thighs), those that do not cross when the result's faces are put at",
+        "  their rest positions (the input surface, subdivided).",
         "- `engine_fps`: 1000 / the median engine milliseconds of the frames that moved vertices (colliding:",
-        "  `SculptSession.step`'s engine time, field, advection, remeshing and replay; rotating: one",
-        "  `EffectStroke.advance`, the exact flow and the splits), pooled over 3 timed runs after a warm-up.",
+        "  `SculptSession.step`'s engine time: field, advection, remeshing and replay; rotating: one",
+        "  `EffectStroke.advance`: the exact flow, the splits and the coarsening), pooled over 3 timed runs",
+        "  after a warm-up run.",
         "- `end_to_end_fps`: the scene's frames / the median wall time of a whole run: the session (or",
         "  effect stroke) built from the loaded target, every frame (engaged and lifted), remeshing",
         "  included. Rendering is not counted (there is none headless), nor are loading the target and",
         "  the crossing checks.",
+        "- The per-frame check: one more run, with the session's crossing check after every engaged frame",
+        "  (colliding) or the whole mesh checked after every step (rotating).",
         "- `paper_*`: the paper's Table 1; `paper_drift_pct` computed from its two volumes.",
         "  `engine_vs_paper`: our engine fps over the paper's frame rate (its machine: a 2.66 GHz Xeon, 2010).",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}"
-        f" (`{platform.processor() or platform.system()}`).",
+        f" (`{platform.processor() or platform.system()}`); load average {_load()} when the table was written"
+        " (the timings are of a machine shared with that much other work).",
         "",
     ]
     return "\n".join(lines)
+
+
+def _load() -> str:
+    try:
+        return ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    except (AttributeError, OSError):          # not on every platform
+        return "unknown"
 
 
 def write_table1(path, rows: list[dict]) -> None:
@@ -517,6 +578,7 @@ def _fig5(tool: str, quick: bool) -> dict:
 
     R = 0.15 with the smooth falloff (the print scenes' field): with the
     paper falloff and R = 0.1 the bunny's ears leave a few crossing pairs.
+    ``quick``: 24 frames.
     """
     return run_press(tool=tool, target="sphere", depth=0.15, R=0.15, falloff="smooth", frames=24 if quick else 60)
 
@@ -566,7 +628,7 @@ def _effect_scene(name: str, target, effect_settings: dict, quick: bool) -> dict
     v, f = load_target(target) if isinstance(target, str) else target
     frames = 20 if quick else effect_settings["frames"]
     effect = _effect_for_row(v, effect_settings, np.radians(effect_settings["angle_deg"]) / frames)
-    stroke, ms, _ = _effect_run(v, f, effect, frames, effect_settings["split"])
+    stroke, ms, _ = _effect_run(v, f, effect, frames, effect_settings)
     out = {"scene": name, "tool": None, "target": target if isinstance(target, str) else "mesh",
            "effect": effect.kind, "axis": effect_settings["axis"], "angle_deg": effect_settings["angle_deg"],
            "frames": int(frames), **_mesh_figures(stroke.vertices, stroke.faces, stroke.rest, v, f),
@@ -601,11 +663,11 @@ PAPER_SCENES = {
                        _fig7),
     "fig9": PaperScene("Fig. 9", "the rod target twisted 180 degrees about its long axis",
                        lambda q: _effect_scene("fig9", "rod", dict(effect="twist", axis="x", angle_deg=180.0,
-                                                                   frames=60, split="median"), q), "effect"),
+                                                                   frames=60, stretch=None), q), "effect"),
     "fig10": PaperScene("Fig. 10", "a statue (man.off) twisted 90 degrees above the waist", _fig10, "effect"),
     "fig11": PaperScene("Fig. 11", "the cube target bent 90 degrees about x",
                         lambda q: _effect_scene("fig11", "cube", dict(effect="bend", axis="x", angle_deg=90.0,
-                                                                      frames=60, split="longest"), q), "effect"),
+                                                                      frames=60), q), "effect"),
     "fig12": PaperScene("Fig. 12", "the Tai Chi figure drawn into the slab by a small sphere in one line", _fig12),
     "fig13": PaperScene("Fig. 13", "the footprint scene", lambda q: run_print("footprint")),
     "fig14": PaperScene("Fig. 14", "the handprint scene", lambda q: run_print("handprint")),

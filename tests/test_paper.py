@@ -1,0 +1,206 @@
+"""The paper's Table 1 and figures as scenes (curlsculpt.core.paper), and their command lines."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from curlsculpt.app.cli import main
+from curlsculpt.core import paper
+from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.core.geometry.shapes import box_grid, capsule
+
+#: The drift every figure scene stays within (percent): the issue's Table 1 bar.
+DRIFT_BOUND_PCT = 0.05
+#: The figure keys every ``run`` scene reports.
+SCENE_KEYS = {"scene", "tool", "target", "frames", "tris_before", "tris_after", "volume_before", "volume_after",
+              "drift_pct", "crossings"}
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return {name: paper.run_paper_scene(name, quick=True) for name in paper.PAPER_SCENES}
+
+
+@pytest.mark.parametrize("name", list(paper.PAPER_SCENES))
+def test_figure_scene_runs_to_its_end_closed_without_crossings(scenes, name):
+    r = scenes[name]
+    v, f = r["vertices"], r["faces"]
+    assert SCENE_KEYS <= set(r)
+    assert not closed_manifold_problems(v, f) and r["closed_manifold"]
+    assert r["tris_after"] == len(f)
+    assert r["volume_after"] == pytest.approx(signed_volume(v, f), rel=1e-12)
+    assert abs(r["drift_pct"]) <= DRIFT_BOUND_PCT
+    pairs = find_crossings(v, f)                      # exact predicates, the whole mesh
+    assert r["crossings"] == len(pairs)
+    if name == "fig10":
+        # The stand-in statue crosses itself as shipped (arms into sides, hands into thighs); every pair the
+        # twist makes lies beside those.
+        assert r["crossings_input"] > 0
+        assert r["crossings_made"] == r["made_near_input"]
+    else:
+        assert r["crossings_input"] == 0 and len(pairs) == 0
+
+
+def test_figure_scenes_move_the_surface(scenes):
+    # Each scene deforms something: the result is not the target as loaded.
+    for name, r in scenes.items():
+        assert r["tris_after"] != r["tris_before"] or r["volume_after"] != r["volume_before"], name
+
+
+def test_run_paper_scene_refuses_unknown_names():
+    with pytest.raises(ValueError, match="unknown paper scene 'fig99': known are fig5_sphere"):
+        paper.run_paper_scene("fig99")
+
+
+def test_capsule_is_a_closed_rod_along_x():
+    v, f = capsule(1.0, 0.1, n_theta=64, n_profile=128)
+    assert not closed_manifold_problems(v, f)
+    np.testing.assert_allclose(v.min(axis=0), [-0.5, -0.1, -0.1], atol=1e-3)
+    np.testing.assert_allclose(v.max(axis=0), [0.5, 0.1, 0.1], atol=1e-3)
+    exact = np.pi * 0.1 ** 2 * 0.8 + 4.0 / 3.0 * np.pi * 0.1 ** 3
+    assert signed_volume(v, f) == pytest.approx(exact, rel=5e-3)      # inscribed polygons: a little less
+    assert signed_volume(v, f) < exact
+    with pytest.raises(ValueError, match="length > 2 radius, got length=0.1, radius=0.1"):
+        capsule(0.1, 0.1)
+
+
+def test_rod_tool_is_the_capsule_with_its_lowest_point():
+    spec = paper.rod_tool(length=0.8, radius=0.1)
+    assert spec.name == "rod"
+    assert spec.lowest == pytest.approx(-0.1, abs=1e-3)
+    d, _ = spec.sdf.evaluate(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.3]]))
+    assert d[0] == pytest.approx(-0.1, abs=0.01) and d[1] == pytest.approx(0.2, abs=0.01)
+
+
+def test_taiji_path_is_the_s_and_the_ring():
+    p = paper.taiji_path(0.5, 721)
+    np.testing.assert_allclose(p[0], [0.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(p[-1], [0.0, -0.5], atol=1e-12)
+    assert np.min(np.linalg.norm(p, axis=1)) < 1e-2          # the S passes through the centre
+    assert np.max(np.linalg.norm(p, axis=1)) <= 0.5 + 1e-12  # and never leaves the circle
+    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    assert steps.max() / steps.min() < 1.01                  # evenly spaced by arc length
+    total = np.pi * 0.5 + 2 * np.pi * 0.5                    # two half circles of 0.25, the ring of 0.5
+    assert steps.sum() == pytest.approx(total, rel=1e-4)
+
+
+def test_refine_to_keeps_the_surface():
+    v, f = box_grid((1.0, 1.0, 1.0), (4, 4, 4))
+    rv, rf = paper.refine_to(v, f, 4 * len(f))
+    assert abs(len(rf) - 4 * len(f)) <= 0.1 * 4 * len(f)
+    assert not closed_manifold_problems(rv, rf)
+    assert signed_volume(rv, rf) == pytest.approx(signed_volume(v, f), rel=1e-12)
+    assert np.abs(rv).max() == pytest.approx(0.5, abs=1e-12)           # every vertex on the box
+    with pytest.raises(ValueError, match="triangles must be an integer >= the mesh's 192, got 10"):
+        paper.refine_to(v, f, 10)
+
+
+@pytest.mark.parametrize("row", paper.TABLE1_ROWS, ids=lambda r: r.key)
+def test_table1_targets_have_the_papers_counts_and_volumes(row):
+    v, f = paper.table1_target(row.target)
+    assert not closed_manifold_problems(v, f)
+    assert abs(len(f) - row.tris) <= 0.001 * row.tris
+    if row.target in ("sphere", "cube"):           # the library's own: the paper's volume to 0.5 %
+        assert signed_volume(v, f) == pytest.approx(row.volume_before, rel=5e-3)
+    else:                                          # scaled to it
+        assert signed_volume(v, f) == pytest.approx(row.volume_before, rel=1e-9)
+    v[0] += 1.0                                    # a fresh copy: the cache is not touched
+    assert not np.array_equal(paper.table1_target(row.target)[0], v)
+
+
+def test_crossing_figures_tell_made_pairs_from_the_inputs():
+    a, fa = box_grid((1.0, 1.0, 1.0), (2, 2, 2))
+    b = a + 0.3                                    # a second box through the first: they cross
+    v, f = np.concatenate([a, b]), np.concatenate([fa, fa + len(a)])
+    n = len(find_crossings(v, f))
+    assert n > 0
+    same = paper.crossing_figures(v, f, v, n)
+    assert same == {"crossings": n, "crossings_input": n, "crossings_made": 0, "made_near_input": 0}
+    moved = v.copy()
+    moved[len(a):] += 0.2                         # the second box moved further in: some pairs change
+    fig = paper.crossing_figures(moved, f, v, n)
+    assert fig["crossings"] == len(find_crossings(moved, f))
+    at_rest = {tuple(p) for p in find_crossings(v, f).tolist()}
+    assert fig["crossings_made"] == sum(tuple(p) not in at_rest for p in find_crossings(moved, f).tolist())
+    clean = paper.crossing_figures(a, fa, a, 0)
+    assert clean == {"crossings": 0, "crossings_input": 0, "crossings_made": 0, "made_near_input": 0}
+
+
+@pytest.fixture(scope="module")
+def quick_rows():
+    return paper.table1(quick=True)
+
+
+def test_table1_quick_rows_have_the_columns_and_the_papers_figures(quick_rows):
+    assert [r["row"] for r in quick_rows] == [r.paper for r in paper.TABLE1_ROWS]
+    for r, row in zip(quick_rows, paper.TABLE1_ROWS):
+        assert set(paper.TABLE1_COLUMNS) <= set(r)
+        assert (r["paper_tris"], r["paper_volume_before"], r["paper_volume_after"], r["paper_fps"]) == \
+            (row.tris, row.volume_before, row.volume_after, row.fps)
+        assert r["paper_drift_pct"] == pytest.approx(100 * (row.volume_after / row.volume_before - 1))
+        assert r["drift_pct"] == pytest.approx(100 * (r["volume_after"] / r["volume_before"] - 1))
+        assert r["engine_vs_paper"] == pytest.approx(r["engine_fps"] / row.fps)
+        assert r["meets_drift"] == (abs(r["drift_pct"]) <= paper.DRIFT_BAR_PCT)
+        assert r["meets_fps"] == (r["engine_fps"] >= paper.FPS_FACTOR * row.fps)
+        assert r["engine_fps"] > 0 and r["end_to_end_fps"] > 0
+        assert r["closed_manifold"]
+        assert r["frames"] == max(8, row.settings["frames"] // 4)
+        assert bool(r["stand_in"]) == (row.stand_in is not None)
+        assert "crossing_frames" not in r                 # the per-frame check is the full run's
+        if r["crossings_input"] == 0:
+            assert r["crossings"] == r["crossings_made"] == 0
+
+
+def test_table1_markdown_says_it_is_generated(quick_rows):
+    text = paper.table1_markdown(quick_rows)
+    assert text.startswith("<!-- Generated by `curlsculpt bench --table1`")
+    assert "never edited by hand" in text
+    assert "| " + " | ".join(paper.TABLE1_COLUMNS) + " |" in text
+    for r in quick_rows:
+        assert f"| {r['row']} | {r['tris_before']} | {r['tris_after']} | {r['volume_before']:.6g} |" in text
+    for row in paper.TABLE1_ROWS:
+        if row.stand_in:
+            assert row.stand_in in text
+
+
+def test_table1_refuses_unknown_rows():
+    with pytest.raises(ValueError, match=r"unknown Table 1 rows \['teapot'\]"):
+        paper.table1(rows=["teapot"])
+
+
+def test_cli_bench_table1_quick_json(monkeypatch, tmp_path, capsys):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(paper, "TABLE1_ROWS", paper.TABLE1_ROWS[:1] + paper.TABLE1_ROWS[4:5])
+    assert main(["bench", "--table1", "--quick", "--json"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    assert [r["row"] for r in rows] == ["Sphere (C)", "Cube (R)"]
+    for r in rows:
+        assert set(paper.TABLE1_COLUMNS) <= set(r)
+    assert not (tmp_path / "docs").exists()                 # a quick run writes no table
+
+
+def test_cli_bench_table1_writes_the_doc(monkeypatch, tmp_path, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "docs").mkdir()
+    table1 = paper.table1            # the cube row, quick: the command writes what the runner returns
+    monkeypatch.setattr(paper, "table1", lambda quick=False, progress=None: table1(quick=True, rows=["cube"]))
+    assert main(["bench", "--table1"]) == 0
+    text = (tmp_path / "docs" / "table1.md").read_text()
+    assert "Cube (R)" in text and "wrote docs/table1.md" in capsys.readouterr().out
+
+
+def test_cli_run_paper_scene_json_and_out(tmp_path, capsys):
+    out = tmp_path / "fig9.ply"
+    assert main(["run", "fig9", "--json", "--out", str(out)]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert SCENE_KEYS <= set(r) and r["scene"] == "fig9" and r["crossings"] == 0
+    assert out.exists() and r["out"] == str(out)
+
+
+def test_cli_run_paper_scene_refuses_options(capsys):
+    assert main(["run", "fig11", "--frames", "3", "--angle", "10"]) == 2
+    err = capsys.readouterr().err
+    assert "--frames, --angle do not apply to fig11" in err and "Fig. 11" in err
