@@ -20,6 +20,7 @@ from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
+from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
 from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
 
 #: The scenes that move several tools at once, and what ``run`` takes for them.
@@ -107,6 +108,8 @@ def cmd_run(args) -> int:
         return cmd_effect(args)
     if args.scene in SEVERAL_TOOL_SCENES:
         return cmd_several_tools(args)
+    if args.scene in PAPER_SCENES:
+        return cmd_paper_scene(args)
     effect_only = [name for name, value in (("--angle", args.angle), ("--axis", args.axis),
                                             ("--region", args.region)) if value is not None]
     if effect_only:
@@ -276,6 +279,58 @@ def cmd_several_tools(args) -> int:
     return 0
 
 
+def cmd_paper_scene(args) -> int:
+    """``run fig5_sphere`` ... ``run fig14``: the paper's figures (curlsculpt.core.paper); each fixes its own
+    tool, target, field and motion."""
+    given = _options_given(args)
+    if given:
+        verb = "does" if len(given) == 1 else "do"
+        print(f"curlsculpt: {', '.join(given)} {verb} not apply to {args.scene}: it is the paper's "
+              f"{PAPER_SCENES[args.scene].figure} as it stands (--out and --json do apply)", file=sys.stderr)
+        return 2
+    if args.out:
+        check_writable(args.out)
+    result = run_paper_scene(args.scene)
+    vertices, faces = result.pop("vertices"), result.pop("faces")
+    if args.out:
+        save_mesh(args.out, vertices, faces)
+        result["out"] = str(args.out)
+    if args.json:
+        print(to_json(result))
+        return 0
+    scene = PAPER_SCENES[args.scene]
+    print(f"{args.scene} ({scene.figure}): {scene.what}, {result['frames']} frames")
+    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
+    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
+          f"  (drift {result['drift_pct']:+.4f} %)")
+    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), {result['crossings_made']} made "
+          f"by the scene ({result['crossings_input']} in the target as loaded)")
+    print(f"  closed         {'yes' if result['closed_manifold'] else 'NO'} (closed and manifold)")
+    if args.out:
+        print(f"  wrote          {args.out}")
+    return 0
+
+
+def cmd_table1(args) -> int:
+    """``bench --table1``: the paper's Table 1 regenerated (curlsculpt.core.paper), written to docs/table1.md
+    unless ``--quick`` (a quick run plays fewer frames: not the table)."""
+    from curlsculpt.core.paper import TABLE1_COLUMNS, table1, write_table1
+
+    def progress(row):
+        if args.json:
+            print(to_json(row), flush=True)
+        else:
+            print(f"  {row['row']}: done", file=sys.stderr, flush=True)
+    rows = table1(quick=args.quick, progress=progress)
+    if not args.json:
+        _print_table(rows, TABLE1_COLUMNS)
+    if not args.quick:
+        write_table1("docs/table1.md", rows)
+        if not args.json:
+            print("wrote docs/table1.md")
+    return 0
+
+
 def cmd_bench(args) -> int:
     # Imported when the command runs: the tests swap curlsculpt.core.bench's tables for small ones.
     from curlsculpt.core.bench import (
@@ -288,6 +343,9 @@ def cmd_bench(args) -> int:
         run_bench_scenario,
         write_docs_table,
     )
+
+    if args.table1:
+        return cmd_table1(args)
 
     def write_docs(table, rows, columns):
         if args.write_docs:
@@ -507,7 +565,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a headless scene: a name, or a scene file (docs/scene_files.md)")
     # The scene names `run` knows; any other argument is a scene file's path (cmd_run tells them apart).
-    scene_names = ["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES]
+    scene_names = ["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES, *PAPER_SCENES]
     run.add_argument("scene", metavar="SCENE",
                      help=f"a scene name ({', '.join(scene_names)}) or a scene file (.toml)")
     run.set_defaults(scene_names=scene_names)
@@ -589,6 +647,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "and the per-frame check's first crossing frame")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
+    bench.add_argument("--table1", action="store_true",
+                       help="the paper's Table 1, one scene per row, our figures beside the paper's; writes "
+                            "docs/table1.md (not with --quick: fewer frames, one timed run)")
     bench.add_argument("--write-docs", nargs="?", const="docs/benchmarks.md", default=None, metavar="FILE",
                        help="also write the table between its markers in FILE (default docs/benchmarks.md)")
     bench.set_defaults(func=cmd_bench)
