@@ -385,3 +385,22 @@ def test_export_scene_writes_the_built_in_scene(capsys, tmp_path):
     assert sf.load_scene(out) == sf.builtin_scene("footprint")
     assert main(["run", "footprint", "--export-scene", str(out), "--frames", "20"]) == 2
     assert "--frames is not written into it" in capsys.readouterr().err
+
+
+def test_the_examples_in_the_format_reference_are_valid_scene_files(tmp_path):
+    text = (ROOT / "docs" / "scene_files.md").read_text(encoding="utf-8")
+    blocks = [b.split("```", 1)[0] for b in text.split("```toml\n")[1:]]
+    assert len(blocks) == 2
+    drag = sf.load_scene(write_text(tmp_path, blocks[0]))
+    assert [k.frame for k in drag.tools[0].keys] == [0, 40, 160, 180] and drag.origin == "target_top"
+    frames = sf.tool_frames(drag.tools[0])
+    assert np.allclose(frames[100][0].rotation, rotation_matrix((0, 0, 1), math.radians(45.0)), atol=1e-15)
+    assert [on for _, on in frames[1:]] == [True] * 160 + [False] * 20
+    twist = sf.load_scene(write_text(tmp_path, blocks[1]))
+    assert twist.effects == [sf.EffectEntry("twist")]
+
+
+def write_text(tmp_path, text) -> Path:
+    path = tmp_path / "example.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
