@@ -52,16 +52,20 @@ from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.io import write_atomically
-from curlsculpt.core.geometry.mesh import signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import (
+    CLAP,
     PRINT_SCENES,
+    WALK,
     _tool_field_depth,
     aim_site,
+    clap_frames,
     drag_stroke,
     play_stroke,
+    play_tool_frames,
     press_stroke,
     run_effect,
+    walk_frames,
 )
 from curlsculpt.core.sculpt.remesher import DEFAULT_MAX_TRIANGLES, DEFAULT_STROKE_TRIANGLES, Remesher
 from curlsculpt.core.sculpt.session import SculptSession
@@ -74,7 +78,7 @@ VERSION = 1
 SUFFIX = ".toml"
 ORIGINS = ("world", "target_top")
 #: The built-in scenes written as files (``resources/scenes/NAME.toml``).
-BUILTIN_SCENES = ("press", "drag", "footprint", "handprint", "twist", "bend", "rotate")
+BUILTIN_SCENES = ("press", "drag", "footprint", "handprint", "twist", "bend", "rotate", "walk", "clap")
 
 
 class SceneFileError(ValueError):
@@ -125,12 +129,25 @@ class ToolEntry:
 
 
 @dataclass
+class Slab:
+    """An earth slab target (``curlsculpt.core.geometry.shapes.earth_slab``'s parameters).
+
+    ``size_y`` None: square (``size`` by ``size``).
+    """
+
+    n: int = 76
+    size: float = 2.0
+    thickness: float = 0.5
+    size_y: float | None = None
+
+
+@dataclass
 class TargetEntry:
-    """The target: a library ``name``, a mesh ``file`` (relative to the scene file) or a ``slab_n`` earth slab."""
+    """The target: a library ``name``, a mesh ``file`` (relative to the scene file) or a ``slab``."""
 
     name: str | None = None
     file: str | None = None
-    slab_n: int | None = None
+    slab: Slab | None = None
 
 
 @dataclass
@@ -336,8 +353,13 @@ def _target(ck: _Checker, doc: dict, base: str) -> TargetEntry:
     if which == "slab":
         slab = ck.subtable(t, "slab", "target.slab")
         if slab is not None:
-            ck.table(slab, "target.slab", ("n",))
-            return TargetEntry(slab_n=ck.integer(slab.get("n"), "target.slab.n", minimum=2, required=True))
+            ck.table(slab, "target.slab", ("n", "size", "thickness", "size_y"))
+            d = Slab()
+            return TargetEntry(slab=Slab(
+                ck.integer(slab.get("n"), "target.slab.n", minimum=2, default=d.n),
+                ck.number(slab.get("size"), "target.slab.size", positive=True, default=d.size),
+                ck.number(slab.get("thickness"), "target.slab.thickness", positive=True, default=d.thickness),
+                ck.number(slab.get("size_y"), "target.slab.size_y", positive=True)))
     return TargetEntry()
 
 
@@ -472,9 +494,6 @@ def scene_to_dict(scene: Scene) -> dict:
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
     target = asdict(scene.target)
-    slab_n = target.pop("slab_n")
-    if slab_n is not None:
-        target["slab"] = {"n": slab_n}
     tools = []
     for t in scene.tools:
         keys = []
@@ -632,7 +651,13 @@ def keys_from_stroke(stroke, tolerance: float = 0.0) -> list[Key]:
             return Key(f, tuple(pose.position.tolist()), bool(on))
         rv = Rotation.from_matrix(pose.rotation).as_rotvec()
         angle = float(np.linalg.norm(rv))
-        return Key(f, tuple(pose.position.tolist()), bool(on), tuple((rv / angle).tolist()), math.degrees(angle))
+        axis, degrees = rv / angle, math.degrees(angle)
+        # A turn made as rotation_matrix(axis, angle) with a round axis and angle (a fist turned 90
+        # degrees) is that axis and angle again to the bit: write those.
+        round_axis, round_degrees = tuple((np.round(axis, 9) + 0.0).tolist()), round(degrees, 9)
+        if np.array_equal(rotation_matrix(round_axis, math.radians(round_degrees)), pose.rotation):
+            return Key(f, tuple(pose.position.tolist()), bool(on), round_axis, round_degrees)
+        return Key(f, tuple(pose.position.tolist()), bool(on), tuple(axis.tolist()), degrees)
 
     def close(p: Pose, q: Pose) -> bool:
         if tolerance == 0:
@@ -677,6 +702,8 @@ def builtin_scene(name: str) -> Scene:
     if name in EFFECTS:
         return Scene(TargetEntry(name="rod"), effects=[EffectEntry(name)], name=name,
                      description=f"curlsculpt run {name}: a {name} of the rod, 180 degrees in 60 frames")
+    if name in ("walk", "clap"):
+        return _several_tools_scene(name)
     if name in PRINT_SCENES:
         settings = PRINT_SCENES[name]
         tool, R, depth, frames = settings["tool"], settings["R"], settings["depth"], settings["frames"]
@@ -698,6 +725,30 @@ def builtin_scene(name: str) -> Scene:
                  name=name, description=f"curlsculpt run {name}: {what}", origin="target_top")
 
 
+def _several_tools_scene(name: str) -> Scene:
+    """``walk`` or ``clap`` (``curlsculpt.core.scenes``) with their defaults, in world coordinates."""
+    cfg = dict(WALK if name == "walk" else CLAP)
+    R = float(cfg["R"])
+    band = max(R, 0.2)
+    if name == "walk":
+        left, right = (make_tool(n, max_band=band) for n in ("foot_left", "foot_right"))
+        frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
+                             cfg["press_frames"], cfg["swing_frames"])
+        target = TargetEntry(slab=Slab(60, 2.0, size_y=cfg["steps"] * cfg["stride"] + 0.6))
+        names = ("foot_left", "foot_right")
+        what = f"left and right foot stepping {cfg['steps']} times across a long slab, leaving a trail of prints"
+    else:
+        fist = make_tool("fist", max_band=band)
+        radius = float(np.linalg.norm(load_target("sphere")[0], axis=1).max())
+        frames = clap_frames(fist, radius, cfg["depth"], R, cfg["frames"])
+        target = TargetEntry(name="sphere")
+        names = ("fist", "fist")
+        what = "two fists pressing the ball from both sides at once, then lifting"
+    tools = [ToolEntry(keys_from_stroke([f[t] for f in frames]), name=n, max_band=band) for t, n in enumerate(names)]
+    return Scene(target, tools, field=FieldSettings(R=R, falloff=cfg["falloff"], band_detail=cfg["band_detail"]),
+                 name=name, description=f"curlsculpt run {name}: {what}")
+
+
 def builtin_scene_path(name: str) -> Path:
     """The shipped file of built-in scene ``name`` (``curlsculpt.resources/scenes/NAME.toml``)."""
     from curlsculpt.core.tool.library import RESOURCES
@@ -711,8 +762,8 @@ def builtin_scene_path(name: str) -> Path:
 def scene_target(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     """The target's (vertices (n, 3) float64, faces (m, 3) int64)."""
     t = scene.target
-    if t.slab_n is not None:
-        return earth_slab(t.slab_n)
+    if t.slab is not None:
+        return earth_slab(t.slab.n, size=t.slab.size, thickness=t.slab.thickness, size_y=t.slab.size_y)
     return load_target(t.name if t.name is not None else scene.resolve(t.file))
 
 
@@ -761,8 +812,10 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
     specs = [scene_tool(scene, i) for i in range(len(scene.tools))]
     strokes = scene_strokes(scene, vertices, specs)
     fs = scene.field
-    remesher = (Remesher(specs[0].sdf.spacing, band_detail=fs.band_detail, max_triangles=fs.max_triangles,
-                         stroke_triangles=fs.stroke_triangles, base_length=fs.base_length) if fs.remesh else None)
+    # The finest tool's grid spacing is the remesher's feature size (as scenes.play_tool_frames).
+    remesher = (Remesher(min(s.sdf.spacing for s in specs), band_detail=fs.band_detail,
+                         max_triangles=fs.max_triangles, stroke_triangles=fs.stroke_triangles,
+                         base_length=fs.base_length) if fs.remesh else None)
     if len(specs) == 1:
         # play_stroke aims a stroke stated for a target top at z = 0: the strokes here are in world
         # coordinates already, so they go in moved back by its aim site (exact to rounding).
@@ -773,7 +826,10 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
                              max_triangles=fs.max_triangles)
         result["target"] = _target_label(scene)
     else:
-        result = _play_tools(scene, specs, strokes, vertices, faces, remesher, check_crossings)
+        frames = [[s[f] for s in strokes] for f in range(scene.frames + 1)]
+        result = play_tool_frames(specs, vertices, faces, frames, fs.R, fs.falloff, fs.remesh,
+                                  remesher=remesher, check_crossings=check_crossings)
+        result["target"] = _target_label(scene)
     session = result["session"]
     result.update(scene=scene.name, vertices=session.vertices, faces=session.faces)
     return result
@@ -781,33 +837,7 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
 
 def _target_label(scene: Scene) -> str:
     t = scene.target
-    return t.name if t.name is not None else (f"slab {t.slab_n}" if t.slab_n is not None else t.file)
-
-
-def _play_tools(scene, specs, strokes, vertices, faces, remesher, check_crossings) -> dict:
-    """Several tools through ``SculptSession.step_tools``: the figures every scene has."""
-    fs = scene.field
-    session = SculptSession(vertices, faces, specs[0].sdf, strokes[0][0][0], R=fs.R, falloff=fs.falloff,
-                            remesher=remesher, check_crossings=check_crossings)
-    for spec, stroke in zip(specs[1:], strokes[1:]):
-        session.add_tool(spec.sdf, stroke[0][0])
-    stats, stopped = [], None
-    for f in range(1, scene.frames + 1):
-        stats.append(session.step_tools([s[f][0] for s in strokes], [s[f][1] for s in strokes]))
-        stopped = stopped or session.stroke_stopped
-    engaged = [s.engine_ms for s in stats if s.engaged]
-    checked = {}
-    if check_crossings:
-        crossed = [s.frame for s in stats if s.crossings]
-        checked = {"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None}
-    return {**checked, "tool": "+".join(s.name for s in specs), "tools": len(specs),
-            "target": _target_label(scene), "frames": len(stats), "tris_before": int(len(faces)),
-            "tris_after": int(len(session.faces)), "volume_before": float(signed_volume(vertices, faces)),
-            "volume_after": float(session.volume), "drift_pct": float(session.drift_pct), "R": fs.R,
-            "falloff": fs.falloff, "remesh": fs.remesh,
-            "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
-            "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
-            "stopped": stopped, "off_surface": int(len(session.off_surface())), "session": session}
+    return t.name if t.name is not None else ("slab" if t.slab is not None else t.file)
 
 
 def _play_effects(scene: Scene, vertices, faces) -> dict:

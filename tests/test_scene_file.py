@@ -23,7 +23,7 @@ def small_press(origin="world", frames=12) -> sf.Scene:
     """A short press into a 20 x 20 slab (fast), keys written by hand."""
     keys = [sf.Key(0, (0.0, 0.0, 0.405)), sf.Key(frames // 2, (0.0, 0.0, 0.2), True),
             sf.Key(frames, (0.0, 0.0, 0.405), False)]
-    return sf.Scene(sf.TargetEntry(slab_n=20), [sf.ToolEntry(keys, name="sphere")], name="small press",
+    return sf.Scene(sf.TargetEntry(slab=sf.Slab(20)), [sf.ToolEntry(keys, name="sphere")], name="small press",
                     origin=origin)
 
 
@@ -283,6 +283,8 @@ def named_result(name):
         r = scenes.run_press()
     elif name == "drag":
         r = scenes.run_drag()
+    elif name in ("walk", "clap"):                  # several tools at once
+        r = scenes.run_walk() if name == "walk" else scenes.run_clap()
     else:
         r = scenes.run_effect(name)
     return (r["session"].vertices, r["session"].faces) if "session" in r else (r["vertices"], r["faces"])
