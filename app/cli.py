@@ -366,6 +366,11 @@ def cmd_bench(args) -> int:
         return emit(footprint_table(), ["scenario", "split_length", "placement", "tris_before", "tris_after",
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                         "remesh_share_pct", "replay_per_advect"], "replay-table")
+    if args.growth:
+        from curlsculpt.core.bench import growth_table
+        return emit(growth_table(), ["case", "remesher", "tris_before", "tris_after", "tris_most", "drift_pct",
+                                     "crossings", "deviation_p99", "deviation", "mark_height", "stopped",
+                                     "max_frame_ms"], "growth")
     if args.scales:
         from curlsculpt.core.bench import scales_table
         return emit(scales_table(), ["scene", "scale", "moved_by", "unit", "tris_after", "tris_vs_unit_pct",
@@ -634,6 +639,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="drift against split length, replay on and off (footprint)")
     bench.add_argument("--drag-table", action="store_true",
                        help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
+    bench.add_argument("--growth", action="store_true",
+                       help="triangle growth of a long bend and drags, before and with coarsening")
     bench.add_argument("--scales", action="store_true",
                        help="the default press and the footprint at scales 1e-3, 1, 1e3 and moved by 1e3")
     bench.add_argument("--window", action="store_true",

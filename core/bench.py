@@ -318,3 +318,130 @@ def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
                      **{k: r[k] for k in ("crossing_frames", "first_crossing_frame", "check_ms_per_frame")
                         if k in r}})
     return rows
+
+
+#: ``bench --growth``: the strokes of issue 14's growth cases.  A bend of the
+#: 75k-triangle bunny (the statue), the default sphere drag on a slab of
+#: 327k triangles (``earth_slab(336)``) and on the default slab, and a
+#: shallow drag (0.05 deep) on the default slab.
+GROWTH_DRAGS = (("drag-slab-327k", 336, None), ("drag-slab-16k", 76, None), ("drag-slab-16k-0.05", 76, 0.05))
+
+
+def _deviation(vertices, faces, reference_vertices, reference_faces) -> tuple[float, float]:
+    """(99th percentile, largest) distance of ``vertices`` from the reference mesh's surface (scene units)."""
+    import igl
+    d2, _, _ = igl.point_mesh_squared_distance(np.ascontiguousarray(vertices),
+                                               np.ascontiguousarray(reference_vertices),
+                                               np.ascontiguousarray(reference_faces, dtype=np.int64))
+    d = np.sqrt(d2)
+    return float(np.percentile(d, 99)), float(d.max())
+
+
+def repeated_drags(remesher: Remesher, strokes: int = 8, n: int = 76, depth: float = 0.05,
+                   length: float = 0.8, frames: int = 80):
+    """Shallow sphere drags back and forth over one lane of a slab, each lifted before the next.
+
+    Stroke k goes ``length`` along +x (k even) or -x (k odd), centred on
+    the origin, ``depth`` below the highest point of the target under the
+    tool's start (the ridge the last stroke left).  Returns the session,
+    the triangles after each stroke and the slowest frame (ms).
+    """
+    from curlsculpt.core.scenes import highest_under
+
+    v, f = earth_slab(n)
+    spec = make_tool("sphere", max_band=0.2)
+    R = 0.1
+    session, counts, slowest = None, [], 0.0
+    for k in range(int(strokes)):
+        d = 1.0 if k % 2 == 0 else -1.0
+        x0 = -0.5 * length * d
+        rim = 0.0 if session is None else max(0.0, highest_under(session.vertices, x0, 0.0,
+                                                                 spec.sdf.bounding_radius))
+        stroke = [(p.moved((x0, 0.0, rim)), e)
+                  for p, e in drag_stroke(spec, R, depth, length, frames, direction=(d, 0.0), lift_frames=10)]
+        if session is None:
+            session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+        else:
+            session.step(stroke[0][0], False)
+        for pose, on in stroke[1:]:
+            slowest = max(slowest, session.step(pose, on).engine_ms)
+        counts.append(int(len(session.faces)))
+    return session, counts, slowest
+
+
+def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -> list[dict]:
+    """Triangle growth before (no coarsening, length splits) and after (the defaults), for each growth case.
+
+    Columns: the case, ``remesher`` (``before``: ``Remesher(coarsen_ratio=None)``
+    and ``EffectStroke(stretch_ratio=None, coarsen_ratio=None)``, the
+    remeshing before issue 14; ``after``: the defaults), triangles before
+    and after (``tris_most``: the most after any stroke of a repeated
+    case), drift, crossing pairs (exact predicates), ``deviation`` and
+    ``deviation_p99``: the largest and the 99th-percentile distance of the
+    result's vertices from the *before* result's surface in base lengths
+    (0 for the before row; small: the shape, the print, is kept), the print measure (``mark_height``: how far the
+    drag's ridge rises above the target's top), the
+    stroke's stop, and the slowest frame (ms; kernels compiled before).
+    """
+    import time
+
+    from curlsculpt.core.flow.effects import EffectStroke, effect_for
+    from curlsculpt.core.geometry.mesh import median_edge_length
+
+    rows = []
+    v, f, _ = make_target(bend_target)
+    base = median_edge_length(v, f)
+    reference = None
+    for label, kw in (("before", dict(stretch_ratio=None, coarsen_ratio=None)), ("after", {})):
+        effect = effect_for(v, "bend", "auto", "whole", np.radians(180.0) / 60)
+        stroke = EffectStroke(v, f, effect, split_length=1.5 * base, **kw)
+        ms = []
+        for _ in range(60):
+            t0 = time.perf_counter()
+            stroke.advance(1.0)
+            ms.append(1e3 * (time.perf_counter() - t0))
+        V, F = stroke.vertices, stroke.faces
+        reference = reference or (V, F)
+        rows.append({"case": "bend-bunny-75k", "remesher": label, "tris_before": int(len(f)),
+                     "tris_after": int(len(F)),
+                     "drift_pct": float(100 * (signed_volume(V, F) / signed_volume(v, f) - 1)),
+                     "crossings": int(len(self_intersections(V, F))),
+                     **_deviation_cells(V, F, reference, base), "stopped": stroke.capped,
+                     "max_frame_ms": float(max(ms[1:]))})
+    run_drag(target=earth_slab(20))                  # compile the drag's kernels outside the timings
+    for case, n, depth in drags:
+        v, f = earth_slab(n)
+        base = median_edge_length(v, f)
+        reference = None
+        for label, kw in (("before", dict(coarsen_ratio=None)), ("after", {})):
+            spec = make_tool("sphere", max_band=0.2)
+            remesher = Remesher(spec.sdf.spacing, **kw)
+            r = run_drag(tool=spec, target=(v, f), remesher=remesher, depth=depth)
+            s = r.pop("session")
+            reference = reference or (s.vertices.copy(), s.faces.copy())
+            rows.append({"case": case, "remesher": label, "tris_before": r["tris_before"],
+                         "tris_after": r["tris_after"], "drift_pct": r["drift_pct"],
+                         "crossings": int(len(self_intersections(s.vertices, s.faces))),
+                         **_deviation_cells(s.vertices, s.faces, reference, base),
+                         "mark_height": float(s.vertices[:, 2].max() - v[:, 2].max()),
+                         "stopped": bool(r["stopped"]),
+                         "max_frame_ms": r["max_frame_ms"]})
+    v, f = earth_slab(76)
+    base = median_edge_length(v, f)
+    reference = None
+    for label, kw in (("before", dict(coarsen_ratio=None)), ("after", {})):
+        spec = make_tool("sphere", max_band=0.2)
+        s, counts, slowest = repeated_drags(Remesher(spec.sdf.spacing, **kw))
+        reference = reference or (s.vertices.copy(), s.faces.copy())
+        rows.append({"case": "8-drags-16k-0.05", "remesher": label, "tris_before": int(len(f)),
+                     "tris_after": counts[-1], "tris_most": max(counts), "drift_pct": float(s.drift_pct),
+                     "crossings": int(len(self_intersections(s.vertices, s.faces))),
+                     **_deviation_cells(s.vertices, s.faces, reference, base),
+                     "mark_height": float(s.vertices[:, 2].max() - v[:, 2].max()), "stopped": False,
+                     "max_frame_ms": slowest})
+    return rows
+
+
+def _deviation_cells(vertices, faces, reference, base) -> dict:
+    p99, most = _deviation(vertices, faces, *reference)
+    return {"deviation_p99": p99 / base, "deviation": most / base}

@@ -55,6 +55,7 @@ import time
 import numpy as np
 
 from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
+from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.sculpt import _culling_kernels
 from curlsculpt.core.tool import _kernels as _tool_kernels
@@ -168,6 +169,9 @@ class Remesher:
         self.coarsen_new_edge = float(coarsen_new_edge)
         #: Collapses made by coarsening, all strokes together.
         self.coarsened = 0
+        #: Coarsening's merged vertices left at their midpoints, their exact
+        #: position making triangles cross (:meth:`_undo_crossing_placements`).
+        self.coarsen_kept = 0
         self._stroke_start: int | None = None
         self.capped = False
         #: Set (with a reason for the user) in the frame that reaches the
@@ -316,7 +320,35 @@ class Remesher:
                                                      longest, max_normal_turn_deg=self.coarsen_turn_deg,
                                                      flat_deg=self.coarsen_flat_deg)
         self.coarsened += count
-        return count, self._place_by_replay(session, merged) if len(merged) else 0.0
+        if len(merged) == 0:
+            return count, 0.0
+        at_midpoint = session.vertices[merged].copy()
+        ms = self._place_by_replay(session, merged)
+        t0 = time.perf_counter()
+        self._undo_crossing_placements(session, merged, at_midpoint)
+        return count, ms + 1e3 * (time.perf_counter() - t0)
+
+    def _undo_crossing_placements(self, session, merged, at_midpoint) -> None:
+        """Put back at their midpoints the merged vertices whose replayed position makes triangles cross.
+
+        The collapse's own tests are local (normals, degeneracy); the exact
+        position can lie a little off the chord, enough where the trail's
+        triangles are thin to make a neighbouring pair cross.  Only the
+        faces around the merged vertices are checked (against the faces
+        near the trail), so the cost follows the trail, not the mesh.
+        """
+        query = session.mesh.faces_around(merged)
+        c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
+        near = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2],
+                                               session.tool.bounding_radius + session.R + 3.0 * self.split_length())
+        pairs = find_crossings(session.vertices, session.faces, query, session.mesh.faces_around(near))
+        if len(pairs) == 0:
+            return
+        crossing = np.unique(session.faces[np.unique(pairs)])
+        back = np.isin(merged, crossing)
+        session.vertices[merged[back]] = at_midpoint[back]
+        session.mesh.refresh_volume(merged[back])
+        self.coarsen_kept += int(back.sum())
 
     def attach(self, session) -> None:
         """Fix the base length, unless given, from the session's rest mesh (called when the session starts)."""
