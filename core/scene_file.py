@@ -795,7 +795,9 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
 
     A one-tool scene plays through :func:`curlsculpt.core.scenes.play_stroke`
     and returns its figures (tris, volume, drift, ``crossing_frames`` with
-    ``check_crossings``, the ``session``...).  Several tools need
+    ``check_crossings``, the ``session``...); on a target with nothing under
+    the middle of its box (a ring, where play_stroke cannot aim) a
+    world-origin scene plays through ``play_tool_frames`` instead.  Several tools need
     ``SculptSession.step_tools``; an effects scene returns
     :func:`curlsculpt.core.scenes.run_effect`'s figures (several effects:
     the first's "before" and the last's "after" figures).  Every result
@@ -816,10 +818,17 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
     remesher = (Remesher(min(s.sdf.spacing for s in specs), band_detail=fs.band_detail,
                          max_triangles=fs.max_triangles, stroke_triangles=fs.stroke_triangles,
                          base_length=fs.base_length) if fs.remesh else None)
+    aim = None
     if len(specs) == 1:
+        try:
+            aim = aim_site(vertices, specs[0].sdf.bounding_radius)
+        except ValueError:          # nothing under the box's middle (a ring): world positions need no aim
+            if scene.origin == "target_top":
+                raise
+    if aim is not None:
         # play_stroke aims a stroke stated for a target top at z = 0: the strokes here are in world
         # coordinates already, so they go in moved back by its aim site (exact to rounding).
-        x, y, top = aim_site(vertices, specs[0].sdf.bounding_radius)
+        x, y, top = aim
         stroke = [(p.moved((-x, -y, -top)), e) for p, e in strokes[0]]
         result = play_stroke(specs[0], (vertices, faces), stroke, fs.R, fs.falloff, fs.remesh,
                              remesher=remesher, check_crossings=check_crossings, loaded=(vertices, faces),

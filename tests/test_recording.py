@@ -124,3 +124,11 @@ def test_a_bad_scene_file_is_a_dialog_and_the_scene_is_kept(window, tmp_path, mo
     assert len(shown) == 1 and shown[0][0] == "Play scene"
     assert str(path) in shown[0][1] and words in shown[0][1]
     assert c.session is session and np.array_equal(c.session.faces, faces) and not c.playing
+
+
+def test_closing_the_window_writes_the_recording(window, tmp_path):
+    path = tmp_path / "closed.toml"
+    assert window.start_recording(path)
+    _hold(window, "down", 4)
+    window.close()
+    assert len(sf.load_scene(path).tools[0].keys) == 5

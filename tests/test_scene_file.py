@@ -406,3 +406,18 @@ def write_text(tmp_path, text) -> Path:
     path = tmp_path / "example.toml"
     path.write_text(text, encoding="utf-8")
     return path
+
+
+def test_a_ring_plays_in_world_coordinates_and_refuses_target_top(tmp_path):
+    import trimesh
+    ring = trimesh.creation.torus(major_radius=0.8, minor_radius=0.25, major_sections=160, minor_sections=64)
+    save_mesh(tmp_path / "ring.ply", np.asarray(ring.vertices), np.asarray(ring.faces))
+    top = float(np.asarray(ring.vertices)[:, 2].max())
+    keys = [sf.Key(0, (0.8, 0.0, top + 0.405)), sf.Key(6, (0.8, 0.0, top + 0.25), True)]
+    scene = sf.Scene(sf.TargetEntry(file="ring.ply"), [sf.ToolEntry(keys, name="sphere")], base=str(tmp_path))
+    result = sf.play_scene(scene)                    # pressed into the tube, nothing under the hole's middle
+    assert result["frames"] == 6 and result["tris_after"] > result["tris_before"]
+    assert abs(result["drift_pct"]) < 0.05
+    scene.origin = "target_top"
+    with pytest.raises(ValueError, match="is it a ring"):
+        sf.play_scene(scene)
