@@ -63,7 +63,6 @@ import numpy as np
 
 from curlsculpt.core.bench import markdown_table
 from curlsculpt.core.flow.effects import Effect, EffectStroke
-from curlsculpt.core.flow.motion import Pose
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
@@ -609,19 +608,46 @@ def taiji_path(radius: float = 0.5, n: int = 240) -> np.ndarray:
     return np.column_stack([np.interp(t, s, pts[:, 0]), np.interp(t, s, pts[:, 1])])
 
 
-def _fig12(quick: bool, radius: float = 0.1, R: float = 0.06, depth: float = 0.03, falloff: str = "paper",
-           n: int | None = None) -> dict:
-    """A small sphere pressed into the slab and drawn along :func:`taiji_path`, then lifted."""
-    from curlsculpt.core.scenes import make_target, play_stroke
+def _fig12(quick: bool, radius: float = 0.1, R: float = 0.06, depth: float = 0.03, spacing: float = 0.25,
+           frames_per_stamp: int = 12) -> dict:
+    """The Tai Chi figure stamped into the slab (Fig. 12).
 
+    A sphere of ``radius`` is pressed ``depth`` into the slab and lifted
+    (disengaged) every ``spacing`` along :func:`taiji_path` (the S and the
+    ring), then once at each eye, travelling lifted between stamps.  Each
+    press starts clear of the rim the earlier ones raised
+    (:func:`curlsculpt.core.scenes.highest_under`).
+
+    Decision: stamped, not drawn.  A tool dragged engaged through the slab
+    leaves no groove: the field is divergence-free, so the material it
+    pushes ahead flows back in behind it, and a dragged Tai Chi left only
+    its two ends.  Stamps closer than about twice the dent's width (0.2
+    here) press onto the ridges of the ones before and fold the surface;
+    at 0.25 none does.  ``quick`` changes nothing (the scene is fast).
+    """
+    from curlsculpt.core.scenes import highest_under, make_target
+
+    v, f, top = make_target("slab")
     spec = make_tool("sphere", size=radius)
-    path = taiji_path(0.5, n or (120 if quick else 360))
-    stroke = press_stroke(spec, R, depth, 16, xy=tuple(path[0]), lift=False)
-    z = stroke[-1][0].position[2]
-    stroke += [(Pose([x, y, z]), True) for x, y in path[1:]]
-    stroke += [(Pose([path[-1, 0], path[-1, 1], zz]), False) for zz in np.linspace(z, stroke[0][0].position[2], 9)[1:]]
-    # play_stroke aims at the middle of the slab's top, where the path is drawn about.
-    return play_stroke(spec, "slab", stroke, R, falloff, loaded=make_target("slab")[:2])
+    length = 3.0 * np.pi * 0.5                         # the S (two half circles of 0.25) and the ring of 0.5
+    sites = np.concatenate([taiji_path(0.5, int(round(length / spacing)) + 1), [[0.0, 0.25], [0.0, -0.25]]])
+    session, stats = None, []
+    for x, y in sites:
+        rim = max(0.0, highest_under(v if session is None else session.vertices, x, y, radius) - top)
+        stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(spec, R, depth, frames_per_stamp,
+                                                                          xy=(x, y), rim=rim)]
+        if session is None:
+            session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing))
+        else:
+            stats.append(session.step(stroke[0][0], False))          # travel, lifted
+        stats += [session.step(p, e) for p, e in stroke[1:]]
+    engaged = [st.engine_ms for st in stats if st.engaged]
+    return {"tool": "sphere", "target": "slab", "frames": len(stats), "tris_before": int(len(f)),
+            "tris_after": int(len(session.faces)), "volume_before": float(signed_volume(v, f)),
+            "volume_after": float(session.volume), "drift_pct": float(session.drift_pct), "R": R,
+            "falloff": "paper", "engine_ms_per_frame": float(np.median(engaged)),
+            "splits": int(sum(st.splits for st in stats)), "collapses": int(sum(st.collapses for st in stats)),
+            "stopped": session.stroke_stopped, "stamps": int(len(sites)), "session": session}
 
 
 def _effect_scene(name: str, target, effect_settings: dict, quick: bool) -> dict:
@@ -668,7 +694,8 @@ PAPER_SCENES = {
     "fig11": PaperScene("Fig. 11", "the cube target bent 90 degrees about x",
                         lambda q: _effect_scene("fig11", "cube", dict(effect="bend", axis="x", angle_deg=90.0,
                                                                       frames=60), q), "effect"),
-    "fig12": PaperScene("Fig. 12", "the Tai Chi figure drawn into the slab by a small sphere in one line", _fig12),
+    "fig12": PaperScene("Fig. 12", "the Tai Chi figure stamped into the slab by a small sphere along its S and ring",
+                        _fig12),
     "fig13": PaperScene("Fig. 13", "the footprint scene", lambda q: run_print("footprint")),
     "fig14": PaperScene("Fig. 14", "the handprint scene", lambda q: run_print("handprint")),
 }
