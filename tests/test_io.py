@@ -160,3 +160,54 @@ def test_a_failed_save_names_the_file_and_the_cause_and_keeps_the_old_one(tmp_pa
     text = str(info.value)
     assert str(path) in text and words in text and ".tmp" not in text
     assert path.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["m.ply"]
+
+
+_TETRA_OBJ = "# caf\u00e9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+_TETRA_PLY = ("ply\nformat ascii 1.0\ncomment caf\u00e9\nelement vertex 4\nproperty float x\nproperty float y\n"
+              "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n")
+#: Text mesh files that are not ASCII or UTF-8 text: (name, bytes, what the message must say).
+_BAD_TEXT = [
+    ("latin1.ply", _TETRA_PLY.encode("latin-1"), ["not UTF-8 text", "byte 0xE9 on line 3", "Latin-1"]),
+    ("utf16.ply", _TETRA_PLY.encode("utf-16"), ["UTF-16 text", "byte-order mark"]),
+    ("latin1.obj", _TETRA_OBJ.replace("v 1 0 0", "v 1\u00b0 0 0").encode("latin-1"),
+     ["not UTF-8 text", "byte 0xE9 on line 1", "Latin-1"]),
+    ("nul.ply", _TETRA_PLY.encode("utf-16-le"), ["NUL bytes", "UTF-16"]),
+]
+
+
+@pytest.mark.parametrize("name, data, words", _BAD_TEXT, ids=[c[0] for c in _BAD_TEXT])
+def test_a_text_file_in_another_encoding_says_so_and_names_the_file(tmp_path, name, data, words):
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(MeshError) as info:
+        io.load_mesh(path)
+    text = str(info.value)
+    assert str(path) in text and "save the file as UTF-8" in text and "corrupt" not in text
+    for w in words:
+        assert w in text
+
+
+@pytest.mark.parametrize("name, data, words", _BAD_TEXT, ids=[c[0] for c in _BAD_TEXT])
+def test_the_command_line_refuses_a_badly_encoded_target_and_writes_nothing(tmp_path, capsys, name, data, words):
+    from curlsculpt.app.cli import main
+    path = tmp_path / name
+    path.write_bytes(data)
+    out = tmp_path / "out.ply"
+    assert main(["run", "press", "--target", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and all(w in err for w in words) and "Traceback" not in err
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == [name]
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-32"])
+def test_an_obj_in_utf16_or_utf32_with_its_byte_order_mark_is_read_like_the_utf8_one(tmp_path, encoding):
+    """Decision: the parser reads these (and Latin-1 in a comment) right, so they load rather than being refused."""
+    (tmp_path / "a.obj").write_bytes(_TETRA_OBJ.encode("utf-8"))
+    (tmp_path / "b.obj").write_bytes(_TETRA_OBJ.encode(encoding))
+    (tmp_path / "c.obj").write_bytes(_TETRA_OBJ.encode("latin-1"))
+    v, f = io.load_mesh(tmp_path / "a.obj")
+    for other in ("b.obj", "c.obj"):
+        v2, f2 = io.load_mesh(tmp_path / other)
+        np.testing.assert_array_equal(v2, v)
+        np.testing.assert_array_equal(f2, f)

@@ -102,7 +102,9 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         If there is no such file.
     MeshError
         For an unsupported extension, an empty file, a directory, or
-        content that cannot be parsed; the message names the file.
+        content that cannot be parsed; the message names the file, and
+        says when the cause is the text's encoding (UTF-16, or bytes that
+        are not UTF-8: :func:`_text_encoding_problem`).
     """
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
@@ -125,6 +127,10 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         with fh:
             loaded = trimesh.load(fh, file_type=ext[1:], process=False, maintain_order=True)
     except Exception as exc:  # trimesh raises many types on bad content
+        cause = _text_encoding_problem(path, ext)
+        if cause is not None:
+            raise MeshError(f"{path}: {cause}; {ext[1:].upper()} text is read as ASCII or UTF-8: save the file "
+                            "as UTF-8 (without a byte-order mark) and load it again.") from exc
         raise MeshError(f"{path}: the {ext[1:].upper()} content cannot be read "
                         f"({type(exc).__name__}: {exc}); the file is corrupt or not {ext[1:].upper()}.") from exc
     if isinstance(loaded, trimesh.Scene):
@@ -149,6 +155,47 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
     if ext == ".stl":
         vertices, faces = merge_identical_vertices(vertices, faces)
     return vertices, faces
+
+
+#: Byte-order marks of the wide Unicode encodings (longest first).
+_WIDE_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
+              (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16"))
+#: The most of a text mesh file :func:`_text_encoding_problem` reads (bytes).
+_TEXT_CHECK_BYTES = 64 * 2 ** 20
+
+
+def _text_encoding_problem(path: Path, ext: str) -> str | None:
+    """Why the text of a mesh file that failed to parse is not ASCII or UTF-8, or None if it is.
+
+    Looked at only after the parser failed (an OBJ or OFF in UTF-16 with a
+    byte-order mark, or with Latin-1 bytes in a comment, parses, and is
+    loaded): a wide encoding (a UTF-16/32 byte-order mark, or NUL bytes in
+    the text), else the first byte that is not UTF-8, with its line (an
+    8-bit encoding such as Latin-1 or Windows-1252).  A PLY is checked up
+    to the end of its header only: a binary PLY's body is not text.
+    """
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(_TEXT_CHECK_BYTES)
+    except OSError:
+        return None
+    for bom, name in _WIDE_BOMS:
+        if data.startswith(bom):
+            return f"it is {name} text (it starts with a {name} byte-order mark)"
+    if ext == ".ply":
+        end = data.find(b"end_header")
+        data = data[:end] if end >= 0 else data[:4096]
+    if b"\x00" in data[:4096]:
+        return "it holds NUL bytes among its text, as UTF-16 or UTF-32 text does"
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        if exc.start >= len(data) - 3 and exc.reason == "unexpected end of data":
+            return None                   # a character cut by the read limit
+        line = data.count(b"\n", 0, exc.start) + 1
+        return (f"it is not UTF-8 text: byte 0x{data[exc.start]:02X} on line {line} is not valid UTF-8 "
+                "(Latin-1, Windows-1252 or another 8-bit encoding?)")
+    return None
 
 
 # ---------------------------------------------------------------------------
