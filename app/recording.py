@@ -30,9 +30,12 @@ Play loads a scene file (a refused file is a dialog naming each problem;
 the scene is kept), takes its target, builds its tool (on the tool thread),
 sets R, falloff, remeshing and fine detail, and plays the tool's frames one
 a tick (``SculptController.play_stroke``: the tool first travels lifted to
-the first key).  The window stays live; Esc stops it.  Scenes of several
-tools or of effects play headless only (``curlsculpt run FILE``); the
-window's triangle budgets stay its own.
+the first key).  The window stays live; Esc stops it.  A scene of effects
+plays each as its key held, at the window's effect rate (1.5 degrees of
+the fastest point a tick, so ``angle_deg / 1.5`` ticks rather than its
+``frames``; the flow is exact, so the shape is the same).  Scenes of
+several tools play headless only (``curlsculpt run FILE``); the window's
+triangle budgets stay its own.
 """
 from __future__ import annotations
 
@@ -61,6 +64,7 @@ from curlsculpt.core.scenes import make_target
 from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS
 
 from . import settings
+from .controller import EFFECT_TURN_PER_TICK
 from .jobs import Job
 
 SCENE_FILTER = "Scene files (*.toml);;All files (*)"
@@ -103,6 +107,8 @@ class RecordingActions:
     """Record the session's strokes to a scene file, play a scene file (a mixin of the main window)."""
 
     recording: Recording | None = None
+    #: The effects of a scene file being played: [ticks left of this one, (effect, ticks) still to come].
+    _effects_playing: list | None = None
 
     # ------------------------------------------------------------ record
     def record_dialog(self) -> None:
@@ -159,15 +165,18 @@ class RecordingActions:
             return "a stroke was undone"
         return None
 
-    def record_before_tick(self) -> None:
+    def scene_before_tick(self) -> None:
         """Before the engine steps: end the recording if what it records has changed."""
         if self.recording is not None:
             why = self._recording_broken()
             if why is not None:
                 self.stop_recording(why)
 
-    def record_after_tick(self, result) -> None:
-        """After the engine stepped: keep the frame (the tool's pose and engaged flag)."""
+    def scene_after_tick(self, result) -> None:
+        """After the engine stepped: keep the recording's frame (the tool's pose and engaged flag);
+        count a played effect's ticks."""
+        if self._effects_playing is not None:
+            self._effect_tick_done()
         rec = self.recording
         if rec is None or result is None or result.stats is None:
             return
@@ -245,8 +254,6 @@ class RecordingActions:
             return False
         try:
             scene = load_scene(path)
-            if scene.effects:
-                raise ValueError("it applies effects; the window plays tool strokes (curlsculpt run FILE plays it)")
             if len(scene.tools) > 1:
                 raise ValueError(f"it moves {len(scene.tools)} tools at once; the window moves one "
                                  "(curlsculpt run FILE plays it)")
@@ -262,6 +269,9 @@ class RecordingActions:
             return False
         self._saved_shape = self._shape_version + 1
         self._scene_replaced(reset_camera=True)
+        if scene.effects:
+            self._play_effects(scene, name)
+            return True
         self._start_job(Job(scene_tool, scene, 0), name, lambda: self._play_scene(scene, name),
                         f"Building the tool of {os.path.basename(str(path))}...")
         return True
@@ -284,3 +294,40 @@ class RecordingActions:
         self._demo_scene = name
         self._sync_widgets()
         self._status(f"Playing {name}: {scene.frames} frames ({len(scene.tools[0].keys)} keys)", 8000)
+
+    # ------------------------------------------------------------ play effects
+    def _play_effects(self, scene: Scene, name: str) -> None:
+        """The scene's effects one after the other, each as its key held for as many ticks as its angle needs.
+
+        The window applies an effect at its own rate (``EFFECT_TURN_PER_TICK``, 1.5 degrees of the
+        fastest point a tick), so an effect takes ``angle_deg / 1.5`` ticks (rounded, at least 1)
+        rather than its ``frames``: the same effect, reached in the window's steps.
+        """
+        turn = float(np.degrees(EFFECT_TURN_PER_TICK))
+        self._effects_playing = [0, [(e, max(1, round(abs(e.angle_deg) / turn))) for e in scene.effects]]
+        self._demo_scene = name
+        self._next_effect()
+
+    def _next_effect(self) -> None:
+        c = self.controller
+        queue = self._effects_playing[1]
+        if not queue:
+            self._effects_playing = None
+            self._status(f"{self._demo_scene} done (Undo undoes each effect)", 8000)
+            return
+        effect, ticks = queue.pop(0)
+        c.set_remesh(effect.remesh)
+        c.set_effect(effect.kind, effect.axis, effect.region)
+        self._effects_playing[0] = ticks
+        self.start_effect(1 if effect.angle_deg >= 0 else -1)
+        if not c.applying_effect:            # refused (shown by start_effect)
+            self._effects_playing = None
+
+    def _effect_tick_done(self) -> None:
+        if not self.controller.applying_effect:    # stopped by hand (Esc, undo, an error)
+            self._effects_playing = None
+            return
+        self._effects_playing[0] -= 1
+        if self._effects_playing[0] <= 0:
+            self.stop_effect()
+            self._next_effect()

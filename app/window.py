@@ -412,9 +412,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             return
         if self._job is not None:
             self._poll_job()
-        self.record_before_tick()
+        self.scene_before_tick()
         result = self._step()
-        self.record_after_tick(result)
+        self.scene_after_tick(result)
         if result is None:
             return
         self._show(result)

@@ -107,11 +107,27 @@ def test_play_a_scene_file_in_the_window(window, qtbot, monkeypatch):
     _assert_same_mesh(headless, c.session)
 
 
+def test_play_an_effect_scene_in_the_window(window, qtbot):
+    """The effect's flow is exact: the rod's own vertices end where the headless run puts them,
+    though the window takes 120 ticks of 1.5 degrees where the file says 60 frames."""
+    path = sf.builtin_scene_path("twist")
+    assert window.play_scene_file(path)
+    c = window.controller
+    assert c.applying_effect and c.target_name == "twist"
+    qtbot.waitUntil(lambda: window._effects_playing is None, timeout=30000)
+    assert not c.applying_effect
+    headless = sf.play_scene(sf.load_scene(path))
+    n0 = len(sf.scene_target(sf.load_scene(path))[0])
+    v = c.session.vertices
+    assert np.abs(v[:n0] - headless["vertices"][:n0]).max() <= 1e-9 * np.abs(v).max()
+    assert np.abs(v[:n0] - sf.scene_target(sf.load_scene(path))[0]).max() > 0.1       # and it did twist
+
+
 @pytest.mark.parametrize("text, words", [
     ("format = \"curlsculpt-scene\"\nversion = 3\n", "version: this CurlSculpt reads scene files of version 1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
-    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("twist"))), "it applies effects"),
+    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))), "it moves 2 tools at once"),
 ])
 def test_a_bad_scene_file_is_a_dialog_and_the_scene_is_kept(window, tmp_path, monkeypatch, text, words):
     shown = []
