@@ -12,13 +12,13 @@ the target (a print, a twist), and most scenes lift their tools clear.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 
 from curlsculpt.core.flow.effects import EFFECTS
+from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import crease_split_normals
 from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
 
@@ -111,15 +111,9 @@ def render_mesh(vertices: np.ndarray, faces: np.ndarray, out, size=DEFAULT_SIZE)
         cam.position = tuple(centre + view / np.linalg.norm(view) * 3.0 * float(np.linalg.norm(extent)))
         cam.up = (0.0, 0.0, 1.0)
         plotter.reset_camera()
-        cam.zoom(1.25)
-        fd, tmp = tempfile.mkstemp(suffix=".png", prefix=f".{out.name}.", dir=out.parent)
-        os.close(fd)
-        try:
-            plotter.screenshot(tmp)
-            os.replace(tmp, out)
-        finally:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
+        cam.zoom(1.25 if view is _FLAT_VIEW else 1.0)
+        image = Image.fromarray(plotter.screenshot(return_img=True))
+        write_atomically(out, lambda fh: image.save(fh, format="PNG"))
     finally:
         plotter.close()
     return out

@@ -18,7 +18,7 @@ def test_a_rendered_ball_fills_the_middle_of_the_image_with_earth(tmp_path):
     out = render_mesh(*icosphere_target(), tmp_path / "ball.png", size=(320, 240))
     frac, shape = earth_fraction(out)
     assert shape == (240, 320, 3)
-    assert 0.15 < frac < 0.9, frac                            # the ball, fitted, not the whole frame
+    assert 0.1 < frac < 0.9, frac                             # the ball, fitted, not the whole frame
     rgb = np.asarray(Image.open(out).convert("RGB")).astype(int)
     assert ((rgb[120, 160, 0] > rgb[120, 160, 1] + 25))       # earth at the centre
     assert list(tmp_path.iterdir()) == [out]                 # no temporary file left
