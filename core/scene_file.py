@@ -32,6 +32,9 @@ Decisions
   named scenes' defaults).
 * A scene has tools (a sculpt) or effects (twist, bend, rotate, applied one
   after the other), not both.
+* Not in version 1: the substep fraction (``constants.SUBSTEP_FRACTION``,
+  which ``play_stroke`` and the app use too), the remesher's other ratios
+  and the distance grid's resolution: the engine's defaults.
 * Errors: every malformed field is found (not only the first) and reported
   in one :class:`SceneFileError`, one line each, naming the file, the
   field's path (``tools[0].keys[3].position``), what is wrong and the value.
