@@ -322,9 +322,10 @@ def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
 
 #: ``bench --growth``: the strokes of issue 14's growth cases.  A bend of the
 #: 75k-triangle bunny (the statue), the default sphere drag on a slab of
-#: 327k triangles (``earth_slab(336)``) and on the default slab, and a
-#: shallow drag (0.05 deep) on the default slab.
-GROWTH_DRAGS = (("drag-slab-327k", 336, None), ("drag-slab-16k", 76, None), ("drag-slab-16k-0.05", 76, 0.05))
+#: 327k triangles (``earth_slab(336)``) and on the default slab, shallow
+#: drags (0.05 deep) on both, and 8 shallow drags back and forth.
+GROWTH_DRAGS = (("drag-slab-327k", 336, None), ("drag-slab-327k-0.05", 336, 0.05), ("drag-slab-16k", 76, None),
+                ("drag-slab-16k-0.05", 76, 0.05))
 
 
 def _deviation(vertices, faces, reference_vertices, reference_faces) -> tuple[float, float]:

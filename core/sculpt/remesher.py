@@ -334,14 +334,14 @@ class Remesher:
         The collapse's own tests are local (normals, degeneracy); the exact
         position can lie a little off the chord, enough where the trail's
         triangles are thin to make a neighbouring pair cross.  Only the
-        faces around the merged vertices are checked (against the faces
-        near the trail), so the cost follows the trail, not the mesh.
+        faces around the merged vertices are checked, against the faces
+        within two rings of them (where a collapse's chords can reach in
+        the flat trail), so the cost follows the collapses, not the mesh.
         """
         query = session.mesh.faces_around(merged)
-        c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
-        near = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2],
-                                               session.tool.bounding_radius + session.R + 3.0 * self.split_length())
-        pairs = find_crossings(session.vertices, session.faces, query, session.mesh.faces_around(near))
+        ring = session.mesh.faces_around(np.unique(session.faces[query]))
+        pairs = find_crossings(session.vertices, session.faces, query,
+                               session.mesh.faces_around(np.unique(session.faces[ring])))
         if len(pairs) == 0:
             return
         crossing = np.unique(session.faces[np.unique(pairs)])
