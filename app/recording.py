@@ -84,7 +84,10 @@ def pose_key(frame: int, pose, engaged: bool) -> Key:
 
 
 def _frames_recorded(session) -> int:
-    return int(getattr(session, "recorded_frames", None) or session.recording.n_frames)
+    """Engaged frames the session has recorded (all its tools together)."""
+    if hasattr(session, "recorded_frames"):
+        return int(session.recorded_frames)
+    return int(session.recording.n_frames)
 
 
 @dataclass
@@ -126,6 +129,9 @@ class RecordingActions:
         c = self.controller
         if self.busy or c.playing or c.applying_effect:
             self._status("Wait for the tool build, the playing stroke or the effect to end before recording")
+            return False
+        if not Path(path).parent.is_dir():
+            self._error("Record", f"Cannot record to {path}: its folder does not exist")
             return False
         session = c.session
         if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):
