@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
+import numpy as np
 from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
@@ -22,6 +23,39 @@ from .controller import FALLOFF_NAMES, R_MAX, R_MIN, R_STEP
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
 WIDTH = 250
+#: R is refused below this fraction of the target's median edge length (as loaded).
+R_EDGE_FRACTION = 0.25
+
+
+def R_refusal(c, R: float) -> str | None:  # noqa: N802 - R is the paper's name
+    """Why the field radius ``R`` cannot work in the scene of controller ``c``, or None if it can.
+
+    Two choices cannot work, whatever the units: a band thinner than one
+    cell of the tool's distance grid (the distance, hence the field, is
+    not resolved inside it), and a band much thinner than the target's
+    edges (under ``R_EDGE_FRACTION`` of their median length: the field
+    would pull single vertices out of their triangles).
+    """
+    spacing = float(c.tool.sdf.spacing)
+    if R < spacing:
+        return (f"R = {R:.3g} is below the tool's distance grid spacing ({spacing:.3g} scene units): the band "
+                f"would be thinner than one cell of the grid, which cannot resolve the field in it. Use R of at "
+                f"least {spacing:.3g}, or a tool with a finer grid.")
+    edge = getattr(c, "base_length", None)
+    if edge and R < R_EDGE_FRACTION * edge:
+        return (f"R = {R:.3g} is under a quarter of the target's edge length ({edge:.3g} scene units): the band "
+                f"would hold single vertices, which the field would pull out of their triangles. Use R of at "
+                f"least {R_EDGE_FRACTION * edge:.3g}, or a finer target.")
+    return None
+
+
+def scale_text(c) -> str:
+    """The scene's lengths for the panel: files carry no units, so scene units and the target's size."""
+    vertices = c.base[0]
+    size = float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    unit = "" if c.unit == 1.0 else f", defaults scaled by {c.unit:g}"
+    return (f"Lengths in scene units (files carry none{unit}): target {size:.3g} across, "
+            f"edges {c.base_length:.3g}; tool grid {float(c.tool.sdf.spacing):.3g}")
 
 
 @contextmanager
@@ -104,11 +138,20 @@ class Panel(QtWidgets.QScrollArea):
         c = self.main.controller
         group = QtWidgets.QGroupBox("Field", parent)
         form = QtWidgets.QFormLayout(group)
+        self.scale_label = QtWidgets.QLabel(group)
+        self.scale_label.setWordWrap(True)
+        self.scale_label.setToolTip("Every length here (R, the tool's size, the press depth) is in the "
+                                    "target file's own units; a target far from the default slab's size "
+                                    "scales the defaults by a power of ten")
+        self._scale_of = None
+        self._show_scale(c)
+        form.addRow(self.scale_label)
         row = QtWidgets.QHBoxLayout()
         self.r_slider = QtWidgets.QSlider(Qt.Horizontal, group)
         self.r_slider.setRange(0, round((R_MAX - R_MIN) / R_STEP))
-        self.r_slider.setToolTip("Field band radius R (scene units): how far from the tool "
-                                 "surface the target is dragged along")
+        self.r_slider.setToolTip("Field band radius R (scene units, those of the target file): how far "
+                                 "from the tool surface the target is dragged along; refused, with the "
+                                 "reason, below the tool's grid spacing or a quarter of the target's edges")
         self.r_label = QtWidgets.QLabel(group)
         self.r_label.setMinimumWidth(42)
         row.addWidget(self.r_slider, 1)
@@ -116,7 +159,7 @@ class Panel(QtWidgets.QScrollArea):
         form.addRow("R", row)
         self.show_R(c.R)
         self.r_slider.valueChanged.connect(self._r_moved)
-        self.r_slider.sliderReleased.connect(lambda: self.main.set_R(self.slider_R()))
+        self.r_slider.sliderReleased.connect(lambda: self._apply_R(self.slider_R()))
         self.falloff_combo = self._combo(group, FALLOFF_NAMES, "paper: w = (1 - d/R)^2;  smooth: C2 "
                                          "Wendland profile", self.main.set_falloff)
         form.addRow("Falloff", self.falloff_combo)
@@ -194,7 +237,18 @@ class Panel(QtWidgets.QScrollArea):
     def _r_moved(self, _value) -> None:
         self.r_label.setText(f"{self.slider_R():.3g}")
         if not self.r_slider.isSliderDown():   # keyboard / click on the groove / programmatic
-            self.main.set_R(self.slider_R())
+            self._apply_R(self.slider_R())
+
+    def _apply_R(self, R: float) -> None:  # noqa: N802
+        """Set R from the slider, or refuse it with the reason (:func:`R_refusal`) and show R as it was."""
+        c = self.main.controller
+        why = R_refusal(c, R)
+        if why is None:
+            self.main.set_R(R)
+            return
+        with _quiet(self.r_slider):
+            self.show_R(c.R)
+        self.main._error("Field radius", why)
 
     def _remesh_toggled(self, on: bool) -> None:
         self.main.set_remesh(on)
@@ -228,6 +282,13 @@ class Panel(QtWidgets.QScrollArea):
         self.r_slider.setValue(round((R - lo) / step))
         self.r_label.setText(f"{R:.3g}")
 
+    def _show_scale(self, c) -> None:
+        """The scale line (:func:`scale_text`), recomputed only when the target, the tool or the unit changed."""
+        key = (id(c.base), float(c.tool.sdf.spacing), c.unit)
+        if self._scale_of != key:
+            self._scale_of = key
+            self.scale_label.setText(scale_text(c))
+
     def set_building(self, on: bool) -> None:
         """While a tool's grid is built: no other tool, no demo (it would switch tools)."""
         for w in [self.tool_combo, *self.demo_buttons]:
@@ -243,6 +304,7 @@ class Panel(QtWidgets.QScrollArea):
             self.falloff_combo.setCurrentText(c.falloff)
         with _quiet(self.r_slider):
             self.show_R(c.R)
+        self._show_scale(c)
         self.tool_combo.setCurrentText(c.tool.name)
         if self.target_combo.findText(c.target_name) < 0:
             self.target_combo.addItem(c.target_name)      # a loaded file
