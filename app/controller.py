@@ -31,6 +31,8 @@ from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideT
 from curlsculpt.core.tool.library import TOOL_ALIASES
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
 
+from .live_check import LiveCrossingCheck
+
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
 DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "turn_right",
               "tilt_forward", "tilt_back", "roll_left", "roll_right")
@@ -148,8 +150,11 @@ class SculptController:
         #: left, by the session's per-frame check (``SculptSession``'s
         #: ``check_crossings``); 0 when a stroke begins and after undo, redo,
         #: reset or load.  Live feedback: the exact check of the whole
-        #: target after the stroke is the window's second opinion.
+        #: target after the stroke is the window's second opinion.  Counted
+        #: off the frame's path by :attr:`live_check` (a few frames behind).
         self.stroke_crossings = 0
+        self.live_check = LiveCrossingCheck()
+        self._check_generation = 0
         #: The other tools in the scene, parked where they were left (lifted,
         #: never deforming): (ToolSpec, Pose) pairs, next to move first.
         self.parked: list[tuple[ToolSpec, Pose]] = []
@@ -165,7 +170,7 @@ class SculptController:
                              R=self.R if R is None else R,
                              falloff=self.falloff if falloff is None else falloff,
                              remesher=self._remesher(tool, None if new_target else self.base_length),
-                             check_crossings=True)
+                             check_crossings=False)      # checked live, off the frame's path
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0), R=None) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -240,7 +245,7 @@ class SculptController:
 
     def _install(self, session: SculptSession, pose: Pose) -> None:
         self.session = session
-        self.stroke_crossings = 0
+        self._clear_stroke_crossings()
         self.pose = pose
         self.goal = pose
         self.engaged = False
@@ -709,7 +714,7 @@ class SculptController:
 
     def _push_snapshot(self, snapshot: Snapshot, new_edit: bool = True) -> None:
         """Keep ``snapshot`` for undo; a ``new_edit`` (a stroke or effect starting) drops the redo history."""
-        self.stroke_crossings = 0
+        self._clear_stroke_crossings()
         self.undo_stack.append(snapshot)
         del self.undo_stack[:-self.undo_depth]
         if new_edit:
@@ -748,7 +753,7 @@ class SculptController:
             self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
         self.goal = self.pose
         self.last_stats = None
-        self.stroke_crossings = 0
+        self._clear_stroke_crossings()
         return True
 
     def redo(self) -> bool:
@@ -790,9 +795,33 @@ class SculptController:
     def _same(a: Pose, b: Pose) -> bool:
         return np.array_equal(a.position, b.position) and np.array_equal(a.rotation, b.rotation)
 
+    # ------------------------------------------------------------ live check
+    def _clear_stroke_crossings(self) -> None:
+        """A new stroke, an undo, a new session: the figure starts at 0, checks still running are stale."""
+        self.stroke_crossings = 0
+        self._check_generation += 1
+
+    def update_live_check(self) -> None:
+        """Take a finished live check's count and start the next on the region swept since (called each tick)."""
+        done = self.live_check.poll()
+        if done is not None and done[0] == self._check_generation and done[1] is not None:
+            self.stroke_crossings = max(self.stroke_crossings, done[1])
+        if not self.live_check.busy:
+            region = self.session.take_unchecked_region()
+            if region is not None:
+                self.live_check.submit(self._check_generation, self.session.vertices, self.session.faces, region)
+
+    def finish_live_check(self) -> int:
+        """Wait for the live check to cover every frame so far; returns :attr:`stroke_crossings` (tests, scripts)."""
+        for _ in range(3):        # the check running, the one on what is left, and its result
+            self.live_check.wait()
+            self.update_live_check()
+        return self.stroke_crossings
+
     def tick(self) -> TickResult:
         """One timer tick: move the tool one bounded step and step the engine
         (or, while an effect key is held, apply the effect one tick on)."""
+        self.update_live_check()
         if self._effect_dir:
             return self._effect_tick()
         finished = False
@@ -833,7 +862,6 @@ class SculptController:
             self._snapshot_pending = False
         self.pose = pose
         self.last_stats = stats
-        self.stroke_crossings = max(self.stroke_crossings, stats.crossings)
         if self.session.stroke_stopped is not None and (self.engaged or self._stroke is not None):
             # The engine ended the stroke (triangle cap, or folding faster
             # than refinement): lift the tool so it stays a clean stop.

@@ -362,9 +362,9 @@ def test_drift_past_half_a_percent_with_remeshing_off_is_reported_once():
     assert len(c.limit_notices()) == 1                              # again, once it is passed again
 
 
-def test_stroke_crossings_come_from_the_per_frame_check_and_clear_on_undo():
-    """The default foot press folds the slab (the per-frame check sees it while the
-    stroke goes on); the sphere press does not; undo clears the figure."""
+def test_stroke_crossings_come_from_the_live_check_and_clear_on_undo():
+    """The default foot press folds the slab (the live check, on its thread, sees it
+    while the stroke goes on); the sphere press does not; undo clears the figure."""
     for name, crosses in (("sphere", False), ("foot", True)):
         tool = make_tool(name)
         c = SculptController(tool)
@@ -376,6 +376,7 @@ def test_stroke_crossings_come_from_the_per_frame_check_and_clear_on_undo():
                 break
             c.tick()
             seen = max(seen, c.stroke_crossings)
+        seen = max(seen, c.finish_live_check())      # the live check covers every frame, a few frames behind
         assert (seen > 0) == crosses
         assert c.undo() and c.stroke_crossings == 0
 
@@ -490,3 +491,25 @@ def test_a_target_in_other_units_that_cannot_be_used_changes_nothing():
     with pytest.raises(ValueError):
         c.set_target((np.array([[0, 0, 0], [1e3, 0, 0], [0, 1e3, 0.0]]), np.array([[0, 1, 2]])))
     assert (c.R, c.tool, c.unit) == (R, tool, unit)
+
+
+def test_live_check_counts_what_the_exact_check_of_the_region_finds():
+    """The live check's count over the swept region equals find_crossings over the same faces."""
+    from curlsculpt.app.live_check import LiveCrossingCheck, crossings_in_region
+    from curlsculpt.core.geometry.crossings import find_crossings
+    tool = make_tool("foot")
+    c = SculptController(tool)
+    c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
+                   for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
+    while c.playing:
+        c.tick()
+    s = c.session
+    everything = np.array([0.0, 0.0, 0.0, 1e3])
+    assert crossings_in_region(s.vertices, s.faces, everything) == len(find_crossings(s.vertices, s.faces)) > 0
+    check = LiveCrossingCheck()
+    assert check.submit("g", s.vertices, s.faces, everything) and not check.submit("h", s.vertices, s.faces,
+                                                                                     everything)
+    check.wait()
+    assert check.poll() == ("g", len(find_crossings(s.vertices, s.faces))) and check.poll() is None
+    far = np.array([50.0, 50.0, 50.0, 0.1])
+    assert crossings_in_region(s.vertices, s.faces, far) == 0

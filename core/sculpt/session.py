@@ -26,6 +26,18 @@ from curlsculpt.core.tool import _kernels as _tool_kernels
 from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
 
 
+def enclosing_sphere(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest sphere (4,) holding spheres ``a`` and ``b``, each (cx, cy, cz, radius)."""
+    d = float(np.linalg.norm(b[:3] - a[:3]))
+    if d + b[3] <= a[3]:
+        return a.copy()
+    if d + a[3] <= b[3]:
+        return b.copy()
+    radius = 0.5 * (d + a[3] + b[3])
+    centre = a[:3] + (b[:3] - a[:3]) * ((radius - a[3]) / d)
+    return np.array([centre[0], centre[1], centre[2], radius])
+
+
 class ToolInsideTargetError(ValueError):
     """An engaged frame would start with target vertices inside the tool."""
 
@@ -99,6 +111,9 @@ class SculptSession:
         # tool's recording (what replay walks through).
         self._timeline: list[int] = []
         self._runs: list[list[int]] = []
+        # A sphere (4,) holding every engaged part's band since the last
+        # take_unchecked_region (None: nothing moved since).
+        self._unchecked: np.ndarray | None = None
         self.falloff = falloff
         self.substep_fraction = float(substep_fraction)
         self.remesher = remesher
@@ -390,6 +405,7 @@ class SculptSession:
         t1 = time.perf_counter()
         add("plan", 1e3 * (t1 - t0))
         b = plan.bound
+        self._unchecked = b.copy() if self._unchecked is None else enclosing_sphere(self._unchecked, b)
         index = self.culler.cull(self.vertices, b, self.mesh.renumbered)
         t2 = time.perf_counter()
         add("cull", 1e3 * (t2 - t1))
@@ -422,6 +438,18 @@ class SculptSession:
             else:
                 sums["crossings"] += len(self.crossings_in_ball(b))
             add("check", 1e3 * (time.perf_counter() - t5))
+
+    def take_unchecked_region(self) -> np.ndarray | None:
+        """A sphere (cx, cy, cz, radius) holding every band the engaged frames swept since the last call.
+
+        Returns None if no engaged frame ran since; the next call starts
+        afresh.  Every crossing those frames made has a face with a vertex
+        in it (as for :meth:`crossings_in_ball`), so a check of the faces
+        there, made later on a copy of the mesh, finds them: the window's
+        live check runs so, off the frame's path.
+        """
+        region, self._unchecked = self._unchecked, None
+        return region
 
     def crossings_in_ball(self, bound) -> np.ndarray:
         """Crossing face pairs (p, 2) int64 with a face that has a vertex in ``bound`` = (cx, cy, cz, radius)."""

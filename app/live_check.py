@@ -1,0 +1,90 @@
+"""The live crossing check: the faces a stroke's frames changed, checked on a thread, off the frame's path.
+
+While a stroke goes on, the window shows how many triangle pairs cross.
+Checking every frame on the GUI thread cost more than the rest of the
+frame (66 ms median at the footprint's peak against some 20 ms for the
+engine, docs/app.md "Speed of the window").  :class:`LiveCrossingCheck`
+runs the same exact check (:func:`curlsculpt.core.geometry.crossings.find_crossings`,
+a numba kernel that releases the GIL) on a worker thread, on a copy of the
+mesh, for the faces with a vertex in the region the frames swept since
+the last check (:meth:`SculptSession.take_unchecked_region`).  While a
+check runs the region keeps growing, so no frame goes unchecked: a
+crossing a frame makes has a face with a vertex in that frame's band, and
+the next check covers it.  The figure therefore lags the stroke by a check
+(a few frames) and is exact for the shape it was computed on.
+
+Decision: the worker uses the serial kernel.  numba's default threading
+layer does not take parallel kernels launched from two threads at once,
+and the engine's own kernels run on the GUI thread.
+"""
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+
+from curlsculpt.core.geometry.crossings import find_crossings
+
+
+def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region) -> int:
+    """Crossing pairs with a face that has a vertex inside ``region`` = (cx, cy, cz, radius).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    """
+    c, r = np.asarray(region[:3], dtype=np.float64), float(region[3])
+    inside = ((vertices - c) ** 2).sum(axis=1) <= r * r
+    query = np.flatnonzero(inside[faces].any(axis=1))
+    if len(query) == 0:
+        return 0
+    return int(len(find_crossings(vertices, faces, query, parallel=False)))
+
+
+class LiveCrossingCheck:
+    """One check at a time on a daemon thread; :meth:`poll` hands back the finished ones.
+
+    ``generation`` is a value the caller changes when earlier results no
+    longer apply (a new stroke, an undo): a result comes back with the
+    generation it was started in.
+    """
+
+    def __init__(self):
+        self._thread: threading.Thread | None = None
+        self._result = None
+
+    @property
+    def busy(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def submit(self, generation, vertices: np.ndarray, faces: np.ndarray, region) -> bool:
+        """Start checking copies of the mesh in ``region``; False (nothing started) while busy."""
+        if self.busy:
+            return False
+        v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
+        region = np.array(region, dtype=np.float64)
+
+        def run():
+            try:
+                self._result = (generation, crossings_in_region(v, f, region))
+            except Exception:  # noqa: BLE001 - a failed check reports None, the window says so
+                self._result = (generation, None)
+
+        self._result = None
+        self._thread = threading.Thread(target=run, daemon=True, name="curlsculpt-live-check")
+        self._thread.start()
+        return True
+
+    def poll(self):
+        """``(generation, pairs)`` of a check that finished since the last poll, else None."""
+        if self.busy or self._result is None:
+            return None
+        result, self._result = self._result, None
+        self._thread = None
+        return result
+
+    def wait(self, timeout: float | None = None) -> None:
+        """Block until the running check (if any) is done."""
+        if self._thread is not None:
+            self._thread.join(timeout)
