@@ -213,7 +213,8 @@ class EffectStroke:
         (``capped`` says when it bit).
     stretch_ratio : float or None
         Split only edges the effect stretched: longer than ``split_length``
-        *and* than this many times their own rest length.  A statue's
+        *and* than this many times their own rest length (default 1.02:
+        lengthened at all, beyond a margin).  A statue's
         own long edges, which a bend carries along unstretched, stay whole
         (a bend of the 75k-triangle bunny split every edge over the limit:
         250k triangles).  Splitting still stops, since a half edge halves
@@ -230,7 +231,7 @@ class EffectStroke:
     """
 
     def __init__(self, vertices, faces, effect: Effect, split_length: float | None = None,
-                 max_triangles: int = 2_000_000, stretch_ratio: float | None = 1.5,
+                 max_triangles: int = 2_000_000, stretch_ratio: float | None = 1.02,
                  coarsen_ratio: float | None = 0.45, coarsen_turn_deg: float = 5.0):
         if not isinstance(effect, Effect):
             raise TypeError(f"effect must be a curlsculpt.core.flow.effects.Effect, got {type(effect).__name__}")
