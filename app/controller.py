@@ -269,6 +269,22 @@ class SculptController:
         self.tool = tool
         self._install(session, pose)
 
+    def touch_point(self) -> np.ndarray | None:
+        """(3,) the target's highest point straight below the tool's pivot, None if none lies below.
+
+        The highest vertex within ``R / 2`` (horizontally) of the pivot, at
+        or below the tool's lowest point: where a tool lowered straight down
+        comes to the surface (the window's touch cursor).
+        """
+        v = self.session.vertices
+        x, y, z = self.pose.position
+        near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= (0.5 * self.R) ** 2
+        near &= v[:, 2] <= z
+        if not near.any():
+            return None
+        k = np.flatnonzero(near)[np.argmax(v[near, 2])]
+        return np.array([x, y, v[k, 2]])
+
     # ------------------------------------------------------------ more tools
     #: At most this many tools in the scene, the one moving included.
     MAX_TOOLS = 4

@@ -83,11 +83,16 @@ class ViewActions:
                      else "Field band hidden")
 
     def _show_contact(self) -> None:
-        """Tint the target where the field would act now (with the band shown and the tool visible)."""
+        """Tint the target where the field would act now (with the band shown and the tool visible),
+        and put the touch cursor below the tool while nothing is in reach."""
         vp = self.viewport
         index = self.controller.session.vertices_in_band() if vp.band_visible and vp.tool_visible else ()
         if len(index) or vp.contact_count:
             vp.set_contact(index)
+            self._dirty = True
+        below = self.controller.touch_point() if vp.tool_visible and not len(index) else None
+        if below is not None or (vp.cursor_actor is not None and vp.cursor_actor.GetVisibility()):
+            vp.set_cursor(below, self.controller.R)
             self._dirty = True
 
     def _show_band(self) -> None:

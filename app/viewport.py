@@ -271,6 +271,8 @@ class Viewport:
         self._band_cache: OrderedDict = OrderedDict()   # (id(tool), R) -> (tool, mesh)
         #: Actors of the parked tools (:meth:`set_parked_tools`), in order.
         self.parked_actors: list = []
+        #: The touch cursor: a ring on the target below the tool (:meth:`set_cursor`).
+        self.cursor_actor = None
 
     def _setup_lights(self) -> None:
         """A raking key light (relief reads well) plus a dim headlight.
@@ -386,6 +388,30 @@ class Viewport:
         if pose is not None:
             self.set_tool_pose(pose, engaged)
 
+    def set_cursor(self, point, radius: float = 1.0) -> None:
+        """Show the touch cursor, a flat ring of ``radius`` lying at ``point`` (3,), or hide it (None).
+
+        The window puts it on the target straight below the lifted tool:
+        where the tool comes down, with the field's R as its radius (as a
+        sculpt program's brush circle).  Drawn unlit, just above the surface.
+        """
+        if point is None:
+            if self.cursor_actor is not None and self.cursor_actor.GetVisibility():
+                self.cursor_actor.SetVisibility(False)
+            return
+        point = np.asarray(point, dtype=np.float64).reshape(3)
+        if not (np.isfinite(point).all() and np.isfinite(radius) and radius > 0):
+            raise ValueError(f"set_cursor needs a finite point and a positive radius, got {point}, {radius!r}")
+        if self.cursor_actor is None:
+            ring = pv.Disc(center=(0.0, 0.0, 0.0), inner=0.88, outer=1.0, normal=(0.0, 0.0, 1.0), r_res=1, c_res=96)
+            self.cursor_actor = self.plotter.add_mesh(ring, color=BAND_COLOUR, lighting=False, opacity=0.9,
+                                                      name="cursor", reset_camera=False, render=False,
+                                                      pickable=False)
+        m = np.diag([radius, radius, radius, 1.0])
+        m[:3, 3] = point + np.array([0.0, 0.0, 2e-3 * radius])
+        self.cursor_actor.user_matrix = m
+        self.cursor_actor.SetVisibility(self._tool_visible)
+
     @staticmethod
     def _tool_polydata(tool) -> pv.PolyData:
         """The display mesh of a ToolSpec in its own frame (a UV sphere for the analytic sphere)."""
@@ -449,6 +475,8 @@ class Viewport:
             self.tool_actor.SetVisibility(self._tool_visible)
         for actor in self.parked_actors:
             actor.SetVisibility(self._tool_visible)
+        if self.cursor_actor is not None and not self._tool_visible:
+            self.cursor_actor.SetVisibility(False)
         self._refresh_band()
 
     # ------------------------------------------------------------------ band

@@ -315,3 +315,26 @@ def test_the_window_opens_with_a_hint_of_how_to_sculpt(window):
     for action in ("toggle_engaged", "toggle_sculpt_mode", "show_shortcuts"):
         assert keymap.key(action) in text
     assert "Ctrl+left drag" in text
+
+
+def test_the_touch_cursor_lies_on_the_surface_below_the_lifted_tool_and_gives_way_to_the_tint(window):
+    c, vp = window.controller, window.viewport
+    c.set_goal_xy(0.3, -0.2)
+    window.tick()
+    assert vp.cursor_actor is not None and vp.cursor_actor.GetVisibility()
+    m = np.asarray(vp.cursor_actor.user_matrix)
+    x, y = c.pose.position[:2]
+    v = c.session.vertices
+    below = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= (0.5 * c.R) ** 2
+    np.testing.assert_allclose(m[:2, 3], [x, y])
+    assert m[2, 3] == pytest.approx(v[below, 2].max(), abs=1e-2 * c.R)      # on the slab's top
+    assert m[0, 0] == pytest.approx(c.R)                                   # the ring is R wide
+    top = float(v[:, 2].max())
+    c.set_goal_z(top + 0.5 * c.R - c.tool.lowest)                          # the band reaches the slab
+    window.tick()
+    assert vp.contact_count > 0 and not vp.cursor_actor.GetVisibility()
+    c.set_goal_z(top + 3 * c.R - c.tool.lowest)                            # lifted clear again
+    window.tick()
+    assert vp.cursor_actor.GetVisibility()
+    window.trigger("toggle_tool_visible")                                  # hidden with the tool
+    assert not vp.cursor_actor.GetVisibility()
