@@ -61,13 +61,16 @@ def test_coarsening_keeps_the_shape():
     assert coarse.vertices[:, 2].max() == pytest.approx(plain.vertices[:, 2].max(), abs=0.02 * base)
 
 
-def test_the_trail_lists_only_what_the_sculpting_moved(drags):
+def test_the_trail_lists_only_what_the_sculpting_moved_behind_the_tool(drags):
     _, (s, remesher) = drags
-    trail = remesher.trail(s)
+    heading = np.array([1.0, 0.0, 0.0])                  # the way the drag went
+    trail = remesher.trail(s, heading)
     assert len(trail) and np.all(np.any(s.vertices[trail] != s.rest[trail], axis=1))
     centre = s.pose.position
     reach = s.tool.bounding_radius + s.R
-    assert np.all(np.linalg.norm(s.vertices[trail] - centre, axis=1) >= reach)
+    assert np.all(np.linalg.norm(s.vertices[trail] - centre, axis=1) >= reach + remesher.split_length())
+    assert np.all((s.vertices[trail] - centre) @ heading <= 0)
+    assert len(remesher.trail(s, np.zeros(3))) == 0     # turning in place: nothing is behind
 
 
 def test_the_stroke_budget_ends_the_stroke_and_the_next_stroke_goes_on():

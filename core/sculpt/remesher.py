@@ -173,6 +173,7 @@ class Remesher:
         #: position making triangles cross (:meth:`_undo_crossing_placements`).
         self.coarsen_kept = 0
         self._stroke_start: int | None = None
+        self._last_centre: np.ndarray | None = None     # the tool's centre at the last coarsening
         self.capped = False
         #: Set (with a reason for the user) in the frame that reaches the
         #: triangle cap or in which replayed vertices fold faster than
@@ -199,6 +200,7 @@ class Remesher:
         """Forget the last stroke's stop (called by the session when a stroke begins)."""
         self.stop_reason = None
         self._stroke_start = None
+        self._last_centre = None
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -285,24 +287,36 @@ class Remesher:
             return 0.0
         return self.coarsen_ratio * self.base_length
 
-    def trail(self, session) -> np.ndarray:
+    def trail(self, session, heading: np.ndarray) -> np.ndarray:
         """Indices (k,) int64 of the vertices coarsening looks at: the ring just outside the tool's reach.
 
-        Between ``bounding_radius + R`` and two outside split lengths more
-        from the tool's centre: the field no longer moves them (it acts only
-        within ``R`` of the tool), and on a drag they are where the tool
-        just passed.  Only vertices the sculpting moved are listed (current
+        Between ``bounding_radius + R`` plus one outside split length and
+        two split lengths more from the tool's centre (the field no longer
+        moves them, nor the neighbours a collapse joins them to: it acts
+        only within ``R`` of the tool), and behind it: ``heading`` (3,) is the
+        way the centre moves (a press's rim, a drag's trail lie behind), so
+        they come no nearer while the tool goes on that way and the coarse
+        triangles are not dragged into the band again.  Empty for a zero
+        heading (the tool turning in place).  Only vertices the sculpting moved are listed (current
         position not the rest one): the target's own tessellation, where
         nothing moved it, is never coarsened.
         """
         reach = session.tool.bounding_radius + session.R
         c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
-        ring = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2],
-                                               reach + 2.0 * self.split_length())
+        heading = np.asarray(heading, dtype=np.float64)
+        if heading.shape != (3,) or not np.all(np.isfinite(heading)):
+            raise ValueError(f"heading must be a finite 3-vector, got {heading!r}")
+        if not np.any(heading):
+            return np.empty(0, dtype=np.int64)
+        inner = reach + self.split_length()
+        ring = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2], inner + 2.0 * self.split_length())
         if len(ring) == 0:
             return ring
         d = session.vertices[ring] - c
-        ring = ring[np.einsum("ij,ij->i", d, d) >= reach * reach]
+        # A split length clear of the reach (so are the neighbours a collapse
+        # joins them to), and behind the tool: it moves away from them, so
+        # they get no nearer while it goes on this way.
+        ring = ring[(np.einsum("ij,ij->i", d, d) >= inner * inner) & (d @ heading <= 0.0)]
         # Only what the sculpting moved (or made where it moved): the
         # target's own tessellation elsewhere is the user's and stays.
         return ring[np.any(session.vertices[ring] != session.rest[ring], axis=1)]
@@ -312,7 +326,11 @@ class Remesher:
         short = self.coarsen_length()
         if short <= 0:
             return 0, 0.0
-        seeds = self.trail(session)
+        centre = np.array(session.pose.position, dtype=np.float64)
+        last, self._last_centre = self._last_centre, centre
+        if last is None:                      # the stroke's first frame: no heading yet
+            return 0, 0.0
+        seeds = self.trail(session, centre - last)
         if len(seeds) < 2:
             return 0, 0.0
         longest = self.coarsen_new_edge * self.split_length()
