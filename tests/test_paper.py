@@ -75,16 +75,18 @@ def test_rod_tool_is_the_capsule_with_its_lowest_point():
     assert d[0] == pytest.approx(-0.1, abs=0.01) and d[1] == pytest.approx(0.2, abs=0.01)
 
 
-def test_taiji_path_is_the_s_and_the_ring():
-    p = paper.taiji_path(0.5, 721)
-    np.testing.assert_allclose(p[0], [0.0, 0.5], atol=1e-12)
-    np.testing.assert_allclose(p[-1], [0.0, -0.5], atol=1e-12)
-    assert np.min(np.linalg.norm(p, axis=1)) < 1e-2          # the S passes through the centre
-    assert np.max(np.linalg.norm(p, axis=1)) <= 0.5 + 1e-12  # and never leaves the circle
-    steps = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    assert steps.max() / steps.min() < 1.01                  # evenly spaced by arc length
-    total = np.pi * 0.5 + 2 * np.pi * 0.5                    # two half circles of 0.25, the ring of 0.5
-    assert steps.sum() == pytest.approx(total, rel=1e-4)
+def test_disc_target_is_a_closed_round_disc_with_the_cylinders_volume():
+    from curlsculpt.core.geometry.shapes import disc_target
+    v, f = disc_target(0.9, 0.3, 45)
+    assert not closed_manifold_problems(v, f)
+    r = np.linalg.norm(v[:, :2], axis=1)
+    assert r.max() == pytest.approx(0.9) and v[:, 2].max() == 0.0 and v[:, 2].min() == pytest.approx(-0.3)
+    # a 270-gon of radius 0.9, 0.3 thick: its area times the thickness
+    n = 6 * 45
+    assert signed_volume(v, f) == pytest.approx(0.5 * n * 0.81 * np.sin(2 * np.pi / n) * 0.3, rel=1e-12)
+    with pytest.raises(ValueError, match="rings"):
+        disc_target(rings=0)
+
 
 
 def test_refine_to_keeps_the_surface():

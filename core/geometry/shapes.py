@@ -643,3 +643,81 @@ def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndar
     if problems:
         raise MeshError("open hand mesh: " + "; ".join(problems))
     return V, F
+
+
+def _zip_rings(inner, inner_angles, outer, outer_angles) -> list:
+    """Triangles (counter-clockwise seen from +z) between two closed rings of vertex ids.
+
+    Each ring's vertices are listed by increasing angle in [0, 2 pi); the
+    strip is walked by angle, each step taking the ring whose next vertex
+    comes first.
+    """
+    tris = []
+    i = j = 0
+    ni, no = len(inner), len(outer)
+    while i < ni or j < no:
+        a_in = inner_angles[(i + 1) % ni] + (2 * np.pi if i + 1 >= ni else 0.0)
+        a_out = outer_angles[(j + 1) % no] + (2 * np.pi if j + 1 >= no else 0.0)
+        if j < no and (i >= ni or a_out <= a_in):
+            tris.append((inner[i % ni], outer[j % no], outer[(j + 1) % no]))
+            j += 1
+        else:
+            tris.append((inner[i % ni], outer[j % no], inner[(i + 1) % ni]))
+            i += 1
+    return tris
+
+
+def disc_target(radius: float = 0.9, thickness: float = 0.3, rings: int = 45) -> tuple[np.ndarray, np.ndarray]:
+    """A closed round disc (a coin of clay), its top at z = 0, centred on the z axis.
+
+    Top and bottom are polar grids: a centre vertex and ``rings`` rings,
+    ring ``i`` at radius ``i h`` (``h = radius / rings``) with ``6 i``
+    vertices, so the triangles are near-equilateral everywhere; the wall has
+    rows about ``h`` tall.  A rotation about z maps the disc onto itself,
+    which is what the Tai Chi scene (Fig. 12, a bend about z) needs.
+
+    Returns
+    -------
+    vertices : (k, 3) float64
+    faces : (m, 3) int64, outward oriented
+    """
+    if not (np.isfinite(radius) and radius > 0 and np.isfinite(thickness) and thickness > 0):
+        raise ValueError(f"radius and thickness must be positive lengths, got {radius!r}, {thickness!r}")
+    if int(rings) != rings or rings < 1:
+        raise ValueError(f"rings must be an integer >= 1, got {rings!r}")
+    rings = int(rings)
+    h = radius / rings
+    pts: list = []
+
+    def polar(z):
+        pts.append((0.0, 0.0, z))
+        ids, angles = [[len(pts) - 1]], [[0.0]]
+        for i in range(1, rings + 1):
+            a = 2 * np.pi * np.arange(6 * i) / (6 * i)
+            start = len(pts)
+            pts.extend(zip(i * h * np.cos(a), i * h * np.sin(a), np.full(6 * i, z)))
+            ids.append(list(range(start, start + 6 * i)))
+            angles.append(list(a))
+        tris = [(ids[0][0], ids[1][j], ids[1][(j + 1) % 6]) for j in range(6)]
+        for i in range(1, rings):
+            tris += _zip_rings(ids[i], angles[i], ids[i + 1], angles[i + 1])
+        return ids[-1], tris
+
+    top_rim, top = polar(0.0)
+    bottom_rim, bottom = polar(-float(thickness))
+    faces = top + [(a, c, b) for a, b, c in bottom]          # the bottom faces -z
+    n_rows = max(1, int(np.ceil(thickness / h)))
+    k = 6 * rings
+    a = 2 * np.pi * np.arange(k) / k
+    rows = [top_rim]
+    for r in range(1, n_rows):
+        start = len(pts)
+        pts.extend(zip(radius * np.cos(a), radius * np.sin(a), np.full(k, -thickness * r / n_rows)))
+        rows.append(list(range(start, start + k)))
+    rows.append(bottom_rim)
+    j = np.arange(k)
+    jn = (j + 1) % k
+    for up, lo in zip(rows[:-1], rows[1:]):
+        up, lo = np.asarray(up), np.asarray(lo)
+        faces += list(zip(up[j], lo[j], lo[jn])) + list(zip(up[j], lo[jn], up[jn]))
+    return np.asarray(pts, dtype=np.float64), np.asarray(faces, dtype=np.int64)
