@@ -323,7 +323,8 @@ def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
 #: ``bench --growth``: the strokes of issue 14's growth cases.  A bend of the
 #: 75k-triangle bunny (the statue), the default sphere drag on a slab of
 #: 327k triangles (``earth_slab(336)``) and on the default slab, shallow
-#: drags (0.05 deep) on both, and 8 shallow drags back and forth.
+#: drags (0.05 deep) on both, 8 shallow drags back and forth, and a sweep
+#: of 12 shallow drags (0.04 to 0.08 deep, 0.8 long) on three slab sizes.
 GROWTH_DRAGS = (("drag-slab-327k", 336, None), ("drag-slab-327k-0.05", 336, 0.05), ("drag-slab-16k", 76, None),
                 ("drag-slab-16k-0.05", 76, 0.05))
 
@@ -440,7 +441,40 @@ def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -
                      **_deviation_cells(s.vertices, s.faces, reference, base),
                      "mark_height": float(s.vertices[:, 2].max() - v[:, 2].max()), "stopped": False,
                      "max_frame_ms": slowest})
+    for label, kw in (("before", dict(coarsen_ratio=None)), ("after", {})):
+        sweep = shallow_drag_sweep(kw)
+        rows.append({"case": f"{sweep['strokes']}-shallow-drags", "remesher": label,
+                     "tris_after": f"+{sweep['tris_added']}", "drift_pct": sweep["drift_pct"],
+                     "crossings": f"{sweep['crossings']} ({sweep['strokes_crossing']} strokes)",
+                     "max_frame_ms": sweep["max_frame_ms"]})
     return rows
+
+
+def shallow_drag_sweep(remesher_kw: dict, sizes=(60, 76, 90), depths=(0.04, 0.05, 0.06, 0.08),
+                       distance: float = 0.8) -> dict:
+    """Sphere drags ``distance`` long at each depth on slabs of each size (``earth_slab(n)``), summed.
+
+    Returns the strokes, the triangles they added, the crossing pairs
+    after them (exact) and how many strokes left any, the worst drift and
+    the slowest frame.
+    """
+    out = {"strokes": 0, "tris_added": 0, "crossings": 0, "strokes_crossing": 0, "drift_pct": 0.0,
+           "max_frame_ms": 0.0}
+    for n in sizes:
+        v, f = earth_slab(n)
+        for depth in depths:
+            spec = make_tool("sphere", max_band=0.2)
+            r = run_drag(tool=spec, target=(v, f), remesher=Remesher(spec.sdf.spacing, **remesher_kw),
+                         depth=depth, distance=distance)
+            s = r.pop("session")
+            pairs = len(self_intersections(s.vertices, s.faces))
+            out["strokes"] += 1
+            out["tris_added"] += r["tris_after"] - r["tris_before"]
+            out["crossings"] += pairs
+            out["strokes_crossing"] += int(pairs > 0)
+            out["drift_pct"] = max(out["drift_pct"], abs(r["drift_pct"]), key=abs)
+            out["max_frame_ms"] = max(out["max_frame_ms"], r["max_frame_ms"])
+    return out
 
 
 def _deviation_cells(vertices, faces, reference, base) -> dict:

@@ -68,7 +68,8 @@ def test_the_trail_lists_only_what_the_sculpting_moved_behind_the_tool(drags):
     assert len(trail) and np.all(np.any(s.vertices[trail] != s.rest[trail], axis=1))
     centre = s.pose.position
     reach = s.tool.bounding_radius + s.R
-    assert np.all(np.linalg.norm(s.vertices[trail] - centre, axis=1) >= reach + remesher.split_length())
+    assert np.all(np.linalg.norm(s.vertices[trail] - centre, axis=1) >= reach + remesher.trail_margin
+                  * remesher.split_length())
     assert np.all((s.vertices[trail] - centre) @ heading <= 0)
     assert len(remesher.trail(s, np.zeros(3))) == 0     # turning in place: nothing is behind
 
@@ -97,6 +98,7 @@ def test_repeated_strokes_stay_bounded_with_coarsening():
                                       (dict(coarsen_turn_deg=0), "coarsen_turn_deg"),
                                       (dict(coarsen_flat_deg=95), "coarsen_flat_deg"),
                                       (dict(coarsen_new_edge=1.5), "coarsen_new_edge"),
+                                      (dict(coarsen_min_angle_deg=70), "coarsen_min_angle_deg"),
                                       (dict(stroke_triangles=0), "stroke_triangles"),
                                       (dict(stroke_triangles=2.5), "stroke_triangles")])
 def test_bad_budgets_and_coarsening_settings_are_refused_by_name(kw, name):

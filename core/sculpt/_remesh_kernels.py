@@ -403,6 +403,25 @@ def _ring_flat(V, F, head, nxt, v, rx, ry, rz, flat_cos):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def _ring_angles_ok(V, F, head, nxt, v, other, mx, my, mz, angle_cos):
+    """With ``v`` at m, every triangle around it (not on edge v-other) keeps its smallest angle's cosine <= angle_cos."""
+    sx, sy, sz = V[v, 0], V[v, 1], V[v, 2]
+    V[v, 0], V[v, 1], V[v, 2] = mx, my, mz
+    ok = True
+    k = head[v]
+    while k >= 0 and ok:
+        f = k // 3
+        k = nxt[k]
+        i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
+        if i0 == other or i1 == other or i2 == other:
+            continue
+        if _max_angle_cos(V, i0, i1, i2) > angle_cos:
+            ok = False
+    V[v, 0], V[v, 1], V[v, 2] = sx, sy, sz
+    return ok
+
+
+@nb.njit(**NUMBA_FLAGS)
 def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
     """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
     n = _corner_count(head, nxt, verts)
@@ -432,7 +451,7 @@ def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
 
 @nb.njit(**NUMBA_FLAGS)
 def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds,
-                    flat_cos=-2.0):
+                    flat_cos=-2.0, angle_cos=2.0):
     """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
 
     Candidates go shortest first, each checked against the mesh as it is
@@ -442,8 +461,9 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
     the midpoint too long for :func:`split_around` (``fine``/``outside``),
     which would undo the collapse.  With ``flat_cos`` > -1 (coarsening) the
     surface around the edge must also be flat: every triangle around either
-    end within arccos(flat_cos) of the normal of the edge's first triangle.
-    A collapse keeps the lower-index end at
+    end within arccos(flat_cos) of the normal of the edge's first triangle,
+    and with ``angle_cos`` < 1 every triangle left around the midpoint must
+    keep its smallest angle above arccos(angle_cos).  A collapse keeps the lower-index end at
     the midpoint (current and rest) and removes the other end and the two
     triangles on the edge.  Later rounds look at the edges around the
     merged vertices.  Dead rows are then filled with the last live rows and
@@ -507,6 +527,9 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
             mz = 0.5 * (V[a, 2] + V[b, 2])
             if not (_ring_sound(V, F, head, nxt, a, b, mx, my, mz, cos_min, degenerate_rel)
                     and _ring_sound(V, F, head, nxt, b, a, mx, my, mz, cos_min, degenerate_rel)):
+                continue
+            if angle_cos < 1.0 and not (_ring_angles_ok(V, F, head, nxt, a, b, mx, my, mz, angle_cos)
+                                        and _ring_angles_ok(V, F, head, nxt, b, a, mx, my, mz, angle_cos)):
                 continue
             if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
                                      sdf_origin, inv_sp, R, fine2, outside2)

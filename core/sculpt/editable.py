@@ -173,7 +173,8 @@ class EditableMesh:
 
     def collapse_around(self, seeds: np.ndarray, short: float, tool: ToolAtPose, R: float, fine: float,
                         outside: float, max_normal_turn_deg: float = 60.0,
-                        max_rounds: int = 8, flat_deg: float | None = None) -> tuple[np.ndarray, int]:
+                        max_rounds: int = 8, flat_deg: float | None = None,
+                        min_angle_deg: float | None = None) -> tuple[np.ndarray, int]:
         """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
 
         See :func:`curlsculpt.core.sculpt._remesh_kernels.collapse_around`:
@@ -182,7 +183,9 @@ class EditableMesh:
         too long for :meth:`split_around` with ``tool``, ``R``,
         ``fine``/``outside``; with ``flat_deg`` (coarsening), also only where
         every triangle around both ends lies within that many degrees of the
-        edge's first triangle (a flat patch).  The buffers are compacted (vertices and faces
+        edge's first triangle (a flat patch), and with ``min_angle_deg``
+        only where every triangle left keeps its smallest angle above it.
+        The buffers are compacted (vertices and faces
         renumbered: ``renumbered`` goes up); the volume is updated.
 
         Returns
@@ -194,7 +197,8 @@ class EditableMesh:
             self._buffers(), len(self.vertices), len(self.faces), np.ascontiguousarray(seeds, dtype=np.int64),
             float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
             tool, float(R), float(fine), float(outside), int(max_rounds),
-            -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))))
+            -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))),
+            2.0 if min_angle_deg is None else float(np.cos(np.radians(min_angle_deg))))
         if count == 0:
             return merged, 0
         self._set_counts(nv, nf)

@@ -24,15 +24,16 @@ Coarsening and budgets
 ----------------------
 Splits only add triangles; a drag leaves a trail of fine triangles behind
 the tool (sheared, refined under it) where the result is flat.  With
-``coarsen_ratio`` set, each frame also collapses, in the ring just outside
-the tool's reach (``bounding_radius + R`` from its centre, out to two split
-lengths beyond: where the tool just passed and nothing moves any more),
-the edges shorter than ``coarsen_ratio x base_length`` whose surroundings
+``coarsen_ratio`` set, each frame ends by collapsing, in a ring clear of
+the tool's reach and behind it (:meth:`Remesher.trail`: where the tool just
+passed and nothing moves any more), the edges shorter than
+``coarsen_ratio x base_length`` whose surroundings
 are flat (every triangle around both ends within ``coarsen_flat_deg`` of
 the edge's own, and none turning more than ``coarsen_turn_deg`` under the
 collapse) and
 whose new edges stay below ``coarsen_new_edge`` times the split length (so
-splits and collapses never undo each other).  Merged vertices are placed by
+splits and collapses never undo each other), leaving no triangle with an
+angle under ``coarsen_min_angle_deg``.  Merged vertices are placed by
 replay, on the exact surface.  Two triangle budgets end a stroke cleanly
 when reached (:attr:`Remesher.stop_reason`): ``max_triangles`` for the
 target (the session) and ``stroke_triangles`` for what one stroke may add.
@@ -108,6 +109,10 @@ class Remesher:
     coarsen_new_edge : float
         A coarsening collapse's new edges must stay below this fraction of
         the outside split length (0 < fraction <= 1).
+    coarsen_min_angle_deg : float
+        ... and every triangle it leaves must keep its smallest angle above
+        this (degrees): coarse triangles that the tool reaches again are
+        advected before they are split, and slivers fold first.
     base_length : float, optional
         The base length (scene units).  By default the median edge length of
         the session's rest mesh when it starts; a session that continues from
@@ -128,7 +133,8 @@ class Remesher:
                  max_triangles: int = DEFAULT_MAX_TRIANGLES, base_length: float | None = None,
                  stroke_triangles: int | None = DEFAULT_STROKE_TRIANGLES,
                  coarsen_ratio: float | None = DEFAULT_COARSEN_RATIO, coarsen_turn_deg: float = 5.0,
-                 coarsen_new_edge: float = 0.8, coarsen_flat_deg: float = 15.0):
+                 coarsen_new_edge: float = 0.7, coarsen_flat_deg: float = 15.0,
+                 coarsen_min_angle_deg: float = 20.0):
         if not (np.isfinite(feature_size) and feature_size > 0):
             raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
         if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
@@ -166,6 +172,13 @@ class Remesher:
         if not (isinstance(coarsen_flat_deg, (int, float, np.integer, np.floating)) and 0 < coarsen_flat_deg < 90):
             raise ValueError(f"coarsen_flat_deg must be an angle in (0, 90) degrees, got {coarsen_flat_deg!r}")
         self.coarsen_flat_deg = float(coarsen_flat_deg)
+        if not (isinstance(coarsen_min_angle_deg, (int, float, np.integer, np.floating))
+                and 0 <= coarsen_min_angle_deg < 60):
+            raise ValueError(f"coarsen_min_angle_deg must be an angle in [0, 60) degrees, got "
+                             f"{coarsen_min_angle_deg!r}")
+        self.coarsen_min_angle_deg = float(coarsen_min_angle_deg)
+        #: The trail starts this many outside split lengths beyond the tool's reach.
+        self.trail_margin = 2.0
         self.coarsen_new_edge = float(coarsen_new_edge)
         #: Collapses made by coarsening, all strokes together.
         self.coarsened = 0
@@ -290,10 +303,11 @@ class Remesher:
     def trail(self, session, heading: np.ndarray) -> np.ndarray:
         """Indices (k,) int64 of the vertices coarsening looks at: the ring just outside the tool's reach.
 
-        Between ``bounding_radius + R`` plus one outside split length and
-        two split lengths more from the tool's centre (the field no longer
-        moves them, nor the neighbours a collapse joins them to: it acts
-        only within ``R`` of the tool), and behind it: ``heading`` (3,) is the
+        Between ``bounding_radius + R`` plus ``trail_margin`` (2) outside
+        split lengths and two split lengths more from the tool's centre (the
+        field no longer moves them, nor the neighbours a collapse joins them
+        to, nor the triangles between them and the band: it acts only within
+        ``R`` of the tool), and behind it: ``heading`` (3,) is the
         way the centre moves (a press's rim, a drag's trail lie behind), so
         they come no nearer while the tool goes on that way and the coarse
         triangles are not dragged into the band again.  Empty for a zero
@@ -308,7 +322,7 @@ class Remesher:
             raise ValueError(f"heading must be a finite 3-vector, got {heading!r}")
         if not np.any(heading):
             return np.empty(0, dtype=np.int64)
-        inner = reach + self.split_length()
+        inner = reach + self.trail_margin * self.split_length()
         ring = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2], inner + 2.0 * self.split_length())
         if len(ring) == 0:
             return ring
@@ -336,7 +350,8 @@ class Remesher:
         longest = self.coarsen_new_edge * self.split_length()
         merged, count = session.mesh.collapse_around(seeds, short, session.tool_at_pose(), session.R, longest,
                                                      longest, max_normal_turn_deg=self.coarsen_turn_deg,
-                                                     flat_deg=self.coarsen_flat_deg)
+                                                     flat_deg=self.coarsen_flat_deg,
+                                                     min_angle_deg=self.coarsen_min_angle_deg)
         self.coarsened += count
         if len(merged) == 0:
             return count, 0.0
@@ -423,9 +438,6 @@ class Remesher:
                                                           self.collapse_length(), fine, outside)
             if len(merged):
                 replay_ms += self._place_by_replay(session, merged)
-        n_coarse, coarse_ms = self._coarsen(session)
-        n_collapses += n_coarse
-        replay_ms += coarse_ms
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).
@@ -433,5 +445,11 @@ class Remesher:
             seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
             seeds = seeds[seeds < len(session.vertices)]
             self.n_flips += session.mesh.flip_edges(seeds)
+        # Coarsening last: its collapses renumber vertices, and the flips'
+        # seeds (this frame's new vertices, appended last, are the first to
+        # be moved into the holes) must be looked at before that.
+        n_coarse, coarse_ms = self._coarsen(session)
+        n_collapses += n_coarse
+        replay_ms += coarse_ms
         remesh_ms = 1e3 * (time.perf_counter() - t0) - replay_ms
         return n_splits, n_collapses, remesh_ms, replay_ms
