@@ -186,7 +186,7 @@ class Remesher:
         #: position making triangles cross (:meth:`_undo_crossing_placements`).
         self.coarsen_kept = 0
         self._stroke_start: int | None = None
-        self._last_centre: np.ndarray | None = None     # the tool's centre at the last coarsening
+        self._last_centres: dict[int, np.ndarray] = {}    # each tool's centre at its last coarsening
         self.capped = False
         #: Set (with a reason for the user) in the frame that reaches the
         #: triangle cap or in which replayed vertices fold faster than
@@ -213,7 +213,7 @@ class Remesher:
         """Forget the last stroke's stop (called by the session when a stroke begins)."""
         self.stop_reason = None
         self._stroke_start = None
-        self._last_centre = None
+        self._last_centres.clear()
 
     def split_length(self) -> float:
         """Split length outside the band (scene units)."""
@@ -341,10 +341,12 @@ class Remesher:
         if short <= 0:
             return 0, 0.0
         centre = np.array(session.pose.position, dtype=np.float64)
-        last, self._last_centre = self._last_centre, centre
+        tool = getattr(session, "active", 0)          # several tools: each its own heading
+        last = self._last_centres.get(tool)
+        self._last_centres[tool] = centre
         if last is None:                      # the stroke's first frame: no heading yet
             return 0, 0.0
-        seeds = self.trail(session, centre - last)
+        seeds = self._clear_of_other_tools(session, self.trail(session, centre - last))
         if len(seeds) < 2:
             return 0, 0.0
         longest = self.coarsen_new_edge * self.split_length()
@@ -360,6 +362,25 @@ class Remesher:
         t0 = time.perf_counter()
         self._undo_crossing_placements(session, merged, at_midpoint)
         return count, ms + 1e3 * (time.perf_counter() - t0)
+
+    def _clear_of_other_tools(self, session, seeds: np.ndarray) -> np.ndarray:
+        """``seeds`` without those within ``trail_margin`` split lengths of another tool's reach.
+
+        With several tools (``SculptSession.add_tool``) the trail of the one
+        acting may lie in another's band, where the field still moves it.
+        """
+        tools, poses = getattr(session, "tools", ()), getattr(session, "poses", ())
+        if len(tools) < 2 or len(seeds) == 0:
+            return seeds
+        keep = np.ones(len(seeds), dtype=bool)
+        active = getattr(session, "active", 0)
+        for t, (other, pose) in enumerate(zip(tools, poses)):
+            if t == active:
+                continue
+            clear = other.bounding_radius + session.R + self.trail_margin * self.split_length()
+            d = session.vertices[seeds] - pose.position
+            keep &= np.einsum("ij,ij->i", d, d) >= clear * clear
+        return seeds[keep]
 
     def _undo_crossing_placements(self, session, merged, at_midpoint) -> None:
         """Put back at their midpoints the merged vertices whose replayed position makes triangles cross.
