@@ -198,8 +198,8 @@ def test_tool_and_target_from_file(tmp_path):
 def test_resources_have_provenance():
     notice = (RES / "NOTICE.md").read_text()
     shipped = sorted(p.name for p in RES.iterdir() if p.suffix in (".off", ".obj", ".ply", ".stl"))
-    assert shipped == ["bunny.off", "bunny_low.ply", "foot_left.obj", "foot_right.obj",
-                       "hand_fist.off", "hand_open.ply"]
+    assert shipped == ["bunny.off", "bunny_low.ply", "fandisk.off", "foot_left.obj", "foot_right.obj",
+                       "hand_fist.off", "hand_open.ply", "man.off"]
     for name in shipped:
         assert name in notice
     assert "licence" in notice.lower() and "Stanford" in notice
