@@ -607,27 +607,40 @@ def test_every_print_scene_has_a_demo_button_and_a_key(window):
         assert button.text() == f"{scene.capitalize()} demo" and button in window.panel.demo_buttons
 
 
-def test_main_runs_event_loop(qapp, qtbot):
+def test_main_runs_event_loop(tmp_path):
     """``curlsculpt.app.window.main`` opens the window on the default scene and runs the event loop.
 
-    Last in the file on purpose: once the application's event loop has been
-    quit, ``qtbot.wait`` returns at once and no timer fires in later tests.
+    In a process of its own: once an application's event loop has been
+    quit, no timer fires again in that process, which would stall every
+    later test that waits on the window's timer.
     """
-    from PySide6.QtCore import QTimer
-
-    from curlsculpt.app import window as window_module
-    seen = {}
-
-    def quit_soon():
-        wins = [w for w in qapp.topLevelWidgets() if isinstance(w, window_module.MainWindow) and w.isVisible()]
-        seen["windows"] = wins
-        seen["tool"] = wins[0].controller.tool.name if wins else None
-        for w in wins:
-            w.close()
-        qapp.quit()
-    QTimer.singleShot(300, quit_soon)
-    assert window_module.main([]) == 0
-    assert len(seen["windows"]) == 1 and seen["tool"] == "sphere"
+    import os
+    import subprocess
+    import sys
+    code = """
+import sys
+from PySide6 import QtWidgets
+from PySide6.QtCore import QTimer
+app = QtWidgets.QApplication(sys.argv[:1])
+from curlsculpt.app import window as window_module
+seen = {}
+def quit_soon():
+    wins = [w for w in app.topLevelWidgets() if isinstance(w, window_module.MainWindow) and w.isVisible()]
+    seen["windows"] = len(wins)
+    seen["tool"] = wins[0].controller.tool.name if wins else None
+    seen["ticks"] = wins[0].frames_drawn if wins else 0
+    for w in wins:
+        w.confirm_close = False
+        w.close()
+    app.quit()
+QTimer.singleShot(1500, quit_soon)
+rc = window_module.main([])
+print(rc, seen["windows"], seen["tool"], seen["ticks"] > 0)
+"""
+    env = dict(os.environ, XDG_CONFIG_HOME=str(tmp_path / "config"), XDG_DATA_HOME=str(tmp_path / "data"))
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["0", "1", "sphere", "True"], (run.stdout, run.stderr)
 
 
 def test_crossings_label_shows_the_live_count_until_the_exact_check_answers(window):
