@@ -243,12 +243,7 @@ def cmd_scene_file(args, names) -> int:
 
 def cmd_several_tools(args) -> int:
     """``run walk`` and ``run clap``: their tools, target and motion are the scene's own."""
-    fixed = [name for name, value in (("--tool", args.tool), ("--target", args.target), ("--tool-size", args.tool_size),
-                                      ("--frames", args.frames), ("--distance", args.distance),
-                                      ("--spin", args.spin), ("--angle", args.angle), ("--axis", args.axis),
-                                      ("--region", args.region), ("--band-detail", args.band_detail),
-                                      ("--max-triangles", args.max_triangles))
-             if value is not None] + (["--no-remesh"] if not args.remesh else []) + (["--repair"] if args.repair else [])
+    fixed = [flag for flag in _options_given(args) if flag not in ("--depth", "--radius", "--falloff")]
     if fixed:
         verb = "does" if len(fixed) == 1 else "do"
         print(f"curlsculpt: {', '.join(fixed)} {verb} not apply to {args.scene}: its tools, target and motion "

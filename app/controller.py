@@ -40,6 +40,32 @@ DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "tu
 #: The field radius R the window offers (scene units): the R slider's range and step.
 R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
 
+#: R is refused below this fraction of the target's median edge length (as loaded).
+R_EDGE_FRACTION = 0.25
+
+
+def R_refusal(c, R: float) -> str | None:  # noqa: N802 - R is the paper's name
+    """Why the field radius ``R`` cannot work in the scene of controller ``c``, or None if it can.
+
+    Two choices cannot work, whatever the units: a band thinner than one
+    cell of the tool's distance grid (the distance, hence the field, is
+    not resolved inside it), and a band much thinner than the target's
+    edges (under ``R_EDGE_FRACTION`` of their median length: the field
+    would pull single vertices out of their triangles).
+    """
+    spacing = float(c.tool.sdf.spacing)
+    if R < spacing:
+        return (f"R = {R:.3g} is below the tool's distance grid spacing ({spacing:.3g} scene units): the band "
+                f"would be thinner than one cell of the grid, which cannot resolve the field in it. Use R of at "
+                f"least {spacing:.3g}, or a tool with a finer grid.")
+    edge = getattr(c, "base_length", None)
+    if edge and R < R_EDGE_FRACTION * edge:
+        return (f"R = {R:.3g} is under a quarter of the target's edge length ({edge:.3g} scene units): the band "
+                f"would hold single vertices, which the field would pull out of their triangles. Use R of at "
+                f"least {R_EDGE_FRACTION * edge:.3g}, or a finer target.")
+    return None
+
+
 #: With remeshing off, the window warns (once each time it is passed) when
 #: the volume drift exceeds this many percent.
 DRIFT_WARNING_PCT = 0.5
@@ -366,10 +392,18 @@ class SculptController:
         self.set_field(self.R, falloff)
 
     def set_field(self, R: float, falloff: str) -> None:
-        """Set R and the falloff together (one restart at most)."""
+        """Set R and the falloff together (one restart at most).
+
+        Raises ValueError with the reason for an R that cannot work in this
+        scene (:func:`R_refusal`), and changes nothing.
+        """
         if falloff not in FALLOFF_NAMES:
             raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")
         R = float(R)
+        if R != self.R:
+            why = R_refusal(self, R)
+            if why is not None:
+                raise ValueError(why)
         if R != self.R or falloff != self.falloff:
             self._restart(R=R, falloff=falloff)
 

@@ -19,36 +19,10 @@ from curlsculpt.core.scenes import PRINT_SCENES
 from curlsculpt.core.tool.library import target_names
 
 from . import keymap
-from .controller import FALLOFF_NAMES, R_MAX, R_MIN, R_STEP
+from .controller import FALLOFF_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
 WIDTH = 250
-#: R is refused below this fraction of the target's median edge length (as loaded).
-R_EDGE_FRACTION = 0.25
-
-
-def R_refusal(c, R: float) -> str | None:  # noqa: N802 - R is the paper's name
-    """Why the field radius ``R`` cannot work in the scene of controller ``c``, or None if it can.
-
-    Two choices cannot work, whatever the units: a band thinner than one
-    cell of the tool's distance grid (the distance, hence the field, is
-    not resolved inside it), and a band much thinner than the target's
-    edges (under ``R_EDGE_FRACTION`` of their median length: the field
-    would pull single vertices out of their triangles).
-    """
-    spacing = float(c.tool.sdf.spacing)
-    if R < spacing:
-        return (f"R = {R:.3g} is below the tool's distance grid spacing ({spacing:.3g} scene units): the band "
-                f"would be thinner than one cell of the grid, which cannot resolve the field in it. Use R of at "
-                f"least {spacing:.3g}, or a tool with a finer grid.")
-    edge = getattr(c, "base_length", None)
-    if edge and R < R_EDGE_FRACTION * edge:
-        return (f"R = {R:.3g} is under a quarter of the target's edge length ({edge:.3g} scene units): the band "
-                f"would hold single vertices, which the field would pull out of their triangles. Use R of at "
-                f"least {R_EDGE_FRACTION * edge:.3g}, or a finer target.")
-    return None
-
-
 def scale_text(c) -> str:
     """The scene's lengths for the panel: files carry no units, so scene units and the target's size."""
     vertices = c.base[0]
@@ -248,7 +222,7 @@ class Panel(QtWidgets.QScrollArea):
             return
         with _quiet(self.r_slider):
             self.show_R(c.R)
-        self.main._error("Field radius", why)
+        self.main._error("Field radius", why)        # the controller would refuse it too
 
     def _remesh_toggled(self, on: bool) -> None:
         self.main.set_remesh(on)

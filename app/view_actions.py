@@ -8,6 +8,7 @@ from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
 from . import keymap
+from .controller import R_refusal
 
 
 class ViewActions:
@@ -111,7 +112,12 @@ class ViewActions:
         lo, hi, step = self.controller.R_range
         R = min(max(self.controller.R + sign * step, lo), hi)
         if abs(R - self.controller.R) > 1e-9 * step:
-            self.set_R(float(f"{round(R / step) * step:.6g}"))
+            R = float(f"{round(R / step) * step:.6g}")
+            why = R_refusal(self.controller, R)
+            if why is not None:                  # a key step: said in the status bar, not a dialog
+                self._status(why, 10000)
+                return
+            self.set_R(R)
         self._status(f"Field radius R = {self.controller.R:.3g}")
 
     def show_shortcuts(self) -> None:

@@ -513,3 +513,16 @@ def test_live_check_counts_what_the_exact_check_of_the_region_finds():
     assert check.poll() == ("g", len(find_crossings(s.vertices, s.faces))) and check.poll() is None
     far = np.array([50.0, 50.0, 50.0, 0.1])
     assert crossings_in_region(s.vertices, s.faces, far) == 0
+
+
+def test_an_R_that_cannot_work_is_refused_by_the_controller_with_the_reason_and_changes_nothing():
+    """Regression: only the panel's slider refused such an R; the [ ] keys and scripts went through."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    c = SculptController()
+    c.set_target(earth_slab(8))                      # edges of 0.25: R under 0.0625 holds single vertices
+    session, R = c.session, c.R
+    with pytest.raises(ValueError, match="under a quarter of the target's edge length"):
+        c.set_R(0.05)
+    assert c.R == R and c.session is session
+    c.set_R(0.07)                                    # above a quarter of the edges: taken
+    assert c.R == 0.07

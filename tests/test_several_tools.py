@@ -206,3 +206,9 @@ def test_run_clap_json_and_refusal_of_options_the_scene_fixes(capsys, tmp_path):
     assert main(["run", "walk", "--tool", "foot", "--frames", "9"]) == 2
     err = capsys.readouterr().err
     assert "--tool, --frames do not apply to walk" in err
+
+
+def test_run_walk_refuses_the_triangle_budgets_it_does_not_take(capsys):
+    from curlsculpt.app.cli import main
+    assert main(["run", "walk", "--stroke-triangles", "1000", "--max-triangles", "9"]) == 2
+    assert "--max-triangles, --stroke-triangles do not apply to walk" in capsys.readouterr().err
