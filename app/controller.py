@@ -29,7 +29,7 @@ from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, pre
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
 from curlsculpt.core.tool.library import TOOL_ALIASES
-from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
+from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool, mirrored_tool
 
 from .live_check import LiveCrossingCheck
 
@@ -184,6 +184,11 @@ class SculptController:
         #: The other tools in the scene, parked where they were left (lifted,
         #: never deforming): (ToolSpec, Pose) pairs, next to move first.
         self.parked: list[tuple[ToolSpec, Pose]] = []
+        #: Mirror mode (:meth:`set_mirror`): a mirror image of the tool moves
+        #: with it across the plane x = :attr:`mirror_x`, both acting at once.
+        self.mirror = False
+        self.mirror_x = 0.0
+        self._mirrored: tuple | None = None        # (tool, its mirror image) last made
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -192,11 +197,74 @@ class SculptController:
         """A session on ``vertices, faces``; its remesher splits at the loaded
         target's length, or, for a ``new_target``, at one taken from this mesh."""
         tool = self.tool if tool is None else tool
-        return SculptSession(vertices, faces, tool.sdf, pose,
-                             R=self.R if R is None else R,
-                             falloff=self.falloff if falloff is None else falloff,
-                             remesher=self._remesher(tool, None if new_target else self.base_length),
-                             check_crossings=False)      # checked live, off the frame's path
+        session = SculptSession(vertices, faces, tool.sdf, pose,
+                                R=self.R if R is None else R,
+                                falloff=self.falloff if falloff is None else falloff,
+                                remesher=self._remesher(tool, None if new_target else self.base_length),
+                                check_crossings=False)      # checked live, off the frame's path
+        if self.mirror:
+            session.add_tool(self.mirror_tool(tool).sdf, self.mirrored_pose(pose))
+        return session
+
+    # ------------------------------------------------------------------ mirror
+    def mirror_tool(self, tool: ToolSpec | None = None) -> ToolSpec:
+        """The mirror image of ``tool`` (default: the moving one), made once per tool."""
+        tool = self.tool if tool is None else tool
+        if self._mirrored is None or self._mirrored[0] is not tool:
+            self._mirrored = (tool, mirrored_tool(tool))
+        return self._mirrored[1]
+
+    def mirrored_pose(self, pose: Pose) -> Pose:
+        """``pose`` reflected across the plane x = :attr:`mirror_x`, as the mirror image takes it.
+
+        With ``S`` the reflection of x, the mirrored tool (the tool's shape
+        reflected in its own frame) sits at ``S (c - m) + m`` turned by
+        ``S Q S``, a proper rotation: every point of the tool lands on the
+        reflection of where it was.
+        """
+        flip = np.diag([-1.0, 1.0, 1.0])
+        c = pose.position.copy()
+        c[0] = 2.0 * self.mirror_x - c[0]
+        return Pose(c, flip @ pose.rotation @ flip)
+
+    def set_mirror(self, on: bool) -> bool:
+        """Mirror mode on or off; returns whether it is on.
+
+        On, the session carries two tools: the one the user moves and its
+        mirror image (:meth:`mirror_tool`) across the plane x =
+        :attr:`mirror_x` through the middle of the target as loaded, both
+        engaged together: the field is the sum of theirs
+        (``SculptSession.step_tools``; where their bands overlap, at the
+        plane, neither tool's surface condition holds, docs/method.md).
+        The shape is kept (a fresh session continues from it); refused,
+        with a notice, while the mirror image would start inside the target.
+        """
+        on = bool(on)
+        if on == self.mirror:
+            return self.mirror
+        self.stop_stroke()
+        self.mirror = on
+        try:
+            session = self._new_session(self.session.vertices, self.session.faces, self.pose)
+            if on:
+                inside = session.vertices_inside_tool(tool=1)
+                if len(inside):
+                    raise ValueError(f"the mirror image of the tool would start inside the target "
+                                     f"({len(inside):,} vertices): lift the tool first")
+        except ValueError as exc:
+            self.mirror = not on
+            self.notice = f"Mirror not turned on: {exc}"
+            return self.mirror
+        self.session = session
+        self._clear_stroke_crossings()
+        self.last_stats = None
+        return self.mirror
+
+    def _step_session(self, pose: Pose, engaged: bool) -> StepStats:
+        """One frame of the session: the tool, and in mirror mode its mirror image with it."""
+        if len(self.session.tools) > 1:
+            return self.session.step_tools([pose, self.mirrored_pose(pose)], [engaged, engaged])
+        return self.session.step(pose, engaged=engaged)
 
     def start_pose(self, vertices=None, tool: ToolSpec | None = None, xy=(0.0, 0.0), R=None) -> Pose:
         """Tool pose hovering just clear of the target's top (lowest point 1.05 R above)."""
@@ -227,10 +295,15 @@ class SculptController:
             tool = make_tool("sphere", size=SPHERE_RADIUS * unit, max_band=R_MAX * unit)
         centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
         pose = self.start_pose(vertices, tool=tool, xy=centre[:2], R=R)
+        mirror_x, self.mirror_x = self.mirror_x, float(centre[0])     # the mirror plane: the target's middle
         # Every session on this target splits at the same length: a ratio of
         # the target's tessellation as loaded, not of whatever a later
         # session starts from (a refined print would shrink it).
-        session = self._new_session(vertices, faces, pose, R=R, tool=tool, new_target=True)   # validates first
+        try:
+            session = self._new_session(vertices, faces, pose, R=R, tool=tool, new_target=True)   # validates first
+        except BaseException:
+            self.mirror_x = mirror_x
+            raise
         if unit != self.unit:
             self._rescale(unit, tool)
         self.base_length = median_edge_length(session.rest, session.faces)
@@ -442,6 +515,8 @@ class SculptController:
             self.effect_release()
         if on and not self.engaged:
             inside = self.session.vertices_inside_tool(self.pose)
+            if len(self.session.tools) > 1 and not len(inside):
+                inside = self.session.vertices_inside_tool(self.mirrored_pose(self.pose), tool=1)
             if len(inside):
                 self.notice = (f"The tool is inside the target ({len(inside):,} vertices): "
                                "raise it clear of the surface before engaging")
@@ -796,6 +871,8 @@ class SculptController:
             s.truncate_recording(snap.n_frames)
             s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
             s.pose = self.pose
+            if len(s.tools) > 1:
+                s.poses[1] = self.mirrored_pose(self.pose)
             s.stroke_stopped = None
             if s.remesher is not None:
                 s.remesher.new_stroke()
@@ -896,7 +973,7 @@ class SculptController:
         snapshot = self._snapshot() if engaged and self._snapshot_pending else None
         faces_before = self.session.faces
         try:
-            stats = self.session.step(pose, engaged=engaged)
+            stats = self._step_session(pose, engaged)
         except ToolInsideTargetError:
             # Engaged while a new session began (R or falloff changed) with the
             # tool in the target: lift it, as set_engaged would have refused.

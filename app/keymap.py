@@ -67,6 +67,8 @@ KEYMAP: tuple[Shortcut, ...] = (
     Shortcut(("Ctrl+Shift+O",), "load_tool_dialog", "load a closed mesh file as the tool"),
     Shortcut(("Shift+A",), "add_tool", "add another tool beside this one (it moves; the other stays)"),
     Shortcut(("N",), "switch_tool", "move the next tool (the one moving now stays where it is)"),
+    Shortcut(("X",), "toggle_mirror", "mirror on / off: the tool's mirror image across the target's middle "
+                                      "sculpts with it"),
     Shortcut(("F1",), "show_shortcuts", "list the keys and mouse gestures"),
     Shortcut(("Esc",), "stop_stroke", "stop a playing stroke, lift the tool"),
 )

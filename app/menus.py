@@ -27,7 +27,7 @@ MENUS: tuple[tuple[str, tuple], ...] = (
     ("&View", ("toggle_wireframe", "toggle_tool_visible", "toggle_band", "toggle_antialiasing", None,
                "view_front", "view_right",
                "view_top", "reset_camera")),
-    ("&Tool", ("@tools", None, "load_tool_dialog", None, "add_tool", "switch_tool", "remove_parked_tools", None,
+    ("&Tool", ("@tools", None, "load_tool_dialog", None, "add_tool", "switch_tool", "remove_parked_tools", "toggle_mirror", None,
                "smaller_R", "larger_R", None, "toggle_sculpt_mode", "toggle_band_detail")),
     ("&Demos", ("footprint_demo", "handprint_demo", None, "@figures", None, "stop_stroke")),
     ("&Help", ("show_shortcuts", "about")),
@@ -39,7 +39,7 @@ TEXTS = {"close": "Quit", "about": "About CurlSculpt", "remove_parked_tools": "R
 
 #: Entries with a check mark: action -> name of the window property it shows.
 CHECKED = {"toggle_antialiasing": "antialiasing", "toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",
-           "toggle_sculpt_mode": "sculpt_mode", "toggle_band_detail": "band_detail"}
+           "toggle_sculpt_mode": "sculpt_mode", "toggle_band_detail": "band_detail", "toggle_mirror": "mirror"}
 
 
 def entry_text(action: str) -> str:

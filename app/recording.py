@@ -63,7 +63,7 @@ from curlsculpt.core.scene_file import (
 from curlsculpt.core.scenes import make_target
 from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS
 
-from . import settings
+from . import keymap, settings
 from .controller import EFFECT_TURN_PER_TICK
 from .jobs import Job
 
@@ -132,6 +132,10 @@ class RecordingActions:
             return False
         if not Path(path).parent.is_dir():
             self._error("Record", f"Cannot record to {path}: its folder does not exist")
+            return False
+        if c.mirror:                        # the mirror image would be missing from the file's tools
+            self._status(f"Recording takes the one tool the pointer moves: turn mirror off "
+                         f"({keymap.key('toggle_mirror')}) to record")
             return False
         session = c.session
         if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):

@@ -1,4 +1,4 @@
-"""The window's actions for more than one tool: add one, move the next, remove the others.
+"""The window's actions for more than one tool: add one, move the next, remove the others, mirror.
 
 :class:`ToolActions` is a mixin of :class:`curlsculpt.app.window.MainWindow`.
 One tool moves at a time (the pointer and the keys drive it); the others
@@ -13,7 +13,34 @@ from . import keymap
 
 
 class ToolActions:
-    """Add a tool, switch to the next, remove the parked ones (a mixin of the main window)."""
+    """Add a tool, switch to the next, remove the parked ones, mirror mode (a mixin of the main window)."""
+
+    @property
+    def mirror(self) -> bool:
+        return self.controller.mirror
+
+    def toggle_mirror(self) -> None:
+        """Mirror mode on / off: the tool's mirror image across the target's middle acts with it."""
+        c = self.controller
+        c.set_mirror(not c.mirror)
+        self._sync_widgets()
+        if c.notice:                              # refused: the mirror image would start in the target
+            self._show_notice()
+        elif c.mirror:
+            self._status(f"Mirror on: the tool's mirror image across x = {c.mirror_x:.3g} sculpts with it "
+                         f"({keymap.key('toggle_mirror')} turns it off)")
+        else:
+            self._status("Mirror off")
+
+    def _sync_mirror(self) -> None:
+        """Show the mirror image while mirror mode is on (rebuilt when the tool changed), at its pose."""
+        c, vp = self.controller, self.viewport
+        want = c.mirror_tool() if c.mirror else None
+        if want is not vp.mirror_shown:
+            vp.set_mirror_tool(want)
+            self._dirty = True
+        if want is not None:
+            vp.set_mirror_pose(c.mirrored_pose(c.pose), c.engaged)
 
     def _sync_parked(self) -> None:
         """Redraw the parked tools if they changed (added, switched, cleared by a change of unit)."""

@@ -4,6 +4,7 @@
 """
 from __future__ import annotations
 
+import numpy as np
 from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
@@ -87,13 +88,16 @@ class ViewActions:
         """Tint the target where the field would act now (with the band shown and the tool visible),
         and put the touch cursor below the tool while nothing is in reach."""
         vp = self.viewport
-        index = self.controller.session.vertices_in_band() if vp.band_visible and vp.tool_visible else ()
+        c = self.controller
+        index = c.session.vertices_in_band() if vp.band_visible and vp.tool_visible else np.empty(0, np.int64)
+        if len(c.session.tools) > 1 and vp.band_visible and vp.tool_visible:       # mirror mode: both bands
+            index = np.union1d(index, c.session.vertices_in_band(c.mirrored_pose(c.pose), tool=1))
         if len(index) or vp.contact_count:
             vp.set_contact(index)
             self._dirty = True
-        below = self.controller.touch_point() if vp.tool_visible and not len(index) else None
+        below = c.touch_point() if vp.tool_visible and not len(index) else None
         if below is not None or (vp.cursor_actor is not None and vp.cursor_actor.GetVisibility()):
-            vp.set_cursor(below, self.controller.R)
+            vp.set_cursor(below, c.R)
             self._dirty = True
 
     def _show_band(self) -> None:

@@ -273,6 +273,9 @@ class Viewport:
         self.parked_actors: list = []
         #: The touch cursor: a ring on the target below the tool (:meth:`set_cursor`).
         self.cursor_actor = None
+        #: The tool's mirror image in mirror mode (:meth:`set_mirror_tool`), and the tool it shows.
+        self.mirror_actor = None
+        self.mirror_shown = None
 
     def _setup_lights(self) -> None:
         """A raking key light (relief reads well) plus a dim headlight.
@@ -439,6 +442,30 @@ class Viewport:
             actor.SetVisibility(self._tool_visible)
             self.parked_actors.append(actor)
 
+    def set_mirror_tool(self, tool, pose=None, engaged: bool = False) -> None:
+        """Show the mirror image ``tool`` (a ToolSpec) that moves with the tool, or remove it (None)."""
+        if self.mirror_actor is not None:
+            self.plotter.remove_actor(self.mirror_actor, render=False)
+            self.mirror_actor = None
+        self.mirror_shown = tool
+        if tool is None:
+            return
+        self.mirror_actor = self.plotter.add_mesh(
+            self._tool_polydata(tool), color=TOOL_LIFTED, opacity=1.0, smooth_shading=True, specular=0.4,
+            specular_power=30, name="mirror", reset_camera=False, render=False)
+        self.mirror_actor.SetVisibility(self._tool_visible)
+        if pose is not None:
+            self.set_mirror_pose(pose, engaged)
+
+    def set_mirror_pose(self, pose, engaged: bool) -> None:
+        """Place the mirror image at ``pose``, coloured as the tool is (orange and see-through engaged)."""
+        if self.mirror_actor is None:
+            return
+        self.mirror_actor.user_matrix = pose_matrix(pose)
+        prop = self.mirror_actor.prop
+        prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
+        prop.opacity = 0.6 if engaged else 1.0
+
     def set_tool_pose(self, pose, engaged: bool) -> None:
         """Place the tool (and its band) at ``pose``; orange and see-through when ``engaged``."""
         if self.tool_actor is None:
@@ -477,6 +504,8 @@ class Viewport:
             actor.SetVisibility(self._tool_visible)
         if self.cursor_actor is not None and not self._tool_visible:
             self.cursor_actor.SetVisibility(False)
+        if self.mirror_actor is not None:
+            self.mirror_actor.SetVisibility(self._tool_visible)
         self._refresh_band()
 
     # ------------------------------------------------------------------ band

@@ -158,6 +158,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
     def _sync_widgets(self) -> None:
         self.panel.sync(self.controller)
         self._sync_parked()
+        self._sync_mirror()
 
     def sync_view_axes(self) -> None:
         """Give the controller the camera's horizontal axes (for the arrow keys)."""
@@ -447,7 +448,10 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         """Hand what a tick changed to the viewport."""
         c = self.controller
         if result.pose_changed:
-            self.viewport.set_tool_pose(c.pose, result.stats.engaged if result.stats else c.engaged)
+            engaged = result.stats.engaged if result.stats else c.engaged
+            self.viewport.set_tool_pose(c.pose, engaged)
+            if c.mirror:
+                self.viewport.set_mirror_pose(c.mirrored_pose(c.pose), engaged)
             self._dirty = True
         if result.mesh_changed:
             self.viewport.update_target(c.session.vertices, c.session.faces)

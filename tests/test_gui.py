@@ -595,7 +595,7 @@ def test_shift_is_fine_motion_unless_the_keymap_binds_it(window):
     assert (look(Qt.Key_Z, Qt.ControlModifier), look(Qt.Key_Z, Qt.ControlModifier | Qt.ShiftModifier)) \
         == ("undo", "redo")
     assert look(Qt.Key_S, Qt.ControlModifier | Qt.ShiftModifier) == "save_dialog"
-    assert look(Qt.Key_Left, Qt.ControlModifier) is None and look(Qt.Key_X, Qt.NoModifier) is None
+    assert look(Qt.Key_Left, Qt.ControlModifier) is None and look(Qt.Key_G, Qt.NoModifier) is None
 
 
 def test_every_print_scene_has_a_demo_button_and_a_key(window):

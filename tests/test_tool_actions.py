@@ -1,5 +1,6 @@
 """More than one tool in the window: add one, move either, the parked one never acts (app/tool_actions.py)."""
 import numpy as np
+import pytest
 
 from curlsculpt.app.viewport import pose_matrix
 
@@ -90,3 +91,72 @@ def test_a_paper_figure_from_the_demos_menu_plays_off_the_gui_thread_and_becomes
     assert scene.figure in message and " 0 crossing pairs" in message
     assert len(window.viewport.target_mesh.points) >= len(c.session.vertices)   # shown (crease-split copies)
     assert not window.figure_demo("nosuch")
+
+
+def test_mirror_mode_prints_the_mirror_image_across_the_middle_at_the_same_time(window):
+    from curlsculpt.core.scenes import surface_height
+    from curlsculpt.core.tool.spec import make_tool
+    c, vp = window.controller, window.viewport
+    window._tool_ready(make_tool("foot"))                       # an asymmetric tool: a left foot
+    c.set_field(0.15, "smooth")                                 # the footprint's field (R 0.1 folds: issue 12)
+    c.set_goal_xy(c.mirror_x - 0.45, 0.0)
+    for _ in range(20):
+        window.tick()
+    window.trigger("toggle_mirror")
+    assert c.mirror and len(c.session.tools) == 2 and vp.mirror_actor is not None
+    mirrored = c.mirrored_pose(c.pose)
+    np.testing.assert_allclose(vp.mirror_actor.user_matrix, pose_matrix(mirrored))
+    assert mirrored.position[0] == pytest.approx(2 * c.mirror_x - c.pose.position[0])
+    assert np.linalg.det(mirrored.rotation) == pytest.approx(1.0)
+    top = float(c.session.vertices[:, 2].max())
+    press(window, depth=0.05)
+    v, f = c.session.vertices, c.session.faces
+    x = c.pose.position[0]
+    for dy in (-0.2, 0.0, 0.2):                                 # heel, arch, ball: printed on both sides alike
+        left = surface_height(v, f, x, dy)
+        right = surface_height(v, f, 2 * c.mirror_x - x, dy)
+        assert left < top - 0.01 and right == pytest.approx(left, abs=0.004)
+    assert c.finish_live_check() == 0
+    window.trigger("toggle_mirror")
+    assert not c.mirror and len(c.session.tools) == 1 and vp.mirror_actor is None
+
+
+def test_the_mirrored_tool_is_the_mirror_image_of_the_tool():
+    from curlsculpt.core.geometry.mesh import signed_volume
+    from curlsculpt.core.tool.spec import make_tool, mirrored_tool
+    tool = make_tool("foot")
+    image = mirrored_tool(tool)
+    rng = np.random.default_rng(7)
+    p = rng.uniform(-0.3, 0.3, (4000, 3))
+    d0, g0 = tool.sdf.evaluate(p * [-1.0, 1.0, 1.0])
+    d1, g1 = image.sdf.evaluate(p)
+    finite = np.isfinite(d0)
+    assert finite.sum() > 3000
+    np.testing.assert_allclose(d1[finite], d0[finite], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(g1[finite], g0[finite] * [-1.0, 1.0, 1.0], rtol=0, atol=1e-10)
+    assert signed_volume(image.vertices, image.faces) == pytest.approx(signed_volume(tool.vertices, tool.faces))
+    assert mirrored_tool(make_tool("sphere")).sdf.radius == make_tool("sphere").sdf.radius
+
+
+def test_in_mirror_mode_both_bands_tint_the_target(window):
+    c, vp = window.controller, window.viewport
+    c.set_goal_xy(c.mirror_x - 0.5, 0.0)
+    for _ in range(20):
+        window.tick()
+    window.trigger("toggle_mirror")
+    top = float(c.session.vertices[:, 2].max())
+    c.set_goal_z(top + 0.5 * c.R - c.tool.lowest)               # both bands reach the slab
+    window.tick()
+    both = np.union1d(c.session.vertices_in_band(), c.session.vertices_in_band(c.mirrored_pose(c.pose), tool=1))
+    v = c.session.vertices
+    assert (v[both, 0] < c.mirror_x).any() and (v[both, 0] > c.mirror_x).any()
+    tinted = np.isin(vp.render_source, both)
+    assert vp.contact_count == int(tinted.sum()) > 0
+
+
+def test_recording_refuses_to_start_in_mirror_mode(window, tmp_path):
+    window.trigger("toggle_mirror")
+    assert window.controller.mirror
+    assert not window.start_recording(tmp_path / "m.toml")
+    assert "turn mirror off (X)" in window.statusBar().currentMessage()
+    assert not (tmp_path / "m.toml").exists()

@@ -250,12 +250,22 @@ class SculptSession:
         return self.mesh.collapse_around(seeds, short, self.tool_at_pose(), self.R, fine, outside,
                                          max_normal_turn_deg, max_rounds)
 
-    def vertices_inside_tool(self, pose: Pose | None = None, depth: float | None = None) -> np.ndarray:
+    def vertices_inside_tool(self, pose: Pose | None = None, depth: float | None = None,
+                             tool: int | None = None) -> np.ndarray:
         """Indices (k,) int64 of the target vertices deeper than ``depth`` inside the tool.
 
-        ``pose`` defaults to the current tool pose, ``depth`` (scene units,
-        >= 0) to ``constants.INSIDE_TOLERANCE * R``.
+        ``tool`` (an index into :attr:`tools`) defaults to the active one,
+        ``pose`` to that tool's current pose, ``depth`` (scene units, >= 0)
+        to ``constants.INSIDE_TOLERANCE * R``.
         """
+        if tool is not None:
+            if not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
+                raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
+            previous, self.active = self.active, int(tool)
+            try:
+                return self.vertices_inside_tool(pose, depth)
+            finally:
+                self.active = previous
         pose = self.pose if pose is None else pose
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
@@ -271,14 +281,23 @@ class SculptSession:
         d, _ = self.tool.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
         return inside[d < -depth]
 
-    def vertices_in_band(self, pose: Pose | None = None) -> np.ndarray:
+    def vertices_in_band(self, pose: Pose | None = None, tool: int | None = None) -> np.ndarray:
         """Indices (k,) int64 of the target vertices where the field acts: ``d < R`` at ``pose``.
 
-        ``d`` is the tool's signed distance (negative inside); ``pose``
-        defaults to the current one.  The window tints them (the contact
+        ``d`` is the tool's signed distance (negative inside); ``tool`` (an
+        index into :attr:`tools`) defaults to the active one, ``pose`` to its
+        current pose.  The window tints them (the contact
         region).  Costs a ball cull over the vertices and one distance
         evaluation per vertex near the tool.
         """
+        if tool is not None:
+            if not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
+                raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
+            previous, self.active = self.active, int(tool)
+            try:
+                return self.vertices_in_band(pose)
+            finally:
+                self.active = previous
         pose = self.pose if pose is None else pose
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")

@@ -7,7 +7,7 @@ import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, load_tool
-from curlsculpt.core.tool.sdf import SphereSDF, cached_grid
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF, cached_grid
 
 #: Default sphere radius in scene units.
 SPHERE_RADIUS = 0.3
@@ -76,3 +76,28 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
     vertices = mesh.vertices - mesh.pivot
     grid, _ = cached_grid(vertices, mesh.faces, max_band=max_band, resolution=resolution)
     return ToolSpec(mesh.name, grid, float(vertices[:, 2].min()), vertices, mesh.faces)
+
+
+def mirrored_tool(spec: ToolSpec) -> ToolSpec:
+    """The mirror image of a tool across its own x = 0 plane (a left foot becomes a right one).
+
+    A reflection is not a rigid motion, so a mirrored stroke needs the
+    mirrored shape.  The sphere is its own mirror image.  A distance grid
+    reflects exactly: the cubic B-spline basis is symmetric, so reversing
+    the coefficients along x and moving the origin to
+    ``-(origin_x + (nx - 1) spacing)`` gives ``d'(x, y, z) = d(-x, y, z)``.
+    The mesh's x is negated and its faces reversed, so it stays outward.
+    """
+    if not isinstance(spec, ToolSpec):
+        raise TypeError(f"spec must be a ToolSpec, got {type(spec).__name__}")
+    sdf = spec.sdf
+    if isinstance(sdf, SignedDistanceGrid):
+        nx = sdf.coeffs.shape[0]
+        origin = sdf.origin.copy()
+        origin[0] = -(origin[0] + (nx - 1) * sdf.spacing)
+        sdf = SignedDistanceGrid(sdf.coeffs[::-1].copy(), origin, sdf.spacing, sdf.max_band, sdf.bounding_radius)
+    vertices = faces = None
+    if spec.vertices is not None:
+        vertices = spec.vertices * np.array([-1.0, 1.0, 1.0])
+        faces = np.ascontiguousarray(spec.faces[:, ::-1])
+    return ToolSpec(f"{spec.name} (mirrored)", sdf, spec.lowest, vertices, faces)
