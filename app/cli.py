@@ -61,7 +61,7 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail,
-                  "--stroke-triangles": args.stroke_triangles}
+                  "--stroke-triangles": args.stroke_triangles, "--at": args.at}
     given = [name for name, value in press_only.items() if value is not None]
     if given:
         verb = "does" if len(given) == 1 else "do"
@@ -121,7 +121,7 @@ def cmd_run(args) -> int:
                                    depth=args.depth, R=args.radius, falloff=args.falloff,
                                    remesh=args.remesh, tool_size=args.tool_size,
                                    band_detail=args.band_detail, max_triangles=args.max_triangles,
-                                   stroke_triangles=args.stroke_triangles).items()
+                                   stroke_triangles=args.stroke_triangles, at=args.at).items()
              if v is not None}
     drag_only = [name for name, value in (("--distance", args.distance), ("--spin", args.spin))
                  if value is not None]
@@ -176,7 +176,7 @@ _SCENE_OPTIONS = (("--tool", "tool"), ("--target", "target"), ("--tool-size", "t
                   ("--depth", "depth"), ("--radius", "radius"), ("--falloff", "falloff"),
                   ("--band-detail", "band_detail"), ("--distance", "distance"), ("--spin", "spin"),
                   ("--angle", "angle"), ("--axis", "axis"), ("--region", "region"),
-                  ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"))
+                  ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"), ("--at", "at"))
 
 
 def _options_given(args) -> list[str]:
@@ -584,6 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
     run.add_argument("--band-detail", action=argparse.BooleanOptionalAction, default=None,
                      help="refine under the tool down to its SDF spacing (default: on for the prints, off for press)")
+    run.add_argument("--at", type=float, nargs=2, metavar=("X", "Y"), default=None,
+                     help="press, drag and the prints: go down over (X, Y) instead of the middle of the target's "
+                          "box (refused if nothing of the target is within the tool's reach there)")
     run.add_argument("--distance", type=float, default=None,
                      help="drag: how far the tool moves sideways (default: twice its height)")
     run.add_argument("--spin", type=float, default=None,

@@ -65,22 +65,35 @@ def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> fl
     return float(v[near, 2].max()) if near.any() else -np.inf
 
 
-def aim_site(vertices: np.ndarray, reach: float) -> tuple[float, float, float]:
+def aim_site(vertices: np.ndarray, reach: float, at=None) -> tuple[float, float, float]:
     """(x, y, top): where a headless press or drag goes down on a target.
 
-    Above the middle of the target's box (in x and y, wherever the target
-    lies), starting from the highest vertex within ``reach`` (the tool's
-    bounding radius) of that vertical line.  Raises ValueError, naming the
-    place, when nothing of the target is within reach there (a ring seen
-    from above, say): the stroke would miss it.
+    Above ``at`` = (x, y) when given (``run --at X Y``), else above the
+    middle of the target's box (in x and y, wherever the target lies),
+    starting from the highest vertex within ``reach`` (the tool's bounding
+    radius) of that vertical line.  Raises ValueError, naming the place,
+    when nothing of the target is within reach there (a ring seen from
+    above, say, or a place beside the target): the stroke would miss it.
     """
     v = as_vertices(vertices)
-    x, y = (0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2])).tolist()
+    if at is None:
+        x, y = (0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2])).tolist()
+        where = "the middle of its box"
+    else:
+        try:
+            x, y = (float(a) for a in at)
+        except (TypeError, ValueError):
+            raise ValueError(f"at must be two numbers (x, y), got {at!r}") from None
+        if not (np.isfinite(x) and np.isfinite(y)):
+            raise ValueError(f"at must be two finite numbers (x, y), got {at!r}")
+        where = "the place asked for"
     top = highest_under(v, x, y, reach)
     if not np.isfinite(top):
+        hint = " (is it a ring?)" if at is None else ""
+        lo, hi = v.min(axis=0), v.max(axis=0)
         raise ValueError(f"nothing of the target lies within the tool's reach ({reach:.4g}) of the "
-                         f"vertical through the middle of its box (x={x:.4g}, y={y:.4g}): a press there "
-                         "would miss it (is it a ring?)")
+                         f"vertical through {where} (x={x:.4g}, y={y:.4g}): a press there would miss it"
+                         f"{hint}; the target spans x {lo[0]:.4g} to {hi[0]:.4g}, y {lo[1]:.4g} to {hi[1]:.4g}")
     return x, y, top
 
 
@@ -152,13 +165,13 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
               band_detail: bool = False, check_crossings: bool = False,
               max_triangles: int | None = None, unit_R: float = 0.1, stroke_triangles: int | None = None,
-              unit_depth: float | None = None) -> dict:
+              unit_depth: float | None = None, at=None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = ``unit_R`` (0.1), press depth ``unit_depth`` or else a
     third of the tool's height (at most 0.15), both for the unit scene and
     scaled to the target's (:func:`scene_unit`); the tool centred over the
-    target's top.  ``band_detail`` refines
+    target's top, or over ``at`` = (x, y) (:func:`aim_site`).  ``band_detail`` refines
     the target inside the tool's band down to the tool's SDF spacing (see
     :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when
     ``remesher`` is given.
@@ -172,7 +185,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit, unit_R, unit_depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at)
     result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
@@ -184,11 +197,12 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
              distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
              band_detail: bool = False, remesher=None, check_crossings: bool = False,
-             max_triangles: int | None = None, stroke_triangles: int | None = None) -> dict:
+             max_triangles: int | None = None, stroke_triangles: int | None = None, at=None) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
-    a drag of twice the tool's height along +x, no turn.  The press takes a
+    a drag of twice the tool's height along +x, no turn, starting over the
+    middle of the target's box or over ``at`` = (x, y).  The press takes a
     quarter of ``frames``; the lift a further eighth.
 
     Returns
@@ -202,7 +216,7 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at)
     result["unit"] = unit
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
@@ -250,7 +264,7 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
                 check_crossings: bool = False, loaded=None, max_triangles: int | None = None,
-                stroke_triangles: int | None = None) -> dict:
+                stroke_triangles: int | None = None, at=None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -263,7 +277,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     (None if none) and ``check_ms_per_frame`` (median).
     """
     vertices, faces = loaded if loaded is not None else make_target(target, slab_n=slab_n)[:2]
-    x, y, top = aim_site(vertices, spec.sdf.bounding_radius)
+    x, y, top = aim_site(vertices, spec.sdf.bounding_radius, at)
     stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
                             remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail,

@@ -234,3 +234,16 @@ def test_max_triangles_ends_the_stroke_at_the_budget_with_the_reason(tmp_path, c
     assert result["tris_after"] <= 17000 and "17,000 triangles reached" in result["stopped"]
     v, f = load_mesh(out)
     assert closed_manifold_problems(v, f) == [] and abs(result["drift_pct"]) < 0.05
+
+
+def test_run_press_at_a_place_presses_there_and_refuses_one_beside_the_target(capsys, tmp_path):
+    assert main(["run", "press", "--at", "0.5", "0.3", "--json", "--frames", "20"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["aim"] == [0.5, 0.3] and r["print_depth"] > 0.5 * r["press_depth"] and r["crossings"] == 0
+    out = tmp_path / "x.ply"
+    assert main(["run", "press", "--at", "5", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "x=5, y=0" in err and "would miss it" in err and "spans x -1 to 1" in err
+    assert not out.exists()
+    assert main(["run", "twist", "--at", "0", "0"]) == 2
+    assert "--at does not apply to twist" in capsys.readouterr().err
