@@ -16,12 +16,18 @@ from PySide6.QtCore import Qt
 
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.scenes import PRINT_SCENES
-from curlsculpt.core.tool.library import target_names
+from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, target_names
+from curlsculpt.core.tool.spec import tool_size
 
 from . import keymap
 from .controller import FALLOFF_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
+
+
+def resizable(name: str) -> bool:
+    """Whether the panel's Size rebuilds tool ``name``: the library's tools (a file keeps its own size)."""
+    return name == "sphere" or TOOL_ALIASES.get(name, name) in TOOLS
 WIDTH = 250
 def scale_text(c) -> str:
     """The scene's lengths for the panel: files carry no units, so scene units and the target's size."""
@@ -103,6 +109,15 @@ class Panel(QtWidgets.QScrollArea):
                                       "distance grid the first time (a few seconds, cached on disk).", None)
         self.tool_combo.activated.connect(lambda i: self.main.choose_tool(self.tool_combo.itemText(i)))
         form.addRow("Tool", self.tool_combo)
+        self.size_spin = QtWidgets.QDoubleSpinBox(group)
+        self.size_spin.setDecimals(4)
+        self.size_spin.setRange(1e-6, 1e6)
+        self.size_spin.setKeyboardTracking(False)
+        self.size_spin.setToolTip("The tool's size in scene units: the sphere's radius, a mesh tool's longest "
+                                  "side. A library tool starts at its library size scaled to the target; a new "
+                                  "size rebuilds it (a mesh tool's grid on a worker thread).")
+        self.size_spin.editingFinished.connect(lambda: self.main.set_tool_size(self.size_spin.value()))
+        form.addRow("Size", self.size_spin)
         self.target_combo = self._combo(group, target_names(), "Target (the object being sculpted)", None)
         self.target_combo.activated.connect(lambda i: self.main.choose_target(self.target_combo.itemText(i)))
         form.addRow("Target", self.target_combo)
@@ -265,7 +280,7 @@ class Panel(QtWidgets.QScrollArea):
 
     def set_building(self, on: bool) -> None:
         """While a tool's grid is built: no other tool, no demo (it would switch tools)."""
-        for w in [self.tool_combo, *self.demo_buttons]:
+        for w in [self.tool_combo, self.size_spin, *self.demo_buttons]:
             w.setEnabled(not on)
 
     def sync(self, c) -> None:
@@ -280,6 +295,10 @@ class Panel(QtWidgets.QScrollArea):
             self.show_R(c.R)
         self._show_scale(c)
         self.tool_combo.setCurrentText(c.tool.name)
+        with _quiet(self.size_spin):
+            self.size_spin.setSingleStep(0.01 * c.unit)
+            self.size_spin.setValue(tool_size(c.tool))
+        self.size_spin.setEnabled(resizable(c.tool.name))
         if self.target_combo.findText(c.target_name) < 0:
             self.target_combo.addItem(c.target_name)      # a loaded file
         self.target_combo.setCurrentText(c.target_name)

@@ -42,6 +42,37 @@ class ToolActions:
         if want is not None:
             vp.set_mirror_pose(c.mirrored_pose(c.pose), c.engaged)
 
+    def set_tool_size(self, size: float) -> None:
+        """Rebuild the library tool at ``size`` scene units (the panel's Size; a mesh tool on a worker thread)."""
+        import math
+
+        from curlsculpt.core.tool.spec import make_tool, tool_size
+
+        from .controller import R_MAX
+        from .panel import resizable
+        c = self.controller
+        name = c.tool.name
+        if not resizable(name):
+            self._status(f"{name} is a mesh file: it keeps its own size")
+            return
+        if not (isinstance(size, (int, float)) and math.isfinite(size) and size > 0):
+            self._error("Tool size", f"The tool's size must be a positive length, got {size!r}")
+            self._sync_widgets()
+            return
+        if abs(size - tool_size(c.tool)) <= 1e-9 * size:
+            return
+        if self._job is not None:
+            self._status("Still busy with the previous build or load...")
+            self._sync_widgets()
+            return
+        if name == "sphere":
+            self._tool_ready(make_tool("sphere", size=size, max_band=R_MAX * c.unit))
+            return
+        from .jobs import Job
+        from .window import _make_tool_job
+        self._start_job(Job(_make_tool_job, name, size, R_MAX * c.unit), name, None,
+                        f"Building the distance grid of {name} at size {size:.4g}...")
+
     def _sync_parked(self) -> None:
         """Redraw the parked tools if they changed (added, switched, cleared by a change of unit)."""
         key = [(id(tool), pose.position.tobytes(), pose.rotation.tobytes()) for tool, pose in self.controller.parked]

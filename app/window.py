@@ -93,6 +93,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.viewport.set_tool(self.controller.tool, self.controller.pose, False)
         self.viewport.set_target(self.controller.session.vertices, self.controller.session.faces)
         self._show_band()
+        self._sync_widgets()
         self.sync_view_axes()
         self._dirty = True
 

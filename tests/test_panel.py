@@ -67,3 +67,20 @@ def test_the_refusals_follow_the_scene_not_fixed_numbers(window):
     spacing = float(c.tool.sdf.spacing)
     assert R_refusal(c, 0.99 * spacing) is not None and R_refusal(c, max(spacing, 0.25 * c.base_length)) is None
     assert np.isfinite(c.base_length)
+
+
+def test_the_size_field_shows_the_tools_size_and_rebuilds_it_at_a_new_one(window, qtbot):
+    from curlsculpt.core.tool.spec import tool_size
+    c, spin = window.controller, window.panel.size_spin
+    assert spin.value() == pytest.approx(tool_size(c.tool), abs=1e-4) and spin.isEnabled()
+    spin.setValue(0.2)
+    spin.editingFinished.emit()                                 # the sphere rebuilds at once
+    assert c.tool.name == "sphere" and c.tool.sdf.radius == pytest.approx(0.2)
+    window.choose_tool("foot_left")
+    qtbot.waitUntil(lambda: window._job is None and c.tool.name == "foot_left", timeout=120_000)
+    assert spin.value() == pytest.approx(0.8, abs=1e-3)         # the library size, longest side
+    spin.setValue(0.5)
+    spin.editingFinished.emit()                                 # a mesh tool: built on the worker thread
+    qtbot.waitUntil(lambda: window._job is None and tool_size(c.tool) == pytest.approx(0.5, rel=1e-6),
+                    timeout=120_000)
+    assert c.tool.name == "foot_left" and spin.value() == pytest.approx(0.5, abs=1e-4)

@@ -101,3 +101,12 @@ def mirrored_tool(spec: ToolSpec) -> ToolSpec:
         vertices = spec.vertices * np.array([-1.0, 1.0, 1.0])
         faces = np.ascontiguousarray(spec.faces[:, ::-1])
     return ToolSpec(f"{spec.name} (mirrored)", sdf, spec.lowest, vertices, faces)
+
+
+def tool_size(spec: ToolSpec) -> float:
+    """The size :func:`make_tool` takes for ``spec``'s shape: the sphere's radius, a mesh tool's longest side."""
+    if not isinstance(spec, ToolSpec):
+        raise TypeError(f"spec must be a ToolSpec, got {type(spec).__name__}")
+    if spec.vertices is None:
+        return float(spec.sdf.radius)
+    return float(np.ptp(spec.vertices, axis=0).max())
