@@ -58,6 +58,13 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
         print(" | ".join(v.ljust(w) for v, w in zip(row, widths)))
 
 
+def _print_triangles_and_volume(result: dict, after_triangles: str = "") -> None:
+    """The two lines every scene's report starts its figures with."""
+    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}{after_triangles}")
+    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
+          f"  (drift {result['drift_pct']:+.4f} %)")
+
+
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail,
@@ -88,9 +95,7 @@ def cmd_effect(args) -> int:
     else:
         print(f"{result['scene']}: {result['target']} about {result['axis']} ({result['region']}), "
               f"{result['angle_deg']:g} degrees in {result['frames']} frames")
-        print(f"  triangles      {result['tris_before']} -> {result['tris_after']} ({result['splits']} splits)")
-        print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
-              f"  (drift {result['drift_pct']:+.4f} %)")
+        _print_triangles_and_volume(result, f" ({result['splits']} splits)")
         print(f"  crossings      {result['self_intersections']}")
         print(f"  time           {result['ms_per_frame']:.2f} ms per frame (median)")
         if args.out:
@@ -150,9 +155,7 @@ def cmd_run(args) -> int:
         print(to_json(result))
     else:
         print(f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames")
-        print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
-        print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
-              f"  (drift {result['drift_pct']:+.4f} %)")
+        _print_triangles_and_volume(result)
         if "print_depth" in result:
             print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
         else:
@@ -230,9 +233,7 @@ def cmd_scene_file(args, names) -> int:
         print(to_json(result))
         return 0
     print(f"{result['scene'] or args.scene}: {args.scene}, {result['frames']} frames on {result['target']}")
-    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
-    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
-          f"  (drift {result['drift_pct']:+.4f} %)")
+    _print_triangles_and_volume(result)
     print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
     if result.get("stopped"):
         print(f"  stopped        {result['stopped']}")
@@ -262,9 +263,7 @@ def cmd_several_tools(args) -> int:
         return 0
     print(f"{result['scene']}: tools {' and '.join(result['tools'])} into {result['target']}, "
           f"{result['frames']} frames")
-    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
-    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
-          f"  (drift {result['drift_pct']:+.4f} %)")
+    _print_triangles_and_volume(result)
     depths = result.get("print_depths", result.get("dents", []))
     print(f"  prints         {', '.join(f'{d:.4f}' for d in depths)} deep")
     print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
@@ -295,9 +294,7 @@ def cmd_paper_scene(args) -> int:
         return 0
     scene = PAPER_SCENES[args.scene]
     print(f"{args.scene} ({scene.figure}): {scene.what}, {result['frames']} frames")
-    print(f"  triangles      {result['tris_before']} -> {result['tris_after']}")
-    print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
-          f"  (drift {result['drift_pct']:+.4f} %)")
+    _print_triangles_and_volume(result)
     print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), {result['crossings_made']} made "
           f"by the scene ({result['crossings_input']} in the target as loaded)")
     print(f"  closed         {'yes' if result['closed_manifold'] else 'NO'} (closed and manifold)")
