@@ -464,16 +464,18 @@ class SculptController:
     def set_falloff(self, falloff: str) -> None:
         self.set_field(self.R, falloff)
 
-    def set_field(self, R: float, falloff: str) -> None:
+    def set_field(self, R: float, falloff: str, check: bool = True) -> None:
         """Set R and the falloff together (one restart at most).
 
         Raises ValueError with the reason for an R that cannot work in this
-        scene (:func:`R_refusal`), and changes nothing.
+        scene (:func:`R_refusal`), and changes nothing.  ``check=False`` is
+        for the demos: their R is the scene's own, and putting back the R
+        the user had before a demo needs no second judgement.
         """
         if falloff not in FALLOFF_NAMES:
             raise ValueError(f"falloff must be one of {FALLOFF_NAMES}, got {falloff!r}")
         R = float(R)
-        if R != self.R:
+        if R != self.R and check:
             why = R_refusal(self, R)
             if why is not None:
                 raise ValueError(why)
@@ -801,7 +803,7 @@ class SculptController:
         if settings.get("band_detail") and self.remesh and not self.band_detail:
             self.set_band_detail(True)
         x, y, top = self.press_site()
-        self.set_field(settings["R"], settings["falloff"])
+        self.set_field(settings["R"], settings["falloff"], check=False)
         rim = max(0.0, highest_under(self.session.vertices, x, y, self.tool.sdf.bounding_radius) - top)
         # The tool keeps the orientation the user gave it (a heel-first step,
         # a rolled hand): the press starts clear of its lowest point as turned.
@@ -825,7 +827,7 @@ class SculptController:
         (R, falloff, detail), self._demo_settings = self._demo_settings, None
         if detail != self.band_detail:
             self.set_band_detail(detail)
-        self.set_field(R, falloff)
+        self.set_field(R, falloff, check=False)
 
     # ------------------------------------------------------------------ undo
     def _snapshot(self, same_session: bool = True) -> Snapshot:

@@ -526,3 +526,15 @@ def test_an_R_that_cannot_work_is_refused_by_the_controller_with_the_reason_and_
     assert c.R == R and c.session is session
     c.set_R(0.07)                                    # above a quarter of the edges: taken
     assert c.R == 0.07
+
+
+def test_a_demo_on_a_coarse_target_plays_with_its_own_R_and_puts_the_users_back():
+    """Regression: the R check refused the footprint's R 0.15 on a target whose edges are over 0.6."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    c = SculptController()
+    c.set_target(earth_slab(3))                      # edges of about 0.67
+    c.set_field(0.2, "paper")                        # a quarter of the edges or more: accepted
+    c.start_print("footprint")
+    assert c.playing and c.R == pytest.approx(0.15)
+    c.stop_stroke()                                  # Esc: the demo's settings go back
+    assert c.R == pytest.approx(0.2) and c.falloff == "paper"
