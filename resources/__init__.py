@@ -1,1 +1,2 @@
-"""The meshes CurlSculpt ships (tools and targets), as package data; see NOTICE.md."""
+"""What CurlSculpt ships as package data: the meshes (tools, targets, the Table 1 stand-ins; see
+NOTICE.md) and, in ``scenes/``, every built-in scene as a scene file (docs/scene_files.md)."""
