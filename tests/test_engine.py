@@ -462,3 +462,19 @@ def test_vertices_in_band_are_exactly_those_closer_than_R():
     np.testing.assert_array_equal(np.sort(inside), np.flatnonzero(d < R))
     assert len(inside) > 0
     assert len(s.vertices_in_band(Pose([0.1, 0.0, top + 0.3 + 1.5 * R]))) == 0
+
+
+def test_enclosing_sphere_holds_both_and_is_the_smallest():
+    from curlsculpt.core.sculpt.session import enclosing_sphere
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        a = np.concatenate([rng.normal(size=3), [rng.uniform(0.01, 1.0)]])
+        b = np.concatenate([rng.normal(size=3), [rng.uniform(0.01, 1.0)]])
+        e = enclosing_sphere(a, b)
+        for s in (a, b):                                   # each sphere lies inside
+            assert np.linalg.norm(s[:3] - e[:3]) + s[3] <= e[3] * (1 + 1e-12) + 1e-12
+        d = np.linalg.norm(a[:3] - b[:3])
+        assert e[3] == pytest.approx(max(a[3], b[3], 0.5 * (d + a[3] + b[3])), rel=1e-12)
+    inner, outer = np.array([0.1, 0, 0, 0.2]), np.array([0.0, 0, 0, 1.0])
+    np.testing.assert_array_equal(enclosing_sphere(inner, outer), outer)
+    np.testing.assert_array_equal(enclosing_sphere(outer, inner), outer)
