@@ -279,18 +279,33 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     vertices, faces = loaded if loaded is not None else make_target(target, slab_n=slab_n)[:2]
     x, y, top = aim_site(vertices, spec.sdf.bounding_radius, at)
     stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
-    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff,
-                            remesher=(remesher or Remesher(spec.sdf.spacing, band_detail=band_detail,
-                                                           **({} if max_triangles is None
-                                                              else {"max_triangles": max_triangles}),
-                                                           **({} if stroke_triangles is None
-                                                              else {"stroke_triangles": stroke_triangles})))
-                            if remesh else None, check_crossings=check_crossings)
-    stopped = None
-    stats = []
+    remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
+                if remesh else None)
+    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
+                            check_crossings=check_crossings)
+    stats, stopped = [], None
     for pose, on in stroke[1:]:
         stats.append(session.step(pose, on))
         stopped = stopped or session.stroke_stopped
+    return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
+            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            "top": top, "aim": [float(x), float(y)], "session": session}
+
+
+def _scene_remesher(feature_size: float, band_detail: bool, max_triangles: int | None,
+                    stroke_triangles: int | None) -> Remesher:
+    """The headless scenes' remesher: the defaults, with the triangle budgets given (None: the default)."""
+    budgets = {k: v for k, v in (("max_triangles", max_triangles), ("stroke_triangles", stroke_triangles))
+               if v is not None}
+    return Remesher(feature_size, band_detail=band_detail, **budgets)
+
+
+def _session_figures(session, stats, vertices, faces, stopped, check_crossings: bool) -> dict:
+    """The figures a played stroke reports (:func:`play_stroke`, :func:`play_tool_frames`).
+
+    ``stats`` are the frames' StepStats, ``vertices, faces`` the target as
+    the stroke began, ``stopped`` the first stop reason (or None).
+    """
     engaged = [s.engine_ms for s in stats if s.engaged]
     checked = {}
     if check_crossings:
@@ -298,18 +313,15 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
         checked = {"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None,
                    "check_ms_per_frame": float(np.median([s.ms.get("check", 0.0) for s in stats if s.engaged]))}
     return {**checked,
-        "tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-        "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
-        "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
-        "drift_pct": float(session.drift_pct), "R": R, "falloff": falloff, "remesh": bool(remesh),
-        "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
-        "max_frame_ms": float(max(engaged)) if engaged else 0.0,
-        "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
-        "remesh_share_pct": remesh_share_pct(stats),
-        "replay_per_advect": replay_per_advect(stats),
-        "stopped": stopped, "off_surface": int(len(session.off_surface())),
-        "top": top, "aim": [float(x), float(y)], "session": session,
-    }
+            "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
+            "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
+            "drift_pct": float(session.drift_pct), "R": session.R, "falloff": session.falloff,
+            "remesh": session.remesher is not None,
+            "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
+            "max_frame_ms": float(max(engaged)) if engaged else 0.0,
+            "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
+            "remesh_share_pct": remesh_share_pct(stats), "replay_per_advect": replay_per_advect(stats),
+            "stopped": stopped, "off_surface": int(len(session.off_surface()))}
 
 
 #: The footprint demo: a left foot pressed 0.08 into the default earth slab
@@ -414,7 +426,8 @@ def _rot_y(deg: float) -> np.ndarray:
 
 def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "paper",
                      remesh: bool = True, band_detail: bool = False, remesher=None,
-                     check_crossings: bool = False, max_triangles: int | None = None) -> dict:
+                     check_crossings: bool = False, max_triangles: int | None = None,
+                     stroke_triangles: int | None = None) -> dict:
     """Play a several-tool stroke on a target; returns its figures (those of :func:`play_stroke`).
 
     Parameters
@@ -430,31 +443,18 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
     if len(frames) < 2 or any(len(f) != len(specs) for f in frames):
         raise ValueError(f"frames must be at least 2 frames of one (Pose, engaged) pair per tool ({len(specs)})")
     feature = min(s.sdf.spacing for s in specs)
-    if remesh and remesher is None:
-        remesher = Remesher(feature, band_detail=band_detail,
-                            **({} if max_triangles is None else {"max_triangles": max_triangles}))
+    remesher = (remesher or _scene_remesher(feature, band_detail, max_triangles, stroke_triangles)
+                if remesh else None)
     session = SculptSession(vertices, faces, specs[0].sdf, frames[0][0][0], R=R, falloff=falloff,
-                            remesher=remesher if remesh else None, check_crossings=check_crossings)
+                            remesher=remesher, check_crossings=check_crossings)
     for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
         session.add_tool(spec.sdf, pose)
     stats, stopped = [], None
     for frame in frames[1:]:
         stats.append(session.step_tools([p for p, _ in frame], [e for _, e in frame]))
         stopped = stopped or session.stroke_stopped
-    engaged = [s.engine_ms for s in stats if s.engaged]
-    crossed = [s.frame for s in stats if s.crossings]
-    return {"tools": [s.name for s in specs], "frames": len(stats),
-            "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
-            "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
-            "drift_pct": float(session.drift_pct), "R": R, "falloff": falloff, "remesh": bool(remesh),
-            "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
-            "max_frame_ms": float(max(engaged)) if engaged else 0.0,
-            "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
-            "remesh_share_pct": remesh_share_pct(stats), "replay_per_advect": replay_per_advect(stats),
-            "stopped": stopped, "off_surface": int(len(session.off_surface())),
-            **({"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None}
-               if check_crossings else {}),
-            "session": session}
+    return {"tools": [s.name for s in specs],
+            **_session_figures(session, stats, vertices, faces, stopped, check_crossings), "session": session}
 
 
 #: The walk: left and right foot stepping alternately along +y across a
@@ -462,6 +462,16 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
 #: prints; the footprint's field (R 0.15, smooth falloff, band detail).
 WALK = {"steps": 4, "stride": 0.95, "gauge": 0.36, "depth": 0.06, "R": 0.15, "falloff": "smooth",
         "press_frames": 40, "swing_frames": 12, "band_detail": True}
+
+
+def walk_spots(n: int, stride: float, gauge: float, centre_steps: int | None = None) -> list[tuple[float, float]]:
+    """(x, y) of the first ``n`` steps of a walk along +y: left foot (x < 0) on even steps.
+
+    The steps are ``stride`` apart along y, ``gauge`` apart across it, and
+    the walk's first ``centre_steps`` (default ``n``) are centred on y = 0.
+    """
+    centre = n if centre_steps is None else centre_steps
+    return [((-0.5 if i % 2 == 0 else 0.5) * gauge, (i - (centre - 1) / 2.0) * stride) for i in range(n)]
 
 
 def walk_frames(left: ToolSpec, right: ToolSpec, steps: int = 4, stride: float = 0.95, gauge: float = 0.36,
@@ -485,8 +495,7 @@ def walk_frames(left: ToolSpec, right: ToolSpec, steps: int = 4, stride: float =
         raise ValueError(f"press_frames must be an integer >= 4 and swing_frames >= 1, got "
                          f"{press_frames!r}, {swing_frames!r}")
     feet = (left, right)
-    spots = [np.array([(-0.5 if i % 2 == 0 else 0.5) * gauge, (i - (steps - 1) / 2.0) * stride])
-             for i in range(steps + 2)]
+    spots = [np.array(xy) for xy in walk_spots(steps + 2, stride, gauge, centre_steps=steps)]
     hover = [1.05 * R + depth - f.lowest for f in feet]
     low = [-depth - f.lowest for f in feet]
     pose = [Pose([*spots[0], hover[0]]), Pose([*spots[1], hover[1]])]
@@ -525,8 +534,7 @@ def run_walk(steps: int | None = None, check_crossings: bool = False, band_detai
     result = play_tool_frames([left, right], vertices, faces, frames, R, cfg["falloff"],
                               band_detail=cfg["band_detail"], check_crossings=check_crossings)
     session = result["session"]
-    spots = [((-0.5 if i % 2 == 0 else 0.5) * cfg["gauge"], (i - (cfg["steps"] - 1) / 2.0) * cfg["stride"])
-             for i in range(cfg["steps"])]
+    spots = walk_spots(cfg["steps"], cfg["stride"], cfg["gauge"])
     result.update(scene="walk", target="slab", steps=cfg["steps"],
                   print_depths=[float(-surface_height(session.vertices, session.faces, x, y)) for x, y in spots])
     return result
