@@ -250,6 +250,17 @@ class SculptSession:
         return self.mesh.collapse_around(seeds, short, self.tool_at_pose(), self.R, fine, outside,
                                          max_normal_turn_deg, max_rounds)
 
+    def _tool_and_pose(self, tool: int | None, pose: Pose | None):
+        """(signed distance, pose) of tool index ``tool`` (default: the active one), ``pose`` defaulting to its own."""
+        if tool is None:
+            tool = self.active
+        elif not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
+            raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
+        pose = self.poses[tool] if pose is None else pose
+        if not isinstance(pose, Pose):
+            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        return self.tools[tool], pose
+
     def vertices_inside_tool(self, pose: Pose | None = None, depth: float | None = None,
                              tool: int | None = None) -> np.ndarray:
         """Indices (k,) int64 of the target vertices deeper than ``depth`` inside the tool.
@@ -258,27 +269,16 @@ class SculptSession:
         ``pose`` to that tool's current pose, ``depth`` (scene units, >= 0)
         to ``constants.INSIDE_TOLERANCE * R``.
         """
-        if tool is not None:
-            if not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
-                raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
-            previous, self.active = self.active, int(tool)
-            try:
-                return self.vertices_inside_tool(pose, depth)
-            finally:
-                self.active = previous
-        pose = self.pose if pose is None else pose
-        if not isinstance(pose, Pose):
-            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        sdf, pose = self._tool_and_pose(tool, pose)
         depth = constants.INSIDE_TOLERANCE * self.R if depth is None else float(depth)
         if not (np.isfinite(depth) and depth >= 0):
             raise ValueError(f"depth must be a length >= 0, got {depth!r}")
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
-        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], self.tool.bounding_radius)
-        inside = _tool_kernels.points_inside_tool(self.vertices, near,
-                                                  *tool_at_pose(self.tool, c, pose.rotation))
+        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], sdf.bounding_radius)
+        inside = _tool_kernels.points_inside_tool(self.vertices, near, *tool_at_pose(sdf, c, pose.rotation))
         if len(inside) == 0 or depth == 0:
             return inside
-        d, _ = self.tool.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
+        d, _ = sdf.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
         return inside[d < -depth]
 
     def vertices_in_band(self, pose: Pose | None = None, tool: int | None = None) -> np.ndarray:
@@ -290,23 +290,12 @@ class SculptSession:
         region).  Costs a ball cull over the vertices and one distance
         evaluation per vertex near the tool.
         """
-        if tool is not None:
-            if not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
-                raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
-            previous, self.active = self.active, int(tool)
-            try:
-                return self.vertices_in_band(pose)
-            finally:
-                self.active = previous
-        pose = self.pose if pose is None else pose
-        if not isinstance(pose, Pose):
-            raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        sdf, pose = self._tool_and_pose(tool, pose)
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
-        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2],
-                                               self.tool.bounding_radius + self.R)
+        near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], sdf.bounding_radius + self.R)
         if len(near) == 0:
             return near
-        d, _ = self.tool.evaluate((self.vertices[near] - c) @ pose.rotation)
+        d, _ = sdf.evaluate((self.vertices[near] - c) @ pose.rotation)
         return near[d < self.R]
 
     # ------------------------------------------------------------------
@@ -376,9 +365,7 @@ class SculptSession:
             moves = [(t, p, False) for t, p, _ in moves]   # stopped: the tools move on as if lifted
         for t, p, e in moves:
             if e and not self._engaged_before[t]:
-                self.active = t
-                inside = self.vertices_inside_tool()
-                self.active = 0
+                inside = self.vertices_inside_tool(tool=t)
                 if len(inside):
                     which = "the tool" if len(self.tools) == 1 else f"tool {t}"
                     raise ToolInsideTargetError(
