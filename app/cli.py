@@ -58,6 +58,20 @@ def _print_table(rows: list[dict], columns: list[str]) -> None:
         print(" | ".join(v.ljust(w) for v, w in zip(row, widths)))
 
 
+def _keep_mesh(args, result: dict, vertices, faces) -> None:
+    """With ``--out``: write the scene's result mesh and name the file in its figures."""
+    if args.out:
+        save_mesh(args.out, vertices, faces)
+        result["out"] = str(args.out)
+
+
+def _keep_session_result(args, result: dict) -> None:
+    """A tool scene's figures take its session's crossing pairs (exact predicates); ``--out`` writes its mesh."""
+    session = result.pop("session")
+    result["crossings"] = int(len(self_intersections(session.vertices, session.faces)))
+    _keep_mesh(args, result, session.vertices, session.faces)
+
+
 def _print_triangles_and_volume(result: dict, after_triangles: str = "") -> None:
     """The two lines every scene's report starts its figures with."""
     print(f"  triangles      {result['tris_before']} -> {result['tris_after']}{after_triangles}")
@@ -87,9 +101,7 @@ def cmd_effect(args) -> int:
         return 2
     vertices, faces = result.pop("vertices"), result.pop("faces")
     result["crossings"] = result["self_intersections"]       # the name every scene reports it under
-    if args.out:
-        save_mesh(args.out, vertices, faces)
-        result["out"] = str(args.out)
+    _keep_mesh(args, result, vertices, faces)
     if args.json:
         print(to_json(result))
     else:
@@ -146,11 +158,7 @@ def cmd_run(args) -> int:
         result = run_drag(**given, distance=args.distance, spin_deg=args.spin or 0.0)
     else:
         result = run_press(**given)
-    session = result.pop("session")
-    result["crossings"] = int(len(self_intersections(session.vertices, session.faces)))
-    if args.out:
-        save_mesh(args.out, session.vertices, session.faces)
-        result["out"] = str(args.out)
+    _keep_session_result(args, result)
     if args.json:
         print(to_json(result))
     else:
@@ -226,9 +234,7 @@ def cmd_scene_file(args, names) -> int:
     vertices, faces = result.pop("vertices"), result.pop("faces")
     result["crossings"] = int(len(self_intersections(vertices, faces)))
     result["file"] = str(args.scene)
-    if args.out:
-        save_mesh(args.out, vertices, faces)
-        result["out"] = str(args.out)
+    _keep_mesh(args, result, vertices, faces)
     if args.json:
         print(to_json(result))
         return 0
@@ -253,11 +259,7 @@ def cmd_several_tools(args) -> int:
     if args.out:
         check_writable(args.out)
     result = SEVERAL_TOOL_SCENES[args.scene](depth=args.depth, R=args.radius, falloff=args.falloff)
-    session = result.pop("session")
-    result["crossings"] = int(len(self_intersections(session.vertices, session.faces)))
-    if args.out:
-        save_mesh(args.out, session.vertices, session.faces)
-        result["out"] = str(args.out)
+    _keep_session_result(args, result)
     if args.json:
         print(to_json(result))
         return 0
@@ -286,9 +288,7 @@ def cmd_paper_scene(args) -> int:
         check_writable(args.out)
     result = run_paper_scene(args.scene)
     vertices, faces = result.pop("vertices"), result.pop("faces")
-    if args.out:
-        save_mesh(args.out, vertices, faces)
-        result["out"] = str(args.out)
+    _keep_mesh(args, result, vertices, faces)
     if args.json:
         print(to_json(result))
         return 0
