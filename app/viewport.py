@@ -80,6 +80,14 @@ def pose_matrix(pose) -> np.ndarray:
     return m
 
 
+def _show_engaged(actor, engaged: bool) -> None:
+    """Colour a moving tool's actor: orange and see-through engaged, so the print forming under it
+    stays visible; opaque (cheaper to draw) and pale blue lifted."""
+    prop = actor.prop
+    prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
+    prop.opacity = 0.6 if engaged else 1.0
+
+
 def _check_flag(value, what: str) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
@@ -378,13 +386,9 @@ class Viewport:
     # ------------------------------------------------------------------ tool
     def set_tool(self, tool, pose=None, engaged: bool = False) -> None:
         """Show a tool (:class:`curlsculpt.core.tool.spec.ToolSpec`) in its own frame."""
-        mesh = self._tool_polydata(tool)
         if self.tool_actor is not None:
             self.plotter.remove_actor(self.tool_actor, render=False)
-        self.tool_actor = self.plotter.add_mesh(
-            mesh, color=TOOL_LIFTED, opacity=1.0, smooth_shading=True, specular=0.4,
-            specular_power=30, name="tool", reset_camera=False, render=False)
-        self.tool_actor.SetVisibility(self._tool_visible)
+        self.tool_actor = self._add_tool_actor(tool, "tool")
         self._tool_matrix = np.eye(4)
         self._band_tool = tool
         self._refresh_band()
@@ -414,6 +418,14 @@ class Viewport:
         m[:3, 3] = point + np.array([0.0, 0.0, 2e-3 * radius])
         self.cursor_actor.user_matrix = m
         self.cursor_actor.SetVisibility(self._tool_visible)
+
+    def _add_tool_actor(self, tool, name: str):
+        """A moving tool's actor (the tool, its mirror image): lifted colour, shown as the tool is."""
+        actor = self.plotter.add_mesh(self._tool_polydata(tool), color=TOOL_LIFTED, opacity=1.0,
+                                      smooth_shading=True, specular=0.4, specular_power=30, name=name,
+                                      reset_camera=False, render=False)
+        actor.SetVisibility(self._tool_visible)
+        return actor
 
     @staticmethod
     def _tool_polydata(tool) -> pv.PolyData:
@@ -450,10 +462,7 @@ class Viewport:
         self.mirror_shown = tool
         if tool is None:
             return
-        self.mirror_actor = self.plotter.add_mesh(
-            self._tool_polydata(tool), color=TOOL_LIFTED, opacity=1.0, smooth_shading=True, specular=0.4,
-            specular_power=30, name="mirror", reset_camera=False, render=False)
-        self.mirror_actor.SetVisibility(self._tool_visible)
+        self.mirror_actor = self._add_tool_actor(tool, "mirror")
         if pose is not None:
             self.set_mirror_pose(pose, engaged)
 
@@ -462,9 +471,7 @@ class Viewport:
         if self.mirror_actor is None:
             return
         self.mirror_actor.user_matrix = pose_matrix(pose)
-        prop = self.mirror_actor.prop
-        prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
-        prop.opacity = 0.6 if engaged else 1.0
+        _show_engaged(self.mirror_actor, engaged)
 
     def set_tool_pose(self, pose, engaged: bool) -> None:
         """Place the tool (and its band) at ``pose``; orange and see-through when ``engaged``."""
@@ -474,11 +481,7 @@ class Viewport:
         self.tool_actor.user_matrix = self._tool_matrix
         if self.band_actor is not None:
             self.band_actor.user_matrix = self._tool_matrix
-        prop = self.tool_actor.prop
-        prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
-        # Opaque when lifted (cheaper to draw); see-through when engaged so
-        # the print forming under the tool stays visible.
-        prop.opacity = 0.6 if engaged else 1.0
+        _show_engaged(self.tool_actor, engaged)
 
     @property
     def tool_visible(self) -> bool:
