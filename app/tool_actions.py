@@ -9,7 +9,15 @@ acting at once are the headless scenes' (``curlsculpt run walk``,
 """
 from __future__ import annotations
 
+import math
+from functools import partial
+
+from curlsculpt.core.tool.spec import make_tool, tool_size
+
 from . import keymap
+from .controller import R_MAX
+from .jobs import Job
+from .panel import resizable
 
 
 class ToolActions:
@@ -44,12 +52,6 @@ class ToolActions:
 
     def set_tool_size(self, size: float) -> None:
         """Rebuild the library tool at ``size`` scene units (the panel's Size; a mesh tool on a worker thread)."""
-        import math
-
-        from curlsculpt.core.tool.spec import make_tool, tool_size
-
-        from .controller import R_MAX
-        from .panel import resizable
         c = self.controller
         name = c.tool.name
         if not resizable(name):
@@ -68,9 +70,7 @@ class ToolActions:
         if name == "sphere":
             self._tool_ready(make_tool("sphere", size=size, max_band=R_MAX * c.unit))
             return
-        from .jobs import Job
-        from .window import _make_tool_job
-        self._start_job(Job(_make_tool_job, name, size, R_MAX * c.unit), name, None,
+        self._start_job(Job(partial(make_tool, name, size=size, max_band=R_MAX * c.unit)), name, None,
                         f"Building the distance grid of {name} at size {size:.4g}...")
 
     def _sync_parked(self) -> None:
