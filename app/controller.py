@@ -22,10 +22,11 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from curlsculpt.core.constants import FALLOFFS
-from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, EffectStroke, effect_for
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, scene_unit, surface_height
+from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
 from curlsculpt.core.tool.library import TOOL_ALIASES
@@ -189,6 +190,13 @@ class SculptController:
         self.mirror = False
         self.mirror_x = 0.0
         self._mirrored: tuple | None = None        # (tool, its mirror image) last made
+        #: The other tools of a several-tool scene being played (:meth:`play_tool_frames`), acting
+        #: with the moving one frame by frame (session tools 1, 2, ...), and their engaged flags in
+        #: the last frame; empty otherwise.
+        self.scene_tools: list[ToolSpec] = []
+        self.scene_engaged: list[bool] = []
+        self._scene_progress: list[int] | None = None    # [frames played, frames in all]
+        self._scene_stop: str | None = None              # the engine's stop reason last reported in it
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
@@ -343,6 +351,7 @@ class SculptController:
         return library_tool_size(name, self.unit)
 
     def _install(self, session: SculptSession, pose: Pose) -> None:
+        self._park_scene_tools()
         self.session = session
         self._clear_stroke_crossings()
         self.pose = pose
@@ -450,6 +459,7 @@ class SculptController:
         shape is the current one.  Undo snapshots of earlier sessions stay
         valid.
         """
+        self._end_scene()                     # a several-tool scene plays in its own session only
         s = self.session
         session = self._new_session(s.vertices, s.faces, self.pose, **kw)
         self.R = session.R
@@ -753,9 +763,116 @@ class SculptController:
 
     def stop_stroke(self) -> None:
         self._stroke = None
+        self._end_scene()
         self.set_engaged(False)
         self.goal = self.pose
         self._end_demo()
+
+    # ------------------------------------------------------------ several tools played
+    def play_tool_frames(self, specs, frames, remesher=None) -> None:
+        """Play a several-tool stroke (``curlsculpt.core.scenes.play_tool_frames``' format), one frame a tick.
+
+        ``specs``: the tools (ToolSpec, two or more); ``frames[k][t]``: tool
+        ``t``'s (Pose, engaged) in frame k, frame 0 the starting poses.  The
+        scene replaces the tools: tool 0 moves (:attr:`tool`), the others act
+        with it (:attr:`scene_tools`), all from their frame-0 poses at once,
+        in a fresh session on the current shape with the current R and
+        falloff and ``remesher`` (None: the window's, at the finest tool's
+        grid spacing), as the headless scenes play it: each tick is one
+        ``SculptSession.step_tools`` frame.  The parked tools leave the
+        scene; mirror mode goes off.  The whole play is one undo step.  When
+        it ends (or :meth:`stop_stroke`), the other tools stay parked where
+        they are and the moving one continues alone in a fresh session.
+        Raises TypeError or ValueError (changing nothing) for tools or frames
+        that do not fit each other, ValueError for a tool that does not
+        support R (a stroke playing is stopped first).
+        """
+        specs, frames = list(specs), [list(f) for f in frames]
+        if len(specs) < 2 or not all(isinstance(s, ToolSpec) for s in specs):
+            raise TypeError(f"specs must be two or more ToolSpec, got {specs!r}")
+        if len(frames) < 2 or any(len(f) != len(specs) for f in frames):
+            raise ValueError(f"frames must be at least 2 frames of one (Pose, engaged) pair per tool "
+                             f"({len(specs)}), got {len(frames)} frames")
+        self.stop_stroke()
+        if remesher is None and self.remesh:
+            remesher = Remesher(min(s.sdf.spacing for s in specs), band_detail=self.band_detail,
+                                base_length=self.base_length)
+        s = self.session
+        session = SculptSession(s.vertices, s.faces, specs[0].sdf, frames[0][0][0], R=self.R,
+                                falloff=self.falloff, remesher=remesher, check_crossings=False)
+        for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
+            session.add_tool(spec.sdf, pose)
+        self.mirror = False
+        self.parked.clear()
+        self.tool = specs[0]
+        self._install(session, frames[0][0][0])
+        self.scene_tools = specs[1:]
+        self.scene_engaged = [False] * (len(specs) - 1)
+        self._scene_progress = [0, len(frames) - 1]
+        self._scene_stop = None
+        self._stroke = deque(frames[1:])
+        self._snapshot_pending = True          # one undo step: taken at the first frame that sculpts
+
+    @property
+    def scene_progress(self) -> tuple[int, int] | None:
+        """(frames played, frames in all) of the several-tool scene playing, None when none is."""
+        return None if self._scene_progress is None else tuple(self._scene_progress)
+
+    def _scene_tick(self) -> TickResult:
+        """One frame of the several-tool scene playing: every tool to its pose of the frame."""
+        frame = self._stroke.popleft()
+        poses, flags = [p for p, _ in frame], [bool(e) for _, e in frame]
+        engaged = any(flags)
+        snapshot = self._snapshot() if engaged and self._snapshot_pending else None
+        faces_before = self.session.faces
+        try:
+            stats = self.session.step_tools(poses, flags)
+        except ToolInsideTargetError as exc:
+            done, total = self._scene_progress
+            self.stop_stroke()
+            self.notice = f"The scene stopped at frame {done} of {total}: {exc}"
+            return TickResult(None, False, False, True)
+        mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)
+        if snapshot is not None and mesh_changed:
+            self._push_snapshot(snapshot)
+            self._snapshot_pending = False
+        self._scene_progress[0] += 1
+        self.pose = self.goal = poses[0]
+        self.engaged = flags[0]
+        self.scene_engaged = flags[1:]
+        self.last_stats = stats
+        stopped = self.session.stroke_stopped
+        if stopped is not None and stopped != self._scene_stop:
+            self._stop_notice = stopped     # the engine stopped the stroke: the tools go on as if lifted
+        self._scene_stop = stopped
+        finished = not self._stroke
+        if finished:
+            self._stroke = None
+            self._end_scene(finished=True)
+            self._end_demo()
+        return TickResult(stats, True, mesh_changed, finished)
+
+    def _park_scene_tools(self) -> None:
+        """The several-tool scene's other tools parked where they are (they act no more)."""
+        if self.scene_tools:
+            self.parked.extend(zip(self.scene_tools, self.session.poses[1:]))
+        self.scene_tools, self.scene_engaged, self._scene_progress = [], [], None
+
+    def _end_scene(self, finished: bool = False) -> None:
+        """End a several-tool scene (played to its end, or stopped): the other tools are parked where
+        they are; the moving tool continues alone in a fresh session on the shape reached."""
+        if not self.scene_tools:
+            return
+        done, total = self._scene_progress
+        s = self.session
+        self._park_scene_tools()
+        self._stroke = None
+        self.session = self._new_session(s.vertices, s.faces, self.pose)
+        self.engaged = False
+        self._snapshot_pending = False
+        if not finished:
+            self.notice = (f"The scene stopped at frame {done} of {total}: the shape is kept, the other "
+                           f"tools are parked where they were; undo goes back to the shape before it")
 
     # ------------------------------------------------------------------ prints
     def print_tool(self, scene: str) -> str:
@@ -850,6 +967,7 @@ class SculptController:
     def _stop_input(self) -> None:
         self.effect_release()
         self._stroke = None
+        self._end_scene()
         self.held.clear()
         self.engaged = False
         self._snapshot_pending = False
@@ -953,6 +1071,8 @@ class SculptController:
         self.update_live_check()
         if self._effect_dir:
             return self._effect_tick()
+        if self._stroke is not None and self.scene_tools:
+            return self._scene_tick()
         finished = False
         engaged = self.engaged
         if self._stroke is not None and self._same(self.pose, self.goal):

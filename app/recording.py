@@ -61,6 +61,7 @@ from curlsculpt.core.scene_file import (
     scene_tool,
 )
 from curlsculpt.core.scenes import make_target
+from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS
 
 from . import keymap, settings
@@ -83,6 +84,18 @@ def pose_key(frame: int, pose, engaged: bool) -> Key:
                float(np.degrees(angle)))
 
 
+def _build_scene_tools(scene: Scene, built: list):
+    """Build every tool of ``scene`` into ``built`` (tools the file states alike are one ToolSpec);
+    returns tool 0, which the window's tool job takes as its tool."""
+    made = {}
+    for i, t in enumerate(scene.tools):
+        key = (t.name, t.file, t.size, t.max_band)
+        if key not in made:
+            made[key] = scene_tool(scene, i)
+        built.append(made[key])
+    return built[0]
+
+
 def _frames_recorded(session) -> int:
     """Engaged frames the session has recorded (all its tools together)."""
     if hasattr(session, "recorded_frames"):
@@ -103,7 +116,12 @@ class Recording:
     faces: np.ndarray
     target_name: str | None
     field: FieldSettings
+    #: One list of keys per tool of the session: the moving tool's, then (mirror mode) its mirror image's.
     keys: list
+
+    @property
+    def frames(self) -> int:
+        return len(self.keys[0]) - 1
 
 
 class RecordingActions:
@@ -133,9 +151,13 @@ class RecordingActions:
         if not Path(path).parent.is_dir():
             self._error("Record", f"Cannot record to {path}: its folder does not exist")
             return False
-        if c.mirror:                        # the mirror image would be missing from the file's tools
-            self._status(f"Recording takes the one tool the pointer moves: turn mirror off "
-                         f"({keymap.key('toggle_mirror')}) to record")
+        if c.mirror and c.tool.vertices is not None:
+            # A file names a tool by library name or mesh; a mesh tool's mirror image is its distance grid
+            # reflected, which a grid built again from the reflected mesh only approximates (its cells
+            # fall elsewhere): the replay would not be the window's mesh.  The sphere is its own mirror.
+            self._status(f"Mirror mode records with the sphere only: the mirror image of {c.tool.name} cannot be "
+                         f"written so that it replays exactly; turn mirror off ({keymap.key('toggle_mirror')}) "
+                         "or take the sphere to record")
             return False
         session = c.session
         if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):
@@ -155,7 +177,7 @@ class RecordingActions:
                 field.stroke_triangles = remesher.stroke_triangles
         self.recording = Recording(Path(path), session, remesher, c.tool, len(c.undo_stack),
                                    session.vertices.copy(), session.faces.copy(), target_name, field,
-                                   [pose_key(0, c.pose, False)])
+                                   [[pose_key(0, pose, False)] for pose in session.poses])
         self._set_record_text("Stop recording and write the scene file")
         self._status(f"Recording to {os.path.basename(str(path))}: File ▸ Stop recording writes it", 8000)
         return True
@@ -194,7 +216,10 @@ class RecordingActions:
         if why is not None:                # the step went to another session: not part of this recording
             self.stop_recording(why)
             return
-        rec.keys.append(pose_key(len(rec.keys), self.controller.pose, result.stats.engaged))
+        session = self.controller.session
+        frame = rec.frames + 1
+        for keys, pose in zip(rec.keys, session.poses):     # mirror mode: the tool and its mirror image
+            keys.append(pose_key(frame, pose, result.stats.engaged))
         rec.undo_len = len(self.controller.undo_stack)
 
     def recorded_scene(self, rec: Recording) -> tuple[Scene, dict]:
@@ -210,16 +235,20 @@ class RecordingActions:
         name = TOOL_ALIASES.get(tool.name, tool.name)
         band = float(tool.sdf.max_band) if np.isfinite(tool.sdf.max_band) else None
         if name == "sphere":
-            entry = ToolEntry(rec.keys, name="sphere", size=float(tool.sdf.radius))
+            entry = ToolEntry(rec.keys[0], name="sphere", size=float(tool.sdf.radius))
         elif name in TOOLS and np.isclose(float(np.ptp(tool.vertices, axis=0).max()),
                                           self.controller.library_size(name) or -1.0, rtol=1e-12):
-            entry = ToolEntry(rec.keys, name=name, size=self.controller.library_size(name), max_band=band)
+            entry = ToolEntry(rec.keys[0], name=name, size=self.controller.library_size(name), max_band=band)
         else:
             meshes[f"{stem}.tool.ply"] = (tool.vertices, tool.faces)
-            entry = ToolEntry(rec.keys, file=f"{stem}.tool.ply", max_band=band)
-        scene = Scene(target, [entry], field=rec.field, name=stem,
-                      description=f"recorded in the CurlSculpt window: {len(rec.keys) - 1} frames of "
-                                  f"{tool.name} on {self.controller.target_name}", base=str(rec.path.parent))
+            entry = ToolEntry(rec.keys[0], file=f"{stem}.tool.ply", max_band=band)
+        # Mirror mode: the mirror image, the sphere again (start_recording refuses a mesh tool's).
+        entries = [entry] + [ToolEntry(keys, name="sphere", size=float(tool.sdf.radius)) for keys in rec.keys[1:]]
+        mirrored = " and its mirror image" if len(entries) > 1 else ""
+        scene = Scene(target, entries, field=rec.field, name=stem,
+                      description=f"recorded in the CurlSculpt window: {rec.frames} frames of "
+                                  f"{tool.name}{mirrored} on {self.controller.target_name}",
+                      base=str(rec.path.parent))
         return scene, meshes
 
     def stop_recording(self, why: str | None = None) -> Path | None:
@@ -237,7 +266,7 @@ class RecordingActions:
         except (OSError, ValueError) as exc:
             self._error("Record", f"The recording could not be written:\n{exc}")
             return None
-        frames = len(rec.keys) - 1
+        frames = rec.frames
         ended = f"Recording ended ({why}): " if why else ""
         self._status(f"{ended}{frames} frames written to {rec.path.name}", 12000)
         return rec.path
@@ -264,38 +293,44 @@ class RecordingActions:
             return False
         try:
             scene = load_scene(path)
-            if len(scene.tools) > 1:
-                raise ValueError(f"it moves {len(scene.tools)} tools at once; the window moves one "
-                                 "(curlsculpt run FILE plays it)")
             vertices, faces = scene_target(scene)
         except (SceneFileError, ValueError, OSError) as exc:
             self._error("Play scene", f"Could not play {path}:\n{exc}")
             return False
         name = scene.name or Path(path).stem
+        mirror = c.mirror
+        if mirror:
+            c.set_mirror(False)             # the file's tools are all that act, as headless
         try:
             c.set_target((vertices, faces), name=name)
         except (ValueError, OSError) as exc:
+            if mirror:
+                c.set_mirror(True)
             self._error("Play scene", f"Could not play {path}: its target cannot be used:\n{exc}")
             return False
         self._saved_shape = self._shape_version + 1
         self._scene_replaced(reset_camera=True)
+        if mirror:
+            self._status("Mirror mode is off while the scene file plays: its tools are the scene's")
         if scene.effects:
             self._play_effects(scene, name)
             return True
+        file = os.path.basename(str(path))
+        if len(scene.tools) > 1:
+            built: list = []
+            self._start_job(Job(_build_scene_tools, scene, built), name,
+                            lambda: self._play_scene_tools(scene, name, built),
+                            f"Building the {len(scene.tools)} tools of {file}...")
+            return True
         self._start_job(Job(scene_tool, scene, 0), name, lambda: self._play_scene(scene, name),
-                        f"Building the tool of {os.path.basename(str(path))}...")
+                        f"Building the tool of {file}...")
         return True
 
     def _play_scene(self, scene: Scene, name: str) -> None:
         c = self.controller
         fs = scene.field
         try:
-            c.set_remesh(fs.remesh)
-            c.set_band_detail(fs.band_detail)
-            if fs.base_length is not None:
-                c.base_length = fs.base_length
-                c.set_remesh(fs.remesh)          # its remesher takes the scene's base length
-            c.set_field(fs.R, fs.falloff)
+            self._set_scene_field(fs)
             stroke = scene_strokes(scene, c.session.vertices, [c.tool])[0]
             c.play_stroke(stroke)
         except ValueError as exc:
@@ -304,6 +339,41 @@ class RecordingActions:
         self._demo_scene = name
         self._sync_widgets()
         self._status(f"Playing {name}: {scene.frames} frames ({len(scene.tools[0].keys)} keys)", 8000)
+
+    def _play_scene_tools(self, scene: Scene, name: str, specs: list) -> None:
+        """Play a scene of several tools: all of them from their first keys, one ``step_tools`` frame a
+        tick (``SculptController.play_tool_frames``), with the scene's remesher, as headless."""
+        c = self.controller
+        fs = scene.field
+        try:
+            self._set_scene_field(fs)
+            strokes = scene_strokes(scene, c.session.vertices, specs)
+            frames = [[stroke[f] for stroke in strokes] for f in range(scene.frames + 1)]
+            # The remesher play_scene gives them: the finest tool's grid spacing, the file's budgets.
+            remesher = (Remesher(min(s.sdf.spacing for s in specs), band_detail=fs.band_detail,
+                                 max_triangles=fs.max_triangles, stroke_triangles=fs.stroke_triangles,
+                                 base_length=fs.base_length) if fs.remesh else None)
+            c.play_tool_frames(specs, frames, remesher)
+        except (TypeError, ValueError) as exc:
+            self._error("Play scene", f"Could not play {name}:\n{exc}")
+            return
+        self._demo_scene = name
+        self.viewport.set_tool(c.tool, c.pose, c.engaged)
+        self._show_band()
+        self._sync_widgets()
+        self._dirty = True
+        self._status(f"Playing {name}: {len(specs)} tools, {scene.frames} frames "
+                     f"({keymap.key('stop_stroke')} stops it)", 8000)
+
+    def _set_scene_field(self, fs: FieldSettings) -> None:
+        """The scene file's remeshing, fine detail, base length, R and falloff (ValueError: R refused)."""
+        c = self.controller
+        c.set_remesh(fs.remesh)
+        c.set_band_detail(fs.band_detail)
+        if fs.base_length is not None:
+            c.base_length = fs.base_length
+            c.set_remesh(fs.remesh)          # its remesher takes the scene's base length
+        c.set_field(fs.R, fs.falloff)
 
     # ------------------------------------------------------------ play effects
     def _play_effects(self, scene: Scene, name: str) -> None:

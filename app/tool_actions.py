@@ -18,6 +18,7 @@ from . import keymap
 from .controller import R_MAX
 from .jobs import Job
 from .panel import resizable
+from .viewport import _show_engaged, pose_matrix
 
 
 class ToolActions:
@@ -41,14 +42,37 @@ class ToolActions:
             self._status("Mirror off")
 
     def _sync_mirror(self) -> None:
-        """Show the mirror image while mirror mode is on (rebuilt when the tool changed), at its pose."""
+        """Show the tools that act with the moving one, at their poses: the mirror image in mirror mode,
+        or the other tools of a several-tool scene playing (``SculptController.scene_tools``; the
+        first in the mirror image's place, the rest beside it), each coloured by its engaged flag."""
         c, vp = self.controller, self.viewport
-        want = c.mirror_tool() if c.mirror else None
+        others = list(zip(c.scene_tools, c.session.poses[1:], c.scene_engaged))
+        want = others[0][0] if others else (c.mirror_tool() if c.mirror else None)
         if want is not vp.mirror_shown:
             vp.set_mirror_tool(want)
             self._dirty = True
-        if want is not None:
+        if others:
+            vp.set_mirror_pose(others[0][1], others[0][2])
+            vp.set_tool_pose(c.pose, c.engaged)        # its own flag (the frame's is any tool's)
+            self._dirty = True
+        elif want is not None:
             vp.set_mirror_pose(c.mirrored_pose(c.pose), c.engaged)
+        self._sync_more_scene_tools(others[1:])
+
+    def _sync_more_scene_tools(self, others) -> None:
+        """Tools 2, 3, ... of a several-tool scene playing: ``others`` is a list of (ToolSpec, Pose, engaged)."""
+        vp = self.viewport
+        shown = getattr(self, "_more_tools_shown", [])
+        if len(shown) != len(others) or any(a is not b for (a, _), (b, _, _) in zip(shown, others)):
+            for _, actor in shown:
+                vp.plotter.remove_actor(actor, render=False)
+            shown = [(tool, vp._add_tool_actor(tool, f"scene_tool{k + 2}")) for k, (tool, _, _) in enumerate(others)]
+            self._more_tools_shown = shown
+            self._dirty = True
+        for (_, actor), (_, pose, engaged) in zip(shown, others):
+            actor.user_matrix = pose_matrix(pose)
+            _show_engaged(actor, engaged)
+            actor.SetVisibility(vp.tool_visible)
 
     def set_tool_size(self, size: float) -> None:
         """Rebuild the library tool at ``size`` scene units (the panel's Size; a mesh tool on a worker thread)."""

@@ -127,7 +127,9 @@ def test_play_an_effect_scene_in_the_window(window, qtbot):
     ("format = \"curlsculpt-scene\"\nversion = 3\n", "version: this CurlSculpt reads scene files of version 1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
-    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))), "it moves 2 tools at once"),
+    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
+                                                                    "[-1.2575000000000003, 0.0]", 1),
+     "tools[0].keys[0].position: must be 3 finite numbers"),
 ])
 def test_a_bad_scene_file_is_a_dialog_and_the_scene_is_kept(window, tmp_path, monkeypatch, text, words):
     shown = []
@@ -148,3 +150,114 @@ def test_closing_the_window_writes_the_recording(window, tmp_path):
     _hold(window, "down", 4)
     window.close()
     assert len(sf.load_scene(path).tools[0].keys) == 5
+
+
+# ---------------------------------------------------------------- several tools
+def _two_presses(tmp_path, frames=12):
+    """A small scene of two spheres pressing the coarse slab side by side, the second a little later."""
+    R, radius = 0.1, 0.2
+    hover, low = radius + 1.05 * R, radius - 0.06
+
+    def press(x, start, turn=None):
+        axis, degrees = (None, 0.0) if turn is None else ((0.0, 0.0, 1.0), turn)
+        return [sf.Key(0, (x, 0.0, hover)), sf.Key(start, (x, 0.0, hover)),
+                sf.Key(start + frames // 2, (x, 0.0, low), True, axis, degrees),
+                sf.Key(start + frames, (x, 0.0, hover), False, axis, degrees)]
+    tools = [sf.ToolEntry(press(-0.5, 1), name="sphere", size=radius),
+             sf.ToolEntry(press(0.5, 4, turn=30.0), name="sphere", size=radius)]
+    scene = sf.Scene(sf.TargetEntry(slab=sf.Slab(20)), tools, field=sf.FieldSettings(R=R), name="two presses",
+                     origin="target_top")
+    return sf.save_scene(scene, tmp_path / "two.toml")
+
+
+def _play_to_the_end(window, qtbot, path):
+    c = window.controller
+    assert window.play_scene_file(path)
+    qtbot.waitUntil(lambda: not window.busy and c.playing, timeout=20000)
+    return c
+
+
+def test_a_scene_of_two_tools_plays_in_the_window_to_the_headless_mesh(window, qtbot, tmp_path):
+    path = _two_presses(tmp_path)
+    c = _play_to_the_end(window, qtbot, path)
+    target = sf.scene_target(sf.load_scene(path))
+    assert len(c.scene_tools) == 1 and len(c.session.tools) == 2 and c.scene_progress[1] == 16
+    assert window.viewport.mirror_shown is c.scene_tools[0]          # the second tool is drawn
+    assert "Playing two presses: 2 tools, 16 frames" in window.statusBar().currentMessage()
+    seen = set()
+    while c.playing:                                      # on the window's own timer
+        qtbot.wait(5)
+        seen.add((c.engaged, tuple(c.scene_engaged)))
+    assert {(True, (False,)), (True, (True,)), (False, (True,))} <= seen      # each alone, and both at once
+    headless = sf.play_scene(sf.load_scene(path))
+    assert len(headless["faces"]) > len(target[1])        # the presses remeshed
+    diff = np.abs(headless["vertices"] - c.session.vertices).max()
+    print(f"two presses: window {len(c.session.faces)} triangles, headless {len(headless['faces'])}, "
+          f"max vertex difference {diff:.3g}")
+    _assert_same_mesh(headless, c.session)
+    # The other tool is parked where it ended; the moving one goes on alone.
+    assert c.scene_tools == [] and len(c.session.tools) == 1 and len(c.parked) == 1
+    assert np.array_equal(c.parked[0][1].position, headless["session"].poses[1].position)
+    assert window.viewport.mirror_shown is None and len(window.viewport.parked_actors) == 1
+    window.tick()
+    assert "two presses done" in window.statusBar().currentMessage().lower()
+    # One undo step: the target as it was before the play.
+    window.undo()
+    assert np.array_equal(c.session.faces, target[1]) and np.array_equal(c.session.vertices, target[0])
+
+
+def test_esc_stops_a_scene_of_two_tools_and_undo_takes_it_back(window, qtbot, tmp_path):
+    path = _two_presses(tmp_path, frames=40)
+    c = _play_to_the_end(window, qtbot, path)
+    target = sf.scene_target(sf.load_scene(path))
+    qtbot.waitUntil(lambda: c.scene_progress[0] >= 12, timeout=20000)
+    faces = len(c.session.faces)
+    assert faces > len(target[1])
+    window.stop_stroke()                                  # Esc
+    assert not c.playing and c.scene_progress is None and c.scene_tools == [] and not c.engaged
+    assert len(c.session.tools) == 1 and len(c.parked) == 1 and len(c.session.faces) == faces
+    window.tick()
+    assert "The scene stopped at frame" in window.statusBar().currentMessage()
+    for _ in range(5):                                    # the tool moves on alone, lifted
+        window.tick()
+    window.undo()
+    assert np.array_equal(c.session.vertices, target[0]) and np.array_equal(c.session.faces, target[1])
+
+
+def test_the_shipped_clap_builds_both_fists_and_starts_playing(window, qtbot):
+    c = _play_to_the_end(window, qtbot, sf.builtin_scene_path("clap"))
+    assert len(c.scene_tools) == 1 and c.tool is c.scene_tools[0]     # one fist built, used twice
+    assert c.R == 0.15 and c.falloff == "smooth" and c.band_detail
+    window.stop_stroke()
+    assert len(c.parked) == 1
+
+
+def test_a_mirror_mode_session_records_both_tools_and_replays_headless(window, tmp_path):
+    c = window.controller
+    c.set_goal_position(c.pose.position - (0.6, 0.0, 0.0))
+    window.tick()
+    window.toggle_mirror()
+    assert c.mirror
+    path = tmp_path / "mirrored.toml"
+    assert window.start_recording(path)
+    _stroke(window)
+    session = c.session
+    assert len(session.tools) == 2
+    assert window.stop_recording() == path
+    scene = sf.load_scene(path)
+    assert [t.name for t in scene.tools] == ["sphere", "sphere"] and len(scene.tools[1].keys) == 27
+    assert scene.tools[1].keys[5].position[0] == 2 * c.mirror_x - scene.tools[0].keys[5].position[0]
+    result = sf.play_scene(scene)
+    print(f"mirror recording: window {len(session.faces)} triangles, headless {len(result['faces'])}, "
+          f"max vertex difference {np.abs(result['vertices'] - session.vertices).max():.3g}")
+    _assert_same_mesh(result, session)
+
+
+def test_mirror_mode_with_a_mesh_tool_is_not_recorded(window, tmp_path, ico_tool_mesh):
+    from curlsculpt.core.tool.spec import ToolSpec
+    c = window.controller
+    v, f = ico_tool_mesh
+    window._tool_ready(ToolSpec("ico", window.controller.tool.sdf, c.tool.lowest, v, f))
+    c.mirror = True
+    assert not window.start_recording(tmp_path / "no.toml")
+    assert "Mirror mode records with the sphere only" in window.statusBar().currentMessage()

@@ -154,9 +154,17 @@ def test_in_mirror_mode_both_bands_tint_the_target(window):
     assert vp.contact_count == int(tinted.sum()) > 0
 
 
-def test_recording_refuses_to_start_in_mirror_mode(window, tmp_path):
+def test_recording_in_mirror_mode_writes_the_tool_and_its_mirror_image(window, tmp_path):
+    """The sphere is its own mirror image: both go into the file (a mesh tool's is refused,
+    tests/test_recording.py)."""
+    from curlsculpt.core import scene_file as sf
     window.trigger("toggle_mirror")
     assert window.controller.mirror
-    assert not window.start_recording(tmp_path / "m.toml")
-    assert "turn mirror off (X)" in window.statusBar().currentMessage()
-    assert not (tmp_path / "m.toml").exists()
+    c = window.controller
+    assert window.start_recording(tmp_path / "m.toml")
+    c.key_down("down")
+    for _ in range(3):
+        window.tick()
+    c.key_up("down")
+    window.stop_recording()
+    assert [t.name for t in sf.load_scene(tmp_path / "m.toml").tools] == ["sphere", "sphere"]
