@@ -6,23 +6,27 @@ jobs).  The format is ``curlsculpt.core.scene_file``'s (docs/scene_files.md).
 
 Recording
 ---------
-Record asks for a file, then keeps every engine step of the moving tool:
-its pose and engaged flag each frame (``curlsculpt.core.scene_file.Key``,
-one a frame, world coordinates), with the tool, the target as the
-recording began and the field settings.  Recording again stops it and
+Record asks for a file, then keeps every engine step of each tool the
+session moves (the moving tool; in mirror mode its mirror image too): its
+pose and engaged flag each frame (``curlsculpt.core.scene_file.Key``, one
+a frame, world coordinates), with the tools, the target as the recording
+began and the field settings.  Recording again stops it and
 writes the file.  The recording starts a fresh session on the current
 shape (as a change of R does; nothing moves), so that the file, played
 headless from that shape, repeats every step: the same mesh to rounding.
 The shape is the library target by name when it is that target untouched,
 else a PLY beside the scene file (``NAME.target.ply``, exact doubles); a
 tool that is not a library tool at its library size is written the same
-way (``NAME.tool.ply``).
+way (``NAME.tool.ply``).  Mirror mode records with the sphere (its own
+mirror image) and is refused with a mesh tool: the window's mirror image
+is the tool's distance grid reflected, which a scene file cannot name (a
+grid built again from the reflected mesh is not the reflected grid).
 
-A scene file holds one tool, one field and uninterrupted strokes, so
-the recording ends, and the file is written with what was recorded, when
-any of them changes: R, falloff, remeshing or fine detail changed, another
-tool (or the next parked one) taken, an undo, redo, reset, effect or load.
-The status bar says why.
+A scene file holds one field and uninterrupted strokes, so the recording
+ends, and the file is written with what was recorded, when any of them
+changes: R, falloff, remeshing or fine detail changed, another tool (or
+the next parked one) taken, mirror mode turned on or off, an undo, redo,
+reset, effect or load.  The status bar says why.
 
 Playing
 -------
@@ -33,9 +37,14 @@ a tick (``SculptController.play_stroke``: the tool first travels lifted to
 the first key).  The window stays live; Esc stops it.  A scene of effects
 plays each as its key held, at the window's effect rate (1.5 degrees of
 the fastest point a tick, so ``angle_deg / 1.5`` ticks rather than its
-``frames``; the flow is exact, so the shape is the same).  Scenes of
-several tools play headless only (``curlsculpt run FILE``); the window's
-triangle budgets stay its own.
+``frames``; the flow is exact, so the shape is the same); the window's
+triangle budgets stay its own.  A scene of several tools builds them all
+(on the tool thread) and plays one ``step_tools`` frame of all of them a
+tick (``SculptController.play_tool_frames``), from their first keys, with
+the remesher ``play_scene`` gives them: the mesh of ``curlsculpt run
+FILE``.  The other tools are drawn moving and parked where they end; Esc
+stops it, one undo takes the whole play back.  Mirror mode goes off while
+a file plays: its tools are all that act.
 """
 from __future__ import annotations
 
@@ -190,7 +199,7 @@ class RecordingActions:
         if c.tool is not rec.tool:
             return "the tool changed"
         if c.session is not rec.session:
-            return "the session started again (R, falloff, the tool, undo, redo, reset or a load)"
+            return "the session started again (R, falloff, the tool, mirror, undo, redo, reset or a load)"
         if c.session.remesher is not rec.remesher:
             return "remeshing or fine detail changed"
         if len(c.undo_stack) < rec.undo_len:

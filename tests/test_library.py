@@ -199,7 +199,7 @@ def test_resources_have_provenance():
     notice = (RES / "NOTICE.md").read_text()
     shipped = sorted(p.name for p in RES.iterdir() if p.suffix in (".off", ".obj", ".ply", ".stl"))
     assert shipped == ["bunny.off", "bunny_low.ply", "fandisk.off", "foot_left.obj", "foot_right.obj",
-                       "hand_fist.off", "hand_open.ply", "man.off"]
+                       "hand_fist.off", "hand_open.ply", "man.off", "man_union.ply"]
     for name in shipped:
         assert name in notice
     assert "licence" in notice.lower() and "Stanford" in notice

@@ -261,3 +261,21 @@ def test_mirror_mode_with_a_mesh_tool_is_not_recorded(window, tmp_path, ico_tool
     c.mirror = True
     assert not window.start_recording(tmp_path / "no.toml")
     assert "Mirror mode records with the sphere only" in window.statusBar().currentMessage()
+
+
+def test_gui_scene_file_plays_it_and_writes_a_screenshot(tmp_path):
+    """``curlsculpt gui --scene FILE --screenshot F`` plays the scene file to its end, writes F, exits 0."""
+    import subprocess
+    import sys
+
+    from PIL import Image
+    path, out = _two_presses(tmp_path), tmp_path / "end.png"
+    cmd = [sys.executable, "-m", "curlsculpt.app.cli", "gui", "--scene"]
+    run = subprocess.run(cmd + [str(path), "--screenshot", str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    rgb = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    assert ((r > g + 25) & (g > b + 15)).mean() > 0.05                    # the brown slab
+    assert ((b > r + 40) & (b > 150)).mean() > 0.002                      # the pale blue tool, lifted
+    bad = subprocess.run(cmd + ["nothing"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "a scene file (NAME.toml)" in bad.stderr
