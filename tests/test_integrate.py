@@ -89,11 +89,12 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
     reached, first = _flow_kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
     assert 0 < first < rec.n_frames // 2               # the early frames are skipped
     full = {}
+    floor, skip = integrate._skip_args(kind, coeffs, 0.1)
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
         getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, kind,
-                                params, coeffs, origin, spacing, np.empty(300, np.bool_),
-                                np.empty(300, np.int64))
+                                     params, coeffs, origin, spacing, floor, skip, np.empty(300, np.bool_),
+                                     np.empty(300, np.int64))
         full[name] = out
     assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
     np.testing.assert_array_equal(full["advect_frames"], full["advect_frames_serial"])
@@ -129,3 +130,48 @@ def test_replay_of_a_batch_no_frame_reaches_changes_nothing():
     out = pts.copy()
     changed = integrate.advect_recorded(out, np.arange(2), rec, 0, rec.n_frames, sdf, 0.1)
     assert not changed.any() and np.array_equal(out, pts)
+
+
+def test_support_floor_is_the_least_coefficient_each_cell_reads(ico_grid):
+    """The floor of a cell is the minimum of the 4x4x4 coefficients its spline reads
+    (-inf where the support leaves the grid), so the distance there is never below it."""
+    from curlsculpt.core.tool import _kernels as _tool_kernels
+    coeffs = ico_grid.coeffs
+    floor = _tool_kernels.support_floor(coeffs)
+    nx, ny, nz = coeffs.shape
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        i, j, k = rng.integers(1, nx - 2), rng.integers(1, ny - 2), rng.integers(1, nz - 2)
+        assert floor[i, j, k] == coeffs[i - 1:i + 3, j - 1:j + 3, k - 1:k + 3].min()
+    assert np.all(floor[0] == -np.inf) and np.all(floor[:, ny - 2:] == -np.inf)
+    pts = rng.uniform(-0.45, 0.45, (3000, 3))
+    d, _ = ico_grid.evaluate(pts)
+    u = (pts - ico_grid.origin) / ico_grid.spacing
+    cell = np.floor(u).astype(int)
+    ok = np.isfinite(d)
+    assert ok.sum() > 1000
+    low = floor[cell[ok, 0], cell[ok, 1], cell[ok, 2]]
+    assert np.all(d[ok] >= low - 1e-12 * np.abs(low))           # to rounding
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_skipping_cells_beyond_the_band_gives_the_same_bits(ico_grid, falloff):
+    """The kernels skip the cells whose floor is at least R: the field there is
+    exactly zero, so the advected points are bit-identical to evaluating every one."""
+    from curlsculpt.core.flow import _kernels as _flow_kernels
+    rec, _ = _drag_recording()
+    rng = np.random.default_rng(8)
+    pts = rng.uniform(-0.6, 0.6, (2000, 3))
+    kind, params, coeffs, origin, spacing = ico_grid.kernel_args()
+    off, sub, v, w, b, c, r = rec.arrays()
+    floor, skip = integrate._skip_args(kind, coeffs, R)
+    assert np.isfinite(skip) and (floor >= skip).any()
+    out = {}
+    for key, (fl, sk) in {"skip": (floor, skip), "all": (floor, np.inf)}.items():
+        x = pts.copy()
+        _flow_kernels.advect_frames_serial(x, np.arange(len(x)), 0, rec.n_frames, off, sub, v, w, b, c, r, R,
+                                           1 if falloff == "smooth" else 0, kind, params, coeffs, origin, spacing,
+                                           fl, sk, np.empty(len(x), np.bool_), np.empty(len(x), np.int64))
+        out[key] = x
+    assert np.abs(out["all"] - pts).max() > 1e-3
+    np.testing.assert_array_equal(out["skip"], out["all"])

@@ -12,7 +12,7 @@ from curlsculpt.core.tool._kernels import _bspline_slopes, _bspline_weights, _gr
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
-                 kind, params, coeffs, origin, inv_sp, nx, ny, nz):
+                 kind, params, coeffs, origin, inv_sp, nx, ny, nz, floor, skip):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
     The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
@@ -21,6 +21,11 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     own, so an ordinary call is never inlined and costs more than the maths.
     Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
     B-spline grid; outside the grid's valid support the field is zero.
+    A grid cell whose ``floor`` (:func:`curlsculpt.core.tool._kernels.support_floor`)
+    is at least ``skip`` (R with a margin for rounding) has ``d >= R``
+    everywhere, so its field is exactly zero and the spline is not
+    evaluated: the same bits, for the points of the culled ball that lie
+    outside the band.
     """
     kx = 0.0
     ky = 0.0
@@ -56,7 +61,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
         inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
-        if not inside:
+        if not inside or floor[ix, iy, iz] >= skip:
             valid = False
         else:
             glx = 0.0
@@ -114,7 +119,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
 
 
 @nb.njit(**NUMBA_FLAGS)
-def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing):
+def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
     """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
     centres = c.reshape(1, 3)
@@ -123,7 +128,7 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
     for i in range(points.shape[0]):
         kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
                                   v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff,
-                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz)
+                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz, floor, skip)
         out[i, 0] = kx
         out[i, 1] = ky
         out[i, 2] = kz
@@ -132,7 +137,7 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing):
+                  R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
     """RK4 through frames f0..f1-1 for one point.
 
     Each branch inlines :func:`_rk4_frames` with a constant tool kind, so the
@@ -140,14 +145,14 @@ def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, 
     """
     if kind == 0:
         return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                           R, falloff, 0, params, coeffs, origin, spacing)
+                           R, falloff, 0, params, coeffs, origin, spacing, floor, skip)
     return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                       R, falloff, 1, params, coeffs, origin, spacing)
+                       R, falloff, 1, params, coeffs, origin, spacing, floor, skip)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kind, params, coeffs, origin, spacing):
+                R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
     """RK4 through frames f0..f1-1 for one point (inlined into :func:`_advect_point`).
 
     Returns (x, y, z, substeps integrated): frames whose bounding sphere
@@ -193,7 +198,7 @@ def _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, ro
                     px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
                 kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
                                           inv_r, falloff, kind, params, coeffs, origin, inv_sp,
-                                          nx, ny, nz)
+                                          nx, ny, nz, floor, skip)
                 sx += wgt * kx
                 sy += wgt * ky
                 sz += wgt * kz
@@ -205,17 +210,19 @@ def _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, ro
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                  R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
     """Advect ``points[index]`` in place through recorded frames f0..f1-1.
 
     ``changed`` (k,) bool receives whether each point moved at all,
-    ``work`` (k,) int64 the substeps integrated for it.
+    ``work`` (k,) int64 the substeps integrated for it.  ``floor`` and
+    ``skip`` as in :func:`_field_point` (a grid's support floor; any
+    array of the right rank and ``skip = inf`` evaluate every point).
     """
     for k in nb.prange(index.shape[0]):
         i = index[k]
         x, y, z, work[k] = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
                                          substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
-                                         params, coeffs, origin, spacing)
+                                         params, coeffs, origin, spacing, floor, skip)
         changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
         points[i, 0] = x
         points[i, 1] = y
@@ -224,13 +231,13 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                         R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
     """:func:`advect_frames` on one thread, for small batches."""
     for k in range(index.shape[0]):
         i = index[k]
         x, y, z, work[k] = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
                                          substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
-                                         params, coeffs, origin, spacing)
+                                         params, coeffs, origin, spacing, floor, skip)
         changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
         points[i, 0] = x
         points[i, 1] = y

@@ -13,6 +13,37 @@ from curlsculpt.core import constants
 from curlsculpt.core.flow import _kernels as _flow_kernels
 from curlsculpt.core.flow.fields import falloff_code, tool_field
 from curlsculpt.core.flow.motion import FramePlan, Recording
+from curlsculpt.core.tool import _kernels as _tool_kernels
+
+#: Rounding margin of the support-floor skip (:func:`_skip_args`): a cell is
+#: skipped only where its floor exceeds R by this fraction.  The spline's
+#: weights carry a relative rounding error of a few ulps (1e-15), far below.
+_SKIP_MARGIN = 1e-9
+
+# Support floors of the grids seen so far, by id of their coefficients:
+# {id: (coeffs, floor)}; the array is kept so that its id stays its own.
+_FLOORS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+_FLOORS_KEPT = 16
+_NO_FLOOR = np.full((1, 1, 1), -np.inf)
+
+
+def _skip_args(kind: int, coeffs: np.ndarray, R: float) -> tuple[np.ndarray, float]:
+    """(floor, skip) for the kernels: a grid's support floor, cached per grid, and R with its margin.
+
+    The field is exactly zero where ``d >= R``; a cell whose 64 spline
+    coefficients are all at least R has ``d >= R`` throughout (the weights
+    are non-negative and sum to one), so the kernels skip it
+    (:func:`curlsculpt.core.flow._kernels._field_point`).  A sphere tool
+    (kind 0) skips nothing.
+    """
+    if kind == 0:
+        return _NO_FLOOR, np.inf
+    entry = _FLOORS.get(id(coeffs))
+    if entry is None or entry[0] is not coeffs:
+        if len(_FLOORS) >= _FLOORS_KEPT:
+            _FLOORS.pop(next(iter(_FLOORS)))
+        entry = _FLOORS[id(coeffs)] = (coeffs, _tool_kernels.support_floor(coeffs))
+    return entry[1], float(R) * (1.0 + _SKIP_MARGIN)
 
 
 def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:
@@ -48,10 +79,12 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
+    floor, skip = _skip_args(kind, coeffs, R)
     return _flow_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
-                               np.asarray(centre, np.float64), rot,
-                               np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
-                               float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing)
+                                    np.asarray(centre, np.float64), rot,
+                                    np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
+                                    float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing,
+                                    floor, skip)
 
 
 def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
@@ -95,8 +128,9 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
     kernel = _flow_kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _flow_kernels.advect_frames_serial
+    floor, skip = _skip_args(kind, coeffs, R)
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
-           falloff_code(falloff), kind, params, coeffs, origin, spacing, changed, done)
+           falloff_code(falloff), kind, params, coeffs, origin, spacing, floor, skip, changed, done)
     return (changed, int(done.sum())) if return_work else changed
 
 

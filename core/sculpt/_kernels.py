@@ -133,6 +133,36 @@ def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
     return rows_volume_delta(vertices, faces, origin, faces_around(head, nxt, moved, mark), fvol)
 
 
+_MOVED = 16      # ``update_face_volumes_in_pass``'s flag in a vertex scratch array
+
+
+@nb.njit(**NUMBA_FLAGS)
+def update_face_volumes_in_pass(vertices, faces, origin, moved, fvol, vmark):
+    """:func:`update_face_volumes` by one pass over the faces, for when ``moved`` is much of the mesh.
+
+    The faces with a vertex in ``moved`` are found by flagging the vertices
+    (bit ``_MOVED`` of the uint8 scratch array ``vmark``, clear before and
+    after) and reading the face rows in order: sequential reads instead of
+    a walk of the corner lists.  The same faces get the same volumes; the
+    change is summed in face order, so it may differ from
+    :func:`update_face_volumes` in the last bits.
+    """
+    for k in range(moved.shape[0]):
+        vmark[moved[k]] |= _MOVED
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    delta = 0.0
+    for f in range(faces.shape[0]):
+        if (vmark[faces[f, 0]] | vmark[faces[f, 1]] | vmark[faces[f, 2]]) & _MOVED:
+            new = _face_volume(vertices, faces, f, ox, oy, oz)
+            delta += new - fvol[f]
+            fvol[f] = new
+    for k in range(moved.shape[0]):
+        vmark[moved[k]] &= ~_MOVED
+    return delta
+
+
 @nb.njit(**NUMBA_FLAGS)
 def _valence(head, nxt, v):
     n = 0

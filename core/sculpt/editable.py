@@ -245,6 +245,16 @@ class EditableMesh:
         return np.sort(_edit_kernels.faces_around(self._head, self._next, vertex_index, self._fmark))
 
     def refresh_volume(self, vertex_index: np.ndarray) -> None:
-        """Update the volume after the vertices ``vertex_index`` (k,) int64 moved."""
+        """Update the volume after the vertices ``vertex_index`` (k,) int64 moved.
+
+        A few vertices: through their corner lists.  Many (their corners
+        more than half the faces'): one pass over the face rows, which reads
+        memory in order (the print's peak frames move most of the mesh).
+        """
+        vertex_index = np.ascontiguousarray(vertex_index, dtype=np.int64)
+        if 6 * len(vertex_index) > len(self.faces):
+            self.volume += _edit_kernels.update_face_volumes_in_pass(self.vertices, self.faces, self.origin,
+                                                                     vertex_index, self._fvol, self._vmark)
+            return
         self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self.origin, self._head,
                                                          self._next, vertex_index, self._fvol, self._fmark)
