@@ -523,6 +523,8 @@ class SculptController:
         what to do.
         """
         on = bool(on)
+        if self.scene_tools:                 # a several-tool scene playing sets each frame's flags itself
+            return self.engaged
         if on:
             self.effect_release()
         if on and not self.engaged:
