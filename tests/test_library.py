@@ -80,23 +80,81 @@ def test_sphere_tool_is_analytic(tools):
     assert t.implicit(np.array([[0.0, 0.0, 1.0]]))[0] == pytest.approx(0.7)
 
 
+def _hand_frame():
+    """(centre, scale) that load_tool applies to the shipped hand: scene = (build - centre) * scale."""
+    from curlsculpt.core.geometry.io import load_mesh
+    v, _ = load_mesh(RES / "hand_open.ply")
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    return (lo + hi) / 2, library.TOOLS["hand"].default_size / float((hi - lo).max())
+
+
 def test_hand_implicit_matches_mesh(tools):
     t = tools["hand"]
     v = t.vertices
     assert np.abs(t.implicit(v)).max() < 1e-9 * t.size      # vertices lie on the implicit surface
-    inside = np.array([[0.0, -0.05, 0.0]])                    # the middle of the palm
-    assert t.implicit(inside)[0] < 0 and t.implicit(np.array([[0.0, 0.0, 0.5]]))[0] > 0.4
-    # Exact distance away from the blends: above the palm centre it is the height over the palm.
-    p = np.array([[0.0, -0.1, 0.0]])
-    top = t.implicit(p + [0, 0, 0.2])[0]
-    palm_half_thickness = shapes.HAND_PALM[0][2] * t.size / _hand_build_length()
-    assert top == pytest.approx(0.2 - palm_half_thickness, rel=1e-9)
+    centre, scale = _hand_frame()
+    apex = np.array([[0.0, shapes.HAND_PALM.apex_y, 0.0]])  # the palm plate's highest point, mid-plate
+    assert t.implicit((apex - centre) * scale)[0] < 0 and t.implicit(np.array([[0.0, 0.0, 0.5]]))[0] > 0.4
+    # Exact distance away from the blends: above the plate's apex it is the height over the back of the hand.
+    above = (apex + [0.0, 0.0, 0.29] - centre) * scale
+    assert t.implicit(above)[0] == pytest.approx((0.29 - shapes.HAND_PALM.radius) * scale, rel=1e-9)
 
 
-def _hand_build_length():
-    from curlsculpt.core.geometry.io import load_mesh
-    v, _ = load_mesh(RES / "hand_open.ply")
-    return float(np.ptp(v, axis=0).max())
+def _surface_z(x, y, from_below=True):
+    """z of the hand's surface met first along the vertical line (x, y), coming from below or above."""
+    z = np.linspace(-0.4, 0.35, 7501)
+    d = shapes.open_hand_sdf(np.column_stack([np.full_like(z, x), np.full_like(z, y), z]))
+    inside = np.flatnonzero(d <= 0)
+    assert inside.size, f"the line ({x}, {y}) misses the hand"
+    return z[inside[0]] if from_below else z[inside[-1]]
+
+
+def test_open_hand_palm_is_domed_cupped_and_thick_at_the_heel():
+    y0 = shapes.HAND_PALM.apex_y
+    # The back is domed both ways: highest over the apex.
+    top = _surface_z(0.0, y0, from_below=False)
+    assert top == pytest.approx(shapes.HAND_PALM.radius, abs=2e-4)
+    assert top > _surface_z(0.2, y0, from_below=False) + 0.005 and top > _surface_z(0.0, 0.25, from_below=False)
+    # The palm side is cupped: the hollow of the palm is higher than the thenar, hypothenar and heel pads.
+    hollow = _surface_z(0.0, y0)
+    for x, y in [(-0.22, -0.25), (0.22, -0.15), (0.0, -0.40)]:
+        assert _surface_z(x, y) < hollow - 0.03
+    # Thicker at the heel and at the ball of the thumb than in the middle of the palm.
+    mid = top - hollow
+    for x, y in [(0.0, -0.40), (-0.22, -0.25)]:
+        assert _surface_z(x, y, from_below=False) - _surface_z(x, y) > mid + 0.03
+
+
+def test_open_hand_fingers_knuckles_and_thumb():
+    fingers = shapes.HAND_FINGERS
+    lengths = [sum(f.lengths) for f in fingers]                # index, middle, ring, little
+    assert max(lengths) == lengths[1] and min(lengths) == lengths[3]
+    up = np.array([0.0, 0.0, 1.0])
+    mcp_bulge, bulge, lift = shapes.HAND_KNUCKLES
+    for f in fingers:
+        j = shapes.hand_finger_joints(f)
+        steps = np.diff(j, axis=0)
+        np.testing.assert_allclose(np.linalg.norm(steps, axis=1), f.lengths, rtol=1e-12)
+        assert np.all(np.diff(steps[:, 2] / np.linalg.norm(steps, axis=1)) < 0)  # each joint bends palmwards
+        assert np.all(np.diff(f.radii) < 0)                                        # tapered phalanges
+        assert np.all(shapes.open_hand_sdf(j) < 0)
+        # The tip is a round cap: just beyond it along the last phalanx the distance is exact.
+        tip = j[3] + (f.radii[3] + 0.01) * steps[2] / np.linalg.norm(steps[2])
+        assert shapes.open_hand_sdf(tip[None])[0] == pytest.approx(0.01, rel=1e-9)
+        # Knuckles bulge at the PIP and DIP joints: sideways and on the back, past the phalanges' radius.
+        across = np.cross(steps[1], up)
+        across /= np.linalg.norm(across)
+        for i in (1, 2):
+            side, back = j[i] + f.radii[i] * across, j[i] + (1 + lift) * f.radii[i] * up
+            assert shapes.open_hand_sdf(np.array([side, back])).max() < -0.001
+    # Spread: the fingers fan out from index to little.
+    assert np.all(np.diff([f.spread_deg for f in fingers]) > 0)
+    # The thumb: rooted at the heel, pointing about 45 degrees away from the fingers, below the palm plane.
+    joints, radii = shapes.HAND_THUMB
+    assert np.all(shapes.open_hand_sdf(joints) < 0)
+    direction = joints[3] - joints[0]
+    assert 30 < np.degrees(np.arctan2(-direction[0], direction[1])) < 60
+    assert joints[1:, 2].max() < -0.05 and joints[3, 2] + radii[3] < shapes.HAND_PALM.radius
 
 
 def test_hand_mesh_has_no_self_intersections(tools):
@@ -110,7 +168,7 @@ def test_hand_mesh_has_no_self_intersections(tools):
 
 def test_open_hand_sdf_is_a_distance():
     rng = np.random.default_rng(3)
-    p = rng.uniform([-1.1, -0.7, -0.3], [0.7, 1.4, 0.3], size=(2000, 3))
+    p = rng.uniform([-1.0, -0.7, -0.35], [0.7, 1.4, 0.3], size=(2000, 3))
     d = shapes.open_hand_sdf(p)
     assert d.shape == (2000,) and d.dtype == np.float64
     # 1-Lipschitz: a distance never changes faster than the points move.

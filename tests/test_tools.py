@@ -15,9 +15,14 @@ def test_open_hand_implicit_sdf_agrees_with_grid_of_shipped_mesh():
     p = rng.uniform(lo, hi, size=(20000, 3))
     d_grid, _ = grid.evaluate(p)
     d_exact = implicit(p)
-    band = np.abs(d_exact) < 0.08
+    # Outside the hand the implicit function is the distance (up to the blends' rounding).
+    band = (d_exact > 0) & (d_exact < 0.08)
     assert band.sum() > 2000
     assert np.abs(d_grid[band] - d_exact[band]).max() <= grid.spacing
+    # Inside, where the pieces overlap, it is a lower bound on the depth: never deeper than the mesh's.
+    inside = d_exact <= 0
+    assert inside.sum() > 500
+    assert np.all(d_grid[inside] <= d_exact[inside] + grid.spacing)
 
 
 def test_foot_alias_and_tool_geometry():

@@ -5,6 +5,8 @@ Units are scene units; z is up.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from curlsculpt.core.geometry.mesh import MeshError, as_vertices, closed_manifold_problems, signed_volume
@@ -486,40 +488,176 @@ def capsule(length: float = 1.0, radius: float = 0.08, n_theta: int = 48,
 # ---------------------------------------------------------------------------
 # The open hand: an implicit function built from primitives
 # ---------------------------------------------------------------------------
+# A right hand seen from above (its back), in build units: the hand lies
+# along the xy plane, fingers along +y, the palm facing -z, the thumb on the
+# -x side.  About 1.72 long (y), 1.30 wide (x, thumb included) and 0.30
+# thick (z, the flexed fingertips included); the palm is 0.86 from the heel
+# to the knuckles.  Proportions follow an adult hand (1 unit ~ 11 cm).
 
-#: Palm: rounded box centred at the origin, half extents (x, y, z) and the
-#: rounding radius.  The hand lies in the xy plane, fingers along +y, palm
-#: facing -z (a right hand seen from above: the thumb is on the -x side).
-HAND_PALM = (np.array([0.42, 0.46, 0.11]), 0.08)
-#: Finger capsules ``(start (3,), end (3,), radius)``: pinky to index, then
-#: the thumb as two capsules.  Units: the palm is 0.92 long.
-HAND_CAPSULES = (
-    # index, middle, ring, pinky: bases on the palm's top edge, spread
-    ((-0.285, 0.36, 0.0), (-0.40, 1.05, 0.0), 0.080),
-    ((-0.095, 0.38, 0.0), (-0.11, 1.17, 0.0), 0.082),
-    ((0.095, 0.36, 0.0), (0.19, 1.08, 0.0), 0.077),
-    ((0.28, 0.30, 0.0), (0.46, 0.84, 0.0), 0.066),
-    # thumb: metacarpal then phalanges, angled out from the palm
-    ((-0.26, -0.28, 0.0), (-0.62, 0.02, 0.0), 0.100),
-    ((-0.62, 0.02, 0.0), (-0.86, 0.33, 0.0), 0.085),
+
+class HandPalm(NamedTuple):
+    """The palm's core, a doubly curved plate offset by ``radius``.
+
+    The plate is the surface swept by an arc across the hand (in the xz
+    plane: radius ``arch[0]``, from ``x = -half_width`` to ``+half_width``)
+    turned about an axis parallel to x (radius ``arch[1]``) for ``y`` in
+    ``y_range``; its apex, the highest point, is ``(0, apex_y, 0)``.  So the
+    back of the hand is domed and the palm below it cupped, both ways.
+    """
+
+    arch: tuple[float, float]
+    half_width: float
+    y_range: tuple[float, float]
+    apex_y: float
+    radius: float
+
+
+class HandFinger(NamedTuple):
+    """One finger: three phalanges as round cones joined at the knuckles.
+
+    ``mcp_xy`` is the knuckle joint (metacarpophalangeal) in the palm; its z
+    follows the palm's arch (:func:`_hand_arch_z`).  The finger points
+    ``spread_deg`` away from +y (positive towards +x), its phalanges are
+    ``lengths`` long (proximal, middle, distal), its radii are given at the
+    MCP, PIP and DIP joints and at the tip, and each joint bends the finger
+    ``flexion_deg`` further towards the palm side (-z).
+    """
+
+    mcp_xy: tuple[float, float]
+    spread_deg: float
+    lengths: tuple[float, float, float]
+    radii: tuple[float, float, float, float]
+    flexion_deg: tuple[float, float, float]
+
+
+#: The palm's core plate.
+HAND_PALM = HandPalm(arch=(0.8, 3.0), half_width=0.25, y_range=(-0.34, 0.27), apex_y=-0.04, radius=0.09)
+#: Fleshy pads on the palm, round cones ``(a (3,), b (3,), radius at a, radius at b)``: the heel
+#: of the hand, the hypothenar (little-finger side) and the thenar eminence (the ball of the
+#: thumb, up to the thumb's MCP joint).  They reach lower than the plate, so the palm is cupped.
+HAND_PADS = (
+    ((-0.10, -0.39, -0.02), (0.12, -0.40, -0.02), 0.115, 0.115),
+    ((0.19, -0.38, -0.035), (0.26, 0.14, -0.035), 0.11, 0.085),
+    ((-0.14, -0.34, -0.04), (-0.40, -0.04, -0.065), 0.125, 0.10),
 )
-#: Polynomial smooth-union width (same units).
-HAND_BLEND_K = 0.04
+#: Index, middle, ring, little finger (the middle is the longest, the little the shortest).
+HAND_FINGERS = (
+    HandFinger((-0.265, 0.35), -9.0, (0.345, 0.20, 0.135), (0.087, 0.081, 0.074, 0.066), (1.0, 7.0, 4.0)),
+    HandFinger((-0.088, 0.38), -1.5, (0.39, 0.235, 0.15), (0.090, 0.084, 0.076, 0.068), (1.0, 7.0, 4.0)),
+    HandFinger((0.088, 0.36), 7.0, (0.36, 0.225, 0.145), (0.086, 0.080, 0.072, 0.064), (1.0, 7.0, 4.0)),
+    HandFinger((0.255, 0.30), 17.0, (0.28, 0.16, 0.13), (0.076, 0.070, 0.063, 0.057), (1.0, 6.0, 4.0)),
+)
+#: The finger joints sit this far above the palm plate's mid-surface.
+HAND_MCP_LIFT = 0.02
+#: The thumb's joints (CMC in the heel of the palm, MCP, IP, tip) and its radii there: the
+#: metacarpal and two phalanges leave the palm's -x side at about 45 degrees to the fingers,
+#: below the palm plane (towards the palm side).
+HAND_THUMB = (np.array([(-0.16, -0.30, -0.04), (-0.45, -0.02, -0.08), (-0.62, 0.15, -0.085),
+                        (-0.74, 0.28, -0.08)]), (0.105, 0.097, 0.090, 0.078))
+#: The web between the thumb and the index finger, a thin round cone.
+HAND_THUMB_WEB = ((-0.46, 0.02, -0.04), (-0.27, 0.30, -0.02), 0.045, 0.05)
+#: Knuckle bulges, spheres at the joints: radius / the finger's radius there at the MCP joints
+#: and at the others, and how far (in the same radii) they sit towards the back of the hand.
+HAND_KNUCKLES = (1.12, 1.05, 0.2)
+#: Polynomial smooth-union widths: the palm's pieces (plate, pads, MCP knuckles, the thumb's
+#: root, the web), a finger's root, and the finger joints.
+HAND_BLEND = (0.08, 0.06, 0.03)
 
 
-def _sd_round_box(p: np.ndarray, half: np.ndarray, r: float) -> np.ndarray:
-    q = np.abs(p) - (half - r)
-    outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
-    inside = np.minimum(q.max(axis=1), 0.0)
-    return outside + inside - r
+def _hand_arch_z(x: float, y: float) -> float:
+    """Height of the palm plate's mid-surface above (x, y) (0 at the apex), continued past its ends."""
+    rx, ry = HAND_PALM.arch
+    return float(np.sqrt(rx * rx - x * x) - rx + np.sqrt(ry * ry - (y - HAND_PALM.apex_y) ** 2) - ry)
 
 
-def _sd_capsule(p: np.ndarray, a, b, r: float) -> np.ndarray:
+def _rotate(v: np.ndarray, axis: np.ndarray, deg: float) -> np.ndarray:
+    """``v`` turned about the unit vector ``axis`` by ``deg`` degrees (right-hand rule)."""
+    t = np.radians(deg)
+    return v * np.cos(t) + np.cross(axis, v) * np.sin(t) + axis * (axis @ v) * (1.0 - np.cos(t))
+
+
+def hand_finger_joints(finger: HandFinger) -> np.ndarray:
+    """Centres of a finger's MCP, PIP and DIP joints and of its tip, (4, 3) float64."""
+    x, y = finger.mcp_xy
+    s = np.radians(finger.spread_deg)
+    d = np.array([np.sin(s), np.cos(s), 0.0])
+    across = np.array([np.cos(s), -np.sin(s), 0.0])     # d x z: turning about it by -a bends towards -z
+    joints = [np.array([x, y, _hand_arch_z(x, y) + HAND_MCP_LIFT])]
+    bend = 0.0
+    for length, flex in zip(finger.lengths, finger.flexion_deg):
+        bend += flex
+        joints.append(joints[-1] + length * _rotate(d, across, -bend))
+    return np.array(joints)
+
+
+def _hand_pieces() -> tuple:
+    """The hand's primitives in union order: ``(kind, parameters, blend width)``."""
+    k_palm, k_root, k_joint = HAND_BLEND
+    mcp_bulge, bulge, lift = HAND_KNUCKLES
+    up = np.array([0.0, 0.0, 1.0])
+    pieces = [("cone", pad, k_palm) for pad in HAND_PADS]
+    pieces.append(("cone", HAND_THUMB_WEB, k_palm))
+    for finger in HAND_FINGERS:
+        j, r = hand_finger_joints(finger), finger.radii
+        pieces.append(("sphere", (j[0] + lift * r[0] * up, mcp_bulge * r[0]), k_palm))
+        for i in range(3):
+            pieces.append(("cone", (j[i], j[i + 1], r[i], r[i + 1]), k_root if i == 0 else k_joint))
+        for i in (1, 2):
+            pieces.append(("sphere", (j[i] + lift * r[i] * up, bulge * r[i]), k_joint))
+    j, r = HAND_THUMB
+    for i in range(3):
+        pieces.append(("cone", (j[i], j[i + 1], r[i], r[i + 1]), k_palm if i == 0 else k_joint))
+    for i in (1, 2):
+        pieces.append(("sphere", (j[i] + lift * r[i] * up, bulge * r[i]), k_joint))
+    return tuple(pieces)
+
+
+def _sd_sphere(p: np.ndarray, c, r: float) -> np.ndarray:
+    return np.linalg.norm(p - np.asarray(c, np.float64), axis=1) - r
+
+
+def _sd_round_cone(p: np.ndarray, a, b, ra: float, rb: float) -> np.ndarray:
+    """Exact signed distance to the convex hull of the spheres (a, ra) and (b, rb) (a tapered capsule)."""
     a = np.asarray(a, np.float64)
     ba = np.asarray(b, np.float64) - a
+    l2 = float(ba @ ba)
+    rr = ra - rb
+    a2 = l2 - rr * rr                                 # > 0: neither sphere holds the other
     pa = p - a
-    h = np.clip(pa @ ba / (ba @ ba), 0.0, 1.0)
-    return np.linalg.norm(pa - h[:, None] * ba, axis=1) - r
+    y = pa @ ba
+    z = y - l2
+    w = pa * l2 - y[:, None] * ba
+    x2 = np.einsum("ij,ij->i", w, w)
+    y2 = y * y * l2
+    z2 = z * z * l2
+    k = np.sign(rr) * rr * rr * x2
+    to_b = np.sqrt(x2 + z2) / l2 - rb                 # nearest point on the cap of b
+    to_a = np.sqrt(x2 + y2) / l2 - ra                 # on the cap of a
+    side = (np.sqrt(x2 * a2 / l2) + y * rr) / l2 - ra  # on the cone between them
+    return np.where(np.sign(z) * a2 * z2 > k, to_b, np.where(np.sign(y) * a2 * y2 < k, to_a, side))
+
+
+def _sd_palm(p: np.ndarray) -> np.ndarray:
+    """Exact signed distance to :data:`HAND_PALM`'s plate.
+
+    The nearest point of a surface of revolution lies in the meridian plane
+    of ``p`` (the plane through the axis) when ``p``'s angle about the axis
+    is in the swept range, and otherwise in the plane at the nearer end; in
+    that plane it is the nearest point of the arc.
+    """
+    rx, ry = HAND_PALM.arch
+    phi0 = np.arcsin(HAND_PALM.half_width / rx)
+    th0, th1 = (np.arcsin((y - HAND_PALM.apex_y) / ry) for y in HAND_PALM.y_range)
+    vy = p[:, 1] - HAND_PALM.apex_y                   # from the axis, through (apex_y, -ry)
+    vz = p[:, 2] + ry
+    th = np.clip(np.arctan2(vy, vz), th0, th1)
+    s = vy * np.sin(th) + vz * np.cos(th)             # in the meridian plane: (x, s)
+    off = vy * np.cos(th) - vz * np.sin(th)           # out of it (0 inside the swept range)
+    cu, cs = p[:, 0], s - (ry - rx)                   # from the arc's centre (0, ry - rx)
+    on_arc = np.abs(np.arctan2(cu, cs)) <= phi0
+    to_end = np.hypot(np.abs(cu) - rx * np.sin(phi0), cs - rx * np.cos(phi0))
+    planar = np.where(on_arc, np.abs(np.hypot(cu, cs) - rx), to_end)
+    return np.hypot(planar, off) - HAND_PALM.radius
 
 
 def _smooth_min(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
@@ -528,19 +666,30 @@ def _smooth_min(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
     return np.minimum(a, b) - h * h * k * 0.25
 
 
+_HAND_PIECES = _hand_pieces()
+
+
 def open_hand_sdf(points) -> np.ndarray:
-    """Signed distance to an open hand (fingers spread), positive outside.
+    """Signed distance to an open right hand (fingers spread), positive outside.
 
-    The palm is a rounded box and each finger a capsule (thumb: two
-    capsules, angled out of the finger plane), joined with a polynomial
-    smooth union of width :data:`HAND_BLEND_K`.  Outside the hand and away
-    from the blend zones (where two pieces' distances differ by more than
-    ``HAND_BLEND_K``) this is the exact Euclidean distance to the union;
-    inside overlaps it is a lower bound on the depth; in the blend it is
-    smaller by at most ``HAND_BLEND_K / 4`` (it rounds the creases).
+    The palm is a doubly curved plate (:data:`HAND_PALM`, domed on the back,
+    cupped underneath) with fleshy pads at the heel and under the thumb and
+    the little finger (:data:`HAND_PADS`).  Each finger (:data:`HAND_FINGERS`)
+    is three tapered capsules (round cones) bent slightly towards the palm at
+    each joint, with a sphere bulging at every knuckle
+    (:data:`HAND_KNUCKLES`) and a rounded tip; the thumb (:data:`HAND_THUMB`)
+    is a metacarpal rooted in the thenar pad and two phalanges, angled below
+    the palm plane, joined to the index by a web.  All pieces are joined by
+    polynomial smooth unions (:data:`HAND_BLEND`).  Every piece's distance
+    is exact, so outside the hand and away from the blend zones (where two
+    pieces' distances differ by less than the blend width ``k``) this is the
+    exact Euclidean distance to the union; inside overlaps it is a lower
+    bound on the depth; in a blend it is smaller by at most ``k / 4`` for
+    each blend acting there (it rounds the creases and webs the fingers).
+    It is 1-Lipschitz everywhere.
 
-    Build units: the hand is about 1.71 long (y), 1.47 wide (x, thumb
-    included) and 0.23 thick (z); :func:`curlsculpt.core.tool.library.load_tool` rescales it.
+    Build units: the hand is about 1.72 long (y), 1.30 wide (x, thumb
+    included) and 0.30 thick (z); :func:`curlsculpt.core.tool.library.load_tool` rescales it.
 
     Parameters
     ----------
@@ -551,10 +700,10 @@ def open_hand_sdf(points) -> np.ndarray:
     (n,) float64
     """
     p = as_vertices(points, "points")
-    half, r = HAND_PALM
-    d = _sd_round_box(p, half, r)
-    for a, b, rad in HAND_CAPSULES:
-        d = _smooth_min(d, _sd_capsule(p, a, b, rad), HAND_BLEND_K)
+    d = _sd_palm(p)
+    for kind, params, k in _HAND_PIECES:
+        piece = _sd_round_cone(p, *params) if kind == "cone" else _sd_sphere(p, *params)
+        d = _smooth_min(d, piece, k)
     return d
 
 
@@ -628,7 +777,7 @@ def open_hand_mesh(spacing: float = 0.01, n_faces: int = 16000) -> tuple[np.ndar
     """
     import igl
 
-    V, F = mesh_implicit(open_hand_sdf, (-1.05, -0.62, -0.2), (0.62, 1.32, 0.2), spacing)
+    V, F = mesh_implicit(open_hand_sdf, (-0.95, -0.65, -0.3), (0.6, 1.35, 0.25), spacing)
     if F.shape[0] > n_faces:
         U, G, _, _ = igl.decimate(np.asfortranarray(V), np.asfortranarray(F.astype(np.int32)),
                                   int(n_faces), False)
