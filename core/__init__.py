@@ -30,7 +30,7 @@ _API = {
     "EditableMesh": "curlsculpt.core.sculpt.editable",
     "Pose": "curlsculpt.core.flow.motion",
     "Effect": "curlsculpt.core.flow.effects",
-    "EffectStroke": "curlsculpt.core.flow.effects",
+    "EffectStroke": "curlsculpt.core.sculpt.effect_stroke",
     "effect_for": "curlsculpt.core.flow.effects",
     "EFFECTS": "curlsculpt.core.flow.effects",
     "ToolSpec": "curlsculpt.core.tool.spec",

@@ -387,8 +387,9 @@ def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -
     """
     import time
 
-    from curlsculpt.core.flow.effects import EffectStroke, effect_for
+    from curlsculpt.core.flow.effects import effect_for
     from curlsculpt.core.geometry.mesh import median_edge_length
+    from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 
     rows = []
     v, f, _ = make_target(bend_target)

@@ -17,8 +17,10 @@ pawn        :func:`curlsculpt.core.geometry.shapes.pawn` at 148 x 79 rings:
 fandisk     stand-in for the rocker arm: ``resources/fandisk.off`` (a CAD part)
             refined by longest-edge bisection to about 43,468 triangles
 cube        the library's 2 x 2 x 2 cube target (33,600 triangles)
-man         stand-in for the Venus: ``resources/man.off``, refined to about
-            36,396 triangles
+man         stand-in for the Venus: ``resources/man_union.ply``, the surface
+            of the solid ``resources/man.off`` encloses (:func:`union_surface`:
+            its arms pass into its sides and its hands into its thighs, 850
+            crossing pairs as shipped), refined to 36,396 triangles
 =========== ===================================================================
 
 Decision: the bunny, pawn, fandisk and man are scaled (about their box
@@ -35,8 +37,10 @@ The figures, per row: triangles and volume before and after, drift;
 ``crossings_input`` those of the target as loaded and ``crossings_made``
 the pairs that cross in the result but not in the rest mesh (the result's
 faces at their rest positions: the same surface as the input, subdivided);
-``engine_fps`` is 1000 over the median engine time of the frames that moved
-vertices (pooled over ``repeats`` runs after one warm-up run);
+``engine_fps`` is 1000 over the mean engine time of the frames that moved
+vertices (the median over ``repeats`` runs of each run's mean, after one
+warm-up run: a mean counts the frames that do periodic work, such as an
+effect stroke's coarsening every 4th splitting step);
 ``end_to_end_fps`` is the frames over the wall time of the whole scene:
 the session (or effect stroke) built from the loaded target, every frame,
 engaged and lifted, remeshing included; rendering, loading the target and
@@ -62,13 +66,14 @@ from typing import Callable
 import numpy as np
 
 from curlsculpt.core.bench import markdown_table
-from curlsculpt.core.flow.effects import Effect, EffectStroke
+from curlsculpt.core.flow.effects import Effect
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
 from curlsculpt.core.geometry.remesh import split_long_edges
 from curlsculpt.core.geometry.shapes import capsule, disc_target, pawn
 from curlsculpt.core.scenes import aim_site, press_stroke, run_drag, run_press, run_print
+from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.library import RESOURCES, load_target
@@ -130,7 +135,7 @@ TABLE1_ROWS = (
     PaperRow("venus", "Venus (R)", "rotating", 36_396, 74.811, 74.324, 37, "man",
              "the statue's upper body twisted about the vertical above the waist (twist effect, 90 degrees)",
              dict(effect="twist", axis="z", angle_deg=90.0, frames=60, waist=0.55),
-             stand_in="man.off (a standing human figure) for the Venus"),
+             stand_in="man.off (a standing human figure, its self-crossings resolved into one surface) for the Venus"),
 )
 
 #: Engine fps asked of every row: this many times the paper's frame rate.
@@ -178,6 +183,67 @@ def refine_to(vertices: np.ndarray, faces: np.ndarray, triangles: int) -> tuple[
     return best[1], best[2]
 
 
+#: Grid spacing (man.off's units: it is 1 tall) of ``resources/man_union.ply``.
+MAN_UNION_SPACING = 0.007
+
+
+def union_surface(vertices, faces, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """The boundary of the solid a closed mesh that crosses itself encloses, remeshed.
+
+    A point is inside where the mesh's generalised winding number is above
+    one half (libigl's fast winding number, the sign of
+    ``igl.signed_distance``), which for a mesh whose parts pass into each
+    other (a statue's arms into its sides) is the union of the parts.  The
+    signed distance is sampled on a grid of ``spacing`` and its zero set
+    meshed by marching cubes
+    (:func:`curlsculpt.core.geometry.shapes.mesh_implicit`): closed,
+    manifold, outward and free of crossings, with triangles of about the
+    grid's size.  Detail finer than ``spacing`` (gaps between fingers) is
+    lost.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, faces : (m, 3) int64
+    spacing : float, scene units
+
+    Returns
+    -------
+    vertices : (k, 3) float64, faces : (t, 3) int64
+    """
+    import igl
+
+    from curlsculpt.core.geometry.shapes import mesh_implicit
+
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing must be a positive length, got {spacing!r}")
+
+    def distance(p):
+        d = igl.signed_distance(p, v, f, sign_type=igl.SIGNED_DISTANCE_TYPE_FAST_WINDING_NUMBER)[0]
+        # A sample on the surface (or a hair from it) makes marching cubes put
+        # a vertex on that grid point for every edge around it: coincident
+        # vertices and degenerate triangles, which the exact predicates count
+        # as crossings.  Keep every sample a thousandth of the spacing off.
+        near = np.abs(d) < 1e-3 * spacing
+        d[near] = np.where(d[near] < 0, -1e-3, 1e-3) * spacing
+        return d
+
+    return mesh_implicit(distance, v.min(axis=0) - 3 * spacing, v.max(axis=0) + 3 * spacing, float(spacing))
+
+
+def write_man_union(path=None) -> None:
+    """Write ``resources/man_union.ply``: :func:`union_surface` of ``resources/man.off`` (the Venus stand-in).
+
+    ``python -c "from curlsculpt.core.paper import write_man_union; write_man_union()"``
+    remakes it (about 15 s).
+    """
+    from curlsculpt.core.geometry.io import save_mesh
+
+    v, f = load_target(RESOURCES / "man.off")
+    save_mesh(RESOURCES / "man_union.ply" if path is None else path, *union_surface(v, f, MAN_UNION_SPACING))
+
+
 @lru_cache(maxsize=8)
 def _table1_target(name: str) -> tuple[np.ndarray, np.ndarray]:
     volume = {r.target: r.volume_before for r in TABLE1_ROWS}
@@ -194,7 +260,7 @@ def _table1_target(name: str) -> tuple[np.ndarray, np.ndarray]:
         v, f = pawn(148, 79)                         # 2 x 148 x 79 = 23,384 triangles
         v = _scaled_to_volume(v, f, volume[name])
     elif name in ("fandisk", "man"):
-        v, f = load_target(RESOURCES / f"{name}.off")
+        v, f = load_target(RESOURCES / ("fandisk.off" if name == "fandisk" else "man_union.ply"))
         tris = next(r.tris for r in TABLE1_ROWS if r.target == name)
         v, f = refine_to(v, f, tris)
         v = _scaled_to_volume(v, f, volume[name])
@@ -358,30 +424,32 @@ def run_table1_row(row: PaperRow, quick: bool = False, repeats: int = 3) -> dict
     extra = {}
     if row.kind == "colliding":
         _colliding_run(v, f, settings)                                   # warm-up
-        live, walls = [], []
+        means, walls = [], []
         for _ in range(repeats):
             session, stats, wall = _colliding_run(v, f, settings)
-            live += [s.engine_ms for s in stats if s.engaged and s.vertices_moved]
+            live = [s.engine_ms for s in stats if s.engaged and s.vertices_moved]
+            means.append(float(np.mean(live)))
             walls.append(wall)
         result, rest = (session.vertices, session.faces), session.rest
         if not quick:
             _, checked, _ = _colliding_run(v, f, settings, check_crossings=True)
             extra["crossing_frames"] = int(sum(1 for s in checked if s.crossings))
-        extra["contact_frames"] = int(len(live) // repeats)
+        extra["contact_frames"] = int(len(live))
     else:
         per_frame = np.radians(settings["angle_deg"]) / frames
         effect = _effect_for_row(v, settings, per_frame)
         _effect_run(v, f, effect, min(frames, 3), settings)     # warm-up
-        live, walls = [], []
+        means, walls = [], []
         for _ in range(repeats):
             stroke, ms, wall = _effect_run(v, f, effect, frames, settings)
-            live += ms
+            live = ms
+            means.append(float(np.mean(ms)))
             walls.append(wall)
         result, rest = (stroke.vertices, stroke.faces), stroke.rest
         if not quick:
             extra["crossing_frames"] = _effect_crossing_frames(v, f, effect, frames, settings)
         extra["contact_frames"] = frames
-    engine_ms = float(np.median(live))
+    engine_ms = float(np.median(means))
     figures = _mesh_figures(*result, rest, v, f)
     paper_drift = 100.0 * (row.volume_after - row.volume_before) / row.volume_before
     engine_fps = 1e3 / engine_ms if engine_ms > 0 else float("inf")
@@ -445,7 +513,7 @@ def table1_markdown(rows: list[dict]) -> str:
     if slow:
         kinds = {r["kind"] for r in rows if not r["meets_fps"]}
         why = (" A rotating row's effect is global: every frame, `EffectStroke.advance` carries every vertex of"
-               " the target and tests the edges it moved, so its work follows the whole mesh, where a colliding"
+               " the target and tests every edge it moved, so its work follows the whole mesh, where a colliding"
                " frame's follows the tool's band." if kinds == {"rotating"} else "")
         notes.append(f"- Engine fps below {FPS_FACTOR:g} times the paper's: {', '.join(slow)}.{why}")
     crossed = [r for r in rows if not r["meets_crossings"]]
@@ -510,10 +578,11 @@ def table1_markdown(rows: list[dict]) -> str:
         "  all of them on a target without crossings; on one with crossings (the man: its arms pass into its",
         "  sides, its hands into its thighs), those that do not cross when the result's faces are put at",
         "  their rest positions (the input surface, subdivided).",
-        "- `engine_fps`: 1000 / the median engine milliseconds of the frames that moved vertices (colliding:",
+        "- `engine_fps`: 1000 / the mean engine milliseconds of the frames that moved vertices (colliding:",
         "  `SculptSession.step`'s engine time: field, advection, remeshing and replay; rotating: one",
-        "  `EffectStroke.advance`: the exact flow, the splits and the coarsening), pooled over 3 timed runs",
-        "  after a warm-up run.",
+        "  `EffectStroke.advance`: the exact flow, the splits and the coarsening); the median of 3 timed",
+        "  runs' means, after a warm-up run. A mean, not a median, so that frames doing periodic work (the",
+        "  effect stroke coarsens every 4th step that splits) count.",
         "- `end_to_end_fps`: the scene's frames / the median wall time of a whole run: the session (or",
         "  effect stroke) built from the loaded target, every frame (engaged and lifted), remeshing",
         "  included. Rendering is not counted (there is none headless), nor are loading the target and",

@@ -7,10 +7,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from curlsculpt.core.flow.effects import EffectStroke, effect_for
+from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect

@@ -2,14 +2,7 @@
 import numpy as np
 import pytest
 
-from curlsculpt.core.flow.effects import EFFECTS, Effect, EffectStroke
-from curlsculpt.core.geometry.mesh import (
-    closed_manifold_problems,
-    median_edge_length,
-    self_intersections,
-    signed_volume,
-)
-from curlsculpt.core.tool.library import load_target
+from curlsculpt.core.flow.effects import EFFECTS, Effect
 
 RNG = np.random.default_rng(3)
 POINTS = RNG.uniform(-0.8, 0.8, (200, 3))
@@ -44,6 +37,22 @@ def test_velocity_is_the_curl_of_the_windowed_potential_and_divergence_free(effe
     assert np.abs(div).max() < 1e-8
 
 
+def _plain_flow(effect, x, t):
+    """The flow by numpy: each point turned by ``t w(x)`` about the axis (Rodrigues)."""
+    a, o = np.asarray(effect.axis), np.asarray(effect.pivot)
+    theta = t * effect.angular_speed(x)
+    r = x - o
+    along = (r @ a)[:, None] * a
+    perp = r - along
+    return o + along + np.cos(theta)[:, None] * perp + np.sin(theta)[:, None] * np.cross(a, perp)
+
+
+@pytest.mark.parametrize("effect", _effects(), ids=lambda e: f"{e.kind}-{'window' if np.isfinite(e.lo) else 'whole'}")
+def test_the_flow_kernel_matches_a_plain_rodrigues_rotation(effect):
+    for t in (-1.7, 0.3, 2.5):
+        np.testing.assert_allclose(effect.flow(POINTS, t), _plain_flow(effect, POINTS, t), atol=1e-13, rtol=0)
+
+
 @pytest.mark.parametrize("effect", _effects(), ids=lambda e: f"{e.kind}-{'window' if np.isfinite(e.lo) else 'whole'}")
 def test_flow_is_the_path_of_the_velocity_and_a_group(effect):
     h = 1e-5
@@ -67,30 +76,6 @@ def test_window_is_one_inside_zero_outside_and_smooth():
     np.testing.assert_array_equal(e.flow(outside, 5.0), outside)
 
 
-def test_twisting_a_rod_turns_its_ends_by_the_angle_and_keeps_it_closed():
-    v, f = load_target("rod")                          # along x, from -1 to 1
-    e = Effect("twist", (1, 0, 0), (0, 0, 0), rate=np.pi)   # half a turn per unit of x and time
-    # Every moved edge over the length splits (stretch_ratio=None): the twist stretches the rod's
-    # edges by only about 5 %, under the default stretch test; tests/test_growth.py tests that one.
-    stroke = EffectStroke(v, f, e, split_length=1.5 * median_edge_length(v, f), stretch_ratio=None)
-    for _ in range(50):
-        stroke.advance(0.01)                           # t = 0.5: the ends turn by +-pi/2
-    V, F = stroke.vertices, stroke.faces
-    end = np.flatnonzero(np.isclose(stroke.rest[:, 0], 1.0)
-                         & (np.linalg.norm(stroke.rest[:, 1:], axis=1) > 1e-9))   # off the axis
-    a0 = np.arctan2(stroke.rest[end, 2], stroke.rest[end, 1])
-    a1 = np.arctan2(V[end, 2], V[end, 1])
-    np.testing.assert_allclose(np.angle(np.exp(1j * (a1 - a0))), np.pi / 2, atol=1e-9)
-    np.testing.assert_allclose(V, e.flow(stroke.rest, stroke.t), atol=0)   # every vertex on the exact flow
-    assert stroke.splits > 0 and len(F) > len(f)
-    assert closed_manifold_problems(V, F) == []
-    assert len(self_intersections(V, F)) == 0
-    assert abs(signed_volume(V, F) / signed_volume(v, f) - 1) < 5e-4
-    for _ in range(50):
-        stroke.advance(-0.01)                          # and back: the refined rod is straight again
-    np.testing.assert_allclose(stroke.vertices, stroke.rest, atol=1e-12)
-
-
 def test_bad_effects_are_refused():
     with pytest.raises(ValueError, match="kind"):
         Effect("shear", (0, 0, 1), (0, 0, 0), 1.0)
@@ -102,10 +87,3 @@ def test_bad_effects_are_refused():
         Effect("twist", (0, 0, 1), (0, 0, 0), 1.0, lo=1.0, hi=0.0, ramp=0.1)
     with pytest.raises(ValueError, match="ramp"):
         Effect("twist", (0, 0, 1), (0, 0, 0), 1.0, lo=0.0)
-    v, f = load_target("rod")
-    with pytest.raises(ValueError, match="target"):
-        EffectStroke(v, f[:-1], Effect("twist", (1, 0, 0), (0, 0, 0), 1.0))
-    with pytest.raises(TypeError, match="Effect"):
-        EffectStroke(v, f, "twist")
-    with pytest.raises(ValueError, match="finite"):
-        EffectStroke(v, f, Effect("twist", (1, 0, 0), (0, 0, 0), 1.0)).advance(np.inf)

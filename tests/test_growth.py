@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 
 from curlsculpt.core.bench import repeated_drags
-from curlsculpt.core.flow.effects import EffectStroke, effect_for
+from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import drag_stroke, make_target, run_stroke
+from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.sdf import SphereSDF

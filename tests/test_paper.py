@@ -35,13 +35,7 @@ def test_figure_scene_runs_to_its_end_closed_without_crossings(scenes, name):
     assert abs(r["drift_pct"]) <= DRIFT_BOUND_PCT
     pairs = find_crossings(v, f)                      # exact predicates, the whole mesh
     assert r["crossings"] == len(pairs)
-    if name == "fig10":
-        # The stand-in statue crosses itself as shipped (arms into sides, hands into thighs); every pair the
-        # twist makes lies beside those.
-        assert r["crossings_input"] > 0
-        assert r["crossings_made"] == r["made_near_input"]
-    else:
-        assert r["crossings_input"] == 0 and len(pairs) == 0
+    assert r["crossings_input"] == 0 and len(pairs) == 0
 
 
 def test_figure_scenes_move_the_surface(scenes):
@@ -98,6 +92,35 @@ def test_refine_to_keeps_the_surface():
     assert np.abs(rv).max() == pytest.approx(0.5, abs=1e-12)           # every vertex on the box
     with pytest.raises(ValueError, match="triangles must be an integer >= the mesh's 192, got 10"):
         paper.refine_to(v, f, 10)
+
+
+def test_union_surface_of_two_spheres_through_each_other_is_their_union():
+    import trimesh
+
+    a = trimesh.creation.icosphere(4, radius=0.5)
+    v = np.concatenate([a.vertices, a.vertices + [0.5, 0.0, 0.0]])
+    f = np.concatenate([a.faces, a.faces + len(a.vertices)])
+    assert len(find_crossings(v, f)) > 0                     # one mesh, two spheres through each other
+    for spacing in (0.02, 0.025):                            # 0.02 puts grid points on the surface
+        V, F = paper.union_surface(v, f, spacing)
+        assert not closed_manifold_problems(V, F) and len(find_crossings(V, F)) == 0
+        r, d = 0.5, 0.5                                      # the union: two balls less their lens
+        union = 2 * 4 / 3 * np.pi * r ** 3 - np.pi * (4 * r + d) * (2 * r - d) ** 2 / 12
+        assert signed_volume(V, F) == pytest.approx(union, rel=5e-3)
+    with pytest.raises(ValueError, match="spacing"):
+        paper.union_surface(v, f, 0.0)
+
+
+def test_the_venus_stand_in_is_man_off_as_one_surface_without_crossings():
+    from curlsculpt.core.tool.library import RESOURCES, load_target
+
+    man_v, man_f = load_target(RESOURCES / "man.off")
+    v, f = load_target(RESOURCES / "man_union.ply")
+    assert len(find_crossings(man_v, man_f)) > 0 and len(find_crossings(v, f)) == 0
+    assert not closed_manifold_problems(v, f)
+    assert signed_volume(v, f) == pytest.approx(signed_volume(man_v, man_f), rel=0.01)   # the overlaps, once
+    np.testing.assert_allclose(v.min(axis=0), man_v.min(axis=0), atol=paper.MAN_UNION_SPACING)
+    np.testing.assert_allclose(v.max(axis=0), man_v.max(axis=0), atol=paper.MAN_UNION_SPACING)
 
 
 @pytest.mark.parametrize("row", paper.TABLE1_ROWS, ids=lambda r: r.key)

@@ -525,16 +525,18 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
             mx = 0.5 * (V[a, 0] + V[b, 0])
             my = 0.5 * (V[a, 1] + V[b, 1])
             mz = 0.5 * (V[a, 2] + V[b, 2])
+            # The cheap length test first: it turns down most of the candidates (an
+            # effect stroke's coarsening: more than half), before the ring's normals.
+            if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
+                                     sdf_origin, inv_sp, R, fine2, outside2)
+                    and _new_edges_short(V, F, head, nxt, b, mx, my, mz, centre, rot, kind, params,
+                                         coeffs, sdf_origin, inv_sp, R, fine2, outside2)):
+                continue
             if not (_ring_sound(V, F, head, nxt, a, b, mx, my, mz, cos_min, degenerate_rel)
                     and _ring_sound(V, F, head, nxt, b, a, mx, my, mz, cos_min, degenerate_rel)):
                 continue
             if angle_cos < 1.0 and not (_ring_angles_ok(V, F, head, nxt, a, b, mx, my, mz, angle_cos)
                                         and _ring_angles_ok(V, F, head, nxt, b, a, mx, my, mz, angle_cos)):
-                continue
-            if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
-                                     sdf_origin, inv_sp, R, fine2, outside2)
-                    and _new_edges_short(V, F, head, nxt, b, mx, my, mz, centre, rot, kind, params,
-                                         coeffs, sdf_origin, inv_sp, R, fine2, outside2)):
                 continue
             keep = min(a, b)
             gone = max(a, b)

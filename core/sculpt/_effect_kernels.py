@@ -1,0 +1,146 @@
+"""numba kernels of :class:`curlsculpt.core.sculpt.effect_stroke.EffectStroke`: the split of the edges an
+effect stretched, in place on an editable mesh's buffers (:class:`curlsculpt.core.sculpt.editable.EditableMesh`).
+Private: they check nothing.
+
+An effect is passed as in :mod:`curlsculpt.core.flow._effect_kernels`.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.flow._effect_kernels import _flow_row
+from curlsculpt.core.geometry._kernels import _face_volume
+from curlsculpt.core.sculpt._kernels import _edge_faces, _link_corner
+from curlsculpt.core.sculpt._remesh_kernels import _LEPP_MAX, _longest_corner, _refile_corner
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _too_long(V, Rr, a, b, split2, ratio2):
+    """Edge (a, b) is longer than sqrt(split2) and (ratio2 > 0) than sqrt(ratio2) times its rest length."""
+    dx = V[a, 0] - V[b, 0]
+    dy = V[a, 1] - V[b, 1]
+    dz = V[a, 2] - V[b, 2]
+    l2 = dx * dx + dy * dy + dz * dz
+    if l2 <= split2:
+        return False
+    if ratio2 <= 0.0:
+        return True
+    ex = Rr[a, 0] - Rr[b, 0]
+    ey = Rr[a, 1] - Rr[b, 1]
+    ez = Rr[a, 2] - Rr[b, 2]
+    return l2 > ratio2 * (ex * ex + ey * ey + ez * ez)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def split_stretched(mesh, nv, nf, moving, split2, ratio2, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt,
+                    max_splits):
+    """Split, by longest-edge bisection, every edge with a moving end that :func:`_too_long` finds too long.
+
+    Every edge of the mesh with an end where ``moving`` is set is tested,
+    then the four edges at each new vertex.  A long edge is split once it is
+    the longest edge of both its faces (Rivara's longest-edge propagation
+    path), so no T-junction is made.  The new vertex gets the midpoint of
+    its edge's rest positions and, at once, that point's exact flow (so
+    later length tests see the deformed surface).  Rows, corner lists and
+    face volumes of ``mesh`` (an ``EditBuffers``) are updated in place; new
+    vertices and faces are appended at ``nv`` / ``nf``; ``moving`` (of the
+    vertex capacity) is set for the new vertices.
+
+    Stops after ``max_splits`` splits or when a buffer is full.  Returns
+    (nv, nf, splits, stopped early).
+    """
+    V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
+    fvol, origin = mesh.fvol, mesh.origin
+    cap_v = V.shape[0]
+    cap_f = F.shape[0]
+    room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
+    # Each edge once (a < b: on a closed manifold its other half-edge runs b -> a).
+    # The work list is sized for every edge up front, one scan of the faces.
+    work = np.empty(3 * nf + 8 * max(room, 0) + 8, np.int64)
+    top = 0
+    for f in range(nf):
+        for j in range(3):
+            a = F[f, j]
+            b = F[f, j + 1 if j < 2 else 0]
+            if a < b and (moving[a] or moving[b]) and _too_long(V, Rr, a, b, split2, ratio2):
+                work[top] = a
+                work[top + 1] = b
+                top += 2
+    splits = 0
+    full = False
+    path = np.empty(2 * _LEPP_MAX, np.int64)
+    px = origin[0]
+    py = origin[1]
+    pz = origin[2]
+    while top > 0 and not full:
+        top -= 2
+        a0 = work[top]
+        b0 = work[top + 1]
+        f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
+        if f1 < 0 or f2 < 0 or not _too_long(V, Rr, a0, b0, split2, ratio2):
+            continue                      # split since it was listed, or no longer long
+        path[0] = a0
+        path[1] = b0
+        ptop = 2
+        while ptop > 0:
+            u = path[ptop - 2]
+            w = path[ptop - 1]
+            f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
+            if f1 < 0 or f2 < 0:
+                ptop -= 2
+                continue
+            step = -1
+            jl = _longest_corner(V, F, f1)
+            if jl != j1:
+                step = f1
+            else:
+                jl = _longest_corner(V, F, f2)
+                if jl != j2:
+                    step = f2
+            if step >= 0:                 # walk on along the longest-edge path
+                if ptop == path.shape[0]:
+                    break                 # leave this edge to the next step
+                path[ptop] = F[step, jl]
+                path[ptop + 1] = F[step, (jl + 1) % 3]
+                ptop += 2
+                continue
+            if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
+                full = True
+                break
+            # Terminal edge u-w: f1 = (u, w, c) and f2 = (w, u, d) become
+            # (u, m, c), (m, w, c), (w, m, d), (m, u, d).
+            c1 = F[f1, (j1 + 2) % 3]
+            c2 = F[f2, (j2 + 2) % 3]
+            m = nv
+            nv += 1
+            for q in range(3):
+                Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
+            moving[m] = 1 if _flow_row(Rr, m, V, m, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt) else 0
+            head[m] = -1
+            _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
+            _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+            g1 = nf
+            g2 = nf + 1
+            nf += 2
+            F[g1, 0] = m
+            F[g1, 1] = w
+            F[g1, 2] = c1
+            F[g2, 0] = m
+            F[g2, 1] = u
+            F[g2, 2] = c2
+            for q in range(3):
+                _link_corner(F, g1, q, head, nxt, prv)
+                _link_corner(F, g2, q, head, nxt, prv)
+            for g in (f1, f2, g1, g2):
+                fvol[g] = _face_volume(V, F, g, px, py, pz)
+            splits += 1
+            ptop -= 2
+            for e in range(4):            # the four edges at m may still be too long
+                o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
+                if _too_long(V, Rr, m, o, split2, ratio2):
+                    work[top] = m
+                    work[top + 1] = o
+                    top += 2
+    return nv, nf, splits, full
