@@ -490,8 +490,8 @@ def capsule(length: float = 1.0, radius: float = 0.08, n_theta: int = 48,
 # ---------------------------------------------------------------------------
 # A right hand seen from above (its back), in build units: the hand lies
 # along the xy plane, fingers along +y, the palm facing -z, the thumb on the
-# -x side.  About 1.72 long (y), 1.30 wide (x, thumb included) and 0.30
-# thick (z, the flexed fingertips included); the palm is 0.86 from the heel
+# -x side.  About 1.74 long (y), 1.30 wide (x, thumb included) and 0.30
+# thick (z, the flexed fingertips included); the palm is 0.9 from the heel
 # to the knuckles.  Proportions follow an adult hand (1 unit ~ 11 cm).
 
 
@@ -688,7 +688,7 @@ def open_hand_sdf(points) -> np.ndarray:
     each blend acting there (it rounds the creases and webs the fingers).
     It is 1-Lipschitz everywhere.
 
-    Build units: the hand is about 1.72 long (y), 1.30 wide (x, thumb
+    Build units: the hand is about 1.74 long (y), 1.30 wide (x, thumb
     included) and 0.30 thick (z); :func:`curlsculpt.core.tool.library.load_tool` rescales it.
 
     Parameters
