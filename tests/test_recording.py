@@ -170,7 +170,7 @@ def _two_presses(tmp_path, frames=12):
     return sf.save_scene(scene, tmp_path / "two.toml")
 
 
-def _play_to_the_end(window, qtbot, path):
+def _start_playing(window, qtbot, path):
     c = window.controller
     assert window.play_scene_file(path)
     qtbot.waitUntil(lambda: not window.busy and c.playing, timeout=20000)
@@ -179,7 +179,7 @@ def _play_to_the_end(window, qtbot, path):
 
 def test_a_scene_of_two_tools_plays_in_the_window_to_the_headless_mesh(window, qtbot, tmp_path):
     path = _two_presses(tmp_path)
-    c = _play_to_the_end(window, qtbot, path)
+    c = _start_playing(window, qtbot, path)
     target = sf.scene_target(sf.load_scene(path))
     assert len(c.scene_tools) == 1 and len(c.session.tools) == 2 and c.scene_progress[1] == 16
     assert window.viewport.mirror_shown is c.scene_tools[0]          # the second tool is drawn
@@ -208,7 +208,7 @@ def test_a_scene_of_two_tools_plays_in_the_window_to_the_headless_mesh(window, q
 
 def test_esc_stops_a_scene_of_two_tools_and_undo_takes_it_back(window, qtbot, tmp_path):
     path = _two_presses(tmp_path, frames=40)
-    c = _play_to_the_end(window, qtbot, path)
+    c = _start_playing(window, qtbot, path)
     target = sf.scene_target(sf.load_scene(path))
     qtbot.waitUntil(lambda: c.scene_progress[0] >= 12, timeout=20000)
     faces = len(c.session.faces)
@@ -225,7 +225,7 @@ def test_esc_stops_a_scene_of_two_tools_and_undo_takes_it_back(window, qtbot, tm
 
 
 def test_the_shipped_clap_builds_both_fists_and_starts_playing(window, qtbot):
-    c = _play_to_the_end(window, qtbot, sf.builtin_scene_path("clap"))
+    c = _start_playing(window, qtbot, sf.builtin_scene_path("clap"))
     assert len(c.scene_tools) == 1 and c.tool is c.scene_tools[0]     # one fist built, used twice
     assert c.R == 0.15 and c.falloff == "smooth" and c.band_detail
     window.stop_stroke()
