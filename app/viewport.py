@@ -29,10 +29,13 @@ import pyvista as pv
 from PIL import Image  # a dependency of pyvista's (its screenshots)
 from pyvistaqt import QtInteractor
 from vtkmodules.util.numpy_support import numpy_to_vtk
+from vtkmodules.vtkCommonCore import VTK_ID_TYPE
+from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
+from curlsculpt.app import _viewport_kernels
 from curlsculpt.core.geometry.io import write_atomically
-from curlsculpt.core.geometry.mesh import crease_split_normals
+from curlsculpt.core.geometry.mesh import as_faces, as_vertices
 from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF
 
 #: Faces meeting at more than this angle (degrees) shade as a sharp crease.
@@ -63,9 +66,75 @@ BAND_MAX_SAMPLES = 80 ** 3
 BAND_CACHE_SIZE = 8
 
 
+class _RenderSplit:
+    """The render mesh's crease split, kept up from one frame to the next.
+
+    The same ``(src, render_faces, normals)`` as
+    :func:`curlsculpt.core.geometry.mesh.crease_split_normals` (the normals
+    to rounding), but each face's normal and corner angles are computed again only where
+    the face's row changed or a vertex of it moved
+    (:mod:`curlsculpt.app._viewport_kernels`): away from the tool, a frame
+    costs the grouping pass alone.
+    """
+
+    def __init__(self, feature_deg: float):
+        self.cos_feature = float(np.cos(np.radians(feature_deg)))
+        self.cos_half = float(np.cos(np.radians(0.5 * feature_deg)))
+        self.forget()
+
+    def forget(self) -> None:
+        """Compute every face again at the next :meth:`split` (a new target)."""
+        self._n = self._m = 0
+        self._seen_v = np.empty((0, 3))
+        self._seen_f = np.empty((0, 3), np.int64)
+        self._fn = np.empty((0, 3))
+        self._ang = np.empty((0, 3))
+        self._moved = np.empty(0, np.uint8)
+
+    def _reserve(self, n: int, m: int) -> None:
+        if n > len(self._seen_v):
+            cap = max(n + n // 4, 2 * len(self._seen_v))
+            seen = np.empty((cap, 3))
+            seen[:self._n] = self._seen_v[:self._n]
+            self._seen_v, self._moved = seen, np.empty(cap, np.uint8)
+        if m > len(self._seen_f):
+            cap = max(m + m // 4, 2 * len(self._seen_f))
+            for name, dtype in (("_seen_f", np.int64), ("_fn", np.float64), ("_ang", np.float64)):
+                bigger = np.empty((cap, 3), dtype)
+                bigger[:self._m] = getattr(self, name)[:self._m]
+                setattr(self, name, bigger)
+
+    def split(self, vertices: np.ndarray, faces: np.ndarray):
+        """(src (r,), render_faces (m, 3), normals (r, 3)) of ``vertices`` (n, 3) float64, ``faces`` (m, 3)."""
+        vertices = as_vertices(vertices)
+        faces = as_faces(faces, len(vertices))
+        n, m = len(vertices), len(faces)
+        self._reserve(n, m)
+        _viewport_kernels.refresh_face_frames(vertices, faces, self._seen_v, self._seen_f, self._n, self._m,
+                                              self._fn, self._ang, self._moved)
+        self._n, self._m = n, m
+        return _viewport_kernels.crease_split_from_frames(faces, n, self._fn, self._ang, self.cos_feature,
+                                                          self.cos_half)
+
+
 def _pv_faces(faces: np.ndarray) -> np.ndarray:
     faces = np.asarray(faces, dtype=np.int64)
     return np.hstack([np.full((len(faces), 1), 3, np.int64), faces]).ravel()
+
+
+def _set_triangles(mesh: pv.PolyData, faces: np.ndarray) -> None:
+    """Make ``faces`` (m, 3) the triangles of ``mesh``, handing VTK its offsets and connectivity directly.
+
+    The same cells as ``mesh.faces = _pv_faces(faces)``, without building
+    the padded legacy array and parsing it back (1.4 ms against 0.15 ms for
+    the footprint's 62k triangles).
+    """
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    cells = vtkCellArray()
+    cells.SetData(numpy_to_vtk(np.arange(0, 3 * len(faces) + 1, 3, dtype=np.int64), deep=True,
+                               array_type=VTK_ID_TYPE),
+                  numpy_to_vtk(faces.reshape(-1), deep=True, array_type=VTK_ID_TYPE))
+    mesh.SetPolys(cells)
 
 
 def _polydata(vertices, faces) -> pv.PolyData:
@@ -249,6 +318,7 @@ class Viewport:
         self.render_source = None
         self._normals = None               # (r, 3) float64 shared with the polydata
         self._normals_vtk = None
+        self._split = _RenderSplit(FEATURE_DEG)
         self._mapper = mapper = vtkPolyDataMapper()
         mapper.ScalarVisibilityOff()
         self.target_actor = vtkActor()
@@ -300,7 +370,8 @@ class Viewport:
     def set_target(self, vertices, faces, reset_camera: bool = True) -> None:
         """Show a new target (any size/topology)."""
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-        src, render_faces, normals = crease_split_normals(vertices, faces, FEATURE_DEG)
+        self._split.forget()
+        src, render_faces, normals = self._split.split(vertices, faces)
         mesh = _polydata(vertices[src], render_faces)
         if self.target_mesh is None:
             self.target_mesh = mesh
@@ -320,7 +391,7 @@ class Viewport:
     def update_target(self, vertices, faces) -> None:
         """Follow the session's mesh: points and normals, and faces when the render mesh changed."""
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-        src, render_faces, normals = crease_split_normals(vertices, faces, FEATURE_DEG)
+        src, render_faces, normals = self._split.split(vertices, faces)
         mesh = self.target_mesh
         self.render_source = src
         mesh.points = vertices[src]
@@ -328,7 +399,7 @@ class Viewport:
             self._normals[:] = normals
             self._normals_vtk.Modified()
         else:
-            mesh.faces = _pv_faces(render_faces)
+            _set_triangles(mesh, render_faces)
             self._render_faces = render_faces
             self._attach_normals(normals)
         self._drop_stale_contact()

@@ -268,3 +268,35 @@ def test_save_screenshot_rejects_other_formats(vp, tmp_path):
     with pytest.raises(FileNotFoundError):
         vp.save_screenshot(tmp_path / "missing" / "shot.png")
     assert os.listdir(tmp_path) == []
+
+
+def test_render_split_kept_up_frame_by_frame_equals_the_full_crease_split():
+    """The viewport's crease split redoes only the faces that changed or whose vertices moved:
+    after moves, face edits, new rows and a shorter mesh its render vertices and faces are
+    those of crease_split_normals exactly, its normals to rounding."""
+    from curlsculpt.app.viewport import FEATURE_DEG, _RenderSplit
+    from curlsculpt.core.geometry.mesh import crease_split_normals
+    from curlsculpt.core.geometry.shapes import uv_sphere
+    v, f = earth_slab(12)
+    split = _RenderSplit(FEATURE_DEG)
+    rng = np.random.default_rng(4)
+
+    def same(vertices, faces):
+        got = split.split(vertices, faces)
+        want = crease_split_normals(vertices, faces, FEATURE_DEG)
+        return (np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+                and np.allclose(got[2], want[2], rtol=0, atol=1e-14))
+
+    assert same(v, f)
+    moved = v.copy()
+    top = np.flatnonzero(v[:, 2] > 0.2)
+    moved[top[:40], 2] -= 0.3                              # a dent: creases appear
+    assert same(moved, f)
+    flipped = f.copy()
+    flipped[[3, 7]] = flipped[[7, 3]]                      # rows rewritten
+    assert same(moved, flipped)
+    grown_v = np.vstack([moved, moved[:5] + rng.normal(0, 1e-3, (5, 3))])
+    assert same(grown_v, flipped)                          # new vertices, unused: no render vertex
+    assert same(v, f)                                      # back to the start: fewer vertices, old rows
+    split.forget()
+    assert same(*uv_sphere(0.5))                           # another target
