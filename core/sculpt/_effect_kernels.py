@@ -144,3 +144,39 @@ def split_stretched(mesh, nv, nf, moving, split2, ratio2, ax, ay, az, ox, oy, oz
                     work[top + 1] = o
                     top += 2
     return nv, nf, splits, full
+
+
+@nb.njit(**NUMBA_FLAGS)
+def short_edge_ends(V, F, nf, first, short2, mark):
+    """Sorted ends (k,) of the edges between vertices ``>= first`` shorter than sqrt(short2).
+
+    One pass over the face rows (contiguous), where walking the corner lists
+    of every vertex from ``first`` on costs a cache miss a corner.  ``mark``
+    is a zeroed uint8 scratch array over the vertices, left zeroed.
+    """
+    k = 0
+    for f in range(nf):
+        for j in range(3):
+            a = F[f, j]
+            b = F[f, j + 1 if j < 2 else 0]
+            if a < b and a >= first:
+                dx = V[a, 0] - V[b, 0]
+                dy = V[a, 1] - V[b, 1]
+                dz = V[a, 2] - V[b, 2]
+                if dx * dx + dy * dy + dz * dz < short2:
+                    if not mark[a]:
+                        mark[a] = 1
+                        k += 1
+                    if not mark[b]:
+                        mark[b] = 1
+                        k += 1
+    out = np.empty(k, np.int64)
+    t = 0
+    for v in range(first, V.shape[0]):
+        if mark[v]:
+            mark[v] = 0
+            out[t] = v
+            t += 1
+            if t == k:
+                break
+    return out

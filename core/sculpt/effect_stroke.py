@@ -171,12 +171,19 @@ class EffectStroke:
     def _coarsen(self, args) -> None:
         """Collapse the short edges between vertices this stroke made (``coarsen_ratio``)."""
         mesh = self._mesh
-        made = np.arange(self._first_made, len(mesh.vertices), dtype=np.int64)
-        if self.coarsen_ratio is None or len(made) < 2:
+        if self.coarsen_ratio is None or len(mesh.vertices) - self._first_made < 2:
             return
         split = float(self.split_length)
+        short = self.coarsen_ratio * split
+        # The collapse looks at the edges between its seeds: seed it with the
+        # ends of the short edges between made vertices (a pass over the face
+        # rows), not with every made vertex (a corner-list walk of each).
+        seeds = _effect_kernels.short_edge_ends(mesh._V[:len(mesh.vertices)], mesh.faces, len(mesh.faces),
+                                                self._first_made, short * short, mesh._vmark)
+        if len(seeds) < 2:
+            return
         fine = 0.8 * split
-        merged, count = mesh.collapse_around(made, self.coarsen_ratio * split, _NO_TOOL, 0.0, fine, fine,
+        merged, count = mesh.collapse_around(seeds, short, _NO_TOOL, 0.0, fine, fine,
                                              max_normal_turn_deg=self.coarsen_turn_deg)
         if count:
             _flow_kernels.flow_index(mesh._R, mesh._V, merged, *args)
