@@ -9,8 +9,20 @@ numbers and booleans, so no dependency is added) and plays it
 
 Decisions
 ---------
-* TOML, version 1 (``format = "curlsculpt-scene"``, ``version = 1``); any
-  other version is refused.
+* TOML (``format = "curlsculpt-scene"``), versions 1 and 2
+  (:data:`VERSIONS`); any other version is refused.  Version 2 is version 1
+  and a tool's ``mirror`` field (below); a version 1 file naming it is
+  refused (a version 1 reader would not know it).  :func:`scene_to_dict`
+  writes the lowest version that holds the scene: version 1 unless a tool
+  is mirrored, so files without mirrored tools stay readable by version 1
+  readers (the built-in scene files are version 1).
+* ``mirror = "x"`` on a tool (version 2): the tool named by its ``name`` or
+  ``file`` (and ``size``, ``max_band``), reflected across its own x = 0
+  plane by ``curlsculpt.core.tool.spec.mirrored_tool``, the mirror image
+  the app's mirror mode uses: its distance grid reflected exactly (a grid
+  built again from the reflected mesh would put its cells elsewhere and
+  differ by more than rounding).  Its keys are the mirror image's own
+  poses.  "x" is the only plane: the app mirrors across x.
 * Time is counted in frames (one engine step each).  A tool's first key is
   at frame 0 (its starting pose); a key's ``engaged`` flag applies to the
   frames moving *into* it (as ``SculptSession.step(pose, engaged)``): keys
@@ -32,7 +44,7 @@ Decisions
   named scenes' defaults).
 * A scene has tools (a sculpt) or effects (twist, bend, rotate, applied one
   after the other), not both.
-* Not in version 1: the substep fraction (``constants.SUBSTEP_FRACTION``,
+* Not in the format (versions 1 and 2): the substep fraction (``constants.SUBSTEP_FRACTION``,
   which ``play_stroke`` and the app use too), the remesher's other ratios
   and the distance grid's resolution: the engine's defaults.
 * Errors: every malformed field is found (not only the first) and reported
@@ -73,10 +85,16 @@ from curlsculpt.core.scenes import (
 from curlsculpt.core.sculpt.remesher import DEFAULT_MAX_TRIANGLES, DEFAULT_STROKE_TRIANGLES, Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS, load_target
-from curlsculpt.core.tool.spec import ToolSpec, make_tool
+from curlsculpt.core.tool.spec import ToolSpec, make_tool, mirrored_tool
 
 FORMAT = "curlsculpt-scene"
-VERSION = 1
+#: The newest version of the format; :data:`VERSIONS` are those read.
+VERSION = 2
+VERSIONS = (1, 2)
+#: The version each field first appears in (a file of an older version naming it is refused).
+FIELD_VERSIONS = {"mirror": 2}
+#: The planes ``tools[i].mirror`` reflects a tool across: its own x = 0 plane.
+MIRRORS = ("x",)
 #: The file name ending scene files have (``curlsculpt run FILE`` tells a file from a name by it).
 SUFFIX = ".toml"
 ORIGINS = ("world", "target_top")
@@ -122,6 +140,8 @@ class ToolEntry:
     ``size``: the sphere's radius or a mesh tool's longest side (None: the
     library size; a file keeps its own).  ``max_band``: the largest R its
     distance grid supports (None: the larger of R and 0.2, as the headless scenes).
+    ``mirror``: None, or ``"x"``: the tool reflected across its own x = 0
+    plane (``mirrored_tool``, the app's mirror image; version 2).
     """
 
     keys: list[Key]
@@ -129,6 +149,7 @@ class ToolEntry:
     file: str | None = None
     size: float | None = None
     max_band: float | None = None
+    mirror: str | None = None
 
 
 @dataclass
@@ -318,7 +339,7 @@ class _Checker:
 _TOP_KEYS = ("format", "version", "name", "description", "origin", "target", "field", "tools", "effects")
 _TARGET_KEYS = ("name", "file", "slab")
 _FIELD_KEYS = ("R", "falloff", "remesh", "band_detail", "max_triangles", "stroke_triangles", "base_length")
-_TOOL_KEYS = ("name", "file", "size", "max_band", "keys")
+_TOOL_KEYS = ("name", "file", "size", "max_band", "mirror", "keys")
 _KEY_KEYS = ("frame", "position", "rotation", "engaged")
 _EFFECT_KEYS = ("kind", "axis", "region", "angle_deg", "frames", "remesh", "stretch_ratio")
 
@@ -404,7 +425,7 @@ def _key(ck: _Checker, k: dict, path: str) -> Key | None:
     return Key(frame, pos, engaged, axis, degrees)
 
 
-def _tool(ck: _Checker, t: dict, path: str, base: str) -> ToolEntry:
+def _tool(ck: _Checker, t: dict, path: str, base: str, version: int) -> ToolEntry:
     ck.table(t, path, _TOOL_KEYS)
     which = _exactly_one(ck, t, path, ("name", "file"))
     name = file = None
@@ -417,6 +438,13 @@ def _tool(ck: _Checker, t: dict, path: str, base: str) -> ToolEntry:
         file = _check_file(ck, t["file"], f"{path}.file", base)
     size = ck.number(t.get("size"), f"{path}.size", positive=True)
     max_band = ck.number(t.get("max_band"), f"{path}.max_band", positive=True)
+    mirror = None
+    if "mirror" in t:
+        if version < FIELD_VERSIONS["mirror"]:
+            ck.bad(f"{path}.mirror", f"needs version = {FIELD_VERSIONS['mirror']} (version {version} has no "
+                   "mirrored tools)", t["mirror"])
+        else:
+            mirror = ck.choice(t["mirror"], f"{path}.mirror", MIRRORS)
     raw = t.get("keys")
     keys: list[Key] = []
     if not isinstance(raw, list) or not all(isinstance(k, dict) for k in raw) or len(raw) < 2:
@@ -432,7 +460,7 @@ def _tool(ck: _Checker, t: dict, path: str, base: str) -> ToolEntry:
                 ck.bad(f"{path}.keys[{i}].frame",
                        f"must be greater than the previous key's frame ({keys[-1].frame})", key.frame)
             keys.append(key)
-    return ToolEntry(keys, name, file, size, max_band)
+    return ToolEntry(keys, name, file, size, max_band, mirror)
 
 
 def _effect(ck: _Checker, e: dict, path: str) -> EffectEntry:
@@ -464,16 +492,16 @@ def scene_from_dict(doc: dict, source: str = "<scene>", base: str = ".") -> Scen
         raise SceneFileError([f"{source}: format: not a CurlSculpt scene file (it needs format = "
                               f"\"{FORMAT}\"), got {doc.get('format')!r}"])
     version = doc.get("version")
-    if isinstance(version, bool) or not isinstance(version, int) or version != VERSION:
-        raise SceneFileError([f"{source}: version: this CurlSculpt reads scene files of version {VERSION}, "
-                              f"got {version!r}"])
+    if isinstance(version, bool) or not isinstance(version, int) or version not in VERSIONS:
+        raise SceneFileError([f"{source}: version: this CurlSculpt reads scene files of version "
+                              f"{' or '.join(map(str, VERSIONS))}, got {version!r}"])
     ck.table(doc, "", _TOP_KEYS)
     name = ck.string(doc.get("name"), "name", "")
     description = ck.string(doc.get("description"), "description", "")
     origin = ck.choice(doc.get("origin"), "origin", ORIGINS, "world")
     target = _target(ck, doc, base)
     fieldset = _field(ck, doc)
-    tools = [_tool(ck, t, f"tools[{i}]", base) for i, t in enumerate(ck.list_of_tables(doc, "tools"))]
+    tools = [_tool(ck, t, f"tools[{i}]", base, version) for i, t in enumerate(ck.list_of_tables(doc, "tools"))]
     effects = [_effect(ck, e, f"effects[{i}]") for i, e in enumerate(ck.list_of_tables(doc, "effects"))]
     if not doc.get("tools") and not doc.get("effects"):
         ck.bad("tools", "a scene needs at least one tool (with keys) or one effect", show=False)
@@ -492,8 +520,14 @@ def _drop_none(value):
     return value
 
 
+def scene_version(scene: Scene) -> int:
+    """The lowest format version that holds ``scene``: 2 when a tool is mirrored, else 1."""
+    return max([1] + [FIELD_VERSIONS["mirror"] for t in scene.tools if t.mirror is not None])
+
+
 def scene_to_dict(scene: Scene) -> dict:
-    """The document of ``scene`` (what :func:`save_scene` writes); defaults written out, None left out."""
+    """The document of ``scene`` (what :func:`save_scene` writes, at :func:`scene_version`); defaults
+    written out, None left out."""
     if not isinstance(scene, Scene):
         raise TypeError(f"scene must be a Scene, got {type(scene).__name__}")
     target = asdict(scene.target)
@@ -505,8 +539,9 @@ def scene_to_dict(scene: Scene) -> dict:
             if k.axis is not None:
                 key["rotation"] = {"axis": list(k.axis), "degrees": k.degrees}
             keys.append(key)
-        tools.append({"name": t.name, "file": t.file, "size": t.size, "max_band": t.max_band, "keys": keys})
-    doc = {"format": FORMAT, "version": VERSION, "name": scene.name, "description": scene.description,
+        tools.append({"name": t.name, "file": t.file, "size": t.size, "max_band": t.max_band, "mirror": t.mirror,
+                      "keys": keys})
+    doc = {"format": FORMAT, "version": scene_version(scene), "name": scene.name, "description": scene.description,
            "origin": scene.origin, "target": target}
     if scene.tools:
         doc["field"] = asdict(scene.field)
@@ -771,10 +806,16 @@ def scene_target(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 
 def scene_tool(scene: Scene, index: int = 0) -> ToolSpec:
-    """Tool ``index`` built (its distance grid is cached between runs)."""
+    """Tool ``index`` built (its distance grid is cached between runs); a mirrored one
+    (``mirror = "x"``) is ``mirrored_tool`` of it, as the app's mirror image."""
     t = scene.tools[index]
     band = t.max_band if t.max_band is not None else max(scene.field.R, 0.2)
-    return make_tool(t.name if t.name is not None else str(scene.resolve(t.file)), size=t.size, max_band=band)
+    spec = make_tool(t.name if t.name is not None else str(scene.resolve(t.file)), size=t.size, max_band=band)
+    if t.mirror is not None:
+        if t.mirror not in MIRRORS:
+            raise ValueError(f"tools[{index}].mirror must be one of {', '.join(map(repr, MIRRORS))}, got {t.mirror!r}")
+        spec = mirrored_tool(spec)
+    return spec
 
 
 def scene_strokes(scene: Scene, vertices=None, specs=None) -> list[list[tuple[Pose, bool]]]:

@@ -78,6 +78,47 @@ def test_round_trip_of_a_scene_with_every_kind_of_field(tmp_path):
     assert sf.load_scene(sf.save_scene(effects, tmp_path / "fx.toml")) == effects
 
 
+def test_a_mirrored_tool_round_trips_in_a_version_2_file(tmp_path):
+    tool_file = tmp_path / "stamp.ply"
+    save_mesh(tool_file, *earth_slab(4, size=0.3, thickness=0.2))
+    keys = [sf.Key(0, (-0.4, 0.1, 0.5)), sf.Key(5, (-0.4, 0.1, 0.3), True, (0.0, 0.0, 1.0), 20.0)]
+    mirrored = [sf.Key(0, (0.4, 0.1, 0.5)), sf.Key(5, (0.4, 0.1, 0.3), True, (0.0, 0.0, 1.0), -20.0)]
+    scene = sf.Scene(sf.TargetEntry(name="slab"),
+                     [sf.ToolEntry(keys, name="foot", size=0.8, max_band=0.3),
+                      sf.ToolEntry(mirrored, name="foot", size=0.8, max_band=0.3, mirror="x"),
+                      sf.ToolEntry(copy.deepcopy(mirrored), file="stamp.ply", mirror="x")],
+                     name="mirrored", base=str(tmp_path))
+    path = sf.save_scene(scene, tmp_path / "mirrored.toml")
+    back = sf.load_scene(path)
+    assert back == scene and [t.mirror for t in back.tools] == [None, "x", "x"]
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    assert doc["version"] == 2 and "mirror" not in doc["tools"][0] and doc["tools"][1]["mirror"] == "x"
+    # Without a mirrored tool the file stays version 1 (what a version 1 reader takes), and version 2
+    # reads it all the same.
+    scene.tools = scene.tools[:1]
+    assert tomllib.loads(sf.save_scene(scene, tmp_path / "plain.toml").read_text())["version"] == 1
+    doc = set_path(sf.scene_to_dict(scene), "version", 2)
+    assert sf.load_scene(write(tmp_path, doc)) == scene
+
+
+def test_a_mirrored_tool_is_the_apps_mirror_image_to_the_bit(tmp_path):
+    """scene_tool builds ``mirror = "x"`` with mirrored_tool: the reflected grid, not one built again."""
+    from curlsculpt.core.tool.spec import make_tool, mirrored_tool
+    save_mesh(tmp_path / "stamp.ply", *earth_slab(4, size=0.3, thickness=0.2))
+    keys = [sf.Key(0, (0.0, 0.0, 0.5)), sf.Key(2, (0.0, 0.0, 0.3), True)]
+    scene = sf.Scene(sf.TargetEntry(name="slab"), [sf.ToolEntry(keys, file="stamp.ply", max_band=0.2),
+                                                   sf.ToolEntry(keys, file="stamp.ply", max_band=0.2, mirror="x")],
+                     base=str(tmp_path))
+    plain, image = sf.scene_tool(scene, 0), sf.scene_tool(scene, 1)
+    want = mirrored_tool(make_tool(str(tmp_path / "stamp.ply"), max_band=0.2))
+    assert np.array_equal(image.sdf.coeffs, want.sdf.coeffs) and np.array_equal(image.sdf.origin, want.sdf.origin)
+    assert np.array_equal(image.sdf.coeffs, plain.sdf.coeffs[::-1])
+    assert np.array_equal(image.vertices, want.vertices) and np.array_equal(image.faces, want.faces)
+    p = np.array([[0.05, 0.02, -0.01], [-0.12, 0.07, 0.03]])
+    d, d_reflected = image.sdf.evaluate(p)[0], plain.sdf.evaluate(p * [-1.0, 1.0, 1.0])[0]
+    assert np.all(np.isfinite(d)) and np.abs(d - d_reflected).max() <= 1e-12      # d'(x, y, z) = d(-x, y, z)
+
+
 def test_save_is_atomic_and_checks_the_name(tmp_path):
     path = tmp_path / "s.toml"
     sf.save_scene(small_press(), path)
@@ -94,6 +135,11 @@ def test_save_is_atomic_and_checks_the_name(tmp_path):
 
 def base_doc() -> dict:
     return sf.scene_to_dict(small_press())
+
+
+def v2_doc() -> dict:
+    """The small press as a version 2 file (the version with mirrored tools)."""
+    return set_path(base_doc(), "version", 2)
 
 
 def fx_doc() -> dict:
@@ -144,6 +190,10 @@ BROKEN = [
     ("tool", "tools[0].file", "tool.ply", "tools[0]", "needs exactly one of name, file (got name, file)"),
     ("tool", "tools[0].size", -1, "tools[0].size", "must be a positive number"),
     ("tool", "tools[0].max_band", "wide", "tools[0].max_band", "must be a finite number"),
+    ("v2", "tools[0].mirror", "y", "tools[0].mirror", "must be one of 'x'"),
+    ("v2", "tools[0].mirror", True, "tools[0].mirror", "must be one of 'x'"),
+    ("v2", "tools[0].mirror", "X", "tools[0].mirror", "must be one of 'x'"),
+    ("tool", "tools[0].mirror", "x", "tools[0].mirror", "needs version = 2 (version 1 has no mirrored tools)"),
     ("tool", "tools[0].keys", ..., "tools[0].keys", "must be a list of at least 2 keyframes"),
     ("tool", "tools[0].keys", [{"frame": 0, "position": [0, 0, 1], "engaged": False}], "tools[0].keys",
      "at least 2 keyframes"),
@@ -181,7 +231,7 @@ BROKEN = [
 
 @pytest.mark.parametrize("base, path, value, where, words", BROKEN, ids=[f"{b[3]}:{b[4][:24]}" for b in BROKEN])
 def test_each_malformed_field_gets_its_own_message(tmp_path, base, path, value, where, words):
-    doc = set_path(base_doc() if base == "tool" else fx_doc(), path, stand_in(value))
+    doc = set_path({"tool": base_doc, "v2": v2_doc, "fx": fx_doc}[base](), path, stand_in(value))
     file = write(tmp_path, doc)
     with pytest.raises(sf.SceneFileError) as info:
         sf.load_scene(file)
@@ -205,10 +255,10 @@ def test_every_malformed_field_is_reported_at_once(tmp_path):
         "origin", "field.R", "tools[0].keys[1].position", "tools[0].keys[2].engaged"]
 
 
-@pytest.mark.parametrize("version", [2, 0, "1", 1.0, True, ...])
+@pytest.mark.parametrize("version", [3, 0, "1", 2.0, True, ...])
 def test_other_versions_are_refused(tmp_path, version):
     doc = set_path(base_doc(), "version", version)
-    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1, got "
+    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1 or 2, got "
                        + ("None" if version is ... else repr(version).replace(".", r"\."))):
         sf.load_scene(write(tmp_path, doc))
 
@@ -392,7 +442,7 @@ def test_export_scene_writes_the_built_in_scene(capsys, tmp_path):
 def test_the_examples_in_the_format_reference_are_valid_scene_files(tmp_path):
     text = (ROOT / "docs" / "scene_files.md").read_text(encoding="utf-8")
     blocks = [b.split("```", 1)[0] for b in text.split("```toml\n")[1:]]
-    assert len(blocks) == 2
+    assert len(blocks) == 3
     drag = sf.load_scene(write_text(tmp_path, blocks[0]))
     assert [k.frame for k in drag.tools[0].keys] == [0, 40, 160, 180] and drag.origin == "target_top"
     frames = sf.tool_frames(drag.tools[0])
@@ -400,6 +450,8 @@ def test_the_examples_in_the_format_reference_are_valid_scene_files(tmp_path):
     assert [on for _, on in frames[1:]] == [True] * 160 + [False] * 20
     twist = sf.load_scene(write_text(tmp_path, blocks[1]))
     assert twist.effects == [sf.EffectEntry("twist")]
+    feet = sf.load_scene(write_text(tmp_path, blocks[2]))
+    assert [(t.name, t.mirror) for t in feet.tools] == [("foot", None), ("foot", "x")]
 
 
 def write_text(tmp_path, text) -> Path:
