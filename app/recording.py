@@ -17,10 +17,13 @@ headless from that shape, repeats every step: the same mesh to rounding.
 The shape is the library target by name when it is that target untouched,
 else a PLY beside the scene file (``NAME.target.ply``, exact doubles); a
 tool that is not a library tool at its library size is written the same
-way (``NAME.tool.ply``).  Mirror mode records with the sphere (its own
-mirror image) and is refused with a mesh tool: the window's mirror image
-is the tool's distance grid reflected, which a scene file cannot name (a
-grid built again from the reflected mesh is not the reflected grid).
+way (``NAME.tool.ply``).  In mirror mode the file has the tool twice:
+the tool, and its mirror image keyed at the reflected poses.  The sphere
+is its own mirror image; a mesh tool's is written as the same tool with
+``mirror = "x"`` (scene file version 2), which ``scene_tool`` builds with
+the window's ``mirrored_tool``: the distance grid reflected exactly, so
+the replay is the window's mesh.  A recording of no frames writes no file
+(a file needs two keys a tool); the status bar says so.
 
 A scene file holds one field and uninterrupted strokes, so the recording
 ends, and the file is written with what was recorded, when any of them
@@ -98,7 +101,7 @@ def _build_scene_tools(scene: Scene, built: list):
     returns tool 0, which the window's tool job takes as its tool."""
     made = {}
     for i, t in enumerate(scene.tools):
-        key = (t.name, t.file, t.size, t.max_band)
+        key = (t.name, t.file, t.size, t.max_band, t.mirror)
         if key not in made:
             made[key] = scene_tool(scene, i)
         built.append(made[key])
@@ -159,14 +162,6 @@ class RecordingActions:
             return False
         if not Path(path).parent.is_dir():
             self._error("Record", f"Cannot record to {path}: its folder does not exist")
-            return False
-        if c.mirror and c.tool.vertices is not None:
-            # A file names a tool by library name or mesh; a mesh tool's mirror image is its distance grid
-            # reflected, which a grid built again from the reflected mesh only approximates (its cells
-            # fall elsewhere): the replay would not be the window's mesh.  The sphere is its own mirror.
-            self._status(f"Mirror mode records with the sphere only: the mirror image of {c.tool.name} cannot be "
-                         f"written so that it replays exactly; turn mirror off ({keymap.key('toggle_mirror')}) "
-                         "or take the sphere to record")
             return False
         session = c.session
         if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):
@@ -251,8 +246,11 @@ class RecordingActions:
         else:
             meshes[f"{stem}.tool.ply"] = (tool.vertices, tool.faces)
             entry = ToolEntry(rec.keys[0], file=f"{stem}.tool.ply", max_band=band)
-        # Mirror mode: the mirror image, the sphere again (start_recording refuses a mesh tool's).
-        entries = [entry] + [ToolEntry(keys, name="sphere", size=float(tool.sdf.radius)) for keys in rec.keys[1:]]
+        # Mirror mode: the mirror image.  The sphere is its own; a mesh tool's is the same entry with
+        # mirror = "x": scene_tool builds it with mirrored_tool, the grid the window reflected (a grid
+        # built again from the reflected mesh would sit elsewhere and differ beyond rounding).
+        entries = [entry] + [ToolEntry(keys, entry.name, entry.file, entry.size, entry.max_band,
+                                       None if name == "sphere" else "x") for keys in rec.keys[1:]]
         mirrored = " and its mirror image" if len(entries) > 1 else ""
         scene = Scene(target, entries, field=rec.field, name=stem,
                       description=f"recorded in the CurlSculpt window: {rec.frames} frames of "
@@ -267,6 +265,11 @@ class RecordingActions:
             return None
         self.recording = None
         self._set_record_text(None)
+        ended = f"Recording ended ({why}): " if why else ""
+        if rec.frames < 1:
+            # A scene file's tool needs two keys (its start and a frame): nothing to write.
+            self._status(f"{ended}no frames were recorded, so {rec.path.name} was not written", 12000)
+            return None
         scene, meshes = self.recorded_scene(rec)
         try:
             for name, (v, f) in meshes.items():
@@ -276,7 +279,6 @@ class RecordingActions:
             self._error("Record", f"The recording could not be written:\n{exc}")
             return None
         frames = rec.frames
-        ended = f"Recording ended ({why}): " if why else ""
         self._status(f"{ended}{frames} frames written to {rec.path.name}", 12000)
         return rec.path
 

@@ -253,14 +253,67 @@ def test_a_mirror_mode_session_records_both_tools_and_replays_headless(window, t
     _assert_same_mesh(result, session)
 
 
-def test_mirror_mode_with_a_mesh_tool_is_not_recorded(window, tmp_path, ico_tool_mesh):
-    from curlsculpt.core.tool.spec import ToolSpec
+def test_a_mirror_mode_session_with_a_mesh_tool_records_its_mirror_image_and_replays_headless(window, qtbot,
+                                                                                               tmp_path):
+    """The mirror image is written as the tool with ``mirror = "x"`` (version 2): built with the
+    window's ``mirrored_tool``, the reflected grid, so the replay is the window's mesh."""
+    from curlsculpt.app.controller import R_MAX
+    from curlsculpt.core.tool.spec import make_tool
     c = window.controller
-    v, f = ico_tool_mesh
-    window._tool_ready(ToolSpec("ico", window.controller.tool.sdf, c.tool.lowest, v, f))
-    c.mirror = True
-    assert not window.start_recording(tmp_path / "no.toml")
-    assert "Mirror mode records with the sphere only" in window.statusBar().currentMessage()
+    window._tool_ready(make_tool("fist", size=c.library_size("fist"), max_band=R_MAX * c.unit))
+    assert c.tool.name == "fist" and c.tool.vertices is not None
+    c.set_goal_position(c.pose.position - (0.6, 0.0, 0.0))
+    window.tick()
+    window.toggle_mirror()
+    assert c.mirror
+    path = tmp_path / "fists.toml"
+    assert window.start_recording(path)
+    _stroke(window)
+    session = c.session
+    assert len(session.tools) == 2
+    assert window.stop_recording() == path
+    scene = sf.load_scene(path)
+    assert [(t.name, t.mirror) for t in scene.tools] == [("fist", None), ("fist", "x")]
+    assert scene.tools[1].size == scene.tools[0].size and scene.tools[1].max_band == scene.tools[0].max_band
+    assert len(scene.tools[1].keys) == 27 and "version = 2" in path.read_text()
+    assert scene.tools[1].keys[5].position[0] == 2 * c.mirror_x - scene.tools[0].keys[5].position[0]
+    image = sf.scene_tool(scene, 1)
+    assert np.array_equal(image.sdf.coeffs, c.mirror_tool().sdf.coeffs)
+    assert np.array_equal(image.sdf.origin, c.mirror_tool().sdf.origin)
+    result = sf.play_scene(scene)
+    diff = np.abs(result["vertices"] - session.vertices).max() if len(result["faces"]) == len(session.faces) else None
+    print(f"mirror recording, fist: window {len(session.faces)} triangles, headless {len(result['faces'])}, "
+          f"max vertex difference {diff}")
+    assert len(session.faces) > len(sf.scene_target(scene)[1])        # both fists sculpted (and remeshed)
+    _assert_same_mesh(result, session)
+    # Played back in the window: the fist and its mirror image, two tools built (not one).
+    c = _start_playing(window, qtbot, path)
+    assert not c.mirror and len(c.scene_tools) == 1 and c.scene_tools[0] is not c.tool
+    assert np.array_equal(c.scene_tools[0].sdf.coeffs, image.sdf.coeffs)
+    qtbot.waitUntil(lambda: not c.playing, timeout=60000)
+    _assert_same_mesh(result, c.session)
+
+
+def test_stopping_a_recording_with_zero_frames_writes_no_unloadable_file(window, tmp_path):
+    """The bug: a recording stopped before any frame wrote a file of one key a tool, which load_scene
+    refuses (a tool needs 2 keys).  Now nothing is written and the status bar says why."""
+    path = tmp_path / "empty.toml"
+    assert window.start_recording(path)
+    assert window.stop_recording() is None
+    assert window.recording is None and not path.exists() and list(tmp_path.iterdir()) == []
+    assert "no frames were recorded, so empty.toml was not written" in window.statusBar().currentMessage()
+    assert window.menu_actions["record_dialog"].text() == "Record strokes to a scene file..."
+    # Ended by itself before a frame (a change of R): the same, with the reason.
+    assert window.start_recording(path)
+    window.set_R(0.15)
+    window.tick()
+    assert window.recording is None and not path.exists()
+    message = window.statusBar().currentMessage()
+    assert "Recording ended (the session started again" in message and "no frames were recorded" in message
+    # One frame is a file that loads.
+    assert window.start_recording(path)
+    _hold(window, "down", 1)
+    assert window.stop_recording() == path and len(sf.load_scene(path).tools[0].keys) == 2
 
 
 def test_gui_scene_file_plays_it_and_writes_a_screenshot(tmp_path):
