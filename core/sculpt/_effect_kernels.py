@@ -12,8 +12,8 @@ import numpy as np
 from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.flow._effect_kernels import _flow_row
 from curlsculpt.core.geometry._kernels import _face_volume
-from curlsculpt.core.sculpt._kernels import _edge_faces, _link_corner
-from curlsculpt.core.sculpt._remesh_kernels import _LEPP_MAX, _longest_corner, _refile_corner
+from curlsculpt.core.sculpt._kernels import _edge_faces
+from curlsculpt.core.sculpt._remesh_kernels import _LEPP_MAX, _bisect_terminal, _walk_to_terminal
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -84,55 +84,24 @@ def split_stretched(mesh, nv, nf, moving, split2, ratio2, ax, ay, az, ox, oy, oz
         path[0] = a0
         path[1] = b0
         ptop = 2
-        while ptop > 0:
-            u = path[ptop - 2]
-            w = path[ptop - 1]
-            f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
-            if f1 < 0 or f2 < 0:
-                ptop -= 2
-                continue
-            step = -1
-            jl = _longest_corner(V, F, f1)
-            if jl != j1:
-                step = f1
-            else:
-                jl = _longest_corner(V, F, f2)
-                if jl != j2:
-                    step = f2
-            if step >= 0:                 # walk on along the longest-edge path
-                if ptop == path.shape[0]:
-                    break                 # leave this edge to the next step
-                path[ptop] = F[step, jl]
-                path[ptop + 1] = F[step, (jl + 1) % 3]
-                ptop += 2
-                continue
+        while True:
+            ptop, f1, j1, f2, j2 = _walk_to_terminal(V, F, head, nxt, path, ptop)
+            if ptop <= 0:
+                break                     # done, or a path too long: left to the next step
             if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
                 full = True
                 break
-            # Terminal edge u-w: f1 = (u, w, c) and f2 = (w, u, d) become
-            # (u, m, c), (m, w, c), (w, m, d), (m, u, d).
-            c1 = F[f1, (j1 + 2) % 3]
-            c2 = F[f2, (j2 + 2) % 3]
+            u = path[ptop - 2]
+            w = path[ptop - 1]
             m = nv
             nv += 1
             for q in range(3):
                 Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
             moving[m] = 1 if _flow_row(Rr, m, V, m, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt) else 0
-            head[m] = -1
-            _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
-            _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+            c1, c2 = _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf)
             g1 = nf
             g2 = nf + 1
             nf += 2
-            F[g1, 0] = m
-            F[g1, 1] = w
-            F[g1, 2] = c1
-            F[g2, 0] = m
-            F[g2, 1] = u
-            F[g2, 2] = c2
-            for q in range(3):
-                _link_corner(F, g1, q, head, nxt, prv)
-                _link_corner(F, g2, q, head, nxt, prv)
             for g in (f1, f2, g1, g2):
                 fvol[g] = _face_volume(V, F, g, px, py, pz)
             splits += 1

@@ -137,6 +137,72 @@ def _refile_corner(F, f, j, v, head, nxt, prv):
     _link_corner(F, f, j, head, nxt, prv)
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _walk_to_terminal(V, F, head, nxt, path, ptop):
+    """Walk the longest-edge path on the stack ``path`` (edges as vertex pairs, ``ptop`` entries) on.
+
+    An edge is split once it is the longest edge of both its faces (a
+    terminal edge, Rivara's longest-edge propagation path); until then the
+    longer edge of the face where it is not the longest goes on the stack.
+    Edges split since they were pushed are dropped.  Returns (ptop, f1, j1,
+    f2, j2): ``ptop`` > 0 with the top edge u = path[ptop - 2], w =
+    path[ptop - 1] terminal, f1 the face with half-edge u -> w (u at corner
+    j1) and f2 the one with w -> u (w at j2); 0 when the stack emptied; -1
+    when it outgrew ``path``.
+    """
+    while ptop > 0:
+        u = path[ptop - 2]
+        w = path[ptop - 1]
+        f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
+        if f1 < 0 or f2 < 0:
+            ptop -= 2
+            continue
+        step = -1
+        jl = _longest_corner(V, F, f1)
+        if jl != j1:
+            step = f1
+        else:
+            jl = _longest_corner(V, F, f2)
+            if jl != j2:
+                step = f2
+        if step < 0:
+            return ptop, f1, j1, f2, j2
+        if ptop == path.shape[0]:
+            return -1, -1, -1, -1, -1
+        path[ptop] = F[step, jl]
+        path[ptop + 1] = F[step, (jl + 1) % 3]
+        ptop += 2
+    return 0, -1, -1, -1, -1
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf):
+    """Bisect terminal edge u-w (faces as :func:`_walk_to_terminal` returns them) through new vertex m.
+
+    f1 = (u, w, c) and f2 = (w, u, d) become (u, m, c), (m, w, c), (w, m, d),
+    (m, u, d): rows f1 and f2 are rewritten and rows nf, nf + 1 appended
+    (the caller counts them); corner lists are updated, ``head[m]`` set.
+    Positions and face volumes are the caller's.  Returns (c, d).
+    """
+    c1 = F[f1, (j1 + 2) % 3]
+    c2 = F[f2, (j2 + 2) % 3]
+    head[m] = -1
+    _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
+    _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+    g1 = nf
+    g2 = nf + 1
+    F[g1, 0] = m
+    F[g1, 1] = w
+    F[g1, 2] = c1
+    F[g2, 0] = m
+    F[g2, 1] = u
+    F[g2, 2] = c2
+    for q in range(3):
+        _link_corner(F, g1, q, head, nxt, prv)
+        _link_corner(F, g2, q, head, nxt, prv)
+    return c1, c2
+
+
 #: Longest-edge paths longer than this are left for the next frame (each
 #: step along a path is to a strictly longer edge, so real paths are short).
 _LEPP_MAX = 4096
@@ -237,56 +303,25 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
         path[0] = a0
         path[1] = b0
         ptop = 2
-        while ptop > 0:
-            u = path[ptop - 2]
-            w = path[ptop - 1]
-            f1, j1, f2, j2 = _edge_faces(F, head, nxt, u, w)
-            if f1 < 0 or f2 < 0:
-                ptop -= 2
-                continue
-            step = -1
-            jl = _longest_corner(V, F, f1)
-            if jl != j1:
-                step = f1
-            else:
-                jl = _longest_corner(V, F, f2)
-                if jl != j2:
-                    step = f2
-            if step >= 0:                 # walk on along the longest-edge path
-                if ptop == path.shape[0]:
-                    break                 # (never seen) leave this edge to the next frame
-                path[ptop] = F[step, jl]
-                path[ptop + 1] = F[step, (jl + 1) % 3]
-                ptop += 2
-                continue
+        while True:
+            ptop, f1, j1, f2, j2 = _walk_to_terminal(V, F, head, nxt, path, ptop)
+            if ptop <= 0:
+                break                     # done, or (never seen) a path too long: left to the next frame
             if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
                 full = True
                 break
-            # Terminal edge u-w: f1 = (u, w, c) and f2 = (w, u, d) become
-            # (u, m, c), (m, w, c), (w, m, d), (m, u, d).
-            c1 = F[f1, (j1 + 2) % 3]
-            c2 = F[f2, (j2 + 2) % 3]
+            u = path[ptop - 2]
+            w = path[ptop - 1]
             m = nv
             nv += 1
             for q in range(3):
                 V[m, q] = 0.5 * (V[u, q] + V[w, q])
                 Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
-            head[m] = -1
             delta -= fvol[f1] + fvol[f2]
-            _refile_corner(F, f1, (j1 + 1) % 3, m, head, nxt, prv)
-            _refile_corner(F, f2, (j2 + 1) % 3, m, head, nxt, prv)
+            c1, c2 = _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf)
             g1 = nf
             g2 = nf + 1
             nf += 2
-            F[g1, 0] = m
-            F[g1, 1] = w
-            F[g1, 2] = c1
-            F[g2, 0] = m
-            F[g2, 1] = u
-            F[g2, 2] = c2
-            for q in range(3):
-                _link_corner(F, g1, q, head, nxt, prv)
-                _link_corner(F, g2, q, head, nxt, prv)
             for g in (f1, f2, g1, g2):
                 fvol[g] = _face_volume(V, F, g, ox, oy, oz)
                 delta += fvol[g]
