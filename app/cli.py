@@ -531,8 +531,6 @@ def cmd_gui(args) -> int:
     if reason and getattr(args, "command", None) == "gui":
         print(f"curlsculpt gui: {reason}", file=sys.stderr)
         return 2
-    if scene_file and not reason:
-        return _gui_scene_file(args)
     try:
         if reason:
             raise ImportError(reason)
@@ -541,57 +539,6 @@ def cmd_gui(args) -> int:
         print(f"GUI unavailable ({exc}); running the headless press stroke instead.")
         return cmd_run(build_parser().parse_args(["run", "press"]))
     return gui_main(args)
-
-
-def _gui_scene_file(args) -> int:
-    """``curlsculpt gui --scene FILE``: the window playing a scene file (File ▸ Play a scene file...).
-
-    With ``--screenshot`` or ``--exit-after-frames`` the run is scripted: it
-    writes the screenshot and exits 0 after that many frames of the played
-    scene have been drawn (mid-play), else when the scene has played to its
-    end; 2 when the file cannot be played (the reason on stderr).
-    """
-    from PySide6 import QtCore, QtWidgets
-
-    from curlsculpt.app.window import MainWindow
-
-    scripted = bool(args.screenshot or args.exit_after_frames)
-    app = QtWidgets.QApplication.instance() or QtWidgets.QApplication(sys.argv[:1])
-    app.setApplicationName("CurlSculpt")
-    try:
-        window = MainWindow(tool=args.tool or "sphere", target=args.target or "slab")
-    except Exception as exc:  # noqa: BLE001
-        print(f"curlsculpt gui: could not start: {exc}", file=sys.stderr)
-        return 1
-    window.show()
-    window.viewport.widget.setFocus()
-    if scripted:
-        window.confirm_close = False
-        window.errors_to_stderr = True
-    if not window.play_scene_file(args.scene) and scripted:
-        window.close()
-        return 2
-    if not scripted:
-        return int(app.exec())
-    outcome, start, limit = {"rc": 0}, window.frames_drawn, args.exit_after_frames
-
-    def check():
-        c = window.controller
-        going = window.busy or c.playing or c.applying_effect or window._effects_playing is not None
-        if (limit is None or window.frames_drawn - start < limit) and going:
-            return
-        watch.stop()
-        window.tick()
-        if args.screenshot and not window.save_screenshot(args.screenshot):
-            outcome["rc"] = 1
-        window.close()
-        app.quit()
-    watch = QtCore.QTimer(window)
-    watch.setInterval(50)
-    watch.timeout.connect(check)
-    watch.start()
-    app.exec()
-    return outcome["rc"]
 
 
 def cmd_render(args) -> int:

@@ -15,6 +15,7 @@ from collections import deque
 from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
+from curlsculpt.core.scenes import PRINT_SCENES
 from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap, settings
@@ -579,12 +580,18 @@ def main(args=None) -> int:
         return 1
     window.show()
     window.viewport.widget.setFocus()
+    # A scene that is not a demo is a scene file (curlsculpt.app.cli.cmd_gui has checked it exists).
+    scene_file = opt["scene"] if opt["scene"] and opt["scene"] not in PRINT_SCENES else None
     if scripted:
         window.confirm_close = False
         window.errors_to_stderr = True
-    else:
+    elif not scene_file:
         window.offer_recovery()
-    if opt["scene"]:
+    if scene_file:
+        if not window.play_scene_file(scene_file) and scripted:
+            window.close()
+            return 2
+    elif opt["scene"]:
         if opt["play"]:
             window.print_demo(opt["scene"], tool=opt["tool"])
         else:
@@ -592,13 +599,21 @@ def main(args=None) -> int:
     if scripted:
         outcome = {"rc": 0}
         limit = opt["exit_after_frames"]
+        start = window.frames_drawn if scene_file else 0     # a scene file's limit counts its own frames
+
+        def finished() -> bool:
+            c = window.controller
+            drawn = window.frames_drawn - start
+            if scene_file:      # at the limit (a screenshot mid-play), or when the file has played
+                going = window.busy or c.playing or c.applying_effect or window._effects_playing is not None
+                return (limit is not None and drawn >= limit) or not going
+            playing = bool(opt["scene"] and opt["play"]) and (c.playing or window.busy)
+            if (limit is not None and drawn < limit) or playing:
+                return False
+            return limit is not None or drawn > 0
 
         def check():
-            c = window.controller
-            playing = bool(opt["scene"] and opt["play"]) and (c.playing or window.busy)
-            if (limit is not None and window.frames_drawn < limit) or playing:
-                return
-            if limit is None and not window.frames_drawn:
+            if not finished():
                 return
             watch.stop()
             window.tick()
