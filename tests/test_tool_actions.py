@@ -155,8 +155,8 @@ def test_in_mirror_mode_both_bands_tint_the_target(window):
 
 
 def test_recording_in_mirror_mode_writes_the_tool_and_its_mirror_image(window, tmp_path):
-    """The sphere is its own mirror image: both go into the file (a mesh tool's is refused,
-    tests/test_recording.py)."""
+    """The sphere is its own mirror image: both go into the file as spheres (a mesh tool's
+    mirror image goes in as ``mirror = "x"``, tests/test_recording.py)."""
     from curlsculpt.core import scene_file as sf
     window.trigger("toggle_mirror")
     assert window.controller.mirror
