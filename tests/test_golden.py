@@ -23,7 +23,12 @@ def test_drag_table_triangle_counts_and_crossings_are_unchanged():
     assert all(r["closed_manifold"] and r["vertices_inside_tool"] == 0 for r in rows)
 
 
+#: ``curlsculpt run footprint``.  The feet are Loop-subdivided twice on loading (issue 13: the
+#: files' heel facets printed a sawtooth); with the files' feet: 61946, 22832, 186, 0.0007019748556880144.
+FOOTPRINT_GOLDEN = (16654, 61332, 22465, 126)
+
+
 def test_footprint_figures_are_unchanged():
     r = run_footprint()
-    assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == (16654, 61946, 22832, 186)
-    assert r["drift_pct"] == pytest.approx(0.0007019748556880144, rel=1e-6)
+    assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == FOOTPRINT_GOLDEN
+    assert r["drift_pct"] == pytest.approx(0.0006857275221872071, rel=1e-6)

@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from curlsculpt.core.geometry import shapes
-from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
 from curlsculpt.core.tool import library
 
 RES = library.RESOURCES
@@ -62,8 +62,8 @@ def test_orientations(tools):
         v = tools[name].vertices
         ext = np.ptp(v, axis=0)
         assert ext[1] == pytest.approx(0.8) and ext[0] < 0.5 and ext[2] < 0.5
-        top = v[v[:, 2] > v[:, 2].max() - 1e-9]
-        assert len(top) > 20                       # planar cap on top, so the sole faces -z
+        top = v[v[:, 2] > v[:, 2].max() - 0.002]   # Loop subdivision rounds the planar cap a little
+        assert len(top) > 20 and np.ptp(top[:, :2], axis=0).min() > 0.1   # a flat cap on top: the sole faces -z
         assert top[:, 1].mean() < 0                # ankle over the heel, toes towards +y
     # Bunny stands on its flat base at -z.
     v = tools["bunny"].vertices
@@ -71,6 +71,16 @@ def test_orientations(tools):
     # Open hand: flat (thin in z), fingers along +y.
     ext = np.ptp(tools["hand"].vertices, axis=0)
     assert ext[1] == pytest.approx(0.6) and ext[2] < 0.2 * ext[1]
+
+
+def test_feet_are_their_files_loop_subdivided_twice(tools):
+    # The field follows the tool's facets: the files' heel facets printed a sawtooth (issue 13).
+    for name, filename in (("foot_left", "foot_left.obj"), ("foot_right", "foot_right.obj")):
+        v, f = library._read_resource(filename)
+        t = tools[name]
+        assert len(t.faces) == 16 * len(f) and len(t.vertices) == len(v) + 15 * len(f) // 2
+        scale = 0.8 / float(np.ptp(v, axis=0).max())
+        assert median_edge_length(t.vertices, t.faces) < 0.3 * scale * median_edge_length(v, f)
 
 
 def test_sphere_tool_is_analytic(tools):

@@ -14,8 +14,9 @@ sphere   0.6          analytic sphere, ``size`` is the diameter (radius 0.3);
                       the mesh (a UV sphere) is only for display
 bunny    0.6          Stanford bunny (75,408 triangles), standing on +z
 bunny_low 0.6         the same bunny, 3,674 triangles (fast)
-foot_left  0.8        left foot, sole facing -z, toes along +y, ankle cap on top
-foot_right 0.8        right foot, same orientation
+foot_left  0.8        left foot, sole facing -z, toes along +y, ankle cap on top;
+                      the file's 2,684 triangles Loop-subdivided twice (42,944)
+foot_right 0.8        right foot, same orientation, subdivided the same way
 fist     0.6          closed fist, knuckles facing -z, wrist cut on top
 hand     0.6          open right hand (fingers spread), palm facing -z,
                       fingers along +y; has an implicit signed distance
@@ -47,6 +48,7 @@ from typing import Callable
 import numpy as np
 
 from curlsculpt.core.geometry import shapes
+from curlsculpt.core.geometry.subdivide import loop_subdivide
 from curlsculpt.core.geometry.validate import load_checked
 
 #: The shipped meshes: package data of ``curlsculpt.resources`` (the
@@ -133,14 +135,17 @@ class _LibraryEntry:
     source: str                      # file in RESOURCES, or "" for procedural
     default_size: float
     orient: Callable | None = None
+    #: Loop steps applied after ``orient``: the field follows the tool's facets, and the feet's
+    #: heel facets (edges 0.04 long, a median) printed a sawtooth along the heel wall (issue 13).
+    loop_levels: int = 0
 
 
 TOOLS = {
     "sphere": _LibraryEntry("", 0.6),
     "bunny": _LibraryEntry("bunny.off", 0.6, _bunny_up),
     "bunny_low": _LibraryEntry("bunny_low.ply", 0.6, _bunny_up),
-    "foot_left": _LibraryEntry("foot_left.obj", 0.8, _foot_forward),
-    "foot_right": _LibraryEntry("foot_right.obj", 0.8, _foot_forward),
+    "foot_left": _LibraryEntry("foot_left.obj", 0.8, _foot_forward, loop_levels=2),
+    "foot_right": _LibraryEntry("foot_right.obj", 0.8, _foot_forward, loop_levels=2),
     "fist": _LibraryEntry("hand_fist.off", 0.6, _fist_down),
     "hand": _LibraryEntry("hand_open.ply", 0.6),
     "pawn": _LibraryEntry("", 0.6),
@@ -261,12 +266,14 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
         v, f = _read_resource(spec.source)
         source = str(RESOURCES / spec.source)
     v = np.array(v, dtype=np.float64)
+    f = np.array(f, dtype=np.int64)
     if spec.orient is not None:
         v = spec.orient(v)
+    if spec.loop_levels:
+        v, f = loop_subdivide(v, f, spec.loop_levels)
     v, scale, centre = _normalise(v, size)
     implicit = _scaled_implicit(shapes.open_hand_sdf, scale, centre) if key == "hand" else None
-    return ToolMesh(v, np.array(f, dtype=np.int64), key, np.zeros(3), size, spec.default_size,
-                    implicit=implicit, source=source)
+    return ToolMesh(v, f, key, np.zeros(3), size, spec.default_size, implicit=implicit, source=source)
 
 
 def load_target(name_or_path, repair: bool = False) -> tuple[np.ndarray, np.ndarray]:
