@@ -98,7 +98,7 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
         full[name] = out
     assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
     np.testing.assert_array_equal(full["advect_frames"], full["advect_frames_serial"])
-    for threshold in (0, 10 ** 12):                    # parallel, then serial
+    for threshold in (0, 10 ** 12):                    # either kernel (the faster lately), then serial
         monkeypatch.setattr(constants, "PARALLEL_MIN_WORK", threshold)
         out = pts.copy()
         integrate.advect_recorded(out, np.arange(300), rec, 0, rec.n_frames, sdf, 0.1)
@@ -175,3 +175,23 @@ def test_skipping_cells_beyond_the_band_gives_the_same_bits(ico_grid, falloff):
         out[key] = x
     assert np.abs(out["all"] - pts).max() > 1e-3
     np.testing.assert_array_equal(out["skip"], out["all"])
+
+
+def test_thread_choice_tries_both_kernels_then_keeps_the_faster_and_looks_again():
+    """advect_recorded's choice of one thread or two: each kernel once, then the one with
+    the lower running time per point-substep, the other every EXPLORE calls."""
+    choice = integrate._ThreadChoice()
+    first = choice.parallel()
+    choice.note(first, 2e-3, 1000)
+    second = choice.parallel()
+    assert second != first
+    choice.note(second, 1e-3, 1000)                    # the second was twice as fast
+    picks = []
+    for _ in range(2 * choice.EXPLORE):
+        p = choice.parallel()
+        picks.append(p)
+        choice.note(p, 1e-3 if p == second else 2e-3, 1000)
+    assert picks.count(second) == len(picks) - 2 and picks.count(first) == 2
+    for _ in range(10):                                # the first became faster: it takes over
+        choice.note(first, 1e-4, 1000)
+    assert choice.parallel() == first

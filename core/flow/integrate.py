@@ -7,6 +7,8 @@ frame's bounding sphere of the swept band cannot move and are skipped.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from curlsculpt.core import constants
@@ -44,6 +46,45 @@ def _skip_args(kind: int, coeffs: np.ndarray, R: float) -> tuple[np.ndarray, flo
             _FLOORS.pop(next(iter(_FLOORS)))
         entry = _FLOORS[id(coeffs)] = (coeffs, _tool_kernels.support_floor(coeffs))
     return entry[1], float(R) * (1.0 + _SKIP_MARGIN)
+
+
+class _ThreadChoice:
+    """Serial or parallel advection, whichever has been the faster per point-substep lately.
+
+    The two kernels give the same bits, so the choice changes only the
+    time.  Two threads pay on two free cores (headless: about 1.8x at the
+    footprint's peak); in the window, whose other core is busy between and
+    during frames (the X server's copy of the last frame, the live crossing
+    check), a ``prange`` region waits for the half that shares that core
+    and is slower than one thread (docs/benchmarks.md, "The window").  So
+    each kind of call (one live frame, a replay) keeps a running mean of
+    the time per point-substep of each kernel, uses the faster, and tries
+    the other every ``EXPLORE`` calls in case things changed.
+    """
+
+    EXPLORE = 16
+    WEIGHT = 0.3            # of the newest timing in the running mean
+
+    def __init__(self):
+        self.cost: dict[bool, float] = {}
+        self.calls = 0
+
+    def parallel(self) -> bool:
+        self.calls += 1
+        for choice in (True, False):
+            if choice not in self.cost:
+                return choice
+        best = self.cost[True] <= self.cost[False]
+        return (not best) if self.calls % self.EXPLORE == 0 else best
+
+    def note(self, parallel: bool, seconds: float, work: int) -> None:
+        per = seconds / max(work, 1)
+        old = self.cost.get(parallel)
+        self.cost[parallel] = per if old is None else (1.0 - self.WEIGHT) * old + self.WEIGHT * per
+
+
+#: The choices of :func:`advect_recorded`: live frames (one frame) and replays (several).
+_CHOICES = {True: _ThreadChoice(), False: _ThreadChoice()}
 
 
 def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "paper") -> np.ndarray:
@@ -91,9 +132,12 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
                     stop: int, sdf, R: float, falloff: str = "paper", return_work: bool = False):
     """Advect ``points[index]`` in place through recorded frames ``first..stop-1``.
 
-    This one fused, parallel kernel serves both the live frame (one frame, the
+    This one fused kernel serves both the live frame (one frame, the
     culled vertices) and the replay of new vertices' rest positions (all
-    frames), so both follow bit-identical path lines.
+    frames), so both follow bit-identical path lines.  From
+    ``constants.PARALLEL_MIN_WORK`` point-substeps on it runs on one thread
+    or two, whichever has been the faster lately (:class:`_ThreadChoice`;
+    the same bits either way).
 
     Parameters
     ----------
@@ -127,10 +171,15 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         if first >= stop:
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
-    kernel = _flow_kernels.advect_frames if work >= constants.PARALLEL_MIN_WORK else _flow_kernels.advect_frames_serial
     floor, skip = _skip_args(kind, coeffs, R)
+    choice = _CHOICES[stop - first == 1] if work >= constants.PARALLEL_MIN_WORK else None
+    parallel = choice is not None and choice.parallel()
+    kernel = _flow_kernels.advect_frames if parallel else _flow_kernels.advect_frames_serial
+    t0 = time.perf_counter()
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
            falloff_code(falloff), kind, params, coeffs, origin, spacing, floor, skip, changed, done)
+    if choice is not None:
+        choice.note(parallel, time.perf_counter() - t0, work)
     return (changed, int(done.sum())) if return_work else changed
 
 
