@@ -146,7 +146,7 @@ TOOLS = {
     "bunny_low": _LibraryEntry("bunny_low.ply", 0.6, _bunny_up),
     "foot_left": _LibraryEntry("foot_left.obj", 0.8, _foot_forward, loop_levels=2),
     "foot_right": _LibraryEntry("foot_right.obj", 0.8, _foot_forward, loop_levels=2),
-    "fist": _LibraryEntry("hand_fist.off", 0.6, _fist_down),
+    "fist": _LibraryEntry("hand_fist.off", 0.6, _fist_down, loop_levels=2),
     "hand": _LibraryEntry("hand_open.ply", 0.6),
     "pawn": _LibraryEntry("", 0.6),
 }
