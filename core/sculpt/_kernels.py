@@ -312,12 +312,20 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     p2 = _face_points(vertices, n2)
     if pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1):
         return True
-    for w in (u, v, c, d):
+    # A face around two of u, v, c, d is tested once, with the first of them.
+    for i in range(4):
+        w = u if i == 0 else (v if i == 1 else (c if i == 2 else d))
         corner = head[w]
         while corner >= 0:
             h = corner // 3
             corner = nxt[corner]
             if h == f or h == g:
+                continue
+            h0 = faces[h, 0]
+            h1 = faces[h, 1]
+            h2 = faces[h, 2]
+            if (i >= 1 and (h0 == u or h1 == u or h2 == u)) or (i >= 2 and (h0 == v or h1 == v or h2 == v)) \
+                    or (i == 3 and (h0 == c or h1 == c or h2 == c)):
                 continue
             fh = _face_ids(faces, h)
             ph = _face_points(vertices, fh)
