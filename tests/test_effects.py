@@ -87,3 +87,13 @@ def test_bad_effects_are_refused():
         Effect("twist", (0, 0, 1), (0, 0, 0), 1.0, lo=1.0, hi=0.0, ramp=0.1)
     with pytest.raises(ValueError, match="ramp"):
         Effect("twist", (0, 0, 1), (0, 0, 0), 1.0, lo=0.0)
+
+
+def test_the_flow_kernels_sincos_is_libms_to_two_units_in_the_last_place():
+    from curlsculpt.core.flow._effect_kernels import _SINCOS_REDUCED_MAX, sincos
+
+    x = np.concatenate([np.linspace(-7.0, 7.0, 20001), RNG.uniform(-1e4, 1e4, 20000), [0.0, -0.0, np.pi / 4],
+                        RNG.uniform(_SINCOS_REDUCED_MAX, 1e7, 100)])   # the last: libm's own
+    s, c = sincos(x)
+    assert np.abs(s - np.sin(x)).max() <= 2.3e-16 and np.abs(c - np.cos(x)).max() <= 2.3e-16
+    assert np.all(s[x == 0] == 0.0) and np.all(c[x == 0] == 1.0)          # exactly: an unturned point stays

@@ -38,6 +38,56 @@ def _speed_factor(rx, ry, rz, s, kind, lo, hi, ramp):
     return chi * (rx * rx + ry * ry + rz * rz)
 
 
+# fdlibm's minimax polynomials of sin and cos on [-pi/4, pi/4] (k_sin.c, k_cos.c).
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+# pi/2 in three parts (Cody-Waite): n * _PIO2_1 and n * _PIO2_2 are exact for |n| < 2**20.
+_PIO2_1, _PIO2_2, _PIO2_3 = 1.57079632673412561417e+00, 6.07710050630396597660e-11, 2.02226624879595063154e-21
+_TWO_OVER_PI = 6.36619772367581382433e-01
+#: Beyond this angle (radians) :func:`_sincos` calls libm's sin and cos.
+_SINCOS_REDUCED_MAX = 1.0e5
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _sincos_reduced(x):
+    """(sin x, cos x) with one argument reduction for both, for ``|x| < _SINCOS_REDUCED_MAX``.
+
+    Within two units in the last place of libm's; branch-free (selects), so
+    that a loop of it vectorises.  libm's separate sin and cos were most of
+    an effect step's flow.
+    """
+    n = np.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - n * _PIO2_1) - n * _PIO2_2) - n * _PIO2_3
+    z = r * r
+    sr = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    cr = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    q = np.int64(n) & 3                   # the quadrant: turn (sr, cr) by q quarter turns
+    swap = (q & 1) != 0
+    s0 = cr if swap else sr
+    c0 = sr if swap else cr
+    return (-s0 if (q & 2) != 0 else s0), (-c0 if ((q + 1) & 2) != 0 else c0)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _sincos(x):
+    """(sin x, cos x): :func:`_sincos_reduced`, or libm's beyond ``_SINCOS_REDUCED_MAX``."""
+    if not abs(x) < _SINCOS_REDUCED_MAX:
+        return np.sin(x), np.cos(x)
+    return _sincos_reduced(x)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def sincos(x):
+    """:func:`_sincos` of every element of ``x`` (k,): (sin (k,), cos (k,)); for the tests."""
+    s = np.empty_like(x)
+    c = np.empty_like(x)
+    for i in range(x.shape[0]):
+        s[i], c[i] = _sincos(x[i])
+    return s, c
+
+
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[j] = the flow of R[i] over the time in ``kt``; returns whether the point moves at all (w != 0)."""
@@ -58,8 +108,7 @@ def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     qx = rx - s * ax
     qy = ry - s * ay
     qz = rz - s * az
-    c = np.cos(theta)
-    sn = np.sin(theta)
+    sn, c = _sincos(theta)
     # Rodrigues about a: q -> c q + sin (a x q); the axial part s a stays.
     V[j, 0] = ox + s * ax + (c * qx + sn * (ay * qz - az * qy))
     V[j, 1] = oy + s * ay + (c * qy + sn * (az * qx - ax * qz))
@@ -80,16 +129,39 @@ def flow_points(P, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
 def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[:n] = the flow of R[:n]; ``moving[:n]`` = 1 where the field turns the vertex; returns their count.
 
-    Serial: with numba's threads the 0.5 ms of a 30k-vertex flow became 5-11 ms
-    whenever the machine's other core was busy.
+    The same values as :func:`_flow_row` row by row, in a loop without
+    branches (it vectorises): rows with an angle beyond
+    ``_SINCOS_REDUCED_MAX`` are redone by :func:`_flow_row` after it.
+    Serial: with numba's threads the 0.5 ms of a 30k-vertex flow became
+    5-11 ms whenever the machine's other core was busy.
     """
     count = 0
+    far = False
     for i in range(n):
-        if _flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
-            moving[i] = 1
-            count += 1
-        else:
-            moving[i] = 0
+        px = R[i, 0]
+        py = R[i, 1]
+        pz = R[i, 2]
+        rx = px - ox
+        ry = py - oy
+        rz = pz - oz
+        s = rx * ax + ry * ay + rz * az
+        factor = _speed_factor(rx, ry, rz, s, kind, lo, hi, ramp)
+        theta = kt * factor
+        far |= not abs(theta) < _SINCOS_REDUCED_MAX
+        sn, c = _sincos_reduced(theta)
+        qx = rx - s * ax
+        qy = ry - s * ay
+        qz = rz - s * az
+        still = theta == 0.0              # a point the field does not turn stays, bit for bit
+        V[i, 0] = px if still else ox + s * ax + (c * qx + sn * (ay * qz - az * qy))
+        V[i, 1] = py if still else oy + s * ay + (c * qy + sn * (az * qx - ax * qz))
+        V[i, 2] = pz if still else oz + s * az + (c * qz + sn * (ax * qy - ay * qx))
+        turns = factor != 0.0
+        moving[i] = turns
+        count += turns
+    if far:
+        for i in range(n):
+            _flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
     return count
 
 
