@@ -14,10 +14,12 @@ Two measurements, both on the window's own timer and render path:
   (``Viewport.update_target``), and the GL draw (``Viewport.render``, which
   under software OpenGL is the draw itself; VTK's copy of the arrays to
   the GPU also happens inside it).  The CPU time outside the draw is the
-  engine plus the preparation.
+  engine plus the preparation; at its peak frame, also the two parts.
+  The machine's load average is reported with them.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -100,7 +102,11 @@ def footprint_frames(app, window, tool: str = "foot_left") -> dict:
             "engine_ms_median": float(np.median(e)), "prepare_ms_median": float(np.median(p)),
             "cpu_outside_draw_ms_median": float(np.median(outside)),
             "cpu_outside_draw_ms_peak": float(outside[peak]),
-            "draw_ms_median": float(np.median(draw)) if draw else 0.0}
+            "engine_ms_at_peak": float(e[peak]), "prepare_ms_at_peak": float(p[peak]),
+            "draw_ms_median": float(np.median(draw)) if draw else 0.0,
+            # The machine's 1-minute load average when the press ended: other
+            # processes' share of the two cores shows in every figure here.
+            "load_1min": float(os.getloadavg()[0])}
 
 
 def window_table(size=(1300, 850), tool: str = "foot_left") -> list[dict]:
