@@ -178,13 +178,18 @@ def test_skipping_cells_beyond_the_band_gives_the_same_bits(ico_grid, falloff):
 
 
 def test_thread_choice_tries_both_kernels_then_keeps_the_faster_and_looks_again():
-    """advect_recorded's choice of one thread or two: each kernel once, then the one with
-    the lower running time per point-substep, the other every EXPLORE calls."""
+    """advect_recorded's choice of one thread or two: each kernel until it has one timed call
+    (its first is not timed), then the one with the lower running time per point-substep,
+    the other every EXPLORE calls."""
     choice = integrate._ThreadChoice()
     first = choice.parallel()
+    choice.note(first, 1.0, 1000)                      # a first call (loading the kernel) is not timed
+    assert choice.parallel() == first
     choice.note(first, 2e-3, 1000)
     second = choice.parallel()
     assert second != first
+    choice.note(second, 1.0, 1000)
+    assert choice.parallel() == second
     choice.note(second, 1e-3, 1000)                    # the second was twice as fast
     picks = []
     for _ in range(2 * choice.EXPLORE):

@@ -56,10 +56,12 @@ class _ThreadChoice:
     footprint's peak); in the window, whose other core is busy between and
     during frames (the X server's copy of the last frame, the live crossing
     check), a ``prange`` region waits for the half that shares that core
-    and is slower than one thread (docs/benchmarks.md, "The window").  So
-    each kind of call (one live frame, a replay) keeps a running mean of
+    and can be slower than one thread (docs/benchmarks.md, "The window").
+    So each kind of call (one live frame, a replay) keeps a running mean of
     the time per point-substep of each kernel, uses the faster, and tries
-    the other every ``EXPLORE`` calls in case things changed.
+    the other every ``EXPLORE`` calls in case things changed.  Each
+    kernel's first call is not timed: it may load the kernel or start the
+    thread pool.
     """
 
     EXPLORE = 16
@@ -67,6 +69,7 @@ class _ThreadChoice:
 
     def __init__(self):
         self.cost: dict[bool, float] = {}
+        self.warm: set[bool] = set()
         self.calls = 0
 
     def parallel(self) -> bool:
@@ -78,6 +81,9 @@ class _ThreadChoice:
         return (not best) if self.calls % self.EXPLORE == 0 else best
 
     def note(self, parallel: bool, seconds: float, work: int) -> None:
+        if parallel not in self.warm:
+            self.warm.add(parallel)
+            return
         per = seconds / max(work, 1)
         old = self.cost.get(parallel)
         self.cost[parallel] = per if old is None else (1.0 - self.WEIGHT) * old + self.WEIGHT * per
