@@ -25,7 +25,7 @@ _SKIP_MARGIN = 1e-9
 # Support floors of the grids seen so far, by id of their coefficients:
 # {id: (coeffs, floor)}; the array is kept so that its id stays its own.
 _FLOORS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-_FLOORS_KEPT = 16
+_FLOORS_KEPT = 4        # a grid and its floor: some 8 MB for a library tool
 _NO_FLOOR = np.full((1, 1, 1), -np.inf)
 
 
