@@ -6,7 +6,9 @@ the corners; from one frame to the next only the faces that remeshing
 rewrote or whose vertices moved change.  :func:`refresh_face_frames` redoes
 those and keeps the rest, with two arctangents a face (the third angle is
 pi less the other two); :func:`crease_split_from_frames` then groups and
-sums as ``crease_split`` does.  The grouping only reads the face normals,
+sums as ``crease_split`` does
+(:func:`curlsculpt.core.geometry._kernels.crease_split_from_frames`, which
+``crease_split`` calls after computing every frame).  The grouping only reads the face normals,
 which are the same bits, so the render vertices and faces are the same;
 the normals agree to rounding (1e-16).  Private: they check nothing.
 """
@@ -16,7 +18,6 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.geometry._kernels import _corners_by_vertex, _join
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -93,100 +94,3 @@ def refresh_face_frames(vertices, faces, seen_v, seen_f, n_seen, m_seen, fn, ang
         ang[f, 1] = ab
         ang[f, 2] = ac
     return redone
-
-
-@nb.njit(**NUMBA_FLAGS)
-def crease_split_from_frames(faces, n, fn, ang, cos_feature, cos_half):
-    """``crease_split`` of ``faces`` (m, 3) on ``n`` vertices from their face frames ``fn``, ``ang`` (>= m, 3).
-
-    The grouping and the angle-weighted sums of
-    :func:`curlsculpt.core.geometry._kernels.crease_split`, in the same
-    order.  Returns ``(src (r,), render_faces (m, 3), normals (r, 3))``.
-    """
-    m = faces.shape[0]
-    start, order = _corners_by_vertex(faces, n)
-    parent = np.empty(3 * m, np.int64)
-    gid = np.empty(3 * m, np.int64)
-    rid = np.empty(3 * m, np.int64)
-    src = np.empty(3 * m, np.int64)
-    r = 0
-    for v in range(n):
-        lo = start[v]
-        hi = start[v + 1]
-        f0 = order[lo] // 3 if hi > lo else 0
-        one = True
-        for p in range(lo, hi):
-            g = order[p] // 3
-            if fn[g, 0] * fn[f0, 0] + fn[g, 1] * fn[f0, 1] + fn[g, 2] * fn[f0, 2] < cos_half:
-                one = False
-                break
-        if one:
-            if hi > lo:
-                src[r] = v
-                for p in range(lo, hi):
-                    rid[order[p]] = r
-                r += 1
-            continue
-        for p in range(lo, hi):
-            parent[p] = p
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            zero_f = fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0
-            for q in range(p + 1, hi):
-                c2 = order[q]
-                g = c2 // 3
-                k = c2 - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if not (ga == a or ga == b or gb == a or gb == b):
-                    continue
-                zero_g = fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0
-                dot = fn[f, 0] * fn[g, 0] + fn[f, 1] * fn[g, 1] + fn[f, 2] * fn[g, 2]
-                if not (zero_f or zero_g) and dot >= cos_feature:
-                    _join(parent, p, q)
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            if not (fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0):
-                continue
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            for q in range(lo, hi):
-                g = order[q] // 3
-                k = order[q] - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if q != p and (ga == a or ga == b or gb == a or gb == b) and not (
-                        fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0):
-                    _join(parent, p, q)
-                    break
-        for p in range(lo, hi):
-            x = p
-            while parent[x] != x:
-                x = parent[x]
-            if x == p:
-                gid[p] = r
-                src[r] = v
-                r += 1
-            rid[order[p]] = gid[x]
-    normals = np.zeros((r, 3))
-    render_faces = np.empty((m, 3), np.int64)
-    for f in range(m):
-        for j in range(3):
-            i = rid[3 * f + j]
-            render_faces[f, j] = i
-            normals[i, 0] += ang[f, j] * fn[f, 0]
-            normals[i, 1] += ang[f, j] * fn[f, 1]
-            normals[i, 2] += ang[f, j] * fn[f, 2]
-    for i in range(r):
-        s = np.sqrt(normals[i, 0] ** 2 + normals[i, 1] ** 2 + normals[i, 2] ** 2)
-        if s > 0.0:
-            normals[i, 0] /= s
-            normals[i, 1] /= s
-            normals[i, 2] /= s
-    return src[:r].copy(), render_faces, normals

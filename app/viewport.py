@@ -34,6 +34,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _viewport_kernels
+from curlsculpt.core.geometry._kernels import crease_split_from_frames
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices
 from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF
@@ -113,7 +114,7 @@ class _RenderSplit:
         _viewport_kernels.refresh_face_frames(vertices, faces, self._seen_v, self._seen_f, self._n, self._m,
                                               self._fn, self._ang, self._moved)
         self._n, self._m = n, m
-        return _viewport_kernels.crease_split_from_frames(faces, n, self._fn, self._ang, self.cos_feature,
+        return crease_split_from_frames(faces, n, self._fn, self._ang, self.cos_feature,
                                                           self.cos_half)
 
 

@@ -197,7 +197,6 @@ def crease_split(vertices, faces, cos_feature, cos_half):
     vertex is that close to the first one, any two are within the feature
     angle, so the fan is one group without pairing its faces.
     """
-    n = vertices.shape[0]
     m = faces.shape[0]
     fn = np.zeros((m, 3))
     ang = np.zeros((m, 3))
@@ -211,6 +210,19 @@ def crease_split(vertices, faces, cos_feature, cos_half):
         ang[f, 0] = aa
         ang[f, 1] = ab
         ang[f, 2] = ac
+    return crease_split_from_frames(faces, vertices.shape[0], fn, ang, cos_feature, cos_half)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def crease_split_from_frames(faces, n, fn, ang, cos_feature, cos_half):
+    """:func:`crease_split` of ``faces`` (m, 3) on ``n`` vertices from their face frames.
+
+    ``fn`` (>= m, 3) are the faces' unit normals (zero for a face without
+    area) and ``ang`` (>= m, 3) their corner angles; the render mesh's
+    split (:mod:`curlsculpt.app._viewport_kernels`) keeps them up frame by
+    frame and groups from them.
+    """
+    m = faces.shape[0]
     start, order = _corners_by_vertex(faces, n)
     parent = np.empty(3 * m, np.int64)
     gid = np.empty(3 * m, np.int64)
