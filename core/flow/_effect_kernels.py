@@ -89,8 +89,15 @@ def sincos(x):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
-    """V[j] = the flow of R[i] over the time in ``kt``; returns whether the point moves at all (w != 0)."""
+def _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, reduced_only):
+    """V[j] = the flow of R[i] over the time in ``kt``; returns (the angle, the speed factor).
+
+    Rodrigues about the axis a: the offset's part q across the axis turns
+    to c q + s (a x q), the axial part stays; a point the field does not
+    turn (angle 0) stays bit for bit.  Branch-free with ``reduced_only``
+    (a literal True: the angle must be under ``_SINCOS_REDUCED_MAX``), so
+    that a loop of it vectorises.
+    """
     px = R[i, 0]
     py = R[i, 1]
     pz = R[i, 2]
@@ -100,20 +107,24 @@ def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     s = rx * ax + ry * ay + rz * az
     factor = _speed_factor(rx, ry, rz, s, kind, lo, hi, ramp)
     theta = kt * factor
-    if theta == 0.0:
-        V[j, 0] = px
-        V[j, 1] = py
-        V[j, 2] = pz
-        return factor != 0.0
+    if reduced_only:
+        sn, c = _sincos_reduced(theta)
+    else:
+        sn, c = _sincos(theta)
     qx = rx - s * ax
     qy = ry - s * ay
     qz = rz - s * az
-    sn, c = _sincos(theta)
-    # Rodrigues about a: q -> c q + sin (a x q); the axial part s a stays.
-    V[j, 0] = ox + s * ax + (c * qx + sn * (ay * qz - az * qy))
-    V[j, 1] = oy + s * ay + (c * qy + sn * (az * qx - ax * qz))
-    V[j, 2] = oz + s * az + (c * qz + sn * (ax * qy - ay * qx))
-    return True
+    still = theta == 0.0
+    V[j, 0] = px if still else ox + s * ax + (c * qx + sn * (ay * qz - az * qy))
+    V[j, 1] = py if still else oy + s * ay + (c * qy + sn * (az * qx - ax * qz))
+    V[j, 2] = pz if still else oz + s * az + (c * qz + sn * (ax * qy - ay * qx))
+    return theta, factor
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
+    """V[j] = the flow of R[i] over the time in ``kt``; returns whether the point moves at all (w != 0)."""
+    return _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, False)[1] != 0.0
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -138,24 +149,8 @@ def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     count = 0
     far = False
     for i in range(n):
-        px = R[i, 0]
-        py = R[i, 1]
-        pz = R[i, 2]
-        rx = px - ox
-        ry = py - oy
-        rz = pz - oz
-        s = rx * ax + ry * ay + rz * az
-        factor = _speed_factor(rx, ry, rz, s, kind, lo, hi, ramp)
-        theta = kt * factor
+        theta, factor = _turn(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, True)
         far |= not abs(theta) < _SINCOS_REDUCED_MAX
-        sn, c = _sincos_reduced(theta)
-        qx = rx - s * ax
-        qy = ry - s * ay
-        qz = rz - s * az
-        still = theta == 0.0              # a point the field does not turn stays, bit for bit
-        V[i, 0] = px if still else ox + s * ax + (c * qx + sn * (ay * qz - az * qy))
-        V[i, 1] = py if still else oy + s * ay + (c * qy + sn * (az * qx - ax * qz))
-        V[i, 2] = pz if still else oz + s * az + (c * qz + sn * (ax * qy - ay * qx))
         turns = factor != 0.0
         moving[i] = turns
         count += turns
