@@ -18,7 +18,6 @@ from . import keymap
 from .controller import R_MAX
 from .jobs import Job
 from .panel import resizable
-from .viewport import _show_engaged, pose_matrix
 
 
 class ToolActions:
@@ -61,18 +60,8 @@ class ToolActions:
 
     def _sync_more_scene_tools(self, others) -> None:
         """Tools 2, 3, ... of a several-tool scene playing: ``others`` is a list of (ToolSpec, Pose, engaged)."""
-        vp = self.viewport
-        shown = getattr(self, "_more_tools_shown", [])
-        if len(shown) != len(others) or any(a is not b for (a, _), (b, _, _) in zip(shown, others)):
-            for _, actor in shown:
-                vp.plotter.remove_actor(actor, render=False)
-            shown = [(tool, vp._add_tool_actor(tool, f"scene_tool{k + 2}")) for k, (tool, _, _) in enumerate(others)]
-            self._more_tools_shown = shown
+        if self.viewport.set_scene_tools(others):
             self._dirty = True
-        for (_, actor), (_, pose, engaged) in zip(shown, others):
-            actor.user_matrix = pose_matrix(pose)
-            _show_engaged(actor, engaged)
-            actor.SetVisibility(vp.tool_visible)
 
     def set_tool_size(self, size: float) -> None:
         """Rebuild the library tool at ``size`` scene units (the panel's Size; a mesh tool on a worker thread)."""

@@ -340,6 +340,8 @@ class Viewport:
         self.contact_count = 0
         self._tool_matrix = np.eye(4)      # the tool actor's user matrix
         self._tool_visible = True
+        #: (ToolSpec, actor) of the third and later tools of a several-tool scene (:meth:`set_scene_tools`).
+        self.scene_tool_actors = []
         # The field's band: shown by default, drawn from the first set_band.
         self.band_actor = None
         self._band_on = True
@@ -545,6 +547,26 @@ class Viewport:
         self.mirror_actor.user_matrix = pose_matrix(pose)
         _show_engaged(self.mirror_actor, engaged)
 
+    def set_scene_tools(self, tools) -> bool:
+        """Show the third and later tools of a several-tool scene playing, at their poses.
+
+        ``tools`` is a list of (ToolSpec, Pose, engaged), coloured as the
+        tool is; an empty list removes them.  Actors are made again only
+        when the tools change.  Follows :meth:`set_tool_visible`.  Returns
+        whether actors were made or removed.
+        """
+        shown = self.scene_tool_actors
+        changed = len(shown) != len(tools) or any(a is not b for (a, _), (b, _, _) in zip(shown, tools))
+        if changed:
+            for _, actor in shown:
+                self.plotter.remove_actor(actor, render=False)
+            shown = [(tool, self._add_tool_actor(tool, f"scene_tool{k + 2}")) for k, (tool, _, _) in enumerate(tools)]
+            self.scene_tool_actors = shown
+        for (_, actor), (_, pose, engaged) in zip(shown, tools):
+            actor.user_matrix = pose_matrix(pose)
+            _show_engaged(actor, engaged)
+        return changed
+
     def set_tool_pose(self, pose, engaged: bool) -> None:
         """Place the tool (and its band) at ``pose``; orange and see-through when ``engaged``."""
         if self.tool_actor is None:
@@ -581,6 +603,8 @@ class Viewport:
             self.cursor_actor.SetVisibility(False)
         if self.mirror_actor is not None:
             self.mirror_actor.SetVisibility(self._tool_visible)
+        for _, actor in self.scene_tool_actors:
+            actor.SetVisibility(self._tool_visible)
         self._refresh_band()
 
     # ------------------------------------------------------------------ band

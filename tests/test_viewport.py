@@ -170,6 +170,27 @@ def test_show_band_and_tool_visibility(vp, sphere, bunny):
         vp.set_tool_visible(1)
 
 
+def test_scene_tools_follow_their_poses_and_the_tool_visibility(vp, sphere, bunny):
+    """The third and later tools of a several-tool scene: placed, coloured, hidden with the tool, removed."""
+    vp.set_tool(sphere, Pose([0.0, 0.0, 0.6]))
+    tools = [(sphere, Pose([0.5, 0.0, 0.6]), True), (bunny, Pose([-0.5, 0.0, 0.6]), False)]
+    assert vp.set_scene_tools(tools)
+    actors = [a for _, a in vp.scene_tool_actors]
+    assert len(actors) == 2 and all(a.GetVisibility() for a in actors)
+    assert np.array_equal(_matrix(actors[1]), pose_matrix(tools[1][1]))
+    assert actors[0].GetProperty().GetOpacity() < actors[1].GetProperty().GetOpacity()   # engaged: see-through
+    moved = [(sphere, Pose([0.4, 0.1, 0.5]), False), tools[1]]
+    assert not vp.set_scene_tools(moved)                         # the same tools: moved, not made again
+    assert [a for _, a in vp.scene_tool_actors] == actors
+    assert np.array_equal(_matrix(actors[0]), pose_matrix(moved[0][1]))
+    vp.set_tool_visible(False)
+    assert not any(a.GetVisibility() for a in actors)
+    vp.set_tool_visible(True)
+    assert all(a.GetVisibility() for a in actors)
+    assert vp.set_scene_tools([]) and vp.scene_tool_actors == []
+    assert not any(a in vp.plotter.renderer.actors.values() for a in actors)
+
+
 def test_band_is_drawn_translucent_over_the_tool(vp, sphere, qtbot):
     vp.set_tool(sphere, Pose([0.0, 0.0, 0.7]))
     vp.set_band(sphere, 0.2)
