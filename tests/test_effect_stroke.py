@@ -93,6 +93,21 @@ def test_a_stroke_that_reaches_its_budget_stops_splitting():
     assert len(stroke.faces) == grown and closed_manifold_problems(stroke.vertices, stroke.faces) == []
 
 
+def test_one_step_does_not_split_past_max_triangles():
+    """Regression: the budget was checked only before a step's splits, so one step went past it
+    (the pawn's bend below: 10,250 allowed, 12,544 after its first step)."""
+    v, f, _ = make_target("pawn")
+    effect = effect_for(v, "bend", fastest_turn=np.radians(6.0))
+    for budget in (len(f) + 1, len(f) + 10, len(f) + 501):
+        stroke = EffectStroke(v, f, effect, split_length=0.8 * median_edge_length(v, f), max_triangles=budget)
+        for _ in range(3):
+            stroke.advance(1.0)
+            assert len(stroke.faces) <= budget
+        assert stroke.capped and len(stroke.faces) >= budget - 1
+        assert closed_manifold_problems(stroke.vertices, stroke.faces) == []
+        np.testing.assert_array_equal(stroke.vertices, effect.flow(stroke.rest, stroke.t))
+
+
 def test_bad_strokes_are_refused():
     v, f = load_target("rod")
     twist = Effect("twist", (1, 0, 0), (0, 0, 0), 1.0)

@@ -43,8 +43,9 @@ class EffectStroke:
         are split after every step, by longest-edge bisection; None: never
         split.
     max_triangles : int
-        The stroke's triangle budget: no splits beyond this many triangles
-        (``capped`` says when it bit).
+        The stroke's triangle budget: no split makes the mesh more than this
+        many triangles (``capped`` says when it bit; the splits it stopped
+        leave the mesh conforming, with those edges still long).
     stretch_ratio : float or None
         Split only edges the effect stretched: longer than ``split_length``
         *and* than this many times their own rest length (default 1.02:
@@ -147,6 +148,7 @@ class EffectStroke:
         split = float(self.split_length)
         ratio2 = 0.0 if self.stretch_ratio is None else float(self.stretch_ratio) ** 2
         total = 0
+        budget = (self.max_triangles - len(mesh.faces)) // 2     # a split adds two triangles
         while True:
             room = max(256, len(mesh.vertices) // 16)
             mesh.reserve(room, 2 * room)
@@ -156,10 +158,13 @@ class EffectStroke:
                 self._moving = grown
             nv, nf, k, full = _effect_kernels.split_stretched(
                 mesh._buffers(), len(mesh.vertices), len(mesh.faces), self._moving, split * split, ratio2,
-                *args, 1 << 62)
+                *args, budget - total)
             mesh._set_counts(nv, nf)
             total += k
             if not full:
+                break
+            if total >= budget:               # the budget stopped it, not a buffer
+                self.capped = True
                 break
         if total:
             self.splits += total
