@@ -97,3 +97,12 @@ def test_the_flow_kernels_sincos_is_libms_to_two_units_in_the_last_place():
     s, c = sincos(x)
     assert np.abs(s - np.sin(x)).max() <= 2.3e-16 and np.abs(c - np.cos(x)).max() <= 2.3e-16
     assert np.all(s[x == 0] == 0.0) and np.all(c[x == 0] == 1.0)          # exactly: an unturned point stays
+
+
+def test_a_float32_rate_turns_by_its_own_value_times_t_not_a_float32_product():
+    """Regression: the kernels got ``t * rate`` as numpy made it, a float32 for a float32 rate (0.3 for
+    t = 3 and rate float32(0.1), 1e-8 rad off ``angular_speed * t``, and a second compile of the kernel)."""
+    e32 = Effect("twist", (0, 0, 1), (0, 0, 0), np.float32(0.1))
+    e64 = Effect("twist", (0, 0, 1), (0, 0, 0), float(np.float32(0.1)))
+    assert type(e32._kernel_args(3.0)[-1]) is float
+    np.testing.assert_array_equal(e32.flow(POINTS, 3.0), e64.flow(POINTS, 3.0))

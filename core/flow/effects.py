@@ -146,7 +146,7 @@ class Effect:
     def _kernel_args(self, t: float) -> tuple:
         """The effect as :mod:`curlsculpt.core.flow._effect_kernels` takes it, over time ``t``."""
         return (*self.axis, *self.pivot, _KIND_CODES[self.kind], float(self.lo), float(self.hi),
-                float(self.ramp), float(t) * self.rate)
+                float(self.ramp), float(t) * float(self.rate))
 
     def flow(self, points, t: float) -> np.ndarray:
         """Where the field carries ``points`` (k, 3) in time ``t``: exact, in closed form.
