@@ -69,7 +69,13 @@ from curlsculpt.core.bench import markdown_table
 from curlsculpt.core.flow.effects import Effect
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.io import write_atomically
-from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume
+from curlsculpt.core.geometry.mesh import (
+    as_faces,
+    as_vertices,
+    closed_manifold_problems,
+    median_edge_length,
+    signed_volume,
+)
 from curlsculpt.core.geometry.remesh import split_long_edges
 from curlsculpt.core.geometry.shapes import capsule, disc_target, pawn
 from curlsculpt.core.scenes import aim_site, press_stroke, run_drag, run_press, run_print
@@ -214,8 +220,8 @@ def union_surface(vertices, faces, spacing: float) -> tuple[np.ndarray, np.ndarr
 
     from curlsculpt.core.geometry.shapes import mesh_implicit
 
-    v = np.ascontiguousarray(vertices, dtype=np.float64)
-    f = np.ascontiguousarray(faces, dtype=np.int64)
+    v = np.ascontiguousarray(as_vertices(vertices))
+    f = np.ascontiguousarray(as_faces(faces, len(v)))
     if not (np.isfinite(spacing) and spacing > 0):
         raise ValueError(f"spacing must be a positive length, got {spacing!r}")
 

@@ -370,8 +370,9 @@ def run_effect(kind: str = "twist", target="rod", axis: str = "auto", region: st
 
     The fastest point of the target turns by ``angle_deg`` in all; with
     ``remesh``, edges longer than ``stretch_ratio`` times the target's
-    median edge length, and stretched by more than that ratio, are split
-    after every step, and the short edges the stroke made coarsened
+    median edge length (the split length), and stretched past 1.02 times
+    their rest length (:class:`EffectStroke`'s default), are split after
+    every step, and the short edges the stroke made coarsened
     (:class:`EffectStroke`; new and merged vertices on the exact flow);
     ``max_triangles`` is the stroke's triangle budget (default 2,000,000).
     Returns the figures of ``curlsculpt run twist``.

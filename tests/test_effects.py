@@ -106,3 +106,16 @@ def test_a_float32_rate_turns_by_its_own_value_times_t_not_a_float32_product():
     e64 = Effect("twist", (0, 0, 1), (0, 0, 0), float(np.float32(0.1)))
     assert type(e32._kernel_args(3.0)[-1]) is float
     np.testing.assert_array_equal(e32.flow(POINTS, 3.0), e64.flow(POINTS, 3.0))
+
+
+def test_flow_rows_beyond_the_reduced_range_equal_the_single_row_flow():
+    from curlsculpt.core.flow import _effect_kernels as k
+
+    e = Effect("twist", (0.3, -0.2, 1.0), (0.1, 0.05, -0.1), rate=0.7)
+    for t in (2.0, 3e5 / 0.7):                 # the second turns some points past the reduced range
+        args = e._kernel_args(t)
+        V = np.empty_like(POINTS)
+        moving = np.zeros(len(POINTS), np.uint8)
+        assert k.flow_rows(POINTS, V, len(POINTS), moving, *args) == np.count_nonzero(e.angular_speed(POINTS))
+        np.testing.assert_array_equal(V, e.flow(POINTS, t))
+        np.testing.assert_allclose(V, _plain_flow(e, POINTS, t), atol=1e-9 * max(1.0, abs(t)), rtol=0)

@@ -141,8 +141,9 @@ def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[:n] = the flow of R[:n]; ``moving[:n]`` = 1 where the field turns the vertex; returns their count.
 
     The same values as :func:`_flow_row` row by row, in a loop without
-    branches (it vectorises): rows with an angle beyond
-    ``_SINCOS_REDUCED_MAX`` are redone by :func:`_flow_row` after it.
+    branches (it vectorises); if a row's angle is beyond
+    ``_SINCOS_REDUCED_MAX``, every row is done again by :func:`_flow_row`
+    (libm's sin and cos there).
     Serial: with numba's threads the 0.5 ms of a 30k-vertex flow became
     5-11 ms whenever the machine's other core was busy.
     """
