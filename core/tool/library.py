@@ -17,7 +17,8 @@ bunny_low 0.6         the same bunny, 3,674 triangles (fast)
 foot_left  0.8        left foot, sole facing -z, toes along +y, ankle cap on top;
                       the file's 2,684 triangles Loop-subdivided twice (42,944)
 foot_right 0.8        right foot, same orientation, subdivided the same way
-fist     0.6          closed fist, knuckles facing -z, wrist cut on top
+fist     0.6          closed fist, knuckles facing -z, wrist cut on top;
+                      the file's 2,390 triangles Loop-subdivided twice (38,240)
 hand     0.6          open right hand (fingers spread), palm facing -z,
                       fingers along +y; has an implicit signed distance
 pawn     0.6          chess pawn (tall, base facing -z)
