@@ -232,19 +232,24 @@ def test_the_shipped_clap_builds_both_fists_and_starts_playing(window, qtbot):
     assert len(c.parked) == 1
 
 
-def test_a_mirror_mode_session_records_both_tools_and_replays_headless(window, tmp_path):
+def _record_in_mirror_mode(window, path):
+    """A stroke recorded to ``path`` in mirror mode, off the middle: (the window's session, the file's scene)."""
     c = window.controller
     c.set_goal_position(c.pose.position - (0.6, 0.0, 0.0))
     window.tick()
     window.toggle_mirror()
     assert c.mirror
-    path = tmp_path / "mirrored.toml"
     assert window.start_recording(path)
     _stroke(window)
     session = c.session
     assert len(session.tools) == 2
     assert window.stop_recording() == path
-    scene = sf.load_scene(path)
+    return session, sf.load_scene(path)
+
+
+def test_a_mirror_mode_session_records_both_tools_and_replays_headless(window, tmp_path):
+    c = window.controller
+    session, scene = _record_in_mirror_mode(window, tmp_path / "mirrored.toml")
     assert [t.name for t in scene.tools] == ["sphere", "sphere"] and len(scene.tools[1].keys) == 27
     assert scene.tools[1].keys[5].position[0] == 2 * c.mirror_x - scene.tools[0].keys[5].position[0]
     result = sf.play_scene(scene)
@@ -262,17 +267,8 @@ def test_a_mirror_mode_session_with_a_mesh_tool_records_its_mirror_image_and_rep
     c = window.controller
     window._tool_ready(make_tool("fist", size=c.library_size("fist"), max_band=R_MAX * c.unit))
     assert c.tool.name == "fist" and c.tool.vertices is not None
-    c.set_goal_position(c.pose.position - (0.6, 0.0, 0.0))
-    window.tick()
-    window.toggle_mirror()
-    assert c.mirror
     path = tmp_path / "fists.toml"
-    assert window.start_recording(path)
-    _stroke(window)
-    session = c.session
-    assert len(session.tools) == 2
-    assert window.stop_recording() == path
-    scene = sf.load_scene(path)
+    session, scene = _record_in_mirror_mode(window, path)
     assert [(t.name, t.mirror) for t in scene.tools] == [("fist", None), ("fist", "x")]
     assert scene.tools[1].size == scene.tools[0].size and scene.tools[1].max_band == scene.tools[0].max_band
     assert len(scene.tools[1].keys) == 27 and "version = 2" in path.read_text()
