@@ -18,27 +18,13 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.geometry._kernels import _face_edges
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _face_frame2(vertices, faces, f):
     """:func:`curlsculpt.core.geometry._kernels._face_frame` with the angle at corner 2 as pi - (the other two)."""
-    a = faces[f, 0]
-    b = faces[f, 1]
-    c = faces[f, 2]
-    e0x = vertices[b, 0] - vertices[a, 0]
-    e0y = vertices[b, 1] - vertices[a, 1]
-    e0z = vertices[b, 2] - vertices[a, 2]
-    e1x = vertices[c, 0] - vertices[b, 0]
-    e1y = vertices[c, 1] - vertices[b, 1]
-    e1z = vertices[c, 2] - vertices[b, 2]
-    e2x = -e0x - e1x
-    e2y = -e0y - e1y
-    e2z = -e0z - e1z
-    nx = e0y * e1z - e0z * e1y
-    ny = e0z * e1x - e0x * e1z
-    nz = e0x * e1y - e0y * e1x
-    area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
+    e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, nx, ny, nz, area2 = _face_edges(vertices, faces, f)
     if area2 == 0.0:
         return nx, ny, nz, area2, 0.0, 0.0, 0.0
     aa = np.arctan2(area2, -(e2x * e0x + e2y * e0y + e2z * e0z))

@@ -36,17 +36,11 @@ def face_volumes(vertices, faces, origin):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _face_frame(vertices, faces, f):
-    """(nx, ny, nz, |n|, angle at corner 0, 1, 2) of face f; n = (b - a) x (c - b), twice the area.
-
-    The angles are 0 for a face without area.  The angle at a corner is
-    atan2(|e x g|, e . g) for its two outgoing edges, and |e x g| is |n|
-    at every corner.
-    """
+def _face_edges(vertices, faces, f):
+    """Face f's edges a->b, b->c, c->a and n = (b - a) x (c - b): (e0 (3), e1 (3), e2 (3), nx, ny, nz, |n|)."""
     a = faces[f, 0]
     b = faces[f, 1]
     c = faces[f, 2]
-    # edges a->b, b->c, c->a
     e0x = vertices[b, 0] - vertices[a, 0]
     e0y = vertices[b, 1] - vertices[a, 1]
     e0z = vertices[b, 2] - vertices[a, 2]
@@ -59,7 +53,18 @@ def _face_frame(vertices, faces, f):
     nx = e0y * e1z - e0z * e1y
     ny = e0z * e1x - e0x * e1z
     nz = e0x * e1y - e0y * e1x
-    area2 = np.sqrt(nx * nx + ny * ny + nz * nz)
+    return (e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, nx, ny, nz, np.sqrt(nx * nx + ny * ny + nz * nz))
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _face_frame(vertices, faces, f):
+    """(nx, ny, nz, |n|, angle at corner 0, 1, 2) of face f; n = (b - a) x (c - b), twice the area.
+
+    The angles are 0 for a face without area.  The angle at a corner is
+    atan2(|e x g|, e . g) for its two outgoing edges, and |e x g| is |n|
+    at every corner.
+    """
+    e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, nx, ny, nz, area2 = _face_edges(vertices, faces, f)
     if area2 == 0.0:
         return nx, ny, nz, area2, 0.0, 0.0, 0.0
     return (nx, ny, nz, area2, np.arctan2(area2, -(e2x * e0x + e2y * e0y + e2z * e0z)),
