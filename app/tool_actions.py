@@ -56,11 +56,7 @@ class ToolActions:
             self._dirty = True
         elif want is not None:
             vp.set_mirror_pose(c.mirrored_pose(c.pose), c.engaged)
-        self._sync_more_scene_tools(others[1:])
-
-    def _sync_more_scene_tools(self, others) -> None:
-        """Tools 2, 3, ... of a several-tool scene playing: ``others`` is a list of (ToolSpec, Pose, engaged)."""
-        if self.viewport.set_scene_tools(others):
+        if vp.set_scene_tools(others[1:]):             # the scene's third tool on
             self._dirty = True
 
     def set_tool_size(self, size: float) -> None:

@@ -16,6 +16,7 @@ ROTATE = 0
 TWIST = 1
 BEND = 2
 
+
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _smoothstep(t):
     """C2 ramp 6t^5 - 15t^4 + 10t^3 of t clipped to [0, 1]."""

@@ -116,7 +116,7 @@ def split_stretched(mesh, nv, nf, moving, split2, ratio2, ax, ay, az, ox, oy, oz
 
 
 @nb.njit(**NUMBA_FLAGS)
-def short_edge_ends(V, F, nf, first, short2, mark):
+def short_edge_ends(V, F, first, short2, mark):
     """Sorted ends (k,) of the edges between vertices ``>= first`` shorter than sqrt(short2).
 
     One pass over the face rows (contiguous), where walking the corner lists
@@ -124,7 +124,7 @@ def short_edge_ends(V, F, nf, first, short2, mark):
     is a zeroed uint8 scratch array over the vertices, left zeroed.
     """
     k = 0
-    for f in range(nf):
+    for f in range(F.shape[0]):
         for j in range(3):
             a = F[f, j]
             b = F[f, j + 1 if j < 2 else 0]

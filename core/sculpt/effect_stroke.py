@@ -183,8 +183,8 @@ class EffectStroke:
         # The collapse looks at the edges between its seeds: seed it with the
         # ends of the short edges between made vertices (a pass over the face
         # rows), not with every made vertex (a corner-list walk of each).
-        seeds = _effect_kernels.short_edge_ends(mesh._V[:len(mesh.vertices)], mesh.faces, len(mesh.faces),
-                                                self._first_made, short * short, mesh._vmark)
+        seeds = _effect_kernels.short_edge_ends(mesh.vertices, mesh.faces, self._first_made, short * short,
+                                                mesh._vmark)
         if len(seeds) < 2:
             return
         fine = 0.8 * split
