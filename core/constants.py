@@ -4,6 +4,9 @@
 #: off so that the kernels match the numpy references to rounding level.
 NUMBA_FLAGS = dict(cache=True, fastmath=False, nogil=True)
 NUMBA_PARALLEL_FLAGS = dict(NUMBA_FLAGS, parallel=True)
+#: For kernels whose loops should vectorise: numpy's error model, where a float division by
+#: zero gives inf or nan instead of raising, so that a division is not a branch.
+NUMBA_VECTOR_FLAGS = dict(NUMBA_FLAGS, error_model="numpy")
 
 #: Field falloff profiles for d < R: ``paper`` is w = (1 - d/R)^2, ``smooth``
 #: is w = (1 - s)^3 (1 + 3 s) with s = d/R (inside the tool, d < 0, the
