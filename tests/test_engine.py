@@ -429,6 +429,36 @@ def test_collapse_around_never_makes_an_edge_too_long_to_keep():
     assert (lengths[at_merged] <= cap).all()
 
 
+@pytest.mark.parametrize("jitter", [0.0, 1e-3])
+def test_collapse_after_split_collapses_like_collapse_around_of_the_seeds_and_new_vertices(jitter):
+    """The split's pass notes the seeds' short edges; the collapse after it walks only the new vertices.
+
+    The symmetric slab has equally short edges (their order is the walk's:
+    every seed is walked); jittered, none (only the new vertices are).
+    """
+    cur, faces, rest, h, top = _squeezed_slab(height=0.3)
+    cur = cur + jitter * h * np.random.default_rng(1).standard_normal(cur.shape) * top[:, None]
+    seeds = np.flatnonzero(np.linalg.norm(rest[:, :2], axis=1) < 0.5)
+    results = []
+    for after in (False, True):
+        s = _deformed_session(cur, faces, rest)
+        new, _, _, _ = s.mesh.split_around(seeds, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h, 10 ** 6,
+                                           short=0.6 * h if after else 0.0)
+        if after:
+            assert s.mesh._after_split[1] is not None        # the split noted its short edges
+            merged, count = s.mesh.collapse_after_split(0.6 * h, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h)
+        else:
+            merged, count = s.collapse_around(np.concatenate([seeds, new]), 0.6 * h, 1.5 * h, 1.5 * h)
+        assert _tables_match_rebuild(s) and not s.mesh._vmark.any()
+        results.append((len(new), count, merged, s.vertices.copy(), s.faces.copy()))
+    (n0, c0, m0, v0, f0), (n1, c1, m1, v1, f1) = results
+    assert n0 > 0 and c0 > 0
+    assert (n0, c0) == (n1, c1) and np.array_equal(m0, m1)
+    assert np.array_equal(v0, v1) and np.array_equal(f0, f1)
+    with pytest.raises(ValueError, match="split_around"):
+        s.mesh.collapse_after_split(0.6 * h, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h)
+
+
 @pytest.mark.parametrize("tool", ["sphere", "foot"])
 def test_per_frame_crossing_check_sees_what_the_exact_check_finds_after_the_stroke(tool):
     """With check_crossings, a frame that leaves crossing faces reports them; a clean stroke reports none."""

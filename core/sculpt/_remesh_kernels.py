@@ -212,7 +212,7 @@ NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an ed
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
+def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
     The edges of the faces around ``seeds`` (k,) and every edge a split
@@ -236,9 +236,16 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
     the new vertices that may still refine, so that the caller can go on
     from exactly those.
 
+    The same pass lists the edges between two seeds shorter than ``short``
+    (0: none), as (a, b) rows with a < b, for :func:`collapse_around`'s
+    first round (``pairs``): those of them that survive the splits keep
+    their length, so a collapse after the splits need not walk the seeds
+    again.
+
     Stops after ``max_splits`` splits or when a buffer is full.  Returns
     (nv, nf, splits, any long edge around the seeds, shortest edge length
-    around the seeds before splitting, volume change, stopped early).
+    around the seeds before splitting, volume change, stopped early,
+    short pairs (p, 2) int64).
 
     ``mesh`` is an :class:`EditBuffers` of the buffers (capacity rows) and
     ``tool`` a :class:`ToolAtPose`.
@@ -262,6 +269,9 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
     top = 0
     shortest = np.inf
+    short2 = short * short
+    pairs = np.empty((n_around // 2 + 1, 2), np.int64)
+    n_pairs = 0
     nv0 = nv
     for k in range(seeds.shape[0]):
         vmark[seeds[k]] |= NEAR
@@ -276,6 +286,10 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
             l2 = _len2(V, a, b)
             if l2 < shortest:
                 shortest = l2
+            if l2 < short2 and a < b and (vmark[b] & NEAR) and n_pairs < pairs.shape[0]:
+                pairs[n_pairs, 0] = a
+                pairs[n_pairs, 1] = b
+                n_pairs += 1
             if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
                     V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
                 work[top] = a
@@ -344,7 +358,7 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits):
     if not full:                          # (full: the caller goes on from the flagged ones)
         for m in range(nv0, nv):
             vmark[m] &= ~NEAR
-    return nv, nf, splits, any_long, np.sqrt(shortest), delta, full
+    return nv, nf, splits, any_long, np.sqrt(shortest), delta, full, pairs[:n_pairs]
 
 
 _ACTIVE = 1       # vertex flags in the ``vmark`` scratch array
@@ -457,14 +471,34 @@ def _ring_angles_ok(V, F, head, nxt, v, other, mx, my, mz, angle_cos):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
-    """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b)."""
-    n = _corner_count(head, nxt, verts)
+def _short_edges_at(V, F, head, nxt, vmark, verts, short2, pairs, nv0):
+    """Edges (a < b, both active) at ``verts`` shorter than sqrt(short2), shortest first: (a, b, tied).
+
+    With ``nv0`` > 0, only the vertices of ``verts`` from ``nv0`` on are
+    walked, and ``pairs`` (p, 2) lists the short edges between the others
+    (:func:`split_around`'s, made before the vertices from ``nv0`` on): an
+    edge from a walked vertex to an active one below ``nv0`` is taken
+    whatever the order of its ends.  ``nv0`` = 0 and no pairs: every
+    vertex of ``verts`` is walked.  ``tied``: two edges are equally long
+    (their order is then that of the walk).
+    """
+    n = _corner_count_from(head, nxt, verts, nv0) + pairs.shape[0]
     ea = np.empty(n, np.int64)
     eb = np.empty(n, np.int64)
     el = np.empty(n)
     m = 0
+    for k in range(pairs.shape[0]):
+        a = pairs[k, 0]
+        b = pairs[k, 1]
+        l2 = _len2(V, a, b)
+        if l2 < short2:
+            ea[m] = a
+            eb[m] = b
+            el[m] = l2
+            m += 1
     for k in range(verts.shape[0]):
+        if verts[k] < nv0:
+            continue
         c = head[verts[k]]
         while c >= 0:
             f = c // 3
@@ -472,21 +506,41 @@ def _short_edges_at(V, F, head, nxt, vmark, verts, short2):
             c = nxt[c]
             a = F[f, j]
             b = F[f, (j + 1) % 3]
-            if a >= b or not (vmark[a] & _ACTIVE) or not (vmark[b] & _ACTIVE):
+            if not (a < b or b < nv0) or not (vmark[a] & _ACTIVE) or not (vmark[b] & _ACTIVE):
                 continue
             l2 = _len2(V, a, b)
             if l2 < short2:
+                if b < a:
+                    a, b = b, a
                 ea[m] = a
                 eb[m] = b
                 el[m] = l2
                 m += 1
     order = np.argsort(el[:m])
-    return ea[order], eb[order]
+    tied = False
+    for i in range(1, m):
+        if el[order[i]] == el[order[i - 1]]:
+            tied = True
+    return ea[order], eb[order], tied
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _corner_count_from(head, nxt, verts, nv0):
+    """Corners of the vertices of ``verts`` from ``nv0`` on."""
+    total = 0
+    for k in range(verts.shape[0]):
+        if verts[k] < nv0:
+            continue
+        c = head[verts[k]]
+        while c >= 0:
+            total += 1
+            c = nxt[c]
+    return total
 
 
 @nb.njit(**NUMBA_FLAGS)
 def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds,
-                    flat_cos=-2.0, angle_cos=2.0):
+                    flat_cos=-2.0, angle_cos=2.0, pairs=None, nv0=0):
     """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
 
     Candidates go shortest first, each checked against the mesh as it is
@@ -504,7 +558,12 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
     merged vertices.  Dead rows are then filled with the last live rows and
     removed vertices with the last live vertices; corner lists and ``fvol``
     stay exact.  ``vmark`` is a zeroed uint8 scratch array of the vertex
-    capacity, left zeroed.
+    capacity, left zeroed.  ``pairs`` and ``nv0`` (see :func:`_short_edges_at`):
+    the first round's short edges among the seeds below ``nv0`` are already
+    known (``split_around``'s, the seeds being its seeds and then its new
+    vertices); None: every seed is walked.  (Where two candidates are
+    equally short, every seed is walked all the same: their order is that
+    of the walk.)
 
     Returns (nv, nf, collapses, merged (t,) int64 renumbered, volume change).
     ``mesh`` and ``tool`` as in :func:`split_around`.
@@ -527,8 +586,14 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
     count = 0
     delta = 0.0
     verts = seeds
+    none = np.empty((0, 2), np.int64)
+    known = none if pairs is None else pairs
     for rnd in range(max_rounds):
-        ca, cb = _short_edges_at(V, F, head, nxt, vmark, verts, short * short)
+        ca, cb, tied = _short_edges_at(V, F, head, nxt, vmark, verts, short * short,
+                                       known if rnd == 0 else none, nv0 if rnd == 0 else 0)
+        if tied and rnd == 0 and nv0 > 0:
+            # Equally short edges go in the order of the walk: walk every seed.
+            ca, cb, tied = _short_edges_at(V, F, head, nxt, vmark, verts, short * short, none, 0)
         first = count
         for i in range(ca.shape[0]):
             a = ca[i]

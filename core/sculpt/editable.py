@@ -51,6 +51,7 @@ class EditableMesh:
         self.origin = np.ascontiguousarray(np.mean(vertices, axis=0) if origin is None else origin,
                                            dtype=np.float64)
         self.renumbered = 0
+        self._after_split = None
         self.replace(vertices, faces, vertices if rest is None else rest)
 
     def replace(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
@@ -126,7 +127,7 @@ class EditableMesh:
 
     # ------------------------------------------------------------------
     def split_around(self, seeds: np.ndarray, tool: ToolAtPose, R: float, fine: float, outside: float,
-                     max_splits: int) -> tuple[np.ndarray, bool, float, bool]:
+                     max_splits: int, short: float = 0.0) -> tuple[np.ndarray, bool, float, bool]:
         """Split the too-long edges around ``seeds`` (k,) int64 in place (longest-edge bisection).
 
         An edge is too long above ``fine`` (scene units) where its midpoint
@@ -134,7 +135,9 @@ class EditableMesh:
         elsewhere (``fine >= outside`` turns the band test off); see
         :func:`curlsculpt.core.sculpt._remesh_kernels.split_around`.  New
         vertices sit at their edges' midpoints (current and rest); the
-        volume is updated by the splits' rounding.
+        volume is updated by the splits' rounding.  With ``short`` > 0 the
+        kernel's pass over the seeds also notes the edges between seeds
+        shorter than ``short``, for :meth:`collapse_after_split`.
 
         Returns
         -------
@@ -147,17 +150,23 @@ class EditableMesh:
         n0 = len(self.vertices)
         first = None
         total = 0
+        self._after_split = None
         while True:
             room = max(256, len(self.vertices) // 16)
             self.reserve(room, 2 * room)
-            nv, nf, k, any_long, shortest, delta, full = _remesh_kernels.split_around(
+            nv, nf, k, any_long, shortest, delta, full, pairs = _remesh_kernels.split_around(
                 self._buffers(), len(self.vertices), len(self.faces), seeds, tool, float(R), float(fine),
-                float(outside), int(max_splits) - total)
+                float(outside), int(max_splits) - total, float(short) if first is None else 0.0)
             self._set_counts(nv, nf)
             self.volume += delta
             total += k
             if first is None:
                 first = (bool(any_long), float(shortest))
+                if short > 0:
+                    # The noted edges hold when one pass made every split and
+                    # none of them can have been split (short <= fine).
+                    self._after_split = (seeds, pairs if not full and short <= fine else None, n0, float(short),
+                                         nv, nf, self.renumbered)
             if not full:
                 break
             # Stopped early: the kernel left flagged the new vertices that may
@@ -174,7 +183,7 @@ class EditableMesh:
     def collapse_around(self, seeds: np.ndarray, short: float, tool: ToolAtPose, R: float, fine: float,
                         outside: float, max_normal_turn_deg: float = 60.0,
                         max_rounds: int = 8, flat_deg: float | None = None,
-                        min_angle_deg: float | None = None) -> tuple[np.ndarray, int]:
+                        min_angle_deg: float | None = None, _known=None) -> tuple[np.ndarray, int]:
         """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
 
         See :func:`curlsculpt.core.sculpt._remesh_kernels.collapse_around`:
@@ -198,13 +207,44 @@ class EditableMesh:
             float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
             tool, float(R), float(fine), float(outside), int(max_rounds),
             -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))),
-            2.0 if min_angle_deg is None else float(np.cos(np.radians(min_angle_deg))))
+            2.0 if min_angle_deg is None else float(np.cos(np.radians(min_angle_deg))),
+            *(() if _known is None else _known))
         if count == 0:
             return merged, 0
         self._set_counts(nv, nf)
         self.volume += delta
         self.renumbered += 1
         return np.unique(merged), int(count)
+
+    def collapse_after_split(self, short: float, tool: ToolAtPose, R: float, fine: float, outside: float,
+                             max_normal_turn_deg: float = 60.0, max_rounds: int = 8) -> tuple[np.ndarray, int]:
+        """:meth:`collapse_around` of the last :meth:`split_around`'s seeds and then its new vertices.
+
+        The first round's short edges between the split's seeds are those
+        its pass noted (it was given ``short``): the edges of theirs that
+        the splits left keep their length, so only the new vertices are
+        walked, and the answer is that of :meth:`collapse_around`.  Valid
+        only while no vertex but the new ones moved since the split (the
+        remesher places those by replay); another edit of the mesh since, another ``short``, a split
+        that took several passes (a buffer filled) or a ``short`` above its
+        ``fine`` fall back to the full walk.
+
+        Returns
+        -------
+        merged : (t,) int64, sorted indices of the vertices placed at an edge midpoint
+        count : int, the number of collapses
+        """
+        memo = self._after_split
+        self._after_split = None
+        if memo is None:
+            raise ValueError("collapse_after_split needs a split_around with short > 0 before it, got none")
+        seeds, pairs, n0, noted, nv, nf, stamp = memo
+        seeds = np.concatenate([seeds, np.arange(n0, len(self.vertices), dtype=np.int64)])
+        if pairs is None or (noted, nv, nf, stamp) != (float(short), len(self.vertices), len(self.faces),
+                                                       self.renumbered):
+            return self.collapse_around(seeds, short, tool, R, fine, outside, max_normal_turn_deg, max_rounds)
+        return self.collapse_around(seeds, short, tool, R, fine, outside, max_normal_turn_deg, max_rounds,
+                                    _known=(pairs, n0))
 
     def flip_edges(self, seeds: np.ndarray) -> int:
         """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.

@@ -414,11 +414,11 @@ class Remesher:
         """Remesh around ``moved`` vertex indices; returns (splits, collapses, ms_remesh, ms_replay).
 
         Splits are made in place in the session's buffers by one kernel
-        (:meth:`SculptSession.split_around`: longest-edge bisection on the
+        (:meth:`EditableMesh.split_around`: longest-edge bisection on the
         corner lists), so a frame costs in proportion to the faces around
         ``moved``.  Collapses are made in place too
-        (:meth:`SculptSession.collapse_around`, which then fills the holes
-        they leave with the last rows).
+        (:meth:`EditableMesh.collapse_after_split`, which then fills the
+        holes they leave with the last rows).
         """
         if self.base_length is None:
             self.attach(session)
@@ -432,7 +432,11 @@ class Remesher:
         stroke_room = (np.inf if self.stroke_triangles is None
                        else self._stroke_start + self.stroke_triangles - len(session.faces))
         budget = int(max(0, min(room, stroke_room) // 2))
-        new, any_long, shortest, stopped = session.split_around(moved, fine, outside, budget)
+        tool = session.tool_at_pose()
+        # The split's pass over the moved vertices also notes their short
+        # edges, for the collapse after it (collapse_after_split).
+        new, any_long, shortest, stopped = session.mesh.split_around(moved, tool, session.R, fine, outside, budget,
+                                                                     short=self.collapse_length())
         if stopped:
             self.capped = True
             if room <= stroke_room:
@@ -455,8 +459,10 @@ class Remesher:
                                 "lift the tool or press less deep")
         n_collapses = 0
         if need_collapse:
-            merged, n_collapses = session.collapse_around(np.concatenate([moved, new]),
-                                                          self.collapse_length(), fine, outside)
+            # The seeds are the moved vertices and then the new ones; only the
+            # new ones moved since the split (placed by replay).
+            merged, n_collapses = session.mesh.collapse_after_split(self.collapse_length(), tool, session.R,
+                                                                    fine, outside)
             if len(merged):
                 replay_ms += self._place_by_replay(session, merged)
         if self.flips:
