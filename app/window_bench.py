@@ -8,14 +8,16 @@ Two measurements, both on the window's own timer and render path:
   The lag is the wall time from the pointer reaching its end to the tool
   being there (``SculptController.set_goal_position``: the tool follows at
   the next tick, so the lag is about one frame, whatever the frame rate).
-* **CPU per frame in the footprint demo.** Per tick of the demo's press:
+* **CPU per frame in the footprint demo.** Per window tick of the demo's
+  press (the ticks that changed the mesh): the whole tick, and within it
   the engine (``SculptController.tick``), the render-mesh preparation and
   upload of the changed points and normals to VTK's arrays
   (``Viewport.update_target``), and the GL draw (``Viewport.render``, which
   under software OpenGL is the draw itself; VTK's copy of the arrays to
   the GPU also happens inside it).  The CPU time outside the draw is the
-  engine plus the preparation; at its peak frame, also the two parts.
-  The machine's load average is reported with them.
+  whole tick less the draw: the engine, the preparation and the rest of
+  the tick (the contact tint, the tool's pose, the labels); at its peak
+  frame, also the parts.  The machine's load average is reported with them.
 """
 from __future__ import annotations
 
@@ -26,20 +28,6 @@ import numpy as np
 
 DRAG_LENGTH = 0.6
 DRAG_SECONDS = 1.45
-
-
-def _timed(obj, name: str, into: list, keep=None):
-    """Wrap ``obj.name`` so that each call appends its wall time (ms) to ``into``
-    (with ``keep``, only the calls whose result ``keep`` accepts)."""
-    original = getattr(obj, name)
-
-    def wrapper(*args, **kwargs):
-        t0 = time.perf_counter()
-        out = original(*args, **kwargs)
-        if keep is None or keep(out):
-            into.append(1e3 * (time.perf_counter() - t0))
-        return out
-    setattr(obj, name, wrapper)
 
 
 def _spin(app, seconds: float) -> None:
@@ -82,28 +70,56 @@ def pointer_lag(app, window) -> dict:
 
 def footprint_frames(app, window, tool: str = "foot_left") -> dict:
     c, vp = window.controller, window.viewport
-    engine, prepare, draw = [], [], []
-    _timed(c, "tick", engine, keep=lambda result: result.mesh_changed)
-    _timed(vp, "update_target", prepare)
-    _timed(vp, "render", draw)
-    window.print_demo("footprint", tool=tool)
-    t0 = time.perf_counter()
-    while (c.playing or window.busy) and time.perf_counter() - t0 < 600:
-        app.processEvents()
-        time.sleep(0.001)
-    # Each tick that changed the mesh is followed by one preparation of it.
-    n = min(len(engine), len(prepare))
-    if n == 0:
+    ticks = []                     # per window tick: [total, engine, prepare, draw, mesh changed]
+    current = {}
+
+    def part(obj, name, key):
+        original = getattr(obj, name)
+
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = original(*args, **kwargs)
+            current[key] = current.get(key, 0.0) + 1e3 * (time.perf_counter() - t0)
+            if key == "engine":
+                current["changed"] = bool(out.mesh_changed)
+            return out
+        setattr(obj, name, wrapper)
+    part(c, "tick", "engine")
+    part(vp, "update_target", "prepare")
+    part(vp, "render", "draw")
+    tick = window.tick
+
+    def timed_tick():
+        current.clear()
+        t0 = time.perf_counter()
+        tick()
+        total = 1e3 * (time.perf_counter() - t0)
+        ticks.append([total, current.get("engine", 0.0), current.get("prepare", 0.0), current.get("draw", 0.0),
+                      current.get("changed", False)])
+    window.timer.timeout.disconnect()
+    window.timer.timeout.connect(timed_tick)
+    try:
+        window.print_demo("footprint", tool=tool)
+        t0 = time.perf_counter()
+        while (c.playing or window.busy) and time.perf_counter() - t0 < 600:
+            app.processEvents()
+            time.sleep(0.001)
+    finally:
+        window.timer.timeout.disconnect()
+        window.timer.timeout.connect(window.tick)
+    rows = np.array([t[:4] for t in ticks if t[4]])
+    if len(rows) == 0:
         raise RuntimeError("the footprint demo changed no frame")
-    e, p = np.array(engine[-n:]), np.array(prepare[-n:])
-    outside = e + p
+    total, e, p, d = rows.T
+    outside = total - d            # the whole tick but the GL draw
     peak = int(np.argmax(outside))
-    return {"case": "footprint demo, press frames", "frames": int(len(p)), "tris_after": int(c.tris),
+    return {"case": "footprint demo, press frames", "frames": int(len(rows)), "tris_after": int(c.tris),
             "engine_ms_median": float(np.median(e)), "prepare_ms_median": float(np.median(p)),
             "cpu_outside_draw_ms_median": float(np.median(outside)),
             "cpu_outside_draw_ms_peak": float(outside[peak]),
             "engine_ms_at_peak": float(e[peak]), "prepare_ms_at_peak": float(p[peak]),
-            "draw_ms_median": float(np.median(draw)) if draw else 0.0,
+            "rest_ms_at_peak": float(outside[peak] - e[peak] - p[peak]),
+            "draw_ms_median": float(np.median(d)),
             # The machine's 1-minute load average when the press ended: other
             # processes' share of the two cores shows in every figure here.
             "load_1min": float(os.getloadavg()[0])}

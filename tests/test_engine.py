@@ -508,3 +508,38 @@ def test_enclosing_sphere_holds_both_and_is_the_smallest():
     inner, outer = np.array([0.1, 0, 0, 0.2]), np.array([0.0, 0, 0, 1.0])
     np.testing.assert_array_equal(enclosing_sphere(inner, outer), outer)
     np.testing.assert_array_equal(enclosing_sphere(outer, inner), outer)
+
+
+def test_vertices_in_band_of_a_turned_grid_tool_match_the_numpy_spline():
+    """The contact tint's kernel (regression: it ran the numpy spline, 130 ms a frame at the footprint's peak)."""
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
+    tool = make_tool("foot")
+    v, f = earth_slab(40)
+    R = 0.1
+    c, s_ = np.cos(0.4), np.sin(0.4)
+    rot = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+    pose = Pose([0.05, -0.1, v[:, 2].max() - tool.lowest + 0.03], rot)
+    s = SculptSession(v, f, tool.sdf, pose, R=R)
+    d, _ = tool.sdf.evaluate((v - pose.position) @ pose.rotation)
+    expected = np.flatnonzero(d < R)
+    assert len(expected) > 100
+    np.testing.assert_array_equal(np.sort(s.vertices_in_band()), expected)
+
+
+def test_trail_ring_kernel_equals_the_plain_selection():
+    """The one-pass trail ring: the shell, the back half-space and the moved points, as numpy selects them."""
+    from curlsculpt.core.sculpt import _culling_kernels
+    rng = np.random.default_rng(3)
+    rest = rng.uniform(-1.0, 1.0, (5000, 3))
+    points = rest.copy()
+    moved = rng.random(5000) < 0.7
+    points[moved] += 0.01 * rng.standard_normal((moved.sum(), 3))
+    c, h, inner, outer = np.array([0.1, -0.2, 0.05]), np.array([0.3, 0.0, -1.0]), 0.4, 0.8
+    d = points - c
+    d2 = np.einsum("ij,ij->i", d, d)
+    want = np.flatnonzero((d2 >= inner ** 2) & (d2 < outer ** 2) & (d @ h <= 0.0) & np.any(points != rest, axis=1))
+    got = _culling_kernels.trail_ring(points, rest, *c, inner, outer, *h)
+    assert len(want) > 100 and np.array_equal(got, want)

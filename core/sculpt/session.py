@@ -288,15 +288,17 @@ class SculptSession:
         index into :attr:`tools`) defaults to the active one, ``pose`` to its
         current pose.  The window tints them (the contact
         region).  Costs a ball cull over the vertices and one distance
-        evaluation per vertex near the tool.
+        evaluation per vertex near the tool, in a numba kernel (the same
+        spline as ``tool.evaluate``: a frame's contact tint took 130 ms
+        through the numpy evaluation at the footprint's peak).
         """
         sdf, pose = self._tool_and_pose(tool, pose)
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
         near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], sdf.bounding_radius + self.R)
         if len(near) == 0:
             return near
-        d, _ = sdf.evaluate((self.vertices[near] - c) @ pose.rotation)
-        return near[d < self.R]
+        return _tool_kernels.points_within_tool(self.vertices, near, self.R,
+                                                *tool_at_pose(sdf, c, pose.rotation))
 
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:

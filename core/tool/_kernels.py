@@ -119,18 +119,24 @@ def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp
 
 
 @nb.njit(**NUMBA_FLAGS)
-def points_inside_tool(points, index, centre, rot, kind, params, coeffs, origin, spacing):
-    """Those of ``index`` (k,) whose point lies inside the tool (d < 0) at one pose."""
+def points_within_tool(points, index, limit, centre, rot, kind, params, coeffs, origin, spacing):
+    """Those of ``index`` (k,) whose point has tool distance below ``limit`` at one pose."""
     out = np.empty(index.shape[0], np.int64)
     inv_sp = 1.0 / spacing
     m = 0
     for k in range(index.shape[0]):
         i = index[k]
         if _tool_distance(points[i, 0], points[i, 1], points[i, 2], centre, rot, kind, params, coeffs,
-                          origin, inv_sp) < 0.0:
+                          origin, inv_sp) < limit:
             out[m] = i
             m += 1
     return out[:m]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def points_inside_tool(points, index, centre, rot, kind, params, coeffs, origin, spacing):
+    """Those of ``index`` (k,) whose point lies inside the tool (d < 0) at one pose."""
+    return points_within_tool(points, index, 0.0, centre, rot, kind, params, coeffs, origin, spacing)
 
 
 @nb.njit(**NUMBA_FLAGS)
