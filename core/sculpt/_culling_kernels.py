@@ -1,5 +1,5 @@
 """numba kernels of :mod:`curlsculpt.core.sculpt.culling`: the vertices inside a frame's ball, plainly or
-through a cell index.  Private: they check nothing.
+through a cell index (and the remesher's trail ring).  Private: they check nothing.
 """
 from __future__ import annotations
 
@@ -25,6 +25,31 @@ def points_in_ball(points, cx, cy, cz, radius):
         dy = points[i, 1] - cy
         dz = points[i, 2] - cz
         if dx * dx + dy * dy + dz * dz < r2:
+            out[m] = i
+            m += 1
+    return out[:m]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def trail_ring(points, rest, cx, cy, cz, inner, outer, hx, hy, hz):
+    """Indices (ascending) of the moved points in a shell, on the back side of a plane.
+
+    Those with ``inner**2 <= |p - c|**2 < outer**2``, ``(p - c) . h <= 0``
+    and ``p != rest`` (any coordinate): :meth:`Remesher.trail` in one pass,
+    without the temporaries of the ball's many points.
+    """
+    i2 = inner * inner
+    o2 = outer * outer
+    n = points.shape[0]
+    out = np.empty(n, np.int64)
+    m = 0
+    for i in range(n):
+        dx = points[i, 0] - cx
+        dy = points[i, 1] - cy
+        dz = points[i, 2] - cz
+        d2 = dx * dx + dy * dy + dz * dz
+        if d2 < o2 and d2 >= i2 and dx * hx + dy * hy + dz * hz <= 0.0 and (
+                points[i, 0] != rest[i, 0] or points[i, 1] != rest[i, 1] or points[i, 2] != rest[i, 2]):
             out[m] = i
             m += 1
     return out[:m]

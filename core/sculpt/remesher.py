@@ -323,17 +323,14 @@ class Remesher:
         if not np.any(heading):
             return np.empty(0, dtype=np.int64)
         inner = reach + self.trail_margin * self.split_length()
-        ring = _culling_kernels.points_in_ball(session.vertices, c[0], c[1], c[2], inner + 2.0 * self.split_length())
-        if len(ring) == 0:
-            return ring
-        d = session.vertices[ring] - c
         # A split length clear of the reach (so are the neighbours a collapse
         # joins them to), and behind the tool: it moves away from them, so
-        # they get no nearer while it goes on this way.
-        ring = ring[(np.einsum("ij,ij->i", d, d) >= inner * inner) & (d @ heading <= 0.0)]
-        # Only what the sculpting moved (or made where it moved): the
-        # target's own tessellation elsewhere is the user's and stays.
-        return ring[np.any(session.vertices[ring] != session.rest[ring], axis=1)]
+        # they get no nearer while it goes on this way.  Only what the
+        # sculpting moved (or made where it moved): the target's own
+        # tessellation elsewhere is the user's and stays.  (One pass: at a
+        # press the ball holds most of the mesh and the ring none of it.)
+        return _culling_kernels.trail_ring(session.vertices, session.rest, c[0], c[1], c[2], inner,
+                                           inner + 2.0 * self.split_length(), heading[0], heading[1], heading[2])
 
     def _coarsen(self, session) -> tuple[int, float]:
         """Collapse the flat short edges of :meth:`trail`; returns (collapses, ms of the replay placement)."""
