@@ -543,3 +543,24 @@ def test_trail_ring_kernel_equals_the_plain_selection():
     want = np.flatnonzero((d2 >= inner ** 2) & (d2 < outer ** 2) & (d @ h <= 0.0) & np.any(points != rest, axis=1))
     got = _culling_kernels.trail_ring(points, rest, *c, inner, outer, *h)
     assert len(want) > 100 and np.array_equal(got, want)
+
+
+def test_split_kernel_by_faces_reads_the_seeds_like_the_walk():
+    """The pass over the face rows (many seeds) finds the walk's work list, shortest and short pairs."""
+    from curlsculpt.core.sculpt import _remesh_kernels
+    cur, faces, rest, h = _stretched_slab()
+    seeds = np.flatnonzero(np.random.default_rng(2).random(len(cur)) < 0.4)
+    out = []
+    for by_faces in (False, True):
+        s = _deformed_session(cur, faces, rest)
+        s.mesh.reserve(10 ** 4, 2 * 10 ** 4)
+        got = _remesh_kernels.split_around(s.mesh._buffers(), len(s.vertices), len(s.faces), seeds,
+                                           s.tool_at_pose(), s.R, 1.2 * h, 1.2 * h, 10 ** 6, 1.1 * h, by_faces)
+        assert not s.mesh._vmark.any()
+        nv, nf = got[0], got[1]
+        out.append((got, s.mesh._V[:nv].copy(), s.mesh._F[:nf].copy()))
+    (a, va, fa), (b, vb, fb) = out
+    assert a[2] > 0 and len(a[7]) > 0                      # splits made, short pairs noted
+    assert a[:7] == b[:7]                                   # counts, flags, shortest, volume change
+    assert sorted(map(tuple, a[7])) == sorted(map(tuple, b[7]))     # the same pairs (in face order)
+    assert np.array_equal(va, vb) and np.array_equal(fa, fb)

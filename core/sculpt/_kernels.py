@@ -89,11 +89,12 @@ def faces_around(head, nxt, vertices_index, mark):
     """Unique ids (unsorted) of the faces incident on the given vertices.
 
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.  Sort
-    outside with ``np.sort`` if needed.  (The output is sized by a first
-    walk: growing it inside the loop makes numba reload and refcount the
-    array every iteration, ten times slower.)
+    outside with ``np.sort`` if needed.  (The output is sized up front by
+    ``mark``, which has a row per face id: growing it inside the loop makes
+    numba reload and refcount the array every iteration, ten times slower,
+    and a first walk to count the corners cost a third of the call.)
     """
-    out = np.empty(_corner_count(head, nxt, vertices_index), np.int64)
+    out = np.empty(mark.shape[0], np.int64)
     nt = 0
     for k in range(vertices_index.shape[0]):
         c = head[vertices_index[k]]

@@ -211,8 +211,11 @@ _LEPP_MAX = 4096
 NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
 
 
+_LONG_AT = 32    # ``split_around``'s pass over the faces: a seed with an edge over ``fine``
+
+
 @nb.njit(**NUMBA_FLAGS)
-def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short):
+def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short, by_faces):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
     The edges of the faces around ``seeds`` (k,) and every edge a split
@@ -235,6 +238,10 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short)
     cleared again on return, except, when a buffer filled (``full``), on
     the new vertices that may still refine, so that the caller can go on
     from exactly those.
+
+    With ``by_faces`` (the caller's choice where the seeds have much of the
+    mesh around them) the seeds' corners are read in one pass over the face
+    rows rather than walked; the results are the same.
 
     The same pass lists the edges between two seeds shorter than ``short``
     (0: none), as (a, b) rows with a < b, for :func:`collapse_around`'s
@@ -264,7 +271,13 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short)
     # seen (from either end), and no edge without one can have changed.
     # Work lists are sized up front: an array grown inside the loops makes
     # numba reload and refcount it at every access.
-    n_around = _corner_count(head, nxt, seeds)
+    # Distinct seeds have at most the live corners (no walk to count them).
+    dup = False
+    for k in range(seeds.shape[0]):
+        if vmark[seeds[k]] & NEAR:
+            dup = True
+        vmark[seeds[k]] |= NEAR
+    n_around = _corner_count(head, nxt, seeds) if dup else 3 * nf
     room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
     top = 0
@@ -273,28 +286,65 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short)
     pairs = np.empty((n_around // 2 + 1, 2), np.int64)
     n_pairs = 0
     nv0 = nv
-    for k in range(seeds.shape[0]):
-        vmark[seeds[k]] |= NEAR
-    for k in range(seeds.shape[0]):
-        c = head[seeds[k]]
-        while c >= 0:
-            f = c // 3
-            j = c - 3 * f
-            c = nxt[c]
-            a = F[f, j]
-            b = F[f, j + 1 if j < 2 else 0]
-            l2 = _len2(V, a, b)
-            if l2 < shortest:
-                shortest = l2
-            if l2 < short2 and a < b and (vmark[b] & NEAR) and n_pairs < pairs.shape[0]:
-                pairs[n_pairs, 0] = a
-                pairs[n_pairs, 1] = b
-                n_pairs += 1
-            if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
-                    V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
-                work[top] = a
-                work[top + 1] = b
-                top += 2
+    if by_faces and not dup:
+        # Seeds with much of the mesh around them (a press's peak): one pass
+        # over the face rows, in memory order, finds the shortest and the
+        # short pairs and flags the seeds with an edge over ``fine``; then
+        # only those walk their corners, in the seeds' order, so that the
+        # work list is the walk's own.
+        for f in range(nf):
+            for j in range(3):
+                a = F[f, j]
+                if not (vmark[a] & NEAR):
+                    continue
+                b = F[f, j + 1 if j < 2 else 0]
+                l2 = _len2(V, a, b)
+                if l2 < shortest:
+                    shortest = l2
+                if l2 < short2 and a < b and (vmark[b] & NEAR) and n_pairs < pairs.shape[0]:
+                    pairs[n_pairs, 0] = a
+                    pairs[n_pairs, 1] = b
+                    n_pairs += 1
+                if l2 > fine2:
+                    vmark[a] |= _LONG_AT
+        for k in range(seeds.shape[0]):
+            if not (vmark[seeds[k]] & _LONG_AT):
+                continue
+            vmark[seeds[k]] &= ~_LONG_AT
+            c = head[seeds[k]]
+            while c >= 0:
+                f = c // 3
+                j = c - 3 * f
+                c = nxt[c]
+                a = F[f, j]
+                b = F[f, j + 1 if j < 2 else 0]
+                l2 = _len2(V, a, b)
+                if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                        V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                    work[top] = a
+                    work[top + 1] = b
+                    top += 2
+    else:
+        for k in range(seeds.shape[0]):
+            c = head[seeds[k]]
+            while c >= 0:
+                f = c // 3
+                j = c - 3 * f
+                c = nxt[c]
+                a = F[f, j]
+                b = F[f, j + 1 if j < 2 else 0]
+                l2 = _len2(V, a, b)
+                if l2 < shortest:
+                    shortest = l2
+                if l2 < short2 and a < b and (vmark[b] & NEAR) and n_pairs < pairs.shape[0]:
+                    pairs[n_pairs, 0] = a
+                    pairs[n_pairs, 1] = b
+                    n_pairs += 1
+                if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                        V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                    work[top] = a
+                    work[top + 1] = b
+                    top += 2
     any_long = top > 0
     splits = 0
     delta = 0.0
@@ -310,10 +360,8 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short)
         f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
         if f1 < 0 or f2 < 0:
             continue                      # split since it was listed
-        l2 = _len2(V, a0, b0)
-        if not (l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
-                V, a0, b0, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R))):
-            continue
+        # Still an edge, so still too long: no vertex moves here, and two
+        # vertices a split parted are never joined again.
         path[0] = a0
         path[1] = b0
         ptop = 2

@@ -137,7 +137,10 @@ class EditableMesh:
         vertices sit at their edges' midpoints (current and rest); the
         volume is updated by the splits' rounding.  With ``short`` > 0 the
         kernel's pass over the seeds also notes the edges between seeds
-        shorter than ``short``, for :meth:`collapse_after_split`.
+        shorter than ``short``, for :meth:`collapse_after_split`.  Seeds
+        with more corners than the mesh has faces (about a sixth of the
+        vertices) are read by one pass over the face rows, as
+        :meth:`refresh_volume` does.
 
         Returns
         -------
@@ -156,7 +159,8 @@ class EditableMesh:
             self.reserve(room, 2 * room)
             nv, nf, k, any_long, shortest, delta, full, pairs = _remesh_kernels.split_around(
                 self._buffers(), len(self.vertices), len(self.faces), seeds, tool, float(R), float(fine),
-                float(outside), int(max_splits) - total, float(short) if first is None else 0.0)
+                float(outside), int(max_splits) - total, float(short) if first is None else 0.0,
+                6 * len(seeds) > len(self.faces))
             self._set_counts(nv, nf)
             self.volume += delta
             total += k
