@@ -14,6 +14,8 @@ def main(argv=None) -> int:
     if len(argv) != 1:
         print("usage: python -m curlsculpt.app.crossings_worker FILE.npz", file=sys.stderr)
         return 2
+    from curlsculpt.app.background import lower_priority
+    lower_priority()       # a check never takes the CPU from the window's frame
     try:
         import numpy as np
 

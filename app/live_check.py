@@ -13,6 +13,16 @@ crossing a frame makes has a face with a vertex in that frame's band, and
 the next check covers it.  The figure therefore lags the stroke by a check
 (a few frames) and is exact for the shape it was computed on.
 
+A check gives the CPU back to the frame: it runs in steps of about a
+millisecond (``find_crossings(..., pause=...)``) and waits before each
+while the window holds it (:meth:`LiveCrossingCheck.hold`, from the start
+of a tick until its draw).  On two cores a check beside the frame took a
+core from the engine's kernels and doubled the frame's CPU time outside
+the draw in the footprint demo; held, it runs while the frame is drawn
+and between frames.  Decision: not a lower thread priority, which on a
+busy machine can leave the check's thread preempted while it holds
+Python's GIL, and so stall the window (a priority inversion).
+
 Decision: the worker uses the serial kernel.  numba's default threading
 layer does not take parallel kernels launched from two threads at once,
 and the engine's own kernels run on the GUI thread.
@@ -26,20 +36,22 @@ import numpy as np
 from curlsculpt.core.geometry.crossings import find_crossings
 
 
-def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region) -> int:
+def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region, pause=None) -> int:
     """Crossing pairs with a face that has a vertex inside ``region`` = (cx, cy, cz, radius).
 
     Parameters
     ----------
     vertices : (n, 3) float64
     faces : (m, 3) int64
+    pause : callable, optional
+        Called before each step of the check (``find_crossings``'s ``pause``).
     """
     c, r = np.asarray(region[:3], dtype=np.float64), float(region[3])
     inside = ((vertices - c) ** 2).sum(axis=1) <= r * r
     query = np.flatnonzero(inside[faces].any(axis=1))
     if len(query) == 0:
         return 0
-    return int(len(find_crossings(vertices, faces, query, parallel=False)))
+    return int(len(find_crossings(vertices, faces, query, parallel=False, pause=pause)))
 
 
 class LiveCrossingCheck:
@@ -53,6 +65,20 @@ class LiveCrossingCheck:
     def __init__(self):
         self._thread: threading.Thread | None = None
         self._result = None
+        self._go = threading.Event()
+        self._go.set()
+
+    def hold(self) -> None:
+        """Make a running check wait before its next step (within about a millisecond) until :meth:`release`."""
+        self._go.clear()
+
+    def release(self) -> None:
+        """Let a held check go on."""
+        self._go.set()
+
+    @property
+    def held(self) -> bool:
+        return not self._go.is_set()
 
     @property
     def busy(self) -> bool:
@@ -67,7 +93,7 @@ class LiveCrossingCheck:
 
         def run():
             try:
-                self._result = (generation, crossings_in_region(v, f, region))
+                self._result = (generation, crossings_in_region(v, f, region, pause=self._go.wait))
             except Exception:  # noqa: BLE001 - a failed check reports None, the window says so
                 self._result = (generation, None)
 
@@ -85,6 +111,7 @@ class LiveCrossingCheck:
         return result
 
     def wait(self, timeout: float | None = None) -> None:
-        """Block until the running check (if any) is done."""
+        """Release a held check and block until it (if any) is done."""
+        self.release()
         if self._thread is not None:
             self._thread.join(timeout)

@@ -410,9 +410,22 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
 
     # ================================================================== timer
     def tick(self) -> None:
-        """One frame: poll background work, step the engine, redraw what changed."""
+        """One frame: poll background work, step the engine, redraw what changed.
+
+        The live crossing check is held from here to the draw
+        (:meth:`LiveCrossingCheck.hold`): it runs while the frame is drawn
+        and between frames, never beside the engine.
+        """
         if self._closing:
             return
+        live = self.controller.live_check
+        live.hold()
+        try:
+            self._tick()
+        finally:
+            live.release()
+
+    def _tick(self) -> None:
         if self._job is not None:
             self._poll_job()
         self.scene_before_tick()
@@ -429,6 +442,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             self._sync_widgets()
         if self._dirty:
             self._dirty = False
+            self.controller.live_check.release()
             self.viewport.render()
             self._render_times.append(time.perf_counter())
             self.frames_drawn += 1

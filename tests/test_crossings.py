@@ -286,6 +286,23 @@ def test_local_matches_igl_subset(name, V, F):
     assert hit_nonempty
 
 
+@pytest.mark.parametrize("name,V,F", LOCAL_CASES[:3], ids=[c[0] for c in LOCAL_CASES[:3]])
+def test_a_check_in_paused_steps_finds_the_same_pairs(name, V, F, monkeypatch):
+    """find_crossings(pause=...), the live check's way: the query in parts, the stream in blocks."""
+    monkeypatch.setattr(itg, "CROSSING_STEP_QUERY", 37)      # many parts, pairs across parts
+    monkeypatch.setattr(itg, "CROSSING_STEP_FACES", 101)
+    ref = igl_pairs(V, F)
+    pauses = []
+    for q in (np.arange(len(F)), patch_faces(V, F, 11, 300)):
+        pauses.clear()
+        assert_same(itg.find_crossings(V, F, query=q, pause=lambda: pauses.append(1)), involving(ref, q))
+        assert len(pauses) >= len(q) // 37 * (1 + len(F) // 101)
+    lo, hi = V[F[q]].min(axis=(0, 1)), V[F[q]].max(axis=(0, 1))
+    cand = np.nonzero(np.all((V[F].min(axis=1) <= hi) & (V[F].max(axis=1) >= lo), axis=1))[0]
+    assert_same(itg.find_crossings(V, F, query=q, candidates=cand, pause=lambda: None), involving(ref, q))
+    assert len(ref) > 0
+
+
 def test_local_query_as_list_with_repeats_and_all_faces():
     V, F = MESH_CASES[2][1], MESH_CASES[2][2]
     ref = igl_pairs(V, F)

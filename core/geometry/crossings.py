@@ -10,7 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from curlsculpt.core.constants import CROSSING_CELL_FACTOR, CROSSING_PARALLEL_MIN_QUERY
+from curlsculpt.core.constants import (
+    CROSSING_CELL_FACTOR,
+    CROSSING_PARALLEL_MIN_QUERY,
+    CROSSING_STEP_FACES,
+    CROSSING_STEP_QUERY,
+)
+from curlsculpt.core.geometry import _crossing_kernels as _ck
 from curlsculpt.core.geometry._crossing_kernels import crossing_pairs, crossing_pairs_parallel, merge_stream
 
 
@@ -59,7 +65,7 @@ def _as_face_ids(ids, m, name):
 #: default; below it one thread is faster (no wake-up / barrier cost).
 
 
-def find_crossings(V, F, query=None, candidates=None, parallel=None):
+def find_crossings(V, F, query=None, candidates=None, parallel=None, pause=None):
     """Pairs of crossing triangles, as libigl's find_self_intersections.
 
     Parameters
@@ -80,6 +86,12 @@ def find_crossings(V, F, query=None, candidates=None, parallel=None):
     parallel : bool, optional
         Use numba's threads.  None (default): when the query has at least
         ``CROSSING_PARALLEL_MIN_QUERY`` faces.
+    pause : callable, optional
+        Run on the calling thread in short steps (``parallel`` is then
+        ignored; see ``CROSSING_STEP_FACES``), calling ``pause()`` before
+        each: a background check that must give the CPU back to
+        other work waits there (the window's live check waits while the
+        frame is computed).  The same pairs.
 
     Returns
     -------
@@ -109,7 +121,51 @@ def find_crossings(V, F, query=None, candidates=None, parallel=None):
             stream, is_query = merge_stream(q, c)
     if len(q) == 0:
         return np.empty((0, 2), dtype=np.int64)
+    if pause is not None:
+        return _crossing_pairs_in_steps(V, F, q, stream, is_query, pause)
     if parallel is None:
         parallel = len(q) >= CROSSING_PARALLEL_MIN_QUERY
     kernel = crossing_pairs_parallel if parallel else crossing_pairs
     return kernel(V, F, q, stream, is_query, CROSSING_CELL_FACTOR)
+
+
+def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
+    """:func:`curlsculpt.core.geometry._crossing_kernels.crossing_pairs` in steps, ``pause()`` before each.
+
+    The query is cut into spatially coherent parts of
+    ``CROSSING_STEP_QUERY`` faces (sorted along x), each with its own
+    search grid, and each part's two passes over the stream (count, then
+    write) into blocks of ``CROSSING_STEP_FACES`` positions: every step is
+    one kernel call, which releases the GIL.  A pair of query faces in two
+    parts is found from both; the union is made unique at the end.
+    """
+    m = F.shape[0]
+    centre_x = V[F[q], 0].sum(axis=1)
+    order = q[np.argsort(centre_x, kind="stable")]
+    in_part = np.zeros(m, dtype=np.bool_)
+    ns = len(stream)
+    none = np.empty((0, 2), dtype=np.int64)
+    found = []
+    for first in range(0, len(order), CROSSING_STEP_QUERY):
+        part = np.sort(order[first:first + CROSSING_STEP_QUERY])
+        in_part[part] = True
+        part_is_query = in_part[stream] & is_query
+        in_part[part] = False
+        pause()
+        grid = _ck._query_grid(V, F, part, CROSSING_CELL_FACTOR)
+        counts = np.zeros(ns, dtype=np.int64)
+        for begin in range(0, ns, CROSSING_STEP_FACES):
+            pause()
+            _ck._scan(V, F, stream, part_is_query, counts, False, begin, min(ns, begin + CROSSING_STEP_FACES),
+                      part, *grid, counts, none, counts)
+        offsets, hits = _ck._offsets_and_hits(counts)
+        pairs = np.empty((offsets[ns], 2), dtype=np.int64)
+        for begin in range(0, len(hits), CROSSING_STEP_FACES):
+            pause()
+            _ck._scan(V, F, stream, part_is_query, hits, True, begin, min(len(hits), begin + CROSSING_STEP_FACES),
+                      part, *grid, counts, pairs, offsets)
+        found.append(pairs)
+    pairs = np.concatenate(found) if found else none
+    if len(pairs) == 0:
+        return none
+    return np.unique(pairs, axis=0)
