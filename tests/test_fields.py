@@ -160,3 +160,40 @@ def test_numba_field_matches_numpy_reference(ico_grid, falloff):
 def test_unknown_falloff_is_refused():
     with pytest.raises(ValueError, match="falloff"):
         fields.falloff_weight(np.zeros(3), R, "cubic")
+
+
+def test_vector_spline_is_bit_identical_to_its_scalar_form_and_matches_the_triple_loop():
+    """The field's B-spline (explicit 4-lane vector code) gives the scalar lane-parallel sums' bits,
+    on a C-contiguous grid and a strided one, and the plain triple sum to rounding."""
+    import numba as nb
+
+    from curlsculpt.core.flow import _kernels as fk
+
+    @nb.njit
+    def both(coeffs, cells, fracs):
+        out = np.empty((len(cells), 2, 4))
+        for n in range(len(cells)):
+            i, j, k = cells[n]
+            tx, ty, tz = fracs[n]
+            out[n, 0] = fk._spline_value_slopes(coeffs, i, j, k, tx, ty, tz)
+            out[n, 1] = fk._spline_value_slopes_simd(coeffs, i, j, k, tx, ty, tz)
+        return out
+
+    rng = np.random.default_rng(7)
+    grid = rng.normal(size=(9, 10, 11))
+    cells = rng.integers(0, 6, size=(200, 3))
+    fracs = rng.random((200, 3))
+    for coeffs in (grid, grid[::-1, :, ::-2][:, :, :5].copy(), grid[:, ::-1, ::-2]):
+        if coeffs.shape[2] < 4:
+            continue
+        cl = np.minimum(cells, np.array(coeffs.shape) - 4)
+        out = both(coeffs, cl, fracs)
+        np.testing.assert_array_equal(out[:, 1], out[:, 0])
+        # plain reference: sum over the 4x4x4 support of w(x) w(y) w(z) and its slopes
+        w = [np.stack(fk._bspline_weights(fracs[:, a]), axis=1) for a in range(3)]
+        s = [np.stack(fk._bspline_slopes(fracs[:, a]), axis=1) for a in range(3)]
+        idx = cl[:, :, None] + np.arange(4)
+        block = coeffs[idx[:, 0, :, None, None], idx[:, 1, None, :, None], idx[:, 2, None, None, :]]
+        ref = [np.einsum("na,nb,nc,nabc->n", *ws, block)
+               for ws in ((w[0], w[1], w[2]), (s[0], w[1], w[2]), (w[0], s[1], w[2]), (w[0], w[1], s[2]))]
+        np.testing.assert_allclose(out[:, 1], np.stack(ref, axis=1), rtol=0, atol=1e-13)

@@ -5,9 +5,175 @@ from __future__ import annotations
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS
 from curlsculpt.core.tool._kernels import _bspline_slopes, _bspline_weights, _grid_cell
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _lanes(coeffs, i, j, k):
+    """The 4 coefficients ``coeffs[i, j, k:k+4]`` (contiguous: one vector load)."""
+    return coeffs[i, j, k], coeffs[i, j, k + 1], coeffs[i, j, k + 2], coeffs[i, j, k + 3]
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _y_sums(coeffs, i, j, k, w0, w1, w2, w3, s0, s1, s2, s3):
+    """For one x layer i, the 4 z lanes of sum_b w[b] co[i, j+b, k+c], then those of sum_b s[b] co[i, j+b, k+c]."""
+    a0, a1, a2, a3 = _lanes(coeffs, i, j, k)
+    b0, b1, b2, b3 = _lanes(coeffs, i, j + 1, k)
+    c0, c1, c2, c3 = _lanes(coeffs, i, j + 2, k)
+    e0, e1, e2, e3 = _lanes(coeffs, i, j + 3, k)
+    return (w0 * a0 + w1 * b0 + w2 * c0 + w3 * e0, w0 * a1 + w1 * b1 + w2 * c1 + w3 * e1,
+            w0 * a2 + w1 * b2 + w2 * c2 + w3 * e2, w0 * a3 + w1 * b3 + w2 * c3 + w3 * e3,
+            s0 * a0 + s1 * b0 + s2 * c0 + s3 * e0, s0 * a1 + s1 * b1 + s2 * c1 + s3 * e1,
+            s0 * a2 + s1 * b2 + s2 * c2 + s3 * e2, s0 * a3 + s1 * b3 + s2 * c3 + s3 * e3)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _spline_value_slopes(coeffs, i, j, k, tx, ty, tz):
+    """Cubic B-spline (d, dd/dtx, dd/dty, dd/dtz) on the 4x4x4 coefficients from corner (i, j, k).
+
+    Summed as a tensor product, y first, then x, then z, each sum over
+    4 independent z lanes, so that the compiler can vectorise it without
+    reassociating (fastmath stays off): per x layer a, T[a][c] = sum_b
+    wy[b] co[a, b, c] and U[a][c] = sum_b wy'[b] co[a, b, c]; then P[c] =
+    sum_a wx[a] T[a][c], Q[c] = sum_a wx'[a] T[a][c], S[c] = sum_a wx[a]
+    U[a][c]; d = sum_c wz[c] P[c], and the slopes sum_c wz[c] Q[c],
+    sum_c wz[c] S[c], sum_c wz'[c] P[c].  The same sums as the plain
+    triple loop, in another order (rounding-level differences).
+    """
+    wx0, wx1, wx2, wx3 = _bspline_weights(tx)
+    sx0, sx1, sx2, sx3 = _bspline_slopes(tx)
+    wy0, wy1, wy2, wy3 = _bspline_weights(ty)
+    sy0, sy1, sy2, sy3 = _bspline_slopes(ty)
+    wz0, wz1, wz2, wz3 = _bspline_weights(tz)
+    sz0, sz1, sz2, sz3 = _bspline_slopes(tz)
+    t00, t01, t02, t03, u00, u01, u02, u03 = _y_sums(coeffs, i, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
+    t10, t11, t12, t13, u10, u11, u12, u13 = _y_sums(coeffs, i + 1, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
+    t20, t21, t22, t23, u20, u21, u22, u23 = _y_sums(coeffs, i + 2, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
+    t30, t31, t32, t33, u30, u31, u32, u33 = _y_sums(coeffs, i + 3, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
+    p0 = wx0 * t00 + wx1 * t10 + wx2 * t20 + wx3 * t30
+    p1 = wx0 * t01 + wx1 * t11 + wx2 * t21 + wx3 * t31
+    p2 = wx0 * t02 + wx1 * t12 + wx2 * t22 + wx3 * t32
+    p3 = wx0 * t03 + wx1 * t13 + wx2 * t23 + wx3 * t33
+    q0 = sx0 * t00 + sx1 * t10 + sx2 * t20 + sx3 * t30
+    q1 = sx0 * t01 + sx1 * t11 + sx2 * t21 + sx3 * t31
+    q2 = sx0 * t02 + sx1 * t12 + sx2 * t22 + sx3 * t32
+    q3 = sx0 * t03 + sx1 * t13 + sx2 * t23 + sx3 * t33
+    r0 = wx0 * u00 + wx1 * u10 + wx2 * u20 + wx3 * u30
+    r1 = wx0 * u01 + wx1 * u11 + wx2 * u21 + wx3 * u31
+    r2 = wx0 * u02 + wx1 * u12 + wx2 * u22 + wx3 * u32
+    r3 = wx0 * u03 + wx1 * u13 + wx2 * u23 + wx3 * u33
+    d = wz0 * p0 + wz1 * p1 + wz2 * p2 + wz3 * p3
+    gx = wz0 * q0 + wz1 * q1 + wz2 * q2 + wz3 * q3
+    gy = wz0 * r0 + wz1 * r1 + wz2 * r2 + wz3 * r3
+    gz = sz0 * p0 + sz1 * p1 + sz2 * p2 + sz3 * p3
+    return d, gx, gy, gz
+
+
+_QUAD = types.UniTuple(types.float64, 4)
+
+
+@intrinsic
+def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
+    """:func:`_spline_value_slopes` in explicit 4-lane vector code: the same (d, slopes), bit for bit.
+
+    numba leaves LLVM's SLP vectoriser off (it once miscompiled), so the
+    lane-parallel sums of :func:`_spline_value_slopes` stay scalar there.
+    Here the weights and slopes of x, y and z are one vector each (lanes
+    x, y, z and a spare), and each sum over 4 z lanes is one vector
+    multiply and add (AVX2: one instruction each), with the scalar
+    function's operations in its order and nothing fused, so the result
+    is bit-identical (tests check it).  A C-contiguous grid reads each row
+    of 4 coefficients with one vector load, any other layout with 4
+    scalar loads.
+    """
+    if not (isinstance(coeffs, types.Array) and coeffs.ndim == 3 and coeffs.dtype == types.float64
+            and all(isinstance(x, types.Integer) for x in (i, j, k))
+            and all(x == types.float64 for x in (tx, ty, tz))):
+        return None
+    contiguous = coeffs.layout == "C"
+
+    def codegen(context, builder, sig, args):
+        arr = context.make_array(sig.args[0])(context, builder, args[0])
+        st0, st1, st2 = cgutils.unpack_tuple(builder, arr.strides, 3)
+        i64, i32, dbl = ir.IntType(64), ir.IntType(32), ir.DoubleType()
+        v4 = ir.VectorType(dbl, 4)
+        undef = ir.Constant(v4, ir.Undefined)
+        idx = [context.cast(builder, v, t, types.int64) for v, t in zip(args[1:4], sig.args[1:4])]
+
+        def const(x):
+            return ir.Constant(v4, [x] * 4)
+
+        def lane(vec, n):
+            return builder.shuffle_vector(vec, undef, ir.Constant(ir.VectorType(i32, 4), [n] * 4))
+
+        # Weights and slopes (tool._kernels._bspline_weights, _bspline_slopes) of tx, ty, tz at once.
+        t = undef
+        for n, x in enumerate((args[4], args[5], args[6], args[6])):
+            t = builder.insert_element(t, x, ir.Constant(i32, n))
+        mul, add, sub, div = builder.fmul, builder.fadd, builder.fsub, builder.fdiv
+        s_ = sub(const(1.0), t)
+        t2 = mul(t, t)
+        t3 = mul(t2, t)
+        six = const(6.0)
+        w = [div(mul(mul(s_, s_), s_), six),
+             div(add(sub(mul(const(3.0), t3), mul(const(6.0), t2)), const(4.0)), six),
+             div(add(add(add(mul(const(-3.0), t3), mul(const(3.0), t2)), mul(const(3.0), t)), const(1.0)), six),
+             div(t3, six)]
+        sl = [mul(mul(const(-0.5), s_), s_),
+              mul(const(0.5), sub(mul(const(3.0), t2), mul(const(4.0), t))),
+              mul(const(0.5), add(add(mul(const(-3.0), t2), mul(const(2.0), t)), const(1.0))),
+              mul(const(0.5), t2)]
+        wx, sx, wy, sy = ([lane(v, n) for v in vs] for n, vs in ((0, w), (0, sl), (1, w), (1, sl)))
+        wz = [builder.extract_element(v, ir.Constant(i32, 2)) for v in w]
+        sz = [builder.extract_element(v, ir.Constant(i32, 2)) for v in sl]
+
+        def axpy4(ws, vs):
+            # ((w0 v0 + w1 v1) + w2 v2) + w3 v3, each lane on its own
+            acc = mul(ws[0], vs[0])
+            for wn, vn in zip(ws[1:], vs[1:]):
+                acc = add(acc, mul(wn, vn))
+            return acc
+
+        base = builder.add(builder.ptrtoint(arr.data, i64),
+                           builder.add(builder.mul(idx[0], st0),
+                                       builder.add(builder.mul(idx[1], st1), builder.mul(idx[2], st2))))
+
+        def row(a, b):
+            at = builder.add(base, builder.add(builder.mul(ir.Constant(i64, a), st0),
+                                               builder.mul(ir.Constant(i64, b), st1)))
+            if contiguous:
+                return builder.load(builder.inttoptr(at, v4.as_pointer()), align=8)
+            vec = undef
+            for c in range(4):
+                ptr = builder.inttoptr(builder.add(at, builder.mul(ir.Constant(i64, c), st2)), dbl.as_pointer())
+                vec = builder.insert_element(vec, builder.load(ptr, align=8), ir.Constant(i32, c))
+            return vec
+
+        tt, uu = [], []
+        for a in range(4):
+            rows = [row(a, b) for b in range(4)]
+            tt.append(axpy4(wy, rows))
+            uu.append(axpy4(sy, rows))
+        p = axpy4(wx, tt)
+        q = axpy4(sx, tt)
+        r = axpy4(wx, uu)
+
+        def dot(ws, vec):
+            lanes = [builder.extract_element(vec, ir.Constant(i32, c)) for c in range(4)]
+            acc = mul(ws[0], lanes[0])
+            for wn, x in zip(ws[1:], lanes[1:]):
+                acc = add(acc, mul(wn, x))
+            return acc
+
+        return context.make_tuple(builder, sig.return_type, [dot(wz, p), dot(wz, q), dot(wz, r), dot(sz, p)])
+
+    return _QUAD(coeffs, i, j, k, tx, ty, tz), codegen
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -20,8 +186,8 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     numba IR level: numba compiles each cached function into a module of its
     own, so an ordinary call is never inlined and costs more than the maths.
     Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
-    B-spline grid; outside the grid's valid support the field is zero.
-    A grid cell whose ``floor`` (:func:`curlsculpt.core.tool._kernels.support_floor`)
+    B-spline grid (:func:`_spline_value_slopes_simd`); outside the grid's
+    valid support the field is zero.  A grid cell whose ``floor`` (:func:`curlsculpt.core.tool._kernels.support_floor`)
     is at least ``skip`` (R with a margin for rounding) has ``d >= R``
     everywhere, so its field is exactly zero and the spline is not
     evaluated: the same bits, for the points of the culled ball that lie
@@ -64,28 +230,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         if not inside or floor[ix, iy, iz] >= skip:
             valid = False
         else:
-            glx = 0.0
-            gly = 0.0
-            glz = 0.0
-            wx = _bspline_weights(tx)
-            dxw = _bspline_slopes(tx)
-            wy = _bspline_weights(ty)
-            dyw = _bspline_slopes(ty)
-            wz = _bspline_weights(tz)
-            dzw = _bspline_slopes(tz)
-            for a in range(4):
-                for b in range(4):
-                    s0 = 0.0
-                    s1 = 0.0
-                    for c in range(4):
-                        co = coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c]
-                        s0 += co * wz[c]
-                        s1 += co * dzw[c]
-                    wab = wx[a] * wy[b]
-                    d += wab * s0
-                    glx += dxw[a] * wy[b] * s0
-                    gly += wx[a] * dyw[b] * s0
-                    glz += wab * s1
+            d, glx, gly, glz = _spline_value_slopes_simd(coeffs, ix - 1, iy - 1, iz - 1, tx, ty, tz)
             glx *= inv_sp
             gly *= inv_sp
             glz *= inv_sp
@@ -136,76 +281,95 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _advect_point(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
-    """RK4 through frames f0..f1-1 for one point.
+def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                   R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+    """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]``, in place (see :func:`advect_frames`).
 
-    Each branch inlines :func:`_rk4_frames` with a constant tool kind, so the
-    compiler drops the other kind's code from the loop.
+    Each branch inlines the loop over the points with a constant tool
+    kind, so the compiler drops the other kind's code from it.  The loop
+    over points lives here, not in the kernels, because a function
+    inlined into a loop's body holds references to its array arguments
+    for each pass (two atomic reference counts each, some 20 a point,
+    shared by the threads); inlined once per call, it holds them once.
     """
     if kind == 0:
-        return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                           R, falloff, 0, params, coeffs, origin, spacing, floor, skip)
-    return _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                       R, falloff, 1, params, coeffs, origin, spacing, floor, skip)
+        _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                    R, falloff, 0, params, coeffs, origin, spacing, floor, skip, changed, work)
+    else:
+        _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                    R, falloff, 1, params, coeffs, origin, spacing, floor, skip, changed, work)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _rk4_frames(x, y, z, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
-    """RK4 through frames f0..f1-1 for one point (inlined into :func:`_advect_point`).
+def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
+                R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+    """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]`` (inlined into :func:`_advect_points`).
 
-    Returns (x, y, z, substeps integrated): frames whose bounding sphere
-    the point is outside of are skipped and not counted.
+    ``work[k]`` receives the substeps integrated for point k: frames whose
+    bounding sphere the point is outside of are skipped and not counted.
     """
     nx, ny, nz = coeffs.shape
     inv_r = 1.0 / R
     inv_sp = 1.0 / spacing
-    done = 0
-    for f in range(f0, f1):
-        bx = x - fbound[f, 0]
-        by = y - fbound[f, 1]
-        bz = z - fbound[f, 2]
-        if bx * bx + by * by + bz * bz >= fbound[f, 3] * fbound[f, 3]:
-            continue
-        n = substeps[f]
-        done += n
-        h = 1.0 / n
-        hh = 0.5 * h
-        h6 = h / 6.0
-        p = pose_off[f]
-        v0 = fv[f, 0]
-        v1 = fv[f, 1]
-        v2 = fv[f, 2]
-        w0 = fw[f, 0]
-        w1 = fw[f, 1]
-        w2 = fw[f, 2]
-        for s in range(n):
-            sx = 0.0
-            sy = 0.0
-            sz = 0.0
-            kx = 0.0
-            ky = 0.0
-            kz = 0.0
-            for stage in range(4):
-                if stage == 0:
-                    px, py, pz, pi, wgt = x, y, z, p + 2 * s, 1.0
-                elif stage == 1:
-                    px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
-                elif stage == 2:
-                    px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
-                else:
-                    px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
-                kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
-                                          inv_r, falloff, kind, params, coeffs, origin, inv_sp,
-                                          nx, ny, nz, floor, skip)
-                sx += wgt * kx
-                sy += wgt * ky
-                sz += wgt * kz
-            x += h6 * sx
-            y += h6 * sy
-            z += h6 * sz
-    return x, y, z, done
+    for k in range(lo, hi):
+        i = index[k]
+        x = points[i, 0]
+        y = points[i, 1]
+        z = points[i, 2]
+        done = 0
+        for f in range(f0, f1):
+            bx = x - fbound[f, 0]
+            by = y - fbound[f, 1]
+            bz = z - fbound[f, 2]
+            if bx * bx + by * by + bz * bz >= fbound[f, 3] * fbound[f, 3]:
+                continue
+            n = substeps[f]
+            done += n
+            h = 1.0 / n
+            hh = 0.5 * h
+            h6 = h / 6.0
+            p = pose_off[f]
+            v0 = fv[f, 0]
+            v1 = fv[f, 1]
+            v2 = fv[f, 2]
+            w0 = fw[f, 0]
+            w1 = fw[f, 1]
+            w2 = fw[f, 2]
+            for s in range(n):
+                sx = 0.0
+                sy = 0.0
+                sz = 0.0
+                kx = 0.0
+                ky = 0.0
+                kz = 0.0
+                for stage in range(4):
+                    if stage == 0:
+                        px, py, pz, pi, wgt = x, y, z, p + 2 * s, 1.0
+                    elif stage == 1:
+                        px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
+                    elif stage == 2:
+                        px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
+                    else:
+                        px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
+                    kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
+                                              inv_r, falloff, kind, params, coeffs, origin, inv_sp,
+                                              nx, ny, nz, floor, skip)
+                    sx += wgt * kx
+                    sy += wgt * ky
+                    sz += wgt * kz
+                x += h6 * sx
+                y += h6 * sy
+                z += h6 * sz
+        work[k] = done
+        changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
+        points[i, 0] = x
+        points[i, 1] = y
+        points[i, 2] = z
+
+
+#: Points per task of :func:`advect_frames`: each task inlines the loop over
+#: its points once (:func:`_advect_points`).
+_CHUNK = 64
 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
@@ -217,31 +381,21 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
     ``work`` (k,) int64 the substeps integrated for it.  ``floor`` and
     ``skip`` as in :func:`_field_point` (a grid's support floor; any
     array of the right rank and ``skip = inf`` evaluate every point).
+    The points go to the threads in chunks of ``_CHUNK``.
     """
-    for k in nb.prange(index.shape[0]):
-        i = index[k]
-        x, y, z, work[k] = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
-                                         substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
-                                         params, coeffs, origin, spacing, floor, skip)
-        changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
-        points[i, 0] = x
-        points[i, 1] = y
-        points[i, 2] = z
+    n = index.shape[0]
+    for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
+        _advect_points(points, index, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, pose_off, substeps,
+                       fv, fw, fbound, centres, rots, R, falloff, kind, params, coeffs, origin, spacing,
+                       floor, skip, changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
                          R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
     """:func:`advect_frames` on one thread, for small batches."""
-    for k in range(index.shape[0]):
-        i = index[k]
-        x, y, z, work[k] = _advect_point(points[i, 0], points[i, 1], points[i, 2], f0, f1, pose_off,
-                                         substeps, fv, fw, fbound, centres, rots, R, falloff, kind,
-                                         params, coeffs, origin, spacing, floor, skip)
-        changed[k] = x != points[i, 0] or y != points[i, 1] or z != points[i, 2]
-        points[i, 0] = x
-        points[i, 1] = y
-        points[i, 2] = z
+    _advect_points(points, index, 0, index.shape[0], f0, f1, pose_off, substeps, fv, fw, fbound, centres,
+                   rots, R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)
