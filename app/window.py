@@ -7,6 +7,7 @@ for, steps the controller from a 16 ms timer and shows what it did.
 """
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -567,6 +568,19 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         super().closeEvent(event)
 
 
+def freeze_startup_objects() -> None:
+    """Leave the objects made at start-up (Qt, VTK and pyvista wrappers, some 300,000) out of Python's cyclic GC.
+
+    They live as long as the window, and a full collection walks every
+    tracked object: at this count one takes tens of milliseconds, a frame
+    dropped at a random moment of a stroke.  ``gc.freeze`` moves them to a
+    permanent generation; what the session makes later is collected as
+    usual.
+    """
+    gc.collect()
+    gc.freeze()
+
+
 def main(args=None) -> int:
     """Start the GUI: the default scene, or the one ``args`` names (``curlsculpt gui``).
 
@@ -594,6 +608,7 @@ def main(args=None) -> int:
         return 1
     window.show()
     window.viewport.widget.setFocus()
+    freeze_startup_objects()
     # A scene that is not a demo is a scene file (curlsculpt.app.cli.cmd_gui has checked it exists).
     scene_file = opt["scene"] if opt["scene"] and opt["scene"] not in PRINT_SCENES else None
     if scripted:

@@ -27,6 +27,8 @@ import time
 import numpy as np
 
 DRAG_LENGTH = 0.6
+#: Times the footprint's press is measured (the table gives each and their median).
+FOOTPRINT_RUNS = 3
 DRAG_SECONDS = 1.45
 
 
@@ -125,22 +127,35 @@ def footprint_frames(app, window, tool: str = "foot_left") -> dict:
             "load_1min": float(os.getloadavg()[0])}
 
 
-def window_table(size=(1300, 850), tool: str = "foot_left") -> list[dict]:
-    """Open a window of ``size`` and run both measurements; rows for the table."""
+def window_table(size=(1300, 850), tool: str = "foot_left", runs: int = FOOTPRINT_RUNS) -> list[dict]:
+    """Open a window of ``size`` and run both measurements; rows for the table.
+
+    The footprint's press is played ``runs`` times (Reset between); a row
+    per run and one with the median of each figure over the runs: on
+    shared cores one run's peak frame scatters widely.
+    """
     from PySide6 import QtWidgets
 
-    from curlsculpt.app.window import MainWindow
+    from curlsculpt.app.window import MainWindow, freeze_startup_objects
     app = QtWidgets.QApplication.instance() or QtWidgets.QApplication([])
     window = MainWindow()
     window.confirm_close = False
     window.resize(*size)
     window.show()
+    freeze_startup_objects()          # as curlsculpt gui does
     _spin(app, 1.0)
     try:
         rows = [pointer_lag(app, window)]
-        window.reset()
-        _spin(app, 0.3)
-        rows.append(footprint_frames(app, window, tool))
+        presses = []
+        for k in range(runs):
+            window.reset()
+            _spin(app, 0.3)
+            presses.append(footprint_frames(app, window, tool))
+            presses[-1]["case"] = f"footprint demo, press frames, run {k + 1}"
     finally:
         window.close()
-    return rows
+    median = {"case": f"footprint demo, median of the {runs} runs"}
+    for key, value in presses[0].items():
+        if key != "case":
+            median[key] = type(value)(np.median([p[key] for p in presses]))
+    return rows + presses + [median]
