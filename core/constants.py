@@ -86,6 +86,12 @@ FOLD_STOP_MIN = 200
 FLIP_TRIGGER_DEG = 30.0
 FLIP_PLANAR_DEG = 10.0
 FLIP_GAIN_COS = 1e-3
+#: A flip's crossing test passes over a pair of triangles sharing one vertex
+#: when the other two corners of one lie on the same side of the other's
+#: plane, each at least this sine of an angle off it (far from where the
+#: pair test's tolerances act), and over a pair sharing none whose boxes
+#: are apart (``sculpt._kernels._pair_apart``).
+FLIP_APART_SIN = 1e-3
 #: Each remeshed frame looks for flips around every ``FLIP_EVERY``-th moved
 #: vertex (a different share each frame) and around every new vertex.
 FLIP_EVERY = 4

@@ -355,3 +355,42 @@ def test_a_flip_that_would_make_a_crossing_is_rejected(with_piercing_face):
     else:
         assert flips == 1 and {tuple(F[0]), tuple(F[1])} == {(2, 0, 3), (3, 1, 2)}
     assert len(find_crossings(V, F)) == 0
+
+
+def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
+    """_pair_apart (a cheap sufficient test) never clears a pair that the pair test finds crossing.
+
+    Random pairs sharing a vertex (fans, nearly flat to folded), sharing
+    none (near and far), many of them crossing; the prefilter must clear
+    most of the pairs that do not cross too, or it saves nothing.
+    """
+    import numba
+
+    from curlsculpt.core import constants as c
+    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
+    from curlsculpt.core.sculpt._kernels import _pair_apart
+
+    @numba.njit
+    def tally(V, pairs, sin2):
+        out = np.zeros(3, np.int64)                 # (cleared, crossing, cleared and crossing)
+        for k in range(pairs.shape[0]):
+            fi = (pairs[k, 0], pairs[k, 1], pairs[k, 2])
+            fj = (pairs[k, 3], pairs[k, 4], pairs[k, 5])
+            P, Q = _face_points(V, fi), _face_points(V, fj)
+            apart, cross = _pair_apart(fi, fj, P, Q, sin2), pair_crosses(fi, fj, P, Q)
+            out[0] += apart
+            out[1] += cross
+            out[2] += apart and cross
+        return out
+
+    rng = np.random.default_rng(5)
+    n = 20000
+    base = 6 * np.arange(n)[:, None]
+    for shift, corners in ((0.0, [0, 1, 2, 0, 3, 4]), (0.7, [0, 1, 2, 3, 4, 5])):
+        V = rng.standard_normal((n, 6, 3))
+        V[:, 0] = 0.0                                          # the shared vertex (if any)
+        V[:, :, 2] *= rng.choice([1e-4, 1e-2, 0.3, 3.0], (n, 1))       # flat to folded
+        V[:, 3:] += shift * rng.standard_normal((n, 1, 3))
+        cleared, crossing, wrong = tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
+        assert crossing > 1000 and wrong == 0
+        assert cleared > 0.5 * (n - crossing)

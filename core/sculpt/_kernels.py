@@ -6,7 +6,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.constants import FLIP_APART_SIN, NUMBA_FLAGS
 from curlsculpt.core.geometry._crossing_kernels import _face_ids, _face_points, pair_crosses
 from curlsculpt.core.geometry._kernels import _corners_by_vertex, _cross, _face_volume, _max_angle_cos
 
@@ -301,14 +301,71 @@ def _edge_faces(F, head, nxt, a, b):
     return f1, j1, f2, j2
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _side_apart(P, sp, Q, sq, sin2):
+    """Do the corners of ``Q`` other than its corner ``sq`` (P's corner ``sp``) lie strictly on one side of
+    P's plane, each at more than arcsin(sqrt(sin2)) off it?  Then the two
+    triangles meet only at that vertex."""
+    s = P[sp]
+    nx = (P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - (P[1][2] - P[0][2]) * (P[2][1] - P[0][1])
+    ny = (P[1][2] - P[0][2]) * (P[2][0] - P[0][0]) - (P[1][0] - P[0][0]) * (P[2][2] - P[0][2])
+    nz = (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0])
+    nn = nx * nx + ny * ny + nz * nz
+    q = Q[(sq + 1) % 3]
+    ex, ey, ez = q[0] - s[0], q[1] - s[1], q[2] - s[2]
+    d1 = nx * ex + ny * ey + nz * ez
+    if not (d1 * d1 > sin2 * nn * (ex * ex + ey * ey + ez * ez)):
+        return False
+    q = Q[(sq + 2) % 3]
+    ex, ey, ez = q[0] - s[0], q[1] - s[1], q[2] - s[2]
+    d2 = nx * ex + ny * ey + nz * ez
+    if not (d2 * d2 > sin2 * nn * (ex * ex + ey * ey + ez * ez)):
+        return False
+    return (d1 > 0.0) == (d2 > 0.0)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _pair_apart(fi, fj, P, Q, sin2):
+    """A cheap sufficient test that faces ``fi``, ``fj`` (corners ``P``, ``Q``) do not cross.
+
+    Sharing no vertex: their boxes are apart (the pair test is exact, and
+    touching counts).  Sharing one: the two other corners of either face lie
+    on one side of the other's plane, clear of it (:func:`_side_apart`; the
+    pair test's tolerances act only within about 1e-8 of the shared vertex
+    or plane).  Otherwise False (the full test decides).
+    """
+    k = 0
+    si = 0
+    sj = 0
+    for x in range(3):
+        for y in range(3):
+            if fi[x] == fj[y]:
+                k += 1
+                si = x
+                sj = y
+    if k == 0:
+        for a in range(3):
+            if max(P[0][a], P[1][a], P[2][a]) < min(Q[0][a], Q[1][a], Q[2][a]) or \
+                    max(Q[0][a], Q[1][a], Q[2][a]) < min(P[0][a], P[1][a], P[2][a]):
+                return True
+        return False
+    if k == 1:
+        return _side_apart(P, si, Q, sj, sin2) or _side_apart(Q, sj, P, si, sin2)
+    return False
+
+
 @nb.njit(**NUMBA_FLAGS)
 def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     """Would flipping (u, v) of faces ``f`` = (u, v, c) and ``g`` = (v, u, d) to (c, d) make
     the new faces (c, u, d) (row f) and (d, v, c) (row g) cross each other or a face around
     u, v, c or d (libigl's definition, :func:`curlsculpt.core.geometry._crossing_kernels.pair_crosses`)?
+
+    Pairs that :func:`_pair_apart` clears cheaply (most: a fan's neighbours
+    lean off each other's planes) skip the pair test.
     """
     n1 = (c, u, d)
     n2 = (d, v, c)
+    sin2 = FLIP_APART_SIN * FLIP_APART_SIN
     p1 = _face_points(vertices, n1)
     p2 = _face_points(vertices, n2)
     if pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1):
@@ -330,9 +387,11 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
                 continue
             fh = _face_ids(faces, h)
             ph = _face_points(vertices, fh)
-            if pair_crosses(n1, fh, p1, ph) if f < h else pair_crosses(fh, n1, ph, p1):
+            if not _pair_apart(n1, fh, p1, ph, sin2) and (
+                    pair_crosses(n1, fh, p1, ph) if f < h else pair_crosses(fh, n1, ph, p1)):
                 return True
-            if pair_crosses(n2, fh, p2, ph) if g < h else pair_crosses(fh, n2, ph, p2):
+            if not _pair_apart(n2, fh, p2, ph, sin2) and (
+                    pair_crosses(n2, fh, p2, ph) if g < h else pair_crosses(fh, n2, ph, p2)):
                 return True
     return False
 
