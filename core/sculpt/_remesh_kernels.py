@@ -292,21 +292,28 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short,
         # short pairs and flags the seeds with an edge over ``fine``; then
         # only those walk their corners, in the seeds' order, so that the
         # work list is the walk's own.
+        # Each edge once: from its seed end, or from the lower one where
+        # both ends are seeds (the other face holds the reverse half-edge).
         for f in range(nf):
             for j in range(3):
                 a = F[f, j]
                 if not (vmark[a] & NEAR):
                     continue
                 b = F[f, j + 1 if j < 2 else 0]
+                both = vmark[b] & NEAR
+                if both and b < a:
+                    continue
                 l2 = _len2(V, a, b)
                 if l2 < shortest:
                     shortest = l2
-                if l2 < short2 and a < b and (vmark[b] & NEAR) and n_pairs < pairs.shape[0]:
+                if l2 < short2 and both and n_pairs < pairs.shape[0]:
                     pairs[n_pairs, 0] = a
                     pairs[n_pairs, 1] = b
                     n_pairs += 1
                 if l2 > fine2:
                     vmark[a] |= _LONG_AT
+                    if both:
+                        vmark[b] |= _LONG_AT
         for k in range(seeds.shape[0]):
             if not (vmark[seeds[k]] & _LONG_AT):
                 continue
