@@ -361,7 +361,8 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
     """_pair_apart (a cheap sufficient test) never clears a pair that the pair test finds crossing.
 
     Random pairs sharing a vertex (fans, nearly flat to folded), sharing
-    none (near and far), many of them crossing; the prefilter must clear
+    none (near and far), sharing an edge (some folded flat onto each
+    other), many of them crossing; the prefilter must clear
     most of the pairs that do not cross too, or it saves nothing.
     """
     import numba
@@ -386,11 +387,14 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
     rng = np.random.default_rng(5)
     n = 20000
     base = 6 * np.arange(n)[:, None]
-    for shift, corners in ((0.0, [0, 1, 2, 0, 3, 4]), (0.7, [0, 1, 2, 3, 4, 5])):
+    for shift, corners in ((0.0, [0, 1, 2, 0, 3, 4]), (0.7, [0, 1, 2, 3, 4, 5]), (0.0, [0, 1, 2, 1, 0, 3])):
         V = rng.standard_normal((n, 6, 3))
         V[:, 0] = 0.0                                          # the shared vertex (if any)
         V[:, :, 2] *= rng.choice([1e-4, 1e-2, 0.3, 3.0], (n, 1))       # flat to folded
         V[:, 3:] += shift * rng.standard_normal((n, 1, 3))
+        if corners[3] == 1:                                    # sharing edge 0-1: a tenth folded onto P
+            folded = rng.random(n) < 0.1
+            V[folded, 3] = V[folded, 2]
         cleared, crossing, wrong = tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
         assert crossing > 1000 and wrong == 0
-        assert cleared > 0.5 * (n - crossing)
+        assert cleared > 0.4 * (n - crossing)

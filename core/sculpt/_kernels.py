@@ -302,14 +302,20 @@ def _edge_faces(F, head, nxt, a, b):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _tuple_normal(P):
+    """(P[1] - P[0]) x (P[2] - P[0]) of a triangle's corner tuple."""
+    return ((P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - (P[1][2] - P[0][2]) * (P[2][1] - P[0][1]),
+            (P[1][2] - P[0][2]) * (P[2][0] - P[0][0]) - (P[1][0] - P[0][0]) * (P[2][2] - P[0][2]),
+            (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0]))
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _side_apart(P, sp, Q, sq, sin2):
     """Do the corners of ``Q`` other than its corner ``sq`` (P's corner ``sp``) lie strictly on one side of
     P's plane, each at more than arcsin(sqrt(sin2)) off it?  Then the two
     triangles meet only at that vertex."""
     s = P[sp]
-    nx = (P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - (P[1][2] - P[0][2]) * (P[2][1] - P[0][1])
-    ny = (P[1][2] - P[0][2]) * (P[2][0] - P[0][0]) - (P[1][0] - P[0][0]) * (P[2][2] - P[0][2])
-    nz = (P[1][0] - P[0][0]) * (P[2][1] - P[0][1]) - (P[1][1] - P[0][1]) * (P[2][0] - P[0][0])
+    nx, ny, nz = _tuple_normal(P)
     nn = nx * nx + ny * ny + nz * nz
     q = Q[(sq + 1) % 3]
     ex, ey, ez = q[0] - s[0], q[1] - s[1], q[2] - s[2]
@@ -332,7 +338,8 @@ def _pair_apart(fi, fj, P, Q, sin2):
     touching counts).  Sharing one: the two other corners of either face lie
     on one side of the other's plane, clear of it (:func:`_side_apart`; the
     pair test's tolerances act only within about 1e-8 of the shared vertex
-    or plane).  Otherwise False (the full test decides).
+    or plane).  Sharing an edge: their normals agree (positive dot; the
+    pair test needs them opposite).  Otherwise False (the full test decides).
     """
     k = 0
     si = 0
@@ -351,6 +358,12 @@ def _pair_apart(fi, fj, P, Q, sin2):
         return False
     if k == 1:
         return _side_apart(P, si, Q, sj, sin2) or _side_apart(Q, sj, P, si, sin2)
+    if k == 2:
+        # Sharing an edge, they cross only when folded flat onto each other
+        # (normals within 1e-8 rad of opposite): not while the normals agree.
+        ax, ay, az = _tuple_normal(P)
+        bx, by, bz = _tuple_normal(Q)
+        return ax * bx + ay * by + az * bz > 0.0
     return False
 
 
@@ -368,7 +381,8 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     sin2 = FLIP_APART_SIN * FLIP_APART_SIN
     p1 = _face_points(vertices, n1)
     p2 = _face_points(vertices, n2)
-    if pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1):
+    if not _pair_apart(n1, n2, p1, p2, sin2) and (
+            pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1)):
         return True
     # A face around two of u, v, c, d is tested once, with the first of them.
     for i in range(4):
