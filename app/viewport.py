@@ -29,12 +29,11 @@ import pyvista as pv
 from PIL import Image  # a dependency of pyvista's (its screenshots)
 from pyvistaqt import QtInteractor
 from vtkmodules.util.numpy_support import numpy_to_vtk
-from vtkmodules.vtkCommonCore import VTK_ID_TYPE
+from vtkmodules.vtkCommonCore import VTK_ID_TYPE, vtkPoints
 from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _viewport_kernels
-from curlsculpt.core.geometry._kernels import crease_split_from_frames
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices
 from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF
@@ -48,6 +47,8 @@ TOOL_ENGAGED = (1.00, 0.55, 0.18)
 TOOL_PARKED = (0.62, 0.64, 0.68)   # a parked tool: grey, it does not act
 #: The target where the field acts (its vertices with d < R): a lighter, warmer earth.
 CONTACT = (0.86, 0.62, 0.36)
+_EARTH_RGB = np.round(255 * np.asarray(EARTH)).astype(np.uint8)
+_CONTACT_RGB = np.round(255 * np.asarray(CONTACT)).astype(np.uint8)
 BAND_COLOUR = (0.62, 0.93, 1.00)
 BAND_OPACITY = 0.18
 EDGE_COLOUR = (0.10, 0.08, 0.06)
@@ -68,74 +69,127 @@ BAND_CACHE_SIZE = 8
 
 
 class _RenderSplit:
-    """The render mesh's crease split, kept up from one frame to the next.
+    """The render mesh's crease split, kept up from one frame to the next in buffers it keeps.
 
     The same ``(src, render_faces, normals)`` as
     :func:`curlsculpt.core.geometry.mesh.crease_split_normals` (the normals
     to rounding), but each face's normal and corner angles are computed again only where
     the face's row changed or a vertex of it moved
     (:mod:`curlsculpt.app._viewport_kernels`): away from the tool, a frame
-    costs the grouping pass alone.
+    costs the grouping pass alone.  The grouping's scratch and its results
+    (the render faces flattened, the normals and the render vertices'
+    positions) live in buffers that grow with capacity and are written in
+    place, so that a frame allocates nothing and VTK can draw from the
+    result buffers directly (:class:`_VtkView`).
     """
 
     def __init__(self, feature_deg: float):
         self.cos_feature = float(np.cos(np.radians(feature_deg)))
         self.cos_half = float(np.cos(np.radians(0.5 * feature_deg)))
+        self._buffers = {}
         self.forget()
 
     def forget(self) -> None:
-        """Compute every face again at the next :meth:`split` (a new target)."""
-        self._n = self._m = 0
-        self._seen_v = np.empty((0, 3))
-        self._seen_f = np.empty((0, 3), np.int64)
-        self._fn = np.empty((0, 3))
-        self._ang = np.empty((0, 3))
-        self._moved = np.empty(0, np.uint8)
+        """Compute every face again at the next :meth:`update` (a new target); the buffers are kept."""
+        #: Vertices and faces of the last frame, and its number of render vertices.
+        self.n = self.m = self.r = 0
 
-    def _reserve(self, n: int, m: int) -> None:
-        if n > len(self._seen_v):
-            cap = max(n + n // 4, 2 * len(self._seen_v))
-            seen = np.empty((cap, 3))
-            seen[:self._n] = self._seen_v[:self._n]
-            self._seen_v, self._moved = seen, np.empty(cap, np.uint8)
-        if m > len(self._seen_f):
-            cap = max(m + m // 4, 2 * len(self._seen_f))
-            for name, dtype in (("_seen_f", np.int64), ("_fn", np.float64), ("_ang", np.float64)):
-                bigger = np.empty((cap, 3), dtype)
-                bigger[:self._m] = getattr(self, name)[:self._m]
-                setattr(self, name, bigger)
+    def buffer(self, name: str, rows: int, cols: int = 0, dtype=np.float64, keep: int = 0) -> np.ndarray:
+        """The buffer ``name`` with at least ``rows`` rows (of ``cols`` columns, none when 0),
+        grown by a quarter beyond the need; its first ``keep`` rows survive the growth."""
+        buf = self._buffers.get(name)
+        if buf is None or len(buf) < rows:
+            cap = max(rows + rows // 4, 2 * (0 if buf is None else len(buf)), 16)
+            bigger = np.empty((cap, cols) if cols else cap, dtype)
+            if buf is not None and keep:
+                bigger[:keep] = buf[:keep]
+            self._buffers[name] = buf = bigger
+        return buf
+
+    def update(self, vertices: np.ndarray, faces: np.ndarray) -> bool:
+        """Split ``vertices`` (n, 3) float64 C-contiguous and ``faces`` (m, 3) int64 C-contiguous into the
+        buffers; returns whether the render faces changed (their number or any corner) since the last frame."""
+        n, m, b = len(vertices), len(faces), self.buffer
+        fn, ang = b("fn", m, 3, keep=self.m), [b(name, m) for name in ("ang0", "ang1", "ang2")]
+        area2, dot0, dot1 = (b(name, m, keep=self.m) for name in ("area2", "dot0", "dot1"))
+        _viewport_kernels.face_frames(vertices, faces, b("seen_v", n, 3, keep=self.n),
+                                      b("seen_f", m, 3, np.int64, self.m), self.n, self.m, fn, area2, dot0, dot1,
+                                      *ang, b("moved", n, dtype=np.uint8))
+        rec, start, order = b("vertex_records", n, 8), b("start", n, dtype=np.int64), b("order", 3 * m, dtype=np.int64)
+        total = _viewport_kernels.vertex_fans(faces, n, fn, *ang, rec, self.cos_half, start,
+                                              b("fill", n, dtype=np.int64), b("pair", n, dtype=np.bool_), order)
+        most = n + total                       # render vertices at most
+        r, changed = _viewport_kernels.render_mesh(
+            vertices, faces, fn, *ang, rec, start, order, b("parent", total, dtype=np.int64),
+            b("gid", total, dtype=np.int64), b("vid", n, dtype=np.int64), b("crid", 3 * m, dtype=np.int64),
+            self.cos_feature, b("src", most, dtype=np.int64), b("points", most, 3),
+            b("conn", 3 * m, dtype=np.int64, keep=3 * self.m), b("normals", most, 3), m == self.m)
+        self.n, self.m, self.r = n, m, r
+        return bool(changed)
+
+    @property
+    def src(self) -> np.ndarray:
+        """(r,) int64 view: the source vertex of each render vertex, ascending."""
+        return self._buffers["src"][:self.r]
+
+    @property
+    def render_faces(self) -> np.ndarray:
+        """(m, 3) int64 view: the render faces."""
+        return self._buffers["conn"][:3 * self.m].reshape(self.m, 3)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """(r, 3) float64 view: the render vertices' unit normals."""
+        return self._buffers["normals"][:self.r]
+
+    @property
+    def points(self) -> np.ndarray:
+        """(r, 3) float64 view: the render vertices' positions."""
+        return self._buffers["points"][:self.r]
 
     def split(self, vertices: np.ndarray, faces: np.ndarray):
-        """(src (r,), render_faces (m, 3), normals (r, 3)) of ``vertices`` (n, 3) float64, ``faces`` (m, 3)."""
-        vertices = as_vertices(vertices)
-        faces = as_faces(faces, len(vertices))
-        n, m = len(vertices), len(faces)
-        self._reserve(n, m)
-        _viewport_kernels.refresh_face_frames(vertices, faces, self._seen_v, self._seen_f, self._n, self._m,
-                                              self._fn, self._ang, self._moved)
-        self._n, self._m = n, m
-        return crease_split_from_frames(faces, n, self._fn, self._ang, self.cos_feature,
-                                                          self.cos_half)
+        """(src (r,), render_faces (m, 3), normals (r, 3)) of ``vertices`` (n, 3) float64, ``faces`` (m, 3): copies."""
+        vertices = np.ascontiguousarray(as_vertices(vertices), dtype=np.float64)
+        self.update(vertices, as_faces(faces, len(vertices)))
+        return self.src.copy(), self.render_faces.copy(), self.normals.copy()
+
+
+class _VtkView:
+    """A VTK array drawing from the first rows of a numpy buffer without copying (``numpy_to_vtk(deep=False)``).
+
+    :meth:`wrap` makes a new VTK array only when the buffer or the number
+    of rows changed; otherwise it marks the array modified, so that VTK
+    uploads what was written in place.
+    """
+
+    def __init__(self, name: str | None = None, array_type=None):
+        self.name, self.array_type = name, array_type
+        self.buffer, self.rows, self.vtk = None, -1, None
+
+    def wrap(self, buffer: np.ndarray, rows: int) -> bool:
+        """Draw from ``buffer[:rows]``; True when the VTK array is a new one (to be handed to its owner again).
+
+        A new number of rows of the same buffer re-points the same VTK
+        array (``SetVoidArray``, no copy); only a new buffer makes a new
+        array.  The buffer is kept alive here.
+        """
+        if buffer is not self.buffer:
+            self.buffer, self.rows = buffer, rows
+            self.vtk = numpy_to_vtk(buffer[:rows], deep=False, array_type=self.array_type)
+            if self.name:
+                self.vtk.SetName(self.name)
+            return True
+        if rows != self.rows:
+            view = buffer[:rows].reshape(-1)
+            self.vtk.SetVoidArray(view, len(view), 1)
+            self.rows = rows
+        self.vtk.Modified()
+        return False
 
 
 def _pv_faces(faces: np.ndarray) -> np.ndarray:
     faces = np.asarray(faces, dtype=np.int64)
     return np.hstack([np.full((len(faces), 1), 3, np.int64), faces]).ravel()
-
-
-def _set_triangles(mesh: pv.PolyData, faces: np.ndarray) -> None:
-    """Make ``faces`` (m, 3) the triangles of ``mesh``, handing VTK its offsets and connectivity directly.
-
-    The same cells as ``mesh.faces = _pv_faces(faces)``, without building
-    the padded legacy array and parsing it back (1.4 ms against 0.15 ms for
-    the footprint's 62k triangles).
-    """
-    faces = np.ascontiguousarray(faces, dtype=np.int64)
-    cells = vtkCellArray()
-    cells.SetData(numpy_to_vtk(np.arange(0, 3 * len(faces) + 1, 3, dtype=np.int64), deep=True,
-                               array_type=VTK_ID_TYPE),
-                  numpy_to_vtk(faces.reshape(-1), deep=True, array_type=VTK_ID_TYPE))
-    mesh.SetPolys(cells)
 
 
 def _polydata(vertices, faces) -> pv.PolyData:
@@ -314,12 +368,19 @@ class Viewport:
         # No FXAA: it is expensive on software OpenGL too (the same section).
         self._setup_lights()
         self.target_mesh: pv.PolyData | None = None
-        self._render_faces = None          # (m, 3) faces of the render mesh
-        #: (r,) int64: the target vertex each render vertex is drawn at.
-        self.render_source = None
-        self._normals = None               # (r, 3) float64 shared with the polydata
-        self._normals_vtk = None
+        # The render mesh: its split's buffers, drawn from in place (points, normals, cells, tint).
         self._split = _RenderSplit(FEATURE_DEG)
+        self._vtk_points = vtkPoints()
+        self._cells = vtkCellArray()
+        self._points_view = _VtkView()
+        self._normals_view = _VtkView("Normals")
+        self._conn_view = _VtkView(array_type=VTK_ID_TYPE)
+        self._offsets_view = _VtkView(array_type=VTK_ID_TYPE)
+        self._offsets = np.empty(0, np.int64)   # 0, 3, 6, ...: every cell a triangle
+        self._colours_view = _VtkView("Contact")
+        self._colours = np.empty((0, 3), np.uint8)
+        self._mark = np.zeros(0, np.uint8)      # scratch of set_contact, all zero between calls
+        self._tinted = False                    # the Contact array is the polydata's scalars
         self._mapper = mapper = vtkPolyDataMapper()
         mapper.ScalarVisibilityOff()
         self.target_actor = vtkActor()
@@ -370,92 +431,101 @@ class Viewport:
         self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.35))
 
     # ------------------------------------------------------------------ target
+    @property
+    def render_source(self) -> np.ndarray | None:
+        """(r,) int64: the target vertex each render vertex is drawn at (a view, valid until the next update)."""
+        return None if self.target_mesh is None else self._split.src
+
     def set_target(self, vertices, faces, reset_camera: bool = True) -> None:
         """Show a new target (any size/topology)."""
-        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        vertices = np.ascontiguousarray(as_vertices(vertices), dtype=np.float64)
+        faces = np.ascontiguousarray(as_faces(faces, len(vertices)), dtype=np.int64)
         self._split.forget()
-        src, render_faces, normals = self._split.split(vertices, faces)
-        mesh = _polydata(vertices[src], render_faces)
+        self._split.update(vertices, faces)
         if self.target_mesh is None:
-            self.target_mesh = mesh
+            self.target_mesh = pv.PolyData()
+            self.target_mesh.SetPoints(self._vtk_points)
+            self.target_mesh.SetPolys(self._cells)
             self._mapper.SetInputData(self.target_mesh)
-        else:
-            self.target_mesh.copy_from(mesh)
-        self._render_faces = render_faces
-        self.render_source = src
-        self._attach_normals(normals)          # copy_from dropped the point data
-        if self.contact_count:
-            self._mapper.ScalarVisibilityOff()
-            self.contact_count = 0
+        self._show_render_mesh(True)
+        if self._tinted:
+            self._untint()
         self.target_mesh.Modified()
         if reset_camera:
             self.reset_camera()
 
     def update_target(self, vertices, faces) -> None:
-        """Follow the session's mesh: points and normals, and faces when the render mesh changed."""
+        """Follow the session's mesh: points and normals, and faces when the render mesh changed.
+
+        The render mesh is written into the buffers VTK draws from; the
+        faces are handed over again only when their number or a corner
+        changed.
+        """
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-        src, render_faces, normals = self._split.split(vertices, faces)
-        mesh = self.target_mesh
-        self.render_source = src
-        mesh.points = vertices[src]
-        if render_faces.shape == self._render_faces.shape and np.array_equal(render_faces, self._render_faces):
-            self._normals[:] = normals
-            self._normals_vtk.Modified()
-        else:
-            _set_triangles(mesh, render_faces)
-            self._render_faces = render_faces
-            self._attach_normals(normals)
-        self._drop_stale_contact()
-        mesh.Modified()
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
+            raise ValueError(f"update_target needs vertices (n, 3) and faces (m, 3), got {vertices.shape} "
+                             f"and {faces.shape}")
+        self._show_render_mesh(self._split.update(vertices, faces))
+        if self._tinted and self._colours_view.rows != self._split.r:
+            self._untint()                     # its colours no longer fit the render vertices
+        self.target_mesh.Modified()
+
+    def _show_render_mesh(self, faces_changed: bool) -> None:
+        """Point the polydata at the split's points and normals, and its faces when they changed."""
+        s = self._split
+        if self._points_view.wrap(s.buffer("points", s.r, 3), s.r):
+            self._vtk_points.SetData(self._points_view.vtk)
+        self._vtk_points.Modified()
+        if self._normals_view.wrap(s.buffer("normals", s.r, 3), s.r):
+            self.target_mesh.GetPointData().SetNormals(self._normals_view.vtk)
+        if faces_changed:
+            if len(self._offsets) < s.m + 1:
+                self._offsets = np.arange(0, 3 * (s.m + s.m // 4 + 1) + 1, 3, dtype=np.int64)
+            new_conn = self._conn_view.wrap(s.buffer("conn", 3 * s.m, dtype=np.int64), 3 * s.m)
+            if self._offsets_view.wrap(self._offsets, s.m + 1) or new_conn:
+                self._cells.SetData(self._offsets_view.vtk, self._conn_view.vtk)
+            self._cells.Modified()
 
     # ------------------------------------------------------------------ contact
     def set_contact(self, vertex_index) -> None:
         """Tint the target vertices ``vertex_index`` (k,) int64, target numbering: where the field acts.
 
         An empty index removes the tint.  The colours are one uint8 RGB
-        array over the render vertices, rebuilt per call (O(render
-        vertices)).
+        array over the render vertices that VTK draws from, written in
+        place per call (O(render vertices + k)).
         """
-        if self.target_mesh is None or self.render_source is None:
+        if self.target_mesh is None:
             return
-        index = np.asarray(vertex_index, dtype=np.int64).ravel()
-        point_data = self.target_mesh.GetPointData()
+        index = np.ascontiguousarray(vertex_index, dtype=np.int64).ravel()
         if len(index) == 0:
-            if self.contact_count:
-                point_data.RemoveArray("Contact")
-                self._mapper.ScalarVisibilityOff()
-                self.contact_count = 0
+            if self._tinted:
+                self._untint()
                 self.target_mesh.Modified()
             return
-        size = max(int(self.render_source.max()) + 1, int(index.max()) + 1)
-        mask = np.zeros(size, dtype=bool)
-        mask[index] = True
-        tinted = mask[self.render_source]
-        colours = np.empty((len(tinted), 3), dtype=np.uint8)
-        colours[:] = np.round(255 * np.asarray(EARTH)).astype(np.uint8)
-        colours[tinted] = np.round(255 * np.asarray(CONTACT)).astype(np.uint8)
-        array = numpy_to_vtk(colours, deep=True)
-        array.SetName("Contact")
-        point_data.SetScalars(array)
-        self._mapper.SetColorModeToDirectScalars()
-        self._mapper.SetScalarModeToUsePointData()
-        self._mapper.ScalarVisibilityOn()
-        self.contact_count = int(tinted.sum())
+        lo, hi = int(index.min()), int(index.max())
+        if lo < 0:
+            raise ValueError(f"set_contact needs vertex indices >= 0, got {lo}")
+        s = self._split
+        if len(self._mark) <= max(hi, s.n):
+            self._mark = np.zeros(max(hi, s.n) + max(hi, s.n) // 4 + 1, np.uint8)
+        if len(self._colours) < s.r:
+            self._colours = np.empty((s.r + s.r // 4, 3), np.uint8)
+        self.contact_count = int(_viewport_kernels.tint(s.src, s.r, index, self._mark, self._colours,
+                                                        _EARTH_RGB, _CONTACT_RGB))
+        if self._colours_view.wrap(self._colours, s.r) or not self._tinted:
+            self.target_mesh.GetPointData().SetScalars(self._colours_view.vtk)
+            self._mapper.SetColorModeToDirectScalars()
+            self._mapper.SetScalarModeToUsePointData()
+            self._mapper.ScalarVisibilityOn()
+            self._tinted = True
         self.target_mesh.Modified()
 
-    def _drop_stale_contact(self) -> None:
-        """After the render mesh changed size, the tint's array no longer fits it: drop it."""
-        if self.contact_count and self.target_mesh.GetPointData().GetArray("Contact") is not None \
-                and self.target_mesh.GetPointData().GetArray("Contact").GetNumberOfTuples() != self.target_mesh.n_points:
-            self.target_mesh.GetPointData().RemoveArray("Contact")
-            self._mapper.ScalarVisibilityOff()
-            self.contact_count = 0
-
-    def _attach_normals(self, normals: np.ndarray) -> None:
-        self._normals = np.ascontiguousarray(normals)
-        self._normals_vtk = numpy_to_vtk(self._normals, deep=False)
-        self._normals_vtk.SetName("Normals")
-        self.target_mesh.GetPointData().SetNormals(self._normals_vtk)
+    def _untint(self) -> None:
+        self.target_mesh.GetPointData().RemoveArray("Contact")
+        self._mapper.ScalarVisibilityOff()
+        self.contact_count = 0
+        self._tinted = False
 
     # ------------------------------------------------------------------ tool
     def set_tool(self, tool, pose=None, engaged: bool = False) -> None:
