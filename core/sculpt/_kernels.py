@@ -302,6 +302,22 @@ def _edge_faces(F, head, nxt, a, b):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _twin(F, head, nxt, a, b):
+    """(f, j): the face with half-edge a -> b (a at corner j), -1 where there is none.
+
+    :func:`_edge_faces`'s f1, j1, stopping at it (one on a manifold).
+    """
+    c = head[a]
+    while c >= 0:
+        f = c // 3
+        j = c - 3 * f
+        if F[f, j + 1 if j < 2 else 0] == b:
+            return f, j
+        c = nxt[c]
+    return -1, -1
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _tuple_normal(P):
     """(P[1] - P[0]) x (P[2] - P[0]) of a triangle's corner tuple."""
     return ((P[1][1] - P[0][1]) * (P[2][2] - P[0][2]) - (P[1][2] - P[0][2]) * (P[2][1] - P[0][1]),
@@ -456,7 +472,7 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
             v = faces[f, (j + 1) % 3]
             c = faces[f, (j + 2) % 3]
             # The triangle across (u, v) holds the half-edge v -> u.
-            g, i, _, _ = _edge_faces(faces, head, nxt, v, u)
+            g, i = _twin(faces, head, nxt, v, u)
             if g < 0:
                 continue
             d = faces[g, (i + 2) % 3]
