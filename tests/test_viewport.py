@@ -310,14 +310,83 @@ def test_render_split_kept_up_frame_by_frame_equals_the_full_crease_split():
 
     assert same(v, f)
     moved = v.copy()
-    top = np.flatnonzero(v[:, 2] > 0.2)
+    top = np.flatnonzero((v[:, 2] == 0.0) & (np.abs(v[:, :2]).max(axis=1) < 0.8))   # inside the top face
+    assert len(top) > 60
     moved[top[:40], 2] -= 0.3                              # a dent: creases appear
     assert same(moved, f)
+    assert len(crease_split_normals(moved, f, FEATURE_DEG)[0]) > len(crease_split_normals(v, f, FEATURE_DEG)[0])
     flipped = f.copy()
     flipped[[3, 7]] = flipped[[7, 3]]                      # rows rewritten
     assert same(moved, flipped)
     grown_v = np.vstack([moved, moved[:5] + rng.normal(0, 1e-3, (5, 3))])
     assert same(grown_v, flipped)                          # new vertices, unused: no render vertex
     assert same(v, f)                                      # back to the start: fewer vertices, old rows
+    flat = moved.copy()
+    flat[f[10, 0]] = flat[f[10, 1]]                        # faces without area: no normal, joined to a neighbour
+    flat[top[50]] = 0.5 * (flat[top[51]] + flat[top[52]])
+    assert same(flat, f)
     split.forget()
     assert same(*uv_sphere(0.5))                           # another target
+
+
+def _frames_of_a_dent(v, f):
+    """(vertices, faces) frames: a dent (creases appear), rows rewritten (same count), a face more, back."""
+    dent = v.copy()
+    top = np.flatnonzero((v[:, 2] == 0.0) & (np.abs(v[:, :2]).max(axis=1) < 0.8))   # inside the top face
+    dent[top[:60], 2] -= 0.25
+    swapped = f.copy()
+    swapped[[4, 9]] = swapped[[9, 4]]
+    grown = np.vstack([swapped, swapped[:1]])
+    return [(dent, f), (dent, swapped), (dent, grown), (v, f), (dent, swapped)]
+
+
+def test_update_target_in_place_shows_the_crease_split_and_draws_what_a_new_target_draws(vp):
+    """The polydata is written in place frame by frame (points, normals, faces when they changed):
+    after each update it holds crease_split_normals' render mesh, and the picture is the one a
+    freshly set target of the same mesh draws."""
+    from curlsculpt.app.viewport import FEATURE_DEG
+    from curlsculpt.core.geometry.mesh import crease_split_normals
+    v, f = earth_slab(20)
+    vp.view_preset("top")
+    for vertices, faces in _frames_of_a_dent(v, f):
+        vp.update_target(vertices, faces)
+        src, render_faces, normals = crease_split_normals(vertices, faces, FEATURE_DEG)
+        mesh = vp.target_mesh
+        assert np.array_equal(vp.render_source, src)
+        assert np.array_equal(mesh.points, vertices[src])
+        assert np.array_equal(mesh.regular_faces, render_faces)
+        np.testing.assert_allclose(mesh.point_data["Normals"], normals, rtol=0, atol=1e-14)
+    vp.render()
+    updated = np.asarray(vp.screenshot()).astype(int)
+    vp.set_target(vertices, faces, reset_camera=False)
+    vp.render()
+    assert np.array_equal(np.asarray(vp.screenshot()).astype(int), updated)
+
+
+def test_contact_tint_is_written_in_place_and_dropped_when_the_render_vertices_change(vp):
+    from curlsculpt.app.viewport import CONTACT, EARTH
+    v, f = earth_slab(20)
+
+    def expected(index):
+        return np.where(np.isin(vp.render_source, index)[:, None], np.round(255 * np.array(CONTACT)),
+                        np.round(255 * np.array(EARTH)))
+
+    first, second = np.arange(0, 40), np.array([3, 5, len(v) - 1])
+    for index in (first, second):
+        vp.set_contact(index)
+        np.testing.assert_array_equal(vp.target_mesh.point_data["Contact"], expected(index))
+        assert vp.contact_count == int(np.isin(vp.render_source, index).sum()) > 0
+        assert vp._mapper.GetScalarVisibility()
+    vp.set_contact(np.empty(0, np.int64))
+    assert vp.contact_count == 0 and "Contact" not in vp.target_mesh.point_data
+    assert not vp._mapper.GetScalarVisibility()
+    vp.set_contact(first)
+    dent, _ = _frames_of_a_dent(v, f)[0]
+    r = len(vp.render_source)
+    vp.update_target(dent, f)                              # creases: more render vertices, the tint no longer fits
+    assert len(vp.render_source) > r
+    assert vp.contact_count == 0 and "Contact" not in vp.target_mesh.point_data
+    vp.set_contact(first)
+    np.testing.assert_array_equal(vp.target_mesh.point_data["Contact"], expected(first))
+    with pytest.raises(ValueError, match="-2"):
+        vp.set_contact([1, -2])
