@@ -89,11 +89,10 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
     reached, first = _flow_kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
     assert 0 < first < rec.n_frames // 2               # the early frames are skipped
     full = {}
-    floor, skip = integrate._skip_args(kind, coeffs, 0.1)
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
         getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, kind,
-                                     params, coeffs, origin, spacing, floor, skip, np.empty(300, np.bool_),
+                                     params, coeffs, origin, spacing, np.empty(300, np.bool_),
                                      np.empty(300, np.int64))
         full[name] = out
     assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
@@ -152,29 +151,6 @@ def test_support_floor_is_the_least_coefficient_each_cell_reads(ico_grid):
     assert ok.sum() > 1000
     low = floor[cell[ok, 0], cell[ok, 1], cell[ok, 2]]
     assert np.all(d[ok] >= low - 1e-12 * np.abs(low))           # to rounding
-
-
-@pytest.mark.parametrize("falloff", ["paper", "smooth"])
-def test_skipping_cells_beyond_the_band_gives_the_same_bits(ico_grid, falloff):
-    """The kernels skip the cells whose floor is at least R: the field there is
-    exactly zero, so the advected points are bit-identical to evaluating every one."""
-    from curlsculpt.core.flow import _kernels as _flow_kernels
-    rec, _ = _drag_recording()
-    rng = np.random.default_rng(8)
-    pts = rng.uniform(-0.6, 0.6, (2000, 3))
-    kind, params, coeffs, origin, spacing = ico_grid.kernel_args()
-    off, sub, v, w, b, c, r = rec.arrays()
-    floor, skip = integrate._skip_args(kind, coeffs, R)
-    assert np.isfinite(skip) and (floor >= skip).any()
-    out = {}
-    for key, (fl, sk) in {"skip": (floor, skip), "all": (floor, np.inf)}.items():
-        x = pts.copy()
-        _flow_kernels.advect_frames_serial(x, np.arange(len(x)), 0, rec.n_frames, off, sub, v, w, b, c, r, R,
-                                           1 if falloff == "smooth" else 0, kind, params, coeffs, origin, spacing,
-                                           fl, sk, np.empty(len(x), np.bool_), np.empty(len(x), np.int64))
-        out[key] = x
-    assert np.abs(out["all"] - pts).max() > 1e-3
-    np.testing.assert_array_equal(out["skip"], out["all"])
 
 
 def test_thread_choice_tries_both_kernels_then_keeps_the_faster_and_looks_again():

@@ -178,7 +178,7 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
-                 kind, params, coeffs, origin, inv_sp, nx, ny, nz, floor, skip):
+                 kind, params, coeffs, origin, inv_sp, nx, ny, nz):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
     The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
@@ -187,11 +187,13 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     own, so an ordinary call is never inlined and costs more than the maths.
     Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
     B-spline grid (:func:`_spline_value_slopes_simd`); outside the grid's
-    valid support the field is zero.  A grid cell whose ``floor`` (:func:`curlsculpt.core.tool._kernels.support_floor`)
-    is at least ``skip`` (R with a margin for rounding) has ``d >= R``
-    everywhere, so its field is exactly zero and the spline is not
-    evaluated: the same bits, for the points of the culled ball that lie
-    outside the band.
+    valid support the field is zero.  The spline is evaluated at every
+    point in the grid: skipping the cells whose support floor
+    (:func:`curlsculpt.core.tool._kernels.support_floor`) is at least R,
+    where the field is exactly zero, gave the same bits but cost more than
+    it saved once the spline was vector code (one more read of a grid-sized
+    array per evaluation: footprint peak 250 -> 310 ns per point-substep,
+    bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).
     """
     kx = 0.0
     ky = 0.0
@@ -227,7 +229,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
         inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
-        if not inside or floor[ix, iy, iz] >= skip:
+        if not inside:
             valid = False
         else:
             d, glx, gly, glz = _spline_value_slopes_simd(coeffs, ix - 1, iy - 1, iz - 1, tx, ty, tz)
@@ -264,7 +266,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
 
 
 @nb.njit(**NUMBA_FLAGS)
-def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing, floor, skip):
+def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing):
     """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
     centres = c.reshape(1, 3)
@@ -273,7 +275,7 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
     for i in range(points.shape[0]):
         kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
                                   v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff,
-                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz, floor, skip)
+                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz)
         out[i, 0] = kx
         out[i, 1] = ky
         out[i, 2] = kz
@@ -282,7 +284,7 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                   R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+                   R, falloff, kind, params, coeffs, origin, spacing, changed, work):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]``, in place (see :func:`advect_frames`).
 
     Each branch inlines the loop over the points with a constant tool
@@ -294,15 +296,15 @@ def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fb
     """
     if kind == 0:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, 0, params, coeffs, origin, spacing, floor, skip, changed, work)
+                    R, falloff, 0, params, coeffs, origin, spacing, changed, work)
     else:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, 1, params, coeffs, origin, spacing, floor, skip, changed, work)
+                    R, falloff, 1, params, coeffs, origin, spacing, changed, work)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+                R, falloff, kind, params, coeffs, origin, spacing, changed, work):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]`` (inlined into :func:`_advect_points`).
 
     ``work[k]`` receives the substeps integrated for point k: frames whose
@@ -353,7 +355,7 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
                         px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
                     kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
                                               inv_r, falloff, kind, params, coeffs, origin, inv_sp,
-                                              nx, ny, nz, floor, skip)
+                                              nx, ny, nz)
                     sx += wgt * kx
                     sy += wgt * ky
                     sz += wgt * kz
@@ -374,28 +376,26 @@ _CHUNK = 64
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+                  R, falloff, kind, params, coeffs, origin, spacing, changed, work):
     """Advect ``points[index]`` in place through recorded frames f0..f1-1.
 
     ``changed`` (k,) bool receives whether each point moved at all,
-    ``work`` (k,) int64 the substeps integrated for it.  ``floor`` and
-    ``skip`` as in :func:`_field_point` (a grid's support floor; any
-    array of the right rank and ``skip = inf`` evaluate every point).
+    ``work`` (k,) int64 the substeps integrated for it.
     The points go to the threads in chunks of ``_CHUNK``.
     """
     n = index.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
         _advect_points(points, index, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, pose_off, substeps,
                        fv, fw, fbound, centres, rots, R, falloff, kind, params, coeffs, origin, spacing,
-                       floor, skip, changed, work)
+                       changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work):
+                         R, falloff, kind, params, coeffs, origin, spacing, changed, work):
     """:func:`advect_frames` on one thread, for small batches."""
     _advect_points(points, index, 0, index.shape[0], f0, f1, pose_off, substeps, fv, fw, fbound, centres,
-                   rots, R, falloff, kind, params, coeffs, origin, spacing, floor, skip, changed, work)
+                   rots, R, falloff, kind, params, coeffs, origin, spacing, changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)

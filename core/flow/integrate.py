@@ -15,37 +15,6 @@ from curlsculpt.core import constants
 from curlsculpt.core.flow import _kernels as _flow_kernels
 from curlsculpt.core.flow.fields import falloff_code, tool_field
 from curlsculpt.core.flow.motion import FramePlan, Recording
-from curlsculpt.core.tool import _kernels as _tool_kernels
-
-#: Rounding margin of the support-floor skip (:func:`_skip_args`): a cell is
-#: skipped only where its floor exceeds R by this fraction.  The spline's
-#: weights carry a relative rounding error of a few ulps (1e-15), far below.
-_SKIP_MARGIN = 1e-9
-
-# Support floors of the grids seen so far, by id of their coefficients:
-# {id: (coeffs, floor)}; the array is kept so that its id stays its own.
-_FLOORS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-_FLOORS_KEPT = 4        # a grid and its floor: some 8 MB for a library tool
-_NO_FLOOR = np.full((1, 1, 1), -np.inf)
-
-
-def _skip_args(kind: int, coeffs: np.ndarray, R: float) -> tuple[np.ndarray, float]:
-    """(floor, skip) for the kernels: a grid's support floor, cached per grid, and R with its margin.
-
-    The field is exactly zero where ``d >= R``; a cell whose 64 spline
-    coefficients are all at least R has ``d >= R`` throughout (the weights
-    are non-negative and sum to one), so the kernels skip it
-    (:func:`curlsculpt.core.flow._kernels._field_point`).  A sphere tool
-    (kind 0) skips nothing.
-    """
-    if kind == 0:
-        return _NO_FLOOR, np.inf
-    entry = _FLOORS.get(id(coeffs))
-    if entry is None or entry[0] is not coeffs:
-        if len(_FLOORS) >= _FLOORS_KEPT:
-            _FLOORS.pop(next(iter(_FLOORS)))
-        entry = _FLOORS[id(coeffs)] = (coeffs, _tool_kernels.support_floor(coeffs))
-    return entry[1], float(R) * (1.0 + _SKIP_MARGIN)
 
 
 class _ThreadChoice:
@@ -126,12 +95,10 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
-    floor, skip = _skip_args(kind, coeffs, R)
     return _flow_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
                                     np.asarray(centre, np.float64), rot,
                                     np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
-                                    float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing,
-                                    floor, skip)
+                                    float(R), falloff_code(falloff), kind, params, coeffs, origin, spacing)
 
 
 def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
@@ -177,13 +144,12 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         if first >= stop:
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
-    floor, skip = _skip_args(kind, coeffs, R)
     choice = _CHOICES[stop - first == 1] if work >= constants.PARALLEL_MIN_WORK else None
     parallel = choice is not None and choice.parallel()
     kernel = _flow_kernels.advect_frames if parallel else _flow_kernels.advect_frames_serial
     t0 = time.perf_counter()
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
-           falloff_code(falloff), kind, params, coeffs, origin, spacing, floor, skip, changed, done)
+           falloff_code(falloff), kind, params, coeffs, origin, spacing, changed, done)
     if choice is not None:
         choice.note(parallel, time.perf_counter() - t0, work)
     return (changed, int(done.sum())) if return_work else changed
