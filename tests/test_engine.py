@@ -459,6 +459,27 @@ def test_collapse_after_split_collapses_like_collapse_around_of_the_seeds_and_ne
         s.mesh.collapse_after_split(0.6 * h, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h)
 
 
+def test_collapse_after_split_walks_every_seed_after_a_flip():
+    """A flip between them changes edges the split noted: the collapse walks every seed, as collapse_around."""
+    cur, faces, rest, h, top = _squeezed_slab(height=0.3)
+    cur = cur + 1e-3 * h * np.random.default_rng(1).standard_normal(cur.shape) * top[:, None]
+    seeds = np.flatnonzero(np.linalg.norm(rest[:, :2], axis=1) < 0.5)
+    results = []
+    for after in (False, True):
+        s = _deformed_session(cur, faces, rest)
+        new, _, _, _ = s.mesh.split_around(seeds, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h, 10 ** 6, short=0.6 * h)
+        flips = s.mesh.flip_edges(np.concatenate([seeds, new]))
+        if after:
+            assert s.mesh._after_split[1] is None                  # the notes are gone, the seeds kept
+            merged, count = s.mesh.collapse_after_split(0.6 * h, s.tool_at_pose(), s.R, 1.5 * h, 1.5 * h)
+        else:
+            merged, count = s.collapse_around(np.concatenate([seeds, new]), 0.6 * h, 1.5 * h, 1.5 * h)
+        results.append((flips, count, s.vertices.copy(), s.faces.copy()))
+    (k0, c0, v0, f0), (k1, c1, v1, f1) = results
+    assert k0 > 0 and c0 > 0 and (k0, c0) == (k1, c1)
+    assert np.array_equal(v0, v1) and np.array_equal(f0, f1)
+
+
 @pytest.mark.parametrize("tool", ["sphere", "foot"])
 def test_per_frame_crossing_check_sees_what_the_exact_check_finds_after_the_stroke(tool):
     """With check_crossings, a frame that leaves crossing faces reports them; a clean stroke reports none."""

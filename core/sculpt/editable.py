@@ -229,9 +229,10 @@ class EditableMesh:
         the splits left keep their length, so only the new vertices are
         walked, and the answer is that of :meth:`collapse_around`.  Valid
         only while no vertex but the new ones moved since the split (the
-        remesher places those by replay); another edit of the mesh since, another ``short``, a split
-        that took several passes (a buffer filled) or a ``short`` above its
-        ``fine`` fall back to the full walk.
+        remesher places those by replay).  Another edit of the mesh since
+        (a flip forgets the notes), another ``short``, a split that took
+        several passes (a buffer filled) or a ``short`` above its ``fine``
+        fall back to the full walk.
 
         Returns
         -------
@@ -259,6 +260,8 @@ class EditableMesh:
         quad).
         """
         c = constants
+        if self._after_split is not None:    # flips change edges the split noted (or make short ones)
+            self._after_split = (self._after_split[0], None) + self._after_split[2:]
         flips, delta = _edit_kernels.flip_edges(
             self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self.origin,
             np.ascontiguousarray(seeds, dtype=np.int64), self._fmark,
