@@ -11,7 +11,23 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS
-from curlsculpt.core.tool._kernels import _bspline_slopes, _bspline_weights, _grid_cell
+from curlsculpt.core.tool._kernels import _bspline_slopes, _bspline_weights6, _grid_cell
+
+#: The field's B-spline weights are their polynomials times this (one multiply
+#: instead of a division: :func:`_field_weights`).
+_SIXTH = 1.0 / 6.0
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _field_weights(t):
+    """The cubic B-spline weights (4,) at fraction t as the field's kernels compute them.
+
+    Times ``_SIXTH`` rather than divided by 6 (the divisions were some 10 %
+    of the advection at the footprint's peak): a rounding-level difference from
+    :func:`curlsculpt.core.tool._kernels._bspline_weights`.
+    """
+    a, b, c, d = _bspline_weights6(t)
+    return a * _SIXTH, b * _SIXTH, c * _SIXTH, d * _SIXTH
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -46,11 +62,11 @@ def _spline_value_slopes(coeffs, i, j, k, tx, ty, tz):
     sum_c wz[c] S[c], sum_c wz'[c] P[c].  The same sums as the plain
     triple loop, in another order (rounding-level differences).
     """
-    wx0, wx1, wx2, wx3 = _bspline_weights(tx)
+    wx0, wx1, wx2, wx3 = _field_weights(tx)
     sx0, sx1, sx2, sx3 = _bspline_slopes(tx)
-    wy0, wy1, wy2, wy3 = _bspline_weights(ty)
+    wy0, wy1, wy2, wy3 = _field_weights(ty)
     sy0, sy1, sy2, sy3 = _bspline_slopes(ty)
-    wz0, wz1, wz2, wz3 = _bspline_weights(tz)
+    wz0, wz1, wz2, wz3 = _field_weights(tz)
     sz0, sz1, sz2, sz3 = _bspline_slopes(tz)
     t00, t01, t02, t03, u00, u01, u02, u03 = _y_sums(coeffs, i, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
     t10, t11, t12, t13, u10, u11, u12, u13 = _y_sums(coeffs, i + 1, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
@@ -112,19 +128,19 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
         def lane(vec, n):
             return builder.shuffle_vector(vec, undef, ir.Constant(ir.VectorType(i32, 4), [n] * 4))
 
-        # Weights and slopes (tool._kernels._bspline_weights, _bspline_slopes) of tx, ty, tz at once.
+        # Weights and slopes (_field_weights, tool._kernels._bspline_slopes) of tx, ty, tz at once.
         t = undef
         for n, x in enumerate((args[4], args[5], args[6], args[6])):
             t = builder.insert_element(t, x, ir.Constant(i32, n))
-        mul, add, sub, div = builder.fmul, builder.fadd, builder.fsub, builder.fdiv
+        mul, add, sub = builder.fmul, builder.fadd, builder.fsub
         s_ = sub(const(1.0), t)
         t2 = mul(t, t)
         t3 = mul(t2, t)
-        six = const(6.0)
-        w = [div(mul(mul(s_, s_), s_), six),
-             div(add(sub(mul(const(3.0), t3), mul(const(6.0), t2)), const(4.0)), six),
-             div(add(add(add(mul(const(-3.0), t3), mul(const(3.0), t2)), mul(const(3.0), t)), const(1.0)), six),
-             div(t3, six)]
+        sixth = const(_SIXTH)
+        w = [mul(mul(mul(s_, s_), s_), sixth),
+             mul(add(sub(mul(const(3.0), t3), mul(const(6.0), t2)), const(4.0)), sixth),
+             mul(add(add(add(mul(const(-3.0), t3), mul(const(3.0), t2)), mul(const(3.0), t)), const(1.0)), sixth),
+             mul(t3, sixth)]
         sl = [mul(mul(const(-0.5), s_), s_),
               mul(const(0.5), sub(mul(const(3.0), t2), mul(const(4.0), t))),
               mul(const(0.5), add(add(mul(const(-3.0), t2), mul(const(2.0), t)), const(1.0))),

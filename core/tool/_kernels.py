@@ -24,13 +24,19 @@ class ToolAtPose(NamedTuple):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _bspline_weights(t):
-    """Cubic B-spline weights (4,) at fraction t of a cell."""
+def _bspline_weights6(t):
+    """Six times the cubic B-spline weights (4,) at fraction t of a cell (the polynomials, not divided)."""
     s_ = 1.0 - t
     t2 = t * t
     t3 = t2 * t
-    return (s_ * s_ * s_ / 6.0, (3.0 * t3 - 6.0 * t2 + 4.0) / 6.0,
-            (-3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0) / 6.0, t3 / 6.0)
+    return s_ * s_ * s_, 3.0 * t3 - 6.0 * t2 + 4.0, -3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0, t3
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _bspline_weights(t):
+    """Cubic B-spline weights (4,) at fraction t of a cell."""
+    a, b, c, d = _bspline_weights6(t)
+    return a / 6.0, b / 6.0, c / 6.0, d / 6.0
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
