@@ -28,8 +28,7 @@ import numpy as np
 import pyvista as pv
 from PIL import Image  # a dependency of pyvista's (its screenshots)
 from pyvistaqt import QtInteractor
-from vtkmodules.util.numpy_support import numpy_to_vtk
-from vtkmodules.vtkCommonCore import VTK_ID_TYPE, vtkPoints
+from vtkmodules.vtkCommonCore import vtkDoubleArray, vtkPoints, vtkTypeInt32Array, vtkUnsignedCharArray
 from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
@@ -113,7 +112,7 @@ class _RenderSplit:
         fn, ang = b("fn", m, 3, keep=self.m), [b(name, m) for name in ("ang0", "ang1", "ang2")]
         area2, dot0, dot1 = (b(name, m, keep=self.m) for name in ("area2", "dot0", "dot1"))
         _viewport_kernels.face_frames(vertices, faces, b("seen_v", n, 3, keep=self.n),
-                                      b("seen_f", m, 3, np.int64, self.m), self.n, self.m, fn, area2, dot0, dot1,
+                                      b("seen_f", m, 3, np.int32, self.m), self.n, self.m, fn, area2, dot0, dot1,
                                       *ang, b("moved", n, dtype=np.uint8))
         rec, start, order = b("vertex_records", n, 8), b("start", n, dtype=np.int64), b("order", 3 * m, dtype=np.int64)
         total = _viewport_kernels.vertex_fans(faces, n, fn, *ang, rec, self.cos_half, start,
@@ -123,7 +122,7 @@ class _RenderSplit:
             vertices, faces, fn, *ang, rec, start, order, b("parent", total, dtype=np.int64),
             b("gid", total, dtype=np.int64), b("vid", n, dtype=np.int64), b("crid", 3 * m, dtype=np.int64),
             self.cos_feature, b("src", most, dtype=np.int64), b("points", most, 3),
-            b("conn", 3 * m, dtype=np.int64, keep=3 * self.m), b("normals", most, 3), m == self.m)
+            b("conn", 3 * m, dtype=np.int32, keep=3 * self.m), b("normals", most, 3), m == self.m)
         self.n, self.m, self.r = n, m, r
         return bool(changed)
 
@@ -134,7 +133,7 @@ class _RenderSplit:
 
     @property
     def render_faces(self) -> np.ndarray:
-        """(m, 3) int64 view: the render faces."""
+        """(m, 3) int32 view: the render faces."""
         return self._buffers["conn"][:3 * self.m].reshape(self.m, 3)
 
     @property
@@ -151,40 +150,38 @@ class _RenderSplit:
         """(src (r,), render_faces (m, 3), normals (r, 3)) of ``vertices`` (n, 3) float64, ``faces`` (m, 3): copies."""
         vertices = np.ascontiguousarray(as_vertices(vertices), dtype=np.float64)
         self.update(vertices, as_faces(faces, len(vertices)))
-        return self.src.copy(), self.render_faces.copy(), self.normals.copy()
+        return self.src.copy(), self.render_faces.astype(np.int64), self.normals.copy()
 
 
 class _VtkView:
-    """A VTK array drawing from the first rows of a numpy buffer without copying (``numpy_to_vtk(deep=False)``).
+    """A VTK array (of ``vtk_class``, ``components`` wide) drawing from the first rows of a numpy buffer
+    without copying (``SetVoidArray``).
 
-    :meth:`wrap` makes a new VTK array only when the buffer or the number
-    of rows changed; otherwise it marks the array modified, so that VTK
-    uploads what was written in place.
+    :meth:`wrap` makes a new VTK array only when the buffer is a new one;
+    a new number of rows re-points the same array, and otherwise it is
+    only marked modified, so that VTK uploads what was written in place.
+    The buffer is kept alive here.
     """
 
-    def __init__(self, name: str | None = None, array_type=None):
-        self.name, self.array_type = name, array_type
+    def __init__(self, vtk_class, components: int, name: str | None = None):
+        self.vtk_class, self.components, self.name = vtk_class, components, name
         self.buffer, self.rows, self.vtk = None, -1, None
 
     def wrap(self, buffer: np.ndarray, rows: int) -> bool:
-        """Draw from ``buffer[:rows]``; True when the VTK array is a new one (to be handed to its owner again).
-
-        A new number of rows of the same buffer re-points the same VTK
-        array (``SetVoidArray``, no copy); only a new buffer makes a new
-        array.  The buffer is kept alive here.
-        """
-        if buffer is not self.buffer:
-            self.buffer, self.rows = buffer, rows
-            self.vtk = numpy_to_vtk(buffer[:rows], deep=False, array_type=self.array_type)
+        """Draw from ``buffer[:rows]``; True when the VTK array is a new one (to be handed to its owner again)."""
+        new = buffer is not self.buffer
+        if new:
+            self.vtk = self.vtk_class()
+            self.vtk.SetNumberOfComponents(self.components)
             if self.name:
                 self.vtk.SetName(self.name)
-            return True
-        if rows != self.rows:
+            self.buffer = buffer
+        if new or rows != self.rows:
             view = buffer[:rows].reshape(-1)
             self.vtk.SetVoidArray(view, len(view), 1)
             self.rows = rows
         self.vtk.Modified()
-        return False
+        return new
 
 
 def _pv_faces(faces: np.ndarray) -> np.ndarray:
@@ -372,12 +369,13 @@ class Viewport:
         self._split = _RenderSplit(FEATURE_DEG)
         self._vtk_points = vtkPoints()
         self._cells = vtkCellArray()
-        self._points_view = _VtkView()
-        self._normals_view = _VtkView("Normals")
-        self._conn_view = _VtkView(array_type=VTK_ID_TYPE)
-        self._offsets_view = _VtkView(array_type=VTK_ID_TYPE)
-        self._offsets = np.empty(0, np.int64)   # 0, 3, 6, ...: every cell a triangle
-        self._colours_view = _VtkView("Contact")
+        self._points_view = _VtkView(vtkDoubleArray, 3)
+        self._normals_view = _VtkView(vtkDoubleArray, 3, "Normals")
+        # The cells in VTK's 32-bit storage (half the bytes to write and upload).
+        self._conn_view = _VtkView(vtkTypeInt32Array, 1)
+        self._offsets_view = _VtkView(vtkTypeInt32Array, 1)
+        self._offsets = np.empty(0, np.int32)   # 0, 3, 6, ...: every cell a triangle
+        self._colours_view = _VtkView(vtkUnsignedCharArray, 3, "Contact")
         self._colours = np.empty((0, 3), np.uint8)
         self._mark = np.zeros(0, np.uint8)      # scratch of set_contact, all zero between calls
         self._tinted = False                    # the Contact array is the polydata's scalars
@@ -481,8 +479,8 @@ class Viewport:
             self.target_mesh.GetPointData().SetNormals(self._normals_view.vtk)
         if faces_changed:
             if len(self._offsets) < s.m + 1:
-                self._offsets = np.arange(0, 3 * (s.m + s.m // 4 + 1) + 1, 3, dtype=np.int64)
-            new_conn = self._conn_view.wrap(s.buffer("conn", 3 * s.m, dtype=np.int64), 3 * s.m)
+                self._offsets = np.arange(0, 3 * (s.m + s.m // 4 + 1) + 1, 3, dtype=np.int32)
+            new_conn = self._conn_view.wrap(s.buffer("conn", 3 * s.m, dtype=np.int32), 3 * s.m)
             if self._offsets_view.wrap(self._offsets, s.m + 1) or new_conn:
                 self._cells.SetData(self._offsets_view.vtk, self._conn_view.vtk)
             self._cells.Modified()
