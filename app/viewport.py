@@ -2,13 +2,15 @@
 
 Draws only.  The target is drawn from a render mesh whose vertices are split
 along creases (faces meeting at more than ``FEATURE_DEG``), so box edges
-shade sharp and smooth regions smooth: :func:`curlsculpt.core.geometry.mesh.crease_split_normals`,
-one numba pass.  Its polydata is updated in place each frame (points and
-normals), and its faces too when remeshing or a crease changed the render
-mesh.  The normals do not come from ``vtkPolyDataNormals`` in the
-pipeline: with feature splitting it rebuilds its cell links every frame,
-over the whole mesh (docs/app.md, "Speed of the window").  The tool is
-drawn in its own frame and placed with the actor's user matrix.
+shade sharp and smooth regions smooth: the render vertices, faces and
+normals of :func:`curlsculpt.core.geometry.mesh.crease_split_normals`, kept
+up frame by frame (:class:`_RenderSplit`) in buffers that VTK draws from
+without copying: each frame writes the points and normals in place, and the
+faces too when remeshing or a crease changed them.  The normals do not
+come from ``vtkPolyDataNormals`` in the pipeline: with feature splitting it
+rebuilds its cell links every frame, over the whole mesh (docs/app.md,
+"Speed of the window").  The tool is drawn in its own frame and placed
+with the actor's user matrix.
 
 Display options: the field's band around the tool (the translucent surface
 where the tool's signed distance equals R, drawn in the tool frame and placed
@@ -74,8 +76,8 @@ class _RenderSplit:
     :func:`curlsculpt.core.geometry.mesh.crease_split_normals` (the normals
     to rounding), but each face's normal and corner angles are computed again only where
     the face's row changed or a vertex of it moved
-    (:mod:`curlsculpt.app._viewport_kernels`): away from the tool, a frame
-    costs the grouping pass alone.  The grouping's scratch and its results
+    (:mod:`curlsculpt.app._viewport_kernels`), and only the fans that are
+    not one group are sorted and paired.  The grouping's scratch and its results
     (the render faces flattened, the normals and the render vertices'
     positions) live in buffers that grow with capacity and are written in
     place, so that a frame allocates nothing and VTK can draw from the
