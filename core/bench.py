@@ -125,6 +125,61 @@ def scales_table(scenes=("press", "footprint"), scales=SCALES, moved_by: float =
     return rows
 
 
+def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict]:
+    """Nanoseconds per point-substep of the path-line kernels (``flow._kernels``) at the footprint's end.
+
+    Two workloads from the played footprint (:func:`run_footprint`): a live
+    frame (the vertices in the last engaged frame's bounding sphere, through
+    that frame) and a replay (the rest positions of ``replay_points`` moved
+    vertices, through the whole recording).  The serial kernel, and the
+    parallel one on 1 and 2 threads, run ``repeats`` times each on a fresh
+    copy; a row gives the least time per point-substep (thread CPU time on
+    one thread, wall time on two: on shared cores the 2-thread figure is the
+    noisiest).
+    """
+    import time
+
+    import numba
+
+    from curlsculpt.core.flow import _kernels as fk
+    from curlsculpt.core.flow.fields import falloff_code
+
+    r = run_footprint()
+    session = r["session"]
+    rec, tool = session.recordings[0], session.tools[0]
+    off, sub, v, w, b, c, rot = rec.arrays()
+    kind, params, coeffs, origin, spacing = tool.kernel_args()
+    last = rec.n_frames - 1
+    live = np.flatnonzero(((session.vertices - b[last, :3]) ** 2).sum(axis=1) < b[last, 3] ** 2)
+    moved = np.flatnonzero((session.rest != session.vertices).any(axis=1))
+    rest = np.array(session.rest[moved[np.linspace(0, len(moved) - 1, min(replay_points, len(moved))).astype(int)]],
+                    order="C")
+    workloads = {"live frame": (session.vertices, live, last, last + 1),
+                 "replay": (rest, np.arange(len(rest), dtype=np.int64), 0, rec.n_frames)}
+    threads = numba.get_num_threads()
+    rows = []
+    try:
+        for name, (points, index, f0, f1) in workloads.items():
+            row = {"workload": name, "points": int(len(index))}
+            for label, kernel, n in (("serial_ns", fk.advect_frames_serial, 1),
+                                     ("threads1_ns", fk.advect_frames, 1), ("threads2_ns", fk.advect_frames, 2)):
+                numba.set_num_threads(min(n, threads))
+                best = np.inf
+                for _ in range(repeats + 1):        # the first call may compile or load the kernel
+                    pts, done = points.copy(), np.zeros(len(index), np.int64)
+                    t0, c0 = time.perf_counter(), time.thread_time()
+                    kernel(pts, index, f0, f1, off, sub, v, w, b, c, rot, float(session.R),
+                           falloff_code(session.falloff), kind, params, coeffs, origin, spacing,
+                           np.zeros(len(index), np.bool_), done)
+                    best = min(best, time.thread_time() - c0 if n == 1 else time.perf_counter() - t0)
+                row["point_substeps"] = int(done.sum())
+                row[label] = 1e9 * best / max(int(done.sum()), 1)
+            rows.append(row)
+    finally:
+        numba.set_num_threads(threads)
+    return rows
+
+
 def footprint_table(ratios=(1.25, 1.5, 2.0, 3.0)) -> list[dict]:
     """Drift against split length, replay on and off, for the footprint scene."""
 
