@@ -636,8 +636,10 @@ def main(args=None) -> int:
             if scene_file:      # at the limit (a screenshot mid-play), or when the file has played
                 going = window.busy or c.playing or c.applying_effect or window._effects_playing is not None
                 return (limit is not None and drawn >= limit) or not going
-            playing = bool(opt["scene"] and opt["play"]) and (c.playing or window.busy)
-            if (limit is not None and drawn < limit) or playing:
+            if opt["scene"] and opt["play"]:     # at the limit (mid-play), or when the demo has played
+                # (a demo that draws fewer frames than the limit ends with it, not never)
+                return (limit is not None and drawn >= limit) or not (c.playing or window.busy)
+            if limit is not None and drawn < limit:
                 return False
             return limit is not None or drawn > 0
 

@@ -223,15 +223,21 @@ def test_esc_stops_a_demo_with_a_message_and_its_settings_back(window, monkeypat
     assert (c.R, c.falloff, c.band_detail) == settings_before
 
 
-def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path):
-    """``curlsculpt gui --scene footprint --tool sphere --play --screenshot F`` plays the demo, writes F and exits 0."""
+@pytest.mark.parametrize("limit", [[], ["--exit-after-frames", "100000"]], ids=["to-the-end", "limit-beyond-the-end"])
+def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path, limit):
+    """``curlsculpt gui --scene footprint --tool sphere --play --screenshot F`` plays the demo, writes F and exits 0.
+
+    Regression (limit beyond the end): a frame limit the demo never reaches
+    kept the scripted run waiting forever after the demo had played.
+    """
     import subprocess
     import sys
 
     from PIL import Image
     out = tmp_path / "shot.png"
     run = subprocess.run([sys.executable, "-m", "curlsculpt.app.cli", "gui", "--scene", "footprint", "--tool",
-                          "sphere", "--play", "--screenshot", str(out)], capture_output=True, text=True, timeout=300)
+                          "sphere", "--play", "--screenshot", str(out), *limit], capture_output=True, text=True,
+                         timeout=300)
     assert run.returncode == 0, run.stderr
     rgb = np.asarray(Image.open(out).convert("RGB")).astype(int)
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
