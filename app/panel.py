@@ -283,6 +283,13 @@ class Panel(QtWidgets.QScrollArea):
         for w in [self.tool_combo, self.size_spin, *self.demo_buttons]:
             w.setEnabled(not on)
 
+    def _size_of(self, tool) -> float:
+        """:func:`tool_size` of ``tool``, kept for the tool last asked about (sync runs every frame,
+        and the size is a pass over the tool's vertices: 1.5 ms for the subdivided foot)."""
+        if getattr(self, "_sized", (None,))[0] is not tool:
+            self._sized = (tool, tool_size(tool))
+        return self._sized[1]
+
     def sync(self, c) -> None:
         """Show the state of the controller ``c`` (no widget signals fire)."""
         for w, value in ((self.engaged_check, c.engaged), (self.detail_check, c.band_detail)):
@@ -297,7 +304,7 @@ class Panel(QtWidgets.QScrollArea):
         self.tool_combo.setCurrentText(c.tool.name)
         with _quiet(self.size_spin):
             self.size_spin.setSingleStep(0.01 * c.unit)
-            self.size_spin.setValue(tool_size(c.tool))
+            self.size_spin.setValue(self._size_of(c.tool))
         self.size_spin.setEnabled(resizable(c.tool.name))
         if self.target_combo.findText(c.target_name) < 0:
             self.target_combo.addItem(c.target_name)      # a loaded file
