@@ -367,6 +367,10 @@ def cmd_bench(args) -> int:
         from curlsculpt.core.bench import scales_table
         return emit(scales_table(), ["scene", "scale", "moved_by", "unit", "tris_after", "tris_vs_unit_pct",
                                      "drift_pct", "crossings", "print_depth_over_scale"], "scales")
+    if args.field_kernel:
+        from curlsculpt.core.bench import field_kernel_table
+        return emit(field_kernel_table(), ["workload", "points", "point_substeps", "serial_ns", "threads1_ns",
+                                           "threads2_ns"], "field-kernel")
     if args.window:
         from curlsculpt.app.window_bench import window_table
         rows = window_table()
@@ -652,6 +656,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="triangle growth of a long bend and drags, before and with coarsening")
     bench.add_argument("--scales", action="store_true",
                        help="the default press and the footprint at scales 1e-3, 1, 1e3 and moved by 1e3")
+    bench.add_argument("--field-kernel", action="store_true",
+                       help="ns per point-substep of the path-line kernels on the footprint (live frame, replay)")
     bench.add_argument("--window", action="store_true",
                        help="drive the real window (needs a display or xvfb-run): pointer lag, CPU per frame")
     bench.add_argument("--soak", action="store_true",

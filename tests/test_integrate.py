@@ -131,28 +131,6 @@ def test_replay_of_a_batch_no_frame_reaches_changes_nothing():
     assert not changed.any() and np.array_equal(out, pts)
 
 
-def test_support_floor_is_the_least_coefficient_each_cell_reads(ico_grid):
-    """The floor of a cell is the minimum of the 4x4x4 coefficients its spline reads
-    (-inf where the support leaves the grid), so the distance there is never below it."""
-    from curlsculpt.core.tool import _kernels as _tool_kernels
-    coeffs = ico_grid.coeffs
-    floor = _tool_kernels.support_floor(coeffs)
-    nx, ny, nz = coeffs.shape
-    rng = np.random.default_rng(3)
-    for _ in range(200):
-        i, j, k = rng.integers(1, nx - 2), rng.integers(1, ny - 2), rng.integers(1, nz - 2)
-        assert floor[i, j, k] == coeffs[i - 1:i + 3, j - 1:j + 3, k - 1:k + 3].min()
-    assert np.all(floor[0] == -np.inf) and np.all(floor[:, ny - 2:] == -np.inf)
-    pts = rng.uniform(-0.45, 0.45, (3000, 3))
-    d, _ = ico_grid.evaluate(pts)
-    u = (pts - ico_grid.origin) / ico_grid.spacing
-    cell = np.floor(u).astype(int)
-    ok = np.isfinite(d)
-    assert ok.sum() > 1000
-    low = floor[cell[ok, 0], cell[ok, 1], cell[ok, 2]]
-    assert np.all(d[ok] >= low - 1e-12 * np.abs(low))           # to rounding
-
-
 def test_thread_choice_tries_both_kernels_then_keeps_the_faster_and_looks_again():
     """advect_recorded's choice of one thread or two: each kernel until it has one timed call
     (its first is not timed), then the one with the lower running time per point-substep,

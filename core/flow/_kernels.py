@@ -204,9 +204,9 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
     B-spline grid (:func:`_spline_value_slopes_simd`); outside the grid's
     valid support the field is zero.  The spline is evaluated at every
-    point in the grid: skipping the cells whose support floor
-    (:func:`curlsculpt.core.tool._kernels.support_floor`) is at least R,
-    where the field is exactly zero, gave the same bits but cost more than
+    point in the grid: skipping the cells whose support floor (the least
+    of the 64 coefficients a cell's spline reads) is at least R, where the
+    field is exactly zero, gave the same bits but cost more than
     it saved once the spline was vector code (one more read of a grid-sized
     array per evaluation: footprint peak 250 -> 310 ns per point-substep,
     bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).

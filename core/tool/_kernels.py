@@ -65,37 +65,6 @@ def _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz):
     return inside, ix, iy, iz, ux - ix, uy - iy, uz - iz
 
 
-@nb.njit(**NUMBA_FLAGS)
-def support_floor(coeffs):
-    """Per cell, the smallest of the 4x4x4 B-spline coefficients its spline reads.
-
-    ``floor[ix, iy, iz]`` is the minimum of ``coeffs[ix-1:ix+3, iy-1:iy+3,
-    iz-1:iz+3]`` for the cells :func:`_grid_cell` calls inside, -inf
-    elsewhere.  The spline's weights are non-negative and sum to one, so
-    the distance anywhere in a cell is at least its floor: where the floor
-    is at least R (with a margin for rounding) the field is exactly zero
-    there and need not be evaluated.
-    """
-    nx, ny, nz = coeffs.shape
-    a = np.full((nx, ny, nz), -np.inf)
-    b = np.full((nx, ny, nz), -np.inf)
-    for i in range(1, nx - 2):
-        for j in range(ny):
-            for k in range(nz):
-                a[i, j, k] = min(min(coeffs[i - 1, j, k], coeffs[i, j, k]),
-                                 min(coeffs[i + 1, j, k], coeffs[i + 2, j, k]))
-    for i in range(1, nx - 2):
-        for j in range(1, ny - 2):
-            for k in range(nz):
-                b[i, j, k] = min(min(a[i, j - 1, k], a[i, j, k]), min(a[i, j + 1, k], a[i, j + 2, k]))
-    a[:] = -np.inf
-    for i in range(1, nx - 2):
-        for j in range(1, ny - 2):
-            for k in range(1, nz - 2):
-                a[i, j, k] = min(min(b[i, j, k - 1], b[i, j, k]), min(b[i, j, k + 1], b[i, j, k + 2]))
-    return a
-
-
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp):
     """Tool signed distance at one world point (see :func:`tool_distance_many`)."""
