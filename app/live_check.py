@@ -48,9 +48,13 @@ def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region, pause=N
     """
     c, r = np.asarray(region[:3], dtype=np.float64), float(region[3])
     inside = ((vertices - c) ** 2).sum(axis=1) <= r * r
+    if pause is not None:
+        pause()
     query = np.flatnonzero(inside[faces].any(axis=1))
     if len(query) == 0:
         return 0
+    if pause is not None:
+        pause()
     return int(len(find_crossings(vertices, faces, query, parallel=False, pause=pause)))
 
 
@@ -93,6 +97,9 @@ class LiveCrossingCheck:
 
         def run():
             try:
+                # Submitted from a tick, the check starts held: even its set-up (a few ms of
+                # numpy) waits for the draw, never running beside the engine.
+                self._go.wait()
                 self._result = (generation, crossings_in_region(v, f, region, pause=self._go.wait))
             except Exception:  # noqa: BLE001 - a failed check reports None, the window says so
                 self._result = (generation, None)

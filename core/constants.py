@@ -104,12 +104,12 @@ FLIP_EVERY = 4
 #: faces' median edge; queries of ``CROSSING_PARALLEL_MIN_QUERY`` faces or
 #: more run on numba's threads.  A check that pauses
 #: (``find_crossings(..., pause=...)``) runs in steps: parts of
-#: ``CROSSING_STEP_QUERY`` query faces, each part's passes over the stream
-#: in blocks of ``CROSSING_STEP_FACES`` faces; a step takes about a
-#: millisecond at the footprint's peak, so a paused check gives the CPU
+#: ``CROSSING_STEP_QUERY`` query faces, each part's passes over the faces
+#: near it in blocks of ``CROSSING_STEP_FACES`` faces; a step takes under
+#: a millisecond at the footprint's peak, so a paused check gives the CPU
 #: back within about that.
-CROSSING_STEP_QUERY = 4096
-CROSSING_STEP_FACES = 2048
+CROSSING_STEP_QUERY = 2048
+CROSSING_STEP_FACES = 256
 CROSSING_SHARED_EDGE_EPS = 1e-8
 CROSSING_SHARED_VERTEX_EPS = 1e-14
 CROSSING_CELL_FACTOR = 2.0

@@ -296,7 +296,7 @@ def test_a_check_in_paused_steps_finds_the_same_pairs(name, V, F, monkeypatch):
     for q in (np.arange(len(F)), patch_faces(V, F, 11, 300)):
         pauses.clear()
         assert_same(itg.find_crossings(V, F, query=q, pause=lambda: pauses.append(1)), involving(ref, q))
-        assert len(pauses) >= len(q) // 37 * (1 + len(F) // 101)
+        assert len(pauses) >= 3 * -(-len(q) // 37)       # each part: its set-up, its grid, its blocks
     lo, hi = V[F[q]].min(axis=(0, 1)), V[F[q]].max(axis=(0, 1))
     cand = np.nonzero(np.all((V[F].min(axis=1) <= hi) & (V[F].max(axis=1) >= lo), axis=1))[0]
     assert_same(itg.find_crossings(V, F, query=q, candidates=cand, pause=lambda: None), involving(ref, q))

@@ -133,36 +133,54 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
     """:func:`curlsculpt.core.geometry._crossing_kernels.crossing_pairs` in steps, ``pause()`` before each.
 
     The query is cut into spatially coherent parts of
-    ``CROSSING_STEP_QUERY`` faces (sorted along x), each with its own
-    search grid, and each part's two passes over the stream (count, then
-    write) into blocks of ``CROSSING_STEP_FACES`` positions: every step is
-    one kernel call, which releases the GIL.  A pair of query faces in two
-    parts is found from both; the union is made unique at the end.
+    ``CROSSING_STEP_QUERY`` faces (ordered along x), each with its own
+    search grid and its own stream: the stream faces whose boxes meet the
+    part's box (every face that may cross one of the part's faces does).
+    Each part's two passes over its stream (count, then write) go in
+    blocks of ``CROSSING_STEP_FACES`` faces: every step is one kernel call,
+    which releases the GIL.  A pair of query faces in two parts is found
+    from both; the union is made unique at the end.
     """
     m = F.shape[0]
-    centre_x = V[F[q], 0].sum(axis=1)
-    order = q[np.argsort(centre_x, kind="stable")]
+    pause()
+    boxes, _, _ = _ck._query_boxes(V, F, stream)      # (ns, 6): lo, hi of each stream face
+    lo, hi = boxes[:, :3], boxes[:, 3:]
+    pause()
+    where = np.full(m, -1, dtype=np.int64)
+    where[stream] = np.arange(len(stream))
+    # Parts along x: the query faces (all in the stream) ordered by a 1,024-bin key of their box's low x.
+    x = lo[where[q], 0]
+    span = float(x.max() - x.min())
+    key = ((x - x.min()) * (1023.0 / span) if span > 0 else np.zeros_like(x)).astype(np.int16)
+    order = q[np.argsort(key, kind="stable")]
     in_part = np.zeros(m, dtype=np.bool_)
-    ns = len(stream)
     none = np.empty((0, 2), dtype=np.int64)
     found = []
     for first in range(0, len(order), CROSSING_STEP_QUERY):
+        pause()
         part = np.sort(order[first:first + CROSSING_STEP_QUERY])
+        at = where[part]
+        part_lo, part_hi = lo[at].min(axis=0), hi[at].max(axis=0)
+        meets = (lo[:, 0] <= part_hi[0]) & (hi[:, 0] >= part_lo[0])
+        meets &= (lo[:, 1] <= part_hi[1]) & (hi[:, 1] >= part_lo[1])
+        meets &= (lo[:, 2] <= part_hi[2]) & (hi[:, 2] >= part_lo[2])
+        near = stream[meets]
         in_part[part] = True
-        part_is_query = in_part[stream] & is_query
+        part_is_query = in_part[near] & is_query[where[near]]
         in_part[part] = False
         pause()
         grid = _ck._query_grid(V, F, part, CROSSING_CELL_FACTOR)
+        ns = len(near)
         counts = np.zeros(ns, dtype=np.int64)
         for begin in range(0, ns, CROSSING_STEP_FACES):
             pause()
-            _ck._scan(V, F, stream, part_is_query, counts, False, begin, min(ns, begin + CROSSING_STEP_FACES),
+            _ck._scan(V, F, near, part_is_query, counts, False, begin, min(ns, begin + CROSSING_STEP_FACES),
                       part, *grid, counts, none, counts)
         offsets, hits = _ck._offsets_and_hits(counts)
         pairs = np.empty((offsets[ns], 2), dtype=np.int64)
         for begin in range(0, len(hits), CROSSING_STEP_FACES):
             pause()
-            _ck._scan(V, F, stream, part_is_query, hits, True, begin, min(len(hits), begin + CROSSING_STEP_FACES),
+            _ck._scan(V, F, near, part_is_query, hits, True, begin, min(len(hits), begin + CROSSING_STEP_FACES),
                       part, *grid, counts, pairs, offsets)
         found.append(pairs)
     pairs = np.concatenate(found) if found else none
