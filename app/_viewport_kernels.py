@@ -32,7 +32,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_VECTOR_FLAGS
-from curlsculpt.core.geometry._kernels import _face_edges, _join
+from curlsculpt.core.geometry._kernels import _face_edges, _group_fan
 
 # Cephes' atan (S. L. Moshier, atan.c): atan(t) = t + t^3 P(t^2) / Q(t^2) on [-0.42, 0.66] after
 # reducing t > tan(3 pi / 8) by pi/2 - atan(1 / t) and t > 0.66 by pi/4 + atan((t - 1) / (t + 1));
@@ -238,46 +238,7 @@ def render_mesh(vertices, faces, fn, ang0, ang1, ang2, rec, start, order, parent
         vid[v] = -1
         lo = start[v]
         hi = lo + int(rec[v, 7])
-        for p in range(lo, hi):
-            parent[p] = p
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            zero_f = fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0
-            for q in range(p + 1, hi):
-                c2 = order[q]
-                g = c2 // 3
-                k = c2 - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if not (ga == a or ga == b or gb == a or gb == b):
-                    continue
-                zero_g = fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0
-                dot = fn[f, 0] * fn[g, 0] + fn[f, 1] * fn[g, 1] + fn[f, 2] * fn[g, 2]
-                if not (zero_f or zero_g) and dot >= cos_feature:
-                    _join(parent, p, q)
-        # A face without area has no normal: it must not bridge a crease,
-        # so it joins one neighbour's group afterwards (its angle weight is 0).
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            if not (fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0):
-                continue
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            for q in range(lo, hi):
-                g = order[q] // 3
-                k = order[q] - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if q != p and (ga == a or ga == b or gb == a or gb == b) and not (
-                        fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0):
-                    _join(parent, p, q)
-                    break
+        _group_fan(faces, fn, order, lo, hi, parent, cos_feature)
         r0 = r
         for p in range(lo, hi):
             x = p

@@ -187,6 +187,56 @@ def _join(parent, p, q):
         parent[max(x, y)] = min(x, y)
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _group_fan(faces, fn, order, lo, hi, parent, cos_feature):
+    """Union-find groups of one vertex's corners ``order[lo:hi]`` (corner ids 3 f + j) in ``parent[lo:hi]``.
+
+    Two corners whose faces share an edge of the fan join when their unit
+    normals ``fn`` meet within the feature angle (``dot >= cos_feature``);
+    a face without area (zero normal) joins one neighbour afterwards.
+    """
+    for p in range(lo, hi):
+        parent[p] = p
+    for p in range(lo, hi):
+        c = order[p]
+        f = c // 3
+        j = c - 3 * f
+        a = faces[f, (j + 1) % 3]
+        b = faces[f, (j + 2) % 3]
+        zero_f = fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0
+        for q in range(p + 1, hi):
+            c2 = order[q]
+            g = c2 // 3
+            k = c2 - 3 * g
+            ga = faces[g, (k + 1) % 3]
+            gb = faces[g, (k + 2) % 3]
+            if not (ga == a or ga == b or gb == a or gb == b):
+                continue
+            zero_g = fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0
+            dot = fn[f, 0] * fn[g, 0] + fn[f, 1] * fn[g, 1] + fn[f, 2] * fn[g, 2]
+            if not (zero_f or zero_g) and dot >= cos_feature:
+                _join(parent, p, q)
+    # A face without area has no normal: it must not bridge a crease,
+    # so it joins one neighbour's group afterwards (its angle weight is 0).
+    for p in range(lo, hi):
+        c = order[p]
+        f = c // 3
+        if not (fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0):
+            continue
+        j = c - 3 * f
+        a = faces[f, (j + 1) % 3]
+        b = faces[f, (j + 2) % 3]
+        for q in range(lo, hi):
+            g = order[q] // 3
+            k = order[q] - 3 * g
+            ga = faces[g, (k + 1) % 3]
+            gb = faces[g, (k + 2) % 3]
+            if q != p and (ga == a or ga == b or gb == a or gb == b) and not (
+                    fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0):
+                _join(parent, p, q)
+                break
+
+
 @nb.njit(**NUMBA_FLAGS)
 def crease_split(vertices, faces, cos_feature, cos_half):
     """Render vertices, faces and unit normals with vertices split along creases.
@@ -251,46 +301,7 @@ def crease_split_from_frames(faces, n, fn, ang, cos_feature, cos_half):
                     rid[order[p]] = r
                 r += 1
             continue
-        for p in range(lo, hi):
-            parent[p] = p
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            zero_f = fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0
-            for q in range(p + 1, hi):
-                c2 = order[q]
-                g = c2 // 3
-                k = c2 - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if not (ga == a or ga == b or gb == a or gb == b):
-                    continue
-                zero_g = fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0
-                dot = fn[f, 0] * fn[g, 0] + fn[f, 1] * fn[g, 1] + fn[f, 2] * fn[g, 2]
-                if not (zero_f or zero_g) and dot >= cos_feature:
-                    _join(parent, p, q)
-        # A face without area has no normal: it must not bridge a crease,
-        # so it joins one neighbour's group afterwards (its angle weight is 0).
-        for p in range(lo, hi):
-            c = order[p]
-            f = c // 3
-            if not (fn[f, 0] == 0.0 and fn[f, 1] == 0.0 and fn[f, 2] == 0.0):
-                continue
-            j = c - 3 * f
-            a = faces[f, (j + 1) % 3]
-            b = faces[f, (j + 2) % 3]
-            for q in range(lo, hi):
-                g = order[q] // 3
-                k = order[q] - 3 * g
-                ga = faces[g, (k + 1) % 3]
-                gb = faces[g, (k + 2) % 3]
-                if q != p and (ga == a or ga == b or gb == a or gb == b) and not (
-                        fn[g, 0] == 0.0 and fn[g, 1] == 0.0 and fn[g, 2] == 0.0):
-                    _join(parent, p, q)
-                    break
+        _group_fan(faces, fn, order, lo, hi, parent, cos_feature)
         for p in range(lo, hi):
             x = p
             while parent[x] != x:
