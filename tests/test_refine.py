@@ -398,3 +398,47 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
         cleared, crossing, wrong = tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
         assert crossing > 1000 and wrong == 0
         assert cleared > 0.4 * (n - crossing)
+
+
+def test_the_flip_crossing_prefilter_does_not_clear_pairs_with_a_face_flat_to_rounding():
+    """Regression: _pair_apart read the plane of a face flat to rounding (its normal is noise) or with a
+    corner next to the shared vertex, and cleared pairs the pair test finds crossing (libigl's
+    tolerances act there): a face whose edge opposite the shared vertex passes through it, one with
+    a corner within 1e-12 of it, and a pair sharing an edge whose other face is collinear."""
+    import numba
+
+    from curlsculpt.core import constants as c
+    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
+    from curlsculpt.core.sculpt._kernels import _pair_apart
+
+    @numba.njit
+    def wrong(V, pairs, sin2):
+        out = np.zeros(2, np.int64)                 # (crossing, cleared and crossing), both orders
+        for k in range(pairs.shape[0]):
+            for fi, fj in (((pairs[k, 0], pairs[k, 1], pairs[k, 2]), (pairs[k, 3], pairs[k, 4], pairs[k, 5])),
+                           ((pairs[k, 3], pairs[k, 4], pairs[k, 5]), (pairs[k, 0], pairs[k, 1], pairs[k, 2]))):
+                P, Q = _face_points(V, fi), _face_points(V, fj)
+                cross = pair_crosses(fi, fj, P, Q)
+                out[0] += cross
+                out[1] += cross and _pair_apart(fi, fj, P, Q, sin2)
+        return out
+
+    rng = np.random.default_rng(11)
+    n = 10000
+    base = 6 * np.arange(n)[:, None]
+    noise = 10.0 ** rng.uniform(-18, -12, (n, 1))
+    for case in ("through the shared vertex", "next to the shared vertex", "collinear across an edge"):
+        V = rng.standard_normal((n, 6, 3))
+        corners = [0, 1, 2, 0, 3, 4]
+        V[:, 0] = 0.0                                            # the shared vertex
+        if case == "through the shared vertex":                  # P = (s, p1, p2): s on the edge p1 p2
+            V[:, 2] = -V[:, 1] * rng.uniform(0.1, 2.0, (n, 1)) + noise * rng.standard_normal((n, 3))
+        elif case == "next to the shared vertex":
+            V[:, 2] = noise * 1e4 * rng.standard_normal((n, 3))
+        else:                                                    # P = (v0, v1, v2) on a line, Q across v0 v1
+            corners = [0, 1, 2, 1, 0, 3]
+            V[:, 0] = rng.standard_normal((n, 3))
+            V[:, 2] = V[:, 0] + rng.uniform(-1.0, 2.0, (n, 1)) * (V[:, 1] - V[:, 0]) + noise * rng.standard_normal((n, 3))
+        crossing, cleared = wrong(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
+        assert crossing > 50, case
+        assert cleared == 0, case

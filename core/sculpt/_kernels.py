@@ -347,6 +347,37 @@ def _side_apart(P, sp, Q, sq, sin2):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _well_shaped(P, sin2):
+    """Is every angle of the triangle ``P`` more than arcsin(sqrt(sin2)) from 0 and pi?
+
+    Then its normal (from any corner) is well defined and its opposite
+    edges stay clear of its corners: the planes :func:`_pair_apart` reads
+    mean something.  (``|n|^2`` against the two longest edges: the
+    smallest angle's sine.)
+    """
+    l0 = (P[1][0] - P[0][0]) ** 2 + (P[1][1] - P[0][1]) ** 2 + (P[1][2] - P[0][2]) ** 2
+    l1 = (P[2][0] - P[1][0]) ** 2 + (P[2][1] - P[1][1]) ** 2 + (P[2][2] - P[1][2]) ** 2
+    l2 = (P[0][0] - P[2][0]) ** 2 + (P[0][1] - P[2][1]) ** 2 + (P[0][2] - P[2][2]) ** 2
+    nx, ny, nz = _tuple_normal(P)
+    return (nx * nx + ny * ny + nz * nz) * min(l0, l1, l2) > sin2 * l0 * l1 * l2
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _edges_at_comparable(P, sp, Q, sq, sin2):
+    """Are the four edges at the shared vertex (P's corner ``sp``, Q's ``sq``) each at least
+    sqrt(sin2) of the longest of them?"""
+    s = P[sp]
+    lo = np.inf
+    hi = 0.0
+    for e in range(4):
+        q = P[(sp + 1 + e) % 3] if e < 2 else Q[(sq + e - 1) % 3]
+        l2 = (q[0] - s[0]) ** 2 + (q[1] - s[1]) ** 2 + (q[2] - s[2]) ** 2
+        lo = min(lo, l2)
+        hi = max(hi, l2)
+    return lo > sin2 * hi
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _pair_apart(fi, fj, P, Q, sin2):
     """A cheap sufficient test that faces ``fi``, ``fj`` (corners ``P``, ``Q``) do not cross.
 
@@ -355,7 +386,13 @@ def _pair_apart(fi, fj, P, Q, sin2):
     on one side of the other's plane, clear of it (:func:`_side_apart`; the
     pair test's tolerances act only within about 1e-8 of the shared vertex
     or plane).  Sharing an edge: their normals agree (positive dot; the
-    pair test needs them opposite).  Otherwise False (the full test decides).
+    pair test needs them opposite).  Sharing a vertex or an edge, only
+    between faces whose every angle is clear of 0 and pi
+    (:func:`_well_shaped`), and for a vertex with edges of comparable
+    lengths there (:func:`_edges_at_comparable`): a face flat to rounding
+    has a normal of noise, and one with a corner next to the shared vertex
+    lies within the pair test's tolerances of it.  Otherwise False (the
+    full test decides).
     """
     k = 0
     si = 0
@@ -372,7 +409,11 @@ def _pair_apart(fi, fj, P, Q, sin2):
                     max(Q[0][a], Q[1][a], Q[2][a]) < min(P[0][a], P[1][a], P[2][a]):
                 return True
         return False
+    if (k == 1 or k == 2) and not (_well_shaped(P, sin2) and _well_shaped(Q, sin2)):
+        return False
     if k == 1:
+        if not _edges_at_comparable(P, si, Q, sj, sin2):
+            return False
         return _side_apart(P, si, Q, sj, sin2) or _side_apart(Q, sj, P, si, sin2)
     if k == 2:
         # Sharing an edge, they cross only when folded flat onto each other
