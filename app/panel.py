@@ -133,6 +133,7 @@ class Panel(QtWidgets.QScrollArea):
                                     "target file's own units; a target far from the default slab's size "
                                     "scales the defaults by a power of ten")
         self._scale_of = None
+        self._sized = (None, 0.0)          # (tool, its size): see _size_of
         self._show_scale(c)
         form.addRow(self.scale_label)
         row = QtWidgets.QHBoxLayout()
@@ -286,7 +287,7 @@ class Panel(QtWidgets.QScrollArea):
     def _size_of(self, tool) -> float:
         """:func:`tool_size` of ``tool``, kept for the tool last asked about (sync runs every frame,
         and the size is a pass over the tool's vertices: 1.5 ms for the subdivided foot)."""
-        if getattr(self, "_sized", (None,))[0] is not tool:
+        if self._sized[0] is not tool:
             self._sized = (tool, tool_size(tool))
         return self._sized[1]
 
