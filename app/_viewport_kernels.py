@@ -32,7 +32,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_VECTOR_FLAGS
-from curlsculpt.core.geometry._kernels import _face_edges, _group_fan
+from curlsculpt.core.geometry._kernels import _face_edges, _group_fan, _root
 
 # Cephes' atan (S. L. Moshier, atan.c): atan(t) = t + t^3 P(t^2) / Q(t^2) on [-0.42, 0.66] after
 # reducing t > tan(3 pi / 8) by pi/2 - atan(1 / t) and t > 0.66 by pi/4 + atan((t - 1) / (t + 1));
@@ -241,9 +241,7 @@ def render_mesh(vertices, faces, fn, ang0, ang1, ang2, rec, start, order, parent
         _group_fan(faces, fn, order, lo, hi, parent, cos_feature)
         r0 = r
         for p in range(lo, hi):
-            x = p
-            while parent[x] != x:
-                x = parent[x]
+            x = _root(parent, p)
             if x == p:
                 gid[p] = r
                 src[r] = v

@@ -175,14 +175,19 @@ def _cross(vertices, p, q, r):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _join(parent, p, q):
-    """Union of the groups of p and q (union-find; the smaller root wins)."""
+def _root(parent, p):
+    """The root of p's group (union-find)."""
     x = p
     while parent[x] != x:
         x = parent[x]
-    y = q
-    while parent[y] != y:
-        y = parent[y]
+    return x
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _join(parent, p, q):
+    """Union of the groups of p and q (union-find; the smaller root wins)."""
+    x = _root(parent, p)
+    y = _root(parent, q)
     if x != y:
         parent[max(x, y)] = min(x, y)
 
@@ -303,9 +308,7 @@ def crease_split_from_frames(faces, n, fn, ang, cos_feature, cos_half):
             continue
         _group_fan(faces, fn, order, lo, hi, parent, cos_feature)
         for p in range(lo, hi):
-            x = p
-            while parent[x] != x:
-                x = parent[x]
+            x = _root(parent, p)
             if x == p:
                 gid[p] = r
                 src[r] = v
