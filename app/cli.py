@@ -336,6 +336,8 @@ def cmd_bench(args) -> int:
         write_docs_table,
     )
 
+    if args.field is not None and not args.integrity:
+        raise ValueError("--field goes with --integrity (the field every integrity case plays with)")
     if args.table1:
         return cmd_table1(args)
 
@@ -391,9 +393,9 @@ def cmd_bench(args) -> int:
         write_docs("soak", [result], [k for k in result if k != "exception_samples"])
         return 0
     if args.integrity:
-        rows = integrity_table()
+        rows = integrity_table(**({} if args.field is None else {"field": args.field}))
         return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
-                           "off_surface", "stopped",
+                           "off_surface", "stopped", "crossings_resolved", "spike_ratio", "pit_open",
                            "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "first_crossing_frame",
                            "check_ms_per_frame"], "integrity")
     if args.drag_table:
@@ -667,6 +669,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--integrity", action="store_true",
                        help="the strokes that used to cross: crossings after each (exact), drift, growth, cost, "
                             "and the per-frame check's first crossing frame")
+    bench.add_argument("--field", choices=["paper", "lever"], default=None,
+                       help="--integrity: the field every case plays with (paper: the paper's; lever: its band "
+                            "widens with the lever); default: the scenes' own")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
     bench.add_argument("--table1", action="store_true",

@@ -14,8 +14,20 @@ import numpy as np
 from curlsculpt.core.flow.motion import Pose
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
-from curlsculpt.core.geometry.shapes import earth_slab
-from curlsculpt.core.scenes import drag_stroke, make_target, press_stroke, run_drag, run_footprint, run_press, run_print
+from curlsculpt.core.geometry.shapes import box_grid, earth_slab
+from curlsculpt.core.scenes import (
+    _session_figures,
+    aim_site,
+    drag_stroke,
+    highest_under,
+    make_target,
+    press_stroke,
+    run_drag,
+    run_footprint,
+    run_press,
+    run_print,
+    surface_height,
+)
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
@@ -318,27 +330,167 @@ def write_docs_table(path, name: str, table: str) -> None:
     write_atomically(path, lambda fh: fh.write(new), mode="w")
 
 
+#: ``press-grid-3x3``: nine presses of the default sphere, 0.06 deep (below the untouched top), in a
+#: 3 x 3 grid 0.36 apart centred on the target's middle; 60 frames each (30 down engaged, 30 up lifted).
+GRID_PRESS = {"rows": 3, "spacing": 0.36, "depth": 0.06, "frames": 60}
+
+#: ``spin-foot-270-thin``: the thin target, a closed 2 x 2 box 0.33 thick (``box_grid`` with 44 x 44
+#: x 6 cells: 9,856 triangles), its top at z = 0.
+THIN_TARGET = {"extent": (2.0, 2.0, 0.33), "counts": (44, 44, 6)}
+
+#: ``press-deep-0.45``: the default slab's top (2 x 2, 76 squares a side) 1.0 thick instead of 0.5,
+#: so a press 0.45 deep leaves 0.55 of slab under the sphere (the default slab would leave 0.05,
+#: less than R).
+DEEP_SLAB = {"n": 76, "size": 2.0, "thickness": 1.0}
+
+#: ``pit_open``: a pit is open when the vertical line at its centre goes at least this share of the
+#: press depth below the untouched top before it meets the surface.
+PIT_OPEN_SHARE = 0.8
+
+
+def grid_centres(rows: int = 3, spacing: float = 0.36, centre=(0.0, 0.0)) -> np.ndarray:
+    """(rows * rows, 2) float64: the (x, y) of a square grid ``spacing`` apart centred on ``centre``.
+
+    Row by row: x varies fastest, then y, both increasing.
+    """
+    if int(rows) != rows or rows < 1:
+        raise ValueError(f"rows must be a positive integer, got {rows!r}")
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"spacing must be a positive length, got {spacing!r}")
+    offsets = (np.arange(int(rows)) - (int(rows) - 1) / 2.0) * float(spacing)
+    X, Y = np.meshgrid(offsets, offsets, indexing="xy")
+    return np.column_stack([X.ravel(), Y.ravel()]) + np.asarray(centre, dtype=np.float64)[:2]
+
+
+def thin_target(extent=THIN_TARGET["extent"], counts=THIN_TARGET["counts"]) -> tuple[np.ndarray, np.ndarray]:
+    """The thin figure of ``spin-foot-270-thin``: a closed box (:func:`box_grid`), its top at z = 0.
+
+    Centred on the z axis in x and y, so a headless scene aims at its middle; ``extent[2]`` thick
+    (z from ``-extent[2]`` to 0).  Returns (vertices (n, 3) float64, faces (m, 3) int64, outward).
+    """
+    v, f = box_grid(extent, counts)
+    v = v - np.array([0.0, 0.0, v[:, 2].max()])
+    return np.ascontiguousarray(v), f
+
+
+def deep_slab() -> tuple[np.ndarray, np.ndarray]:
+    """The slab of ``press-deep-0.45``: :func:`earth_slab` with :data:`DEEP_SLAB` (top at z = 0)."""
+    return earth_slab(DEEP_SLAB["n"], size=DEEP_SLAB["size"], thickness=DEEP_SLAB["thickness"])
+
+
+def pit_measure(vertices: np.ndarray, faces: np.ndarray, x: float, y: float, top: float,
+                depth: float, share: float = PIT_OPEN_SHARE) -> tuple[bool, float]:
+    """Whether the pit a press ``depth`` deep left at (x, y) is open: ``(pit_open, pit_depth)``.
+
+    The measure: a vertical ray cast down at (x, y) from above the mesh; its first hit is the
+    highest point where the vertical line meets the surface
+    (:func:`curlsculpt.core.scenes.surface_height`: every triangle whose projection on the xy plane
+    holds (x, y), barycentric to 1e-12 so a line through an edge or a vertex still hits; triangles
+    edge-on to the line are skipped, their neighbours hold the hit).  ``pit_depth`` is how far below
+    the untouched ``top`` that first hit lies (``inf`` if the line misses the mesh: a hole through
+    it).  The pit is open when ``pit_depth >= share * depth`` (default 0.8): the ray reaches the
+    pit's floor (about ``top - depth``), not a mound or a lid of material closed over it.
+    """
+    if not (np.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be a positive number, got {depth!r}")
+    hit = surface_height(np.asarray(vertices, dtype=np.float64), np.asarray(faces), float(x), float(y))
+    pit_depth = float("inf") if not np.isfinite(hit) else float(top - hit)
+    return bool(pit_depth >= share * depth), pit_depth
+
+
+def press_grid(rows: int = GRID_PRESS["rows"], spacing: float = GRID_PRESS["spacing"],
+               depth: float = GRID_PRESS["depth"], frames: int = GRID_PRESS["frames"], R: float = 0.1,
+               target="slab", check_crossings: bool = False, **session_kw) -> dict:
+    """The default sphere pressed ``rows x rows`` times in a grid, one session, each press lifted.
+
+    The presses go row by row over :func:`grid_centres` around the target's middle
+    (:func:`curlsculpt.core.scenes.aim_site`).  Each comes down engaged from ``1.05 R`` above the
+    highest point under the tool (the rims the earlier presses raised), to ``depth`` below the
+    untouched top, and lifts disengaged in the same session (:func:`press_stroke` with ``rim``);
+    between presses the lifted tool moves to the next start in one disengaged frame.
+    ``session_kw`` go to :class:`SculptSession` (``field=...``).
+
+    Returns :func:`play_stroke`'s figures plus ``presses``, ``spike_height`` (the highest point of
+    the result above the untouched top), ``spike_ratio`` (that over ``depth``),
+    ``crossings_resolved`` (summed over the frames' StepStats, 0 where they have none) and the
+    ``session``.
+    """
+    vertices, faces, _ = make_target(target)
+    spec = make_tool("sphere", max_band=max(R, 0.2))
+    x0, y0, top = aim_site(vertices, spec.sdf.bounding_radius)
+    session, stats, stopped = None, [], None
+    for x, y in grid_centres(rows, spacing, (x0, y0)):
+        rim = 0.0 if session is None else max(0.0, highest_under(session.vertices, x, y,
+                                                                 spec.sdf.bounding_radius) - top)
+        stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(spec, R, depth, frames, xy=(x, y), rim=rim)]
+        if session is None:
+            session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff="paper",
+                                    remesher=Remesher(spec.sdf.spacing), check_crossings=check_crossings,
+                                    **session_kw)
+        else:
+            stats.append(session.step(stroke[0][0], False))
+        for pose, on in stroke[1:]:
+            stats.append(session.step(pose, on))
+            stopped = stopped or session.stroke_stopped
+    spike = float(session.vertices[:, 2].max() - top)
+    return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
+            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            "presses": int(rows) ** 2, "press_depth": float(depth), "spike_height": spike,
+            "spike_ratio": spike / float(depth),
+            "crossings_resolved": int(sum(getattr(s, "crossings_resolved", 0) for s in stats)),
+            "session": session}
+
+
+def press_deep(depth: float = 0.45, check_crossings: bool = False, **kw) -> dict:
+    """The default sphere pressed ``depth`` into :func:`deep_slab` and lifted: it must leave an open pit.
+
+    :func:`run_press`'s figures plus ``pit_open`` and ``pit_depth`` (:func:`pit_measure` at the
+    press centre, against the slab's top before the press).  ``kw`` go to :func:`run_press`.
+    """
+    vertices, faces = deep_slab()
+    r = run_press(target=(vertices, faces), depth=depth, check_crossings=check_crossings, **kw)
+    s = r["session"]
+    r["pit_open"], r["pit_depth"] = pit_measure(s.vertices, s.faces, *r["aim"], float(vertices[:, 2].max()), depth)
+    return r
+
+
 #: The strokes of ``curlsculpt bench --integrity``: (name, what it plays).
 #: Each is a stroke a user can make with the defaults (R = 0.1, paper
-#: falloff unless a print scene says otherwise).
+#: falloff unless a print scene says otherwise).  A case takes the check flag
+#: and keywords for the scene it plays (``field=...``, see :func:`integrity_table`).
 INTEGRITY_CASES = (
-    ("press-foot", lambda c: run_press(tool="foot", check_crossings=c)),
-    ("press-bunny", lambda c: run_press(tool="bunny", check_crossings=c)),
-    ("spin-sphere-0.03-180", lambda c: run_drag(depth=0.03, distance=0.0, spin_deg=180.0, check_crossings=c)),
-    ("spin-sphere-0.05-60", lambda c: run_drag(depth=0.05, distance=0.0, spin_deg=60.0, check_crossings=c)),
-    ("drag-bunny-0.085", lambda c: run_drag(tool="bunny", depth=0.085, distance=0.6, check_crossings=c)),
-    ("drag-sphere-R-deep", lambda c: run_drag(depth=0.1, distance=0.6, check_crossings=c)),
-    ("drag-sphere-0.15", lambda c: run_drag(depth=0.15, distance=0.6, check_crossings=c)),
-    ("footprint-on-handprint", lambda c: _print_on_print(("handprint", "footprint"), c)),
-    ("three-footprints", lambda c: _print_on_print(("footprint",) * 3, c)),
+    ("press-foot", lambda c, **kw: run_press(tool="foot", check_crossings=c, **kw)),
+    ("press-bunny", lambda c, **kw: run_press(tool="bunny", check_crossings=c, **kw)),
+    ("spin-sphere-0.03-180", lambda c, **kw: run_drag(depth=0.03, distance=0.0, spin_deg=180.0, check_crossings=c,
+                                                      **kw)),
+    ("spin-sphere-0.05-60", lambda c, **kw: run_drag(depth=0.05, distance=0.0, spin_deg=60.0, check_crossings=c,
+                                                     **kw)),
+    ("drag-bunny-0.085", lambda c, **kw: run_drag(tool="bunny", depth=0.085, distance=0.6, check_crossings=c, **kw)),
+    ("drag-sphere-R-deep", lambda c, **kw: run_drag(depth=0.1, distance=0.6, check_crossings=c, **kw)),
+    ("drag-sphere-0.15", lambda c, **kw: run_drag(depth=0.15, distance=0.6, check_crossings=c, **kw)),
+    ("footprint-on-handprint", lambda c, **kw: _print_on_print(("handprint", "footprint"), c, **kw)),
+    ("three-footprints", lambda c, **kw: _print_on_print(("footprint",) * 3, c, **kw)),
+    # The open hand dragged about R deep (0.092) and 0.365 along +x on the default slab.
+    ("drag-hand-R-deep", lambda c, **kw: run_drag(tool="hand", depth=0.092, distance=0.365, R=0.1,
+                                                  check_crossings=c, **kw)),
+    # Nine sphere presses 0.06 deep, 0.36 apart (GRID_PRESS), in one session.
+    ("press-grid-3x3", lambda c, **kw: press_grid(check_crossings=c, **kw)),
+    # The left foot spun 270 degrees about the vertical, 0.08 deep, in the middle of the thin target.
+    ("spin-foot-270-thin", lambda c, **kw: run_drag(tool="foot", target=thin_target(), depth=0.08, distance=0.0,
+                                                    spin_deg=270.0, check_crossings=c, **kw)),
+    # The sphere pressed 0.45 deep (past its radius, 0.3) into the 1.0-thick slab and lifted.
+    ("press-deep-0.45", lambda c, **kw: press_deep(0.45, check_crossings=c, **kw)),
 )
 
+#: Columns a case adds to its integrity row when its scene reports them.
+INTEGRITY_EXTRAS = ("spike_height", "spike_ratio", "pit_open", "pit_depth")
 
-def _print_on_print(scenes, check_crossings: bool) -> dict:
+
+def _print_on_print(scenes, check_crossings: bool, **kw) -> dict:
     """Print scenes played one after the other at the same spot, each on the last one's result."""
     target, first, splits = "slab", None, 0
     for scene in scenes:
-        result = run_print(scene, target=target, check_crossings=check_crossings)
+        result = run_print(scene, target=target, check_crossings=check_crossings, **kw)
         first = first or result
         splits += result["splits"]
         s = result["session"]
@@ -348,30 +500,38 @@ def _print_on_print(scenes, check_crossings: bool) -> dict:
     return result
 
 
-def integrity_table(check_crossings: bool = True, names=None) -> list[dict]:
+def integrity_table(check_crossings: bool = True, names=None, field: str | None = None) -> list[dict]:
     """Every :data:`INTEGRITY_CASES` stroke: crossings after it (exact predicates), drift, growth, cost.
 
     Columns: triangles before and after, drift, crossing pairs after the
     stroke, closed and manifold, the vertices off the exact surface
     (``SculptSession.off_surface``), whether the engine stopped the stroke,
+    ``crossings_resolved`` (the scene's count, 0 where it reports none),
     engine ms per engaged frame (median and
     max, the crossing check excluded), and with ``check_crossings`` the
     frames that left crossings, the first such frame and the check's
-    median ms per frame.  ``names`` picks cases by name.
+    median ms per frame; a case's own measures (:data:`INTEGRITY_EXTRAS`:
+    ``spike_height`` and ``spike_ratio`` of the press grid, ``pit_open`` and
+    ``pit_depth`` of the deep press) where it has them.  ``names`` picks
+    cases by name.  ``field`` (``"paper"`` or ``"lever"``) goes to every
+    case's scene; None leaves the scene's default (the keyword is not passed).
     """
+    kw = {} if field is None else {"field": field}
     rows = []
     for name, play in INTEGRITY_CASES:
         if names and name not in names:
             continue
-        r = play(check_crossings)
+        r = play(check_crossings, **kw)
         s = r.pop("session")
         rows.append({"case": name, "tris_before": r["tris_before"], "tris_after": r["tris_after"],
                      "drift_pct": r["drift_pct"], "crossings": int(len(self_intersections(s.vertices, s.faces))),
                      "closed_manifold": not closed_manifold_problems(s.vertices, s.faces),
                      "off_surface": r["off_surface"], "stopped": bool(r["stopped"]),
+                     "crossings_resolved": int(r.get("crossings_resolved", 0) or 0),
                      "engine_ms_per_frame": r["engine_ms_per_frame"], "max_frame_ms": r["max_frame_ms"],
                      **{k: r[k] for k in ("crossing_frames", "first_crossing_frame", "check_ms_per_frame")
-                        if k in r}})
+                        if k in r},
+                     **{k: r[k] for k in INTEGRITY_EXTRAS if k in r}})
     return rows
 
 
@@ -403,8 +563,6 @@ def repeated_drags(remesher: Remesher, strokes: int = 8, n: int = 76, depth: flo
     tool's start (the ridge the last stroke left).  Returns the session,
     the triangles after each stroke and the slowest frame (ms).
     """
-    from curlsculpt.core.scenes import highest_under
-
     v, f = earth_slab(n)
     spec = make_tool("sphere", max_band=0.2)
     R = 0.1
