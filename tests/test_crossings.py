@@ -432,6 +432,126 @@ def test_folded_flat_pair_inside_a_mesh():
 
 
 # --------------------------------------------------------------------------
+# Issue 22: one crossing count (find_crossings and libigl, pair for pair)
+# --------------------------------------------------------------------------
+
+
+def _fold_onto(a, b, c, angle, s=0.3, r=0.7):
+    """A corner ``d`` for the face (b, a, d) across edge a-b of (a, b, c), folded back over (a, b, c)
+    to ``angle`` rad off flat (0: flat onto it), at ``s`` along the edge and ``r`` of c's height."""
+    e = (b - a) / np.linalg.norm(b - a)
+    u = (c - a) - np.dot(c - a, e) * e
+    height = np.linalg.norm(u)
+    u /= height
+    w = np.cross(e, u)
+    return a + s * (b - a) + r * height * (np.cos(angle) * u + np.sin(angle) * w)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e-2, 1.0, 1e2, 1e3])
+@pytest.mark.parametrize("angle", [0.0, 1e-10, 1e-6, 1e-3, 1.0, 2.0])
+def test_edge_sharing_folded_pair_counts_as_libigl(scale, angle):
+    """Regression (issue 22): on a saved mesh find_crossings found 4 pairs where libigl found 2, the
+    extra two faces on one edge, [8504, 8506, 2133] and [8506, 8504, 2132], folded onto each other.
+
+    The shared-edge test scaled the edge's unit vector by the square of its largest coordinate
+    (o / r * w for Eigen's stableNormalized o / (r * w)), and with it the sine of the fold angle: on
+    edges shorter than 1, pairs folded far past libigl's 1e-8 rad counted as crossing (every pair
+    folded past 90 degrees at edges of 1e-4), on longer ones pairs folded flat were missed.  A pair
+    crosses when folded to within 1e-8 rad of flat, at every scale."""
+    rng = np.random.default_rng(int(1e3 * angle) + int(np.log10(scale)) + 7)
+    rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    a, b, c = np.array([[0.0, 0.0, 0.0], [1.0, 0.1, 0.0], [0.2, 0.9, 0.0]]) @ rot.T
+    V = np.array([a, b, c, _fold_onto(a, b, c, angle)]) * scale + 3.0 * scale
+    F = np.array([[0, 1, 2], [1, 0, 3]], dtype=np.int64)        # one edge, opposite directions, as reported
+    ref = igl_pairs(V, F)
+    assert (len(ref) == 1) == (angle < 1e-8), "libigl changed its mind"
+    assert_same(itg.find_crossings(V, F), ref)
+    assert_same(itg.find_crossings(V, F, query=[1], pause=lambda: None), ref)
+
+
+def test_edge_sharing_folds_inside_a_mesh_of_short_edges_count_as_libigl():
+    """The reported case inside a closed mesh of short edges (about 0.01): one neighbour folded flat
+    onto its face (crossing), another folded 1e-6 rad off flat (libigl: not crossing; it used to
+    count), and the pairs sharing a vertex around them; the global check, a local one, in paused
+    steps and on threads."""
+    V, F = icosphere(3)
+    V = V * 0.05
+    folded = []
+    for f0, angle in ((0, 0.0), (200, 1e-6)):
+        a, b, c = F[f0]
+        g = [i for i in range(len(F)) if i != f0 and a in F[i] and b in F[i]][0]
+        d = [x for x in F[g] if x not in (a, b)][0]
+        V[d] = _fold_onto(V[a], V[b], V[c], angle, s=0.4, r=0.5)
+        folded.append((min(f0, g), max(f0, g)))
+    ref = igl_pairs(V, F)
+    pairs = set(map(tuple, ref.tolist()))
+    assert folded[0] in pairs and folded[1] not in pairs
+    assert_same(itg.find_crossings(V, F), ref)
+    assert_same(itg.find_crossings(V, F, parallel=True), ref)
+    assert_same(itg.find_crossings(V, F, pause=lambda: None), ref)
+    q = np.array(sorted(set(folded[0]) | set(folded[1])))
+    assert_same(itg.find_crossings(V, F, query=q), involving(ref, q))
+    assert_same(itg.find_crossings(V, F, query=q, pause=lambda: None), involving(ref, q))
+
+
+def _random_mesh(rng, mode):
+    """A small closed mesh made to cross itself, at a random scale and offset."""
+    V, F = icosphere(1) if rng.random() < 0.6 else cube_mesh(2)
+    V = V.copy()
+    e = mean_edge(V, F)
+    if mode == "noise":
+        V += rng.normal(size=V.shape) * e * rng.uniform(0.2, 1.5)
+    elif mode == "crumple":
+        V *= 1 + 0.5 * np.sin(rng.uniform(2, 9) * V[:, [1]]) * np.cos(rng.uniform(2, 9) * V[:, [2]])
+        V += rng.normal(size=V.shape) * e * 0.3
+    elif mode == "drag":                               # vertices dragged through the far side
+        for v in rng.integers(len(V), size=int(rng.integers(1, 4))):
+            V[v] *= 1.0 - rng.uniform(0.5, 2.5)
+    elif mode == "fold":                               # neighbours folded back onto faces, flat to 1e-6 rad
+        for f0 in rng.integers(len(F), size=int(rng.integers(1, 5))):
+            a, b, c = F[f0]
+            g = [i for i in np.flatnonzero((F == a).any(1) & (F == b).any(1)) if i != f0][0]
+            d = [x for x in F[g] if x not in (a, b)][0]
+            V[d] = _fold_onto(V[a], V[b], V[c], rng.choice([0.0, 1e-10, 1e-7, 1e-6, 1e-3]) * rng.choice([-1, 1]),
+                              s=rng.uniform(0.1, 0.9), r=rng.uniform(0.2, 1.5))
+    elif mode == "lattice":                            # exact coplanar and collinear corners
+        V = np.round((V + rng.normal(size=V.shape) * e * 0.7) * 8.0) / 8.0
+    elif mode == "flattened":                          # a cap pressed flat onto z = 0, spread in the plane
+        sel = V[:, 2] > rng.uniform(-0.5, 0.5)
+        V[sel, 2] = 0.0
+        V[sel, :2] += rng.normal(size=(int(sel.sum()), 2)) * e * rng.uniform(0.0, 1.5)
+    scale = 10.0 ** rng.integers(-4, 4)
+    return np.ascontiguousarray(V * scale + rng.choice([0.0, 10.0]) * scale), F
+
+
+def test_random_crossing_meshes_agree_with_libigl_pair_for_pair():
+    """Small closed meshes crumpled, dragged through themselves, folded onto their neighbours,
+    snapped to a lattice or pressed flat, at scales 1e-4 to 1e3: find_crossings reports libigl's
+    pairs, globally and (every fourth mesh) for a random query, with candidates, in paused steps
+    and on threads.  (Before issue 22's fix 51 of these 240 meshes disagreed, all on
+    pairs sharing an edge.)"""
+    modes = ["noise", "crumple", "drag", "fold", "lattice", "flattened"]
+    kinds = np.zeros(3, dtype=np.int64)                # crossing pairs sharing 0, 1, 2 vertices
+    for seed in range(240):
+        rng = np.random.default_rng(seed)
+        V, F = _random_mesh(rng, modes[seed % len(modes)])
+        ref = igl_pairs(V, F)
+        assert_same(itg.find_crossings(V, F, parallel=False), ref)
+        for i, j in ref:
+            kinds[min(2, len(set(F[i]) & set(F[j])))] += 1
+        if seed % 4 == 0:
+            q = np.unique(rng.integers(len(F), size=int(rng.integers(1, len(F)))))
+            want = involving(ref, q)
+            lo, hi = V[F[q]].min(axis=(0, 1)), V[F[q]].max(axis=(0, 1))
+            cand = np.flatnonzero(np.all((V[F].min(axis=1) <= hi) & (V[F].max(axis=1) >= lo), axis=1))
+            assert_same(itg.find_crossings(V, F, query=q), want)
+            assert_same(itg.find_crossings(V, F, query=q, candidates=cand, pause=lambda: None), want)
+            assert_same(itg.find_crossings(V, F, query=q, parallel=True), want)
+            assert_same(itg.find_crossings(V, F, pause=lambda: None), ref)
+    assert kinds.min() > 20, kinds                     # all three tests were exercised, crossing
+
+
+# --------------------------------------------------------------------------
 # Input checks
 # --------------------------------------------------------------------------
 

@@ -525,13 +525,17 @@ def _shared_edge_cross(P, c, Q, eps):
     b = P[(c + 2) % 3]
     nf = _cross(_sub(a, p), _sub(b, p))
     o = _sub(b, a)
-    # Eigen's stableNormalized
+    # Eigen's stableNormalized: o / (sqrt(|o / w|^2) * w), w = max |o_i|.  The
+    # divisor is one number (not o / r * w, a vector of length w^2, which
+    # scales the angle's sine by w^2 and counted folds far past libigl's
+    # tolerance as crossings on short edges, e.g. every pair folded past
+    # 90 degrees on edges of 1e-4).
     w = max(abs(o[0]), abs(o[1]), abs(o[2]))
     ox, oy, oz = o[0] / w, o[1] / w, o[2] / w
     zz = ox * ox + oy * oy + oz * oz
     if zz > 0.0:
-        r = math.sqrt(zz)
-        o = (o[0] / r * w, o[1] / r * w, o[2] / r * w)
+        r = math.sqrt(zz) * w
+        o = (o[0] / r, o[1] / r, o[2] / r)
     theta = abs(math.atan2(_dot(o, _cross(ng, nf)), _dot(ng, nf)))
     return not (theta < math.pi - eps)
 
