@@ -15,6 +15,7 @@ import warnings
 import numpy as np
 
 from curlsculpt.core.bench import format_cell
+from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
@@ -81,7 +82,8 @@ def _print_triangles_and_volume(result: dict, after_triangles: str = "") -> None
 
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
-                  "-R": args.radius, "--falloff": args.falloff, "--band-detail": args.band_detail,
+                  "-R": args.radius, "--falloff": args.falloff, "--field": args.field,
+                  "--band-detail": args.band_detail,
                   "--stroke-triangles": args.stroke_triangles, "--at": args.at}
     given = [name for name, value in press_only.items() if value is not None]
     if given:
@@ -135,7 +137,7 @@ def cmd_run(args) -> int:
         return 2
 
     given = {k: v for k, v in dict(tool=args.tool, target=args.target, frames=args.frames,
-                                   depth=args.depth, R=args.radius, falloff=args.falloff,
+                                   depth=args.depth, R=args.radius, falloff=args.falloff, field=args.field,
                                    remesh=args.remesh, tool_size=args.tool_size,
                                    band_detail=args.band_detail, max_triangles=args.max_triangles,
                                    stroke_triangles=args.stroke_triangles, at=args.at).items()
@@ -184,7 +186,7 @@ def cmd_run(args) -> int:
 
 #: ``run`` options and the attributes they set; a scene file or an export takes none of them.
 _SCENE_OPTIONS = (("--tool", "tool"), ("--target", "target"), ("--tool-size", "tool_size"), ("--frames", "frames"),
-                  ("--depth", "depth"), ("--radius", "radius"), ("--falloff", "falloff"),
+                  ("--depth", "depth"), ("--radius", "radius"), ("--falloff", "falloff"), ("--field", "field"),
                   ("--band-detail", "band_detail"), ("--distance", "distance"), ("--spin", "spin"),
                   ("--angle", "angle"), ("--axis", "axis"), ("--region", "region"),
                   ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"), ("--at", "at"))
@@ -250,15 +252,16 @@ def cmd_scene_file(args, names) -> int:
 
 def cmd_several_tools(args) -> int:
     """``run walk`` and ``run clap``: their tools, target and motion are the scene's own."""
-    fixed = [flag for flag in _options_given(args) if flag not in ("--depth", "--radius", "--falloff")]
+    fixed = [flag for flag in _options_given(args) if flag not in ("--depth", "--radius", "--falloff", "--field")]
     if fixed:
         verb = "does" if len(fixed) == 1 else "do"
         print(f"curlsculpt: {', '.join(fixed)} {verb} not apply to {args.scene}: its tools, target and motion "
-              "are the scene's own (--depth, --radius and --falloff do)", file=sys.stderr)
+              "are the scene's own (--depth, --radius, --falloff and --field do)", file=sys.stderr)
         return 2
     if args.out:
         check_writable(args.out)
-    result = SEVERAL_TOOL_SCENES[args.scene](depth=args.depth, R=args.radius, falloff=args.falloff)
+    result = SEVERAL_TOOL_SCENES[args.scene](depth=args.depth, R=args.radius, falloff=args.falloff,
+                                             field=args.field)
     _keep_session_result(args, result)
     if args.json:
         print(to_json(result))
@@ -397,7 +400,12 @@ def cmd_bench(args) -> int:
         return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
                            "off_surface", "stopped", "crossings_resolved", "spike_ratio", "pit_open",
                            "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "first_crossing_frame",
-                           "check_ms_per_frame"], "integrity")
+                           "check_ms_per_frame"], "integrity-paper" if args.field == "paper" else "integrity")
+    if args.field_cost:
+        from curlsculpt.core.bench import field_cost_table
+        return emit(field_cost_table(), ["case", "paper_ms", "lever_ms", "ratio", "paper_max_ms", "lever_max_ms",
+                                         "paper_tris", "lever_tris", "paper_crossings", "lever_crossings"],
+                    "field-cost")
     if args.drag_table:
         return emit(drag_table(), ["scenario", "tris_before", "tris_after", "engine_ms_per_frame", "max_frame_ms",
                                    "drift_pct", "min_angle_deg", "vertices_inside_tool", "self_intersections",
@@ -598,6 +606,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--radius", "-R", type=float, default=None, help="field band radius R")
     run.add_argument("--falloff", choices=list(FALLOFFS), default=None,
                      help="field falloff (default paper; smooth for the prints)")
+    run.add_argument("--field", choices=list(constants.FIELDS), default=None,
+                     help="the field: lever (default; the band widens where the tool's motion has a long lever, "
+                          "docs/method.md) or paper (Zeng et al.'s band of one thickness R)")
     run.add_argument("--remesh", action=argparse.BooleanOptionalAction, default=True)
     run.add_argument("--band-detail", action=argparse.BooleanOptionalAction, default=None,
                      help="refine under the tool down to its SDF spacing (default: on for the prints, off for press)")
@@ -666,6 +677,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="random strokes through the app's controller: exceptions, crossings, drift")
     bench.add_argument("--strokes", type=int, default=1000, help="--soak: how many strokes (default 1000)")
     bench.add_argument("--seed", type=int, default=0, help="--soak: random seed (default 0)")
+    bench.add_argument("--field-cost", action="store_true",
+                       help="engine ms per frame of the default press and the footprint with the paper's field and "
+                            "the lever band, in the same run (docs/benchmarks.md, \"The lever band\")")
     bench.add_argument("--integrity", action="store_true",
                        help="the strokes that used to cross: crossings after each (exact), drift, growth, cost, "
                             "and the per-frame check's first crossing frame")

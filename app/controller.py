@@ -21,6 +21,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
@@ -40,6 +41,11 @@ DIRECTIONS = ("left", "right", "forward", "back", "up", "down", "turn_left", "tu
 
 #: The field radius R the window offers (scene units): the R slider's range and step.
 R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
+#: The band a tool's distance grid is built for (unit 1): the largest R or the
+#: lever band's widest, whichever is more (``SculptSession``'s ``band_max``).
+TOOL_BAND = max(R_MAX, constants.TOOL_GRID_BAND)
+#: The fields the window offers (``SculptSession(field=...)``).
+FIELD_NAMES = list(constants.FIELDS)
 
 #: R is refused below this fraction of the target's median edge length (as loaded).
 R_EDGE_FRACTION = 0.25
@@ -117,6 +123,7 @@ class SculptController:
     target : str, the built-in target name (``slab`` by default)
     R : float, field band radius
     falloff : ``"paper"`` or ``"smooth"``
+    field : ``"lever"`` (the band widens where the motion's lever is long) or ``"paper"``
     remesh : bool, adaptive remeshing after each engaged frame
     band_detail : bool, refine under the tool down to its SDF spacing (with remesh)
     speed : float, largest tool translation per tick (scene units)
@@ -125,7 +132,7 @@ class SculptController:
 
     def __init__(self, tool: ToolSpec | None = None, target: str = "slab", R: float = 0.1,
                  falloff: str = "paper", remesh: bool = True, band_detail: bool = False,
-                 speed: float = 0.01,
+                 speed: float = 0.01, field: str = constants.DEFAULT_FIELD,
                  max_turn: float = np.radians(2.0), undo_depth: int = 32):
         self.tool = tool if tool is not None else make_tool("sphere")
         #: The scene's unit (``curlsculpt.core.scenes.scene_unit`` of the target
@@ -136,6 +143,9 @@ class SculptController:
         self.tool_to_rebuild: str | None = None
         self.R = float(R)
         self.falloff = falloff
+        if field not in constants.FIELDS:
+            raise ValueError(f"field must be one of {FIELD_NAMES}, got {field!r}")
+        self.field = field
         self.remesh = bool(remesh)
         self.band_detail = bool(band_detail)
         self.speed = float(speed)
@@ -200,7 +210,7 @@ class SculptController:
         self.set_target(target)
 
     # ------------------------------------------------------------------ scene
-    def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None,
+    def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None, field=None,
                      new_target: bool = False) -> SculptSession:
         """A session on ``vertices, faces``; its remesher splits at the loaded
         target's length, or, for a ``new_target``, at one taken from this mesh."""
@@ -209,7 +219,8 @@ class SculptController:
                                 R=self.R if R is None else R,
                                 falloff=self.falloff if falloff is None else falloff,
                                 remesher=self._remesher(tool, None if new_target else self.base_length),
-                                check_crossings=False)      # checked live, off the frame's path
+                                check_crossings=False,      # checked live, off the frame's path
+                                field=self.field if field is None else field)
         if self.mirror:
             session.add_tool(self.mirror_tool(tool).sdf, self.mirrored_pose(pose))
         return session
@@ -300,7 +311,7 @@ class SculptController:
         R, tool = self.R, self.tool
         if unit != self.unit:                   # a target in other units: the scene scales with it
             R = self.R * unit / self.unit
-            tool = make_tool("sphere", size=SPHERE_RADIUS * unit, max_band=R_MAX * unit)
+            tool = make_tool("sphere", size=SPHERE_RADIUS * unit, max_band=TOOL_BAND * unit)
         centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
         pose = self.start_pose(vertices, tool=tool, xy=centre[:2], R=R)
         mirror_x, self.mirror_x = self.mirror_x, float(centre[0])     # the mirror plane: the target's middle
@@ -330,7 +341,7 @@ class SculptController:
         to build (the sphere); a mesh tool is replaced by the sphere at that
         scale, and :attr:`tool_to_rebuild` names it so the window can build
         it again at the new scale off the GUI thread (``make_tool(name,
-        size=library_size(name, unit), max_band=R_MAX * unit)``).
+        size=library_size(name, unit), max_band=TOOL_BAND * unit)``).
         """
         ratio = unit / self.unit
         self.R *= ratio
@@ -464,6 +475,7 @@ class SculptController:
         session = self._new_session(s.vertices, s.faces, self.pose, **kw)
         self.R = session.R
         self.falloff = session.falloff
+        self.field = session.field
         self.session = session
         self._snapshot_pending = self.engaged
         self.last_stats = None
@@ -473,6 +485,18 @@ class SculptController:
 
     def set_falloff(self, falloff: str) -> None:
         self.set_field(self.R, falloff)
+
+    @property
+    def band_max(self) -> float:
+        """The band's widest (scene units): the session's (``SculptSession.band_max``; R for the paper field)."""
+        return self.session.band_max
+
+    def set_field_kind(self, field: str) -> None:
+        """The session's field: ``"lever"`` or ``"paper"`` (a fresh session from the current shape)."""
+        if field not in constants.FIELDS:
+            raise ValueError(f"field must be one of {FIELD_NAMES}, got {field!r}")
+        if field != self.field:
+            self._restart(field=field)
 
     def set_field(self, R: float, falloff: str, check: bool = True) -> None:
         """Set R and the falloff together (one restart at most).
@@ -801,7 +825,7 @@ class SculptController:
                                 base_length=self.base_length)
         s = self.session
         session = SculptSession(s.vertices, s.faces, specs[0].sdf, frames[0][0][0], R=self.R,
-                                falloff=self.falloff, remesher=remesher, check_crossings=False)
+                                falloff=self.falloff, remesher=remesher, check_crossings=False, field=self.field)
         for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
             session.add_tool(spec.sdf, pose)
         self.mirror = False
@@ -1157,5 +1181,5 @@ class SculptController:
         return int(len(self.session.faces))
 
 
-__all__ = ["DRIFT_WARNING_PCT", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
+__all__ = ["DRIFT_WARNING_PCT", "FIELD_NAMES", "TOOL_BAND", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
            "EFFECT_TURN_PER_TICK"]

@@ -20,7 +20,7 @@ from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, target_names
 from curlsculpt.core.tool.spec import tool_size
 
 from . import keymap
-from .controller import FALLOFF_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
+from .controller import FALLOFF_NAMES, FIELD_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
 
@@ -140,10 +140,13 @@ class Panel(QtWidgets.QScrollArea):
         self.r_slider = QtWidgets.QSlider(Qt.Horizontal, group)
         self.r_slider.setRange(0, round((R_MAX - R_MIN) / R_STEP))
         self.r_slider.setToolTip("Field band radius R (scene units, those of the target file): how far "
-                                 "from the tool surface the target is dragged along; refused, with the "
-                                 "reason, below the tool's grid spacing or a quarter of the target's edges")
+                                 "from the tool surface the target is dragged along straight ahead of "
+                                 "the tool; with the lever field the band widens beside the tool, up to "
+                                 "the second figure (3 R, at most what the tool's grid holds); refused, "
+                                 "with the reason, below the tool's grid spacing or a quarter of the "
+                                 "target's edges")
         self.r_label = QtWidgets.QLabel(group)
-        self.r_label.setMinimumWidth(42)
+        self.r_label.setMinimumWidth(72)
         row.addWidget(self.r_slider, 1)
         row.addWidget(self.r_label)
         form.addRow("R", row)
@@ -153,6 +156,13 @@ class Panel(QtWidgets.QScrollArea):
         self.falloff_combo = self._combo(group, FALLOFF_NAMES, "paper: w = (1 - d/R)^2;  smooth: C2 "
                                          "Wendland profile", self.main.set_falloff)
         form.addRow("Falloff", self.falloff_combo)
+        self.field_combo = self._combo(group, FIELD_NAMES, "lever: the band is R thick ahead of the tool and "
+                                       "widens beside it, where the displaced material slips past (up to 3 R), "
+                                       "so strokes do not fold; paper: Zeng et al.'s band, R thick everywhere",
+                                       None)
+        self.field_combo.setCurrentText(c.field)
+        self.field_combo.currentTextChanged.connect(self.main.set_field_kind)
+        form.addRow("Band", self.field_combo)
         self.remesh_check = self._check(group, "Adaptive remeshing", "Split stretched edges / collapse short "
                                         "ones after each engaged frame", c.remesh, self._remesh_toggled)
         form.addRow(self.remesh_check)
@@ -268,9 +278,11 @@ class Panel(QtWidgets.QScrollArea):
         return float(f"{lo + self.r_slider.value() * step:.6g}")
 
     def show_R(self, R: float) -> None:
-        lo, _, step = self.main.controller.R_range
+        c = self.main.controller
+        lo, _, step = c.R_range
         self.r_slider.setValue(round((R - lo) / step))
-        self.r_label.setText(f"{R:.3g}")
+        widest = c.band_max
+        self.r_label.setText(f"{R:.3g}" if widest <= R else f"{R:.3g}-{widest:.2g}")
 
     def _show_scale(self, c) -> None:
         """The scale line (:func:`scale_text`), recomputed only when the target, the tool or the unit changed."""
@@ -299,6 +311,8 @@ class Panel(QtWidgets.QScrollArea):
                     w.setChecked(value)
         with _quiet(self.falloff_combo):
             self.falloff_combo.setCurrentText(c.falloff)
+        with _quiet(self.field_combo):
+            self.field_combo.setCurrentText(c.field)
         with _quiet(self.r_slider):
             self.show_R(c.R)
         self._show_scale(c)

@@ -173,7 +173,8 @@ class RecordingActions:
             if np.array_equal(v, session.vertices) and np.array_equal(f, session.faces):
                 target_name = c.target_name
         remesher = session.remesher
-        field = FieldSettings(R=float(session.R), falloff=session.falloff, remesh=remesher is not None,
+        field = FieldSettings(R=float(session.R), falloff=session.falloff, field=session.field,
+                              remesh=remesher is not None,
                               band_detail=bool(c.band_detail), base_length=c.base_length)
         if remesher is not None:
             field.max_triangles = remesher.max_triangles
@@ -385,6 +386,7 @@ class RecordingActions:
             c.base_length = fs.base_length
             c.set_remesh(fs.remesh)          # its remesher takes the scene's base length
         c.set_field(fs.R, fs.falloff)
+        c.set_field_kind(fs.field)
 
     # ------------------------------------------------------------ play effects
     def _play_effects(self, scene: Scene, name: str) -> None:

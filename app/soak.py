@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from curlsculpt.app.controller import R_MAX, R_MIN, SculptController
+from curlsculpt.app.controller import R_MAX, R_MIN, TOOL_BAND, SculptController
 from curlsculpt.core.flow.effects import EFFECTS
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems
@@ -94,7 +94,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
             if kind in ("press", "drag"):
                 name = str(rng.choice(names))
                 if name not in specs:
-                    specs[name] = make_tool(name, max_band=R_MAX)
+                    specs[name] = make_tool(name, max_band=TOOL_BAND)
                 spec = specs[name]
                 stroke, params = _stroke(c, spec, rng, kind)
                 row.update(tool=name, **params)

@@ -15,7 +15,7 @@ from functools import partial
 from curlsculpt.core.tool.spec import make_tool, tool_size
 
 from . import keymap
-from .controller import R_MAX
+from .controller import TOOL_BAND
 from .jobs import Job
 from .panel import resizable
 
@@ -77,9 +77,9 @@ class ToolActions:
             self._sync_widgets()
             return
         if name == "sphere":
-            self._tool_ready(make_tool("sphere", size=size, max_band=R_MAX * c.unit))
+            self._tool_ready(make_tool("sphere", size=size, max_band=TOOL_BAND * c.unit))
             return
-        self._start_job(Job(partial(make_tool, name, size=size, max_band=R_MAX * c.unit)), name, None,
+        self._start_job(Job(partial(make_tool, name, size=size, max_band=TOOL_BAND * c.unit)), name, None,
                         f"Building the distance grid of {name} at size {size:.4g}...")
 
     def _sync_parked(self) -> None:

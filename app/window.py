@@ -21,7 +21,7 @@ from curlsculpt.core.tool.spec import make_tool
 
 from . import keymap, settings
 from .checker import IntersectionCheck
-from .controller import R_MAX, SculptController
+from .controller import R_MAX, TOOL_BAND, SculptController
 from .figure_demos import FigureDemos, FigureResult
 from .files import FileActions, LoadTarget
 from .input import InputHandler
@@ -54,7 +54,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         super().__init__(parent)
         self.setWindowTitle("CurlSculpt")
         self.resize(1200, 760)
-        self.controller = SculptController(make_tool(tool, max_band=R_MAX), target=target)
+        self.controller = SculptController(make_tool(tool, max_band=TOOL_BAND), target=target)
         self._job = None            # (future, name, then) of a tool being built
         self._render_times: deque[float] = deque(maxlen=60)
         self.frames_drawn = 0
@@ -246,6 +246,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
     def set_falloff(self, name: str) -> None:
         self._set_field("Falloff", self.controller.set_falloff, name)
 
+    def set_field_kind(self, name: str) -> None:
+        self._set_field("Band", self.controller.set_field_kind, name)
+
     def _set_field(self, title: str, setter, value) -> None:
         """A field setting from the panel: a refused value is a message, and the
         panel shows what holds."""
@@ -313,9 +316,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             return
         c = self.controller
         if name == "sphere":
-            self._tool_ready(make_tool("sphere", size=c.library_size("sphere"), max_band=R_MAX * c.unit), then)
+            self._tool_ready(make_tool("sphere", size=c.library_size("sphere"), max_band=TOOL_BAND * c.unit), then)
             return
-        self._start_job(Job(_make_tool_job, name, c.library_size(name), R_MAX * c.unit), name, then,
+        self._start_job(Job(_make_tool_job, name, c.library_size(name), TOOL_BAND * c.unit), name, then,
                         f"Building the distance grid of {os.path.basename(name)} "
                         "(first time a few seconds, then cached)...")
 

@@ -53,8 +53,11 @@ def bench_scenarios(quick: bool = False, tools=None, target=None) -> list[dict]:
 
 
 def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
-                       R: float = 0.1, depth: float = 0.12, repeats: int = 3) -> dict:
+                       R: float = 0.1, depth: float = 0.12, repeats: int = 3, field: str = "paper") -> dict:
     """Run one scenario ``repeats`` times; returns the figures of one table row.
+
+    ``field``: the session's field (``"paper"``, as the table in
+    docs/benchmarks.md was measured, or ``"lever"``).
 
     A press has only 20 engaged frames, too few for one run's timings to
     be steady (docs/benchmarks.md, "Remeshing on"); the row pools the
@@ -74,13 +77,13 @@ def run_bench_scenario(scenario: dict, remesh: bool = True, frames: int = 40,
     stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(spec, R, depth, frames)]
     # Warm up every kernel the stroke calls (compile or load from cache,
     # once a process) outside the timing.
-    warm = SculptSession(vertices, faces, spec.sdf,
-                         stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing) if remesh else None)
+    warm = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, field=field,
+                         remesher=Remesher(spec.sdf.spacing) if remesh else None)
     for p, e in stroke[1:]:
         warm.step(p, e)
     live = []
     for _ in range(int(repeats)):
-        session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R,
+        session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, field=field,
                                 remesher=Remesher(spec.sdf.spacing) if remesh else None)
         stats = [session.step(p, e) for p, e in stroke[1:]]
         live += [s for s in stats if s.engaged and s.vertices_advected]
@@ -181,8 +184,8 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
                     pts, done = points.copy(), np.zeros(len(index), np.int64)
                     t0, c0 = time.perf_counter(), time.thread_time()
                     kernel(pts, index, f0, f1, off, sub, v, w, b, c, rot, float(session.R),
-                           falloff_code(session.falloff), kind, params, coeffs, origin, spacing,
-                           np.zeros(len(index), np.bool_), done)
+                           falloff_code(session.falloff), *session.lever_args, float(tool.bounding_radius),
+                           kind, params, coeffs, origin, spacing, np.zeros(len(index), np.bool_), done)
                     best = min(best, time.thread_time() - c0 if n == 1 else time.perf_counter() - t0)
                 row["point_substeps"] = int(done.sum())
                 row[label] = 1e9 * best / max(int(done.sum()), 1)
@@ -232,7 +235,7 @@ def drag_table(depths=(0.1, 0.12, 0.15, 0.3), R: float = 0.1, length: float = 0.
     for depth in depths:
         stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, depth, length, frames)]
         remesher = Remesher(spec.sdf.spacing)
-        s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+        s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")
         ms = [s.step(p, e).engine_ms for p, e in stroke[1:]]
         pairs = self_intersections(s.vertices, s.faces)
         rows.append({"scenario": f"sphere-drag-{depth:g}", "depth": depth, "tris_before": int(len(f)),
@@ -278,7 +281,7 @@ def long_stroke(frames: int = 2100, R: float = 0.1, depth: float = 0.05, speed: 
             xy = start + np.array([s, 0.0])
         return Pose([xy[0], xy[1], z + (1.05 * R + depth) * max(lead - k, 0) / lead])
 
-    s = SculptSession(v, f, spec.sdf, pose(0), R=R, remesher=Remesher(spec.sdf.spacing))
+    s = SculptSession(v, f, spec.sdf, pose(0), R=R, remesher=Remesher(spec.sdf.spacing), field="paper")
     stats = [s.step(pose(k)) for k in range(1, frames + 1)]
 
     def window(c):
@@ -535,6 +538,47 @@ def integrity_table(check_crossings: bool = True, names=None, field: str | None 
     return rows
 
 
+#: ``bench --field-cost``: the strokes whose engine cost the lever band may raise at most 1.5 times
+#: (issue 22): the default press (``curlsculpt run press``) and the footprint.
+FIELD_COST_CASES = (("press", lambda field: run_press(field=field)),
+                    ("footprint", lambda field: run_print("footprint", field=field)))
+
+
+def field_cost_table(repeats: int = 3) -> list[dict]:
+    """Engine ms per engaged frame of each :data:`FIELD_COST_CASES` stroke with the paper's field and the lever band.
+
+    Both fields play in the same run, interleaved (paper, lever, paper,
+    lever, ...), after one warm-up of each (kernels compiled or loaded, the
+    tools' grids cached); a row gives each field's median over the runs of
+    the per-run median engaged frame, their ratio, each field's slowest
+    frame, triangles after and crossing pairs after the stroke.
+    """
+    if int(repeats) != repeats or repeats < 1:
+        raise ValueError(f"repeats must be a positive integer, got {repeats!r}")
+    rows = []
+    for name, play in FIELD_COST_CASES:
+        for field in ("paper", "lever"):
+            play(field)
+        runs = {"paper": [], "lever": []}
+        last = {}
+        for _ in range(int(repeats)):
+            for field in ("paper", "lever"):
+                r = play(field)
+                runs[field].append((r["engine_ms_per_frame"], r["max_frame_ms"]))
+                last[field] = r
+        row = {"case": name}
+        for field in ("paper", "lever"):
+            r = last[field]
+            s = r.pop("session")
+            row[f"{field}_ms"] = float(np.median([m for m, _ in runs[field]]))
+            row[f"{field}_max_ms"] = float(np.median([x for _, x in runs[field]]))
+            row[f"{field}_tris"] = int(r["tris_after"])
+            row[f"{field}_crossings"] = int(len(self_intersections(s.vertices, s.faces)))
+        row["ratio"] = row["lever_ms"] / row["paper_ms"]
+        rows.append(row)
+    return rows
+
+
 #: ``bench --growth``: the strokes of issue 14's growth cases.  A bend of the
 #: 75k-triangle bunny (the statue), the default sphere drag on a slab of
 #: 327k triangles (``earth_slab(336)``) and on the default slab, shallow
@@ -575,7 +619,7 @@ def repeated_drags(remesher: Remesher, strokes: int = 8, n: int = 76, depth: flo
         stroke = [(p.moved((x0, 0.0, rim)), e)
                   for p, e in drag_stroke(spec, R, depth, length, frames, direction=(d, 0.0), lift_frames=10)]
         if session is None:
-            session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+            session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")
         else:
             session.step(stroke[0][0], False)
         for pose, on in stroke[1:]:

@@ -15,6 +15,25 @@ NUMBA_VECTOR_FLAGS = dict(NUMBA_FLAGS, error_model="numpy")
 FALLOFFS = {"paper": 0, "smooth": 1}
 DEFAULT_FALLOFF = "paper"
 
+#: The fields a session can run (``SculptSession(field=...)``, ``field =`` in
+#: scene files, ``--field`` on ``run``): ``paper`` is Zeng et al.'s band of
+#: one thickness R; ``lever`` widens the band where the motion's lever is
+#: long (``flow.fields.LeverBand``), so that what a tool displaces has room
+#: to pass.  Table 1 and the paper's figures run ``paper``.
+FIELDS = ("paper", "lever")
+DEFAULT_FIELD = "lever"
+#: The lever band: ``R(x)^2 = R^2 + D tanh(k^2 l^2 / D)``, ``D = R_max^2 - R^2``,
+#: ``l = 2 |B| / U`` (the distance from the line of motion, for a drag or a
+#: press), slope ``k = LEVER_SLOPE``, and by default ``R_max =
+#: LEVER_BAND_RATIO * R`` (at most the tool grid's ``max_band``).  Chosen by
+#: ``bench --integrity`` (docs/benchmarks.md, "The lever band").
+LEVER_SLOPE = 1.5
+LEVER_BAND_RATIO = 3.0
+#: The band the library tools' distance grids are built for, in the unit
+#: scene (``make_tool(max_band=...)`` in the headless scenes and the app):
+#: the lever band's widest at the default R (0.1).
+TOOL_GRID_BAND = 0.3
+
 #: A substep may move the tool (or sweep a tool surface point) by at most
 #: ``SUBSTEP_FRACTION * R``.
 SUBSTEP_FRACTION = 0.25
@@ -74,7 +93,9 @@ CULL_INDEX_AFTER_FRAMES = 4
 #: further split only feeds the next: a bunny drag 0.1 deep went from 96k
 #: to 700k triangles in four frames, 12 s a frame).  Remeshing stays on:
 #: the next stroke remeshes.  Healthy strokes keep under 6 % (footprint:
-#: 11 of 22,831 in all).
+#: 11 of 22,831 in all).  Only the paper's field (``field = "paper"``) is
+#: stopped so: the lever band does not fold so, and its strokes are never
+#: stopped for folding (a triangle budget may still end one).
 FOLD_STOP_FRACTION = 0.5
 FOLD_STOP_MIN = 200
 

@@ -351,7 +351,7 @@ def _colliding_run(v, f, settings: dict, check_crossings: bool = False):
     stroke = [(p.moved((x, y, top)), e) for p, e in press_stroke(spec, R, settings["depth"], settings["frames"])]
     t0 = time.perf_counter()
     session = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=Remesher(spec.sdf.spacing),
-                            check_crossings=check_crossings)
+                            check_crossings=check_crossings, field="paper")
     stats = [session.step(p, e) for p, e in stroke[1:]]
     return session, stats, time.perf_counter() - t0
 
@@ -656,14 +656,15 @@ def _fig5(tool: str, quick: bool) -> dict:
     paper falloff and R = 0.1 the bunny's ears leave a few crossing pairs.
     ``quick``: 24 frames.
     """
-    return run_press(tool=tool, target="sphere", depth=0.15, R=0.15, falloff="smooth", frames=24 if quick else 60)
+    return run_press(tool=tool, target="sphere", depth=0.15, R=0.15, falloff="smooth", frames=24 if quick else 60,
+                     field="paper")
 
 
 def _fig7(quick: bool) -> dict:
     """The rod (0.8 long, radius 0.1) pressed 0.03 into the slab, turned 90 degrees about the vertical
     through its middle, and lifted; R = 0.15, smooth falloff."""
     return run_drag(tool=rod_tool(radius=0.1), target="slab", depth=0.03, distance=0.0, spin_deg=90.0, R=0.15,
-                    falloff="smooth", frames=120 if quick else 160)
+                    falloff="smooth", frames=120 if quick else 160, field="paper")
 
 
 def _fig12(quick: bool, turn_deg: float = 90.0, frames: int = 60, R: float = 0.1) -> dict:
@@ -687,13 +688,15 @@ def _fig12(quick: bool, turn_deg: float = 90.0, frames: int = 60, R: float = 0.1
     v0, f0 = disc_target()
     rod = rod_tool(length=1.3, radius=0.05)
     stroke = press_stroke(rod, R, 0.03, 24)
-    session = SculptSession(v0, f0, rod.sdf, stroke[0][0], R=R, falloff="smooth", remesher=Remesher(rod.sdf.spacing))
+    session = SculptSession(v0, f0, rod.sdf, stroke[0][0], R=R, falloff="smooth", remesher=Remesher(rod.sdf.spacing),
+                            field="paper")
     stats = [session.step(p, e) for p, e in stroke[1:]]
     v, f = session.vertices.copy(), session.faces.copy()
     ball = make_tool("sphere", size=0.04)
     for y in (0.45, -0.45):
         eye = press_stroke(ball, R, 0.03, 16, xy=(0.0, y), rim=max(0.0, highest_under(v, 0.0, y, 0.04)))
-        s2 = SculptSession(v, f, ball.sdf, eye[0][0], R=R, falloff="smooth", remesher=Remesher(ball.sdf.spacing))
+        s2 = SculptSession(v, f, ball.sdf, eye[0][0], R=R, falloff="smooth", remesher=Remesher(ball.sdf.spacing),
+                           field="paper")
         stats += [s2.step(p, e) for p, e in eye[1:]]
         v, f = s2.vertices.copy(), s2.faces.copy()
     steps = 20 if quick else int(frames)
@@ -760,8 +763,8 @@ PAPER_SCENES = {
                                                                       frames=60), q), "effect"),
     "fig12": PaperScene("Fig. 12", "the Tai Chi: a groove and two eyes pressed into a disc, wound into an S by "
                         "the bend effect", _fig12, "effect"),
-    "fig13": PaperScene("Fig. 13", "the footprint scene", lambda q: run_print("footprint")),
-    "fig14": PaperScene("Fig. 14", "the handprint scene", lambda q: run_print("handprint")),
+    "fig13": PaperScene("Fig. 13", "the footprint scene", lambda q: run_print("footprint", field="paper")),
+    "fig14": PaperScene("Fig. 14", "the handprint scene", lambda q: run_print("handprint", field="paper")),
 }
 
 

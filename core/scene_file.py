@@ -9,13 +9,17 @@ numbers and booleans, so no dependency is added) and plays it
 
 Decisions
 ---------
-* TOML (``format = "curlsculpt-scene"``), versions 1 and 2
+* TOML (``format = "curlsculpt-scene"``), versions 1, 2 and 3
   (:data:`VERSIONS`); any other version is refused.  Version 2 is version 1
   and a tool's ``mirror`` field (below); a version 1 file naming it is
-  refused (a version 1 reader would not know it).  :func:`scene_to_dict`
-  writes the lowest version that holds the scene: version 1 unless a tool
-  is mirrored, so files without mirrored tools stay readable by version 1
-  readers (the built-in scene files are version 1).
+  refused (a version 1 reader would not know it).  Version 3 adds
+  ``field = "paper" | "lever"`` to the ``[field]`` table (the session's
+  field: ``curlsculpt.core.flow.fields.LeverBand``); it defaults to
+  ``"lever"``, the product's field, while a file of version 1 or 2 plays
+  the paper's field it was written for (so an old file replays as it did).
+  :func:`scene_to_dict` writes the lowest version that holds the scene:
+  1 for the paper's field and no mirrored tool, 2 with a mirrored one, 3
+  for the lever field (the built-in scene files are version 3).
 * ``mirror = "x"`` on a tool (version 2): the tool named by its ``name`` or
   ``file`` (and ``size``, ``max_band``), reflected across its own x = 0
   plane by ``curlsculpt.core.tool.spec.mirrored_tool``, the mirror image
@@ -63,6 +67,7 @@ from pathlib import Path
 
 import numpy as np
 
+from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
@@ -89,10 +94,10 @@ from curlsculpt.core.tool.spec import ToolSpec, make_tool, mirrored_tool
 
 FORMAT = "curlsculpt-scene"
 #: The newest version of the format; :data:`VERSIONS` are those read.
-VERSION = 2
-VERSIONS = (1, 2)
+VERSION = 3
+VERSIONS = (1, 2, 3)
 #: The version each field first appears in (a file of an older version naming it is refused).
-FIELD_VERSIONS = {"mirror": 2}
+FIELD_VERSIONS = {"mirror": 2, "field": 3}
 #: The planes ``tools[i].mirror`` reflects a tool across: its own x = 0 plane.
 MIRRORS = ("x",)
 #: The file name ending scene files have (``curlsculpt run FILE`` tells a file from a name by it).
@@ -185,6 +190,8 @@ class FieldSettings:
 
     R: float = 0.1
     falloff: str = "paper"
+    #: The session's field (``SculptSession(field=...)``): ``"lever"`` or ``"paper"``.
+    field: str = constants.DEFAULT_FIELD
     remesh: bool = True
     band_detail: bool = False
     max_triangles: int = DEFAULT_MAX_TRIANGLES
@@ -338,7 +345,7 @@ class _Checker:
 
 _TOP_KEYS = ("format", "version", "name", "description", "origin", "target", "field", "tools", "effects")
 _TARGET_KEYS = ("name", "file", "slab")
-_FIELD_KEYS = ("R", "falloff", "remesh", "band_detail", "max_triangles", "stroke_triangles", "base_length")
+_FIELD_KEYS = ("R", "falloff", "field", "remesh", "band_detail", "max_triangles", "stroke_triangles", "base_length")
 _TOOL_KEYS = ("name", "file", "size", "max_band", "mirror", "keys")
 _KEY_KEYS = ("frame", "position", "rotation", "engaged")
 _EFFECT_KEYS = ("kind", "axis", "region", "angle_deg", "frames", "remesh", "stretch_ratio")
@@ -387,13 +394,21 @@ def _target(ck: _Checker, doc: dict, base: str) -> TargetEntry:
     return TargetEntry()
 
 
-def _field(ck: _Checker, doc: dict) -> FieldSettings:
+def _field(ck: _Checker, doc: dict, version: int) -> FieldSettings:
     f = ck.subtable(doc, "field", "field") or {}
     ck.table(f, "field", _FIELD_KEYS)
     d = FieldSettings()
+    # What files of versions 1 and 2 were written for (a scene of effects has no field to play).
+    kind = "paper" if doc.get("tools") else d.field
+    if version >= FIELD_VERSIONS["field"]:
+        kind = ck.choice(f.get("field"), "field.field", constants.FIELDS, d.field)
+    elif "field" in f:
+        ck.bad("field.field", f"needs version = {FIELD_VERSIONS['field']} (version {version} plays the paper's "
+               "field)", f["field"])
     return FieldSettings(
         R=ck.number(f.get("R"), "field.R", positive=True, default=d.R),
         falloff=ck.choice(f.get("falloff"), "field.falloff", tuple(FALLOFFS), d.falloff),
+        field=kind,
         remesh=ck.boolean(f.get("remesh"), "field.remesh", d.remesh),
         band_detail=ck.boolean(f.get("band_detail"), "field.band_detail", d.band_detail),
         max_triangles=ck.integer(f.get("max_triangles"), "field.max_triangles", minimum=1, default=d.max_triangles),
@@ -494,13 +509,13 @@ def scene_from_dict(doc: dict, source: str = "<scene>", base: str = ".") -> Scen
     version = doc.get("version")
     if isinstance(version, bool) or not isinstance(version, int) or version not in VERSIONS:
         raise SceneFileError([f"{source}: version: this CurlSculpt reads scene files of version "
-                              f"{' or '.join(map(str, VERSIONS))}, got {version!r}"])
+                              f"{', '.join(map(str, VERSIONS[:-1]))} or {VERSIONS[-1]}, got {version!r}"])
     ck.table(doc, "", _TOP_KEYS)
     name = ck.string(doc.get("name"), "name", "")
     description = ck.string(doc.get("description"), "description", "")
     origin = ck.choice(doc.get("origin"), "origin", ORIGINS, "world")
     target = _target(ck, doc, base)
-    fieldset = _field(ck, doc)
+    fieldset = _field(ck, doc, version)
     tools = [_tool(ck, t, f"tools[{i}]", base, version) for i, t in enumerate(ck.list_of_tables(doc, "tools"))]
     effects = [_effect(ck, e, f"effects[{i}]") for i, e in enumerate(ck.list_of_tables(doc, "effects"))]
     if not doc.get("tools") and not doc.get("effects"):
@@ -521,8 +536,9 @@ def _drop_none(value):
 
 
 def scene_version(scene: Scene) -> int:
-    """The lowest format version that holds ``scene``: 2 when a tool is mirrored, else 1."""
-    return max([1] + [FIELD_VERSIONS["mirror"] for t in scene.tools if t.mirror is not None])
+    """The lowest format version that holds ``scene``: 3 for the lever field, 2 when a tool is mirrored, else 1."""
+    lever = [FIELD_VERSIONS["field"]] if scene.tools and scene.field.field != "paper" else []
+    return max([1] + lever + [FIELD_VERSIONS["mirror"] for t in scene.tools if t.mirror is not None])
 
 
 def scene_to_dict(scene: Scene) -> dict:
@@ -545,6 +561,8 @@ def scene_to_dict(scene: Scene) -> dict:
            "origin": scene.origin, "target": target}
     if scene.tools:
         doc["field"] = asdict(scene.field)
+        if doc["version"] < FIELD_VERSIONS["field"]:
+            del doc["field"]["field"]          # the paper's, what versions 1 and 2 play
         doc["tools"] = tools
     if scene.effects:
         doc["effects"] = [asdict(e) for e in scene.effects]
@@ -758,7 +776,7 @@ def builtin_scene(name: str) -> Scene:
         stroke = drag_stroke(spec, R, depth, 2.0 * spec.height, frames, lift_frames=max(2, frames // 8))
     else:
         stroke = press_stroke(spec, R, depth, frames)
-    entry = ToolEntry(keys_from_stroke(stroke), name=tool, max_band=max(R, 0.2))
+    entry = ToolEntry(keys_from_stroke(stroke), name=tool, max_band=max(R, constants.TOOL_GRID_BAND))
     return Scene(TargetEntry(name="slab"), [entry], field=FieldSettings(R=R, falloff=falloff, band_detail=detail),
                  name=name, description=f"curlsculpt run {name}: {what}", origin="target_top")
 
@@ -767,7 +785,7 @@ def _several_tools_scene(name: str) -> Scene:
     """``walk`` or ``clap`` (``curlsculpt.core.scenes``) with their defaults, in world coordinates."""
     cfg = dict(WALK if name == "walk" else CLAP)
     R = float(cfg["R"])
-    band = max(R, 0.2)
+    band = max(R, constants.TOOL_GRID_BAND)
     if name == "walk":
         left, right = (make_tool(n, max_band=band) for n in ("foot_left", "foot_right"))
         frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
@@ -809,7 +827,7 @@ def scene_tool(scene: Scene, index: int = 0) -> ToolSpec:
     """Tool ``index`` built (its distance grid is cached between runs); a mirrored one
     (``mirror = "x"``) is ``mirrored_tool`` of it, as the app's mirror image."""
     t = scene.tools[index]
-    band = t.max_band if t.max_band is not None else max(scene.field.R, 0.2)
+    band = t.max_band if t.max_band is not None else max(scene.field.R, constants.TOOL_GRID_BAND)
     spec = make_tool(t.name if t.name is not None else str(scene.resolve(t.file)), size=t.size, max_band=band)
     if t.mirror is not None:
         if t.mirror not in MIRRORS:
@@ -876,12 +894,12 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
         stroke = [(p.moved((-x, -y, -top)), e) for p, e in strokes[0]]
         result = play_stroke(specs[0], (vertices, faces), stroke, fs.R, fs.falloff, fs.remesh,
                              remesher=remesher, check_crossings=check_crossings, loaded=(vertices, faces),
-                             max_triangles=fs.max_triangles)
+                             max_triangles=fs.max_triangles, field=fs.field)
         result["target"] = _target_label(scene)
     else:
         frames = [[s[f] for s in strokes] for f in range(scene.frames + 1)]
         result = play_tool_frames(specs, vertices, faces, frames, fs.R, fs.falloff, fs.remesh,
-                                  remesher=remesher, check_crossings=check_crossings)
+                                  remesher=remesher, check_crossings=check_crossings, field=fs.field)
         result["target"] = _target_label(scene)
     session = result["session"]
     result.update(scene=scene.name, vertices=session.vertices, faces=session.faces)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from curlsculpt.core import constants
 from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
@@ -166,7 +167,7 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
               tool_size: float | None = None, slab_n: int | None = None, remesher=None,
               band_detail: bool = False, check_crossings: bool = False,
               max_triangles: int | None = None, unit_R: float = 0.1, stroke_triangles: int | None = None,
-              unit_depth: float | None = None, at=None) -> dict:
+              unit_depth: float | None = None, at=None, field: str | None = None) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = ``unit_R`` (0.1), press depth ``unit_depth`` or else a
@@ -186,7 +187,8 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit, unit_R, unit_depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at,
+                         field=field)
     result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
@@ -198,7 +200,8 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
              distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
              band_detail: bool = False, remesher=None, check_crossings: bool = False,
-             max_triangles: int | None = None, stroke_triangles: int | None = None, at=None) -> dict:
+             max_triangles: int | None = None, stroke_triangles: int | None = None, at=None,
+             field: str | None = None) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
@@ -217,7 +220,8 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at)
+                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at,
+                         field=field)
     result["unit"] = unit
     result.pop("top")
     result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
@@ -256,7 +260,7 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
         spec = tool
     else:
         size = tool_size if tool_size is not None or unit == 1.0 else library_tool_size(tool, unit)
-        spec = make_tool(tool, size=size, max_band=max(R, 0.2 * unit))
+        spec = make_tool(tool, size=size, max_band=max(R, constants.TOOL_GRID_BAND * unit))
     if depth is None:
         depth = min(spec.height / 3.0, 0.15 * unit) if unit_depth is None else unit_depth * unit
     return spec, R, float(depth)
@@ -265,7 +269,7 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
                 check_crossings: bool = False, loaded=None, max_triangles: int | None = None,
-                stroke_triangles: int | None = None, at=None) -> dict:
+                stroke_triangles: int | None = None, at=None, field: str | None = None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -283,7 +287,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
                 if remesh else None)
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
-                            check_crossings=check_crossings)
+                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field)
     stats, stopped = [], None
     for pose, on in stroke[1:]:
         stats.append(session.step(pose, on))
@@ -317,6 +321,7 @@ def _session_figures(session, stats, vertices, faces, stopped, check_crossings: 
             "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
             "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
             "drift_pct": float(session.drift_pct), "R": session.R, "falloff": session.falloff,
+            "field": session.field, "band_max": session.band_max,
             "remesh": session.remesher is not None,
             "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
             "max_frame_ms": float(max(engaged)) if engaged else 0.0,
@@ -429,7 +434,7 @@ def _rot_y(deg: float) -> np.ndarray:
 def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "paper",
                      remesh: bool = True, band_detail: bool = False, remesher=None,
                      check_crossings: bool = False, max_triangles: int | None = None,
-                     stroke_triangles: int | None = None) -> dict:
+                     stroke_triangles: int | None = None, field: str | None = None) -> dict:
     """Play a several-tool stroke on a target; returns its figures (those of :func:`play_stroke`).
 
     Parameters
@@ -448,7 +453,8 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
     remesher = (remesher or _scene_remesher(feature, band_detail, max_triangles, stroke_triangles)
                 if remesh else None)
     session = SculptSession(vertices, faces, specs[0].sdf, frames[0][0][0], R=R, falloff=falloff,
-                            remesher=remesher, check_crossings=check_crossings)
+                            remesher=remesher, check_crossings=check_crossings,
+                            field=constants.DEFAULT_FIELD if field is None else field)
     for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
         session.add_tool(spec.sdf, pose)
     stats, stopped = [], None
@@ -528,13 +534,14 @@ def run_walk(steps: int | None = None, check_crossings: bool = False, band_detai
     if band_detail is not None:
         cfg["band_detail"] = band_detail
     R = float(cfg["R"])
-    left, right = (make_tool(name, max_band=max(R, 0.2)) for name in ("foot_left", "foot_right"))
+    left, right = (make_tool(name, max_band=max(R, constants.TOOL_GRID_BAND)) for name in ("foot_left", "foot_right"))
     length = cfg["steps"] * cfg["stride"] + 0.6
     vertices, faces = earth_slab(int(slab_n), size=2.0, size_y=length)
     frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
                          cfg["press_frames"], cfg["swing_frames"])
     result = play_tool_frames([left, right], vertices, faces, frames, R, cfg["falloff"],
-                              band_detail=cfg["band_detail"], check_crossings=check_crossings)
+                              band_detail=cfg["band_detail"], check_crossings=check_crossings,
+                              field=cfg.get("field"))
     session = result["session"]
     spots = walk_spots(cfg["steps"], cfg["stride"], cfg["gauge"])
     result.update(scene="walk", target="slab", steps=cfg["steps"],
@@ -578,12 +585,13 @@ def run_clap(check_crossings: bool = False, **overrides) -> dict:
     cfg = dict(CLAP)
     cfg.update({k: v for k, v in overrides.items() if v is not None})
     R = float(cfg["R"])
-    fist = make_tool("fist", max_band=max(R, 0.2))
+    fist = make_tool("fist", max_band=max(R, constants.TOOL_GRID_BAND))
     vertices, faces = load_target("sphere")
     radius = float(np.linalg.norm(vertices, axis=1).max())
     frames = clap_frames(fist, radius, cfg["depth"], R, cfg["frames"])
     result = play_tool_frames([fist, fist], vertices, faces, frames, R, cfg["falloff"],
-                              band_detail=cfg["band_detail"], check_crossings=check_crossings)
+                              band_detail=cfg["band_detail"], check_crossings=check_crossings,
+                              field=cfg.get("field"))
     v = result["session"].vertices
     on_axis = np.abs(v[:, 1]) + np.abs(v[:, 2]) < 0.05
     result.update(scene="clap", target="sphere",

@@ -26,7 +26,7 @@ def test_new_session_on_a_refined_print_keeps_the_split_length():
     """Regression: a tool change after a detailed print started a session whose
     split length came from the print's fine edges; the next touch split the
     slab around it into 550,000 triangles."""
-    c = SculptController(band_detail=True, R=0.15, falloff="smooth")
+    c = SculptController(band_detail=True, R=0.15, falloff="smooth", field="paper")   # refines most
     loaded = median_edge_length(*c.base)
     assert c.session.remesher.base_length == loaded
     top = float(c.session.vertices[:, 2].max())
@@ -295,8 +295,9 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False)     # the demo's settings put back
     assert c.session.vertices[:, 2].min() < -0.05                     # a print below the top
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
-    rim = highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top
-    assert rim > 0                                                    # the print raised a rim
+    # the print raised a rim: the lever band's is low and wide, beside the tool's reach
+    assert highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius + c.band_max) > top
+    rim = max(0.0, highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top)
     assert c.pose.position[2] + c.tool.lowest > top + 1.5 * c.tool.sdf.bounding_radius   # risen clear: the print shows
     c.start_print("footprint")
     assert c.goal.position[2] + c.tool.lowest == pytest.approx(top + rim + 1.05 * c.R)
@@ -364,10 +365,11 @@ def test_drift_past_half_a_percent_with_remeshing_off_is_reported_once():
 
 def test_stroke_crossings_come_from_the_live_check_and_clear_on_undo():
     """The default foot press folds the slab (the live check, on its thread, sees it
-    while the stroke goes on); the sphere press does not; undo clears the figure."""
+    while the stroke goes on); the sphere press does not; undo clears the figure.  The
+    paper's field: the lever band's foot press leaves no crossing to see."""
     for name, crosses in (("sphere", False), ("foot", True)):
         tool = make_tool(name)
-        c = SculptController(tool)
+        c = SculptController(tool, field="paper")
         seen = 0
         c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                        for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
@@ -498,7 +500,7 @@ def test_live_check_counts_what_the_exact_check_of_the_region_finds():
     from curlsculpt.app.live_check import LiveCrossingCheck, crossings_in_region
     from curlsculpt.core.geometry.crossings import find_crossings
     tool = make_tool("foot")
-    c = SculptController(tool)
+    c = SculptController(tool, field="paper")        # the paper's field: its foot press crosses
     c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                    for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
     while c.playing:

@@ -198,3 +198,178 @@ def test_vector_spline_is_bit_identical_to_its_scalar_form_and_matches_the_tripl
         ref = [np.einsum("na,nb,nc,nabc->n", *ws, block)
                for ws in ((w[0], w[1], w[2]), (s[0], w[1], w[2]), (w[0], s[1], w[2]), (w[0], w[1], s[2]))]
         np.testing.assert_allclose(out[:, 1], np.stack(ref, axis=1), rtol=0, atol=1e-13)
+
+
+# --- the lever band (fields.LeverBand): R(x) grows with the distance from the pivot -------------
+
+LEVER = fields.LeverBand(slope=1.0, band_max=0.3)
+GRID_R, GRID_LEVER = 0.05, fields.LeverBand(slope=1.0, band_max=0.12)   # ico_grid supports |d| < 0.12
+
+
+def lever_jacobian(points, sdf, falloff, eps, r=R, lever=LEVER):
+    cols = []
+    for e in np.eye(3):
+        vp = fields.tool_field(points + eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
+        vm = fields.tool_field(points - eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
+        cols.append((vp - vm) / (2 * eps))
+    return np.stack(cols, axis=2)
+
+
+def lever_band_points_sphere(n, rng, radius=0.3, lo=0.02, hi=0.98, sides=(-1.0, 1.0)):
+    """Points at a fraction in [lo, hi] of the lever band's own thickness R(x) from the sphere."""
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    frac = rng.uniform(lo, hi, n) * rng.choice(sides, n)
+    rad = np.full(n, radius)
+    for _ in range(60):     # fixed point: d = frac * R(x) with |x - c| = radius + d
+        Rx, _ = fields.band_radius((u * rad[:, None]) @ ROT.T, VEL, OMEGA, 0.3, R, LEVER)
+        rad = radius + frac * Rx
+    return CENTRE + (u * rad[:, None]) @ ROT.T
+
+
+def test_band_radius_is_R_straight_ahead_widens_with_the_lever_and_stays_below_band_max():
+    """A press (v down): R on the line of motion through the pivot, about sqrt(R^2 + (k r_perp)^2)
+    beside it, never above band_max; the same at any speed."""
+    v = np.array([0.0, 0.0, -0.01])
+    r = np.array([[0.0, 0.0, -0.3], [0.0, 0.0, 0.7], [0.05, 0.0, -0.3], [0.0, 0.1, 0.2], [0.0, 0.3, 0.0],
+                  [5.0, 0.0, 0.0]])
+    Rx, _ = fields.band_radius(r, v, np.zeros(3), 0.3, R, LEVER)
+    assert Rx[0] == R and Rx[1] == R
+    assert abs(Rx[2] - np.hypot(R, 0.05)) < 1e-3
+    assert np.all(np.diff(Rx[2:]) > 0)
+    assert Rx[-1] <= 0.3 and Rx[-1] > 0.3 - 1e-12
+    np.testing.assert_allclose(fields.band_radius(r, 7.0 * v, np.zeros(3), 0.3, R, LEVER)[0], Rx, rtol=1e-14)
+    np.testing.assert_array_equal(fields.band_radius(r, v, np.zeros(3), 0.3, R, None)[0], R)
+    # a turn in place about z: the lever is |r|^2 / rho
+    Rt, _ = fields.band_radius(np.array([[0.1, 0.0, 0.0]]), np.zeros(3), np.array([0.0, 0.0, 0.02]), 0.3, R,
+                               LEVER)
+    assert abs(Rt[0] - np.hypot(R, 0.1 ** 2 / 0.3)) < 1e-4
+
+
+def test_band_radius_gradient_matches_finite_differences():
+    rng = np.random.default_rng(30)
+    r = rng.uniform(-0.6, 0.6, (500, 3))
+    _, g = fields.band_radius(r, VEL, OMEGA, 0.3, R, LEVER)
+    eps = 1e-6
+
+    def rad(p):
+        return fields.band_radius(p, VEL, OMEGA, 0.3, R, LEVER)[0]
+    fd = np.stack([(rad(r + eps * e) - rad(r - eps * e)) / (2 * eps) for e in np.eye(3)], axis=1)
+    assert np.abs(g).max() > 0.1
+    np.testing.assert_allclose(g, fd, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, np.nan, np.inf, "1"])
+def test_lever_band_refuses_bad_numbers(bad):
+    with pytest.raises(ValueError, match="lever band slope"):
+        fields.LeverBand(band_max=0.3, slope=bad)
+    with pytest.raises(ValueError, match="lever band band_max"):
+        fields.LeverBand(band_max=bad)
+
+
+def test_lever_band_no_wider_than_R_is_the_paper_band():
+    assert fields.LeverBand(slope=1.0, band_max=0.05).kernel_args(0.1) == (0.0, 0.0)
+    p = band_points_sphere(200, np.random.default_rng(31))
+    sdf = SphereSDF(0.3)
+    np.testing.assert_array_equal(fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper",
+                                                    fields.LeverBand(slope=1.0, band_max=0.05)),
+                                  fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper"))
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_lever_field_divergence_vanishes_for_sphere(falloff):
+    rng = np.random.default_rng(32)
+    p = lever_band_points_sphere(10_000, rng)
+    J = lever_jacobian(p, SphereSDF(0.3), falloff, 1e-5)
+    div = np.trace(J, axis1=1, axis2=2)
+    scale = np.linalg.norm(J, axis=(1, 2)).max()
+    assert scale > 0.05
+    assert np.abs(div).max() <= 1e-6 * scale
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_lever_field_divergence_vanishes_for_mesh_tool_grid(ico_grid, falloff):
+    rng = np.random.default_rng(33)
+    p = CENTRE + rng.uniform(-0.45, 0.45, (60_000, 3)) @ ROT.T
+    d, _ = ico_grid.evaluate((p - CENTRE) @ ROT)
+    Rx, _ = fields.band_radius(p - CENTRE, VEL, OMEGA, ico_grid.bounding_radius, GRID_R, GRID_LEVER)
+    p = p[(np.abs(d) > 0.05 * Rx) & (np.abs(d) < 0.95 * Rx)][:10_000]
+    J = lever_jacobian(p, ico_grid, falloff, 1e-7, GRID_R, GRID_LEVER)
+    div = np.trace(J, axis1=1, axis2=2)
+    scale = np.linalg.norm(J, axis=(1, 2)).max()
+    assert scale > 0.05
+    assert np.abs(div).max() <= 1e-4 * scale
+
+
+def test_lever_field_is_curl_of_windowed_potential():
+    rng = np.random.default_rng(34)
+    p = lever_band_points_sphere(2000, rng, lo=0.05, hi=0.95)
+    sdf, eps = SphereSDF(0.3), 1e-5
+    dA = []
+    for e in np.eye(3):
+        ap = fields.potential(p + eps * e, CENTRE, ROT, VEL, OMEGA, sdf, R, lever=LEVER)
+        am = fields.potential(p - eps * e, CENTRE, ROT, VEL, OMEGA, sdf, R, lever=LEVER)
+        dA.append((ap - am) / (2 * eps))
+    dA = np.stack(dA, axis=2)
+    curl = np.stack([dA[:, 2, 1] - dA[:, 1, 2], dA[:, 0, 2] - dA[:, 2, 0], dA[:, 1, 0] - dA[:, 0, 1]], 1)
+    V = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, lever=LEVER)
+    np.testing.assert_allclose(curl, V, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_lever_field_normal_velocity_matches_tool_and_slip_is_w_prime_over_band(falloff):
+    """On the surface V.n = u.n exactly, and the slip along it is -w'(0) n x B / R(x):
+    the lever band's R(x) > R divides the paper's slip (what folds thin layers)."""
+    rng = np.random.default_rng(35)
+    u = rng.normal(size=(5000, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    n = u @ ROT.T
+    p = CENTRE + 0.3 * n
+    r = p - CENTRE
+    V = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, SphereSDF(0.3), R, falloff, LEVER)
+    rigid = VEL + np.cross(OMEGA, r)
+    err = np.einsum("ij,ij->i", V - rigid, n)
+    assert np.abs(err).max() <= 1e-10 * np.abs(rigid).max()
+    B = 0.5 * np.cross(VEL, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * OMEGA
+    Rx, _ = fields.band_radius(r, VEL, OMEGA, 0.3, R, LEVER)
+    w_prime0 = -2.0 if falloff == "paper" else 0.0
+    np.testing.assert_allclose(V, rigid + (w_prime0 / Rx)[:, None] * np.cross(n, B), rtol=0, atol=1e-12)
+    assert np.median(Rx) > 2.0 * R
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_lever_field_vanishes_beyond_its_band_and_is_continuous_at_its_edge(falloff):
+    rng = np.random.default_rng(36)
+    sdf = SphereSDF(0.3)
+    far = lever_band_points_sphere(2000, rng, lo=1.0 + 1e-9, hi=3.0, sides=(1.0,))
+    assert np.all(fields.tool_field(far, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff, LEVER) == 0.0)
+    edge = lever_band_points_sphere(2000, rng, lo=1.0, hi=1.0, sides=(1.0,))
+    scale = np.linalg.norm(VEL) + 0.6 * np.linalg.norm(OMEGA)
+    for eps in (1e-3, 1e-5):
+        u = (edge - CENTRE) / np.linalg.norm(edge - CENTRE, axis=1)[:, None]
+        Vn = fields.tool_field(edge - eps * u, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff, LEVER)
+        assert np.linalg.norm(Vn, axis=1).max() < 20 * eps / R * scale
+
+
+@pytest.mark.parametrize("falloff", ["paper", "smooth"])
+def test_numba_lever_field_matches_numpy_reference(ico_grid, falloff):
+    rng = np.random.default_rng(37)
+    for sdf, p, r, lever in ((SphereSDF(0.3), lever_band_points_sphere(5000, rng, lo=-1.5, hi=1.5), R, LEVER),
+                             (ico_grid, CENTRE + rng.uniform(-0.5, 0.5, (5000, 3)), GRID_R, GRID_LEVER)):
+        ref = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
+        fast = integrate.field(p, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
+        assert np.abs(ref).max() > 1e-3
+        np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-12)
+
+
+def test_lever_advection_matches_the_numpy_reference_and_keeps_a_sphere_press_volume():
+    from curlsculpt.core.flow.motion import Pose, plan_frame
+    rng = np.random.default_rng(38)
+    p = lever_band_points_sphere(3000, rng, lo=0.01, hi=1.2, sides=(1.0,))
+    start = Pose(CENTRE, ROT)
+    end = Pose(CENTRE + np.array([0.03, -0.01, -0.04]), rotation_matrix([0.0, 0.0, 1.0], 0.2) @ ROT)
+    plan = plan_frame(start, end, 0.3, R, reach=LEVER.reach(R))
+    ref = integrate.advect_reference(p, plan, SphereSDF(0.3), R, "paper", LEVER)
+    fast = integrate.advect(p, plan, SphereSDF(0.3), R, "paper", LEVER)
+    assert np.abs(ref - p).max() > 1e-3
+    np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-12)

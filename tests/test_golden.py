@@ -23,12 +23,15 @@ def test_drag_table_triangle_counts_and_crossings_are_unchanged():
     assert all(r["closed_manifold"] and r["vertices_inside_tool"] == 0 for r in rows)
 
 
-#: ``curlsculpt run footprint``.  The feet are Loop-subdivided twice on loading (issue 13: the
+#: ``curlsculpt run footprint --field paper``.  The feet are Loop-subdivided twice on loading (issue 13: the
 #: files' heel facets printed a sawtooth); with the files' feet: 61946, 22832, 186, 0.0007019748556880144.
-FOOTPRINT_GOLDEN = (16654, 61332, 22465, 126)
+#: The feet's distance grids are built for the band 0.3 (``constants.TOOL_GRID_BAND``, the lever
+#: band's widest; 0.2 before): their cells lie elsewhere, and the paper's field prints with
+#: 61332, 22465, 126 on grids built for 0.2.
+FOOTPRINT_GOLDEN = (16654, 61320, 22458, 125)
 
 
 def test_footprint_figures_are_unchanged():
-    r = run_footprint()
+    r = run_footprint(field="paper")
     assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == FOOTPRINT_GOLDEN
-    assert r["drift_pct"] == pytest.approx(0.0006857275221872071, rel=1e-6)
+    assert r["drift_pct"] == pytest.approx(0.0006894719903893786, rel=1e-6)

@@ -91,7 +91,7 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
     full = {}
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
-        getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, kind,
+        getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, 0.0, 0.0, 0.3, kind,
                                      params, coeffs, origin, spacing, np.empty(300, np.bool_),
                                      np.empty(300, np.int64))
         full[name] = out

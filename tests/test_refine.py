@@ -247,7 +247,7 @@ def test_deep_drag_leaves_no_vertex_inside_the_tool_and_stays_bounded():
     tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
     remesher = Remesher(tool.sdf.spacing)
     stroke = drag_stroke(tool, R, 0.3, 0.4, 100)
-    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")   # the paper's band folds
     inside = []
     for pose, engaged in stroke[1:]:
         s.step(pose, engaged)
@@ -309,7 +309,7 @@ def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_a
     spec = make_tool("bunny", max_band=0.2)
     stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
     remesher = Remesher(spec.sdf.spacing, band_detail=True)
-    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher)
+    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")
     stats = run_stroke(s, stroke)
     assert s.stroke_stopped is not None and "folds" in s.stroke_stopped
     stopped_at = next(i for i, st in enumerate(stats) if not st.engaged)

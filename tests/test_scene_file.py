@@ -87,7 +87,7 @@ def test_a_mirrored_tool_round_trips_in_a_version_2_file(tmp_path):
                      [sf.ToolEntry(keys, name="foot", size=0.8, max_band=0.3),
                       sf.ToolEntry(mirrored, name="foot", size=0.8, max_band=0.3, mirror="x"),
                       sf.ToolEntry(copy.deepcopy(mirrored), file="stamp.ply", mirror="x")],
-                     name="mirrored", base=str(tmp_path))
+                     field=sf.FieldSettings(field="paper"), name="mirrored", base=str(tmp_path))
     path = sf.save_scene(scene, tmp_path / "mirrored.toml")
     back = sf.load_scene(path)
     assert back == scene and [t.mirror for t in back.tools] == [None, "x", "x"]
@@ -134,7 +134,10 @@ def test_save_is_atomic_and_checks_the_name(tmp_path):
 # ---------------------------------------------------------------------------- validation
 
 def base_doc() -> dict:
-    return sf.scene_to_dict(small_press())
+    """The small press with the paper's field: a version 1 file."""
+    scene = small_press()
+    scene.field.field = "paper"
+    return sf.scene_to_dict(scene)
 
 
 def v2_doc() -> dict:
@@ -255,10 +258,10 @@ def test_every_malformed_field_is_reported_at_once(tmp_path):
         "origin", "field.R", "tools[0].keys[1].position", "tools[0].keys[2].engaged"]
 
 
-@pytest.mark.parametrize("version", [3, 0, "1", 2.0, True, ...])
+@pytest.mark.parametrize("version", [4, 0, "1", 2.0, True, ...])
 def test_other_versions_are_refused(tmp_path, version):
     doc = set_path(base_doc(), "version", version)
-    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1 or 2, got "
+    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1, 2 or 3, got "
                        + ("None" if version is ... else repr(version).replace(".", r"\."))):
         sf.load_scene(write(tmp_path, doc))
 
@@ -473,3 +476,26 @@ def test_a_ring_plays_in_world_coordinates_and_refuses_target_top(tmp_path):
     scene.origin = "target_top"
     with pytest.raises(ValueError, match="is it a ring"):
         sf.play_scene(scene)
+
+
+def test_the_lever_field_is_written_as_version_3_and_older_files_play_the_papers_field(tmp_path):
+    """Version 3 holds ``field = "lever" | "paper"`` (default lever); a version 1 or 2 file plays the
+    paper's field it was written for, and naming ``field`` in one is refused."""
+    scene = small_press()
+    assert scene.field.field == "lever"
+    path = sf.save_scene(scene, tmp_path / "lever.toml")
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    assert doc["version"] == 3 and doc["field"]["field"] == "lever"
+    assert sf.load_scene(path) == scene
+    paper = set_path(copy.deepcopy(doc), "field.field", "paper")
+    assert sf.load_scene(write(tmp_path, paper)).field.field == "paper"
+    old = set_path(set_path(copy.deepcopy(doc), "field.field", ...), "version", 1)
+    assert sf.load_scene(write(tmp_path, old)).field.field == "paper"
+    with pytest.raises(sf.SceneFileError, match=r"field.field: needs version = 3"):
+        sf.load_scene(write(tmp_path, set_path(copy.deepcopy(doc), "version", 2)))
+    with pytest.raises(sf.SceneFileError, match=r"field.field: must be one of"):
+        sf.load_scene(write(tmp_path, set_path(copy.deepcopy(doc), "field.field", "wide")))
+    # and the field plays: the same stroke with each gives the session of that field
+    for kind in ("lever", "paper"):
+        scene.field.field = kind
+        assert sf.play_scene(scene)["field"] == kind

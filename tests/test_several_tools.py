@@ -169,7 +169,8 @@ def test_engaging_a_second_tool_inside_the_target_is_refused_and_changes_nothing
     np.testing.assert_array_equal(s.vertices, v)
 
 
-def check_result(r, bound_pct):
+def check_result(r, bound_pct=0.05):
+    """Closed, uncrossed, the volume kept within ``bound_pct`` (issue 22's bar for every stroke)."""
     s = r["session"]
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert r["crossing_frames"] == 0
@@ -180,7 +181,7 @@ def check_result(r, bound_pct):
 
 def test_walk_leaves_a_trail_of_prints_closed_and_uncrossed():
     r = run_walk(check_crossings=True)
-    check_result(r, 0.01)
+    check_result(r)
     assert r["steps"] == 4 and len(r["print_depths"]) == 4
     assert min(r["print_depths"]) > 0.5 * 0.06          # every step printed, at least half its press
     assert r["stopped"] is None
@@ -188,7 +189,7 @@ def test_walk_leaves_a_trail_of_prints_closed_and_uncrossed():
 
 def test_clap_dents_the_ball_from_both_sides_alike():
     r = run_clap(check_crossings=True)
-    check_result(r, 0.01)
+    check_result(r)
     left, right = r["dents"]
     assert left > 0.5 * 0.15 and right > 0.5 * 0.15
     assert left == pytest.approx(right, rel=0.05)        # the two fists mirror each other

@@ -193,7 +193,7 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff,
+def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff, clev, delta2,
                  kind, params, coeffs, origin, inv_sp, nx, ny, nz):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
@@ -258,7 +258,39 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     # paper: (1 - d/R)^2 for d < R, continued inside the tool (C-infinity
     # across d = 0); smooth: mirrored in |d| (already C1 there: w'(0) = 0).
     ad = d if falloff == 0 else abs(d)
-    if valid and ad < R and d < R:
+    if clev > 0.0:
+        # The lever band (fields.LeverBand): R(x)^2 = R^2 + D tanh(clev |B|^2 / D), s = |d| / R(x),
+        # grad s = (sg grad d - s grad R(x)) / R(x), grad |B|^2 = B x v - 2 (B . w) r.
+        if valid and (ad < R or ad * ad < R * R + delta2):     # within R_max: the band can reach here
+            r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+            bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
+            bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
+            bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
+            th = np.tanh(clev * (bbx * bbx + bby * bby + bbz * bbz) / delta2)
+            rxb = np.sqrt(R * R + delta2 * th)
+            if ad < rxb and d < rxb:
+                inv_b = 1.0 / rxb
+                sr = ad * inv_b
+                q = 1.0 - sr
+                sg = 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
+                if falloff == 0:
+                    wt = q * q
+                    dws = -2.0 * q
+                else:
+                    wt = q * q * q * (1.0 + 3.0 * sr)
+                    dws = -12.0 * sr * q * q
+                bw = 2.0 * (bbx * w0 + bby * w1 + bbz * w2)
+                gr = sr * 0.5 * clev * (1.0 - th * th) * inv_b
+                hx = (sg * gx - gr * ((bby * v2 - bbz * v1) - bw * rx)) * inv_b
+                hy = (sg * gy - gr * ((bbz * v0 - bbx * v2) - bw * ry)) * inv_b
+                hz = (sg * gz - gr * ((bbx * v1 - bby * v0) - bw * rz)) * inv_b
+                uxx = v0 + (w1 * rz - w2 * ry)
+                uyy = v1 + (w2 * rx - w0 * rz)
+                uzz = v2 + (w0 * ry - w1 * rx)
+                kx = wt * uxx + dws * (hy * bbz - hz * bby)
+                ky = wt * uyy + dws * (hz * bbx - hx * bbz)
+                kz = wt * uzz + dws * (hx * bby - hy * bbx)
+    elif valid and ad < R and d < R:
         sr = ad * inv_r
         q = 1.0 - sr
         sg = 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
@@ -281,16 +313,28 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     return kx, ky, kz
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _lever_coefficient(kappa2, rho, v0, v1, v2, w0, w1, w2):
+    """``4 k^2 / U^2`` with ``U = |v| + |w| rho`` (the lever band's ``clev``; 0 for the paper band or no motion)."""
+    if kappa2 == 0.0:
+        return 0.0
+    speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + np.sqrt(w0 * w0 + w1 * w1 + w2 * w2) * rho
+    if speed == 0.0:
+        return 0.0
+    return 4.0 * kappa2 / (speed * speed)
+
+
 @nb.njit(**NUMBA_FLAGS)
-def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, spacing):
+def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing):
     """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
+    clev = _lever_coefficient(kappa2, rho, v[0], v[1], v[2], w[0], w[1], w[2])
     centres = c.reshape(1, 3)
     rots = rot.reshape(1, 9)
     nx, ny, nz = coeffs.shape
     for i in range(points.shape[0]):
         kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
-                                  v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff,
+                                  v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff, clev, delta2,
                                   kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz)
         out[i, 0] = kx
         out[i, 1] = ky
@@ -300,7 +344,7 @@ def field_many(points, c, rot, v, w, R, falloff, kind, params, coeffs, origin, s
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                   R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                   R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]``, in place (see :func:`advect_frames`).
 
     Each branch inlines the loop over the points with a constant tool
@@ -312,15 +356,15 @@ def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fb
     """
     if kind == 0:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, 0, params, coeffs, origin, spacing, changed, work)
+                    R, falloff, kappa2, delta2, rho, 0, params, coeffs, origin, spacing, changed, work)
     else:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, 1, params, coeffs, origin, spacing, changed, work)
+                    R, falloff, kappa2, delta2, rho, 1, params, coeffs, origin, spacing, changed, work)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]`` (inlined into :func:`_advect_points`).
 
     ``work[k]`` receives the substeps integrated for point k: frames whose
@@ -353,6 +397,7 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
             w0 = fw[f, 0]
             w1 = fw[f, 1]
             w2 = fw[f, 2]
+            clev = _lever_coefficient(kappa2, rho, v0, v1, v2, w0, w1, w2)
             for s in range(n):
                 sx = 0.0
                 sy = 0.0
@@ -370,8 +415,8 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
                     else:
                         px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
                     kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
-                                              inv_r, falloff, kind, params, coeffs, origin, inv_sp,
-                                              nx, ny, nz)
+                                              inv_r, falloff, clev, delta2, kind, params, coeffs, origin,
+                                              inv_sp, nx, ny, nz)
                     sx += wgt * kx
                     sy += wgt * ky
                     sz += wgt * kz
@@ -392,7 +437,7 @@ _CHUNK = 64
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                  R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
     """Advect ``points[index]`` in place through recorded frames f0..f1-1.
 
     ``changed`` (k,) bool receives whether each point moved at all,
@@ -402,16 +447,16 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
     n = index.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
         _advect_points(points, index, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, pose_off, substeps,
-                       fv, fw, fbound, centres, rots, R, falloff, kind, params, coeffs, origin, spacing,
-                       changed, work)
+                       fv, fw, fbound, centres, rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs,
+                       origin, spacing, changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kind, params, coeffs, origin, spacing, changed, work):
+                         R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
     """:func:`advect_frames` on one thread, for small batches."""
     _advect_points(points, index, 0, index.shape[0], f0, f1, pose_off, substeps, fv, fw, fbound, centres,
-                   rots, R, falloff, kind, params, coeffs, origin, spacing, changed, work)
+                   rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work)
 
 
 @nb.njit(**NUMBA_FLAGS)

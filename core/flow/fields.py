@@ -10,14 +10,123 @@ falloff on the band ``d < R`` (how it goes on inside the tool: see
 :func:`falloff_weight`).  ``div V = 0`` wherever ``d`` is C2,
 ``V . grad d = u . grad d`` on the surface ``d = 0`` and ``V = 0`` for ``d >= R``.
 
+With a :class:`LeverBand` the band's thickness is a smooth function
+``R(x)`` of the distance from the pivot instead of the constant R, and the
+falloff is ``w(s)`` with ``s = d / R(x)``:
+
+    V(x) = curl(w(s) B) = w(s) u + w'(s) grad s x B,
+    grad s = (grad d - s grad R(x)) / R(x).
+
+It is still a curl, so ``div V = 0``; on the tool's surface ``s = 0``,
+``w = 1`` and ``grad s = n / R(x)``, so ``V . n = u . n`` still holds
+exactly, and ``V = 0`` where ``d >= R(x)`` (docs/method.md, "The lever
+band").
+
 These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
 numba versions that the engine runs and the tests compare against these.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from curlsculpt.core import constants
+
+
+@dataclass(frozen=True)
+class LeverBand:
+    """A band that widens with the lever of the motion: thin where the tool pushes straight on.
+
+    All the material a tool displaces must pass through its band, and the
+    paper's slip along the tool, ``w'(0) n x B / R``, grows with ``|B|``,
+    the lever of the motion about the point: for a translation ``|B| =
+    |v| r_perp / 2`` (``r_perp`` the distance from the line of motion
+    through the pivot), for a turn ``|B| = |omega| |r|^2 / 2``.  This band
+    is as thick as that lever asks:
+
+        R(x)^2 = R^2 + D tanh(k^2 l(x)^2 / D),   l(x) = 2 |B(x)| / U,
+        D = R_max^2 - R^2,   U = |v| + |omega| rho
+
+    (``rho`` the tool's bounding radius, so ``l`` is a length: ``r_perp``
+    for a translation, ``|r|^2 / rho`` for a turn, the same at any speed).
+    Straight ahead of a press or a drag ``l = 0`` and the band is R thick,
+    so the surface ahead meets the tool as in the paper's field; at the
+    tool's sides it is about ``k r_perp``, never more than ``R_max`` (it
+    stays local and inside the tool's distance grid), and the slip there
+    stays about ``2 / k`` times the tool's speed instead of growing with
+    ``r_perp / R``.  ``R`` is the session's own R.
+
+    Parameters
+    ----------
+    band_max : float, R_max (scene units, > 0): the widest the band gets
+    slope : float, k (> 0): band thickness per unit of lever
+    """
+
+    band_max: float
+    slope: float = constants.LEVER_SLOPE
+
+    def __post_init__(self):
+        for name in ("slope", "band_max"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value) and value > 0):
+                raise ValueError(f"lever band {name} must be a positive finite number, got {value!r}")
+
+    def reach(self, R: float) -> float:
+        """The widest band this lever band gives with R: ``max(R, R_max)``."""
+        return max(float(R), float(self.band_max))
+
+    def kernel_args(self, R: float) -> tuple[float, float]:
+        """``(k^2, D)`` as the kernels take them; ``(0, 0)`` (the constant band R) when R_max <= R."""
+        delta2 = float(self.band_max) ** 2 - float(R) ** 2
+        if delta2 <= 0.0:
+            return 0.0, 0.0
+        return float(self.slope) ** 2, delta2
+
+
+def lever_kernel_args(lever: LeverBand | None, R: float) -> tuple[float, float]:
+    """``(k^2, D)`` of ``lever`` for the kernels; ``(0, 0)`` (the paper's constant band) for None."""
+    if lever is None:
+        return 0.0, 0.0
+    if not isinstance(lever, LeverBand):
+        raise TypeError(f"lever must be a LeverBand or None, got {type(lever).__name__}")
+    return lever.kernel_args(R)
+
+
+def potential_B(r, velocity, omega) -> np.ndarray:
+    """The paper's potential ``B = 1/2 v x r - 1/2 |r|^2 omega`` (n, 3), whose curl is the rigid velocity."""
+    r = np.asarray(r, dtype=np.float64)
+    return 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * np.asarray(omega)
+
+
+def band_radius(r, velocity, omega, bounding_radius: float, R: float, lever: LeverBand | None = None):
+    """The band's thickness ``R(x)`` at offsets ``r = x - c`` from the pivot, and its gradient.
+
+    Parameters
+    ----------
+    r : (n, 3) float64, offsets from the pivot (world frame)
+    velocity, omega : (3,) float64, the tool's motion (per frame; only their ratio matters)
+    bounding_radius : float, the tool's (``rho`` in :class:`LeverBand`)
+    R : float, the band where the lever is zero
+    lever : LeverBand or None (the paper's constant R)
+
+    Returns
+    -------
+    Rx : (n,) float64, scene units
+    grad : (n, 3) float64, ``grad R(x)``
+    """
+    r = np.asarray(r, dtype=np.float64)
+    velocity, omega = np.asarray(velocity, np.float64), np.asarray(omega, np.float64)
+    kappa2, delta2 = lever_kernel_args(lever, R)
+    speed = float(np.linalg.norm(velocity)) + float(np.linalg.norm(omega)) * float(bounding_radius)
+    if kappa2 == 0.0 or speed == 0.0:
+        return np.full(len(r), float(R)), np.zeros_like(r)
+    c = 4.0 * kappa2 / speed ** 2
+    B = potential_B(r, velocity, omega)
+    th = np.tanh(c * np.einsum("ij,ij->i", B, B) / delta2)
+    Rx = np.sqrt(R * R + delta2 * th)
+    grad_b2 = np.cross(B, velocity) - 2.0 * (B @ omega)[:, None] * r
+    return Rx, (0.5 * c * (1.0 - th * th) / Rx)[:, None] * grad_b2
 
 
 def falloff_code(falloff: str) -> int:
@@ -69,7 +178,7 @@ def falloff_weight(d: np.ndarray, R: float, falloff: str = constants.DEFAULT_FAL
 
 
 def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
-               falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
+               falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None) -> np.ndarray:
     """Velocity of the curl field at world points for one tool pose.
 
     Parameters
@@ -80,7 +189,8 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     velocity : (3,) float64, linear velocity of the pivot (units per frame)
     omega : (3,) float64, angular velocity (radians per frame)
     sdf : SphereSDF or SignedDistanceGrid, in the tool frame
-    R : float, band radius
+    R : float, band radius (with ``lever``: at the pivot)
+    lever : LeverBand, optional: the band widens with the lever (module docstring)
 
     Returns
     -------
@@ -93,15 +203,24 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     u = velocity + np.cross(omega, r)
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
     finite = np.isfinite(d)
-    w, dw = falloff_weight(np.where(finite, d, np.inf), R, falloff)
-    V = w[:, None] * u + dw[:, None] * np.cross(grad, B)
+    d = np.where(finite, d, np.inf)
+    if lever_kernel_args(lever, R)[0] == 0.0:
+        w, dw = falloff_weight(d, R, falloff)
+        V = w[:, None] * u + dw[:, None] * np.cross(grad, B)
+    else:
+        # w(s), s = d / R(x): falloff_weight at unit band gives w(s) and dw/ds.
+        Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
+        s = d / Rx
+        w, dws = falloff_weight(s, 1.0, falloff)
+        grad_s = (grad - np.where(np.isfinite(s), s, 0.0)[:, None] * gR) / Rx[:, None]
+        V = w[:, None] * u + dws[:, None] * np.cross(grad_s, B)
     V[~finite] = 0.0
     return V
 
 
 def potential(points, centre, rotation, velocity, omega, sdf, R: float,
-              falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
-    """The windowed vector potential ``w(d) B`` whose curl is :func:`tool_field`.
+              falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None) -> np.ndarray:
+    """The windowed vector potential ``w(d) B`` (``w(d / R(x)) B`` with ``lever``) whose curl is :func:`tool_field`.
 
     Returns
     -------
@@ -111,11 +230,16 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
     r = points - centre
     d, _ = sdf.evaluate(r @ rotation)
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
-    w, _ = falloff_weight(np.where(np.isfinite(d), d, np.inf), R, falloff)
+    d = np.where(np.isfinite(d), d, np.inf)
+    if lever_kernel_args(lever, R)[0] == 0.0:
+        w, _ = falloff_weight(d, R, falloff)
+    else:
+        w, _ = falloff_weight(d / band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)[0], 1.0, falloff)
     return w[:, None] * B
 
 
-def summed_field(points, motions, R: float, falloff: str = constants.DEFAULT_FALLOFF) -> np.ndarray:
+def summed_field(points, motions, R: float, falloff: str = constants.DEFAULT_FALLOFF,
+                 lever: LeverBand | None = None) -> np.ndarray:
     """The field of several tools at once: the sum of their :func:`tool_field`.
 
     Each term is the curl of its windowed potential, so the sum is the curl
@@ -137,5 +261,5 @@ def summed_field(points, motions, R: float, falloff: str = constants.DEFAULT_FAL
     points = np.asarray(points, dtype=np.float64)
     V = np.zeros_like(points)
     for centre, rotation, velocity, omega, sdf in motions:
-        V += tool_field(points, centre, rotation, velocity, omega, sdf, R, falloff)
+        V += tool_field(points, centre, rotation, velocity, omega, sdf, R, falloff, lever)
     return V

@@ -119,8 +119,11 @@ def substep_count(velocity, omega, bounding_radius: float, R: float,
 
 
 def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
-               fraction: float = constants.SUBSTEP_FRACTION) -> FramePlan:
+               fraction: float = constants.SUBSTEP_FRACTION, reach: float | None = None) -> FramePlan:
     """Lerp/slerp motion from ``start`` to ``end`` split into RK4 substeps.
+
+    ``R`` (the band's thinnest) sets the substeps; ``reach`` (the widest,
+    default R: a lever band's ``band_max``) the bounding sphere.
 
     A frame without rotation (the two rotations are equal, the common case
     of a press or a drag) skips the slerp: ω is exactly zero and every
@@ -141,7 +144,8 @@ def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
         rotations = _rodrigues_many(ts[:, None] * omega[None, :]) @ start.rotation
     centres = start.position[None, :] + ts[:, None] * v[None, :]
     mid = 0.5 * (start.position + end.position)
-    bound = np.array([mid[0], mid[1], mid[2], 0.5 * speed + bounding_radius + R])
+    band = R if reach is None else max(float(reach), R)
+    bound = np.array([mid[0], mid[1], mid[2], 0.5 * speed + bounding_radius + band])
     return FramePlan(centres, rotations, v, omega, n, bound)
 
 

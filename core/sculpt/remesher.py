@@ -315,7 +315,7 @@ class Remesher:
         position not the rest one): the target's own tessellation, where
         nothing moved it, is never coarsened.
         """
-        reach = session.tool.bounding_radius + session.R
+        reach = session.tool.bounding_radius + session.reach
         c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
         heading = np.asarray(heading, dtype=np.float64)
         if heading.shape != (3,) or not np.all(np.isfinite(heading)):
@@ -374,7 +374,7 @@ class Remesher:
         for t, (other, pose) in enumerate(zip(tools, poses)):
             if t == active:
                 continue
-            clear = other.bounding_radius + session.R + self.trail_margin * self.split_length()
+            clear = other.bounding_radius + session.reach + self.trail_margin * self.split_length()
             d = session.vertices[seeds] - pose.position
             keep &= np.einsum("ij,ij->i", d, d) >= clear * clear
         return seeds[keep]
@@ -450,7 +450,11 @@ class Remesher:
         kept = self.fallbacks
         replay_ms = self._place_by_replay(session, new)
         kept = self.fallbacks - kept
-        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits and self.stop_reason is None:
+        # The fold stop guards the paper's field only: its thin band folds deep drags faster than
+        # splitting resolves them.  The lever band does not fold so (docs/remeshing.md, "Fold stop"),
+        # and what little it crosses the backstop resolves: no stroke of it is stopped for folding.
+        if (session.field == "paper" and n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits
+                and self.stop_reason is None):
             self.stop_reason = (f"stroke stopped: the surface folds around the tool faster than it can be "
                                 f"refined ({kept:,} of {n_splits:,} new vertices would fold a triangle); "
                                 "lift the tool or press less deep")

@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from curlsculpt.core import constants
+from curlsculpt.core.flow.fields import LeverBand, lever_kernel_args
 from curlsculpt.core.flow.integrate import advect_recorded
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
@@ -59,6 +60,16 @@ class SculptSession:
         Band radius of the field (scene units), ``0 < R <= tool.max_band``.
     falloff : str
         ``"paper"`` (default) or ``"smooth"``.
+    field : str
+        ``"lever"`` (default): the band is R thick straight ahead of the
+        tool and widens beside it, where the motion's lever is long, up to
+        ``band_max`` (:class:`curlsculpt.core.flow.fields.LeverBand`), so
+        that what a tool displaces has room to pass; ``"paper"``: the
+        paper's band, R thick everywhere.
+    band_max : float, optional
+        The lever band's widest (scene units); by default
+        ``constants.LEVER_BAND_RATIO`` times R, at most the tool's
+        ``max_band``.  Ignored by the paper field.
     substep_fraction : float
         A substep moves a tool surface point by at most this fraction of R.
     remesher : object, optional
@@ -79,7 +90,8 @@ class SculptSession:
     def __init__(self, vertices, faces, tool, pose: Pose, R: float = 0.1,
                  falloff: str = constants.DEFAULT_FALLOFF,
                  substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None,
-                 check_crossings: bool = False):
+                 check_crossings: bool = False, field: str = constants.DEFAULT_FIELD,
+                 band_max: float | None = None):
         vertices = as_vertices(vertices, "target vertices")
         faces = as_faces(faces, len(vertices), "target faces")
         require_closed_manifold(vertices, faces, "target")
@@ -95,7 +107,23 @@ class SculptSession:
             raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
+        if field not in constants.FIELDS:
+            raise ValueError(f"field must be one of {list(constants.FIELDS)}, got {field!r}")
+        if band_max is not None and not (isinstance(band_max, (int, float, np.integer, np.floating))
+                                         and np.isfinite(band_max) and band_max > 0):
+            raise ValueError(f"band_max must be a positive length or None, got {band_max!r}")
+        if band_max is not None and field == "lever" and band_max > tool.max_band:
+            raise ValueError(f"band_max={band_max:g} exceeds what the tool's distance grid supports "
+                             f"({tool.max_band:g}); rebuild the grid with a larger max_band")
         self.R = R
+        #: The field: ``"lever"`` or ``"paper"`` (see the class docstring),
+        #: and the lever band (None for the paper's).
+        self.field = field
+        self.lever = None
+        if field == "lever":
+            widest = constants.LEVER_BAND_RATIO * R if band_max is None else float(band_max)
+            widest = max(R, min(widest, tool.max_band))
+            self.lever = LeverBand(widest, constants.LEVER_SLOPE) if widest > R else None
         #: The tools' signed distances, their poses and their recordings
         #: (tool 0 is the one given here; :meth:`add_tool` adds more).
         self.tools = [tool]
@@ -128,10 +156,25 @@ class SculptSession:
         #: stroke ends cleanly instead of degrading.  A new stroke clears it.
         self.stroke_stopped: str | None = None
         self.mesh = EditableMesh(vertices, faces)
-        self.culler = BandCuller(2.0 * R)
+        self.culler = BandCuller(2.0 * self.reach)
         self.volume_start = self.volume
         if hasattr(remesher, "attach"):
             remesher.attach(self)
+
+    @property
+    def reach(self) -> float:
+        """The widest the band gets (scene units): R, or the lever band's ``band_max``."""
+        return self.R if self.lever is None else self.lever.reach(self.R)
+
+    @property
+    def band_max(self) -> float:
+        """The lever band's widest (R for the paper's field): what the panel shows beside R."""
+        return self.reach
+
+    @property
+    def lever_args(self) -> tuple[float, float]:
+        """The lever band as the flow kernels take it: ``(k^2, R_max^2 - R^2)``, ``(0, 0)`` for the paper's."""
+        return lever_kernel_args(self.lever, self.R)
 
     # ------------------------------------------------------------------
     # The mesh and its edits live in ``self.mesh`` (an :class:`EditableMesh`);
@@ -173,8 +216,8 @@ class SculptSession:
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         if not hasattr(tool, "kernel_args") or not hasattr(tool, "max_band"):
             raise TypeError(f"tool must be a SphereSDF or SignedDistanceGrid, got {type(tool).__name__}")
-        if self.R > tool.max_band:
-            raise ValueError(f"field radius R={self.R:g} exceeds what the new tool's distance grid supports "
+        if self.reach > tool.max_band:
+            raise ValueError(f"the field's band ({self.reach:g}) exceeds what the new tool's distance grid supports "
                              f"({tool.max_band:g}); rebuild its grid with a larger max_band")
         self.tools.append(tool)
         self.poses.append(pose)
@@ -405,7 +448,8 @@ class SculptSession:
             ms[key] = ms.get(key, 0.0) + value
         t0 = time.perf_counter()
         tool, rec = self.tools[t], self.recordings[t]
-        plan = plan_frame(self.poses[t], pose, tool.bounding_radius, self.R, self.substep_fraction)
+        plan = plan_frame(self.poses[t], pose, tool.bounding_radius, self.R, self.substep_fraction,
+                          reach=self.reach)
         k = rec.append(plan)
         self._timeline.append(t)
         self._note_run(t, k)
@@ -418,7 +462,7 @@ class SculptSession:
         t2 = time.perf_counter()
         add("cull", 1e3 * (t2 - t1))
         changed, advect_work = advect_recorded(self.vertices, index, rec, k, k + 1,
-                                               tool, self.R, self.falloff, return_work=True)
+                                               tool, self.R, self.falloff, return_work=True, lever=self.lever)
         add("advect", 1e3 * (time.perf_counter() - t2))
         sums["advect_work"] += advect_work
         sums["advected"] += len(index)
@@ -515,9 +559,9 @@ class SculptSession:
         if len(self.tools) == 1:
             rec = self.recordings[0]
             return advect_recorded(pts, index, rec, 0, rec.n_frames, self.tools[0], self.R, self.falloff,
-                                   return_work=True)[1]
+                                   return_work=True, lever=self.lever)[1]
         work = 0
         for t, first, stop in self._runs:
             work += advect_recorded(pts, index, self.recordings[t], first, stop, self.tools[t], self.R,
-                                    self.falloff, return_work=True)[1]
+                                    self.falloff, return_work=True, lever=self.lever)[1]
         return work
