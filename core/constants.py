@@ -22,7 +22,7 @@ DEFAULT_FALLOFF = "paper"
 #: to pass.  Table 1 and the paper's figures run ``paper``.
 FIELDS = ("paper", "lever")
 DEFAULT_FIELD = "lever"
-#: The lever band: ``R(x)^2 = R^2 + D tanh(k^2 l^2 / D)``, ``D = R_max^2 - R^2``,
+#: The lever band: ``R(x)^2 = R^2 + D sig(k^2 l^2 / D)``, ``D = R_max^2 - R^2``, ``sig(t) = t / sqrt(1 + t^2)``,
 #: ``l = 2 |B| / U`` (the distance from the line of motion, for a drag or a
 #: press), slope ``k = LEVER_SLOPE``, and by default ``R_max =
 #: LEVER_BAND_RATIO * R`` (at most the tool grid's ``max_band``).  Chosen by

@@ -237,7 +237,7 @@ def test_band_radius_is_R_straight_ahead_widens_with_the_lever_and_stays_below_b
     assert Rx[0] == R and Rx[1] == R
     assert abs(Rx[2] - np.hypot(R, 0.05)) < 1e-3
     assert np.all(np.diff(Rx[2:]) > 0)
-    assert Rx[-1] <= 0.3 and Rx[-1] > 0.3 - 1e-12
+    assert 0.3 - 1e-5 < Rx[-1] <= 0.3
     np.testing.assert_allclose(fields.band_radius(r, 7.0 * v, np.zeros(3), 0.3, R, LEVER)[0], Rx, rtol=1e-14)
     np.testing.assert_array_equal(fields.band_radius(r, v, np.zeros(3), 0.3, R, None)[0], R)
     # a turn in place about z: the lever is |r|^2 / rho

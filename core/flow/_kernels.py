@@ -259,15 +259,17 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     # across d = 0); smooth: mirrored in |d| (already C1 there: w'(0) = 0).
     ad = d if falloff == 0 else abs(d)
     if clev > 0.0:
-        # The lever band (fields.LeverBand): R(x)^2 = R^2 + D tanh(clev |B|^2 / D), s = |d| / R(x),
-        # grad s = (sg grad d - s grad R(x)) / R(x), grad |B|^2 = B x v - 2 (B . w) r.
+        # The lever band (fields.LeverBand): R(x)^2 = R^2 + D sig(t), t = clev |B|^2 / D, sig(t) =
+        # t / sqrt(1 + t^2) (clev / D is ``clev`` here), s = |d| / R(x), grad s = (sg grad d - s grad R(x)) / R(x),
+        # grad |B|^2 = B x v - 2 (B . w) r.
         if valid and (ad < R or ad * ad < R * R + delta2):     # within R_max: the band can reach here
             r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
             bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
             bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
             bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
-            th = np.tanh(clev * (bbx * bbx + bby * bby + bbz * bbz) / delta2)
-            rxb = np.sqrt(R * R + delta2 * th)
+            t = clev * (bbx * bbx + bby * bby + bbz * bbz)
+            inv_t = 1.0 / np.sqrt(1.0 + t * t)
+            rxb = np.sqrt(R * R + delta2 * (t * inv_t))
             if ad < rxb and d < rxb:
                 inv_b = 1.0 / rxb
                 sr = ad * inv_b
@@ -280,7 +282,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
                     wt = q * q * q * (1.0 + 3.0 * sr)
                     dws = -12.0 * sr * q * q
                 bw = 2.0 * (bbx * w0 + bby * w1 + bbz * w2)
-                gr = sr * 0.5 * clev * (1.0 - th * th) * inv_b
+                gr = sr * 0.5 * clev * delta2 * (inv_t * inv_t * inv_t) * inv_b
                 hx = (sg * gx - gr * ((bby * v2 - bbz * v1) - bw * rx)) * inv_b
                 hy = (sg * gy - gr * ((bbz * v0 - bbx * v2) - bw * ry)) * inv_b
                 hz = (sg * gz - gr * ((bbx * v1 - bby * v0) - bw * rz)) * inv_b
@@ -314,21 +316,21 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _lever_coefficient(kappa2, rho, v0, v1, v2, w0, w1, w2):
-    """``4 k^2 / U^2`` with ``U = |v| + |w| rho`` (the lever band's ``clev``; 0 for the paper band or no motion)."""
+def _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2):
+    """``4 k^2 / (U^2 D)`` with ``U = |v| + |w| rho`` (the lever band's ``clev``; 0 for the paper band or no motion)."""
     if kappa2 == 0.0:
         return 0.0
     speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + np.sqrt(w0 * w0 + w1 * w1 + w2 * w2) * rho
     if speed == 0.0:
         return 0.0
-    return 4.0 * kappa2 / (speed * speed)
+    return 4.0 * kappa2 / (speed * speed * delta2)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing):
     """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
-    clev = _lever_coefficient(kappa2, rho, v[0], v[1], v[2], w[0], w[1], w[2])
+    clev = _lever_coefficient(kappa2, delta2, rho, v[0], v[1], v[2], w[0], w[1], w[2])
     centres = c.reshape(1, 3)
     rots = rot.reshape(1, 9)
     nx, ny, nz = coeffs.shape
@@ -397,7 +399,7 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
             w0 = fw[f, 0]
             w1 = fw[f, 1]
             w2 = fw[f, 2]
-            clev = _lever_coefficient(kappa2, rho, v0, v1, v2, w0, w1, w2)
+            clev = _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2)
             for s in range(n):
                 sx = 0.0
                 sy = 0.0

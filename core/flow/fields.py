@@ -45,7 +45,7 @@ class LeverBand:
     through the pivot), for a turn ``|B| = |omega| |r|^2 / 2``.  This band
     is as thick as that lever asks:
 
-        R(x)^2 = R^2 + D tanh(k^2 l(x)^2 / D),   l(x) = 2 |B(x)| / U,
+        R(x)^2 = R^2 + D sig(k^2 l(x)^2 / D),   l(x) = 2 |B(x)| / U,   sig(t) = t / sqrt(1 + t^2),
         D = R_max^2 - R^2,   U = |v| + |omega| rho
 
     (``rho`` the tool's bounding radius, so ``l`` is a length: ``r_perp``
@@ -123,10 +123,11 @@ def band_radius(r, velocity, omega, bounding_radius: float, R: float, lever: Lev
         return np.full(len(r), float(R)), np.zeros_like(r)
     c = 4.0 * kappa2 / speed ** 2
     B = potential_B(r, velocity, omega)
-    th = np.tanh(c * np.einsum("ij,ij->i", B, B) / delta2)
-    Rx = np.sqrt(R * R + delta2 * th)
+    t = c * np.einsum("ij,ij->i", B, B) / delta2
+    inv = 1.0 / np.sqrt(1.0 + t * t)
+    Rx = np.sqrt(R * R + delta2 * t * inv)           # sig(t) = t / sqrt(1 + t^2), sig'(t) = inv^3
     grad_b2 = np.cross(B, velocity) - 2.0 * (B @ omega)[:, None] * r
-    return Rx, (0.5 * c * (1.0 - th * th) / Rx)[:, None] * grad_b2
+    return Rx, (0.5 * c * inv ** 3 / Rx)[:, None] * grad_b2
 
 
 def falloff_code(falloff: str) -> int:
