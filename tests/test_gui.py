@@ -190,7 +190,7 @@ def test_switch_falloff_and_radius(window, qtbot):
     window.panel.r_slider.setValue(window.panel.r_slider.value() + 6)        # +0.03
     assert c.R == pytest.approx(0.13)
     assert c.session.R == pytest.approx(0.13)
-    assert window.panel.r_label.text() == "0.13"
+    assert window.panel.r_label.text() == "0.13-0.39"        # the lever band: R ahead, up to 3 R beside
     press_into_target(qtbot, window, frames=8)
     assert abs(c.drift_pct) < 0.5
     window.panel.remesh_check.setChecked(False)
@@ -200,6 +200,22 @@ def test_switch_falloff_and_radius(window, qtbot):
     assert c.tris == tris                                          # no remeshing: topology fixed
     window.panel.remesh_check.setChecked(True)
     assert c.session.remesher is not None
+
+
+def test_the_band_chooser_switches_between_the_lever_band_and_the_papers(window, qtbot):
+    """The panel's Band: lever (default; R shown with the band's widest) or the paper's band of one R."""
+    c = window.controller
+    assert c.field == "lever" and c.session.field == "lever"
+    assert window.panel.field_combo.currentText() == "lever"
+    assert window.panel.r_label.text() == f"{c.R:.3g}-{c.session.band_max:.2g}"
+    assert "paper" in window.panel.field_combo.toolTip() and "lever" in window.panel.field_combo.toolTip()
+    window.panel.field_combo.setCurrentText("paper")
+    assert c.field == "paper" and c.session.field == "paper" and c.session.lever is None
+    assert window.panel.r_label.text() == f"{c.R:.3g}"
+    press_into_target(qtbot, window, frames=6)
+    assert c.session.recorded_frames > 0 and abs(c.drift_pct) < 0.5
+    window.panel.field_combo.setCurrentText("lever")
+    assert c.session.field == "lever" and c.session.lever is not None
 
 
 def test_save_writes_file(window, qtbot, tmp_path, monkeypatch, boxes):
