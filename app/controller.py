@@ -190,6 +190,10 @@ class SculptController:
         #: target after the stroke is the window's second opinion.  Counted
         #: off the frame's path by :attr:`live_check` (a few frames behind).
         self.stroke_crossings = 0
+        #: Crossing pairs the session's backstop resolved in the current (or
+        #: last) stroke (``StepStats.crossings_resolved``; the status bar says
+        #: "3 crossings resolved"); 0 with :attr:`stroke_crossings`.
+        self.stroke_resolved = 0
         self.live_check = LiveCrossingCheck()
         self._check_generation = 0
         #: The other tools in the scene, parked where they were left (lifted,
@@ -859,6 +863,8 @@ class SculptController:
             self.notice = f"The scene stopped at frame {done} of {total}: {exc}"
             return TickResult(None, False, False, True)
         mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)
+        mesh_changed |= stats.crossings_resolved > 0         # the backstop at a stroke's end (lifted)
+        self.stroke_resolved += stats.crossings_resolved
         if snapshot is not None and mesh_changed:
             self._push_snapshot(snapshot)
             self._snapshot_pending = False
@@ -1072,6 +1078,7 @@ class SculptController:
     def _clear_stroke_crossings(self) -> None:
         """A new stroke, an undo, a new session: the figure starts at 0, checks still running are stale."""
         self.stroke_crossings = 0
+        self.stroke_resolved = 0
         self._check_generation += 1
 
     def update_live_check(self) -> None:
@@ -1130,6 +1137,8 @@ class SculptController:
                            "before engaging")
             return TickResult(None, False, False, finished)
         mesh_changed = engaged and (stats.vertices_moved > 0 or self.session.faces is not faces_before)
+        mesh_changed |= stats.crossings_resolved > 0         # the backstop at a stroke's end (lifted)
+        self.stroke_resolved += stats.crossings_resolved
         if snapshot is not None and mesh_changed:
             # An undo step (and the end of the redo history) only once the
             # stroke changed the target: moving engaged in the air is no edit.

@@ -534,7 +534,10 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             if self.controller.stroke_crossings:        # the per-frame check, while the stroke goes on
                 return f"{self.controller.stroke_crossings:,}+ crossings"
             return "crossings ?" if self._checked_version == self._shape_version else "crossings ..."
-        return "no crossings" if n == 0 else f"{n:,} crossings"
+        resolved = self.controller.stroke_resolved         # by the session's backstop, this stroke
+        if n == 0:
+            return f"{resolved:,} crossings resolved" if resolved else "no crossings"
+        return f"{n:,} crossings" + (f" ({resolved:,} resolved)" if resolved else "")
 
     def _update_labels(self) -> None:
         c = self.controller

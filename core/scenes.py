@@ -327,7 +327,8 @@ def _session_figures(session, stats, vertices, faces, stopped, check_crossings: 
             "max_frame_ms": float(max(engaged)) if engaged else 0.0,
             "splits": int(sum(s.splits for s in stats)), "collapses": int(sum(s.collapses for s in stats)),
             "remesh_share_pct": remesh_share_pct(stats), "replay_per_advect": replay_per_advect(stats),
-            "stopped": stopped, "off_surface": int(len(session.off_surface()))}
+            "stopped": stopped, "off_surface": int(len(session.off_surface())),
+            "crossings_resolved": int(sum(s.crossings_resolved for s in stats))}
 
 
 #: The footprint demo: a left foot pressed 0.08 into the default earth slab

@@ -20,6 +20,7 @@ from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _culling_kernels
+from curlsculpt.core.sculpt.backstop import BackstopResult, resolve_crossings
 from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
@@ -418,8 +419,9 @@ class SculptSession:
                         f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
         if any(e for _, _, e in moves) and not any(self._engaged_before) and hasattr(self.remesher, "new_stroke"):
             self.remesher.new_stroke()
+        stroke_ends = self._stroke_bounds(moves)
         ms: dict[str, float] = {}
-        sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0)
+        sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0, resolved=0)
         replay_work = self.replay_work
         any_engaged = False
         try:
@@ -434,13 +436,16 @@ class SculptSession:
                 self.poses[t] = p
         finally:
             self.active = 0
+        if stroke_ends:
+            sums["resolved"] += self._resolve_stroke(ms)
         self.frame += 1
         return StepStats(frame=self.frame, engaged=any_engaged, volume=self.volume,
                          drift_pct=self.drift_pct, vertices_advected=sums["advected"],
                          vertices_moved=sums["moved"], substeps=sums["substeps"], tris=len(self.faces),
                          splits=sums["splits"], collapses=sums["collapses"], ms=ms,
                          advect_substeps=sums["advect_work"],
-                         replay_substeps=self.replay_work - replay_work, crossings=sums["crossings"])
+                         replay_substeps=self.replay_work - replay_work, crossings=sums["crossings"],
+                         crossings_resolved=sums["resolved"])
 
     def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict) -> None:
         """Tool ``t``'s engaged part of a frame, ending at ``pose``: plan, cull, advect, remesh, check."""
@@ -486,10 +491,15 @@ class SculptSession:
             t5 = time.perf_counter()
             if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices
                 changed = np.concatenate([moved_index, np.arange(n_before, len(self.vertices))])
-                sums["crossings"] += len(find_crossings(self.vertices, self.faces, self.mesh.faces_around(changed)))
+                pairs = find_crossings(self.vertices, self.faces, self.mesh.faces_around(changed))
             else:
-                sums["crossings"] += len(self.crossings_in_ball(b))
+                pairs = self.crossings_in_ball(b)
+            sums["crossings"] += len(pairs)
             add("check", 1e3 * (time.perf_counter() - t5))
+            if len(pairs) and self.backstop:
+                t6 = time.perf_counter()
+                sums["resolved"] += self.resolve(pairs)
+                add("backstop", 1e3 * (time.perf_counter() - t6))
 
     def take_unchecked_region(self) -> np.ndarray | None:
         """A sphere (cx, cy, cz, radius) holding every band the engaged frames swept since the last call.
@@ -508,6 +518,211 @@ class SculptSession:
         cx, cy, cz, radius = bound
         near = _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
         return find_crossings(self.vertices, self.faces, self.mesh.faces_around(near))
+
+    # ------------------------------------------------------------------
+    # The crossing backstop (core/sculpt/backstop.py; docs/remeshing.md, "Crossing backstop").
+    #: Whether crossing pairs the session finds are resolved: those of each
+    #: checked frame (``check_crossings``) at once, and at the end of every
+    #: stroke (the first frame with every tool lifted after engaged ones)
+    #: those with a face in the region the stroke swept.  Set it False on a
+    #: session to see the engine's own crossings.
+    backstop = True
+    #: Crossing pairs the backstop resolved in this session so far.
+    crossings_resolved = 0
+    #: The last :class:`~curlsculpt.core.sculpt.backstop.BackstopResult` (None before any).
+    last_backstop: BackstopResult | None = None
+
+    def resolve(self, pairs) -> int:
+        """Resolve crossing face pairs now; returns how many were resolved.
+
+        :func:`curlsculpt.core.sculpt.backstop.resolve_crossings` cuts the
+        region around ``pairs`` (p, 2) int64 (face ids of :attr:`faces`)
+        exactly and keeps the outer surface of the union, with the volume
+        kept.  Its result replaces the mesh (a renumbering) when it is a
+        closed manifold; a vertex it kept keeps its rest position, one it
+        made or moved gets the rest position that replaying through the
+        recording maps to where it is (:meth:`unreplay`).  The recording is
+        not touched, so undo (:meth:`truncate_recording` and
+        :meth:`replace_mesh` with a snapshot taken before the stroke) and
+        redo (a fresh session on the shape) are as before.
+        """
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        if len(pairs) == 0:
+            return 0
+        result = resolve_crossings(self.vertices, self.faces, pairs, volume=self.mesh.volume,
+                                   origin=self.mesh.origin)
+        self.last_backstop = result
+        if not (result.changed and result.manifold):
+            return 0
+        kept = result.source >= 0
+        rest = np.empty_like(result.vertices)
+        rest[kept] = self.rest[result.source[kept]]
+        if not kept.all():
+            rest[~kept] = self.unreplay(result.vertices[~kept])
+        self.mesh.replace(result.vertices, result.faces, rest)
+        self.crossings_resolved += result.resolved
+        return result.resolved
+
+    def stroke_region(self) -> np.ndarray | None:
+        """A sphere (cx, cy, cz, radius) holding every band the current (or last) stroke swept; None before any."""
+        first = getattr(self, "_stroke_first", None)
+        if first is None:
+            return None
+        region = None
+        for t, rec in enumerate(self.recordings):
+            k = first[t] if t < len(first) else 0
+            for bound in rec.arrays()[4][min(k, rec.n_frames):]:
+                region = bound.copy() if region is None else enclosing_sphere(region, bound)
+        return region
+
+    def resolve_stroke(self) -> int:
+        """Check the current (or last) stroke's region for crossing pairs and resolve them; returns how many.
+
+        The session does this itself at the end of every stroke (with
+        :attr:`backstop`); a caller whose stroke ends engaged may call it.
+        """
+        region = self.stroke_region()
+        if region is None:
+            return 0
+        return self.resolve(self.crossings_in_ball(region))
+
+    def _stroke_bounds(self, moves) -> bool:
+        """Note a stroke's first frame (per tool) when it begins; whether the frame of ``moves`` ends one."""
+        engaged = any(e for _, _, e in moves)
+        if engaged and not any(self._engaged_before):
+            self._stroke_first = [rec.n_frames for rec in self.recordings]
+        return not engaged and any(self._engaged_before)
+
+    def _resolve_stroke(self, ms: dict) -> int:
+        """The end of a stroke: the backstop over its region (timed as ``ms["backstop"]``)."""
+        if not self.backstop:
+            return 0
+        t0 = time.perf_counter()
+        resolved = self.resolve_stroke()
+        ms["backstop"] = ms.get("backstop", 0.0) + 1e3 * (time.perf_counter() - t0)
+        return resolved
+
+    def unreplay(self, points, iterations: int = 12, neighbours: int = 4) -> np.ndarray:
+        """Rest positions (k, 3) that :meth:`replay` carries to ``points`` (k, 3): its inverse.
+
+        First the points are integrated backwards through the recording:
+        every recorded tool-frame in reverse order, each with its poses
+        reversed and its velocities negated (the same path lines, time
+        reversed).  RK4 backwards is not the exact inverse of RK4 forwards
+        (where a frame is one long substep through a strong shear, the
+        round trip misses by up to a tenth of R), so Newton's method on
+        ``replay(r) = p`` follows from there (the Jacobian of the replay
+        by finite differences, each step halved until the miss shrinks)
+        until replaying lands within a few ulps of the point.  Where it does
+        not get there, it starts again from the rest positions of the
+        ``neighbours`` nearest vertices of the mesh, each carried to the
+        point by the replay's Jacobian there (a first-order step), and the
+        best answer is kept.  A point that still does not get there (the
+        replay of a frame of one long substep through a strong shear can
+        fold, and there a point may have no preimage: 42 of the 154 points
+        the backstop makes or moves after the foot press with the paper
+        field) keeps its best rest position and is listed by
+        :meth:`off_surface`.  Not counted in :attr:`replay_work`.
+        """
+        target = np.array(as_vertices(points, "points"), order="C")
+        if len(target) == 0:
+            return target
+        scale = max(1.0, float(np.abs(target).max()))
+        tol = 16 * np.finfo(float).eps * scale
+        rest, err = self._newton(self._replay_backwards(target), target, iterations, tol)
+        todo = np.flatnonzero(err > tol)
+        if len(todo) and neighbours > 0 and len(self.vertices):
+            from scipy.spatial import cKDTree
+            k = min(int(neighbours), len(self.vertices))
+            near = cKDTree(self.vertices).query(target[todo], k=k)[1].reshape(len(todo), k)
+            for c in range(k):
+                if len(todo) == 0:
+                    break
+                base = self.rest[near[:, c]]
+                at, jac = self._replay_jacobian(base)
+                start = base.copy()
+                ok = np.abs(np.linalg.det(jac)) > 1e-12
+                if ok.any():
+                    start[ok] += np.linalg.solve(jac[ok], (target[todo] - at)[ok][:, :, None])[:, :, 0]
+                r, e = self._newton(start, target[todo], iterations, tol)
+                better = e < err[todo]
+                rest[todo[better]], err[todo[better]] = r[better], e[better]
+                still = err[todo] > tol
+                todo, near = todo[still], near[still]
+        return rest
+
+    def _replay_jacobian(self, rest: np.ndarray, h: float | None = None):
+        """(replayed (k, 3), Jacobian (k, 3, 3)) of the replay at ``rest`` (k, 3), by forward differences."""
+        if h is None:
+            h = 1e-7 * max(1.0, float(np.abs(rest).max()))
+        probe = np.concatenate([rest, rest + [h, 0.0, 0.0], rest + [0.0, h, 0.0], rest + [0.0, 0.0, h]])
+        out = self._replayed(probe).reshape(4, len(rest), 3)
+        return out[0], np.stack([(out[1 + c] - out[0]) / h for c in range(3)], axis=2)
+
+    def _newton(self, rest: np.ndarray, target: np.ndarray, iterations: int, tol: float):
+        """Newton's method on ``replay(r) = target`` from ``rest`` (k, 3); returns (r, miss (k,))."""
+        rest = rest.copy()
+        miss = self._replayed(rest) - target
+        err = np.linalg.norm(miss, axis=1)
+        going = np.ones(len(rest), bool)
+        for _ in range(iterations):
+            todo = np.flatnonzero((err > tol) & going)
+            if len(todo) == 0:
+                break
+            first, before = todo, err[todo].copy()
+            r = rest[todo]
+            _, jac = self._replay_jacobian(r)
+            ok = np.abs(np.linalg.det(jac)) > 1e-12
+            step = np.zeros_like(r)
+            if ok.any():
+                step[ok] = np.linalg.solve(jac[ok], -miss[todo][ok][:, :, None])[:, :, 0]
+            frac = np.ones(len(todo))
+            improved = False
+            for _ in range(8):                       # halve each step until its miss shrinks
+                trial = r + frac[:, None] * step
+                trial_miss = self._replayed(trial) - target[todo]
+                trial_err = np.linalg.norm(trial_miss, axis=1)
+                better = trial_err < err[todo]
+                improved |= bool(better.any())
+                rest[todo[better]] = trial[better]
+                miss[todo[better]] = trial_miss[better]
+                err[todo[better]] = trial_err[better]
+                if better.all():
+                    break
+                frac[~better] *= 0.5
+                todo, r, step, frac = todo[~better], r[~better], step[~better], frac[~better]
+            if not improved:
+                break
+            going[first] = err[first] < 0.99 * before       # a point whose miss stalls is left
+        return rest, err
+
+    def _replayed(self, points: np.ndarray) -> np.ndarray:
+        """A copy of ``points`` (k, 3) carried through the recording (not counted in :attr:`replay_work`)."""
+        pts = np.array(points, dtype=np.float64, order="C")
+        self._replay_in_place(pts)
+        return pts
+
+    def _replay_backwards(self, points: np.ndarray) -> np.ndarray:
+        """``points`` (k, 3) carried back through every recorded tool-frame, last first (a copy)."""
+        from curlsculpt.core.flow.motion import FramePlan
+        pts = np.array(points, dtype=np.float64, order="C")
+        reversed_recordings = []
+        for rec in self.recordings:
+            back = Recording()
+            for k in range(rec.n_frames - 1, -1, -1):
+                p = rec.plan(k)
+                back.append(FramePlan(p.centres[::-1].copy(), p.rotations[::-1].copy(), -p.velocity, -p.omega,
+                                      p.substeps, p.bound))
+            reversed_recordings.append(back)
+        runs = [[t, self.recordings[t].n_frames - stop, self.recordings[t].n_frames - first]
+                for t, first, stop in reversed(self._runs)]
+        kept = self.recordings, self._runs, self.replay_work
+        self.recordings, self._runs = reversed_recordings, runs
+        try:
+            self._replay_in_place(pts)
+        finally:
+            self.recordings, self._runs, self.replay_work = kept
+        return pts
 
     def off_surface(self, tolerance: float | None = None) -> np.ndarray:
         """Indices (k,) int64 of the vertices off the exact deformed surface.

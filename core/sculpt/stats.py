@@ -9,7 +9,7 @@ class StepStats:
     """What one frame did.
 
     ``ms`` maps a stage name (``plan``, ``cull``, ``advect``, ``remesh``,
-    ``replay``, ``volume``, ``check``) to milliseconds; ``engine_ms`` is their sum
+    ``replay``, ``volume``, ``check``, ``backstop``) to milliseconds; ``engine_ms`` is their sum
     without ``check``.
     ``advect_substeps`` and ``replay_substeps`` count the point-substeps
     of RK4 integrated by the frame's advection and by the replay of its
@@ -33,6 +33,11 @@ class StepStats:
     #: Crossing triangle pairs found around the frame's band (0 unless the
     #: session checks every frame: ``SculptSession(check_crossings=True)``).
     crossings: int = 0
+    #: Crossing triangle pairs the backstop resolved in this frame
+    #: (``SculptSession.backstop``): those the frame's check found, and in
+    #: the frame that ends a stroke those its region held
+    #: (``ms["backstop"]`` times it).
+    crossings_resolved: int = 0
 
     @property
     def engine_ms(self) -> float:

@@ -1,0 +1,307 @@
+"""The crossing backstop (core/sculpt/backstop.py) and its hooks in the session."""
+import igl.predicates
+import numpy as np
+import pytest
+
+from curlsculpt.core import constants
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
+from curlsculpt.core.geometry.shapes import box_grid, earth_slab, icosphere_target
+from curlsculpt.core.geometry.validate import diagnose
+from curlsculpt.core.sculpt import backstop
+from curlsculpt.core.sculpt.backstop import resolve_crossings
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.sdf import SphereSDF
+
+
+def _pushed_slab(depth=0.2, at=(0.05, 0.03)):
+    """A box 2 x 2 x 0.5 (top at z = 0, bottom at z = -0.5), every side an even grid of squares 0.125
+    wide, with the top vertex nearest ``at`` pushed down to z = -depth - 0.5, through the bottom."""
+    V, F = box_grid((2.0, 2.0, 0.5), (16, 16, 4))
+    V = V - [0.0, 0.0, 0.25]
+    i = int(np.argmin(np.linalg.norm(V - [at[0], at[1], 0.0], axis=1)))
+    V[i, 2] = -0.5 - depth
+    return V, F, i
+
+
+def _igl_pairs(V, F):
+    return len(igl.predicates.find_self_intersections(V, F)[1])
+
+
+def _canonical(T):
+    """Face rows rotated so that the smallest id comes first (the orientation kept)."""
+    r = np.argmin(T, axis=1)
+    return np.take_along_axis(T, (r[:, None] + np.arange(3)) % 3, axis=1)
+
+
+def _assert_clean(V, F):
+    assert len(find_crossings(V, F)) == 0
+    assert _igl_pairs(V, F) == 0
+    assert closed_manifold_problems(V, F) == []
+    assert [p.kind for p in diagnose(V, F) if p.fatal] == []
+    assert backstop._pinches(F, len(V), np.ones(len(V), bool)).size == 0
+
+
+def test_a_vertex_pushed_through_the_opposite_sheet_is_resolved_exactly():
+    V, F, i = _pushed_slab()
+    pairs = find_crossings(V, F)
+    assert len(pairs) > 0 and _igl_pairs(V, F) == len(pairs)
+    r = resolve_crossings(V, F, pairs)
+    assert r.ok and r.manifold and r.message == ""
+    assert r.resolved == r.pairs_before == len(pairs) and r.pairs_after == 0
+    assert not r.whole_mesh and r.region_faces < len(F) // 4          # local
+    _assert_clean(r.vertices, r.faces)
+    before, after = signed_volume(V, F), signed_volume(r.vertices, r.faces)
+    assert abs(after - before) <= 1e-9 * abs(before)
+    assert abs(r.volume_after - r.volume_before) <= 1e-12 * abs(r.volume_before)
+    # The pushed vertex's tip, inside out below the bottom, is gone: no vertex below it any more.
+    assert r.vertices[:, 2].min() >= -0.5
+    assert r.offset != 0.0                                            # the volume was put back
+
+
+def test_only_the_region_changes():
+    V, F, i = _pushed_slab()
+    r = resolve_crossings(V, F, find_crossings(V, F))
+    kept = r.source >= 0
+    assert np.array_equal(r.vertices[kept], V[r.source[kept]])         # kept vertices: the input's, to the bit
+    # The faces away from the pushed vertex's column are still there, and only faces near it changed.
+    P = V[F]
+    far = np.linalg.norm(P[:, :, :2] - V[i, :2], axis=2).min(axis=1) > 0.5
+    assert far.sum() > len(F) // 2
+    mapped = np.where((r.source[r.faces] >= 0).all(axis=1)[:, None], r.source[r.faces], -1)
+    out = {tuple(t) for t in _canonical(mapped)}
+    assert all(tuple(t) in out for t in _canonical(F[far]))
+    changed = r.faces[r.changed_faces]
+    assert len(changed) and np.linalg.norm(r.vertices[changed][:, :, :2] - V[i, :2], axis=2).min(axis=1).max() <= 0.5
+    # The faces outside the region are the input's, in their order, first.
+    n_same = len(F) - r.region_faces
+    assert np.array_equal(r.source[r.faces[:n_same]], F[~backstop._grow(F, _seed(F, find_crossings(V, F)),
+                                                                         backstop.BACKSTOP_RINGS, len(V))])
+
+
+def _seed(F, pairs):
+    seed = np.zeros(len(F), bool)
+    seed[pairs.ravel()] = True
+    return seed
+
+
+def test_two_overlapping_spheres_become_one_closed_surface():
+    a, fa = icosphere_target(radius=0.5, frequency=6)
+    b = a + [0.6, 0.1, 0.05]
+    V = np.concatenate([a, b])
+    F = np.concatenate([fa, fa + len(a)])
+    pairs = find_crossings(V, F)
+    assert len(pairs) > 0
+    r = resolve_crossings(V, F, pairs)
+    assert r.ok, r.message
+    _assert_clean(r.vertices, r.faces)
+    assert abs(signed_volume(r.vertices, r.faces) - signed_volume(V, F)) <= 1e-9 * signed_volume(V, F)
+    assert not [p for p in diagnose(r.vertices, r.faces) if p.kind == "components"]     # one part now
+
+
+def test_the_whole_mesh_self_union_is_the_last_resort(monkeypatch):
+    V, F, _ = _pushed_slab()
+    monkeypatch.setattr(backstop, "_local_union", lambda V, F, region: (None, "forced"))
+    r = resolve_crossings(V, F, find_crossings(V, F), tries=1)
+    assert r.whole_mesh and r.ok, r.message
+    _assert_clean(r.vertices, r.faces)
+    assert abs(signed_volume(r.vertices, r.faces) - signed_volume(V, F)) <= 1e-9 * signed_volume(V, F)
+
+
+def test_no_pairs_return_the_mesh_unchanged():
+    V, F = earth_slab(n=8)
+    for empty in (np.empty((0, 2), np.int64), [], np.empty(0, np.int64)):
+        r = resolve_crossings(V, F, empty)
+        assert np.array_equal(r.vertices, V) and np.array_equal(r.faces, F)
+        assert np.array_equal(r.source, np.arange(len(V))) and len(r.changed_faces) == 0
+        assert r.resolved == r.pairs_before == 0 and r.ok and not r.changed
+
+
+@pytest.mark.parametrize("args, match", [
+    ((np.zeros((4, 2)), [[0, 1, 2]], []), r"vertices must be an \(n, 3\).*got shape \(4, 2\)"),
+    ((np.full((3, 3), np.nan), [[0, 1, 2]], []), "vertices must be finite, got 3 of 3"),
+    ((np.eye(3), [[0, 1, 3]], []), "faces must index the 3 vertices, got ids from 0 to 3"),
+    ((np.eye(3), np.zeros((0, 3), int), []), r"faces must be a non-empty \(m, 3\).*got shape \(0, 3\)"),
+    ((np.eye(3), [[0.0, 1.0, 2.0]], []), "faces must be .* dtype float64"),
+    ((np.eye(3), [[0, 1, 2]], [[0, 1, 2]]), r"pairs must be a \(p, 2\).*got shape \(1, 3\)"),
+    ((np.eye(3), [[0, 1, 2]], [[0, 5]]), r"pairs must hold face ids in \[0, 1\), got ids from 0 to 5"),
+])
+def test_bad_input_raises_value_error_saying_what_it_got(args, match):
+    with pytest.raises(ValueError, match=match):
+        resolve_crossings(*args)
+
+
+def test_bad_parameters_raise_value_error():
+    V, F, _ = _pushed_slab()
+    pairs = find_crossings(V, F)
+    for kw, match in (({"rings": 0}, "rings must be an integer >= 1, got 0"),
+                      ({"tries": 1.5}, "tries must be an integer >= 1, got 1.5"),
+                      ({"sliver_ratio": 0.7}, r"sliver_ratio must be a number in \[0, 0.5\), got 0.7"),
+                      ({"volume": np.inf}, "volume must be a finite number or None, got inf"),
+                      ({"origin": [0, 0]}, r"origin must be a finite \(3,\) point")):
+        with pytest.raises(ValueError, match=match):
+            resolve_crossings(V, F, pairs, **kw)
+
+
+# ----------------------------------------------------------------------------- the session
+R = 0.1
+THICKNESS = 0.25
+
+
+def _pressed_session(frames=8, depth=0.1, **kw):
+    """A 0.3 sphere pressed ``depth`` into a small slab, still engaged at the bottom."""
+    V, F = earth_slab(n=24, size=2.0, thickness=THICKNESS)
+    start = 0.3 + 1.05 * R
+    s = SculptSession(V, F, SphereSDF(0.3), Pose([0.0, 0.0, start]), R=R, **kw)
+    for z in np.linspace(start, 0.3 - depth, frames + 1)[1:]:
+        s.step(Pose([0.0, 0.0, z]), engaged=True)
+    return s
+
+
+def _push_through(s):
+    """Push the print's lowest vertex down through the slab's bottom (its rest left as it was)."""
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    i = int(top[np.argmin(s.vertices[top, 2])])
+    s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
+    s.mesh.refresh_volume(np.array([i]))
+    pairs = find_crossings(s.vertices, s.faces)
+    assert len(pairs) > 0
+    return i, pairs
+
+
+def _assert_exact_rest(s, tolerance=1e-12):
+    """Every vertex the backstop made or moved replays to where it is; the others keep their rest."""
+    made = np.flatnonzero(s.last_backstop.source < 0)
+    assert len(made) > 0
+    miss = np.linalg.norm(s.replay(s.rest[made]) - s.vertices[made], axis=1)
+    assert miss.max() <= tolerance * max(1.0, float(np.abs(s.vertices).max()))
+
+
+def test_session_resolve_keeps_the_volume_and_gives_exact_rest_positions():
+    s = _pressed_session()
+    size = float(np.ptp(s.vertices, axis=0).max())
+    off_before = len(s.off_surface())
+    _, pairs = _push_through(s)
+    rest_before = {tuple(v): tuple(r) for v, r in zip(s.vertices, s.rest)}
+    frames, volume = s.recorded_frames, s.volume
+    assert s.resolve(pairs) == len(pairs) and s.crossings_resolved == len(pairs)
+    _assert_clean(s.vertices, s.faces)
+    assert abs(s.volume - volume) <= 1e-9 * abs(volume)
+    assert s.recorded_frames == frames                             # the recording is not touched
+    _assert_exact_rest(s)
+    kept = np.flatnonzero(s.last_backstop.source >= 0)
+    assert all(rest_before[tuple(s.vertices[k])] == tuple(s.rest[k]) for k in kept)
+    # The pushed vertex (its rest did not replay to it) is gone; nothing new is off the surface.
+    assert len(s.off_surface(constants.OFF_SURFACE_TOLERANCE * size)) <= off_before
+
+
+def test_unreplay_inverts_replay():
+    s = _pressed_session()
+    moved = np.flatnonzero(np.linalg.norm(s.vertices - s.rest, axis=1) > 1e-4)
+    assert len(moved) > 50
+    rest = s.unreplay(s.vertices[moved])
+    assert np.abs(s.replay(rest) - s.vertices[moved]).max() <= 1e-13
+    assert np.abs(rest - s.rest[moved]).max() <= 1e-9
+
+
+def test_unreplay_inverts_replay_with_two_tools():
+    """Several tools: the runs of the recording are walked backwards, last first."""
+    V, F = earth_slab(n=24, size=2.0, thickness=THICKNESS)
+    start = 0.3 + 1.05 * R
+    s = SculptSession(V, F, SphereSDF(0.3), Pose([-0.45, 0.0, start]), R=R)
+    s.add_tool(SphereSDF(0.3), Pose([0.45, 0.0, start]))
+    for z in np.linspace(start, 0.22, 5)[1:]:
+        s.step_tools([Pose([-0.45, 0.0, z]), Pose([0.45, 0.0, z + 0.02])], [True, True])
+    moved = np.flatnonzero(np.linalg.norm(s.vertices - s.rest, axis=1) > 1e-4)
+    assert (s.vertices[moved, 0] < 0).any() and (s.vertices[moved, 0] > 0).any()
+    rest = s.unreplay(s.vertices[moved])
+    assert np.abs(s.replay(rest) - s.vertices[moved]).max() <= 1e-13
+
+
+def test_a_stroke_ends_with_its_crossings_resolved():
+    s = _pressed_session()
+    _push_through(s)
+    st = s.step(Pose([0.0, 0.0, 1.0]), engaged=False)             # the first lifted frame ends the stroke
+    assert st.crossings_resolved > 0 and "backstop" in st.ms
+    _assert_clean(s.vertices, s.faces)
+    _assert_exact_rest(s)
+    assert s.step(Pose([0.0, 0.0, 1.1]), engaged=False).crossings_resolved == 0   # once only
+
+
+def test_a_session_with_the_backstop_off_leaves_them():
+    s = _pressed_session()
+    s.backstop = False
+    _, pairs = _push_through(s)
+    assert s.step(Pose([0.0, 0.0, 1.0]), engaged=False).crossings_resolved == 0
+    assert len(find_crossings(s.vertices, s.faces)) == len(pairs)
+
+
+def test_a_checked_frame_resolves_what_it_finds():
+    """With check_crossings, the frame that made the crossings (here a remesher that pushes a vertex) resolves them."""
+    def pushing_remesher(session, moved):
+        if session.frame == 4:
+            _push_through(session)
+        return 0, 0, 0.0, 0.0
+    s = _pressed_session(frames=4, check_crossings=True, remesher=pushing_remesher)
+    st = s.step(Pose([0.0, 0.0, 0.3 - 0.11]), engaged=True)
+    assert st.crossings > 0 and st.crossings_resolved == st.crossings
+    _assert_clean(s.vertices, s.faces)
+    _assert_exact_rest(s)
+
+
+def test_undo_after_a_resolved_stroke_restores_the_snapshot():
+    """Undo cuts the recording back and puts the snapshot's arrays back (app/controller.py): the backstop
+    never touches the recording, so replaying the snapshot's rest positions gives its vertices again."""
+    s = _pressed_session(frames=4)
+    snap = (s.vertices.copy(), s.faces.copy(), s.rest.copy(), s.recorded_frames)
+    for z in (0.17, 0.16):
+        s.step(Pose([0.0, 0.0, z]), engaged=True)
+    _push_through(s)
+    assert s.step(Pose([0.0, 0.0, 1.0]), engaged=False).crossings_resolved > 0
+    s.truncate_recording(snap[3])
+    s.replace_mesh(snap[0].copy(), snap[1].copy(), snap[2].copy())
+    moved = np.flatnonzero(np.linalg.norm(snap[0] - snap[2], axis=1) > 1e-4)
+    assert np.abs(s.replay(s.rest[moved]) - s.vertices[moved]).max() <= 1e-13
+
+
+# ----------------------------------------------------------------------------- the app
+def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
+    """The first lifted frame after a stroke resolves its crossings: the tick reports a changed mesh
+    (the window redraws and checks it) and the controller counts them for the status bar."""
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.scenes import press_stroke
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        c.tick()
+    s = c.session
+    _push_through(s)
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    results = [c.tick()]
+    while c.playing:
+        results.append(c.tick())
+    done = [r for r in results if r.stats is not None and r.stats.crossings_resolved]
+    assert len(done) == 1 and done[0].mesh_changed and not done[0].stats.engaged
+    assert c.stroke_resolved == done[0].stats.crossings_resolved > 0
+    assert len(find_crossings(s.vertices, s.faces)) == 0
+    assert c.undo() and c.stroke_resolved == 0
+
+
+def test_the_status_bar_says_how_many_crossings_were_resolved():
+    pytest.importorskip("PySide6")
+    from types import SimpleNamespace
+
+    from curlsculpt.app.window import MainWindow
+
+    def text(n, resolved):
+        fake = SimpleNamespace(crossings=n, _checked_version=1, _shape_version=1,
+                               controller=SimpleNamespace(stroke_crossings=0, stroke_resolved=resolved))
+        return MainWindow._crossings_text(fake)
+    assert text(0, 3) == "3 crossings resolved"
+    assert text(0, 0) == "no crossings"
+    assert text(2, 3) == "2 crossings (3 resolved)"
+    assert text(2, 0) == "2 crossings"
