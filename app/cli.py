@@ -171,7 +171,8 @@ def cmd_run(args) -> int:
         else:
             print(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
                   f"turning {result['spin_deg']:g} degrees")
-        print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
+        print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), "
+              f"{result.get('crossings_resolved', 0)} resolved by the backstop; field {result['field']}")
         print(f"  off surface    {result['off_surface']} vertices not where replaying their rest "
               "position puts them (kept at a chord midpoint or pushed out of the tool)")
         if result.get("stopped"):

@@ -428,7 +428,8 @@ class SculptController:
         if tool.sdf.max_band < self.R:
             raise ValueError(f"tool {tool.name!r} supports R up to {tool.sdf.max_band:g}, "
                              f"the field radius is {self.R:g}")
-        width = 1.1 * (float(tool.sdf.bounding_radius + self.tool.sdf.bounding_radius) + 2.0 * self.R)  # bands apart
+        width = 1.1 * (float(tool.sdf.bounding_radius + self.tool.sdf.bounding_radius)
+                       + 2.0 * self.band_max)                    # bands apart (the lever band at its widest)
         xy = self.pose.position[:2] + width * self.view_right[:2] / max(np.linalg.norm(self.view_right[:2]), 1e-12)
         self.parked.append((self.tool, self.pose))
         pose = self.start_pose(tool=tool, xy=self._clamp(np.array([*xy, 0.0]))[:2])

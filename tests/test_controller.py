@@ -297,10 +297,10 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
     # the print raised a rim: the lever band's is low and wide, beside the tool's reach
     assert highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius + c.band_max) > top
-    rim = max(0.0, highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top)
+    highest = highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius)   # under the tool
     assert c.pose.position[2] + c.tool.lowest > top + 1.5 * c.tool.sdf.bounding_radius   # risen clear: the print shows
     c.start_print("footprint")
-    assert c.goal.position[2] + c.tool.lowest == pytest.approx(top + rim + 1.05 * c.R)
+    assert c.goal.position[2] + c.tool.lowest == pytest.approx(highest + 1.05 * c.R)   # clear of the first
     c.stop_stroke()                                                   # Esc: settings back at once
     assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False) and not c.playing
 
@@ -501,6 +501,7 @@ def test_live_check_counts_what_the_exact_check_of_the_region_finds():
     from curlsculpt.core.geometry.crossings import find_crossings
     tool = make_tool("foot")
     c = SculptController(tool, field="paper")        # the paper's field: its foot press crosses
+    c.session.backstop = False                       # left as it crossed, for the checks to count
     c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                    for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
     while c.playing:

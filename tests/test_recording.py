@@ -124,7 +124,7 @@ def test_play_an_effect_scene_in_the_window(window, qtbot):
 
 
 @pytest.mark.parametrize("text, words", [
-    ("format = \"curlsculpt-scene\"\nversion = 3\n", "version: this CurlSculpt reads scene files of version 1"),
+    ("format = \"curlsculpt-scene\"\nversion = 4\n", "version: this CurlSculpt reads scene files of version 1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
@@ -271,7 +271,7 @@ def test_a_mirror_mode_session_with_a_mesh_tool_records_its_mirror_image_and_rep
     session, scene = _record_in_mirror_mode(window, path)
     assert [(t.name, t.mirror) for t in scene.tools] == [("fist", None), ("fist", "x")]
     assert scene.tools[1].size == scene.tools[0].size and scene.tools[1].max_band == scene.tools[0].max_band
-    assert len(scene.tools[1].keys) == 27 and "version = 2" in path.read_text()
+    assert len(scene.tools[1].keys) == 27 and "version = 3" in path.read_text()     # mirrored, lever band
     assert scene.tools[1].keys[5].position[0] == 2 * c.mirror_x - scene.tools[0].keys[5].position[0]
     image = sf.scene_tool(scene, 1)
     assert np.array_equal(image.sdf.coeffs, c.mirror_tool().sdf.coeffs)

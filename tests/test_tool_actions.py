@@ -35,7 +35,7 @@ def test_a_second_tool_moves_while_the_first_stays_parked_and_never_acts(window)
     assert [t for t, _ in c.parked] == [first_tool] and c.parked[0][1] is first_pose
     assert len(vp.parked_actors) == 1
     np.testing.assert_allclose(vp.parked_actors[0].user_matrix, pose_matrix(first_pose))
-    reach = c.tool.sdf.bounding_radius + c.R
+    reach = c.tool.sdf.bounding_radius + c.band_max                # the band at its widest (the lever band's)
     gap = np.linalg.norm(c.pose.position[:2] - first_pose.position[:2])
     assert gap > 2.0 * reach                                      # side by side, bands apart
     top = float(c.session.vertices[:, 2].max())
