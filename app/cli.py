@@ -400,8 +400,9 @@ def cmd_bench(args) -> int:
         rows = integrity_table(**({} if args.field is None else {"field": args.field}))
         return emit(rows, ["case", "tris_before", "tris_after", "drift_pct", "crossings", "closed_manifold",
                            "off_surface", "stopped", "crossings_resolved", "spike_ratio", "pit_open",
-                           "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "first_crossing_frame",
-                           "check_ms_per_frame"], "integrity-paper" if args.field == "paper" else "integrity")
+                           "engine_ms_per_frame", "max_frame_ms", "crossing_frames", "unresolved_frames",
+                           "first_crossing_frame", "check_ms_per_frame"],
+                    "integrity-paper" if args.field == "paper" else "integrity")
     if args.field_cost:
         from curlsculpt.core.bench import field_cost_table
         return emit(field_cost_table(), ["case", "paper_ms", "lever_ms", "ratio", "paper_max_ms", "lever_max_ms",

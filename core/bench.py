@@ -532,8 +532,8 @@ def integrity_table(check_crossings: bool = True, names=None, field: str | None 
                      "off_surface": r["off_surface"], "stopped": bool(r["stopped"]),
                      "crossings_resolved": int(r.get("crossings_resolved", 0) or 0),
                      "engine_ms_per_frame": r["engine_ms_per_frame"], "max_frame_ms": r["max_frame_ms"],
-                     **{k: r[k] for k in ("crossing_frames", "first_crossing_frame", "check_ms_per_frame")
-                        if k in r},
+                     **{k: r[k] for k in ("crossing_frames", "unresolved_frames", "first_crossing_frame",
+                                          "check_ms_per_frame") if k in r},
                      **{k: r[k] for k in INTEGRITY_EXTRAS if k in r}})
     return rows
 

@@ -316,6 +316,8 @@ def _session_figures(session, stats, vertices, faces, stopped, check_crossings: 
     if check_crossings:
         crossed = [s.frame for s in stats if s.crossings]
         checked = {"crossing_frames": len(crossed), "first_crossing_frame": crossed[0] if crossed else None,
+                   # frames the backstop did not clear at once (it resolves each checked frame's pairs)
+                   "unresolved_frames": sum(1 for s in stats if s.crossings > s.crossings_resolved),
                    "check_ms_per_frame": float(np.median([s.ms.get("check", 0.0) for s in stats if s.engaged]))}
     return {**checked,
             "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
