@@ -450,11 +450,10 @@ class Remesher:
         kept = self.fallbacks
         replay_ms = self._place_by_replay(session, new)
         kept = self.fallbacks - kept
-        # The fold stop guards the paper's field only: its thin band folds deep drags faster than
-        # splitting resolves them.  The lever band does not fold so (docs/remeshing.md, "Fold stop"),
-        # and what little it crosses the backstop resolves: no stroke of it is stopped for folding.
-        if (session.field == "paper" and n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits
-                and self.stop_reason is None):
+        # The fold stop: the surface folds around the tool faster than splitting resolves it.  With
+        # the lever band only a mesh tool turned in place deep still does so (docs/remeshing.md,
+        # "Fold stop"); without the stop its refinement runs to the stroke's triangle budget.
+        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits and self.stop_reason is None:
             self.stop_reason = (f"stroke stopped: the surface folds around the tool faster than it can be "
                                 f"refined ({kept:,} of {n_splits:,} new vertices would fold a triangle); "
                                 "lift the tool or press less deep")
