@@ -35,3 +35,15 @@ def test_footprint_figures_are_unchanged():
     r = run_footprint(field="paper")
     assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == FOOTPRINT_GOLDEN
     assert r["drift_pct"] == pytest.approx(0.0006894719903893786, rel=1e-6)
+
+
+#: ``curlsculpt run footprint``: the product's field, the lever band (issue 22).
+LEVER_FOOTPRINT_GOLDEN = (16654, 50672, 17018, 9)
+
+
+def test_lever_band_footprint_figures_are_unchanged():
+    r = run_footprint()
+    assert r["field"] == "lever"
+    assert (r["tris_before"], r["tris_after"], r["splits"], r["collapses"]) == LEVER_FOOTPRINT_GOLDEN
+    assert r["drift_pct"] == pytest.approx(0.0011594397924419295, rel=1e-6)
+    assert r["crossings_resolved"] == 0
