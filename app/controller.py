@@ -792,12 +792,22 @@ class SculptController:
     def playing(self) -> bool:
         return self._stroke is not None
 
-    def stop_stroke(self) -> None:
+    def stop_stroke(self) -> int:
+        """Stop the stroke playing (or held) now: lift the tool, end the demo or scene.
+
+        The session ends its stroke at once (``SculptSession.end_stroke``), so
+        the crossing backstop runs over its region even though no lifted
+        frame follows; returns the pairs it resolved (counted in
+        :attr:`stroke_resolved`).
+        """
         self._stroke = None
         self._end_scene()
         self.set_engaged(False)
+        resolved = self.session.end_stroke()
+        self.stroke_resolved += resolved
         self.goal = self.pose
         self._end_demo()
+        return resolved
 
     # ------------------------------------------------------------ several tools played
     def play_tool_frames(self, specs, frames, remesher=None) -> None:
@@ -1152,7 +1162,7 @@ class SculptController:
             # than refinement): lift the tool so it stays a clean stop.
             self._stop_notice = self.session.stroke_stopped
             finished = finished or self._stroke is not None
-            self.stop_stroke()
+            mesh_changed |= self.stop_stroke() > 0          # the backstop over the stopped stroke's region
         if finished:
             self._end_demo()
         return TickResult(stats, True, mesh_changed, finished)

@@ -305,3 +305,27 @@ def test_the_status_bar_says_how_many_crossings_were_resolved():
     assert text(0, 0) == "no crossings"
     assert text(2, 3) == "2 crossings (3 resolved)"
     assert text(2, 0) == "2 crossings"
+
+
+def test_a_stroke_that_ends_engaged_still_gets_the_backstop_at_end_stroke():
+    """Regression (issue 22's soak): when the engine stopped a stroke the app lifted the tool without
+    a lifted frame through the session, so the stroke's end (and its backstop) never came and its
+    crossing pairs stayed for the user (12,092 after a deep fist drag).  ``end_stroke`` ends it."""
+    from curlsculpt.core.geometry.crossings import find_crossings
+    from curlsculpt.core.scenes import _scene_remesher, _tool_field_depth, aim_site, make_target, press_stroke
+    from curlsculpt.core.sculpt.session import SculptSession
+    v, f, _ = make_target("slab")
+    spec, R, depth = _tool_field_depth("foot", None, None, None)
+    stroke = press_stroke(spec, R, depth, 60)
+    x, y, top = aim_site(v, spec.sdf.bounding_radius)
+    stroke = [(p.moved((x, y, top)), e) for p, e in stroke if e]          # the engaged frames only
+    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=_scene_remesher(spec.sdf.spacing, False, None, None),
+                      field="paper")                                     # the paper's field: its foot press crosses
+    for pose, _ in stroke[1:]:
+        s.step(pose, True)
+    assert len(find_crossings(s.vertices, s.faces)) > 0                 # still engaged: nothing resolved yet
+    volume = s.volume
+    resolved = s.end_stroke()
+    assert resolved > 0 and len(find_crossings(s.vertices, s.faces)) == 0
+    assert s.volume == pytest.approx(volume, rel=1e-9)
+    assert s.end_stroke() == 0                                          # no stroke open any more

@@ -586,6 +586,21 @@ class SculptSession:
             return 0
         return self.resolve(self.crossings_in_ball(region))
 
+    def end_stroke(self) -> int:
+        """End the stroke now, as its first lifted frame would; returns the crossing pairs resolved.
+
+        A caller that stops stepping an engaged stroke (the app lifting the
+        tool when the engine stopped the stroke, or before it starts a new
+        session) calls this, so that the stroke's region still gets the
+        backstop (:attr:`backstop`).  0, and nothing done, when no stroke is
+        open (every tool's last frame was lifted).
+        """
+        if not any(self._engaged_before):
+            return 0
+        self._engaged_before = [False] * len(self.tools)
+        self.stroke_stopped = None
+        return self._resolve_stroke({})
+
     def _stroke_bounds(self, moves) -> bool:
         """Note a stroke's first frame (per tool) when it begins; whether the frame of ``moves`` ends one."""
         engaged = any(e for _, _, e in moves)
