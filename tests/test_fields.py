@@ -31,11 +31,11 @@ def band_points_grid(grid, n, rng, lo=0.05, hi=0.95):
     return CENTRE + local @ ROT.T
 
 
-def jacobian(points, sdf, falloff, eps):
+def jacobian(points, sdf, falloff, eps, r=R, lever=None):
     cols = []
     for e in np.eye(3):
-        vp = fields.tool_field(points + eps * e, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
-        vm = fields.tool_field(points - eps * e, CENTRE, ROT, VEL, OMEGA, sdf, R, falloff)
+        vp = fields.tool_field(points + eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
+        vm = fields.tool_field(points - eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
         cols.append((vp - vm) / (2 * eps))
     return np.stack(cols, axis=2)  # J[:, i, j] = dV_i / dx_j
 
@@ -206,15 +206,6 @@ LEVER = fields.LeverBand(slope=1.0, band_max=0.3)
 GRID_R, GRID_LEVER = 0.05, fields.LeverBand(slope=1.0, band_max=0.12)   # ico_grid supports |d| < 0.12
 
 
-def lever_jacobian(points, sdf, falloff, eps, r=R, lever=LEVER):
-    cols = []
-    for e in np.eye(3):
-        vp = fields.tool_field(points + eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
-        vm = fields.tool_field(points - eps * e, CENTRE, ROT, VEL, OMEGA, sdf, r, falloff, lever)
-        cols.append((vp - vm) / (2 * eps))
-    return np.stack(cols, axis=2)
-
-
 def lever_band_points_sphere(n, rng, radius=0.3, lo=0.02, hi=0.98, sides=(-1.0, 1.0)):
     """Points at a fraction in [lo, hi] of the lever band's own thickness R(x) from the sphere."""
     u = rng.normal(size=(n, 3))
@@ -280,7 +271,7 @@ def test_lever_band_no_wider_than_R_is_the_paper_band():
 def test_lever_field_divergence_vanishes_for_sphere(falloff):
     rng = np.random.default_rng(32)
     p = lever_band_points_sphere(10_000, rng)
-    J = lever_jacobian(p, SphereSDF(0.3), falloff, 1e-5)
+    J = jacobian(p, SphereSDF(0.3), falloff, 1e-5, lever=LEVER)
     div = np.trace(J, axis1=1, axis2=2)
     scale = np.linalg.norm(J, axis=(1, 2)).max()
     assert scale > 0.05
@@ -294,7 +285,7 @@ def test_lever_field_divergence_vanishes_for_mesh_tool_grid(ico_grid, falloff):
     d, _ = ico_grid.evaluate((p - CENTRE) @ ROT)
     Rx, _ = fields.band_radius(p - CENTRE, VEL, OMEGA, ico_grid.bounding_radius, GRID_R, GRID_LEVER)
     p = p[(np.abs(d) > 0.05 * Rx) & (np.abs(d) < 0.95 * Rx)][:10_000]
-    J = lever_jacobian(p, ico_grid, falloff, 1e-7, GRID_R, GRID_LEVER)
+    J = jacobian(p, ico_grid, falloff, 1e-7, GRID_R, GRID_LEVER)
     div = np.trace(J, axis1=1, axis2=2)
     scale = np.linalg.norm(J, axis=(1, 2)).max()
     assert scale > 0.05

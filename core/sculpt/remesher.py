@@ -315,7 +315,7 @@ class Remesher:
         position not the rest one): the target's own tessellation, where
         nothing moved it, is never coarsened.
         """
-        reach = session.tool.bounding_radius + session.reach
+        reach = session.tool.bounding_radius + session.band_max
         c = np.ascontiguousarray(session.pose.position, dtype=np.float64)
         heading = np.asarray(heading, dtype=np.float64)
         if heading.shape != (3,) or not np.all(np.isfinite(heading)):
@@ -374,7 +374,7 @@ class Remesher:
         for t, (other, pose) in enumerate(zip(tools, poses)):
             if t == active:
                 continue
-            clear = other.bounding_radius + session.reach + self.trail_margin * self.split_length()
+            clear = other.bounding_radius + session.band_max + self.trail_margin * self.split_length()
             d = session.vertices[seeds] - pose.position
             keep &= np.einsum("ij,ij->i", d, d) >= clear * clear
         return seeds[keep]

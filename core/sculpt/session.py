@@ -156,21 +156,18 @@ class SculptSession:
         #: frames move the tool as if lifted and deform nothing: the
         #: stroke ends cleanly instead of degrading.  A new stroke clears it.
         self.stroke_stopped: str | None = None
+        # Each recording's frame count when the current (or last) stroke began (None before any).
+        self._stroke_first: list[int] | None = None
         self.mesh = EditableMesh(vertices, faces)
-        self.culler = BandCuller(2.0 * self.reach)
+        self.culler = BandCuller(2.0 * self.band_max)
         self.volume_start = self.volume
         if hasattr(remesher, "attach"):
             remesher.attach(self)
 
     @property
-    def reach(self) -> float:
-        """The widest the band gets (scene units): R, or the lever band's ``band_max``."""
-        return self.R if self.lever is None else self.lever.reach(self.R)
-
-    @property
     def band_max(self) -> float:
-        """The lever band's widest (R for the paper's field): what the panel shows beside R."""
-        return self.reach
+        """The widest the band gets (scene units): the lever band's ``band_max``, R for the paper's field."""
+        return self.R if self.lever is None else self.lever.reach(self.R)
 
     @property
     def lever_args(self) -> tuple[float, float]:
@@ -217,8 +214,8 @@ class SculptSession:
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         if not hasattr(tool, "kernel_args") or not hasattr(tool, "max_band"):
             raise TypeError(f"tool must be a SphereSDF or SignedDistanceGrid, got {type(tool).__name__}")
-        if self.reach > tool.max_band:
-            raise ValueError(f"the field's band ({self.reach:g}) exceeds what the new tool's distance grid supports "
+        if self.band_max > tool.max_band:
+            raise ValueError(f"the field's band ({self.band_max:g}) exceeds what the new tool's distance grid supports "
                              f"({tool.max_band:g}); rebuild its grid with a larger max_band")
         self.tools.append(tool)
         self.poses.append(pose)
@@ -454,7 +451,7 @@ class SculptSession:
         t0 = time.perf_counter()
         tool, rec = self.tools[t], self.recordings[t]
         plan = plan_frame(self.poses[t], pose, tool.bounding_radius, self.R, self.substep_fraction,
-                          reach=self.reach)
+                          reach=self.band_max)
         k = rec.append(plan)
         self._timeline.append(t)
         self._note_run(t, k)
@@ -565,7 +562,7 @@ class SculptSession:
 
     def stroke_region(self) -> np.ndarray | None:
         """A sphere (cx, cy, cz, radius) holding every band the current (or last) stroke swept; None before any."""
-        first = getattr(self, "_stroke_first", None)
+        first = self._stroke_first
         if first is None:
             return None
         region = None
