@@ -136,3 +136,7 @@ CROSSING_SHARED_EDGE_EPS = 1e-8
 CROSSING_SHARED_VERTEX_EPS = 1e-14
 CROSSING_CELL_FACTOR = 2.0
 CROSSING_PARALLEL_MIN_QUERY = 8192
+
+#: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
+#: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.
+RAYCAST_BLOCKS_PER_THREAD = 4
