@@ -5,12 +5,21 @@ have a key show it, taken from :data:`curlsculpt.app.keymap.KEYMAP`, in the
 menu's shortcut column; the key itself stays bound by
 :mod:`curlsculpt.app.input` (a QAction shortcut beside those bindings
 would make Qt report the key as ambiguous and run neither).
+
+Mnemonics: a menu title's ``&`` letter makes Alt+letter open that menu,
+and Qt's shortcut map gives it that key before the viewport sees it.  No
+mnemonic may be a key of the keymap (:func:`mnemonic_clashes`): "&Help"
+took Alt+H, the keymap's show / hide the tool, opened the Help menu and
+left the keyboard focus in the menu bar.  Help's mnemonic is therefore
+L ("He&lp").  Whenever a menu closes with the focus left in the menu bar,
+the focus goes back to the viewport (:func:`return_focus`), so the next
+keys sculpt again.
 """
 from __future__ import annotations
 
 import os
 
-from PySide6 import QtGui, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from curlsculpt.core.paper import PAPER_SCENES
 
@@ -30,7 +39,7 @@ MENUS: tuple[tuple[str, tuple], ...] = (
     ("&Tool", ("@tools", None, "load_tool_dialog", None, "add_tool", "switch_tool", "remove_parked_tools", "toggle_mirror", None,
                "smaller_R", "larger_R", None, "toggle_sculpt_mode", "toggle_band_detail")),
     ("&Demos", ("footprint_demo", "handprint_demo", None, "@figures", None, "stop_stroke")),
-    ("&Help", ("show_shortcuts", "about")),
+    ("He&lp", ("show_shortcuts", "about")),       # not &Help: Alt+H is the keymap's (show / hide the tool)
 )
 
 #: Texts of the entries no key runs.
@@ -83,7 +92,40 @@ def build_menus(main) -> dict[str, QtGui.QAction]:
             else:
                 menu.addAction(actions[name])
         menu.aboutToShow.connect(lambda: sync_checks(main, actions))
+        menu.aboutToHide.connect(lambda: QtCore.QTimer.singleShot(0, main, lambda: return_focus(main)))
     return actions
+
+
+def mnemonic_clashes(bar: QtWidgets.QMenuBar, table=keymap.KEYMAP) -> list[tuple[str, str]]:
+    """(menu text, key) of every mnemonic in ``bar``'s menus, at any depth, that is a key of ``table``.
+
+    Empty when the menus and the keymap agree.  Qt matches a mnemonic as
+    Alt+letter (``QKeySequence.mnemonic``), whatever the letter's case.
+    """
+    keys = {QtGui.QKeySequence(k).toString(): k for row in table for k in row.keys}
+    clashes = []
+    pending = list(bar.actions())
+    while pending:
+        act = pending.pop()
+        seq = QtGui.QKeySequence.mnemonic(act.text())
+        if not seq.isEmpty() and seq.toString() in keys:
+            clashes.append((act.text(), keys[seq.toString()]))
+        if act.menu() is not None:
+            pending.extend(act.menu().actions())
+    return clashes
+
+
+def return_focus(main) -> None:
+    """Give the keyboard focus back to the viewport when a closed menu left it in the menu bar.
+
+    Runs just after a menu hides; a menu still open (the arrow keys walk
+    from one menu to the next), or the focus anywhere else (a dialog the
+    entry opened, a panel field), is left as it is.
+    """
+    if QtWidgets.QApplication.activePopupWidget() is not None:
+        return
+    if QtWidgets.QApplication.focusWidget() is main.menuBar() or main.menuBar().hasFocus():
+        main.viewport.widget.setFocus(QtCore.Qt.OtherFocusReason)
 
 
 def sync_checks(main, actions) -> None:

@@ -43,6 +43,12 @@ STATUS_LABELS = (("state", 70), ("volume", 130), ("drift", 130), ("tris", 110),
                  ("crossings", 120), ("engine", 120), ("fps", 70))
 
 
+def print_demo_message(scene: str, tool: str, depth: float) -> str:
+    """The status line while a print demo plays: what it presses, how deep, and that the print stays."""
+    return (f"{scene.capitalize()} demo: pressing {tool} {depth:.3f} deep, then lifting it with the "
+            "field off (the print stays)")
+
+
 def _make_tool_job(name: str, size: float | None, max_band: float):
     return make_tool(name, size=size, max_band=max_band)
 
@@ -405,8 +411,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self._demo_scene = scene
         depth = c.start_print(scene)
         self._sync_widgets()
-        self._status(f"{scene.capitalize()} demo: pressing {c.tool.name} {depth:.3f} deep, "
-                     "lifting it lifted")
+        self._status(print_demo_message(scene, c.tool.name, depth))
 
     # ------------------------------------------------------------------ files
 

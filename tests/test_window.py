@@ -42,7 +42,7 @@ def _answer(monkeypatch, button):
 
 def test_menu_bar_has_the_sculptor_menus_and_each_entry_shows_its_key(window):
     titles = [a.text() for a in window.menuBar().actions()]
-    assert titles == ["&File", "&Edit", "&View", "&Tool", "&Demos", "&Help"]
+    assert titles == ["&File", "&Edit", "&View", "&Tool", "&Demos", "He&lp"]
     for _, entries in MENUS:
         for name in entries:
             if name is None or name.startswith("@"):
@@ -344,3 +344,58 @@ def test_the_touch_cursor_lies_on_the_surface_below_the_lifted_tool_and_gives_wa
     assert vp.cursor_actor.GetVisibility()
     window.trigger("toggle_tool_visible")                                  # hidden with the tool
     assert not vp.cursor_actor.GetVisibility()
+
+
+def test_alt_h_does_not_open_help_menu(window, qtbot):
+    """Regression: the "&Help" mnemonic took Alt+H (the keymap's show / hide the tool): the Help
+    menu opened, the tool stayed, and the focus stayed in the menu bar, so the next keys did nothing."""
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QtWidgets.QApplication.activeWindow() is window)
+    assert window.tool_visible
+    qtbot.keyClick(window.viewport.widget, QtCore.Qt.Key_H, QtCore.Qt.AltModifier)
+    qtbot.wait(50)
+    assert QtWidgets.QApplication.activePopupWidget() is None
+    assert not window.tool_visible                        # the keymap's action ran
+    assert QtWidgets.QApplication.focusWidget() is window.viewport.widget
+    qtbot.keyClick(window.viewport.widget, QtCore.Qt.Key_H, QtCore.Qt.AltModifier)
+    assert window.tool_visible
+
+
+def test_no_menu_mnemonic_is_a_key_of_the_keymap(window):
+    """Every mnemonic of the menu bar, at any depth, against every key of the keymap."""
+    from curlsculpt.app.menus import mnemonic_clashes
+    assert mnemonic_clashes(window.menuBar()) == []
+    mnemonics = [QtGui.QKeySequence.mnemonic(a.text()).toString() for a in window.menuBar().actions()]
+    assert mnemonics == ["Alt+F", "Alt+E", "Alt+V", "Alt+T", "Alt+D", "Alt+L"]
+    # The check finds a clash where there is one: the old Help title against Alt+H.
+    bar = QtWidgets.QMenuBar()
+    bar.addMenu("&Help")
+    assert mnemonic_clashes(bar) == [("&Help", "Alt+H")]
+
+
+def test_focus_returns_to_the_viewport_when_a_menu_closes(window, qtbot):
+    """A menu opened from the keyboard (Help's Alt+L) and closed with Esc leaves the keys to the viewport."""
+    window.activateWindow()
+    qtbot.waitUntil(lambda: QtWidgets.QApplication.activeWindow() is window)
+    qtbot.keyClick(window.viewport.widget, QtCore.Qt.Key_L, QtCore.Qt.AltModifier)
+    qtbot.waitUntil(lambda: QtWidgets.QApplication.activePopupWidget() is not None)
+    popup = QtWidgets.QApplication.activePopupWidget()
+    assert popup.title() == "He&lp"
+    qtbot.keyClick(popup, QtCore.Qt.Key_Escape)
+    qtbot.waitUntil(lambda: QtWidgets.QApplication.activePopupWidget() is None)
+    qtbot.waitUntil(lambda: QtWidgets.QApplication.focusWidget() is window.viewport.widget)
+    visible = window.tool_visible
+    qtbot.keyClick(window.viewport.widget, QtCore.Qt.Key_H, QtCore.Qt.AltModifier)   # the keys work again
+    assert window.tool_visible is (not visible)
+
+
+def test_footprint_demo_message_says_lifting_once(window):
+    """Regression: the demo's status read "... 0.080 deep, lifting it lifted" (the lifted tool and
+    the lift said twice)."""
+    from curlsculpt.core.scenes import FOOTPRINT
+    window.print_demo("footprint", tool="sphere")
+    text = window.statusBar().currentMessage()
+    assert text == (f"Footprint demo: pressing sphere {FOOTPRINT['depth']:.3f} deep, then lifting it "
+                    "with the field off (the print stays)")
+    assert text.count("lift") == 1
+    window.stop_stroke()
