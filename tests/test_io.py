@@ -211,3 +211,44 @@ def test_an_obj_in_utf16_or_utf32_with_its_byte_order_mark_is_read_like_the_utf8
         v2, f2 = io.load_mesh(tmp_path / other)
         np.testing.assert_array_equal(v2, v)
         np.testing.assert_array_equal(f2, f)
+
+
+_RANDOM_SIZES = (37, 84, 5000, 70_001)
+
+
+@pytest.mark.parametrize("ext", [".obj", ".ply", ".stl", ".off"])
+@pytest.mark.parametrize("start", [b"", b"\xff\xfe", b"\xfe\xff", b"\xff\xfe\x00\x00", b"ply\n"],
+                         ids=["plain", "utf16-le-mark", "utf16-be-mark", "utf32-mark", "ply-line"])
+def test_a_file_of_random_bytes_is_described_as_not_a_mesh_file_never_as_utf16_text(tmp_path, ext, start):
+    """Regression: a file of random bytes was described as UTF-16/32 text (its NUL bytes, or two
+    bytes that look like a byte-order mark): a wrong guess, and advice to save it as UTF-8."""
+    rng = np.random.default_rng(23)
+    for n in _RANDOM_SIZES:
+        path = tmp_path / f"noise{n}{ext}"
+        path.write_bytes(start + rng.integers(0, 256, n, dtype=np.uint8).tobytes())
+        with pytest.raises(MeshError) as info:
+            io.load_mesh(path)
+        text = str(info.value)
+        assert text.startswith(f"{path}: not a mesh file this app can read: "), text
+        for wrong in ("UTF", "encoding", "save the file as"):
+            assert wrong not in text, text
+
+
+def test_a_binary_stl_whose_size_does_not_match_its_count_says_so(tmp_path, mesh):
+    path = tmp_path / "m.stl"
+    io.save_mesh(path, *mesh)
+    data = path.read_bytes()
+    path.write_bytes(data[:-10])                          # cut short
+    with pytest.raises(MeshError, match="not a mesh file this app can read") as info:
+        io.load_mesh(path)
+    count = len(mesh[1])
+    assert f"counts {count:,} triangles, which take {84 + 50 * count:,} bytes, and the file has " \
+           f"{len(data) - 10:,}" in str(info.value)
+
+
+def test_a_ply_that_does_not_start_with_ply_says_so(tmp_path):
+    path = tmp_path / "m.ply"
+    path.write_text(_TETRA_PLY.replace("ply\n", "plx\n", 1))
+    with pytest.raises(MeshError, match="not a mesh file this app can read: a PLY file starts with the line "
+                                        "'ply', and this one starts with 'plx'"):
+        io.load_mesh(path)

@@ -399,3 +399,18 @@ def test_footprint_demo_message_says_lifting_once(window):
                     "with the field off (the print stays)")
     assert text.count("lift") == 1
     window.stop_stroke()
+
+
+def test_a_file_of_random_bytes_opened_in_the_window_is_not_a_mesh_file_never_utf16_text(window, tmp_path,
+                                                                                         monkeypatch):
+    """Regression: the window described a file of random bytes as UTF-16/32 text."""
+    path = tmp_path / "noise.ply"
+    path.write_bytes(np.random.default_rng(5).integers(0, 256, 20_000, dtype=np.uint8).tobytes())
+    errors = []
+    monkeypatch.setattr(QtWidgets.QMessageBox, "warning", lambda parent, title, text, *a: errors.append(text))
+    monkeypatch.setattr(QtWidgets.QMessageBox, "question", lambda *a, **k: pytest.fail("offered a repair"))
+    tris = window.controller.tris
+    assert not window.load_target_file(str(path))
+    assert len(errors) == 1 and f"{path}: not a mesh file this app can read: it holds binary data" in errors[0]
+    assert "UTF" not in errors[0]
+    assert window.controller.tris == tris

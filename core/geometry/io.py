@@ -104,7 +104,11 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         For an unsupported extension, an empty file, a directory, or
         content that cannot be parsed; the message names the file, and
         says when the cause is the text's encoding (UTF-16, or bytes that
-        are not UTF-8: :func:`_text_encoding_problem`).
+        are not UTF-8: :func:`_text_encoding_problem`) or that the file is
+        not a mesh file of its kind at all ("not a mesh file this app can
+        read: ...", :func:`_form_problem`: binary bytes where the format is
+        text, a PLY that does not start with ``ply``, an STL that is
+        neither ASCII nor binary STL).
     """
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, got {type(path).__name__}")
@@ -127,18 +131,12 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
         with fh:
             loaded = trimesh.load(fh, file_type=ext[1:], process=False, maintain_order=True)
     except Exception as exc:  # trimesh raises many types on bad content
-        cause = _text_encoding_problem(path, ext)
-        if cause is not None:
-            raise MeshError(f"{path}: {cause}; {ext[1:].upper()} text is read as ASCII or UTF-8: save the file "
-                            "as UTF-8 (without a byte-order mark) and load it again.") from exc
-        raise MeshError(f"{path}: the {ext[1:].upper()} content cannot be read "
-                        f"({type(exc).__name__}: {exc}); the file is corrupt or not {ext[1:].upper()}.") from exc
+        raise _unreadable(path, ext, exc) from exc
     if isinstance(loaded, trimesh.Scene):
         meshes = [g for g in loaded.dump() if hasattr(g, "faces")] if loaded.geometry else []
         loaded = trimesh.util.concatenate(meshes) if meshes else None
     if loaded is None:
-        raise MeshError(f"{path}: no vertices or triangles could be read; the file is corrupt, "
-                        f"truncated or not {ext[1:].upper()}.")
+        raise _unreadable(path, ext, None)
     vertices = np.ascontiguousarray(np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3))
     faces = getattr(loaded, "faces", None)
     if faces is None:           # a point cloud
@@ -157,36 +155,165 @@ def load_mesh(path) -> tuple[np.ndarray, np.ndarray]:
     return vertices, faces
 
 
-#: Byte-order marks of the wide Unicode encodings (longest first).
-_WIDE_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32"), (b"\x00\x00\xfe\xff", "UTF-32"),
-              (b"\xff\xfe", "UTF-16"), (b"\xfe\xff", "UTF-16"))
+#: Byte-order marks of the wide Unicode encodings (longest first): (mark, name, codec of the text after it).
+_WIDE_BOMS = ((b"\xff\xfe\x00\x00", "UTF-32", "utf-32-le"), (b"\x00\x00\xfe\xff", "UTF-32", "utf-32-be"),
+              (b"\xff\xfe", "UTF-16", "utf-16-le"), (b"\xfe\xff", "UTF-16", "utf-16-be"))
+#: Wide encodings tried on text without a byte-order mark: (codec, name, bytes a code unit).
+_WIDE_CODECS = (("utf-32-le", "UTF-32", 4), ("utf-32-be", "UTF-32", 4),
+                ("utf-16-le", "UTF-16", 2), ("utf-16-be", "UTF-16", 2))
 #: The most of a text mesh file :func:`_text_encoding_problem` reads (bytes).
 _TEXT_CHECK_BYTES = 64 * 2 ** 20
+#: How much of a file's start the text checks look at (bytes).
+_SAMPLE_BYTES = 4096
+#: Decoded text counts as text when at least this share of its characters are printable or
+#: white space (a mesh file in UTF-16 is all text; random bytes decoded as UTF-16 are not).
+_TEXT_SHARE = 0.95
+#: Bytes no text file holds: the C0 controls but tab, line feed, vertical tab, form feed and
+#: carriage return, and DEL.
+_CONTROL_BYTES = bytes(sorted(set(range(32)) - set(range(9, 14)) | {127}))
+#: A sample with more than this share of control bytes is binary data, not text.
+_CONTROL_SHARE = 0.01
 
 
-def _text_encoding_problem(path: Path, ext: str) -> str | None:
+def _unreadable(path: Path, ext: str, exc: Exception | None) -> MeshError:
+    """The refusal of a mesh file the parser failed on (``exc``) or read nothing from (None).
+
+    The file's form is looked at only after the parser failed: not a mesh
+    file of its kind at all (:func:`_form_problem`), else text in another
+    encoding (:func:`_text_encoding_problem`), else the parser's own reason.
+    """
+    kind = ext[1:].upper()
+    data = _read_start(path, _TEXT_CHECK_BYTES)
+    if data is not None:
+        form = _form_problem(data, ext, path.stat().st_size)
+        if form is not None:
+            return MeshError(f"{path}: not a mesh file this app can read: {form}.")
+        cause = _text_encoding_problem(data, ext)
+        if cause is not None:
+            return MeshError(f"{path}: {cause}; {kind} text is read as ASCII or UTF-8: save the file "
+                             "as UTF-8 (without a byte-order mark) and load it again.")
+    if exc is None:
+        return MeshError(f"{path}: no vertices or triangles could be read; the file is corrupt, "
+                         f"truncated or not {kind}.")
+    return MeshError(f"{path}: the {kind} content cannot be read "
+                     f"({type(exc).__name__}: {exc}); the file is corrupt or not {kind}.")
+
+
+def _read_start(path: Path, limit: int) -> bytes | None:
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(limit)
+    except OSError:
+        return None
+
+
+def _text_sample(data: bytes, ext: str) -> bytes:
+    """The part of a text mesh file the text checks look at: a PLY's header (a binary PLY's body
+    is not text), else the first ``_SAMPLE_BYTES``."""
+    if ext == ".ply":
+        end = data.find(b"end_header")
+        if end >= 0:
+            return data[:end]
+    return data[:_SAMPLE_BYTES]
+
+
+def _is_text(text: str) -> bool:
+    """Whether decoded ``text`` reads as text: at least ``_TEXT_SHARE`` of it printable or white space."""
+    if not text:
+        return False
+    good = sum(ch.isprintable() or ch in "\t\n\r\f\v" for ch in text)
+    return good >= _TEXT_SHARE * len(text)
+
+
+def _wide_text(data: bytes) -> str | None:
+    """The wide encoding ``data`` is text in (UTF-16 or UTF-32, with or without a byte-order mark),
+    in words, or None.  Only text that decodes to readable characters counts: random bytes
+    that happen to start with a byte-order mark, or to hold NUL bytes, are not text."""
+    for bom, name, codec in _WIDE_BOMS:
+        if data.startswith(bom):
+            unit = 4 if name == "UTF-32" else 2
+            body = data[len(bom):len(bom) + _SAMPLE_BYTES]
+            try:
+                text = body[:len(body) - len(body) % unit].decode(codec)
+            except UnicodeDecodeError:
+                continue
+            if _is_text(text):
+                return f"it is {name} text (it starts with a {name} byte-order mark)"
+    sample = data[:_SAMPLE_BYTES]
+    if b"\x00" not in sample:
+        return None
+    for codec, name, unit in _WIDE_CODECS:
+        try:
+            text = sample[:len(sample) - len(sample) % unit].decode(codec)
+        except UnicodeDecodeError:
+            continue
+        if _is_text(text):
+            return f"it holds NUL bytes among its text, as {name} text without a byte-order mark does"
+    return None
+
+
+def _form_problem(data: bytes, ext: str, size: int) -> str | None:
+    """Why ``data``, the start of a file of ``size`` bytes named ``ext``, is not a mesh file of
+    that kind at all, in words, or None when it may be one.
+
+    * STL: neither ASCII STL (it starts with ``solid``) nor binary STL (an
+      80-byte header, a triangle count, 50 bytes a triangle: the size must
+      match the count).
+    * OBJ, OFF, PLY: text formats (a PLY up to its ``end_header``): binary
+      data (NUL or control bytes, ``_CONTROL_SHARE`` of the first
+      ``_SAMPLE_BYTES`` or more) that is not UTF-16 or UTF-32 text.  A PLY
+      must start with the line ``ply``.
+    """
+    if ext == ".stl":
+        if data[:5].lower() == b"solid":
+            return None
+        if size < 84:
+            return (f"it is neither ASCII STL (which starts with 'solid') nor binary STL (at least 84 bytes: "
+                    f"a header and a triangle count; this file has {size})")
+        count = int(np.frombuffer(data[80:84], dtype="<u4")[0])
+        expected = 84 + 50 * count
+        if expected != size:
+            return (f"it is neither ASCII STL (which starts with 'solid') nor binary STL: its header counts "
+                    f"{count:,} triangles, which take {expected:,} bytes, and the file has {size:,}")
+        return None
+    if _wide_text(data) is not None:
+        return None                         # text, in an encoding _text_encoding_problem names
+    sample = _text_sample(data, ext)
+    controls = sum(sample.count(bytes([b])) for b in _CONTROL_BYTES)
+    if sample and (b"\x00" in sample or controls > _CONTROL_SHARE * len(sample)):
+        return (f"it holds binary data, not {ext[1:].upper()} text ({controls:,} of its first {len(sample):,} "
+                "bytes are control bytes, which text does not hold)")
+    if ext == ".ply" and not data.startswith(b"ply"):
+        first = data[:_SAMPLE_BYTES].split(b"\n", 1)[0][:40].decode("utf-8", "replace").strip()
+        return f"a PLY file starts with the line 'ply', and this one starts with {first!r}"
+    return None
+
+
+def _text_encoding_problem(data: bytes, ext: str) -> str | None:
     """Why the text of a mesh file that failed to parse is not ASCII or UTF-8, or None if it is.
 
     Looked at only after the parser failed (an OBJ or OFF in UTF-16 with a
     byte-order mark, or with Latin-1 bytes in a comment, parses, and is
-    loaded): a wide encoding (a UTF-16/32 byte-order mark, or NUL bytes in
-    the text), else the first byte that is not UTF-8, with its line (an
-    8-bit encoding such as Latin-1 or Windows-1252).  A PLY is checked up
-    to the end of its header only: a binary PLY's body is not text.
+    loaded), and after :func:`_form_problem` found it to be text: a wide
+    encoding (:func:`_wide_text`: a UTF-16/32 byte-order mark, or NUL bytes
+    in text that reads as UTF-16 or UTF-32), else the first byte that is
+    not UTF-8, with its line (an 8-bit encoding such as Latin-1 or
+    Windows-1252).  A PLY is checked up to the end of its header only: a
+    binary PLY's body is not text.
+
+    Parameters
+    ----------
+    data : bytes
+        The file's start (at most ``_TEXT_CHECK_BYTES``).
+    ext : str
+        Its extension, lower case with the dot.
     """
-    try:
-        with open(path, "rb") as fh:
-            data = fh.read(_TEXT_CHECK_BYTES)
-    except OSError:
-        return None
-    for bom, name in _WIDE_BOMS:
-        if data.startswith(bom):
-            return f"it is {name} text (it starts with a {name} byte-order mark)"
+    wide = _wide_text(data)
+    if wide is not None:
+        return wide
     if ext == ".ply":
         end = data.find(b"end_header")
-        data = data[:end] if end >= 0 else data[:4096]
-    if b"\x00" in data[:4096]:
-        return "it holds NUL bytes among its text, as UTF-16 or UTF-32 text does"
+        data = data[:end] if end >= 0 else data[:_SAMPLE_BYTES]
     try:
         data.decode("utf-8")
     except UnicodeDecodeError as exc:
