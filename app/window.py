@@ -13,7 +13,7 @@ import sys
 import time
 from collections import deque
 
-from PySide6 import QtCore, QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.scenes import PRINT_SCENES
@@ -29,18 +29,38 @@ from .jobs import Job
 from .menus import build_menus
 from .panel import Panel
 from .recording import RecordingActions
+from .status_bar import ElidingStatusBar
 from .tool_actions import ToolActions
 from .view_actions import ViewActions
 from .viewport import Viewport
 
 TICK_MS = 16
 
-#: A pause between two renders longer than this starts a new frame-rate count (seconds).
+#: A pause longer than this between one render and the next tick that draws makes that tick's
+#: frame the first of a new run: its time is its own tick's, not the pause (seconds).
 FPS_GAP_S = 0.25
+#: The frame-rate label reads "idle" once nothing has been drawn for this long (seconds).
+FPS_IDLE_S = 0.5
+#: The frame rate counts the frames drawn over this long before the last (seconds).
+FPS_WINDOW_S = 1.0
 
-#: The status bar's permanent labels and their minimum widths (pixels).
-STATUS_LABELS = (("state", 70), ("volume", 130), ("drift", 130), ("tris", 110),
-                 ("crossings", 120), ("engine", 120), ("fps", 70))
+#: The status bar's permanent labels, each with a text as wide as it usually reads: its
+#: minimum width, so that the labels keep still as their figures change (and leave the
+#: message the rest; they grow for wider texts).
+STATUS_LABELS = (("state", "ENGAGED"), ("volume", "volume 0.000000"), ("drift", "drift +0.0000 %"),
+                 ("tris", "000,000 tris"), ("crossings", "no crossings"), ("engine", "engine 00.0 ms"),
+                 ("fps", "0.0 s per frame"))
+
+
+def start_hint() -> str:
+    """The status line the window opens with: how to engage, move the tool, and find every key.
+
+    Short enough to show whole at the window's default size (1200 x 760);
+    narrower, the status bar elides it and shows it whole in a tooltip
+    (:class:`curlsculpt.app.status_bar.ElidingStatusBar`).
+    """
+    return (f"{keymap.key('toggle_engaged')} engages the tool; Ctrl+left drag moves it "
+            f"({keymap.key('toggle_sculpt_mode')}: sculpt mode); {keymap.key('show_shortcuts')}: all keys")
 
 
 def print_demo_message(scene: str, tool: str, depth: float) -> str:
@@ -62,7 +82,8 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.resize(1200, 760)
         self.controller = SculptController(make_tool(tool, max_band=TOOL_BAND), target=target)
         self._job = None            # (future, name, then) of a tool being built
-        self._render_times: deque[float] = deque(maxlen=60)
+        #: (end, seconds it took) of the frames drawn lately (:attr:`fps`).
+        self._frame_times: deque[tuple[float, float]] = deque(maxlen=120)
         self.frames_drawn = 0
         self._closing = False
         self._demo_scene = "footprint"  # the print scene of the stroke playing (or played last)
@@ -89,6 +110,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         layout.addWidget(self.panel)
         layout.addWidget(self.viewport.widget, 1)
         self.setCentralWidget(central)
+        self.setStatusBar(ElidingStatusBar(self))
         self._build_status()
         self.input = InputHandler(self)
         self.menu_actions = build_menus(self)
@@ -114,9 +136,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start()
         self.viewport.widget.setFocus()
-        self._status(f"{keymap.key('toggle_engaged')} engages the tool; Ctrl+left drag moves it "
-                     f"({keymap.key('toggle_sculpt_mode')}: sculpt mode, a left drag alone); "
-                     f"{keymap.key('show_shortcuts')} lists every key", 20000)
+        self._status(start_hint(), 20000)
 
     def _build_status(self) -> None:
         bar = self.statusBar()
@@ -133,9 +153,11 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.progress.hide()
         self.cancel_button.hide()
         self.labels = {}
-        for key, width in STATUS_LABELS:
+        for key, sample in STATUS_LABELS:
             lab = QtWidgets.QLabel(bar)
-            lab.setMinimumWidth(width)
+            font = lab.font()
+            font.setBold(key == "state")                 # ENGAGED is bold
+            lab.setMinimumWidth(QtGui.QFontMetrics(font).horizontalAdvance(sample) + 4)
             bar.addPermanentWidget(lab)
             self.labels[key] = lab
         self.labels["crossings"].setToolTip(
@@ -435,6 +457,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             live.release()
 
     def _tick(self) -> None:
+        start = time.perf_counter()
         if self._job is not None:
             self._poll_job()
         self.scene_before_tick()
@@ -453,7 +476,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             self._dirty = False
             self.controller.live_check.release()
             self.viewport.render()
-            self._render_times.append(time.perf_counter())
+            self._frame_drawn(start, time.perf_counter())
             self.frames_drawn += 1
         self._update_labels()
 
@@ -515,23 +538,51 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         """Crossing triangle pairs of the current shape, None while unknown."""
         return self._crossing_count if self._checked_version == self._shape_version else None
 
+    def _frame_drawn(self, start: float, end: float) -> None:
+        """Count a frame drawn by a tick that began at ``start`` and drew at ``end`` (perf_counter seconds).
+
+        The frame took from the previous frame's end when the ticks ran on
+        (this tick began within ``FPS_GAP_S`` of it, however long each
+        frame took), else from its own tick's start: a frame after an idle
+        spell counts its own work, not the spell.
+        """
+        frames = self._frame_times
+        if frames and start - frames[-1][0] < FPS_GAP_S:
+            took = end - frames[-1][0]
+        else:
+            took = end - start
+        frames.append((end, max(took, 1e-9)))
+
     @property
     def fps(self) -> float:
-        """Frames drawn per second over the last second of continuous drawing.
+        """Frames drawn per second while frames are being drawn, 0.0 when idle.
 
-        Renders before a pause (a gap of over ``FPS_GAP_S``) do not count:
-        otherwise, for seconds after an idle spell, the rate read a fraction
-        of the real one.
+        The frames that ended within ``FPS_WINDOW_S`` of the last (the last
+        one at least), over the time they took (:meth:`_frame_drawn`): the
+        real rate at any speed, 60 fps or one frame in two seconds, and an
+        idle spell between frames does not count.  0.0 (the label's "idle")
+        once nothing has been drawn for ``FPS_IDLE_S``.
+
+        Regression: frames slower than ``FPS_GAP_S`` read "idle", each one
+        taken for the first after a pause, exactly when the rate mattered.
         """
-        t = list(self._render_times)
-        if len(t) < 2 or time.perf_counter() - t[-1] > 0.5:
+        frames = list(self._frame_times)
+        if not frames or time.perf_counter() - frames[-1][0] > FPS_IDLE_S:
             return 0.0
-        first = len(t) - 1
-        while first > 0 and t[first] - t[first - 1] < FPS_GAP_S and t[-1] - t[first - 1] <= 1.0:
-            first -= 1
-        if first == len(t) - 1:
-            return 0.0
-        return (len(t) - 1 - first) / (t[-1] - t[first])
+        last = frames[-1][0]
+        recent = [took for end, took in frames if last - end < FPS_WINDOW_S] or [frames[-1][1]]
+        return len(recent) / sum(recent)
+
+    def fps_text(self) -> str:
+        """The frame-rate label: "42 fps", "4.2 fps", "1.9 s per frame", or "idle" when nothing is drawn."""
+        fps = self.fps
+        if fps <= 0:
+            return "idle"
+        if fps >= 10:
+            return f"{fps:.0f} fps"
+        if fps >= 1:
+            return f"{fps:.1f} fps"
+        return f"{1.0 / fps:.1f} s per frame"
 
     def _crossings_text(self) -> str:
         n = self.crossings
@@ -557,8 +608,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         crossed = self.crossings if self.crossings is not None else self.controller.stroke_crossings
         lab["crossings"].setStyleSheet("color: #d02020; font-weight: bold;" if crossed else "")
         lab["engine"].setText(f"engine {st.engine_ms:.1f} ms" if st is not None else "engine - ms")
-        fps = self.fps
-        lab["fps"].setText(f"{fps:.0f} fps" if fps > 0 else "idle")
+        lab["fps"].setText(self.fps_text())
 
     # ================================================================== unsaved work
 

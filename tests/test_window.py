@@ -195,14 +195,69 @@ def test_an_unrepairable_file_says_why_and_keeps_the_scene(window, tmp_path, mon
     assert window.controller.tris == tris
 
 
+class _Clock:
+    """A perf_counter the test moves: the window's frame times without timing anything."""
+
+    def __init__(self):
+        self.now = 1000.0
+
+    def perf_counter(self):
+        return self.now
+
+
+def _slow_frames(window, monkeypatch, seconds):
+    """The window's clock made the test's, and every render ``seconds`` long."""
+    import types
+    clock = _Clock()
+    monkeypatch.setattr("curlsculpt.app.window.time", types.SimpleNamespace(perf_counter=clock.perf_counter))
+    render = window.viewport.render
+
+    def slow_render():
+        render()
+        clock.now += seconds
+    monkeypatch.setattr(window.viewport, "render", slow_render)
+    window._frame_times.clear()
+    return clock
+
+
 def test_fps_counts_only_the_frames_since_the_last_pause(window, monkeypatch):
     """Regression: after an idle spell the label read 2-8 fps while the real rate was 15-17."""
-    import time as _time
-    now = _time.perf_counter()
-    window._render_times.clear()
-    window._render_times.extend([now - 5.0 + 0.06 * i for i in range(10)])      # before a 4 s pause
-    window._render_times.extend([now - 0.5 + 0.0625 * i for i in range(9)])     # 16 fps since
+    clock = _slow_frames(window, monkeypatch, 0.0)
+    for i in range(10):                                # 16 fps, then a 4 s pause
+        window._frame_drawn(clock.now, clock.now + 0.0625)
+        clock.now += 0.0625
+    clock.now += 4.0
+    for i in range(9):                                 # 16 fps since, for half a second
+        window._frame_drawn(clock.now, clock.now + 0.0625)
+        clock.now += 0.0625
     assert window.fps == pytest.approx(16.0)
+
+
+@pytest.mark.parametrize("seconds, first, steady", [(1.9, "1.9 s per frame", "1.9 s per frame"),
+                                                   (0.7, "1.4 fps", "1.4 fps"), (0.3, "3.3 fps", "3.2 fps"),
+                                                   (0.05, "20 fps", "16 fps")])
+def test_fps_label_shows_the_real_rate_of_frames_slower_than_a_quarter_second(window, monkeypatch, seconds,
+                                                                              first, steady):
+    """Regression: the fps label read "idle" whenever frames were slower than about 0.25 s, exactly
+    when the rate mattered; it reads idle only when nothing is drawn.  Each frame here takes
+    ``seconds`` to draw and the timer's next tick comes 16 ms after it."""
+    clock = _slow_frames(window, monkeypatch, seconds)
+    c = window.controller
+    c.key_down("left")                                  # the tool moves: every tick draws a frame
+    texts = []
+    for frame in range(4):
+        window.tick()
+        texts.append(window.labels["fps"].text())
+        clock.now += 0.016                              # the timer's next tick
+    assert texts[0] == first                            # the first frame after idle: its own time
+    assert texts[-1] == steady                          # then from one frame's end to the next
+    assert "idle" not in texts
+    c.key_up("left")
+    c.goal = c.pose                                     # nothing moves any more: no frame drawn
+    for _ in range(40):
+        window.tick()
+        clock.now += 0.016
+    assert window.labels["fps"].text() == "idle"
 
 
 def test_esc_stops_a_demo_with_a_message_and_its_settings_back(window, monkeypatch):
@@ -317,10 +372,53 @@ def test_a_target_in_millimetres_scales_the_tool_R_and_the_band(window, tmp_path
 
 def test_the_window_opens_with_a_hint_of_how_to_sculpt(window):
     """Regression: left drag orbits, and nothing said that Ctrl (or sculpt mode) moves the tool."""
+    from curlsculpt.app.window import start_hint
     text = window.statusBar().currentMessage()
+    assert text == start_hint()
     for action in ("toggle_engaged", "toggle_sculpt_mode", "show_shortcuts"):
         assert keymap.key(action) in text
     assert "Ctrl+left drag" in text
+
+
+@pytest.fixture
+def sized_window(qtbot):
+    """A window of the size asked for (the default one: as it opens), shown."""
+    def make(size=None):
+        w = MainWindow()
+        w.confirm_close = False
+        qtbot.addWidget(w)
+        if size is not None:
+            w.resize(*size)
+        w.show()
+        qtbot.waitExposed(w)
+        qtbot.waitUntil(lambda: w.statusBar().message_rect().width() > 0)
+        return w
+    return make
+
+
+def test_start_hint_is_not_cut_at_the_default_size_and_is_elided_with_a_tooltip_at_1024x700(sized_window,
+                                                                                          qtbot, monkeypatch):
+    """Regression: the start hint was cut off at the window's own default size ("...(M: sculpt mod")."""
+    w = sized_window()
+    assert (w.width(), w.height()) == (1200, 760)
+    bar = w.statusBar()
+    assert bar.message_fits() and bar.shown_message() == bar.currentMessage()
+    room = bar.message_rect()
+    assert bar.fontMetrics().horizontalAdvance(bar.currentMessage()) <= room.width()
+    assert room.right() < min(lab.x() for lab in w.labels.values())          # left of every label
+    w.close()
+    small = sized_window((1024, 700))
+    bar = small.statusBar()
+    assert not bar.message_fits()
+    shown = bar.shown_message()
+    assert shown.endswith("\u2026") and bar.currentMessage().startswith(shown[:-1])
+    assert bar.fontMetrics().horizontalAdvance(shown) <= bar.message_rect().width()
+    tips = []
+    monkeypatch.setattr(QtWidgets.QToolTip, "showText", lambda pos, text, *a: tips.append(text))
+    point = QtCore.QPoint(20, bar.height() // 2)
+    event = QtGui.QHelpEvent(QtCore.QEvent.ToolTip, point, bar.mapToGlobal(point))
+    assert bar.event(event)
+    assert tips == [bar.currentMessage()]                                    # the whole hint
 
 
 def test_the_touch_cursor_lies_on_the_surface_below_the_lifted_tool_and_gives_way_to_the_tint(window):
