@@ -23,6 +23,8 @@ from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
 from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
 from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
+from curlsculpt.core.scenes import make_target, scene_unit
+from curlsculpt.core.tool.scale import KEPT, fit_tool_file, is_tool_file, target_extent
 
 #: The scenes that move several tools at once, and what ``run`` takes for them.
 SEVERAL_TOOL_SCENES = {"walk": run_walk, "clap": run_clap}
@@ -154,6 +156,7 @@ def cmd_run(args) -> int:
         given["target"] = (v, f)
         if report.repairs and not args.json:
             print(f"repaired {args.target}: " + "; ".join(report.repairs))
+    scaled = _fit_tool_file(args.scene, given)
     if args.scene in PRINT_SCENES:
         result = run_print(args.scene, **given)
     elif args.scene == "drag":
@@ -161,10 +164,14 @@ def cmd_run(args) -> int:
     else:
         result = run_press(**given)
     _keep_session_result(args, result)
+    if scaled.message is not None:
+        result["tool_scaled"], result["tool_scale"] = scaled.message, scaled.factor
     if args.json:
         print(to_json(result))
     else:
         print(f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames")
+        if scaled.message is not None:
+            print(f"  tool scaled    {scaled.message} (--tool-size sets its size)")
         _print_triangles_and_volume(result)
         if "print_depth" in result:
             print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
@@ -183,6 +190,23 @@ def cmd_run(args) -> int:
         if args.out:
             print(f"  wrote          {args.out}")
     return 0
+
+
+def _fit_tool_file(scene: str, given: dict):
+    """A tool file far from its target's scale is brought to it (``curlsculpt.core.tool.scale``).
+
+    Only a file given with ``--tool`` and no ``--tool-size``: ``given["tool_size"]``
+    becomes the scene's tool size.  Returns the check's :class:`ToolScale`.
+    """
+    tool = given.get("tool")
+    if tool is None or given.get("tool_size") is not None or not is_tool_file(tool):
+        return KEPT
+    target = given.get("target", PRINT_SCENES.get(scene, {}).get("target", "slab"))
+    vertices = make_target(target)[0]
+    scaled = fit_tool_file(tool, scene_unit(vertices), target_extent(vertices))
+    if scaled.size is not None:
+        given["tool_size"] = scaled.size
+    return scaled
 
 
 #: ``run`` options and the attributes they set; a scene file or an export takes none of them.

@@ -12,12 +12,14 @@ import os
 import sys
 import time
 from collections import deque
+from typing import NamedTuple
 
 from PySide6 import QtCore, QtGui, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.scenes import PRINT_SCENES
-from curlsculpt.core.tool.spec import make_tool
+from curlsculpt.core.tool.scale import KEPT, ToolScale, fit_tool_file, is_tool_file, target_extent
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 from . import keymap, settings
 from .checker import IntersectionCheck
@@ -69,8 +71,28 @@ def print_demo_message(scene: str, tool: str, depth: float) -> str:
             "field off (the print stays)")
 
 
-def _make_tool_job(name: str, size: float | None, max_band: float):
-    return make_tool(name, size=size, max_band=max_band)
+class FittedTool(NamedTuple):
+    """A tool built for the scene, and what the scale check did to it (``curlsculpt.core.tool.scale``)."""
+
+    tool: ToolSpec
+    scaled: ToolScale
+
+
+def _make_tool_job(name: str, size: float | None, max_band: float, unit: float = 1.0,
+                   extent: float | None = None) -> FittedTool:
+    """Build tool ``name`` (on a worker thread); a mesh file built at no given ``size`` is first
+    brought to the target's scale when it is more than ten times off (:func:`fit_tool_file`:
+    the target's ``unit`` and its longest side ``extent``)."""
+    scaled = fit_tool_file(name, unit, extent) if size is None and extent is not None else KEPT
+    return FittedTool(make_tool(name, size=size if scaled.size is None else scaled.size, max_band=max_band),
+                      scaled)
+
+
+def _tool_message(tool: ToolSpec, scaled: ToolScale | None) -> str:
+    """The status line when a tool is ready: its name, or what the scale check did."""
+    if scaled is None or scaled.message is None:
+        return f"Tool {tool.name}"
+    return f"{scaled.message[0].upper()}{scaled.message[1:]}"
 
 
 class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, FigureDemos, QtWidgets.QMainWindow):
@@ -80,7 +102,10 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         super().__init__(parent)
         self.setWindowTitle("CurlSculpt")
         self.resize(1200, 760)
-        self.controller = SculptController(make_tool(tool, max_band=TOOL_BAND), target=target)
+        # A tool file is built once the target's scale is known (the scale check).
+        self.controller = SculptController(make_tool("sphere" if is_tool_file(tool) else tool, max_band=TOOL_BAND),
+                                           target=target)
+        scaled = self._first_tool_file(tool) if is_tool_file(tool) else KEPT
         self._job = None            # (future, name, then) of a tool being built
         #: (end, seconds it took) of the frames drawn lately (:attr:`fps`).
         self._frame_times: deque[tuple[float, float]] = deque(maxlen=120)
@@ -136,7 +161,15 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.autosave_timer.timeout.connect(self.autosave)
         self.autosave_timer.start()
         self.viewport.widget.setFocus()
-        self._status(start_hint(), 20000)
+        self._status(start_hint() if scaled.message is None else _tool_message(self.controller.tool, scaled),
+                     20000)
+
+    def _first_tool_file(self, path: str) -> ToolScale:
+        """Build the tool file the window opens with at the target's scale; what the scale check did."""
+        c = self.controller
+        scaled = fit_tool_file(path, c.unit, target_extent(c.session.vertices))
+        c.set_tool(make_tool(path, size=scaled.size, max_band=TOOL_BAND * c.unit))
+        return scaled
 
     def _build_status(self) -> None:
         bar = self.statusBar()
@@ -346,7 +379,8 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         if name == "sphere":
             self._tool_ready(make_tool("sphere", size=c.library_size("sphere"), max_band=TOOL_BAND * c.unit), then)
             return
-        self._start_job(Job(_make_tool_job, name, c.library_size(name), TOOL_BAND * c.unit), name, then,
+        self._start_job(Job(_make_tool_job, name, c.library_size(name), TOOL_BAND * c.unit, c.unit,
+                            target_extent(c.session.vertices)), name, then,
                         f"Building the distance grid of {os.path.basename(name)} "
                         "(first time a few seconds, then cached)...")
 
@@ -388,14 +422,18 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             then(self, future)
             return
         try:
-            tool = future.result()
+            built = future.result()
         except Exception as exc:  # noqa: BLE001
             self._error("Tool", f"Could not make tool {name!r}:\n{type(exc).__name__}: {exc}")
             self.panel.tool_combo.setCurrentText(self.controller.tool.name)
             return
-        self._tool_ready(tool, then)
+        if isinstance(built, FittedTool):
+            self._tool_ready(built.tool, then, built.scaled)
+        else:
+            self._tool_ready(built, then)
 
-    def _tool_ready(self, tool, then=None) -> None:
+    def _tool_ready(self, tool, then=None, scaled: ToolScale | None = None) -> None:
+        """Use ``tool`` (built); ``scaled``: what the scale check did to a tool file, said in the status bar."""
         try:
             self.controller.set_tool(tool)
         except ValueError as exc:
@@ -406,7 +444,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self._show_band()
         self._sync_widgets()
         self._dirty = True
-        self._status(f"Tool {tool.name}")
+        self._status(_tool_message(tool, scaled), 4000 if scaled is None or scaled.message is None else 15000)
         if then is not None:
             then()
 

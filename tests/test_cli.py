@@ -247,3 +247,34 @@ def test_run_press_at_a_place_presses_there_and_refuses_one_beside_the_target(ca
     assert not out.exists()
     assert main(["run", "twist", "--at", "0", "0"]) == 2
     assert "--at does not apply to twist" in capsys.readouterr().err
+
+
+@pytest.fixture
+def scan_in_millimetres(tmp_path):
+    """A closed tool file 127 units across: a scan in millimetres, for the unit slab (2 across)."""
+    import trimesh
+    path = tmp_path / "scan_mm.ply"
+    trimesh.creation.icosphere(subdivisions=3, radius=63.5).export(path)
+    return path
+
+
+def test_tool_scale_mismatch_is_brought_to_the_targets_scale_with_a_message(capsys, scan_in_millimetres):
+    """Regression: a closed tool 127 units across pressed into the unit slab said nothing of its
+    scale (the issue's scan printed nothing: ``print depth 0.0000 of 0.1500 pressed``)."""
+    assert main(["run", "press", "--tool", str(scan_in_millimetres), "--frames", "20", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["tool_scale"] == pytest.approx(0.6 / 127.0)
+    assert r["tool_scaled"].startswith("tool scan_mm is 127 across, 212 times larger than a tool for this "
+                                       "target (0.6; the target is 2 across)")
+    assert r["tool_scaled"].endswith("Scaled by 0.004724 to 0.6 across")
+    assert r["print_depth"] > 0.5 * r["press_depth"] > 0           # a 0.6 ball prints in the slab
+    assert main(["run", "press", "--tool", str(scan_in_millimetres), "--frames", "20"]) == 0
+    out = capsys.readouterr().out
+    assert f"  tool scaled    {r['tool_scaled']} (--tool-size sets its size)\n" in out
+
+
+def test_a_tool_size_given_is_used_as_given_even_far_from_the_targets_scale(capsys, scan_in_millimetres):
+    assert main(["run", "press", "--tool", str(scan_in_millimetres), "--tool-size", "0.3", "--frames", "20",
+                 "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert "tool_scaled" not in r and "tool_scale" not in r

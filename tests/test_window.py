@@ -512,3 +512,33 @@ def test_a_file_of_random_bytes_opened_in_the_window_is_not_a_mesh_file_never_ut
     assert len(errors) == 1 and f"{path}: not a mesh file this app can read: it holds binary data" in errors[0]
     assert "UTF" not in errors[0]
     assert window.controller.tris == tris
+
+
+def test_tool_scale_mismatch_a_tool_file_loaded_in_the_window_is_brought_to_the_targets_scale(window, tmp_path,
+                                                                                             qtbot):
+    """Regression: a tool file 127 units across (a scan in millimetres) was used at that size on
+    the unit slab, and nothing said so."""
+    from curlsculpt.core.tool.spec import tool_size
+    path = tmp_path / "scan_mm.ply"
+    trimesh.creation.icosphere(subdivisions=3, radius=63.5).export(path)
+    window.load_tool_file(str(path))
+    qtbot.waitUntil(lambda: not window.busy, timeout=60000)
+    window.tick()
+    c = window.controller
+    assert c.tool.name == "scan_mm"
+    assert tool_size(c.tool) == pytest.approx(0.6)
+    text = window.statusBar().currentMessage()
+    assert text.startswith("Tool scan_mm is 127 across, 212 times larger than a tool for this target")
+    assert "Scaled by 0.004724 to 0.6 across" in text
+    assert c.pose.position[2] + c.tool.lowest > 0                  # hovering over the slab, ready to press
+
+
+def test_tool_scale_mismatch_the_window_opened_with_a_tool_file_brings_it_to_the_targets_scale(qtbot, tmp_path):
+    from curlsculpt.core.tool.spec import tool_size
+    path = tmp_path / "scan_mm.ply"
+    trimesh.creation.icosphere(subdivisions=3, radius=63.5).export(path)
+    w = MainWindow(tool=str(path))
+    w.confirm_close = False
+    qtbot.addWidget(w)
+    assert tool_size(w.controller.tool) == pytest.approx(0.6)
+    assert w.statusBar().currentMessage().startswith("Tool scan_mm is 127 across")
