@@ -251,10 +251,13 @@ def test_run_press_at_a_place_presses_there_and_refuses_one_beside_the_target(ca
 
 @pytest.fixture
 def scan_in_millimetres(tmp_path):
-    """A closed tool file 127 units across: a scan in millimetres, for the unit slab (2 across)."""
-    import trimesh
+    """A closed tool file 127 units across, away from the origin: a scan in millimetres, for the
+    unit slab (2 across).  At its own size it printed nothing (print depth 0.0000)."""
+    from curlsculpt.core.geometry.io import save_mesh
+    from curlsculpt.core.tool.library import load_tool
     path = tmp_path / "scan_mm.ply"
-    trimesh.creation.icosphere(subdivisions=3, radius=63.5).export(path)
+    bunny = load_tool("bunny_low", size=127.0)
+    save_mesh(path, bunny.vertices + [500.0, 200.0, 40.0], bunny.faces)
     return path
 
 
@@ -264,10 +267,10 @@ def test_tool_scale_mismatch_is_brought_to_the_targets_scale_with_a_message(caps
     assert main(["run", "press", "--tool", str(scan_in_millimetres), "--frames", "20", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert r["tool_scale"] == pytest.approx(0.6 / 127.0)
-    assert r["tool_scaled"].startswith("tool scan_mm is 127 across, 212 times larger than a tool for this "
-                                       "target (0.6; the target is 2 across)")
-    assert r["tool_scaled"].endswith("Scaled by 0.004724 to 0.6 across")
-    assert r["print_depth"] > 0.5 * r["press_depth"] > 0           # a 0.6 ball prints in the slab
+    assert r["tool_scaled"] == ("tool scan_mm scaled by 0.004724 to 0.6 across: its file is 127 across, 212 "
+                                "times larger than a tool for this target (0.6; the target is 2 across), in "
+                                "other units?")
+    assert r["print_depth"] > 0.5 * r["press_depth"] > 0           # the bunny, 0.6 across, prints
     assert main(["run", "press", "--tool", str(scan_in_millimetres), "--frames", "20"]) == 0
     out = capsys.readouterr().out
     assert f"  tool scaled    {r['tool_scaled']} (--tool-size sets its size)\n" in out

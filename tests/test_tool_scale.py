@@ -20,9 +20,9 @@ def test_a_tool_more_than_ten_times_off_is_brought_to_the_scenes_tool_size_with_
     got = check_tool_scale("scan", longest, unit, 2.0 * unit)
     assert got.size == pytest.approx(ref)
     assert got.factor == pytest.approx(ref / longest)
-    assert got.message.startswith(f"tool scan is {longest:.4g} across, ")
+    assert got.message.startswith(f"tool scan scaled by {ref / longest:.4g} to {ref:.4g} across: its file is "
+                                  f"{longest:.4g} across, ")
     assert ("times larger" if longest > ref else "times smaller") in got.message
-    assert f"Scaled by {ref / longest:.4g} to {ref:.4g} across" in got.message
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf")])
@@ -40,7 +40,7 @@ def test_library_tools_are_never_checked_and_files_are(tmp_path):
     path = tmp_path / "scan_mm.ply"
     trimesh.creation.icosphere(subdivisions=2, radius=63.5).export(path)
     got = fit_tool_file(str(path), 1.0, 2.0)
-    assert got.size == pytest.approx(0.6) and "tool scan_mm is 127 across" in got.message
+    assert got.size == pytest.approx(0.6) and "its file is 127 across" in got.message
     assert scale.is_tool_file(str(path)) and not scale.is_tool_file("foot")
 
 

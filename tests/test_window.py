@@ -528,8 +528,8 @@ def test_tool_scale_mismatch_a_tool_file_loaded_in_the_window_is_brought_to_the_
     assert c.tool.name == "scan_mm"
     assert tool_size(c.tool) == pytest.approx(0.6)
     text = window.statusBar().currentMessage()
-    assert text.startswith("Tool scan_mm is 127 across, 212 times larger than a tool for this target")
-    assert "Scaled by 0.004724 to 0.6 across" in text
+    assert text.startswith("Tool scan_mm scaled by 0.004724 to 0.6 across: its file is 127 across, 212 times "
+                           "larger than a tool for this target")
     assert c.pose.position[2] + c.tool.lowest > 0                  # hovering over the slab, ready to press
 
 
@@ -541,4 +541,4 @@ def test_tool_scale_mismatch_the_window_opened_with_a_tool_file_brings_it_to_the
     w.confirm_close = False
     qtbot.addWidget(w)
     assert tool_size(w.controller.tool) == pytest.approx(0.6)
-    assert w.statusBar().currentMessage().startswith("Tool scan_mm is 127 across")
+    assert w.statusBar().currentMessage().startswith("Tool scan_mm scaled by 0.004724 to 0.6")

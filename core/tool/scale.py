@@ -101,9 +101,9 @@ def check_tool_scale(name: str, longest: float, unit: float, target_extent: floa
         return KEPT
     factor = reference / float(longest)
     times = f"{ratio:.3g} times larger" if ratio > 1 else f"{1.0 / ratio:.3g} times smaller"
-    message = (f"tool {name} is {longest:.4g} across, {times} than a tool for this target "
-               f"({reference:.4g}; the target is {target_extent:.4g} across): a file in other units? "
-               f"Scaled by {factor:.4g} to {reference:.4g} across")
+    message = (f"tool {name} scaled by {factor:.4g} to {reference:.4g} across: its file is {longest:.4g} "
+               f"across, {times} than a tool for this target ({reference:.4g}; the target is "
+               f"{target_extent:.4g} across), in other units?")
     return ToolScale(reference, factor, message)
 
 
