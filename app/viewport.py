@@ -35,6 +35,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _viewport_kernels
+from curlsculpt.app.render_chunks import CHUNK_FACES, ChunkedRenderMesh
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices
 from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF
@@ -67,6 +68,9 @@ _PRESET_AXES = {
 BAND_MAX_SAMPLES = 80 ** 3
 #: Band meshes kept per (tool, R).
 BAND_CACHE_SIZE = 8
+#: Targets of at least this many faces are drawn as chunks, of which a frame updates those it touched
+#: (:mod:`curlsculpt.app.render_chunks`); smaller ones as one polydata.
+CHUNK_FROM_FACES = 200_000
 
 
 class _RenderSplit:
@@ -366,7 +370,13 @@ class Viewport:
         self.plotter.set_background((0.16, 0.18, 0.22), top=(0.52, 0.60, 0.70))
         # No FXAA: it is expensive on software OpenGL too (the same section).
         self._setup_lights()
-        self.target_mesh: pv.PolyData | None = None
+        self._mesh: pv.PolyData | None = None      # the target's polydata (one, below CHUNK_FROM_FACES faces)
+        #: Targets of at least this many faces are drawn in chunks (:mod:`curlsculpt.app.render_chunks`).
+        self.chunk_from_faces = CHUNK_FROM_FACES
+        #: Faces a chunk is aimed at.
+        self.chunk_faces = CHUNK_FACES
+        self._chunked: ChunkedRenderMesh | None = None
+        self._assembled = None                  # the chunks as one polydata, made on demand (target_mesh)
         # The render mesh: its split's buffers, drawn from in place (points, normals, cells, tint).
         self._split = _RenderSplit(FEATURE_DEG)
         self._vtk_points = vtkPoints()
@@ -397,8 +407,7 @@ class Viewport:
         self.axis_actor = None
         self.renders = 0
         self._fxaa = False
-        #: Render vertices tinted as the contact region (:meth:`set_contact`).
-        self.contact_count = 0
+        self._contact_count = 0
         self._tool_matrix = np.eye(4)      # the tool actor's user matrix
         self._tool_visible = True
         #: (ToolSpec, actor) of the third and later tools of a several-tool scene (:meth:`set_scene_tools`).
@@ -432,25 +441,74 @@ class Viewport:
 
     # ------------------------------------------------------------------ target
     @property
+    def chunked(self) -> bool:
+        """Whether the target is drawn in chunks (:data:`CHUNK_FROM_FACES` faces or more)."""
+        return self._chunked is not None
+
+    @property
+    def chunks(self) -> ChunkedRenderMesh | None:
+        """The chunked render mesh of a large target, else None."""
+        return self._chunked
+
+    @property
+    def target_mesh(self) -> pv.PolyData | None:
+        """The target's render mesh: the polydata drawn, or for a chunked target every chunk's faces
+        assembled into one (a copy, made on demand and kept until the next update)."""
+        if self._chunked is None:
+            return self._mesh
+        if self._assembled is None:
+            self._assembled = self._chunked.assembled()
+        return self._assembled
+
+    @property
+    def contact_count(self) -> int:
+        """Render vertices tinted as the contact region (:meth:`set_contact`)."""
+        return self._chunked.contact_count if self._chunked is not None else self._contact_count
+
+    def target_bounds(self) -> tuple | None:
+        """(xmin, xmax, ymin, ymax, zmin, zmax) of the target drawn, or None."""
+        if self._chunked is not None:
+            return self._chunked.bounds()
+        return None if self._mesh is None else self._mesh.bounds
+
+    @property
     def render_source(self) -> np.ndarray | None:
-        """(r,) int64: the target vertex each render vertex is drawn at (a view, valid until the next update)."""
-        return None if self.target_mesh is None else self._split.src
+        """(r,) int64: the target vertex each render vertex is drawn at (a view, valid until the next update;
+        for a chunked target, in :attr:`target_mesh`'s order)."""
+        if self._chunked is not None:
+            return self._chunked.render_source
+        return None if self._mesh is None else self._split.src
 
     def set_target(self, vertices, faces, reset_camera: bool = True) -> None:
         """Show a new target (any size/topology)."""
         vertices = np.ascontiguousarray(as_vertices(vertices), dtype=np.float64)
         faces = np.ascontiguousarray(as_faces(faces, len(vertices)), dtype=np.int64)
+        self._assembled = None
+        if len(faces) >= self.chunk_from_faces:
+            if self._chunked is None:
+                self._chunked = ChunkedRenderMesh(self.plotter, self.target_actor.GetProperty(), FEATURE_DEG,
+                                                  self.chunk_faces)
+            self._chunked.chunk_faces = self.chunk_faces
+            self._chunked.set(vertices, faces)
+            self.target_actor.SetVisibility(False)
+            if reset_camera:
+                self.reset_camera()
+            return
+        if self._chunked is not None:
+            self._chunked.clear()
+            self._chunked = None
+        self.target_actor.SetVisibility(True)
         self._split.forget()
         self._split.update(vertices, faces)
-        if self.target_mesh is None:
-            self.target_mesh = pv.PolyData()
-            self.target_mesh.SetPoints(self._vtk_points)
-            self.target_mesh.SetPolys(self._cells)
-            self._mapper.SetInputData(self.target_mesh)
+        if self._mesh is None:
+            self._mesh = pv.PolyData()
+            self._mesh.SetPoints(self._vtk_points)
+            self._mesh.SetPolys(self._cells)
+            self._mapper.SetInputData(self._mesh)
         self._show_render_mesh(True)
         if self._tinted:
             self._untint()
-        self.target_mesh.Modified()
+        self._mesh.Modified()
         if reset_camera:
             self.reset_camera()
 
@@ -466,10 +524,14 @@ class Viewport:
         if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3:
             raise ValueError(f"update_target needs vertices (n, 3) and faces (m, 3), got {vertices.shape} "
                              f"and {faces.shape}")
+        self._assembled = None
+        if self._chunked is not None:
+            self._chunked.update(vertices, faces)
+            return
         self._show_render_mesh(self._split.update(vertices, faces))
         if self._tinted and self._colours_view.rows != self._split.r:
             self._untint()                     # its colours no longer fit the render vertices
-        self.target_mesh.Modified()
+        self._mesh.Modified()
 
     def _show_render_mesh(self, faces_changed: bool) -> None:
         """Point the polydata at the split's points and normals, and its faces when they changed."""
@@ -478,7 +540,7 @@ class Viewport:
             self._vtk_points.SetData(self._points_view.vtk)
         self._vtk_points.Modified()
         if self._normals_view.wrap(s.buffer("normals", s.r, 3), s.r):
-            self.target_mesh.GetPointData().SetNormals(self._normals_view.vtk)
+            self._mesh.GetPointData().SetNormals(self._normals_view.vtk)
         if faces_changed:
             if len(self._offsets) < s.m + 1:
                 self._offsets = np.arange(0, 3 * (s.m + s.m // 4 + 1) + 1, 3, dtype=np.int32)
@@ -495,36 +557,46 @@ class Viewport:
         array over the render vertices that VTK draws from, written in
         place per call (O(render vertices + k)).
         """
-        if self.target_mesh is None:
+        if self._mesh is None and self._chunked is None:
             return
         index = np.ascontiguousarray(vertex_index, dtype=np.int64).ravel()
         if len(index) == 0:
+            if self._chunked is not None:
+                self._assembled = None
+                self._chunked.tint(index)
+                return
             if self._tinted:
                 self._untint()
-                self.target_mesh.Modified()
+                self._mesh.Modified()
             return
         lo, hi = int(index.min()), int(index.max())
         if lo < 0:
             raise ValueError(f"set_contact needs vertex indices >= 0, got {lo}")
+        if self._chunked is not None:
+            if hi >= self._chunked.n:
+                raise ValueError(f"set_contact needs vertex indices below {self._chunked.n}, got {hi}")
+            self._assembled = None
+            self._chunked.tint(index)
+            return
         s = self._split
         if len(self._mark) <= max(hi, s.n):
             self._mark = np.zeros(max(hi, s.n) + max(hi, s.n) // 4 + 1, np.uint8)
         if len(self._colours) < s.r:
             self._colours = np.empty((s.r + s.r // 4, 3), np.uint8)
-        self.contact_count = int(_viewport_kernels.tint(s.src, s.r, index, self._mark, self._colours,
+        self._contact_count = int(_viewport_kernels.tint(s.src, s.r, index, self._mark, self._colours,
                                                         _EARTH_RGB, _CONTACT_RGB))
         if self._colours_view.wrap(self._colours, s.r) or not self._tinted:
-            self.target_mesh.GetPointData().SetScalars(self._colours_view.vtk)
+            self._mesh.GetPointData().SetScalars(self._colours_view.vtk)
             self._mapper.SetColorModeToDirectScalars()
             self._mapper.SetScalarModeToUsePointData()
             self._mapper.ScalarVisibilityOn()
             self._tinted = True
-        self.target_mesh.Modified()
+        self._mesh.Modified()
 
     def _untint(self) -> None:
-        self.target_mesh.GetPointData().RemoveArray("Contact")
+        self._mesh.GetPointData().RemoveArray("Contact")
         self._mapper.ScalarVisibilityOff()
-        self.contact_count = 0
+        self._contact_count = 0
         self._tinted = False
 
     # ------------------------------------------------------------------ tool
@@ -853,9 +925,9 @@ class Viewport:
     # ------------------------------------------------------------------ camera
     def reset_camera(self) -> None:
         """A 3/4 view from above framing the target and the tool hovering over it."""
-        if self.target_mesh is None:
+        if self.target_bounds() is None:
             return
-        b = np.array(self.target_mesh.bounds, dtype=float).reshape(3, 2)
+        b = np.array(self.target_bounds(), dtype=float).reshape(3, 2)
         if self.tool_actor is not None and self.tool_actor.visibility:
             tb = np.array(self.tool_actor.bounds, dtype=float).reshape(3, 2)
             b = np.column_stack([np.minimum(b[:, 0], tb[:, 0]), np.maximum(b[:, 1], tb[:, 1])])
@@ -897,8 +969,8 @@ class Viewport:
         if name not in _PRESET_AXES:
             raise ValueError(f"unknown view preset {name!r}; valid presets: {', '.join(VIEW_PRESETS)}")
         dop, up = (np.array(v, dtype=float) for v in _PRESET_AXES[name])
-        if self.target_mesh is not None:
-            b = np.array(self.target_mesh.bounds, dtype=float).reshape(3, 2)
+        if self.target_bounds() is not None:
+            b = np.array(self.target_bounds(), dtype=float).reshape(3, 2)
         else:
             b = np.array(self.plotter.renderer.ComputeVisiblePropBounds(), dtype=float).reshape(3, 2)
             if not np.isfinite(b).all() or (b[:, 1] < b[:, 0]).any():

@@ -159,3 +159,98 @@ def window_table(size=(1300, 850), tool: str = "foot_left", runs: int = FOOTPRIN
         if key != "case":
             median[key] = type(value)(np.median([p[key] for p in presses]))
     return rows + presses + [median]
+
+
+# ---------------------------------------------------------------------------- a 1.3M-triangle target
+#: The large target's geodesic frequency: 20 * 256^2 = 1,310,720 triangles (an icosahedron whose
+#: faces are cut into 256^2, as eight midpoint subdivisions do), on a sphere of radius 0.8.
+LARGE_FREQUENCY = 256
+LARGE_CASE = "1.3M-triangle sphere (procedural), press and drag (engaged)"
+#: Frames of the large target's stroke: down into the surface, then along it, engaged.
+LARGE_PRESS_FRAMES, LARGE_DRAG_FRAMES = 12, 36
+LARGE_DEPTH, LARGE_DRAG = 0.06, 0.3
+
+
+def large_target() -> tuple[np.ndarray, np.ndarray]:
+    """The bench's closed 1,310,720-triangle target, made procedurally (nothing large is shipped)."""
+    from curlsculpt.core.geometry.shapes import icosphere_target
+    return icosphere_target(0.8, frequency=LARGE_FREQUENCY)
+
+
+def large_target_frames(app, window, vertices=None, faces=None) -> dict:
+    """Load the large target into ``window`` as a user's file load is shown, press the sphere tool
+    into its top and drag it along engaged, lift, and undo the stroke.
+
+    Per engaged window tick that changed the mesh: the whole tick and the
+    GL draw (``cpu_outside_draw_ms_median`` is their difference's median);
+    ``slowest_tick_ms``, the longest tick from the first after the load on
+    (the first draw, the first stroke, the lift and its checks, the undo's
+    redraw); ``undo_s``, the undo and the redraw of what it changed.
+    """
+    from curlsculpt.core.flow.motion import Pose
+    if vertices is None:
+        vertices, faces = large_target()
+    c, vp = window.controller, window.viewport
+    t0 = time.perf_counter()
+    c.set_target((vertices, faces), name="sphere-1.3M")
+    window._scene_replaced(reset_camera=True)
+    load_s = time.perf_counter() - t0
+    ticks = []                     # per window tick: [start, total, draw, mesh changed, engaged]
+    current = {}
+    render, tick = vp.render, window.tick
+
+    def timed_render():
+        t = time.perf_counter()
+        render()
+        current["draw"] = current.get("draw", 0.0) + 1e3 * (time.perf_counter() - t)
+
+    def timed_tick():
+        current.clear()
+        frame = c.session.frame
+        t = time.perf_counter()
+        tick()
+        total = 1e3 * (time.perf_counter() - t)
+        stats = c.last_stats
+        changed = c.session.frame != frame and stats is not None and stats.engaged and stats.vertices_moved > 0
+        ticks.append([t, total, current.get("draw", 0.0), changed])
+    vp.render = timed_render
+    window.timer.timeout.disconnect()
+    window.timer.timeout.connect(timed_tick)
+    try:
+        _spin(app, 1.0)                                   # the first draw
+        top = float(c.session.vertices[:, 2].max())
+        start = c.pose.position.copy()
+        start[2] = top + 1.05 * c.R - c.tool.lowest
+        down = start - [0.0, 0.0, 1.05 * c.R + LARGE_DEPTH]
+        stroke = [(Pose(start), False)]
+        stroke += [(Pose(start + (down - start) * (k + 1) / LARGE_PRESS_FRAMES), True)
+                   for k in range(LARGE_PRESS_FRAMES)]
+        stroke += [(Pose(down + [LARGE_DRAG * (k + 1) / LARGE_DRAG_FRAMES, 0.0, 0.0]), True)
+                   for k in range(LARGE_DRAG_FRAMES)]
+        stroke.append((Pose(down + [LARGE_DRAG, 0.0, 2.0 * c.R + 0.1]), False))
+        c.play_stroke(stroke)
+        t1 = time.perf_counter()
+        while c.playing and time.perf_counter() - t1 < 600:
+            app.processEvents()
+            time.sleep(0.001)
+        _spin(app, 1.0)                                   # the lift's checks
+        tris_after = int(c.tris)
+        t2 = time.perf_counter()
+        window.undo()
+        window.tick()                                     # the undo drawn
+        undo_s = time.perf_counter() - t2
+        _spin(app, 0.5)
+    finally:
+        vp.render = render
+        window.timer.timeout.disconnect()
+        window.timer.timeout.connect(window.tick)
+    rows = np.array([[t[1], t[2]] for t in ticks if t[3]])
+    if len(rows) == 0:
+        raise RuntimeError("the large target's stroke changed no frame")
+    total, draw = rows.T
+    outside = total - draw
+    return {"case": LARGE_CASE, "tris": int(len(faces)), "tris_after": tris_after, "frames": int(len(rows)),
+            "load_s": load_s, "cpu_outside_draw_ms_median": float(np.median(outside)),
+            "cpu_outside_draw_ms_peak": float(outside.max()), "draw_ms_median": float(np.median(draw)),
+            "slowest_tick_ms": float(max(t[1] for t in ticks)), "undo_s": undo_s,
+            "load_1min": float(os.getloadavg()[0])}
