@@ -33,6 +33,7 @@ from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideT
 from curlsculpt.core.tool.library import TOOL_ALIASES
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool, mirrored_tool
 
+from .brush import BrushSettings, BrushStroke, tool_pose
 from .live_check import LiveCrossingCheck
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
@@ -46,6 +47,25 @@ R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
 TOOL_BAND = max(R_MAX, constants.TOOL_GRID_BAND)
 #: The fields the window offers (``SculptSession(field=...)``).
 FIELD_NAMES = list(constants.FIELDS)
+
+#: Keys move the tool in scene units per second of holding (unit 1), and turn it in radians per
+#: second: the same distance on a slab drawn at 15 fps and on a 1.3M-triangle target at 2 fps.
+KEY_SPEED = 0.25
+KEY_TURN_RATE = float(np.radians(50.0))
+#: A key pressed by a script (``key_down`` without ``timed``) moves this many seconds' worth a tick:
+#: 0.01 units and 2 degrees, as before, so headless drivers (tests, the soak) stay reproducible.
+KEY_TICK_S = 0.04
+#: At most this much time counts in one tick (a stall of the window does not fling the tool).
+KEY_MAX_DT = 1.0
+
+#: The surface brush's defaults (unit 1; ``curlsculpt.app.brush.BrushSettings``): the depth and its
+#: key step and range, and the clearance a hovering tool keeps above the surface (times R).
+BRUSH_DEPTH = 0.05
+BRUSH_DEPTH_STEP = 0.005
+BRUSH_DEPTH_MAX = 0.3
+HOVER_CLEARANCE_R = 1.05
+#: The lazy-mouse radius's range and step in the panel (unit 1).
+LAZY_MAX, LAZY_STEP = 0.2, 0.005
 
 #: R is refused below this fraction of the target's median edge length (as loaded).
 R_EDGE_FRACTION = 0.25
@@ -128,12 +148,14 @@ class SculptController:
     band_detail : bool, refine under the tool down to its SDF spacing (with remesh)
     speed : float, largest tool translation per tick (scene units)
     max_turn : float, largest tool rotation per tick (radians)
+    clock : callable returning seconds (default ``time.perf_counter``): the clock of the timed
+        keys and of the surface brush (tests pass a fake one)
     """
 
     def __init__(self, tool: ToolSpec | None = None, target: str = "slab", R: float = 0.1,
                  falloff: str = "paper", remesh: bool = True, band_detail: bool = False,
                  speed: float = 0.01, field: str = constants.DEFAULT_FIELD,
-                 max_turn: float = np.radians(2.0), undo_depth: int = 32):
+                 max_turn: float = np.radians(2.0), undo_depth: int = 32, clock=None):
         self.tool = tool if tool is not None else make_tool("sphere")
         #: The scene's unit (``curlsculpt.core.scenes.scene_unit`` of the target
         #: as loaded): R, its range, the tool's library size and the key speed
@@ -153,6 +175,24 @@ class SculptController:
         #: (R, falloff, band_detail) before the demo playing now, put back after it.
         self._demo_settings: tuple | None = None
         self.max_turn = float(max_turn)
+        #: Timed keys (``key_down(..., timed=True)``, the window's keyboard): units and radians per second.
+        self.key_speed = KEY_SPEED
+        self.key_turn_rate = KEY_TURN_RATE
+        self.clock = time.perf_counter if clock is None else clock
+        if not callable(self.clock):
+            raise TypeError(f"clock must be a callable returning seconds, got {clock!r}")
+        #: Ticks so far (:meth:`tick_clock` counts them).
+        self.ticks = 0
+        self._timed: set[str] = set()          # the held keys that move by the time held
+        self._key_time = 0.0                   # the clock when their motion was last counted
+        #: The surface brush (``curlsculpt.app.brush``): its settings, the stroke going on (None
+        #: when none is), and whether its first tick is the lifted travel to the press.
+        self.brush_settings = BrushSettings(depth=BRUSH_DEPTH)
+        self._brush: BrushStroke | None = None
+        self._brush_pending = False
+        self._brush_time = 0.0
+        #: The clock at the last tick of a press's travel (``set_goal_position(..., press=True)``), else None.
+        self._catch_up: float | None = None
         self.undo_depth = int(undo_depth)
         self.engaged = False
         self.fine = False                      # slow motion (Shift held)
@@ -350,6 +390,8 @@ class SculptController:
         ratio = unit / self.unit
         self.R *= ratio
         self.speed *= ratio
+        self.key_speed *= ratio
+        self.brush_settings = self.brush_settings.scaled(ratio)
         old = self.tool
         self.unit = unit
         self.tool = sphere
@@ -374,7 +416,9 @@ class SculptController:
         self.engaged = False
         self._snapshot_pending = False
         self._stroke = None
+        self._brush = None
         self.held.clear()
+        self._timed.clear()
         self.last_stats = None
         self.effect_release()
 
@@ -572,39 +616,80 @@ class SculptController:
         self.set_engaged(not self.engaged)
         return self.engaged
 
-    def key_down(self, direction: str) -> None:
-        """Start moving the tool; a key press also moves the goal one step at once."""
+    def key_down(self, direction: str, timed: bool = False) -> None:
+        """Start moving the tool while the key is held (until :meth:`key_up`).
+
+        ``timed`` (the window's keyboard): the tool moves :attr:`key_speed` scene units (and
+        turns :attr:`key_turn_rate` radians) per second held, on :attr:`clock`, whatever the
+        frame rate: from the press to the release, counted at each tick and at the release
+        (at most ``KEY_MAX_DT`` seconds a tick).  Otherwise (scripts, the soak, tests) the press
+        moves the goal one step at once and each tick one more (``speed``, ``max_turn``: what
+        ``KEY_TICK_S`` of holding moves), so a headless run is the same on any machine.
+        """
         if direction not in DIRECTIONS:
             raise ValueError(f"unknown direction {direction!r}")
+        if timed:
+            if not self._timed:
+                self._key_time = self.clock()
+            self._timed.add(direction)
+            self.held.add(direction)
+            return
         self.held.add(direction)
         self._nudge_goal({direction})
 
     def key_up(self, direction: str) -> None:
+        if direction in self._timed:
+            self._timed_motion()                 # the time from the last tick to the release counts too
+            self._timed.discard(direction)
         self.held.discard(direction)
 
     def release_all(self) -> None:
         """Forget every held key (motion and effect)."""
         self.held.clear()
+        self._timed.clear()
         self.effect_release()
+
+    def tick_clock(self) -> float:
+        """A clock that runs ``KEY_TICK_S`` a tick: as :attr:`clock`, timed keys then move a fixed step a
+        tick, as a script's keys do (the GUI tests use it, so that their holds mean the same on any machine)."""
+        return self.ticks * KEY_TICK_S
+
+    def _timed_motion(self) -> None:
+        """Move the goal by what the timed keys held since their motion was last counted."""
+        now = self.clock()
+        dt = min(max(now - self._key_time, 0.0), KEY_MAX_DT)
+        self._key_time = now
+        if self._timed and self._stroke is None and self._brush is None:
+            fine = 0.25 if self.fine else 1.0
+            self._nudge_goal(self.held, step=self.key_speed * fine * dt, angle=self.key_turn_rate * fine * dt)
 
     def set_view_axes(self, forward, right) -> None:
         """Horizontal unit vectors of the camera, for camera-relative arrow keys."""
         self.view_forward = np.asarray(forward, dtype=np.float64)
         self.view_right = np.asarray(right, dtype=np.float64)
 
-    def set_goal_position(self, position) -> None:
+    def set_goal_position(self, position, press: bool = False) -> None:
         """Move the goal (mouse drags): the tool is there at the next tick, however far.
 
         A long move in one frame costs the engine more substeps
         (:func:`curlsculpt.core.flow.motion.plan_frame` bounds each by a
         fraction of R), not a lag behind the pointer: the pointer-to-tool
         lag is one tick at any frame rate.
+
+        ``press``: the goal of a mouse press (a click).  Engaged, and more
+        than R from the tool, the tool *travels* there, engaged, at the
+        brush's ``max_speed`` per second of :attr:`clock` (the moves of the
+        drag after it go on updating the goal), and follows at once again
+        once it has caught up: a click far away never drags the target 1.4
+        units in one tick.
         """
         p = np.asarray(position, dtype=np.float64)
         if p.shape != (3,) or not np.isfinite(p).all():
             return
         self.goal = Pose(self._clamp(p), self.goal.rotation)
         self._pointer_goal = True
+        if press and self.engaged and float(np.linalg.norm(self.goal.position - self.pose.position)) > self.R:
+            self._catch_up = self.clock()
 
     def set_goal_rotation(self, rotation) -> None:
         """Turn the goal to ``rotation`` (3, 3), a right-drag trackball on the tool: reached at the next tick."""
@@ -624,13 +709,129 @@ class SculptController:
         g = self.goal.position
         self.set_goal_position([g[0], g[1], z])
 
+    # ------------------------------------------------------------------ surface brush
+    @property
+    def brushing(self) -> bool:
+        """Whether a brush stroke is going on (from :meth:`brush_press` to :meth:`brush_release`)."""
+        return self._brush is not None
+
+    @property
+    def brush_stroke(self) -> BrushStroke | None:
+        """The brush stroke going on, None when none is."""
+        return self._brush
+
+    @property
+    def hover_clearance(self) -> float:
+        """How far the hovering tool's contact point stays clear of the surface: ``HOVER_CLEARANCE_R`` R
+        (the band just out of reach, as a new scene starts; engaging there moves nothing)."""
+        return HOVER_CLEARANCE_R * self.R
+
+    def set_brush(self, **changes) -> BrushSettings:
+        """Change the brush's settings (``depth``, ``along_normal``, ``lazy_radius``...; see
+        ``curlsculpt.app.brush.BrushSettings``); returns them.  The depth is kept within 0 and
+        ``BRUSH_DEPTH_MAX`` times the unit.  A stroke going on takes them at once: a new depth
+        is gone to at the press speed.  Raises ValueError or TypeError (changing nothing) for
+        a bad value."""
+        if "depth" in changes:
+            d = changes["depth"]
+            if isinstance(d, (int, float, np.floating)) and np.isfinite(d):
+                changes["depth"] = float(min(max(d, 0.0), BRUSH_DEPTH_MAX * self.unit))
+        self.brush_settings = replace(self.brush_settings, **changes)
+        if self._brush is not None:
+            self._brush.set_settings(self.brush_settings)
+        return self.brush_settings
+
+    def step_brush_depth(self, sign: int) -> float:
+        """The brush's depth one step (``BRUSH_DEPTH_STEP`` times the unit) deeper (+1) or shallower (-1)."""
+        step = BRUSH_DEPTH_STEP * self.unit
+        depth = round((self.brush_settings.depth + sign * step) / step) * step
+        return self.set_brush(depth=depth).depth
+
+    def hover_pose(self, hit) -> Pose:
+        """The lifted tool over ``hit`` (a ``RayHit``): its contact point ``hover_clearance`` above the surface."""
+        return tool_pose(hit.point, hit.normal, -self.hover_clearance, self.tool, self.pose.rotation,
+                         self.brush_settings.along_normal)
+
+    def brush_hover(self, hit) -> bool:
+        """Show the lifted tool over ``hit``, where a press there would start (at the next tick).
+
+        Nothing moves while the tool is engaged (a key stroke), a stroke or a scene plays, an effect
+        is held or a brush stroke goes on; returns whether the tool was moved.
+        """
+        if hit is None or self.engaged or self._stroke is not None or self._effect_dir or self._brush is not None:
+            return False
+        self.set_goal_position(self.hover_pose(hit).position)
+        return True
+
+    def brush_press(self, hit, eye) -> bool:
+        """Start a brush stroke at ``hit`` (the pointer's ray met the target there; ``eye``: where it started).
+
+        A tool engaged elsewhere is lifted first (its stroke ends there): the new stroke starts
+        here, the tool travelling to it lifted, so a press far away never drags the target
+        along.  The first tick moves the tool, lifted, over the press (``hover_clearance``
+        above it); then it is engaged and goes in to the depth at the press speed, and follows
+        the pointer along the surface as it is now (:class:`curlsculpt.app.brush.BrushStroke`).
+        Returns False (and sets :attr:`notice`) while a stroke or scene plays or an effect is held.
+        """
+        if self._stroke is not None or self._effect_dir or self.scene_tools:
+            self.notice = "Wait for the playing stroke to end (Esc stops it)" if not self._effect_dir else None
+            return False
+        self.stop_stroke()
+        self.held.clear()
+        self._timed.clear()
+        self._brush = BrushStroke(self.session.vertices, self.session.faces, hit, eye, self.brush_settings,
+                                  self.tool, self.pose.rotation, start_offset=-self.hover_clearance)
+        self._brush_pending = True
+        self._brush_time = self.clock()
+        return True
+
+    def brush_aim(self, origin, direction):
+        """Aim the brush stroke going on along a pointer ray (a drag); the hit on its surface, or None."""
+        if self._brush is None:
+            return None
+        return self._brush.aim(origin, direction)
+
+    def brush_release(self) -> bool:
+        """End the brush stroke: the tool is lifted where it is (the print stays) and rises, lifted,
+        over the brush point at the next tick.  False if no stroke was going on."""
+        brush = self._brush
+        if brush is None:
+            return False
+        self._brush = None
+        self.set_engaged(False)
+        self.set_goal_position(tool_pose(brush.point, brush.normal, -self.hover_clearance, self.tool,
+                                         brush.rotation, brush.settings.along_normal).position)
+        return True
+
+    def _brush_goal(self) -> bool:
+        """Set the goal from the brush stroke for this tick; True when this tick is its lifted travel."""
+        brush = self._brush
+        if brush is None or self._stroke is not None:
+            return False
+        now = self.clock()
+        dt = min(max(now - self._brush_time, 0.0), KEY_MAX_DT)
+        self._brush_time = now
+        travel = self._brush_pending
+        self._brush_pending = False
+        pose = brush.pose() if travel else brush.advance(dt)
+        self.goal = Pose(pose.position, self.goal.rotation)
+        self._pointer_goal = True
+        return travel
+
     def _clamp(self, p):
         v = self.session.vertices
         lo, hi = v.min(axis=0) - self.unit, v.max(axis=0) + self.unit
         return np.clip(p, lo, hi)
 
-    def _nudge_goal(self, directions) -> None:
-        step = self.speed * (0.25 if self.fine else 1.0)
+    def _nudge_goal(self, directions, step: float | None = None, angle: float | None = None) -> None:
+        """Move the goal from the pose by ``step`` (and turn it by ``angle``) in the held ``directions``.
+
+        None: one tick's bounded step (``speed``, ``max_turn``, a quarter with Shift), which the
+        tool then approaches at that speed; a given step (timed keys) is reached at the next tick.
+        """
+        timed = step is not None
+        if step is None:
+            step = self.speed * (0.25 if self.fine else 1.0)
         offset = np.zeros(3)
         turn = tilt = roll = 0.0
         for d in directions:
@@ -663,7 +864,8 @@ class SculptController:
         # a key stops the tool at once.
         position = self.pose.position + (offset / n * step if n > 0 else 0.0)
         rotation = self.pose.rotation
-        angle = self.max_turn * (0.25 if self.fine else 1.0)
+        if angle is None:
+            angle = self.max_turn * (0.25 if self.fine else 1.0)
         # Turn about the vertical, tilt about the camera's horizontal right
         # axis (the far side goes down), roll about its forward axis: all
         # about the tool's pivot, in world axes, so a key does the same
@@ -672,7 +874,7 @@ class SculptController:
             if amount:
                 rotation = rotation_matrix(axis, np.sign(amount) * angle) @ rotation
         self.goal = Pose(self._clamp(position), rotation)
-        self._pointer_goal = False
+        self._pointer_goal = timed
 
     # ------------------------------------------------------------------ effects
     def set_effect(self, kind: str | None = None, axis: str | None = None, region: str | None = None) -> None:
@@ -801,6 +1003,8 @@ class SculptController:
         :attr:`stroke_resolved`).
         """
         self._stroke = None
+        self._brush = None
+        self._catch_up = None
         self._end_scene()
         self.set_engaged(False)
         resolved = self.session.end_stroke()
@@ -1010,6 +1214,8 @@ class SculptController:
     def _stop_input(self) -> None:
         self.effect_release()
         self._stroke = None
+        self._brush = None
+        self._timed.clear()
         self._end_scene()
         self.held.clear()
         self.engaged = False
@@ -1067,6 +1273,13 @@ class SculptController:
         step = self.speed * (0.25 if self.fine else 1.0) if self._stroke is None else self.speed
         if self._pointer_goal and self._stroke is None:
             step = np.inf                      # follow the pointer at once (see set_goal_position)
+            if self._catch_up is not None:     # ... but after a press far away, travel there
+                now = self.clock()
+                step = self.brush_settings.max_speed * min(max(now - self._catch_up, 0.0), KEY_MAX_DT)
+                self._catch_up = now
+                if step >= float(np.linalg.norm(goal.position - current.position)) or not self.engaged:
+                    self._catch_up = None
+                    step = np.inf
         d = goal.position - current.position
         n = float(np.linalg.norm(d))
         position = goal.position if n <= step else current.position + d * (step / n)
@@ -1111,12 +1324,25 @@ class SculptController:
 
     def tick(self) -> TickResult:
         """One timer tick: move the tool one bounded step and step the engine
-        (or, while an effect key is held, apply the effect one tick on)."""
+        (or, while an effect key is held, apply the effect one tick on).
+
+        During a brush stroke the brush sets the goal (:meth:`_brush_goal`): its first tick is
+        the lifted travel to the press, after which the tool is engaged.
+        """
+        self.ticks += 1
         self.update_live_check()
         if self._effect_dir:
             return self._effect_tick()
         if self._stroke is not None and self.scene_tools:
             return self._scene_tick()
+        travel = self._brush_goal()
+        result = self._tool_tick()
+        if travel and self._brush is not None and not self.set_engaged(True):
+            self._brush = None                  # refused (the tool would start inside): the notice says why
+        return result
+
+    def _tool_tick(self) -> TickResult:
+        """The tool one step toward its goal (a stroke's next pose, the keys', the pointer's), and the engine."""
         finished = False
         engaged = self.engaged
         if self._stroke is not None and self._same(self.pose, self.goal):
@@ -1130,7 +1356,9 @@ class SculptController:
                 finished = True
                 self.engaged = False
         else:
-            if self._stroke is None and self.held:
+            if self._timed:
+                self._timed_motion()
+            elif self._stroke is None and self.held and self._brush is None:
                 self._nudge_goal(self.held)
             pose = self._approach(self.pose, self.goal)
             engaged = self.engaged if self._stroke is None else False
@@ -1201,5 +1429,6 @@ class SculptController:
         return int(len(self.session.faces))
 
 
-__all__ = ["DRIFT_WARNING_PCT", "FIELD_NAMES", "TOOL_BAND", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
+__all__ = ["BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "HOVER_CLEARANCE_R", "KEY_MAX_DT", "KEY_SPEED",
+           "KEY_TICK_S", "KEY_TURN_RATE", "DRIFT_WARNING_PCT", "FIELD_NAMES", "TOOL_BAND", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
            "EFFECT_TURN_PER_TICK"]

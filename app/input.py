@@ -4,8 +4,30 @@ The viewport keeps the keyboard focus.  Every key of :data:`curlsculpt.app.keyma
 is bound here: a key is looked up with its Ctrl, Shift and Alt modifiers, then
 without Shift (Shift held is fine motion: Shift+Left moves left, slowly).
 Every other plain key is swallowed, so VTK's own bindings (q/e quit, w/s
-wireframe...) never fire inside the app.  The mouse drags of the tool
-(:data:`curlsculpt.app.keymap.GESTURES`) are handled here too; the camera's are VTK's.
+wireframe...) never fire inside the app.  The keys that move the tool are
+*timed*: it moves by the time they are held, in scene units per second
+(``SculptController.key_down(..., timed=True)``), whatever the frame rate.
+
+The mouse (:data:`curlsculpt.app.keymap.GESTURES`):
+
+* **Sculpt mode** (M), as in Blender's sculpt mode and SculptGL.  The pointer's
+  ray is cast onto the target (``curlsculpt.core.geometry.raycast.first_hit``,
+  the ray from ``Viewport.mouse_ray``): hovering, the lifted tool follows it,
+  ``hover_clearance`` above the surface under the pointer, with the touch ring
+  where it will come down.  A left press on the target is the *surface brush*
+  (``SculptController.brush_press``): the tool is engaged there and goes in to
+  the set depth, a drag strokes along the surface as it was at the press
+  (``brush_aim``: rays cast onto the stroke's copy of it), and the release lifts
+  it (``brush_release``).  A left press off the target, a right drag and a middle
+  drag move the camera (orbit, orbit, pan; a right drag is handed to VTK as a
+  left one), the wheel zooms, Ctrl+wheel sets the brush's depth.
+* **Either mode**: Ctrl+left drag moves the tool in its horizontal plane (with
+  Shift, in depth), Ctrl+right drag turns it, Ctrl+wheel raises and lowers it
+  (outside sculpt mode).  Outside sculpt mode the other drags are VTK's camera.
+
+Pointer moves are handled once per pass of the event loop (the latest one):
+a ray cast on a 1.3M-triangle target takes 15-30 ms, and the moves of a fast
+drag arrive faster than that.
 """
 from __future__ import annotations
 
@@ -14,6 +36,8 @@ from PySide6 import QtCore, QtGui
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.flow.motion import rotation_matrix
+
+from curlsculpt.core.geometry.raycast import first_hit
 
 from . import keymap
 from .controller import DIRECTIONS
@@ -54,6 +78,13 @@ def bindings(table) -> tuple[dict, dict]:
     return press, release
 
 
+def camera_matrix(camera, aspect: float) -> np.ndarray:
+    """(4, 4) float64: world to normalised device coordinates (x, y, z in [-1, 1]) of a VTK ``camera``
+    drawn at ``aspect`` (width / height)."""
+    m = camera.GetCompositeProjectionTransformMatrix(aspect, -1.0, 1.0)
+    return np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
+
+
 class InputHandler(QtCore.QObject):
     """The event filter of the viewport widget of ``main`` (the window)."""
 
@@ -63,6 +94,10 @@ class InputHandler(QtCore.QObject):
         self._drag = None
         self._press, self._release = bindings(keymap.KEYMAP)
         self.shortcuts = self._build_shortcuts()
+        self._pointer = None            # (x, y) of the latest pointer move not yet handled
+        self._pointer_queued = False
+        self._forwarding = False        # a right drag being handed to VTK as a left one
+        main.viewport.widget.setMouseTracking(True)     # moves without a button: the brush hovers
         main.viewport.widget.installEventFilter(self)
 
     def _build_shortcuts(self) -> list[QtGui.QShortcut]:
@@ -100,16 +135,27 @@ class InputHandler(QtCore.QObject):
             self.main.stop_effect()
             self.main.controller.release_all()
             return False
+        if self._forwarding:
+            return False
         if et == QtCore.QEvent.MouseButtonPress:
             return self._mouse_press(event)
-        if et == QtCore.QEvent.MouseMove and self._drag is not None:
-            return self._mouse_move(event)
+        if et == QtCore.QEvent.MouseMove:
+            if self._drag is not None:
+                return self._mouse_move(event)
+            if self.main.panel.sculpt_mode and event.buttons() == Qt.NoButton:
+                self._queue_pointer(event.position())         # hovering: the tool follows
+            return False
         if et == QtCore.QEvent.MouseButtonRelease and self._drag is not None:
-            self._drag = None
-            return True
+            return self._mouse_release(event)
         if et == QtCore.QEvent.Wheel and event.modifiers() & Qt.ControlModifier:
+            notches = event.angleDelta().y() / 120.0
+            if self.main.panel.sculpt_mode:
+                self.main.controller.set_brush(depth=self.main.controller.brush_settings.depth
+                                               + notches * self.main.controller.unit * 0.005)
+                self.main._brush_changed()
+                return True
             c = self.main.controller
-            c.set_goal_position(c.pose.position + [0.0, 0.0, WHEEL_DZ * c.unit * (event.angleDelta().y() / 120.0)])
+            c.set_goal_position(c.pose.position + [0.0, 0.0, WHEEL_DZ * c.unit * notches])
             return True
         return False
 
@@ -133,7 +179,7 @@ class InputHandler(QtCore.QObject):
         if action in DIRECTIONS:
             if not c.playing:
                 main.sync_view_axes()
-                c.key_down(action)
+                c.key_down(action, timed=True)
         elif action in EFFECT_ACTIONS:
             main.start_effect(EFFECT_ACTIONS[action])
         else:
@@ -151,36 +197,104 @@ class InputHandler(QtCore.QObject):
         return True
 
     # ------------------------------------------------------------------ mouse
+    def pointer_ray(self, x: float, y: float) -> tuple[np.ndarray, np.ndarray]:
+        """(origin, unit direction) of the pointer's ray at widget pixel (x, y), from the camera's near plane.
+
+        Made from the camera's own projection at the widget's aspect ratio (:func:`camera_matrix`),
+        not from the renderer's display-to-world state, which VTK's own event handling can leave at
+        another aspect between two renders.
+        """
+        plotter = self.main.viewport.plotter
+        w, h = max(plotter.width(), 1), max(plotter.height(), 1)
+        inverse = np.linalg.inv(camera_matrix(plotter.camera, w / h))
+        ndc = (2.0 * x / w - 1.0, 2.0 * (h - 1 - y) / h - 1.0)
+        ends = []
+        for z in (-1.0, 1.0):
+            p = inverse @ [ndc[0], ndc[1], z, 1.0]
+            ends.append(p[:3] / p[3])
+        d = ends[1] - ends[0]
+        return ends[0], d / max(float(np.linalg.norm(d)), 1e-300)
+
+    def surface_hit(self, x: float, y: float):
+        """Where the pointer's ray at (x, y) first meets the target as it is now (a ``RayHit``), or None."""
+        s = self.main.controller.session
+        origin, direction = self.pointer_ray(x, y)
+        return first_hit(s.vertices, s.faces, origin, direction)
+
     def _mouse_press(self, event) -> bool:
         mods = event.modifiers()
-        if event.button() not in (Qt.LeftButton, Qt.RightButton):
-            return False
-        if not (mods & Qt.ControlModifier or self.main.panel.sculpt_mode):
+        button = event.button()
+        sculpt = self.main.panel.sculpt_mode
+        if button not in (Qt.LeftButton, Qt.RightButton):
             return False
         pos = event.position()
-        if event.button() == Qt.RightButton:
+        if not mods & Qt.ControlModifier:
+            if not sculpt:
+                return False                            # the camera (VTK's trackball)
+            if button == Qt.RightButton:
+                return self._forward(event, Qt.LeftButton)      # sculpt mode: a right drag orbits
+            return self._brush_press(pos)
+        if button == Qt.RightButton:
             # A trackball on the tool: sideways turns it about the vertical,
             # up and down tilts it about the camera's horizontal axis.
-            self._drag = {"rotate": True, "x": pos.x(), "y": pos.y(),
+            self._drag = {"kind": "rotate", "x": pos.x(), "y": pos.y(),
                           "rotation": self.main.controller.pose.rotation.copy()}
             return True
         depth = bool(mods & Qt.ShiftModifier)
         start = self.main.controller.pose.position.copy()
-        self._drag = {"rotate": False, "depth": depth, "y": pos.y(), "start": start,
+        self._drag = {"kind": "depth" if depth else "plane", "y": pos.y(), "start": start,
                       "ppu": self.main.viewport.pixels_per_unit(start)}
         if not depth:
-            self._drag_plane(pos.x(), pos.y())
+            self._drag_plane(pos.x(), pos.y(), press=True)
         return True
 
-    def _drag_plane(self, x, y) -> None:
+    def _brush_press(self, pos) -> bool:
+        """A left press in sculpt mode: the brush on the target, the camera off it."""
+        main, c = self.main, self.main.controller
+        if main.busy or c.playing or c.applying_effect:
+            return False
+        hit = self.surface_hit(pos.x(), pos.y())
+        if hit is None:
+            return False                                # off the target: VTK orbits
+        origin, _ = self.pointer_ray(pos.x(), pos.y())
+        if not c.brush_press(hit, origin):
+            if c.notice:
+                main._show_notice()
+            return True
+        self._drag = {"kind": "brush"}
+        main._sync_widgets()
+        return True
+
+    def _forward(self, event, button) -> bool:
+        """Hand ``event`` to the viewport (VTK) as a press, move or release of ``button``."""
+        buttons = Qt.NoButton if event.type() == QtCore.QEvent.MouseButtonRelease else button
+        copy = QtGui.QMouseEvent(event.type(), event.position(), event.globalPosition(), button, buttons,
+                                 event.modifiers())
+        self._forwarding = True
+        try:
+            QtCore.QCoreApplication.sendEvent(self.main.viewport.widget, copy)
+        finally:
+            self._forwarding = False
+        self._drag = {"kind": "forward", "button": button} if event.type() != QtCore.QEvent.MouseButtonRelease \
+            else None
+        return True
+
+    def _drag_plane(self, x, y, press: bool = False) -> None:
         """Move the tool's goal to the point under the cursor in the drag's horizontal plane."""
         p = self.main.viewport.plane_point(x, y, self._drag["start"][2])
         if p is not None:
-            self.main.controller.set_goal_xy(p[0], p[1])
+            c = self.main.controller
+            c.set_goal_position([p[0], p[1], c.goal.position[2]], press=press)
 
     def _mouse_move(self, event) -> bool:
         pos = event.position()
-        if self._drag["rotate"]:
+        kind = self._drag["kind"]
+        if kind == "forward":
+            return self._forward(event, self._drag["button"])
+        if kind == "brush":
+            self._queue_pointer(pos)
+            return True
+        if kind == "rotate":
             c = self.main.controller
             per_pixel = np.pi / max(1, self.main.viewport.widget.height())     # half a turn per viewport height
             turn = (pos.x() - self._drag["x"]) * per_pixel
@@ -189,9 +303,39 @@ class InputHandler(QtCore.QObject):
                 @ self._drag["rotation"]
             c.set_goal_rotation(rotation)
             return True
-        if self._drag["depth"]:
+        if kind == "depth":
             dz = (self._drag["y"] - pos.y()) / self._drag["ppu"]
             self.main.controller.set_goal_z(self._drag["start"][2] + dz)
         else:
             self._drag_plane(pos.x(), pos.y())
         return True
+
+    def _mouse_release(self, event) -> bool:
+        kind = self._drag["kind"]
+        if kind == "forward":
+            return self._forward(event, self._drag["button"])
+        self._drag = None
+        if kind == "brush":
+            self._handle_pointer()                      # the last move counts
+            self.main.controller.brush_release()
+            self.main._sync_widgets()
+        return True
+
+    def _queue_pointer(self, pos) -> None:
+        """Keep the latest pointer position; it is handled once the event loop has no more events queued."""
+        self._pointer = (pos.x(), pos.y())
+        if not self._pointer_queued:
+            self._pointer_queued = True
+            QtCore.QTimer.singleShot(0, self._handle_pointer)
+
+    def _handle_pointer(self) -> None:
+        """The latest pointer move: aim the brush stroke going on, or show the lifted tool over the surface."""
+        self._pointer_queued = False
+        if self._pointer is None:
+            return
+        (x, y), self._pointer = self._pointer, None
+        c = self.main.controller
+        if c.brushing:
+            c.brush_aim(*self.pointer_ray(x, y))
+        elif self.main.panel.sculpt_mode and not self.main.busy:
+            c.brush_hover(self.surface_hit(x, y))

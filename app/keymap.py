@@ -43,6 +43,12 @@ KEYMAP: tuple[Shortcut, ...] = (
     Shortcut(("L",), "roll_right", "roll the tool to the right (its right side down)"),
     Shortcut(("[",), "smaller_R", "shrink the field radius R by one step"),
     Shortcut(("]",), "larger_R", "grow the field radius R by one step"),
+    Shortcut(("Alt+PgDown",), "brush_deeper", "press the surface brush one depth step deeper"),
+    Shortcut(("Alt+PgUp",), "brush_shallower", "press the surface brush one depth step shallower"),
+    Shortcut(("U",), "toggle_brush_normal", "surface brush: push along the surface normal / straight down "
+                                            "(the tool upright)"),
+    Shortcut(("Alt+[",), "smaller_tool", "shrink the tool by a tenth (a library tool)"),
+    Shortcut(("Alt+]",), "larger_tool", "grow the tool by a tenth (a library tool)"),
     Shortcut(("T",), "effect", "apply the chosen effect while held"),
     Shortcut(("Shift+T",), "effect_reverse", "apply the chosen effect the other way while held"),
     Shortcut(("Ctrl+Z",), "undo", "undo the last engaged stroke or effect"),
@@ -52,7 +58,8 @@ KEYMAP: tuple[Shortcut, ...] = (
     Shortcut(("Ctrl+S",), "save_dialog", "save the sculpted target as OBJ, PLY or STL"),
     Shortcut(("F",), "footprint_demo", "press a foot into the target and lift it"),
     Shortcut(("H",), "handprint_demo", "press an open hand, palm down, into the target and lift it"),
-    Shortcut(("M",), "toggle_sculpt_mode", "sculpt mode on / off (a left drag moves the tool)"),
+    Shortcut(("M",), "toggle_sculpt_mode", "sculpt mode on / off (a left drag on the target is the surface "
+                                           "brush)"),
     Shortcut(("D",), "toggle_band_detail", "fine detail under the tool on / off"),
     Shortcut(("Home",), "reset_camera", "reset the camera"),
     Shortcut(("1",), "view_front", "view from the front (as Blender's numpad 1)"),
@@ -77,12 +84,14 @@ KEYMAP: tuple[Shortcut, ...] = (
 #: trackball; the tool drags are bound in :mod:`curlsculpt.app.input`).
 GESTURES: tuple[tuple[str, str], ...] = (
     ("Shift (held)", "fine motion: a quarter of the speed"),
-    ("left drag, middle drag, wheel or right drag", "orbit, pan, zoom"),
-    ("Ctrl+left drag (left drag in sculpt mode)", "move the tool in its horizontal plane; "
-                                                  "with Shift, in depth"),
-    ("Ctrl+wheel", "move the tool up / down"),
-    ("Ctrl+right drag (right drag in sculpt mode)", "turn the tool: sideways about the vertical, "
-                                                    "up and down about the camera's horizontal axis"),
+    ("left drag, middle drag, wheel or right drag", "orbit, pan, zoom (in sculpt mode a right drag orbits)"),
+    ("left drag on the target (sculpt mode)", "the surface brush: the press engages the tool at the set "
+                                              "depth under the pointer, the drag strokes along the surface, "
+                                              "the release lifts it; off the target a left drag orbits"),
+    ("Ctrl+left drag", "move the tool in its horizontal plane; with Shift, in depth"),
+    ("Ctrl+wheel", "move the tool up / down (in sculpt mode: the brush's depth)"),
+    ("Ctrl+right drag", "turn the tool: sideways about the vertical, "
+                        "up and down about the camera's horizontal axis"),
 )
 
 

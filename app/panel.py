@@ -20,6 +20,8 @@ from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, target_names
 from curlsculpt.core.tool.spec import tool_size
 
 from . import keymap
+from .brush_actions import brush_text
+from .controller import BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, LAZY_MAX, LAZY_STEP
 from .controller import FALLOFF_NAMES, FIELD_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
@@ -78,7 +80,8 @@ class Panel(QtWidgets.QScrollArea):
         self.setFrameShape(QtWidgets.QFrame.NoFrame)
         self.setFocusPolicy(Qt.NoFocus)
         self.setFixedWidth(WIDTH + self.verticalScrollBar().sizeHint().width())
-        for w in body.findChildren(QtWidgets.QComboBox) + body.findChildren(QtWidgets.QSlider):
+        for w in (body.findChildren(QtWidgets.QComboBox) + body.findChildren(QtWidgets.QSlider)
+                  + body.findChildren(QtWidgets.QAbstractSpinBox)):
             w.installEventFilter(self)
 
     # ------------------------------------------------------------------ builders
@@ -183,11 +186,63 @@ class Panel(QtWidgets.QScrollArea):
             "without deforming.", False, self.main.set_engaged), "toggle_engaged")
         sv.addWidget(self.engaged_check)
         self.sculpt_check = self._hinted(self._check(
-            group, f"Sculpt mode ({sculpt})", f"{sculpt}: in Sculpt mode a left drag moves the tool in its "
-            "horizontal plane (Shift + drag: depth); otherwise use Ctrl + left drag", False),
+            group, f"Sculpt mode ({sculpt})", f"{sculpt}: in Sculpt mode a left drag on the target is the "
+            "surface brush (the press engages the tool at the set depth under the pointer, the drag strokes "
+            "along the surface, the release lifts it); off the target, and with a right drag, the camera "
+            "orbits. Ctrl + left drag moves the tool in its horizontal plane in either mode", False),
             "toggle_sculpt_mode")
         sv.addWidget(self.sculpt_check)
+        sv.addLayout(self._brush_form(group))
         return group
+
+    def _brush_form(self, group) -> QtWidgets.QFormLayout:
+        """The surface brush's depth, push direction and lazy mouse, and the depth readout."""
+        form = QtWidgets.QFormLayout()
+        deeper, shallower = keymap.hint("brush_deeper"), keymap.hint("brush_shallower")
+        self.depth_spin = self._hinted(self._spin(
+            group, 3, f"How far the surface brush presses the tool below the surface under the pointer, in "
+            f"scene units ({deeper} deeper, {shallower} shallower; Ctrl+wheel in sculpt mode). A stroke "
+            "keeps this depth below the surface as it was when the stroke began", self.main.set_brush_depth),
+            "brush_deeper", "brush_shallower")
+        form.addRow("Depth", self.depth_spin)
+        self.lazy_spin = self._spin(group, 3, "Lazy mouse (stroke spacing): the brush moves only once the "
+                                    "pointer is this far ahead, and trails it by as much, so a shaky hand "
+                                    "makes a smooth stroke (scene units; 0: off)", self.main.set_brush_lazy)
+        form.addRow("Lazy radius", self.lazy_spin)
+        normal = keymap.hint("toggle_brush_normal")
+        self.normal_check = self._hinted(self._check(
+            group, f"Along the surface normal ({normal})", f"{normal}: the brush pushes the tool along the "
+            "surface normal under the pointer (averaged along the stroke); off, straight down with the tool "
+            "upright", True, self.main.set_brush_normal), "toggle_brush_normal")
+        form.addRow(self.normal_check)
+        self.brush_label = QtWidgets.QLabel(group)
+        self.brush_label.setToolTip("The surface brush's depth and push direction; while a stroke presses in, "
+                                    "how deep the tool is now")
+        form.addRow(self.brush_label)
+        self._status_tip = self.brush_label.toolTip() + f" ({deeper} / {shallower}, {normal})"
+        self._brush_status = None
+        return form
+
+    @property
+    def brush_status(self) -> QtWidgets.QLabel:
+        """The depth readout in the window's status bar (made there at the first sync: the window
+        builds its status bar after the panel)."""
+        bar = self.main.statusBar()
+        if self._brush_status is None or self._brush_status.parent() is not bar:
+            self._brush_status = QtWidgets.QLabel(bar)
+            self._brush_status.setMinimumWidth(150)
+            self._brush_status.setToolTip(self._status_tip)
+            self._brush_status.setText(self.brush_label.text())
+            bar.addPermanentWidget(self._brush_status)
+        return self._brush_status
+
+    def _spin(self, parent, decimals: int, tip: str, slot) -> QtWidgets.QDoubleSpinBox:
+        box = QtWidgets.QDoubleSpinBox(parent)
+        box.setDecimals(decimals)
+        box.setKeyboardTracking(False)
+        box.setToolTip(tip)
+        box.valueChanged.connect(slot)
+        return box
 
     def _effect_group(self, parent) -> QtWidgets.QGroupBox:
         hold, reverse = keymap.hint("effect"), keymap.hint("effect_reverse")
@@ -255,8 +310,9 @@ class Panel(QtWidgets.QScrollArea):
         self.detail_check.setEnabled(bool(on))
 
     def eventFilter(self, obj, event):  # noqa: N802 - Qt API
-        """A wheel over a chooser or the R slider scrolls the panel instead."""
-        if event.type() == QtCore.QEvent.Wheel and isinstance(obj, (QtWidgets.QComboBox, QtWidgets.QSlider)):
+        """A wheel over a chooser, the R slider or a number field scrolls the panel instead."""
+        if event.type() == QtCore.QEvent.Wheel and isinstance(obj, (QtWidgets.QComboBox, QtWidgets.QSlider,
+                                                                    QtWidgets.QAbstractSpinBox)):
             bar = self.verticalScrollBar()
             bar.setValue(bar.value() - event.angleDelta().y() // 2)
             return True
@@ -291,6 +347,24 @@ class Panel(QtWidgets.QScrollArea):
             self._scale_of = key
             self.scale_label.setText(scale_text(c))
 
+    def _sync_brush(self, c) -> None:
+        """The brush's widgets and readouts from controller ``c`` (ranges in its units)."""
+        s = c.brush_settings
+        for spin, value, top, step in ((self.depth_spin, s.depth, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP),
+                                       (self.lazy_spin, s.lazy_radius, LAZY_MAX, LAZY_STEP)):
+            with _quiet(spin):
+                spin.setDecimals(max(3, 3 - int(np.floor(np.log10(c.unit)))))
+                spin.setRange(0.0, top * c.unit)
+                spin.setSingleStep(step * c.unit)
+                spin.setValue(value)
+        if self.normal_check.isChecked() != s.along_normal:
+            with _quiet(self.normal_check):
+                self.normal_check.setChecked(s.along_normal)
+        text = brush_text(c)
+        if self.brush_label.text() != text or self.brush_status.text() != text:
+            self.brush_label.setText(text)
+            self.brush_status.setText(text)
+
     def set_building(self, on: bool) -> None:
         """While a tool's grid is built: no other tool, no demo (it would switch tools)."""
         for w in [self.tool_combo, self.size_spin, *self.demo_buttons]:
@@ -315,6 +389,7 @@ class Panel(QtWidgets.QScrollArea):
             self.field_combo.setCurrentText(c.field)
         with _quiet(self.r_slider):
             self.show_R(c.R)
+        self._sync_brush(c)
         self._show_scale(c)
         self.tool_combo.setCurrentText(c.tool.name)
         with _quiet(self.size_spin):

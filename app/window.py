@@ -22,6 +22,7 @@ from curlsculpt.core.tool.scale import KEPT, ToolScale, fit_tool_file, is_tool_f
 from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
 from . import keymap, settings
+from .brush_actions import BrushActions
 from .checker import IntersectionCheck
 from .controller import R_MAX, TOOL_BAND, SculptController
 from .figure_demos import FigureDemos, FigureResult
@@ -95,7 +96,8 @@ def _tool_message(tool: ToolSpec, scaled: ToolScale | None) -> str:
     return f"{scaled.message[0].upper()}{scaled.message[1:]}"
 
 
-class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, FigureDemos, QtWidgets.QMainWindow):
+class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, FigureDemos, BrushActions,
+                 QtWidgets.QMainWindow):
     """The CurlSculpt window.  ``self.controller`` holds all sculpt state."""
 
     def __init__(self, tool: str = "sphere", target: str = "slab", parent=None):

@@ -51,6 +51,7 @@ def window(qtbot):
     from curlsculpt.app.window import MainWindow
     w = MainWindow()
     w.confirm_close = False
+    w.controller.clock = w.controller.tick_clock      # held keys: a fixed step a tick, on any machine
     qtbot.addWidget(w)
     w.resize(760, 520)
     w.show()

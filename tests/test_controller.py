@@ -541,3 +541,179 @@ def test_a_demo_on_a_coarse_target_plays_with_its_own_R_and_puts_the_users_back(
     assert c.playing and c.R == pytest.approx(0.15)
     c.stop_stroke()                                  # Esc: the demo's settings go back
     assert c.R == pytest.approx(0.2) and c.falloff == "paper"
+
+
+class FakeClock:
+    """A clock the test moves by hand (seconds)."""
+
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_held_keys_move_by_the_time_held_not_by_the_ticks():
+    """Issue 24: holding Right 4 s moves the tool as far on a fast slab (20 ticks a second) as on
+    a slow target (2 ticks a second): ``key_speed`` times the time held, to the release."""
+    moved = []
+    for dt in (0.05, 0.5, 0.7):
+        clock = FakeClock()
+        c = SculptController(clock=clock)
+        x0 = c.pose.position.copy()
+        c.key_down("right", timed=True)
+        while clock.t + dt <= 104.0 + 1e-9:
+            clock.t += dt
+            c.tick()
+        clock.t = 104.0                           # released between two ticks
+        c.key_up("right")
+        c.tick()
+        moved.append(c.pose.position - x0)
+        assert not c.held
+    for m in moved:
+        np.testing.assert_allclose(m, [4.0 * c.key_speed, 0.0, 0.0], atol=1e-12)
+
+
+def test_a_timed_key_turns_by_the_time_held_and_shift_is_a_quarter():
+    clock = FakeClock()
+    c = SculptController(clock=clock)
+    c.key_down("turn_left", timed=True)
+    for _ in range(4):
+        clock.t += 0.25
+        c.tick()
+    c.key_up("turn_left")
+    angle = np.arctan2(c.pose.rotation[1, 0], c.pose.rotation[0, 0])
+    assert angle == pytest.approx(c.key_turn_rate * 1.0, abs=1e-12)
+    x0 = c.pose.position.copy()
+    c.fine = True
+    c.key_down("left", timed=True)
+    for _ in range(4):
+        clock.t += 0.5
+        c.tick()
+    c.key_up("left")
+    np.testing.assert_allclose(c.pose.position - x0, [-0.25 * 2.0 * c.key_speed, 0.0, 0.0], atol=1e-12)
+
+
+def test_a_stall_of_the_window_does_not_fling_a_held_key():
+    clock = FakeClock()
+    c = SculptController(clock=clock)
+    x0 = c.pose.position.copy()
+    c.key_down("right", timed=True)
+    clock.t += 10.0                                # one tick 10 s late
+    c.tick()
+    c.key_up("right")
+    from curlsculpt.app.controller import KEY_MAX_DT
+    assert c.pose.position[0] - x0[0] == pytest.approx(KEY_MAX_DT * c.key_speed, abs=1e-12)
+
+
+def _brush_controller():
+    from curlsculpt.core.geometry.raycast import first_hit
+    clock = FakeClock()
+    c = SculptController(clock=clock)
+    return c, clock, lambda x, y: first_hit(c.session.vertices, c.session.faces, [x, y, 3.0], [0.0, 0.0, -1.0])
+
+
+def test_brush_hover_shows_the_lifted_tool_clear_above_the_surface_under_the_pointer():
+    c, clock, down = _brush_controller()
+    assert c.brush_hover(down(0.3, -0.2))
+    c.tick()
+    np.testing.assert_allclose(c.pose.position, [0.3, -0.2, c.hover_clearance + 0.3], atol=1e-12)
+    assert not c.engaged and c.set_engaged(True)          # clear of the target: engaging is allowed there
+    assert not c.brush_hover(down(0.0, 0.0))               # engaged (a key stroke): the pointer moves nothing
+
+
+def test_a_brush_stroke_keeps_the_tool_at_the_set_depth_below_the_surface_as_it_began():
+    """Press, drag 0.5 along the slab, release: the press's tick moves the tool lifted over the
+    press, then it goes in engaged; once in, its lowest point stays at the depth below the slab's
+    top as it was (z = 0), whatever the groove does; the release lifts it, the print stays."""
+    c, clock, down = _brush_controller()
+    c.set_brush(depth=0.04)
+    before = c.session.vertices.copy()
+    assert c.brush_press(down(-0.25, 0.0), [-0.25, -3.0, 3.0]) and c.brushing
+    clock.t += 1 / 30
+    first = c.tick()
+    assert first.stats is not None and not first.stats.engaged and c.engaged
+    depths, engaged = [], []
+    for k in range(40):
+        clock.t += 1 / 30
+        x = -0.25 + 0.5 * min(1.0, k / 30)
+        eye = np.array([x, -3.0, 3.0])
+        c.brush_aim(eye, np.array([x, 0.0, 0.0]) - eye)
+        result = c.tick()
+        if result.stats is not None:               # None: the tool stood still (the pointer too)
+            engaged.append(result.stats.engaged)
+        if c.brush_stroke.settled:
+            depths.append(-(c.pose.position[2] + c.tool.lowest))
+    assert all(engaged) and len(engaged) >= 30
+    assert len(depths) > 25
+    np.testing.assert_allclose(depths, 0.04, atol=1e-12)
+    np.testing.assert_allclose(c.pose.position[:2], [0.25, 0.0], atol=1e-12)
+    assert c.undo_stack and not np.array_equal(c.session.vertices[:len(before)], before)
+    assert c.brush_release() and not c.engaged and not c.brushing
+    clock.t += 1 / 30
+    result = c.tick()
+    assert not result.stats.engaged
+    assert c.pose.position[2] + c.tool.lowest == pytest.approx(c.hover_clearance, abs=1e-12)
+
+
+def test_a_brush_press_far_away_while_engaged_restarts_the_stroke_there():
+    """Issue 23: a click far away while engaged made the tool jump 1.4 units in one engaged tick.
+    Now the stroke there ends, the tool travels lifted, and is engaged at the new place."""
+    c, clock, down = _brush_controller()
+    assert c.set_engaged(True)
+    start = c.pose.position.copy()
+    assert c.brush_press(down(0.9, 0.9), start + [0.0, -3.0, 3.0])
+    clock.t += 1 / 30
+    travel = c.tick()
+    assert not travel.stats.engaged and np.linalg.norm(c.pose.position[:2] - start[:2]) > 1.2
+    assert c.engaged
+
+
+def test_a_ctrl_click_far_away_while_engaged_travels_at_the_bounded_speed():
+    """The plane drag's press (``set_goal_position(..., press=True)``): engaged, the tool goes to a
+    goal 1.4 away at the brush's max speed, never in one tick; then the drag follows at once."""
+    c, clock, _ = _brush_controller()
+    top = float(c.session.vertices[:, 2].max())
+    c.goal = c.pose = c.pose.moved((0.0, 0.0, top + c.R - c.pose.position[2] - c.tool.lowest))
+    c.session.pose = c.pose
+    assert c.set_engaged(True)
+    far = c.pose.position + [1.0, 1.0, 0.0]
+    c.set_goal_position(far, press=True)
+    steps, last = [], c.pose.position.copy()
+    for _ in range(60):
+        clock.t += 0.05
+        c.tick()
+        steps.append(np.linalg.norm(c.pose.position - last))
+        last = c.pose.position.copy()
+        if np.array_equal(c.pose.position, far):
+            break
+    assert np.array_equal(c.pose.position, far)
+    assert max(steps) <= c.brush_settings.max_speed * 0.05 + 1e-12 and len(steps) >= 14
+    c.set_goal_position(far + [0.3, 0.0, 0.0])           # caught up: a drag follows at the next tick
+    clock.t += 0.05
+    c.tick()
+    np.testing.assert_array_equal(c.pose.position, far + [0.3, 0.0, 0.0])
+
+
+def test_a_refused_brush_engage_cancels_the_stroke_with_the_reason(monkeypatch):
+    """The press's travel ends with the tool in the target: the engage is refused and says why."""
+    import curlsculpt.app.controller as ctl
+    c, clock, down = _brush_controller()
+    monkeypatch.setattr(ctl, "HOVER_CLEARANCE_R", -0.5)      # "hovering" 0.05 inside the slab
+    assert c.brush_press(down(0.0, 0.0), [0.0, -3.0, 3.0])
+    clock.t += 1 / 30
+    c.tick()
+    assert not c.brushing and not c.engaged
+    assert "inside the target" in c.notice
+
+
+def test_brush_depth_steps_and_stays_in_range():
+    from curlsculpt.app.controller import BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP
+    c = SculptController()
+    d = c.brush_settings.depth
+    assert c.step_brush_depth(+1) == pytest.approx(d + BRUSH_DEPTH_STEP)
+    assert c.set_brush(depth=5.0).depth == BRUSH_DEPTH_MAX
+    assert c.set_brush(depth=-1.0).depth == 0.0
+    with pytest.raises(ValueError, match="lazy_radius"):
+        c.set_brush(lazy_radius=-1.0)
+    assert c.brush_settings.lazy_radius == 0.0
