@@ -7,7 +7,7 @@ from PySide6 import QtCore, QtGui, QtWidgets
 from curlsculpt.app import keymap, settings
 from curlsculpt.app.controller import R_STEP
 from curlsculpt.app.menus import CHECKED, MENUS, TEXTS, entry_text
-from curlsculpt.app.window import MainWindow
+from curlsculpt.app.window import MainWindow, start_hint
 
 
 @pytest.fixture
@@ -372,7 +372,6 @@ def test_a_target_in_millimetres_scales_the_tool_R_and_the_band(window, tmp_path
 
 def test_the_window_opens_with_a_hint_of_how_to_sculpt(window):
     """Regression: left drag orbits, and nothing said that Ctrl (or sculpt mode) moves the tool."""
-    from curlsculpt.app.window import start_hint
     text = window.statusBar().currentMessage()
     assert text == start_hint()
     for action in ("toggle_engaged", "toggle_sculpt_mode", "show_shortcuts"):
@@ -396,29 +395,47 @@ def sized_window(qtbot):
     return make
 
 
+def _tooltip_of(bar, monkeypatch):
+    """The tooltip the status bar shows over its message (None: none)."""
+    tips = []
+    monkeypatch.setattr(QtWidgets.QToolTip, "showText", lambda pos, text, *a: tips.append(text))
+    point = QtCore.QPoint(20, bar.height() // 2)
+    assert bar.event(QtGui.QHelpEvent(QtCore.QEvent.ToolTip, point, bar.mapToGlobal(point)))
+    return tips[-1] if tips else None
+
+
+def _lines_fit(bar):
+    room = bar.message_rect()
+    lines = bar.shown_lines()
+    assert 1 <= len(lines) <= 2
+    assert all(bar.fontMetrics().horizontalAdvance(line) <= room.width() for line in lines)
+    assert len(lines) * bar.fontMetrics().lineSpacing() <= room.height()
+    assert room.right() < min(w.x() for w in bar._permanent if w.isVisible())     # left of every label
+    return lines
+
+
 def test_start_hint_is_not_cut_at_the_default_size_and_is_elided_with_a_tooltip_at_1024x700(sized_window,
-                                                                                          qtbot, monkeypatch):
+                                                                                          monkeypatch):
     """Regression: the start hint was cut off at the window's own default size ("...(M: sculpt mod")."""
     w = sized_window()
     assert (w.width(), w.height()) == (1200, 760)
     bar = w.statusBar()
-    assert bar.message_fits() and bar.shown_message() == bar.currentMessage()
-    room = bar.message_rect()
-    assert bar.fontMetrics().horizontalAdvance(bar.currentMessage()) <= room.width()
-    assert room.right() < min(lab.x() for lab in w.labels.values())          # left of every label
+    _lines_fit(bar)
+    assert bar.message_fits() and bar.shown_message() == bar.currentMessage() == start_hint()
+    assert _tooltip_of(bar, monkeypatch) is None                             # nothing hidden to show
     w.close()
     small = sized_window((1024, 700))
     bar = small.statusBar()
-    assert not bar.message_fits()
-    shown = bar.shown_message()
-    assert shown.endswith("\u2026") and bar.currentMessage().startswith(shown[:-1])
-    assert bar.fontMetrics().horizontalAdvance(shown) <= bar.message_rect().width()
-    tips = []
-    monkeypatch.setattr(QtWidgets.QToolTip, "showText", lambda pos, text, *a: tips.append(text))
-    point = QtCore.QPoint(20, bar.height() // 2)
-    event = QtGui.QHelpEvent(QtCore.QEvent.ToolTip, point, bar.mapToGlobal(point))
-    assert bar.event(event)
-    assert tips == [bar.currentMessage()]                                    # the whole hint
+    _lines_fit(bar)
+    if not bar.message_fits():                                               # cut: "…" and the whole in a tooltip
+        shown = bar.shown_message()
+        assert shown.endswith("\u2026") and start_hint().startswith(shown[:-1].rstrip())
+        assert _tooltip_of(bar, monkeypatch) == start_hint()
+    long = " ".join([start_hint()] * 4)                                      # longer than two lines at any size
+    small._status(long)
+    lines = _lines_fit(bar)
+    assert len(lines) == 2 and lines[1].endswith("\u2026") and long.startswith(lines[0])
+    assert _tooltip_of(bar, monkeypatch) == long
 
 
 def test_the_touch_cursor_lies_on_the_surface_below_the_lifted_tool_and_gives_way_to_the_tint(window):
