@@ -28,6 +28,7 @@ from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, scene_unit, surface_height
 from curlsculpt.core.sculpt.effect_stroke import EffectStroke
+from curlsculpt.core.sculpt.region import MeshEdit, apply_rows, mesh_edit
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
 from curlsculpt.core.tool.library import TOOL_ALIASES
@@ -112,16 +113,40 @@ EFFECT_AXIS_HALF_LENGTH = 0.6
 class Snapshot:
     """What undo needs to put the target back as it was at an engage start.
 
+    Taken as copies of the mesh (``vertices``, ``faces``, ``rest``) when a
+    stroke or effect starts; once the edit is over (the next one starts, or
+    undo is asked for) only the region it changed is kept, ``edit``
+    (:class:`curlsculpt.core.sculpt.region.MeshEdit`: the rows that differ,
+    both sides), and the copies are dropped.  Undo and redo put those rows
+    back in place, bit for bit, in proportion to the region.
+
     ``session`` is a weak reference: undo only asks whether the snapshot
     belongs to the current session, so an old session (each effect stroke
     or field change starts one) is not kept alive by the undo stack.
+    ``frames`` holds the recording's frames an undo cut (redo records them
+    again in the same session); ``fresh`` marks an edit kept for a session
+    started on its shape, whose rest positions are its vertices.
     """
 
     session: weakref.ref
-    vertices: np.ndarray
-    faces: np.ndarray
-    rest: np.ndarray | None      # None (and n_frames -1) where only a fresh session can use it
+    vertices: np.ndarray | None
+    faces: np.ndarray | None
+    rest: np.ndarray | None
     n_frames: int
+    edit: MeshEdit | None = None
+    frames: list | None = None
+    fresh: bool = False
+
+    def finish(self, vertices: np.ndarray, faces: np.ndarray, rest: np.ndarray) -> None:
+        """The edit is over and the mesh is now (``vertices``, ``faces``, ``rest``): keep only its region."""
+        if self.edit is None:
+            self.edit = mesh_edit((self.vertices, self.faces, self.rest), (vertices, faces, rest))
+            self.vertices = self.faces = self.rest = None
+
+    def side(self, which: str):
+        """The edit's ``"before"`` or ``"after"`` rows (a fresh session's rest positions are its vertices)."""
+        rows = getattr(self.edit, which)
+        return rows._replace(rest=rows.vertices) if self.fresh else rows
 
 
 @dataclass
@@ -1194,18 +1219,20 @@ class SculptController:
         self.set_field(R, falloff, check=False)
 
     # ------------------------------------------------------------------ undo
-    def _snapshot(self, same_session: bool = True) -> Snapshot:
-        """The current shape; without ``same_session`` the rest positions and
-        frame count are left out (only an undo within the same session reads
-        them, and a redo always starts a fresh session)."""
+    def _snapshot(self) -> Snapshot:
+        """The current shape, copied (a stroke or effect starts from it)."""
         s = self.session
-        if not same_session:
-            return Snapshot(weakref.ref(s), s.vertices.copy(), s.faces.copy(), None, -1)
         return Snapshot(weakref.ref(s), s.vertices.copy(), s.faces.copy(), s.rest.copy(), s.recorded_frames)
 
     def _push_snapshot(self, snapshot: Snapshot, new_edit: bool = True) -> None:
-        """Keep ``snapshot`` for undo; a ``new_edit`` (a stroke or effect starting) drops the redo history."""
+        """Keep ``snapshot`` for undo; a ``new_edit`` (a stroke or effect starting) drops the redo history.
+
+        The edit before it is over: it keeps only its region from now on
+        (what changed between its copies and ``snapshot``'s).
+        """
         self._clear_stroke_crossings()
+        if self.undo_stack and snapshot.edit is None:
+            self.undo_stack[-1].finish(snapshot.vertices, snapshot.faces, snapshot.rest)
         self.undo_stack.append(snapshot)
         del self.undo_stack[:-self.undo_depth]
         if new_edit:
@@ -1224,8 +1251,10 @@ class SculptController:
     def undo(self) -> bool:
         """Put the target back as it was when the last engaged stroke began.
 
-        Within the same session the recording is cut back and the mesh
-        restored; a snapshot from an earlier session (R, falloff or tool
+        Within the same session the recording is cut back (its frames kept
+        for redo) and the rows the stroke changed are put back in place
+        (``SculptSession.apply_rows``): the cost follows the stroke's region,
+        not the mesh.  A snapshot from an earlier session (R, falloff or tool
         changed since) becomes a fresh session on the snapshot's shape.
         Returns False if there is nothing to undo.
         """
@@ -1233,37 +1262,55 @@ class SculptController:
             return False
         snap = self.undo_stack.pop()
         self._stop_input()
-        self.redo_stack.append(self._snapshot(same_session=False))
-        del self.redo_stack[:-self.undo_depth]
         s = self.session
+        snap.finish(s.vertices, s.faces, s.rest)
         if snap.session() is s:
-            s.truncate_recording(snap.n_frames)
-            s.replace_mesh(snap.vertices.copy(), snap.faces.copy(), snap.rest.copy())
-            s.pose = self.pose
-            if len(s.tools) > 1:
-                s.poses[1] = self.mirrored_pose(self.pose)
-            s.stroke_stopped = None
-            if s.remesher is not None:
-                s.remesher.new_stroke()
+            snap.frames = s.cut_recording(snap.n_frames)
+            s.apply_rows(snap.side("before"))
+            self._session_restored(s)
         else:
-            self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
+            vertices, faces, _ = apply_rows(snap.edit.before, s.vertices, s.faces, s.rest)
+            self.session = self._new_session(vertices, faces, self.pose)
+            snap.frames = None
+        self.redo_stack.append(snap)
+        del self.redo_stack[:-self.undo_depth]
         self.goal = self.pose
         self.last_stats = None
         self._clear_stroke_crossings()
         return True
 
+    def _session_restored(self, s: SculptSession) -> None:
+        """After undo or redo in place: the tools where they are now, no stroke open."""
+        s.pose = self.pose
+        if len(s.tools) > 1:
+            s.poses[1] = self.mirrored_pose(self.pose)
+        s.stroke_stopped = None
+        if s.remesher is not None:
+            s.remesher.new_stroke()
+
     def redo(self) -> bool:
         """Put back the shape the last :meth:`undo` took away; False if there is none.
 
-        The shape continues in a fresh session (its strokes' recording was
-        cut back by the undo), and undo can take it away again.
+        In the session it was undone in, the stroke's rows are put back and
+        its recording's frames recorded again, so the session goes on as if
+        it had never been undone; otherwise the shape continues in a fresh
+        session.  Undo can take it away again.
         """
         if not self.redo_stack:
             return False
         snap = self.redo_stack.pop()
         self._stop_input()
-        self._push_snapshot(self._snapshot(same_session=False), new_edit=False)   # its session ends here
-        self.session = self._new_session(snap.vertices.copy(), snap.faces.copy(), self.pose)
+        s = self.session
+        if snap.session() is s and snap.frames is not None and s.recorded_frames == snap.n_frames:
+            s.apply_rows(snap.side("after"))
+            s.extend_recording(snap.frames)
+            snap.frames = None
+            self._session_restored(s)
+        else:
+            vertices, faces, _ = apply_rows(snap.edit.after, s.vertices, s.faces, s.rest)
+            self.session = self._new_session(vertices, faces, self.pose)
+            snap = Snapshot(weakref.ref(self.session), None, None, None, 0, snap.edit, fresh=True)
+        self._push_snapshot(snap, new_edit=False)
         self.goal = self.pose
         self.last_stats = None
         return True

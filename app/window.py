@@ -212,10 +212,15 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
     def _status(self, text: str, ms: int = 4000) -> None:
         self.statusBar().showMessage(text, ms)
 
-    def _scene_replaced(self, reset_camera: bool = False) -> None:
+    def _scene_replaced(self, reset_camera: bool = False, in_place: bool = False) -> None:
+        """Show the controller's shape: a new target, or ``in_place`` the same one changed (undo, redo:
+        only what changed is prepared and uploaded again)."""
         c = self.controller
         self.viewport.set_tool_pose(c.pose, c.engaged)
-        self.viewport.set_target(c.session.vertices, c.session.faces, reset_camera=reset_camera)
+        if in_place:
+            self.viewport.update_target(c.session.vertices, c.session.faces)
+        else:
+            self.viewport.set_target(c.session.vertices, c.session.faces, reset_camera=reset_camera)
         self._show_contact()
         self._shape_version += 1
         self._sync_widgets()
@@ -347,7 +352,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         """The controller's ``undo`` or ``redo`` (``step``), and what it did."""
         c = self.controller
         if getattr(c, step)():
-            self._scene_replaced()
+            self._scene_replaced(in_place=True)
             self._status(f"{done} ({len(getattr(c, step + '_stack'))} more)")
         else:
             self._status(f"Nothing to {step}")

@@ -19,7 +19,7 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.geometry import _kernels as _geometry_kernels
 from curlsculpt.core.sculpt import _kernels as _edit_kernels
-from curlsculpt.core.sculpt import _remesh_kernels
+from curlsculpt.core.sculpt import _region_kernels, _remesh_kernels
 from curlsculpt.core.sculpt._remesh_kernels import EditBuffers
 from curlsculpt.core.tool._kernels import ToolAtPose
 
@@ -305,3 +305,38 @@ class EditableMesh:
             return
         self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self.origin, self._head,
                                                          self._next, vertex_index, self._fvol, self._fmark)
+
+    def apply_rows(self, rows) -> None:
+        """Put the side ``rows`` (:class:`curlsculpt.core.sculpt.region.MeshRows`) of an edit in place: undo
+        and redo of a stroke, in proportion to the rows it changed.
+
+        The counts become ``rows.n`` and ``rows.m``; the side's vertex rows
+        (current and rest) and face rows are written; the corners of the
+        rows written or dropped are re-filed in the corner lists; and the
+        volume changes by the change of the signed-volume contributions of
+        the faces written or dropped and of those around the vertices
+        written (the rest keep theirs).  The numbering counts as changed
+        (``renumbered`` goes up).
+        """
+        n_old, m_old = len(self.vertices), len(self.faces)
+        n_new, m_new = int(rows.n), int(rows.m)
+        self._after_split = None
+        self.reserve(max(0, n_new - n_old), max(0, m_new - m_old))
+        dropped = np.arange(m_new, m_old, dtype=np.int64)
+        if len(dropped):
+            self.volume -= float(self._fvol[dropped].sum())
+            self._fvol[dropped] = 0.0
+            _region_kernels.unlink_rows(dropped, self._head, self._next, self._prev)
+        if n_new > n_old:
+            self._head[n_old:n_new] = -1
+        self._V[rows.vertex_ids] = rows.vertices
+        self._R[rows.vertex_ids] = rows.rest
+        self._F[rows.face_ids] = rows.faces
+        self._set_counts(n_new, m_new)
+        face_ids = np.ascontiguousarray(rows.face_ids, dtype=np.int64)
+        _region_kernels.relink_rows_sorted(self.faces, face_ids, m_old, self._head, self._next, self._prev)
+        around = _edit_kernels.faces_around(self._head, self._next,
+                                            np.ascontiguousarray(rows.vertex_ids, dtype=np.int64), self._fmark)
+        touched = np.union1d(face_ids, around)
+        self.volume += _edit_kernels.rows_volume_delta(self.vertices, self.faces, self.origin, touched, self._fvol)
+        self.renumbered += 1

@@ -238,6 +238,31 @@ class SculptSession:
             self._note_run(t, seen[t])
             seen[t] += 1
 
+    def cut_recording(self, n_frames: int) -> list:
+        """:meth:`truncate_recording`, returning the tool-frames cut: ``[(tool, FramePlan), ...]`` in the
+        order they were recorded, for :meth:`extend_recording` (redo)."""
+        n_frames = max(0, int(n_frames))
+        counts = np.bincount(np.asarray(self._timeline[:n_frames], dtype=np.int64), minlength=len(self.tools))
+        cut, seen = [], [int(c) for c in counts]
+        for t in self._timeline[n_frames:]:
+            cut.append((t, self.recordings[t].plan(seen[t])))
+            seen[t] += 1
+        self.truncate_recording(n_frames)
+        return cut
+
+    def extend_recording(self, frames) -> None:
+        """Record again the tool-frames ``frames`` that :meth:`cut_recording` returned (redo): the
+        recording is then bit for bit the one that was cut."""
+        for t, plan in frames:
+            self._timeline.append(t)
+            self._note_run(t, self.recordings[t].append(plan))
+
+    def apply_rows(self, rows) -> None:
+        """Put one side of an edit in place (:meth:`EditableMesh.apply_rows`): undo and redo of a stroke
+        in proportion to its region.  The next engaged frame checks its start again."""
+        self._engaged_before = [False] * len(self.tools)
+        self.mesh.apply_rows(rows)
+
     def _note_run(self, t: int, k: int) -> None:
         """Frame ``k`` of tool ``t``'s recording was recorded next."""
         if self._runs and self._runs[-1][0] == t and self._runs[-1][2] == k:
