@@ -146,6 +146,8 @@ def window_table(size=(1300, 850), tool: str = "foot_left", runs: int = FOOTPRIN
     _spin(app, 1.0)
     try:
         rows = [pointer_lag(app, window)]
+        rows += brush_rows(app, window)
+        window.choose_target("slab")
         presses = []
         for k in range(runs):
             window.reset()
@@ -254,3 +256,139 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
             "cpu_outside_draw_ms_peak": float(outside.max()), "draw_ms_median": float(np.median(draw)),
             "slowest_tick_ms": float(max(t[1] for t in ticks)), "undo_s": undo_s,
             "load_1min": float(os.getloadavg()[0])}
+
+
+# ---------------------------------------------------------------------------- the surface brush
+#: The brush strokes: (case, target, start and end of the stroke as fractions of the target's box in x
+#: and y, cast down onto its top), the depth, and the pointer's time from end to end.
+BRUSH_STROKES = (
+    ("surface brush, slab: pointer stroke 0.8 at 0.05 deep", "slab", (0.3, 0.4), (0.7, 0.6)),
+    ("surface brush, bunny: pointer stroke 0.75 along its back at 0.05 deep", "bunny", (0.4, 0.3), (0.75, 0.3)),
+)
+BRUSH_DEPTH = 0.05
+BRUSH_SECONDS = 1.5
+#: The pointer's moves: one every this many seconds (a mouse reports at 100-1000 Hz; Qt keeps the latest).
+BRUSH_MOVE_S = 0.01
+
+
+def _bench_target(name: str):
+    if name == "bunny":
+        from curlsculpt.core.paper import _table1_target    # the closed, decimated bunny of Table 1
+        return _table1_target("bunny")
+    from curlsculpt.core.scenes import make_target
+    return make_target(name)[:2]
+
+
+def _world_to_widget(window, point):
+    """Widget pixel (x, y) where world ``point`` is drawn (the camera's projection at the widget's aspect)."""
+    from curlsculpt.app.input import camera_matrix
+    plotter = window.viewport.plotter
+    w, h = plotter.width(), plotter.height()
+    p = camera_matrix(plotter.camera, w / h) @ [*np.asarray(point, float), 1.0]
+    x, y = p[:2] / p[3]
+    return (x + 1.0) * w / 2.0, h - 1 - (y + 1.0) * h / 2.0
+
+
+def brush_stroke(app, window, case: str, target: str, start, end) -> dict:
+    """A stroke of the surface brush made of pointer events on the viewport, as a user's hand makes it.
+
+    Sculpt mode on, the camera as a new scene shows the target; the pointer presses over a point
+    of the target's top, moves in a straight line on the screen to another in ``BRUSH_SECONDS``
+    (a move every ``BRUSH_MOVE_S``), and is released after the tool has come to rest.
+
+    * ``depth_error_pct``: over the engaged ticks once the press is in, the largest of
+      ``|d - D| / D``, with ``D`` the set depth and ``d`` how deep the tool's lowest point (along
+      the push) lies in the target *as it was at the press*: minus its signed distance from that
+      surface (``igl.signed_distance``, apart from the brush's own arithmetic; on a curved surface
+      the nearest point is not always straight along the push); ``depth_error_pct_median`` their
+      median.
+    * ``lag_s``: from the pointer's last move to the tool coming to rest there;
+      ``tick_ms_median`` the window's tick period meanwhile.
+    * ``trail_depth`` (the slab): how far the surface at the middle of the stroke lies below the
+      slab's top after the release (positive: below).
+    """
+    from PySide6 import QtCore
+    from PySide6.QtCore import Qt
+    from PySide6.QtTest import QTest
+
+    c, w = window.controller, window.viewport.widget
+    vertices, faces = _bench_target(target)
+    c.set_target((vertices, faces), name=target)
+    window._scene_replaced(reset_camera=True)
+    if not window.panel.sculpt_mode:
+        window.toggle_sculpt_mode()
+    c.set_brush(depth=BRUSH_DEPTH * c.unit)
+    _spin(app, 0.5)
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+
+    def on_top(f):
+        from curlsculpt.core.geometry.raycast import first_hit
+        x, y = lo[:2] + np.asarray(f) * (hi - lo)[:2]
+        return first_hit(vertices, faces, [x, y, hi[2] + 1.0], [0.0, 0.0, -1.0]).point
+    a, b = _world_to_widget(window, on_top(start)), _world_to_widget(window, on_top(end))
+    samples = []                   # per tick: time, pivot, engaged, settled, push
+    tick = c.tick
+
+    def recorded_tick():
+        out = tick()
+        stroke = c.brush_stroke
+        samples.append((time.perf_counter(), c.pose.position.copy(), bool(c.engaged),
+                        stroke is not None and stroke.settled, None if stroke is None else stroke.push))
+        return out
+    c.tick = recorded_tick
+    before = c.session.vertices.copy(), c.session.faces.copy()
+    try:
+        QTest.mouseMove(w, QtCore.QPoint(round(a[0]), round(a[1])))
+        _spin(app, 0.3)
+        QTest.mousePress(w, Qt.LeftButton, Qt.NoModifier, QtCore.QPoint(round(a[0]), round(a[1])))
+        if not c.brushing:
+            raise RuntimeError(f"the brush did not start: {c.notice}")
+        surface = c.brush_stroke.vertices, c.brush_stroke.faces
+        t0 = time.perf_counter()
+        while True:
+            s = min(1.0, (time.perf_counter() - t0) / BRUSH_SECONDS)
+            QTest.mouseMove(w, QtCore.QPoint(round(a[0] + s * (b[0] - a[0])), round(a[1] + s * (b[1] - a[1]))))
+            if s >= 1.0:
+                t_end = time.perf_counter()
+                break
+            _spin(app, BRUSH_MOVE_S)
+        ticks = [t for t, *_ in samples if t >= t0]
+        rest = None
+        while time.perf_counter() - t_end < 10.0:          # until the tool has stood still a while
+            _spin(app, 0.05)
+            moved = [t for t, p, *_ in samples if t > t_end]
+            if len(samples) > 2 and moved and np.array_equal(samples[-1][1], samples[-2][1]):
+                still = [k for k in range(1, len(samples)) if not np.array_equal(samples[k][1], samples[k - 1][1])]
+                rest = samples[still[-1]][0] if still else t_end
+                if time.perf_counter() - rest > 0.5:
+                    break
+        QTest.mouseRelease(w, Qt.LeftButton, Qt.NoModifier, QtCore.QPoint(round(b[0]), round(b[1])))
+        _spin(app, 1.0)
+    finally:
+        c.tick = tick
+    import igl
+
+    from curlsculpt.app.brush import lowest_along
+    lowest = [p + lowest_along(c.tool, c.pose.rotation, push) * push
+              for _, p, engaged, settled, push in samples if engaged and settled]
+    if not lowest:
+        raise RuntimeError("the brush never reached its depth")
+    depths = -igl.signed_distance(np.array(lowest), *surface)[0]
+    error = 100.0 * np.abs(depths - c.brush_settings.depth) / c.brush_settings.depth
+    row = {"case": case, "tris": int(len(before[1])), "tris_after": int(c.tris), "frames": len(depths),
+           "depth_error_pct": float(np.max(error)), "depth_error_pct_median": float(np.median(error)),
+           "lag_s": float((rest if rest is not None else time.perf_counter()) - t_end),
+           "tick_ms_median": float(1e3 * np.median(np.diff(ticks))) if len(ticks) > 1 else float("nan"),
+           "drift_pct": float(c.drift_pct), "mode": getattr(c.session, "mode", "paper"),
+           "load_1min": float(os.getloadavg()[0])}
+    if target == "slab":
+        mid = 0.5 * (on_top(start) + on_top(end))
+        v = c.session.vertices
+        near = (np.linalg.norm(v[:, :2] - mid[:2], axis=1) < 0.02 * c.unit) & (v[:, 2] > mid[2] - 0.5 * c.unit)
+        row["trail_depth"] = float(mid[2] - v[near, 2].min()) if near.any() else float("nan")
+    return row
+
+
+def brush_rows(app, window) -> list[dict]:
+    """The rows of :data:`BRUSH_STROKES`, each on a fresh load of its target."""
+    return [brush_stroke(app, window, *spec) for spec in BRUSH_STROKES]
