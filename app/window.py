@@ -29,6 +29,7 @@ from .figure_demos import FigureDemos, FigureResult
 from .files import FileActions, LoadTarget
 from .input import InputHandler
 from .jobs import Job
+from .warmup import warm_up
 from .menus import build_menus
 from .panel import Panel
 from .recording import RecordingActions
@@ -158,6 +159,8 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.timer.setInterval(TICK_MS)
         self.timer.timeout.connect(self.tick)
         self.timer.start()
+        # The first stroke's kernels loaded on a thread now, not in its first frames (app/warmup.py).
+        self._warm_up = Job(warm_up)
         self.autosave_timer = QtCore.QTimer(self)
         self.autosave_timer.setInterval(int(settings.AUTOSAVE_S * 1000))
         self.autosave_timer.timeout.connect(self.autosave)
