@@ -35,6 +35,7 @@ from curlsculpt.core.tool.library import TOOL_ALIASES
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool, mirrored_tool
 
 from .brush import BrushSettings, BrushStroke, tool_pose
+from .backstop_worker import BackstopRunner
 from .live_check import LiveCrossingCheck
 
 #: Names of the held-key directions :meth:`SculptController.key_down` takes.
@@ -260,6 +261,12 @@ class SculptController:
         #: "3 crossings resolved"); 0 with :attr:`stroke_crossings`.
         self.stroke_resolved = 0
         self.live_check = LiveCrossingCheck()
+        #: The backstop at a stroke's end, run in a worker process (app/backstop_worker.py; the
+        #: sessions defer it): while it runs the tool holds still, and :attr:`session` waits for it.
+        self.backstop_runner = BackstopRunner()
+        #: Seconds the longest stroke-end backstop took, from its stroke's end to its landing.
+        self.longest_backstop_s = 0.0
+        self._backstop_started = 0.0
         self._check_generation = 0
         #: The other tools in the scene, parked where they were left (lifted,
         #: never deforming): (ToolSpec, Pose) pairs, next to move first.
@@ -290,6 +297,7 @@ class SculptController:
                                 remesher=self._remesher(tool, None if new_target else self.base_length),
                                 check_crossings=False,      # checked live, off the frame's path
                                 field=self.field if field is None else field)
+        session.defer_backstop = True       # run in the worker process (see session)
         if self.mirror:
             session.add_tool(self.mirror_tool(tool).sdf, self.mirrored_pose(pose))
         return session
@@ -1032,7 +1040,8 @@ class SculptController:
         self._catch_up = None
         self._end_scene()
         self.set_engaged(False)
-        resolved = self.session.end_stroke()
+        resolved = self.session.end_stroke()     # deferred: notes the stroke's region ...
+        self._start_backstop()                   # ... and the worker takes it
         self.stroke_resolved += resolved
         self.goal = self.pose
         self._end_demo()
@@ -1369,7 +1378,67 @@ class SculptController:
             self.update_live_check()
         return self.stroke_crossings
 
+    # ------------------------------------------------------------------ the backstop in the worker
+    @property
+    def session(self) -> SculptSession:
+        """The target's session.  While a stroke's backstop runs in the worker this waits for it
+        (what it gives is the shape every action must act on); :meth:`tick` does not wait."""
+        if self.backstop_busy:
+            self._land_backstop(wait=True)
+        return self._session
+
+    @session.setter
+    def session(self, session: SculptSession) -> None:
+        self._session = session
+
+    @property
+    def backstop_busy(self) -> bool:
+        """Whether a stroke's backstop is running in the worker (the tool holds still meanwhile)."""
+        return self.backstop_runner.busy
+
+    @property
+    def backstop_status(self) -> str | None:
+        """What the status bar says while the backstop runs ("resolving 416 crossings..."); None otherwise."""
+        n = self.backstop_runner.pairs
+        if not n:
+            return None
+        return f"resolving {n:,} crossing{'s' if n != 1 else ''}..."
+
+    def _start_backstop(self) -> None:
+        """Hand a stroke's due backstop (its pairs found here) to the worker; nothing if none is due or no pair."""
+        s = self._session
+        if not s.backstop_due or self.backstop_busy:
+            return
+        job = s.backstop_job()
+        if job is not None:
+            self._backstop_started = time.perf_counter()
+            self.backstop_runner.submit(job, s)
+
+    def _land_backstop(self, wait: bool = False) -> int:
+        """Take the worker's result into the session once it has come (with ``wait``, wait for it); the pairs resolved."""
+        done = self.backstop_runner.take(wait=wait)
+        if done is None:
+            return 0
+        job, result, new_rest = done
+        self.longest_backstop_s = max(self.longest_backstop_s, time.perf_counter() - self._backstop_started)
+        try:
+            resolved = self._session.apply_backstop(job, result, new_rest)
+        except ValueError:                      # the shape changed since (a new session): nothing to take
+            return 0
+        self.stroke_resolved += resolved
+        return resolved
+
     def tick(self) -> TickResult:
+        """One timer tick (:meth:`_tick`), unless a stroke's backstop runs in the worker: then the
+        tool holds still, and the tick that its result lands in says the mesh changed."""
+        landed = self._land_backstop() > 0
+        if self.backstop_busy:
+            return TickResult(None, False, False, False)
+        result = self._tick()
+        self._start_backstop()
+        return replace(result, mesh_changed=True) if landed else result
+
+    def _tick(self) -> TickResult:
         """One timer tick: move the tool one bounded step and step the engine
         (or, while an effect key is held, apply the effect one tick on).
 

@@ -29,6 +29,8 @@ KINDS = {"press": 0.3, "drag": 0.35, "effect": 0.1, "undo": 0.12, "redo": 0.08, 
 
 #: A stroke that runs past this many ticks is stopped (a guard; none should).
 MAX_TICKS = 2000
+#: How often the soak ticks while a stroke's backstop runs in the worker (the window's timer: 60 Hz).
+BACKSTOP_POLL_S = 1.0 / 60.0
 
 
 def _stroke(c: SculptController, spec, rng, kind: str):
@@ -55,7 +57,42 @@ def _stroke(c: SculptController, spec, rng, kind: str):
     return [(p.moved((x, y, top)), e) for p, e in stroke], dict(R=R, depth=depth, distance=distance, spin=spin)
 
 
-def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
+def _tick_until_landed(c: SculptController) -> float:
+    """Tick, as the window's timer does (every ``BACKSTOP_POLL_S``), until the stroke's backstop has landed; the slowest tick (ms)."""
+    slowest = 0.0
+    while c.backstop_busy:
+        time.sleep(BACKSTOP_POLL_S)
+        t0 = time.perf_counter()
+        c.tick()
+        slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
+    return slowest
+
+
+def warm_up() -> None:
+    """Compile (or load) the engine's and the backstop's kernels and start the backstop's worker, as the
+    window does in the background at start: a soak's ticks then time the work, not the compiler."""
+    c = SculptController()
+    spec = make_tool("sphere", max_band=TOOL_BAND)
+    top = float(c.session.vertices[:, 2].max())
+    stroke = drag_stroke(spec, 0.1, 0.12, 0.2, 12, spin_deg=30.0, lift_frames=3)
+    c.play_stroke([(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+    while c.playing:
+        c.tick()
+    c.stop_stroke()
+    _tick_until_landed(c)
+    s = c.session
+    find_crossings(s.vertices, s.faces)
+    from curlsculpt.core.sculpt.backstop import BackstopJob
+    from curlsculpt.core.geometry.shapes import icosphere_target
+    v, f = icosphere_target(0.5, 2)
+    v2, f2 = np.vstack([v, v + (0.6, 0.1, 0.05)]), np.vstack([f, f + len(v)])   # two spheres crossing
+    t = v2[f2]
+    volume = float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+    c.backstop_runner.submit(BackstopJob(v2, f2, find_crossings(v2, f2), volume, np.zeros(3), 0), c.session)
+    c.backstop_runner.take(wait=True)
+
+
+def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True) -> dict:
     """Play ``strokes`` random strokes; returns the figures of the soak.
 
     Parameters
@@ -64,6 +101,9 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
     seed : int, of the random choices (the same seed plays the same soak)
     tools : list of str, the tool names to draw from (default: every built-in tool)
     progress : callable(i, row), optional, called after each stroke
+    warm : bool
+        First :func:`warm_up` (as the window does at start), so that no tick
+        times the compiler or the worker's start.
 
     Returns
     -------
@@ -71,11 +111,16 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
     ``crossed`` (strokes that began on a surface without crossings and
     ended with some), ``worst_stroke_drift_pct``, ``cumulative_drift_pct``
     (the worst, against the target as loaded), ``most_triangles``,
-    ``peak_memory_mb``, ``slowest_tick_ms``, ``not_closed`` (strokes that
+    ``peak_memory_mb``, ``slowest_tick_ms`` (the window's ticks: a stroke's
+    backstop runs in the worker meanwhile, the soak ticking every
+    ``BACKSTOP_POLL_S`` until it lands), ``longest_backstop_s`` (from a
+    stroke's end to its backstop landing), ``not_closed`` (strokes that
     left a mesh that is not closed and manifold) and ``rows`` (one per stroke).
     """
     if int(strokes) != strokes or strokes < 1:
         raise ValueError(f"strokes must be a positive integer, got {strokes!r}")
+    if warm:
+        warm_up()
     rng = np.random.default_rng(seed)
     names = list(tools) if tools else [n for n in tool_names() if n != "bunny_low"]
     specs = {}
@@ -83,7 +128,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
     kinds, weights = list(KINDS), np.array(list(KINDS.values()))
     out = {"strokes": int(strokes), "exceptions": 0, "exception_samples": [], "crossed": 0,
            "worst_stroke_drift_pct": 0.0, "cumulative_drift_pct": 0.0, "most_triangles": c.tris,
-           "slowest_tick_ms": 0.0, "not_closed": 0, "rows": []}
+           "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "rows": []}
     crossings = 0
     for i in range(int(strokes)):
         kind = str(rng.choice(kinds, p=weights / weights.sum()))
@@ -106,6 +151,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
                     c.tick()
                     slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
                 c.stop_stroke()
+                slowest = max(slowest, _tick_until_landed(c))
             elif kind == "effect":
                 effect = str(rng.choice(EFFECTS))
                 row["effect"] = effect
@@ -133,7 +179,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
         drift = 100.0 * (c.volume - before_volume) / before_volume
         closed = not closed_manifold_problems(s.vertices, s.faces)
         row.update(crossings=crossings, stroke_drift_pct=drift, cumulative_drift_pct=c.drift_pct,
-                   tris=c.tris, slowest_tick_ms=slowest, closed=closed)
+                   tris=c.tris, slowest_tick_ms=slowest, closed=closed, backstop_s=c.longest_backstop_s)
+        c.longest_backstop_s = 0.0
         if clean_before and crossings:
             out["crossed"] += 1
         out["not_closed"] += int(not closed)
@@ -141,6 +188,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None) -> dict:
         out["cumulative_drift_pct"] = max(out["cumulative_drift_pct"], abs(c.drift_pct))
         out["most_triangles"] = max(out["most_triangles"], c.tris)
         out["slowest_tick_ms"] = max(out["slowest_tick_ms"], slowest)
+        out["longest_backstop_s"] = max(out["longest_backstop_s"], row["backstop_s"])
         out["rows"].append(row)
         if progress is not None:
             progress(i, row)

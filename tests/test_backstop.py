@@ -267,8 +267,11 @@ def test_undo_after_a_resolved_stroke_restores_the_snapshot():
 
 # ----------------------------------------------------------------------------- the app
 def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
-    """The first lifted frame after a stroke resolves its crossings: the tick reports a changed mesh
-    (the window redraws and checks it) and the controller counts them for the status bar."""
+    """The first lifted frame after a stroke hands its crossings to the backstop's worker; the tick
+    its result lands in reports a changed mesh (the window redraws and checks it), the tool held
+    still until then, and the controller counts them for the status bar."""
+    import time
+
     from curlsculpt.app.controller import SculptController
     from curlsculpt.core.scenes import press_stroke
     c = SculptController()
@@ -280,15 +283,45 @@ def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
     s = c.session
     _push_through(s)
     up = stroke[-1][0].moved((0, 0, 0.2))
-    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
-    results = [c.tick()]
-    while c.playing:
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False), (up.moved((0, 0, 0.2)), False)])
+    first = c.tick()                                   # the lifted frame: the stroke ends, the job goes out
+    assert first.stats is not None and not first.stats.engaged and c.backstop_busy
+    assert c.backstop_status == f"resolving {c.backstop_runner.pairs:,} crossings..."
+    held = c.pose
+    results = []
+    while c.backstop_busy:
         results.append(c.tick())
-    done = [r for r in results if r.stats is not None and r.stats.crossings_resolved]
-    assert len(done) == 1 and done[0].mesh_changed and not done[0].stats.engaged
-    assert c.stroke_resolved == done[0].stats.crossings_resolved > 0
+        if c.backstop_busy:
+            assert c.pose is held and results[-1].stats is None    # the tool holds still while it runs
+        time.sleep(0.01)
+    landed = [r for r in results if r.mesh_changed]
+    assert landed == [results[-1]]                     # the tick it lands in (which plays on: the next frame)
+    assert c.stroke_resolved > 0 and c.backstop_status is None
     assert len(find_crossings(s.vertices, s.faces)) == 0
+    while c.playing:                                   # the rest of the stroke plays on
+        c.tick()
+    assert c.pose is not held
     assert c.undo() and c.stroke_resolved == 0
+
+
+def test_an_action_on_the_target_waits_for_the_backstop_out():
+    """While the worker runs, ``session`` (what undo, a save or a new tool act on) waits for its result."""
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.scenes import press_stroke
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        c.tick()
+    _push_through(c.session)
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    c.tick()
+    assert c.backstop_busy
+    s = c.session                                      # waits, and takes the result in
+    assert not c.backstop_busy and c.stroke_resolved > 0
+    assert len(find_crossings(s.vertices, s.faces)) == 0
 
 
 def test_the_status_bar_says_how_many_crossings_were_resolved():

@@ -3,7 +3,7 @@ from curlsculpt.app.soak import soak
 
 
 def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
-    result = soak(strokes=8, seed=3, tools=["sphere"])
+    result = soak(strokes=8, seed=3, tools=["sphere"], warm=False)
     rows = result["rows"]
     assert result["exceptions"] == 0, result["exception_samples"]
     assert len(rows) == 8 and {r["kind"] for r in rows} >= {"press", "drag"}

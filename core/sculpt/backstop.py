@@ -195,6 +195,42 @@ class BackstopResult:
 # ----------------------------------------------------------------------------------------------------------
 # Input checks
 # ----------------------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class BackstopJob:
+    """A crossing backstop to run elsewhere (a worker process) on a copy of the mesh: :func:`run_backstop_job`.
+
+    Made by :meth:`curlsculpt.core.sculpt.session.SculptSession.backstop_job`,
+    whose :meth:`~curlsculpt.core.sculpt.session.SculptSession.apply_backstop`
+    takes the result back.  It pickles: plain arrays and numbers.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+        A copy of the mesh when the job was made.
+    pairs : (p, 2) int64
+        Its crossing face pairs (p >= 1).
+    volume : float
+        The volume to restore (the session's, before the backstop).
+    origin : (3,) float64
+        Origin of the volume's tetrahedra.
+    token : int
+        Which of the session's jobs this is (a result is taken back only for the job still open).
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    pairs: np.ndarray
+    volume: float
+    origin: np.ndarray
+    token: int
+
+
+def run_backstop_job(job: BackstopJob) -> BackstopResult:
+    """:func:`resolve_crossings` of ``job``'s mesh and pairs, keeping its volume (a module-level function: it pickles)."""
+    return resolve_crossings(job.vertices, job.faces, job.pairs, volume=job.volume, origin=job.origin)
+
+
 def _check_inputs(vertices, faces, pairs):
     V = np.asarray(vertices)
     if V.ndim != 2 or V.shape[1] != 3 or not (np.issubdtype(V.dtype, np.floating)

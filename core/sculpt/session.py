@@ -20,7 +20,7 @@ from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _culling_kernels
-from curlsculpt.core.sculpt.backstop import BackstopResult, resolve_crossings
+from curlsculpt.core.sculpt.backstop import BackstopJob, BackstopResult, resolve_crossings, run_backstop_job
 from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
@@ -42,6 +42,31 @@ def enclosing_sphere(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 class ToolInsideTargetError(ValueError):
     """An engaged frame would start with target vertices inside the tool."""
+
+
+def backstop_new_points(result: BackstopResult) -> np.ndarray:
+    """The vertices (k, 3) a backstop's ``result`` made or moved, whose rest positions :meth:`SculptSession.unreplay` finds.
+
+    Empty when the session would not take the result (unchanged, or not a closed manifold).
+    """
+    if not (result.changed and result.manifold):
+        return np.empty((0, 3))
+    return result.vertices[result.source < 0]
+
+
+def run_session_backstop(job: BackstopJob, session: "SculptSession") -> tuple[BackstopResult, np.ndarray]:
+    """A deferred backstop, whole: :func:`~curlsculpt.core.sculpt.backstop.run_backstop_job` and the rest positions
+    (:meth:`SculptSession.unreplay`) of the vertices it made or moved (:func:`backstop_new_points`).
+
+    ``session`` is the session that made ``job`` (or a copy of it, pickled
+    to a worker process with the job: the recording and the tools are what
+    ``unreplay`` runs backwards through); it is not changed.  Returns the
+    result and the rest positions (k, 3) float64 for
+    :meth:`SculptSession.apply_backstop`.
+    """
+    result = run_backstop_job(job)
+    points = backstop_new_points(result)
+    return result, (session.unreplay(points) if len(points) else np.empty((0, 3)))
 
 
 class SculptSession:
@@ -169,6 +194,11 @@ class SculptSession:
         """The widest the band gets (scene units): the lever band's ``band_max``, R for the paper's field."""
         return self.R if self.lever is None else self.lever.reach(self.R)
 
+        # The deferred backstop (defer_backstop): the region of the strokes whose end it waits for,
+        # the token of the job out (None: none) and the last token given.
+        self._backstop_due: np.ndarray | None = None
+        self._open_job: int | None = None
+        self._jobs_made = 0
     @property
     def lever_args(self) -> tuple[float, float]:
         """The lever band as the flow kernels take it: ``(k^2, R_max^2 - R^2)``, ``(0, 0)`` for the paper's."""
@@ -322,6 +352,7 @@ class SculptSession:
             tool = self.active
         elif not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
             raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
+        self.drop_backstop()                               # a job out was made on the shape replaced
         pose = self.poses[tool] if pose is None else pose
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
@@ -458,6 +489,9 @@ class SculptSession:
                 self.poses[t] = p
         finally:
             self.active = 0
+        if any(e for _, _, e in moves) and (self._open_job is not None or self._backstop_due is not None):
+            raise RuntimeError("a stroke's deferred backstop is still due: apply_backstop (or drop_backstop) "
+                               "before the next engaged frame")
         if stroke_ends:
             sums["resolved"] += self._resolve_stroke(ms)
         self.frame += 1
@@ -580,7 +614,12 @@ class SculptSession:
         rest = np.empty_like(result.vertices)
         rest[kept] = self.rest[result.source[kept]]
         if not kept.all():
-            rest[~kept] = self.unreplay(result.vertices[~kept])
+            if new_rest is None:
+                new_rest = self.unreplay(result.vertices[~kept])
+            elif np.shape(new_rest) != (int((~kept).sum()), 3):
+                raise ValueError(f"new_rest must be ({int((~kept).sum())}, 3), one rest position per vertex "
+                                 f"the backstop made or moved, got shape {np.shape(new_rest)}")
+            rest[~kept] = new_rest
         self.mesh.replace(result.vertices, result.faces, rest)
         self.crossings_resolved += result.resolved
         return result.resolved
@@ -593,6 +632,14 @@ class SculptSession:
         region = None
         for t, rec in enumerate(self.recordings):
             k = first[t] if t < len(first) else 0
+        return self._take_backstop(result)
+
+    def _take_backstop(self, result: BackstopResult, new_rest: np.ndarray | None = None) -> int:
+        """Put a backstop's result in place of the mesh (see :meth:`resolve`); returns the pairs it resolved.
+
+        ``new_rest`` (k, 3): the rest positions of :func:`backstop_new_points`
+        (``unreplay`` of them), when the caller computed them; None: here.
+        """
             for bound in rec.arrays()[4][min(k, rec.n_frames):]:
                 region = bound.copy() if region is None else enclosing_sphere(region, bound)
         return region
@@ -605,6 +652,66 @@ class SculptSession:
         """
         region = self.stroke_region()
         if region is None:
+    #: Whether the backstop at a stroke's end is left to the caller, to run
+    #: elsewhere while it goes on (the window runs it in a worker process,
+    #: app/backstop_worker.py): the stroke's end then only notes its region
+    #: (:attr:`backstop_due`); :meth:`backstop_job` checks it and hands out
+    #: the job, :meth:`apply_backstop` takes its result.  Until then the
+    #: session refuses engaged frames.  The per-frame backstop
+    #: (``check_crossings``) is not deferred.
+    defer_backstop = False
+
+    @property
+    def backstop_due(self) -> bool:
+        """Whether a deferred backstop waits: a stroke's region to check, or a job out (:attr:`defer_backstop`)."""
+        return self._backstop_due is not None or self._open_job is not None
+
+    def backstop_job(self) -> BackstopJob | None:
+        """Check the region of the strokes ended since (:attr:`defer_backstop`) and hand out their backstop.
+
+        Returns None, and nothing is due any more, when the region has no
+        crossing pair (or no stroke ended); otherwise a
+        :class:`~curlsculpt.core.sculpt.backstop.BackstopJob` on a copy of
+        the mesh, open until :meth:`apply_backstop` takes its result or
+        :meth:`drop_backstop` (or a :meth:`replace_mesh`) drops it.  A job
+        already out is dropped.
+        """
+        region, self._backstop_due = self._backstop_due, None
+        self._open_job = None
+        if region is None:
+            return None
+        pairs = self.crossings_in_ball(region)
+        if len(pairs) == 0:
+            return None
+        self._jobs_made += 1
+        self._open_job = self._jobs_made
+        return BackstopJob(self.vertices.copy(), self.faces.copy(), np.asarray(pairs, dtype=np.int64),
+                           float(self.mesh.volume), np.array(self.mesh.origin, dtype=np.float64), self._jobs_made)
+
+    def apply_backstop(self, job: BackstopJob, result: BackstopResult, new_rest: np.ndarray | None = None) -> int:
+        """Take the result of :meth:`backstop_job`'s ``job`` (``run_backstop_job(job)``); returns the pairs resolved.
+
+        As :meth:`resolve` does with its own result.  ``new_rest`` (k, 3):
+        :meth:`unreplay` of :func:`backstop_new_points` of ``result``, if the
+        caller computed it (in slices, between frames; unreplay of a point
+        does not depend on the others); None: computed here.  Raises
+        ValueError for a job that is not the one open (dropped, or the mesh
+        replaced since).
+        """
+        if not isinstance(job, BackstopJob) or not isinstance(result, BackstopResult):
+            raise TypeError(f"apply_backstop takes a BackstopJob and a BackstopResult, got "
+                            f"{type(job).__name__} and {type(result).__name__}")
+        if job.token != self._open_job:
+            raise ValueError(f"backstop job {job.token} is not the one open ({self._open_job}): "
+                             "the mesh changed since it was made")
+        self._open_job = None
+        return self._take_backstop(result, new_rest)
+
+    def drop_backstop(self) -> None:
+        """Forget the deferred backstop: the region due and the job out (its result will be refused)."""
+        self._backstop_due = None
+        self._open_job = None
+
             return 0
         return self.resolve(self.crossings_in_ball(region))
 
@@ -631,7 +738,7 @@ class SculptSession:
         return not engaged and any(self._engaged_before)
 
     def _resolve_stroke(self, ms: dict) -> int:
-        """The end of a stroke: the backstop over its region (timed as ``ms["backstop"]``)."""
+        """The end of a stroke: the backstop over its region (timed as ``ms["backstop"]``), or noted when deferred."""
         if not self.backstop:
             return 0
         t0 = time.perf_counter()
@@ -654,6 +761,12 @@ class SculptSession:
         not get there, it starts again from the rest positions of the
         ``neighbours`` nearest vertices of the mesh, each carried to the
         point by the replay's Jacobian there (a first-order step), and the
+        if self.defer_backstop:
+            region = self.stroke_region()
+            if region is not None:
+                due = self._backstop_due
+                self._backstop_due = region if due is None else enclosing_sphere(due, region)
+            return 0
         best answer is kept.  A point that still does not get there (the
         replay of a frame of one long substep through a strong shear can
         fold, and there a point may have no preimage: 42 of the 154 points

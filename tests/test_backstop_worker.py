@@ -1,0 +1,104 @@
+"""The stroke-end backstop in a worker process (app/backstop_worker.py): the same result as in the session."""
+import numpy as np
+import pytest
+
+from curlsculpt.app.backstop_worker import BackstopRunner
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.sculpt.backstop import BackstopJob
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.sdf import SphereSDF
+
+
+def _pressed_session(frames=4, depth=0.1, R=0.1):
+    """A 0.3 sphere pressed ``depth`` into a small slab (24 x 24), still engaged at the bottom."""
+    V, F = earth_slab(n=24, size=2.0, thickness=0.5)
+    start = 0.3 + 1.05 * R
+    s = SculptSession(V, F, SphereSDF(0.3), Pose([0.0, 0.0, start]), R=R)
+    for z in np.linspace(start, 0.3 - depth, frames + 1)[1:]:
+        s.step(Pose([0.0, 0.0, z]), engaged=True)
+    return s
+
+
+def _crossing_session(defer=True):
+    """The press, its print's lowest vertex pushed down through the slab's bottom, the stroke ended lifted."""
+    s = _pressed_session()
+    s.defer_backstop = defer
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    i = int(top[np.argmin(s.vertices[top, 2])])
+    s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
+    s.mesh.refresh_volume(np.array([i]))
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)       # the stroke's end: deferred, only noted
+    return s
+
+
+def test_a_deferred_stroke_end_is_due_and_refuses_engaged_frames_until_applied():
+    s = _crossing_session()
+    assert s.backstop_due and len(find_crossings(s.vertices, s.faces)) > 0
+    with pytest.raises(RuntimeError, match="deferred backstop"):
+        s.step(Pose([0.0, 0.0, 0.9]), engaged=True)
+    job = s.backstop_job()
+    assert job is not None and s.backstop_due and len(job.pairs) > 0
+    runner = BackstopRunner(inline=True)
+    runner.submit(job, s)
+    taken = runner.take()
+    assert taken is not None and not runner.busy
+    assert s.apply_backstop(*taken) > 0
+    assert not s.backstop_due and len(find_crossings(s.vertices, s.faces)) == 0
+    with pytest.raises(ValueError, match="not the one open"):
+        s.apply_backstop(*taken)                       # taken once only
+
+
+def _canonical(faces):
+    """Each face's corners rolled to start at its smallest id (the same oriented triangle): a worker that has run
+    jobs before can start a remade face at another corner."""
+    k = np.argmin(faces, axis=1)
+    return np.stack([faces[np.arange(len(faces)), (k + j) % 3] for j in range(3)], axis=1)
+
+
+def test_the_worker_process_gives_the_session_s_own_backstop_bit_for_bit():
+    """Run in the worker (a pickled copy of the session: the recording and tools unreplay runs back through)
+    the result and the rest positions are those of the session's own backstop at its stroke's end."""
+    own = _crossing_session(defer=False)               # resolved at the lifted frame, in the session
+    s = _crossing_session()
+    runner = BackstopRunner()
+    runner.submit(s.backstop_job(), s)
+    taken = runner.take(wait=True)
+    assert not runner.inline                           # it ran in the worker
+    assert s.apply_backstop(*taken) == own.crossings_resolved > 0
+    assert np.array_equal(s.vertices, own.vertices)
+    assert np.array_equal(_canonical(s.faces), _canonical(own.faces))
+    assert np.array_equal(s.rest, own.rest)
+    assert s.volume == own.volume
+
+
+def test_a_job_dropped_by_a_new_shape_is_refused():
+    s = _crossing_session()
+    job = s.backstop_job()
+    runner = BackstopRunner(inline=True)
+    runner.submit(job, s)
+    s.replace_mesh(s.vertices.copy(), s.faces.copy(), s.rest.copy())   # an undo, say
+    with pytest.raises(ValueError, match="mesh changed"):
+        s.apply_backstop(*runner.take())
+
+
+def test_no_pair_no_job():
+    s = _pressed_session()
+    s.defer_backstop = True
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)
+    assert s.backstop_due
+    assert s.backstop_job() is None and not s.backstop_due
+
+
+def test_bad_input_is_refused_with_what_was_given():
+    runner = BackstopRunner(inline=True)
+    with pytest.raises(TypeError, match="BackstopJob, got list"):
+        runner.submit([1, 2], None)
+    s = _crossing_session()
+    with pytest.raises(TypeError, match="SculptSession that made the job, got NoneType"):
+        runner.submit(s.backstop_job(), None)
+    assert runner.take() is None and not runner.busy
+    with pytest.raises(TypeError, match="BackstopJob and a BackstopResult"):
+        s.apply_backstop(None, None)
+    assert isinstance(BackstopJob, type)
