@@ -58,7 +58,7 @@ KEY_TURN_RATE = float(np.radians(50.0))
 #: 0.01 units and 2 degrees, as before, so headless drivers (tests, the soak) stay reproducible.
 KEY_TICK_S = 0.04
 #: At most this much time counts in one tick (a stall of the window does not fling the tool).
-KEY_MAX_DT = 1.0
+KEY_MAX_DT = 0.5
 
 #: The surface brush's defaults (unit 1; ``curlsculpt.app.brush.BrushSettings``): the depth and its
 #: key step and range, and the clearance a hovering tool keeps above the surface (times R).

@@ -183,6 +183,11 @@ class SculptSession:
         self.stroke_stopped: str | None = None
         # Each recording's frame count when the current (or last) stroke began (None before any).
         self._stroke_first: list[int] | None = None
+        # The deferred backstop (defer_backstop): the region of the strokes whose end it waits for,
+        # the token of the job out (None: none) and the last token given.
+        self._backstop_due: np.ndarray | None = None
+        self._open_job: int | None = None
+        self._jobs_made = 0
         self.mesh = EditableMesh(vertices, faces)
         self.culler = BandCuller(2.0 * self.band_max)
         self.volume_start = self.volume
@@ -194,11 +199,6 @@ class SculptSession:
         """The widest the band gets (scene units): the lever band's ``band_max``, R for the paper's field."""
         return self.R if self.lever is None else self.lever.reach(self.R)
 
-        # The deferred backstop (defer_backstop): the region of the strokes whose end it waits for,
-        # the token of the job out (None: none) and the last token given.
-        self._backstop_due: np.ndarray | None = None
-        self._open_job: int | None = None
-        self._jobs_made = 0
     @property
     def lever_args(self) -> tuple[float, float]:
         """The lever band as the flow kernels take it: ``(k^2, R_max^2 - R^2)``, ``(0, 0)`` for the paper's."""
@@ -333,6 +333,7 @@ class SculptSession:
         faces : (m, 3) int64
         """
         self._engaged_before = [False] * len(self.tools)   # the next engaged frame checks the start again
+        self.drop_backstop()                               # a job out was made on the shape replaced
         self.mesh.replace(vertices, faces, rest)
 
     def split_around(self, seeds: np.ndarray, fine: float, outside: float,
@@ -352,7 +353,6 @@ class SculptSession:
             tool = self.active
         elif not (isinstance(tool, (int, np.integer)) and 0 <= tool < len(self.tools)):
             raise ValueError(f"tool must be an index below {len(self.tools)}, got {tool!r}")
-        self.drop_backstop()                               # a job out was made on the shape replaced
         pose = self.poses[tool] if pose is None else pose
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
@@ -470,6 +470,9 @@ class SculptSession:
                     raise ToolInsideTargetError(
                         f"{which} is inside the target ({len(inside)} vertices deeper than "
                         f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
+        if any(e for _, _, e in moves) and (self._open_job is not None or self._backstop_due is not None):
+            raise RuntimeError("a stroke's deferred backstop is still due: apply_backstop (or drop_backstop) "
+                               "before the next engaged frame")
         if any(e for _, _, e in moves) and not any(self._engaged_before) and hasattr(self.remesher, "new_stroke"):
             self.remesher.new_stroke()
         stroke_ends = self._stroke_bounds(moves)
@@ -489,9 +492,6 @@ class SculptSession:
                 self.poses[t] = p
         finally:
             self.active = 0
-        if any(e for _, _, e in moves) and (self._open_job is not None or self._backstop_due is not None):
-            raise RuntimeError("a stroke's deferred backstop is still due: apply_backstop (or drop_backstop) "
-                               "before the next engaged frame")
         if stroke_ends:
             sums["resolved"] += self._resolve_stroke(ms)
         self.frame += 1
@@ -607,6 +607,14 @@ class SculptSession:
             return 0
         result = resolve_crossings(self.vertices, self.faces, pairs, volume=self.mesh.volume,
                                    origin=self.mesh.origin)
+        return self._take_backstop(result)
+
+    def _take_backstop(self, result: BackstopResult, new_rest: np.ndarray | None = None) -> int:
+        """Put a backstop's result in place of the mesh (see :meth:`resolve`); returns the pairs it resolved.
+
+        ``new_rest`` (k, 3): the rest positions of :func:`backstop_new_points`
+        (``unreplay`` of them), when the caller computed them; None: here.
+        """
         self.last_backstop = result
         if not (result.changed and result.manifold):
             return 0
@@ -624,34 +632,6 @@ class SculptSession:
         self.crossings_resolved += result.resolved
         return result.resolved
 
-    def stroke_region(self) -> np.ndarray | None:
-        """A sphere (cx, cy, cz, radius) holding every band the current (or last) stroke swept; None before any."""
-        first = self._stroke_first
-        if first is None:
-            return None
-        region = None
-        for t, rec in enumerate(self.recordings):
-            k = first[t] if t < len(first) else 0
-        return self._take_backstop(result)
-
-    def _take_backstop(self, result: BackstopResult, new_rest: np.ndarray | None = None) -> int:
-        """Put a backstop's result in place of the mesh (see :meth:`resolve`); returns the pairs it resolved.
-
-        ``new_rest`` (k, 3): the rest positions of :func:`backstop_new_points`
-        (``unreplay`` of them), when the caller computed them; None: here.
-        """
-            for bound in rec.arrays()[4][min(k, rec.n_frames):]:
-                region = bound.copy() if region is None else enclosing_sphere(region, bound)
-        return region
-
-    def resolve_stroke(self) -> int:
-        """Check the current (or last) stroke's region for crossing pairs and resolve them; returns how many.
-
-        The session does this itself at the end of every stroke (with
-        :attr:`backstop`); a caller whose stroke ends engaged may call it.
-        """
-        region = self.stroke_region()
-        if region is None:
     #: Whether the backstop at a stroke's end is left to the caller, to run
     #: elsewhere while it goes on (the window runs it in a worker process,
     #: app/backstop_worker.py): the stroke's end then only notes its region
@@ -712,6 +692,26 @@ class SculptSession:
         self._backstop_due = None
         self._open_job = None
 
+    def stroke_region(self) -> np.ndarray | None:
+        """A sphere (cx, cy, cz, radius) holding every band the current (or last) stroke swept; None before any."""
+        first = self._stroke_first
+        if first is None:
+            return None
+        region = None
+        for t, rec in enumerate(self.recordings):
+            k = first[t] if t < len(first) else 0
+            for bound in rec.arrays()[4][min(k, rec.n_frames):]:
+                region = bound.copy() if region is None else enclosing_sphere(region, bound)
+        return region
+
+    def resolve_stroke(self) -> int:
+        """Check the current (or last) stroke's region for crossing pairs and resolve them; returns how many.
+
+        The session does this itself at the end of every stroke (with
+        :attr:`backstop`); a caller whose stroke ends engaged may call it.
+        """
+        region = self.stroke_region()
+        if region is None:
             return 0
         return self.resolve(self.crossings_in_ball(region))
 
@@ -741,6 +741,12 @@ class SculptSession:
         """The end of a stroke: the backstop over its region (timed as ``ms["backstop"]``), or noted when deferred."""
         if not self.backstop:
             return 0
+        if self.defer_backstop:
+            region = self.stroke_region()
+            if region is not None:
+                due = self._backstop_due
+                self._backstop_due = region if due is None else enclosing_sphere(due, region)
+            return 0
         t0 = time.perf_counter()
         resolved = self.resolve_stroke()
         ms["backstop"] = ms.get("backstop", 0.0) + 1e3 * (time.perf_counter() - t0)
@@ -761,12 +767,6 @@ class SculptSession:
         not get there, it starts again from the rest positions of the
         ``neighbours`` nearest vertices of the mesh, each carried to the
         point by the replay's Jacobian there (a first-order step), and the
-        if self.defer_backstop:
-            region = self.stroke_region()
-            if region is not None:
-                due = self._backstop_due
-                self._backstop_due = region if due is None else enclosing_sphere(due, region)
-            return 0
         best answer is kept.  A point that still does not get there (the
         replay of a frame of one long substep through a strong shear can
         fold, and there a point may have no preimage: 42 of the 154 points
