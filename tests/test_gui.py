@@ -639,9 +639,16 @@ from PySide6 import QtWidgets
 from PySide6.QtCore import QTimer
 app = QtWidgets.QApplication(sys.argv[:1])
 from curlsculpt.app import window as window_module
+import time
 seen = {}
+start = time.monotonic()
 def quit_soon():
+    # Once the window has drawn a frame (or after a minute): the window takes seconds to open
+    # on a loaded machine, and a fixed 1.5 s came before its first tick.
     wins = [w for w in app.topLevelWidgets() if isinstance(w, window_module.MainWindow) and w.isVisible()]
+    if (not wins or wins[0].frames_drawn == 0) and time.monotonic() - start < 60:
+        return
+    watch.stop()
     seen["windows"] = len(wins)
     seen["tool"] = wins[0].controller.tool.name if wins else None
     seen["ticks"] = wins[0].frames_drawn if wins else 0
@@ -649,7 +656,10 @@ def quit_soon():
         w.confirm_close = False
         w.close()
     app.quit()
-QTimer.singleShot(1500, quit_soon)
+watch = QTimer()
+watch.setInterval(100)
+watch.timeout.connect(quit_soon)
+watch.start()
 rc = window_module.main([])
 print(rc, seen["windows"], seen["tool"], seen["ticks"] > 0)
 """
