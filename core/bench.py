@@ -185,7 +185,8 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
                     t0, c0 = time.perf_counter(), time.thread_time()
                     kernel(pts, index, f0, f1, off, sub, v, w, b, c, rot, float(session.R),
                            falloff_code(session.falloff), *session.lever_args, float(tool.bounding_radius),
-                           kind, params, coeffs, origin, spacing, np.zeros(len(index), np.bool_), done)
+                           kind, params, coeffs, origin, spacing, np.zeros(len(index), np.bool_), done,
+                           np.zeros(4))
                     best = min(best, time.thread_time() - c0 if n == 1 else time.perf_counter() - t0)
                 row["point_substeps"] = int(done.sum())
                 row[label] = 1e9 * best / max(int(done.sum()), 1)

@@ -22,6 +22,24 @@ DEFAULT_FALLOFF = "paper"
 #: to pass.  Table 1 and the paper's figures run ``paper``.
 FIELDS = ("paper", "lever")
 DEFAULT_FIELD = "lever"
+#: The modes a session can sculpt in (``SculptSession(mode=...)``, ``mode =``
+#: in scene files, ``--mode`` on ``run drag`` and ``run brush``): ``paper``
+#: is the paper's field, which carries what the tool displaces round to its
+#: back (a drag leaves no groove); ``carve`` windows the field to the tool's
+#: leading side (``flow.fields.CarveWindow``): it pushes but does not pull,
+#: so a drag leaves a groove and a lift engaged leaves the print.  The
+#: default of the headless drag and brush and the scene files' ``mode``.
+MODES = ("paper", "carve")
+DEFAULT_MODE = "carve"
+#: Carve mode's window falls from 1 to 0 over ``CARVE_RAMP_RATIO * R`` behind
+#: the pivot; ahead of the tool ``CARVE_SIDE_SHARE`` of the slip goes aside
+#: (1: all of it); the window's return flow runs down towards a line
+#: ``CARVE_DROP_BAND * R`` below the tool's lowest point
+#: (``flow.fields.CarveWindow``; docs/method.md, "Carve mode").
+CARVE_RAMP_RATIO = 2.0
+CARVE_BLEND_RATIO = 3.0
+CARVE_SIDE_SHARE = 0.5
+CARVE_DROP_BAND = 0.0
 #: The lever band: ``R(x)^2 = R^2 + D sig(k^2 l^2 / D)``, ``D = R_max^2 - R^2``, ``sig(t) = t / sqrt(1 + t^2)``,
 #: ``l = 2 |B| / U`` (the distance from the line of motion, for a drag or a
 #: press), slope ``k = LEVER_SLOPE``, and by default ``R_max =

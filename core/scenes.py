@@ -11,6 +11,7 @@ from curlsculpt.core import constants
 from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
+from curlsculpt.core.geometry.raycast import first_hit
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.remesher import Remesher
@@ -201,17 +202,20 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
              falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
              band_detail: bool = False, remesher=None, check_crossings: bool = False,
              max_triangles: int | None = None, stroke_triangles: int | None = None, at=None,
-             field: str | None = None) -> dict:
+             field: str | None = None, mode: str = constants.DEFAULT_MODE) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
     a drag of twice the tool's height along +x, no turn, starting over the
     middle of the target's box or over ``at`` = (x, y).  The press takes a
-    quarter of ``frames``; the lift a further eighth.
+    quarter of ``frames``; the lift a further eighth.  ``mode`` is
+    ``"carve"`` (default: the drag leaves a groove) or ``"paper"``
+    (``SculptSession``'s ``mode``).
 
     Returns
     -------
-    dict with the summary figures and the ``session`` itself.
+    dict with the summary figures (``trail_depth``: :func:`trail_depth` at the
+    middle of the drag) and the ``session`` itself.
     """
     loaded = make_target(target)[:2]
     unit = scene_unit(loaded[0])
@@ -221,11 +225,134 @@ def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | Non
                          lift_frames=max(2, frames // 8))
     result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
                          loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at,
-                         field=field)
+                         field=field, mode=mode)
     result["unit"] = unit
     result.pop("top")
-    result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg))
+    x, y = result["aim"]
+    session = result["session"]
+    result.update(scene="drag", depth=depth, distance=distance, spin_deg=float(spin_deg),
+                  trail_depth=trail_depth(loaded, (session.vertices, session.faces), x + 0.5 * distance, y))
     return result
+
+
+def trail_depth(before, after, x: float, y: float) -> float:
+    """How far the surface at (x, y) lies below where it was: positive = below (a groove), negative = raised.
+
+    The highest surface point on the vertical through (x, y) (a ray cast down,
+    :func:`curlsculpt.core.geometry.raycast.first_hit`) on the untouched target
+    ``before`` minus the same on the sculpted ``after``, each a ``(vertices, faces)``
+    pair.  NaN where either misses.
+    """
+    heights = []
+    for vertices, faces in (before, after):
+        v = as_vertices(vertices)
+        hit = first_hit(v, faces, [x, y, float(v[:, 2].max()) + 1.0], [0.0, 0.0, -1.0])
+        heights.append(np.nan if hit is None else float(hit.point[2]))
+    return float(heights[0] - heights[1])
+
+
+def surface_under(vertices: np.ndarray, faces: np.ndarray, x: float, y: float) -> np.ndarray:
+    """The highest surface point (3,) of a mesh on the vertical through (x, y): a ray cast straight down
+    (:func:`curlsculpt.core.geometry.raycast.first_hit`).  Raises ValueError, naming (x, y), on a miss."""
+    v = as_vertices(vertices)
+    hit = first_hit(v, faces, [x, y, float(v[:, 2].max()) + 1.0], [0.0, 0.0, -1.0])
+    if hit is None:
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        raise ValueError(f"the brush's path leaves the target at x={x:.4g}, y={y:.4g} (nothing below it); the "
+                         f"target spans x {lo[0]:.4g} to {hi[0]:.4g}, y {lo[1]:.4g} to {hi[1]:.4g}")
+    return hit.point
+
+
+def brush_stroke(tool: ToolSpec, R: float, depth: float, path, heights, frames: int,
+                 lift_frames: int = 0) -> list[tuple[Pose, bool]]:
+    """A brush stroke along a line on a surface, at constant depth below it.
+
+    The tool (upright) starts over ``path[0]`` with its lowest point ``1.05 R``
+    above the surface there, goes down engaged to ``depth`` below it in a
+    quarter of the frames, then moves engaged along the line with its lowest
+    point ``depth`` below the surface as it was when the stroke began
+    (``heights``), and with ``lift_frames`` > 0 goes back up disengaged.
+
+    Parameters
+    ----------
+    path : (k + 1, 2) float64, the stroke's (x, y) from its start to its end, one per moving frame
+    heights : (k + 1,) float64, the untouched surface's z under each of them
+    """
+    path = np.asarray(path, dtype=np.float64)
+    heights = np.asarray(heights, dtype=np.float64)
+    if path.ndim != 2 or path.shape[1] != 2 or heights.shape != (len(path),) or len(path) < 2:
+        raise ValueError(f"path must be (k + 1, 2) with k >= 1 and heights (k + 1,); got {path.shape}, {heights.shape}")
+    if int(lift_frames) != lift_frames or lift_frames < 0:
+        raise ValueError(f"lift_frames must be an integer >= 0, got {lift_frames!r}")
+    press = max(2, frames // 4)
+    x0, y0 = path[0]
+    z_start = heights[0] + 1.05 * R - tool.lowest
+    stroke = [(Pose([x0, y0, z]), True) for z in np.linspace(z_start, heights[0] - depth - tool.lowest, press + 1)]
+    for (x, y), h in zip(path[1:], heights[1:]):
+        stroke.append((Pose([x, y, h - depth - tool.lowest]), True))
+    last = stroke[-1][0].position
+    for k in range(1, int(lift_frames) + 1):
+        z = last[2] + (max(z_start, last[2]) - last[2]) * k / lift_frames
+        stroke.append((Pose([last[0], last[1], z]), False))
+    return stroke
+
+
+def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: int = 160,
+              depth: float | None = None, R: float | None = None, falloff: str = "paper", remesh: bool = True,
+              tool_size: float | None = None, band_detail: bool = False, remesher=None,
+              check_crossings: bool = False, max_triangles: int | None = None,
+              stroke_triangles: int | None = None, field: str | None = None,
+              mode: str = constants.DEFAULT_MODE) -> dict:
+    """The ``curlsculpt run brush`` scene: a stroke along the line ``path`` = (x0, y0, x1, y1) on the surface.
+
+    Each point of the line is put on the target's surface by a ray cast
+    straight down (:func:`surface_under`); the tool, upright, goes down
+    engaged at the start, strokes engaged with its lowest point ``depth``
+    (default: a third of its height, at most 0.15) below the surface as it
+    was when the stroke began, and is lifted disengaged at the end.  The
+    press takes a quarter of ``frames``, the line the rest, the lift a
+    further eighth.  ``mode`` as :func:`run_drag`'s.
+
+    Returns
+    -------
+    dict with the summary figures (``trail_depth`` at the middle of the line,
+    ``path``, ``depth``) and the ``session`` itself.
+    """
+    try:
+        x0, y0, x1, y1 = (float(a) for a in path)
+    except (TypeError, ValueError):
+        raise ValueError(f"path must be four numbers x0 y0 x1 y1, got {path!r}") from None
+    if not all(np.isfinite([x0, y0, x1, y1])):
+        raise ValueError(f"path must be four finite numbers, got {path!r}")
+    if int(frames) != frames or frames < 8:
+        raise ValueError(f"frames must be an integer >= 8, got {frames!r}")
+    vertices, faces = make_target(target)[:2]
+    unit = scene_unit(vertices)
+    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
+    if not (np.isfinite(depth) and depth > 0):
+        raise ValueError(f"depth must be a positive number, got {depth!r}")
+    moving = int(frames) - max(2, int(frames) // 4)
+    t = np.linspace(0.0, 1.0, moving + 1)
+    xy = np.column_stack([x0 + t * (x1 - x0), y0 + t * (y1 - y0)])
+    heights = np.array([surface_under(vertices, faces, x, y)[2] for x, y in xy])
+    stroke = brush_stroke(spec, R, depth, xy, heights, int(frames), lift_frames=max(2, int(frames) // 8))
+    # play_stroke shifts a stroke to the target's top at its aim; this one is placed already.
+    remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
+                if remesh else None)
+    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
+                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field,
+                            mode=mode)
+    stats, stopped = [], None
+    for pose, on in stroke[1:]:
+        stats.append(session.step(pose, on))
+        stopped = stopped or session.stroke_stopped
+    mid = 0.5 * (xy[0] + xy[-1])
+    return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
+            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            "scene": "brush", "unit": unit, "path": [x0, y0, x1, y1], "depth": float(depth),
+            "distance": float(np.hypot(x1 - x0, y1 - y0)),
+            "trail_depth": trail_depth((vertices, faces), (session.vertices, session.faces), *mid),
+            "session": session}
 
 
 #: The size (box diagonal) of the scene the defaults are stated for: the default earth slab's.
@@ -269,7 +396,8 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
 def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
                 slab_n: int | None = None, remesher=None, band_detail: bool = False,
                 check_crossings: bool = False, loaded=None, max_triangles: int | None = None,
-                stroke_triangles: int | None = None, at=None, field: str | None = None) -> dict:
+                stroke_triangles: int | None = None, at=None, field: str | None = None,
+                mode: str = "paper") -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
     The stroke is shifted up to the target's top.  The figures: triangles
@@ -287,7 +415,8 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
     remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
                 if remesh else None)
     session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
-                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field)
+                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field,
+                            mode=mode)
     stats, stopped = [], None
     for pose, on in stroke[1:]:
         stats.append(session.step(pose, on))
@@ -323,7 +452,7 @@ def _session_figures(session, stats, vertices, faces, stopped, check_crossings: 
             "frames": len(stats), "tris_before": int(len(faces)), "tris_after": int(len(session.faces)),
             "volume_before": float(signed_volume(vertices, faces)), "volume_after": float(session.volume),
             "drift_pct": float(session.drift_pct), "R": session.R, "falloff": session.falloff,
-            "field": session.field, "band_max": session.band_max,
+            "field": session.field, "band_max": session.band_max, "mode": session.mode,
             "remesh": session.remesher is not None,
             "engine_ms_per_frame": float(np.median(engaged)) if engaged else 0.0,
             "max_frame_ms": float(max(engaged)) if engaged else 0.0,
@@ -437,7 +566,8 @@ def _rot_y(deg: float) -> np.ndarray:
 def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "paper",
                      remesh: bool = True, band_detail: bool = False, remesher=None,
                      check_crossings: bool = False, max_triangles: int | None = None,
-                     stroke_triangles: int | None = None, field: str | None = None) -> dict:
+                     stroke_triangles: int | None = None, field: str | None = None,
+                     mode: str = "paper") -> dict:
     """Play a several-tool stroke on a target; returns its figures (those of :func:`play_stroke`).
 
     Parameters
@@ -457,7 +587,7 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
                 if remesh else None)
     session = SculptSession(vertices, faces, specs[0].sdf, frames[0][0][0], R=R, falloff=falloff,
                             remesher=remesher, check_crossings=check_crossings,
-                            field=constants.DEFAULT_FIELD if field is None else field)
+                            field=constants.DEFAULT_FIELD if field is None else field, mode=mode)
     for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
         session.add_tool(spec.sdf, pose)
     stats, stopped = [], None

@@ -93,7 +93,7 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
         out = pts.copy()
         getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, 0.0, 0.0, 0.3, kind,
                                      params, coeffs, origin, spacing, np.empty(300, np.bool_),
-                                     np.empty(300, np.int64))
+                                     np.empty(300, np.int64), np.zeros(4))
         full[name] = out
     assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
     np.testing.assert_array_equal(full["advect_frames"], full["advect_frames_serial"])

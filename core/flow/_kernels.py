@@ -11,6 +11,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS
+from curlsculpt.core.flow._carve_kernels import carve_potential, carve_window
 from curlsculpt.core.tool._kernels import _bspline_slopes, _bspline_weights6, _grid_cell
 
 #: The field's B-spline weights are their polynomials times this (one multiply
@@ -194,7 +195,7 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff, clev, delta2,
-                 kind, params, coeffs, origin, inv_sp, nx, ny, nz):
+                 kind, params, coeffs, origin, inv_sp, nx, ny, nz, carve):
     """Curl field (kx, ky, kz) at one world point for pose ``pi``.
 
     The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
@@ -210,6 +211,9 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     it saved once the spline was vector code (one more read of a grid-sized
     array per evaluation: footprint peak 250 -> 310 ns per point-substep,
     bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).
+    ``carve`` (4,) is carve mode's window ``[ramp, side, drop, blend]`` (``fields.CarveWindow``), ramp 0 for
+    none: then the field is ``chi (w u + grad w x B_g) + w grad chi x B_g`` with the carve gauge
+    ``B_g`` (:mod:`curlsculpt.core.flow._carve_kernels`), and zero behind the window.
     """
     kx = 0.0
     ky = 0.0
@@ -217,6 +221,15 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     rx = px - centres[pi, 0]
     ry = py - centres[pi, 1]
     rz = pz - centres[pi, 2]
+    ramp = carve[0]
+    chi = 1.0
+    cgx = 0.0
+    cgy = 0.0
+    cgz = 0.0
+    if ramp > 0.0:
+        chi, cgx, cgy, cgz = carve_window(rx, ry, rz, v0, v1, v2, ramp)
+        if chi == 0.0:
+            return kx, ky, kz
     valid = True
     d = 0.0
     gx = 0.0
@@ -289,9 +302,16 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
                 uxx = v0 + (w1 * rz - w2 * ry)
                 uyy = v1 + (w2 * rx - w0 * rz)
                 uzz = v2 + (w0 * ry - w1 * rx)
-                kx = wt * uxx + dws * (hy * bbz - hz * bby)
-                ky = wt * uyy + dws * (hz * bbx - hx * bbz)
-                kz = wt * uzz + dws * (hx * bby - hy * bbx)
+                if ramp > 0.0:
+                    cbx, cby, cbz = carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, rots[pi, 2], rots[pi, 5],
+                                                    rots[pi, 8], carve[3], carve[1], carve[2])
+                    kx = chi * (wt * uxx + dws * (hy * cbz - hz * cby)) + wt * (cgy * cbz - cgz * cby)
+                    ky = chi * (wt * uyy + dws * (hz * cbx - hx * cbz)) + wt * (cgz * cbx - cgx * cbz)
+                    kz = chi * (wt * uzz + dws * (hx * cby - hy * cbx)) + wt * (cgx * cby - cgy * cbx)
+                else:
+                    kx = wt * uxx + dws * (hy * bbz - hz * bby)
+                    ky = wt * uyy + dws * (hz * bbx - hx * bbz)
+                    kz = wt * uzz + dws * (hx * bby - hy * bbx)
     elif valid and ad < R and d < R:
         sr = ad * inv_r
         q = 1.0 - sr
@@ -305,13 +325,20 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         uxx = v0 + (w1 * rz - w2 * ry)
         uyy = v1 + (w2 * rx - w0 * rz)
         uzz = v2 + (w0 * ry - w1 * rx)
-        r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
-        bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
-        bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
-        bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
-        kx = wt * uxx + dwt * (gy * bbz - gz * bby)
-        ky = wt * uyy + dwt * (gz * bbx - gx * bbz)
-        kz = wt * uzz + dwt * (gx * bby - gy * bbx)
+        if ramp > 0.0:
+            cbx, cby, cbz = carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, rots[pi, 2], rots[pi, 5],
+                                            rots[pi, 8], carve[3], carve[1], carve[2])
+            kx = chi * (wt * uxx + dwt * (gy * cbz - gz * cby)) + wt * (cgy * cbz - cgz * cby)
+            ky = chi * (wt * uyy + dwt * (gz * cbx - gx * cbz)) + wt * (cgz * cbx - cgx * cbz)
+            kz = chi * (wt * uzz + dwt * (gx * cby - gy * cbx)) + wt * (cgx * cby - cgy * cbx)
+        else:
+            r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+            bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
+            bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
+            bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
+            kx = wt * uxx + dwt * (gy * bbz - gz * bby)
+            ky = wt * uyy + dwt * (gz * bbx - gx * bbz)
+            kz = wt * uzz + dwt * (gx * bby - gy * bbx)
     return kx, ky, kz
 
 
@@ -327,7 +354,7 @@ def _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing):
+def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, carve):
     """The field at many points for one pose (rot: (9,) row-major)."""
     out = np.zeros_like(points)
     clev = _lever_coefficient(kappa2, delta2, rho, v[0], v[1], v[2], w[0], w[1], w[2])
@@ -337,7 +364,7 @@ def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, para
     for i in range(points.shape[0]):
         kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
                                   v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff, clev, delta2,
-                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz)
+                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz, carve)
         out[i, 0] = kx
         out[i, 1] = ky
         out[i, 2] = kz
@@ -346,7 +373,7 @@ def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, para
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                   R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
+                   R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]``, in place (see :func:`advect_frames`).
 
     Each branch inlines the loop over the points with a constant tool
@@ -358,15 +385,15 @@ def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fb
     """
     if kind == 0:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, kappa2, delta2, rho, 0, params, coeffs, origin, spacing, changed, work)
+                    R, falloff, kappa2, delta2, rho, 0, params, coeffs, origin, spacing, changed, work, carve)
     else:
         _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, kappa2, delta2, rho, 1, params, coeffs, origin, spacing, changed, work)
+                    R, falloff, kappa2, delta2, rho, 1, params, coeffs, origin, spacing, changed, work, carve)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
+                R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
     """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]`` (inlined into :func:`_advect_points`).
 
     ``work[k]`` receives the substeps integrated for point k: frames whose
@@ -418,7 +445,7 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
                         px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
                     kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
                                               inv_r, falloff, clev, delta2, kind, params, coeffs, origin,
-                                              inv_sp, nx, ny, nz)
+                                              inv_sp, nx, ny, nz, carve)
                     sx += wgt * kx
                     sy += wgt * ky
                     sz += wgt * kz
@@ -439,7 +466,7 @@ _CHUNK = 64
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
+                  R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
     """Advect ``points[index]`` in place through recorded frames f0..f1-1.
 
     ``changed`` (k,) bool receives whether each point moved at all,
@@ -450,15 +477,15 @@ def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, cen
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
         _advect_points(points, index, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, pose_off, substeps,
                        fv, fw, fbound, centres, rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs,
-                       origin, spacing, changed, work)
+                       origin, spacing, changed, work, carve)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work):
+                         R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
     """:func:`advect_frames` on one thread, for small batches."""
     _advect_points(points, index, 0, index.shape[0], f0, f1, pose_off, substeps, fv, fw, fbound, centres,
-                   rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work)
+                   rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve)
 
 
 @nb.njit(**NUMBA_FLAGS)

@@ -22,6 +22,16 @@ It is still a curl, so ``div V = 0``; on the tool's surface ``s = 0``,
 exactly, and ``V = 0`` where ``d >= R(x)`` (docs/method.md, "The lever
 band").
 
+With a :class:`CarveWindow` (carve mode) the potential is windowed to the
+tool's leading side and written in a gauge that sends the window's return
+flow into the tool from above (docs/method.md, "Carve mode"):
+
+    V(x) = curl(chi w B_g) = chi (w u + grad w x B_g) + w grad chi x B_g,
+
+``chi = S(1 + (r . v_hat) / L)`` (S the C2 quintic step), ``B_g = v x M (r + h e) - 1/2 |r|^2 omega``
+with ``curl B_g = u``.  Still a curl, so ``div V = 0``; where ``chi = 1`` (ahead of the plane through
+the pivot across the motion) ``V . n = u . n`` on the tool; behind the ramp ``V = 0``.
+
 These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
 numba versions that the engine runs and the tests compare against these.
 """
@@ -82,6 +92,154 @@ class LeverBand:
         if delta2 <= 0.0:
             return 0.0, 0.0
         return float(self.slope) ** 2, delta2
+
+
+@dataclass(frozen=True)
+class CarveWindow:
+    """Carve mode: the field pushes on the tool's leading side and leaves the trailing side where it is.
+
+    The tool's potential is multiplied by a window ``chi(x)``: 1 ahead of the
+    plane through the pivot across the motion (``r . v_hat >= 0``), 0 from
+    ``ramp`` behind it, the C2 quintic ``6 t^5 - 15 t^4 + 10 t^3`` between.
+    The potential is taken in the gauge
+
+        B_g = v x M (r + drop e) - 1/2 |r|^2 omega,
+        M = 1/2 (I - v_hat v_hat^T) + (1/2 - side) (p p^T - q q^T),
+        p = e - (e . v_hat) v_hat,   q = v_hat x p,
+
+    (``curl B_g = u`` for any ``side`` and ``drop``: ``tr M = 1``, ``M v = 0``), with ``e`` the
+    tool's own up (the third column of its rotation).  Ahead of the tool the slip then lifts the
+    material it displaces (share ``1 - side``) and puts it aside (share ``side``) about the line
+    ``drop`` below the pivot, and the window's return flow ``w grad chi x B_g = -w chi' |v| M (r +
+    drop e)`` (a translation) runs down towards that line: it leaves the tool's underside, the groove's
+    floor, where ``side < 1/3``, and enters the tool from above, where a carving tool has air
+    (docs/method.md, "Carve mode").  A turn in place (``v = 0``) has no leading side: it is the
+    paper's field.
+
+    Parameters
+    ----------
+    ramp : float, L (scene units, > 0): how far behind the pivot's plane the window falls to 0
+    side : float, in [0, 1/2]: the share of the lifted material put aside
+    drop : float, h (scene units, >= 0): how far below the pivot (along the tool's -z) the line lies
+    """
+
+    ramp: float
+    side: float = constants.CARVE_SIDE_SHARE
+    drop: float = 0.0
+    blend: float | None = None
+
+    def __post_init__(self):
+        def real(value):
+            return isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value)
+        if not (real(self.ramp) and self.ramp > 0):
+            raise ValueError(f"carve ramp must be a positive finite length, got {self.ramp!r}")
+        if not (real(self.side) and 0.0 <= self.side <= 1.0):
+            raise ValueError(f"carve side share must be in [0, 1], got {self.side!r}")
+        if not (real(self.drop) and self.drop >= 0):
+            raise ValueError(f"carve drop must be a finite length >= 0, got {self.drop!r}")
+        if self.blend is None:
+            object.__setattr__(self, "blend", float(self.ramp))
+        if not (real(self.blend) and self.blend > 0):
+            raise ValueError(f"carve blend must be a positive finite length, got {self.blend!r}")
+
+    def kernel_args(self) -> np.ndarray:
+        """``[ramp, side, drop, blend]`` (4,) float64, as the kernels take it."""
+        return np.array([float(self.ramp), float(self.side), float(self.drop), float(self.blend)])
+
+
+def carve_drop(sdf) -> float:
+    """How far a tool reaches below its pivot along its own -z (scene units, >= 0): carve mode's ``drop``.
+
+    The sphere's radius; for a distance grid, the lowest grid node inside the tool (to a cell).
+    """
+    if hasattr(sdf, "radius"):
+        return float(sdf.radius)
+    coeffs = getattr(sdf, "coeffs", None)
+    if coeffs is None:
+        raise TypeError(f"carve_drop needs a SphereSDF or SignedDistanceGrid, got {type(sdf).__name__}")
+    nx, ny, nz = coeffs.shape
+    axes = [sdf.origin[a] + sdf.spacing * np.arange(1, n - 2) for a, n in enumerate((nx, ny, nz))]
+    best = 0.0
+    for z in axes[2]:                                # bottom up: the first layer inside the tool
+        x, y = np.meshgrid(axes[0], axes[1], indexing="ij")
+        d, _ = sdf.evaluate(np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)]))
+        if (d < 0).any():
+            best = max(0.0, -float(z))
+            break
+    return best
+
+
+#: What the kernels take for "no carve window" (the paper's and the lever band's field).
+NO_CARVE = np.zeros(4)
+
+
+def carve_kernel_args(carve: CarveWindow | None) -> np.ndarray:
+    """The window's kernel arguments (3,); :data:`NO_CARVE` (ramp 0) for None."""
+    if carve is None:
+        return NO_CARVE
+    if not isinstance(carve, CarveWindow):
+        raise TypeError(f"carve must be a CarveWindow or None, got {type(carve).__name__}")
+    return carve.kernel_args()
+
+
+def carve_window(r, velocity, ramp: float):
+    """The window ``chi`` (n,) and its gradient (n, 3) at offsets ``r`` (n, 3) from the pivot.
+
+    1 where ``r . v_hat >= 0``, 0 where ``r . v_hat <= -ramp``; 1 everywhere (gradient 0)
+    when the pivot does not move.
+    """
+    r = np.asarray(r, dtype=np.float64)
+    velocity = np.asarray(velocity, dtype=np.float64)
+    speed = float(np.linalg.norm(velocity))
+    if speed == 0.0:
+        return np.ones(len(r)), np.zeros_like(r)
+    vh = velocity / speed
+    t = np.clip((r @ vh + ramp) / ramp, 0.0, 1.0)
+    chi = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+    dchi = 30.0 * t * t * (1.0 - t) * (1.0 - t) / ramp
+    return chi, dchi[:, None] * vh
+
+
+def _carve_matrix(vh, up, side: float) -> np.ndarray:
+    """``M = 1/2 (I - v_hat v_hat^T) + (1/2 - side) (p p^T - q q^T)`` (3, 3), ``p = e - (e . v_hat) v_hat``,
+    ``q = v_hat x p``: ``tr M = 1`` and ``M v_hat = 0``, so ``curl (v x M r) = v``.  ``side = 1``: about the
+    plane through the motion and the up (``v x M r`` pushes sideways); ``side = 0``: about the plane through
+    the motion across the up (it pushes up and down); 1/2: about the line of motion."""
+    p = up - (up @ vh) * vh
+    q = np.cross(vh, p)
+    return 0.5 * (np.eye(3) - np.outer(vh, vh)) + (0.5 - side) * (np.outer(p, p) - np.outer(q, q))
+
+
+def _cross_matrix(v) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: float) -> np.ndarray:
+    """The carve gauge of the rigid potential, ``B_g`` (n, 3) (:class:`CarveWindow`); ``curl B_g = u``.
+
+    ``B_g = B_f + grad(lam phi) - 1/2 |r|^2 omega``: ``B_f = v x M_side r`` ahead of the pivot's plane
+    (``lam = 0`` from ``r . v_hat >= blend``), ``B_e = B_f + grad phi = v x M_0 (r + drop e)`` behind it
+    (``lam = 1`` for ``r . v_hat <= 0``), ``lam`` the C2 quintic step between.  ``up`` (3,) is the
+    tool's unit up (world frame); with ``velocity = 0`` this is ``potential_B``.
+    """
+    r = np.asarray(r, dtype=np.float64)
+    velocity, omega, up = (np.asarray(a, dtype=np.float64) for a in (velocity, omega, up))
+    speed = float(np.linalg.norm(velocity))
+    if speed == 0.0:
+        return potential_B(r, velocity, omega)
+    vh = velocity / speed
+    mf, me = _carve_matrix(vh, up, side), _carve_matrix(vh, up, 0.0)
+    vx = _cross_matrix(velocity)
+    bf = r @ (vx @ mf).T
+    c = vx @ me @ (drop * up)
+    be = r @ (vx @ me).T + c
+    k = vx @ (me - mf)                                # symmetric: v x N r is a gradient
+    phi = 0.5 * np.einsum("ij,ij->i", r @ k.T, r) + r @ c
+    t = np.clip(1.0 - (r @ vh) / blend, 0.0, 1.0)
+    lam = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+    dlam = -30.0 * t * t * (1.0 - t) * (1.0 - t) / blend
+    B = bf + lam[:, None] * (be - bf) + (phi * dlam)[:, None] * vh
+    return B - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
 
 
 def lever_kernel_args(lever: LeverBand | None, R: float) -> tuple[float, float]:
@@ -179,7 +337,8 @@ def falloff_weight(d: np.ndarray, R: float, falloff: str = constants.DEFAULT_FAL
 
 
 def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
-               falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None) -> np.ndarray:
+               falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None,
+               carve: CarveWindow | None = None) -> np.ndarray:
     """Velocity of the curl field at world points for one tool pose.
 
     Parameters
@@ -192,6 +351,7 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     sdf : SphereSDF or SignedDistanceGrid, in the tool frame
     R : float, band radius (with ``lever``: at the pivot)
     lever : LeverBand, optional: the band widens with the lever (module docstring)
+    carve : CarveWindow, optional: carve mode, the potential windowed to the leading side
 
     Returns
     -------
@@ -203,25 +363,31 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     grad = g_local @ rotation.T
     u = velocity + np.cross(omega, r)
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
+    chi, gchi, Bg = np.ones(len(r)), np.zeros_like(r), B
+    if carve_kernel_args(carve)[0] > 0.0:
+        chi, gchi = carve_window(r, velocity, carve.ramp)
+        Bg = carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop)
     finite = np.isfinite(d)
     d = np.where(finite, d, np.inf)
     if lever_kernel_args(lever, R)[0] == 0.0:
         w, dw = falloff_weight(d, R, falloff)
-        V = w[:, None] * u + dw[:, None] * np.cross(grad, B)
+        V = chi[:, None] * (w[:, None] * u + dw[:, None] * np.cross(grad, Bg)) + w[:, None] * np.cross(gchi, Bg)
     else:
         # w(s), s = d / R(x): falloff_weight at unit band gives w(s) and dw/ds.
         Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
         s = d / Rx
         w, dws = falloff_weight(s, 1.0, falloff)
         grad_s = (grad - np.where(np.isfinite(s), s, 0.0)[:, None] * gR) / Rx[:, None]
-        V = w[:, None] * u + dws[:, None] * np.cross(grad_s, B)
+        V = chi[:, None] * (w[:, None] * u + dws[:, None] * np.cross(grad_s, Bg)) + w[:, None] * np.cross(gchi, Bg)
     V[~finite] = 0.0
     return V
 
 
 def potential(points, centre, rotation, velocity, omega, sdf, R: float,
-              falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None) -> np.ndarray:
-    """The windowed vector potential ``w(d) B`` (``w(d / R(x)) B`` with ``lever``) whose curl is :func:`tool_field`.
+              falloff: str = constants.DEFAULT_FALLOFF, lever: LeverBand | None = None,
+              carve: CarveWindow | None = None) -> np.ndarray:
+    """The windowed vector potential ``w(d) B`` (``w(d / R(x)) B`` with ``lever``; ``chi w B_g`` with
+    ``carve``) whose curl is :func:`tool_field`.
 
     Returns
     -------
@@ -236,6 +402,9 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
         w, _ = falloff_weight(d, R, falloff)
     else:
         w, _ = falloff_weight(d / band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)[0], 1.0, falloff)
+    if carve_kernel_args(carve)[0] > 0.0:
+        chi, _ = carve_window(r, velocity, carve.ramp)
+        B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop)
     return w[:, None] * B
 
 

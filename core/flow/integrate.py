@@ -13,7 +13,8 @@ import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.flow import _kernels as _flow_kernels
-from curlsculpt.core.flow.fields import LeverBand, falloff_code, lever_kernel_args, tool_field
+from curlsculpt.core.flow.fields import (CarveWindow, LeverBand, carve_kernel_args, falloff_code, lever_kernel_args,
+                                         tool_field)
 from curlsculpt.core.flow.motion import FramePlan, Recording
 
 
@@ -63,7 +64,7 @@ _CHOICES = {True: _ThreadChoice(), False: _ThreadChoice()}
 
 
 def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "paper",
-                     lever: LeverBand | None = None) -> np.ndarray:
+                     lever: LeverBand | None = None, carve: CarveWindow | None = None) -> np.ndarray:
     """Plain numpy RK4 through one frame (the reference of :func:`advect`).
 
     Parameters
@@ -83,17 +84,17 @@ def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "pap
     for s in range(plan.substeps):
         c0, c1, c2 = plan.centres[2 * s:2 * s + 3]
         q0, q1, q2 = plan.rotations[2 * s:2 * s + 3]
-        k1 = tool_field(y, c0, q0, v, w, sdf, R, falloff, lever)
-        k2 = tool_field(y + 0.5 * h * k1, c1, q1, v, w, sdf, R, falloff, lever)
-        k3 = tool_field(y + 0.5 * h * k2, c1, q1, v, w, sdf, R, falloff, lever)
-        k4 = tool_field(y + h * k3, c2, q2, v, w, sdf, R, falloff, lever)
+        k1 = tool_field(y, c0, q0, v, w, sdf, R, falloff, lever, carve)
+        k2 = tool_field(y + 0.5 * h * k1, c1, q1, v, w, sdf, R, falloff, lever, carve)
+        k3 = tool_field(y + 0.5 * h * k2, c1, q1, v, w, sdf, R, falloff, lever, carve)
+        k4 = tool_field(y + h * k3, c2, q2, v, w, sdf, R, falloff, lever, carve)
         y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     x[live] = y
     return x
 
 
 def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str = "paper",
-          lever: LeverBand | None = None) -> np.ndarray:
+          lever: LeverBand | None = None, carve: CarveWindow | None = None) -> np.ndarray:
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
@@ -101,12 +102,13 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
                                     np.asarray(centre, np.float64), rot,
                                     np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
                                     float(R), falloff_code(falloff), *lever_kernel_args(lever, R),
-                                    float(sdf.bounding_radius), kind, params, coeffs, origin, spacing)
+                                    float(sdf.bounding_radius), kind, params, coeffs, origin, spacing,
+                                    carve_kernel_args(carve))
 
 
 def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
                     stop: int, sdf, R: float, falloff: str = "paper", return_work: bool = False,
-                    lever: LeverBand | None = None):
+                    lever: LeverBand | None = None, carve: CarveWindow | None = None):
     """Advect ``points[index]`` in place through recorded frames ``first..stop-1``.
 
     This one fused kernel serves both the live frame (one frame, the
@@ -122,6 +124,8 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     index : (k,) int64, rows of ``points`` to advect
     lever : LeverBand, optional: the band widens with the lever (``fields.LeverBand``);
         None is the paper's band of one thickness R
+    carve : CarveWindow, optional: carve mode, the field windowed to the tool's leading side
+        (``fields.CarveWindow``); None is the paper's field
 
     Returns
     -------
@@ -132,6 +136,7 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     """
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     kappa2, delta2 = lever_kernel_args(lever, R)
+    carve_args = carve_kernel_args(carve)
     off, sub, v, w, b, c, r = recording.arrays()
     index = np.ascontiguousarray(index, dtype=np.int64)
     first, stop = int(first), int(stop)
@@ -157,17 +162,17 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     t0 = time.perf_counter()
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
            falloff_code(falloff), kappa2, delta2, float(sdf.bounding_radius), kind, params, coeffs, origin, spacing,
-           changed, done)
+           changed, done, carve_args)
     if choice is not None:
         choice.note(parallel, time.perf_counter() - t0, work)
     return (changed, int(done.sum())) if return_work else changed
 
 
 def advect(points, plan: FramePlan, sdf, R: float, falloff: str = "paper",
-           lever: LeverBand | None = None) -> np.ndarray:
+           lever: LeverBand | None = None, carve: CarveWindow | None = None) -> np.ndarray:
     """Numba RK4 through one frame for all ``points``; returns new positions (n, 3)."""
     rec = Recording()
     rec.append(plan)
     out = np.array(points, dtype=np.float64, order="C")
-    advect_recorded(out, np.arange(len(out), dtype=np.int64), rec, 0, 1, sdf, R, falloff, lever=lever)
+    advect_recorded(out, np.arange(len(out), dtype=np.int64), rec, 0, 1, sdf, R, falloff, lever=lever, carve=carve)
     return out

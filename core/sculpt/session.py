@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.flow.fields import LeverBand, lever_kernel_args
+from curlsculpt.core.flow.fields import CarveWindow, LeverBand, carve_drop, lever_kernel_args
 from curlsculpt.core.flow.integrate import advect_recorded
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
@@ -96,6 +96,12 @@ class SculptSession:
         The lever band's widest (scene units); by default
         ``constants.LEVER_BAND_RATIO`` times R, at most the tool's
         ``max_band``.  Ignored by the paper field.
+    mode : str
+        ``"paper"`` (default here): the field carries what the tool
+        displaces round to its back; ``"carve"``: the field is windowed to
+        the tool's leading side (:class:`curlsculpt.core.flow.fields.CarveWindow`),
+        it pushes but does not pull, so a drag leaves a groove (docs/method.md,
+        "Carve mode").  Either band (``field``) serves either mode.
     substep_fraction : float
         A substep moves a tool surface point by at most this fraction of R.
     remesher : object, optional
@@ -117,7 +123,7 @@ class SculptSession:
                  falloff: str = constants.DEFAULT_FALLOFF,
                  substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None,
                  check_crossings: bool = False, field: str = constants.DEFAULT_FIELD,
-                 band_max: float | None = None):
+                 band_max: float | None = None, mode: str = "paper"):
         vertices = as_vertices(vertices, "target vertices")
         faces = as_faces(faces, len(vertices), "target faces")
         require_closed_manifold(vertices, faces, "target")
@@ -135,6 +141,8 @@ class SculptSession:
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         if field not in constants.FIELDS:
             raise ValueError(f"field must be one of {list(constants.FIELDS)}, got {field!r}")
+        if mode not in constants.MODES:
+            raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
         if band_max is not None and not (isinstance(band_max, (int, float, np.integer, np.floating))
                                          and np.isfinite(band_max) and band_max > 0):
             raise ValueError(f"band_max must be a positive length or None, got {band_max!r}")
@@ -153,6 +161,9 @@ class SculptSession:
         #: The tools' signed distances, their poses and their recordings
         #: (tool 0 is the one given here; :meth:`add_tool` adds more).
         self.tools = [tool]
+        #: ``"paper"`` or ``"carve"`` (the class docstring) and each tool's carve window (None: paper).
+        self.mode = mode
+        self.carves = [self._carve_window(tool)]
         self.poses = [pose]
         self.recordings = [Recording()]
         #: The tool the per-tool methods act on (:attr:`tool`, :attr:`pose`,
@@ -198,6 +209,13 @@ class SculptSession:
     def band_max(self) -> float:
         """The widest the band gets (scene units): the lever band's ``band_max``, R for the paper's field."""
         return self.R if self.lever is None else self.lever.reach(self.R)
+
+    def _carve_window(self, tool) -> CarveWindow | None:
+        """Carve mode's window for ``tool`` (its ramp from R, its drop from the tool's reach down); None in paper mode."""
+        if self.mode != "carve":
+            return None
+        return CarveWindow(constants.CARVE_RAMP_RATIO * self.R, constants.CARVE_SIDE_SHARE,
+                           carve_drop(tool) + constants.CARVE_DROP_BAND * self.R, constants.CARVE_BLEND_RATIO * self.R)
 
     @property
     def lever_args(self) -> tuple[float, float]:
@@ -248,6 +266,7 @@ class SculptSession:
             raise ValueError(f"the field's band ({self.band_max:g}) exceeds what the new tool's distance grid supports "
                              f"({tool.max_band:g}); rebuild its grid with a larger max_band")
         self.tools.append(tool)
+        self.carves.append(self._carve_window(tool))
         self.poses.append(pose)
         self.recordings.append(Recording())
         self._engaged_before.append(False)
@@ -523,7 +542,8 @@ class SculptSession:
         t2 = time.perf_counter()
         add("cull", 1e3 * (t2 - t1))
         changed, advect_work = advect_recorded(self.vertices, index, rec, k, k + 1,
-                                               tool, self.R, self.falloff, return_work=True, lever=self.lever)
+                                               tool, self.R, self.falloff, return_work=True, lever=self.lever,
+                                               carve=self.carves[t])
         add("advect", 1e3 * (time.perf_counter() - t2))
         sums["advect_work"] += advect_work
         sums["advected"] += len(index)
@@ -924,9 +944,9 @@ class SculptSession:
         if len(self.tools) == 1:
             rec = self.recordings[0]
             return advect_recorded(pts, index, rec, 0, rec.n_frames, self.tools[0], self.R, self.falloff,
-                                   return_work=True, lever=self.lever)[1]
+                                   return_work=True, lever=self.lever, carve=self.carves[0])[1]
         work = 0
         for t, first, stop in self._runs:
             work += advect_recorded(pts, index, self.recordings[t], first, stop, self.tools[t], self.R,
-                                    self.falloff, return_work=True, lever=self.lever)[1]
+                                    self.falloff, return_work=True, lever=self.lever, carve=self.carves[t])[1]
         return work

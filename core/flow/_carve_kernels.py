@@ -1,0 +1,90 @@
+"""numba pieces of carve mode (:class:`curlsculpt.core.flow.fields.CarveWindow`): the window on the tool's
+leading side and the carve gauge of the rigid potential, inlined into the field kernel
+(:func:`curlsculpt.core.flow._kernels._field_point`).  Private: they check nothing.  Their numpy
+references are :func:`curlsculpt.core.flow.fields.carve_window` and
+:func:`curlsculpt.core.flow.fields.carve_potential`.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from curlsculpt.core.constants import NUMBA_FLAGS
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def carve_window(rx, ry, rz, v0, v1, v2, ramp):
+    """``(chi, d chi/dx, d chi/dy, d chi/dz)`` at offset r from the pivot: 1 ahead of the plane through
+    the pivot across v, 0 from ``ramp`` behind it, the C2 quintic between; (1, 0, 0, 0) when v = 0."""
+    speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if speed == 0.0:
+        return 1.0, 0.0, 0.0, 0.0
+    inv = 1.0 / speed
+    hx = v0 * inv
+    hy = v1 * inv
+    hz = v2 * inv
+    t = (rx * hx + ry * hy + rz * hz + ramp) / ramp
+    if t >= 1.0:
+        return 1.0, 0.0, 0.0, 0.0
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    chi = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+    dchi = 30.0 * t * t * (1.0 - t) * (1.0 - t) / ramp
+    return chi, dchi * hx, dchi * hy, dchi * hz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _apply_m(ax, ay, az, hx, hy, hz, px, py, pz, qx, qy, qz, c):
+    """``M a`` for ``M = 1/2 (I - h h^T) + c (p p^T - q q^T)`` (``c = 1/2 - side``)."""
+    ah = ax * hx + ay * hy + az * hz
+    ap = c * (ax * px + ay * py + az * pz)
+    aq = c * (ax * qx + ay * qy + az * qz)
+    return (0.5 * (ax - ah * hx) + (ap * px - aq * qx), 0.5 * (ay - ah * hy) + (ap * py - aq * qy),
+            0.5 * (az - ah * hz) + (ap * pz - aq * qz))
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, ex, ey, ez, blend, side, drop):
+    """``B_g`` (3 floats), the carve gauge (``curl B_g = u``) about the tool's up ``e``
+    (``fields.carve_potential``); the paper's ``B`` when v = 0."""
+    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+    speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if speed == 0.0:
+        return (0.5 * (v1 * rz - v2 * ry) - r2h * w0, 0.5 * (v2 * rx - v0 * rz) - r2h * w1,
+                0.5 * (v0 * ry - v1 * rx) - r2h * w2)
+    inv = 1.0 / speed
+    hx = v0 * inv
+    hy = v1 * inv
+    hz = v2 * inv
+    eh = ex * hx + ey * hy + ez * hz
+    px = ex - eh * hx
+    py = ey - eh * hy
+    pz = ez - eh * hz
+    qx = hy * pz - hz * py
+    qy = hz * px - hx * pz
+    qz = hx * py - hy * px
+    fx, fy, fz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5 - side)
+    gx, gy, gz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
+    dx, dy, dz = _apply_m(drop * ex, drop * ey, drop * ez, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
+    bfx = v1 * fz - v2 * fy                       # B_f = v x M_side r
+    bfy = v2 * fx - v0 * fz
+    bfz = v0 * fy - v1 * fx
+    bex = v1 * gz - v2 * gy                       # v x M_0 r
+    bey = v2 * gx - v0 * gz
+    bez = v0 * gy - v1 * gx
+    cx = v1 * dz - v2 * dy                        # v x M_0 (drop e)
+    cy = v2 * dx - v0 * dz
+    cz = v0 * dy - v1 * dx
+    t = 1.0 - (rx * hx + ry * hy + rz * hz) / blend
+    lam = 0.0
+    dlam = 0.0
+    if t >= 1.0:
+        lam = 1.0
+    elif t > 0.0:
+        lam = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+        dlam = -30.0 * t * t * (1.0 - t) * (1.0 - t) / blend
+    # phi = 1/2 r . (v x (M_0 - M_side) r) + r . c, grad phi = B_e - B_f
+    phi = 0.5 * (rx * (bex - bfx) + ry * (bey - bfy) + rz * (bez - bfz)) + (rx * cx + ry * cy + rz * cz)
+    pd = phi * dlam
+    return (bfx + lam * (bex + cx - bfx) + pd * hx - r2h * w0, bfy + lam * (bey + cy - bfy) + pd * hy - r2h * w1,
+            bfz + lam * (bez + cz - bfz) + pd * hz - r2h * w2)

@@ -1,0 +1,193 @@
+"""Carve mode (docs/method.md, "Carve mode"): the field windowed to the tool's leading side.
+
+V = curl(chi w B_g): divergence-free, V . n = u . n on the leading side, zero behind the
+window, B_g a gauge of the rigid potential (curl B_g = u), the numba kernels against the numpy
+reference, and what a session in carve mode does (a groove, volume, the print kept).
+"""
+import numpy as np
+import pytest
+
+from curlsculpt.core import constants
+from curlsculpt.core.flow import fields, integrate
+from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.tool.sdf import SphereSDF
+
+R = 0.1
+CENTRE = np.array([0.1, -0.05, 0.2])
+ROT = rotation_matrix([1.0, 2.0, 0.5], 0.7)
+VEL = np.array([0.02, -0.01, -0.03])
+OMEGA = np.array([0.05, 0.1, -0.08])
+CARVE = fields.CarveWindow(ramp=0.2, side=0.5, drop=0.3, blend=0.3)
+
+
+def shell_points(n, rng, radius=0.3, lo=-0.1, hi=0.1):
+    u = rng.normal(size=(n, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    return CENTRE + u * (radius + rng.uniform(lo, hi, n))[:, None]
+
+
+def jacobian(points, sdf, carve, lever=None, eps=1e-6, motion=(VEL, OMEGA)):
+    v, w = motion
+    cols = []
+    for e in np.eye(3):
+        vp = fields.tool_field(points + eps * e, CENTRE, ROT, v, w, sdf, R, "paper", lever, carve)
+        vm = fields.tool_field(points - eps * e, CENTRE, ROT, v, w, sdf, R, "paper", lever, carve)
+        cols.append((vp - vm) / (2 * eps))
+    return np.stack(cols, axis=2)
+
+
+def curl(fn, points, eps=1e-6):
+    d = np.stack([(fn(points + eps * e) - fn(points - eps * e)) / (2 * eps) for e in np.eye(3)], axis=2)
+    return np.stack([d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], axis=1)
+
+
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_carve_field_divergence_vanishes(lever):
+    rng = np.random.default_rng(20)
+    p = shell_points(6000, rng)
+    J = jacobian(p, SphereSDF(0.3), CARVE, lever)
+    div = np.trace(J, axis1=1, axis2=2)
+    scale = np.linalg.norm(J, axis=(1, 2)).max()
+    assert scale > 0.1
+    assert np.abs(div).max() <= 1e-6 * scale
+
+
+def test_carve_field_divergence_vanishes_for_mesh_tool_grid(ico_grid):
+    rng = np.random.default_rng(21)
+    local = rng.uniform(-0.4, 0.4, size=(60000, 3))
+    d, _ = ico_grid.evaluate(local)
+    local = local[(np.abs(d) > 0.005) & (np.abs(d) < 0.095)][:6000]
+    p = CENTRE + local @ ROT.T
+    J = jacobian(p, ico_grid, CARVE, eps=1e-7)
+    div = np.trace(J, axis1=1, axis2=2)
+    scale = np.linalg.norm(J, axis=(1, 2)).max()
+    assert scale > 0.1
+    assert np.abs(div).max() <= 1e-4 * scale
+
+
+def test_carve_gauge_has_the_rigid_velocity_as_its_curl():
+    rng = np.random.default_rng(22)
+    r = rng.normal(scale=0.3, size=(3000, 3))
+    for side in (0.0, 0.5, 1.0):
+        for motion in ((VEL, OMEGA), (np.array([0.0, 0.0, -0.02]), np.zeros(3))):   # any motion, and a press
+            v, w = motion
+            got = curl(lambda x: fields.carve_potential(x, v, w, ROT[:, 2], 0.3, side, 0.35), r)
+            np.testing.assert_allclose(got, v + np.cross(w, r), rtol=0, atol=1e-8)
+
+
+def test_carve_field_is_the_curl_of_its_windowed_potential():
+    rng = np.random.default_rng(23)
+    p = shell_points(2000, rng, lo=0.005, hi=0.095)
+    sdf = SphereSDF(0.3)
+    got = curl(lambda x: fields.potential(x, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=CARVE), p)
+    np.testing.assert_allclose(got, fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=CARVE),
+                               rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_carve_normal_velocity_is_the_tools_on_the_leading_side_and_zero_behind_the_window(lever):
+    rng = np.random.default_rng(24)
+    n = rng.normal(size=(20000, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    x = CENTRE + 0.3 * n
+    V = fields.tool_field(x, CENTRE, ROT, VEL, OMEGA, SphereSDF(0.3), R, "paper", lever, CARVE)
+    u = VEL + np.cross(OMEGA, x - CENTRE)
+    xi = (x - CENTRE) @ (VEL / np.linalg.norm(VEL))
+    lead = xi >= 0.0
+    assert lead.sum() > 5000
+    np.testing.assert_allclose((V * n).sum(axis=1)[lead], (u * n).sum(axis=1)[lead], rtol=0, atol=1e-13)
+    behind = xi <= -CARVE.ramp
+    assert behind.sum() > 1000
+    assert np.abs(V[behind]).max() == 0.0
+
+
+def test_carve_without_motion_of_the_pivot_is_the_papers_field():
+    """A turn in place has no leading side: the paper's field, to rounding."""
+    rng = np.random.default_rng(25)
+    p = shell_points(3000, rng)
+    still = np.zeros(3)
+    carve = fields.tool_field(p, CENTRE, ROT, still, OMEGA, SphereSDF(0.3), R, carve=CARVE)
+    paper = fields.tool_field(p, CENTRE, ROT, still, OMEGA, SphereSDF(0.3), R)
+    np.testing.assert_allclose(carve, paper, rtol=0, atol=1e-15)
+
+
+def test_carve_window_is_a_c2_step_behind_the_pivots_plane():
+    r = np.column_stack([np.linspace(-0.3, 0.1, 401), np.zeros(401), np.zeros(401)])
+    chi, grad = fields.carve_window(r, np.array([0.5, 0.0, 0.0]), 0.2)
+    x = r[:, 0]
+    assert (chi[x >= 0] == 1.0).all() and (chi[x <= -0.2] == 0.0).all()
+    assert np.all(np.diff(chi) >= 0)
+    np.testing.assert_allclose(grad[1:-1, 0], np.gradient(chi, x)[1:-1], atol=2e-3)
+    assert np.abs(grad[:, 1:]).max() == 0.0
+
+
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_numba_carve_field_matches_numpy_reference(ico_grid, lever):
+    rng = np.random.default_rng(26)
+    for sdf in (SphereSDF(0.3), ico_grid):
+        p = shell_points(4000, rng, lo=-0.12, hi=0.12)
+        ref = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, CARVE)
+        got = integrate.field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, CARVE)
+        assert np.abs(ref).max() > 0.01
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+def test_carve_advection_matches_the_numpy_reference():
+    from curlsculpt.core.flow.motion import plan_frame
+    rng = np.random.default_rng(27)
+    sdf = SphereSDF(0.3)
+    plan = plan_frame(Pose([0.0, 0.0, 0.0]), Pose([0.05, 0.01, -0.02], rotation_matrix([0, 0, 1], 0.1)), 0.3, R)
+    p = rng.normal(size=(500, 3))
+    p = 0.3 * p / np.linalg.norm(p, axis=1)[:, None] * rng.uniform(1.01, 1.3, (500, 1))
+    got = integrate.advect(p, plan, sdf, R, carve=CARVE)
+    ref = integrate.advect_reference(p, plan, sdf, R, carve=CARVE)
+    assert np.abs(got - p).max() > 1e-3
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [dict(ramp=0.0), dict(ramp=np.inf), dict(ramp=0.1, side=1.5),
+                                 dict(ramp=0.1, drop=-0.1), dict(ramp=0.1, blend=0.0), dict(ramp="0.1")])
+def test_carve_window_refuses_bad_numbers(bad):
+    with pytest.raises(ValueError, match="carve"):
+        fields.CarveWindow(**bad)
+
+
+def test_carve_drop_is_how_far_the_tool_reaches_below_its_pivot(ico_grid):
+    assert fields.carve_drop(SphereSDF(0.25)) == 0.25
+    assert abs(fields.carve_drop(ico_grid) - 0.3) <= ico_grid.spacing
+
+
+def test_session_refuses_an_unknown_mode():
+    from curlsculpt.core.geometry.shapes import icosphere_target
+    from curlsculpt.core.sculpt.session import SculptSession
+    v, f = icosphere_target(0.8, frequency=6)
+    with pytest.raises(ValueError, match=r"mode must be one of \['paper', 'carve'\], got 'clay'"):
+        SculptSession(v, f, SphereSDF(0.3), Pose([0.0, 0.0, 2.0]), mode="clay")
+
+
+@pytest.fixture(scope="module")
+def drags():
+    """The issue's drag (a sphere 0.06 deep, 0.8 far) in both modes."""
+    from curlsculpt.core.scenes import run_drag
+    return {mode: run_drag(depth=0.06, distance=0.8, mode=mode) for mode in constants.MODES}
+
+
+def test_carve_drag_leaves_a_groove_where_the_papers_field_fills_it_in(drags):
+    carve, paper = drags["carve"], drags["paper"]
+    assert carve["mode"] == "carve" and paper["mode"] == "paper"
+    assert carve["trail_depth"] >= 0.8 * 0.06             # the issue's target
+    assert paper["trail_depth"] < 0.01
+    assert abs(carve["drift_pct"]) <= 0.05
+    assert carve["crossings"] == 0 and carve["stopped"] is None
+
+
+def test_carve_drag_puts_the_displaced_volume_beside_the_groove(drags):
+    from curlsculpt.core.geometry.raycast import first_hit
+    s = drags["carve"]["session"]
+    heights = []
+    for y in np.linspace(-0.6, 0.6, 49):
+        hit = first_hit(s.vertices, s.faces, [0.4, y, 2.0], [0, 0, -1])
+        heights.append(hit.point[2])
+    heights = np.array(heights)
+    assert heights.min() < -0.048                              # the groove
+    assert heights.max() > 0.005                               # and ridges beside it
