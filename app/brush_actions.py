@@ -60,6 +60,12 @@ class BrushActions:
     def toggle_brush_normal(self) -> None:
         self.set_brush_normal(not self.controller.brush_settings.along_normal)
 
+    def set_mode(self, name: str) -> None:
+        """The panel's Mode: carve or the paper's (a fresh session from the shape; the brush uses it)."""
+        self._set_field("Mode", self.controller.set_mode, name)
+        self._status("Carve mode: the field pushes, never pulls; a drag leaves a groove" if self.controller.mode
+                     == "carve" else "Paper mode: the paper's field, which flows round the tool")
+
     def smaller_tool(self) -> None:
         self._step_tool_size(1.0 / TOOL_SIZE_STEP)
 

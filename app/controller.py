@@ -49,6 +49,8 @@ R_MIN, R_MAX, R_STEP = 0.02, 0.20, 0.005
 TOOL_BAND = max(R_MAX, constants.TOOL_GRID_BAND)
 #: The fields the window offers (``SculptSession(field=...)``).
 FIELD_NAMES = list(constants.FIELDS)
+#: The modes the window offers (``SculptSession(mode=...)``).
+MODE_NAMES = list(constants.MODES)
 
 #: Keys move the tool in scene units per second of holding (unit 1), and turn it in radians per
 #: second: the same distance on a slab drawn at 15 fps and on a 1.3M-triangle target at 2 fps.
@@ -170,6 +172,8 @@ class SculptController:
     R : float, field band radius
     falloff : ``"paper"`` or ``"smooth"``
     field : ``"lever"`` (the band widens where the motion's lever is long) or ``"paper"``
+    mode : ``"carve"`` (the field pushes, never pulls: a drag leaves a groove) or ``"paper"``
+        (the paper's field, which flows round the tool and fills the trail back in)
     remesh : bool, adaptive remeshing after each engaged frame
     band_detail : bool, refine under the tool down to its SDF spacing (with remesh)
     speed : float, largest tool translation per tick (scene units)
@@ -181,7 +185,8 @@ class SculptController:
     def __init__(self, tool: ToolSpec | None = None, target: str = "slab", R: float = 0.1,
                  falloff: str = "paper", remesh: bool = True, band_detail: bool = False,
                  speed: float = 0.01, field: str = constants.DEFAULT_FIELD,
-                 max_turn: float = np.radians(2.0), undo_depth: int = 32, clock=None):
+                 max_turn: float = np.radians(2.0), undo_depth: int = 32, clock=None,
+                 mode: str = constants.DEFAULT_MODE):
         self.tool = tool if tool is not None else make_tool("sphere")
         #: The scene's unit (``curlsculpt.core.scenes.scene_unit`` of the target
         #: as loaded): R, its range, the tool's library size and the key speed
@@ -194,6 +199,9 @@ class SculptController:
         if field not in constants.FIELDS:
             raise ValueError(f"field must be one of {FIELD_NAMES}, got {field!r}")
         self.field = field
+        if mode not in constants.MODES:
+            raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
+        self.mode = mode
         self.remesh = bool(remesh)
         self.band_detail = bool(band_detail)
         self.speed = float(speed)
@@ -287,7 +295,7 @@ class SculptController:
 
     # ------------------------------------------------------------------ scene
     def _new_session(self, vertices, faces, pose: Pose, R=None, falloff=None, tool=None, field=None,
-                     new_target: bool = False) -> SculptSession:
+                     new_target: bool = False, mode=None) -> SculptSession:
         """A session on ``vertices, faces``; its remesher splits at the loaded
         target's length, or, for a ``new_target``, at one taken from this mesh."""
         tool = self.tool if tool is None else tool
@@ -296,7 +304,8 @@ class SculptController:
                                 falloff=self.falloff if falloff is None else falloff,
                                 remesher=self._remesher(tool, None if new_target else self.base_length),
                                 check_crossings=False,      # checked live, off the frame's path
-                                field=self.field if field is None else field)
+                                field=self.field if field is None else field,
+                                mode=self.mode if mode is None else mode)
         session.defer_backstop = True       # run in the worker process (see session)
         if self.mirror:
             session.add_tool(self.mirror_tool(tool).sdf, self.mirrored_pose(pose))
@@ -558,6 +567,7 @@ class SculptController:
         self.R = session.R
         self.falloff = session.falloff
         self.field = session.field
+        self.mode = session.mode
         self.session = session
         self._snapshot_pending = self.engaged
         self.last_stats = None
@@ -572,6 +582,14 @@ class SculptController:
     def band_max(self) -> float:
         """The band's widest (scene units): the session's (``SculptSession.band_max``; R for the paper field)."""
         return self.session.band_max
+
+    def set_mode(self, mode: str) -> None:
+        """The session's mode: ``"carve"`` or ``"paper"`` (a fresh session from the current shape); the brush
+        and every stroke from now on use it."""
+        if mode not in constants.MODES:
+            raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
+        if mode != self.mode:
+            self._restart(mode=mode)
 
     def set_field_kind(self, field: str) -> None:
         """The session's field: ``"lever"`` or ``"paper"`` (a fresh session from the current shape)."""
@@ -1078,7 +1096,8 @@ class SculptController:
                                 base_length=self.base_length)
         s = self.session
         session = SculptSession(s.vertices, s.faces, specs[0].sdf, frames[0][0][0], R=self.R,
-                                falloff=self.falloff, remesher=remesher, check_crossings=False, field=self.field)
+                                falloff=self.falloff, remesher=remesher, check_crossings=False, field=self.field,
+                                mode=self.mode)
         for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
             session.add_tool(spec.sdf, pose)
         self.mirror = False
@@ -1545,6 +1564,6 @@ class SculptController:
         return int(len(self.session.faces))
 
 
-__all__ = ["BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "HOVER_CLEARANCE_R", "KEY_MAX_DT", "KEY_SPEED",
+__all__ = ["MODE_NAMES", "BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "HOVER_CLEARANCE_R", "KEY_MAX_DT", "KEY_SPEED",
            "KEY_TICK_S", "KEY_TURN_RATE", "DRIFT_WARNING_PCT", "FIELD_NAMES", "TOOL_BAND", "R_MAX", "R_MIN", "R_STEP", "SculptController", "Snapshot", "TickResult", "DIRECTIONS", "FALLOFF_NAMES",
            "EFFECT_TURN_PER_TICK"]

@@ -21,7 +21,7 @@ from curlsculpt.core.tool.spec import tool_size
 
 from . import keymap
 from .brush_actions import brush_text
-from .controller import BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, LAZY_MAX, LAZY_STEP
+from .controller import BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, LAZY_MAX, LAZY_STEP, MODE_NAMES
 from .controller import FALLOFF_NAMES, FIELD_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
@@ -166,6 +166,14 @@ class Panel(QtWidgets.QScrollArea):
         self.field_combo.setCurrentText(c.field)
         self.field_combo.currentTextChanged.connect(self.main.set_field_kind)
         form.addRow("Band", self.field_combo)
+        self.mode_combo = self._combo(group, MODE_NAMES, "carve: the field pushes the target ahead of the tool "
+                                      "and never pulls it back behind, so a drag leaves a groove with the "
+                                      "displaced material in its side ridges, and a tool lifted engaged leaves "
+                                      "its print; paper: Zeng et al.'s field, which flows from the tool's front "
+                                      "round to its back (the trail fills back in)", None)
+        self.mode_combo.setCurrentText(c.mode)
+        self.mode_combo.currentTextChanged.connect(self.main.set_mode)
+        form.addRow("Mode", self.mode_combo)
         self.remesh_check = self._check(group, "Adaptive remeshing", "Split stretched edges / collapse short "
                                         "ones after each engaged frame", c.remesh, self._remesh_toggled)
         form.addRow(self.remesh_check)
@@ -387,6 +395,8 @@ class Panel(QtWidgets.QScrollArea):
             self.falloff_combo.setCurrentText(c.falloff)
         with _quiet(self.field_combo):
             self.field_combo.setCurrentText(c.field)
+        with _quiet(self.mode_combo):
+            self.mode_combo.setCurrentText(c.mode)
         with _quiet(self.r_slider):
             self.show_R(c.R)
         self._sync_brush(c)

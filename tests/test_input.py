@@ -181,3 +181,28 @@ def test_holding_a_key_moves_the_tool_by_the_time_held_at_any_frame_rate(window,
         c.tick()
         moved.append(float(np.linalg.norm(c.pose.position - x0)))
     assert moved == pytest.approx([4.0 * c.key_speed] * 2, abs=1e-9)
+
+
+def test_the_brush_strokes_in_the_mode_the_panel_chooses(window, qtbot):
+    """The panel's Mode is the session's: the brush's stroke runs in it (carve leaves a groove)."""
+    c, w, panel = window.controller, window.viewport.widget, window.panel
+    assert panel.mode_combo.currentText() == c.mode == c.session.mode
+    other = next(m for m in ("carve", "paper") if m != c.mode)
+    panel.mode_combo.setCurrentText(other)
+    assert c.mode == c.session.mode == other
+    panel.mode_combo.setCurrentText("carve")
+    assert c.session.mode == "carve"
+    sculpt_mode(window, qtbot)
+    c.set_brush(depth=0.06)
+    a, b = np.array([-0.3, 0.0, 0.0]), np.array([0.3, 0.0, 0.0])
+    qtbot.mousePress(w, Qt.LeftButton, Qt.NoModifier, widget_point(window, a))
+    for s in np.linspace(0.0, 1.0, 25):
+        qtbot.mouseMove(w, widget_point(window, a + s * (b - a)))
+        settle(qtbot, window, 1)
+    settle(qtbot, window, 20)
+    assert c.session.mode == "carve" and c.engaged
+    qtbot.mouseRelease(w, Qt.LeftButton, Qt.NoModifier, widget_point(window, b))
+    settle(qtbot, window, 3)
+    v = c.session.vertices
+    middle = (np.linalg.norm(v[:, :2], axis=1) < 0.03) & (v[:, 2] > -0.3)
+    assert -v[middle, 2].min() > 0.8 * 0.06                   # a groove along the trail, not filled back in
