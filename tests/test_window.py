@@ -488,6 +488,16 @@ def test_no_menu_mnemonic_is_a_key_of_the_keymap(window):
     assert mnemonic_clashes(bar) == [("&Help", "Alt+H")]
 
 
+def test_no_button_or_group_mnemonic_in_the_window_is_a_key_of_the_keymap(window):
+    """The panel's buttons, check boxes and group titles take Alt+letter the same way a menu does."""
+    keys = {QtGui.QKeySequence(k).toString() for row in keymap.KEYMAP for k in row.keys}
+    widgets = window.findChildren(QtWidgets.QAbstractButton) + window.findChildren(QtWidgets.QGroupBox)
+    assert len(widgets) > 10
+    taken = [(w.text() if hasattr(w, "text") else w.title()) for w in widgets]
+    clashes = [t for t in taken if QtGui.QKeySequence.mnemonic(t).toString() in keys - {""}]
+    assert clashes == []
+
+
 def test_focus_returns_to_the_viewport_when_a_menu_closes(window, qtbot):
     """A menu opened from the keyboard (Help's Alt+L) and closed with Esc leaves the keys to the viewport."""
     window.activateWindow()
