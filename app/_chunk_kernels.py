@@ -1,12 +1,15 @@
 """numba kernels of :mod:`curlsculpt.app.render_chunks`: which render chunks a frame touched, and their faces.
 
 A large target is drawn as up to 64 chunks (as Blender's PBVH keeps
-nodes): each face belongs to one chunk (``fchunk``), the chunk of the grid
-cell its centroid fell in when its row was last written, and each vertex
+nodes): each face belongs to one chunk (``fchunk``), the one its centroid
+fell in when its row was last written, and each vertex
 carries a bitmask ``vmask`` (uint64) with a bit set for every chunk one of
 its faces belongs to (a superset: bits are added, never removed, until the
 next full build).  From one frame to the next:
 
+* The chunks are runs of the Morton order of the faces' centroids, cut
+  into equal counts when the target is set (:func:`_cell`): compact in
+  space, each about as large as the others.
 * :func:`diff_mesh` compares the mesh with the copy kept of the last frame
   (one pass over the vertices and one over the faces, memory in order) and
   returns the chunks whose drawing changed: those with a vertex that moved
@@ -33,31 +36,58 @@ MAX_CHUNKS = 64
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _cell(vertices, a, b, c, lo, inv_h, dims):
-    """Linear grid cell of the centroid of vertices a, b, c (clamped to the grid)."""
-    k = 0
+def _spread(q):
+    """The 10 bits of ``q`` spread to every third bit (a Morton code's interleave)."""
+    q &= 0x3FF
+    q = (q | (q << 16)) & 0x030000FF
+    q = (q | (q << 8)) & 0x0300F00F
+    q = (q | (q << 4)) & 0x030C30C3
+    q = (q | (q << 2)) & 0x09249249
+    return q
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _code(vertices, a, b, c, lo, scale):
+    """Morton code (30 bits) of the centroid of vertices a, b, c on a 1024^3 lattice from ``lo`` at ``scale``."""
+    code = 0
     for q in range(3):
         x = (vertices[a, q] + vertices[b, q] + vertices[c, q]) / 3.0
-        i = int(np.floor((x - lo[q]) * inv_h))
+        i = int(np.floor((x - lo[q]) * scale))
         if i < 0:
             i = 0
-        if i >= dims[q]:
-            i = dims[q] - 1
-        k = k * dims[q] + i
-    return k
+        if i > 1023:
+            i = 1023
+        code |= _spread(i) << (2 - q)
+    return code
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _cell(vertices, a, b, c, lo, scale, cuts):
+    """The chunk of a face (vertices a, b, c): how many of the sorted Morton codes ``cuts`` its centroid's
+    code reaches (the chunks are runs of the Morton order)."""
+    code = _code(vertices, a, b, c, lo, scale)
+    lo_i = 0
+    hi_i = cuts.shape[0]
+    while lo_i < hi_i:
+        mid = (lo_i + hi_i) // 2
+        if cuts[mid] <= code:
+            lo_i = mid + 1
+        else:
+            hi_i = mid
+    return lo_i
 
 
 @nb.njit(**NUMBA_FLAGS)
-def assign_faces(vertices, faces, lo, inv_h, dims, fchunk, vmask):
-    """Put every face in the chunk of its centroid's cell (``fchunk`` (>= m,) int16) and set ``vmask`` (>= n,)
-    uint64 from scratch; returns the mask of chunks with faces."""
+def assign_faces(vertices, faces, lo, scale, cuts, fchunk, vmask):
+    """Put every face in its chunk (``fchunk`` (>= m,) int16: :func:`_cell`) and set ``vmask`` (>= n,) uint64
+    from scratch; returns the mask of chunks with faces."""
     n = vertices.shape[0]
     for v in range(n):
         vmask[v] = 0
     used = np.uint64(0)
     for f in range(faces.shape[0]):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
-        k = _cell(vertices, a, b, c, lo, inv_h, dims)
+        k = _cell(vertices, a, b, c, lo, scale, cuts)
         fchunk[f] = k
         bit = np.uint64(1) << np.uint64(k)
         vmask[a] |= bit
@@ -68,19 +98,25 @@ def assign_faces(vertices, faces, lo, inv_h, dims, fchunk, vmask):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo, inv_h, dims, moved):
-    """The chunks whose drawing changed since ``seen_v`` (>= n, 3) and ``seen_f`` (>= m, 3), of which the first
-    ``n_seen`` and ``m_seen`` rows hold the last frame, and those of them whose faces changed: two uint64
-    masks (dirty, regather).  Both copies are brought up to date.
+def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo, scale, cuts, moved,
+              rows, old_bits, new_bits):
+    """What changed since ``seen_v`` (>= n, 3) and ``seen_f`` (>= m, 3), of which the first ``n_seen`` and
+    ``m_seen`` rows hold the last frame; both copies are brought up to date.
+
+    Returns ``(dirty, relocal, gained, k)``: uint64 masks of the chunks
+    whose drawing changed, of those whose faces' rows changed (their local
+    mesh is made again), and of those a vertex with faces already joined
+    (their face lists are gathered again: that vertex's other faces join
+    them); and the number ``k`` of rows that changed, were added or were
+    dropped, listed in ``rows`` (>= max(m, m_seen),) int64 with the chunks
+    whose lists held them (``old_bits``, the masks of their old vertices)
+    and should hold them now (``new_bits``, 0 for a dropped row).
 
     A vertex moved when its row differs or is new (``moved``, uint8 >= n, is
     written; a new vertex's ``vmask`` starts at 0).  A face whose row is
     unchanged dirties the chunks of its vertices when one of them moved (its
-    normal changed, hence theirs).  A face whose row changed or is new
-    dirties, and makes gather again, the chunks of its old vertices and its
-    old chunk; it then moves to the chunk of its centroid's cell, whose bit
-    its new vertices take, and does the same to theirs.  The rows past
-    ``m`` do what the changed rows do.
+    normal changed, hence theirs).  A face whose row changed or is new moves
+    to its chunk now (:func:`_cell`), whose bit its new vertices take.
     """
     n = vertices.shape[0]
     m = faces.shape[0]
@@ -97,30 +133,45 @@ def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo
         seen_v[v, 1] = vertices[v, 1]
         seen_v[v, 2] = vertices[v, 2]
     dirty = np.uint64(0)
-    regather = np.uint64(0)
+    relocal = np.uint64(0)
+    gained = np.uint64(0)
     one = np.uint64(1)
+    zero = np.uint64(0)
+    k = 0
     for f in range(m):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         if f < m_seen and a == seen_f[f, 0] and b == seen_f[f, 1] and c == seen_f[f, 2]:
             if moved[a] | moved[b] | moved[c]:
                 dirty |= vmask[a] | vmask[b] | vmask[c]
             continue
+        old = zero
         if f < m_seen:
-            regather |= (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] \
-                | vmask[seen_f[f, 2]]
-        k = _cell(vertices, a, b, c, lo, inv_h, dims)
-        fchunk[f] = k
-        bit = one << np.uint64(k)
-        vmask[a] |= bit
-        vmask[b] |= bit
-        vmask[c] |= bit
-        regather |= vmask[a] | vmask[b] | vmask[c]
+            old = (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
+        ch = _cell(vertices, a, b, c, lo, scale, cuts)
+        fchunk[f] = ch
+        bit = one << np.uint64(ch)
+        for v in (a, b, c):
+            if (vmask[v] & bit) == zero:
+                if v < n_seen:
+                    gained |= bit          # a vertex that may have had faces joins a chunk
+                vmask[v] |= bit
+        now = vmask[a] | vmask[b] | vmask[c]
+        rows[k] = f
+        old_bits[k] = old
+        new_bits[k] = now
+        k += 1
+        relocal |= old | now
         seen_f[f, 0] = a
         seen_f[f, 1] = b
         seen_f[f, 2] = c
     for f in range(m, m_seen):
-        regather |= (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
-    return dirty | regather, regather
+        old = (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
+        rows[k] = f
+        old_bits[k] = old
+        new_bits[k] = zero
+        k += 1
+        relocal |= old
+    return dirty | relocal, relocal, gained, k
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -207,6 +258,16 @@ def local_mesh(vertices, faces, members, core, gmap, lvertices, lfaces, lsrc):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def take_rows(vertices, src, count, out):
+    """``out[:count] = vertices[src[:count]]`` ((>= count, 3) float64)."""
+    for u in range(count):
+        v = src[u]
+        out[u, 0] = vertices[v, 0]
+        out[u, 1] = vertices[v, 1]
+        out[u, 2] = vertices[v, 2]
+
+
+@nb.njit(**NUMBA_FLAGS)
 def core_cells(conn, core, out):
     """Copy the render faces (rows of ``conn``, flattened (>= 3 t,) int32) where ``core`` (t,) is set into
     ``out`` (flattened int32); returns how many."""
@@ -222,11 +283,20 @@ def core_cells(conn, core, out):
 
 # ---------------------------------------------------------------------------- numpy references
 
-def cells_reference(vertices, faces, lo, inv_h, dims) -> np.ndarray:
-    """(m,) int64: the grid cell of each face's centroid, as :func:`_cell`."""
+def morton_reference(vertices, faces, lo, scale) -> np.ndarray:
+    """(m,) int64: the Morton code of each face's centroid, as :func:`_code`."""
     centroid = vertices[faces].sum(axis=1) / 3.0
-    i = np.clip(np.floor((centroid - lo) * inv_h).astype(np.int64), 0, np.asarray(dims) - 1)
-    return (i[:, 0] * dims[1] + i[:, 1]) * dims[2] + i[:, 2]
+    q = np.clip(np.floor((centroid - lo) * scale).astype(np.int64), 0, 1023)
+    code = np.zeros(len(faces), np.int64)
+    for bit in range(10):
+        for axis in range(3):
+            code |= ((q[:, axis] >> bit) & 1) << (3 * bit + 2 - axis)
+    return code
+
+
+def cells_reference(vertices, faces, lo, scale, cuts) -> np.ndarray:
+    """(m,) int64: the chunk of each face, as :func:`_cell`."""
+    return np.searchsorted(cuts, morton_reference(vertices, faces, lo, scale), side="right")
 
 
 def vmask_reference(faces, fchunk, n) -> np.ndarray:

@@ -1,8 +1,9 @@
 """A large target drawn as spatial chunks, of which a frame prepares and uploads only those it touched.
 
 As Blender's PBVH keeps nodes, :class:`ChunkedRenderMesh` splits the
-target's faces by a grid of at most :data:`~curlsculpt.app._chunk_kernels.MAX_CHUNKS`
-cells over its box (each face in the cell of its centroid).  Each chunk is
+target's faces into at most :data:`~curlsculpt.app._chunk_kernels.MAX_CHUNKS`
+chunks of about :data:`CHUNK_FACES` faces: runs of the Morton order of
+their centroids, compact in space (:func:`chunk_grid`).  Each chunk is
 its own VTK polydata, mapper and actor, all sharing the target's property,
 drawing from buffers written in place.  A frame (:meth:`update`) finds the
 chunks whose drawing changed (:func:`~curlsculpt.app._chunk_kernels.diff_mesh`,
@@ -29,32 +30,35 @@ from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _chunk_kernels, _viewport_kernels
 
-#: Faces a chunk is aimed at (the grid is chosen so that about this many fall in a cell, at most 64 cells).
+#: Faces a chunk is aimed at (at most 64 chunks).
 CHUNK_FACES = 24_000
 
 
 class ChunkGrid(NamedTuple):
-    """The grid faces are put in chunks by: ``lo`` (3,) float64 corner, ``inv_h`` 1 / cell edge, ``dims`` (3,) int64."""
+    """How faces are put in chunks: the Morton code of a face's centroid on a 1024^3 lattice from ``lo``
+    (3,) float64 at ``scale`` (lattice steps per scene unit), against ``cuts`` (k - 1,) int64, the sorted
+    codes where chunks 1 .. k - 1 begin."""
 
     lo: np.ndarray
-    inv_h: float
-    dims: np.ndarray
+    scale: float
+    cuts: np.ndarray
 
 
-def chunk_grid(vertices: np.ndarray, faces_count: int, chunk_faces: int = CHUNK_FACES) -> ChunkGrid:
-    """Cubic cells over the box of ``vertices`` (n, 3), at most 64 of them, about ``faces_count / chunk_faces``.
+def chunk_grid(vertices: np.ndarray, faces: np.ndarray, chunk_faces: int = CHUNK_FACES) -> ChunkGrid:
+    """Chunks of about ``chunk_faces`` of ``faces`` (m, 3) each (at most 64): runs of the Morton order of
+    their centroids over the box of ``vertices`` (n, 3), cut at equal counts.
 
-    The cells are grown a little beyond the box (new faces past it go to
-    the border cells).
+    New faces past the box go to the nearest lattice cell; a face whose
+    code no face had is in the chunk whose run holds it.
     """
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    extent = np.maximum(hi - lo, 1e-12 * max(1.0, float(np.abs(vertices).max(initial=1.0))))
-    want = int(np.clip(round(faces_count / max(int(chunk_faces), 1)), 1, _chunk_kernels.MAX_CHUNKS))
-    h = float(extent.max())
-    while int(np.prod(np.maximum(np.ceil(extent / (0.95 * h)), 1))) <= want:
-        h *= 0.95
-    dims = np.maximum(np.ceil(extent / h).astype(np.int64), 1)
-    return ChunkGrid(np.ascontiguousarray(lo - 1e-9 * h), 1.0 / h, dims)
+    extent = float(max((hi - lo).max(), 1e-300))
+    scale = 1024.0 / (extent * (1.0 + 1e-9))
+    want = int(np.clip(round(len(faces) / max(int(chunk_faces), 1)), 1, _chunk_kernels.MAX_CHUNKS))
+    codes = np.sort(_chunk_kernels.morton_reference(vertices, faces, lo, scale))
+    cuts = np.unique(codes[(np.arange(1, want) * len(codes)) // want]) if want > 1 and len(codes) else \
+        np.empty(0, np.int64)
+    return ChunkGrid(np.ascontiguousarray(lo, dtype=np.float64), scale, np.ascontiguousarray(cuts, np.int64))
 
 
 class _Chunk:
@@ -90,6 +94,7 @@ class _Chunk:
         #: (members (t,) int64, core (t,) uint8): the faces split for this chunk, its own marked
         #: (:func:`curlsculpt.app._chunk_kernels.gather_faces`).
         self.lists = (np.empty(0, np.int64), np.empty(0, np.uint8))
+        self.local = (0, 0)                   # the local mesh's vertices, and its core faces' vertices
 
 
 class ChunkedRenderMesh:
@@ -115,6 +120,8 @@ class ChunkedRenderMesh:
         self._gmap = np.empty(0, np.int64)
         self._mark = np.zeros(0, np.uint8)
         self._contact = np.empty(0, np.int64)      # the vertices tinted now
+        self._rows = np.empty(0, np.int64)         # diff_mesh's changed rows and their chunks' masks
+        self._old_bits = self._new_bits = np.empty(0, np.uint64)
         self.n = self.m = 0
         self.grid: ChunkGrid | None = None
         #: Chunks split again by the last :meth:`set` or :meth:`update` (for tests and the bench).
@@ -145,9 +152,9 @@ class ChunkedRenderMesh:
         """A new target: ``vertices`` (n, 3) float64 and ``faces`` (m, 3) int64, C-contiguous; every chunk made."""
         self.clear()
         n, m = len(vertices), len(faces)
-        self.grid = chunk_grid(vertices, m, self.chunk_faces)
+        self.grid = chunk_grid(vertices, faces, self.chunk_faces)
         self._reserve(n, m)
-        used = _chunk_kernels.assign_faces(vertices, faces, self.grid.lo, self.grid.inv_h, self.grid.dims,
+        used = _chunk_kernels.assign_faces(vertices, faces, self.grid.lo, self.grid.scale, self.grid.cuts,
                                            self._fchunk, self._vmask)
         self._seen_v[:n] = vertices
         self._seen_f[:m] = faces
@@ -155,21 +162,54 @@ class ChunkedRenderMesh:
         self._redo(vertices, faces, used, used)
 
     def update(self, vertices: np.ndarray, faces: np.ndarray) -> list[int]:
-        """Follow the mesh (same C-contiguous types as :meth:`set`); returns the chunks split again."""
+        """Follow the mesh (same C-contiguous types as :meth:`set`); returns the chunks split again.
+
+        The face lists of the chunks are kept up by the rows that changed,
+        were added or dropped; a chunk that a vertex with faces joined
+        gathers its lists again (one pass over the faces).
+        """
         n, m = len(vertices), len(faces)
         self._reserve(n, m)
         g = self.grid
-        dirty, regather = _chunk_kernels.diff_mesh(vertices, faces, self._seen_v, self._seen_f, self.n, self.m,
-                                                   self._fchunk, self._vmask, g.lo, g.inv_h, g.dims, self._moved)
+        cap = max(m, self.m)
+        if len(self._rows) < cap:
+            self._rows = np.empty(cap + cap // 4, np.int64)
+            self._old_bits = np.empty(len(self._rows), np.uint64)
+            self._new_bits = np.empty(len(self._rows), np.uint64)
+        dirty, relocal, gained, k = _chunk_kernels.diff_mesh(
+            vertices, faces, self._seen_v, self._seen_f, self.n, self.m, self._fchunk, self._vmask, g.lo, g.scale,
+            g.cuts, self._moved, self._rows, self._old_bits, self._new_bits)
         self.n, self.m = n, m
-        return self._redo(vertices, faces, dirty, regather)
+        if k:
+            rows, old, new = self._rows[:k], self._old_bits[:k], self._new_bits[:k]
+            for c in self._ids(int(relocal) & ~int(gained)):
+                chunk = self.chunks.get(c)
+                if chunk is None:
+                    gained = int(gained) | (1 << c)
+                    continue
+                bit = np.uint64(1) << np.uint64(c)
+                leave = rows[((old & bit) != 0) & ((new & bit) == 0)]
+                join = rows[(new & bit) != 0]
+                members = chunk.lists[0]
+                if len(leave):
+                    members = members[~np.isin(members, leave, assume_unique=True)]
+                if len(join):
+                    members = np.union1d(members, join)
+                chunk.lists = (members, (self._fchunk[members] == c).astype(np.uint8))
+        return self._redo(vertices, faces, dirty, gained, relocal)
 
-    def _redo(self, vertices, faces, mask, regather=None) -> list[int]:
-        """Split again the chunks of ``mask``; those of ``regather`` (all, by default) gather their faces
-        again, the others keep their lists (no face of theirs changed) and are split incrementally."""
+    @staticmethod
+    def _ids(mask: int) -> list[int]:
+        return [k for k in range(_chunk_kernels.MAX_CHUNKS) if (mask >> k) & 1]
+
+    def _redo(self, vertices, faces, mask, regather=None, relocal=None) -> list[int]:
+        """Split again the chunks of ``mask``: those of ``regather`` (all, by default) gather their faces
+        again, those of ``relocal`` (all, by default) make their local mesh again, the others only take
+        their vertices' new positions and are split incrementally."""
         mask = int(mask)
         regather = mask if regather is None else int(regather)
-        ids = [k for k in range(_chunk_kernels.MAX_CHUNKS) if (mask >> k) & 1]
+        relocal = mask if relocal is None else int(relocal)
+        ids = self._ids(mask)
         self.last_redone = ids
         if not ids:
             return []
@@ -183,7 +223,7 @@ class ChunkedRenderMesh:
             for i, k in enumerate(fresh):
                 self._chunk(int(k)).lists = (members[start[i]:start[i + 1]], core[start[i]:start[i + 1]])
         for k in ids:
-            self._redo_chunk(self.chunks[k], vertices, faces, (regather >> k) & 1 or k in fresh)
+            self._redo_chunk(self.chunks[k], vertices, faces, bool((relocal >> k) & 1) or k in fresh)
         if len(self._contact):
             self._tint_chunks(ids, self._contact)
         return self.last_redone
@@ -201,11 +241,15 @@ class ChunkedRenderMesh:
         members, core = chunk.lists
         s = chunk.split
         t = len(members)
-        lv, lf = s.buffer("local_v", 3 * t + 3, 3), s.buffer("local_f", t, 3, np.int64)
-        lsrc = s.buffer("local_src", 3 * t + 3, dtype=np.int64)
-        nl, n_core = _chunk_kernels.local_mesh(vertices, faces, members, core, self._gmap, lv, lf, lsrc)
         if new_lists:
+            lv, lf = s.buffer("local_v", 3 * t + 3, 3), s.buffer("local_f", t, 3, np.int64)
+            lsrc = s.buffer("local_src", 3 * t + 3, dtype=np.int64)
+            chunk.local = _chunk_kernels.local_mesh(vertices, faces, members, core, self._gmap, lv, lf, lsrc)
             s.forget()
+        else:                      # the same faces on the same vertices: their positions only
+            lv, lf, lsrc = s.buffer("local_v", 0, 3), s.buffer("local_f", 0, 3, np.int64), s.buffer("local_src", 0)
+            _chunk_kernels.take_rows(vertices, lsrc, chunk.local[0], lv)
+        nl, n_core = chunk.local
         s.update(lv[:nl], lf[:t])
         own = int(core.sum())
         if len(chunk.conn) < 3 * own:

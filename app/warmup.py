@@ -50,12 +50,14 @@ def warm_up() -> float:
     vertices, faces = np.ascontiguousarray(session.vertices), np.ascontiguousarray(session.faces)
     find_crossings(vertices, faces, np.arange(min(len(faces), 16), dtype=np.int64), parallel=False)
     # the chunks' kernels
-    g = chunk_grid(vertices, len(faces), max(len(faces) // 4, 1))
+    g = chunk_grid(vertices, faces, max(len(faces) // 4, 1))
     n, m = len(vertices), len(faces)
     fchunk, vmask = np.empty(m, np.int16), np.empty(n, np.uint64)
-    _chunk_kernels.assign_faces(vertices, faces, g.lo, g.inv_h, g.dims, fchunk, vmask)
+    _chunk_kernels.assign_faces(vertices, faces, g.lo, g.scale, g.cuts, fchunk, vmask)
     seen_v, seen_f, moved = vertices.copy(), faces.copy(), np.empty(n, np.uint8)
-    _chunk_kernels.diff_mesh(vertices, faces, seen_v, seen_f, n, m, fchunk, vmask, g.lo, g.inv_h, g.dims, moved)
+    _chunk_kernels.diff_mesh(vertices, faces, seen_v, seen_f, n, m, fchunk, vmask, g.lo, g.scale, g.cuts, moved,
+                             np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64))
+    _chunk_kernels.take_rows(vertices, np.arange(n, dtype=np.int64), n, np.empty((n, 3)))
     ids = np.unique(fchunk).astype(np.int64)
     start = np.empty(len(ids) + 1, np.int64)
     _chunk_kernels.count_faces(faces, vmask, ids, start)

@@ -154,13 +154,14 @@ def window_table(size=(1300, 850), tool: str = "foot_left", runs: int = FOOTPRIN
             _spin(app, 0.3)
             presses.append(footprint_frames(app, window, tool))
             presses[-1]["case"] = f"footprint demo, press frames, run {k + 1}"
+        large = large_target_frames(app, window)
     finally:
         window.close()
     median = {"case": f"footprint demo, median of the {runs} runs"}
     for key, value in presses[0].items():
         if key != "case":
             median[key] = type(value)(np.median([p[key] for p in presses]))
-    return rows + presses + [median]
+    return rows + presses + [median, large]
 
 
 # ---------------------------------------------------------------------------- a 1.3M-triangle target
@@ -193,6 +194,7 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
     if vertices is None:
         vertices, faces = large_target()
     c, vp = window.controller, window.viewport
+    window.choose_tool("sphere")                          # the 0.3 sphere (built at once)
     t0 = time.perf_counter()
     c.set_target((vertices, faces), name="sphere-1.3M")
     window._scene_replaced(reset_camera=True)

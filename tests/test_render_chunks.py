@@ -148,11 +148,13 @@ def test_a_chunked_target_draws_what_one_polydata_draws(qtbot):
 
 def test_chunk_kernels_agree_with_their_numpy_references():
     v, f = icosphere_target(0.8, frequency=10)
-    g = chunk_grid(v, len(f), 100)
-    assert 8 <= int(np.prod(g.dims)) <= ck.MAX_CHUNKS
+    g = chunk_grid(v, f, 100)
+    assert len(g.cuts) == round(len(f) / 100) - 1
     fchunk, vmask = np.empty(len(f), np.int16), np.empty(len(v), np.uint64)
-    used = ck.assign_faces(v, f, g.lo, g.inv_h, g.dims, fchunk, vmask)
-    np.testing.assert_array_equal(fchunk, ck.cells_reference(v, f, g.lo, g.inv_h, g.dims))
+    used = ck.assign_faces(v, f, g.lo, g.scale, g.cuts, fchunk, vmask)
+    np.testing.assert_array_equal(fchunk, ck.cells_reference(v, f, g.lo, g.scale, g.cuts))
+    sizes = np.bincount(fchunk)
+    assert len(sizes) == len(g.cuts) + 1 and sizes.min() >= 90 and sizes.max() <= 110     # equal counts
     np.testing.assert_array_equal(vmask, ck.vmask_reference(f, fchunk, len(v)))
     assert int(used) == int(np.bitwise_or.reduce(np.left_shift(np.uint64(1), fchunk.astype(np.uint64))))
     ids = np.unique(fchunk)[::3].astype(np.int64)
@@ -174,19 +176,49 @@ def test_chunk_kernels_agree_with_their_numpy_references():
         np.testing.assert_array_equal(lf, ref_faces)
         np.testing.assert_array_equal(lv[:nl], v[ref_src])
         assert (gmap == -1).all()
-    # diff_mesh: a moved vertex dirties the chunks of the vertices of its faces; a changed row regathers
+    # diff_mesh: a moved vertex dirties the chunks of the vertices of its faces; a changed row is listed
     seen_v, seen_f = v.copy(), f.copy()
     moved = np.empty(len(v), np.uint8)
+    rows, old_bits, new_bits = np.empty(len(f), np.int64), np.empty(len(f), np.uint64), np.empty(len(f), np.uint64)
     w = v.copy()
     w[7] += 1e-3
-    dirty, regather = ck.diff_mesh(w, f, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.inv_h, g.dims,
-                                   moved)
+    dirty, relocal, gained, k = ck.diff_mesh(w, f, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
+                                             g.cuts, moved, rows, old_bits, new_bits)
     around = np.flatnonzero((f == 7).any(axis=1))
     want = np.bitwise_or.reduce(vmask[f[around].ravel()])
-    assert int(dirty) == int(want) and int(regather) == 0 and np.flatnonzero(moved).tolist() == [7]
-    assert np.array_equal(seen_v, w)
+    assert int(dirty) == int(want) and int(relocal) == int(gained) == k == 0
+    assert np.flatnonzero(moved).tolist() == [7] and np.array_equal(seen_v, w)
     g2 = f.copy()
     g2[[0, 1]] = g2[[1, 0]]
-    dirty, regather = ck.diff_mesh(w, g2, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.inv_h, g.dims,
-                                   moved)
-    assert int(regather) != 0 and int(dirty) == int(regather) and np.array_equal(seen_f, g2)
+    dirty, relocal, gained, k = ck.diff_mesh(w, g2, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
+                                             g.cuts, moved, rows, old_bits, new_bits)
+    assert k == 2 and rows[:2].tolist() == [0, 1] and int(relocal) != 0 and int(dirty) == int(relocal)
+    assert np.array_equal(seen_f, g2)
+    for i in range(2):
+        assert int(new_bits[i]) == int(np.bitwise_or.reduce(vmask[g2[rows[i]]]))
+
+
+def test_chunks_follow_a_remeshed_stroke_and_split_only_what_it_touched(qtbot):
+    """A press with remeshing (splits, flips; rows rewritten and appended) followed frame by frame:
+    the chunks stay the whole mesh's render mesh, and chunks far from the tool are never split."""
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
+    host = _viewport(qtbot, chunked=True)
+    vp = host.viewport
+    v, f = earth_slab(24)
+    tool = make_tool("sphere", size=0.15)
+    z0 = float(v[:, 2].max()) + 1.05 * 0.05 - tool.lowest
+    s = SculptSession(v, f, tool.sdf, Pose([-0.5, -0.5, z0]), R=0.05, remesher=Remesher(tool.sdf.spacing))
+    vp.set_target(s.vertices, s.faces)
+    ever = set()
+    for k in range(1, 9):
+        s.step(Pose([-0.5 + 0.01 * max(0, k - 4), -0.5, z0 - 0.015 * min(k, 4)]), engaged=True)
+        vp.update_target(s.vertices, s.faces)
+        ever |= set(vp.chunks.last_redone)
+        mesh = vp.target_mesh
+        got = _corner_table(vp.render_source, mesh.regular_faces, mesh.point_data["Normals"])
+        assert mesh.n_cells == len(s.faces) and got == _corners(s.vertices, s.faces)
+    assert len(s.faces) > len(f)                                   # remeshed
+    assert 0 < len(ever) < len(vp.chunks.chunks) // 2              # the far side never split
