@@ -557,7 +557,7 @@ def test_held_keys_move_by_the_time_held_not_by_the_ticks():
     """Issue 24: holding Right 4 s moves the tool as far on a fast slab (20 ticks a second) as on
     a slow target (2 ticks a second): ``key_speed`` times the time held, to the release."""
     moved = []
-    for dt in (0.05, 0.5, 0.7):
+    for dt in (0.05, 0.2, 0.5):               # up to KEY_MAX_DT a tick
         clock = FakeClock()
         c = SculptController(clock=clock)
         x0 = c.pose.position.copy()
