@@ -22,7 +22,8 @@ from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
 from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
-from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
+from curlsculpt.core.scenes import (PRINT_SCENES, run_brush, run_clap, run_drag, run_effect, run_press, run_print,
+                                   run_walk)
 from curlsculpt.core.scenes import make_target, scene_unit
 from curlsculpt.core.tool.scale import KEPT, fit_tool_file, is_tool_file, target_extent
 
@@ -149,6 +150,18 @@ def cmd_run(args) -> int:
     if drag_only and args.scene != "drag":
         print(f"curlsculpt: {', '.join(drag_only)} applies only to drag", file=sys.stderr)
         return 2
+    stroke_only = [name for name, value, scenes in (("--mode", args.mode, ("drag", "brush")),
+                                                    ("--path", args.path, ("brush",)),
+                                                    ("--at", args.at if args.scene == "brush" else None, ()))
+                   if value is not None and args.scene not in scenes]
+    if stroke_only:
+        where = {"--mode": "drag and brush", "--path": "brush", "--at": "press, drag and the prints (brush: --path)"}
+        print(f"curlsculpt: {stroke_only[0]} applies only to {where[stroke_only[0]]}", file=sys.stderr)
+        return 2
+    if args.scene == "brush" and args.path is None:
+        print("curlsculpt: run brush needs --path X0 Y0 X1 Y1 (the stroke's line on the target, seen from above)",
+              file=sys.stderr)
+        return 2
     if args.out:
         check_writable(args.out)             # before the scene runs, not after
     if args.repair and args.target and os.path.isfile(args.target):
@@ -157,12 +170,21 @@ def cmd_run(args) -> int:
         if report.repairs and not args.json:
             print(f"repaired {args.target}: " + "; ".join(report.repairs))
     scaled = _fit_tool_file(args.scene, given)
-    if args.scene in PRINT_SCENES:
-        result = run_print(args.scene, **given)
-    elif args.scene == "drag":
-        result = run_drag(**given, distance=args.distance, spin_deg=args.spin or 0.0)
-    else:
-        result = run_press(**given)
+    mode = {} if args.mode is None else {"mode": args.mode}
+    try:
+        if args.scene in PRINT_SCENES:
+            result = run_print(args.scene, **given)
+        elif args.scene == "drag":
+            result = run_drag(**given, distance=args.distance, spin_deg=args.spin or 0.0, **mode)
+        elif args.scene == "brush":
+            result = run_brush(**given, path=args.path, **mode)
+        else:
+            result = run_press(**given)
+    except ValueError as exc:
+        if args.scene != "brush":
+            raise
+        print(f"curlsculpt: {exc}", file=sys.stderr)
+        return 2
     _keep_session_result(args, result)
     if scaled.message is not None:
         result["tool_scaled"], result["tool_scale"] = scaled.message, scaled.factor
@@ -175,9 +197,16 @@ def cmd_run(args) -> int:
         _print_triangles_and_volume(result)
         if "print_depth" in result:
             print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
+        elif result["scene"] == "brush":
+            x0, y0, x1, y1 = result["path"]
+            print(f"  brush          ({x0:g}, {y0:g}) to ({x1:g}, {y1:g}), {result['distance']:.4f} long, "
+                  f"{result['depth']:.4f} below the surface; mode {result['mode']}")
         else:
             print(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
-                  f"turning {result['spin_deg']:g} degrees")
+                  f"turning {result['spin_deg']:g} degrees; mode {result['mode']}")
+        if "trail_depth" in result:
+            print(f"  trail depth    {result['trail_depth']:.4f} (the surface at the trail's middle below where it "
+                  "was; negative: raised)")
         print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), "
               f"{result.get('crossings_resolved', 0)} resolved by the backstop; field {result['field']}")
         print(f"  off surface    {result['off_surface']} vertices not where replaying their rest "
@@ -214,7 +243,8 @@ _SCENE_OPTIONS = (("--tool", "tool"), ("--target", "target"), ("--tool-size", "t
                   ("--depth", "depth"), ("--radius", "radius"), ("--falloff", "falloff"), ("--field", "field"),
                   ("--band-detail", "band_detail"), ("--distance", "distance"), ("--spin", "spin"),
                   ("--angle", "angle"), ("--axis", "axis"), ("--region", "region"),
-                  ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"), ("--at", "at"))
+                  ("--max-triangles", "max_triangles"), ("--stroke-triangles", "stroke_triangles"), ("--at", "at"),
+                  ("--mode", "mode"), ("--path", "path"))
 
 
 def _options_given(args) -> list[str]:
@@ -616,7 +646,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a headless scene: a name, or a scene file (docs/scene_files.md)")
     # The scene names `run` knows; any other argument is a scene file's path (cmd_run tells them apart).
-    scene_names = ["press", "drag", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES, *PAPER_SCENES]
+    scene_names = ["press", "drag", "brush", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES, *PAPER_SCENES]
     run.add_argument("scene", metavar="SCENE",
                      help=f"a scene name ({', '.join(scene_names)}) or a scene file (.toml)")
     run.set_defaults(scene_names=scene_names)
@@ -641,6 +671,13 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--at", type=float, nargs=2, metavar=("X", "Y"), default=None,
                      help="press, drag and the prints: go down over (X, Y) instead of the middle of the target's "
                           "box (refused if nothing of the target is within the tool's reach there)")
+    run.add_argument("--mode", choices=list(constants.MODES), default=None,
+                     help="drag and brush: carve (default: the field pushes but does not pull, so the stroke "
+                          "leaves a groove) or paper (Zeng et al.'s field: what the tool displaces flows round to "
+                          "its back); docs/method.md")
+    run.add_argument("--path", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), default=None,
+                     help="brush: the stroke's line, seen from above; each point is put on the target's surface "
+                          "by a ray cast down")
     run.add_argument("--distance", type=float, default=None,
                      help="drag: how far the tool moves sideways (default: twice its height)")
     run.add_argument("--spin", type=float, default=None,

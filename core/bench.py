@@ -465,23 +465,24 @@ def press_deep(depth: float = 0.45, check_crossings: bool = False, **kw) -> dict
 INTEGRITY_CASES = (
     ("press-foot", lambda c, **kw: run_press(tool="foot", check_crossings=c, **kw)),
     ("press-bunny", lambda c, **kw: run_press(tool="bunny", check_crossings=c, **kw)),
-    ("spin-sphere-0.03-180", lambda c, **kw: run_drag(depth=0.03, distance=0.0, spin_deg=180.0, check_crossings=c,
-                                                      **kw)),
-    ("spin-sphere-0.05-60", lambda c, **kw: run_drag(depth=0.05, distance=0.0, spin_deg=60.0, check_crossings=c,
-                                                     **kw)),
-    ("drag-bunny-0.085", lambda c, **kw: run_drag(tool="bunny", depth=0.085, distance=0.6, check_crossings=c, **kw)),
-    ("drag-sphere-R-deep", lambda c, **kw: run_drag(depth=0.1, distance=0.6, check_crossings=c, **kw)),
-    ("drag-sphere-0.15", lambda c, **kw: run_drag(depth=0.15, distance=0.6, check_crossings=c, **kw)),
+    ("spin-sphere-0.03-180", lambda c, **kw: run_drag(mode="paper", depth=0.03, distance=0.0, spin_deg=180.0,
+                                                      check_crossings=c, **kw)),
+    ("spin-sphere-0.05-60", lambda c, **kw: run_drag(mode="paper", depth=0.05, distance=0.0, spin_deg=60.0,
+                                                     check_crossings=c, **kw)),
+    ("drag-bunny-0.085", lambda c, **kw: run_drag(mode="paper", tool="bunny", depth=0.085, distance=0.6,
+                                                  check_crossings=c, **kw)),
+    ("drag-sphere-R-deep", lambda c, **kw: run_drag(mode="paper", depth=0.1, distance=0.6, check_crossings=c, **kw)),
+    ("drag-sphere-0.15", lambda c, **kw: run_drag(mode="paper", depth=0.15, distance=0.6, check_crossings=c, **kw)),
     ("footprint-on-handprint", lambda c, **kw: _print_on_print(("handprint", "footprint"), c, **kw)),
     ("three-footprints", lambda c, **kw: _print_on_print(("footprint",) * 3, c, **kw)),
     # The open hand dragged about R deep (0.092) and 0.365 along +x on the default slab.
-    ("drag-hand-R-deep", lambda c, **kw: run_drag(tool="hand", depth=0.092, distance=0.365, R=0.1,
+    ("drag-hand-R-deep", lambda c, **kw: run_drag(mode="paper", tool="hand", depth=0.092, distance=0.365, R=0.1,
                                                   check_crossings=c, **kw)),
     # Nine sphere presses 0.06 deep, 0.36 apart (GRID_PRESS), in one session.
     ("press-grid-3x3", lambda c, **kw: press_grid(check_crossings=c, **kw)),
     # The left foot spun 270 degrees about the vertical, 0.08 deep, in the middle of the thin target.
-    ("spin-foot-270-thin", lambda c, **kw: run_drag(tool="foot", target=thin_target(), depth=0.08, distance=0.0,
-                                                    spin_deg=270.0, check_crossings=c, **kw)),
+    ("spin-foot-270-thin", lambda c, **kw: run_drag(mode="paper", tool="foot", target=thin_target(), depth=0.08,
+                                                    distance=0.0, spin_deg=270.0, check_crossings=c, **kw)),
     # The sphere pressed 0.45 deep (past its radius, 0.3) into the 1.0-thick slab and lifted.
     ("press-deep-0.45", lambda c, **kw: press_deep(0.45, check_crossings=c, **kw)),
 )
@@ -669,7 +670,7 @@ def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -
                      "crossings": int(len(self_intersections(V, F))),
                      **_deviation_cells(V, F, reference, base), "stopped": stroke.capped,
                      "max_frame_ms": float(max(ms[1:]))})
-    run_drag(target=earth_slab(20))                  # compile the drag's kernels outside the timings
+    run_drag(mode="paper", target=earth_slab(20))                  # compile the drag's kernels outside the timings
     for case, n, depth in drags:
         v, f = earth_slab(n)
         base = median_edge_length(v, f)
@@ -677,7 +678,7 @@ def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -
         for label, kw in (("before", dict(coarsen_ratio=None)), ("after", {})):
             spec = make_tool("sphere", max_band=0.2)
             remesher = Remesher(spec.sdf.spacing, **kw)
-            r = run_drag(tool=spec, target=(v, f), remesher=remesher, depth=depth)
+            r = run_drag(mode="paper", tool=spec, target=(v, f), remesher=remesher, depth=depth)
             s = r.pop("session")
             reference = reference or (s.vertices.copy(), s.faces.copy())
             rows.append({"case": case, "remesher": label, "tris_before": r["tris_before"],
@@ -723,7 +724,7 @@ def shallow_drag_sweep(remesher_kw: dict, sizes=(60, 76, 90), depths=(0.04, 0.05
         v, f = earth_slab(n)
         for depth in depths:
             spec = make_tool("sphere", max_band=0.2)
-            r = run_drag(tool=spec, target=(v, f), remesher=Remesher(spec.sdf.spacing, **remesher_kw),
+            r = run_drag(mode="paper", tool=spec, target=(v, f), remesher=Remesher(spec.sdf.spacing, **remesher_kw),
                          depth=depth, distance=distance)
             s = r.pop("session")
             pairs = len(self_intersections(s.vertices, s.faces))

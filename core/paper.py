@@ -664,7 +664,7 @@ def _fig7(quick: bool) -> dict:
     """The rod (0.8 long, radius 0.1) pressed 0.03 into the slab, turned 90 degrees about the vertical
     through its middle, and lifted; R = 0.15, smooth falloff."""
     return run_drag(tool=rod_tool(radius=0.1), target="slab", depth=0.03, distance=0.0, spin_deg=90.0, R=0.15,
-                    falloff="smooth", frames=120 if quick else 160, field="paper")
+                    falloff="smooth", frames=120 if quick else 160, field="paper", mode="paper")
 
 
 def _fig12(quick: bool, turn_deg: float = 90.0, frames: int = 60, R: float = 0.1) -> dict:

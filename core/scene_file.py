@@ -17,9 +17,15 @@ Decisions
   field: ``curlsculpt.core.flow.fields.LeverBand``); it defaults to
   ``"lever"``, the product's field, while a file of version 1 or 2 plays
   the paper's field it was written for (so an old file replays as it did).
+  Version 4 adds ``mode = "paper" | "carve"`` to the ``[field]`` table
+  (the session's mode: carve windows the field to the tool's leading side,
+  ``curlsculpt.core.flow.fields.CarveWindow``); an absent ``mode`` is
+  ``"paper"``, and files of versions 1 to 3 play the paper's mode they
+  were written for.
   :func:`scene_to_dict` writes the lowest version that holds the scene:
   1 for the paper's field and no mirrored tool, 2 with a mirrored one, 3
-  for the lever field (the built-in scene files are version 3).
+  for the lever field, 4 for carve mode (the built-in scene files are
+  version 3).
 * ``mirror = "x"`` on a tool (version 2): the tool named by its ``name`` or
   ``file`` (and ``size``, ``max_band``), reflected across its own x = 0
   plane by ``curlsculpt.core.tool.spec.mirrored_tool``, the mirror image
@@ -94,10 +100,10 @@ from curlsculpt.core.tool.spec import ToolSpec, make_tool, mirrored_tool
 
 FORMAT = "curlsculpt-scene"
 #: The newest version of the format; :data:`VERSIONS` are those read.
-VERSION = 3
-VERSIONS = (1, 2, 3)
+VERSION = 4
+VERSIONS = (1, 2, 3, 4)
 #: The version each field first appears in (a file of an older version naming it is refused).
-FIELD_VERSIONS = {"mirror": 2, "field": 3}
+FIELD_VERSIONS = {"mirror": 2, "field": 3, "mode": 4}
 #: The planes ``tools[i].mirror`` reflects a tool across: its own x = 0 plane.
 MIRRORS = ("x",)
 #: The file name ending scene files have (``curlsculpt run FILE`` tells a file from a name by it).
@@ -192,6 +198,8 @@ class FieldSettings:
     falloff: str = "paper"
     #: The session's field (``SculptSession(field=...)``): ``"lever"`` or ``"paper"``.
     field: str = constants.DEFAULT_FIELD
+    #: The session's mode (``SculptSession(mode=...)``): ``"paper"`` or ``"carve"``.
+    mode: str = "paper"
     remesh: bool = True
     band_detail: bool = False
     max_triangles: int = DEFAULT_MAX_TRIANGLES
@@ -345,7 +353,8 @@ class _Checker:
 
 _TOP_KEYS = ("format", "version", "name", "description", "origin", "target", "field", "tools", "effects")
 _TARGET_KEYS = ("name", "file", "slab")
-_FIELD_KEYS = ("R", "falloff", "field", "remesh", "band_detail", "max_triangles", "stroke_triangles", "base_length")
+_FIELD_KEYS = ("R", "falloff", "field", "mode",
+               "remesh", "band_detail", "max_triangles", "stroke_triangles", "base_length")
 _TOOL_KEYS = ("name", "file", "size", "max_band", "mirror", "keys")
 _KEY_KEYS = ("frame", "position", "rotation", "engaged")
 _EFFECT_KEYS = ("kind", "axis", "region", "angle_deg", "frames", "remesh", "stretch_ratio")
@@ -405,10 +414,17 @@ def _field(ck: _Checker, doc: dict, version: int) -> FieldSettings:
     elif "field" in f:
         ck.bad("field.field", f"needs version = {FIELD_VERSIONS['field']} (version {version} plays the paper's "
                "field)", f["field"])
+    mode = "paper"
+    if version >= FIELD_VERSIONS["mode"]:
+        mode = ck.choice(f.get("mode"), "field.mode", constants.MODES, d.mode)
+    elif "mode" in f:
+        ck.bad("field.mode", f"needs version = {FIELD_VERSIONS['mode']} (version {version} plays the paper's "
+               "mode)", f["mode"])
     return FieldSettings(
         R=ck.number(f.get("R"), "field.R", positive=True, default=d.R),
         falloff=ck.choice(f.get("falloff"), "field.falloff", tuple(FALLOFFS), d.falloff),
         field=kind,
+        mode=mode,
         remesh=ck.boolean(f.get("remesh"), "field.remesh", d.remesh),
         band_detail=ck.boolean(f.get("band_detail"), "field.band_detail", d.band_detail),
         max_triangles=ck.integer(f.get("max_triangles"), "field.max_triangles", minimum=1, default=d.max_triangles),
@@ -536,9 +552,11 @@ def _drop_none(value):
 
 
 def scene_version(scene: Scene) -> int:
-    """The lowest format version that holds ``scene``: 3 for the lever field, 2 when a tool is mirrored, else 1."""
+    """The lowest format version that holds ``scene``: 4 for carve mode, 3 for the lever field, 2 when a tool
+    is mirrored, else 1."""
     lever = [FIELD_VERSIONS["field"]] if scene.tools and scene.field.field != "paper" else []
-    return max([1] + lever + [FIELD_VERSIONS["mirror"] for t in scene.tools if t.mirror is not None])
+    carve = [FIELD_VERSIONS["mode"]] if scene.tools and scene.field.mode != "paper" else []
+    return max([1] + lever + carve + [FIELD_VERSIONS["mirror"] for t in scene.tools if t.mirror is not None])
 
 
 def scene_to_dict(scene: Scene) -> dict:
@@ -563,6 +581,8 @@ def scene_to_dict(scene: Scene) -> dict:
         doc["field"] = asdict(scene.field)
         if doc["version"] < FIELD_VERSIONS["field"]:
             del doc["field"]["field"]          # the paper's, what versions 1 and 2 play
+        if doc["version"] < FIELD_VERSIONS["mode"]:
+            del doc["field"]["mode"]           # the paper's, what versions 1 to 3 play
         doc["tools"] = tools
     if scene.effects:
         doc["effects"] = [asdict(e) for e in scene.effects]
@@ -777,7 +797,9 @@ def builtin_scene(name: str) -> Scene:
     else:
         stroke = press_stroke(spec, R, depth, frames)
     entry = ToolEntry(keys_from_stroke(stroke), name=tool, max_band=max(R, constants.TOOL_GRID_BAND))
-    return Scene(TargetEntry(name="slab"), [entry], field=FieldSettings(R=R, falloff=falloff, band_detail=detail),
+    mode = constants.DEFAULT_MODE if name == "drag" else "paper"          # as run drag and run press
+    return Scene(TargetEntry(name="slab"), [entry],
+                 field=FieldSettings(R=R, falloff=falloff, band_detail=detail, mode=mode),
                  name=name, description=f"curlsculpt run {name}: {what}", origin="target_top")
 
 
@@ -894,12 +916,13 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
         stroke = [(p.moved((-x, -y, -top)), e) for p, e in strokes[0]]
         result = play_stroke(specs[0], (vertices, faces), stroke, fs.R, fs.falloff, fs.remesh,
                              remesher=remesher, check_crossings=check_crossings, loaded=(vertices, faces),
-                             max_triangles=fs.max_triangles, field=fs.field)
+                             max_triangles=fs.max_triangles, field=fs.field, mode=fs.mode)
         result["target"] = _target_label(scene)
     else:
         frames = [[s[f] for s in strokes] for f in range(scene.frames + 1)]
         result = play_tool_frames(specs, vertices, faces, frames, fs.R, fs.falloff, fs.remesh,
-                                  remesher=remesher, check_crossings=check_crossings, field=fs.field)
+                                  remesher=remesher, check_crossings=check_crossings, field=fs.field,
+                                  mode=fs.mode)
         result["target"] = _target_label(scene)
     session = result["session"]
     result.update(scene=scene.name, vertices=session.vertices, faces=session.faces)

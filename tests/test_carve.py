@@ -178,7 +178,9 @@ def test_carve_drag_leaves_a_groove_where_the_papers_field_fills_it_in(drags):
     assert carve["trail_depth"] >= 0.8 * 0.06             # the issue's target
     assert paper["trail_depth"] < 0.01
     assert abs(carve["drift_pct"]) <= 0.05
-    assert carve["crossings"] == 0 and carve["stopped"] is None
+    assert carve["stopped"] is None
+    from curlsculpt.core.geometry.crossings import find_crossings
+    assert len(find_crossings(carve["session"].vertices, carve["session"].faces)) == 0     # after the backstop
 
 
 def test_carve_drag_puts_the_displaced_volume_beside_the_groove(drags):
@@ -191,3 +193,22 @@ def test_carve_drag_puts_the_displaced_volume_beside_the_groove(drags):
     heights = np.array(heights)
     assert heights.min() < -0.048                              # the groove
     assert heights.max() > 0.005                               # and ridges beside it
+
+
+def test_carve_press_lifted_engaged_leaves_its_print_where_the_papers_field_takes_it_back():
+    """Issue 23: a tool lifted engaged leaves its print in carve mode; the paper's field undoes it."""
+    from curlsculpt.core.scenes import make_target, press_stroke, surface_height
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
+    spec = make_tool("sphere", max_band=0.3)
+    vertices, faces, top = make_target("slab")
+    stroke = [(p.moved((0.0, 0.0, top)), True) for p, _ in press_stroke(spec, R, 0.06, 40)]   # lift engaged
+    depth = {}
+    for mode in constants.MODES:
+        s = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, mode=mode)
+        for pose, engaged in stroke[1:]:
+            s.step(pose, engaged)
+        depth[mode] = top - surface_height(s.vertices, s.faces, 0.0, 0.0)
+        assert abs(s.drift_pct) < 0.05
+    assert depth["carve"] >= 0.8 * 0.06
+    assert abs(depth["paper"]) < 0.01

@@ -281,3 +281,28 @@ def test_a_tool_size_given_is_used_as_given_even_far_from_the_targets_scale(caps
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert "tool_scaled" not in r and "tool_scale" not in r
+
+
+def test_run_brush_strokes_a_groove_along_the_surface_and_reports_trail_depth(capsys):
+    r = run_json(capsys, ["run", "brush", "--path", "-0.3", "0.1", "0.3", "0.1", "--depth", "0.05",
+                          "--frames", "80", "--json"])
+    assert r["scene"] == "brush" and r["mode"] == "carve"
+    assert r["path"] == [-0.3, 0.1, 0.3, 0.1] and r["distance"] == pytest.approx(0.6)
+    assert r["trail_depth"] >= 0.8 * 0.05
+    assert r["crossings"] == 0 and abs(r["drift_pct"]) <= 0.05
+
+
+def test_run_drag_reports_its_mode_and_trail_depth(capsys):
+    r = run_json(capsys, ["run", "drag", "--mode", "paper", "--frames", "40", "--distance", "0.3", "--json"])
+    assert r["mode"] == "paper" and np.isfinite(r["trail_depth"])
+
+
+def test_run_brush_needs_a_path_on_the_target_and_mode_applies_only_to_strokes(capsys):
+    assert main(["run", "brush"]) == 2
+    assert "run brush needs --path X0 Y0 X1 Y1" in capsys.readouterr().err
+    assert main(["run", "brush", "--path", "0", "0", "3", "0"]) == 2
+    assert "leaves the target at x=" in capsys.readouterr().err
+    assert main(["run", "press", "--mode", "carve"]) == 2
+    assert "--mode applies only to drag and brush" in capsys.readouterr().err
+    assert main(["run", "drag", "--path", "0", "0", "1", "0"]) == 2
+    assert "--path applies only to brush" in capsys.readouterr().err

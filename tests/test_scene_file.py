@@ -258,10 +258,10 @@ def test_every_malformed_field_is_reported_at_once(tmp_path):
         "origin", "field.R", "tools[0].keys[1].position", "tools[0].keys[2].engaged"]
 
 
-@pytest.mark.parametrize("version", [4, 0, "1", 2.0, True, ...])
+@pytest.mark.parametrize("version", [5, 0, "1", 2.0, True, ...])
 def test_other_versions_are_refused(tmp_path, version):
     doc = set_path(base_doc(), "version", version)
-    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1, 2 or 3, got "
+    with pytest.raises(sf.SceneFileError, match="version: this CurlSculpt reads scene files of version 1, 2, 3 or 4, got "
                        + ("None" if version is ... else repr(version).replace(".", r"\."))):
         sf.load_scene(write(tmp_path, doc))
 
@@ -423,7 +423,7 @@ def test_run_file_json_and_out(capsys, tmp_path):
 def test_run_refuses_what_is_neither_a_name_nor_a_file_and_options_a_file_sets(capsys, tmp_path):
     assert main(["run", "pres"]) == 2
     err = capsys.readouterr().err
-    assert "'pres' is neither a scene name (press, drag, footprint" in err and "(not a file)" in err
+    assert "'pres' is neither a scene name (press, drag, brush, footprint" in err and "(not a file)" in err
     assert main(["run", str(tmp_path / "gone.toml")]) == 2
     assert "nor a scene file (no such file)" in capsys.readouterr().err
     path = sf.save_scene(small_press(), tmp_path / "p.toml")
@@ -499,3 +499,27 @@ def test_the_lever_field_is_written_as_version_3_and_older_files_play_the_papers
     for kind in ("lever", "paper"):
         scene.field.field = kind
         assert sf.play_scene(scene)["field"] == kind
+
+
+def test_carve_mode_is_written_as_version_4_and_older_files_play_the_papers_mode(tmp_path):
+    """Version 4 holds ``mode = "paper" | "carve"`` (absent: paper); files of versions 1 to 3 play the
+    paper's mode they were written for, and naming ``mode`` in one is refused."""
+    scene = small_press()
+    assert scene.field.mode == "paper" and sf.scene_version(scene) == 3
+    scene.field.mode = "carve"
+    path = sf.save_scene(scene, tmp_path / "carve.toml")
+    doc = tomllib.loads(path.read_text(encoding="utf-8"))
+    assert doc["version"] == 4 and doc["field"]["mode"] == "carve"
+    assert sf.load_scene(path) == scene
+    assert sf.load_scene(write(tmp_path, set_path(copy.deepcopy(doc), "field.mode", ...))).field.mode == "paper"
+    old = set_path(set_path(copy.deepcopy(doc), "field.mode", ...), "version", 3)
+    assert sf.load_scene(write(tmp_path, old)).field.mode == "paper"
+    with pytest.raises(sf.SceneFileError, match=r"field.mode: needs version = 4 \(version 3 plays the paper's mode\)"):
+        sf.load_scene(write(tmp_path, set_path(copy.deepcopy(doc), "version", 3)))
+    with pytest.raises(sf.SceneFileError, match=r"field.mode: must be one of"):
+        sf.load_scene(write(tmp_path, set_path(copy.deepcopy(doc), "field.mode", "clay")))
+    assert "mode" not in tomllib.loads(sf.save_scene(small_press(), tmp_path / "paper.toml")
+                                       .read_text(encoding="utf-8"))["field"]
+    for mode in ("carve", "paper"):
+        scene.field.mode = mode
+        assert sf.play_scene(scene)["mode"] == mode

@@ -404,7 +404,8 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
         w, _ = falloff_weight(d / band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)[0], 1.0, falloff)
     if carve_kernel_args(carve)[0] > 0.0:
         chi, _ = carve_window(r, velocity, carve.ramp)
-        B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop)
+        B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side,
+                                           carve.drop)
     return w[:, None] * B
 
 

@@ -1,7 +1,8 @@
 """Ray casts onto a triangle mesh: where the cursor's ray (or a ray straight down) first meets the surface.
 
-:func:`first_hit` scans every face with Moller-Trumbore in a numba kernel, about 14-30 ms at 1.3M faces on one thread of this project's shared 2-core machine (a
-1.3M-face icosphere, median of 10 casts; the numpy reference takes 0.45-0.55 s).  One thread is the
+:func:`first_hit` scans every face with Moller-Trumbore in a numba kernel, about 14-30 ms at 1.3M
+faces on one thread of this project's shared 2-core machine (a 1.3M-face icosphere, median of 10
+casts; the numpy reference takes 0.45-0.55 s).  One thread is the
 default: with the other core busy (the engine, the renderer, another process) the threaded scan
 measured 1.5-2x slower than the single-threaded one; ``parallel=True`` asks for numba's threads.
 """

@@ -211,7 +211,7 @@ class SculptSession:
         return self.R if self.lever is None else self.lever.reach(self.R)
 
     def _carve_window(self, tool) -> CarveWindow | None:
-        """Carve mode's window for ``tool`` (its ramp from R, its drop from the tool's reach down); None in paper mode."""
+        """Carve mode's window for ``tool`` (its ramp from R, its drop its reach down); None in paper mode."""
         if self.mode != "carve":
             return None
         return CarveWindow(constants.CARVE_RAMP_RATIO * self.R, constants.CARVE_SIDE_SHARE,
