@@ -77,6 +77,23 @@ def _cell(vertices, a, b, c, lo, scale, cuts):
     return lo_i
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _join(vmask, a, b, c):
+    """The lowest chunk every vertex of a, b, c with a chunk is in, or -1 when they share none (or have none)."""
+    both = ~np.uint64(0)
+    seen = False
+    for v in (a, b, c):
+        if vmask[v] != np.uint64(0):
+            both &= vmask[v]
+            seen = True
+    if not seen or both == np.uint64(0):
+        return -1
+    k = 0
+    while ((both >> np.uint64(k)) & np.uint64(1)) == np.uint64(0):
+        k += 1
+    return k
+
+
 @nb.njit(**NUMBA_FLAGS)
 def assign_faces(vertices, faces, lo, scale, cuts, fchunk, vmask):
     """Put every face in its chunk (``fchunk`` (>= m,) int16: :func:`_cell`) and set ``vmask`` (>= n,) uint64
@@ -99,24 +116,29 @@ def assign_faces(vertices, faces, lo, scale, cuts, fchunk, vmask):
 
 @nb.njit(**NUMBA_FLAGS)
 def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo, scale, cuts, moved,
-              rows, old_bits, new_bits):
+              rows, old_bits, new_bits, gainers):
     """What changed since ``seen_v`` (>= n, 3) and ``seen_f`` (>= m, 3), of which the first ``n_seen`` and
     ``m_seen`` rows hold the last frame; both copies are brought up to date.
 
-    Returns ``(dirty, relocal, gained, k)``: uint64 masks of the chunks
+    Returns ``(dirty, relocal, gained, k, g)``: uint64 masks of the chunks
     whose drawing changed, of those whose faces' rows changed (their local
     mesh is made again), and of those a vertex with faces already joined
-    (their face lists are gathered again: that vertex's other faces join
-    them); and the number ``k`` of rows that changed, were added or were
+    (that vertex's other faces join their lists: the ``g`` vertices
+    ``gainers`` (>= n,) int64 lists); and the number ``k`` of rows that changed, were added or were
     dropped, listed in ``rows`` (>= max(m, m_seen),) int64 with the chunks
     whose lists held them (``old_bits``, the masks of their old vertices)
     and should hold them now (``new_bits``, 0 for a dropped row).
+
+    A changed or new row goes to a chunk all its vertices that have faces
+    are in already (:func:`_join`: a split's faces stay with the face they
+    split), so that no vertex's lists change; only where they share none,
+    to the chunk of its centroid (:func:`_cell`).
 
     A vertex moved when its row differs or is new (``moved``, uint8 >= n, is
     written; a new vertex's ``vmask`` starts at 0).  A face whose row is
     unchanged dirties the chunks of its vertices when one of them moved (its
     normal changed, hence theirs).  A face whose row changed or is new moves
-    to its chunk now (:func:`_cell`), whose bit its new vertices take.
+    to its chunk now, whose bit its new vertices take.
     """
     n = vertices.shape[0]
     m = faces.shape[0]
@@ -138,6 +160,7 @@ def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo
     one = np.uint64(1)
     zero = np.uint64(0)
     k = 0
+    g = 0
     for f in range(m):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         if f < m_seen and a == seen_f[f, 0] and b == seen_f[f, 1] and c == seen_f[f, 2]:
@@ -147,13 +170,17 @@ def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo
         old = zero
         if f < m_seen:
             old = (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
-        ch = _cell(vertices, a, b, c, lo, scale, cuts)
+        ch = _join(vmask, a, b, c)
+        if ch < 0:
+            ch = _cell(vertices, a, b, c, lo, scale, cuts)
         fchunk[f] = ch
         bit = one << np.uint64(ch)
         for v in (a, b, c):
             if (vmask[v] & bit) == zero:
                 if v < n_seen:
                     gained |= bit          # a vertex that may have had faces joins a chunk
+                    gainers[g] = v
+                    g += 1
                 vmask[v] |= bit
         now = vmask[a] | vmask[b] | vmask[c]
         rows[k] = f
@@ -171,7 +198,24 @@ def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo
         new_bits[k] = zero
         k += 1
         relocal |= old
-    return dirty | relocal, relocal, gained, k
+    return dirty | relocal, relocal, gained, k, g
+
+
+@nb.njit(**NUMBA_FLAGS)
+def faces_touching(faces, index, mark):
+    """Ascending ids (k,) int64 of the faces with a vertex in ``index`` (int64): one pass over the rows.
+    ``mark`` (uint8, > every vertex) is all zero and left so."""
+    for i in range(index.shape[0]):
+        mark[index[i]] = 1
+    out = np.empty(faces.shape[0], np.int64)
+    k = 0
+    for f in range(faces.shape[0]):
+        if mark[faces[f, 0]] | mark[faces[f, 1]] | mark[faces[f, 2]]:
+            out[k] = f
+            k += 1
+    for i in range(index.shape[0]):
+        mark[index[i]] = 0
+    return out[:k].copy()
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -258,6 +302,52 @@ def local_mesh(vertices, faces, members, core, gmap, lvertices, lfaces, lsrc):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def update_list(members, leave, join, out):
+    """``members`` (ascending) without ``leave`` and with ``join`` (both ascending), into ``out``
+    (>= len(members) + len(join)); returns the count."""
+    i = j = q = t = 0
+    nm, nl, nj = members.shape[0], leave.shape[0], join.shape[0]
+    while i < nm or q < nj:
+        if q >= nj or (i < nm and members[i] < join[q]):
+            x = members[i]
+            i += 1
+            while j < nl and leave[j] < x:
+                j += 1
+            if j < nl and leave[j] == x:
+                continue
+        else:
+            x = join[q]
+            q += 1
+            if i < nm and members[i] == x:
+                i += 1
+        out[t] = x
+        t += 1
+    return t
+
+
+@nb.njit(**NUMBA_FLAGS)
+def contact_bits(old, new, mark, vmask):
+    """The chunks (uint64 mask) of the vertices in exactly one of ``old`` and ``new`` (int64 indices) whose
+    contact state changed.  ``mark`` (uint8, > every index) is all zero and left so."""
+    for i in range(old.shape[0]):
+        mark[old[i]] |= 1
+    for i in range(new.shape[0]):
+        mark[new[i]] |= 2
+    bits = np.uint64(0)
+    for i in range(old.shape[0]):
+        if mark[old[i]] == 1:
+            bits |= vmask[old[i]]
+    for i in range(new.shape[0]):
+        if mark[new[i]] == 2:
+            bits |= vmask[new[i]]
+    for i in range(old.shape[0]):
+        mark[old[i]] = 0
+    for i in range(new.shape[0]):
+        mark[new[i]] = 0
+    return bits
+
+
+@nb.njit(**NUMBA_FLAGS)
 def take_rows(vertices, src, count, out):
     """``out[:count] = vertices[src[:count]]`` ((>= count, 3) float64)."""
     for u in range(count):
@@ -297,6 +387,17 @@ def morton_reference(vertices, faces, lo, scale) -> np.ndarray:
 def cells_reference(vertices, faces, lo, scale, cuts) -> np.ndarray:
     """(m,) int64: the chunk of each face, as :func:`_cell`."""
     return np.searchsorted(cuts, morton_reference(vertices, faces, lo, scale), side="right")
+
+
+def update_list_reference(members, leave, join) -> np.ndarray:
+    """:func:`update_list` by numpy's set operations."""
+    return np.union1d(np.setdiff1d(members, leave), join)
+
+
+def contact_bits_reference(old, new, vmask) -> int:
+    """:func:`contact_bits` by numpy's set operations."""
+    changed = np.setxor1d(old, new)
+    return int(np.bitwise_or.reduce(vmask[changed])) if len(changed) else 0
 
 
 def vmask_reference(faces, fchunk, n) -> np.ndarray:

@@ -122,6 +122,7 @@ class ChunkedRenderMesh:
         self._contact = np.empty(0, np.int64)      # the vertices tinted now
         self._rows = np.empty(0, np.int64)         # diff_mesh's changed rows and their chunks' masks
         self._old_bits = self._new_bits = np.empty(0, np.uint64)
+        self._gainers = np.empty(0, np.int64)
         self.n = self.m = 0
         self.grid: ChunkGrid | None = None
         #: Chunks split again by the last :meth:`set` or :meth:`update` (for tests and the bench).
@@ -165,8 +166,8 @@ class ChunkedRenderMesh:
         """Follow the mesh (same C-contiguous types as :meth:`set`); returns the chunks split again.
 
         The face lists of the chunks are kept up by the rows that changed,
-        were added or dropped; a chunk that a vertex with faces joined
-        gathers its lists again (one pass over the faces).
+        were added or dropped, and the faces around a vertex that joined a
+        chunk join its list (found in one pass over the faces' rows).
         """
         n, m = len(vertices), len(faces)
         self._reserve(n, m)
@@ -176,27 +177,36 @@ class ChunkedRenderMesh:
             self._rows = np.empty(cap + cap // 4, np.int64)
             self._old_bits = np.empty(len(self._rows), np.uint64)
             self._new_bits = np.empty(len(self._rows), np.uint64)
-        dirty, relocal, gained, k = _chunk_kernels.diff_mesh(
+        if len(self._gainers) < n:
+            self._gainers = np.empty(n + n // 4, np.int64)
+        dirty, relocal, gained, k, n_gain = _chunk_kernels.diff_mesh(
             vertices, faces, self._seen_v, self._seen_f, self.n, self.m, self._fchunk, self._vmask, g.lo, g.scale,
-            g.cuts, self._moved, self._rows, self._old_bits, self._new_bits)
+            g.cuts, self._moved, self._rows, self._old_bits, self._new_bits, self._gainers)
         self.n, self.m = n, m
+        regather = 0
         if k:
             rows, old, new = self._rows[:k], self._old_bits[:k], self._new_bits[:k]
-            for c in self._ids(int(relocal) & ~int(gained)):
+            around = bits_around = None
+            if n_gain:            # the faces around the vertices that joined chunks join those chunks' lists
+                around = _chunk_kernels.faces_touching(faces, self._gainers[:n_gain], self._mark)
+                bits_around = self._vmask[faces[around]]
+                bits_around = bits_around[:, 0] | bits_around[:, 1] | bits_around[:, 2]
+            for c in self._ids(int(relocal) | int(gained)):
                 chunk = self.chunks.get(c)
                 if chunk is None:
-                    gained = int(gained) | (1 << c)
+                    regather |= 1 << c
                     continue
                 bit = np.uint64(1) << np.uint64(c)
                 leave = rows[((old & bit) != 0) & ((new & bit) == 0)]
                 join = rows[(new & bit) != 0]
+                if around is not None and (int(gained) >> c) & 1:
+                    join = np.union1d(join, around[(bits_around & bit) != 0])
+                    leave = leave[~np.isin(leave, join)]
                 members = chunk.lists[0]
-                if len(leave):
-                    members = members[~np.isin(members, leave, assume_unique=True)]
-                if len(join):
-                    members = np.union1d(members, join)
+                out = np.empty(len(members) + len(join), np.int64)
+                members = out[:_chunk_kernels.update_list(members, leave, join, out)]
                 chunk.lists = (members, (self._fchunk[members] == c).astype(np.uint8))
-        return self._redo(vertices, faces, dirty, gained, relocal)
+        return self._redo(vertices, faces, dirty | gained, regather, relocal | gained)
 
     @staticmethod
     def _ids(mask: int) -> list[int]:
@@ -292,15 +302,11 @@ class ChunkedRenderMesh:
     def tint(self, index: np.ndarray) -> None:
         """Tint the vertices ``index`` (k,) int64 (>= 0, < n), untint the others; only the chunks where a
         vertex's state changed are written."""
-        old = self._contact
+        old = self._contact[self._contact < self.n]
         self._contact = index
-        changed = np.setxor1d(old, index, assume_unique=False)
-        changed = changed[changed < self.n]
-        if len(changed) == 0:
-            return
-        bits = np.bitwise_or.reduce(self._vmask[changed]) if len(changed) else np.uint64(0)
-        ids = np.array([k for k in self.chunks if (int(bits) >> k) & 1], np.int64)
-        self._tint_chunks(ids, index)
+        bits = int(_chunk_kernels.contact_bits(old, index, self._mark, self._vmask))
+        if bits:
+            self._tint_chunks([k for k in self.chunks if (bits >> k) & 1], index)
 
     def _tint_chunks(self, ids, index) -> None:
         from curlsculpt.app.viewport import _CONTACT_RGB, _EARTH_RGB

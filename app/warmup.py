@@ -56,7 +56,9 @@ def warm_up() -> float:
     _chunk_kernels.assign_faces(vertices, faces, g.lo, g.scale, g.cuts, fchunk, vmask)
     seen_v, seen_f, moved = vertices.copy(), faces.copy(), np.empty(n, np.uint8)
     _chunk_kernels.diff_mesh(vertices, faces, seen_v, seen_f, n, m, fchunk, vmask, g.lo, g.scale, g.cuts, moved,
-                             np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64))
+                             np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64),
+                             np.empty(n, np.int64))
+    _chunk_kernels.faces_touching(faces, np.arange(2, dtype=np.int64), np.zeros(n, np.uint8))
     _chunk_kernels.take_rows(vertices, np.arange(n, dtype=np.int64), n, np.empty((n, 3)))
     ids = np.unique(fchunk).astype(np.int64)
     start = np.empty(len(ids) + 1, np.int64)

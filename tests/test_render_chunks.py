@@ -176,22 +176,34 @@ def test_chunk_kernels_agree_with_their_numpy_references():
         np.testing.assert_array_equal(lf, ref_faces)
         np.testing.assert_array_equal(lv[:nl], v[ref_src])
         assert (gmap == -1).all()
+    np.testing.assert_array_equal(ck.faces_touching(f, np.array([3, 9]), np.zeros(len(v), np.uint8)),
+                                  np.flatnonzero(np.isin(f, [3, 9]).any(axis=1)))
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        members, leave, join = (np.unique(rng.integers(0, 60, rng.integers(0, 30))) for _ in range(3))
+        out = np.empty(len(members) + len(join), np.int64)
+        got = out[:ck.update_list(members, leave[~np.isin(leave, join)], join, out)]
+        np.testing.assert_array_equal(got, ck.update_list_reference(members, leave[~np.isin(leave, join)], join))
+        old, new = (np.unique(rng.integers(0, len(v), rng.integers(0, 40))) for _ in range(2))
+        assert int(ck.contact_bits(old, new, np.zeros(len(v), np.uint8), vmask)) == \
+            ck.contact_bits_reference(old, new, vmask)
     # diff_mesh: a moved vertex dirties the chunks of the vertices of its faces; a changed row is listed
     seen_v, seen_f = v.copy(), f.copy()
     moved = np.empty(len(v), np.uint8)
     rows, old_bits, new_bits = np.empty(len(f), np.int64), np.empty(len(f), np.uint64), np.empty(len(f), np.uint64)
     w = v.copy()
     w[7] += 1e-3
-    dirty, relocal, gained, k = ck.diff_mesh(w, f, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
-                                             g.cuts, moved, rows, old_bits, new_bits)
+    gainers = np.empty(len(v), np.int64)
+    dirty, relocal, gained, k, _ = ck.diff_mesh(w, f, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
+                                                g.cuts, moved, rows, old_bits, new_bits, gainers)
     around = np.flatnonzero((f == 7).any(axis=1))
     want = np.bitwise_or.reduce(vmask[f[around].ravel()])
     assert int(dirty) == int(want) and int(relocal) == int(gained) == k == 0
     assert np.flatnonzero(moved).tolist() == [7] and np.array_equal(seen_v, w)
     g2 = f.copy()
     g2[[0, 1]] = g2[[1, 0]]
-    dirty, relocal, gained, k = ck.diff_mesh(w, g2, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
-                                             g.cuts, moved, rows, old_bits, new_bits)
+    dirty, relocal, gained, k, _ = ck.diff_mesh(w, g2, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo,
+                                                g.scale, g.cuts, moved, rows, old_bits, new_bits, gainers)
     assert k == 2 and rows[:2].tolist() == [0, 1] and int(relocal) != 0 and int(dirty) == int(relocal)
     assert np.array_equal(seen_f, g2)
     for i in range(2):
