@@ -485,7 +485,7 @@ class SculptController:
         or below the tool's lowest point: where a tool lowered straight down
         comes to the surface (the window's touch cursor).
         """
-        v = self.session.vertices
+        v = self._session.vertices          # the shape drawn (a backstop out changes it later)
         x, y, z = self.pose.position
         near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= (0.5 * self.R) ** 2
         near &= v[:, 2] <= z
@@ -581,7 +581,7 @@ class SculptController:
     @property
     def band_max(self) -> float:
         """The band's widest (scene units): the session's (``SculptSession.band_max``; R for the paper field)."""
-        return self.session.band_max
+        return self._session.band_max
 
     def set_mode(self, mode: str) -> None:
         """The session's mode: ``"carve"`` or ``"paper"`` (a fresh session from the current shape); the brush
@@ -1411,6 +1411,12 @@ class SculptController:
         self._session = session
 
     @property
+    def session_now(self) -> SculptSession:
+        """The session as it is, without waiting for a backstop out: for what a tick reads (the poses,
+        the volume and triangles shown), which the backstop's result does not change or changes later."""
+        return self._session
+
+    @property
     def backstop_busy(self) -> bool:
         """Whether a stroke's backstop is running in the worker (the tool holds still meanwhile)."""
         return self.backstop_runner.busy
@@ -1552,16 +1558,16 @@ class SculptController:
     # ------------------------------------------------------------------ figures
     @property
     def volume(self) -> float:
-        return float(self.session.volume)
+        return float(self._session.volume)
 
     @property
     def drift_pct(self) -> float:
         """Volume change since the target was loaded, percent."""
-        return 100.0 * (self.session.volume - self.volume_origin) / self.volume_origin
+        return 100.0 * (self._session.volume - self.volume_origin) / self.volume_origin
 
     @property
     def tris(self) -> int:
-        return int(len(self.session.faces))
+        return int(len(self._session.faces))
 
 
 __all__ = ["MODE_NAMES", "BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "HOVER_CLEARANCE_R", "KEY_MAX_DT", "KEY_SPEED",

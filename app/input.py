@@ -217,7 +217,7 @@ class InputHandler(QtCore.QObject):
 
     def surface_hit(self, x: float, y: float):
         """Where the pointer's ray at (x, y) first meets the target as it is now (a ``RayHit``), or None."""
-        s = self.main.controller.session
+        s = self.main.controller.session_now      # the shape drawn (hovering does not wait for a backstop out)
         origin, direction = self.pointer_ray(x, y)
         return first_hit(s.vertices, s.faces, origin, direction)
 

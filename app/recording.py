@@ -174,7 +174,7 @@ class RecordingActions:
                 target_name = c.target_name
         remesher = session.remesher
         field = FieldSettings(R=float(session.R), falloff=session.falloff, field=session.field,
-                              remesh=remesher is not None,
+                              mode=session.mode, remesh=remesher is not None,
                               band_detail=bool(c.band_detail), base_length=c.base_length)
         if remesher is not None:
             field.max_triangles = remesher.max_triangles
@@ -194,9 +194,9 @@ class RecordingActions:
             return "an effect was applied"
         if c.tool is not rec.tool:
             return "the tool changed"
-        if c.session is not rec.session:
+        if c.session_now is not rec.session:
             return "the session started again (R, falloff, the tool, mirror, undo, redo, reset or a load)"
-        if c.session.remesher is not rec.remesher:
+        if c.session_now.remesher is not rec.remesher:
             return "remeshing or fine detail changed"
         if len(c.undo_stack) < rec.undo_len:
             return "a stroke was undone"
@@ -221,7 +221,7 @@ class RecordingActions:
         if why is not None:                # the step went to another session: not part of this recording
             self.stop_recording(why)
             return
-        session = self.controller.session
+        session = self.controller.session_now          # the poses: no need to wait for the backstop
         frame = rec.frames + 1
         for keys, pose in zip(rec.keys, session.poses):     # mirror mode: the tool and its mirror image
             keys.append(pose_key(frame, pose, result.stats.engaged))
@@ -387,6 +387,7 @@ class RecordingActions:
             c.set_remesh(fs.remesh)          # its remesher takes the scene's base length
         c.set_field(fs.R, fs.falloff)
         c.set_field_kind(fs.field)
+        c.set_mode(fs.mode)
 
     # ------------------------------------------------------------ play effects
     def _play_effects(self, scene: Scene, name: str) -> None:

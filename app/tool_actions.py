@@ -45,7 +45,7 @@ class ToolActions:
         or the other tools of a several-tool scene playing (``SculptController.scene_tools``; the
         first in the mirror image's place, the rest beside it), each coloured by its engaged flag."""
         c, vp = self.controller, self.viewport
-        others = list(zip(c.scene_tools, c.session.poses[1:], c.scene_engaged))
+        others = list(zip(c.scene_tools, c.session_now.poses[1:], c.scene_engaged))
         want = others[0][0] if others else (c.mirror_tool() if c.mirror else None)
         if want is not vp.mirror_shown:
             vp.set_mirror_tool(want)

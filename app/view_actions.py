@@ -89,9 +89,10 @@ class ViewActions:
         and put the touch cursor below the tool while nothing is in reach."""
         vp = self.viewport
         c = self.controller
-        index = c.session.vertices_in_band() if vp.band_visible and vp.tool_visible else np.empty(0, np.int64)
-        if len(c.session.tools) > 1 and vp.band_visible and vp.tool_visible:       # mirror mode: both bands
-            index = np.union1d(index, c.session.vertices_in_band(c.mirrored_pose(c.pose), tool=1))
+        s = c.session_now                  # a tint of the shape drawn: no need to wait for a backstop out
+        index = s.vertices_in_band() if vp.band_visible and vp.tool_visible else np.empty(0, np.int64)
+        if len(s.tools) > 1 and vp.band_visible and vp.tool_visible:       # mirror mode: both bands
+            index = np.union1d(index, s.vertices_in_band(c.mirrored_pose(c.pose), tool=1))
         if len(index) or vp.contact_count:
             vp.set_contact(index)
             self._dirty = True

@@ -578,7 +578,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             elif self._crossing_count is None:
                 self._status("The self-intersection check failed; it is tried again after the next stroke")
         if (not c.engaged and not c.playing and not c.applying_effect and not self._crossings.busy
-                and self._checked_version != self._shape_version):
+                and not c.backstop_busy and self._checked_version != self._shape_version):
             self._crossings.submit(self._shape_version, c.session.vertices, c.session.faces)
 
     @property
@@ -633,6 +633,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         return f"{1.0 / fps:.1f} s per frame"
 
     def _crossings_text(self) -> str:
+        busy = self.controller.backstop_status           # the stroke's backstop, in the worker
+        if busy:
+            return busy
         n = self.crossings
         if n is None:
             if self.controller.stroke_crossings:        # the per-frame check, while the stroke goes on

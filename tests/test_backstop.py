@@ -332,7 +332,8 @@ def test_the_status_bar_says_how_many_crossings_were_resolved():
 
     def text(n, resolved):
         fake = SimpleNamespace(crossings=n, _checked_version=1, _shape_version=1,
-                               controller=SimpleNamespace(stroke_crossings=0, stroke_resolved=resolved))
+                               controller=SimpleNamespace(stroke_crossings=0, stroke_resolved=resolved,
+                                                   backstop_status=None))
         return MainWindow._crossings_text(fake)
     assert text(0, 3) == "3 crossings resolved"
     assert text(0, 0) == "no crossings"

@@ -102,3 +102,64 @@ def test_bad_input_is_refused_with_what_was_given():
     with pytest.raises(TypeError, match="BackstopJob and a BackstopResult"):
         s.apply_backstop(None, None)
     assert isinstance(BackstopJob, type)
+
+
+def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, monkeypatch):
+    """Regression (issue 22's soak: a 22.7 s tick resolving 7,905 pairs): the window's ticks do not wait for
+    the worker (no check, no label, no recording reads the session then) and the crossings label says
+    'resolving N crossings...' until the result lands and is drawn."""
+    import threading
+    import time
+
+    import curlsculpt.app.backstop_worker as worker
+    from curlsculpt.core.scenes import press_stroke
+    gate = threading.Event()
+    run = worker.run_session_backstop
+
+    def slow(job, session):                            # inline, on a thread, held until the test lets it go
+        out = {}
+        t = threading.Thread(target=lambda: (gate.wait(30), out.setdefault("r", run(job, session))))
+        t.start()
+        return t, out
+
+    class Held(BackstopRunner):
+        def submit(self, job, session):
+            self._forget()
+            self.job, self._session = job, session
+            self._thread, self._out = slow(job, session)
+
+        def done(self):
+            return self.job is not None and "r" in self._out
+
+        def take(self, wait=False):
+            if self.job is None or not (wait or self.done()):
+                return None
+            self._thread.join()
+            job, (result, rest) = self.job, self._out["r"]
+            self._forget()
+            return job, result, rest
+
+    c = window.controller
+    c.backstop_runner = Held()
+    top = float(c.session.vertices[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        window.tick()
+    s = c.session
+    top_ids = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    i = int(top_ids[np.argmin(s.vertices[top_ids, 2])])
+    s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
+    s.mesh.refresh_volume(np.array([i]))
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    for _ in range(5):
+        t0 = time.perf_counter()
+        window.tick()
+        assert time.perf_counter() - t0 < 5.0          # (the job is held: a tick that waited would hang here)
+    assert c.backstop_busy and window.labels["crossings"].text().startswith("resolving ")
+    gate.set()
+    qtbot.waitUntil(lambda: (window.tick(), not c.backstop_busy)[1], timeout=30000)
+    window.tick()
+    assert c.stroke_resolved > 0 and "resolving" not in window.labels["crossings"].text()
+    assert len(find_crossings(c.session.vertices, c.session.faces)) == 0

@@ -124,7 +124,7 @@ def test_play_an_effect_scene_in_the_window(window, qtbot):
 
 
 @pytest.mark.parametrize("text, words", [
-    ("format = \"curlsculpt-scene\"\nversion = 4\n", "version: this CurlSculpt reads scene files of version 1"),
+    ("format = \"curlsculpt-scene\"\nversion = 5\n", "version: this CurlSculpt reads scene files of version 1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
     (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
