@@ -18,6 +18,11 @@ Two measurements, both on the window's own timer and render path:
   whole tick less the draw: the engine, the preparation and the rest of
   the tick (the contact tint, the tool's pose, the labels); at its peak
   frame, also the parts.  The machine's load average is reported with them.
+* **A 1.3M-triangle target** (:func:`large_target_frames`): a procedural
+  closed sphere of 1,310,720 triangles loaded as a file is, then a press
+  and drag of the sphere tool engaged, a lift and an undo: the CPU time
+  outside the draw per engaged tick, the slowest tick after the load and
+  the undo's time (issue 24).
 """
 from __future__ import annotations
 
@@ -257,6 +262,9 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
             "load_s": load_s, "cpu_outside_draw_ms_median": float(np.median(outside)),
             "cpu_outside_draw_ms_peak": float(outside.max()), "draw_ms_median": float(np.median(draw)),
             "slowest_tick_ms": float(max(t[1] for t in ticks)), "undo_s": undo_s,
+            # the longest tick's CPU time outside the GL draw (software OpenGL draws 1.3M triangles in
+            # about a quarter of a second a frame whatever the CPU does)
+            "slowest_tick_outside_draw_ms": float(max(t[1] - t[2] for t in ticks)),
             "load_1min": float(os.getloadavg()[0])}
 
 
