@@ -40,7 +40,7 @@ from curlsculpt.core.flow.motion import rotation_matrix
 from curlsculpt.core.geometry.raycast import first_hit
 
 from . import keymap
-from .controller import DIRECTIONS
+from .controller import BRUSH_DEPTH_STEP, DIRECTIONS
 
 _MODIFIERS = Qt.ControlModifier | Qt.ShiftModifier | Qt.AltModifier
 
@@ -149,12 +149,11 @@ class InputHandler(QtCore.QObject):
             return self._mouse_release(event)
         if et == QtCore.QEvent.Wheel and event.modifiers() & Qt.ControlModifier:
             notches = event.angleDelta().y() / 120.0
-            if self.main.panel.sculpt_mode:
-                self.main.controller.set_brush(depth=self.main.controller.brush_settings.depth
-                                               + notches * self.main.controller.unit * 0.005)
+            c = self.main.controller
+            if self.main.panel.sculpt_mode:            # a depth step a notch (a touchpad's part notch, a part)
+                c.set_brush(depth=c.brush_settings.depth + notches * BRUSH_DEPTH_STEP * c.unit)
                 self.main._brush_changed()
                 return True
-            c = self.main.controller
             c.set_goal_position(c.pose.position + [0.0, 0.0, WHEEL_DZ * c.unit * notches])
             return True
         return False
