@@ -549,7 +549,9 @@ def test_tool_scale_mismatch_a_tool_file_loaded_in_the_window_is_brought_to_the_
     path = tmp_path / "scan_mm.ply"
     trimesh.creation.icosphere(subdivisions=3, radius=63.5).export(path)
     window.load_tool_file(str(path))
-    qtbot.waitUntil(lambda: not window.busy, timeout=60000)
+    # Minutes with a cold numba cache: the window's warm-up (app/warmup.py) holds numba's
+    # compiler lock while it compiles the flow, and the grid build waits for it.
+    qtbot.waitUntil(lambda: not window.busy, timeout=600000)
     window.tick()
     c = window.controller
     assert c.tool.name == "scan_mm"
