@@ -40,6 +40,10 @@ CARVE_RAMP_RATIO = 2.0
 CARVE_BLEND_RATIO = 3.0
 CARVE_SIDE_SHARE = 0.5
 CARVE_DROP_BAND = 0.0
+#: The edge gauge's line lies ``drop`` from the pivot across the motion, towards the tool's underside, faded
+#: out (C2) where the sine of the angle between the motion and the tool's up falls below ``CARVE_TILT``
+#: (a press: the line of motion itself).
+CARVE_TILT = 0.5
 #: The lever band: ``R(x)^2 = R^2 + D sig(k^2 l^2 / D)``, ``D = R_max^2 - R^2``, ``sig(t) = t / sqrt(1 + t^2)``,
 #: ``l = 2 |B| / U`` (the distance from the line of motion, for a drag or a
 #: press), slope ``k = LEVER_SLOPE``, and by default ``R_max =

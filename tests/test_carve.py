@@ -212,3 +212,28 @@ def test_carve_press_lifted_engaged_leaves_its_print_where_the_papers_field_take
         assert abs(s.drift_pct) < 0.05
     assert depth["carve"] >= 0.8 * 0.06
     assert abs(depth["paper"]) < 0.01
+
+
+@pytest.mark.parametrize("slope_deg", [0.0, 20.0, 39.0])
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_carve_window_edge_pushes_nothing_into_the_tool_where_it_touches_the_surface(slope_deg, lever):
+    """Issue 23's window edge: with the paper's potential windowed, material under the tool was pushed
+    into it (up to 2.4 times the tool's speed over half the contact); with the carve gauge, nowhere the
+    tool touches a surface it moves along (0.06 deep, up a slope) does (V - u) . n go below zero."""
+    a = 0.3
+    t = np.radians(slope_deg)
+    v = 0.01 * np.array([np.cos(t), 0.0, np.sin(t)])
+    up_slope = np.array([-np.sin(t), 0.0, np.cos(t)])                     # the surface's normal
+    rng = np.random.default_rng(28)
+    n = rng.normal(size=(40000, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    contact = n @ up_slope < -(a - 0.06) / a
+    assert contact.sum() > 500
+    x = a * n[contact]
+    carve = fields.CarveWindow(0.2, 0.5, a, 0.3)
+    V = fields.tool_field(x, np.zeros(3), np.eye(3), v, np.zeros(3), SphereSDF(a), R, "paper", lever, carve)
+    rel = ((V - v) * n[contact]).sum(axis=1) / np.linalg.norm(v)
+    assert rel.min() >= -1e-12
+    naive = fields.CarveWindow(0.2, 0.5, 0.0, 0.3)                        # the paper's potential, windowed
+    V = fields.tool_field(x, np.zeros(3), np.eye(3), v, np.zeros(3), SphereSDF(a), R, "paper", lever, naive)
+    assert ((V - v) * n[contact]).sum(axis=1).min() / np.linalg.norm(v) < -1.0

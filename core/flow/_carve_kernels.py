@@ -3,13 +3,20 @@ leading side and the carve gauge of the rigid potential, inlined into the field 
 (:func:`curlsculpt.core.flow._kernels._field_point`).  Private: they check nothing.  Their numpy
 references are :func:`curlsculpt.core.flow.fields.carve_window` and
 :func:`curlsculpt.core.flow.fields.carve_potential`.
+
+These are inlined (numba IR) into the cached kernels of :mod:`curlsculpt.core.flow._kernels`, and
+numba's cache keys a cached kernel on its own file only: after an edit here, clear
+``core/flow/__pycache__/_kernels.*`` (or edit ``_kernels.py``), or the cached kernels keep the old
+code (measured: a parity test passed against the old maths until the cache was cleared).
 """
 from __future__ import annotations
 
 import numba as nb
 import numpy as np
 
-from curlsculpt.core.constants import NUMBA_FLAGS
+from curlsculpt.core.constants import CARVE_TILT, NUMBA_FLAGS
+
+tilt = CARVE_TILT
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -65,7 +72,13 @@ def carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, ex, ey, ez, blend, side,
     qz = hx * py - hy * px
     fx, fy, fz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5 - side)
     gx, gy, gz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
-    dx, dy, dz = _apply_m(drop * ex, drop * ey, drop * ez, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
+    # the drop along p_hat (across the motion, towards the tool's up), faded where the motion nears the up
+    pn = np.sqrt(px * px + py * py + pz * pz)
+    dsc = 0.0
+    if pn > 0.0:
+        tt = min(pn / tilt, 1.0)
+        dsc = drop * (tt * tt * tt * (10.0 + tt * (-15.0 + 6.0 * tt))) / pn
+    dx, dy, dz = _apply_m(dsc * px, dsc * py, dsc * pz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
     bfx = v1 * fz - v2 * fy                       # B_f = v x M_side r
     bfy = v2 * fx - v0 * fz
     bfz = v0 * fy - v1 * fx

@@ -214,11 +214,24 @@ def _cross_matrix(v) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+def _drop_direction(vh, up) -> np.ndarray:
+    """Where the edge gauge's line lies from the pivot, per unit of ``drop`` (3,): ``-p_hat`` towards the tool's
+    underside across the motion, ``p = e - (e . v_hat) v_hat``, faded by ``S(|p| / CARVE_TILT)`` where the
+    motion nears the up (a press: the line of motion itself).  Returned as ``+p_hat`` times that fade: the
+    potential takes ``r + drop * this``."""
+    p = up - (up @ vh) * vh
+    n = float(np.linalg.norm(p))
+    if n == 0.0:
+        return np.zeros(3)
+    t = min(n / constants.CARVE_TILT, 1.0)
+    return (t * t * t * (10.0 + t * (-15.0 + 6.0 * t)) / n) * p
+
+
 def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: float) -> np.ndarray:
     """The carve gauge of the rigid potential, ``B_g`` (n, 3) (:class:`CarveWindow`); ``curl B_g = u``.
 
     ``B_g = B_f + grad(lam phi) - 1/2 |r|^2 omega``: ``B_f = v x M_side r`` ahead of the pivot's plane
-    (``lam = 0`` from ``r . v_hat >= blend``), ``B_e = B_f + grad phi = v x M_0 (r + drop e)`` behind it
+    (``lam = 0`` from ``r . v_hat >= blend``), ``B_e = B_f + grad phi = v x M_0 (r + drop p_hat)`` behind it
     (``lam = 1`` for ``r . v_hat <= 0``), ``lam`` the C2 quintic step between.  ``up`` (3,) is the
     tool's unit up (world frame); with ``velocity = 0`` this is ``potential_B``.
     """
@@ -231,7 +244,7 @@ def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: flo
     mf, me = _carve_matrix(vh, up, side), _carve_matrix(vh, up, 0.0)
     vx = _cross_matrix(velocity)
     bf = r @ (vx @ mf).T
-    c = vx @ me @ (drop * up)
+    c = vx @ me @ (drop * _drop_direction(vh, up))
     be = r @ (vx @ me).T + c
     k = vx @ (me - mf)                                # symmetric: v x N r is a gradient
     phi = 0.5 * np.einsum("ij,ij->i", r @ k.T, r) + r @ c
