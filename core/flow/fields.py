@@ -28,8 +28,8 @@ flow into the tool from above (docs/method.md, "Carve mode"):
 
     V(x) = curl(chi w B_g) = chi (w u + grad w x B_g) + w grad chi x B_g,
 
-``chi = S(1 + (r . v_hat) / L)`` (S the C2 quintic step), ``B_g = v x M (r + h e) - 1/2 |r|^2 omega``
-with ``curl B_g = u``.  Still a curl, so ``div V = 0``; where ``chi = 1`` (ahead of the plane through
+``chi = S(1 + (r . v_hat) / L)`` (S the C2 quintic step), ``B_g`` the rigid potential in a gauge
+(:func:`carve_potential`) with ``curl B_g = u``.  Still a curl, so ``div V = 0``; where ``chi = 1`` (ahead of the plane through
 the pivot across the motion) ``V . n = u . n`` on the tool; behind the ramp ``V = 0``.
 
 These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
@@ -101,26 +101,32 @@ class CarveWindow:
     The tool's potential is multiplied by a window ``chi(x)``: 1 ahead of the
     plane through the pivot across the motion (``r . v_hat >= 0``), 0 from
     ``ramp`` behind it, the C2 quintic ``6 t^5 - 15 t^4 + 10 t^3`` between.
-    The potential is taken in the gauge
+    The potential is taken in the gauge (:func:`carve_potential`)
 
-        B_g = v x M (r + drop e) - 1/2 |r|^2 omega,
-        M = 1/2 (I - v_hat v_hat^T) + (1/2 - side) (p p^T - q q^T),
+        B_g = B_f + grad(lam phi) - 1/2 |r|^2 omega,   B_f = v x M_side r,
+        B_e = B_f + grad phi = v x M_0 (r + drop p_hat),
+        M_s = 1/2 (I - v_hat v_hat^T) + (1/2 - s) (p p^T - q q^T),
         p = e - (e . v_hat) v_hat,   q = v_hat x p,
 
-    (``curl B_g = u`` for any ``side`` and ``drop``: ``tr M = 1``, ``M v = 0``), with ``e`` the
-    tool's own up (the third column of its rotation).  Ahead of the tool the slip then lifts the
-    material it displaces (share ``1 - side``) and puts it aside (share ``side``) about the line
-    ``drop`` below the pivot, and the window's return flow ``w grad chi x B_g = -w chi' |v| M (r +
-    drop e)`` (a translation) runs down towards that line: it leaves the tool's underside, the groove's
-    floor, where ``side < 1/3``, and enters the tool from above, where a carving tool has air
-    (docs/method.md, "Carve mode").  A turn in place (``v = 0``) has no leading side: it is the
-    paper's field.
+    (``curl B_g = u``: ``tr M_s = 1``, ``M_s v = 0``, and ``B_e - B_f`` is a gradient), with ``e`` the
+    tool's own up (the third column of its rotation) and ``lam`` a C2 step from 0 at ``blend`` ahead
+    of the pivot's plane to 1 on it.  Ahead of the tool (``side = 1/2``) it is the paper's potential:
+    the slip carries the material round the tool as in the paper's field.  At the window's edge it is
+    ``B_e``, about the line ``drop`` from the pivot across the motion, towards the tool's underside:
+    the window's return flow ``w grad chi x B_g`` converges on that line, so it leaves the tool's
+    underside, where it touches the material, and enters the tool from above, where a carving tool
+    has air (docs/method.md, "Carve mode").  A turn in place (``v = 0``) has no leading side: it is
+    the paper's field.
 
     Parameters
     ----------
     ramp : float, L (scene units, > 0): how far behind the pivot's plane the window falls to 0
-    side : float, in [0, 1/2]: the share of the lifted material put aside
-    drop : float, h (scene units, >= 0): how far below the pivot (along the tool's -z) the line lies
+    side : float, in [0, 1]: ahead of the tool, 1/2 the paper's potential; 1 about the plane through
+        the motion and the up (the slip goes sideways), 0 about the plane across the up (up and down)
+    drop : float, h (scene units, >= 0): how far from the pivot (towards the tool's underside) the
+        edge gauge's line lies: the tool's reach down (:func:`carve_drop`)
+    blend : float, optional (scene units, > 0; default ``ramp``): the length over which the gauge
+        goes from ``B_f`` to ``B_e``
     """
 
     ramp: float
