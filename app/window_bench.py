@@ -193,7 +193,8 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
     GL draw (``cpu_outside_draw_ms_median`` is their difference's median);
     ``slowest_tick_ms``, the longest tick from the first after the load on
     (the first draw, the first stroke, the lift and its checks, the undo's
-    redraw); ``undo_s``, the undo and the redraw of what it changed.
+    redraw); ``undo_s``, the undo and the redraw of what it changed, and
+    ``undo_outside_draw_s`` that less the GL draw.
     """
     from curlsculpt.core.flow.motion import Pose
     if vertices is None:
@@ -246,8 +247,10 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
         tris_after = int(c.tris)
         t2 = time.perf_counter()
         window.undo()
+        current.clear()
         window.tick()                                     # the undo drawn
         undo_s = time.perf_counter() - t2
+        undo_draw_s = 1e-3 * current.get("draw", 0.0)
         _spin(app, 0.5)
     finally:
         vp.render = render
@@ -262,6 +265,7 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
             "load_s": load_s, "cpu_outside_draw_ms_median": float(np.median(outside)),
             "cpu_outside_draw_ms_peak": float(outside.max()), "draw_ms_median": float(np.median(draw)),
             "slowest_tick_ms": float(max(t[1] for t in ticks)), "undo_s": undo_s,
+            "undo_outside_draw_s": undo_s - undo_draw_s,
             # the longest tick's CPU time outside the GL draw (software OpenGL draws 1.3M triangles in
             # about a quarter of a second a frame whatever the CPU does)
             "slowest_tick_outside_draw_ms": float(max(t[1] - t[2] for t in ticks)),
