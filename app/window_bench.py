@@ -274,10 +274,13 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
 
 # ---------------------------------------------------------------------------- the surface brush
 #: The brush strokes: (case, target, start and end of the stroke as fractions of the target's box in x
-#: and y, cast down onto its top), the depth, and the pointer's time from end to end.
+#: and y, cast down onto its top, the session's mode).  The bunny's stroke runs the paper's mode: in
+#: carve mode it leaves crossing pairs whose backstop ran for minutes (a finding for carve mode; this
+#: row measures the brush: its depth and lag do not depend on the mode).
 BRUSH_STROKES = (
-    ("surface brush, slab: pointer stroke 0.8 at 0.05 deep", "slab", (0.3, 0.4), (0.7, 0.6)),
-    ("surface brush, bunny: pointer stroke 0.75 along its back at 0.05 deep", "bunny", (0.4, 0.3), (0.75, 0.3)),
+    ("surface brush, slab: pointer stroke 0.8 at 0.05 deep (carve)", "slab", (0.3, 0.4), (0.7, 0.6), "carve"),
+    ("surface brush, bunny: pointer stroke 0.75 along its back at 0.05 deep (paper)", "bunny", (0.4, 0.3),
+     (0.75, 0.3), "paper"),
 )
 BRUSH_DEPTH = 0.05
 BRUSH_SECONDS = 1.5
@@ -303,7 +306,7 @@ def _world_to_widget(window, point):
     return (x + 1.0) * w / 2.0, h - 1 - (y + 1.0) * h / 2.0
 
 
-def brush_stroke(app, window, case: str, target: str, start, end) -> dict:
+def brush_stroke(app, window, case: str, target: str, start, end, mode: str = "carve") -> dict:
     """A stroke of the surface brush made of pointer events on the viewport, as a user's hand makes it.
 
     Sculpt mode on, the camera as a new scene shows the target; the pointer presses over a point
@@ -329,6 +332,8 @@ def brush_stroke(app, window, case: str, target: str, start, end) -> dict:
     vertices, faces = _bench_target(target)
     c.set_target((vertices, faces), name=target)
     window._scene_replaced(reset_camera=True)
+    mode_before = c.mode
+    c.set_mode(mode)
     if not window.panel.sculpt_mode:
         window.toggle_sculpt_mode()
     c.set_brush(depth=BRUSH_DEPTH * c.unit)
@@ -380,6 +385,7 @@ def brush_stroke(app, window, case: str, target: str, start, end) -> dict:
         _spin(app, 1.0)
     finally:
         c.tick = tick
+        c.set_mode(mode_before)
     import igl
 
     from curlsculpt.app.brush import lowest_along
@@ -391,9 +397,9 @@ def brush_stroke(app, window, case: str, target: str, start, end) -> dict:
     error = 100.0 * np.abs(depths - c.brush_settings.depth) / c.brush_settings.depth
     row = {"case": case, "tris": int(len(before[1])), "tris_after": int(c.tris), "frames": len(depths),
            "depth_error_pct": float(np.max(error)), "depth_error_pct_median": float(np.median(error)),
-           "lag_s": float((rest if rest is not None else time.perf_counter()) - t_end),
+           "lag_s": float(rest - t_end) if rest is not None else float("nan"),     # nan: never at rest in 10 s
            "tick_ms_median": float(1e3 * np.median(np.diff(ticks))) if len(ticks) > 1 else float("nan"),
-           "drift_pct": float(c.drift_pct), "mode": getattr(c.session, "mode", "paper"),
+           "drift_pct": float(c.drift_pct), "mode": mode,
            "load_1min": float(os.getloadavg()[0])}
     if target == "slab":
         mid = 0.5 * (on_top(start) + on_top(end))
