@@ -549,8 +549,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             if c.mirror:
                 self.viewport.set_mirror_pose(c.mirrored_pose(c.pose), engaged)
             self._dirty = True
-        if result.mesh_changed:
-            self.viewport.update_target(c.session.vertices, c.session.faces)
+        if result.mesh_changed:           # the shape as it is: a stroke the engine stopped has its backstop out
+            s = c.session_now
+            self.viewport.update_target(s.vertices, s.faces)
             self._shape_version += 1
             self._dirty = True
         if self.viewport.axis_actor is not None and not c.applying_effect:

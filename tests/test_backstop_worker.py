@@ -158,6 +158,12 @@ def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, m
         window.tick()
         assert time.perf_counter() - t0 < 5.0          # (the job is held: a tick that waited would hang here)
     assert c.backstop_busy and window.labels["crossings"].text().startswith("resolving ")
+    from curlsculpt.app.controller import TickResult
+    t0 = time.perf_counter()
+    window._show(TickResult(None, True, True, True))   # a stroke the engine stopped: its last frame is drawn
+    window._sync_widgets()
+    window._update_labels()
+    assert time.perf_counter() - t0 < 5.0 and c.backstop_busy
     gate.set()
     qtbot.waitUntil(lambda: (window.tick(), not c.backstop_busy)[1], timeout=30000)
     window.tick()
