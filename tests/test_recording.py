@@ -271,7 +271,7 @@ def test_a_mirror_mode_session_with_a_mesh_tool_records_its_mirror_image_and_rep
     session, scene = _record_in_mirror_mode(window, path)
     assert [(t.name, t.mirror) for t in scene.tools] == [("fist", None), ("fist", "x")]
     assert scene.tools[1].size == scene.tools[0].size and scene.tools[1].max_band == scene.tools[0].max_band
-    assert len(scene.tools[1].keys) == 27 and "version = 3" in path.read_text()     # mirrored, lever band
+    assert len(scene.tools[1].keys) == 27 and "version = 4" in path.read_text()     # mirrored, lever band, carve mode
     assert scene.tools[1].keys[5].position[0] == 2 * c.mirror_x - scene.tools[0].keys[5].position[0]
     image = sf.scene_tool(scene, 1)
     assert np.array_equal(image.sdf.coeffs, c.mirror_tool().sdf.coeffs)
