@@ -33,9 +33,9 @@ MAX_TICKS = 2000
 BACKSTOP_POLL_S = 1.0 / 60.0
 
 
-def _stroke(c: SculptController, spec, rng, kind: str):
+def _stroke(c: SculptController, spec, rng, kind: str, r_range=(R_MIN, R_MAX)):
     """A random press or drag at a random spot of the target, shifted to start above what is under it."""
-    R = float(rng.uniform(R_MIN, R_MAX))
+    R = float(rng.uniform(*r_range))
     R = min(R, spec.sdf.max_band)
     c.set_R(R)
     c.set_tool(spec)
@@ -92,7 +92,8 @@ def warm_up() -> None:
     c.backstop_runner.take(wait=True)
 
 
-def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True) -> dict:
+def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True,
+         r_range=(R_MIN, R_MAX)) -> dict:
     """Play ``strokes`` random strokes; returns the figures of the soak.
 
     Parameters
@@ -104,6 +105,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     warm : bool
         First :func:`warm_up` (as the window does at start), so that no tick
         times the compiler or the worker's start.
+    r_range : (float, float)
+        The range R is drawn from (default: the slider's, R_MIN to R_MAX).
 
     Returns
     -------
@@ -119,6 +122,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     """
     if int(strokes) != strokes or strokes < 1:
         raise ValueError(f"strokes must be a positive integer, got {strokes!r}")
+    if not (len(r_range) == 2 and R_MIN <= r_range[0] <= r_range[1] <= R_MAX):
+        raise ValueError(f"r_range must be (low, high) within the slider's [{R_MIN}, {R_MAX}], got {r_range!r}")
     if warm:
         warm_up()
     rng = np.random.default_rng(seed)
@@ -141,7 +146,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                 if name not in specs:
                     specs[name] = make_tool(name, max_band=TOOL_BAND)
                 spec = specs[name]
-                stroke, params = _stroke(c, spec, rng, kind)
+                stroke, params = _stroke(c, spec, rng, kind, r_range)
                 row.update(tool=name, **params)
                 c.play_stroke(stroke)
                 for _ in range(MAX_TICKS):

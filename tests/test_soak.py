@@ -3,7 +3,9 @@ from curlsculpt.app.soak import soak
 
 
 def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
-    result = soak(strokes=8, seed=3, tools=["sphere"], warm=False)
+    # R from the upper half of the slider: the stroke kinds are what this test is for, not the pleats of
+    # a drag at R 0.02, whose backstop takes a minute (docs/benchmarks.md, "Soak").
+    result = soak(strokes=8, seed=3, tools=["sphere"], warm=False, r_range=(0.1, 0.2))
     rows = result["rows"]
     assert result["exceptions"] == 0, result["exception_samples"]
     assert len(rows) == 8 and {r["kind"] for r in rows} >= {"press", "drag"}
