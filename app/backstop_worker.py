@@ -46,6 +46,8 @@ from curlsculpt.core.sculpt.backstop import BackstopJob, BackstopResult
 from curlsculpt.core.sculpt.session import SculptSession, run_session_backstop
 
 _POOL: ProcessPoolExecutor | None = None
+#: The job the worker runs or was last given (a runner that forgot it, a controller gone, leaves it running).
+_RUNNING: Future | None = None
 
 
 def _pool() -> ProcessPoolExecutor:
@@ -56,12 +58,26 @@ def _pool() -> ProcessPoolExecutor:
     return _POOL
 
 
-def shutdown() -> None:
-    """Stop the worker process, if there is one (at exit; the next job starts a new one)."""
-    global _POOL
+def shutdown(kill: bool = False) -> None:
+    """Stop the worker process, if there is one (the next job starts a new one); ``kill``: now, mid-job."""
+    global _POOL, _RUNNING
     if _POOL is not None:
+        if kill:
+            for process in list(getattr(_POOL, "_processes", {}).values()):
+                process.terminate()
         _POOL.shutdown(wait=False, cancel_futures=True)
         _POOL = None
+    _RUNNING = None
+
+
+def _submit(job: BackstopJob, session: SculptSession) -> Future:
+    """Hand ``job`` to the worker; a job nobody waits for any more that still runs there is killed first
+    (decision: one worker, so a forgotten job would otherwise hold every later one back)."""
+    global _RUNNING
+    if _RUNNING is not None and not _RUNNING.done():
+        shutdown(kill=True)
+    _RUNNING = _pool().submit(run_session_backstop, job, session)
+    return _RUNNING
 
 
 class BackstopRunner:
@@ -103,7 +119,7 @@ class BackstopRunner:
         self.job, self._session = job, session
         if not self.inline:
             try:
-                self._future = _pool().submit(run_session_backstop, job, session)
+                self._future = _submit(job, session)
                 return
             except Exception:  # noqa: BLE001 - no worker here: run it inline from now on
                 self.inline = True
@@ -137,8 +153,8 @@ class BackstopRunner:
 
     def cancel(self) -> None:
         """Forget the job out (its result, if it comes, is dropped)."""
-        if self._future is not None:
-            self._future.cancel()
+        if self._future is not None and not self._future.cancel() and not self._future.done():
+            shutdown(kill=True)            # running: stop the worker (the next job starts another)
         self._forget()
 
     def _forget(self) -> None:

@@ -169,3 +169,20 @@ def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, m
     window.tick()
     assert c.stroke_resolved > 0 and "resolving" not in window.labels["crossings"].text()
     assert len(find_crossings(c.session.vertices, c.session.faces)) == 0
+
+
+def test_a_forgotten_job_does_not_hold_the_next_one_back():
+    """Regression (CI: a test's job left running in the one worker held every later test's job for minutes):
+    a job given while the worker still runs one nobody waits for kills that worker and starts another."""
+    import curlsculpt.app.backstop_worker as worker
+    s = _crossing_session()
+    first = BackstopRunner()
+    first.submit(s.backstop_job(), s)
+    first._forget()                                     # its controller is gone; the job still runs
+    s2 = _crossing_session()
+    second = BackstopRunner()
+    second.submit(s2.backstop_job(), s2)
+    assert worker._RUNNING is second._future
+    taken = second.take(wait=True)
+    assert not second.inline and s2.apply_backstop(*taken) > 0
+    assert len(find_crossings(s2.vertices, s2.faces)) == 0
