@@ -80,7 +80,7 @@ def test_corrupt_content(tmp_path, ball, kind):
     else:
         p = tmp_path / "junk.stl"
         p.write_bytes(bytes(np.random.default_rng(1).integers(0, 255, 500, dtype=np.uint8)))
-        _refused(p, "corrupt, truncated or not STL")
+        _refused(p, "neither ASCII STL")
 
 
 def test_nan_coordinates(tmp_path):
