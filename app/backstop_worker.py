@@ -151,11 +151,5 @@ class BackstopRunner:
         self._forget()
         return job, done[0], done[1]
 
-    def cancel(self) -> None:
-        """Forget the job out (its result, if it comes, is dropped)."""
-        if self._future is not None and not self._future.cancel() and not self._future.done():
-            shutdown(kill=True)            # running: stop the worker (the next job starts another)
-        self._forget()
-
     def _forget(self) -> None:
         self.job, self._future, self._done, self._session = None, None, None, None
