@@ -14,14 +14,14 @@ import warnings
 
 import numpy as np
 
-from curlsculpt.core.bench import format_cell
+from curlsculpt.core.studies.bench import format_cell
 from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
-from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
+from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
 from curlsculpt.core.scenes import (PRINT_SCENES, run_brush, run_clap, run_drag, run_effect, run_press, run_print,
                                    run_walk)
 from curlsculpt.core.scenes import make_target, scene_unit
@@ -334,7 +334,7 @@ def cmd_several_tools(args) -> int:
 
 
 def cmd_paper_scene(args) -> int:
-    """``run fig5_sphere`` ... ``run fig14``: the paper's figures (curlsculpt.core.paper); each fixes its own
+    """``run fig5_sphere`` ... ``run fig14``: the paper's figures (curlsculpt.core.studies.paper); each fixes its own
     tool, target, field and motion."""
     given = _options_given(args)
     if given:
@@ -362,9 +362,9 @@ def cmd_paper_scene(args) -> int:
 
 
 def cmd_table1(args) -> int:
-    """``bench --table1``: the paper's Table 1 regenerated (curlsculpt.core.paper), written to docs/table1.md
+    """``bench --table1``: the paper's Table 1 regenerated (curlsculpt.core.studies.paper), written to docs/table1.md
     unless ``--quick`` (a quick run plays fewer frames: not the table)."""
-    from curlsculpt.core.paper import TABLE1_COLUMNS, table1, write_table1
+    from curlsculpt.core.studies.paper import TABLE1_COLUMNS, table1, write_table1
 
     def progress(row):
         if args.json:
@@ -382,8 +382,8 @@ def cmd_table1(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    # Imported when the command runs: the tests swap curlsculpt.core.bench's tables for small ones.
-    from curlsculpt.core.bench import (
+    # Imported when the command runs: the tests swap curlsculpt.core.studies.bench's tables for small ones.
+    from curlsculpt.core.studies.bench import (
         bench_scenarios,
         drag_table,
         footprint_table,
@@ -419,24 +419,24 @@ def cmd_bench(args) -> int:
                                         "drift_pct", "self_intersections", "fallbacks", "engine_ms_per_frame",
                                         "remesh_share_pct", "replay_per_advect"], "replay-table")
     if args.growth:
-        from curlsculpt.core.bench import growth_table
+        from curlsculpt.core.studies.bench import growth_table
         return emit(growth_table(), ["case", "remesher", "tris_before", "tris_after", "tris_most", "drift_pct",
                                      "crossings", "deviation_p99", "deviation", "mark_height", "stopped",
                                      "max_frame_ms"], "growth")
     if args.scales:
-        from curlsculpt.core.bench import scales_table
+        from curlsculpt.core.studies.bench import scales_table
         return emit(scales_table(), ["scene", "scale", "moved_by", "unit", "tris_after", "tris_vs_unit_pct",
                                      "drift_pct", "crossings", "print_depth_over_scale"], "scales")
     if args.field_kernel:
-        from curlsculpt.core.bench import field_kernel_table
+        from curlsculpt.core.studies.bench import field_kernel_table
         return emit(field_kernel_table(), ["workload", "points", "point_substeps", "serial_ns", "threads1_ns",
                                            "threads2_ns"], "field-kernel")
     if args.window:
-        from curlsculpt.app.window_bench import window_table
+        from curlsculpt.app.studies.window_bench import window_table
         rows = window_table()
         return emit(rows, sorted({k for row in rows for k in row}, key=lambda k: (k != "case", k)), "window")
     if args.soak:
-        from curlsculpt.app.soak import soak
+        from curlsculpt.app.studies.soak import soak
 
         def progress(i, row):
             if not args.json and (i + 1) % 50 == 0:
@@ -458,7 +458,7 @@ def cmd_bench(args) -> int:
                            "first_crossing_frame", "check_ms_per_frame"],
                     "integrity-paper" if args.field == "paper" else "integrity")
     if args.field_cost:
-        from curlsculpt.core.bench import field_cost_table
+        from curlsculpt.core.studies.bench import field_cost_table
         return emit(field_cost_table(), ["case", "paper_ms", "lever_ms", "ratio", "paper_max_ms", "lever_max_ms",
                                          "paper_tris", "lever_tris", "paper_crossings", "lever_crossings"],
                     "field-cost")

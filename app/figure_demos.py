@@ -1,7 +1,7 @@
 """Demos ▸ The paper's figures: a figure scene played off the GUI thread, its result shown as the target.
 
 :class:`FigureDemos` is a mixin of :class:`curlsculpt.app.window.MainWindow`.
-Each entry of :data:`curlsculpt.core.paper.PAPER_SCENES` plays headless on
+Each entry of :data:`curlsculpt.core.studies.paper.PAPER_SCENES` plays headless on
 a worker thread (progress bar and Cancel, as a large load), then its
 result replaces the scene as a loaded file would: the figure's target as
 the scene left it, ready to sculpt on, save or compare.  The figures
@@ -14,7 +14,7 @@ are the animated ones.
 """
 from __future__ import annotations
 
-from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
+from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
 
 from .jobs import Job
 

@@ -21,7 +21,7 @@ import os
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from curlsculpt.core.paper import PAPER_SCENES
+from curlsculpt.core.studies.paper import PAPER_SCENES
 
 from . import keymap, settings
 from .panel import TOOL_NAMES

@@ -32,13 +32,13 @@ _TALL_VIEW = np.array([0.75, -1.0, 0.45])     # a ball, a cube, a statue: from t
 
 def scene_names() -> list[str]:
     """Every scene ``render`` (and ``run``) knows by name."""
-    from curlsculpt.core.paper import PAPER_SCENES
+    from curlsculpt.core.studies.paper import PAPER_SCENES
     return ["press", "drag", *PRINT_SCENES, *EFFECTS, "walk", "clap", *PAPER_SCENES]
 
 
 def scene_mesh(name: str) -> tuple[np.ndarray, np.ndarray]:
     """Play scene ``name`` headless with its defaults; returns the target's (vertices (n, 3), faces (m, 3))."""
-    from curlsculpt.core.paper import PAPER_SCENES, run_paper_scene
+    from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
     if name in PAPER_SCENES:
         r = run_paper_scene(name)
         return r["vertices"], r["faces"]

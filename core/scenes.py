@@ -348,7 +348,7 @@ def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: 
         stopped = stopped or session.stroke_stopped
     mid = 0.5 * (xy[0] + xy[-1])
     return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            **session_figures(session, stats, vertices, faces, stopped, check_crossings),
             "scene": "brush", "unit": unit, "path": [x0, y0, x1, y1], "depth": float(depth),
             "distance": float(np.hypot(x1 - x0, y1 - y0)),
             "trail_depth": trail_depth((vertices, faces), (session.vertices, session.faces), *mid),
@@ -422,7 +422,7 @@ def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper"
         stats.append(session.step(pose, on))
         stopped = stopped or session.stroke_stopped
     return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            **session_figures(session, stats, vertices, faces, stopped, check_crossings),
             "top": top, "aim": [float(x), float(y)], "session": session}
 
 
@@ -434,7 +434,7 @@ def _scene_remesher(feature_size: float, band_detail: bool, max_triangles: int |
     return Remesher(feature_size, band_detail=band_detail, **budgets)
 
 
-def _session_figures(session, stats, vertices, faces, stopped, check_crossings: bool) -> dict:
+def session_figures(session, stats, vertices, faces, stopped, check_crossings: bool) -> dict:
     """The figures a played stroke reports (:func:`play_stroke`, :func:`play_tool_frames`).
 
     ``stats`` are the frames' StepStats, ``vertices, faces`` the target as
@@ -595,7 +595,7 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
         stats.append(session.step_tools([p for p, _ in frame], [e for _, e in frame]))
         stopped = stopped or session.stroke_stopped
     return {"tools": [s.name for s in specs],
-            **_session_figures(session, stats, vertices, faces, stopped, check_crossings), "session": session}
+            **session_figures(session, stats, vertices, faces, stopped, check_crossings), "session": session}
 
 
 #: The walk: left and right foot stepping alternately along +y across a

@@ -1,8 +1,8 @@
-"""curlsculpt.core.bench: the tables the bench commands write into docs/benchmarks.md."""
+"""curlsculpt.core.studies.bench: the tables the bench commands write into docs/benchmarks.md."""
 import numpy as np
 import pytest
 
-from curlsculpt.core.bench import markdown_table, write_docs_table
+from curlsculpt.core.studies.bench import markdown_table, write_docs_table
 
 
 def test_write_docs_table_replaces_only_its_block(tmp_path):
@@ -52,7 +52,7 @@ def test_the_same_press_in_other_units_gives_the_same_result():
 # The integrity cases' helpers (bench --integrity): geometry only, no strokes played.
 
 def test_the_press_grid_has_nine_centres_0_36_apart_around_the_middle():
-    from curlsculpt.core.bench import GRID_PRESS, grid_centres
+    from curlsculpt.core.studies.bench import GRID_PRESS, grid_centres
     c = grid_centres(GRID_PRESS["rows"], GRID_PRESS["spacing"])
     assert c.shape == (9, 2)
     assert c.mean(axis=0) == pytest.approx([0.0, 0.0], abs=1e-15)
@@ -69,7 +69,7 @@ def test_the_press_grid_has_nine_centres_0_36_apart_around_the_middle():
 
 
 def test_the_thin_target_is_closed_0_33_thick_with_9856_triangles_top_at_zero():
-    from curlsculpt.core.bench import thin_target
+    from curlsculpt.core.studies.bench import thin_target
     from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
     v, f = thin_target()
     assert len(f) == 9856
@@ -84,7 +84,7 @@ def test_the_thin_target_is_closed_0_33_thick_with_9856_triangles_top_at_zero():
 
 
 def test_the_deep_slab_holds_a_press_0_45_deep_with_more_than_R_to_spare():
-    from curlsculpt.core.bench import deep_slab
+    from curlsculpt.core.studies.bench import deep_slab
     from curlsculpt.core.geometry.mesh import closed_manifold_problems
     from curlsculpt.core.geometry.shapes import earth_slab
     v, f = deep_slab()
@@ -106,7 +106,7 @@ def _pitted_slab(depth: float, radius: float):
 
 
 def test_pit_measure_sees_an_open_pit_down_to_its_floor():
-    from curlsculpt.core.bench import pit_measure
+    from curlsculpt.core.studies.bench import pit_measure
     v, f = _pitted_slab(0.45, 0.3)
     is_open, d = pit_measure(v, f, 0.0, 0.0, 0.0, 0.45)
     assert is_open and d == pytest.approx(0.45)
@@ -118,7 +118,7 @@ def test_pit_measure_sees_an_open_pit_down_to_its_floor():
 
 
 def test_pit_measure_sees_a_lid_or_a_mound_over_the_pit_as_closed():
-    from curlsculpt.core.bench import pit_measure
+    from curlsculpt.core.studies.bench import pit_measure
     from curlsculpt.core.geometry.shapes import box_grid
     v, f = _pitted_slab(0.45, 0.3)
     # A lid of material across the pit's mouth, 0.05 below the top (a separate closed shell).
@@ -152,7 +152,7 @@ def _fake_case(calls, extra):
 
 
 def test_integrity_table_passes_field_only_when_given_and_copies_the_new_columns(monkeypatch):
-    import curlsculpt.core.bench as bench
+    import curlsculpt.core.studies.bench as bench
     calls = []
     monkeypatch.setattr(bench, "INTEGRITY_CASES", (
         ("a", _fake_case(calls, {})),
@@ -172,7 +172,7 @@ def test_integrity_table_passes_field_only_when_given_and_copies_the_new_columns
 def test_the_integrity_cases_take_keywords_and_hold_the_four_new_strokes():
     import inspect
 
-    from curlsculpt.core.bench import INTEGRITY_CASES
+    from curlsculpt.core.studies.bench import INTEGRITY_CASES
     names = [n for n, _ in INTEGRITY_CASES]
     assert len(set(names)) == len(names)
     assert {"drag-hand-R-deep", "press-grid-3x3", "spin-foot-270-thin", "press-deep-0.45"} <= set(names)
@@ -181,7 +181,7 @@ def test_the_integrity_cases_take_keywords_and_hold_the_four_new_strokes():
 
 
 def test_bench_integrity_field_option_reaches_the_table(capsys, monkeypatch):
-    import curlsculpt.core.bench as bench
+    import curlsculpt.core.studies.bench as bench
     from curlsculpt.app.cli import main
     seen = []
     monkeypatch.setattr(bench, "integrity_table", lambda **kw: seen.append(kw) or [

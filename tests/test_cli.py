@@ -83,9 +83,9 @@ def test_app_without_display_falls_back_to_headless_press(monkeypatch, capsys):
 
 def test_bench_drag_table_rows(capsys, monkeypatch):
     """A shallow drag (depth < R) stays free of self-intersections, nothing inside the tool."""
-    import curlsculpt.core.bench
-    real = curlsculpt.core.bench.drag_table
-    monkeypatch.setattr(curlsculpt.core.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
+    import curlsculpt.core.studies.bench
+    real = curlsculpt.core.studies.bench.drag_table
+    monkeypatch.setattr(curlsculpt.core.studies.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
     assert main(["bench", "--drag-table", "--json"]) == 0
     rows = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
     assert [r["scenario"] for r in rows] == ["sphere-drag-0.08"]

@@ -7,7 +7,7 @@ the remeshing updates them in its own commit and says why.
 """
 import pytest
 
-from curlsculpt.core.bench import drag_table
+from curlsculpt.core.studies.bench import drag_table
 from curlsculpt.core.scenes import run_footprint
 
 #: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).

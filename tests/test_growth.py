@@ -3,7 +3,7 @@ effects refine only what they stretch."""
 import numpy as np
 import pytest
 
-from curlsculpt.core.bench import repeated_drags
+from curlsculpt.core.studies.bench import repeated_drags
 from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, median_edge_length, signed_volume

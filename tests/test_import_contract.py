@@ -29,7 +29,7 @@ def test_import_contracts_are_kept(tmp_path):
 @pytest.mark.parametrize("module, line, contract", [
     ("core/geometry/mesh.py", "import PySide6", "core imports no GUI toolkit"),
     ("core/flow/fields.py", "from curlsculpt.core.sculpt import session", "Layers"),
-    ("core/scenes.py", "from curlsculpt.core import bench", "Layers"),
+    ("core/scenes.py", "from curlsculpt.core.studies import bench", "Layers"),
 ])
 def test_import_contracts_catch_a_violation(tmp_path, module, line, contract):
     """A copy of the code with one forbidden import breaks the contract that forbids it."""

@@ -1,4 +1,4 @@
-"""The paper's Table 1 and figures as scenes (curlsculpt.core.paper), and their command lines."""
+"""The paper's Table 1 and figures as scenes (curlsculpt.core.studies.paper), and their command lines."""
 from __future__ import annotations
 
 import json
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from curlsculpt.app.cli import main
-from curlsculpt.core import paper
+from curlsculpt.core.studies import paper
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
 from curlsculpt.core.geometry.shapes import box_grid, capsule

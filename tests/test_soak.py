@@ -1,5 +1,5 @@
-"""curlsculpt.app.soak: random strokes through the controller, headless."""
-from curlsculpt.app.soak import soak
+"""curlsculpt.app.studies.soak: random strokes through the controller, headless."""
+from curlsculpt.app.studies.soak import soak
 
 
 def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():

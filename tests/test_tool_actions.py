@@ -80,7 +80,7 @@ def test_the_scene_takes_at_most_max_tools(window):
 
 
 def test_a_paper_figure_from_the_demos_menu_plays_off_the_gui_thread_and_becomes_the_target(window, qtbot):
-    from curlsculpt.core.paper import PAPER_SCENES
+    from curlsculpt.core.studies.paper import PAPER_SCENES
     scene = PAPER_SCENES["fig9"]
     window.menu_actions["figure:fig9"].trigger()              # Demos > The paper's figures > Fig. 9
     assert window._job is not None and window.progress.isVisible()   # waits with a progress bar

@@ -325,7 +325,7 @@ def test_cancel_drops_a_load_and_keeps_the_scene(window, ball_file, qtbot):
 
 
 def test_window_bench_pointer_drag_ends_with_the_tool_at_the_pointer(window):
-    from curlsculpt.app.window_bench import DRAG_LENGTH, pointer_lag
+    from curlsculpt.app.studies.window_bench import DRAG_LENGTH, pointer_lag
     app = QtWidgets.QApplication.instance()
     start = window.controller.pose.position[0]
     row = pointer_lag(app, window)

@@ -290,8 +290,8 @@ BRUSH_MOVE_S = 0.01
 
 def _bench_target(name: str):
     if name == "bunny":
-        from curlsculpt.core.paper import _table1_target    # the closed, decimated bunny of Table 1
-        return _table1_target("bunny")
+        from curlsculpt.core.studies.paper import table1_target    # the closed, decimated bunny of Table 1
+        return table1_target("bunny")
     from curlsculpt.core.scenes import make_target
     return make_target(name)[:2]
 

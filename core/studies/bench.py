@@ -16,7 +16,7 @@ from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, self_intersections, signed_volume
 from curlsculpt.core.geometry.shapes import box_grid, earth_slab
 from curlsculpt.core.scenes import (
-    _session_figures,
+    session_figures,
     aim_site,
     drag_stroke,
     highest_under,
@@ -438,7 +438,7 @@ def press_grid(rows: int = GRID_PRESS["rows"], spacing: float = GRID_PRESS["spac
             stopped = stopped or session.stroke_stopped
     spike = float(session.vertices[:, 2].max() - top)
     return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-            **_session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            **session_figures(session, stats, vertices, faces, stopped, check_crossings),
             "presses": int(rows) ** 2, "press_depth": float(depth), "spike_height": spike,
             "spike_ratio": spike / float(depth),
             "crossings_resolved": int(sum(getattr(s, "crossings_resolved", 0) for s in stats)),
