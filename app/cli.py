@@ -17,18 +17,13 @@ import numpy as np
 from curlsculpt.core.studies.bench import format_cell
 from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
-from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
+from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS
 from curlsculpt.core.geometry.io import check_writable, load_mesh, save_mesh
 from curlsculpt.core.geometry.mesh import MeshError, self_intersections, signed_volume, unit_frame
 from curlsculpt.core.geometry.validate import REPAIR_ADVICE, diagnose, load_checked, repair_mesh
-from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
-from curlsculpt.core.scenes import (PRINT_SCENES, run_brush, run_clap, run_drag, run_effect, run_press, run_print,
-                                   run_walk)
+from curlsculpt.core.scene_registry import SCENES, names, named_scene, play
 from curlsculpt.core.scenes import make_target, scene_unit
 from curlsculpt.core.tool.scale import KEPT, fit_tool_file, is_tool_file, target_extent
-
-#: The scenes that move several tools at once, and what ``run`` takes for them.
-SEVERAL_TOOL_SCENES = {"walk": run_walk, "clap": run_clap}
 
 
 def _finite(value):
@@ -76,11 +71,21 @@ def _keep_session_result(args, result: dict) -> None:
     _keep_mesh(args, result, session.vertices, session.faces)
 
 
-def _print_triangles_and_volume(result: dict, after_triangles: str = "") -> None:
-    """The two lines every scene's report starts its figures with."""
+def _report(args, result: dict, head: list[str], lines: list[str], after_triangles: str = "") -> int:
+    """A played scene's figures: one JSON object with ``--json``; else the ``head`` lines, the triangles and
+    volume (the two lines every scene's report starts its figures with), the ``lines`` and the file written."""
+    if args.json:
+        print(to_json(result))
+        return 0
+    print("\n".join(head))
     print(f"  triangles      {result['tris_before']} -> {result['tris_after']}{after_triangles}")
     print(f"  volume         {result['volume_before']:.6f} -> {result['volume_after']:.6f}"
           f"  (drift {result['drift_pct']:+.4f} %)")
+    for line in lines:
+        print(line)
+    if args.out:
+        print(f"  wrote          {args.out}")
+    return 0
 
 
 def cmd_effect(args) -> int:
@@ -97,41 +102,33 @@ def cmd_effect(args) -> int:
     if args.out:
         check_writable(args.out)             # before the effect runs, not after
     try:
-        result = run_effect(args.scene, target=args.target or "rod", axis=args.axis or "auto",
-                            region=args.region or "whole", angle_deg=180.0 if args.angle is None else args.angle,
-                            frames=60 if args.frames is None else args.frames, remesh=args.remesh,
-                            max_triangles=args.max_triangles)
+        result = play(args.scene, target=args.target, axis=args.axis, region=args.region, angle_deg=args.angle,
+                      frames=args.frames, remesh=args.remesh, max_triangles=args.max_triangles)
     except ValueError as exc:
         print(f"curlsculpt: {exc}", file=sys.stderr)
         return 2
     vertices, faces = result.pop("vertices"), result.pop("faces")
     result["crossings"] = result["self_intersections"]       # the name every scene reports it under
     _keep_mesh(args, result, vertices, faces)
-    if args.json:
-        print(to_json(result))
-    else:
-        print(f"{result['scene']}: {result['target']} about {result['axis']} ({result['region']}), "
-              f"{result['angle_deg']:g} degrees in {result['frames']} frames")
-        _print_triangles_and_volume(result, f" ({result['splits']} splits)")
-        print(f"  crossings      {result['self_intersections']}")
-        print(f"  time           {result['ms_per_frame']:.2f} ms per frame (median)")
-        if args.out:
-            print(f"  wrote          {args.out}")
-    return 0
+    head = [f"{result['scene']}: {result['target']} about {result['axis']} ({result['region']}), "
+            f"{result['angle_deg']:g} degrees in {result['frames']} frames"]
+    return _report(args, result, head, [f"  crossings      {result['self_intersections']}",
+                                        f"  time           {result['ms_per_frame']:.2f} ms per frame (median)"],
+                   f" ({result['splits']} splits)")
 
 
 def cmd_run(args) -> int:
-    names = getattr(args, "scene_names", None) or build_parser().parse_args(["run", "press"]).scene_names
-    if args.scene not in names:
-        return cmd_scene_file(args, names)
+    if args.scene not in SCENES:
+        return cmd_scene_file(args, names())
     if getattr(args, "export_scene", None):
         return cmd_export_scene(args)
-    if args.scene in EFFECTS:
-        return cmd_effect(args)
-    if args.scene in SEVERAL_TOOL_SCENES:
-        return cmd_several_tools(args)
-    if args.scene in PAPER_SCENES:
-        return cmd_paper_scene(args)
+    kind = SCENES[args.scene].kind
+    handler = {"effect": cmd_effect, "tools": cmd_several_tools, "figure": cmd_paper_scene}.get(kind)
+    return handler(args) if handler is not None else cmd_stroke(args, kind)
+
+
+def cmd_stroke(args, kind: str) -> int:
+    """``run press``, ``drag``, ``brush``, ``footprint`` and ``handprint``: one tool, its options apply."""
     effect_only = [name for name, value in (("--angle", args.angle), ("--axis", args.axis),
                                             ("--region", args.region)) if value is not None]
     if effect_only:
@@ -147,18 +144,18 @@ def cmd_run(args) -> int:
              if v is not None}
     drag_only = [name for name, value in (("--distance", args.distance), ("--spin", args.spin))
                  if value is not None]
-    if drag_only and args.scene != "drag":
+    if drag_only and kind != "drag":
         print(f"curlsculpt: {', '.join(drag_only)} applies only to drag", file=sys.stderr)
         return 2
-    stroke_only = [name for name, value, scenes in (("--mode", args.mode, ("drag", "brush")),
-                                                    ("--path", args.path, ("brush",)),
-                                                    ("--at", args.at if args.scene == "brush" else None, ()))
-                   if value is not None and args.scene not in scenes]
+    stroke_only = [name for name, value, kinds in (("--mode", args.mode, ("drag", "brush")),
+                                                   ("--path", args.path, ("brush",)),
+                                                   ("--at", args.at if kind == "brush" else None, ()))
+                   if value is not None and kind not in kinds]
     if stroke_only:
         where = {"--mode": "drag and brush", "--path": "brush", "--at": "press, drag and the prints (brush: --path)"}
         print(f"curlsculpt: {stroke_only[0]} applies only to {where[stroke_only[0]]}", file=sys.stderr)
         return 2
-    if args.scene == "brush" and args.path is None:
+    if kind == "brush" and args.path is None:
         print("curlsculpt: run brush needs --path X0 Y0 X1 Y1 (the stroke's line on the target, seen from above)",
               file=sys.stderr)
         return 2
@@ -170,55 +167,42 @@ def cmd_run(args) -> int:
         if report.repairs and not args.json:
             print(f"repaired {args.target}: " + "; ".join(report.repairs))
     scaled = _fit_tool_file(args.scene, given)
-    mode = {} if args.mode is None else {"mode": args.mode}
-    try:
-        if args.scene in PRINT_SCENES:
-            result = run_print(args.scene, **given)
-        elif args.scene == "drag":
-            result = run_drag(**given, distance=args.distance, spin_deg=args.spin or 0.0, **mode)
-        elif args.scene == "brush":
-            result = run_brush(**given, path=args.path, **mode)
-        else:
-            result = run_press(**given)
+    try:        # the options of other kinds are refused above: those left are None (the scene's default)
+        result = play(args.scene, **given, distance=args.distance, spin_deg=args.spin, path=args.path, mode=args.mode)
     except ValueError as exc:
-        if args.scene != "brush":
+        if kind != "brush":
             raise
         print(f"curlsculpt: {exc}", file=sys.stderr)
         return 2
     _keep_session_result(args, result)
     if scaled.message is not None:
         result["tool_scaled"], result["tool_scale"] = scaled.message, scaled.factor
-    if args.json:
-        print(to_json(result))
+    head = [f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames"]
+    if scaled.message is not None:
+        head.append(f"  tool scaled    {scaled.message} (--tool-size sets its size)")
+    lines = []
+    if "print_depth" in result:
+        lines.append(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
+    elif result["scene"] == "brush":
+        x0, y0, x1, y1 = result["path"]
+        lines.append(f"  brush          ({x0:g}, {y0:g}) to ({x1:g}, {y1:g}), {result['distance']:.4f} long, "
+                     f"{result['depth']:.4f} below the surface; mode {result['mode']}")
     else:
-        print(f"{result['scene']}: tool {result['tool']} into {result['target']}, {result['frames']} frames")
-        if scaled.message is not None:
-            print(f"  tool scaled    {scaled.message} (--tool-size sets its size)")
-        _print_triangles_and_volume(result)
-        if "print_depth" in result:
-            print(f"  print depth    {result['print_depth']:.4f} of {result['press_depth']:.4f} pressed")
-        elif result["scene"] == "brush":
-            x0, y0, x1, y1 = result["path"]
-            print(f"  brush          ({x0:g}, {y0:g}) to ({x1:g}, {y1:g}), {result['distance']:.4f} long, "
-                  f"{result['depth']:.4f} below the surface; mode {result['mode']}")
-        else:
-            print(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
-                  f"turning {result['spin_deg']:g} degrees; mode {result['mode']}")
-        if "trail_depth" in result:
-            print(f"  trail depth    {result['trail_depth']:.4f} (the surface at the trail's middle below where it "
-                  "was; negative: raised)")
-        print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), "
-              f"{result.get('crossings_resolved', 0)} resolved by the backstop; field {result['field']}")
-        print(f"  off surface    {result['off_surface']} vertices not where replaying their rest "
-              "position puts them (kept at a chord midpoint or pushed out of the tool)")
-        if result.get("stopped"):
-            print(f"  stopped        {result['stopped']}")
-        print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
-        print(f"  remeshing      {result['splits']} splits, {result['collapses']} collapses, "
-              f"{result['remesh_share_pct']:.0f} % of the engine time")
-        if args.out:
-            print(f"  wrote          {args.out}")
-    return 0
+        lines.append(f"  drag           {result['distance']:.4f} long, {result['depth']:.4f} deep, "
+                     f"turning {result['spin_deg']:g} degrees; mode {result['mode']}")
+    if "trail_depth" in result:
+        lines.append(f"  trail depth    {result['trail_depth']:.4f} (the surface at the trail's middle below where it "
+                     "was; negative: raised)")
+    lines += [f"  crossings      {result['crossings']} triangle pairs (exact predicates), "
+              f"{result.get('crossings_resolved', 0)} resolved by the backstop; field {result['field']}",
+              f"  off surface    {result['off_surface']} vertices not where replaying their rest "
+              "position puts them (kept at a chord midpoint or pushed out of the tool)"]
+    if result.get("stopped"):
+        lines.append(f"  stopped        {result['stopped']}")
+    lines += [f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)",
+              f"  remeshing      {result['splits']} splits, {result['collapses']} collapses, "
+              f"{result['remesh_share_pct']:.0f} % of the engine time"]
+    return _report(args, result, head, lines)
 
 
 def _fit_tool_file(scene: str, given: dict):
@@ -230,7 +214,7 @@ def _fit_tool_file(scene: str, given: dict):
     tool = given.get("tool")
     if tool is None or given.get("tool_size") is not None or not is_tool_file(tool):
         return KEPT
-    target = given.get("target", PRINT_SCENES.get(scene, {}).get("target", "slab"))
+    target = given.get("target", named_scene(scene).settings.get("target", "slab"))
     vertices = make_target(target)[0]
     scaled = fit_tool_file(tool, scene_unit(vertices), target_extent(vertices))
     if scaled.size is not None:
@@ -254,9 +238,10 @@ def _options_given(args) -> list[str]:
 
 def cmd_export_scene(args) -> int:
     """``run NAME --export-scene FILE``: the built-in scene as a scene file, to copy and edit."""
-    from curlsculpt.core.scene_file import BUILTIN_SCENES, builtin_scene, save_scene
-    if args.scene not in BUILTIN_SCENES:
-        print(f"curlsculpt: --export-scene writes {', '.join(BUILTIN_SCENES)}; {args.scene} has no scene file "
+    from curlsculpt.core.scene_file import save_scene
+    from curlsculpt.core.scene_registry import FILE_SCENES, builtin_scene
+    if args.scene not in FILE_SCENES:
+        print(f"curlsculpt: --export-scene writes {', '.join(FILE_SCENES)}; {args.scene} has no scene file "
               "form yet", file=sys.stderr)
         return 2
     given = _options_given(args) + [flag for flag, value in (("--out", args.out), ("--json", args.json)) if value]
@@ -292,17 +277,11 @@ def cmd_scene_file(args, names) -> int:
     result["crossings"] = int(len(self_intersections(vertices, faces)))
     result["file"] = str(args.scene)
     _keep_mesh(args, result, vertices, faces)
-    if args.json:
-        print(to_json(result))
-        return 0
-    print(f"{result['scene'] or args.scene}: {args.scene}, {result['frames']} frames on {result['target']}")
-    _print_triangles_and_volume(result)
-    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
+    lines = [f"  crossings      {result['crossings']} triangle pairs (exact predicates)"]
     if result.get("stopped"):
-        print(f"  stopped        {result['stopped']}")
-    if args.out:
-        print(f"  wrote          {args.out}")
-    return 0
+        lines.append(f"  stopped        {result['stopped']}")
+    return _report(args, result, [f"{result['scene'] or args.scene}: {args.scene}, {result['frames']} frames on "
+                                  f"{result['target']}"], lines)
 
 
 def cmd_several_tools(args) -> int:
@@ -315,22 +294,14 @@ def cmd_several_tools(args) -> int:
         return 2
     if args.out:
         check_writable(args.out)
-    result = SEVERAL_TOOL_SCENES[args.scene](depth=args.depth, R=args.radius, falloff=args.falloff,
-                                             field=args.field)
+    result = play(args.scene, depth=args.depth, R=args.radius, falloff=args.falloff, field=args.field)
     _keep_session_result(args, result)
-    if args.json:
-        print(to_json(result))
-        return 0
-    print(f"{result['scene']}: tools {' and '.join(result['tools'])} into {result['target']}, "
-          f"{result['frames']} frames")
-    _print_triangles_and_volume(result)
     depths = result.get("print_depths", result.get("dents", []))
-    print(f"  prints         {', '.join(f'{d:.4f}' for d in depths)} deep")
-    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates)")
-    print(f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)")
-    if args.out:
-        print(f"  wrote          {args.out}")
-    return 0
+    return _report(args, result, [f"{result['scene']}: tools {' and '.join(result['tools'])} into "
+                                  f"{result['target']}, {result['frames']} frames"],
+                   [f"  prints         {', '.join(f'{d:.4f}' for d in depths)} deep",
+                    f"  crossings      {result['crossings']} triangle pairs (exact predicates)",
+                    f"  engine         {result['engine_ms_per_frame']:.2f} ms per engaged frame (median)"])
 
 
 def cmd_paper_scene(args) -> int:
@@ -340,31 +311,32 @@ def cmd_paper_scene(args) -> int:
     if given:
         verb = "does" if len(given) == 1 else "do"
         print(f"curlsculpt: {', '.join(given)} {verb} not apply to {args.scene}: it is the paper's "
-              f"{PAPER_SCENES[args.scene].figure} as it stands (--out and --json do apply)", file=sys.stderr)
+              f"{named_scene(args.scene).figure} as it stands (--out and --json do apply)", file=sys.stderr)
         return 2
     if args.out:
         check_writable(args.out)
-    result = run_paper_scene(args.scene)
+    result = play(args.scene)
     vertices, faces = result.pop("vertices"), result.pop("faces")
     _keep_mesh(args, result, vertices, faces)
-    if args.json:
-        print(to_json(result))
-        return 0
-    scene = PAPER_SCENES[args.scene]
-    print(f"{args.scene} ({scene.figure}): {scene.what}, {result['frames']} frames")
-    _print_triangles_and_volume(result)
-    print(f"  crossings      {result['crossings']} triangle pairs (exact predicates), {result['crossings_made']} made "
-          f"by the scene ({result['crossings_input']} in the target as loaded)")
-    print(f"  closed         {'yes' if result['closed_manifold'] else 'NO'} (closed and manifold)")
-    if args.out:
-        print(f"  wrote          {args.out}")
-    return 0
+    scene = named_scene(args.scene)
+    return _report(args, result, [f"{args.scene} ({scene.figure}): {scene.what}, {result['frames']} frames"],
+                   [f"  crossings      {result['crossings']} triangle pairs (exact predicates), "
+                    f"{result['crossings_made']} made by the scene ({result['crossings_input']} in the target as "
+                    "loaded)",
+                    f"  closed         {'yes' if result['closed_manifold'] else 'NO'} (closed and manifold)"])
 
 
 def cmd_table1(args) -> int:
-    """``bench --table1``: the paper's Table 1 regenerated (curlsculpt.core.studies.paper), written to docs/table1.md
-    unless ``--quick`` (a quick run plays fewer frames: not the table)."""
+    """``bench --table1``: the paper's Table 1 regenerated (curlsculpt.core.studies.paper); with
+    ``--write-docs FILE`` written to FILE whole (docs/table1.md is that file), atomically.  A quick run
+    plays fewer frames (not the table): it writes nothing."""
     from curlsculpt.core.studies.paper import TABLE1_COLUMNS, table1, write_table1
+
+    if args.write_docs and args.quick:
+        raise ValueError("--write-docs with --table1 writes the table, which a --quick run (fewer frames, one "
+                         "timed run) is not: leave out one of them")
+    if args.write_docs:
+        _check_doc_file(args.write_docs, whole=True)
 
     def progress(row):
         if args.json:
@@ -374,11 +346,22 @@ def cmd_table1(args) -> int:
     rows = table1(quick=args.quick, progress=progress)
     if not args.json:
         _print_table(rows, TABLE1_COLUMNS)
-    if not args.quick:
-        write_table1("docs/table1.md", rows)
+    if args.write_docs:
+        write_table1(args.write_docs, rows)
         if not args.json:
-            print("wrote docs/table1.md")
+            print(f"wrote {args.write_docs}")
     return 0
+
+
+def _check_doc_file(path, whole: bool = False) -> None:
+    """Before a bench runs: ``--write-docs`` can write ``path`` (its folder exists; unless ``whole``, the file
+    exists, as its table goes between markers in it).  ValueError naming the file otherwise."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path) or not os.path.isdir(folder):
+        raise ValueError(f"--write-docs {path}: {'is a folder' if os.path.isdir(path) else f'no folder {folder}'}")
+    if not whole and not os.path.isfile(path):
+        raise ValueError(f"--write-docs {path}: no such file (the table is written between its markers in "
+                         "a file that has them, docs/benchmarks.md or README.md)")
 
 
 def cmd_bench(args) -> int:
@@ -398,6 +381,8 @@ def cmd_bench(args) -> int:
         raise ValueError("--field goes with --integrity (the field every integrity case plays with)")
     if args.table1:
         return cmd_table1(args)
+    if args.write_docs:
+        _check_doc_file(args.write_docs)
 
     def write_docs(table, rows, columns):
         if args.write_docs:
@@ -587,11 +572,12 @@ def _no_display() -> str | None:
 
 def cmd_gui(args) -> int:
     scene = getattr(args, "scene", None)
-    scene_file = scene is not None and scene not in PRINT_SCENES
+    demos = names("print")
+    scene_file = scene is not None and scene not in demos
     if scene_file:
         from curlsculpt.core.scene_file import is_scene_file
         if not is_scene_file(scene):
-            print(f"curlsculpt gui: --scene takes a demo ({', '.join(PRINT_SCENES)}) or a scene file "
+            print(f"curlsculpt gui: --scene takes a demo ({', '.join(demos)}) or a scene file "
                   f"(NAME.toml), got {scene!r}", file=sys.stderr)
             return 2
         if not os.path.isfile(scene):
@@ -616,14 +602,34 @@ def cmd_render(args) -> int:
     if reason:
         print(f"curlsculpt render: {reason}", file=sys.stderr)
         return 2
-    from curlsculpt.app.render import render_scene, scene_names
-    if args.scene not in scene_names():
-        print(f"curlsculpt render: unknown scene {args.scene!r}; known are {', '.join(scene_names())}",
-              file=sys.stderr)
+    from curlsculpt.app.render import render_scene
+    from curlsculpt.core.scene_file import is_scene_file
+    if args.scene not in SCENES and not (is_scene_file(args.scene) and os.path.isfile(args.scene)):
+        why = " (no such file)" if is_scene_file(args.scene) else ""
+        print(f"curlsculpt render: unknown scene {args.scene!r}{why}; known are {', '.join(SCENES)}, or a scene "
+              "file (NAME.toml)", file=sys.stderr)
         return 2
     out = render_scene(args.scene, args.out, (args.width, args.height))
     print(f"wrote {out}")
     return 0
+
+
+#: ``bench``'s table flags and what each table is.
+BENCH_TABLES = (
+    ("--replay-table", "drift against split length, replay on and off (footprint)"),
+    ("--drag-table", "sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections"),
+    ("--growth", "triangle growth of a long bend and drags, before and with coarsening"),
+    ("--scales", "the default press and the footprint at scales 1e-3, 1, 1e3 and moved by 1e3"),
+    ("--field-kernel", "ns per point-substep of the path-line kernels on the footprint (live frame, replay)"),
+    ("--window", "drive the real window (needs a display or xvfb-run): pointer lag, CPU per frame"),
+    ("--soak", "random strokes through the app's controller: exceptions, crossings, drift"),
+    ("--field-cost", "engine ms per frame of the default press and the footprint with the paper's field and the "
+                     "lever band, in the same run (docs/benchmarks.md, \"The lever band\")"),
+    ("--integrity", "the strokes that used to cross: crossings after each (exact), drift, growth, cost, and the "
+                    "per-frame check's first crossing frame"),
+    ("--table1", "the paper's Table 1, one scene per row, our figures beside the paper's (--write-docs FILE "
+                 "writes it to FILE, as docs/table1.md is; not with --quick: fewer frames, one timed run)"),
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -633,7 +639,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     gui = sub.add_parser("gui", help="open the window (scripted runs for docs and checks)")
     gui.add_argument("--scene", default=None, metavar="DEMO_OR_FILE",
-                     help=f"a demo scene ({', '.join(PRINT_SCENES)}), or a scene file (NAME.toml) to play "
+                     help=f"a demo scene ({', '.join(names('print'))}), or a scene file (NAME.toml) to play "
                           "in the window (docs/scene_files.md)")
     gui.add_argument("--tool", default=None, help="tool name or closed mesh file")
     gui.add_argument("--target", default=None, help="target name or closed mesh file")
@@ -645,11 +651,9 @@ def build_parser() -> argparse.ArgumentParser:
     gui.set_defaults(func=cmd_gui)
 
     run = sub.add_parser("run", help="run a headless scene: a name, or a scene file (docs/scene_files.md)")
-    # The scene names `run` knows; any other argument is a scene file's path (cmd_run tells them apart).
-    scene_names = ["press", "drag", "brush", *PRINT_SCENES, *EFFECTS, *SEVERAL_TOOL_SCENES, *PAPER_SCENES]
+    # The scene names `run` knows (the scene registry's); any other argument is a scene file's path.
     run.add_argument("scene", metavar="SCENE",
-                     help=f"a scene name ({', '.join(scene_names)}) or a scene file (.toml)")
-    run.set_defaults(scene_names=scene_names)
+                     help=f"a scene name ({', '.join(SCENES)}) or a scene file (.toml)")
     run.add_argument("--export-scene", default=None, metavar="FILE",
                      help="write the named scene, with its defaults, as a scene file (.toml) instead of running it")
     run.add_argument("--tool", default=None,
@@ -701,9 +705,10 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--json", action="store_true", help="print one JSON object")
     run.set_defaults(func=cmd_run)
 
-    render = sub.add_parser("render", help="play a named scene headless and draw its result to a PNG "
-                                           "(needs a display or xvfb-run)")
-    render.add_argument("scene", help="a scene name, as run takes it (press, footprint, walk, fig5_bunny ...)")
+    render = sub.add_parser("render", help="play a named scene or a scene file headless and draw its result to a "
+                                           "PNG (needs a display or xvfb-run)")
+    render.add_argument("scene", help="a scene name or a scene file (.toml), as run takes them (press, footprint, "
+                                      "walk, fig5_bunny, resources/scenes/press.toml ...)")
     render.add_argument("--out", required=True, help="the PNG to write")
     render.add_argument("--width", type=int, default=960, help="pixels (default 960)")
     render.add_argument("--height", type=int, default=640, help="pixels (default 640)")
@@ -724,38 +729,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--tool", action="append", help="tool name or file (repeatable; default sphere and bunny)")
     bench.add_argument("--target", default=None,
                        help="target name or file instead of the slab series")
-    bench.add_argument("--replay-table", action="store_true",
-                       help="drift against split length, replay on and off (footprint)")
-    bench.add_argument("--drag-table", action="store_true",
-                       help="sphere drags 0.1 to 0.3 deep: growth, cost, self-intersections")
-    bench.add_argument("--growth", action="store_true",
-                       help="triangle growth of a long bend and drags, before and with coarsening")
-    bench.add_argument("--scales", action="store_true",
-                       help="the default press and the footprint at scales 1e-3, 1, 1e3 and moved by 1e3")
-    bench.add_argument("--field-kernel", action="store_true",
-                       help="ns per point-substep of the path-line kernels on the footprint (live frame, replay)")
-    bench.add_argument("--window", action="store_true",
-                       help="drive the real window (needs a display or xvfb-run): pointer lag, CPU per frame")
-    bench.add_argument("--soak", action="store_true",
-                       help="random strokes through the app's controller: exceptions, crossings, drift")
+    for flag, text in BENCH_TABLES:
+        bench.add_argument(flag, action="store_true", help=text)
     bench.add_argument("--strokes", type=int, default=1000, help="--soak: how many strokes (default 1000)")
     bench.add_argument("--seed", type=int, default=0, help="--soak: random seed (default 0)")
-    bench.add_argument("--field-cost", action="store_true",
-                       help="engine ms per frame of the default press and the footprint with the paper's field and "
-                            "the lever band, in the same run (docs/benchmarks.md, \"The lever band\")")
-    bench.add_argument("--integrity", action="store_true",
-                       help="the strokes that used to cross: crossings after each (exact), drift, growth, cost, "
-                            "and the per-frame check's first crossing frame")
     bench.add_argument("--field", choices=["paper", "lever"], default=None,
                        help="--integrity: the field every case plays with (paper: the paper's; lever: its band "
                             "widens with the lever); default: the scenes' own")
     bench.add_argument("--long", nargs="?", const="straight", choices=["straight", "circle"],
                        help="replay cost over a 2,100-frame stroke (straight drag, or circling)")
-    bench.add_argument("--table1", action="store_true",
-                       help="the paper's Table 1, one scene per row, our figures beside the paper's; writes "
-                            "docs/table1.md (not with --quick: fewer frames, one timed run)")
-    bench.add_argument("--write-docs", nargs="?", const="docs/benchmarks.md", default=None, metavar="FILE",
-                       help="also write the table between its markers in FILE (default docs/benchmarks.md)")
+    bench.add_argument("--write-docs", default=None, metavar="FILE",
+                       help="also write the table between its markers in FILE (docs/benchmarks.md, README.md); "
+                            "with --table1, FILE is the whole table (docs/table1.md). Nothing is written without it")
     bench.set_defaults(func=cmd_bench)
     return p
 

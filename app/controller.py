@@ -26,7 +26,8 @@ from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS, Effect, effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import median_edge_length
-from curlsculpt.core.scenes import PRINT_SCENES, highest_under, make_target, press_stroke, scene_unit, surface_height
+from curlsculpt.core.scene_registry import named_scene
+from curlsculpt.core.scenes import highest_under, make_target, press_stroke, scene_unit, surface_height
 from curlsculpt.core.sculpt.effect_stroke import EffectStroke
 from curlsculpt.core.sculpt.region import MeshEdit, apply_rows, mesh_edit
 from curlsculpt.core.sculpt.remesher import Remesher
@@ -1176,9 +1177,9 @@ class SculptController:
 
     # ------------------------------------------------------------------ prints
     def print_tool(self, scene: str) -> str:
-        """The tool a print scene (``curlsculpt.core.scenes.PRINT_SCENES``) presses: the current
+        """The tool a print scene (``curlsculpt.core.scene_registry``, kind ``print``) presses: the current
         one when it is of the scene's kind (either foot for ``foot``), else the scene's."""
-        kind = PRINT_SCENES[scene]["tool"]
+        kind = named_scene(scene).settings["tool"]
         name = self.tool.name
         if name == kind or name.startswith(kind + "_"):
             return name
@@ -1202,7 +1203,7 @@ class SculptController:
         return x, y, top
 
     def start_print(self, scene: str) -> float:
-        """Play the press of a print scene (``curlsculpt.core.scenes.PRINT_SCENES``) at :meth:`press_site`
+        """Play the press of a print scene (``curlsculpt.core.scene_registry``, kind ``print``) at :meth:`press_site`
         with the current tool, lifting it after; returns the press depth.
 
         Fine detail under the tool goes on where the scene asks for it and
@@ -1212,7 +1213,7 @@ class SculptController:
         footprint demo").  The press starts clear of whatever rises under the
         tool (an earlier print's rim).
         """
-        settings = dict(PRINT_SCENES[scene])
+        settings = dict(named_scene(scene).settings)
         settings["R"] *= self.unit              # the scene's lengths are stated for unit 1
         settings["depth"] *= self.unit
         if self._demo_settings is None:

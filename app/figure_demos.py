@@ -1,7 +1,7 @@
 """Demos ▸ The paper's figures: a figure scene played off the GUI thread, its result shown as the target.
 
 :class:`FigureDemos` is a mixin of :class:`curlsculpt.app.window.MainWindow`.
-Each entry of :data:`curlsculpt.core.studies.paper.PAPER_SCENES` plays headless on
+Each figure scene of :mod:`curlsculpt.core.scene_registry` (kind ``figure``) plays headless on
 a worker thread (progress bar and Cancel, as a large load), then its
 result replaces the scene as a loaded file would: the figure's target as
 the scene left it, ready to sculpt on, save or compare.  The figures
@@ -14,7 +14,7 @@ are the animated ones.
 """
 from __future__ import annotations
 
-from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
+from curlsculpt.core.scene_registry import SCENES, named_scene, play
 
 from .jobs import Job
 
@@ -28,7 +28,7 @@ class FigureResult:
     def __call__(self, main, job) -> None:
         try:
             result = job.result()
-            scene = PAPER_SCENES[self.name]
+            scene = named_scene(self.name)
             main.controller.set_target((result["vertices"], result["faces"]), name=f"{self.name}")
         except (ValueError, OSError, TypeError) as exc:
             main._error("Demo", f"Could not play {self.name}:\n{exc}")
@@ -45,14 +45,14 @@ class FigureDemos:
 
     def figure_demo(self, name: str) -> bool:
         """Play figure scene ``name`` off the GUI thread; False (with a message) if busy or unknown."""
-        if name not in PAPER_SCENES:
+        if name not in SCENES or SCENES[name].kind != "figure":
             self._status(f"No figure scene {name!r}")
             return False
         if self._job is not None:
             self._status("Still busy with the previous build or load...")
             return False
         self.controller.stop_stroke()
-        scene = PAPER_SCENES[name]
-        self._start_job(Job(run_paper_scene, name), name, FigureResult(name),
+        scene = SCENES[name]
+        self._start_job(Job(play, name), name, FigureResult(name),
                         f"Playing {scene.figure} ({scene.what})...")
         return True

@@ -21,7 +21,7 @@ import os
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from curlsculpt.core.studies.paper import PAPER_SCENES
+from curlsculpt.core.scene_registry import scenes_of
 
 from . import keymap, settings
 from .panel import TOOL_NAMES
@@ -75,7 +75,7 @@ def build_menus(main) -> dict[str, QtGui.QAction]:
                 actions["@recent"] = recent.menuAction()
             elif name == "@figures":
                 figures = menu.addMenu("The paper's &figures")
-                for scene, entry in PAPER_SCENES.items():
+                for scene, entry in scenes_of("figure").items():
                     act = figures.addAction(f"{entry.figure}: {entry.what}")
                     act.triggered.connect(lambda _=False, scene=scene: main.figure_demo(scene))
                     actions[f"figure:{scene}"] = act

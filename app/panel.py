@@ -15,7 +15,7 @@ from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from curlsculpt.core.scenes import PRINT_SCENES
+from curlsculpt.core.scene_registry import names as scene_names
 from curlsculpt.core.tool.library import TOOL_ALIASES, TOOLS, target_names
 from curlsculpt.core.tool.spec import tool_size
 
@@ -281,7 +281,7 @@ class Panel(QtWidgets.QScrollArea):
 
     def _button_grid(self, parent) -> QtWidgets.QGridLayout:
         rows = [[("undo", "Undo", "undo"), ("redo", "Redo", "redo")],
-                [(scene, f"{scene.capitalize()} demo", f"{scene}_demo") for scene in PRINT_SCENES],
+                [(scene, f"{scene.capitalize()} demo", f"{scene}_demo") for scene in scene_names("print")],
                 [("load", "Load target...", "load_target_dialog"), ("save", "Save result...", "save_dialog")]]
         grid = QtWidgets.QGridLayout()
         for r, row in enumerate(rows):
@@ -329,7 +329,7 @@ class Panel(QtWidgets.QScrollArea):
     # ------------------------------------------------------------------ state
     @property
     def demo_buttons(self) -> list[QtWidgets.QPushButton]:
-        return [self.buttons[scene] for scene in PRINT_SCENES]
+        return [self.buttons[scene] for scene in scene_names("print")]
 
     @property
     def sculpt_mode(self) -> bool:

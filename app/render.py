@@ -1,6 +1,7 @@
 """``curlsculpt render NAME --out FILE.png``: a scene's result, drawn off screen.
 
-A scene is played headless to its end (as ``curlsculpt run NAME`` plays it)
+A scene, a name or a scene file (``render resources/scenes/press.toml``), is
+played headless to its end (as ``curlsculpt run NAME`` plays it)
 and its target is drawn as the window draws it: the earth colour, the
 crease-split normals, the raking key light and the dim headlight, on the
 window's background.  Needs an X display (``xvfb-run`` without one), as the
@@ -17,10 +18,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from curlsculpt.core.flow.effects import EFFECTS
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import crease_split_normals
-from curlsculpt.core.scenes import PRINT_SCENES, run_clap, run_drag, run_effect, run_press, run_print, run_walk
+from curlsculpt.core.scene_file import is_scene_file, load_scene, play_scene
+from curlsculpt.core.scene_registry import SCENES, play, result_mesh
 
 #: Frames of the PNG, pixels (width, height).
 DEFAULT_SIZE = (960, 640)
@@ -31,26 +32,20 @@ _TALL_VIEW = np.array([0.75, -1.0, 0.45])     # a ball, a cube, a statue: from t
 
 
 def scene_names() -> list[str]:
-    """Every scene ``render`` (and ``run``) knows by name."""
-    from curlsculpt.core.studies.paper import PAPER_SCENES
-    return ["press", "drag", *PRINT_SCENES, *EFFECTS, "walk", "clap", *PAPER_SCENES]
+    """Every scene ``render`` (and ``run``) knows by name (the scene registry's)."""
+    return list(SCENES)
 
 
-def scene_mesh(name: str) -> tuple[np.ndarray, np.ndarray]:
-    """Play scene ``name`` headless with its defaults; returns the target's (vertices (n, 3), faces (m, 3))."""
-    from curlsculpt.core.studies.paper import PAPER_SCENES, run_paper_scene
-    if name in PAPER_SCENES:
-        r = run_paper_scene(name)
-        return r["vertices"], r["faces"]
-    if name in EFFECTS:
-        r = run_effect(name)
-        return r["vertices"], r["faces"]
-    runners = {"press": run_press, "drag": run_drag, "walk": run_walk, "clap": run_clap,
-               **{scene: (lambda scene=scene: run_print(scene)) for scene in PRINT_SCENES}}
-    if name not in runners:
-        raise ValueError(f"unknown scene {name!r}: known are {', '.join(scene_names())}")
-    session = runners[name]()["session"]
-    return session.vertices.copy(), session.faces.copy()
+def scene_mesh(scene) -> tuple[np.ndarray, np.ndarray]:
+    """Play a scene headless with its defaults: a name (:func:`scene_names`) or a scene file (``.toml``,
+    docs/scene_files.md) as ``curlsculpt run`` plays it; returns the target's (vertices (n, 3), faces (m, 3))."""
+    if isinstance(scene, str) and scene in SCENES:
+        return result_mesh(play(scene))
+    if not is_scene_file(str(scene)):
+        raise ValueError(f"unknown scene {scene!r}: known are {', '.join(scene_names())}, or a scene file "
+                         "(NAME.toml)")
+    result = play_scene(load_scene(scene))
+    return result["vertices"], result["faces"]
 
 
 def check_out(out) -> Path:
@@ -119,8 +114,9 @@ def render_mesh(vertices: np.ndarray, faces: np.ndarray, out, size=DEFAULT_SIZE)
     return out
 
 
-def render_scene(name: str, out, size=DEFAULT_SIZE) -> Path:
-    """Play scene ``name`` and draw its result to the PNG ``out`` (:func:`render_mesh`)."""
+def render_scene(scene, out, size=DEFAULT_SIZE) -> Path:
+    """Play ``scene`` (a name or a scene file, :func:`scene_mesh`) and draw its result to the PNG ``out``
+    (:func:`render_mesh`)."""
     out = check_out(out)                 # before the scene runs, not after
     _check_size(size)
-    return render_mesh(*scene_mesh(name), out, size)
+    return render_mesh(*scene_mesh(scene), out, size)

@@ -17,7 +17,7 @@ from typing import NamedTuple
 from PySide6 import QtCore, QtGui, QtWidgets
 from PySide6.QtCore import Qt
 
-from curlsculpt.core.scenes import PRINT_SCENES
+from curlsculpt.core.scene_registry import names as scene_names
 from curlsculpt.core.tool.scale import KEPT, ToolScale, fit_tool_file, is_tool_file, target_extent
 from curlsculpt.core.tool.spec import ToolSpec, make_tool
 
@@ -470,7 +470,7 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.print_demo("handprint", tool)
 
     def print_demo(self, scene: str, tool: str | None = None) -> None:
-        """Play a print scene of ``curlsculpt.core.scenes.PRINT_SCENES`` with its tool (or ``tool``)."""
+        """Play a print scene (``curlsculpt.core.scene_registry``, kind ``print``) with its tool (or ``tool``)."""
         # The scene rides with the callback: a second demo asked for while
         # this tool still builds is refused and must not change it.
         tool = tool or self.controller.print_tool(scene)
@@ -723,7 +723,7 @@ def main(args=None) -> int:
     window.viewport.widget.setFocus()
     freeze_startup_objects()
     # A scene that is not a demo is a scene file (curlsculpt.app.cli.cmd_gui has checked it exists).
-    scene_file = opt["scene"] if opt["scene"] and opt["scene"] not in PRINT_SCENES else None
+    scene_file = opt["scene"] if opt["scene"] and opt["scene"] not in scene_names("print") else None
     if scripted:
         window.confirm_close = False
         window.errors_to_stderr = True

@@ -12,7 +12,10 @@ Layers, each importing only those below it (import-linter contracts in
 - ``tool``: the tool's signed distance, tool specs and the mesh library;
 - ``flow``: the curl field, tool motion, path-line integration, global effects;
 - ``sculpt``: the editable mesh, band culling, the session, the remesher, stats;
-- ``scenes`` and ``bench``: headless strokes and benchmarks.
+- ``scenes`` and ``scene_file``: headless strokes and scene files;
+- ``studies``, beside the engine (geometry, tool, flow, sculpt and the scenes never import it):
+  benchmarks and the paper's evidence;
+- ``scene_registry``: every named scene (``curlsculpt run NAME``).
 
 This package never imports Qt or pyvista: everything here runs headless on
 numpy arrays.

@@ -79,20 +79,7 @@ from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.shapes import earth_slab
-from curlsculpt.core.scenes import (
-    CLAP,
-    PRINT_SCENES,
-    WALK,
-    _tool_field_depth,
-    aim_site,
-    clap_frames,
-    drag_stroke,
-    play_stroke,
-    play_tool_frames,
-    press_stroke,
-    run_effect,
-    walk_frames,
-)
+from curlsculpt.core.scenes import StrokeSettings, aim_site, play_stroke, play_tool_frames, run_effect
 from curlsculpt.core.sculpt.remesher import DEFAULT_MAX_TRIANGLES, DEFAULT_STROKE_TRIANGLES, Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS, load_target
@@ -109,8 +96,6 @@ MIRRORS = ("x",)
 #: The file name ending scene files have (``curlsculpt run FILE`` tells a file from a name by it).
 SUFFIX = ".toml"
 ORIGINS = ("world", "target_top")
-#: The built-in scenes written as files (``resources/scenes/NAME.toml``).
-BUILTIN_SCENES = ("press", "drag", "footprint", "handprint", "twist", "bend", "rotate", "walk", "clap")
 
 
 class SceneFileError(ValueError):
@@ -267,10 +252,21 @@ class _Checker:
                 self.bad(f"{path}.{key}" if path else key, f"unknown key (known here: {', '.join(known)})",
                          show=False)
 
+    def _given(self, value, path: str, what: str, required: bool) -> bool:
+        """Whether ``value`` is given; a ``required`` one that is not is reported missing (``what``: what it is)."""
+        if value is None and required:
+            self.bad(path, f"missing ({what})", show=False)
+        return value is not None
+
+    def _checked(self, value, path: str, ok: bool, what: str, default):
+        """``value`` if ``ok``, else ``default`` with ``what`` reported (``"must be ..."``)."""
+        if not ok:
+            self.bad(path, what, value)
+            return default
+        return value
+
     def number(self, value, path, positive=False, minimum=None, default=None, required=False):
-        if value is None:
-            if required:
-                self.bad(path, "missing (a number)", show=False)
+        if not self._given(value, path, "a number", required):
             return default
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             self.bad(path, "must be a finite number", value)
@@ -284,9 +280,7 @@ class _Checker:
         return float(value)
 
     def integer(self, value, path, minimum=0, default=None, required=False):
-        if value is None:
-            if required:
-                self.bad(path, "missing (an integer)", show=False)
+        if not self._given(value, path, "an integer", required):
             return default
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
             self.bad(path, f"must be an integer >= {minimum}", value)
@@ -294,30 +288,19 @@ class _Checker:
         return int(value)
 
     def boolean(self, value, path, default=None, required=False):
-        if value is None:
-            if required:
-                self.bad(path, "missing (true or false)", show=False)
+        if not self._given(value, path, "true or false", required):
             return default
-        if not isinstance(value, bool):
-            self.bad(path, "must be true or false", value)
-            return default
-        return value
+        return self._checked(value, path, isinstance(value, bool), "must be true or false", default)
 
     def choice(self, value, path, choices, default=None):
         if value is None:
             return default
-        if value not in choices:
-            self.bad(path, f"must be one of {', '.join(map(repr, choices))}", value)
-            return default
-        return value
+        return self._checked(value, path, value in choices, f"must be one of {', '.join(map(repr, choices))}", default)
 
     def string(self, value, path, default=None):
         if value is None:
             return default
-        if not isinstance(value, str):
-            self.bad(path, "must be a string", value)
-            return default
-        return value
+        return self._checked(value, path, isinstance(value, str), "must be a string", default)
 
     def vector(self, value, path, nonzero=False):
         ok = (isinstance(value, list) and len(value) == 3
@@ -332,14 +315,9 @@ class _Checker:
 
     def subtable(self, doc: dict, key: str, path: str, required=False):
         value = doc.get(key)
-        if value is None:
-            if required:
-                self.bad(path, "missing (a table)", show=False)
+        if not self._given(value, path, "a table", required):
             return None
-        if not isinstance(value, dict):
-            self.bad(path, "must be a table", value)
-            return None
-        return value
+        return self._checked(value, path, isinstance(value, dict), "must be a table", None)
 
     def list_of_tables(self, doc: dict, key: str):
         value = doc.get(key)
@@ -762,70 +740,8 @@ def keys_from_stroke(stroke, tolerance: float = 0.0) -> list[Key]:
 
 
 # ---------------------------------------------------------------------------
-# Built-in scenes as Scene objects
+# Built-in scenes (their Scene objects: curlsculpt.core.scene_registry.builtin_scene)
 # ---------------------------------------------------------------------------
-
-def builtin_scene(name: str) -> Scene:
-    """The built-in scene ``name`` (:data:`BUILTIN_SCENES`) with the defaults of ``curlsculpt run NAME``.
-
-    The keys reproduce the named scene's stroke within rounding
-    (:func:`keys_from_stroke`), stated for a target top at z = 0
-    (``origin = "target_top"``), on the default target; the tool's size
-    and grid band are those the named scene builds.
-    """
-    if name not in BUILTIN_SCENES:
-        raise ValueError(f"built-in scene files exist for {', '.join(BUILTIN_SCENES)}, got {name!r}")
-    if name in EFFECTS:
-        return Scene(TargetEntry(name="rod"), effects=[EffectEntry(name)], name=name,
-                     description=f"curlsculpt run {name}: a {name} of the rod, 180 degrees in 60 frames")
-    if name in ("walk", "clap"):
-        return _several_tools_scene(name)
-    if name in PRINT_SCENES:
-        settings = PRINT_SCENES[name]
-        tool, R, depth, frames = settings["tool"], settings["R"], settings["depth"], settings["frames"]
-        falloff, detail = settings["falloff"], settings["band_detail"]
-        what = f"a {tool} pressed {depth:g} into the slab and lifted"
-    else:
-        tool, R, depth, frames, falloff, detail = "sphere", None, None, 60 if name == "press" else 160, "paper", False
-        what = ("the sphere pressed into the slab and lifted" if name == "press"
-                else "the sphere pressed, dragged sideways and lifted (keys 0, 40, 160 and 180 are the motion; "
-                "the keys between them hold the named scene's rounding, which the remeshing of this "
-                "symmetric drag follows to the bit)")
-    spec, R, depth = _tool_field_depth(tool, None, R, depth)
-    if name == "drag":
-        stroke = drag_stroke(spec, R, depth, 2.0 * spec.height, frames, lift_frames=max(2, frames // 8))
-    else:
-        stroke = press_stroke(spec, R, depth, frames)
-    entry = ToolEntry(keys_from_stroke(stroke), name=tool, max_band=max(R, constants.TOOL_GRID_BAND))
-    mode = constants.DEFAULT_MODE if name == "drag" else "paper"          # as run drag and run press
-    return Scene(TargetEntry(name="slab"), [entry],
-                 field=FieldSettings(R=R, falloff=falloff, band_detail=detail, mode=mode),
-                 name=name, description=f"curlsculpt run {name}: {what}", origin="target_top")
-
-
-def _several_tools_scene(name: str) -> Scene:
-    """``walk`` or ``clap`` (``curlsculpt.core.scenes``) with their defaults, in world coordinates."""
-    cfg = dict(WALK if name == "walk" else CLAP)
-    R = float(cfg["R"])
-    band = max(R, constants.TOOL_GRID_BAND)
-    if name == "walk":
-        left, right = (make_tool(n, max_band=band) for n in ("foot_left", "foot_right"))
-        frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
-                             cfg["press_frames"], cfg["swing_frames"])
-        target = TargetEntry(slab=Slab(60, 2.0, size_y=cfg["steps"] * cfg["stride"] + 0.6))
-        names = ("foot_left", "foot_right")
-        what = f"left and right foot stepping {cfg['steps']} times across a long slab, leaving a trail of prints"
-    else:
-        fist = make_tool("fist", max_band=band)
-        radius = float(np.linalg.norm(load_target("sphere")[0], axis=1).max())
-        frames = clap_frames(fist, radius, cfg["depth"], R, cfg["frames"])
-        target = TargetEntry(name="sphere")
-        names = ("fist", "fist")
-        what = "two fists pressing the ball from both sides at once, then lifting"
-    tools = [ToolEntry(keys_from_stroke([f[t] for f in frames]), name=n, max_band=band) for t, n in enumerate(names)]
-    return Scene(target, tools, field=FieldSettings(R=R, falloff=cfg["falloff"], band_detail=cfg["band_detail"]),
-                 name=name, description=f"curlsculpt run {name}: {what}")
-
 
 def builtin_scene_path(name: str) -> Path:
     """The shipped file of built-in scene ``name`` (``curlsculpt.resources/scenes/NAME.toml``)."""
@@ -902,6 +818,9 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
     remesher = (Remesher(min(s.sdf.spacing for s in specs), band_detail=fs.band_detail,
                          max_triangles=fs.max_triangles, stroke_triangles=fs.stroke_triangles,
                          base_length=fs.base_length) if fs.remesh else None)
+    settings = StrokeSettings(R=fs.R, falloff=fs.falloff, field=fs.field, mode=fs.mode, remesh=fs.remesh,
+                              band_detail=fs.band_detail, remesher=remesher, check_crossings=check_crossings,
+                              max_triangles=fs.max_triangles, stroke_triangles=fs.stroke_triangles)
     aim = None
     if len(specs) == 1:
         try:
@@ -914,16 +833,11 @@ def play_scene(scene: Scene, check_crossings: bool = False) -> dict:
         # coordinates already, so they go in moved back by its aim site (exact to rounding).
         x, y, top = aim
         stroke = [(p.moved((-x, -y, -top)), e) for p, e in strokes[0]]
-        result = play_stroke(specs[0], (vertices, faces), stroke, fs.R, fs.falloff, fs.remesh,
-                             remesher=remesher, check_crossings=check_crossings, loaded=(vertices, faces),
-                             max_triangles=fs.max_triangles, field=fs.field, mode=fs.mode)
-        result["target"] = _target_label(scene)
+        result = play_stroke(specs[0], (vertices, faces), stroke, settings, loaded=(vertices, faces))
     else:
         frames = [[s[f] for s in strokes] for f in range(scene.frames + 1)]
-        result = play_tool_frames(specs, vertices, faces, frames, fs.R, fs.falloff, fs.remesh,
-                                  remesher=remesher, check_crossings=check_crossings, field=fs.field,
-                                  mode=fs.mode)
-        result["target"] = _target_label(scene)
+        result = play_tool_frames(specs, vertices, faces, frames, settings)
+    result["target"] = _target_label(scene)
     session = result["session"]
     result.update(scene=scene.name, vertices=session.vertices, faces=session.faces)
     return result

@@ -5,6 +5,8 @@ entry is the starting pose (its flag is ignored).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 import numpy as np
 
 from curlsculpt.core import constants
@@ -158,23 +160,88 @@ def drag_stroke(tool: ToolSpec, R: float, depth: float, length: float, frames: i
     return stroke
 
 
+@dataclass(frozen=True)
+class StrokeSettings:
+    """How a headless scene plays its stroke: the field, the remeshing and the checks (the session's settings).
+
+    The keywords ``run_press``, ``run_drag``, ``run_brush``, ``run_print``
+    and the several-tool scenes take for them; :func:`play_stroke` and
+    :func:`play_tool_frames` take the bundle.
+
+    ``R`` None: the scene's default (0.1 times its unit, :func:`scene_unit`;
+    :func:`play_stroke` needs it given).  ``field`` None: the product's
+    (``constants.DEFAULT_FIELD``).  ``mode``: ``SculptSession``'s (the named
+    drag and brush default to ``constants.DEFAULT_MODE``).  ``remesher``:
+    the session's remesher; None: the scenes' default remesher of the tool's
+    grid spacing with ``band_detail`` and the triangle budgets
+    ``max_triangles`` and ``stroke_triangles`` (None: the remesher's
+    defaults).  ``remesh`` False: none at all.  ``check_crossings``: every
+    engaged frame checked for crossing triangles (``SculptSession``'s).
+    """
+
+    R: float | None = None
+    falloff: str = "paper"
+    field: str | None = None
+    mode: str = "paper"
+    remesh: bool = True
+    band_detail: bool = False
+    remesher: Remesher | None = None
+    check_crossings: bool = False
+    max_triangles: int | None = None
+    stroke_triangles: int | None = None
+
+    def session(self, vertices: np.ndarray, faces: np.ndarray, sdf, start: Pose, feature_size: float):
+        """A :class:`SculptSession` on the target (vertices (n, 3), faces (m, 3)) with the tool's ``sdf`` at
+        pose ``start``, with these settings; ``feature_size``: the remesher's (the finest tool's grid spacing)."""
+        if self.R is None:
+            raise ValueError("StrokeSettings.R must be given to build a session (None: the scene's default, "
+                             "which the scene resolves first)")
+        remesher = None
+        if self.remesh:
+            remesher = self.remesher or _scene_remesher(feature_size, self.band_detail, self.max_triangles,
+                                                        self.stroke_triangles)
+        return SculptSession(vertices, faces, sdf, start, R=self.R, falloff=self.falloff, remesher=remesher,
+                             check_crossings=self.check_crossings,
+                             field=constants.DEFAULT_FIELD if self.field is None else self.field, mode=self.mode)
+
+
+def stroke_settings(fields: dict, **defaults) -> StrokeSettings:
+    """:class:`StrokeSettings` of the keywords ``fields`` given a runner, over the runner's ``defaults``;
+    TypeError naming a keyword that is none of its fields."""
+    unknown = sorted(set(fields) - set(StrokeSettings.__dataclass_fields__))
+    if unknown:
+        raise TypeError(f"unexpected keyword argument(s) {', '.join(map(repr, unknown))}: a scene's stroke "
+                        f"settings are {', '.join(StrokeSettings.__dataclass_fields__)}")
+    return StrokeSettings(**{**defaults, **fields})
+
+
+def _play(session, stroke) -> tuple[list, str | None]:
+    """Play ``stroke[1:]`` (``(Pose, engaged)`` pairs) on ``session``; returns (its StepStats, the first stop reason
+    or None)."""
+    stats, stopped = [], None
+    for pose, on in stroke[1:]:
+        stats.append(session.step(pose, on))
+        stopped = stopped or session.stroke_stopped
+    return stats, stopped
+
+
 def run_stroke(session, stroke) -> list:
     """Play ``stroke[1:]`` on a session; returns the list of StepStats."""
     return [session.step(pose, engaged) for pose, engaged in stroke[1:]]
 
 
 def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | None = None,
-              R: float | None = None, falloff: str = "paper", remesh: bool = True,
-              tool_size: float | None = None, slab_n: int | None = None, remesher=None,
-              band_detail: bool = False, check_crossings: bool = False,
-              max_triangles: int | None = None, unit_R: float = 0.1, stroke_triangles: int | None = None,
-              unit_depth: float | None = None, at=None, field: str | None = None) -> dict:
+              tool_size: float | None = None, slab_n: int | None = None, at=None, unit_R: float = 0.1,
+              unit_depth: float | None = None, **settings) -> dict:
     """The ``curlsculpt run press`` scene: press into a target, lift disengaged.
 
     Defaults: R = ``unit_R`` (0.1), press depth ``unit_depth`` or else a
     third of the tool's height (at most 0.15), both for the unit scene and
     scaled to the target's (:func:`scene_unit`); the tool centred over the
-    target's top, or over ``at`` = (x, y) (:func:`aim_site`).  ``band_detail`` refines
+    target's top, or over ``at`` = (x, y) (:func:`aim_site`).  ``settings``:
+    the keywords of :class:`StrokeSettings` (``R``, ``falloff``, ``field``,
+    ``mode``, ``remesh``, ``band_detail``, ``remesher``, ``check_crossings``,
+    ``max_triangles``, ``stroke_triangles``); ``band_detail`` refines
     the target inside the tool's band down to the tool's SDF spacing (see
     :class:`curlsculpt.core.sculpt.remesher.Remesher`); ignored when
     ``remesher`` is given.
@@ -183,13 +250,12 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
     -------
     dict with the summary figures and the ``session`` itself.
     """
+    settings = stroke_settings(settings)
     loaded = make_target(target, slab_n=slab_n)[:2]
     unit = scene_unit(loaded[0])
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit, unit_R, unit_depth)
+    spec, R, depth = _tool_field_depth(tool, tool_size, settings.R, depth, unit, unit_R, unit_depth)
     stroke = press_stroke(spec, R, depth, frames, xy=(0.0, 0.0))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, slab_n, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at,
-                         field=field)
+    result = play_stroke(spec, target, stroke, replace(settings, R=R), loaded=loaded, at=at)
     result["unit"] = unit
     session = result["session"]
     height = surface_height(session.vertices, session.faces, *result["aim"])
@@ -198,34 +264,31 @@ def run_press(tool="sphere", target="slab", frames: int = 60, depth: float | Non
 
 
 def run_drag(tool="sphere", target="slab", frames: int = 160, depth: float | None = None,
-             distance: float | None = None, spin_deg: float = 0.0, R: float | None = None,
-             falloff: str = "paper", remesh: bool = True, tool_size: float | None = None,
-             band_detail: bool = False, remesher=None, check_crossings: bool = False,
-             max_triangles: int | None = None, stroke_triangles: int | None = None, at=None,
-             field: str | None = None, mode: str = constants.DEFAULT_MODE) -> dict:
+             distance: float | None = None, spin_deg: float = 0.0, tool_size: float | None = None, at=None,
+             **settings) -> dict:
     """The ``curlsculpt run drag`` scene: press, drag sideways while turning, lift disengaged.
 
     Defaults: R = 0.1, depth a third of the tool's height (at most 0.15),
     a drag of twice the tool's height along +x, no turn, starting over the
     middle of the target's box or over ``at`` = (x, y).  The press takes a
-    quarter of ``frames``; the lift a further eighth.  ``mode`` is
-    ``"carve"`` (default: the drag leaves a groove) or ``"paper"``
-    (``SculptSession``'s ``mode``).
+    quarter of ``frames``; the lift a further eighth.  ``settings``: the
+    keywords of :class:`StrokeSettings`, as :func:`run_press`'s; its
+    ``mode`` is ``"carve"`` (default: the drag leaves a groove) or
+    ``"paper"`` (``SculptSession``'s ``mode``).
 
     Returns
     -------
     dict with the summary figures (``trail_depth``: :func:`trail_depth` at the
     middle of the drag) and the ``session`` itself.
     """
+    settings = stroke_settings(settings, mode=constants.DEFAULT_MODE)
     loaded = make_target(target)[:2]
     unit = scene_unit(loaded[0])
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
+    spec, R, depth = _tool_field_depth(tool, tool_size, settings.R, depth, unit)
     distance = 2.0 * spec.height if distance is None else float(distance)
     stroke = drag_stroke(spec, R, depth, distance, frames, spin_deg=float(spin_deg),
                          lift_frames=max(2, frames // 8))
-    result = play_stroke(spec, target, stroke, R, falloff, remesh, None, remesher, band_detail, check_crossings,
-                         loaded=loaded, max_triangles=max_triangles, stroke_triangles=stroke_triangles, at=at,
-                         field=field, mode=mode)
+    result = play_stroke(spec, target, stroke, replace(settings, R=R), loaded=loaded, at=at)
     result["unit"] = unit
     result.pop("top")
     x, y = result["aim"]
@@ -298,11 +361,7 @@ def brush_stroke(tool: ToolSpec, R: float, depth: float, path, heights, frames: 
 
 
 def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: int = 160,
-              depth: float | None = None, R: float | None = None, falloff: str = "paper", remesh: bool = True,
-              tool_size: float | None = None, band_detail: bool = False, remesher=None,
-              check_crossings: bool = False, max_triangles: int | None = None,
-              stroke_triangles: int | None = None, field: str | None = None,
-              mode: str = constants.DEFAULT_MODE) -> dict:
+              depth: float | None = None, tool_size: float | None = None, **settings) -> dict:
     """The ``curlsculpt run brush`` scene: a stroke along the line ``path`` = (x0, y0, x1, y1) on the surface.
 
     Each point of the line is put on the target's surface by a ray cast
@@ -311,7 +370,8 @@ def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: 
     (default: a third of its height, at most 0.15) below the surface as it
     was when the stroke began, and is lifted disengaged at the end.  The
     press takes a quarter of ``frames``, the line the rest, the lift a
-    further eighth.  ``mode`` as :func:`run_drag`'s.
+    further eighth.  ``settings``: the keywords of :class:`StrokeSettings`,
+    as :func:`run_drag`'s.
 
     Returns
     -------
@@ -326,9 +386,10 @@ def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: 
         raise ValueError(f"path must be four finite numbers, got {path!r}")
     if int(frames) != frames or frames < 8:
         raise ValueError(f"frames must be an integer >= 8, got {frames!r}")
+    settings = stroke_settings(settings, mode=constants.DEFAULT_MODE)
     vertices, faces = make_target(target)[:2]
     unit = scene_unit(vertices)
-    spec, R, depth = _tool_field_depth(tool, tool_size, R, depth, unit)
+    spec, R, depth = _tool_field_depth(tool, tool_size, settings.R, depth, unit)
     if not (np.isfinite(depth) and depth > 0):
         raise ValueError(f"depth must be a positive number, got {depth!r}")
     moving = int(frames) - max(2, int(frames) // 4)
@@ -337,18 +398,12 @@ def run_brush(tool="sphere", target="slab", path=(-0.4, 0.0, 0.4, 0.0), frames: 
     heights = np.array([surface_under(vertices, faces, x, y)[2] for x, y in xy])
     stroke = brush_stroke(spec, R, depth, xy, heights, int(frames), lift_frames=max(2, int(frames) // 8))
     # play_stroke shifts a stroke to the target's top at its aim; this one is placed already.
-    remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
-                if remesh else None)
-    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
-                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field,
-                            mode=mode)
-    stats, stopped = [], None
-    for pose, on in stroke[1:]:
-        stats.append(session.step(pose, on))
-        stopped = stopped or session.stroke_stopped
+    settings = replace(settings, R=R)
+    session = settings.session(vertices, faces, spec.sdf, stroke[0][0], spec.sdf.spacing)
+    stats, stopped = _play(session, stroke)
     mid = 0.5 * (xy[0] + xy[-1])
     return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-            **session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            **session_figures(session, stats, vertices, faces, stopped, settings.check_crossings),
             "scene": "brush", "unit": unit, "path": [x0, y0, x1, y1], "depth": float(depth),
             "distance": float(np.hypot(x1 - x0, y1 - y0)),
             "trail_depth": trail_depth((vertices, faces), (session.vertices, session.faces), *mid),
@@ -393,36 +448,32 @@ def _tool_field_depth(tool, tool_size, R, depth, unit: float = 1.0, unit_R: floa
     return spec, R, float(depth)
 
 
-def play_stroke(spec: ToolSpec, target, stroke, R: float, falloff: str = "paper", remesh: bool = True,
-                slab_n: int | None = None, remesher=None, band_detail: bool = False,
-                check_crossings: bool = False, loaded=None, max_triangles: int | None = None,
-                stroke_triangles: int | None = None, at=None, field: str | None = None,
-                mode: str = "paper") -> dict:
+def play_stroke(spec: ToolSpec, target, stroke, settings: StrokeSettings, loaded=None, slab_n: int | None = None,
+                at=None) -> dict:
     """Play a stroke made for a target whose top is at z = 0 on ``target``; returns its figures.
 
-    The stroke is shifted up to the target's top.  The figures: triangles
-    and volume before and after, drift, the median engaged frame's engine
-    time, splits, collapses, the remeshing share and ``replay_per_advect``,
-    plus ``top`` (the target's top z) and the ``session``.  With
-    ``check_crossings`` every engaged frame is checked for crossing
-    triangles (:class:`SculptSession`'s ``check_crossings``): then also
-    ``crossing_frames`` (frames that left crossings), ``first_crossing_frame``
-    (None if none) and ``check_ms_per_frame`` (median).
+    The stroke is shifted up to the target's top (at its aim site,
+    :func:`aim_site`, over ``at`` if given); ``settings`` (its ``R`` given)
+    are the session's.  ``loaded``: the target's ``(vertices, faces)`` when
+    already made (else :func:`make_target` of ``target`` and ``slab_n``).
+    The figures: triangles and volume before and after, drift, the median
+    engaged frame's engine time, splits, collapses, the remeshing share
+    and ``replay_per_advect``, plus ``top`` (the target's top z), ``aim``
+    and the ``session``.  With ``settings.check_crossings`` every engaged
+    frame is checked for crossing triangles (:class:`SculptSession`'s
+    ``check_crossings``): then also ``crossing_frames`` (frames that left
+    crossings), ``first_crossing_frame`` (None if none) and
+    ``check_ms_per_frame`` (median).
     """
+    if not isinstance(settings, StrokeSettings):
+        raise TypeError(f"settings must be StrokeSettings, got {type(settings).__name__}")
     vertices, faces = loaded if loaded is not None else make_target(target, slab_n=slab_n)[:2]
     x, y, top = aim_site(vertices, spec.sdf.bounding_radius, at)
     stroke = [(p.moved((x, y, top)), e) for p, e in stroke]
-    remesher = (remesher or _scene_remesher(spec.sdf.spacing, band_detail, max_triangles, stroke_triangles)
-                if remesh else None)
-    session = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=R, falloff=falloff, remesher=remesher,
-                            check_crossings=check_crossings, field=constants.DEFAULT_FIELD if field is None else field,
-                            mode=mode)
-    stats, stopped = [], None
-    for pose, on in stroke[1:]:
-        stats.append(session.step(pose, on))
-        stopped = stopped or session.stroke_stopped
+    session = settings.session(vertices, faces, spec.sdf, stroke[0][0], spec.sdf.spacing)
+    stats, stopped = _play(session, stroke)
     return {"tool": spec.name, "target": target if isinstance(target, str) else "mesh",
-            **session_figures(session, stats, vertices, faces, stopped, check_crossings),
+            **session_figures(session, stats, vertices, faces, stopped, settings.check_crossings),
             "top": top, "aim": [float(x), float(y)], "session": session}
 
 
@@ -478,15 +529,15 @@ FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "fra
 HANDPRINT = {"tool": "hand", "R": 0.15, "falloff": "smooth", "depth": 0.06, "frames": 60,
              "band_detail": True}
 
-#: The print scenes by name (``curlsculpt run NAME``, the GUI's demos).
-PRINT_SCENES = {"footprint": FOOTPRINT, "handprint": HANDPRINT}
-
 
 def run_print(scene: str = "footprint", **overrides) -> dict:
-    """:func:`run_press` with the settings of a print scene (``PRINT_SCENES``), overridable."""
-    if scene not in PRINT_SCENES:
-        raise ValueError(f"scene must be one of {sorted(PRINT_SCENES)}, got {scene!r}")
-    kwargs = dict(PRINT_SCENES[scene])
+    """:func:`run_press` with the settings of print scene ``scene`` (``"footprint"``: :data:`FOOTPRINT`,
+    ``"handprint"``: :data:`HANDPRINT`), overridable.  The scenes are named for ``run``, ``render`` and the
+    window by :mod:`curlsculpt.core.scene_registry`."""
+    prints = {"footprint": FOOTPRINT, "handprint": HANDPRINT}
+    if scene not in prints:
+        raise ValueError(f"scene must be one of {sorted(prints)}, got {scene!r}")
+    kwargs = dict(prints[scene])
     # The scene's lengths are stated for the unit scene: run_press scales them to the target's.
     kwargs["unit_R"], kwargs["unit_depth"] = kwargs.pop("R"), kwargs.pop("depth")
     kwargs.update({k: v for k, v in overrides.items() if v is not None})
@@ -563,11 +614,7 @@ def _rot_y(deg: float) -> np.ndarray:
     return rotation_matrix((0.0, 1.0, 0.0), np.radians(deg))
 
 
-def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "paper",
-                     remesh: bool = True, band_detail: bool = False, remesher=None,
-                     check_crossings: bool = False, max_triangles: int | None = None,
-                     stroke_triangles: int | None = None, field: str | None = None,
-                     mode: str = "paper") -> dict:
+def play_tool_frames(specs, vertices, faces, frames, settings: StrokeSettings) -> dict:
     """Play a several-tool stroke on a target; returns its figures (those of :func:`play_stroke`).
 
     Parameters
@@ -576,18 +623,16 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
     vertices : (n, 3) float64, faces : (m, 3) int64, the closed target
     frames : list of lists of (Pose, bool), ``frames[k][t]`` tool t's pose
         and engaged flag in frame k (frame 0: the starting poses)
+    settings : StrokeSettings, its ``R`` given; the remesher's feature size is the finest tool's grid spacing
     """
     specs = list(specs)
     if not specs or not all(isinstance(s, ToolSpec) for s in specs):
         raise TypeError(f"specs must be a non-empty sequence of ToolSpec, got {specs!r}")
+    if not isinstance(settings, StrokeSettings):
+        raise TypeError(f"settings must be StrokeSettings, got {type(settings).__name__}")
     if len(frames) < 2 or any(len(f) != len(specs) for f in frames):
         raise ValueError(f"frames must be at least 2 frames of one (Pose, engaged) pair per tool ({len(specs)})")
-    feature = min(s.sdf.spacing for s in specs)
-    remesher = (remesher or _scene_remesher(feature, band_detail, max_triangles, stroke_triangles)
-                if remesh else None)
-    session = SculptSession(vertices, faces, specs[0].sdf, frames[0][0][0], R=R, falloff=falloff,
-                            remesher=remesher, check_crossings=check_crossings,
-                            field=constants.DEFAULT_FIELD if field is None else field, mode=mode)
+    session = settings.session(vertices, faces, specs[0].sdf, frames[0][0][0], min(s.sdf.spacing for s in specs))
     for spec, (pose, _) in zip(specs[1:], frames[0][1:]):
         session.add_tool(spec.sdf, pose)
     stats, stopped = [], None
@@ -595,7 +640,8 @@ def play_tool_frames(specs, vertices, faces, frames, R: float, falloff: str = "p
         stats.append(session.step_tools([p for p, _ in frame], [e for _, e in frame]))
         stopped = stopped or session.stroke_stopped
     return {"tools": [s.name for s in specs],
-            **session_figures(session, stats, vertices, faces, stopped, check_crossings), "session": session}
+            **session_figures(session, stats, vertices, faces, stopped, settings.check_crossings),
+            "session": session}
 
 
 #: The walk: left and right foot stepping alternately along +y across a
@@ -672,9 +718,9 @@ def run_walk(steps: int | None = None, check_crossings: bool = False, band_detai
     vertices, faces = earth_slab(int(slab_n), size=2.0, size_y=length)
     frames = walk_frames(left, right, cfg["steps"], cfg["stride"], cfg["gauge"], cfg["depth"], R,
                          cfg["press_frames"], cfg["swing_frames"])
-    result = play_tool_frames([left, right], vertices, faces, frames, R, cfg["falloff"],
-                              band_detail=cfg["band_detail"], check_crossings=check_crossings,
-                              field=cfg.get("field"))
+    settings = StrokeSettings(R=R, falloff=cfg["falloff"], field=cfg.get("field"), band_detail=cfg["band_detail"],
+                              check_crossings=check_crossings)
+    result = play_tool_frames([left, right], vertices, faces, frames, settings)
     session = result["session"]
     spots = walk_spots(cfg["steps"], cfg["stride"], cfg["gauge"])
     result.update(scene="walk", target="slab", steps=cfg["steps"],
@@ -722,9 +768,9 @@ def run_clap(check_crossings: bool = False, **overrides) -> dict:
     vertices, faces = load_target("sphere")
     radius = float(np.linalg.norm(vertices, axis=1).max())
     frames = clap_frames(fist, radius, cfg["depth"], R, cfg["frames"])
-    result = play_tool_frames([fist, fist], vertices, faces, frames, R, cfg["falloff"],
-                              band_detail=cfg["band_detail"], check_crossings=check_crossings,
-                              field=cfg.get("field"))
+    settings = StrokeSettings(R=R, falloff=cfg["falloff"], field=cfg.get("field"), band_detail=cfg["band_detail"],
+                              check_crossings=check_crossings)
+    result = play_tool_frames([fist, fist], vertices, faces, frames, settings)
     v = result["session"].vertices
     on_axis = np.abs(v[:, 1]) + np.abs(v[:, 2]) < 0.05
     result.update(scene="clap", target="sphere",

@@ -14,19 +14,17 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import trimesh
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from curlsculpt.core import constants
+from curlsculpt.core.tool.library import RESOURCES
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, _sample_band_distance, _sample_band_distance_libigl
 
-from curlsculpt.core import constants  # noqa: E402
-from curlsculpt.core.tool.sdf import SignedDistanceGrid, _sample_band_distance, _sample_band_distance_libigl  # noqa: E402
-
-ASSETS = Path("/work/shared/assets")
+#: The meshes come from the installed package (curlsculpt.resources), wherever the script runs.
+ASSETS = RESOURCES
 CASES = {
     "bunny48": ("bunny.off", 0.6, 48),
     "bunny64": ("bunny.off", 0.6, 64),

@@ -13,17 +13,16 @@ with the shipped file instead of writing.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
+import numpy as np
+
+from curlsculpt.core.geometry.io import load_mesh, save_mesh
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume
+from curlsculpt.core.geometry.shapes import open_hand_mesh, open_hand_sdf
+
+#: The checkout's resources folder (beside this script), which the shipped tool is built into.
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-import numpy as np  # noqa: E402
-
-from curlsculpt.core.geometry.io import load_mesh, save_mesh  # noqa: E402
-from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume  # noqa: E402
-from curlsculpt.core.geometry.shapes import open_hand_mesh, open_hand_sdf  # noqa: E402
 
 OUT = ROOT / "resources" / "hand_open.ply"
 

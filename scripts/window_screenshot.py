@@ -52,4 +52,7 @@ def main(path: str) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "docs/screenshot.png"))
+    if len(sys.argv) != 2:
+        print("usage: window_screenshot.py OUT.png (the README's is docs/screenshot.png)", file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1]))

@@ -2,6 +2,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -81,12 +82,15 @@ def test_app_without_display_falls_back_to_headless_press(monkeypatch, capsys):
     assert "GUI unavailable" in out and "volume" in out
 
 
-def test_bench_drag_table_rows(capsys, monkeypatch):
-    """A shallow drag (depth < R) stays free of self-intersections, nothing inside the tool."""
-    import curlsculpt.core.studies.bench
-    real = curlsculpt.core.studies.bench.drag_table
-    monkeypatch.setattr(curlsculpt.core.studies.bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
+def test_bench_drag_table_rows(capsys, monkeypatch, tmp_path):
+    """A shallow drag (depth < R) stays free of self-intersections, nothing inside the tool; nothing is
+    written where the command runs."""
+    import curlsculpt.core.studies.bench as bench
+    real = bench.drag_table
+    monkeypatch.setattr(bench, "drag_table", lambda: real(depths=(0.08,), length=0.2, frames=40))
+    monkeypatch.chdir(tmp_path)
     assert main(["bench", "--drag-table", "--json"]) == 0
+    assert list(tmp_path.iterdir()) == []
     rows = [json.loads(line) for line in capsys.readouterr().out.strip().splitlines()]
     assert [r["scenario"] for r in rows] == ["sphere-drag-0.08"]
     r = rows[0]
@@ -121,7 +125,7 @@ def test_out_is_checked_before_the_scene_runs(tmp_path, capsys, monkeypatch):
     """Regression: --out was checked only after the whole scene had run."""
     import curlsculpt.app.cli as cli
     ran = []
-    monkeypatch.setattr(cli, "run_press", lambda **k: ran.append(k))
+    monkeypatch.setattr(cli, "play", lambda name, **k: ran.append(k))
     for out, cause in ((tmp_path / "missing" / "x.ply", "does not exist"), (tmp_path / "x.xyz", "cannot write"),
                        (tmp_path, "is a folder")):
         assert cli.main(["run", "press", "--out", str(out)]) == 2
@@ -306,3 +310,28 @@ def test_run_brush_needs_a_path_on_the_target_and_mode_applies_only_to_strokes(c
     assert "--mode applies only to drag and brush" in capsys.readouterr().err
     assert main(["run", "drag", "--path", "0", "0", "1", "0"]) == 2
     assert "--path applies only to brush" in capsys.readouterr().err
+
+
+def test_bench_write_docs_needs_a_file_with_the_markers_before_it_runs(capsys, monkeypatch, tmp_path):
+    import curlsculpt.core.studies.bench as bench
+    monkeypatch.setattr(bench, "drag_table", lambda: pytest.fail("the table ran"))
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "--drag-table", "--write-docs", "benchmarks.md"]) == 2
+    assert "--write-docs benchmarks.md: no such file" in capsys.readouterr().err
+    with pytest.raises(SystemExit):                    # FILE is required: no default in the working folder
+        main(["bench", "--drag-table", "--write-docs"])
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_defaults_do_not_depend_on_the_working_folder(monkeypatch, tmp_path, capsys):
+    """The installed package reads its resources from itself and writes only where it is told."""
+    import inspect
+
+    from curlsculpt.core.studies.bench import growth_table
+    from curlsculpt.core.tool.library import RESOURCES
+    bend = inspect.signature(growth_table).parameters["bend_target"].default
+    assert Path(bend).is_absolute() and Path(bend) == RESOURCES / "bunny.off" and Path(bend).is_file()
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "press", "--frames", "6", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["frames"] == 6
+    assert list(tmp_path.iterdir()) == []

@@ -616,8 +616,8 @@ def test_shift_is_fine_motion_unless_the_keymap_binds_it(window):
 
 def test_every_print_scene_has_a_demo_button_and_a_key(window):
     from curlsculpt.app import keymap
-    from curlsculpt.core.scenes import PRINT_SCENES
-    for scene in PRINT_SCENES:
+    from curlsculpt.core.scene_registry import names
+    for scene in names("print"):
         assert callable(getattr(window, f"{scene}_demo")) and keymap.hint(f"{scene}_demo")
         button = window.panel.buttons[scene]
         assert button.text() == f"{scene.capitalize()} demo" and button in window.panel.demo_buttons

@@ -30,6 +30,8 @@ def test_import_contracts_are_kept(tmp_path):
     ("core/geometry/mesh.py", "import PySide6", "core imports no GUI toolkit"),
     ("core/flow/fields.py", "from curlsculpt.core.sculpt import session", "Layers"),
     ("core/scenes.py", "from curlsculpt.core.studies import bench", "Layers"),
+    ("core/sculpt/session.py", "from curlsculpt.core.studies import paper", "Layers"),
+    ("core/scene_file.py", "from curlsculpt.core import scene_registry", "Layers"),
 ])
 def test_import_contracts_catch_a_violation(tmp_path, module, line, contract):
     """A copy of the code with one forbidden import breaks the contract that forbids it."""

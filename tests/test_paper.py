@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from curlsculpt.app.cli import main
+from curlsculpt.core import scene_registry
 from curlsculpt.core.studies import paper
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, signed_volume
@@ -21,10 +22,10 @@ SCENE_KEYS = {"scene", "tool", "target", "frames", "tris_before", "tris_after", 
 
 @pytest.fixture(scope="module")
 def scenes():
-    return {name: paper.run_paper_scene(name, quick=True) for name in paper.PAPER_SCENES}
+    return {fig.name: scene_registry.play(fig.name, quick=True) for fig in paper.FIGURES}
 
 
-@pytest.mark.parametrize("name", list(paper.PAPER_SCENES))
+@pytest.mark.parametrize("name", [fig.name for fig in paper.FIGURES])
 def test_figure_scene_runs_to_its_end_closed_without_crossings(scenes, name):
     r = scenes[name]
     v, f = r["vertices"], r["faces"]
@@ -44,9 +45,13 @@ def test_figure_scenes_move_the_surface(scenes):
         assert r["tris_after"] != r["tris_before"] or r["volume_after"] != r["volume_before"], name
 
 
-def test_run_paper_scene_refuses_unknown_names():
-    with pytest.raises(ValueError, match="unknown paper scene 'fig99': known are fig5_sphere"):
-        paper.run_paper_scene("fig99")
+def test_the_registry_names_every_figure_and_refuses_unknown_names():
+    assert scene_registry.names("figure") == tuple(fig.name for fig in paper.FIGURES)
+    assert all(scene_registry.named_scene(fig.name).figure == fig.figure for fig in paper.FIGURES)
+    with pytest.raises(ValueError, match="unknown scene 'fig99': known are press, drag, .*, fig5_sphere"):
+        scene_registry.play("fig99")
+    with pytest.raises(TypeError, match="scene must be a PaperScene"):
+        paper.play_figure("fig5_sphere")
 
 
 def test_capsule_is_a_closed_rod_along_x():
@@ -207,14 +212,26 @@ def test_cli_bench_table1_quick_json(monkeypatch, tmp_path, capsys):
     assert not (tmp_path / "docs").exists()                 # a quick run writes no table
 
 
-def test_cli_bench_table1_writes_the_doc(monkeypatch, tmp_path, capsys):
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "docs").mkdir()
+def test_cli_bench_table1_writes_only_the_file_named(monkeypatch, tmp_path, capsys):
+    """``bench --table1`` writes nothing where it runs; ``--write-docs FILE`` writes FILE (and nothing else)."""
+    here, docs = tmp_path / "here", tmp_path / "docs"
+    here.mkdir()
+    docs.mkdir()
+    monkeypatch.chdir(here)
     table1 = paper.table1            # the cube row, quick: the command writes what the runner returns
     monkeypatch.setattr(paper, "table1", lambda quick=False, progress=None: table1(quick=True, rows=["cube"]))
     assert main(["bench", "--table1"]) == 0
-    text = (tmp_path / "docs" / "table1.md").read_text()
-    assert "Cube (R)" in text and "wrote docs/table1.md" in capsys.readouterr().out
+    assert "Cube (R)" in capsys.readouterr().out
+    assert list(here.iterdir()) == [] and list(docs.iterdir()) == []
+    out = docs / "table1.md"
+    assert main(["bench", "--table1", "--write-docs", str(out)]) == 0
+    assert "Cube (R)" in out.read_text() and f"wrote {out}" in capsys.readouterr().out
+    assert list(here.iterdir()) == [] and [p.name for p in docs.iterdir()] == ["table1.md"]     # no temporary left
+    # Refused before the table runs: a quick table, a folder that does not exist.
+    assert main(["bench", "--table1", "--quick", "--write-docs", str(out)]) == 2
+    assert "a --quick run" in capsys.readouterr().err
+    assert main(["bench", "--table1", "--write-docs", str(tmp_path / "nosuch" / "t.md")]) == 2
+    assert "no folder" in capsys.readouterr().err
 
 
 def test_cli_run_paper_scene_json_and_out(tmp_path, capsys):

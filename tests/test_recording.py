@@ -4,6 +4,7 @@ import pytest
 from PySide6 import QtWidgets
 
 from curlsculpt.core import scene_file as sf
+from curlsculpt.core.scene_registry import builtin_scene
 
 
 def _hold(window, direction, ticks):
@@ -125,9 +126,9 @@ def test_play_an_effect_scene_in_the_window(window, qtbot):
 
 @pytest.mark.parametrize("text, words", [
     ("format = \"curlsculpt-scene\"\nversion = 5\n", "version: this CurlSculpt reads scene files of version 1"),
-    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("press"))).replace("R = 0.1", "R = -1"),
+    (sf.to_toml(sf.scene_to_dict(builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
-    (sf.to_toml(sf.scene_to_dict(sf.builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
+    (sf.to_toml(sf.scene_to_dict(builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
                                                                     "[-1.2575000000000003, 0.0]", 1),
      "tools[0].keys[0].position: must be 3 finite numbers"),
 ])

@@ -40,3 +40,21 @@ def test_render_command_draws_a_scene_and_refuses_an_unknown_one(tmp_path, capsy
     err = capsys.readouterr().err
     assert "unknown scene 'nosuch'" in err and "walk" in err and "fig12" in err
     assert not (tmp_path / "x.png").exists()
+
+
+def test_render_command_draws_a_scene_file_as_run_plays_it(tmp_path, capsys):
+    """``curlsculpt render resources/scenes/press.toml --out F.png``: a scene file, as ``run`` takes one."""
+    from curlsculpt.app.render import scene_mesh
+    from curlsculpt.core.scene_file import builtin_scene_path, load_scene, play_scene
+
+    path = builtin_scene_path("press")
+    out = tmp_path / "press.png"
+    assert main(["render", str(path), "--out", str(out), "--width", "320", "--height", "240"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    assert earth_fraction(out)[0] > 0.1
+    v, f = scene_mesh(str(path))
+    played = play_scene(load_scene(path))
+    assert np.array_equal(v, played["vertices"]) and np.array_equal(f, played["faces"])
+    assert main(["render", str(tmp_path / "nosuch.toml"), "--out", str(tmp_path / "x.png")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert not (tmp_path / "x.png").exists()

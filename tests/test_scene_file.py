@@ -10,11 +10,12 @@ import pytest
 
 from curlsculpt.app.cli import main
 from curlsculpt.core import scene_file as sf
-from curlsculpt.core import scenes
+from curlsculpt.core import scene_registry, scenes
 from curlsculpt.core.flow.motion import rotation_matrix
 from curlsculpt.core.geometry.io import save_mesh
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.spec import make_tool
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -330,25 +331,16 @@ def test_keys_from_a_stroke_give_it_back_to_the_bit(name):
 # ---------------------------------------------------------------------------- built-in scenes
 
 def named_result(name):
-    if name in scenes.PRINT_SCENES:
-        r = scenes.run_print(name)
-    elif name == "press":
-        r = scenes.run_press()
-    elif name == "drag":
-        r = scenes.run_drag()
-    elif name in ("walk", "clap"):                  # several tools at once
-        r = scenes.run_walk() if name == "walk" else scenes.run_clap()
-    else:
-        r = scenes.run_effect(name)
-    return (r["session"].vertices, r["session"].faces) if "session" in r else (r["vertices"], r["faces"])
+    return scene_registry.result_mesh(scene_registry.play(name))
 
 
-@pytest.mark.parametrize("name", sf.BUILTIN_SCENES)
+@pytest.mark.parametrize("name", scene_registry.FILE_SCENES)
 def test_built_in_scene_file_plays_the_named_scene(name):
     path = sf.builtin_scene_path(name)
     assert path == ROOT / "resources" / "scenes" / f"{name}.toml"
     scene = sf.load_scene(path)
-    assert sf.scene_to_dict(scene) == sf.scene_to_dict(sf.builtin_scene(name))     # the file is the scene's export
+    # The file is the scene's export.
+    assert sf.scene_to_dict(scene) == sf.scene_to_dict(scene_registry.builtin_scene(name))
     result = sf.play_scene(scene)
     v, f = named_result(name)
     assert result["scene"] == name
@@ -360,7 +352,7 @@ def test_built_in_scene_file_plays_the_named_scene(name):
 def test_built_in_scene_files_are_package_data():
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
     assert "scenes/*.toml" in data["curlsculpt.resources"]
-    assert sorted(p.stem for p in (ROOT / "resources" / "scenes").glob("*.toml")) == sorted(sf.BUILTIN_SCENES)
+    assert sorted(p.stem for p in (ROOT / "resources" / "scenes").glob("*.toml")) == sorted(scene_registry.FILE_SCENES)
 
 
 def test_target_top_aims_at_another_target_as_the_named_scene_does():
@@ -437,7 +429,7 @@ def test_run_refuses_what_is_neither_a_name_nor_a_file_and_options_a_file_sets(c
 def test_export_scene_writes_the_built_in_scene(capsys, tmp_path):
     out = tmp_path / "mine.toml"
     assert main(["run", "footprint", "--export-scene", str(out)]) == 0
-    assert sf.load_scene(out) == sf.builtin_scene("footprint")
+    assert sf.load_scene(out) == scene_registry.builtin_scene("footprint")
     assert main(["run", "footprint", "--export-scene", str(out), "--frames", "20"]) == 2
     assert "--frames is not written into it" in capsys.readouterr().err
 
@@ -523,3 +515,30 @@ def test_carve_mode_is_written_as_version_4_and_older_files_play_the_papers_mode
     for mode in ("carve", "paper"):
         scene.field.mode = mode
         assert sf.play_scene(scene)["mode"] == mode
+
+
+def test_the_registry_names_each_scene_once_with_its_kind():
+    """One registry (curlsculpt.core.scene_registry) names every scene run, render, the files and the window use."""
+    reg = scene_registry
+    assert reg.names() == tuple(reg.SCENES) and len(set(reg.names())) == len(reg.SCENES)
+    assert reg.names("press", "drag", "brush") == ("press", "drag", "brush")
+    assert reg.names("print") == ("footprint", "handprint") and reg.names("tools") == ("walk", "clap")
+    assert reg.names("effect") == ("twist", "bend", "rotate")
+    assert set(reg.names(*reg.KINDS)) == set(reg.SCENES)
+    assert dict(reg.named_scene("footprint").settings) == scenes.FOOTPRINT
+    assert reg.FILE_SCENES == tuple(n for n in reg.SCENES if n != "brush" and reg.SCENES[n].kind != "figure")
+    with pytest.raises(ValueError, match="unknown scene 'nosuch': known are press, drag, brush, footprint"):
+        reg.named_scene("nosuch")
+    with pytest.raises(ValueError, match="kinds must be among press, drag"):
+        reg.scenes_of("stroke")
+    with pytest.raises(ValueError, match="built-in scene files exist for press, drag, footprint"):
+        reg.builtin_scene("brush")
+
+
+def test_stroke_settings_are_one_bundle_and_unknown_keywords_are_refused():
+    with pytest.raises(TypeError, match="unexpected keyword argument.*'radius'.*settings are R, falloff"):
+        scenes.run_press(radius=0.1)
+    s = scenes.stroke_settings({"R": 0.2}, mode="carve")
+    assert (s.R, s.mode, s.falloff, s.remesh) == (0.2, "carve", "paper", True)
+    with pytest.raises(TypeError, match="settings must be StrokeSettings"):
+        scenes.play_tool_frames([make_tool("sphere")], *earth_slab(4), [[None], [None]], {"R": 0.1})

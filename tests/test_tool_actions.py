@@ -80,8 +80,8 @@ def test_the_scene_takes_at_most_max_tools(window):
 
 
 def test_a_paper_figure_from_the_demos_menu_plays_off_the_gui_thread_and_becomes_the_target(window, qtbot):
-    from curlsculpt.core.studies.paper import PAPER_SCENES
-    scene = PAPER_SCENES["fig9"]
+    from curlsculpt.core.scene_registry import named_scene
+    scene = named_scene("fig9")
     window.menu_actions["figure:fig9"].trigger()              # Demos > The paper's figures > Fig. 9
     assert window._job is not None and window.progress.isVisible()   # waits with a progress bar
     qtbot.waitUntil(lambda: window._job is None, timeout=120_000)

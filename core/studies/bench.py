@@ -31,6 +31,7 @@ from curlsculpt.core.scenes import (
 from curlsculpt.core.sculpt.remesher import Remesher
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.sculpt.stats import remesh_share_pct, replay_per_advect
+from curlsculpt.core.tool.library import RESOURCES
 from curlsculpt.core.tool.spec import make_tool
 
 #: Top-grid squares per side for ~11k, ~45k, ~180k, ~720k triangles.
@@ -630,7 +631,7 @@ def repeated_drags(remesher: Remesher, strokes: int = 8, n: int = 76, depth: flo
     return session, counts, slowest
 
 
-def growth_table(drags=GROWTH_DRAGS, bend_target: str = "resources/bunny.off") -> list[dict]:
+def growth_table(drags=GROWTH_DRAGS, bend_target=RESOURCES / "bunny.off") -> list[dict]:
     """Triangle growth before (no coarsening, length splits) and after (the defaults), for each growth case.
 
     Columns: the case, ``remesher`` (``before``: ``Remesher(coarsen_ratio=None)``
