@@ -88,19 +88,26 @@ def _report(args, result: dict, head: list[str], lines: list[str], after_triangl
     return 0
 
 
+def _refused(args, flags: list[str], scene: str, why: str) -> bool:
+    """True, having said so, when any of the options ``flags`` was given (they do not apply to ``scene``:
+    ``why``); else False, ``--out`` checked first (before the scene runs, not after)."""
+    if flags:
+        verb = "does" if len(flags) == 1 else "do"
+        print(f"curlsculpt: {', '.join(flags)} {verb} not apply to {scene}{why}", file=sys.stderr)
+        return True
+    if args.out:
+        check_writable(args.out)
+    return False
+
+
 def cmd_effect(args) -> int:
     press_only = {"--tool": args.tool, "--tool-size": args.tool_size, "--depth": args.depth,
                   "-R": args.radius, "--falloff": args.falloff, "--field": args.field,
                   "--band-detail": args.band_detail,
                   "--stroke-triangles": args.stroke_triangles, "--at": args.at}
     given = [name for name, value in press_only.items() if value is not None]
-    if given:
-        verb = "does" if len(given) == 1 else "do"
-        print(f"curlsculpt: {', '.join(given)} {verb} not apply to {args.scene} (a global effect, no tool)",
-              file=sys.stderr)
+    if _refused(args, given, args.scene, " (a global effect, no tool)"):
         return 2
-    if args.out:
-        check_writable(args.out)             # before the effect runs, not after
     try:
         result = play(args.scene, target=args.target, axis=args.axis, region=args.region, angle_deg=args.angle,
                       frames=args.frames, remesh=args.remesh, max_triangles=args.max_triangles)
@@ -264,13 +271,9 @@ def cmd_scene_file(args, names) -> int:
               f"({why})", file=sys.stderr)
         return 2
     given = _options_given(args) + (["--export-scene"] if args.export_scene else [])
-    if given:
-        verb = "does" if len(given) == 1 else "do"
-        print(f"curlsculpt: {', '.join(given)} {verb} not apply to a scene file: it sets its own tools, target, "
-              "field and motion (edit the file; --out and --json do apply)", file=sys.stderr)
+    if _refused(args, given, "a scene file", ": it sets its own tools, target, field and motion (edit the file; "
+                "--out and --json do apply)"):
         return 2
-    if args.out:
-        check_writable(args.out)
     result = play_scene(load_scene(args.scene))
     result.pop("session", None)
     vertices, faces = result.pop("vertices"), result.pop("faces")
@@ -287,13 +290,9 @@ def cmd_scene_file(args, names) -> int:
 def cmd_several_tools(args) -> int:
     """``run walk`` and ``run clap``: their tools, target and motion are the scene's own."""
     fixed = [flag for flag in _options_given(args) if flag not in ("--depth", "--radius", "--falloff", "--field")]
-    if fixed:
-        verb = "does" if len(fixed) == 1 else "do"
-        print(f"curlsculpt: {', '.join(fixed)} {verb} not apply to {args.scene}: its tools, target and motion "
-              "are the scene's own (--depth, --radius, --falloff and --field do)", file=sys.stderr)
+    if _refused(args, fixed, args.scene, ": its tools, target and motion are the scene's own (--depth, --radius, "
+                "--falloff and --field do)"):
         return 2
-    if args.out:
-        check_writable(args.out)
     result = play(args.scene, depth=args.depth, R=args.radius, falloff=args.falloff, field=args.field)
     _keep_session_result(args, result)
     depths = result.get("print_depths", result.get("dents", []))
@@ -307,14 +306,9 @@ def cmd_several_tools(args) -> int:
 def cmd_paper_scene(args) -> int:
     """``run fig5_sphere`` ... ``run fig14``: the paper's figures (curlsculpt.core.studies.paper); each fixes its own
     tool, target, field and motion."""
-    given = _options_given(args)
-    if given:
-        verb = "does" if len(given) == 1 else "do"
-        print(f"curlsculpt: {', '.join(given)} {verb} not apply to {args.scene}: it is the paper's "
-              f"{named_scene(args.scene).figure} as it stands (--out and --json do apply)", file=sys.stderr)
+    if _refused(args, _options_given(args), args.scene, f": it is the paper's {named_scene(args.scene).figure} "
+                "as it stands (--out and --json do apply)"):
         return 2
-    if args.out:
-        check_writable(args.out)
     result = play(args.scene)
     vertices, faces = result.pop("vertices"), result.pop("faces")
     _keep_mesh(args, result, vertices, faces)

@@ -28,6 +28,10 @@ def test_wheel_has_only_the_curlsculpt_package_and_ships_the_meshes(wheel):
     shipped = {Path(n).name for n in names if n.startswith("curlsculpt/resources/")}
     assert {"bunny.off", "foot_left.obj", "hand_open.ply", "NOTICE.md"} <= shipped
     assert "curlsculpt/core/sculpt/session.py" in names and "curlsculpt/app/cli.py" in names
+    # The studies beside the engine, and the scene registry, ship too.
+    assert {"curlsculpt/core/studies/bench.py", "curlsculpt/core/studies/paper.py", "curlsculpt/app/studies/soak.py",
+            "curlsculpt/app/studies/window_bench.py", "curlsculpt/core/scene_registry.py"} <= set(names)
+    assert "curlsculpt/resources/scenes/press.toml" in names
 
 
 def test_installed_copy_finds_its_meshes_from_another_folder(wheel, tmp_path):
