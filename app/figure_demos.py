@@ -14,7 +14,7 @@ are the animated ones.
 """
 from __future__ import annotations
 
-from curlsculpt.core.scene_registry import SCENES, named_scene, play
+from curlsculpt.core.scene_registry import named_scene, play, scenes_of
 
 from .jobs import Job
 
@@ -45,14 +45,15 @@ class FigureDemos:
 
     def figure_demo(self, name: str) -> bool:
         """Play figure scene ``name`` off the GUI thread; False (with a message) if busy or unknown."""
-        if name not in SCENES or SCENES[name].kind != "figure":
+        figures = scenes_of("figure")
+        if name not in figures:
             self._status(f"No figure scene {name!r}")
             return False
         if self._job is not None:
             self._status("Still busy with the previous build or load...")
             return False
         self.controller.stop_stroke()
-        scene = SCENES[name]
+        scene = figures[name]
         self._start_job(Job(play, name), name, FigureResult(name),
                         f"Playing {scene.figure} ({scene.what})...")
         return True
