@@ -33,7 +33,7 @@ MAX_TICKS = 2000
 BACKSTOP_POLL_S = 1.0 / 60.0
 
 
-def _stroke(c: SculptController, spec, rng, kind: str, r_range=(R_MIN, R_MAX)):
+def _stroke(c: SculptController, spec, rng, kind: str, r_range=(R_MIN, R_MAX), depth_range=(0.05, 1.0)):
     """A random press or drag at a random spot of the target, shifted to start above what is under it."""
     R = float(rng.uniform(*r_range))
     R = min(R, spec.sdf.max_band)
@@ -42,7 +42,7 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range=(R_MIN, R_MAX)):
     v = c.session.vertices
     lo, hi = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
     x, y = lo + (hi - lo) * rng.uniform(0.25, 0.75, 2)
-    depth = float(rng.uniform(0.05, 1.0) * spec.height)
+    depth = float(rng.uniform(*depth_range) * spec.height)
     if kind == "press":
         distance, spin = 0.0, 0.0
     else:
@@ -93,7 +93,7 @@ def warm_up() -> None:
 
 
 def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True,
-         r_range=(R_MIN, R_MAX)) -> dict:
+         r_range=(R_MIN, R_MAX), depth_range=(0.05, 1.0)) -> dict:
     """Play ``strokes`` random strokes; returns the figures of the soak.
 
     Parameters
@@ -107,6 +107,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         times the compiler or the worker's start.
     r_range : (float, float)
         The range R is drawn from (default: the slider's, R_MIN to R_MAX).
+    depth_range : (float, float)
+        The range a stroke's depth is drawn from, in tool heights (default: 0.05 to 1).
 
     Returns
     -------
@@ -124,6 +126,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         raise ValueError(f"strokes must be a positive integer, got {strokes!r}")
     if not (len(r_range) == 2 and R_MIN <= r_range[0] <= r_range[1] <= R_MAX):
         raise ValueError(f"r_range must be (low, high) within the slider's [{R_MIN}, {R_MAX}], got {r_range!r}")
+    if not (len(depth_range) == 2 and 0.0 < depth_range[0] <= depth_range[1] <= 1.0):
+        raise ValueError(f"depth_range must be (low, high) tool heights within (0, 1], got {depth_range!r}")
     if warm:
         warm_up()
     rng = np.random.default_rng(seed)
@@ -146,7 +150,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                 if name not in specs:
                     specs[name] = make_tool(name, max_band=TOOL_BAND)
                 spec = specs[name]
-                stroke, params = _stroke(c, spec, rng, kind, r_range)
+                stroke, params = _stroke(c, spec, rng, kind, r_range, depth_range)
                 row.update(tool=name, **params)
                 c.play_stroke(stroke)
                 for _ in range(MAX_TICKS):
