@@ -141,7 +141,7 @@ def scales_table(scenes=("press", "footprint"), scales=SCALES, moved_by: float =
 
 
 def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict]:
-    """Nanoseconds per point-substep of the path-line kernels (``flow._kernels``) at the footprint's end.
+    """Nanoseconds per point-substep of the path-line kernels (``flow._advect_kernels``) at the footprint's end.
 
     Two workloads from the played footprint (:func:`run_footprint`): a live
     frame (the vertices in the last engaged frame's bounding sphere, through
@@ -156,7 +156,7 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
 
     import numba
 
-    from curlsculpt.core.flow import _kernels as fk
+    from curlsculpt.core.flow import _advect_kernels as fk
     from curlsculpt.core.flow.fields import falloff_code
 
     r = run_footprint()

@@ -167,8 +167,8 @@ def test_vector_spline_is_bit_identical_to_its_scalar_form_and_matches_the_tripl
     on a C-contiguous grid and a strided one, and the plain triple sum to rounding."""
     import numba as nb
 
-    from curlsculpt.core.flow import _kernels as fk
-    from curlsculpt.core.tool import _kernels as tk
+    from curlsculpt.core.flow import _field_kernels as fk
+    from curlsculpt.core.tool import _sdf_kernels as tk
 
     @nb.njit
     def both(coeffs, cells, fracs):

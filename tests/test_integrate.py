@@ -80,18 +80,18 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
     batch's box; the kernels run from frame 0 must give the very same bits,
     on one thread and on two."""
     from curlsculpt.core import constants
-    from curlsculpt.core.flow import _kernels as _flow_kernels
+    from curlsculpt.core.flow import _advect_kernels
     rec, sdf = _drag_recording()
     rng = np.random.default_rng(5)
     pts = np.column_stack([rng.uniform(0.0, 0.9, 300), rng.uniform(-0.2, 0.6, 300), rng.uniform(-0.1, 0.0, 300)])
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     off, sub, v, w, b, c, r = rec.arrays()
-    reached, first = _flow_kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
+    reached, first = _advect_kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
     assert 0 < first < rec.n_frames // 2               # the early frames are skipped
     full = {}
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
-        getattr(_flow_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, 0.0, 0.0, 0.3, kind,
+        getattr(_advect_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, 0.0, 0.0, 0.3, kind,
                                      params, coeffs, origin, spacing, np.empty(300, np.bool_),
                                      np.empty(300, np.int64), np.zeros(4))
         full[name] = out

@@ -93,7 +93,7 @@ def test_cache_hit_returns_same_grid_and_rebuilds_corrupt_file(ico_tool_mesh, tm
 def test_numba_tool_distance_matches_evaluate_at_a_pose(ico_grid, kind):
     """The band-detail kernel's distance equals the reference in the tool's frame."""
     from curlsculpt.core.flow.motion import Pose
-    from curlsculpt.core.tool import _kernels as _tool_kernels
+    from curlsculpt.core.tool import _sdf_kernels as _tool_kernels
     sdf = ico_grid if kind == "grid" else SphereSDF(0.25)
     from scipy.spatial.transform import Rotation
     pose = Pose([0.1, -0.2, 0.3], Rotation.from_rotvec([0.3, 0.6, 0.15]).as_matrix())

@@ -1,12 +1,12 @@
 """numba pieces of carve mode (:class:`curlsculpt.core.flow.fields.CarveWindow`): the window on the tool's
 leading side and the carve gauge of the rigid potential, inlined into the field kernel
-(:func:`curlsculpt.core.flow._kernels._field_point`).  Private: they check nothing.  Their numpy
+(:func:`curlsculpt.core.flow._field_kernels._field_point`).  Private: they check nothing.  Their numpy
 references are :func:`curlsculpt.core.flow.fields.carve_window` and
 :func:`curlsculpt.core.flow.fields.carve_potential`.
 
-These are inlined (numba IR) into the cached kernels of :mod:`curlsculpt.core.flow._kernels`, and
-numba's cache keys a cached kernel on its own file only: after an edit here, clear
-``core/flow/__pycache__/_kernels.*`` (or edit ``_kernels.py``), or the cached kernels keep the old
+These are inlined (numba IR) into the cached kernels of :mod:`curlsculpt.core.flow._field_kernels` and
+:mod:`curlsculpt.core.flow._advect_kernels`, and numba's cache keys a cached kernel on its own file only:
+after an edit here, clear ``core/flow/__pycache__`` (or edit those files), or the cached kernels keep the old
 code (measured: a parity test passed against the old maths until the cache was cleared).
 """
 from __future__ import annotations

@@ -37,11 +37,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from curlsculpt.core.flow import _effect_kernels
+from curlsculpt.core.flow import _effect_flow_kernels
 from curlsculpt.core.geometry.mesh import as_vertices
 
 EFFECTS = ("twist", "bend", "rotate")
-_KIND_CODES = {"rotate": _effect_kernels.ROTATE, "twist": _effect_kernels.TWIST, "bend": _effect_kernels.BEND}
+_KIND_CODES = {"rotate": _effect_flow_kernels.ROTATE, "twist": _effect_flow_kernels.TWIST,
+               "bend": _effect_flow_kernels.BEND}
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -144,7 +145,7 @@ class Effect:
         return (self.rate * self.window(s) * f)[:, None] * a
 
     def _kernel_args(self, t: float) -> tuple:
-        """The effect as :mod:`curlsculpt.core.flow._effect_kernels` takes it, over time ``t``."""
+        """The effect as :mod:`curlsculpt.core.flow._effect_flow_kernels` takes it, over time ``t``."""
         return (*self.axis, *self.pivot, _KIND_CODES[self.kind], float(self.lo), float(self.hi),
                 float(self.ramp), float(t) * float(self.rate))
 
@@ -158,7 +159,7 @@ class Effect:
         x = as_vertices(points, "points")
         if not np.isfinite(t):
             raise ValueError(f"t must be a finite time, got {t!r}")
-        return _effect_kernels.flow_points(np.ascontiguousarray(x), *self._kernel_args(t))
+        return _effect_flow_kernels.flow_points(np.ascontiguousarray(x), *self._kernel_args(t))
 
 
 #: Axis choices of :func:`effect_for`: ``auto`` is the longest side of the

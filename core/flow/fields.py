@@ -32,7 +32,7 @@ flow into the tool from above (docs/method.md, "Carve mode"):
 (:func:`carve_potential`) with ``curl B_g = u``.  Still a curl, so ``div V = 0``; where ``chi = 1`` (ahead of the plane through
 the pivot across the motion) ``V . n = u . n`` on the tool; behind the ramp ``V = 0``.
 
-These are the plain numpy references; :mod:`curlsculpt.core.flow._kernels` holds the fused
+These are the plain numpy references; :mod:`curlsculpt.core.flow._field_kernels` holds the fused
 numba versions that the engine runs and the tests compare against these.
 """
 from __future__ import annotations

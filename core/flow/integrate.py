@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.flow import _kernels as _flow_kernels
+from curlsculpt.core.flow import _advect_kernels, _field_kernels
 from curlsculpt.core.flow.fields import (CarveWindow, LeverBand, carve_kernel_args, falloff_code, lever_kernel_args,
                                          tool_field)
 from curlsculpt.core.flow.motion import FramePlan, Recording
@@ -98,7 +98,7 @@ def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
     kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
-    return _flow_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
+    return _field_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
                                     np.asarray(centre, np.float64), rot,
                                     np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
                                     float(R), falloff_code(falloff), *lever_kernel_args(lever, R),
@@ -152,13 +152,13 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         # keeps a long recording's replay from testing every frame).
         # Later frames are still tested point by point, since the points
         # move.  The reached substeps bound the work.
-        reached, first = _flow_kernels.reached_frames(points, index, sub, b, first, stop)
+        reached, first = _advect_kernels.reached_frames(points, index, sub, b, first, stop)
         if first >= stop:
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
     choice = _CHOICES[stop - first == 1] if work >= constants.PARALLEL_MIN_WORK else None
     parallel = choice is not None and choice.parallel()
-    kernel = _flow_kernels.advect_frames if parallel else _flow_kernels.advect_frames_serial
+    kernel = _advect_kernels.advect_frames if parallel else _advect_kernels.advect_frames_serial
     t0 = time.perf_counter()
     kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
            falloff_code(falloff), kappa2, delta2, float(sdf.bounding_radius), kind, params, coeffs, origin, spacing,

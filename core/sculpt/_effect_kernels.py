@@ -2,7 +2,7 @@
 effect stretched, in place on an editable mesh's buffers (:class:`curlsculpt.core.sculpt.editable.EditableMesh`).
 Private: they check nothing.
 
-An effect is passed as in :mod:`curlsculpt.core.flow._effect_kernels`.
+An effect is passed as in :mod:`curlsculpt.core.flow._effect_flow_kernels`.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.flow._effect_kernels import _flow_row
+from curlsculpt.core.flow._effect_flow_kernels import _flow_row
 from curlsculpt.core.geometry._kernels import _face_volume
 from curlsculpt.core.sculpt._kernels import _edge_faces
 from curlsculpt.core.sculpt._remesh_kernels import _LEPP_MAX, _bisect_terminal, _walk_to_terminal

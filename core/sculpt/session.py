@@ -24,7 +24,7 @@ from curlsculpt.core.sculpt.backstop import BackstopJob, BackstopResult, resolve
 from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
-from curlsculpt.core.tool import _kernels as _tool_kernels
+from curlsculpt.core.tool import _sdf_kernels as _tool_kernels
 from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
 
 

@@ -119,7 +119,7 @@ def tool_distance_many(points, centre, rot, kind, params, coeffs, origin, spacin
     """Tool signed distance (k,) at world ``points`` (k, 3) for one pose.
 
     ``rot`` (9,) is the row-major tool rotation; the same spline as
-    :func:`_field_point` (+inf where its support leaves the grid).
+    :func:`curlsculpt.core.flow._field_kernels._field_point` (+inf where its support leaves the grid).
     """
     out = np.empty(points.shape[0])
     inv_sp = 1.0 / spacing
