@@ -90,7 +90,7 @@ def test_bad_effects_are_refused():
 
 
 def test_the_flow_kernels_sincos_is_libms_to_two_units_in_the_last_place():
-    from curlsculpt.core.flow._effect_flow_kernels import _SINCOS_REDUCED_MAX, sincos
+    from curlsculpt.core.flow.effect_flow_kernels import _SINCOS_REDUCED_MAX, sincos
 
     x = np.concatenate([np.linspace(-7.0, 7.0, 20001), RNG.uniform(-1e4, 1e4, 20000), [0.0, -0.0, np.pi / 4],
                         RNG.uniform(_SINCOS_REDUCED_MAX, 1e7, 100)])   # the last: libm's own
@@ -104,16 +104,16 @@ def test_a_float32_rate_turns_by_its_own_value_times_t_not_a_float32_product():
     t = 3 and rate float32(0.1), 1e-8 rad off ``angular_speed * t``, and a second compile of the kernel)."""
     e32 = Effect("twist", (0, 0, 1), (0, 0, 0), np.float32(0.1))
     e64 = Effect("twist", (0, 0, 1), (0, 0, 0), float(np.float32(0.1)))
-    assert type(e32._kernel_args(3.0)[-1]) is float
+    assert type(e32.kernel_args(3.0)[-1]) is float
     np.testing.assert_array_equal(e32.flow(POINTS, 3.0), e64.flow(POINTS, 3.0))
 
 
 def test_flow_rows_beyond_the_reduced_range_equal_the_single_row_flow():
-    from curlsculpt.core.flow import _effect_flow_kernels as k
+    from curlsculpt.core.flow import effect_flow_kernels as k
 
     e = Effect("twist", (0.3, -0.2, 1.0), (0.1, 0.05, -0.1), rate=0.7)
     for t in (2.0, 3e5 / 0.7):                 # the second turns some points past the reduced range
-        args = e._kernel_args(t)
+        args = e.kernel_args(t)
         V = np.empty_like(POINTS)
         moving = np.zeros(len(POINTS), np.uint8)
         assert k.flow_rows(POINTS, V, len(POINTS), moving, *args) == np.count_nonzero(e.angular_speed(POINTS))

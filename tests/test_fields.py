@@ -168,7 +168,7 @@ def test_vector_spline_is_bit_identical_to_its_scalar_form_and_matches_the_tripl
     import numba as nb
 
     from curlsculpt.core.flow import _field_kernels as fk
-    from curlsculpt.core.tool import _sdf_kernels as tk
+    from curlsculpt.core.tool import distance_kernels as tk
 
     @nb.njit
     def both(coeffs, cells, fracs):
@@ -191,8 +191,8 @@ def test_vector_spline_is_bit_identical_to_its_scalar_form_and_matches_the_tripl
         out = both(coeffs, cl, fracs)
         np.testing.assert_array_equal(out[:, 1], out[:, 0])
         # plain reference: sum over the 4x4x4 support of w(x) w(y) w(z) and its slopes
-        w = [np.stack(tk._bspline_weights(fracs[:, a]), axis=1) for a in range(3)]
-        s = [np.stack(tk._bspline_slopes(fracs[:, a]), axis=1) for a in range(3)]
+        w = [np.stack(tk.bspline_weights(fracs[:, a]), axis=1) for a in range(3)]
+        s = [np.stack(tk.bspline_slopes(fracs[:, a]), axis=1) for a in range(3)]
         idx = cl[:, :, None] + np.arange(4)
         block = coeffs[idx[:, 0, :, None, None], idx[:, 1, None, :, None], idx[:, 2, None, None, :]]
         ref = [np.einsum("na,nb,nc,nabc->n", *ws, block)

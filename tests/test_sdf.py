@@ -93,16 +93,15 @@ def test_cache_hit_returns_same_grid_and_rebuilds_corrupt_file(ico_tool_mesh, tm
 def test_numba_tool_distance_matches_evaluate_at_a_pose(ico_grid, kind):
     """The band-detail kernel's distance equals the reference in the tool's frame."""
     from curlsculpt.core.flow.motion import Pose
-    from curlsculpt.core.tool import _sdf_kernels as _tool_kernels
+    from curlsculpt.core.tool.distance_kernels import tool_distance_many
+    from curlsculpt.core.tool.sdf import tool_at_pose
     sdf = ico_grid if kind == "grid" else SphereSDF(0.25)
     from scipy.spatial.transform import Rotation
     pose = Pose([0.1, -0.2, 0.3], Rotation.from_rotvec([0.3, 0.6, 0.15]).as_matrix())
     rng = np.random.default_rng(5)
     world = pose.position + rng.uniform(-0.5, 0.5, size=(2000, 3))
     ref, _ = sdf.evaluate((world - pose.position) @ pose.rotation)
-    kind_, params, coeffs, origin, spacing = sdf.kernel_args()
-    d = _tool_kernels.tool_distance_many(world, pose.position, np.ascontiguousarray(pose.rotation).reshape(9),
-                                    kind_, params, coeffs, origin, spacing)
+    d = tool_distance_many(world, tool_at_pose(sdf, pose.position, pose.rotation))
     assert np.isfinite(ref).mean() > 0.5
     np.testing.assert_array_equal(np.isinf(d), np.isinf(ref))
     ok = np.isfinite(ref)

@@ -15,7 +15,7 @@ from numba.extending import intrinsic
 
 from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.flow._carve_kernels import carve_potential, carve_window
-from curlsculpt.core.tool._sdf_kernels import _bspline_slopes, _bspline_weights6, _grid_cell
+from curlsculpt.core.tool.distance_kernels import bspline_slopes, bspline_weights6, grid_cell
 
 #: The field's B-spline weights are their polynomials times this (one multiply
 #: instead of a division: :func:`_field_weights`).
@@ -28,9 +28,9 @@ def _field_weights(t):
 
     Times ``_SIXTH`` rather than divided by 6 (the divisions were some 10 %
     of the advection at the footprint's peak): a rounding-level difference from
-    :func:`curlsculpt.core.tool._sdf_kernels._bspline_weights`.
+    :func:`curlsculpt.core.tool.distance_kernels.bspline_weights`.
     """
-    a, b, c, d = _bspline_weights6(t)
+    a, b, c, d = bspline_weights6(t)
     return a * _SIXTH, b * _SIXTH, c * _SIXTH, d * _SIXTH
 
 
@@ -67,11 +67,11 @@ def _spline_value_slopes(coeffs, i, j, k, tx, ty, tz):
     triple loop, in another order (rounding-level differences).
     """
     wx0, wx1, wx2, wx3 = _field_weights(tx)
-    sx0, sx1, sx2, sx3 = _bspline_slopes(tx)
+    sx0, sx1, sx2, sx3 = bspline_slopes(tx)
     wy0, wy1, wy2, wy3 = _field_weights(ty)
-    sy0, sy1, sy2, sy3 = _bspline_slopes(ty)
+    sy0, sy1, sy2, sy3 = bspline_slopes(ty)
     wz0, wz1, wz2, wz3 = _field_weights(tz)
-    sz0, sz1, sz2, sz3 = _bspline_slopes(tz)
+    sz0, sz1, sz2, sz3 = bspline_slopes(tz)
     t00, t01, t02, t03, u00, u01, u02, u03 = _y_sums(coeffs, i, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
     t10, t11, t12, t13, u10, u11, u12, u13 = _y_sums(coeffs, i + 1, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
     t20, t21, t22, t23, u20, u21, u22, u23 = _y_sums(coeffs, i + 2, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
@@ -132,7 +132,7 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
         def lane(vec, n):
             return builder.shuffle_vector(vec, undef, ir.Constant(ir.VectorType(i32, 4), [n] * 4))
 
-        # Weights and slopes (_field_weights, tool._sdf_kernels._bspline_slopes) of tx, ty, tz at once.
+        # Weights and slopes (_field_weights, tool.distance_kernels.bspline_slopes) of tx, ty, tz at once.
         t = undef
         for n, x in enumerate((args[4], args[5], args[6], args[6])):
             t = builder.insert_element(t, x, ir.Constant(i32, n))
@@ -260,7 +260,7 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         lx = q0 * rx + q3 * ry + q6 * rz  # local = Q^T r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
-        inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
+        inside, ix, iy, iz, tx, ty, tz = grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
         if not inside:
             valid = False
         else:

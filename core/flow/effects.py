@@ -37,12 +37,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from curlsculpt.core.flow import _effect_flow_kernels
+from curlsculpt.core.flow import effect_flow_kernels
 from curlsculpt.core.geometry.mesh import as_vertices
 
 EFFECTS = ("twist", "bend", "rotate")
-_KIND_CODES = {"rotate": _effect_flow_kernels.ROTATE, "twist": _effect_flow_kernels.TWIST,
-               "bend": _effect_flow_kernels.BEND}
+_KIND_CODES = {"rotate": effect_flow_kernels.ROTATE, "twist": effect_flow_kernels.TWIST,
+               "bend": effect_flow_kernels.BEND}
 
 
 def _smoothstep(t: np.ndarray) -> np.ndarray:
@@ -144,8 +144,8 @@ class Effect:
             f = -0.25 * (r * r).sum(axis=1) ** 2
         return (self.rate * self.window(s) * f)[:, None] * a
 
-    def _kernel_args(self, t: float) -> tuple:
-        """The effect as :mod:`curlsculpt.core.flow._effect_flow_kernels` takes it, over time ``t``."""
+    def kernel_args(self, t: float) -> tuple:
+        """The effect as :mod:`curlsculpt.core.flow.effect_flow_kernels` takes it, over time ``t``."""
         return (*self.axis, *self.pivot, _KIND_CODES[self.kind], float(self.lo), float(self.hi),
                 float(self.ramp), float(t) * float(self.rate))
 
@@ -159,7 +159,7 @@ class Effect:
         x = as_vertices(points, "points")
         if not np.isfinite(t):
             raise ValueError(f"t must be a finite time, got {t!r}")
-        return _effect_flow_kernels.flow_points(np.ascontiguousarray(x), *self._kernel_args(t))
+        return effect_flow_kernels.flow_points(np.ascontiguousarray(x), *self.kernel_args(t))
 
 
 #: Axis choices of :func:`effect_for`: ``auto`` is the longest side of the

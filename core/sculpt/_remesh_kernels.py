@@ -14,7 +14,7 @@ import numpy as np
 from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.geometry._kernels import _cross, _face_volume, _max_angle_cos, _triangle_stays_sound
 from curlsculpt.core.sculpt._kernels import _corner_count, _edge_faces, _link_corner, _unlink_corner, _valence
-from curlsculpt.core.tool._sdf_kernels import _tool_distance
+from curlsculpt.core.tool.distance_kernels import tool_distance as _tool_distance
 
 
 class EditBuffers(NamedTuple):

@@ -21,7 +21,7 @@ from curlsculpt.core.geometry import _kernels as _geometry_kernels
 from curlsculpt.core.sculpt import _kernels as _edit_kernels
 from curlsculpt.core.sculpt import _region_kernels, _remesh_kernels
 from curlsculpt.core.sculpt._remesh_kernels import EditBuffers
-from curlsculpt.core.tool._sdf_kernels import ToolAtPose
+from curlsculpt.core.tool.tool_arrays import ToolAtPose
 
 
 class EditableMesh:

@@ -2,7 +2,7 @@
 
 :class:`EffectStroke` keeps the mesh in an :class:`curlsculpt.core.sculpt.editable.EditableMesh`
 and does a step's work in numba kernels: the exact flow of every vertex
-(:mod:`curlsculpt.core.flow._effect_flow_kernels`), the longest-edge bisection of the edges the effect
+(:mod:`curlsculpt.core.flow.effect_flow_kernels`), the longest-edge bisection of the edges the effect
 stretched (:mod:`curlsculpt.core.sculpt._effect_kernels`) and the coarsening of what the stroke made
 (:meth:`EditableMesh.collapse_around`), all in place.  A step therefore costs one pass over the
 vertices and one over the faces, plus work in proportion to the edits.
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from curlsculpt.core.flow import _effect_flow_kernels
+from curlsculpt.core.flow import effect_flow_kernels
 from curlsculpt.core.flow.effects import Effect
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _effect_kernels
@@ -138,8 +138,8 @@ class EffectStroke:
             raise ValueError(f"dt must be a finite time, got {dt!r}")
         self.t += float(dt)
         mesh = self._mesh
-        args = self.effect._kernel_args(self.t)
-        moving = _effect_flow_kernels.flow_rows(mesh._R, mesh._V, len(mesh.vertices), self._moving, *args)
+        args = self.effect.kernel_args(self.t)
+        moving = effect_flow_kernels.flow_rows(mesh._R, mesh._V, len(mesh.vertices), self._moving, *args)
         if self.split_length is None or dt == 0 or moving == 0:
             return 0
         if len(mesh.faces) >= self.max_triangles:
@@ -191,5 +191,5 @@ class EffectStroke:
         merged, count = mesh.collapse_around(seeds, short, _NO_TOOL, 0.0, fine, fine,
                                              max_normal_turn_deg=self.coarsen_turn_deg)
         if count:
-            _effect_flow_kernels.flow_index(mesh._R, mesh._V, merged, *args)
+            effect_flow_kernels.flow_index(mesh._R, mesh._V, merged, *args)
             self.collapses += count

@@ -59,7 +59,7 @@ from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.sculpt import _culling_kernels
-from curlsculpt.core.tool import _sdf_kernels as _tool_kernels
+from curlsculpt.core.tool import distance_kernels as _tool_kernels
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -272,7 +272,7 @@ class Remesher:
             return
         pose = session.pose
         inside = _tool_kernels.points_inside_tool(vertices, np.ascontiguousarray(index, dtype=np.int64),
-                                                  *session.tool_at_pose())
+                                                  session.tool_at_pose())
         if len(inside) == 0:
             return
         local = (vertices[inside] - pose.position) @ pose.rotation

@@ -24,7 +24,7 @@ from curlsculpt.core.sculpt.backstop import BackstopJob, BackstopResult, resolve
 from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
-from curlsculpt.core.tool import _sdf_kernels as _tool_kernels
+from curlsculpt.core.tool import distance_kernels as _tool_kernels
 from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
 
 
@@ -391,7 +391,7 @@ class SculptSession:
             raise ValueError(f"depth must be a length >= 0, got {depth!r}")
         c = np.ascontiguousarray(pose.position, dtype=np.float64)
         near = _culling_kernels.points_in_ball(self.vertices, c[0], c[1], c[2], sdf.bounding_radius)
-        inside = _tool_kernels.points_inside_tool(self.vertices, near, *tool_at_pose(sdf, c, pose.rotation))
+        inside = _tool_kernels.points_inside_tool(self.vertices, near, tool_at_pose(sdf, c, pose.rotation))
         if len(inside) == 0 or depth == 0:
             return inside
         d, _ = sdf.evaluate((self.vertices[inside] - pose.position) @ pose.rotation)
@@ -414,7 +414,7 @@ class SculptSession:
         if len(near) == 0:
             return near
         return _tool_kernels.points_within_tool(self.vertices, near, self.R,
-                                                *tool_at_pose(sdf, c, pose.rotation))
+                                                tool_at_pose(sdf, c, pose.rotation))
 
     # ------------------------------------------------------------------
     def step(self, pose: Pose, engaged: bool = True) -> StepStats:

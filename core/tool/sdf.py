@@ -27,7 +27,8 @@ from curlsculpt.core import constants
 from curlsculpt.core.constants import SDF_BVH_LEAF_SIZE, SDF_EXACT_CELLS, SDF_SIGN_SAFE_CELLS, SDF_TOL_CELLS
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices, closed_manifold_problems
-from curlsculpt.core.tool._sdf_kernels import ToolAtPose, _bvh_bounds, _bvh_build, _grid_unsigned_distance
+from curlsculpt.core.tool._sdf_kernels import _bvh_bounds, _bvh_build, _grid_unsigned_distance
+from curlsculpt.core.tool.tool_arrays import ToolAtPose
 
 
 class SphereSDF:

@@ -1,5 +1,7 @@
 """numba kernels of :class:`curlsculpt.core.flow.effects.Effect`: the effects' exact flow, in closed
-form.  Private: they check nothing.
+form.  They check nothing (:meth:`~curlsculpt.core.flow.effects.Effect.flow` is the checked entry point).
+Public so that the effect stroke's kernels (:mod:`curlsculpt.core.sculpt.effect_stroke`) can inline
+:func:`flow_row`.
 
 Effect kinds are the integers :data:`ROTATE`, :data:`TWIST`, :data:`BEND`; an effect is passed as
 its unit axis ``(ax, ay, az)``, pivot ``(ox, oy, oz)``, kind, window ``lo``, ``hi``, ``ramp``
@@ -123,7 +125,7 @@ def _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, reduced_on
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
+def flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[j] = the flow of R[i] over the time in ``kt``; returns whether the point moves at all (w != 0)."""
     return _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, False)[1] != 0.0
 
@@ -133,7 +135,7 @@ def flow_points(P, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """The flow (k, 3) of points ``P`` (k, 3)."""
     out = np.empty_like(P)
     for i in range(P.shape[0]):
-        _flow_row(P, i, out, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+        flow_row(P, i, out, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
     return out
 
 
@@ -141,9 +143,9 @@ def flow_points(P, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
 def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[:n] = the flow of R[:n]; ``moving[:n]`` = 1 where the field turns the vertex; returns their count.
 
-    The same values as :func:`_flow_row` row by row, in a loop without
+    The same values as :func:`flow_row` row by row, in a loop without
     branches (it vectorises); if a row's angle is beyond
-    ``_SINCOS_REDUCED_MAX``, every row is done again by :func:`_flow_row`
+    ``_SINCOS_REDUCED_MAX``, every row is done again by :func:`flow_row`
     (libm's sin and cos there).
     Serial: with numba's threads the 0.5 ms of a 30k-vertex flow became
     5-11 ms whenever the machine's other core was busy.
@@ -158,7 +160,7 @@ def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
         count += turns
     if far:
         for i in range(n):
-            _flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+            flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
     return count
 
 
@@ -167,4 +169,4 @@ def flow_index(R, V, index, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     """V[index] = the flow of R[index] (``index`` (k,) int64)."""
     for k in range(index.shape[0]):
         i = index[k]
-        _flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+        flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
