@@ -115,10 +115,12 @@ def assign_faces(vertices, faces, lo, scale, cuts, fchunk, vmask):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo, scale, cuts, moved,
-              rows, old_bits, new_bits, gainers):
-    """What changed since ``seen_v`` (>= n, 3) and ``seen_f`` (>= m, 3), of which the first ``n_seen`` and
-    ``m_seen`` rows hold the last frame; both copies are brought up to date.
+def diff_mesh(vertices, faces, seen, fchunk, vmask, grid, moved, changes):
+    """What changed since ``seen`` (a :class:`~curlsculpt.app.render_arrays.SeenMesh`: ``seen_v`` (>= n, 3)
+    and ``seen_f`` (>= m, 3), of which the first ``n_seen`` and ``m_seen`` rows hold the last frame); both
+    copies are brought up to date.  ``grid`` is the :class:`~curlsculpt.app.render_chunks.ChunkGrid`
+    (``lo``, ``scale``, ``cuts``), ``changes`` a :class:`~curlsculpt.app.render_arrays.RowChanges`
+    (``rows``, ``old_bits``, ``new_bits``, ``gainers``).
 
     Returns ``(dirty, relocal, gained, k, g)``: uint64 masks of the chunks
     whose drawing changed, of those whose faces' rows changed (their local
@@ -140,6 +142,9 @@ def diff_mesh(vertices, faces, seen_v, seen_f, n_seen, m_seen, fchunk, vmask, lo
     normal changed, hence theirs).  A face whose row changed or is new moves
     to its chunk now, whose bit its new vertices take.
     """
+    seen_v, seen_f, n_seen, m_seen = seen
+    lo, scale, cuts = grid
+    rows, old_bits, new_bits, gainers = changes
     n = vertices.shape[0]
     m = faces.shape[0]
     for v in range(n):
@@ -218,17 +223,12 @@ def faces_touching(faces, index, mark):
     return out[:k].copy()
 
 
-@nb.njit(**NUMBA_FLAGS)
-def gather_faces(faces, fchunk, vmask, chunks, start, members, core):
-    """The faces of each chunk in ``chunks`` (k,) and the faces around their vertices, ascending.
-
-    Chunk ``chunks[i]``'s faces are ``members[start[i]:start[i + 1]]``
-    (``start`` (k + 1,) int64 is written; ``members`` int64 and ``core``
-    uint8 must hold them all: call with ``start[k]`` from
-    :func:`count_faces`); ``core`` says which are the chunk's own.
-    """
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _walk_chunk_faces(faces, fchunk, vmask, chunks, fill, members, core, write):
+    """For each face with a vertex in chunk ``chunks[i]`` (k,), ascending: ``fill[i] += 1``, and with
+    ``write`` (a literal) ``members[fill[i]] = f`` and ``core[fill[i]]`` = whether it is the chunk's own
+    (``fchunk``) before the increment."""
     k = chunks.shape[0]
-    fill = start[:k].copy()
     one = np.uint64(1)
     want = np.uint64(0)
     for i in range(k):
@@ -240,9 +240,23 @@ def gather_faces(faces, fchunk, vmask, chunks, start, members, core):
         for i in range(k):
             if (bits >> np.uint64(chunks[i])) & one:
                 j = fill[i]
-                members[j] = f
-                core[j] = 1 if fchunk[f] == chunks[i] else 0
+                if write:
+                    members[j] = f
+                    core[j] = 1 if fchunk[f] == chunks[i] else 0
                 fill[i] = j + 1
+
+
+@nb.njit(**NUMBA_FLAGS)
+def gather_faces(faces, fchunk, vmask, chunks, start, members, core):
+    """The faces of each chunk in ``chunks`` (k,) and the faces around their vertices, ascending.
+
+    Chunk ``chunks[i]``'s faces are ``members[start[i]:start[i + 1]]``
+    (``start`` (k + 1,) int64 is written; ``members`` int64 and ``core``
+    uint8 must hold them all: call with ``start[k]`` from
+    :func:`count_faces`); ``core`` says which are the chunk's own.
+    """
+    fill = start[:chunks.shape[0]].copy()
+    _walk_chunk_faces(faces, fchunk, vmask, chunks, fill, members, core, True)
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -250,17 +264,8 @@ def count_faces(faces, vmask, chunks, start):
     """Fill ``start`` (k + 1,) int64 with the offsets :func:`gather_faces` writes at (``start[k]``: the total)."""
     k = chunks.shape[0]
     counts = np.zeros(k, np.int64)
-    one = np.uint64(1)
-    want = np.uint64(0)
-    for i in range(k):
-        want |= one << np.uint64(chunks[i])
-    for f in range(faces.shape[0]):
-        bits = (vmask[faces[f, 0]] | vmask[faces[f, 1]] | vmask[faces[f, 2]]) & want
-        if bits == 0:
-            continue
-        for i in range(k):
-            if (bits >> np.uint64(chunks[i])) & one:
-                counts[i] += 1
+    _walk_chunk_faces(faces, np.empty(0, np.int16), vmask, chunks, counts, np.empty(0, np.int64),
+                      np.empty(0, np.uint8), False)
     start[0] = 0
     for i in range(k):
         start[i + 1] = start[i] + counts[i]

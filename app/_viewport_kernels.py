@@ -67,13 +67,13 @@ def _atan2_up(y, x):
 
 
 @nb.njit(**NUMBA_VECTOR_FLAGS)
-def face_frames(vertices, faces, seen_v, seen_f, n_seen, m_seen, fn, area2, dot0, dot1, ang0, ang1, ang2, moved):
-    """Bring the unit normals ``fn`` (>= m, 3) and the corner angles ``ang0``, ``ang1``, ``ang2`` (>= m,) up to
-    date; returns the faces redone.
+def face_frames(vertices, faces, seen, frames, moved):
+    """Bring the unit normals ``fn`` (>= m, 3) and the corner angles ``ang0``, ``ang1``, ``ang2`` (>= m,) of
+    ``frames`` (a :class:`~curlsculpt.app.render_arrays.FaceFrames`) up to date; returns the faces redone.
 
-    ``seen_v`` (>= n, 3) and ``seen_f`` (>= m, 3) hold the vertices and
-    faces the frames were last computed for (their first ``n_seen`` and
-    ``m_seen`` rows); they are updated.  A face is redone when its row is
+    ``seen`` (a :class:`~curlsculpt.app.render_arrays.SeenMesh`) holds the
+    vertices ``seen_v`` and faces ``seen_f`` the frames were last computed
+    for (their first ``n_seen`` and ``m_seen`` rows); they are updated.  A face is redone when its row is
     new or changed, or a vertex of it moved or is new: its normal (zero
     without area, bit for bit ``crease_split``'s), and twice its area
     ``area2`` and the dot products ``dot0``, ``dot1`` (>= m,) whose
@@ -82,6 +82,8 @@ def face_frames(vertices, faces, seen_v, seen_f, n_seen, m_seen, fn, area2, dot0
     which vectorises (the third angle is pi less the other two; zero
     without area).  ``moved`` (uint8, >= n) is scratch.
     """
+    seen_v, seen_f, n_seen, m_seen = seen
+    fn, area2, dot0, dot1, ang0, ang1, ang2 = frames
     n = vertices.shape[0]
     m = faces.shape[0]
     for v in range(n):
@@ -129,7 +131,7 @@ def face_frames(vertices, faces, seen_v, seen_f, n_seen, m_seen, fn, area2, dot0
 
 
 @nb.njit(**NUMBA_FLAGS)
-def vertex_fans(faces, n, fn, ang0, ang1, ang2, rec, cos_half, start, fill, pair, order):
+def vertex_fans(faces, n, frames, rec, cos_half, fans):
     """One pass over the corners: which vertices' fans are one group, and those groups' normals;
     returns the number of corners of the other vertices, which are sorted for the pairing.
 
@@ -140,9 +142,16 @@ def vertex_fans(faces, n, fn, ang0, ang1, ang2, rec, cos_half, start, fill, pair
     group, 1 when it must be paired; the angle-weighted sum of its faces'
     normals (4:7), summed in face order as ``crease_split`` does; and its
     number of corners (7).  The corners of the vertices to pair,
-    ascending, are ``order[start[v]:start[v] + rec[v, 7]]`` (``start``,
-    ``fill`` and ``pair``, a bool, >= n; ``fill`` and ``pair`` are scratch).
+    ascending, are ``order[start[v]:start[v] + rec[v, 7]]`` (``fans``, a
+    :class:`~curlsculpt.app.render_arrays.VertexFans`: ``start``, ``fill``
+    and ``pair``, a bool, >= n; ``fill`` and ``pair`` are scratch).
+    ``frames`` is a ``FaceFrames``.
     """
+    fn = frames.normals
+    ang0 = frames.ang0
+    ang1 = frames.ang1
+    ang2 = frames.ang2
+    start, fill, pair, order = fans
     m = faces.shape[0]
     for v in range(n):
         rec[v, 3] = -1.0
@@ -201,8 +210,7 @@ def _put_normal(normals, i, x, y, z):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def render_mesh(vertices, faces, fn, ang0, ang1, ang2, rec, start, order, parent, gid, vid, crid, cos_feature, src, points,
-                conn, normals, compare):
+def render_mesh(vertices, faces, frames, rec, fans, groups, cos_feature, out, compare):
     """Number the render vertices and write the render mesh; returns (r, whether its faces changed).
 
     From :func:`vertex_fans`' records: a vertex whose fan is one group is
@@ -217,8 +225,20 @@ def render_mesh(vertices, faces, fn, ang0, ang1, ang2, rec, start, order, parent
     ``normals`` (>= r, 3) their unit normals and ``conn`` (>= 3 m,) the
     render faces flattened.  With ``compare``, ``conn`` holds the
     previous frame's faces (the same m) and the answer says whether any
-    corner differs; without, it is True.
+    corner differs; without, it is True.  ``frames``, ``fans``, ``groups``
+    and ``out`` are the :mod:`curlsculpt.app.render_arrays` bundles
+    ``FaceFrames``, ``VertexFans``, ``FanGroups`` (``parent``, ``gid``,
+    ``vid``, ``crid``) and ``RenderBuffers`` (``src``, ``points``,
+    ``conn``, ``normals``).
     """
+    fn = frames.normals
+    ang0 = frames.ang0
+    ang1 = frames.ang1
+    ang2 = frames.ang2
+    start = fans.start
+    order = fans.order
+    parent, gid, vid, crid = groups
+    src, points, conn, normals = out
     n = vertices.shape[0]
     m = faces.shape[0]
     r = 0

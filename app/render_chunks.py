@@ -29,6 +29,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _chunk_kernels, _viewport_kernels
+from curlsculpt.app.render_arrays import RowChanges, SeenMesh
 
 #: Faces a chunk is aimed at (at most 64 chunks).
 CHUNK_FACES = 24_000
@@ -180,8 +181,8 @@ class ChunkedRenderMesh:
         if len(self._gainers) < n:
             self._gainers = np.empty(n + n // 4, np.int64)
         dirty, relocal, gained, k, n_gain = _chunk_kernels.diff_mesh(
-            vertices, faces, self._seen_v, self._seen_f, self.n, self.m, self._fchunk, self._vmask, g.lo, g.scale,
-            g.cuts, self._moved, self._rows, self._old_bits, self._new_bits, self._gainers)
+            vertices, faces, SeenMesh(self._seen_v, self._seen_f, self.n, self.m), self._fchunk, self._vmask, g,
+            self._moved, RowChanges(self._rows, self._old_bits, self._new_bits, self._gainers))
         self.n, self.m = n, m
         regather = 0
         if k:
@@ -309,7 +310,7 @@ class ChunkedRenderMesh:
             self._tint_chunks([k for k in self.chunks if (bits >> k) & 1], index)
 
     def _tint_chunks(self, ids, index) -> None:
-        from curlsculpt.app.viewport import _CONTACT_RGB, _EARTH_RGB
+        from curlsculpt.app.viewport import _CONTACT_RGB, _EARTH_RGB, _show_colours
         for k in ids:
             chunk = self.chunks.get(int(k))
             if chunk is None:
@@ -323,13 +324,8 @@ class ChunkedRenderMesh:
                 chunk.colours = np.empty((r + r // 4 + 16, 3), np.uint8)
             chunk.contact = int(_viewport_kernels.tint(chunk.gsrc, r, index, self._mark, chunk.colours,
                                                        _EARTH_RGB, _CONTACT_RGB))
-            if chunk.colours_view.wrap(chunk.colours, r) or not chunk.tinted:
-                chunk.polydata.GetPointData().SetScalars(chunk.colours_view.vtk)
-                chunk.mapper.SetColorModeToDirectScalars()
-                chunk.mapper.SetScalarModeToUsePointData()
-                chunk.mapper.ScalarVisibilityOn()
-                chunk.tinted = True
-            chunk.polydata.Modified()
+            chunk.tinted = _show_colours(chunk.polydata, chunk.mapper, chunk.colours_view, chunk.colours, r,
+                                         chunk.tinted)
 
     @staticmethod
     def _untint(chunk: _Chunk) -> None:

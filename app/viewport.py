@@ -35,6 +35,7 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from curlsculpt.app import _viewport_kernels
+from curlsculpt.app.render_arrays import FaceFrames, FanGroups, RenderBuffers, SeenMesh, VertexFans
 from curlsculpt.app.render_chunks import CHUNK_FACES, ChunkedRenderMesh
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices
@@ -117,18 +118,20 @@ class _RenderSplit:
         n, m, b = len(vertices), len(faces), self.buffer
         fn, ang = b("fn", m, 3, keep=self.m), [b(name, m) for name in ("ang0", "ang1", "ang2")]
         area2, dot0, dot1 = (b(name, m, keep=self.m) for name in ("area2", "dot0", "dot1"))
-        _viewport_kernels.face_frames(vertices, faces, b("seen_v", n, 3, keep=self.n),
-                                      b("seen_f", m, 3, np.int32, self.m), self.n, self.m, fn, area2, dot0, dot1,
-                                      *ang, b("moved", n, dtype=np.uint8))
-        rec, start, order = b("vertex_records", n, 8), b("start", n, dtype=np.int64), b("order", 3 * m, dtype=np.int64)
-        total = _viewport_kernels.vertex_fans(faces, n, fn, *ang, rec, self.cos_half, start,
-                                              b("fill", n, dtype=np.int64), b("pair", n, dtype=np.bool_), order)
+        frames = FaceFrames(fn, area2, dot0, dot1, *ang)
+        seen = SeenMesh(b("seen_v", n, 3, keep=self.n), b("seen_f", m, 3, np.int32, self.m), self.n, self.m)
+        _viewport_kernels.face_frames(vertices, faces, seen, frames, b("moved", n, dtype=np.uint8))
+        rec = b("vertex_records", n, 8)
+        fans = VertexFans(b("start", n, dtype=np.int64), b("fill", n, dtype=np.int64), b("pair", n, dtype=np.bool_),
+                          b("order", 3 * m, dtype=np.int64))
+        total = _viewport_kernels.vertex_fans(faces, n, frames, rec, self.cos_half, fans)
         most = n + total                       # render vertices at most
-        r, changed = _viewport_kernels.render_mesh(
-            vertices, faces, fn, *ang, rec, start, order, b("parent", total, dtype=np.int64),
-            b("gid", total, dtype=np.int64), b("vid", n, dtype=np.int64), b("crid", 3 * m, dtype=np.int64),
-            self.cos_feature, b("src", most, dtype=np.int64), b("points", most, 3),
-            b("conn", 3 * m, dtype=np.int32, keep=3 * self.m), b("normals", most, 3), m == self.m)
+        groups = FanGroups(b("parent", total, dtype=np.int64), b("gid", total, dtype=np.int64),
+                           b("vid", n, dtype=np.int64), b("crid", 3 * m, dtype=np.int64))
+        out = RenderBuffers(b("src", most, dtype=np.int64), b("points", most, 3),
+                            b("conn", 3 * m, dtype=np.int32, keep=3 * self.m), b("normals", most, 3))
+        r, changed = _viewport_kernels.render_mesh(vertices, faces, frames, rec, fans, groups, self.cos_feature, out,
+                                                   m == self.m)
         self.n, self.m, self.r = n, m, r
         return bool(changed)
 
@@ -213,6 +216,19 @@ def _show_engaged(actor, engaged: bool) -> None:
     prop = actor.prop
     prop.color = TOOL_ENGAGED if engaged else TOOL_LIFTED
     prop.opacity = 0.6 if engaged else 1.0
+
+
+def _show_colours(polydata, mapper, view: _VtkView, colours: np.ndarray, r: int, shown: bool) -> bool:
+    """Draw ``polydata`` in the first ``r`` rows of ``colours`` (>= r, 3) uint8 (written in place through
+    ``view``, set as its point scalars when they were not shown yet or ``view`` wrapped new memory); marks
+    ``polydata`` modified and returns True (they are shown)."""
+    if view.wrap(colours, r) or not shown:
+        polydata.GetPointData().SetScalars(view.vtk)
+        mapper.SetColorModeToDirectScalars()
+        mapper.SetScalarModeToUsePointData()
+        mapper.ScalarVisibilityOn()
+    polydata.Modified()
+    return True
 
 
 def _check_flag(value, what: str) -> bool:
@@ -585,13 +601,7 @@ class Viewport:
             self._colours = np.empty((s.r + s.r // 4, 3), np.uint8)
         self._contact_count = int(_viewport_kernels.tint(s.src, s.r, index, self._mark, self._colours,
                                                         _EARTH_RGB, _CONTACT_RGB))
-        if self._colours_view.wrap(self._colours, s.r) or not self._tinted:
-            self._mesh.GetPointData().SetScalars(self._colours_view.vtk)
-            self._mapper.SetColorModeToDirectScalars()
-            self._mapper.SetScalarModeToUsePointData()
-            self._mapper.ScalarVisibilityOn()
-            self._tinted = True
-        self._mesh.Modified()
+        self._tinted = _show_colours(self._mesh, self._mapper, self._colours_view, self._colours, s.r, self._tinted)
 
     def _untint(self) -> None:
         self._mesh.GetPointData().RemoveArray("Contact")
@@ -791,17 +801,7 @@ class Viewport:
         self._refresh_band()
 
     def show_band(self, on: bool) -> None:
-        """Show or hide the band (it is shown by default).
-
-        Parameters
-        ----------
-        on : bool
-
-        Raises
-        ------
-        TypeError
-            If ``on`` is not a bool.
-        """
+        """Show the band when ``on`` (a bool, else TypeError), hide it otherwise; it is shown by default."""
         self._band_on = _check_flag(on, "show_band(on)")
         self._refresh_band()
 

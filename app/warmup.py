@@ -21,6 +21,7 @@ import numpy as np
 def warm_up() -> float:
     """Play a tiny press and drag, and draw it as the viewport would, without Qt; returns the seconds taken."""
     from curlsculpt.app import _chunk_kernels, _viewport_kernels
+    from curlsculpt.app.render_arrays import RowChanges, SeenMesh
     from curlsculpt.app.render_chunks import chunk_grid
     from curlsculpt.app.viewport import FEATURE_DEG, _RenderSplit
     from curlsculpt.core.flow.motion import Pose
@@ -55,9 +56,9 @@ def warm_up() -> float:
     fchunk, vmask = np.empty(m, np.int16), np.empty(n, np.uint64)
     _chunk_kernels.assign_faces(vertices, faces, g.lo, g.scale, g.cuts, fchunk, vmask)
     seen_v, seen_f, moved = vertices.copy(), faces.copy(), np.empty(n, np.uint8)
-    _chunk_kernels.diff_mesh(vertices, faces, seen_v, seen_f, n, m, fchunk, vmask, g.lo, g.scale, g.cuts, moved,
-                             np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64),
-                             np.empty(n, np.int64))
+    _chunk_kernels.diff_mesh(vertices, faces, SeenMesh(seen_v, seen_f, n, m), fchunk, vmask, g, moved,
+                             RowChanges(np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64),
+                                        np.empty(n, np.int64)))
     _chunk_kernels.faces_touching(faces, np.arange(2, dtype=np.int64), np.zeros(n, np.uint8))
     _chunk_kernels.take_rows(vertices, np.arange(n, dtype=np.int64), n, np.empty((n, 3)))
     ids = np.unique(fchunk).astype(np.int64)

@@ -141,7 +141,7 @@ def scales_table(scenes=("press", "footprint"), scales=SCALES, moved_by: float =
 
 
 def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict]:
-    """Nanoseconds per point-substep of the path-line kernels (``flow._advect_kernels``) at the footprint's end.
+    """Nanoseconds per point-substep of the path-line kernels (``integrate.advect_batch``) at the footprint's end.
 
     Two workloads from the played footprint (:func:`run_footprint`): a live
     frame (the vertices in the last engaged frame's bounding sphere, through
@@ -156,14 +156,17 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
 
     import numba
 
-    from curlsculpt.core.flow import _advect_kernels as fk
+    from curlsculpt.core.flow.field_arrays import FieldParams, PathBatch
     from curlsculpt.core.flow.fields import falloff_code
+    from curlsculpt.core.flow.integrate import advect_batch
 
     r = run_footprint()
     session = r["session"]
     rec, tool = session.recordings[0], session.tools[0]
-    off, sub, v, w, b, c, rot = rec.arrays()
-    kind, params, coeffs, origin, spacing = tool.kernel_args()
+    frames = rec.arrays()
+    b = frames.bound
+    field = FieldParams(float(session.R), falloff_code(session.falloff), *session.lever_args,
+                        float(tool.bounding_radius), np.zeros(4))
     last = rec.n_frames - 1
     live = np.flatnonzero(((session.vertices - b[last, :3]) ** 2).sum(axis=1) < b[last, 3] ** 2)
     moved = np.flatnonzero((session.rest != session.vertices).any(axis=1))
@@ -176,17 +179,14 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
     try:
         for name, (points, index, f0, f1) in workloads.items():
             row = {"workload": name, "points": int(len(index))}
-            for label, kernel, n in (("serial_ns", fk.advect_frames_serial, 1),
-                                     ("threads1_ns", fk.advect_frames, 1), ("threads2_ns", fk.advect_frames, 2)):
+            for label, parallel, n in (("serial_ns", False, 1), ("threads1_ns", True, 1), ("threads2_ns", True, 2)):
                 numba.set_num_threads(min(n, threads))
                 best = np.inf
                 for _ in range(repeats + 1):        # the first call may compile or load the kernel
                     pts, done = points.copy(), np.zeros(len(index), np.int64)
                     t0, c0 = time.perf_counter(), time.thread_time()
-                    kernel(pts, index, f0, f1, off, sub, v, w, b, c, rot, float(session.R),
-                           falloff_code(session.falloff), *session.lever_args, float(tool.bounding_radius),
-                           kind, params, coeffs, origin, spacing, np.zeros(len(index), np.bool_), done,
-                           np.zeros(4))
+                    advect_batch(PathBatch(pts, index, np.zeros(len(index), np.bool_), done), f0, f1, frames,
+                                 tool.kernel_args(), field, parallel)
                     best = min(best, time.thread_time() - c0 if n == 1 else time.perf_counter() - t0)
                 row["point_substeps"] = int(done.sum())
                 row[label] = 1e9 * best / max(int(done.sum()), 1)

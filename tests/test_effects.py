@@ -116,6 +116,6 @@ def test_flow_rows_beyond_the_reduced_range_equal_the_single_row_flow():
         args = e.kernel_args(t)
         V = np.empty_like(POINTS)
         moving = np.zeros(len(POINTS), np.uint8)
-        assert k.flow_rows(POINTS, V, len(POINTS), moving, *args) == np.count_nonzero(e.angular_speed(POINTS))
+        assert k.flow_rows(POINTS, V, len(POINTS), moving, args) == np.count_nonzero(e.angular_speed(POINTS))
         np.testing.assert_array_equal(V, e.flow(POINTS, t))
         np.testing.assert_allclose(V, _plain_flow(e, POINTS, t), atol=1e-9 * max(1.0, abs(t)), rtol=0)

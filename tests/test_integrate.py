@@ -81,26 +81,27 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
     on one thread and on two."""
     from curlsculpt.core import constants
     from curlsculpt.core.flow import _advect_kernels
+    from curlsculpt.core.flow.field_arrays import FieldParams, PathBatch
     rec, sdf = _drag_recording()
     rng = np.random.default_rng(5)
     pts = np.column_stack([rng.uniform(0.0, 0.9, 300), rng.uniform(-0.2, 0.6, 300), rng.uniform(-0.1, 0.0, 300)])
-    kind, params, coeffs, origin, spacing = sdf.kernel_args()
-    off, sub, v, w, b, c, r = rec.arrays()
-    reached, first = _advect_kernels.reached_frames(pts, np.arange(300), sub, b, 0, rec.n_frames)
+    frames = rec.arrays()
+    reached, first = _advect_kernels.reached_frames(pts, np.arange(300), frames.substeps, frames.bound, 0,
+                                                    rec.n_frames)
     assert 0 < first < rec.n_frames // 2               # the early frames are skipped
     full = {}
+    field = FieldParams(0.1, 0, 0.0, 0.0, 0.3, np.zeros(4))
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
-        getattr(_advect_kernels, name)(out, np.arange(300), 0, rec.n_frames, off, sub, v, w, b, c, r, 0.1, 0, 0.0, 0.0, 0.3, kind,
-                                     params, coeffs, origin, spacing, np.empty(300, np.bool_),
-                                     np.empty(300, np.int64), np.zeros(4))
+        batch = PathBatch(out, np.arange(300), np.empty(300, np.bool_), np.empty(300, np.int64))
+        getattr(_advect_kernels, name)(batch, 0, rec.n_frames, frames, sdf.kernel_args(), field)
         full[name] = out
     assert np.abs(full["advect_frames_serial"] - pts).max() > 1e-3      # they did move
     np.testing.assert_array_equal(full["advect_frames"], full["advect_frames_serial"])
     for threshold in (0, 10 ** 12):                    # either kernel (the faster lately), then serial
         monkeypatch.setattr(constants, "PARALLEL_MIN_WORK", threshold)
         out = pts.copy()
-        integrate.advect_recorded(out, np.arange(300), rec, 0, rec.n_frames, sdf, 0.1)
+        integrate.advect_recorded(out, np.arange(300), rec, 0, rec.n_frames, sdf, integrate.field_params(sdf, 0.1))
         np.testing.assert_array_equal(out, full["advect_frames_serial"])
 
 
@@ -112,13 +113,14 @@ def test_advect_recorded_counts_the_substeps_each_point_integrates():
     pts = np.column_stack([rng.uniform(-0.5, 1.4, 200), rng.uniform(-0.5, 1.0, 200), rng.uniform(-0.2, 0.1, 200)])
     off, sub, v, w, b, c, r = rec.arrays()
     out = pts.copy()
-    _, work = integrate.advect_recorded(out, np.arange(200), rec, 0, rec.n_frames, sdf, 0.1, return_work=True)
+    field = integrate.field_params(sdf, 0.1)
+    _, work = integrate.advect_recorded(out, np.arange(200), rec, 0, rec.n_frames, sdf, field, return_work=True)
     step = pts.copy()
     expected = 0
     for f in range(rec.n_frames):
         inside = ((step - b[f, :3]) ** 2).sum(axis=1) < b[f, 3] ** 2
         expected += int(inside.sum()) * int(sub[f])
-        integrate.advect_recorded(step, np.arange(200), rec, f, f + 1, sdf, 0.1)
+        integrate.advect_recorded(step, np.arange(200), rec, f, f + 1, sdf, field)
     assert 0 < work == expected < 200 * int(sub[:rec.n_frames].sum())
     np.testing.assert_array_equal(out, step)
 
@@ -127,7 +129,8 @@ def test_replay_of_a_batch_no_frame_reaches_changes_nothing():
     rec, sdf = _drag_recording()
     pts = np.array([[5.0, 5.0, 5.0], [6.0, 5.0, 5.0]])
     out = pts.copy()
-    changed = integrate.advect_recorded(out, np.arange(2), rec, 0, rec.n_frames, sdf, 0.1)
+    changed = integrate.advect_recorded(out, np.arange(2), rec, 0, rec.n_frames, sdf,
+                                        integrate.field_params(sdf, 0.1))
     assert not changed.any() and np.array_equal(out, pts)
 
 

@@ -9,6 +9,7 @@ import pytest
 from PySide6 import QtWidgets
 
 from curlsculpt.app import _chunk_kernels as ck
+from curlsculpt.app.render_arrays import RowChanges, SeenMesh
 from curlsculpt.app.render_chunks import chunk_grid
 from curlsculpt.app.viewport import FEATURE_DEG, Viewport, _RenderSplit
 from curlsculpt.core.geometry.shapes import earth_slab, icosphere_target
@@ -194,16 +195,17 @@ def test_chunk_kernels_agree_with_their_numpy_references():
     w = v.copy()
     w[7] += 1e-3
     gainers = np.empty(len(v), np.int64)
-    dirty, relocal, gained, k, _ = ck.diff_mesh(w, f, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo, g.scale,
-                                                g.cuts, moved, rows, old_bits, new_bits, gainers)
+    changes = RowChanges(rows, old_bits, new_bits, gainers)
+    dirty, relocal, gained, k, _ = ck.diff_mesh(w, f, SeenMesh(seen_v, seen_f, len(v), len(f)), fchunk, vmask, g,
+                                                moved, changes)
     around = np.flatnonzero((f == 7).any(axis=1))
     want = np.bitwise_or.reduce(vmask[f[around].ravel()])
     assert int(dirty) == int(want) and int(relocal) == int(gained) == k == 0
     assert np.flatnonzero(moved).tolist() == [7] and np.array_equal(seen_v, w)
     g2 = f.copy()
     g2[[0, 1]] = g2[[1, 0]]
-    dirty, relocal, gained, k, _ = ck.diff_mesh(w, g2, seen_v, seen_f, len(v), len(f), fchunk, vmask, g.lo,
-                                                g.scale, g.cuts, moved, rows, old_bits, new_bits, gainers)
+    dirty, relocal, gained, k, _ = ck.diff_mesh(w, g2, SeenMesh(seen_v, seen_f, len(v), len(f)), fchunk, vmask, g,
+                                                moved, changes)
     assert k == 2 and rows[:2].tolist() == [0, 1] and int(relocal) != 0 and int(dirty) == int(relocal)
     assert np.array_equal(seen_f, g2)
     for i in range(2):

@@ -11,13 +11,12 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS
-from curlsculpt.core.flow._field_kernels import _field_point, _lever_coefficient
+from curlsculpt.core.flow._field_kernels import _carve_scalars, _field_point, _grid_scalars, _lever_coefficient
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                   R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
-    """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]``, in place (see :func:`advect_frames`).
+def _advect_points(batch, lo, hi, f0, f1, frames, tool, field):
+    """RK4 through frames f0..f1-1 for ``batch.points[batch.index[lo:hi]]``, in place (see :func:`advect_frames`).
 
     Each branch inlines the loop over the points with a constant tool
     kind, so the compiler drops the other kind's code from it.  The loop
@@ -26,25 +25,31 @@ def _advect_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fb
     for each pass (two atomic reference counts each, some 20 a point,
     shared by the threads); inlined once per call, it holds them once.
     """
-    if kind == 0:
-        _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, kappa2, delta2, rho, 0, params, coeffs, origin, spacing, changed, work, carve)
+    if tool.kind == 0:
+        _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, 0)
     else:
-        _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                    R, falloff, kappa2, delta2, rho, 1, params, coeffs, origin, spacing, changed, work, carve)
+        _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, 1)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
-    """RK4 through frames f0..f1-1 for ``points[index[lo:hi]]`` (inlined into :func:`_advect_points`).
+def _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, kind):
+    """RK4 through frames f0..f1-1 for ``batch.points[batch.index[lo:hi]]`` (inlined into :func:`_advect_points`).
 
-    ``work[k]`` receives the substeps integrated for point k: frames whose
-    bounding sphere the point is outside of are skipped and not counted.
+    ``kind`` is the tool's kind as a constant.  ``batch.work[k]`` receives
+    the substeps integrated for point k: frames whose bounding sphere the
+    point is outside of are skipped and not counted.
     """
-    nx, ny, nz = coeffs.shape
+    points, index, changed, work = batch
+    pose_off, substeps, fv, fw, fbound, centres, rots = frames
+    coeffs = tool.coeffs
+    grid = _grid_scalars(tool)
+    R = field.R
+    falloff = field.falloff
+    kappa2 = field.kappa2
+    delta2 = field.delta2
+    rho = field.rho
+    carve = _carve_scalars(field.carve)
     inv_r = 1.0 / R
-    inv_sp = 1.0 / spacing
     for k in range(lo, hi):
         i = index[k]
         x = points[i, 0]
@@ -63,13 +68,9 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
             hh = 0.5 * h
             h6 = h / 6.0
             p = pose_off[f]
-            v0 = fv[f, 0]
-            v1 = fv[f, 1]
-            v2 = fv[f, 2]
-            w0 = fw[f, 0]
-            w1 = fw[f, 1]
-            w2 = fw[f, 2]
-            clev = _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2)
+            motion = (fv[f, 0], fv[f, 1], fv[f, 2], fw[f, 0], fw[f, 1], fw[f, 2])
+            clev = _lever_coefficient(kappa2, delta2, rho, motion)
+            band = (R, inv_r, falloff, clev, delta2)
             for s in range(n):
                 sx = 0.0
                 sy = 0.0
@@ -86,9 +87,8 @@ def _rk4_points(points, index, lo, hi, f0, f1, pose_off, substeps, fv, fw, fboun
                         px, py, pz, pi, wgt = x + hh * kx, y + hh * ky, z + hh * kz, p + 2 * s + 1, 2.0
                     else:
                         px, py, pz, pi, wgt = x + h * kx, y + h * ky, z + h * kz, p + 2 * s + 2, 1.0
-                    kx, ky, kz = _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R,
-                                              inv_r, falloff, clev, delta2, kind, params, coeffs, origin,
-                                              inv_sp, nx, ny, nz, carve)
+                    kx, ky, kz = _field_point((px, py, pz), pi, centres, rots, coeffs, motion, band, kind, grid,
+                                              carve)
                     sx += wgt * kx
                     sy += wgt * ky
                     sz += wgt * kz
@@ -108,27 +108,23 @@ _CHUNK = 64
 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
-def advect_frames(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                  R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
-    """Advect ``points[index]`` in place through recorded frames f0..f1-1.
+def advect_frames(batch, f0, f1, frames, tool, field):
+    """Advect ``batch.points[batch.index]`` in place through recorded frames f0..f1-1.
 
-    ``changed`` (k,) bool receives whether each point moved at all,
-    ``work`` (k,) int64 the substeps integrated for it.
+    ``batch`` is a :class:`~curlsculpt.core.flow.field_arrays.PathBatch`: its ``changed`` (k,) bool
+    receives whether each point moved at all, ``work`` (k,) int64 the substeps integrated for it.
+    ``frames`` is a ``FrameArrays``, ``tool`` a ``ToolShape``, ``field`` a ``FieldParams``.
     The points go to the threads in chunks of ``_CHUNK``.
     """
-    n = index.shape[0]
+    n = batch.index.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
-        _advect_points(points, index, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, pose_off, substeps,
-                       fv, fw, fbound, centres, rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs,
-                       origin, spacing, changed, work, carve)
+        _advect_points(batch, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_FLAGS)
-def advect_frames_serial(points, index, f0, f1, pose_off, substeps, fv, fw, fbound, centres, rots,
-                         R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve):
+def advect_frames_serial(batch, f0, f1, frames, tool, field):
     """:func:`advect_frames` on one thread, for small batches."""
-    _advect_points(points, index, 0, index.shape[0], f0, f1, pose_off, substeps, fv, fw, fbound, centres,
-                   rots, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, changed, work, carve)
+    _advect_points(batch, 0, batch.index.shape[0], f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_FLAGS)

@@ -41,8 +41,24 @@ def carve_window(rx, ry, rz, v0, v1, v2, ramp):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _apply_m(ax, ay, az, hx, hy, hz, px, py, pz, qx, qy, qz, c):
-    """``M a`` for ``M = 1/2 (I - h h^T) + c (p p^T - q q^T)`` (``c = 1/2 - side``)."""
+def rigid_potential(r, motion):
+    """The paper's potential ``B = 1/2 v x r - 1/2 |r|^2 w`` (3 floats) at offset ``r`` (a tuple of 3) for
+    ``motion`` ``(v0, v1, v2, w0, w1, w2)`` (the numpy reference: ``fields.potential_B``)."""
+    rx, ry, rz = r
+    v0, v1, v2, w0, w1, w2 = motion
+    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+    return (0.5 * (v1 * rz - v2 * ry) - r2h * w0, 0.5 * (v2 * rx - v0 * rz) - r2h * w1,
+            0.5 * (v0 * ry - v1 * rx) - r2h * w2)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _apply_m(a, h, p, q, c):
+    """``M a`` for ``M = 1/2 (I - h h^T) + c (p p^T - q q^T)`` (``c = 1/2 - side``; ``a``, ``h``, ``p``, ``q``
+    tuples of 3)."""
+    ax, ay, az = a
+    hx, hy, hz = h
+    px, py, pz = p
+    qx, qy, qz = q
     ah = ax * hx + ay * hy + az * hz
     ap = c * (ax * px + ay * py + az * pz)
     aq = c * (ax * qx + ay * qy + az * qz)
@@ -51,14 +67,17 @@ def _apply_m(ax, ay, az, hx, hy, hz, px, py, pz, qx, qy, qz, c):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, ex, ey, ez, blend, side, drop):
+def carve_potential(r, motion, up, blend, side, drop):
     """``B_g`` (3 floats), the carve gauge (``curl B_g = u``) about the tool's up ``e``
-    (``fields.carve_potential``); the paper's ``B`` when v = 0."""
-    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
+    (``fields.carve_potential``); the paper's ``B`` when v = 0.  ``r`` is the offset from the pivot and
+    ``up`` the tool's unit up (tuples of 3), ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``."""
+    rx, ry, rz = r
+    v0, v1, v2, w0, w1, w2 = motion
+    ex, ey, ez = up
     speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     if speed == 0.0:
-        return (0.5 * (v1 * rz - v2 * ry) - r2h * w0, 0.5 * (v2 * rx - v0 * rz) - r2h * w1,
-                0.5 * (v0 * ry - v1 * rx) - r2h * w2)
+        return rigid_potential(r, motion)
+    r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
     inv = 1.0 / speed
     hx = v0 * inv
     hy = v1 * inv
@@ -70,15 +89,18 @@ def carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, ex, ey, ez, blend, side,
     qx = hy * pz - hz * py
     qy = hz * px - hx * pz
     qz = hx * py - hy * px
-    fx, fy, fz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5 - side)
-    gx, gy, gz = _apply_m(rx, ry, rz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
+    h = (hx, hy, hz)
+    pp = (px, py, pz)
+    qq = (qx, qy, qz)
+    fx, fy, fz = _apply_m(r, h, pp, qq, 0.5 - side)
+    gx, gy, gz = _apply_m(r, h, pp, qq, 0.5)
     # the drop along p_hat (across the motion, towards the tool's up), faded where the motion nears the up
     pn = np.sqrt(px * px + py * py + pz * pz)
     dsc = 0.0
     if pn > 0.0:
         tt = min(pn / tilt, 1.0)
         dsc = drop * (tt * tt * tt * (10.0 + tt * (-15.0 + 6.0 * tt))) / pn
-    dx, dy, dz = _apply_m(dsc * px, dsc * py, dsc * pz, hx, hy, hz, px, py, pz, qx, qy, qz, 0.5)
+    dx, dy, dz = _apply_m((dsc * px, dsc * py, dsc * pz), h, pp, qq, 0.5)
     bfx = v1 * fz - v2 * fy                       # B_f = v x M_side r
     bfy = v2 * fx - v0 * fz
     bfz = v0 * fy - v1 * fx

@@ -14,7 +14,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.flow._carve_kernels import carve_potential, carve_window
+from curlsculpt.core.flow._carve_kernels import carve_potential, carve_window, rigid_potential
 from curlsculpt.core.tool.distance_kernels import bspline_slopes, bspline_weights6, grid_cell
 
 #: The field's B-spline weights are their polynomials times this (one multiply
@@ -41,8 +41,11 @@ def _lanes(coeffs, i, j, k):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _y_sums(coeffs, i, j, k, w0, w1, w2, w3, s0, s1, s2, s3):
-    """For one x layer i, the 4 z lanes of sum_b w[b] co[i, j+b, k+c], then those of sum_b s[b] co[i, j+b, k+c]."""
+def _y_sums(coeffs, i, j, k, w, s):
+    """For one x layer i, the 4 z lanes of sum_b w[b] co[i, j+b, k+c], then those of sum_b s[b] co[i, j+b, k+c]
+    (``w``, ``s``: tuples of 4 weights)."""
+    w0, w1, w2, w3 = w
+    s0, s1, s2, s3 = s
     a0, a1, a2, a3 = _lanes(coeffs, i, j, k)
     b0, b1, b2, b3 = _lanes(coeffs, i, j + 1, k)
     c0, c1, c2, c3 = _lanes(coeffs, i, j + 2, k)
@@ -68,14 +71,14 @@ def _spline_value_slopes(coeffs, i, j, k, tx, ty, tz):
     """
     wx0, wx1, wx2, wx3 = _field_weights(tx)
     sx0, sx1, sx2, sx3 = bspline_slopes(tx)
-    wy0, wy1, wy2, wy3 = _field_weights(ty)
-    sy0, sy1, sy2, sy3 = bspline_slopes(ty)
+    wy = _field_weights(ty)
+    sy = bspline_slopes(ty)
     wz0, wz1, wz2, wz3 = _field_weights(tz)
     sz0, sz1, sz2, sz3 = bspline_slopes(tz)
-    t00, t01, t02, t03, u00, u01, u02, u03 = _y_sums(coeffs, i, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
-    t10, t11, t12, t13, u10, u11, u12, u13 = _y_sums(coeffs, i + 1, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
-    t20, t21, t22, t23, u20, u21, u22, u23 = _y_sums(coeffs, i + 2, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
-    t30, t31, t32, t33, u30, u31, u32, u33 = _y_sums(coeffs, i + 3, j, k, wy0, wy1, wy2, wy3, sy0, sy1, sy2, sy3)
+    t00, t01, t02, t03, u00, u01, u02, u03 = _y_sums(coeffs, i, j, k, wy, sy)
+    t10, t11, t12, t13, u10, u11, u12, u13 = _y_sums(coeffs, i + 1, j, k, wy, sy)
+    t20, t21, t22, t23, u20, u21, u22, u23 = _y_sums(coeffs, i + 2, j, k, wy, sy)
+    t30, t31, t32, t33, u30, u31, u32, u33 = _y_sums(coeffs, i + 3, j, k, wy, sy)
     p0 = wx0 * t00 + wx1 * t10 + wx2 * t20 + wx3 * t30
     p1 = wx0 * t01 + wx1 * t11 + wx2 * t21 + wx3 * t31
     p2 = wx0 * t02 + wx1 * t12 + wx2 * t22 + wx3 * t32
@@ -197,15 +200,20 @@ def _spline_value_slopes_simd(typingctx, coeffs, i, j, k, tx, ty, tz):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r, falloff, clev, delta2,
-                 kind, params, coeffs, origin, inv_sp, nx, ny, nz, carve):
-    """Curl field (kx, ky, kz) at one world point for pose ``pi``.
+def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
+    """Curl field (kx, ky, kz) at one world point ``p`` (a tuple of 3 floats) for pose ``pi``.
+
+    The rest are tuples of scalars, built by the callers once a frame or a call (:func:`_grid_scalars`):
+    ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``, ``band`` its ``(R, 1 / R, falloff, clev,
+    delta2)``, ``grid`` the tool's ``(radius, origin, 1 / spacing, nx, ny, nz)`` (origin a tuple of 3),
+    ``carve`` the window ``(ramp, side, drop, blend)``; the arrays are the poses (``centres`` (p, 3),
+    ``rots`` (p, 9)) and the tool's B-spline ``coeffs``.
 
     The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
     place (no array views) and the function is inlined into its callers at
     numba IR level: numba compiles each cached function into a module of its
     own, so an ordinary call is never inlined and costs more than the maths.
-    Tool kind 0 is the sphere (``params[0]`` its radius), kind 1 the cubic
+    Tool kind 0 is the sphere (``radius`` its radius), kind 1 the cubic
     B-spline grid (:func:`_spline_value_slopes_simd`); outside the grid's
     valid support the field is zero.  The spline is evaluated at every
     point in the grid: skipping the cells whose support floor (the least
@@ -214,17 +222,21 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     it saved once the spline was vector code (one more read of a grid-sized
     array per evaluation: footprint peak 250 -> 310 ns per point-substep,
     bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).
-    ``carve`` (4,) is carve mode's window ``[ramp, side, drop, blend]`` (``fields.CarveWindow``), ramp 0 for
-    none: then the field is ``chi (w u + grad w x B_g) + w grad chi x B_g`` with the carve gauge
+    ``carve`` is carve mode's window ``(ramp, side, drop, blend)`` (``fields.CarveWindow``), ramp 0 for
+    none; with a ramp the field is ``chi (w u + grad w x B_g) + w grad chi x B_g`` with the carve gauge
     ``B_g`` (:mod:`curlsculpt.core.flow._carve_kernels`), and zero behind the window.
     """
+    px, py, pz = p
+    v0, v1, v2, w0, w1, w2 = motion
+    R, inv_r, falloff, clev, delta2 = band
+    radius, origin, inv_sp, nx, ny, nz = grid
+    ramp, side, drop, blend = carve
     kx = 0.0
     ky = 0.0
     kz = 0.0
     rx = px - centres[pi, 0]
     ry = py - centres[pi, 1]
     rz = pz - centres[pi, 2]
-    ramp = carve[0]
     chi = 1.0
     cgx = 0.0
     cgy = 0.0
@@ -241,22 +253,16 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
     if kind == 0:
         # The sphere is centred on the pivot: no rotation needed.
         rr = np.sqrt(rx * rx + ry * ry + rz * rz)
-        d = rr - params[0]
+        d = rr - radius
         if rr > 0.0:
             inv = 1.0 / rr
             gx = rx * inv
             gy = ry * inv
             gz = rz * inv
     else:
-        q0 = rots[pi, 0]
-        q1 = rots[pi, 1]
-        q2 = rots[pi, 2]
-        q3 = rots[pi, 3]
-        q4 = rots[pi, 4]
-        q5 = rots[pi, 5]
-        q6 = rots[pi, 6]
-        q7 = rots[pi, 7]
-        q8 = rots[pi, 8]
+        q0, q1, q2 = rots[pi, 0], rots[pi, 1], rots[pi, 2]
+        q3, q4, q5 = rots[pi, 3], rots[pi, 4], rots[pi, 5]
+        q6, q7, q8 = rots[pi, 6], rots[pi, 7], rots[pi, 8]
         lx = q0 * rx + q3 * ry + q6 * rz  # local = Q^T r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
@@ -279,75 +285,79 @@ def _field_point(px, py, pz, centres, rots, pi, v0, v1, v2, w0, w1, w2, R, inv_r
         # t / sqrt(1 + t^2) (clev / D is ``clev`` here), s = |d| / R(x), grad s = (sg grad d - s grad R(x)) / R(x),
         # grad |B|^2 = B x v - 2 (B . w) r.
         if valid and (ad < R or ad * ad < R * R + delta2):     # within R_max: the band can reach here
-            r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
-            bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
-            bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
-            bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
+            bbx, bby, bbz = rigid_potential((rx, ry, rz), motion)
             t = clev * (bbx * bbx + bby * bby + bbz * bbz)
             inv_t = 1.0 / np.sqrt(1.0 + t * t)
             rxb = np.sqrt(R * R + delta2 * (t * inv_t))
             if ad < rxb and d < rxb:
                 inv_b = 1.0 / rxb
                 sr = ad * inv_b
-                q = 1.0 - sr
-                sg = 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
-                if falloff == 0:
-                    wt = q * q
-                    dws = -2.0 * q
-                else:
-                    wt = q * q * q * (1.0 + 3.0 * sr)
-                    dws = -12.0 * sr * q * q
+                sg = _sign(d, falloff)
+                wt, dws = _falloff(sr, falloff)
                 bw = 2.0 * (bbx * w0 + bby * w1 + bbz * w2)
                 gr = sr * 0.5 * clev * delta2 * (inv_t * inv_t * inv_t) * inv_b
                 hx = (sg * gx - gr * ((bby * v2 - bbz * v1) - bw * rx)) * inv_b
                 hy = (sg * gy - gr * ((bbz * v0 - bbx * v2) - bw * ry)) * inv_b
                 hz = (sg * gz - gr * ((bbx * v1 - bby * v0) - bw * rz)) * inv_b
-                uxx = v0 + (w1 * rz - w2 * ry)
-                uyy = v1 + (w2 * rx - w0 * rz)
-                uzz = v2 + (w0 * ry - w1 * rx)
-                if ramp > 0.0:
-                    cbx, cby, cbz = carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, rots[pi, 2], rots[pi, 5],
-                                                    rots[pi, 8], carve[3], carve[1], carve[2])
-                    kx = chi * (wt * uxx + dws * (hy * cbz - hz * cby)) + wt * (cgy * cbz - cgz * cby)
-                    ky = chi * (wt * uyy + dws * (hz * cbx - hx * cbz)) + wt * (cgz * cbx - cgx * cbz)
-                    kz = chi * (wt * uzz + dws * (hx * cby - hy * cbx)) + wt * (cgx * cby - cgy * cbx)
-                else:
-                    kx = wt * uxx + dws * (hy * bbz - hz * bby)
-                    ky = wt * uyy + dws * (hz * bbx - hx * bbz)
-                    kz = wt * uzz + dws * (hx * bby - hy * bbx)
+                kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dws, (hx, hy, hz), (bbx, bby, bbz), rots, pi,
+                                            carve, (chi, cgx, cgy, cgz))
     elif valid and ad < R and d < R:
         sr = ad * inv_r
-        q = 1.0 - sr
-        sg = 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
-        if falloff == 0:
-            wt = q * q
-            dwt = -2.0 * q * sg * inv_r
-        else:
-            wt = q * q * q * (1.0 + 3.0 * sr)
-            dwt = -12.0 * sr * q * q * sg * inv_r
-        uxx = v0 + (w1 * rz - w2 * ry)
-        uyy = v1 + (w2 * rx - w0 * rz)
-        uzz = v2 + (w0 * ry - w1 * rx)
-        if ramp > 0.0:
-            cbx, cby, cbz = carve_potential(rx, ry, rz, v0, v1, v2, w0, w1, w2, rots[pi, 2], rots[pi, 5],
-                                            rots[pi, 8], carve[3], carve[1], carve[2])
-            kx = chi * (wt * uxx + dwt * (gy * cbz - gz * cby)) + wt * (cgy * cbz - cgz * cby)
-            ky = chi * (wt * uyy + dwt * (gz * cbx - gx * cbz)) + wt * (cgz * cbx - cgx * cbz)
-            kz = chi * (wt * uzz + dwt * (gx * cby - gy * cbx)) + wt * (cgx * cby - cgy * cbx)
-        else:
-            r2h = 0.5 * (rx * rx + ry * ry + rz * rz)
-            bbx = 0.5 * (v1 * rz - v2 * ry) - r2h * w0
-            bby = 0.5 * (v2 * rx - v0 * rz) - r2h * w1
-            bbz = 0.5 * (v0 * ry - v1 * rx) - r2h * w2
-            kx = wt * uxx + dwt * (gy * bbz - gz * bby)
-            ky = wt * uyy + dwt * (gz * bbx - gx * bbz)
-            kz = wt * uzz + dwt * (gx * bby - gy * bbx)
+        sg = _sign(d, falloff)
+        wt, dwu = _falloff(sr, falloff)
+        dwt = dwu * sg * inv_r
+        bb = (0.0, 0.0, 0.0)
+        if not ramp > 0.0:                  # carve mode uses its own gauge
+            bb = rigid_potential((rx, ry, rz), motion)
+        kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dwt, (gx, gy, gz), bb, rots, pi, carve,
+                                    (chi, cgx, cgy, cgz))
     return kx, ky, kz
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2):
-    """``4 k^2 / (U^2 D)`` with ``U = |v| + |w| rho`` (the lever band's ``clev``; 0 for the paper band or no motion)."""
+def _sign(d, falloff):
+    """The sign of ``d`` as the falloff's derivative takes it: 1 for the paper falloff (a polynomial in d)."""
+    return 1.0 if (d > 0.0 or falloff == 0) else (-1.0 if d < 0.0 else 0.0)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _falloff(s, falloff):
+    """``(w(s), dw/ds)`` at ``s = |d| / R`` in [0, 1) (the numpy reference: ``fields.falloff_weight``)."""
+    q = 1.0 - s
+    if falloff == 0:
+        return q * q, -2.0 * q
+    return q * q * q * (1.0 + 3.0 * s), -12.0 * s * q * q
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _windowed_curl(r, motion, wt, dw, g, b, rots, pi, carve, window):
+    """The field ``w u + grad w x B`` (3 floats) with ``w = wt``, ``grad w = dw g`` and the rigid potential
+    ``b`` (tuples of 3); in carve mode (``carve[0] > 0``) ``chi (w u + grad w x B_g) + w grad chi x B_g``
+    with the carve gauge ``B_g`` about the tool's up (row ``pi`` of ``rots``), ``window`` ``(chi, grad chi)``.
+    """
+    rx, ry, rz = r
+    v0, v1, v2, w0, w1, w2 = motion
+    gx, gy, gz = g
+    ramp, side, drop, blend = carve
+    uxx = v0 + (w1 * rz - w2 * ry)
+    uyy = v1 + (w2 * rx - w0 * rz)
+    uzz = v2 + (w0 * ry - w1 * rx)
+    if ramp > 0.0:
+        chi, cgx, cgy, cgz = window
+        cbx, cby, cbz = carve_potential(r, motion, (rots[pi, 2], rots[pi, 5], rots[pi, 8]), blend, side, drop)
+        return (chi * (wt * uxx + dw * (gy * cbz - gz * cby)) + wt * (cgy * cbz - cgz * cby),
+                chi * (wt * uyy + dw * (gz * cbx - gx * cbz)) + wt * (cgz * cbx - cgx * cbz),
+                chi * (wt * uzz + dw * (gx * cby - gy * cbx)) + wt * (cgx * cby - cgy * cbx))
+    bbx, bby, bbz = b
+    return (wt * uxx + dw * (gy * bbz - gz * bby), wt * uyy + dw * (gz * bbx - gx * bbz),
+            wt * uzz + dw * (gx * bby - gy * bbx))
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _lever_coefficient(kappa2, delta2, rho, motion):
+    """``4 k^2 / (U^2 D)`` with ``U = |v| + |w| rho`` (the lever band's ``clev``; 0 for the paper band or no motion);
+    ``motion`` is ``(v0, v1, v2, w0, w1, w2)``."""
+    v0, v1, v2, w0, w1, w2 = motion
     if kappa2 == 0.0:
         return 0.0
     speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2) + np.sqrt(w0 * w0 + w1 * w1 + w2 * w2) * rho
@@ -356,18 +366,39 @@ def _lever_coefficient(kappa2, delta2, rho, v0, v1, v2, w0, w1, w2):
     return 4.0 * kappa2 / (speed * speed * delta2)
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _grid_scalars(tool):
+    """The scalars of a :class:`~curlsculpt.core.tool.tool_arrays.ToolShape` that :func:`_field_point` reads
+    (its ``grid``): ``(radius, origin, 1 / spacing, nx, ny, nz)``, origin a tuple of 3."""
+    nx, ny, nz = tool.coeffs.shape
+    origin = tool.origin
+    return tool.params[0], (origin[0], origin[1], origin[2]), 1.0 / tool.spacing, nx, ny, nz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _carve_scalars(carve):
+    """The carve window (4,) array as the tuple :func:`_field_point` reads."""
+    return carve[0], carve[1], carve[2], carve[3]
+
+
 @nb.njit(**NUMBA_FLAGS)
-def field_many(points, c, rot, v, w, R, falloff, kappa2, delta2, rho, kind, params, coeffs, origin, spacing, carve):
-    """The field at many points for one pose (rot: (9,) row-major)."""
+def field_many(points, c, rot, v, w, tool, field):
+    """The field at many points for one pose (rot: (9,) row-major); ``tool`` a ``ToolShape``, ``field`` a
+    :class:`~curlsculpt.core.flow.field_arrays.FieldParams`."""
     out = np.zeros_like(points)
-    clev = _lever_coefficient(kappa2, delta2, rho, v[0], v[1], v[2], w[0], w[1], w[2])
+    R = field.R
+    motion = (v[0], v[1], v[2], w[0], w[1], w[2])
+    clev = _lever_coefficient(field.kappa2, field.delta2, field.rho, motion)
     centres = c.reshape(1, 3)
     rots = rot.reshape(1, 9)
-    nx, ny, nz = coeffs.shape
+    band = (R, 1.0 / R, field.falloff, clev, field.delta2)
+    grid = _grid_scalars(tool)
+    carve = _carve_scalars(field.carve)
+    coeffs = tool.coeffs
+    kind = tool.kind
     for i in range(points.shape[0]):
-        kx, ky, kz = _field_point(points[i, 0], points[i, 1], points[i, 2], centres, rots, 0,
-                                  v[0], v[1], v[2], w[0], w[1], w[2], R, 1.0 / R, falloff, clev, delta2,
-                                  kind, params, coeffs, origin, 1.0 / spacing, nx, ny, nz, carve)
+        kx, ky, kz = _field_point((points[i, 0], points[i, 1], points[i, 2]), 0, centres, rots, coeffs,
+                                  motion, band, kind, grid, carve)
         out[i, 0] = kx
         out[i, 1] = ky
         out[i, 2] = kz

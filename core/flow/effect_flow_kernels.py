@@ -4,8 +4,9 @@ Public so that the effect stroke's kernels (:mod:`curlsculpt.core.sculpt.effect_
 :func:`flow_row`.
 
 Effect kinds are the integers :data:`ROTATE`, :data:`TWIST`, :data:`BEND`; an effect is passed as
-its unit axis ``(ax, ay, az)``, pivot ``(ox, oy, oz)``, kind, window ``lo``, ``hi``, ``ramp``
-(``-inf`` / ``inf`` for no limit) and ``kt``, the rate times the time.
+one :class:`~curlsculpt.core.flow.field_arrays.EffectParams`: its unit axis ``(ax, ay, az)``, pivot
+``(ox, oy, oz)``, kind, window ``lo``, ``hi``, ``ramp`` (``-inf`` / ``inf`` for no limit) and ``kt``,
+the rate times the time.
 """
 from __future__ import annotations
 
@@ -92,8 +93,8 @@ def sincos(x):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, reduced_only):
-    """V[j] = the flow of R[i] over the time in ``kt``; returns (the angle, the speed factor).
+def _turn(R, i, V, j, effect, reduced_only):
+    """V[j] = the flow of R[i] over the time in ``effect.kt``; returns (the angle, the speed factor).
 
     Rodrigues about the axis a: the offset's part q across the axis turns
     to c q + s (a x q), the axial part stays; a point the field does not
@@ -101,6 +102,7 @@ def _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, reduced_on
     (a literal True: the angle must be under ``_SINCOS_REDUCED_MAX``), so
     that a loop of it vectorises.
     """
+    ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt = effect
     px = R[i, 0]
     py = R[i, 1]
     pz = R[i, 2]
@@ -125,22 +127,23 @@ def _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, reduced_on
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def flow_row(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
-    """V[j] = the flow of R[i] over the time in ``kt``; returns whether the point moves at all (w != 0)."""
-    return _turn(R, i, V, j, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, False)[1] != 0.0
+def flow_row(R, i, V, j, effect):
+    """V[j] = the flow of R[i] (``effect`` an :class:`~curlsculpt.core.flow.field_arrays.EffectParams`);
+    returns whether the point moves at all (w != 0)."""
+    return _turn(R, i, V, j, effect, False)[1] != 0.0
 
 
 @nb.njit(**NUMBA_FLAGS)
-def flow_points(P, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
+def flow_points(P, effect):
     """The flow (k, 3) of points ``P`` (k, 3)."""
     out = np.empty_like(P)
     for i in range(P.shape[0]):
-        flow_row(P, i, out, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+        flow_row(P, i, out, i, effect)
     return out
 
 
 @nb.njit(**NUMBA_FLAGS)
-def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
+def flow_rows(R, V, n, moving, effect):
     """V[:n] = the flow of R[:n]; ``moving[:n]`` = 1 where the field turns the vertex; returns their count.
 
     The same values as :func:`flow_row` row by row, in a loop without
@@ -153,20 +156,20 @@ def flow_rows(R, V, n, moving, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
     count = 0
     far = False
     for i in range(n):
-        theta, factor = _turn(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt, True)
+        theta, factor = _turn(R, i, V, i, effect, True)
         far |= not abs(theta) < _SINCOS_REDUCED_MAX
         turns = factor != 0.0
         moving[i] = turns
         count += turns
     if far:
         for i in range(n):
-            flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+            flow_row(R, i, V, i, effect)
     return count
 
 
 @nb.njit(**NUMBA_FLAGS)
-def flow_index(R, V, index, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt):
+def flow_index(R, V, index, effect):
     """V[index] = the flow of R[index] (``index`` (k,) int64)."""
     for k in range(index.shape[0]):
         i = index[k]
-        flow_row(R, i, V, i, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)
+        flow_row(R, i, V, i, effect)

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from curlsculpt.core.flow import effect_flow_kernels
+from curlsculpt.core.flow.field_arrays import EffectParams
 from curlsculpt.core.geometry.mesh import as_vertices
 
 EFFECTS = ("twist", "bend", "rotate")
@@ -144,10 +145,10 @@ class Effect:
             f = -0.25 * (r * r).sum(axis=1) ** 2
         return (self.rate * self.window(s) * f)[:, None] * a
 
-    def kernel_args(self, t: float) -> tuple:
+    def kernel_args(self, t: float) -> EffectParams:
         """The effect as :mod:`curlsculpt.core.flow.effect_flow_kernels` takes it, over time ``t``."""
-        return (*self.axis, *self.pivot, _KIND_CODES[self.kind], float(self.lo), float(self.hi),
-                float(self.ramp), float(t) * float(self.rate))
+        return EffectParams(*self.axis, *self.pivot, _KIND_CODES[self.kind], float(self.lo), float(self.hi),
+                            float(self.ramp), float(t) * float(self.rate))
 
     def flow(self, points, t: float) -> np.ndarray:
         """Where the field carries ``points`` (k, 3) in time ``t``: exact, in closed form.
@@ -159,7 +160,7 @@ class Effect:
         x = as_vertices(points, "points")
         if not np.isfinite(t):
             raise ValueError(f"t must be a finite time, got {t!r}")
-        return effect_flow_kernels.flow_points(np.ascontiguousarray(x), *self.kernel_args(t))
+        return effect_flow_kernels.flow_points(np.ascontiguousarray(x), self.kernel_args(t))
 
 
 #: Axis choices of :func:`effect_for`: ``auto`` is the longest side of the

@@ -13,9 +13,11 @@ import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.flow import _advect_kernels, _field_kernels
+from curlsculpt.core.flow.field_arrays import FieldParams, FrameArrays, PathBatch
 from curlsculpt.core.flow.fields import (CarveWindow, LeverBand, carve_kernel_args, falloff_code, lever_kernel_args,
                                          tool_field)
 from curlsculpt.core.flow.motion import FramePlan, Recording
+from curlsculpt.core.tool.tool_arrays import ToolShape
 
 
 class _ThreadChoice:
@@ -93,22 +95,34 @@ def advect_reference(points, plan: FramePlan, sdf, R: float, falloff: str = "pap
     return x
 
 
+def field_params(sdf, R: float, falloff: str = "paper", lever: LeverBand | None = None,
+                 carve: CarveWindow | None = None) -> FieldParams:
+    """The field kernels' bundle of the band and mode (checks ``falloff``, ``lever`` and ``carve``)."""
+    kappa2, delta2 = lever_kernel_args(lever, R)
+    return FieldParams(float(R), falloff_code(falloff), kappa2, delta2, float(sdf.bounding_radius),
+                       carve_kernel_args(carve))
+
+
 def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str = "paper",
           lever: LeverBand | None = None, carve: CarveWindow | None = None) -> np.ndarray:
     """The numba field at world points for one pose; same maths as ``fields.tool_field``."""
-    kind, params, coeffs, origin, spacing = sdf.kernel_args()
     rot = np.ascontiguousarray(rotation, dtype=np.float64).reshape(9)
     return _field_kernels.field_many(np.ascontiguousarray(points, dtype=np.float64),
-                                    np.asarray(centre, np.float64), rot,
-                                    np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
-                                    float(R), falloff_code(falloff), *lever_kernel_args(lever, R),
-                                    float(sdf.bounding_radius), kind, params, coeffs, origin, spacing,
-                                    carve_kernel_args(carve))
+                                     np.asarray(centre, np.float64), rot,
+                                     np.asarray(velocity, np.float64), np.asarray(omega, np.float64),
+                                     sdf.kernel_args(), field_params(sdf, R, falloff, lever, carve))
+
+
+def advect_batch(batch: PathBatch, first: int, stop: int, frames: FrameArrays, tool: ToolShape,
+                 field: FieldParams, parallel: bool) -> None:
+    """The path-line kernel itself, on one thread or numba's threads: advect ``batch`` in place through
+    frames ``first..stop-1`` (no checks; :func:`advect_recorded` is the checked entry point)."""
+    kernel = _advect_kernels.advect_frames if parallel else _advect_kernels.advect_frames_serial
+    kernel(batch, first, stop, frames, tool, field)
 
 
 def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording, first: int,
-                    stop: int, sdf, R: float, falloff: str = "paper", return_work: bool = False,
-                    lever: LeverBand | None = None, carve: CarveWindow | None = None):
+                    stop: int, sdf, field: FieldParams, return_work: bool = False):
     """Advect ``points[index]`` in place through recorded frames ``first..stop-1``.
 
     This one fused kernel serves both the live frame (one frame, the
@@ -122,10 +136,8 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
     ----------
     points : (n, 3) float64, C-contiguous, modified in place
     index : (k,) int64, rows of ``points`` to advect
-    lever : LeverBand, optional: the band widens with the lever (``fields.LeverBand``);
-        None is the paper's band of one thickness R
-    carve : CarveWindow, optional: carve mode, the field windowed to the tool's leading side
-        (``fields.CarveWindow``); None is the paper's field
+    sdf : SphereSDF or SignedDistanceGrid, the tool
+    field : FieldParams, the band and mode (:func:`field_params`: R, falloff, the lever band, carve mode)
 
     Returns
     -------
@@ -134,10 +146,10 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         (a point outside a frame's bounding sphere skips that frame and
         does not count)
     """
-    kind, params, coeffs, origin, spacing = sdf.kernel_args()
-    kappa2, delta2 = lever_kernel_args(lever, R)
-    carve_args = carve_kernel_args(carve)
-    off, sub, v, w, b, c, r = recording.arrays()
+    if not isinstance(field, FieldParams):
+        raise TypeError(f"field must be a FieldParams (integrate.field_params), got {type(field).__name__}")
+    frames = recording.arrays()
+    sub = frames.substeps
     index = np.ascontiguousarray(index, dtype=np.int64)
     first, stop = int(first), int(stop)
     changed = np.zeros(len(index), dtype=np.bool_)
@@ -152,17 +164,14 @@ def advect_recorded(points: np.ndarray, index: np.ndarray, recording: Recording,
         # keeps a long recording's replay from testing every frame).
         # Later frames are still tested point by point, since the points
         # move.  The reached substeps bound the work.
-        reached, first = _advect_kernels.reached_frames(points, index, sub, b, first, stop)
+        reached, first = _advect_kernels.reached_frames(points, index, sub, frames.bound, first, stop)
         if first >= stop:
             return (changed, 0) if return_work else changed
         work = len(index) * int(reached)
     choice = _CHOICES[stop - first == 1] if work >= constants.PARALLEL_MIN_WORK else None
     parallel = choice is not None and choice.parallel()
-    kernel = _advect_kernels.advect_frames if parallel else _advect_kernels.advect_frames_serial
     t0 = time.perf_counter()
-    kernel(points, index, first, stop, off, sub, v, w, b, c, r, float(R),
-           falloff_code(falloff), kappa2, delta2, float(sdf.bounding_radius), kind, params, coeffs, origin, spacing,
-           changed, done, carve_args)
+    advect_batch(PathBatch(points, index, changed, done), first, stop, frames, sdf.kernel_args(), field, parallel)
     if choice is not None:
         choice.note(parallel, time.perf_counter() - t0, work)
     return (changed, int(done.sum())) if return_work else changed
@@ -174,5 +183,6 @@ def advect(points, plan: FramePlan, sdf, R: float, falloff: str = "paper",
     rec = Recording()
     rec.append(plan)
     out = np.array(points, dtype=np.float64, order="C")
-    advect_recorded(out, np.arange(len(out), dtype=np.int64), rec, 0, 1, sdf, R, falloff, lever=lever, carve=carve)
+    advect_recorded(out, np.arange(len(out), dtype=np.int64), rec, 0, 1, sdf,
+                    field_params(sdf, R, falloff, lever, carve))
     return out

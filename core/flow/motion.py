@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from curlsculpt.core import constants
+from curlsculpt.core.flow.field_arrays import FrameArrays
 
 
 def rotation_matrix(axis, angle: float) -> np.ndarray:
@@ -204,11 +205,11 @@ class Recording:
             self.n_poses = int(self._off[max(n_frames, 0)])
             self.n_frames = max(n_frames, 0)
 
-    def arrays(self):
-        """The packed arrays (views) in the order the kernels take them."""
+    def arrays(self) -> FrameArrays:
+        """The packed arrays (views), as the kernels take them."""
         f, p = self.n_frames, self.n_poses
-        return (self._off[:f], self._sub[:f], self._v[:f], self._w[:f], self._b[:f],
-                self._c[:p], self._r[:p])
+        return FrameArrays(self._off[:f], self._sub[:f], self._v[:f], self._w[:f], self._b[:f],
+                           self._c[:p], self._r[:p])
 
     def plan(self, k: int) -> FramePlan:
         """Frame ``k`` as a :class:`FramePlan`."""

@@ -11,6 +11,7 @@ import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.flow.effect_flow_kernels import flow_row
+from curlsculpt.core.flow.field_arrays import EffectParams
 from curlsculpt.core.geometry._kernels import _face_volume
 from curlsculpt.core.sculpt._kernels import _edge_faces
 from curlsculpt.core.sculpt._remesh_kernels import _LEPP_MAX, _bisect_terminal, _walk_to_terminal
@@ -97,7 +98,7 @@ def split_stretched(mesh, nv, nf, moving, split2, ratio2, ax, ay, az, ox, oy, oz
             nv += 1
             for q in range(3):
                 Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
-            moving[m] = 1 if flow_row(Rr, m, V, m, ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt) else 0
+            moving[m] = 1 if flow_row(Rr, m, V, m, EffectParams(ax, ay, az, ox, oy, oz, kind, lo, hi, ramp, kt)) else 0
             c1, c2 = _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf)
             g1 = nf
             g2 = nf + 1

@@ -139,7 +139,7 @@ class EffectStroke:
         self.t += float(dt)
         mesh = self._mesh
         args = self.effect.kernel_args(self.t)
-        moving = effect_flow_kernels.flow_rows(mesh._R, mesh._V, len(mesh.vertices), self._moving, *args)
+        moving = effect_flow_kernels.flow_rows(mesh._R, mesh._V, len(mesh.vertices), self._moving, args)
         if self.split_length is None or dt == 0 or moving == 0:
             return 0
         if len(mesh.faces) >= self.max_triangles:
@@ -191,5 +191,5 @@ class EffectStroke:
         merged, count = mesh.collapse_around(seeds, short, _NO_TOOL, 0.0, fine, fine,
                                              max_normal_turn_deg=self.coarsen_turn_deg)
         if count:
-            effect_flow_kernels.flow_index(mesh._R, mesh._V, merged, *args)
+            effect_flow_kernels.flow_index(mesh._R, mesh._V, merged, args)
             self.collapses += count

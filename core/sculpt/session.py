@@ -15,7 +15,7 @@ import numpy as np
 
 from curlsculpt.core import constants
 from curlsculpt.core.flow.fields import CarveWindow, LeverBand, carve_drop, lever_kernel_args
-from curlsculpt.core.flow.integrate import advect_recorded
+from curlsculpt.core.flow.integrate import advect_recorded, field_params
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
@@ -541,9 +541,9 @@ class SculptSession:
         index = self.culler.cull(self.vertices, b, self.mesh.renumbered)
         t2 = time.perf_counter()
         add("cull", 1e3 * (t2 - t1))
-        changed, advect_work = advect_recorded(self.vertices, index, rec, k, k + 1,
-                                               tool, self.R, self.falloff, return_work=True, lever=self.lever,
-                                               carve=self.carves[t])
+        changed, advect_work = advect_recorded(self.vertices, index, rec, k, k + 1, tool,
+                                               field_params(tool, self.R, self.falloff, self.lever, self.carves[t]),
+                                               return_work=True)
         add("advect", 1e3 * (time.perf_counter() - t2))
         sums["advect_work"] += advect_work
         sums["advected"] += len(index)
@@ -943,10 +943,12 @@ class SculptSession:
         index = np.arange(len(pts), dtype=np.int64)
         if len(self.tools) == 1:
             rec = self.recordings[0]
-            return advect_recorded(pts, index, rec, 0, rec.n_frames, self.tools[0], self.R, self.falloff,
-                                   return_work=True, lever=self.lever, carve=self.carves[0])[1]
+            return advect_recorded(pts, index, rec, 0, rec.n_frames, self.tools[0],
+                                   field_params(self.tools[0], self.R, self.falloff, self.lever, self.carves[0]),
+                                   return_work=True)[1]
         work = 0
         for t, first, stop in self._runs:
-            work += advect_recorded(pts, index, self.recordings[t], first, stop, self.tools[t], self.R,
-                                    self.falloff, return_work=True, lever=self.lever, carve=self.carves[t])[1]
+            work += advect_recorded(pts, index, self.recordings[t], first, stop, self.tools[t],
+                                    field_params(self.tools[t], self.R, self.falloff, self.lever, self.carves[t]),
+                                    return_work=True)[1]
         return work

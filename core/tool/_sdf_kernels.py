@@ -123,6 +123,14 @@ def _seg_d2(px, py, pz, ax, ay, az, bx, by, bz):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _corner_dots(q, ab, ac):
+    """``(ab . q, ac . q, |q|^2)`` for the offset ``q`` of the point from a corner (tuples of 3)."""
+    qx, qy, qz = q
+    return (ab[0] * qx + ab[1] * qy + ab[2] * qz, ac[0] * qx + ac[1] * qy + ac[2] * qz,
+            qx * qx + qy * qy + qz * qz)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _tri_d2(px, py, pz, tri, t):
     """Squared distance from p to triangle t (Ericson's closest-point regions)."""
     ax, ay, az = tri[t, 0, 0], tri[t, 0, 1], tri[t, 0, 2]
@@ -130,24 +138,20 @@ def _tri_d2(px, py, pz, tri, t):
     cx, cy, cz = tri[t, 2, 0], tri[t, 2, 1], tri[t, 2, 2]
     abx, aby, abz = bx - ax, by - ay, bz - az
     acx, acy, acz = cx - ax, cy - ay, cz - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
+    ab = (abx, aby, abz)
+    ac = (acx, acy, acz)
+    d1, d2, pa2 = _corner_dots((px - ax, py - ay, pz - az), ab, ac)
     if d1 <= 0.0 and d2 <= 0.0:
-        return apx * apx + apy * apy + apz * apz
-    bpx, bpy, bpz = px - bx, py - by, pz - bz
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
+        return pa2
+    d3, d4, pb2 = _corner_dots((px - bx, py - by, pz - bz), ab, ac)
     if d3 >= 0.0 and d4 <= d3:
-        return bpx * bpx + bpy * bpy + bpz * bpz
+        return pb2
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         return _seg_d2(px, py, pz, ax, ay, az, bx, by, bz)
-    cpx, cpy, cpz = px - cx, py - cy, pz - cz
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
+    d5, d6, pc2 = _corner_dots((px - cx, py - cy, pz - cz), ab, ac)
     if d6 >= 0.0 and d5 <= d6:
-        return cpx * cpx + cpy * cpy + cpz * cpz
+        return pc2
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
         return _seg_d2(px, py, pz, ax, ay, az, cx, cy, cz)
@@ -194,12 +198,16 @@ def _prune_limit(best, tol):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _nearest_d2(px, py, pz, best, best_t, tol, b, child, start, count, tri, st, sd):
-    """Closest-first descent from the upper bound ``best`` (squared, reached by ``best_t``).
+def _nearest_d2(p, best, best_t, tol, bvh, st, sd):
+    """Closest-first descent from the upper bound ``best`` (squared, reached by ``best_t``) for the point
+    ``p`` (a tuple of 3) in ``bvh`` (a :class:`~curlsculpt.core.tool.tool_arrays.TriangleBvh`); ``st``,
+    ``sd`` (128,) are the stack's scratch.
 
     Prunes what cannot be nearer than sqrt(best) - tol, so the result is
     within ``tol`` of the true distance (exact to rounding for tol = 0).
     """
+    px, py, pz = p
+    b, child, start, count, tri = bvh
     lim = _prune_limit(best, tol)
     bd = _node_d2(px, py, pz, b, 0, lim)
     top = 0
@@ -221,28 +229,23 @@ def _nearest_d2(px, py, pz, best, best_t, tol, b, child, start, count, tri, st, 
             continue
         b0 = _node_d2(px, py, pz, b, c, lim)
         b1 = _node_d2(px, py, pz, b, c + 1, lim)
-        if b0 <= b1:  # push the farther child first: the nearer is popped next
-            if b1 < lim:
-                st[top], sd[top] = c + 1, b1
-                top += 1
-            if b0 < lim:
-                st[top], sd[top] = c, b0
-                top += 1
-        else:
-            if b0 < lim:
-                st[top], sd[top] = c, b0
-                top += 1
-            if b1 < lim:
-                st[top], sd[top] = c + 1, b1
-                top += 1
+        # push the farther child first: the nearer is popped next
+        near, dn, far, df = (c, b0, c + 1, b1) if b0 <= b1 else (c + 1, b1, c, b0)
+        if df < lim:
+            st[top], sd[top] = far, df
+            top += 1
+        if dn < lim:
+            st[top], sd[top] = near, dn
+            top += 1
     return best, best_t
 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
-def _grid_unsigned_distance(origin, h, cap, tol, exact_below, b, child, start, count, tri, out):
-    """out[i, j, k] = min(cap, unsigned distance of node origin + h (i, j, k)),
-    exact to rounding where the distance may be below ``exact_below``, within
+def _grid_unsigned_distance(origin, h, cap, tol, exact_below, bvh, out):
+    """out[i, j, k] = min(cap, unsigned distance of node origin + h (i, j, k)) to the triangles of ``bvh``
+    (a ``TriangleBvh``), exact to rounding where the distance may be below ``exact_below``, within
     ``tol`` elsewhere."""
+    tri = bvh.tri
     nx, ny, nz = out.shape
     far = cap + tol + SDF_FAR_SKIP_CELLS * h
     far2 = far * far
@@ -262,10 +265,10 @@ def _grid_unsigned_distance(origin, h, cap, tol, exact_below, b, child, start, c
             best = far2
             if hint >= 0:
                 best = min(best, _tri_d2(px, py, pz, tri, hint))
-            best, hint = _nearest_d2(px, py, pz, best, hint, tol, b, child, start, count, tri, st, sd)
+            best, hint = _nearest_d2((px, py, pz), best, hint, tol, bvh, st, sd)
             d = np.sqrt(best)
             if d - tol < exact_below:
-                best, hint = _nearest_d2(px, py, pz, best, hint, 0.0, b, child, start, count, tri, st, sd)
+                best, hint = _nearest_d2((px, py, pz), best, hint, 0.0, bvh, st, sd)
                 d = np.sqrt(best)
             if d < cap:
                 out[i, j, k] = d

@@ -28,7 +28,7 @@ from curlsculpt.core.constants import SDF_BVH_LEAF_SIZE, SDF_EXACT_CELLS, SDF_SI
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.mesh import MeshError, as_faces, as_vertices, closed_manifold_problems
 from curlsculpt.core.tool._sdf_kernels import _bvh_bounds, _bvh_build, _grid_unsigned_distance
-from curlsculpt.core.tool.tool_arrays import ToolAtPose
+from curlsculpt.core.tool.tool_arrays import ToolAtPose, ToolShape, TriangleBvh
 
 
 class SphereSDF:
@@ -51,26 +51,17 @@ class SphereSDF:
         self.max_band = np.inf
         self.spacing = radius / 16.0  # feature size used for detail refinement
         # Built once: the kernels read them every frame.
-        self._args = (self.kind, np.array([radius]), np.zeros((1, 1, 1)), np.zeros(3), 1.0)
+        self._args = ToolShape(self.kind, np.array([radius]), np.zeros((1, 1, 1)), np.zeros(3), 1.0)
 
     def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Distance and gradient at local points.
-
-        Parameters
-        ----------
-        points : (n, 3) float64, tool frame
-
-        Returns
-        -------
-        d : (n,) float64
-        grad : (n, 3) float64, unit length (zero at the centre)
-        """
+        """Distance ``d`` (n,) float64 and its gradient ``grad`` (n, 3) float64, unit length (zero at the
+        centre), at ``points`` (n, 3) float64 in the tool frame."""
         r = np.linalg.norm(points, axis=1)
         safe = np.where(r > 0, r, 1.0)
         grad = np.where((r > 0)[:, None], points / safe[:, None], 0.0)
         return r - self.radius, grad
 
-    def kernel_args(self):
+    def kernel_args(self) -> ToolShape:
         return self._args
 
     def __repr__(self) -> str:
@@ -212,8 +203,8 @@ class SignedDistanceGrid:
         grad[inside] = g / self.spacing
         return d, grad
 
-    def kernel_args(self):
-        return self.kind, np.zeros(1), self.coeffs, self.origin, self.spacing
+    def kernel_args(self) -> ToolShape:
+        return ToolShape(self.kind, np.zeros(1), self.coeffs, self.origin, self.spacing)
 
     # -- persistence -------------------------------------------------------------
     def to_npz(self, path: str | os.PathLike) -> None:
@@ -285,7 +276,7 @@ def _sample_band_distance(vertices, faces, origin, h, shape, cap, stats=None):
     bounds = _bvh_bounds(tri, start, count)
     unsigned = np.empty(shape)
     _grid_unsigned_distance(origin, h, cap, SDF_TOL_CELLS * h, SDF_EXACT_CELLS * h,
-                            bounds, child, start, count, tri, unsigned)
+                            TriangleBvh(bounds, child, start, count, tri), unsigned)
 
     values = np.empty(shape)
     near = unsigned <= SDF_SIGN_SAFE_CELLS * h
