@@ -205,7 +205,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
 
     The rest are tuples of scalars, built by the callers once a frame or a call (:func:`_grid_scalars`):
     ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``, ``band`` its ``(R, 1 / R, falloff, clev,
-    delta2)``, ``grid`` the tool's ``(radius, origin, 1 / spacing, nx, ny, nz)`` (origin a tuple of 3),
+    delta2)``, ``grid`` the tool's ``(radius, ox, oy, oz, 1 / spacing)`` (its grid's origin and spacing),
     ``carve`` the window ``(ramp, side, drop, blend)``; the arrays are the poses (``centres`` (p, 3),
     ``rots`` (p, 9)) and the tool's B-spline ``coeffs``.
 
@@ -229,7 +229,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     px, py, pz = p
     v0, v1, v2, w0, w1, w2 = motion
     R, inv_r, falloff, clev, delta2 = band
-    radius, origin, inv_sp, nx, ny, nz = grid
+    radius, ox, oy, oz, inv_sp = grid
     ramp, side, drop, blend = carve
     kx = 0.0
     ky = 0.0
@@ -266,7 +266,8 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
         lx = q0 * rx + q3 * ry + q6 * rz  # local = Q^T r
         ly = q1 * rx + q4 * ry + q7 * rz
         lz = q2 * rx + q5 * ry + q8 * rz
-        inside, ix, iy, iz, tx, ty, tz = grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
+        nx, ny, nz = coeffs.shape
+        inside, ix, iy, iz, tx, ty, tz = grid_cell(lx, ly, lz, (ox, oy, oz), inv_sp, nx, ny, nz)
         if not inside:
             valid = False
         else:
@@ -369,10 +370,10 @@ def _lever_coefficient(kappa2, delta2, rho, motion):
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _grid_scalars(tool):
     """The scalars of a :class:`~curlsculpt.core.tool.tool_arrays.ToolShape` that :func:`_field_point` reads
-    (its ``grid``): ``(radius, origin, 1 / spacing, nx, ny, nz)``, origin a tuple of 3."""
-    nx, ny, nz = tool.coeffs.shape
+    (its ``grid``): ``(radius, ox, oy, oz, 1 / spacing)``, the grid's origin ``(ox, oy, oz)``.  Flat: numba's
+    array analysis (in ``prange``) flattens nested tuples and then fails to match their elements."""
     origin = tool.origin
-    return tool.params[0], (origin[0], origin[1], origin[2]), 1.0 / tool.spacing, nx, ny, nz
+    return tool.params[0], origin[0], origin[1], origin[2], 1.0 / tool.spacing
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
