@@ -735,17 +735,7 @@ class Viewport:
         return self._tool_visible
 
     def set_tool_visible(self, on: bool) -> None:
-        """Hide or show the tool actor, and its band with it.
-
-        Parameters
-        ----------
-        on : bool
-
-        Raises
-        ------
-        TypeError
-            If ``on`` is not a bool.
-        """
+        """Show the tool actor, and its band with it, when ``on`` (a bool, else TypeError); hide them otherwise."""
         self._tool_visible = _check_flag(on, "set_tool_visible(on)")
         if self.tool_actor is not None:
             self.tool_actor.SetVisibility(self._tool_visible)
