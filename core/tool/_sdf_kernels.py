@@ -1,132 +1,12 @@
-"""numba kernels of :mod:`curlsculpt.core.tool.sdf`: the tool's distance (cubic B-spline grid or sphere)
-at points, and the BVH that samples a mesh's distance onto the grid.  Private: they check nothing.
+"""numba kernels of :mod:`curlsculpt.core.tool.sdf`: the BVH that samples a mesh's distance onto the
+tool's grid.  Private: they check nothing.  The distance at points is :mod:`curlsculpt.core.tool.distance_kernels`.
 """
 from __future__ import annotations
-
-from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_PARALLEL_FLAGS, SDF_FAR_SKIP_CELLS
-
-
-class ToolAtPose(NamedTuple):
-    """A tool's distance and its pose, passed to the kernels as one argument."""
-
-    centre: np.ndarray      # (3,) float64, tool position
-    rot: np.ndarray         # (9,) float64, rotation matrix, row-major (local -> world)
-    kind: int               # constants.TOOL_SPHERE or TOOL_GRID
-    params: np.ndarray      # (p,) float64, the sphere's radius (kind sphere)
-    coeffs: np.ndarray      # (nx, ny, nz) float64, B-spline coefficients (kind grid)
-    origin: np.ndarray      # (3,) float64, grid origin in the tool's frame
-    spacing: float          # grid spacing
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _bspline_weights6(t):
-    """Six times the cubic B-spline weights (4,) at fraction t of a cell (the polynomials, not divided)."""
-    s_ = 1.0 - t
-    t2 = t * t
-    t3 = t2 * t
-    return s_ * s_ * s_, 3.0 * t3 - 6.0 * t2 + 4.0, -3.0 * t3 + 3.0 * t2 + 3.0 * t + 1.0, t3
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _bspline_weights(t):
-    """Cubic B-spline weights (4,) at fraction t of a cell."""
-    a, b, c, d = _bspline_weights6(t)
-    return a / 6.0, b / 6.0, c / 6.0, d / 6.0
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _bspline_slopes(t):
-    """Derivatives (4,) of :func:`_bspline_weights` with respect to t."""
-    s_ = 1.0 - t
-    t2 = t * t
-    return (-0.5 * s_ * s_, 0.5 * (3.0 * t2 - 4.0 * t), 0.5 * (-3.0 * t2 + 2.0 * t + 1.0), 0.5 * t2)
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz):
-    """Cell of a tool-frame point in a B-spline grid of shape (nx, ny, nz).
-
-    Returns (inside, ix, iy, iz, tx, ty, tz): the cell's lower corner and
-    the fractions within it; ``inside`` is False where the 4x4x4 support
-    would leave the grid.
-    """
-    ux = (lx - origin[0]) * inv_sp
-    uy = (ly - origin[1]) * inv_sp
-    uz = (lz - origin[2]) * inv_sp
-    ix = int(np.floor(ux))
-    iy = int(np.floor(uy))
-    iz = int(np.floor(uz))
-    inside = not (ix < 1 or iy < 1 or iz < 1 or ix > nx - 3 or iy > ny - 3 or iz > nz - 3)
-    return inside, ix, iy, iz, ux - ix, uy - iy, uz - iz
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _tool_distance(px, py, pz, centre, rot, kind, params, coeffs, origin, inv_sp):
-    """Tool signed distance at one world point (see :func:`tool_distance_many`)."""
-    rx = px - centre[0]
-    ry = py - centre[1]
-    rz = pz - centre[2]
-    if kind == 0:
-        return np.sqrt(rx * rx + ry * ry + rz * rz) - params[0]
-    nx, ny, nz = coeffs.shape
-    lx = rot[0] * rx + rot[3] * ry + rot[6] * rz
-    ly = rot[1] * rx + rot[4] * ry + rot[7] * rz
-    lz = rot[2] * rx + rot[5] * ry + rot[8] * rz
-    inside, ix, iy, iz, tx, ty, tz = _grid_cell(lx, ly, lz, origin, inv_sp, nx, ny, nz)
-    if not inside:
-        return np.inf
-    d = 0.0
-    wx = _bspline_weights(tx)
-    wy = _bspline_weights(ty)
-    wz = _bspline_weights(tz)
-    for a in range(4):
-        for b in range(4):
-            s0 = 0.0
-            for c in range(4):
-                s0 += coeffs[ix - 1 + a, iy - 1 + b, iz - 1 + c] * wz[c]
-            d += wx[a] * wy[b] * s0
-    return d
-
-
-@nb.njit(**NUMBA_FLAGS)
-def points_within_tool(points, index, limit, centre, rot, kind, params, coeffs, origin, spacing):
-    """Those of ``index`` (k,) whose point has tool distance below ``limit`` at one pose."""
-    out = np.empty(index.shape[0], np.int64)
-    inv_sp = 1.0 / spacing
-    m = 0
-    for k in range(index.shape[0]):
-        i = index[k]
-        if _tool_distance(points[i, 0], points[i, 1], points[i, 2], centre, rot, kind, params, coeffs,
-                          origin, inv_sp) < limit:
-            out[m] = i
-            m += 1
-    return out[:m]
-
-
-@nb.njit(**NUMBA_FLAGS)
-def points_inside_tool(points, index, centre, rot, kind, params, coeffs, origin, spacing):
-    """Those of ``index`` (k,) whose point lies inside the tool (d < 0) at one pose."""
-    return points_within_tool(points, index, 0.0, centre, rot, kind, params, coeffs, origin, spacing)
-
-
-@nb.njit(**NUMBA_FLAGS)
-def tool_distance_many(points, centre, rot, kind, params, coeffs, origin, spacing):
-    """Tool signed distance (k,) at world ``points`` (k, 3) for one pose.
-
-    ``rot`` (9,) is the row-major tool rotation; the same spline as
-    :func:`_field_point` (+inf where its support leaves the grid).
-    """
-    out = np.empty(points.shape[0])
-    inv_sp = 1.0 / spacing
-    for p in range(points.shape[0]):
-        out[p] = _tool_distance(points[p, 0], points[p, 1], points[p, 2], centre, rot, kind, params,
-                                coeffs, origin, inv_sp)
-    return out
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -243,6 +123,14 @@ def _seg_d2(px, py, pz, ax, ay, az, bx, by, bz):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
+def _corner_dots(q, ab, ac):
+    """``(ab . q, ac . q, |q|^2)`` for the offset ``q`` of the point from a corner (tuples of 3)."""
+    qx, qy, qz = q
+    return (ab[0] * qx + ab[1] * qy + ab[2] * qz, ac[0] * qx + ac[1] * qy + ac[2] * qz,
+            qx * qx + qy * qy + qz * qz)
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
 def _tri_d2(px, py, pz, tri, t):
     """Squared distance from p to triangle t (Ericson's closest-point regions)."""
     ax, ay, az = tri[t, 0, 0], tri[t, 0, 1], tri[t, 0, 2]
@@ -250,24 +138,20 @@ def _tri_d2(px, py, pz, tri, t):
     cx, cy, cz = tri[t, 2, 0], tri[t, 2, 1], tri[t, 2, 2]
     abx, aby, abz = bx - ax, by - ay, bz - az
     acx, acy, acz = cx - ax, cy - ay, cz - az
-    apx, apy, apz = px - ax, py - ay, pz - az
-    d1 = abx * apx + aby * apy + abz * apz
-    d2 = acx * apx + acy * apy + acz * apz
+    ab = (abx, aby, abz)
+    ac = (acx, acy, acz)
+    d1, d2, pa2 = _corner_dots((px - ax, py - ay, pz - az), ab, ac)
     if d1 <= 0.0 and d2 <= 0.0:
-        return apx * apx + apy * apy + apz * apz
-    bpx, bpy, bpz = px - bx, py - by, pz - bz
-    d3 = abx * bpx + aby * bpy + abz * bpz
-    d4 = acx * bpx + acy * bpy + acz * bpz
+        return pa2
+    d3, d4, pb2 = _corner_dots((px - bx, py - by, pz - bz), ab, ac)
     if d3 >= 0.0 and d4 <= d3:
-        return bpx * bpx + bpy * bpy + bpz * bpz
+        return pb2
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         return _seg_d2(px, py, pz, ax, ay, az, bx, by, bz)
-    cpx, cpy, cpz = px - cx, py - cy, pz - cz
-    d5 = abx * cpx + aby * cpy + abz * cpz
-    d6 = acx * cpx + acy * cpy + acz * cpz
+    d5, d6, pc2 = _corner_dots((px - cx, py - cy, pz - cz), ab, ac)
     if d6 >= 0.0 and d5 <= d6:
-        return cpx * cpx + cpy * cpy + cpz * cpz
+        return pc2
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
         return _seg_d2(px, py, pz, ax, ay, az, cx, cy, cz)
@@ -314,12 +198,16 @@ def _prune_limit(best, tol):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _nearest_d2(px, py, pz, best, best_t, tol, b, child, start, count, tri, st, sd):
-    """Closest-first descent from the upper bound ``best`` (squared, reached by ``best_t``).
+def _nearest_d2(p, best, best_t, tol, bvh, st, sd):
+    """Closest-first descent from the upper bound ``best`` (squared, reached by ``best_t``) for the point
+    ``p`` (a tuple of 3) in ``bvh`` (a :class:`~curlsculpt.core.tool.tool_arrays.TriangleBvh`); ``st``,
+    ``sd`` (128,) are the stack's scratch.
 
     Prunes what cannot be nearer than sqrt(best) - tol, so the result is
     within ``tol`` of the true distance (exact to rounding for tol = 0).
     """
+    px, py, pz = p
+    b, child, start, count, tri = bvh
     lim = _prune_limit(best, tol)
     bd = _node_d2(px, py, pz, b, 0, lim)
     top = 0
@@ -341,28 +229,23 @@ def _nearest_d2(px, py, pz, best, best_t, tol, b, child, start, count, tri, st, 
             continue
         b0 = _node_d2(px, py, pz, b, c, lim)
         b1 = _node_d2(px, py, pz, b, c + 1, lim)
-        if b0 <= b1:  # push the farther child first: the nearer is popped next
-            if b1 < lim:
-                st[top], sd[top] = c + 1, b1
-                top += 1
-            if b0 < lim:
-                st[top], sd[top] = c, b0
-                top += 1
-        else:
-            if b0 < lim:
-                st[top], sd[top] = c, b0
-                top += 1
-            if b1 < lim:
-                st[top], sd[top] = c + 1, b1
-                top += 1
+        # push the farther child first: the nearer is popped next
+        near, dn, far, df = (c, b0, c + 1, b1) if b0 <= b1 else (c + 1, b1, c, b0)
+        if df < lim:
+            st[top], sd[top] = far, df
+            top += 1
+        if dn < lim:
+            st[top], sd[top] = near, dn
+            top += 1
     return best, best_t
 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
-def _grid_unsigned_distance(origin, h, cap, tol, exact_below, b, child, start, count, tri, out):
-    """out[i, j, k] = min(cap, unsigned distance of node origin + h (i, j, k)),
-    exact to rounding where the distance may be below ``exact_below``, within
+def _grid_unsigned_distance(origin, h, cap, tol, exact_below, bvh, out):
+    """out[i, j, k] = min(cap, unsigned distance of node origin + h (i, j, k)) to the triangles of ``bvh``
+    (a ``TriangleBvh``), exact to rounding where the distance may be below ``exact_below``, within
     ``tol`` elsewhere."""
+    tri = bvh.tri
     nx, ny, nz = out.shape
     far = cap + tol + SDF_FAR_SKIP_CELLS * h
     far2 = far * far
@@ -382,10 +265,10 @@ def _grid_unsigned_distance(origin, h, cap, tol, exact_below, b, child, start, c
             best = far2
             if hint >= 0:
                 best = min(best, _tri_d2(px, py, pz, tri, hint))
-            best, hint = _nearest_d2(px, py, pz, best, hint, tol, b, child, start, count, tri, st, sd)
+            best, hint = _nearest_d2((px, py, pz), best, hint, tol, bvh, st, sd)
             d = np.sqrt(best)
             if d - tol < exact_below:
-                best, hint = _nearest_d2(px, py, pz, best, hint, 0.0, b, child, start, count, tri, st, sd)
+                best, hint = _nearest_d2((px, py, pz), best, hint, 0.0, bvh, st, sd)
                 d = np.sqrt(best)
             if d < cap:
                 out[i, j, k] = d
