@@ -13,6 +13,8 @@ from curlsculpt.core.scenes import run_footprint
 #: ``curlsculpt bench --drag-table``: (depth, triangles after, crossing pairs).
 #: The remesher coarsens the drag's trail (Remesher.coarsen_ratio, issue 14):
 #: before it, (0.1, 22812, 0), (0.12, 23762, 0), (0.15, 38026, 17494), (0.3, 33874, 7867).
+pytestmark = pytest.mark.golden
+
 DRAG_GOLDEN = [(0.1, 20552, 0), (0.12, 21236, 0), (0.15, 35268, 17492), (0.3, 32486, 7587)]
 
 
