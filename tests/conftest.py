@@ -1,7 +1,15 @@
 """Shared fixtures: small tools and targets, and a private SDF cache."""
+import os
+import tempfile
+
 import numpy as np
 import pytest
 import trimesh
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # Under pytest-xdist each worker gets a home of its own, so that Qt's test-mode settings, recent
+    # files and autosave (~/.qttest) of one worker are never read or written by another.
+    os.environ["HOME"] = tempfile.mkdtemp(prefix=f"curlsculpt-test-home-{os.environ['PYTEST_XDIST_WORKER']}-")
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -102,9 +102,21 @@ def _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, kind):
         points[i, 2] = z
 
 
-#: Points per task of :func:`advect_frames`: each task inlines the loop over
-#: its points once (:func:`_advect_points`).
+#: Points per task of :func:`advect_frames`: each task is one call of :func:`_advect_span`.
 _CHUNK = 64
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _advect_span(batch, lo, hi, f0, f1, frames, tool, field):
+    """:func:`_advect_points` for ``batch.index[lo:hi]``: an ordinary (not inlined) kernel that both
+    :func:`advect_frames` and :func:`advect_frames_serial` call.
+
+    The inlined field is compiled once, here, not once in each caller, and
+    the parallel loop around it stays small: numba's parfor passes on the
+    whole inlined body took most of a cold start's compile time.  A call
+    costs its reference counts once per chunk of ``_CHUNK`` points.
+    """
+    _advect_points(batch, lo, hi, f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
@@ -118,13 +130,13 @@ def advect_frames(batch, f0, f1, frames, tool, field):
     """
     n = batch.index.shape[0]
     for c in nb.prange((n + _CHUNK - 1) // _CHUNK):
-        _advect_points(batch, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, frames, tool, field)
+        _advect_span(batch, c * _CHUNK, min(n, (c + 1) * _CHUNK), f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(batch, f0, f1, frames, tool, field):
     """:func:`advect_frames` on one thread, for small batches."""
-    _advect_points(batch, 0, batch.index.shape[0], f0, f1, frames, tool, field)
+    _advect_span(batch, 0, batch.index.shape[0], f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_FLAGS)

@@ -240,42 +240,54 @@ def _nearest_d2(p, best, best_t, tol, bvh, st, sd):
     return best, best_t
 
 
+@nb.njit(**NUMBA_FLAGS)
+def _distance_column(i, j, origin, h, cap, tol, exact_below, bvh, out):
+    """The column out[i, j, :] of :func:`_grid_unsigned_distance`.
+
+    An ordinary (not inlined) call: the nearest-triangle descent, inlined
+    twice, is compiled once here, and the parallel loop around it stays
+    small (numba's parfor passes on the whole body took most of a cold
+    start's compile time, for no speed: a call per column of nz nodes).
+    """
+    tri = bvh.tri
+    nz = out.shape[2]
+    far = cap + tol + SDF_FAR_SKIP_CELLS * h
+    far2 = far * far
+    px = origin[0] + h * i
+    py = origin[1] + h * j
+    st = np.empty(128, dtype=np.int64)
+    sd = np.empty(128)
+    hint = -1
+    k = 0
+    while k < nz:
+        pz = origin[2] + h * k
+        # Search radius: the previous nearest triangle, and at most far
+        # (a node with nothing within far is >= far away: skip ahead).
+        best = far2
+        if hint >= 0:
+            best = min(best, _tri_d2(px, py, pz, tri, hint))
+        best, hint = _nearest_d2((px, py, pz), best, hint, tol, bvh, st, sd)
+        d = np.sqrt(best)
+        if d - tol < exact_below:
+            best, hint = _nearest_d2((px, py, pz), best, hint, 0.0, bvh, st, sd)
+            d = np.sqrt(best)
+        if d < cap:
+            out[i, j, k] = d
+            k += 1
+        else:
+            # 1-Lipschitz: the next nodes up to distance (d - tol) - cap are still >= cap.
+            skip = min(int((d - tol - cap) / h), nz - 1 - k) if d - tol > cap else 0
+            for q in range(k, k + skip + 1):
+                out[i, j, q] = cap
+            k += skip + 1
+
+
 @nb.njit(**NUMBA_PARALLEL_FLAGS)
 def _grid_unsigned_distance(origin, h, cap, tol, exact_below, bvh, out):
     """out[i, j, k] = min(cap, unsigned distance of node origin + h (i, j, k)) to the triangles of ``bvh``
     (a ``TriangleBvh``), exact to rounding where the distance may be below ``exact_below``, within
-    ``tol`` elsewhere."""
-    tri = bvh.tri
-    nx, ny, nz = out.shape
-    far = cap + tol + SDF_FAR_SKIP_CELLS * h
-    far2 = far * far
+    ``tol`` elsewhere.  One column (:func:`_distance_column`) a task."""
+    nx, ny = out.shape[0], out.shape[1]
     for r in nb.prange(nx * ny):
         i = r // ny
-        j = r - i * ny
-        px = origin[0] + h * i
-        py = origin[1] + h * j
-        st = np.empty(128, dtype=np.int64)
-        sd = np.empty(128)
-        hint = -1
-        k = 0
-        while k < nz:
-            pz = origin[2] + h * k
-            # Search radius: the previous nearest triangle, and at most far
-            # (a node with nothing within far is >= far away: skip ahead).
-            best = far2
-            if hint >= 0:
-                best = min(best, _tri_d2(px, py, pz, tri, hint))
-            best, hint = _nearest_d2((px, py, pz), best, hint, tol, bvh, st, sd)
-            d = np.sqrt(best)
-            if d - tol < exact_below:
-                best, hint = _nearest_d2((px, py, pz), best, hint, 0.0, bvh, st, sd)
-                d = np.sqrt(best)
-            if d < cap:
-                out[i, j, k] = d
-                k += 1
-            else:
-                # 1-Lipschitz: the next nodes up to distance (d - tol) - cap are still >= cap.
-                skip = min(int((d - tol - cap) / h), nz - 1 - k) if d - tol > cap else 0
-                for q in range(k, k + skip + 1):
-                    out[i, j, q] = cap
-                k += skip + 1
+        _distance_column(i, r - i * ny, origin, h, cap, tol, exact_below, bvh, out)
