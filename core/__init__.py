@@ -8,7 +8,7 @@ The public API, importable from here (each name is loaded on first use, so
 Layers, each importing only those below it (import-linter contracts in
 ``pyproject.toml``; see ``docs/layout.md``):
 
-- ``geometry``: mesh measures, validation, file io, shapes, array remeshing;
+- ``geometry``: mesh measures, validation, file io, shapes;
 - ``tool``: the tool's signed distance, tool specs and the mesh library;
 - ``flow``: the curl field, tool motion, path-line integration, global effects;
 - ``sculpt``: the editable mesh, band culling, the session, the remesher, stats;

@@ -122,7 +122,7 @@ CULL_INDEX_AFTER_FRAMES = 4
 FOLD_STOP_FRACTION = 0.5
 FOLD_STOP_MIN = 200
 
-#: Edge flips after remeshing (``sculpt._kernels.flip_edges``): a triangle
+#: Edge flips after remeshing (``sculpt._flip_kernels.flip_edges``): a triangle
 #: whose smallest angle is under ``FLIP_TRIGGER_DEG`` gets its edges
 #: flipped when the two triangles on the edge are within
 #: ``FLIP_PLANAR_DEG`` of coplanar and the flip raises their smallest angle
@@ -134,11 +134,24 @@ FLIP_GAIN_COS = 1e-3
 #: when the other two corners of one lie on the same side of the other's
 #: plane, each at least this sine of an angle off it (far from where the
 #: pair test's tolerances act), and over a pair sharing none whose boxes
-#: are apart (``sculpt._kernels._pair_apart``).
+#: are apart (``sculpt._flip_kernels._pair_apart``).
 FLIP_APART_SIN = 1e-3
 #: Each remeshed frame looks for flips around every ``FLIP_EVERY``-th moved
 #: vertex (a different share each frame) and around every new vertex.
 FLIP_EVERY = 4
+
+#: The remesher's replay placement (``Remesher._place_by_replay``): a
+#: replayed vertex may turn an incident triangle's normal at most this far
+#: (cosine) and leave its smallest angle at least this many degrees;
+#: otherwise it stays at its edge's midpoint.
+REPLAY_MIN_NORMAL_COS = 0.5
+REPLAY_MIN_ANGLE_DEG = 2.0
+#: New or merged vertices inside the tool are put back outside at this many
+#: R from its surface (``Remesher._push_out_of_tool``).
+INSIDE_MARGIN_R = 1e-3
+#: The coarsened trail starts this many outside split lengths beyond the
+#: tool's reach (``Remesher.trail``).
+TRAIL_MARGIN_SPLITS = 2.0
 
 #: Crossing triangles (``geometry.crossings``), libigl's rules: two faces on
 #: one edge cross when their normals are within ``CROSSING_SHARED_EDGE_EPS``

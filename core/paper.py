@@ -76,11 +76,10 @@ from curlsculpt.core.geometry.mesh import (
     median_edge_length,
     signed_volume,
 )
-from curlsculpt.core.geometry.remesh import split_long_edges
 from curlsculpt.core.geometry.shapes import capsule, disc_target, pawn
 from curlsculpt.core.scenes import aim_site, press_stroke, run_drag, run_press, run_print
 from curlsculpt.core.sculpt.effect_stroke import EffectStroke
-from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.remesher import Remesher, split_longer_than
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.library import RESOURCES, load_target
 from curlsculpt.core.tool.sdf import cached_grid
@@ -179,10 +178,10 @@ def refine_to(vertices: np.ndarray, faces: np.ndarray, triangles: int) -> tuple[
     best = (len(faces), vertices, faces)
     for _ in range(30):
         mid = 0.5 * (lo + hi)
-        split = split_long_edges(vertices, faces, vertices, mid, max_passes=64)
-        m = len(split.faces)
+        split_v, split_f = split_longer_than(vertices, faces, mid)
+        m = len(split_f)
         if abs(m - triangles) < abs(best[0] - triangles):
-            best = (m, split.vertices, split.faces)
+            best = (m, split_v, split_f)
         if m == triangles:
             break
         lo, hi = (mid, hi) if m > triangles else (lo, mid)

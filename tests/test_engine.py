@@ -232,10 +232,10 @@ def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
     moved = rng.choice(len(ref), 5000, replace=False)
     cur[moved] += rng.normal(scale=0.05, size=(5000, 3))
     slack = _culling_kernels.max_distance(cur, ref, moved)
-    lo, dims, start, items = _culling_kernels.build_cell_index(ref, 0.2)
+    index = _culling_kernels.CellIndex(*_culling_kernels.build_cell_index(ref, 0.2))
     for c in rng.uniform(-2.5, 2.5, (20, 3)):
         plain = _culling_kernels.points_in_ball(cur, c[0], c[1], c[2], 0.45)
-        fast = np.sort(_culling_kernels.points_in_ball_indexed(cur, lo, dims, start, items, 0.2, slack, c[0], c[1], c[2], 0.45))
+        fast = np.sort(_culling_kernels.points_in_ball_indexed(cur, index, 0.2, slack, c[0], c[1], c[2], 0.45))
         np.testing.assert_array_equal(fast, plain)
 
 
@@ -266,13 +266,13 @@ def _deformed_session(cur, faces, rest):
 
 def _tables_match_rebuild(s):
     """The session's corner lists and face volumes equal a rebuild from its faces."""
-    from curlsculpt.core.geometry import _kernels as _geometry_kernels
-    from curlsculpt.core.sculpt import _kernels as _edit_kernels
+    from curlsculpt.core.geometry.kernel_primitives import face_volumes
+    from curlsculpt.core.sculpt import _corner_kernels
     n, m = len(s.vertices), len(s.faces)
     head = np.empty(n, np.int64)
     nxt = np.empty(3 * m, np.int64)
     prv = np.empty(3 * m, np.int64)
-    _edit_kernels.build_corner_lists(s.faces, n, head, nxt, prv)
+    _corner_kernels.build_corner_lists(s.faces, n, head, nxt, prv)
 
     def corners(h, x):
         out = []
@@ -283,7 +283,7 @@ def _tables_match_rebuild(s):
                 c = x[c]
             out.append(sorted(cs))
         return out
-    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    fvol = face_volumes(s.vertices, s.faces, s.mesh.origin)
     return (corners(s.mesh._head, s.mesh._next) == corners(head, nxt)
             and np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15)
             and abs(s.volume - fvol.sum()) <= 1e-12 * abs(fvol.sum()))
@@ -575,8 +575,9 @@ def test_split_kernel_by_faces_reads_the_seeds_like_the_walk():
     for by_faces in (False, True):
         s = _deformed_session(cur, faces, rest)
         s.mesh.reserve(10 ** 4, 2 * 10 ** 4)
+        band = _remesh_kernels.SplitBand(s.R, (1.2 * h) * (1.2 * h), (1.2 * h) * (1.2 * h))
         got = _remesh_kernels.split_around(s.mesh._buffers(), len(s.vertices), len(s.faces), seeds,
-                                           s.tool_at_pose(), s.R, 1.2 * h, 1.2 * h, 10 ** 6, 1.1 * h, by_faces)
+                                           s.tool_at_pose(), band, 10 ** 6, 1.1 * h, by_faces)
         assert not s.mesh._vmark.any()
         nv, nf = got[0], got[1]
         out.append((got, s.mesh._V[:nv].copy(), s.mesh._F[:nf].copy()))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.geometry import kernel_primitives
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import drag_stroke, run_footprint, run_stroke
@@ -38,7 +38,7 @@ def incidence_problems(s):
             prev, c = c, s.mesh._next[c]
     if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
         problems.append("corners lost or duplicated")
-    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    fvol = kernel_primitives.face_volumes(s.vertices, s.faces, s.mesh.origin)
     if not np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15):
         problems.append("face volumes out of date")
     if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
@@ -341,15 +341,16 @@ def _ridge_quad(with_piercing_face: bool):
 def test_a_flip_that_would_make_a_crossing_is_rejected(with_piercing_face):
     from curlsculpt.core import constants as c
     from curlsculpt.core.geometry.crossings import find_crossings
-    from curlsculpt.core.sculpt import _kernels as k
+    from curlsculpt.core.sculpt import _corner_kernels, _flip_kernels
     V, F = _ridge_quad(with_piercing_face)
     assert len(find_crossings(V, F)) == 0
     head = np.empty(len(V), np.int64)
     nxt, prv = np.empty(3 * len(F), np.int64), np.empty(3 * len(F), np.int64)
-    k.build_corner_lists(F, len(V), head, nxt, prv)
-    flips, _ = k.flip_edges(V, F, head, nxt, prv, np.zeros(len(F)), np.zeros(3), np.array([0, 1]),
-                            np.zeros(len(F), np.uint8), float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))),
-                            float(np.cos(np.radians(c.FLIP_PLANAR_DEG))), c.FLIP_GAIN_COS, 10)
+    _corner_kernels.build_corner_lists(F, len(V), head, nxt, prv)
+    rule = _flip_kernels.FlipRule(float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))),
+                                  float(np.cos(np.radians(c.FLIP_PLANAR_DEG))), c.FLIP_GAIN_COS, 10)
+    flips, _ = _flip_kernels.flip_edges(V, F, head, nxt, prv, np.zeros(len(F)), np.zeros(3), np.array([0, 1]),
+                                        np.zeros(len(F), np.uint8), rule)
     if with_piercing_face:
         assert flips == 0 and {tuple(F[0]), tuple(F[1])} == {(0, 1, 2), (1, 0, 3)}
     else:
@@ -369,7 +370,7 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
 
     from curlsculpt.core import constants as c
     from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._kernels import _pair_apart
+    from curlsculpt.core.sculpt._flip_kernels import _pair_apart
 
     @numba.njit
     def tally(V, pairs, sin2):
@@ -409,7 +410,7 @@ def test_the_flip_crossing_prefilter_does_not_clear_pairs_with_a_face_flat_to_ro
 
     from curlsculpt.core import constants as c
     from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._kernels import _pair_apart
+    from curlsculpt.core.sculpt._flip_kernels import _pair_apart
 
     @numba.njit
     def wrong(V, pairs, sin2):

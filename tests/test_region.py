@@ -2,7 +2,7 @@
 kept up band-locally: equal to the whole mesh's sum."""
 import numpy as np
 
-from curlsculpt.core.geometry import _kernels as geometry_kernels
+from curlsculpt.core.geometry import kernel_primitives as geometry_kernels
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.region import apply_rows, mesh_edit

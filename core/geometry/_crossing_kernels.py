@@ -50,6 +50,7 @@ validates its input.
 """
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -883,6 +884,29 @@ def _build_grid(boxes, rlo, inv_h, dims, total):
 #: Grid cell size in median edge lengths of the query faces.
 
 
+class QueryGrid(NamedTuple):
+    """The query faces and :func:`_query_grid`'s hashed grid over their boxes, one argument of :func:`_scan`."""
+
+    query: np.ndarray       # (k,) int64, the query face ids
+    boxes: np.ndarray       # (k, 6) float64, their boxes
+    rlo: tuple              # 3 float64, the query region's low corner
+    rhi: tuple              # 3 float64, its high corner
+    inv_h: float            # 1 / cell size
+    dims: tuple             # 3 int, cells per axis
+    tkeys: np.ndarray       # int64, see _build_grid
+    tvals: np.ndarray
+    starts: np.ndarray
+    items: np.ndarray
+
+
+class ScanSink(NamedTuple):
+    """Where :func:`_scan` counts (``out`` with no rows) or writes its pairs."""
+
+    counts: np.ndarray      # (s,) int64, pairs per stream position
+    out: np.ndarray         # (p, 2) int64
+    offsets: np.ndarray     # (s + 1,) int64, each stream position's first row in ``out``
+
+
 @numba.njit(**_FLAGS)
 def _query_grid(V, F, query, cell_factor):
     """Boxes of the query faces and the hashed grid over them.
@@ -899,6 +923,8 @@ def _query_grid(V, F, query, cell_factor):
     inv_h : float, 1 / cell size
     dims : tuple of 3 int, cells per axis
     tkeys, tvals, starts, items : int64 arrays, see :func:`_build_grid`
+
+    as a :class:`QueryGrid`, with ``query`` first.
     """
     boxes, rlo, rhi = _query_boxes(V, F, query)
     k = query.shape[0]
@@ -917,14 +943,12 @@ def _query_grid(V, F, query, cell_factor):
             break
         h *= 2.0
     tkeys, tvals, starts, items = _build_grid(boxes, rlo, inv_h, dims, total)
-    return boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items
+    return QueryGrid(query, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items)
 
 
 @numba.njit(**_FLAGS)
-def _scan(V, F, stream, stream_is_query, sel, use_sel, begin, end, query,
-          boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items, counts,
-          out, offsets):
-    """Crossing pairs between stream faces and the query faces.
+def _scan(V, F, stream, stream_is_query, sel, use_sel, begin, end, grid, sink):
+    """Crossing pairs between stream faces and the query faces (``grid``, a :class:`QueryGrid`).
 
     Visits stream positions ``begin:end`` (positions in ``sel`` when
     ``use_sel``, else in ``stream``).  Each unordered pair is seen exactly
@@ -932,8 +956,11 @@ def _scan(V, F, stream, stream_is_query, sel, use_sel, begin, end, query,
     larger face, and inside the grid only in the cell holding the low corner
     of the two boxes' intersection.  When ``out`` has no rows, stores the
     number of pairs per stream position in ``counts``; else writes them to
-    ``out[offsets[si]:]``.
+    ``out[offsets[si]:]`` (``sink``, a :class:`ScanSink`).
     """
+    query, boxes, rlo, rhi, inv_h, dims = grid.query, grid.boxes, grid.rlo, grid.rhi, grid.inv_h, grid.dims
+    tkeys, tvals, starts, items = grid.tkeys, grid.tvals, grid.starts, grid.items
+    counts, out, offsets = sink.counts, sink.out, sink.offsets
     write = out.shape[0] > 0
     nx, ny = dims[0], dims[1]
     mask = tkeys.shape[0] - 1
@@ -1048,22 +1075,16 @@ def crossing_pairs(V, F, query, stream, stream_is_query, cell_factor):
     -------
     (p, 2) int64, pairs ``i < j``, rows in lexicographic order, no repeats.
     """
-    boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items = \
-        _query_grid(V, F, query, cell_factor)
+    grid = _query_grid(V, F, query, cell_factor)
     ns = stream.shape[0]
     counts = np.zeros(ns, dtype=np.int64)
     none = np.empty((0, 2), dtype=np.int64)
     # pass 1: count (every candidate pair tested once)
-    _scan(V, F, stream, stream_is_query, counts, False, 0, ns, query, boxes,
-          rlo, rhi, inv_h, dims, tkeys, tvals, starts, items, counts, none,
-          counts)
+    _scan(V, F, stream, stream_is_query, counts, False, 0, ns, grid, ScanSink(counts, none, counts))
     offsets, hits = _offsets_and_hits(counts)
     pairs = np.empty((offsets[ns], 2), dtype=np.int64)
     # pass 2: write, only for the stream faces that cross something
-    _scan(V, F, stream, stream_is_query, hits, True, 0, len(hits), query,
-          boxes, rlo,
-          rhi, inv_h, dims, tkeys, tvals, starts, items, counts, pairs,
-          offsets)
+    _scan(V, F, stream, stream_is_query, hits, True, 0, len(hits), grid, ScanSink(counts, pairs, offsets))
     return _sorted_pairs(pairs, F.shape[0])
 
 
@@ -1072,25 +1093,26 @@ def crossing_pairs_parallel(V, F, query, stream, stream_is_query,
                             cell_factor):
     """:func:`crossing_pairs` with the stream spread over numba's threads,
     in ``_BLOCKS`` contiguous blocks."""
-    boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items = \
-        _query_grid(V, F, query, cell_factor)
+    # The grid's fields go into the parallel loops one by one (numba's parfor
+    # lowering cannot take a named tuple in); each block bundles them again.
+    q, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items = _query_grid(V, F, query, cell_factor)
     ns = stream.shape[0]
     counts = np.zeros(ns, dtype=np.int64)
     none = np.empty((0, 2), dtype=np.int64)
     nb = _BLOCKS
     for c in numba.prange(nb):
         b = c
-        _scan(V, F, stream, stream_is_query, counts, False, b * ns // nb,
-              (b + 1) * ns // nb, query, boxes, rlo, rhi, inv_h, dims, tkeys,
-              tvals, starts, items, counts, none, counts)
+        grid = QueryGrid(q, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items)
+        _scan(V, F, stream, stream_is_query, counts, False, b * ns // nb, (b + 1) * ns // nb, grid,
+              ScanSink(counts, none, counts))
     offsets, hits = _offsets_and_hits(counts)
     pairs = np.empty((offsets[ns], 2), dtype=np.int64)
     nh = hits.shape[0]
     for c in numba.prange(nb):
         b = c
-        _scan(V, F, stream, stream_is_query, hits, True, b * nh // nb,
-              (b + 1) * nh // nb, query, boxes, rlo, rhi, inv_h, dims, tkeys,
-              tvals, starts, items, counts, pairs, offsets)
+        grid = QueryGrid(q, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items)
+        _scan(V, F, stream, stream_is_query, hits, True, b * nh // nb, (b + 1) * nh // nb, grid,
+              ScanSink(counts, pairs, offsets))
     return _sorted_pairs(pairs, F.shape[0])
 
 

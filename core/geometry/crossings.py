@@ -175,13 +175,13 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
         for begin in range(0, ns, CROSSING_STEP_FACES):
             pause()
             _ck._scan(V, F, near, part_is_query, counts, False, begin, min(ns, begin + CROSSING_STEP_FACES),
-                      part, *grid, counts, none, counts)
+                      grid, _ck.ScanSink(counts, none, counts))
         offsets, hits = _ck._offsets_and_hits(counts)
         pairs = np.empty((offsets[ns], 2), dtype=np.int64)
         for begin in range(0, len(hits), CROSSING_STEP_FACES):
             pause()
             _ck._scan(V, F, near, part_is_query, hits, True, begin, min(len(hits), begin + CROSSING_STEP_FACES),
-                      part, *grid, counts, pairs, offsets)
+                      grid, _ck.ScanSink(counts, pairs, offsets))
         found.append(pairs)
     pairs = np.concatenate(found) if found else none
     if len(pairs) == 0:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.geometry import _mesh_kernels
 
 
 class MeshError(ValueError):
@@ -61,7 +61,7 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     ``sum_f p0 . (p1 x p2) / 6``: positive for outward-facing triangles.
     Computed relative to the centroid of the vertices to limit rounding.
     """
-    return float(_geometry_kernels.signed_volume(vertices, faces, vertices.mean(axis=0)))
+    return float(_mesh_kernels.signed_volume(vertices, faces, vertices.mean(axis=0)))
 
 
 def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -112,7 +112,7 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray, out: np.ndarray | No
         raise ValueError("out must be a writeable C-contiguous float64 array of shape "
                          f"{vertices.shape}, got {getattr(out, 'dtype', type(out).__name__)} "
                          f"{getattr(out, 'shape', '')}")
-    return _geometry_kernels.vertex_normals(vertices, faces, out)
+    return _mesh_kernels.vertex_normals(vertices, faces, out)
 
 
 def crease_split_normals(vertices: np.ndarray, faces: np.ndarray,
@@ -141,7 +141,7 @@ def crease_split_normals(vertices: np.ndarray, faces: np.ndarray,
     faces = as_faces(faces, len(vertices))
     if not (np.isfinite(feature_deg) and 0.0 <= feature_deg <= 180.0):
         raise ValueError(f"feature_deg must be an angle in [0, 180] degrees, got {feature_deg!r}")
-    return _geometry_kernels.crease_split(vertices, faces, float(np.cos(np.radians(feature_deg))),
+    return _mesh_kernels.crease_split(vertices, faces, float(np.cos(np.radians(feature_deg))),
                                  float(np.cos(np.radians(0.5 * feature_deg))))
 
 

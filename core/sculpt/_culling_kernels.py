@@ -3,6 +3,8 @@ through a cell index (and the remesher's trail ring).  Private: they check nothi
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
 
@@ -55,6 +57,15 @@ def trail_ring(points, rest, cx, cy, cz, inner, outer, hx, hy, hz):
     return out[:m]
 
 
+class CellIndex(NamedTuple):
+    """:func:`build_cell_index`'s bucketing of points in a regular grid (``CellIndex(*build_cell_index(...))``)."""
+
+    lo: np.ndarray          # (3,) float64, the grid's origin
+    dims: np.ndarray        # (3,) int64, cells per axis
+    start: np.ndarray       # (cells + 1,) int64
+    items: np.ndarray       # (n,) int64, point ids, cell by cell
+
+
 @nb.njit(**NUMBA_FLAGS)
 def build_cell_index(points, cell):
     """Bucket points (n, 3) in a regular grid of cubes of side ``cell``.
@@ -97,13 +108,16 @@ def build_cell_index(points, cell):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def points_in_ball_indexed(points, lo, dims, start, items, cell, slack, cx, cy, cz, radius):
+def points_in_ball_indexed(points, index, cell, slack, cx, cy, cz, radius):
     """:func:`points_in_ball` through a cell index of *reference* positions.
 
-    Every point lies within ``slack`` of its reference position, so only the
-    cells within ``radius + slack`` of the centre are visited.  Unsorted
-    output (in cell order): sort it outside with ``np.sort``.
+    ``index`` is a :class:`CellIndex` (:func:`build_cell_index`'s, cells of
+    side ``cell``).  Every point lies within ``slack`` of its reference
+    position, so only the cells within ``radius + slack`` of the centre are
+    visited.  Unsorted output (in cell order): sort it outside with
+    ``np.sort``.
     """
+    lo, dims, start, items = index.lo, index.dims, index.start, index.items
     r2 = radius * radius
     reach = radius + slack
     i0 = max(0, int(np.floor((cx - reach - lo[0]) / cell)))

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numba as nb
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.sculpt._kernels import _unlink_corner
+from curlsculpt.core.sculpt._corner_kernels import _unlink_corner
 
 
 @nb.njit(**NUMBA_FLAGS)

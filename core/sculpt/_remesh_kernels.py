@@ -12,8 +12,9 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.geometry._kernels import _cross, _face_volume, _max_angle_cos, _triangle_stays_sound
-from curlsculpt.core.sculpt._kernels import _corner_count, _edge_faces, _link_corner, _unlink_corner, _valence
+from curlsculpt.core.flow._effect_kernels import _flow_row
+from curlsculpt.core.geometry.kernel_primitives import cross, face_volume, smallest_angle_cos
+from curlsculpt.core.sculpt._corner_kernels import _corner_count, _edge_faces, _link_corner, _unlink_corner, _valence
 from curlsculpt.core.tool._kernels import _tool_distance
 
 
@@ -50,7 +51,7 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
     before = np.empty((t, 3))
     for i in range(t):
         f = tri[i]
-        before[i, 0], before[i, 1], before[i, 2] = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
+        before[i, 0], before[i, 1], before[i, 2] = cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
     mid = np.empty((new.shape[0], 3))
     for i in range(new.shape[0]):
         v = new[i]
@@ -60,11 +61,11 @@ def place_unless_folding(vertices, faces, tri, new, exact, min_normal_cos, max_a
             vertices[v, c] = exact[i, c]
     for i in range(t):
         f = tri[i]
-        nx, ny, nz = _cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
+        nx, ny, nz = cross(vertices, faces[f, 0], faces[f, 1], faces[f, 2])
         bx, by, bz = before[i, 0], before[i, 1], before[i, 2]
         dot = nx * bx + ny * by + nz * bz
         lim = min_normal_cos * np.sqrt((nx * nx + ny * ny + nz * nz) * (bx * bx + by * by + bz * bz))
-        if dot <= lim or _max_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) > max_angle_cos:
+        if dot <= lim or smallest_angle_cos(vertices, faces[f, 0], faces[f, 1], faces[f, 2]) > max_angle_cos:
             for j in range(3):
                 if vmark[faces[f, j]] & _IS_NEW:
                     vmark[faces[f, j]] |= _KEEP
@@ -86,17 +87,18 @@ _KEEP = 2
 
 
 @nb.njit(**NUMBA_FLAGS)
-def _midpoint_in_band(V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R):
+def _midpoint_in_band(V, a, b, tool, inv_sp, R):
     """Whether the midpoint of edge (a, b) lies in the tool's band ``|d| < R``.
 
     An edge of squared length l2 is too long (:func:`split_around`) when
     ``l2 > fine**2 and (l2 > outside**2 or _midpoint_in_band(...))``.  That
     test is written out where it is used: wrapped in an inlined function
     that takes the tool's arrays, it made the loops calling it fivefold
-    slower, whether the distance was evaluated or not.
+    slower, whether the distance was evaluated or not.  ``tool`` is a
+    :class:`ToolAtPose`, ``inv_sp`` 1 / its spacing.
     """
     d = _tool_distance(0.5 * (V[a, 0] + V[b, 0]), 0.5 * (V[a, 1] + V[b, 1]), 0.5 * (V[a, 2] + V[b, 2]),
-                       centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+                       tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs, tool.origin, inv_sp)
     return abs(d) < R
 
 
@@ -176,14 +178,15 @@ def _walk_to_terminal(V, F, head, nxt, path, ptop):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf):
+def _bisect_terminal(mesh, f1, j1, f2, j2, u, w, m, nf):
     """Bisect terminal edge u-w (faces as :func:`_walk_to_terminal` returns them) through new vertex m.
 
     f1 = (u, w, c) and f2 = (w, u, d) become (u, m, c), (m, w, c), (w, m, d),
     (m, u, d): rows f1 and f2 are rewritten and rows nf, nf + 1 appended
     (the caller counts them); corner lists are updated, ``head[m]`` set.
-    Positions and face volumes are the caller's.  Returns (c, d).
+    Positions and face volumes are the caller's.  Returns (c, d).  ``mesh`` an :class:`EditBuffers`.
     """
+    F, head, nxt, prv = mesh.faces, mesh.head, mesh.nxt, mesh.prv
     c1 = F[f1, (j1 + 2) % 3]
     c2 = F[f2, (j2 + 2) % 3]
     head[m] = -1
@@ -208,6 +211,181 @@ def _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf):
 _LEPP_MAX = 4096
 
 
+class SplitBand(NamedTuple):
+    """:func:`split_around`'s rule: an edge of squared length l2 is too long when
+    ``l2 > fine2 and (l2 > outside2 or its midpoint lies in the tool's band |d| < R)``."""
+
+    R: float
+    fine2: float
+    outside2: float
+
+
+class SplitStretch(NamedTuple):
+    """The effect stroke's rule and placement (``_effect_split_kernels.split_stretched``).
+
+    An edge is too long when :func:`too_long_stretched` says so; a new
+    vertex gets its rest midpoint's exact flow by the effect (the values
+    of :func:`curlsculpt.core.flow._effect_kernels._flow_row` after the
+    points), and ``moving`` is set for it.
+    """
+
+    split2: float
+    ratio2: float
+    moving: np.ndarray      # (cap_v,) uint8, set where the effect moves a vertex
+    ax: float
+    ay: float
+    az: float
+    ox: float
+    oy: float
+    oz: float
+    kind: int
+    lo: float
+    hi: float
+    ramp: float
+    kt: float
+
+
+class CollapseRule(NamedTuple):
+    """What :func:`collapse_around` may collapse.
+
+    ``short``: edges shorter than this; ``cos_min``: no surviving triangle
+    turns its normal by more than arccos(cos_min); ``degenerate_rel``: nor
+    becomes degenerate (``constants.DEGENERATE_AREA_REL``); ``R``, ``fine``,
+    ``outside``: :func:`split_around`'s rule, which no new edge may break;
+    ``max_rounds``; ``flat_cos`` (> -1: coarsening's flat patch) and
+    ``angle_cos`` (< 1: the smallest angle kept).
+    """
+
+    short: float
+    cos_min: float
+    degenerate_rel: float
+    R: float
+    fine: float
+    outside: float
+    max_rounds: int
+    flat_cos: float = -2.0
+    angle_cos: float = 2.0
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def too_long_stretched(V, Rr, a, b, split2, ratio2):
+    """Edge (a, b) is longer than sqrt(split2) and (ratio2 > 0) than sqrt(ratio2) times its rest length."""
+    dx = V[a, 0] - V[b, 0]
+    dy = V[a, 1] - V[b, 1]
+    dz = V[a, 2] - V[b, 2]
+    l2 = dx * dx + dy * dy + dz * dz
+    if l2 <= split2:
+        return False
+    if ratio2 <= 0.0:
+        return True
+    ex = Rr[a, 0] - Rr[b, 0]
+    ey = Rr[a, 1] - Rr[b, 1]
+    ez = Rr[a, 2] - Rr[b, 2]
+    return l2 > ratio2 * (ex * ex + ey * ey + ez * ez)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
+    """Split the edges listed on the stack ``work`` (``top`` entries, vertex pairs) by longest-edge bisection.
+
+    The one split loop of :func:`split_around` (``stretch`` None: the rule
+    ``band``, a :class:`SplitBand` with ``tool``, a :class:`ToolAtPose`, and
+    new vertices at their edges' midpoints) and of the effect stroke's
+    split (``stretch`` a :class:`SplitStretch`: its rule and placement;
+    ``tool`` and ``band`` None).  A listed edge that is still an edge is
+    still too long (no vertex moves here, and two vertices a split parted
+    are never joined again); it is split once it is the longest edge of
+    both its faces (Rivara's longest-edge propagation path), so no
+    T-junction is ever made.  The four edges at a new vertex go back on the
+    stack when too long: for :func:`split_around` only where the split
+    edge had an end flagged ``NEAR`` in ``mesh.vmark`` (the new vertex is
+    flagged in turn).  Rows, corner lists and face volumes of ``mesh`` (an
+    :class:`EditBuffers`) are updated in place; new vertices and faces are
+    appended at ``nv`` / ``nf``.
+
+    Stops after ``max_splits`` splits or when a buffer is full.  Returns
+    (nv, nf, splits, volume change, stopped early).
+    """
+    V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
+    fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
+    # One of band, stretch is None: numba compiles only the branches under
+    # ``if x is not None`` of the other (branches on a None argument are pruned).
+    if band is not None:
+        inv_sp = 1.0 / tool.spacing
+        R, fine2, outside2 = band.R, band.fine2, band.outside2
+    cap_v = V.shape[0]
+    cap_f = F.shape[0]
+    splits = 0
+    delta = 0.0
+    full = False
+    path = np.empty(2 * _LEPP_MAX, np.int64)
+    ox = origin[0]
+    oy = origin[1]
+    oz = origin[2]
+    while top > 0 and not full:
+        top -= 2
+        a0 = work[top]
+        b0 = work[top + 1]
+        f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
+        if f1 < 0 or f2 < 0:
+            continue                      # split since it was listed
+        # Still an edge, so still too long: no vertex moves here, and two
+        # vertices a split parted are never joined again.
+        path[0] = a0
+        path[1] = b0
+        ptop = 2
+        while True:
+            ptop, f1, j1, f2, j2 = _walk_to_terminal(V, F, head, nxt, path, ptop)
+            if ptop <= 0:
+                break                     # done, or (never seen) a path too long: left to the next frame
+            if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
+                full = True
+                break
+            u = path[ptop - 2]
+            w = path[ptop - 1]
+            m = nv
+            nv += 1
+            if band is not None:
+                for q in range(3):
+                    V[m, q] = 0.5 * (V[u, q] + V[w, q])
+                    Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
+            if stretch is not None:
+                for q in range(3):
+                    Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
+                s = stretch
+                stretch.moving[m] = 1 if _flow_row(Rr, m, V, m, s.ax, s.ay, s.az, s.ox, s.oy, s.oz, s.kind, s.lo,
+                                                   s.hi, s.ramp, s.kt) else 0
+            delta -= fvol[f1] + fvol[f2]
+            c1, c2 = _bisect_terminal(mesh, f1, j1, f2, j2, u, w, m, nf)
+            g1 = nf
+            g2 = nf + 1
+            nf += 2
+            for g in (f1, f2, g1, g2):
+                fvol[g] = face_volume(V, F, g, ox, oy, oz)
+                delta += fvol[g]
+            splits += 1
+            ptop -= 2
+            if band is not None:
+                if not ((vmark[u] | vmark[w]) & NEAR):
+                    continue              # a propagation step away from the seeds
+                vmark[m] |= NEAR
+            # The four edges at m may still be too long.
+            for e in range(4):
+                o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
+                long = False
+                if band is not None:
+                    l2 = _len2(V, m, o)
+                    long = l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
+                        V, m, o, tool, inv_sp, R))
+                if stretch is not None:
+                    long = too_long_stretched(V, Rr, m, o, stretch.split2, stretch.ratio2)
+                if long:
+                    work[top] = m
+                    work[top + 1] = o
+                    top += 2
+    return nv, nf, splits, delta, full
+
+
 NEAR = 8         # ``split_around``: a seed, or a vertex made by splitting an edge at one
 
 
@@ -215,7 +393,7 @@ _LONG_AT = 32    # ``split_around``'s pass over the faces: a seed with an edge o
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short, by_faces):
+def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
     The edges of the faces around ``seeds`` (k,) and every edge a split
@@ -254,18 +432,16 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short,
     around the seeds before splitting, volume change, stopped early,
     short pairs (p, 2) int64).
 
-    ``mesh`` is an :class:`EditBuffers` of the buffers (capacity rows) and
-    ``tool`` a :class:`ToolAtPose`.
+    ``mesh`` is an :class:`EditBuffers` of the buffers (capacity rows),
+    ``tool`` a :class:`ToolAtPose` and ``band`` a :class:`SplitBand` (R,
+    fine ** 2, outside ** 2).
     """
-    V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
-    fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
-    centre, rot, kind, params, coeffs = tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs
-    sdf_origin, spacing = tool.origin, tool.spacing
+    V, F, head, nxt = mesh.vertices, mesh.faces, mesh.head, mesh.nxt
+    vmark = mesh.vmark
+    R, fine2, outside2 = band.R, band.fine2, band.outside2
     cap_v = V.shape[0]
     cap_f = F.shape[0]
-    inv_sp = 1.0 / spacing
-    fine2 = fine * fine
-    outside2 = outside * outside
+    inv_sp = 1.0 / tool.spacing
     # Long edges at the seeds, and the shortest there.  Each corner of a
     # seed looks at its outgoing half-edge: every edge with a seed end is
     # seen (from either end), and no edge without one can have changed.
@@ -327,7 +503,7 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short,
                 b = F[f, j + 1 if j < 2 else 0]
                 l2 = _len2(V, a, b)
                 if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
-                        V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                        V, a, b, tool, inv_sp, R)):
                     work[top] = a
                     work[top + 1] = b
                     top += 2
@@ -348,66 +524,12 @@ def split_around(mesh, nv, nf, seeds, tool, R, fine, outside, max_splits, short,
                     pairs[n_pairs, 1] = b
                     n_pairs += 1
                 if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
-                        V, a, b, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
+                        V, a, b, tool, inv_sp, R)):
                     work[top] = a
                     work[top + 1] = b
                     top += 2
     any_long = top > 0
-    splits = 0
-    delta = 0.0
-    full = False
-    path = np.empty(2 * _LEPP_MAX, np.int64)
-    ox = origin[0]
-    oy = origin[1]
-    oz = origin[2]
-    while top > 0 and not full:
-        top -= 2
-        a0 = work[top]
-        b0 = work[top + 1]
-        f1, j1, f2, j2 = _edge_faces(F, head, nxt, a0, b0)
-        if f1 < 0 or f2 < 0:
-            continue                      # split since it was listed
-        # Still an edge, so still too long: no vertex moves here, and two
-        # vertices a split parted are never joined again.
-        path[0] = a0
-        path[1] = b0
-        ptop = 2
-        while True:
-            ptop, f1, j1, f2, j2 = _walk_to_terminal(V, F, head, nxt, path, ptop)
-            if ptop <= 0:
-                break                     # done, or (never seen) a path too long: left to the next frame
-            if splits >= max_splits or nv >= cap_v or nf + 2 > cap_f:
-                full = True
-                break
-            u = path[ptop - 2]
-            w = path[ptop - 1]
-            m = nv
-            nv += 1
-            for q in range(3):
-                V[m, q] = 0.5 * (V[u, q] + V[w, q])
-                Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
-            delta -= fvol[f1] + fvol[f2]
-            c1, c2 = _bisect_terminal(F, head, nxt, prv, f1, j1, f2, j2, u, w, m, nf)
-            g1 = nf
-            g2 = nf + 1
-            nf += 2
-            for g in (f1, f2, g1, g2):
-                fvol[g] = _face_volume(V, F, g, ox, oy, oz)
-                delta += fvol[g]
-            splits += 1
-            ptop -= 2
-            if not ((vmark[u] | vmark[w]) & NEAR):
-                continue                  # a propagation step away from the seeds
-            vmark[m] |= NEAR
-            # The four edges at m may still be too long.
-            for e in range(4):
-                o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
-                l2 = _len2(V, m, o)
-                if l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
-                        V, m, o, centre, rot, kind, params, coeffs, sdf_origin, inv_sp, R)):
-                    work[top] = m
-                    work[top + 1] = o
-                    top += 2
+    nv, nf, splits, delta, full = split_listed(mesh, nv, nf, work, top, tool, band, None, max_splits)
     for k in range(seeds.shape[0]):
         vmark[seeds[k]] &= ~NEAR
     if not full:                          # (full: the caller goes on from the flagged ones)
@@ -452,12 +574,45 @@ def _link_sound(F, head, nxt, vmark, a, b, c, d):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
+def _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2):
+    """Twice-area normal of a triangle and its longest edge squared."""
+    ux, uy, uz = x1 - x0, y1 - y0, z1 - z0
+    vx, vy, vz = x2 - x0, y2 - y0, z2 - z0
+    wx, wy, wz = x2 - x1, y2 - y1, z2 - z1
+    e2 = max(ux * ux + uy * uy + uz * uz, max(vx * vx + vy * vy + vz * vz, wx * wx + wy * wy + wz * wz))
+    return uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx, e2
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _triangle_stays_sound(vertices, i0, i1, i2, v, mx, my, mz, cos_min, degenerate_rel):
+    """Triangle (i0, i1, i2) with its corner ``v`` moved to m: its normal turns by
+    at most arccos(cos_min) and twice its area stays above ``degenerate_rel``
+    times its longest edge squared."""
+    x0, y0, z0 = vertices[i0, 0], vertices[i0, 1], vertices[i0, 2]
+    x1, y1, z1 = vertices[i1, 0], vertices[i1, 1], vertices[i1, 2]
+    x2, y2, z2 = vertices[i2, 0], vertices[i2, 1], vertices[i2, 2]
+    ox, oy, oz, _ = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+    if i0 == v:
+        x0, y0, z0 = mx, my, mz
+    elif i1 == v:
+        x1, y1, z1 = mx, my, mz
+    else:
+        x2, y2, z2 = mx, my, mz
+    nx, ny, nz, e2 = _normal_and_edge2(x0, y0, z0, x1, y1, z1, x2, y2, z2)
+    n_new2 = nx * nx + ny * ny + nz * nz
+    if n_new2 <= (degenerate_rel * e2) ** 2:
+        return False
+    n_old = np.sqrt(ox * ox + oy * oy + oz * oz)
+    return ox * nx + oy * ny + oz * nz > cos_min * n_old * np.sqrt(n_new2)
+
+
+@nb.njit(**NUMBA_FLAGS)
+def _ring_sound(mesh, v, other, mx, my, mz, cos_min, degenerate_rel):
     """Would the triangles around ``v`` (not on edge v-other) stay sound with v at m?
 
-    See :func:`_triangle_stays_sound`; :func:`_ring_ok` is the same test
-    over a vertex -> face table.
+    See :func:`_triangle_stays_sound`; ``mesh`` an :class:`EditBuffers`.
     """
+    V, F, head, nxt = mesh.vertices, mesh.faces, mesh.head, mesh.nxt
     k = head[v]
     while k >= 0:
         f = k // 3
@@ -471,9 +626,13 @@ def _ring_sound(V, F, head, nxt, v, other, mx, my, mz, cos_min, degenerate_rel):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, coeffs, sdf_origin,
-                     inv_sp, R, fine2, outside2):
-    """No edge from m to a neighbour of ``v`` would be too long (split test of :func:`split_around`)."""
+def _new_edges_short(mesh, v, mx, my, mz, tool, band):
+    """No edge from m to a neighbour of ``v`` would be too long (split test of :func:`split_around`).
+
+    ``mesh`` an :class:`EditBuffers`, ``tool`` a :class:`ToolAtPose`, ``band`` a :class:`SplitBand`.
+    """
+    V, F, head, nxt = mesh.vertices, mesh.faces, mesh.head, mesh.nxt
+    R, fine2, outside2 = band.R, band.fine2, band.outside2
     k = head[v]
     while k >= 0:
         f = k // 3
@@ -487,7 +646,8 @@ def _new_edges_short(V, F, head, nxt, v, mx, my, mz, centre, rot, kind, params, 
             if l2 > outside2:
                 return False
             d = _tool_distance(0.5 * (V[u, 0] + mx), 0.5 * (V[u, 1] + my), 0.5 * (V[u, 2] + mz),
-                               centre, rot, kind, params, coeffs, sdf_origin, inv_sp)
+                               tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs, tool.origin,
+                               1.0 / tool.spacing)
             if abs(d) < R:
                 return False
     return True
@@ -500,7 +660,7 @@ def _ring_flat(V, F, head, nxt, v, rx, ry, rz, flat_cos):
     while k >= 0:
         f = k // 3
         k = nxt[k]
-        nx, ny, nz = _cross(V, F[f, 0], F[f, 1], F[f, 2])
+        nx, ny, nz = cross(V, F[f, 0], F[f, 1], F[f, 2])
         if nx * rx + ny * ry + nz * rz < flat_cos * np.sqrt(nx * nx + ny * ny + nz * nz):
             return False
     return True
@@ -519,7 +679,7 @@ def _ring_angles_ok(V, F, head, nxt, v, other, mx, my, mz, angle_cos):
         i0, i1, i2 = F[f, 0], F[f, 1], F[f, 2]
         if i0 == other or i1 == other or i2 == other:
             continue
-        if _max_angle_cos(V, i0, i1, i2) > angle_cos:
+        if smallest_angle_cos(V, i0, i1, i2) > angle_cos:
             ok = False
     V[v, 0], V[v, 1], V[v, 2] = sx, sy, sz
     return ok
@@ -594,8 +754,7 @@ def _corner_count_from(head, nxt, verts, nv0):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R, fine, outside, max_rounds,
-                    flat_cos=-2.0, angle_cos=2.0, pairs=None, nv0=0):
+def collapse_around(mesh, nv, nf, seeds, tool, rule, pairs=None, nv0=0):
     """Collapse edges shorter than ``short`` between ``seeds`` (k,) vertices, in place.
 
     Candidates go shortest first, each checked against the mesh as it is
@@ -621,15 +780,16 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
     of the walk.)
 
     Returns (nv, nf, collapses, merged (t,) int64 renumbered, volume change).
-    ``mesh`` and ``tool`` as in :func:`split_around`.
+    ``mesh`` and ``tool`` as in :func:`split_around`; ``rule`` a
+    :class:`CollapseRule` (``short``, ``cos_min``, ``degenerate_rel``, the
+    split rule ``R``, ``fine``, ``outside``, ``max_rounds``, ``flat_cos``
+    and ``angle_cos``).
     """
     V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
     fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
-    centre, rot, kind, params, coeffs = tool.centre, tool.rot, tool.kind, tool.params, tool.coeffs
-    sdf_origin, spacing = tool.origin, tool.spacing
-    inv_sp = 1.0 / spacing
-    fine2 = fine * fine
-    outside2 = outside * outside
+    short, cos_min, degenerate_rel, max_rounds = rule.short, rule.cos_min, rule.degenerate_rel, rule.max_rounds
+    flat_cos, angle_cos = rule.flat_cos, rule.angle_cos
+    band = SplitBand(rule.R, rule.fine * rule.fine, rule.outside * rule.outside)
     ox = origin[0]
     oy = origin[1]
     oz = origin[2]
@@ -669,7 +829,7 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
             if not _link_sound(F, head, nxt, vmark, a, b, c, d):
                 continue
             if flat_cos > -1.0:
-                rx, ry, rz = _cross(V, F[f1, 0], F[f1, 1], F[f1, 2])
+                rx, ry, rz = cross(V, F[f1, 0], F[f1, 1], F[f1, 2])
                 rn = np.sqrt(rx * rx + ry * ry + rz * rz)
                 if rn == 0.0:
                     continue
@@ -682,13 +842,11 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
             mz = 0.5 * (V[a, 2] + V[b, 2])
             # The cheap length test first: it turns down most of the candidates (an
             # effect stroke's coarsening: more than half), before the ring's normals.
-            if not (_new_edges_short(V, F, head, nxt, a, mx, my, mz, centre, rot, kind, params, coeffs,
-                                     sdf_origin, inv_sp, R, fine2, outside2)
-                    and _new_edges_short(V, F, head, nxt, b, mx, my, mz, centre, rot, kind, params,
-                                         coeffs, sdf_origin, inv_sp, R, fine2, outside2)):
+            if not (_new_edges_short(mesh, a, mx, my, mz, tool, band)
+                    and _new_edges_short(mesh, b, mx, my, mz, tool, band)):
                 continue
-            if not (_ring_sound(V, F, head, nxt, a, b, mx, my, mz, cos_min, degenerate_rel)
-                    and _ring_sound(V, F, head, nxt, b, a, mx, my, mz, cos_min, degenerate_rel)):
+            if not (_ring_sound(mesh, a, b, mx, my, mz, cos_min, degenerate_rel)
+                    and _ring_sound(mesh, b, a, mx, my, mz, cos_min, degenerate_rel)):
                 continue
             if angle_cos < 1.0 and not (_ring_angles_ok(V, F, head, nxt, a, b, mx, my, mz, angle_cos)
                                         and _ring_angles_ok(V, F, head, nxt, b, a, mx, my, mz, angle_cos)):
@@ -721,7 +879,7 @@ def collapse_around(mesh, nv, nf, seeds, short, cos_min, degenerate_rel, tool, R
                 f = k // 3
                 k = nxt[k]
                 delta -= fvol[f]
-                fvol[f] = _face_volume(V, F, f, ox, oy, oz)
+                fvol[f] = face_volume(V, F, f, ox, oy, oz)
                 delta += fvol[f]
             vmark[gone] = _GONE
             removed[count] = gone

@@ -48,7 +48,7 @@ or inside out (-1) are dropped.  It does so locally:
    is removed).  The region's inner vertices are moved along their normals,
    tapered to zero at the region's boundary and at creases, by the amount
    that brings the signed volume (the sum of the tetrahedra of
-   ``curlsculpt.core.geometry._kernels.face_volumes`` about ``origin``)
+   ``curlsculpt.core.geometry.kernel_primitives.face_volumes`` about ``origin``)
    back to ``volume``, what it was before the backstop: Newton's method on
    the one unknown, to a relative 1e-14.  Where that makes a crossing the
    crossing faces' vertices are held too and it is tried again.
@@ -90,7 +90,7 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
+from curlsculpt.core.geometry.kernel_primitives import face_volumes
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, vertex_normals
 
@@ -268,7 +268,7 @@ def _check_count(value, name, least):
 # ----------------------------------------------------------------------------------------------------------
 def _volume(V, F, origin) -> float:
     """Signed volume about ``origin``: the face tetrahedra of the session's books, summed exactly."""
-    return math.fsum(_geometry_kernels.face_volumes(V, F, origin))
+    return math.fsum(face_volumes(V, F, origin))
 
 
 def _grow(F, mask, rings, n):

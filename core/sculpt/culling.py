@@ -73,9 +73,8 @@ class BandCuller:
         if len(vertices) - n_ref > n_ref // 8:
             self._build(vertices)       # too many vertices added since: rebuild
             n_ref = len(self._ref)
-        lo, dims, start, items = self._index
-        found = np.sort(_culling_kernels.points_in_ball_indexed(vertices, lo, dims, start, items, self.cell_size,
-                                                                self._slack, cx, cy, cz, radius))
+        found = np.sort(_culling_kernels.points_in_ball_indexed(vertices, self._index, self.cell_size, self._slack,
+                                                                cx, cy, cz, radius))
         if len(vertices) == n_ref:
             return found
         tail = _culling_kernels.points_in_ball(vertices[n_ref:], cx, cy, cz, radius)
@@ -89,4 +88,4 @@ class BandCuller:
     def _build(self, vertices: np.ndarray) -> None:
         self._ref = vertices.copy()
         self._slack = 0.0
-        self._index = _culling_kernels.build_cell_index(self._ref, self.cell_size)
+        self._index = _culling_kernels.CellIndex(*_culling_kernels.build_cell_index(self._ref, self.cell_size))

@@ -4,7 +4,7 @@
 rows of buffers with spare capacity (``vertices``, ``rest`` and ``faces``
 are views of them), so that remeshing can append vertices and faces and
 rewrite face rows in place.  Vertex -> face incidence is kept as corner
-lists (:func:`curlsculpt.core.sculpt._kernels.build_corner_lists`) that
+lists (:func:`curlsculpt.core.sculpt._corner_kernels.build_corner_lists`) that
 such edits update in O(1) per corner, and the per-face tetrahedron volumes
 about a fixed origin are updated on the edited rows only.  An edit
 therefore costs in proportion to the edited region, not to the mesh.
@@ -17,11 +17,10 @@ from __future__ import annotations
 import numpy as np
 
 from curlsculpt.core import constants
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
-from curlsculpt.core.sculpt import _kernels as _edit_kernels
-from curlsculpt.core.sculpt import _region_kernels, _remesh_kernels
-from curlsculpt.core.sculpt._remesh_kernels import EditBuffers
-from curlsculpt.core.tool._kernels import ToolAtPose
+from curlsculpt.core.geometry.kernel_primitives import face_volumes
+from curlsculpt.core.sculpt import _corner_kernels, _flip_kernels, _region_kernels, _remesh_kernels
+from curlsculpt.core.sculpt._remesh_kernels import CollapseRule, EditBuffers, SplitBand
+from curlsculpt.core.tool.sdf import ToolAtPose
 
 
 class EditableMesh:
@@ -75,8 +74,8 @@ class EditableMesh:
         self._fmark = np.zeros(fcap, np.uint8)
         self._vmark = np.zeros(cap, np.uint8)
         self._set_counts(n, m)
-        _edit_kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
-        self._fvol[:m] = _geometry_kernels.face_volumes(self.vertices, self.faces, self.origin)
+        _corner_kernels.build_corner_lists(self.faces, n, self._head, self._next, self._prev)
+        self._fvol[:m] = face_volumes(self.vertices, self.faces, self.origin)
         self.volume = float(self._fvol[:m].sum())
         self.renumbered += 1
 
@@ -154,13 +153,13 @@ class EditableMesh:
         first = None
         total = 0
         self._after_split = None
+        band = SplitBand(float(R), float(fine) * float(fine), float(outside) * float(outside))
         while True:
             room = max(256, len(self.vertices) // 16)
             self.reserve(room, 2 * room)
             nv, nf, k, any_long, shortest, delta, full, pairs = _remesh_kernels.split_around(
-                self._buffers(), len(self.vertices), len(self.faces), seeds, tool, float(R), float(fine),
-                float(outside), int(max_splits) - total, float(short) if first is None else 0.0,
-                6 * len(seeds) > len(self.faces))
+                self._buffers(), len(self.vertices), len(self.faces), seeds, tool, band, int(max_splits) - total,
+                float(short) if first is None else 0.0, 6 * len(seeds) > len(self.faces))
             self._set_counts(nv, nf)
             self.volume += delta
             total += k
@@ -187,7 +186,7 @@ class EditableMesh:
     def collapse_around(self, seeds: np.ndarray, short: float, tool: ToolAtPose, R: float, fine: float,
                         outside: float, max_normal_turn_deg: float = 60.0,
                         max_rounds: int = 8, flat_deg: float | None = None,
-                        min_angle_deg: float | None = None, _known=None) -> tuple[np.ndarray, int]:
+                        min_angle_deg: float | None = None) -> tuple[np.ndarray, int]:
         """Collapse edges shorter than ``short`` between ``seeds`` (k,) int64 vertices, in place.
 
         See :func:`curlsculpt.core.sculpt._remesh_kernels.collapse_around`:
@@ -206,13 +205,17 @@ class EditableMesh:
         merged : (t,) int64, sorted indices of the vertices placed at an edge midpoint
         count : int, the number of collapses
         """
+        rule = CollapseRule(float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
+                            float(R), float(fine), float(outside), int(max_rounds),
+                            -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))),
+                            2.0 if min_angle_deg is None else float(np.cos(np.radians(min_angle_deg))))
+        return self._collapse(seeds, tool, rule)
+
+    def _collapse(self, seeds: np.ndarray, tool: ToolAtPose, rule: CollapseRule, known=None) -> tuple[np.ndarray, int]:
+        """:meth:`collapse_around` with its rule bundled; ``known``: (pairs, nv0), see :meth:`collapse_after_split`."""
         nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
             self._buffers(), len(self.vertices), len(self.faces), np.ascontiguousarray(seeds, dtype=np.int64),
-            float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
-            tool, float(R), float(fine), float(outside), int(max_rounds),
-            -2.0 if flat_deg is None else float(np.cos(np.radians(flat_deg))),
-            2.0 if min_angle_deg is None else float(np.cos(np.radians(min_angle_deg))),
-            *(() if _known is None else _known))
+            tool, rule, *(() if known is None else known))
         if count == 0:
             return merged, 0
         self._set_counts(nv, nf)
@@ -248,13 +251,14 @@ class EditableMesh:
         if pairs is None or (noted, nv, nf, stamp) != (float(short), len(self.vertices), len(self.faces),
                                                        self.renumbered):
             return self.collapse_around(seeds, short, tool, R, fine, outside, max_normal_turn_deg, max_rounds)
-        return self.collapse_around(seeds, short, tool, R, fine, outside, max_normal_turn_deg, max_rounds,
-                                    _known=(pairs, n0))
+        rule = CollapseRule(float(short), float(np.cos(np.radians(max_normal_turn_deg))), constants.DEGENERATE_AREA_REL,
+                            float(R), float(fine), float(outside), int(max_rounds), -2.0, 2.0)
+        return self._collapse(seeds, tool, rule, known=(pairs, n0))
 
     def flip_edges(self, seeds: np.ndarray) -> int:
         """Flip edges of badly shaped triangles around ``seeds`` (k,) int64; returns the flips.
 
-        See :func:`curlsculpt.core.sculpt._kernels.flip_edges` and the
+        See :func:`curlsculpt.core.sculpt._flip_kernels.flip_edges` and the
         ``FLIP_*`` constants.  The volume is updated by what the flips
         change (the tetrahedron between the two diagonals of each flipped
         quad).
@@ -262,11 +266,11 @@ class EditableMesh:
         c = constants
         if self._after_split is not None:    # flips change edges the split noted (or make short ones)
             self._after_split = (self._after_split[0], None) + self._after_split[2:]
-        flips, delta = _edit_kernels.flip_edges(
+        flips, delta = _flip_kernels.flip_edges(
             self.vertices, self.faces, self._head, self._next, self._prev, self._fvol, self.origin,
             np.ascontiguousarray(seeds, dtype=np.int64), self._fmark,
-            float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))), float(np.cos(np.radians(c.FLIP_PLANAR_DEG))),
-            c.FLIP_GAIN_COS, 4 * len(seeds) + 16)
+            _flip_kernels.FlipRule(float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))),
+                                   float(np.cos(np.radians(c.FLIP_PLANAR_DEG))), c.FLIP_GAIN_COS, 4 * len(seeds) + 16))
         self.volume += delta
         return int(flips)
 
@@ -289,7 +293,7 @@ class EditableMesh:
 
     def faces_around(self, vertex_index: np.ndarray) -> np.ndarray:
         """Sorted ids (k,) int64 of the faces incident on ``vertex_index`` (i,) int64."""
-        return np.sort(_edit_kernels.faces_around(self._head, self._next, vertex_index, self._fmark))
+        return np.sort(_corner_kernels.faces_around(self._head, self._next, vertex_index, self._fmark))
 
     def refresh_volume(self, vertex_index: np.ndarray) -> None:
         """Update the volume after the vertices ``vertex_index`` (k,) int64 moved.
@@ -300,10 +304,10 @@ class EditableMesh:
         """
         vertex_index = np.ascontiguousarray(vertex_index, dtype=np.int64)
         if 6 * len(vertex_index) > len(self.faces):
-            self.volume += _edit_kernels.update_face_volumes_in_pass(self.vertices, self.faces, self.origin,
+            self.volume += _corner_kernels.update_face_volumes_in_pass(self.vertices, self.faces, self.origin,
                                                                      vertex_index, self._fvol, self._vmark)
             return
-        self.volume += _edit_kernels.update_face_volumes(self.vertices, self.faces, self.origin, self._head,
+        self.volume += _corner_kernels.update_face_volumes(self.vertices, self.faces, self.origin, self._head,
                                                          self._next, vertex_index, self._fvol, self._fmark)
 
     def apply_rows(self, rows) -> None:
@@ -335,8 +339,8 @@ class EditableMesh:
         self._set_counts(n_new, m_new)
         face_ids = np.ascontiguousarray(rows.face_ids, dtype=np.int64)
         _region_kernels.relink_rows_sorted(self.faces, face_ids, m_old, self._head, self._next, self._prev)
-        around = _edit_kernels.faces_around(self._head, self._next,
+        around = _corner_kernels.faces_around(self._head, self._next,
                                             np.ascontiguousarray(rows.vertex_ids, dtype=np.int64), self._fmark)
         touched = np.union1d(face_ids, around)
-        self.volume += _edit_kernels.rows_volume_delta(self.vertices, self.faces, self.origin, touched, self._fvol)
+        self.volume += _corner_kernels.rows_volume_delta(self.vertices, self.faces, self.origin, touched, self._fvol)
         self.renumbered += 1

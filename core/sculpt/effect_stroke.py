@@ -3,7 +3,7 @@
 :class:`EffectStroke` keeps the mesh in an :class:`curlsculpt.core.sculpt.editable.EditableMesh`
 and does a step's work in numba kernels: the exact flow of every vertex
 (:mod:`curlsculpt.core.flow._effect_kernels`), the longest-edge bisection of the edges the effect
-stretched (:mod:`curlsculpt.core.sculpt._effect_kernels`) and the coarsening of what the stroke made
+stretched (:mod:`curlsculpt.core.sculpt._effect_split_kernels`) and the coarsening of what the stroke made
 (:meth:`EditableMesh.collapse_around`), all in place.  A step therefore costs one pass over the
 vertices and one over the faces, plus work in proportion to the edits.
 """
@@ -14,7 +14,8 @@ import numpy as np
 from curlsculpt.core.flow import _effect_kernels as _flow_kernels
 from curlsculpt.core.flow.effects import Effect
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
-from curlsculpt.core.sculpt import _effect_kernels
+from curlsculpt.core.sculpt import _effect_split_kernels
+from curlsculpt.core.sculpt._remesh_kernels import SplitStretch
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.tool.sdf import SphereSDF, tool_at_pose
 
@@ -156,9 +157,9 @@ class EffectStroke:
                 grown = np.zeros(mesh._V.shape[0], np.uint8)
                 grown[:self._moving.shape[0]] = self._moving
                 self._moving = grown
-            nv, nf, k, full = _effect_kernels.split_stretched(
-                mesh._buffers(), len(mesh.vertices), len(mesh.faces), self._moving, split * split, ratio2,
-                *args, budget - total)
+            nv, nf, k, full = _effect_split_kernels.split_stretched(
+                mesh._buffers(), len(mesh.vertices), len(mesh.faces),
+                SplitStretch(split * split, ratio2, self._moving, *args), budget - total)
             mesh._set_counts(nv, nf)
             total += k
             if not full:
@@ -183,7 +184,7 @@ class EffectStroke:
         # The collapse looks at the edges between its seeds: seed it with the
         # ends of the short edges between made vertices (a pass over the face
         # rows), not with every made vertex (a corner-list walk of each).
-        seeds = _effect_kernels.short_edge_ends(mesh.vertices, mesh.faces, self._first_made, short * short,
+        seeds = _effect_split_kernels.short_edge_ends(mesh.vertices, mesh.faces, self._first_made, short * short,
                                                 mesh._vmark)
         if len(seeds) < 2:
             return

@@ -51,15 +51,27 @@ drifts away from the exact deformed one.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
-from curlsculpt.core.constants import FLIP_EVERY, FOLD_STOP_FRACTION, FOLD_STOP_MIN
+from curlsculpt.core.constants import (
+    FLIP_EVERY,
+    FOLD_STOP_FRACTION,
+    FOLD_STOP_MIN,
+    INSIDE_MARGIN_R,
+    REPLAY_MIN_ANGLE_DEG,
+    REPLAY_MIN_NORMAL_COS,
+    TRAIL_MARGIN_SPLITS,
+)
 from curlsculpt.core.geometry.crossings import find_crossings
-from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.geometry.mesh import as_faces, as_vertices, median_edge_length
+from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt import _culling_kernels
 from curlsculpt.core.tool import _kernels as _tool_kernels
+from curlsculpt.core.tool.sdf import SphereSDF, tool_at_pose
 
 PLACEMENTS = ("replay", "midpoint")
 
@@ -70,11 +82,50 @@ DEFAULT_STROKE_TRIANGLES = 1_000_000
 #: Trail coarsening's collapse length, a fraction of the base length (``run --coarsen``).
 DEFAULT_COARSEN_RATIO = 0.7
 
+#: The stand-in tool of a split with no band: ``split_around`` evaluates a
+#: tool's distance only between its ``fine`` and ``outside`` lengths, and
+#: :func:`split_longer_than` passes them equal.
+_NO_TOOL = tool_at_pose(SphereSDF(1.0), np.zeros(3), np.eye(3))
 
-class Remesher:
-    """Split/collapse glue called by :class:`curlsculpt.core.sculpt.session.SculptSession` each frame.
+
+def split_longer_than(vertices: np.ndarray, faces: np.ndarray, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Split every edge longer than ``length`` by longest-edge bisection (the remesher's split).
+
+    The split of :meth:`EditableMesh.split_around` seeded at every vertex,
+    with one split length everywhere (no tool band): a long edge is split
+    once it is the longest edge of both its faces (Rivara's longest-edge
+    propagation path), so no T-junction is made, and every new vertex is an
+    edge midpoint, so the surface (and its volume) is unchanged.
 
     Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64, closed, manifold and outward oriented (not checked)
+    length : float, positive
+
+    Returns
+    -------
+    vertices : (n', 3) float64, the input vertices first (same indices), then the new ones
+    faces : (m', 3) int64
+    """
+    vertices, faces = as_vertices(vertices), as_faces(faces, len(vertices))
+    if not (isinstance(length, (int, float, np.integer, np.floating)) and np.isfinite(length) and length > 0):
+        raise ValueError(f"length must be a positive number, got {length!r}")
+    mesh = EditableMesh(vertices, faces)
+    mesh.split_around(np.arange(len(vertices), dtype=np.int64), _NO_TOOL, 0.0, float(length), float(length),
+                      np.iinfo(np.int64).max // 4)
+    return mesh.vertices.copy(), mesh.faces.copy()
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating))
+
+
+@dataclass(frozen=True)
+class RemeshSettings:
+    """What :class:`Remesher` is asked to do; validated once, on construction.
+
+    Attributes
     ----------
     feature_size : float
         Finest edge length inside the tool's band (scene units).
@@ -123,63 +174,114 @@ class Remesher:
     flips : bool
         After splitting and collapsing, flip edges of badly shaped
         triangles around the moved vertices (see
-        :func:`curlsculpt.core.sculpt._kernels.flip_edges`).  Without flips, a deep drag shears
+        :func:`curlsculpt.core.sculpt._flip_kernels.flip_edges`).  Without flips, a deep drag shears
         triangles into needles that splits and collapses only multiply.
+
+    Raises
+    ------
+    ValueError
+        A value out of its range, quoting what was received.
     """
 
-    def __init__(self, feature_size: float, stretch_ratio: float = 1.5,
-                 detail_size: float | None = None, band_detail: bool = False,
-                 collapse_ratio: float | None = 0.25, placement: str = "replay", flips: bool = True,
-                 max_triangles: int = DEFAULT_MAX_TRIANGLES, base_length: float | None = None,
-                 stroke_triangles: int | None = DEFAULT_STROKE_TRIANGLES,
-                 coarsen_ratio: float | None = DEFAULT_COARSEN_RATIO, coarsen_turn_deg: float = 5.0,
-                 coarsen_new_edge: float = 0.7, coarsen_flat_deg: float = 15.0,
-                 coarsen_min_angle_deg: float = 20.0):
+    feature_size: float
+    stretch_ratio: float = 1.5
+    detail_size: float | None = None
+    band_detail: bool = False
+    collapse_ratio: float | None = 0.25
+    placement: str = "replay"
+    flips: bool = True
+    max_triangles: int = DEFAULT_MAX_TRIANGLES
+    base_length: float | None = None
+    stroke_triangles: int | None = DEFAULT_STROKE_TRIANGLES
+    coarsen_ratio: float | None = DEFAULT_COARSEN_RATIO
+    coarsen_turn_deg: float = 5.0
+    coarsen_new_edge: float = 0.7
+    coarsen_flat_deg: float = 15.0
+    coarsen_min_angle_deg: float = 20.0
+
+    def __post_init__(self):
+        def put(name, value):
+            object.__setattr__(self, name, value)
+
+        feature_size, stretch_ratio, detail_size = self.feature_size, self.stretch_ratio, self.detail_size
         if not (np.isfinite(feature_size) and feature_size > 0):
             raise ValueError(f"feature_size must be a positive length, got {feature_size!r}")
         if not (np.isfinite(stretch_ratio) and stretch_ratio > 1):
             raise ValueError(f"stretch_ratio must be a number > 1, got {stretch_ratio!r}")
         if detail_size is not None and not (np.isfinite(detail_size) and detail_size > 0):
             raise ValueError(f"detail_size must be a positive length or None, got {detail_size!r}")
+        collapse_ratio = self.collapse_ratio
         if collapse_ratio is not None and not (0 < collapse_ratio < 0.5):
             raise ValueError(f"collapse_ratio must be in (0, 0.5) or None, got {collapse_ratio!r}")
-        if placement not in PLACEMENTS:
-            raise ValueError(f"placement must be one of {PLACEMENTS}, got {placement!r}")
-        self.feature_size = float(feature_size)
-        self.stretch_ratio = float(stretch_ratio)
-        self.detail_size = detail_size
-        self.band_detail = bool(band_detail)
-        self.collapse_ratio = collapse_ratio
-        self.placement = placement
-        self.flips = bool(flips)
-        self.n_flips = 0
-        self._flip_phase = 0
+        if self.placement not in PLACEMENTS:
+            raise ValueError(f"placement must be one of {PLACEMENTS}, got {self.placement!r}")
+        put("feature_size", float(feature_size))
+        put("stretch_ratio", float(stretch_ratio))
+        put("band_detail", bool(self.band_detail))
+        put("flips", bool(self.flips))
+        max_triangles, stroke_triangles = self.max_triangles, self.stroke_triangles
         if int(max_triangles) != max_triangles or max_triangles < 1:
             raise ValueError(f"max_triangles must be a positive integer, got {max_triangles!r}")
-        self.max_triangles = int(max_triangles)
+        put("max_triangles", int(max_triangles))
         if stroke_triangles is not None and (int(stroke_triangles) != stroke_triangles or stroke_triangles < 1):
             raise ValueError(f"stroke_triangles must be a positive integer or None, got {stroke_triangles!r}")
-        self.stroke_triangles = None if stroke_triangles is None else int(stroke_triangles)
-        if coarsen_ratio is not None and not (isinstance(coarsen_ratio, (int, float, np.integer, np.floating))
-                                              and 0 < coarsen_ratio < 1):
+        put("stroke_triangles", None if stroke_triangles is None else int(stroke_triangles))
+        coarsen_ratio, turn, new_edge = self.coarsen_ratio, self.coarsen_turn_deg, self.coarsen_new_edge
+        if coarsen_ratio is not None and not (_number(coarsen_ratio) and 0 < coarsen_ratio < 1):
             raise ValueError(f"coarsen_ratio must be in (0, 1) or None, got {coarsen_ratio!r}")
-        if not (isinstance(coarsen_turn_deg, (int, float, np.integer, np.floating)) and 0 < coarsen_turn_deg < 90):
-            raise ValueError(f"coarsen_turn_deg must be an angle in (0, 90) degrees, got {coarsen_turn_deg!r}")
-        if not (isinstance(coarsen_new_edge, (int, float, np.integer, np.floating)) and 0 < coarsen_new_edge <= 1):
-            raise ValueError(f"coarsen_new_edge must be in (0, 1], got {coarsen_new_edge!r}")
-        self.coarsen_ratio = None if coarsen_ratio is None else float(coarsen_ratio)
-        self.coarsen_turn_deg = float(coarsen_turn_deg)
-        if not (isinstance(coarsen_flat_deg, (int, float, np.integer, np.floating)) and 0 < coarsen_flat_deg < 90):
-            raise ValueError(f"coarsen_flat_deg must be an angle in (0, 90) degrees, got {coarsen_flat_deg!r}")
-        self.coarsen_flat_deg = float(coarsen_flat_deg)
-        if not (isinstance(coarsen_min_angle_deg, (int, float, np.integer, np.floating))
-                and 0 <= coarsen_min_angle_deg < 60):
-            raise ValueError(f"coarsen_min_angle_deg must be an angle in [0, 60) degrees, got "
-                             f"{coarsen_min_angle_deg!r}")
-        self.coarsen_min_angle_deg = float(coarsen_min_angle_deg)
+        if not (_number(turn) and 0 < turn < 90):
+            raise ValueError(f"coarsen_turn_deg must be an angle in (0, 90) degrees, got {turn!r}")
+        if not (_number(new_edge) and 0 < new_edge <= 1):
+            raise ValueError(f"coarsen_new_edge must be in (0, 1], got {new_edge!r}")
+        put("coarsen_ratio", None if coarsen_ratio is None else float(coarsen_ratio))
+        put("coarsen_turn_deg", float(turn))
+        flat, min_angle = self.coarsen_flat_deg, self.coarsen_min_angle_deg
+        if not (_number(flat) and 0 < flat < 90):
+            raise ValueError(f"coarsen_flat_deg must be an angle in (0, 90) degrees, got {flat!r}")
+        put("coarsen_flat_deg", float(flat))
+        if not (_number(min_angle) and 0 <= min_angle < 60):
+            raise ValueError(f"coarsen_min_angle_deg must be an angle in [0, 60) degrees, got {min_angle!r}")
+        put("coarsen_min_angle_deg", float(min_angle))
+        put("coarsen_new_edge", float(new_edge))
+        base_length = self.base_length
+        if base_length is not None and not (_number(base_length) and np.isfinite(base_length) and base_length > 0):
+            raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
+        put("base_length", None if base_length is None else float(base_length))
+
+
+class Remesher:
+    """Split/collapse glue called by :class:`curlsculpt.core.sculpt.session.SculptSession` each frame.
+
+    Parameters
+    ----------
+    feature_size : float or RemeshSettings
+        Finest edge length inside the tool's band (scene units), or the
+        whole settings.
+    **overrides
+        Fields of :class:`RemeshSettings` (all but ``feature_size``), which
+        lists them and their defaults; with a ``RemeshSettings`` they
+        replace its own.
+
+    Attributes
+    ----------
+    settings : RemeshSettings
+        As given.  Each of its fields is also an attribute of the remesher,
+        which it may change as it runs (``base_length`` is fixed by
+        :meth:`attach` when None).
+    """
+
+    def __init__(self, feature_size: float | RemeshSettings, **overrides):
+        if isinstance(feature_size, RemeshSettings):
+            settings = dataclasses.replace(feature_size, **overrides) if overrides else feature_size
+        else:
+            settings = RemeshSettings(feature_size, **overrides)
+        self.settings = settings
+        for field in dataclasses.fields(settings):     # the remesher's own copies (base_length: see attach)
+            setattr(self, field.name, getattr(settings, field.name))
+        self.n_flips = 0
+        self._flip_phase = 0
         #: The trail starts this many outside split lengths beyond the tool's reach.
-        self.trail_margin = 2.0
-        self.coarsen_new_edge = float(coarsen_new_edge)
+        self.trail_margin = TRAIL_MARGIN_SPLITS
         #: Collapses made by coarsening, all strokes together.
         self.coarsened = 0
         #: Coarsening's merged vertices left at their midpoints, their exact
@@ -194,19 +296,15 @@ class Remesher:
         #: session then ends the stroke (:attr:`SculptSession.stroke_stopped`).
         #: Remeshing itself never switches off; :meth:`new_stroke` clears it.
         self.stop_reason: str | None = None
-        if base_length is not None and not (isinstance(base_length, (int, float, np.integer, np.floating))
-                                            and np.isfinite(base_length) and base_length > 0):
-            raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
-        self.base_length = None if base_length is None else float(base_length)
         self.fallbacks = 0
         #: A replayed vertex may turn an incident triangle's normal at most
         #: this far (cosine) and leave its smallest angle at least this many
         #: degrees; otherwise it stays at its edge's midpoint.
-        self.min_normal_cos = 0.5
-        self.min_angle_deg = 2.0
+        self.min_normal_cos = REPLAY_MIN_NORMAL_COS
+        self.min_angle_deg = REPLAY_MIN_ANGLE_DEG
         #: New or merged vertices inside the tool are put back outside at
         #: this many R from its surface (see :meth:`_push_out_of_tool`).
-        self.inside_margin = 1e-3
+        self.inside_margin = INSIDE_MARGIN_R
         self.pushed_out = 0
 
     def new_stroke(self) -> None:
@@ -338,7 +436,7 @@ class Remesher:
         if short <= 0:
             return 0, 0.0
         centre = np.array(session.pose.position, dtype=np.float64)
-        tool = getattr(session, "active", 0)          # several tools: each its own heading
+        tool = session.active                         # several tools: each its own heading
         last = self._last_centres.get(tool)
         self._last_centres[tool] = centre
         if last is None:                      # the stroke's first frame: no heading yet
@@ -366,11 +464,11 @@ class Remesher:
         With several tools (``SculptSession.add_tool``) the trail of the one
         acting may lie in another's band, where the field still moves it.
         """
-        tools, poses = getattr(session, "tools", ()), getattr(session, "poses", ())
+        tools, poses = session.tools, session.poses
         if len(tools) < 2 or len(seeds) == 0:
             return seeds
         keep = np.ones(len(seeds), dtype=bool)
-        active = getattr(session, "active", 0)
+        active = session.active
         for t, (other, pose) in enumerate(zip(tools, poses)):
             if t == active:
                 continue

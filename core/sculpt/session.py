@@ -10,6 +10,8 @@ off the surface).
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -25,7 +27,7 @@ from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
 from curlsculpt.core.tool import _kernels as _tool_kernels
-from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
+from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF, ToolAtPose, tool_at_pose
 
 
 def enclosing_sphere(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -69,6 +71,82 @@ def run_session_backstop(job: BackstopJob, session: "SculptSession") -> tuple[Ba
     return result, (session.unreplay(points) if len(points) else np.empty((0, 3)))
 
 
+@dataclass(frozen=True)
+class FieldTuning:
+    """The field's less common choices, :class:`SculptSession`'s keywords beside ``field`` and ``mode``.
+
+    Attributes
+    ----------
+    falloff : str
+        ``"paper"`` (default) or ``"smooth"``.
+    substep_fraction : float
+        A substep moves a tool surface point by at most this fraction of R.
+    band_max : float, optional
+        The lever band's widest (scene units); by default
+        ``constants.LEVER_BAND_RATIO`` times R, at most the tool's
+        ``max_band``.  Ignored by the paper field.
+
+    Raises
+    ------
+    ValueError
+        A value out of its range, quoting what was received.
+    """
+
+    falloff: str = constants.DEFAULT_FALLOFF
+    substep_fraction: float = constants.SUBSTEP_FRACTION
+    band_max: float | None = None
+
+    def __post_init__(self):
+        if self.falloff not in constants.FALLOFFS:
+            raise ValueError(f"falloff must be one of {sorted(constants.FALLOFFS)}, got {self.falloff!r}")
+        if not (0 < self.substep_fraction <= 1):
+            raise ValueError(f"substep_fraction must be in (0, 1], got {self.substep_fraction!r}")
+        object.__setattr__(self, "substep_fraction", float(self.substep_fraction))
+        band_max = self.band_max
+        if band_max is not None and not (isinstance(band_max, (int, float, np.integer, np.floating))
+                                         and np.isfinite(band_max) and band_max > 0):
+            raise ValueError(f"band_max must be a positive length or None, got {band_max!r}")
+
+
+@runtime_checkable
+class SessionRemesher(Protocol):
+    """What :class:`SculptSession` asks of its remesher (:class:`curlsculpt.core.sculpt.remesher.Remesher`).
+
+    ``attach(session)`` when the session starts, ``new_stroke()`` when a
+    stroke begins, ``remesher(session, moved_index)`` after each engaged
+    frame (returning ``(splits, collapses, ms_remesh, ms_replay)``), and
+    ``stop_reason``: None, or why the stroke must stop.
+    """
+
+    stop_reason: str | None
+
+    def attach(self, session) -> None: ...
+
+    def new_stroke(self) -> None: ...
+
+    def __call__(self, session, moved: np.ndarray) -> tuple[int, int, float, float]: ...
+
+
+class FrameRemesher:
+    """A plain function ``fn(session, moved_index)`` as a :class:`SessionRemesher`: it never stops a stroke."""
+
+    stop_reason = None
+
+    def __init__(self, fn):
+        if not callable(fn):
+            raise TypeError(f"remesher must be callable, got {type(fn).__name__}")
+        self.fn = fn
+
+    def attach(self, session) -> None:
+        """Nothing to fix when the session starts."""
+
+    def new_stroke(self) -> None:
+        """Nothing to forget when a stroke begins."""
+
+    def __call__(self, session, moved: np.ndarray) -> tuple[int, int, float, float]:
+        return self.fn(session, moved)
+
+
 class SculptSession:
     """Deform a closed target with a rigid tool moving through a curl field.
 
@@ -84,29 +162,27 @@ class SculptSession:
         Initial tool pose.
     R : float
         Band radius of the field (scene units), ``0 < R <= tool.max_band``.
-    falloff : str
-        ``"paper"`` (default) or ``"smooth"``.
+    falloff, substep_fraction, band_max
+        Keywords of :class:`FieldTuning` (see there).
     field : str
         ``"lever"`` (default): the band is R thick straight ahead of the
         tool and widens beside it, where the motion's lever is long, up to
         ``band_max`` (:class:`curlsculpt.core.flow.fields.LeverBand`), so
         that what a tool displaces has room to pass; ``"paper"``: the
         paper's band, R thick everywhere.
-    band_max : float, optional
-        The lever band's widest (scene units); by default
-        ``constants.LEVER_BAND_RATIO`` times R, at most the tool's
-        ``max_band``.  Ignored by the paper field.
     mode : str
         ``"paper"`` (default here): the field carries what the tool
         displaces round to its back; ``"carve"``: the field is windowed to
         the tool's leading side (:class:`curlsculpt.core.flow.fields.CarveWindow`),
         it pushes but does not pull, so a drag leaves a groove (docs/method.md,
         "Carve mode").  Either band (``field``) serves either mode.
-    substep_fraction : float
-        A substep moves a tool surface point by at most this fraction of R.
-    remesher : object, optional
+    remesher : SessionRemesher or callable, optional
         Called after each engaged frame as ``remesher(session, moved_index)``
-        and returns ``(splits, collapses, ms_remesh, ms_replay)``.
+        and returns ``(splits, collapses, ms_remesh, ms_replay)``: a
+        :class:`curlsculpt.core.sculpt.remesher.Remesher`, or any
+        :class:`SessionRemesher`; a plain function is wrapped in a
+        :class:`FrameRemesher` (the same holds for the ``remesher``
+        attribute when it is set later).
     check_crossings : bool
         After each engaged frame that moved vertices, find the crossing
         triangle pairs among the faces the frame changed (around the moved
@@ -119,11 +195,11 @@ class SculptSession:
         in that frame.
     """
 
-    def __init__(self, vertices, faces, tool, pose: Pose, R: float = 0.1,
-                 falloff: str = constants.DEFAULT_FALLOFF,
-                 substep_fraction: float = constants.SUBSTEP_FRACTION, remesher=None,
-                 check_crossings: bool = False, field: str = constants.DEFAULT_FIELD,
-                 band_max: float | None = None, mode: str = "paper"):
+    def __init__(self, vertices, faces, tool, pose: Pose, R: float = 0.1, remesher=None,
+                 check_crossings: bool = False, field: str = constants.DEFAULT_FIELD, mode: str = "paper",
+                 **tuning):
+        tuning = FieldTuning(**tuning)
+        falloff, substep_fraction, band_max = tuning.falloff, tuning.substep_fraction, tuning.band_max
         vertices = as_vertices(vertices, "target vertices")
         faces = as_faces(faces, len(vertices), "target faces")
         require_closed_manifold(vertices, faces, "target")
@@ -133,19 +209,12 @@ class SculptSession:
         if R > tool.max_band:
             raise ValueError(f"field radius R={R:g} exceeds what the tool's distance grid supports "
                              f"({tool.max_band:g}); rebuild the grid with a larger max_band")
-        if falloff not in constants.FALLOFFS:
-            raise ValueError(f"falloff must be one of {sorted(constants.FALLOFFS)}, got {falloff!r}")
-        if not (0 < substep_fraction <= 1):
-            raise ValueError(f"substep_fraction must be in (0, 1], got {substep_fraction!r}")
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
         if field not in constants.FIELDS:
             raise ValueError(f"field must be one of {list(constants.FIELDS)}, got {field!r}")
         if mode not in constants.MODES:
             raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
-        if band_max is not None and not (isinstance(band_max, (int, float, np.integer, np.floating))
-                                         and np.isfinite(band_max) and band_max > 0):
-            raise ValueError(f"band_max must be a positive length or None, got {band_max!r}")
         if band_max is not None and field == "lever" and band_max > tool.max_band:
             raise ValueError(f"band_max={band_max:g} exceeds what the tool's distance grid supports "
                              f"({tool.max_band:g}); rebuild the grid with a larger max_band")
@@ -180,7 +249,7 @@ class SculptSession:
         # take_unchecked_region (None: nothing moved since).
         self._unchecked: np.ndarray | None = None
         self.falloff = falloff
-        self.substep_fraction = float(substep_fraction)
+        self.substep_fraction = substep_fraction
         self.remesher = remesher
         self.check_crossings = bool(check_crossings)
         self.frame = 0
@@ -202,8 +271,19 @@ class SculptSession:
         self.mesh = EditableMesh(vertices, faces)
         self.culler = BandCuller(2.0 * self.band_max)
         self.volume_start = self.volume
-        if hasattr(remesher, "attach"):
-            remesher.attach(self)
+        if self.remesher is not None:
+            self.remesher.attach(self)
+
+    @property
+    def remesher(self) -> SessionRemesher | None:
+        """The remesher called after each engaged frame (None: no remeshing); see the class docstring."""
+        return self._remesher
+
+    @remesher.setter
+    def remesher(self, remesher) -> None:
+        if remesher is not None and not isinstance(remesher, SessionRemesher):
+            remesher = FrameRemesher(remesher)
+        self._remesher = remesher
 
     @property
     def band_max(self) -> float:
@@ -260,7 +340,7 @@ class SculptSession:
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
-        if not hasattr(tool, "kernel_args") or not hasattr(tool, "max_band"):
+        if not isinstance(tool, (SphereSDF, SignedDistanceGrid)):
             raise TypeError(f"tool must be a SphereSDF or SignedDistanceGrid, got {type(tool).__name__}")
         if self.band_max > tool.max_band:
             raise ValueError(f"the field's band ({self.band_max:g}) exceeds what the new tool's distance grid supports "
@@ -492,7 +572,7 @@ class SculptSession:
         if any(e for _, _, e in moves) and (self._open_job is not None or self._backstop_due is not None):
             raise RuntimeError("a stroke's deferred backstop is still due: apply_backstop (or drop_backstop) "
                                "before the next engaged frame")
-        if any(e for _, _, e in moves) and not any(self._engaged_before) and hasattr(self.remesher, "new_stroke"):
+        if any(e for _, _, e in moves) and not any(self._engaged_before) and self.remesher is not None:
             self.remesher.new_stroke()
         stroke_ends = self._stroke_bounds(moves)
         ms: dict[str, float] = {}
@@ -562,7 +642,7 @@ class SculptSession:
             sums["collapses"] += collapses
             add("remesh", remesh_ms)
             add("replay", replay_ms)
-            self.stroke_stopped = getattr(self.remesher, "stop_reason", None)
+            self.stroke_stopped = self.remesher.stop_reason
         if self.check_crossings and moved:
             t5 = time.perf_counter()
             if self.mesh.renumbered == numbering:     # no collapse: the moved and the new vertices

@@ -1,188 +1,30 @@
-"""numba kernels of :mod:`curlsculpt.core.sculpt.editable`: corner lists (vertex -> face incidence),
-per-face volumes and edge flips.  Private: they check nothing.
+"""numba kernels of the edge flips after remeshing (:meth:`curlsculpt.core.sculpt.editable.EditableMesh.flip_edges`):
+a flip is made where it improves a badly shaped triangle pair and makes no crossing.  Private: they check nothing.
 """
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import FLIP_APART_SIN, NUMBA_FLAGS
-from curlsculpt.core.geometry._crossing_kernels import _face_ids, _face_points, pair_crosses
-from curlsculpt.core.geometry._kernels import _corners_by_vertex, _cross, _face_volume, _max_angle_cos
-
-
-@nb.njit(**NUMBA_FLAGS)
-def build_corner_lists(faces, n_vertices, head, nxt, prv):
-    """Fill ``head`` (>= n,), ``nxt``, ``prv`` (>= 3m,) for ``faces`` (m, 3).
-
-    A counting sort of the corners by vertex, then each vertex's run is
-    chained in ascending corner order.
-    """
-    start, order = _corners_by_vertex(faces, n_vertices)
-    for v in range(n_vertices):
-        lo = start[v]
-        hi = start[v + 1]
-        if lo == hi:
-            head[v] = -1
-            continue
-        head[v] = order[lo]
-        prv[order[lo]] = -(v + 1)
-        for q in range(lo, hi - 1):
-            nxt[order[q]] = order[q + 1]
-            prv[order[q + 1]] = order[q]
-        nxt[order[hi - 1]] = -1
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _link_corner(faces, f, j, head, nxt, prv):
-    c = 3 * f + j
-    v = faces[f, j]
-    h = head[v]
-    nxt[c] = h
-    prv[c] = -(v + 1)
-    if h >= 0:
-        prv[h] = c
-    head[v] = c
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _unlink_corner(c, head, nxt, prv):
-    p = prv[c]
-    q = nxt[c]
-    if p >= 0:
-        nxt[p] = q
-    else:
-        head[-p - 1] = q
-    if q >= 0:
-        prv[q] = p
-
-
-@nb.njit(**NUMBA_FLAGS)
-def relink_rows(faces, rows, m_old, head, nxt, prv):
-    """Re-file the corners of face ``rows`` (unique, (k,)) after their rows changed.
-
-    Rows below ``m_old`` were filed before (under their old vertices) and
-    are unlinked first; rows from ``m_old`` on are new.  ``head`` of every
-    new vertex must be -1 beforehand.
-    """
-    for i in range(rows.shape[0]):
-        f = rows[i]
-        for j in range(3):
-            if f < m_old:
-                _unlink_corner(3 * f + j, head, nxt, prv)
-            _link_corner(faces, f, j, head, nxt, prv)
-
-
-@nb.njit(**NUMBA_FLAGS)
-def _corner_count(head, nxt, vertices_index):
-    total = 0
-    for k in range(vertices_index.shape[0]):
-        c = head[vertices_index[k]]
-        while c >= 0:
-            total += 1
-            c = nxt[c]
-    return total
-
-
-@nb.njit(**NUMBA_FLAGS)
-def faces_around(head, nxt, vertices_index, mark):
-    """Unique ids (unsorted) of the faces incident on the given vertices.
-
-    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.  Sort
-    outside with ``np.sort`` if needed.  (The output is sized up front by
-    ``mark``, which has a row per face id: growing it inside the loop makes
-    numba reload and refcount the array every iteration, ten times slower,
-    and a first walk to count the corners cost a third of the call.)
-    """
-    out = np.empty(mark.shape[0], np.int64)
-    nt = 0
-    for k in range(vertices_index.shape[0]):
-        c = head[vertices_index[k]]
-        while c >= 0:
-            f = c // 3
-            if mark[f] == 0:
-                mark[f] = 1
-                out[nt] = f
-                nt += 1
-            c = nxt[c]
-    for k in range(nt):
-        mark[out[k]] = 0
-    return out[:nt]
-
-
-@nb.njit(**NUMBA_FLAGS)
-def rows_volume_delta(vertices, faces, origin, rows, fvol):
-    """Recompute ``fvol`` on face ``rows`` (unique); returns the change of their sum.
-
-    ``fvol`` entries of rows that did not exist before must be zero.
-    """
-    delta = 0.0
-    for k in range(rows.shape[0]):
-        f = rows[k]
-        new = _face_volume(vertices, faces, f, origin[0], origin[1], origin[2])
-        delta += new - fvol[f]
-        fvol[f] = new
-    return delta
-
-
-@nb.njit(**NUMBA_FLAGS)
-def update_face_volumes(vertices, faces, origin, head, nxt, moved, fvol, mark):
-    """Recompute ``fvol`` for faces around ``moved`` vertices; returns the change.
-
-    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
-    """
-    return rows_volume_delta(vertices, faces, origin, faces_around(head, nxt, moved, mark), fvol)
-
-
-_MOVED = 16      # ``update_face_volumes_in_pass``'s flag in a vertex scratch array
-
-
-@nb.njit(**NUMBA_FLAGS)
-def update_face_volumes_in_pass(vertices, faces, origin, moved, fvol, vmark):
-    """:func:`update_face_volumes` by one pass over the faces, for when ``moved`` is much of the mesh.
-
-    The faces with a vertex in ``moved`` are found by flagging the vertices
-    (bit ``_MOVED`` of the uint8 scratch array ``vmark``, clear before and
-    after) and reading the face rows in order: sequential reads instead of
-    a walk of the corner lists.  The same faces get the same volumes; the
-    change is summed in face order, so it may differ from
-    :func:`update_face_volumes` in the last bits.
-    """
-    for k in range(moved.shape[0]):
-        vmark[moved[k]] |= _MOVED
-    ox = origin[0]
-    oy = origin[1]
-    oz = origin[2]
-    delta = 0.0
-    for f in range(faces.shape[0]):
-        if (vmark[faces[f, 0]] | vmark[faces[f, 1]] | vmark[faces[f, 2]]) & _MOVED:
-            new = _face_volume(vertices, faces, f, ox, oy, oz)
-            delta += new - fvol[f]
-            fvol[f] = new
-    for k in range(moved.shape[0]):
-        vmark[moved[k]] &= ~_MOVED
-    return delta
-
-
-@nb.njit(**NUMBA_FLAGS)
-def _valence(head, nxt, v):
-    n = 0
-    c = head[v]
-    while c >= 0:
-        n += 1
-        c = nxt[c]
-    return n
-
-
-@nb.njit(**NUMBA_FLAGS)
-def _has_edge(faces, head, nxt, p, q):
-    c = head[p]
-    while c >= 0:
-        f = c // 3
-        if faces[f, 0] == q or faces[f, 1] == q or faces[f, 2] == q:
-            return True
-        c = nxt[c]
-    return False
+from curlsculpt.core.geometry.kernel_primitives import (
+    cross,
+    face_ids,
+    face_points,
+    face_volume,
+    pair_crosses,
+    smallest_angle_cos,
+)
+from curlsculpt.core.sculpt._corner_kernels import (
+    _has_edge,
+    _link_corner,
+    _twin,
+    _unlink_corner,
+    _valence,
+    faces_around,
+)
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -224,7 +66,7 @@ def _angle_parts(vertices, u, v, o):
     dot = 0.0
     for c in range(3):
         dot += (vertices[u, c] - vertices[o, c]) * (vertices[v, c] - vertices[o, c])
-    x, y, z = _cross(vertices, o, u, v)
+    x, y, z = cross(vertices, o, u, v)
     return dot, np.sqrt(x * x + y * y + z * z)
 
 
@@ -250,10 +92,10 @@ def _flat_enough(vertices, u, v, c, d, planar_cos):
     exempt: their normals are rounding noise, and slivers are what flips
     are for.  Each new triangle must still face the same way (no fold).
     """
-    ax, ay, az = _cross(vertices, u, v, c)
-    bx, by, bz = _cross(vertices, v, u, d)
-    cx, cy, cz = _cross(vertices, c, u, d)
-    dx, dy, dz = _cross(vertices, d, v, c)
+    ax, ay, az = cross(vertices, u, v, c)
+    bx, by, bz = cross(vertices, v, u, d)
+    cx, cy, cz = cross(vertices, c, u, d)
+    dx, dy, dz = cross(vertices, d, v, c)
     mx = ax + bx
     my = ay + by
     mz = az + bz
@@ -277,44 +119,6 @@ def _flat_enough(vertices, u, v, c, d, planar_cos):
         if s > 1e-3 * big and dot <= planar_cos * s * m:
             return False
     return True
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _edge_faces(F, head, nxt, a, b):
-    """(f1, j1, f2, j2): the face with half-edge a->b (a at corner j1) and the
-    face with b->a (b at corner j2); -1 where there is none."""
-    f1 = -1
-    j1 = -1
-    f2 = -1
-    j2 = -1
-    c = head[a]
-    while c >= 0:
-        f = c // 3
-        j = c % 3
-        if F[f, (j + 1) % 3] == b:
-            f1 = f
-            j1 = j
-        elif F[f, (j + 2) % 3] == b:
-            f2 = f
-            j2 = (j + 2) % 3
-        c = nxt[c]
-    return f1, j1, f2, j2
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _twin(F, head, nxt, a, b):
-    """(f, j): the face with half-edge a -> b (a at corner j), -1 where there is none.
-
-    :func:`_edge_faces`'s f1, j1, stopping at it (one on a manifold).
-    """
-    c = head[a]
-    while c >= 0:
-        f = c // 3
-        j = c - 3 * f
-        if F[f, j + 1 if j < 2 else 0] == b:
-            return f, j
-        c = nxt[c]
-    return -1, -1
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -436,8 +240,8 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     n1 = (c, u, d)
     n2 = (d, v, c)
     sin2 = FLIP_APART_SIN * FLIP_APART_SIN
-    p1 = _face_points(vertices, n1)
-    p2 = _face_points(vertices, n2)
+    p1 = face_points(vertices, n1)
+    p2 = face_points(vertices, n2)
     if not _pair_apart(n1, n2, p1, p2, sin2) and (
             pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1)):
         return True
@@ -456,8 +260,8 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
             if (i >= 1 and (h0 == u or h1 == u or h2 == u)) or (i >= 2 and (h0 == v or h1 == v or h2 == v)) \
                     or (i == 3 and (h0 == c or h1 == c or h2 == c)):
                 continue
-            fh = _face_ids(faces, h)
-            ph = _face_points(vertices, fh)
+            fh = face_ids(faces, h)
+            ph = face_points(vertices, fh)
             if not _pair_apart(n1, fh, p1, ph, sin2) and (
                     pair_crosses(n1, fh, p1, ph) if f < h else pair_crosses(fh, n1, ph, p1)):
                 return True
@@ -467,10 +271,21 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     return False
 
 
+class FlipRule(NamedTuple):
+    """When :func:`flip_edges` flips (the ``FLIP_*`` constants, as cosines) and how often at most."""
+
+    trigger_cos: float      # a triangle with an angle whose cosine exceeds this is badly shaped
+    planar_cos: float       # old and new triangles face within arccos(planar_cos) of each other
+    gain_cos: float         # a flip must lower the worst angle's cosine by more than this
+    max_flips: int
+
+
 @nb.njit(**NUMBA_FLAGS)
-def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigger_cos, planar_cos,
-               gain_cos, max_flips):
+def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, rule):
     """Flip edges of badly shaped triangles around the ``seeds`` vertices.
+
+    ``rule`` is a :class:`FlipRule` (``trigger_cos``, ``planar_cos``,
+    ``gain_cos``, ``max_flips``).
 
     A triangle is looked at when its smallest angle's cosine exceeds
     ``trigger_cos``.  Its edge (u, v), shared with the triangle on the other
@@ -491,6 +306,7 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed.
     Returns (number of flips, volume change).
     """
+    trigger_cos, planar_cos, gain_cos, max_flips = rule.trigger_cos, rule.planar_cos, rule.gain_cos, rule.max_flips
     trigger_sin2 = 1.0 - trigger_cos * trigger_cos
     queue = faces_around(head, nxt, seeds, mark)
     stack = np.empty(queue.shape[0] + 2 * max_flips + 2, np.int64)
@@ -521,8 +337,8 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
                 continue
             if not _non_delaunay(vertices, u, v, c, d):
                 continue
-            old = max(_max_angle_cos(vertices, u, v, c), _max_angle_cos(vertices, v, u, d))
-            new = max(_max_angle_cos(vertices, c, u, d), _max_angle_cos(vertices, d, v, c))
+            old = max(smallest_angle_cos(vertices, u, v, c), smallest_angle_cos(vertices, v, u, d))
+            new = max(smallest_angle_cos(vertices, c, u, d), smallest_angle_cos(vertices, d, v, c))
             if new >= old - gain_cos:
                 continue
             if not _flat_enough(vertices, u, v, c, d, planar_cos):
@@ -546,7 +362,7 @@ def flip_edges(vertices, faces, head, nxt, prv, fvol, origin, seeds, mark, trigg
             for r in (f, g):
                 for q in range(3):
                     _link_corner(faces, r, q, head, nxt, prv)
-                fvol[r] = _face_volume(vertices, faces, r, origin[0], origin[1], origin[2])
+                fvol[r] = face_volume(vertices, faces, r, origin[0], origin[1], origin[2])
                 delta += fvol[r]
             flips += 1
             for r in (f, g):
