@@ -1,13 +1,334 @@
-"""Tests of curlsculpt.core.sculpt.remesher: the per-frame remesher and its split."""
-from __future__ import annotations
-
+"""Adaptive remeshing inside sculpt sessions (issue 3's must-shows) and the remesher's split."""
+import igl.predicates
 import numpy as np
 import pytest
 import trimesh
 
-from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume
+from curlsculpt.core.geometry import kernel_primitives
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
-from curlsculpt.core.sculpt.remesher import split_longer_than
+from curlsculpt.core.scenes import drag_stroke, run_footprint, run_stroke
+from curlsculpt.core.sculpt.remesher import Remesher, split_longer_than
+from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.tool.sdf import SphereSDF
+from curlsculpt.core.tool.spec import ToolSpec
+
+
+R = 0.1
+
+
+#: Smallest triangle angle allowed anywhere during the long stroke (degrees).
+#: Advection shears triangles (no remesher can prevent that between two
+#: frames); remeshing must keep them from collapsing to slivers.
+MIN_ANGLE_BOUND_DEG = 1.0
+
+
+#: Replayed vertices sit on the exact surface, off their edge's chord, so an
+#: edge may end a frame slightly above the split length.
+SPLIT_TOLERANCE = 1.10
+
+
+def incidence_problems(s):
+    """How the session's in-place tables differ from ones rebuilt from scratch."""
+    n, m = len(s.vertices), len(s.faces)
+    problems = []
+    walked = [[] for _ in range(n)]
+    for v in range(n):
+        c, prev = s.mesh._head[v], -(v + 1)
+        while c >= 0:
+            if s.mesh._prev[c] != prev or s.faces[c // 3, c % 3] != v:
+                problems.append(f"corner {c} misfiled at vertex {v}")
+                break
+            walked[v].append(c)
+            prev, c = c, s.mesh._next[c]
+    if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
+        problems.append("corners lost or duplicated")
+    fvol = kernel_primitives.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    if not np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15):
+        problems.append("face volumes out of date")
+    if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
+        problems.append(f"volume {s.volume!r} against {fvol.sum()!r}")
+    return problems
+
+
+@pytest.fixture(scope="module")
+def long_stroke_session():
+    """Sphere pressed 0.08 into a slab and dragged 0.5 across it, checked after every frame."""
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing)
+    s = SculptSession(v, f, tool.sdf, drag_stroke(tool, R, 0.08, 0.5, 60)[0][0], R=R, remesher=remesher)
+    records = []
+    for pose, engaged in drag_stroke(tool, R, 0.08, 0.5, 60)[1:]:
+        st = s.step(pose, engaged)
+        edges, counts = unique_edges(s.faces)
+        length = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+        d, _ = tool.sdf.evaluate((s.vertices - s.pose.position) @ s.pose.rotation)
+        in_band = (np.abs(d[edges[:, 0]]) < R) | (np.abs(d[edges[:, 1]]) < R)
+        records.append({
+            "problems": closed_manifold_problems(s.vertices, s.faces),
+            "edge_counts": set(np.unique(counts).tolist()),
+            "watertight": trimesh.Trimesh(s.vertices, s.faces, process=False).is_watertight,
+            "min_angle": float(min_angles_deg(s.vertices, s.faces).min()),
+            "max_band_edge": float(length[in_band].max() / remesher.split_length()),
+            "splits": st.splits,
+            "collapses": st.collapses,
+            "tables": incidence_problems(s),
+        })
+    return s, remesher, records
+
+
+def test_every_frame_stays_closed_manifold_oriented(long_stroke_session):
+    _, _, records = long_stroke_session
+    assert sum(r["splits"] for r in records) > 100  # the remesher did work
+    for k, r in enumerate(records):
+        assert r["problems"] == [], f"frame {k}: {r['problems']}"
+        assert r["edge_counts"] == {2}, f"frame {k}"
+        assert r["watertight"], f"frame {k}"
+
+
+def test_in_place_remeshing_keeps_incidence_and_volumes_exact(long_stroke_session):
+    """After every frame the corner lists, face volumes and volume equal a rebuild."""
+    _, _, records = long_stroke_session
+    assert sum(r["collapses"] for r in records) > 0   # both edits were exercised
+    for k, r in enumerate(records):
+        assert r["tables"] == [], f"frame {k}: {r['tables']}"
+
+
+def test_every_frame_has_no_sliver_triangles(long_stroke_session):
+    _, _, records = long_stroke_session
+    assert min(r["min_angle"] for r in records) > MIN_ANGLE_BOUND_DEG
+
+
+def test_every_edge_is_at_most_the_split_length(long_stroke_session):
+    """Edges with an end in the tool's band |d| < R, after each frame."""
+    s, remesher, records = long_stroke_session
+    assert max(r["max_band_edge"] for r in records) <= SPLIT_TOLERANCE
+
+
+def test_remeshed_drag_keeps_volume(long_stroke_session):
+    s, _, _ = long_stroke_session
+    assert abs(s.drift_pct) < 0.05
+
+
+def _shallow_drag():
+    """(rest vertices, session, remesher) after a sphere dragged 0.08 deep, no collapses."""
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing, collapse_ratio=None)
+    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    run_stroke(s, stroke)
+    return v, s, remesher
+
+
+def test_replay_reproduces_original_and_new_vertices():
+    v, s, remesher = _shallow_drag()
+    assert len(s.vertices) > len(v)
+    replayed = s.replay(s.rest)
+    np.testing.assert_allclose(replayed[:len(v)], s.vertices[:len(v)], rtol=0, atol=1e-6)
+    exact = np.all(replayed == s.vertices, axis=1)
+    # every new vertex is exact except the few kept at a midpoint against folds
+    assert (~exact[len(v):]).sum() <= remesher.fallbacks
+
+
+def test_off_surface_lists_exactly_the_vertices_replay_does_not_reproduce():
+    from curlsculpt.core.constants import OFF_SURFACE_TOLERANCE
+    _, s, remesher = _shallow_drag()
+    off = s.off_surface()
+    replayed = s.replay(s.rest)
+    tolerance = OFF_SURFACE_TOLERANCE * np.ptp(s.vertices, axis=0).max()
+    far = np.flatnonzero(np.linalg.norm(replayed - s.vertices, axis=1) > tolerance)
+    np.testing.assert_array_equal(off, far)
+    assert len(off) <= remesher.fallbacks + remesher.pushed_out
+    moved = int(np.argmax(np.linalg.norm(s.vertices - s.rest, axis=1)))
+    s.vertices[moved] += 1e-6                       # a vertex nudged off the exact surface is listed
+    assert moved in s.off_surface() and moved not in off
+
+
+def test_midpoint_splits_never_change_the_polyhedron_volume():
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    inner = Remesher(tool.sdf.spacing, collapse_ratio=None, placement="midpoint", flips=False)
+    changes = []
+
+    def watched(session, moved):
+        before = session.volume
+        out = inner(session, moved)
+        if out[0]:
+            changes.append(abs(session.volume - before) / before)
+        return out
+
+    stroke = drag_stroke(tool, R, 0.08, 0.3, 30)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=watched)
+    run_stroke(s, stroke)
+    assert len(changes) > 5
+    assert max(changes) < 1e-12
+
+
+@pytest.fixture(scope="module")
+def footprint():
+    return run_footprint()
+
+
+def test_footprint_has_no_self_intersections(footprint):
+    s = footprint["session"]
+    found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+    assert not found and len(pairs) == 0
+
+
+def test_footprint_keeps_volume_and_prints(footprint):
+    assert footprint["tris_before"] <= 20_000
+    assert abs(footprint["drift_pct"]) <= 0.05
+    assert footprint["print_depth"] >= 0.8 * footprint["press_depth"]
+    assert closed_manifold_problems(footprint["session"].vertices, footprint["session"].faces) == []
+
+
+def test_handprint_keeps_volume_prints_and_does_not_cross_itself():
+    from curlsculpt.core.geometry.mesh import self_intersections
+    from curlsculpt.core.scenes import run_print
+    r = run_print("handprint")
+    s = r["session"]
+    assert r["scene"] == "handprint" and r["tool"] == "hand" and r["tris_before"] <= 20_000
+    assert abs(r["drift_pct"]) <= 0.05
+    assert r["print_depth"] >= 0.8 * r["press_depth"]
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert len(self_intersections(s.vertices, s.faces)) == 0
+
+
+def test_bad_remesher_settings_are_refused():
+    with pytest.raises(ValueError, match="stretch_ratio"):
+        Remesher(0.01, stretch_ratio=1.0)
+    with pytest.raises(ValueError, match="placement"):
+        Remesher(0.01, placement="nearest")
+    with pytest.raises(ValueError, match="feature_size"):
+        Remesher(-1.0)
+
+
+def test_split_does_not_report_false_holes_on_a_deep_sphere_press():
+    """Regression: the fast split's first look took only the triangles around
+    the active vertices; a longest-edge path leaving through a region vertex's
+    other triangles was reported as a hole (frame 50 of this press)."""
+    from curlsculpt.core.flow.motion import Pose
+    from curlsculpt.core.scenes import make_target
+    v, f, top = make_target("slab")
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    start = top + 1.05 * R + 0.3
+    s = SculptSession(v, f, tool.sdf, Pose([0, 0, start]), R=R, remesher=Remesher(tool.sdf.spacing))
+    for k in range(1, 61):
+        s.step(Pose([0.0, 0.0, start - 0.01 * k]))
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert abs(s.drift_pct) < 0.05
+
+
+def test_band_detail_refines_under_the_tool_down_to_its_feature_size():
+    """Every edge whose midpoint is in the band ends the frame at most the fine length."""
+    from curlsculpt.core.flow.motion import Pose
+    v, f = earth_slab(30, size=1.2, thickness=0.3)
+    tool = ToolSpec("sphere", SphereSDF(0.2), -0.2)
+    fine = 0.02
+    remesher = Remesher(fine, band_detail=True)
+    s = SculptSession(v, f, tool.sdf, Pose([0, 0, 0.2 + 1.05 * R]), R=R, remesher=remesher)
+    for k in range(1, 16):
+        s.step(Pose([0.0, 0.0, 0.2 + 1.05 * R - 0.01 * k]))
+        edges, _ = unique_edges(s.faces)
+        mid = 0.5 * (s.vertices[edges[:, 0]] + s.vertices[edges[:, 1]])
+        d, _ = tool.sdf.evaluate(mid - s.pose.position)
+        length = np.linalg.norm(s.vertices[edges[:, 0]] - s.vertices[edges[:, 1]], axis=1)
+        assert length[np.abs(d) < R].max() <= SPLIT_TOLERANCE * fine, f"frame {k}"
+    assert fine < remesher.split_length() / 2             # the band really is finer
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert abs(s.drift_pct) < 0.05
+    found, pairs, _ = igl.predicates.find_self_intersections(s.vertices, s.faces)
+    assert len(pairs) == 0
+
+
+def test_deep_drag_leaves_no_vertex_inside_the_tool_and_stays_bounded():
+    """Regression: a sphere pressed as deep as its radius and dragged left vertices
+    at chord midpoints inside the tool; they never left it, dragged the surface
+    through the tool and the slab grew without bound (194k triangles by frame 120,
+    50 s for that frame)."""
+    v, f = earth_slab(40, size=1.6, thickness=0.5)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing)
+    stroke = drag_stroke(tool, R, 0.3, 0.4, 100)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")   # the paper's band folds
+    inside = []
+    for pose, engaged in stroke[1:]:
+        s.step(pose, engaged)
+        d, _ = tool.sdf.evaluate(s.vertices - s.pose.position)
+        inside.append(int((d < 0).sum()))
+    assert remesher.pushed_out > 0           # the case arose and was handled
+    assert max(inside) == 0
+    assert len(s.faces) < 3 * len(f)
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+
+
+def test_flips_raise_the_smallest_angle_of_a_sheared_flat_top():
+    """On a flat top, flips only re-triangulate: volume and surface unchanged."""
+    from curlsculpt.core.flow.motion import Pose
+    v, f = earth_slab(12, size=1.0, thickness=0.3)
+    top = np.flatnonzero(v[:, 2] > -1e-12)
+    inner = top[np.all(np.abs(v[top, :2]) < 0.5 - 1e-9, axis=1)]    # off the rim
+    v = v.copy()
+    v[top, 0] += 2.5 * v[top, 1]               # shear: long, thin triangles
+    s = SculptSession(v, f, SphereSDF(0.1), Pose([0, 0, 5.0]), R=R)
+    before = float(min_angles_deg(s.vertices, s.faces[np.all(np.isin(s.faces, top), axis=1)]).min())
+    volume = s.volume
+    flips = s.mesh.flip_edges(inner)
+    after_faces = s.faces[np.all(np.isin(s.faces, top), axis=1)]
+    assert flips > 10
+    assert float(min_angles_deg(s.vertices, after_faces).min()) > before + 5.0
+    assert abs(s.volume - volume) < 1e-12 * volume
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+    assert s.mesh.flip_edges(inner) == 0            # nothing left to improve
+
+
+def test_triangle_cap_stops_splitting():
+    v, f = earth_slab(20, size=1.0, thickness=0.3)
+    tool = ToolSpec("sphere", SphereSDF(0.2), -0.2)
+    stroke = drag_stroke(tool, R, 0.1, 0.3, 30)
+    free = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=Remesher(tool.sdf.spacing))
+    growth = [len(free.faces)] + [st.tris for st in run_stroke(free, stroke)]
+    cap = len(f) + (growth[-1] - len(f)) // 4
+    remesher = Remesher(tool.sdf.spacing, max_triangles=cap)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    run_stroke(s, stroke)
+    assert remesher.capped and not free.remesher.capped
+    assert len(s.faces) <= cap + max(np.diff(growth))   # only the frame that crossed the cap
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    with pytest.raises(ValueError, match="max_triangles"):
+        Remesher(0.01, max_triangles=0)
+
+
+def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_away():
+    """Regression: a bunny dragged 0.1 deep with band detail went from 96k to
+    700k triangles in four frames (12 s a frame), nearly every replayed
+    vertex folding a triangle.  The stroke now stops there (the tool goes on
+    lifted, nothing deforms) and remeshing stays on for the next stroke."""
+    from curlsculpt.core.scenes import make_target
+    from curlsculpt.core.tool.spec import make_tool
+    v, f, top = make_target("slab")
+    spec = make_tool("bunny", max_band=0.2)
+    stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
+    remesher = Remesher(spec.sdf.spacing, band_detail=True)
+    s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")
+    stats = run_stroke(s, stroke)
+    assert s.stroke_stopped is not None and "folds" in s.stroke_stopped
+    stopped_at = next(i for i, st in enumerate(stats) if not st.engaged)
+    assert all(not st.engaged for st in stats[stopped_at:])        # the rest of the stroke is lifted
+    assert max(st.tris for st in stats) < 150_000
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    s.step(s.pose.moved((0, 0, 0.5)), engaged=False)                # lifting ends the stopped stroke
+    assert s.stroke_stopped is None
+    s.step(s.pose, engaged=True)                                   # a new stroke remeshes again
+    assert remesher.stop_reason is None
+
+
+# --------------------------------------------------------------------------
+# split_longer_than: the remesher's split on plain arrays (the paper's Table 1 refinement)
 
 N = 30                      # top grid squares per side: ~2,400 triangles, fast
 SIZE = 2.0
