@@ -32,7 +32,9 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_VECTOR_FLAGS
-from curlsculpt.core.geometry.kernel_primitives import face_edges, group_fan, root
+from curlsculpt.core.geometry.kernel_primitives import face_edges as _face_edges
+from curlsculpt.core.geometry.kernel_primitives import group_fan as _group_fan
+from curlsculpt.core.geometry.kernel_primitives import root as _root
 
 # Cephes' atan (S. L. Moshier, atan.c): atan(t) = t + t^3 P(t^2) / Q(t^2) on [-0.42, 0.66] after
 # reducing t > tan(3 pi / 8) by pi/2 - atan(1 / t) and t > 0.66 by pi/4 + atan((t - 1) / (t + 1));
@@ -105,7 +107,7 @@ def face_frames(vertices, faces, seen_v, seen_f, n_seen, m_seen, fn, area2, dot0
         seen_f[f, 1] = b
         seen_f[f, 2] = c
         redone += 1
-        e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, nx, ny, nz, s = face_edges(vertices, faces, f)
+        e0x, e0y, e0z, e1x, e1y, e1z, e2x, e2y, e2z, nx, ny, nz, s = _face_edges(vertices, faces, f)
         area2[f] = s
         dot0[f] = -(e2x * e0x + e2y * e0y + e2z * e0z)
         dot1[f] = -(e0x * e1x + e0y * e1y + e0z * e1z)
@@ -238,10 +240,10 @@ def render_mesh(vertices, faces, fn, ang0, ang1, ang2, rec, start, order, parent
         vid[v] = -1
         lo = start[v]
         hi = lo + int(rec[v, 7])
-        group_fan(faces, fn, order, lo, hi, parent, cos_feature)
+        _group_fan(faces, fn, order, lo, hi, parent, cos_feature)
         r0 = r
         for p in range(lo, hi):
-            x = root(parent, p)
+            x = _root(parent, p)
             if x == p:
                 gid[p] = r
                 src[r] = v
