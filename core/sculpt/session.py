@@ -27,7 +27,7 @@ from curlsculpt.core.sculpt.culling import BandCuller
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.sculpt.stats import StepStats
 from curlsculpt.core.tool import _kernels as _tool_kernels
-from curlsculpt.core.tool.sdf import SignedDistanceGrid, SphereSDF, ToolAtPose, tool_at_pose
+from curlsculpt.core.tool.sdf import ToolAtPose, tool_at_pose
 
 
 def enclosing_sphere(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -340,7 +340,7 @@ class SculptSession:
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
-        if not isinstance(tool, (SphereSDF, SignedDistanceGrid)):
+        if not hasattr(tool, "kernel_args") or not hasattr(tool, "max_band"):
             raise TypeError(f"tool must be a SphereSDF or SignedDistanceGrid, got {type(tool).__name__}")
         if self.band_max > tool.max_band:
             raise ValueError(f"the field's band ({self.band_max:g}) exceeds what the new tool's distance grid supports "
