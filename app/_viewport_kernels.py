@@ -32,7 +32,9 @@ import numba as nb
 import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS, NUMBA_VECTOR_FLAGS
-from curlsculpt.core.geometry._kernels import _face_edges, _group_fan, _root
+from curlsculpt.core.geometry.kernel_primitives import face_edges as _face_edges
+from curlsculpt.core.geometry.kernel_primitives import group_fan as _group_fan
+from curlsculpt.core.geometry.kernel_primitives import root as _root
 
 # Cephes' atan (S. L. Moshier, atan.c): atan(t) = t + t^3 P(t^2) / Q(t^2) on [-0.42, 0.66] after
 # reducing t > tan(3 pi / 8) by pi/2 - atan(1 / t) and t > 0.66 by pi/4 + atan((t - 1) / (t + 1));

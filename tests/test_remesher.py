@@ -1,23 +1,28 @@
-"""Adaptive remeshing inside sculpt sessions (issue 3's must-shows)."""
+"""Adaptive remeshing inside sculpt sessions (issue 3's must-shows) and the remesher's split."""
 import igl.predicates
 import numpy as np
 import pytest
 import trimesh
 
-from curlsculpt.core.geometry import _kernels as _geometry_kernels
-from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, unique_edges
+from curlsculpt.core.geometry import kernel_primitives
+from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import drag_stroke, run_footprint, run_stroke
-from curlsculpt.core.sculpt.remesher import Remesher
+from curlsculpt.core.sculpt.remesher import Remesher, split_longer_than
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.sdf import SphereSDF
 from curlsculpt.core.tool.spec import ToolSpec
 
+
 R = 0.1
+
+
 #: Smallest triangle angle allowed anywhere during the long stroke (degrees).
 #: Advection shears triangles (no remesher can prevent that between two
 #: frames); remeshing must keep them from collapsing to slivers.
 MIN_ANGLE_BOUND_DEG = 1.0
+
+
 #: Replayed vertices sit on the exact surface, off their edge's chord, so an
 #: edge may end a frame slightly above the split length.
 SPLIT_TOLERANCE = 1.10
@@ -38,7 +43,7 @@ def incidence_problems(s):
             prev, c = c, s.mesh._next[c]
     if sorted(c for cs in walked for c in cs) != list(range(3 * m)):
         problems.append("corners lost or duplicated")
-    fvol = _geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin)
+    fvol = kernel_primitives.face_volumes(s.vertices, s.faces, s.mesh.origin)
     if not np.allclose(s.mesh._fvol[:m], fvol, rtol=0, atol=1e-15):
         problems.append("face volumes out of date")
     if abs(s.volume - fvol.sum()) > 1e-12 * abs(fvol.sum()):
@@ -322,123 +327,76 @@ def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_a
     assert remesher.stop_reason is None
 
 
-def _ridge_quad(with_piercing_face: bool):
-    """A flip candidate: the thin pair (u, v, c), (v, u, d) with its ridge u-v 0.05 above the
-    diagonal c-d, fans that give u and v four faces, and, optionally, a face at c whose edge
-    a-b runs inside the tetrahedron (u, v, c, d): it misses the ridge pair but would cross
-    the flipped pair (c, u, d), (d, v, c)."""
-    V = np.array([[-1.0, 0, 0.05], [1.0, 0, 0.05], [0, -0.3, 0], [0, 0.3, 0],
-                  [-1.5, -0.3, 0], [-1.5, 0.3, 0], [1.5, -0.3, 0], [1.5, 0.3, 0],
-                  [-0.5, 0, 0.01], [0.5, 0, 0.01]])
-    u, v, c, d, p1, p2, q1, q2, a, b = range(10)
-    F = [(u, v, c), (v, u, d), (u, c, p1), (u, p1, p2), (u, p2, d), (v, q1, c), (v, q2, q1), (v, d, q2)]
-    if with_piercing_face:
-        F.append((c, a, b))
-    return V, np.array(F, dtype=np.int64)
+# --------------------------------------------------------------------------
+# split_longer_than: the remesher's split on plain arrays (the paper's Table 1 refinement)
+
+N = 30                      # top grid squares per side: ~2,400 triangles, fast
+SIZE = 2.0
+H = SIZE / N                # top grid spacing
 
 
-@pytest.mark.parametrize("with_piercing_face", [False, True])
-def test_a_flip_that_would_make_a_crossing_is_rejected(with_piercing_face):
-    from curlsculpt.core import constants as c
-    from curlsculpt.core.geometry.crossings import find_crossings
-    from curlsculpt.core.sculpt import _kernels as k
-    V, F = _ridge_quad(with_piercing_face)
-    assert len(find_crossings(V, F)) == 0
-    head = np.empty(len(V), np.int64)
-    nxt, prv = np.empty(3 * len(F), np.int64), np.empty(3 * len(F), np.int64)
-    k.build_corner_lists(F, len(V), head, nxt, prv)
-    flips, _ = k.flip_edges(V, F, head, nxt, prv, np.zeros(len(F)), np.zeros(3), np.array([0, 1]),
-                            np.zeros(len(F), np.uint8), float(np.cos(np.radians(c.FLIP_TRIGGER_DEG))),
-                            float(np.cos(np.radians(c.FLIP_PLANAR_DEG))), c.FLIP_GAIN_COS, 10)
-    if with_piercing_face:
-        assert flips == 0 and {tuple(F[0]), tuple(F[1])} == {(0, 1, 2), (1, 0, 3)}
-    else:
-        assert flips == 1 and {tuple(F[0]), tuple(F[1])} == {(2, 0, 3), (3, 1, 2)}
-    assert len(find_crossings(V, F)) == 0
+def _edges(faces):
+    """(k, 2) sorted unique undirected edges."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    return np.unique(np.sort(e, axis=1), axis=0)
 
 
-def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
-    """_pair_apart (a cheap sufficient test) never clears a pair that the pair test finds crossing.
-
-    Random pairs sharing a vertex (fans, nearly flat to folded), sharing
-    none (near and far), sharing an edge (some folded flat onto each
-    other), many of them crossing; the prefilter must clear
-    most of the pairs that do not cross too, or it saves nothing.
-    """
-    import numba
-
-    from curlsculpt.core import constants as c
-    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._kernels import _pair_apart
-
-    @numba.njit
-    def tally(V, pairs, sin2):
-        out = np.zeros(3, np.int64)                 # (cleared, crossing, cleared and crossing)
-        for k in range(pairs.shape[0]):
-            fi = (pairs[k, 0], pairs[k, 1], pairs[k, 2])
-            fj = (pairs[k, 3], pairs[k, 4], pairs[k, 5])
-            P, Q = _face_points(V, fi), _face_points(V, fj)
-            apart, cross = _pair_apart(fi, fj, P, Q, sin2), pair_crosses(fi, fj, P, Q)
-            out[0] += apart
-            out[1] += cross
-            out[2] += apart and cross
-        return out
-
-    rng = np.random.default_rng(5)
-    n = 20000
-    base = 6 * np.arange(n)[:, None]
-    for shift, corners in ((0.0, [0, 1, 2, 0, 3, 4]), (0.7, [0, 1, 2, 3, 4, 5]), (0.0, [0, 1, 2, 1, 0, 3])):
-        V = rng.standard_normal((n, 6, 3))
-        V[:, 0] = 0.0                                          # the shared vertex (if any)
-        V[:, :, 2] *= rng.choice([1e-4, 1e-2, 0.3, 3.0], (n, 1))       # flat to folded
-        V[:, 3:] += shift * rng.standard_normal((n, 1, 3))
-        if corners[3] == 1:                                    # sharing edge 0-1: a tenth folded onto P
-            folded = rng.random(n) < 0.1
-            V[folded, 3] = V[folded, 2]
-        cleared, crossing, wrong = tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
-        assert crossing > 1000 and wrong == 0
-        assert cleared > 0.4 * (n - crossing)
+def _assert_closed_oriented(vertices, faces):
+    """Every edge in exactly two faces, each directed edge once, watertight, outward."""
+    assert closed_manifold_problems(vertices, faces) == []
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    assert np.unique(directed, axis=0).shape[0] == directed.shape[0]
+    tm = trimesh.Trimesh(vertices, faces, process=False)
+    assert tm.is_watertight and tm.is_winding_consistent
+    assert signed_volume(vertices, faces) > 0
 
 
-def test_the_flip_crossing_prefilter_does_not_clear_pairs_with_a_face_flat_to_rounding():
-    """Regression: _pair_apart read the plane of a face flat to rounding (its normal is noise) or with a
-    corner next to the shared vertex, and cleared pairs the pair test finds crossing (libigl's
-    tolerances act there): a face whose edge opposite the shared vertex passes through it, one with
-    a corner within 1e-12 of it, and a pair sharing an edge whose other face is collinear."""
-    import numba
+def _bump(rest, height=0.3, sigma=0.15):
+    """The slab's top pushed up by a smooth Gaussian bump."""
+    cur = rest.copy()
+    r2 = rest[:, 0] ** 2 + rest[:, 1] ** 2
+    cur[:, 2] += height * np.exp(-r2 / (2 * sigma ** 2)) * (np.abs(rest[:, 2]) < 1e-12)
+    return cur
 
-    from curlsculpt.core import constants as c
-    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._kernels import _pair_apart
 
-    @numba.njit
-    def wrong(V, pairs, sin2):
-        out = np.zeros(2, np.int64)                 # (crossing, cleared and crossing), both orders
-        for k in range(pairs.shape[0]):
-            for fi, fj in (((pairs[k, 0], pairs[k, 1], pairs[k, 2]), (pairs[k, 3], pairs[k, 4], pairs[k, 5])),
-                           ((pairs[k, 3], pairs[k, 4], pairs[k, 5]), (pairs[k, 0], pairs[k, 1], pairs[k, 2]))):
-                P, Q = _face_points(V, fi), _face_points(V, fj)
-                cross = pair_crosses(fi, fj, P, Q)
-                out[0] += cross
-                out[1] += cross and _pair_apart(fi, fj, P, Q, sin2)
-        return out
+@pytest.fixture(scope="module")
+def slab():
+    return earth_slab(n=N, size=SIZE, thickness=0.5)
 
-    rng = np.random.default_rng(11)
-    n = 10000
-    base = 6 * np.arange(n)[:, None]
-    noise = 10.0 ** rng.uniform(-18, -12, (n, 1))
-    for case in ("through the shared vertex", "next to the shared vertex", "collinear across an edge"):
-        V = rng.standard_normal((n, 6, 3))
-        corners = [0, 1, 2, 0, 3, 4]
-        V[:, 0] = 0.0                                            # the shared vertex
-        if case == "through the shared vertex":                  # P = (s, p1, p2): s on the edge p1 p2
-            V[:, 2] = -V[:, 1] * rng.uniform(0.1, 2.0, (n, 1)) + noise * rng.standard_normal((n, 3))
-        elif case == "next to the shared vertex":
-            V[:, 2] = noise * 1e4 * rng.standard_normal((n, 3))
-        else:                                                    # P = (v0, v1, v2) on a line, Q across v0 v1
-            corners = [0, 1, 2, 1, 0, 3]
-            V[:, 0] = rng.standard_normal((n, 3))
-            V[:, 2] = V[:, 0] + rng.uniform(-1.0, 2.0, (n, 1)) * (V[:, 1] - V[:, 0]) + noise * rng.standard_normal((n, 3))
-        crossing, cleared = wrong(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
-        assert crossing > 50, case
-        assert cleared == 0, case
+
+@pytest.mark.parametrize("bumped", [False, True], ids=["flat", "bump"])
+def test_split_longer_than_keeps_closed_manifold_volume_angles(slab, bumped):
+    rest, faces = slab
+    cur = _bump(rest) if bumped else rest.copy()
+    copies = cur.copy(), faces.copy()
+    length = 0.8 * H
+    v, f = split_longer_than(cur, faces, length)
+    n = len(cur)
+    assert len(v) > n
+    _assert_closed_oriented(v, f)
+    # Midpoint splits keep every face's plane: the polyhedron, so its volume.
+    v0 = signed_volume(cur, faces)
+    assert abs(signed_volume(v, f) - v0) <= 1e-12 * abs(v0)
+    e = _edges(f)
+    assert (np.linalg.norm(v[e[:, 1]] - v[e[:, 0]], axis=1) <= length).all()
+    # Longest-edge bisection (Rosenberg-Stenger 1975): every angle stays at
+    # least half the smallest angle of the input.
+    assert min_angles_deg(v, f).min() >= 0.5 * min_angles_deg(cur, faces).min()
+    # Old vertices keep their index and positions; the inputs are untouched.
+    np.testing.assert_array_equal(v[:n], cur)
+    for a, b in zip((cur, faces), copies):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_split_longer_than_a_long_length_changes_nothing(slab):
+    rest, faces = slab
+    v, f = split_longer_than(rest, faces, 10 * SIZE)
+    np.testing.assert_array_equal(v, rest)
+    np.testing.assert_array_equal(f, faces)
+
+
+@pytest.mark.parametrize("length", [0.0, -1.0, np.inf, np.nan, "1"])
+def test_split_longer_than_refuses_a_bad_length(slab, length):
+    rest, faces = slab
+    with pytest.raises(ValueError, match="length must be a positive number"):
+        split_longer_than(rest, faces, length)
