@@ -136,7 +136,8 @@ def advect_frames(batch, f0, f1, frames, tool, field):
 @nb.njit(**NUMBA_FLAGS)
 def advect_frames_serial(batch, f0, f1, frames, tool, field):
     """:func:`advect_frames` on one thread, for small batches."""
-    _advect_span(batch, 0, batch.index.shape[0], f0, f1, frames, tool, field)
+    # np.int64(0), not 0: a literal 0 would compile _advect_span a second time, for Literal[int](0).
+    _advect_span(batch, np.int64(0), batch.index.shape[0], f0, f1, frames, tool, field)
 
 
 @nb.njit(**NUMBA_FLAGS)
