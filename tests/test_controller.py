@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from curlsculpt.app.controller import SculptController
+from curlsculpt.app.controller import FieldSettings, SculptController
 from curlsculpt.core.geometry.mesh import median_edge_length
 from curlsculpt.core.scenes import press_stroke
 from curlsculpt.core.tool.spec import make_tool
@@ -26,7 +26,7 @@ def test_new_session_on_a_refined_print_keeps_the_split_length():
     """Regression: a tool change after a detailed print started a session whose
     split length came from the print's fine edges; the next touch split the
     slab around it into 550,000 triangles."""
-    c = SculptController(band_detail=True, R=0.15, falloff="smooth", field="paper")   # refines most
+    c = SculptController(settings=FieldSettings(band_detail=True, R=0.15, falloff="smooth", field="paper"))   # refines most
     loaded = median_edge_length(*c.base)
     assert c.session.remesher.base_length == loaded
     top = float(c.session.vertices[:, 2].max())
@@ -306,7 +306,7 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
 
 
 def test_start_print_leaves_fine_detail_off_without_remeshing():
-    c = SculptController(remesh=False)
+    c = SculptController(settings=FieldSettings(remesh=False))
     c.start_print("handprint")
     assert not c.band_detail and c.session.remesher is None and c.playing
 
@@ -338,7 +338,7 @@ def test_goal_moves_in_its_plane_or_in_depth():
 def test_limit_notices_report_each_limit_once():
     c = SculptController()
     assert c.limit_notices() == []
-    c._stop_notice = "stroke stopped: 2,000,000 triangles reached"
+    c.reports.stop_notice = "stroke stopped: 2,000,000 triangles reached"
     notices = c.limit_notices()
     assert notices == ["Stroke stopped: 2,000,000 triangles reached"]
     assert c.limit_notices() == []
@@ -369,7 +369,7 @@ def test_stroke_crossings_come_from_the_live_check_and_clear_on_undo():
     paper's field: the lever band's foot press leaves no crossing to see."""
     for name, crosses in (("sphere", False), ("foot", True)):
         tool = make_tool(name)
-        c = SculptController(tool, field="paper")
+        c = SculptController(tool, settings=FieldSettings(field="paper"))
         seen = 0
         c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                        for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
@@ -453,7 +453,7 @@ def test_a_demo_keeps_the_tool_s_orientation():
     c.pose = c.goal = Pose(c.pose.position, turned)
     c.session.pose = c.pose
     c.start_print("footprint")
-    rotations = [p.rotation for p, _ in c._stroke]
+    rotations = [p.rotation for p, _ in c.playback.stroke]
     assert all(np.array_equal(r, turned) for r in rotations)
     _finish(c)
     np.testing.assert_array_equal(c.pose.rotation, turned)
@@ -470,7 +470,7 @@ def test_a_target_in_other_units_scales_the_scene_with_it(ico_tool_mesh, ico_gri
     for scale in (1.0, 1e-3):
         from curlsculpt.core.tool.spec import ToolSpec
         mesh_tool = ToolSpec("ico", ico_grid, -0.3, *ico_tool_mesh)
-        c = SculptController() if scale == 1.0 else SculptController(mesh_tool, R=0.1)
+        c = SculptController() if scale == 1.0 else SculptController(mesh_tool, settings=FieldSettings(R=0.1))
         c.set_target((v * scale, f), name="slab")
         assert c.unit == scale and c.R == pytest.approx(0.1 * scale)
         assert c.tool.name == "sphere" and c.tool.sdf.radius == pytest.approx(SPHERE_RADIUS * scale)
@@ -500,7 +500,7 @@ def test_live_check_counts_what_the_exact_check_of_the_region_finds():
     from curlsculpt.app.live_check import LiveCrossingCheck, crossings_in_region
     from curlsculpt.core.geometry.crossings import find_crossings
     tool = make_tool("foot")
-    c = SculptController(tool, field="paper")        # the paper's field: its foot press crosses
+    c = SculptController(tool, settings=FieldSettings(field="paper"))        # the paper's field: its foot press crosses
     c.session.backstop = False                       # left as it crossed, for the checks to count
     c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                    for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
@@ -697,7 +697,7 @@ def test_a_ctrl_click_far_away_while_engaged_travels_at_the_bounded_speed():
 
 def test_a_refused_brush_engage_cancels_the_stroke_with_the_reason(monkeypatch):
     """The press's travel ends with the tool in the target: the engage is refused and says why."""
-    import curlsculpt.app.controller as ctl
+    import curlsculpt.app.controller.surface_brush as ctl
     c, clock, down = _brush_controller()
     monkeypatch.setattr(ctl, "HOVER_CLEARANCE_R", -0.5)      # "hovering" 0.05 inside the slab
     assert c.brush_press(down(0.0, 0.0), [0.0, -3.0, 3.0])

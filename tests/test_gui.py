@@ -491,15 +491,15 @@ def test_losing_focus_stops_a_held_effect_and_held_motion(window, qtbot):
 def test_a_demo_asked_for_while_the_tool_builds_does_not_change_the_playing_one(window, qtbot, boxes, monkeypatch):
     """Regression: F then H at once pressed the foot at the handprint's depth
     and called it a handprint (the scene was set before the refusal)."""
-    import curlsculpt.app.controller
+    import curlsculpt.app.controller.print_demos
     from curlsculpt.core.scenes import FOOTPRINT
     seen = []
-    real = curlsculpt.app.controller.press_stroke
+    real = curlsculpt.app.controller.print_demos.press_stroke
 
     def spy(tool, R, depth, frames, **kw):
         seen.append((tool.name, R, depth))
         return real(tool, R, depth, frames, **kw)
-    monkeypatch.setattr(curlsculpt.app.controller, "press_stroke", spy)
+    monkeypatch.setattr(curlsculpt.app.controller.print_demos, "press_stroke", spy)
     c = window.controller
     window.footprint_demo()
     assert window.busy                                   # foot_left's grid is being built

@@ -1,0 +1,429 @@
+"""Input -> tool poses -> ``SculptSession.step``: the GUI's controller, composed of parts.
+
+The controller owns the sculpt session and everything that is "state" in the
+application.  It does no rendering and no Qt: the window calls
+:meth:`SculptController.tick` from a QTimer and draws what it returns, so the
+controller is easy to drive from tests.
+
+It holds what every part shares (the :attr:`~SculptController.session`, the moving
+:attr:`~SculptController.tool`, its :attr:`~SculptController.pose` and
+:attr:`~SculptController.goal`, the engaged flag, the notice for the user) and one part
+per job, each in its own module, each declaring what it needs of the controller in a
+``typing.Protocol`` beside it:
+
+=================  =====================  ===========================================
+attribute          module                 job
+=================  =====================  ===========================================
+``target``         ``loaded_target``      loading a target, its unit, start poses
+``tools``          ``tool_rack``          swapping the tool, parked tools
+``reflection``     ``mirror``             mirror mode
+``field_choice``   ``field_choice``       R, falloff, field, mode, remeshing; sessions
+``goals``          ``input_goals``        held keys, the pointer, the bounded step
+``brush``          ``surface_brush``      the surface brush
+``effects``        ``effect_keys``        global effects while a key is held
+``playback``       ``playback``           strokes and several-tool scenes played
+``demos``          ``print_demos``        print demos
+``history``        ``history``            undo and redo
+``crossings``      ``live_crossings``     the live crossing count
+``backstop``       ``stroke_backstop``    the stroke-end backstop in a worker
+``reports``        ``limit_notices``      messages for the limits reached
+=================  =====================  ===========================================
+
+The controller's own methods are the tick (which part acts this tick), engaging, and
+what resets every part at once; the rest of its interface forwards to the parts (the
+table at the end of the class), so ``c.undo()`` is ``c.history.undo()``.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from operator import attrgetter
+
+import numpy as np
+
+from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
+from curlsculpt.core.tool.spec import ToolSpec, make_tool
+
+from .effect_keys import EffectKeys
+from .field_choice import FieldChoice, FieldSettings
+from .history import UndoHistory
+from .input_goals import InputGoals
+from .limit_notices import LimitNotices
+from .limits import KEY_TICK_S, MAX_TOOLS
+from .live_crossings import LiveCrossings
+from .loaded_target import LoadedTarget
+from .mirror import Mirror
+from .playback import Playback
+from .print_demos import PrintDemos
+from .stroke_backstop import StrokeBackstop
+from .surface_brush import SurfaceBrush
+from .tick_result import TickResult
+from .tool_rack import ToolRack
+
+
+class _Forward:
+    """A name of the controller's interface that one of its parts owns: ``_Forward("history", "undo")``
+    reads ``controller.history.undo``; ``settable`` ones are written there too."""
+
+    def __init__(self, part: str, name: str, settable: bool = False):
+        self.part, self.name, self.settable = part, name, settable
+        self._get = attrgetter(f"{part}.{name}")
+        self.__doc__ = f"``{part}.{name}``"
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else self._get(obj)
+
+    def __set__(self, obj, value) -> None:
+        if not self.settable:
+            raise AttributeError(f"{self.part}.{self.name} is not set through the controller")
+        setattr(attrgetter(self.part)(obj), self.name, value)
+
+
+def _same(a: Pose, b: Pose) -> bool:
+    return np.array_equal(a.position, b.position) and np.array_equal(a.rotation, b.rotation)
+
+
+class SculptController:
+    """Tool/target/session state driven by key, mouse and timer input.
+
+    Parameters
+    ----------
+    tool : ToolSpec, optional (the 0.3 sphere)
+    target : str, the built-in target name (``slab`` by default)
+    settings : FieldSettings, optional: R, falloff, field, mode, remeshing (the defaults by default)
+    speed : float, largest tool translation per tick (scene units)
+    max_turn : float, largest tool rotation per tick (radians)
+    undo_depth : int, most undo (and redo) steps kept
+    clock : callable returning seconds (default ``time.perf_counter``): the clock of the timed
+        keys and of the surface brush (tests pass a fake one)
+    """
+
+    MAX_TOOLS = MAX_TOOLS
+
+    def __init__(self, tool: ToolSpec | None = None, target: str = "slab", settings: FieldSettings | None = None,
+                 speed: float = 0.01, max_turn: float = np.radians(2.0), undo_depth: int = 32, clock=None):
+        settings = FieldSettings() if settings is None else settings
+        if not isinstance(settings, FieldSettings):
+            raise TypeError(f"settings must be a FieldSettings, got {settings!r}")
+        self.tool = tool if tool is not None else make_tool("sphere")
+        self.clock = time.perf_counter if clock is None else clock
+        if not callable(self.clock):
+            raise TypeError(f"clock must be a callable returning seconds, got {clock!r}")
+        #: Ticks so far (:meth:`tick_clock` counts them).
+        self.ticks = 0
+        self.engaged = False
+        self.last_stats: StepStats | None = None
+        #: A message for the user (set when an action was refused); the
+        #: window shows it and sets it back to None.
+        self.notice: str | None = None
+        self.target = LoadedTarget(self)
+        self.tools = ToolRack(self)
+        self.reflection = Mirror(self)
+        self.field_choice = FieldChoice(self, settings)
+        self.goals = InputGoals(self, speed, max_turn)
+        self.brush = SurfaceBrush(self)
+        self.effects = EffectKeys(self)
+        self.playback = Playback(self)
+        self.demos = PrintDemos(self)
+        self.history = UndoHistory(self, undo_depth)
+        self.crossings = LiveCrossings(self)
+        self.backstop = StrokeBackstop(self)
+        self.reports = LimitNotices(self)
+        self.target.set(target)
+
+    # ------------------------------------------------------------------ the session
+    @property
+    def session(self) -> SculptSession:
+        """The target's session.  While a stroke's backstop runs in the worker this waits for it
+        (what it gives is the shape every action must act on); :meth:`tick` does not wait."""
+        if self.backstop.busy:
+            self.backstop.land(wait=True)
+        return self._session
+
+    @session.setter
+    def session(self, session: SculptSession) -> None:
+        self._session = session
+
+    @property
+    def session_now(self) -> SculptSession:
+        """The session as it is, without waiting for a backstop out: for what a tick reads (the poses,
+        the volume and triangles shown), which the backstop's result does not change or changes later."""
+        return self._session
+
+    def new_session(self, vertices, faces, pose: Pose, tool: ToolSpec | None = None) -> SculptSession:
+        """A session on ``vertices, faces`` with the field in force (``FieldChoice.new_session``)."""
+        return self.field_choice.new_session(vertices, faces, pose, tool=tool)
+
+    def install(self, session: SculptSession, pose: Pose) -> None:
+        """Start ``session`` with the tool at ``pose``: lifted, no stroke, key, brush or effect going on."""
+        self.playback.park_scene_tools()
+        self.session = session
+        self.crossings.clear()
+        self.pose = pose
+        self.goal = pose
+        self.engaged = False
+        self.history.snapshot_pending = False
+        self.playback.stroke = None
+        self.brush.stroke = None
+        self.goals.release_keys()
+        self.last_stats = None
+        self.effects.release()
+
+    def stop_input(self) -> None:
+        """Stop every input going on (effect, stroke, brush, keys, scene) and lift the tool (undo, redo)."""
+        self.effects.release()
+        self.playback.stroke = None
+        self.brush.stroke = None
+        self.goals.timed.clear()
+        self.playback.end_scene()
+        self.goals.held.clear()
+        self.engaged = False
+        self.history.snapshot_pending = False
+
+    # ------------------------------------------------------------------ engaging
+    def set_engaged(self, on: bool) -> bool:
+        """Engage or lift the tool; returns whether it is engaged now.
+
+        Engaging is refused while target vertices lie inside the tool (moved
+        there lifted): the field would drag that material through the tool
+        (``SculptSession.step`` raises for it).  ``self.notice`` then says
+        what to do.
+        """
+        on = bool(on)
+        if self.playback.scene_tools:        # a several-tool scene playing sets each frame's flags itself
+            return self.engaged
+        if on:
+            self.effects.release()
+        if on and not self.engaged:
+            session = self.session
+            inside = session.vertices_inside_tool(self.pose)
+            if len(session.tools) > 1 and not len(inside):
+                inside = session.vertices_inside_tool(self.reflection.pose(self.pose), tool=1)
+            if len(inside):
+                self.notice = (f"The tool is inside the target ({len(inside):,} vertices): "
+                               "raise it clear of the surface before engaging")
+                return False
+            self.history.snapshot_pending = True   # taken at the first engaged frame
+        self.engaged = on
+        return self.engaged
+
+    def toggle_engaged(self) -> bool:
+        self.set_engaged(not self.engaged)
+        return self.engaged
+
+    def tick_clock(self) -> float:
+        """A clock that runs ``KEY_TICK_S`` a tick: as :attr:`clock`, timed keys then move a fixed step a
+        tick, as a script's keys do (the GUI tests use it, so that their holds mean the same on any machine)."""
+        return self.ticks * KEY_TICK_S
+
+    # ------------------------------------------------------------------ timer
+    def tick(self) -> TickResult:
+        """One timer tick (:meth:`_tick`), unless a stroke's backstop runs in the worker: then the
+        tool holds still, and the tick that its result lands in says the mesh changed."""
+        landed = self.backstop.land() > 0
+        if self.backstop.busy:
+            return TickResult(None, False, False, False)
+        result = self._tick()
+        self.backstop.start()
+        return replace(result, mesh_changed=True) if landed else result
+
+    def _tick(self) -> TickResult:
+        """One timer tick: move the tool one bounded step and step the engine
+        (or, while an effect key is held, apply the effect one tick on).
+
+        During a brush stroke the brush sets the goal (``SurfaceBrush.goal``): its first tick is
+        the lifted travel to the press, after which the tool is engaged.
+        """
+        self.ticks += 1
+        self.crossings.update()
+        if self.effects.applying:
+            return self.effects.tick()
+        if self.playback.stroke is not None and self.playback.scene_tools:
+            return self.playback.scene_tick()
+        travel = self.brush.goal()
+        result = self._tool_tick()
+        if travel and self.brush.stroke is not None and not self.set_engaged(True):
+            self.brush.stroke = None            # refused (the tool would start inside): the notice says why
+        return result
+
+    def _tool_tick(self) -> TickResult:
+        """The tool one step toward its goal (a stroke's next pose, the keys', the pointer's), and the engine."""
+        playback, goals = self.playback, self.goals
+        finished = False
+        if playback.stroke is not None and _same(self.pose, self.goal):
+            pose, engaged = playback.stroke.popleft()
+            if self.set_engaged(engaged) != engaged:
+                self.stop_stroke()          # the stroke would start inside the target
+                return TickResult(None, False, False, False)
+            self.goal = pose
+            if not playback.stroke:
+                playback.stroke = None
+                finished = True
+                self.engaged = False
+        else:
+            if goals.timed:
+                goals.timed_motion()
+            elif playback.stroke is None and goals.held and self.brush.stroke is None:
+                goals.nudge_goal(goals.held)
+            pose = goals.approach(self.pose, self.goal)
+            engaged = self.engaged if playback.stroke is None else False
+        if _same(pose, self.pose):
+            return TickResult(None, False, False, finished)
+        snapshot = self.history.take_pending(engaged)
+        faces_before = self.session.faces
+        try:
+            stats = self.reflection.step(self.session, pose, engaged)
+        except ToolInsideTargetError:
+            # Engaged while a new session began (R or falloff changed) with the
+            # tool in the target: lift it, as set_engaged would have refused.
+            self.stop_stroke()
+            self.notice = ("The tool is inside the target: raise it clear of the surface "
+                           "before engaging")
+            return TickResult(None, False, False, finished)
+        mesh_changed = self.history.after_frame(snapshot, stats, engaged, faces_before)
+        self.pose = pose
+        self.last_stats = stats
+        if self.session.stroke_stopped is not None and (self.engaged or self.playback.stroke is not None):
+            # The engine ended the stroke (triangle cap, or folding faster
+            # than refinement): lift the tool so it stays a clean stop.
+            self.reports.stop_notice = self.session.stroke_stopped
+            finished = finished or self.playback.stroke is not None
+            mesh_changed |= self.stop_stroke() > 0          # the backstop over the stopped stroke's region
+        if finished:
+            self.demos.end()
+        return TickResult(stats, True, mesh_changed, finished)
+
+    # ------------------------------------------------------------------ figures
+    @property
+    def volume(self) -> float:
+        return float(self._session.volume)
+
+    @property
+    def drift_pct(self) -> float:
+        """Volume change since the target was loaded, percent."""
+        return 100.0 * (self._session.volume - self.target.volume_origin) / self.target.volume_origin
+
+    @property
+    def tris(self) -> int:
+        return int(len(self._session.faces))
+
+    @property
+    def band_max(self) -> float:
+        """The band's widest (scene units): the session's (``SculptSession.band_max``; R for the paper field)."""
+        return self._session.band_max
+
+    # ------------------------------------------------------------------ forwarded to the parts
+    # the target (loaded_target.py)
+    set_target = _Forward("target", "set")
+    reset = _Forward("target", "reset")
+    start_pose = _Forward("target", "start_pose")
+    touch_point = _Forward("target", "touch_point")
+    library_size = _Forward("target", "library_size")
+    unit = _Forward("target", "unit")
+    base_length = _Forward("target", "base_length", settable=True)
+    target_name = _Forward("target", "name")
+    base = _Forward("target", "base")
+    volume_origin = _Forward("target", "volume_origin")
+    # the tools (tool_rack.py)
+    set_tool = _Forward("tools", "set_tool")
+    add_tool = _Forward("tools", "add_tool")
+    switch_tool = _Forward("tools", "switch_tool")
+    remove_parked_tools = _Forward("tools", "remove_parked_tools")
+    parked = _Forward("tools", "parked")
+    tool_to_rebuild = _Forward("tools", "to_rebuild", settable=True)
+    # mirror mode (mirror.py)
+    mirror = _Forward("reflection", "on")
+    mirror_x = _Forward("reflection", "x")
+    mirror_tool = _Forward("reflection", "tool")
+    mirrored_pose = _Forward("reflection", "pose")
+    set_mirror = _Forward("reflection", "set")
+    # the field (field_choice.py)
+    R = _Forward("field_choice", "R")
+    falloff = _Forward("field_choice", "falloff")
+    field = _Forward("field_choice", "field")
+    mode = _Forward("field_choice", "mode")
+    remesh = _Forward("field_choice", "remesh")
+    band_detail = _Forward("field_choice", "band_detail")
+    R_range = _Forward("field_choice", "R_range")
+    set_R = _Forward("field_choice", "set_R")
+    set_falloff = _Forward("field_choice", "set_falloff")
+    set_mode = _Forward("field_choice", "set_mode")
+    set_field_kind = _Forward("field_choice", "set_field_kind")
+    set_field = _Forward("field_choice", "set_field")
+    set_remesh = _Forward("field_choice", "set_remesh")
+    set_band_detail = _Forward("field_choice", "set_band_detail")
+    restart_session = _Forward("field_choice", "restart")
+    # the goal's inputs (input_goals.py)
+    key_down = _Forward("goals", "key_down")
+    key_up = _Forward("goals", "key_up")
+    release_all = _Forward("goals", "release_all")
+    set_view_axes = _Forward("goals", "set_view_axes")
+    set_goal_position = _Forward("goals", "set_goal_position")
+    set_goal_rotation = _Forward("goals", "set_goal_rotation")
+    set_goal_xy = _Forward("goals", "set_goal_xy")
+    set_goal_z = _Forward("goals", "set_goal_z")
+    speed = _Forward("goals", "speed", settable=True)
+    max_turn = _Forward("goals", "max_turn", settable=True)
+    key_speed = _Forward("goals", "key_speed", settable=True)
+    key_turn_rate = _Forward("goals", "key_turn_rate", settable=True)
+    fine = _Forward("goals", "fine", settable=True)
+    held = _Forward("goals", "held")
+    view_forward = _Forward("goals", "view_forward")
+    view_right = _Forward("goals", "view_right")
+    # the surface brush (surface_brush.py)
+    brush_settings = _Forward("brush", "settings")
+    brushing = _Forward("brush", "brushing")
+    brush_stroke = _Forward("brush", "stroke")
+    hover_clearance = _Forward("brush", "hover_clearance")
+    set_brush = _Forward("brush", "set")
+    step_brush_depth = _Forward("brush", "step_depth")
+    hover_pose = _Forward("brush", "hover_pose")
+    brush_hover = _Forward("brush", "hover")
+    brush_press = _Forward("brush", "press")
+    brush_aim = _Forward("brush", "aim")
+    brush_release = _Forward("brush", "release")
+    # effects (effect_keys.py)
+    effect_kind = _Forward("effects", "kind")
+    effect_axis = _Forward("effects", "axis")
+    effect_region = _Forward("effects", "region")
+    set_effect = _Forward("effects", "set")
+    make_effect = _Forward("effects", "make")
+    effect_key = _Forward("effects", "key")
+    effect_release = _Forward("effects", "release")
+    applying_effect = _Forward("effects", "applying")
+    effect_stroke = _Forward("effects", "stroke")
+    current_effect = _Forward("effects", "current")
+    effect_axis_name = _Forward("effects", "axis_name")
+    effect_axis_line = _Forward("effects", "axis_line")
+    # strokes and scenes played (playback.py)
+    play_stroke = _Forward("playback", "play_stroke")
+    playing = _Forward("playback", "playing")
+    stop_stroke = _Forward("playback", "stop_stroke")
+    play_tool_frames = _Forward("playback", "play_tool_frames")
+    scene_progress = _Forward("playback", "scene_progress")
+    scene_tools = _Forward("playback", "scene_tools")
+    scene_engaged = _Forward("playback", "scene_engaged")
+    # print demos (print_demos.py)
+    print_tool = _Forward("demos", "print_tool")
+    press_site = _Forward("demos", "press_site")
+    start_print = _Forward("demos", "start_print")
+    # undo and redo (history.py)
+    undo = _Forward("history", "undo")
+    redo = _Forward("history", "redo")
+    undo_stack = _Forward("history", "undo_stack")
+    redo_stack = _Forward("history", "redo_stack")
+    undo_depth = _Forward("history", "depth")
+    # the live crossing count (live_crossings.py)
+    stroke_crossings = _Forward("crossings", "stroke_crossings", settable=True)
+    stroke_resolved = _Forward("crossings", "stroke_resolved", settable=True)
+    live_check = _Forward("crossings", "check")
+    update_live_check = _Forward("crossings", "update")
+    finish_live_check = _Forward("crossings", "finish")
+    # the stroke-end backstop (stroke_backstop.py)
+    backstop_runner = _Forward("backstop", "runner", settable=True)
+    backstop_busy = _Forward("backstop", "busy")
+    backstop_status = _Forward("backstop", "status")
+    longest_backstop_s = _Forward("backstop", "longest_s", settable=True)
+    # limit notices (limit_notices.py)
+    limit_notices = _Forward("reports", "take")
