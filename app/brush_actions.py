@@ -5,9 +5,12 @@ controller's (``SculptController.brush_press`` ...) and its geometry :mod:`curls
 """
 from __future__ import annotations
 
+from typing import Protocol
+
 from curlsculpt.core.tool.spec import tool_size
 
 from . import keymap
+from .window_core import WindowCore
 
 #: Alt+[ and Alt+] scale the tool by this factor.
 TOOL_SIZE_STEP = 1.1
@@ -24,8 +27,19 @@ def brush_text(c) -> str:
     return f"depth {s.depth:.3f} ({way})"
 
 
+class BrushWindow(WindowCore, Protocol):
+    """What :class:`BrushActions` needs of the window it is mixed into."""
+
+    def _set_field(self, title: str, setter, value) -> None:
+        """``setter(value)`` (a field setting of the controller), with ``title``'s dialog if it refuses."""
+
+    def set_tool_size(self, size: float) -> None:
+        """Rebuild the library tool at ``size`` scene units."""
+
+
 class BrushActions:
-    """The brush's settings from keys and the panel (a mixin of the main window)."""
+    """The brush's settings from keys and the panel (a mixin of the main window; what it needs of the
+    window: :class:`BrushWindow`)."""
 
     def brush_deeper(self) -> None:
         self._brush_depth_step(+1)
@@ -39,18 +53,18 @@ class BrushActions:
 
     def set_brush_depth(self, depth: float) -> None:
         """The panel's Depth (scene units; kept within 0 and the largest depth)."""
-        try:
-            self.controller.set_brush(depth=depth)
-        except (TypeError, ValueError) as exc:
-            self._error("Brush depth", str(exc))
-        self._brush_changed()
+        self._set_brush("Brush depth", depth=depth)
 
     def set_brush_lazy(self, radius: float) -> None:
         """The panel's Lazy radius (scene units, 0: off)."""
+        self._set_brush("Lazy radius", lazy_radius=radius)
+
+    def _set_brush(self, title: str, **change) -> None:
+        """One of the brush's settings from the panel (``title``'s dialog says why a value is refused)."""
         try:
-            self.controller.set_brush(lazy_radius=radius)
+            self.controller.set_brush(**change)
         except (TypeError, ValueError) as exc:
-            self._error("Lazy radius", str(exc))
+            self._error(title, str(exc))
         self._brush_changed()
 
     def set_brush_normal(self, on: bool) -> None:

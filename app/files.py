@@ -6,8 +6,9 @@
 from __future__ import annotations
 
 import os
+from typing import Protocol
 
-from PySide6 import QtWidgets
+from PySide6 import QtCore, QtWidgets
 from PySide6.QtCore import Qt
 
 from curlsculpt.core.geometry.io import save_mesh
@@ -16,6 +17,7 @@ from curlsculpt.core.tool.library import load_target
 
 from . import settings
 from .jobs import Job
+from .window_core import JobWindow, SceneWindow
 
 #: Mesh files larger than this load on a worker thread (bytes).
 LARGE_FILE_BYTES = 8_000_000
@@ -44,8 +46,22 @@ class LoadTarget:
         main._loaded(self.path)
 
 
+class FileWindow(JobWindow, SceneWindow, Protocol):
+    """What :class:`FileActions` needs of the window it is mixed into."""
+
+    settings: QtCore.QSettings
+    #: Ask before closing with unsaved changes (the tests' windows turn it off).
+    confirm_close: bool
+    #: The shape version last autosaved.
+    _autosaved_shape: int
+
+    def choose_tool(self, name: str, then=None) -> None:
+        """Build tool ``name`` (a library name or a mesh file) and take it; ``then`` runs after."""
+
+
 class FileActions:
-    """Loading, saving and keeping the user's work (a mixin of the main window)."""
+    """Loading, saving and keeping the user's work (a mixin of the main window; what it needs of
+    the window: :class:`FileWindow`)."""
 
     def load_target_dialog(self) -> None:
         path, _ = QtWidgets.QFileDialog.getOpenFileName(

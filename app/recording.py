@@ -54,9 +54,10 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
-from PySide6 import QtWidgets
+from PySide6 import QtCore, QtGui, QtWidgets
 
 from curlsculpt.core.geometry.io import save_mesh
 from curlsculpt.core.scene_file import (
@@ -79,6 +80,7 @@ from curlsculpt.core.tool.library import TARGETS, TOOL_ALIASES, TOOLS
 from . import keymap, settings
 from .controller import EFFECT_TURN_PER_TICK
 from .jobs import Job
+from .window_core import JobWindow, SceneWindow
 
 SCENE_FILTER = "Scene files (*.toml);;All files (*)"
 
@@ -108,13 +110,6 @@ def _build_scene_tools(scene: Scene, built: list):
     return built[0]
 
 
-def _frames_recorded(session) -> int:
-    """Engaged frames the session has recorded (all its tools together)."""
-    if hasattr(session, "recorded_frames"):
-        return int(session.recorded_frames)
-    return int(session.recording.n_frames)
-
-
 @dataclass
 class Recording:
     """A recording in progress: where it goes, what it started from and the keys so far."""
@@ -136,8 +131,29 @@ class Recording:
         return len(self.keys[0]) - 1
 
 
+class RecordingWindow(JobWindow, SceneWindow, Protocol):
+    """What :class:`RecordingActions` needs of the window it is mixed into."""
+
+    settings: QtCore.QSettings
+    #: The menu entries by action name (``curlsculpt.app.menus.build_menus``).
+    menu_actions: dict[str, QtGui.QAction]
+    #: The name of the scene playing (or played last).
+    _demo_scene: str
+
+    @property
+    def busy(self) -> bool:
+        """Whether a tool build or file load is running."""
+
+    def start_effect(self, direction: int) -> None:
+        """Hold the effect key (+1 or -1)."""
+
+    def stop_effect(self) -> None:
+        """Release the effect key."""
+
+
 class RecordingActions:
-    """Record the session's strokes to a scene file, play a scene file (a mixin of the main window)."""
+    """Record the session's strokes to a scene file, play a scene file (a mixin of the main window;
+    what it needs of the window: :class:`RecordingWindow`)."""
 
     recording: Recording | None = None
     #: The effects of a scene file being played: [ticks left of this one, (effect, ticks) still to come].
@@ -164,7 +180,7 @@ class RecordingActions:
             self._error("Record", f"Cannot record to {path}: its folder does not exist")
             return False
         session = c.session
-        if _frames_recorded(session) or not np.array_equal(session.rest, session.vertices):
+        if session.recorded_frames or not np.array_equal(session.rest, session.vertices):
             c.restart_session()             # the recording replays from this shape as its rest shape
             session = c.session
         target_name = None
@@ -178,7 +194,7 @@ class RecordingActions:
                               band_detail=bool(c.band_detail), base_length=c.base_length)
         if remesher is not None:
             field.max_triangles = remesher.max_triangles
-            if getattr(remesher, "stroke_triangles", None) is not None:
+            if remesher.stroke_triangles is not None:
                 field.stroke_triangles = remesher.stroke_triangles
         self.recording = Recording(Path(path), session, remesher, c.tool, len(c.undo_stack),
                                    session.vertices.copy(), session.faces.copy(), target_name, field,
@@ -285,7 +301,7 @@ class RecordingActions:
 
     def _set_record_text(self, text: str | None) -> None:
         from .menus import entry_text
-        act = getattr(self, "menu_actions", {}).get("record_dialog")
+        act = self.menu_actions.get("record_dialog")
         if act is not None:
             act.setText(text or entry_text("record_dialog"))
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from functools import partial
+from typing import Protocol
 
 from curlsculpt.core.tool.spec import make_tool, tool_size
 
@@ -18,10 +19,25 @@ from . import keymap
 from .controller import TOOL_BAND
 from .jobs import Job
 from .panel import resizable
+from .window_core import JobWindow
+
+
+class ToolWindow(JobWindow, Protocol):
+    """What :class:`ToolActions` needs of the window it is mixed into."""
+
+    def _show_notice(self) -> None:
+        """Show the controller's notice (an action it refused) and clear it."""
+
+    def _tool_ready(self, tool, then=None, scaled=None) -> None:
+        """Take ``tool`` (built), say so, and run ``then``."""
 
 
 class ToolActions:
-    """Add a tool, switch to the next, remove the parked ones, mirror mode (a mixin of the main window)."""
+    """Add a tool, switch to the next, remove the parked ones, mirror mode (a mixin of the main window;
+    what it needs of the window: :class:`ToolWindow`)."""
+
+    #: The parked tools drawn now (what :meth:`_sync_parked` compares the controller's with).
+    _parked_shown: list = []
 
     @property
     def mirror(self) -> bool:
@@ -85,7 +101,7 @@ class ToolActions:
     def _sync_parked(self) -> None:
         """Redraw the parked tools if they changed (added, switched, cleared by a change of unit)."""
         key = [(id(tool), pose.position.tobytes(), pose.rotation.tobytes()) for tool, pose in self.controller.parked]
-        if key != getattr(self, "_parked_shown", []):
+        if key != self._parked_shown:
             self.viewport.set_parked_tools(self.controller.parked)
             self._parked_shown = key
             self._dirty = True

@@ -4,16 +4,35 @@
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Protocol
+
 import numpy as np
 from PySide6 import QtWidgets
 from PySide6.QtCore import Qt
 
 from . import keymap
 from .controller import R_refusal
+from .window_core import WindowCore
+
+if TYPE_CHECKING:
+    from .panel import Panel
+
+
+class ViewWindow(WindowCore, Protocol):
+    """What :class:`ViewActions` needs of the window it is mixed into."""
+
+    panel: Panel
+
+    def set_R(self, R: float) -> None:  # noqa: N802 - R is the paper's name
+        """Take the field radius R (the panel's R)."""
+
+    def sync_view_axes(self) -> None:
+        """Give the controller the camera's horizontal axes (for the arrow keys)."""
 
 
 class ViewActions:
-    """What the viewport shows and how (a mixin of the main window)."""
+    """What the viewport shows and how (a mixin of the main window; what it needs of the window:
+    :class:`ViewWindow`)."""
 
     def reset_camera(self) -> None:
         self.viewport.reset_camera()

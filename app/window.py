@@ -346,19 +346,20 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self._status("Scene reset")
 
     def undo(self) -> None:
-        self._history("undo", "Undone")
+        history = self.controller.history
+        self._history(history.undo, history.undo_stack, "undo", "Undone")
 
     def redo(self) -> None:
-        self._history("redo", "Redone")
+        history = self.controller.history
+        self._history(history.redo, history.redo_stack, "redo", "Redone")
 
-    def _history(self, step: str, done: str) -> None:
-        """The controller's ``undo`` or ``redo`` (``step``), and what it did."""
-        c = self.controller
-        if getattr(c, step)():
+    def _history(self, step, left: list, name: str, done: str) -> None:
+        """Undo or redo (``step``, the controller's), and what it did (``left``: the steps still there)."""
+        if step():
             self._scene_replaced(in_place=True)
-            self._status(f"{done} ({len(getattr(c, step + '_stack'))} more)")
+            self._status(f"{done} ({len(left)} more)")
         else:
-            self._status(f"Nothing to {step}")
+            self._status(f"Nothing to {name}")
 
     def choose_target(self, name: str) -> None:
         QtWidgets.QApplication.setOverrideCursor(Qt.WaitCursor)
