@@ -31,6 +31,8 @@ drag arrive faster than that.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Protocol
+
 import numpy as np
 from PySide6 import QtCore, QtGui
 from PySide6.QtCore import Qt
@@ -41,6 +43,10 @@ from curlsculpt.core.geometry.raycast import first_hit
 
 from . import keymap
 from .controller import BRUSH_DEPTH_STEP, DIRECTIONS
+from .window_core import WindowCore
+
+if TYPE_CHECKING:
+    from .panel import Panel
 
 _MODIFIERS = Qt.ControlModifier | Qt.ShiftModifier | Qt.AltModifier
 
@@ -85,10 +91,39 @@ def camera_matrix(camera, aspect: float) -> np.ndarray:
     return np.array([[m.GetElement(i, j) for j in range(4)] for i in range(4)])
 
 
-class InputHandler(QtCore.QObject):
-    """The event filter of the viewport widget of ``main`` (the window)."""
+class InputWindow(WindowCore, Protocol):
+    """What :class:`InputHandler` needs of the window."""
 
-    def __init__(self, main):
+    panel: Panel
+
+    @property
+    def busy(self) -> bool:
+        """Whether a tool build or file load is running."""
+
+    def trigger(self, action: str) -> None:
+        """Run the action a shortcut names (``curlsculpt.app.keymap``)."""
+
+    def start_effect(self, direction: int) -> None:
+        """Hold the effect key (+1 or -1)."""
+
+    def stop_effect(self) -> None:
+        """Release the effect key."""
+
+    def sync_view_axes(self) -> None:
+        """Give the controller the camera's horizontal axes (for the arrow keys)."""
+
+    def _show_notice(self) -> None:
+        """Show the controller's notice (an action it refused) and clear it."""
+
+    def _brush_changed(self) -> None:
+        """Show the brush's settings as they are now."""
+
+
+class InputHandler(QtCore.QObject):
+    """The event filter of the viewport widget of ``main`` (the window; what it needs of it:
+    :class:`InputWindow`)."""
+
+    def __init__(self, main: InputWindow):
         super().__init__(main)
         self.main = main
         self._drag = None

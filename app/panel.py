@@ -9,6 +9,7 @@ names comes from :mod:`curlsculpt.app.keymap`.
 from __future__ import annotations
 
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from PySide6 import QtCore, QtWidgets
@@ -23,6 +24,9 @@ from . import keymap
 from .brush_actions import brush_text
 from .controller import BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, LAZY_MAX, LAZY_STEP, MODE_NAMES
 from .controller import FALLOFF_NAMES, FIELD_NAMES, R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, R_refusal  # noqa: F401 - re-exported
+
+if TYPE_CHECKING:
+    from .controller import SculptController
 
 TOOL_NAMES = ("sphere", "bunny", "foot_left", "foot_right", "fist", "hand", "pawn")
 
@@ -50,15 +54,56 @@ def _quiet(widget):
         widget.blockSignals(False)
 
 
+class PanelWindow(Protocol):
+    """What :class:`Panel` needs of the window: the controller, and the actions its widgets call."""
+
+    controller: SculptController
+
+    def statusBar(self) -> QtWidgets.QStatusBar:  # noqa: N802 - Qt API
+        """The window's status bar."""
+
+    def _error(self, title: str, text: str) -> None:
+        """Say what went wrong."""
+
+    def trigger(self, action: str) -> None:
+        """Run the action a button names (``curlsculpt.app.keymap``)."""
+
+    def choose_target(self, name: str) -> None: ...
+
+    def choose_tool(self, name: str, then=None) -> None: ...
+
+    def set_engaged(self, on: bool) -> None: ...
+
+    def set_R(self, R: float) -> None: ...  # noqa: N802 - R is the paper's name
+
+    def set_falloff(self, name: str) -> None: ...
+
+    def set_field_kind(self, name: str) -> None: ...
+
+    def set_mode(self, name: str) -> None: ...
+
+    def set_remesh(self, on: bool) -> None: ...
+
+    def set_band_detail(self, on: bool) -> None: ...
+
+    def set_tool_size(self, size: float) -> None: ...
+
+    def set_brush_depth(self, depth: float) -> None: ...
+
+    def set_brush_lazy(self, radius: float) -> None: ...
+
+    def set_brush_normal(self, on: bool) -> None: ...
+
+
 class Panel(QtWidgets.QScrollArea):
     """Scene, field, sculpt and effect settings, the action buttons and the key help.
 
     ``main`` is the window: the widgets call its actions (``main.set_R``,
-    ``main.trigger("undo")``...).  ``hints`` lists each widget that names a
-    shortcut with the action whose keys it names.
+    ``main.trigger("undo")``...; what it needs of it: :class:`PanelWindow`).  ``hints``
+    lists each widget that names a shortcut with the action whose keys it names.
     """
 
-    def __init__(self, main):
+    def __init__(self, main: PanelWindow):
         super().__init__(main)
         self.main = main
         self.hints: list[tuple[QtWidgets.QWidget, str]] = []

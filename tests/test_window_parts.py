@@ -72,20 +72,28 @@ def _declared(protocol: type, bases: bool = True) -> set[str]:
     return names - {"__init__", "__init_subclass__", "_is_protocol", "__subclasshook__"}
 
 
-def _host_reads(cls: ast.ClassDef) -> set[str]:
-    """Names a part reads of its host: ``self._c.NAME``, and ``c.NAME`` where ``c = self._c``."""
+def _host_reads(cls: ast.ClassDef, field: str = "_c") -> set[str]:
+    """Names a part reads of its host: ``self._c.NAME``, and ``c.NAME`` where ``c = self._c`` (or
+    ``c`` is ``__init__``'s argument that becomes ``self._c``); ``field``: the attribute other than ``_c``."""
     reads = set()
     for fn in (n for n in cls.body if isinstance(n, ast.FunctionDef)):
         aliases = set()
         for n in ast.walk(fn):
-            if (isinstance(n, ast.Assign) and isinstance(n.value, ast.Attribute) and n.value.attr == "_c"
-                    and isinstance(n.value.value, ast.Name) and n.value.value.id == "self"):
-                aliases.update(t.id for t in n.targets if isinstance(t, ast.Name))
+            if not isinstance(n, ast.Assign):
+                continue
+            pairs = [(t, n.value) for t in n.targets]
+            pairs += [(t, v) for t in n.targets if isinstance(t, ast.Tuple) and isinstance(n.value, ast.Tuple)
+                      for t, v in zip(t.elts, n.value.elts)]
+            aliases.update(t.id for t, v in pairs if isinstance(t, ast.Name) and isinstance(v, ast.Attribute)
+                           and v.attr == field and isinstance(v.value, ast.Name) and v.value.id == "self")
+            if (fn.name == "__init__" and isinstance(n.value, ast.Name)
+                    and any(isinstance(t, ast.Attribute) and t.attr == field for t in n.targets)):
+                aliases.add(n.value.id)
         for n in ast.walk(fn):
             if not isinstance(n, ast.Attribute):
                 continue
             v = n.value
-            if isinstance(v, ast.Attribute) and v.attr == "_c" and isinstance(v.value, ast.Name) and v.value.id == "self":
+            if isinstance(v, ast.Attribute) and v.attr == field and isinstance(v.value, ast.Name) and v.value.id == "self":
                 reads.add(n.attr)
             elif isinstance(v, ast.Name) and v.id in aliases:
                 reads.add(n.attr)
@@ -149,3 +157,17 @@ def test_every_name_the_controller_forwards_is_there_on_its_part():
     for name, f in forwards.items():
         part = getattr(c, f.part)
         assert hasattr(type(part), f.name) or f.name in vars(part), name
+
+
+@pytest.mark.parametrize("module, widget, protocol", [("input", "InputHandler", "InputWindow"),
+                                                      ("panel", "Panel", "PanelWindow")])
+def test_the_input_handler_and_the_panel_read_only_what_they_declare_of_the_window(module, widget, protocol):
+    from curlsculpt.app.window import MainWindow
+    mod = importlib.import_module(f"curlsculpt.app.{module}")
+    reads = _host_reads(_class(ast.parse((APP / f"{module}.py").read_text()), widget), field="main")
+    declared = _declared(getattr(mod, protocol))
+    assert reads - declared == set(), f"{widget} reads members of the window that {protocol} does not declare"
+    assert _declared(getattr(mod, protocol), bases=False) - reads == set(), f"{protocol} declares what is not read"
+    window = _assigned(_class(ast.parse((APP / "window.py").read_text()), "MainWindow"))
+    missing = {name for name in declared if name not in window and not hasattr(MainWindow, name)}
+    assert missing == set(), f"the main window lacks what {protocol} declares"
