@@ -18,6 +18,7 @@ keys sculpt again.
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING, Protocol
 
 from PySide6 import QtCore, QtGui, QtWidgets
 
@@ -25,6 +26,9 @@ from curlsculpt.core.paper import PAPER_SCENES
 
 from . import keymap, settings
 from .panel import TOOL_NAMES
+
+if TYPE_CHECKING:
+    from .viewport import Viewport
 
 #: Menu title, then entries: an action name, None (a separator), "@recent"
 #: (the recent files), "@tools" (the built-in tools) or "@figures" (the
@@ -46,7 +50,7 @@ MENUS: tuple[tuple[str, tuple], ...] = (
 TEXTS = {"close": "Quit", "about": "About CurlSculpt", "remove_parked_tools": "Remove the parked tools",
          "record_dialog": "Record strokes to a scene file...", "play_scene_dialog": "Play a scene file..."}
 
-#: Entries with a check mark: action -> name of the window property it shows.
+#: Entries with a check mark: action -> name of the window property it shows (declared by :class:`MenuWindow`).
 CHECKED = {"toggle_antialiasing": "antialiasing", "toggle_wireframe": "wireframe", "toggle_tool_visible": "tool_visible", "toggle_band": "band_visible",
            "toggle_sculpt_mode": "sculpt_mode", "toggle_band_detail": "band_detail", "toggle_mirror": "mirror"}
 
@@ -60,7 +64,34 @@ def entry_text(action: str) -> str:
     return f"{text}\t{keymap.hint(action)}"
 
 
-def build_menus(main) -> dict[str, QtGui.QAction]:
+class MenuWindow(Protocol):
+    """What the menus need of the window: its menu bar, the actions they run, and what the
+    check marks show (:data:`CHECKED`'s properties)."""
+
+    viewport: Viewport
+    settings: QtCore.QSettings
+    antialiasing: bool
+    wireframe: bool
+    tool_visible: bool
+    band_visible: bool
+    sculpt_mode: bool
+    band_detail: bool
+    mirror: bool
+
+    def menuBar(self) -> QtWidgets.QMenuBar:  # noqa: N802 - Qt API
+        """The window's menu bar."""
+
+    def trigger(self, action: str) -> None:
+        """Run the action an entry names (``curlsculpt.app.keymap``)."""
+
+    def choose_tool(self, name: str, then=None) -> None: ...
+
+    def figure_demo(self, name: str) -> bool: ...
+
+    def load_target_file(self, path: str, background: bool | None = None) -> bool: ...
+
+
+def build_menus(main: MenuWindow) -> dict[str, QtGui.QAction]:
     """Fill ``main``'s menu bar; returns its actions by name."""
     bar = main.menuBar()
     actions: dict[str, QtGui.QAction] = {}
@@ -115,7 +146,7 @@ def mnemonic_clashes(bar: QtWidgets.QMenuBar, table=keymap.KEYMAP) -> list[tuple
     return clashes
 
 
-def return_focus(main) -> None:
+def return_focus(main: MenuWindow) -> None:
     """Give the keyboard focus back to the viewport when a closed menu left it in the menu bar.
 
     Runs just after a menu hides; a menu still open (the arrow keys walk
@@ -128,14 +159,14 @@ def return_focus(main) -> None:
         main.viewport.widget.setFocus(QtCore.Qt.OtherFocusReason)
 
 
-def sync_checks(main, actions) -> None:
+def sync_checks(main: MenuWindow, actions) -> None:
     """Tick the check-mark entries as the window's state is now."""
     for name, prop in CHECKED.items():
         if name in actions:
             actions[name].setChecked(bool(getattr(main, prop)))
 
 
-def _fill_recent(main, menu: QtWidgets.QMenu) -> None:
+def _fill_recent(main: MenuWindow, menu: QtWidgets.QMenu) -> None:
     menu.clear()
     files = settings.recent_files(main.settings)
     if not files:

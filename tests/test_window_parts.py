@@ -171,3 +171,16 @@ def test_the_input_handler_and_the_panel_read_only_what_they_declare_of_the_wind
     window = _assigned(_class(ast.parse((APP / "window.py").read_text()), "MainWindow"))
     missing = {name for name in declared if name not in window and not hasattr(MainWindow, name)}
     assert missing == set(), f"the main window lacks what {protocol} declares"
+
+
+def test_the_menus_read_only_what_menu_window_declares_and_the_window_has_it():
+    from curlsculpt.app import menus
+    from curlsculpt.app.window import MainWindow
+    tree = ast.parse((APP / "menus.py").read_text())
+    reads = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+             and isinstance(n.value, ast.Name) and n.value.id == "main"}
+    declared = _declared(menus.MenuWindow)
+    assert reads | set(menus.CHECKED.values()) <= declared
+    assert declared - reads - set(menus.CHECKED.values()) == set()
+    window = _assigned(_class(ast.parse((APP / "window.py").read_text()), "MainWindow"))
+    assert {name for name in declared if name not in window and not hasattr(MainWindow, name)} == set()
