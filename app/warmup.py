@@ -70,6 +70,9 @@ def warm_up() -> float:
     lv, lf, lsrc = np.empty((3 * t, 3)), np.empty((t, 3), np.int64), np.empty(3 * t, np.int64)
     _chunk_kernels.local_mesh(vertices, faces, members[:t], core[:t], np.full(n, -1, np.int64), lv, lf, lsrc)
     _chunk_kernels.core_cells(split.render_faces.reshape(-1), np.ones(m, np.uint8), np.empty(3 * m, np.int32))
+    few = np.arange(3, dtype=np.int64)
+    _chunk_kernels.update_list(few, few[:1].copy(), few[1:].copy(), np.empty(5, np.int64))
+    _chunk_kernels.contact_bits(few[:2].copy(), few[1:].copy(), np.zeros(n + 1, np.uint8), vmask)
     _viewport_kernels.tint(split.src, split.r, np.arange(3, dtype=np.int64), np.zeros(n + 1, np.uint8),
                            np.empty((split.r, 3), np.uint8), np.zeros(3, np.uint8), np.ones(3, np.uint8))
     # undo's region
