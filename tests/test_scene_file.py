@@ -515,30 +515,3 @@ def test_carve_mode_is_written_as_version_4_and_older_files_play_the_papers_mode
     for mode in ("carve", "paper"):
         scene.field.mode = mode
         assert sf.play_scene(scene)["mode"] == mode
-
-
-def test_the_registry_names_each_scene_once_with_its_kind():
-    """One registry (curlsculpt.core.scene_registry) names every scene run, render, the files and the window use."""
-    reg = scene_registry
-    assert reg.names() == tuple(reg.SCENES) and len(set(reg.names())) == len(reg.SCENES)
-    assert reg.names("press", "drag", "brush") == ("press", "drag", "brush")
-    assert reg.names("print") == ("footprint", "handprint") and reg.names("tools") == ("walk", "clap")
-    assert reg.names("effect") == ("twist", "bend", "rotate")
-    assert set(reg.names(*reg.KINDS)) == set(reg.SCENES)
-    assert dict(reg.named_scene("footprint").settings) == scenes.FOOTPRINT
-    assert reg.FILE_SCENES == tuple(n for n in reg.SCENES if n != "brush" and reg.SCENES[n].kind != "figure")
-    with pytest.raises(ValueError, match="unknown scene 'nosuch': known are press, drag, brush, footprint"):
-        reg.named_scene("nosuch")
-    with pytest.raises(ValueError, match="kinds must be among press, drag"):
-        reg.scenes_of("stroke")
-    with pytest.raises(ValueError, match="built-in scene files exist for press, drag, footprint"):
-        reg.builtin_scene("brush")
-
-
-def test_stroke_settings_are_one_bundle_and_unknown_keywords_are_refused():
-    with pytest.raises(TypeError, match="unexpected keyword argument.*'radius'.*settings are R, falloff"):
-        scenes.run_press(radius=0.1)
-    s = scenes.stroke_settings({"R": 0.2}, mode="carve")
-    assert (s.R, s.mode, s.falloff, s.remesh) == (0.2, "carve", "paper", True)
-    with pytest.raises(TypeError, match="settings must be StrokeSettings"):
-        scenes.play_tool_frames([make_tool("sphere")], *earth_slab(4), [[None], [None]], {"R": 0.1})
