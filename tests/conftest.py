@@ -1,5 +1,7 @@
 """Shared fixtures: small tools and targets, and a private SDF cache."""
+import atexit
 import os
+import shutil
 import tempfile
 
 import numpy as np
@@ -10,6 +12,7 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
     # Under pytest-xdist each worker gets a home of its own, so that Qt's test-mode settings, recent
     # files and autosave (~/.qttest) of one worker are never read or written by another.
     os.environ["HOME"] = tempfile.mkdtemp(prefix=f"curlsculpt-test-home-{os.environ['PYTEST_XDIST_WORKER']}-")
+    atexit.register(shutil.rmtree, os.environ["HOME"], ignore_errors=True)
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -29,11 +29,13 @@ KINDS = {"press": 0.3, "drag": 0.35, "effect": 0.1, "undo": 0.12, "redo": 0.08, 
 
 #: A stroke that runs past this many ticks is stopped (a guard; none should).
 MAX_TICKS = 2000
+#: The depths a stroke is drawn from, in tool heights.
+DEPTH_RANGE = (0.05, 1.0)
 #: How often the soak ticks while a stroke's backstop runs in the worker (the window's timer: 60 Hz).
 BACKSTOP_POLL_S = 1.0 / 60.0
 
 
-def _stroke(c: SculptController, spec, rng, kind: str, r_range=(R_MIN, R_MAX), depth_range=(0.05, 1.0)):
+def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
     """A random press or drag at a random spot of the target, shifted to start above what is under it."""
     R = float(rng.uniform(*r_range))
     R = min(R, spec.sdf.max_band)
@@ -93,7 +95,7 @@ def warm_up() -> None:
 
 
 def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True,
-         r_range=(R_MIN, R_MAX), depth_range=(0.05, 1.0)) -> dict:
+         r_range=(R_MIN, R_MAX), depth_range=DEPTH_RANGE) -> dict:
     """Play ``strokes`` random strokes; returns the figures of the soak.
 
     Parameters
@@ -108,7 +110,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     r_range : (float, float)
         The range R is drawn from (default: the slider's, R_MIN to R_MAX).
     depth_range : (float, float)
-        The range a stroke's depth is drawn from, in tool heights (default: 0.05 to 1).
+        The range a stroke's depth is drawn from, in tool heights (default: :data:`DEPTH_RANGE`).
 
     Returns
     -------
