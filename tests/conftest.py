@@ -17,9 +17,18 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 
 @pytest.fixture(autouse=True, scope="session")
 def _private_cache(tmp_path_factory):
-    """Keep the SDF cache of the test run out of the user's cache directory."""
-    import os
-    path = tmp_path_factory.mktemp("sdf-cache")
+    """Keep the SDF cache of the test run out of the user's cache directory.
+
+    Under pytest-xdist the workers share one cache, in the run's own temporary folder (the parent of
+    each worker's ``popen-gwN``): a tool grid one worker built is read, not built again, by the
+    other.  Grids are written atomically (temporary file, then rename), so a grid two workers build at
+    once is one of the two, whole.
+    """
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        path = tmp_path_factory.getbasetemp().parent / "sdf-cache"
+        path.mkdir(exist_ok=True)
+    else:
+        path = tmp_path_factory.mktemp("sdf-cache")
     old = os.environ.get("CURLSCULPT_CACHE")
     os.environ["CURLSCULPT_CACHE"] = str(path)
     yield path

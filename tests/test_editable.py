@@ -1,10 +1,13 @@
 """curlsculpt.core.sculpt.editable: in-place splits, collapses and flips on the mesh's buffers."""
+import numba
 import numpy as np
 import pytest
 
 from curlsculpt.core.flow.motion import Pose
+from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
+from curlsculpt.core.sculpt._flip_kernels import _pair_apart
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.sdf import SphereSDF
 
@@ -290,6 +293,25 @@ def test_a_flip_that_would_make_a_crossing_is_rejected(with_piercing_face):
     assert len(find_crossings(V, F)) == 0
 
 
+@numba.njit
+def _prefilter_tally(V, pairs, sin2, orders):
+    """(cleared, crossing, cleared and crossing) over face pairs ``pairs`` (k, 6): the flip's crossing
+    prefilter (``_pair_apart``) against the exact pair test, in the order (first, second) and, with
+    ``orders`` 2, also (second, first).  One kernel for both prefilter tests (one compile, not two)."""
+    out = np.zeros(3, np.int64)
+    for k in range(pairs.shape[0]):
+        a = (pairs[k, 0], pairs[k, 1], pairs[k, 2])
+        b = (pairs[k, 3], pairs[k, 4], pairs[k, 5])
+        for o in range(orders):
+            fi, fj = (a, b) if o == 0 else (b, a)
+            P, Q = _face_points(V, fi), _face_points(V, fj)
+            apart, cross = _pair_apart(fi, fj, P, Q, sin2), pair_crosses(fi, fj, P, Q)
+            out[0] += apart
+            out[1] += cross
+            out[2] += apart and cross
+    return out
+
+
 def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
     """_pair_apart (a cheap sufficient test) never clears a pair that the pair test finds crossing.
 
@@ -298,24 +320,7 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
     other), many of them crossing; the prefilter must clear
     most of the pairs that do not cross too, or it saves nothing.
     """
-    import numba
-
     from curlsculpt.core import constants as c
-    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._flip_kernels import _pair_apart
-
-    @numba.njit
-    def tally(V, pairs, sin2):
-        out = np.zeros(3, np.int64)                 # (cleared, crossing, cleared and crossing)
-        for k in range(pairs.shape[0]):
-            fi = (pairs[k, 0], pairs[k, 1], pairs[k, 2])
-            fj = (pairs[k, 3], pairs[k, 4], pairs[k, 5])
-            P, Q = _face_points(V, fi), _face_points(V, fj)
-            apart, cross = _pair_apart(fi, fj, P, Q, sin2), pair_crosses(fi, fj, P, Q)
-            out[0] += apart
-            out[1] += cross
-            out[2] += apart and cross
-        return out
 
     rng = np.random.default_rng(5)
     n = 20000
@@ -328,7 +333,7 @@ def test_the_flip_crossing_prefilter_clears_only_pairs_that_do_not_cross():
         if corners[3] == 1:                                    # sharing edge 0-1: a tenth folded onto P
             folded = rng.random(n) < 0.1
             V[folded, 3] = V[folded, 2]
-        cleared, crossing, wrong = tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
+        cleared, crossing, wrong = _prefilter_tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2, 1)
         assert crossing > 1000 and wrong == 0
         assert cleared > 0.4 * (n - crossing)
 
@@ -338,23 +343,7 @@ def test_the_flip_crossing_prefilter_does_not_clear_pairs_with_a_face_flat_to_ro
     corner next to the shared vertex, and cleared pairs the pair test finds crossing (libigl's
     tolerances act there): a face whose edge opposite the shared vertex passes through it, one with
     a corner within 1e-12 of it, and a pair sharing an edge whose other face is collinear."""
-    import numba
-
     from curlsculpt.core import constants as c
-    from curlsculpt.core.geometry._crossing_kernels import _face_points, pair_crosses
-    from curlsculpt.core.sculpt._flip_kernels import _pair_apart
-
-    @numba.njit
-    def wrong(V, pairs, sin2):
-        out = np.zeros(2, np.int64)                 # (crossing, cleared and crossing), both orders
-        for k in range(pairs.shape[0]):
-            for fi, fj in (((pairs[k, 0], pairs[k, 1], pairs[k, 2]), (pairs[k, 3], pairs[k, 4], pairs[k, 5])),
-                           ((pairs[k, 3], pairs[k, 4], pairs[k, 5]), (pairs[k, 0], pairs[k, 1], pairs[k, 2]))):
-                P, Q = _face_points(V, fi), _face_points(V, fj)
-                cross = pair_crosses(fi, fj, P, Q)
-                out[0] += cross
-                out[1] += cross and _pair_apart(fi, fj, P, Q, sin2)
-        return out
 
     rng = np.random.default_rng(11)
     n = 10000
@@ -372,6 +361,6 @@ def test_the_flip_crossing_prefilter_does_not_clear_pairs_with_a_face_flat_to_ro
             corners = [0, 1, 2, 1, 0, 3]
             V[:, 0] = rng.standard_normal((n, 3))
             V[:, 2] = V[:, 0] + rng.uniform(-1.0, 2.0, (n, 1)) * (V[:, 1] - V[:, 0]) + noise * rng.standard_normal((n, 3))
-        crossing, cleared = wrong(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2)
+        _, crossing, cleared = _prefilter_tally(V.reshape(-1, 3), base + np.array(corners), c.FLIP_APART_SIN ** 2, 2)
         assert crossing > 50, case
         assert cleared == 0, case

@@ -315,6 +315,9 @@ def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_a
     stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
     remesher = Remesher(spec.sdf.spacing, band_detail=True)
     s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")
+    # The crossing backstop the stopped stroke's end runs took 79 of this test's 83 s; it is tested on
+    # a stopped stroke in test_backstop.py (test_a_stroke_that_ends_engaged_still_gets_the_backstop_at_end_stroke).
+    s.backstop = False
     stats = run_stroke(s, stroke)
     assert s.stroke_stopped is not None and "folds" in s.stroke_stopped
     stopped_at = next(i for i, st in enumerate(stats) if not st.engaged)

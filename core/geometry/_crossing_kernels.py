@@ -1079,12 +1079,14 @@ def crossing_pairs(V, F, query, stream, stream_is_query, cell_factor):
     ns = stream.shape[0]
     counts = np.zeros(ns, dtype=np.int64)
     none = np.empty((0, 2), dtype=np.int64)
-    # pass 1: count (every candidate pair tested once)
-    _scan(V, F, stream, stream_is_query, counts, False, 0, ns, grid, ScanSink(counts, none, counts))
+    # pass 1: count (every candidate pair tested once).  np.bool_ and np.int64, not the literals False
+    # and 0: every caller then shares _scan's one compiled (bool, int64, int64) version, the one that
+    # crossings.py's Python loop uses (literals compiled four more).
+    _scan(V, F, stream, stream_is_query, counts, np.bool_(False), np.int64(0), ns, grid, ScanSink(counts, none, counts))
     offsets, hits = _offsets_and_hits(counts)
     pairs = np.empty((offsets[ns], 2), dtype=np.int64)
     # pass 2: write, only for the stream faces that cross something
-    _scan(V, F, stream, stream_is_query, hits, True, 0, len(hits), grid, ScanSink(counts, pairs, offsets))
+    _scan(V, F, stream, stream_is_query, hits, np.bool_(True), np.int64(0), len(hits), grid, ScanSink(counts, pairs, offsets))
     return _sorted_pairs(pairs, F.shape[0])
 
 
@@ -1103,7 +1105,7 @@ def crossing_pairs_parallel(V, F, query, stream, stream_is_query,
     for c in numba.prange(nb):
         b = c
         grid = QueryGrid(q, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items)
-        _scan(V, F, stream, stream_is_query, counts, False, b * ns // nb, (b + 1) * ns // nb, grid,
+        _scan(V, F, stream, stream_is_query, counts, np.bool_(False), b * ns // nb, (b + 1) * ns // nb, grid,
               ScanSink(counts, none, counts))
     offsets, hits = _offsets_and_hits(counts)
     pairs = np.empty((offsets[ns], 2), dtype=np.int64)
@@ -1111,7 +1113,7 @@ def crossing_pairs_parallel(V, F, query, stream, stream_is_query,
     for c in numba.prange(nb):
         b = c
         grid = QueryGrid(q, boxes, rlo, rhi, inv_h, dims, tkeys, tvals, starts, items)
-        _scan(V, F, stream, stream_is_query, hits, True, b * nh // nb, (b + 1) * nh // nb, grid,
+        _scan(V, F, stream, stream_is_query, hits, np.bool_(True), b * nh // nb, (b + 1) * nh // nb, grid,
               ScanSink(counts, pairs, offsets))
     return _sorted_pairs(pairs, F.shape[0])
 

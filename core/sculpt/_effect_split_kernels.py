@@ -37,7 +37,7 @@ def split_stretched(mesh, nv, nf, stretch, max_splits):
     # Each edge once (a < b: on a closed manifold its other half-edge runs b -> a).
     # The work list is sized for every edge up front, one scan of the faces.
     work = np.empty(3 * nf + 8 * max(room, 0) + 8, np.int64)
-    top = 0
+    top = np.int64(0)        # not 0: a Literal[int](0) first typing compiles split_listed once more
     for f in range(nf):
         for j in range(3):
             a = F[f, j]

@@ -229,6 +229,21 @@ def _pair_apart(fi, fj, P, Q, sin2):
 
 
 @nb.njit(**NUMBA_FLAGS)
+def _rows_cross(a, pa, ia, b, pb, ib, sin2):
+    """Do face ids ``a`` (row ``ia``, corners ``pa``) and ``b`` (row ``ib``, ``pb``) cross?  The cheap
+    :func:`_pair_apart` first, then the exact pair test with the lower row first (libigl's order).
+
+    One call site of ``pair_crosses`` for :func:`_flip_would_cross`: at six, LLVM inlined and
+    optimised it six times (15 s of a cold start's compile, against about 5 now).
+    """
+    if _pair_apart(a, b, pa, pb, sin2):
+        return False
+    if ib < ia:
+        a, b, pa, pb = b, a, pb, pa
+    return pair_crosses(a, b, pa, pb)
+
+
+@nb.njit(**NUMBA_FLAGS)
 def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     """Would flipping (u, v) of faces ``f`` = (u, v, c) and ``g`` = (v, u, d) to (c, d) make
     the new faces (c, u, d) (row f) and (d, v, c) (row g) cross each other or a face around
@@ -242,8 +257,7 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
     sin2 = FLIP_APART_SIN * FLIP_APART_SIN
     p1 = face_points(vertices, n1)
     p2 = face_points(vertices, n2)
-    if not _pair_apart(n1, n2, p1, p2, sin2) and (
-            pair_crosses(n1, n2, p1, p2) if f < g else pair_crosses(n2, n1, p2, p1)):
+    if _rows_cross(n1, p1, f, n2, p2, g, sin2):
         return True
     # A face around two of u, v, c, d is tested once, with the first of them.
     for i in range(4):
@@ -262,11 +276,7 @@ def _flip_would_cross(vertices, faces, head, nxt, u, v, c, d, f, g):
                 continue
             fh = face_ids(faces, h)
             ph = face_points(vertices, fh)
-            if not _pair_apart(n1, fh, p1, ph, sin2) and (
-                    pair_crosses(n1, fh, p1, ph) if f < h else pair_crosses(fh, n1, ph, p1)):
-                return True
-            if not _pair_apart(n2, fh, p2, ph, sin2) and (
-                    pair_crosses(n2, fh, p2, ph) if g < h else pair_crosses(fh, n2, ph, p2)):
+            if _rows_cross(n1, p1, f, fh, ph, h, sin2) or _rows_cross(n2, p2, g, fh, ph, h, sin2):
                 return True
     return False
 

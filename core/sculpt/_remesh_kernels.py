@@ -457,7 +457,7 @@ def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
     n_around = _corner_count(head, nxt, seeds) if dup else 3 * nf
     room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
-    top = 0
+    top = np.int64(0)        # not 0: a Literal[int](0) first typing compiles split_listed once more
     shortest = np.inf
     short2 = short * short
     pairs = np.empty((n_around // 2 + 1, 2), np.int64)

@@ -22,6 +22,10 @@ from curlsculpt.core.sculpt import _corner_kernels, _flip_kernels, _region_kerne
 from curlsculpt.core.sculpt._remesh_kernels import CollapseRule, EditBuffers, SplitBand
 from curlsculpt.core.tool.tool_arrays import ToolAtPose
 
+#: No known short edges for :func:`_remesh_kernels.collapse_around` (passed, not omitted, so that every
+#: caller shares one compiled version of it).
+_NO_PAIRS = np.empty((0, 2), np.int64)
+
 
 class EditableMesh:
     """A closed mesh edited in place: split, collapse, flip, move vertices.
@@ -215,7 +219,7 @@ class EditableMesh:
         """:meth:`collapse_around` with its rule bundled; ``known``: (pairs, nv0), see :meth:`collapse_after_split`."""
         nv, nf, count, merged, delta = _remesh_kernels.collapse_around(
             self._buffers(), len(self.vertices), len(self.faces), np.ascontiguousarray(seeds, dtype=np.int64),
-            tool, rule, *(() if known is None else known))
+            tool, rule, *((_NO_PAIRS, 0) if known is None else known))
         if count == 0:
             return merged, 0
         self._set_counts(nv, nf)
