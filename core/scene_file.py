@@ -76,7 +76,7 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.constants import FALLOFFS
 from curlsculpt.core.flow.effects import EFFECT_AXES, EFFECT_REGIONS, EFFECTS
-from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.flow.motion import Pose, rotation_matrix, slerp
 from curlsculpt.core.geometry.io import write_atomically
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import StrokeSettings, aim_site, play_stroke, play_tool_frames, run_effect
@@ -646,24 +646,12 @@ def save_scene(scene: Scene, path) -> Path:
 # Motion: keys -> a pose and flag per frame
 # ---------------------------------------------------------------------------
 
-def _slerp(r0: np.ndarray, r1: np.ndarray, t: float) -> np.ndarray:
-    if np.array_equal(r0, r1):
-        return r0.copy()
-    rel = r1 @ r0.T
-    angle = math.acos(max(-1.0, min(1.0, 0.5 * (np.trace(rel) - 1.0))))
-    if angle < 1e-15:
-        return r0.copy()
-    from scipy.spatial.transform import Rotation
-    rotvec = Rotation.from_matrix(rel).as_rotvec()
-    return rotation_matrix(rotvec, t * float(np.linalg.norm(rotvec))) @ r0
-
-
 def _between(a: Pose, b: Pose, k: int, n: int) -> Pose:
     """The pose ``k`` frames of ``n`` from key pose ``a`` to key pose ``b``: ``a + k ((b - a) / n)``
     (``numpy.linspace``'s rounding, so a press of the named scenes is its keys to the bit) and a slerp."""
     if k == n:
         return b
-    return Pose(a.position + k * ((b.position - a.position) / n), _slerp(a.rotation, b.rotation, k / n))
+    return Pose(a.position + k * ((b.position - a.position) / n), slerp(a.rotation, b.rotation, k / n))
 
 
 def tool_frames(tool: ToolEntry, frames: int | None = None) -> list[tuple[Pose, bool]]:

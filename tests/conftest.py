@@ -47,6 +47,21 @@ def _qt_test_paths():
     yield
 
 
+@pytest.fixture(scope="module")
+def slab40():
+    """(vertices, faces) of ``earth_slab(40, size=1.6, thickness=0.4)``: a closed slab of 9,600 triangles, top at z = 0."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    return earth_slab(40, size=1.6, thickness=0.4)
+
+
+@pytest.fixture(scope="module")
+def sphere_tool():
+    """The 0.3 sphere as a :class:`~curlsculpt.core.tool.spec.ToolSpec` (its bottom 0.3 below its centre)."""
+    from curlsculpt.core.tool.sdf import SphereSDF
+    from curlsculpt.core.tool.spec import ToolSpec
+    return ToolSpec("sphere", SphereSDF(0.3), -0.3)
+
+
 @pytest.fixture(scope="session")
 def ico_tool_mesh():
     """A closed icosphere of radius 0.3 centred on the origin (1,280 triangles)."""

@@ -1,24 +1,11 @@
 """curlsculpt.core.sculpt.culling: the band cull, plain and through the cell index, and the trail ring."""
 import numpy as np
-import pytest
 
-from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import press_stroke, run_stroke
 from curlsculpt.core.sculpt.session import SculptSession
-from curlsculpt.core.tool.sdf import SphereSDF
-from curlsculpt.core.tool.spec import ToolSpec
 
 
 R = 0.1
-
-
-@pytest.fixture(scope="module")
-def slab():
-    return earth_slab(40, size=1.6, thickness=0.4)
-
-
-def sphere_tool():
-    return ToolSpec("sphere", SphereSDF(0.3), -0.3)
 
 
 def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
@@ -36,10 +23,10 @@ def test_indexed_cull_finds_the_same_vertices_as_the_plain_pass():
         np.testing.assert_array_equal(fast, plain)
 
 
-def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, slab):
+def test_session_with_cull_index_deforms_exactly_like_plain_cull(monkeypatch, slab40, sphere_tool):
     from curlsculpt.core import constants
-    v, f = slab
-    tool = sphere_tool()
+    v, f = slab40
+    tool = sphere_tool
     stroke = press_stroke(tool, R, 0.1, 30)
     plain = SculptSession(v, f, tool.sdf, stroke[0][0], R=R)
     run_stroke(plain, stroke)

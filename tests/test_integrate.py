@@ -157,3 +157,19 @@ def test_thread_choice_tries_both_kernels_then_keeps_the_faster_and_looks_again(
     for _ in range(10):                                # the first became faster: it takes over
         choice.note(first, 1e-4, 1000)
     assert choice.parallel() == first
+
+
+def test_slerp_and_turn_toward_follow_the_geodesic_between_two_rotations():
+    """motion.slerp: r0 at 0, r1 at 1, half the angle at 1/2, about the relative rotation's axis;
+    turn_toward: at most max_turn along the same geodesic, orthonormal, the goal once within reach."""
+    from curlsculpt.core.flow.motion import rotation_matrix, slerp, turn_toward
+    r0 = rotation_matrix((0.3, -1.0, 0.2), 0.7)
+    r1 = rotation_matrix((1.0, 0.5, 2.0), 2.9) @ r0
+    assert np.array_equal(slerp(r0, r1, 0.0), r0) and np.array_equal(slerp(r0, r0, 0.4), r0)
+    assert np.allclose(slerp(r0, r1, 1.0), r1, atol=1e-14)
+    half = slerp(r0, r1, 0.5)
+    assert np.allclose(half, rotation_matrix((1.0, 0.5, 2.0), 1.45) @ r0, atol=1e-14)
+    step = turn_toward(r0, r1, 0.25)
+    assert np.allclose(step @ step.T, np.eye(3), atol=1e-15)
+    assert np.allclose(step, rotation_matrix((1.0, 0.5, 2.0), 0.25) @ r0, atol=1e-14)
+    assert turn_toward(r0, r1, 3.0) is r1

@@ -8,25 +8,15 @@ from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.scenes import highest_under, press_stroke, run_press, run_stroke, surface_height
 from curlsculpt.core.sculpt.session import SculptSession, ToolInsideTargetError
 from curlsculpt.core.tool.sdf import SphereSDF
-from curlsculpt.core.tool.spec import ToolSpec
 
 
 R = 0.1
 
 
-@pytest.fixture(scope="module")
-def slab():
-    return earth_slab(40, size=1.6, thickness=0.4)
-
-
-def sphere_tool():
-    return ToolSpec("sphere", SphereSDF(0.3), -0.3)
-
-
-def test_reversal_returns_every_vertex(slab):
+def test_reversal_returns_every_vertex(slab40, sphere_tool):
     """Press in while turning, then go back along the same path, engaged both ways."""
-    v, f = slab
-    tool = sphere_tool()
+    v, f = slab40
+    tool = sphere_tool
     poses = [Pose([0.0, 0.0, 0.3 + 1.05 * R - 0.0 * k], rotation_matrix([0, 0, 1], 0.0)) for k in range(1)]
     for k in range(1, 21):
         poses.append(Pose([0.004 * k, 0.0, 0.3 + 1.05 * R - 0.01 * k],
@@ -40,8 +30,8 @@ def test_reversal_returns_every_vertex(slab):
     assert np.abs(s.vertices - v).max() < 1e-6
 
 
-def test_press_then_lift_leaves_print_and_nothing_inside_tool():
-    r = run_press(tool=sphere_tool(), frames=60, remesh=False)
+def test_press_then_lift_leaves_print_and_nothing_inside_tool(sphere_tool):
+    r = run_press(tool=sphere_tool, frames=60, remesh=False)
     s = r["session"]
     assert r["print_depth"] >= 0.9 * r["press_depth"]
     # deepest pose of the stroke: lowest point at -depth
@@ -50,23 +40,23 @@ def test_press_then_lift_leaves_print_and_nothing_inside_tool():
     assert d.min() > -1e-4 * R
 
 
-def test_replay_of_rest_positions_reproduces_current_positions(slab):
-    v, f = slab
-    tool = sphere_tool()
+def test_replay_of_rest_positions_reproduces_current_positions(slab40, sphere_tool):
+    v, f = slab40
+    tool = sphere_tool
     stroke = press_stroke(tool, R, 0.12, 30)
     s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R)
     run_stroke(s, stroke)
     np.testing.assert_allclose(s.replay(s.rest), s.vertices, rtol=0, atol=1e-12)
 
 
-def test_step_counts_the_integration_of_advection_and_replay(slab):
+def test_step_counts_the_integration_of_advection_and_replay(slab40, sphere_tool):
     """Each frame reports the point-substeps its advection and its replay
     integrated: every culled vertex for every substep, and what the
     remesher's replays added to the session's running count."""
     from curlsculpt.core.sculpt.remesher import Remesher
     from curlsculpt.core.sculpt.stats import replay_per_advect
-    v, f = slab
-    tool = sphere_tool()
+    v, f = slab40
+    tool = sphere_tool
     stroke = press_stroke(tool, R, 0.12, 30)
     s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=Remesher(tool.sdf.spacing))
     stats = run_stroke(s, stroke)
@@ -78,23 +68,23 @@ def test_step_counts_the_integration_of_advection_and_replay(slab):
     assert ratio == s.replay_work / sum(st.advect_substeps for st in stats) > 0
 
 
-def test_disengaged_steps_move_nothing(slab):
-    v, f = slab
+def test_disengaged_steps_move_nothing(slab40):
+    v, f = slab40
     s = SculptSession(v, f, SphereSDF(0.3), Pose([0, 0, 0.35]), R=R)
     st = s.step(Pose([0, 0, 0.2]), engaged=False)
     assert st.vertices_moved == 0 and np.array_equal(s.vertices, v)
     assert s.recording.n_frames == 0
 
 
-def test_press_volume_drift_without_remeshing_is_bounded():
+def test_press_volume_drift_without_remeshing_is_bounded(sphere_tool):
     """Fixed connectivity: the polyhedron's error is the only source of drift."""
-    r = run_press(tool=sphere_tool(), frames=60, remesh=False)
+    r = run_press(tool=sphere_tool, frames=60, remesh=False)
     assert abs(r["drift_pct"]) < 0.25
 
 
-def test_press_drift_shrinks_with_resolution():
-    coarse = run_press(tool=sphere_tool(), frames=40, remesh=False, slab_n=40)
-    fine = run_press(tool=sphere_tool(), frames=40, remesh=False, slab_n=80)
+def test_press_drift_shrinks_with_resolution(sphere_tool):
+    coarse = run_press(tool=sphere_tool, frames=40, remesh=False, slab_n=40)
+    fine = run_press(tool=sphere_tool, frames=40, remesh=False, slab_n=80)
     assert abs(fine["drift_pct"]) < 0.5 * abs(coarse["drift_pct"])
 
 
@@ -104,8 +94,8 @@ def test_non_finite_pose_is_refused(bad):
         Pose([0.0, bad, 0.0])
 
 
-def test_non_finite_vertices_are_refused(slab):
-    v, f = slab
+def test_non_finite_vertices_are_refused(slab40):
+    v, f = slab40
     v = v.copy()
     v[3, 1] = np.nan
     with pytest.raises(ValueError, match="NaN or infinite"):
@@ -113,48 +103,48 @@ def test_non_finite_vertices_are_refused(slab):
 
 
 @pytest.mark.parametrize("radius", [0.0, -0.1, np.nan])
-def test_bad_field_radius_is_refused(slab, radius):
-    v, f = slab
+def test_bad_field_radius_is_refused(slab40, radius):
+    v, f = slab40
     with pytest.raises(ValueError, match="field radius R"):
         SculptSession(v, f, SphereSDF(0.3), Pose([0, 0, 1]), R=radius)
 
 
-def test_open_target_is_refused(slab):
-    v, f = slab
+def test_open_target_is_refused(slab40):
+    v, f = slab40
     with pytest.raises(ValueError, match="holes"):
         SculptSession(v, f[:-3], SphereSDF(0.3), Pose([0, 0, 1]), R=R)
 
 
-def test_non_manifold_target_is_refused(slab):
-    v, f = slab
+def test_non_manifold_target_is_refused(slab40):
+    v, f = slab40
     # a second copy of one face makes three of its edges shared by 3+ faces
     with pytest.raises(ValueError, match="non-manifold"):
         SculptSession(v, np.concatenate([f, f[:1]]), SphereSDF(0.3), Pose([0, 0, 1]), R=R)
 
 
-def test_inverted_target_is_refused(slab):
-    v, f = slab
+def test_inverted_target_is_refused(slab40):
+    v, f = slab40
     with pytest.raises(ValueError, match="inside out"):
         SculptSession(v, f[:, ::-1], SphereSDF(0.3), Pose([0, 0, 1]), R=R)
 
 
-def test_field_radius_beyond_grid_is_refused(slab, ico_grid):
-    v, f = slab
+def test_field_radius_beyond_grid_is_refused(slab40, ico_grid):
+    v, f = slab40
     with pytest.raises(ValueError, match="max_band"):
         SculptSession(v, f, ico_grid, Pose([0, 0, 1]), R=1.0)
 
 
-def test_wrong_shapes_are_refused(slab):
-    v, f = slab
+def test_wrong_shapes_are_refused(slab40):
+    v, f = slab40
     with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
         SculptSession(v[:, :2], f, SphereSDF(0.3), Pose([0, 0, 1]), R=R)
     with pytest.raises(ValueError, match="shape"):
         Pose([0.0, 0.0])
 
 
-def test_vertices_inside_tool_are_those_a_plain_distance_test_finds(slab):
-    v, f = slab
-    tool = sphere_tool()
+def test_vertices_inside_tool_are_those_a_plain_distance_test_finds(slab40, sphere_tool):
+    v, f = slab40
+    tool = sphere_tool
     pose = Pose([0.1, -0.05, 0.3 - 0.08])          # sphere sunk 0.08 into the slab's top
     s = SculptSession(v, f, tool.sdf, pose, R=R)
     d = np.linalg.norm(v - pose.position, axis=1) - 0.3
@@ -164,9 +154,9 @@ def test_vertices_inside_tool_are_those_a_plain_distance_test_finds(slab):
     assert len(s.vertices_inside_tool(Pose([0.0, 0.0, 0.3 + 1.05 * R]))) == 0
 
 
-def test_engaging_with_the_tool_inside_the_target_is_refused_and_changes_nothing(slab):
-    v, f = slab
-    tool = sphere_tool()
+def test_engaging_with_the_tool_inside_the_target_is_refused_and_changes_nothing(slab40, sphere_tool):
+    v, f = slab40
+    tool = sphere_tool
     s = SculptSession(v, f, tool.sdf, Pose([0.0, 0.0, 0.3 + 1.05 * R]), R=R)
     s.step(Pose([0.0, 0.0, 0.3 - 0.05]), engaged=False)      # lowered into the target lifted
     volume = s.volume
@@ -205,12 +195,12 @@ def test_second_press_at_the_same_spot_does_not_run_away():
     assert abs(s.drift_pct) < 0.05
 
 
-def test_highest_under_and_press_stroke_start_clear_of_the_rim():
+def test_highest_under_and_press_stroke_start_clear_of_the_rim(sphere_tool):
     v = np.array([[0.0, 0.0, 0.1], [0.3, 0.0, 0.5], [2.0, 0.0, 9.0]])
     assert highest_under(v, 0.0, 0.0, 0.5) == 0.5
     assert highest_under(v, 0.0, 0.0, 0.2) == 0.1
     assert highest_under(v, 5.0, 5.0, 0.1) == -np.inf
-    tool = sphere_tool()
+    tool = sphere_tool
     stroke = press_stroke(tool, R, 0.1, 10, rim=0.25)
     assert stroke[0][0].position[2] - 0.3 == pytest.approx(0.25 + 1.05 * R)
     assert min(p.position[2] for p, _ in stroke) - 0.3 == pytest.approx(-0.1)
@@ -220,8 +210,8 @@ def test_highest_under_and_press_stroke_start_clear_of_the_rim():
         highest_under(v, 0.0, 0.0, float("nan"))
 
 
-def test_surface_height_of_flat_slab(slab):
-    v, f = slab
+def test_surface_height_of_flat_slab(slab40):
+    v, f = slab40
     assert surface_height(v, f, 0.1, -0.2) == pytest.approx(0.0, abs=1e-15)
 
 

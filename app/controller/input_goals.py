@@ -10,9 +10,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
-from curlsculpt.core.flow.motion import Pose, rotation_matrix
+from curlsculpt.core.flow.motion import Pose, rotation_matrix, turn_toward
 
 from .limits import DIRECTIONS, KEY_MAX_DT, KEY_SPEED, KEY_TURN_RATE
 from .stage import Stage
@@ -46,22 +45,6 @@ _DIRECTION_STEPS = {
     "roll_left": ((0, 0, 0), (0, 0, -1)), "roll_right": ((0, 0, 0), (0, 0, 1)),
 }
 assert set(_DIRECTION_STEPS) == set(DIRECTIONS)
-
-
-def turn_toward(current: np.ndarray, goal: np.ndarray, max_turn: float) -> np.ndarray:
-    """(3, 3) ``current`` turned toward ``goal`` (both (3, 3) rotations) by at most ``max_turn`` radians.
-
-    Along the geodesic (the rotation vector of ``goal current^T`` scaled down), made exactly
-    orthonormal again; ``goal`` itself when it is within ``max_turn``.
-    """
-    rel = goal @ current.T
-    rotvec = Rotation.from_matrix(rel).as_rotvec()
-    angle = float(np.linalg.norm(rotvec))
-    if angle <= max_turn:
-        return goal
-    rotation = Rotation.from_rotvec(rotvec * (max_turn / angle)).as_matrix() @ current
-    u, _, vt = np.linalg.svd(rotation)   # keep it exactly orthonormal
-    return u @ vt
 
 
 class InputGoals:
