@@ -12,7 +12,8 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.flow.effects import effect_for
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
-from curlsculpt.core.geometry.mesh import as_vertices, median_edge_length, self_intersections, signed_volume
+from curlsculpt.core.geometry.mesh import (as_vertices, highest_vertex_below, median_edge_length, self_intersections,
+                                           signed_volume)
 from curlsculpt.core.geometry.raycast import first_hit
 from curlsculpt.core.geometry.shapes import earth_slab
 from curlsculpt.core.sculpt.effect_stroke import EffectStroke
@@ -66,8 +67,8 @@ def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> fl
     if not all(isinstance(a, (int, float, np.integer, np.floating)) and np.isfinite(a) for a in (x, y, radius)) \
             or radius < 0:
         raise ValueError(f"x, y must be finite and radius a finite length >= 0, got {x!r}, {y!r}, {radius!r}")
-    near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= radius * radius
-    return float(v[near, 2].max()) if near.any() else -np.inf
+    k = highest_vertex_below(v, x, y, radius)
+    return float(v[k, 2]) if k >= 0 else -np.inf
 
 
 def aim_site(vertices: np.ndarray, reach: float, at=None) -> tuple[float, float, float]:

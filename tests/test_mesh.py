@@ -144,3 +144,37 @@ def test_crease_split_normals_a_zero_area_face_on_a_crease_keeps_the_crease_shar
     np.testing.assert_allclose(nrm[rf[real]], np.repeat(_face_normals(v, f[real])[:, None, :], 3, axis=1),
                                atol=1e-12)
     np.testing.assert_array_equal(src[rf], f)
+
+
+def test_bounding_box_and_highest_vertex_below_match_numpy():
+    """The one-pass kernels against numpy: the box of random points, and the highest point in a vertical
+    cylinder at or below a height (ties: the first index, as numpy's argmax; none: -1)."""
+    from curlsculpt.core.geometry.mesh import bounding_box, highest_vertex_below
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(5000, 3))
+    p[17, 2] = p[4000, 2] = 9.0                             # a tie at the top, far apart in index
+    p[4000, :2] = p[17, :2]
+    lo, hi = bounding_box(p)
+    assert np.array_equal(lo, p.min(axis=0)) and np.array_equal(hi, p.max(axis=0))
+    assert np.array_equal(bounding_box(p[:, [2, 0, 1]].T.copy().T)[0], p[:, [2, 0, 1]].min(axis=0))   # F order
+    for x, y, r, z_max in ((p[17, 0], p[17, 1], 0.5, np.inf), (0.0, 0.0, 0.7, 0.5), (0.3, -0.2, 0.1, 0.0),
+                           (50.0, 50.0, 1.0, np.inf), (0.0, 0.0, 0.0, np.inf)):
+        near = ((p[:, 0] - x) ** 2 + (p[:, 1] - y) ** 2 <= r * r) & (p[:, 2] <= z_max)
+        want = int(np.flatnonzero(near)[np.argmax(p[near, 2])]) if near.any() else -1
+        assert highest_vertex_below(p, x, y, r, z_max) == want
+    assert highest_vertex_below(p, p[17, 0], p[17, 1], 0.5) == 17
+
+
+@pytest.mark.parametrize("bad, match", [(np.zeros((4, 2)), "shape"), ([[0.0, 0.0, 0.0]], "numpy"),
+                                        (np.zeros((0, 3)), "empty")])
+def test_bounding_box_refuses_what_is_not_points(bad, match):
+    from curlsculpt.core.geometry.mesh import bounding_box
+    with pytest.raises((ValueError, TypeError), match=match):
+        bounding_box(bad)
+
+
+def test_highest_vertex_below_refuses_a_bad_cylinder():
+    from curlsculpt.core.geometry.mesh import highest_vertex_below
+    for args in ((np.nan, 0.0, 1.0), (0.0, 0.0, -1.0), (0.0, np.inf, 1.0), (0.0, 0.0, "1")):
+        with pytest.raises(ValueError, match="radius"):
+            highest_vertex_below(np.zeros((3, 3)), *args)

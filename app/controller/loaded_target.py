@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from curlsculpt.core.flow.motion import Pose
-from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.geometry.mesh import bounding_box, highest_vertex_below, median_edge_length
 from curlsculpt.core.scenes import make_target, scene_unit
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
@@ -142,9 +142,8 @@ class LoadedTarget:
 
     def clamp(self, p: np.ndarray) -> np.ndarray:
         """(3,) ``p`` kept within one unit of the target's box."""
-        v = self._c.session.vertices
-        lo, hi = v.min(axis=0) - self.unit, v.max(axis=0) + self.unit
-        return np.clip(p, lo, hi)
+        lo, hi = bounding_box(self._c.session.vertices)
+        return np.clip(p, lo - self.unit, hi + self.unit)
 
     def touch_point(self) -> np.ndarray | None:
         """(3,) the target's highest point straight below the tool's pivot, None if none lies below.
@@ -156,9 +155,5 @@ class LoadedTarget:
         c = self._c
         v = c.session_now.vertices          # the shape drawn (a backstop out changes it later)
         x, y, z = c.pose.position
-        near = (v[:, 0] - x) ** 2 + (v[:, 1] - y) ** 2 <= (0.5 * c.R) ** 2
-        near &= v[:, 2] <= z
-        if not near.any():
-            return None
-        k = np.flatnonzero(near)[np.argmax(v[near, 2])]
-        return np.array([x, y, v[k, 2]])
+        k = highest_vertex_below(v, x, y, 0.5 * c.R, z)
+        return None if k < 0 else np.array([x, y, v[k, 2]])

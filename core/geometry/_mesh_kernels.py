@@ -160,3 +160,38 @@ def crease_split_from_frames(faces, n, fn, ang, cos_feature, cos_half):
             normals[i, 1] /= s
             normals[i, 2] /= s
     return src[:r].copy(), render_faces, normals
+
+
+@nb.njit(**NUMBA_FLAGS)
+def bounding_box(points, lo, hi):
+    """The smallest and largest coordinate of ``points`` (n, 3) along each axis, into ``lo``, ``hi`` (3,).
+
+    One pass over the rows (numpy's ``min(axis=0)`` and ``max(axis=0)`` read the strided columns in two:
+    60 ms on 655,362 points, against about 1 ms here).
+    """
+    for a in range(3):
+        lo[a] = np.inf
+        hi[a] = -np.inf
+    for i in range(points.shape[0]):
+        for a in range(3):
+            x = points[i, a]
+            if x < lo[a]:
+                lo[a] = x
+            if x > hi[a]:
+                hi[a] = x
+
+
+@nb.njit(**NUMBA_FLAGS)
+def highest_below(points, x, y, r2, z_max):
+    """Index of the highest of ``points`` (n, 3) within ``sqrt(r2)`` horizontally of (x, y) and at or below
+    ``z_max``, the first such in index order on a tie; -1 if none."""
+    best = -1
+    best_z = -np.inf
+    for i in range(points.shape[0]):
+        dx = points[i, 0] - x
+        dy = points[i, 1] - y
+        z = points[i, 2]
+        if dx * dx + dy * dy <= r2 and z <= z_max and (best < 0 or z > best_z):
+            best = i
+            best_z = z
+    return best

@@ -55,6 +55,46 @@ def as_faces(faces, n_vertices: int, what: str = "faces") -> np.ndarray:
     return arr
 
 
+
+def _as_points(points, what: str) -> np.ndarray:
+    """``points`` as a C-contiguous (n, 3) float64 array (no copy when it is one); shape and type checked,
+    the coordinates not (a hot path's vertices are the session's own, finite by construction)."""
+    if not isinstance(points, np.ndarray):
+        raise TypeError(f"{what} must be a numpy (n, 3) array, got {type(points).__name__}")
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"{what} must have shape (n, 3), got {points.shape}")
+    return np.ascontiguousarray(points, dtype=np.float64)
+
+
+def bounding_box(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (3,), hi (3,)): the smallest and largest coordinates of ``points`` (n, 3) float64 along x, y, z.
+
+    The same as ``points.min(axis=0), points.max(axis=0)`` in one pass (the window clamps the tool's goal
+    to the target's box at every pointer or key move).  Raises ValueError for no points.
+    """
+    p = _as_points(points, "points")
+    if len(p) == 0:
+        raise ValueError("points is empty: a bounding box needs at least one point")
+    lo, hi = np.empty(3), np.empty(3)
+    _mesh_kernels.bounding_box(p, lo, hi)
+    return lo, hi
+
+
+def highest_vertex_below(points: np.ndarray, x: float, y: float, radius: float, z_max: float = np.inf) -> int:
+    """Index of the highest of ``points`` (n, 3) within horizontal distance ``radius`` of (x, y), at or below
+    height ``z_max``; the first in index order on a tie, -1 when none is.
+
+    Scene units; z is up.  The window's touch cursor (where a tool lowered straight down meets the
+    surface) and the headless scenes' start height (:func:`curlsculpt.core.scenes.highest_under`) use it.
+    """
+    p = _as_points(points, "points")
+    vals = (x, y, radius, z_max)
+    if not all(isinstance(a, (int, float, np.integer, np.floating)) and not np.isnan(a) for a in vals) \
+            or not (np.isfinite(x) and np.isfinite(y) and np.isfinite(radius) and radius >= 0):
+        raise ValueError(f"x, y must be finite, radius a finite length >= 0 and z_max a height, got "
+                         f"{x!r}, {y!r}, {radius!r}, {z_max!r}")
+    return int(_mesh_kernels.highest_below(p, float(x), float(y), float(radius) * float(radius), float(z_max)))
+
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed, consistently oriented mesh.
 
