@@ -281,6 +281,18 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     # paper: (1 - d/R)^2 for d < R, continued inside the tool (C-infinity
     # across d = 0); smooth: mirrored in |d| (already C1 there: w'(0) = 0).
     ad = d if falloff == 0 else abs(d)
+    # Each branch sets the weight, its slope factor, the direction it multiplies and the potential;
+    # one call of _windowed_curl after them (inlined once, not once a branch: a cold compile of the
+    # path-line kernel that inlines all this took a third less).
+    inside_band = False
+    wt = 0.0
+    dw = 0.0
+    hx = 0.0
+    hy = 0.0
+    hz = 0.0
+    bbx = 0.0
+    bby = 0.0
+    bbz = 0.0
     if clev > 0.0:
         # The lever band (fields.LeverBand): R(x)^2 = R^2 + D sig(t), t = clev |B|^2 / D, sig(t) =
         # t / sqrt(1 + t^2) (clev / D is ``clev`` here), s = |d| / R(x), grad s = (sg grad d - s grad R(x)) / R(x),
@@ -291,26 +303,29 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
             inv_t = 1.0 / np.sqrt(1.0 + t * t)
             rxb = np.sqrt(R * R + delta2 * (t * inv_t))
             if ad < rxb and d < rxb:
+                inside_band = True
                 inv_b = 1.0 / rxb
                 sr = ad * inv_b
                 sg = _sign(d, falloff)
-                wt, dws = _falloff(sr, falloff)
+                wt, dw = _falloff(sr, falloff)
                 bw = 2.0 * (bbx * w0 + bby * w1 + bbz * w2)
                 gr = sr * 0.5 * clev * delta2 * (inv_t * inv_t * inv_t) * inv_b
                 hx = (sg * gx - gr * ((bby * v2 - bbz * v1) - bw * rx)) * inv_b
                 hy = (sg * gy - gr * ((bbz * v0 - bbx * v2) - bw * ry)) * inv_b
                 hz = (sg * gz - gr * ((bbx * v1 - bby * v0) - bw * rz)) * inv_b
-                kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dws, (hx, hy, hz), (bbx, bby, bbz), rots, pi,
-                                            carve, (chi, cgx, cgy, cgz))
     elif valid and ad < R and d < R:
+        inside_band = True
         sr = ad * inv_r
         sg = _sign(d, falloff)
         wt, dwu = _falloff(sr, falloff)
-        dwt = dwu * sg * inv_r
-        bb = (0.0, 0.0, 0.0)
+        dw = dwu * sg * inv_r
+        hx = gx
+        hy = gy
+        hz = gz
         if not ramp > 0.0:                  # carve mode uses its own gauge
-            bb = rigid_potential((rx, ry, rz), motion)
-        kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dwt, (gx, gy, gz), bb, rots, pi, carve,
+            bbx, bby, bbz = rigid_potential((rx, ry, rz), motion)
+    if inside_band:
+        kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dw, (hx, hy, hz), (bbx, bby, bbz), rots, pi, carve,
                                     (chi, cgx, cgy, cgz))
     return kx, ky, kz
 
