@@ -245,7 +245,7 @@ def _distance_column(i, j, origin, h, cap, tol, exact_below, bvh, out):
     """The column out[i, j, :] of :func:`_grid_unsigned_distance`.
 
     An ordinary (not inlined) call: the nearest-triangle descent, inlined
-    twice, is compiled once here, and the parallel loop around it stays
+    once, is compiled once here, and the parallel loop around it stays
     small (numba's parfor passes on the whole body took most of a cold
     start's compile time, for no speed: a call per column of nz nodes).
     """
@@ -266,11 +266,14 @@ def _distance_column(i, j, origin, h, cap, tol, exact_below, bvh, out):
         best = far2
         if hint >= 0:
             best = min(best, _tri_d2(px, py, pz, tri, hint))
-        best, hint = _nearest_d2((px, py, pz), best, hint, tol, bvh, st, sd)
-        d = np.sqrt(best)
-        if d - tol < exact_below:
-            best, hint = _nearest_d2((px, py, pz), best, hint, 0.0, bvh, st, sd)
+        # Within tol first; again exactly where the distance may be below exact_below.  One call site
+        # in a loop, not two calls: the descent is inlined once (a cold compile took a third less).
+        d = 0.0
+        for attempt in range(2):
+            best, hint = _nearest_d2((px, py, pz), best, hint, tol if attempt == 0 else 0.0, bvh, st, sd)
             d = np.sqrt(best)
+            if not d - tol < exact_below:
+                break
         if d < cap:
             out[i, j, k] = d
             k += 1
