@@ -88,3 +88,31 @@ def test_band_local_volume_of_a_remeshed_stroke_equals_the_whole_sum():
     fvol = s.mesh._fvol[:len(s.faces)]
     np.testing.assert_allclose(fvol, geometry_kernels.face_volumes(s.vertices, s.faces, s.mesh.origin),
                                rtol=0, atol=1e-15)
+
+
+def test_region_kernels_match_numpy_diff_and_union():
+    """The undo's one-pass kernels against numpy: rows that differ (any column, or the extra rows'),
+    NaN and -0.0 as ``!=`` takes them, and the sorted union of two id lists, the scratch marks left zero."""
+    from curlsculpt.core.sculpt import _region_kernels
+    rng = np.random.default_rng(8)
+    a = rng.normal(size=(3000, 3))
+    b = a.copy()
+    b[rng.choice(3000, 40, replace=False), rng.integers(0, 3, 40)] += 1e-300
+    b[5, 1] = np.nan
+    a[6, 2], b[6, 2] = 0.0, -0.0                       # equal under !=
+    extra, extra_b = a.copy(), a.copy()
+    extra_b[[7, 2999]] += 1.0
+    for k in (3000, 1500, 0):
+        want = np.flatnonzero((a[:k] != b[:k]).any(axis=1))
+        assert np.array_equal(_region_kernels.differing_rows(a, b, k, a, b, False), want)
+        want = np.flatnonzero((a[:k] != b[:k]).any(axis=1) | (extra[:k] != extra_b[:k]).any(axis=1))
+        assert np.array_equal(_region_kernels.differing_rows(a, b, k, extra, extra_b, True), want)
+    f = rng.integers(0, 50, (500, 3))
+    g = f.copy()
+    g[[3, 77, 499], 0] += 1
+    assert np.array_equal(_region_kernels.differing_rows(f, g, 500, f, g, False), [3, 77, 499])
+    mark = np.zeros(10_000, np.uint8)
+    for _ in range(5):
+        x, y = rng.integers(0, 10_000, rng.integers(0, 300)), rng.integers(0, 10_000, rng.integers(0, 300))
+        assert np.array_equal(_region_kernels.sorted_union(x, y, mark), np.union1d(x, y))
+        assert not mark.any()

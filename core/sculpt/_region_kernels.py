@@ -1,4 +1,5 @@
-"""numba kernels of :meth:`curlsculpt.core.sculpt.editable.EditableMesh.apply_rows` (undo and redo of a region).
+"""numba kernels of undo and redo of a region: :func:`curlsculpt.core.sculpt.region.mesh_edit`'s diff and
+:meth:`curlsculpt.core.sculpt.editable.EditableMesh.apply_rows`.
 
 Private: they check nothing.  The corner lists they edit are compared with
 lists built from scratch in tests/test_region.py.
@@ -6,6 +7,7 @@ lists built from scratch in tests/test_region.py.
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.sculpt._corner_kernels import _unlink_corner
@@ -51,3 +53,53 @@ def relink_rows_sorted(faces, rows, m_old, head, nxt, prv):
                 head[v] = c
             if q >= 0:
                 prv[q] = c
+
+
+@nb.njit(**NUMBA_FLAGS)
+def differing_rows(a, b, k, extra, extra_b, use_extra):
+    """Ascending ids ``i < k`` where row ``a[i]`` differs from ``b[i]`` (``!=`` on any column), or, with
+    ``use_extra``, ``extra[i]`` from ``extra_b[i]``: numpy's ``(a[:k] != b[:k]).any(axis=1)`` (or'ed with
+    the extra rows') and ``flatnonzero``, in one pass without the boolean temporaries."""
+    out = np.empty(k, np.int64)
+    m = 0
+    for i in range(k):
+        d = a[i, 0] != b[i, 0] or a[i, 1] != b[i, 1] or a[i, 2] != b[i, 2]
+        if not d and use_extra:
+            d = extra[i, 0] != extra_b[i, 0] or extra[i, 1] != extra_b[i, 1] or extra[i, 2] != extra_b[i, 2]
+        if d:
+            out[m] = i
+            m += 1
+    return out[:m]
+
+
+@nb.njit(**NUMBA_FLAGS)
+def sorted_union(a, b, mark):
+    """``np.union1d(a, b)`` of two id arrays (int64, each id below ``len(mark)``): sorted, no repeats.
+
+    ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed; the ids' range is scanned once.
+    """
+    lo = mark.shape[0]
+    hi = -1
+    count = 0
+    for k in range(a.shape[0]):
+        x = a[k]
+        if mark[x] == 0:
+            mark[x] = 1
+            count += 1
+            lo = min(lo, x)
+            hi = max(hi, x)
+    for k in range(b.shape[0]):
+        x = b[k]
+        if mark[x] == 0:
+            mark[x] = 1
+            count += 1
+            lo = min(lo, x)
+            hi = max(hi, x)
+    out = np.empty(count, np.int64)
+    j = 0
+    for x in range(lo, hi + 1):
+        if mark[x]:
+            mark[x] = 0
+            out[j] = x
+            j += 1
+    return out

@@ -345,6 +345,6 @@ class EditableMesh:
         _region_kernels.relink_rows_sorted(self.faces, face_ids, m_old, self._head, self._next, self._prev)
         around = _corner_kernels.faces_around(self._head, self._next,
                                             np.ascontiguousarray(rows.vertex_ids, dtype=np.int64), self._fmark)
-        touched = np.union1d(face_ids, around)
+        touched = _region_kernels.sorted_union(face_ids, around, self._fmark)
         self.volume += _corner_kernels.rows_volume_delta(self.vertices, self.faces, self.origin, touched, self._fvol)
         self.renumbered += 1

@@ -16,6 +16,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from curlsculpt.core.sculpt import _region_kernels
+
 
 class MeshRows(NamedTuple):
     """One side of a :class:`MeshEdit`: its row counts and the rows that differ from the other side.
@@ -52,10 +54,12 @@ def _differing(a: np.ndarray, b: np.ndarray, na: int, nb: int, extra: np.ndarray
     """Row ids of ``a`` (first ``na`` rows) and of ``b`` (first ``nb``) that differ by index: those below
     both counts whose rows (or ``extra``'s rows) differ, then each side's rows past the other's count."""
     k = min(na, nb)
-    diff = (a[:k] != b[:k]).any(axis=1)
-    if extra is not None:
-        diff |= (extra[:k] != extra_b[:k]).any(axis=1)
-    common = np.flatnonzero(diff).astype(np.int64)
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    if extra is None:
+        common = _region_kernels.differing_rows(a, b, k, a, b, False)
+    else:
+        common = _region_kernels.differing_rows(a, b, k, np.ascontiguousarray(extra, dtype=a.dtype),
+                                                np.ascontiguousarray(extra_b, dtype=a.dtype), True)
     return (np.concatenate([common, np.arange(k, na, dtype=np.int64)]),
             np.concatenate([common, np.arange(k, nb, dtype=np.int64)]))
 
