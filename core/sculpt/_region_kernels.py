@@ -72,29 +72,27 @@ def differing_rows(a, b, k, extra, extra_b, use_extra):
     return out[:m]
 
 
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _mark_ids(ids, mark, count, lo, hi):
+    """Mark the unmarked ``ids`` in ``mark``; (count, lowest, highest) of the marked, updated."""
+    for k in range(ids.shape[0]):
+        x = ids[k]
+        if mark[x] == 0:
+            mark[x] = 1
+            count += 1
+            lo = min(lo, x)
+            hi = max(hi, x)
+    return count, lo, hi
+
+
 @nb.njit(**NUMBA_FLAGS)
 def sorted_union(a, b, mark):
     """``np.union1d(a, b)`` of two id arrays (int64, each id below ``len(mark)``): sorted, no repeats.
 
     ``mark`` is an (m,) uint8 scratch array of zeros, left zeroed; the ids' range is scanned once.
     """
-    lo = mark.shape[0]
-    hi = -1
-    count = 0
-    for k in range(a.shape[0]):
-        x = a[k]
-        if mark[x] == 0:
-            mark[x] = 1
-            count += 1
-            lo = min(lo, x)
-            hi = max(hi, x)
-    for k in range(b.shape[0]):
-        x = b[k]
-        if mark[x] == 0:
-            mark[x] = 1
-            count += 1
-            lo = min(lo, x)
-            hi = max(hi, x)
+    count, lo, hi = _mark_ids(a, mark, 0, mark.shape[0], -1)
+    count, lo, hi = _mark_ids(b, mark, count, lo, hi)
     out = np.empty(count, np.int64)
     j = 0
     for x in range(lo, hi + 1):
