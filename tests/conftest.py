@@ -38,46 +38,6 @@ def _private_cache(tmp_path_factory):
         os.environ["CURLSCULPT_CACHE"] = old
 
 
-def _compile_the_engine() -> None:
-    """The stroke's kernels: the window's own warm-up (a tiny press and drag, its checks, chunks, undo)."""
-    from curlsculpt.app.warmup import warm_up
-    warm_up()
-
-
-def _compile_the_checks() -> None:
-    """The distance grid's build, the crossing checks (both paths), the field at points and the effect flow."""
-    from curlsculpt.core.flow import integrate
-    from curlsculpt.core.geometry.crossings import find_crossings
-    from curlsculpt.core.tool.sdf import SignedDistanceGrid
-    m = trimesh.creation.icosphere(subdivisions=2, radius=0.3)
-    v, f = np.asarray(m.vertices, dtype=np.float64), np.asarray(m.faces, dtype=np.int64)
-    grid = SignedDistanceGrid.from_mesh(v, f, max_band=0.1, resolution=12)
-    big = trimesh.creation.icosphere(subdivisions=5, radius=0.5)          # past the parallel check's threshold
-    bv, bf = np.asarray(big.vertices, dtype=np.float64), np.asarray(big.faces, dtype=np.int64)
-    find_crossings(bv, bf, parallel=True)
-    find_crossings(v, f, parallel=False)
-    integrate.field(v[:8] * 1.2, np.zeros(3), np.eye(3), np.array([0.0, 0.0, -1.0]), np.zeros(3), grid, 0.1)
-
-
-@pytest.fixture(autouse=True, scope="session")
-def _compile_each_half_once():
-    """Under pytest-xdist, the first workers compile disjoint halves of the heaviest kernels first.
-
-    From a fresh clone numba compiles every kernel cold, and two workers that both start with a
-    stroke compiled the same large kernels side by side (the path lines' 20-60 s, the distance
-    grid's 8-24 s; 71-97 s of a run's compile was done twice). Worker gw0 compiles the engine's
-    (:func:`_compile_the_engine`), gw1 meanwhile the checks' and the distance grid's, each writing
-    numba's cache, so that each later loads what the other compiled. No test depends on it: with a
-    warm cache both cost a second or two, and a single process (no xdist) skips it.
-    """
-    worker = os.environ.get("PYTEST_XDIST_WORKER")
-    if worker == "gw0":
-        _compile_the_engine()
-    elif worker == "gw1":
-        _compile_the_checks()
-    yield
-
-
 @pytest.fixture(autouse=True, scope="session")
 def _qt_test_paths():
     """Qt's settings and data folders in test mode: the window's recent files,
