@@ -59,13 +59,12 @@ def _log_rotation(R: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(R).as_rotvec()
 
 
-
 def slerp(r0: np.ndarray, r1: np.ndarray, t: float) -> np.ndarray:
     """(3, 3) rotation a fraction ``t`` of the way from ``r0`` to ``r1`` (both (3, 3)) along the geodesic.
 
     ``r0`` itself (a copy) at ``t = 0`` or when the two are equal; ``t = 1`` gives ``r1`` up to
     rounding.  Scene files' key interpolation (``scene_file.tool_frames``) and the window's turn
-    toward a goal (:func:`turn_toward`) use it.  The relative rotation's vector is scipy's; a
+    toward a goal (:func:`turn_toward`) turn along the same geodesic.  The relative rotation's vector is scipy's; a
     frame's angular velocity (:func:`plan_frame`) is :func:`_log_rotation`'s, exact near 0 and pi.
     """
     if np.array_equal(r0, r1):
@@ -82,15 +81,16 @@ def slerp(r0: np.ndarray, r1: np.ndarray, t: float) -> np.ndarray:
 def turn_toward(current: np.ndarray, goal: np.ndarray, max_turn: float) -> np.ndarray:
     """(3, 3) ``current`` turned toward ``goal`` (both (3, 3) rotations) by at most ``max_turn`` radians.
 
-    Along the geodesic (:func:`slerp`), made exactly orthonormal again; ``goal`` itself when it is
-    within ``max_turn``.
+    Along the geodesic (as :func:`slerp`: ``max_turn`` about the axis of ``goal current^T``), made
+    exactly orthonormal again; ``goal`` itself when it is within ``max_turn``.
     """
     from scipy.spatial.transform import Rotation
-    angle = float(np.linalg.norm(Rotation.from_matrix(goal @ current.T).as_rotvec()))
-    if angle <= max_turn:
+    rotvec = Rotation.from_matrix(goal @ current.T).as_rotvec()
+    if float(np.linalg.norm(rotvec)) <= max_turn:
         return goal
-    u, _, vt = np.linalg.svd(slerp(current, goal, max_turn / angle))   # keep it exactly orthonormal
+    u, _, vt = np.linalg.svd(rotation_matrix(rotvec, max_turn) @ current)   # keep it exactly orthonormal
     return u @ vt
+
 
 @dataclass(frozen=True)
 class Pose:

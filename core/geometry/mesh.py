@@ -55,7 +55,6 @@ def as_faces(faces, n_vertices: int, what: str = "faces") -> np.ndarray:
     return arr
 
 
-
 def _as_points(points, what: str) -> np.ndarray:
     """``points`` as a C-contiguous (n, 3) float64 array (no copy when it is one); shape and type checked,
     the coordinates not (a hot path's vertices are the session's own, finite by construction)."""
@@ -88,12 +87,12 @@ def highest_vertex_below(points: np.ndarray, x: float, y: float, radius: float, 
     surface) and the headless scenes' start height (:func:`curlsculpt.core.scenes.highest_under`) use it.
     """
     p = _as_points(points, "points")
-    vals = (x, y, radius, z_max)
-    if not all(isinstance(a, (int, float, np.integer, np.floating)) and not np.isnan(a) for a in vals) \
-            or not (np.isfinite(x) and np.isfinite(y) and np.isfinite(radius) and radius >= 0):
+    numbers = all(isinstance(a, (int, float, np.integer, np.floating)) for a in (x, y, radius, z_max))
+    if not numbers or not (np.isfinite([x, y, radius]).all() and radius >= 0 and not np.isnan(z_max)):
         raise ValueError(f"x, y must be finite, radius a finite length >= 0 and z_max a height, got "
                          f"{x!r}, {y!r}, {radius!r}, {z_max!r}")
     return int(_mesh_kernels.highest_below(p, float(x), float(y), float(radius) * float(radius), float(z_max)))
+
 
 def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
     """Volume enclosed by a closed, consistently oriented mesh.

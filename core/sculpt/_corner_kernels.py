@@ -74,10 +74,13 @@ def relink_rows(faces, rows, m_old, head, nxt, prv):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def _corner_count(head, nxt, vertices_index):
+def _corner_count_from(head, nxt, verts, nv0):
+    """Corners of the vertices of ``verts`` (k,) int64 that are ``nv0`` or above (0: of all of them)."""
     total = 0
-    for k in range(vertices_index.shape[0]):
-        c = head[vertices_index[k]]
+    for k in range(verts.shape[0]):
+        if verts[k] < nv0:
+            continue
+        c = head[verts[k]]
         while c >= 0:
             total += 1
             c = nxt[c]

@@ -15,7 +15,7 @@ from curlsculpt.core.constants import NUMBA_FLAGS
 from curlsculpt.core.flow.effect_flow_kernels import flow_row
 from curlsculpt.core.flow.field_arrays import EffectParams
 from curlsculpt.core.geometry.kernel_primitives import cross, face_volume, smallest_angle_cos
-from curlsculpt.core.sculpt._corner_kernels import _corner_count, _edge_faces, _link_corner, _unlink_corner, _valence
+from curlsculpt.core.sculpt._corner_kernels import _corner_count_from, _edge_faces, _link_corner, _unlink_corner, _valence
 from curlsculpt.core.tool.distance_kernels import tool_distance as _tool_distance
 
 
@@ -454,7 +454,7 @@ def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
         if vmark[seeds[k]] & NEAR:
             dup = True
         vmark[seeds[k]] |= NEAR
-    n_around = _corner_count(head, nxt, seeds) if dup else 3 * nf
+    n_around = _corner_count_from(head, nxt, seeds, np.int64(0)) if dup else 3 * nf
     room = min(max_splits, cap_v - nv, (cap_f - nf) // 2)
     work = np.empty(2 * n_around + 8 * max(room, 0) + 8, np.int64)
     top = np.int64(0)        # not 0: a Literal[int](0) first typing compiles split_listed once more
@@ -738,20 +738,6 @@ def _short_edges_at(V, F, head, nxt, vmark, verts, short2, pairs, nv0):
         if el[order[i]] == el[order[i - 1]]:
             tied = True
     return ea[order], eb[order], tied
-
-
-@nb.njit(**NUMBA_FLAGS)
-def _corner_count_from(head, nxt, verts, nv0):
-    """Corners of the vertices of ``verts`` from ``nv0`` on."""
-    total = 0
-    for k in range(verts.shape[0]):
-        if verts[k] < nv0:
-            continue
-        c = head[verts[k]]
-        while c >= 0:
-            total += 1
-            c = nxt[c]
-    return total
 
 
 @nb.njit(**NUMBA_FLAGS)
