@@ -20,6 +20,7 @@ from curlsculpt.core.flow.fields import CarveWindow, LeverBand, carve_drop, leve
 from curlsculpt.core.flow.integrate import advect_recorded, field_params
 from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
 from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.matrix3 import det3, solve3
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _culling_kernels
 from curlsculpt.core.sculpt.backstop import BackstopJob, BackstopResult, resolve_crossings, run_backstop_job
@@ -891,9 +892,9 @@ class SculptSession:
                 base = self.rest[near[:, c]]
                 at, jac = self._replay_jacobian(base)
                 start = base.copy()
-                ok = np.abs(np.linalg.det(jac)) > 1e-12
+                ok = np.abs(det3(jac)) > 1e-12
                 if ok.any():
-                    start[ok] += np.linalg.solve(jac[ok], (target[todo] - at)[ok][:, :, None])[:, :, 0]
+                    start[ok] += solve3(jac[ok], (target[todo] - at)[ok])
                 r, e = self._newton(start, target[todo], iterations, tol)
                 better = e < err[todo]
                 rest[todo[better]], err[todo[better]] = r[better], e[better]
@@ -922,10 +923,10 @@ class SculptSession:
             first, before = todo, err[todo].copy()
             r = rest[todo]
             _, jac = self._replay_jacobian(r)
-            ok = np.abs(np.linalg.det(jac)) > 1e-12
+            ok = np.abs(det3(jac)) > 1e-12
             step = np.zeros_like(r)
             if ok.any():
-                step[ok] = np.linalg.solve(jac[ok], -miss[todo][ok][:, :, None])[:, :, 0]
+                step[ok] = solve3(jac[ok], -miss[todo][ok])
             frac = np.ones(len(todo))
             improved = False
             for _ in range(8):                       # halve each step until its miss shrinks
