@@ -33,6 +33,11 @@ UP = np.array([0.0, 0.0, 1.0])
 #: A step of the brush point longer than this fraction of its normal-smoothing length is put back on
 #: the surface by a ray from the eye (a chord across a curved surface would cut under it).
 REPROJECT_FRACTION = 0.25
+#: The brush point is at the pointer's target when the gap left (less the lazy radius) is shorter
+#: than this fraction of its normal-smoothing length.  Without it the point crept there over a
+#: tick or two by rounding-sized steps (the surface's re-cast landing 1e-17 off the target), each
+#: of which moved the tool and ran a frame of the engine after the hand had stopped.
+REST_FRACTION = 1e-9
 
 
 @dataclass(frozen=True)
@@ -263,7 +268,7 @@ class BrushStroke:
         d = np.asarray(self.target.point, dtype=np.float64) - self.point
         gap = float(np.linalg.norm(d))
         want = gap - s.lazy_radius
-        if want > 0:
+        if want > REST_FRACTION * s.normal_length:
             step = min(want, s.max_speed * dt)
             new, normal = self.point + d * (step / gap), np.asarray(self.target.normal, dtype=np.float64)
             if step < want or step > REPROJECT_FRACTION * s.normal_length:

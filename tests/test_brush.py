@@ -180,3 +180,25 @@ def test_a_miss_leaves_the_target_where_it_was(slab, sphere):
     before = st.target
     assert st.aim([5.0, 5.0, 5.0], [0.0, 0.0, 1.0]) is None
     assert st.target is before
+
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_brush_creep_the_tool_is_at_rest_once_the_brush_point_reaches_the_pointer(slab, sphere, seed):
+    """The bug: a brush point that arrived by a step put back on the surface (a ray cast) lay a
+    rounding error (4e-16) off the pointer's target, and crept there at the next tick, moving the
+    tool and running a frame of the engine after the hand had stopped: the window's brush lag read
+    0.14-0.26 s where the tool had arrived in one tick.  Now a gap under ``REST_FRACTION`` of the
+    normal length is no move.  (With the old rule, half of these strokes crept.)"""
+    rng = np.random.default_rng(seed)
+    eye = np.array([0.1, -3.0, 3.0])
+    start, end = rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.5, 0.5, 2)
+    hit = first_hit(*slab, eye, np.array([*start, 0.0]) - eye)
+    st = BrushStroke(*slab, hit, eye, BrushSettings(depth=0.05), sphere, np.eye(3), start_offset=0.05)
+    for s in np.linspace(0.0, 1.0, 9)[1:]:                              # the pointer moves between ticks
+        assert st.aim(eye, np.array([*(start + s * (end - start)), 0.0]) - eye) is not None
+        st.advance(0.1)
+    assert np.linalg.norm(st.target.point - st.point) <= 1e-12          # the hand stopped; the brush is there
+    arrived = st.pose().position.copy()
+    for _ in range(3):
+        assert np.array_equal(st.advance(0.1).position, arrived)
