@@ -15,6 +15,36 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
     atexit.register(shutil.rmtree, os.environ["HOME"], ignore_errors=True)
 
 
+#: The order in which ``--dist loadfile`` (with ``--no-loadscope-reorder``, pyproject's addopts) hands
+#: the test files to the two workers; files not named here come last, in collection order.  A cold
+#: clone spends some 150 s of each worker compiling numba kernels, and a kernel that both workers
+#: need at once is compiled twice (about 70 s of the 325 s were, measured with a compile-event
+#: profiler).  So the first worker starts with the file that compiles the engine (path lines,
+#: remeshing, flips, crossings), and meanwhile the other runs the files that need none of it, the
+#: distance grid's build first; then both run the engine's files, which find the kernels in numba's
+#: cache, the longest first, so that the two finish together (docs/benchmarks.md, "The test suite").
+FILE_ORDER = (
+    "test_scene_file.py",
+    # no engine: the distance grid, crossings, fields, meshes, files, packaging, the render kernels
+    "test_sdf_build.py", "test_library.py", "test_sdf.py", "test_crossings.py", "test_fields.py",
+    "test_raycast.py", "test_mesh.py", "test_validate.py", "test_subdivide.py", "test_io.py",
+    "test_matrix3.py", "test_import_contract.py", "test_packaging.py", "test_checker.py", "test_tools.py",
+    "test_tool_scale.py", "test_region.py", "test_viewport.py", "test_render_chunks.py",
+    "test_window_parts.py", "test_background.py", "test_bench.py",
+    # the engine's, longest first (a cold clone's seconds, 2026-12-24)
+    "test_gui.py", "test_window.py", "test_recording.py", "test_controller.py", "test_paper.py",
+    "test_several_tools.py", "test_cli.py", "test_soak.py", "test_input.py", "test_panel.py",
+    "test_editable.py", "test_tool_actions.py", "test_remesher.py", "test_session.py", "test_backstop.py",
+    "test_carve.py", "test_golden.py", "test_effects.py", "test_backstop_worker.py", "test_effect_stroke.py",
+    "test_render.py", "test_growth.py",
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: k for k, name in enumerate(FILE_ORDER)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))       # stable: a file keeps its order
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _private_cache(tmp_path_factory):
     """Keep the SDF cache of the test run out of the user's cache directory.
