@@ -32,11 +32,14 @@ FILE_ORDER = (
     "test_tool_scale.py", "test_region.py", "test_viewport.py", "test_render_chunks.py",
     "test_window_parts.py", "test_background.py", "test_bench.py",
     # the engine's, longest first (a cold clone's seconds, 2026-12-24)
-    "test_gui.py", "test_window.py", "test_recording.py", "test_controller.py", "test_paper.py",
+    "test_gui.py", "test_window.py", "test_recording.py", "test_paper.py",
     "test_several_tools.py", "test_cli.py", "test_soak.py", "test_input.py", "test_panel.py",
     "test_editable.py", "test_tool_actions.py", "test_remesher.py", "test_session.py", "test_backstop.py",
     "test_carve.py", "test_golden.py", "test_effects.py", "test_backstop_worker.py", "test_effect_stroke.py",
-    "test_render.py", "test_growth.py",
+    "test_render.py", "test_growth.py", "test_controller_print_demos.py", "test_controller_live_crossings.py",
+    "test_controller_input_goals.py", "test_controller_effect_keys.py", "test_controller_history.py",
+    "test_controller_field_choice.py", "test_controller_surface_brush.py", "test_controller_loaded_target.py",
+    "test_controller_limit_notices.py", "test_controller_region_undo.py", "test_controller.py",
 )
 
 

@@ -1,20 +1,14 @@
 """Region undo (SculptController.undo / redo): a stroke's rows, not the whole mesh, put back bit for bit.
 
-Part of the controller's tests (tests/test_controller.py has the rest); kept apart so the undo
-tests run on their own.
+Part of the tests of the controller's history (app/controller/history.py; test_controller_history.py
+has the rest).
 """
 import numpy as np
 
 from curlsculpt.app.controller import SculptController
 from curlsculpt.core.scenes import press_stroke
 
-
-def _finish(c, limit=2000):
-    for _ in range(limit):
-        if not c.playing:
-            return
-        c.tick()
-    raise AssertionError("the stroke did not finish")
+from controller_ticks import tick_until_done as _finish
 
 
 def _state(c):

@@ -1,0 +1,68 @@
+"""The controller's target (app/controller/loaded_target.py): loading, its unit, and where a tool starts over it."""
+import numpy as np
+import pytest
+
+from curlsculpt.app.controller import FieldSettings, SculptController
+from curlsculpt.core.geometry.mesh import median_edge_length
+from curlsculpt.core.scenes import press_stroke
+
+from controller_ticks import play_to_end as _play
+
+
+def test_a_target_with_bad_indices_is_refused_and_the_scene_kept():
+    import pytest
+    c = SculptController()
+    v, f = c.base
+    before = c.session
+    with pytest.raises(ValueError, match="index vertices"):
+        c.set_target((v, np.vstack([f, [[0, 1, 10 ** 6]]])))
+    assert c.session is before and c.base_length == median_edge_length(v, f)
+
+
+def test_press_site_is_under_the_tool_or_the_middle_of_the_target():
+    from curlsculpt.core.flow.motion import Pose
+    c = SculptController()
+    c.pose = c.goal = Pose([0.3, -0.2, c.pose.position[2]])
+    x, y, top = c.press_site()
+    assert (x, y) == (0.3, -0.2) and top == 0.0                     # the slab's top is z = 0
+    c.pose = c.goal = Pose([5.0, 5.0, c.pose.position[2]])          # beside the slab
+    x, y, top = c.press_site()
+    v = c.session.vertices
+    np.testing.assert_array_equal([x, y], 0.5 * (v.min(axis=0)[:2] + v.max(axis=0)[:2]))
+    assert top == 0.0
+
+
+def test_a_target_in_other_units_scales_the_scene_with_it(ico_tool_mesh, ico_grid):
+    """A slab in millimetres (a thousandth of the unit one) gets R, the tool, the key speed and
+    the R range a thousandth as large, and a press into it prints like the unit press."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.tool.spec import SPHERE_RADIUS
+    v, f = earth_slab()
+    unit_run = SculptController()
+    prints = []
+    for scale in (1.0, 1e-3):
+        from curlsculpt.core.tool.spec import ToolSpec
+        mesh_tool = ToolSpec("ico", ico_grid, -0.3, *ico_tool_mesh)
+        c = SculptController() if scale == 1.0 else SculptController(mesh_tool, settings=FieldSettings(R=0.1))
+        c.set_target((v * scale, f), name="slab")
+        assert c.unit == scale and c.R == pytest.approx(0.1 * scale)
+        assert c.tool.name == "sphere" and c.tool.sdf.radius == pytest.approx(SPHERE_RADIUS * scale)
+        assert c.speed == pytest.approx(unit_run.speed * scale)
+        assert c.R_range == pytest.approx(tuple(x * scale for x in unit_run.R_range))
+        assert c.tool_to_rebuild == (None if scale == 1.0 else "ico")       # the window rebuilds it at that scale
+        top = float(c.session.vertices[:, 2].max())
+        _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.1 * scale, 30)])
+        prints.append((top - c.session.vertices[:, 2][np.abs(c.session.vertices[:, 2] - top) < 0.2 * scale].min())
+                      / scale)
+        assert abs(c.drift_pct) < 0.05
+    assert prints[1] == pytest.approx(prints[0], rel=1e-6)
+    c.set_target("slab")                                  # back to the unit scene
+    assert c.unit == 1.0 and c.R == pytest.approx(0.1)
+
+
+def test_a_target_in_other_units_that_cannot_be_used_changes_nothing():
+    c = SculptController()
+    R, tool, unit = c.R, c.tool, c.unit
+    with pytest.raises(ValueError):
+        c.set_target((np.array([[0, 0, 0], [1e3, 0, 0], [0, 1e3, 0.0]]), np.array([[0, 1, 2]])))
+    assert (c.R, c.tool, c.unit) == (R, tool, unit)
