@@ -18,8 +18,8 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 #: The order in which ``--dist loadfile`` (with ``--no-loadscope-reorder``, pyproject's addopts) hands
 #: the test files to the two workers; files not named here come last, in collection order.  A cold
 #: clone spends some 150 s of each worker compiling numba kernels, and a kernel that both workers
-#: need at once is compiled twice (about 70 s of the 325 s were, measured with a compile-event
-#: profiler).  So the first worker starts with the file that compiles the engine (path lines,
+#: need at once is compiled twice (71 s of the 325 s were, measured with a compile-event profiler;
+#: 30 s of 251 s in this order).  So the first worker starts with the file that compiles the engine (path lines,
 #: remeshing, flips, crossings), and meanwhile the other runs the files that need none of it, the
 #: distance grid's build first; then both run the engine's files, which find the kernels in numba's
 #: cache, the longest first, so that the two finish together (docs/benchmarks.md, "The test suite").
