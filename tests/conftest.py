@@ -45,7 +45,8 @@ FILE_ORDER = (
 
 def pytest_collection_modifyitems(items):
     rank = {name: k for k, name in enumerate(FILE_ORDER)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))       # stable: a file keeps its order
+    # sort is stable: the tests of a file keep their order
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 
 @pytest.fixture(autouse=True, scope="session")
