@@ -44,9 +44,9 @@ def test_solve3_of_a_singular_matrix_gives_non_finite_rows_only_there():
 
 @pytest.mark.parametrize("shift", [1, 3, 5, 7])
 def test_det3_and_solve3_give_the_same_bits_at_any_address(shift):
-    """The bug: LAPACK's kernels for some CPUs round with the buffer's address, so one solve could differ
-    from the next (a drag scene played to two meshes).  Here the same numbers at another offset in memory
-    give the same bits."""
+    """The suspected bug: LAPACK's kernels for some CPUs may round with the buffer's address, so one solve
+    could differ from the next (in CI a drag scene played to two meshes in one process).  Here the same
+    numbers at another offset in memory give the same bits."""
     m = _well_conditioned(64, seed=2)
     b = np.random.default_rng(3).normal(size=(64, 3))
     buf_m = np.empty(m.size + 8)

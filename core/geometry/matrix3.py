@@ -2,19 +2,21 @@
 
 ``np.linalg.det`` and ``np.linalg.solve`` hand each 3 x 3 matrix to
 LAPACK, which copies it into a scratch buffer and runs OpenBLAS's kernels
-for the CPU at hand.  On a CPU with AVX-512 some of those kernels round
-differently with the buffer's address (they peel leading elements up to a
-64-byte boundary), so the same matrix could give a different last bit
-from one call to the next.  The engine's replay inversion
-(:meth:`curlsculpt.core.sculpt.session.SculptSession.unreplay`)
-places vertices with these solves, and the remesher follows the exact
+for the CPU at hand.  Some of OpenBLAS's AVX-512 kernels have rounded
+differently with a buffer's address (they peeled leading elements up to a
+64-byte boundary; OpenBLAS fixed that for its sum kernels in 2026), so on
+such a CPU the same matrix may give a different last bit from one call
+to the next.  The engine's replay inversion
+(:meth:`curlsculpt.core.sculpt.session.SculptSession.unreplay`) places
+vertices with these solves, and the remesher follows the exact
 positions, so one bit can change a stroke's topology.  That is the
-likely cause of a CI failure on another machine, where the built-in drag
-scene played to two meshes of the same triangle count but different
+suspected cause of a CI failure on another machine, where the built-in
+drag scene played to two meshes of the same triangle count but different
 vertices in one test process (these solves were LAPACK's only work on
-that scene's path; on this project's AMD machine the two plays agree).
-Here each result is a fixed sequence of numpy's element-wise multiplies
-and adds, each rounded once, so it depends only on the numbers.
+that scene's path; on this project's AMD machine the two plays agree and
+LAPACK gives the same bits at every offset).  Here each result is a fixed
+sequence of numpy's element-wise multiplies and adds, each rounded once,
+so it depends only on the numbers.
 
 Conventions
 -----------
@@ -51,6 +53,10 @@ def _cofactors(m: np.ndarray) -> np.ndarray:
     return out
 
 
+def _det(m: np.ndarray, cof: np.ndarray) -> np.ndarray:
+    return m[:, 0, 0] * cof[:, 0, 0] + m[:, 0, 1] * cof[:, 0, 1] + m[:, 0, 2] * cof[:, 0, 2]
+
+
 def det3(matrices) -> np.ndarray:
     """Determinants (k,) float64 of a stack of 3 x 3 matrices, by cofactors along the first row.
 
@@ -60,8 +66,7 @@ def det3(matrices) -> np.ndarray:
         If ``matrices`` is not (k, 3, 3).
     """
     m = _as_stack(matrices)
-    cof = _cofactors(m)
-    return m[:, 0, 0] * cof[:, 0, 0] + m[:, 0, 1] * cof[:, 0, 1] + m[:, 0, 2] * cof[:, 0, 2]
+    return _det(m, _cofactors(m))
 
 
 def solve3(matrices, vectors) -> np.ndarray:
@@ -84,7 +89,7 @@ def solve3(matrices, vectors) -> np.ndarray:
     if v.shape != (m.shape[0], 3):
         raise ValueError(f"vectors must have shape ({m.shape[0]}, 3) to match the matrices, got {v.shape}")
     cof = _cofactors(m)
-    det = m[:, 0, 0] * cof[:, 0, 0] + m[:, 0, 1] * cof[:, 0, 1] + m[:, 0, 2] * cof[:, 0, 2]
+    det = _det(m, cof)
     # x = adj(M) v / det, adj(M) = C^T: x[c] = sum_r C[r, c] v[r]
     x = np.empty_like(v)
     for col in range(3):
