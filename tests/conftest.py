@@ -18,17 +18,19 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
 #: The order in which ``--dist loadfile`` (with ``--no-loadscope-reorder``, pyproject's addopts) hands
 #: the test files to the two workers; files not named here come last, in collection order.  A cold
 #: clone spends some 150 s of each worker compiling numba kernels, and a kernel that both workers
-#: need at once is compiled twice (71 s of the 325 s were, measured with a compile-event profiler;
-#: 30 s of 251 s in this order).  So the first worker starts with the file that compiles the engine (path lines,
-#: remeshing, flips, crossings), and meanwhile the other runs the files that need none of it, the
-#: distance grid's build first; then both run the engine's files, which find the kernels in numba's
-#: cache, the longest first, so that the two finish together (docs/benchmarks.md, "The test suite").
+#: need at once is compiled twice (71 s of 325 s were, measured with a compile-event profiler; 30 s
+#: of 251 s with the first form of this order).  So the first worker starts with the file that
+#: compiles the engine (path lines, remeshing, flips, crossings, the distance grid), and meanwhile
+#: the other runs the files that need none of it; then both run the engine's files, which find the
+#: kernels in numba's cache, the longest first, so that the two finish together
+#: (docs/benchmarks.md, "The test suite").
 FILE_ORDER = (
     "test_scene_file.py",
-    # no engine: the distance grid, crossings, fields, meshes, files, packaging, the render kernels
-    "test_sdf_build.py", "test_library.py", "test_sdf.py", "test_crossings.py", "test_fields.py",
-    "test_raycast.py", "test_mesh.py", "test_validate.py", "test_subdivide.py", "test_io.py",
-    "test_matrix3.py", "test_import_contract.py", "test_packaging.py", "test_checker.py", "test_tools.py",
+    # no engine: crossings, meshes, files, packaging; then the distance grid (the scene file builds a
+    # tool's grid in its first seconds, so these find its kernels cached), fields, the render kernels
+    "test_crossings.py", "test_raycast.py", "test_mesh.py", "test_validate.py", "test_subdivide.py",
+    "test_io.py", "test_matrix3.py", "test_import_contract.py", "test_packaging.py", "test_checker.py",
+    "test_sdf_build.py", "test_library.py", "test_sdf.py", "test_fields.py", "test_tools.py",
     "test_tool_scale.py", "test_region.py", "test_viewport.py", "test_render_chunks.py",
     "test_window_parts.py", "test_background.py", "test_bench.py",
     # the engine's, longest first (a cold clone's seconds, 2026-12-24)
