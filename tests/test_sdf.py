@@ -106,3 +106,28 @@ def test_numba_tool_distance_matches_evaluate_at_a_pose(ico_grid, kind):
     np.testing.assert_array_equal(np.isinf(d), np.isinf(ref))
     ok = np.isfinite(ref)
     np.testing.assert_allclose(d[ok], ref[ok], rtol=0, atol=1e-12)
+
+
+def _reach_down_layer_by_layer(grid):
+    """The plain reference of SignedDistanceGrid.reach_down: every layer of nodes through evaluate, bottom up."""
+    nx, ny, nz = grid.coeffs.shape
+    axes = [grid.origin[a] + grid.spacing * np.arange(1, n - 2) for a, n in enumerate((nx, ny, nz))]
+    x, y = np.meshgrid(axes[0], axes[1], indexing="ij")
+    for z in axes[2]:
+        d, _ = grid.evaluate(np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)]))
+        if (d < 0).any():
+            return max(0.0, -float(z))
+    return 0.0
+
+
+@pytest.mark.parametrize("lift", [0.0, -0.37, 0.21, 5.0])
+def test_reach_down_is_the_layer_by_layer_test_to_the_bit_and_computed_once(ico_grid, lift, monkeypatch):
+    """The carve window's drop (flow.fields.carve_drop) of a mesh tool: the node filter only skips
+    layers, so the answer is the reference's; lifted 5 units the tool lies above its pivot (0)."""
+    grid = SignedDistanceGrid(ico_grid.coeffs, ico_grid.origin + [0.0, 0.0, lift], ico_grid.spacing,
+                              ico_grid.max_band, ico_grid.bounding_radius)
+    want = _reach_down_layer_by_layer(grid)
+    assert grid.reach_down() == want
+    assert (want == 0.0) == (lift == 5.0)
+    monkeypatch.setattr(grid, "evaluate", None)                   # a second call evaluates nothing
+    assert grid.reach_down() == want

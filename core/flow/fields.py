@@ -160,19 +160,9 @@ def carve_drop(sdf) -> float:
     """
     if hasattr(sdf, "radius"):
         return float(sdf.radius)
-    coeffs = getattr(sdf, "coeffs", None)
-    if coeffs is None:
+    if not hasattr(sdf, "reach_down"):
         raise TypeError(f"carve_drop needs a SphereSDF or SignedDistanceGrid, got {type(sdf).__name__}")
-    nx, ny, nz = coeffs.shape
-    axes = [sdf.origin[a] + sdf.spacing * np.arange(1, n - 2) for a, n in enumerate((nx, ny, nz))]
-    best = 0.0
-    for z in axes[2]:                                # bottom up: the first layer inside the tool
-        x, y = np.meshgrid(axes[0], axes[1], indexing="ij")
-        d, _ = sdf.evaluate(np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)]))
-        if (d < 0).any():
-            best = max(0.0, -float(z))
-            break
-    return best
+    return sdf.reach_down()
 
 
 #: What the kernels take for "no carve window" (the paper's and the lever band's field).

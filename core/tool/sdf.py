@@ -115,6 +115,7 @@ class SignedDistanceGrid:
         self.spacing = float(spacing)
         self.max_band = float(max_band)
         self.bounding_radius = float(bounding_radius)
+        self._reach_down: float | None = None
 
     # -- construction -------------------------------------------------------------
     @classmethod
@@ -205,6 +206,38 @@ class SignedDistanceGrid:
 
     def kernel_args(self) -> ToolShape:
         return ToolShape(self.kind, np.zeros(1), self.coeffs, self.origin, self.spacing)
+
+    def reach_down(self) -> float:
+        """How far the tool reaches below its pivot along its own -z (scene units, >= 0), to a cell.
+
+        Minus the z of the lowest layer of grid nodes (those :meth:`evaluate` covers) with a node
+        inside the tool, or 0 when that layer lies above the pivot.  Computed once per grid: each
+        carve-mode session asks for it (``flow.fields.carve_drop``), and a layer at a time through
+        :meth:`evaluate` took some 50 ms a layer on a hand's grid.  The spline's value at a node
+        is its coefficients' 3-tap filter (1, 4, 1) / 6 along each axis; the layers that filter
+        puts clearly outside the tool (every node above ``1e-6`` of a cell) are skipped, and the
+        layers from there up are tested through :meth:`evaluate` itself, so the answer is the
+        layer-by-layer test's to the bit.
+        """
+        if self._reach_down is None:
+            c = self.coeffs
+            v = (c[:-2] + 4.0 * c[1:-1] + c[2:]) / 6.0
+            v = (v[:, :-2] + 4.0 * v[:, 1:-1] + v[:, 2:]) / 6.0
+            v = (v[:, :, :-2] + 4.0 * v[:, :, 1:-1] + v[:, :, 2:]) / 6.0
+            v = v[:-1, :-1, :-1]                                  # nodes 1 .. n-3 along each axis
+            below = np.flatnonzero(v.min(axis=(0, 1)) < 1e-6 * self.spacing)
+            nx, ny, nz = c.shape
+            x, y = np.meshgrid(self.origin[0] + self.spacing * np.arange(1, nx - 2),
+                               self.origin[1] + self.spacing * np.arange(1, ny - 2), indexing="ij")
+            best = 0.0
+            for k in range(1 + (int(below[0]) if len(below) else nz - 3), nz - 2):   # bottom up
+                z = self.origin[2] + self.spacing * k
+                d, _ = self.evaluate(np.column_stack([x.ravel(), y.ravel(), np.full(x.size, z)]))
+                if (d < 0).any():
+                    best = max(0.0, -float(z))
+                    break
+            self._reach_down = best
+        return self._reach_down
 
     # -- persistence -------------------------------------------------------------
     def to_npz(self, path: str | os.PathLike) -> None:
