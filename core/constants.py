@@ -175,3 +175,7 @@ CROSSING_PARALLEL_MIN_QUERY = 8192
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.
 RAYCAST_BLOCKS_PER_THREAD = 4
+
+#: ``SignedDistanceGrid.reach_down`` skips the layers of grid nodes whose filtered values all lie above
+#: this fraction of a cell (clearly outside the tool) and tests the rest through ``evaluate``.
+SDF_REACH_SKIP_CELLS = 1e-6

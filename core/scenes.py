@@ -62,11 +62,9 @@ def highest_under(vertices: np.ndarray, x: float, y: float, radius: float) -> fl
 
     Returns ``-inf`` if there is none.  With the tool's bounding radius it
     tells how high a press must start to begin clear of the target.
+    :func:`~curlsculpt.core.geometry.mesh.highest_vertex_below` checks ``x``, ``y`` and ``radius``.
     """
     v = as_vertices(vertices)
-    if not all(isinstance(a, (int, float, np.integer, np.floating)) and np.isfinite(a) for a in (x, y, radius)) \
-            or radius < 0:
-        raise ValueError(f"x, y must be finite and radius a finite length >= 0, got {x!r}, {y!r}, {radius!r}")
     k = highest_vertex_below(v, x, y, radius)
     return float(v[k, 2]) if k >= 0 else -np.inf
 

@@ -215,9 +215,9 @@ class SignedDistanceGrid:
         carve-mode session asks for it (``flow.fields.carve_drop``), and a layer at a time through
         :meth:`evaluate` took some 50 ms a layer on a hand's grid.  The spline's value at a node
         is its coefficients' 3-tap filter (1, 4, 1) / 6 along each axis; the layers that filter
-        puts clearly outside the tool (every node above ``1e-6`` of a cell) are skipped, and the
-        layers from there up are tested through :meth:`evaluate` itself, so the answer is the
-        layer-by-layer test's to the bit.
+        puts clearly outside the tool (every node above ``constants.SDF_REACH_SKIP_CELLS`` of a cell)
+        are skipped, and the layers from there up are tested through :meth:`evaluate` itself, so
+        the answer is the layer-by-layer test's to the bit.
         """
         if self._reach_down is None:
             c = self.coeffs
@@ -225,7 +225,7 @@ class SignedDistanceGrid:
             v = (v[:, :-2] + 4.0 * v[:, 1:-1] + v[:, 2:]) / 6.0
             v = (v[:, :, :-2] + 4.0 * v[:, :, 1:-1] + v[:, :, 2:]) / 6.0
             v = v[:-1, :-1, :-1]                                  # nodes 1 .. n-3 along each axis
-            below = np.flatnonzero(v.min(axis=(0, 1)) < 1e-6 * self.spacing)
+            below = np.flatnonzero(v.min(axis=(0, 1)) < constants.SDF_REACH_SKIP_CELLS * self.spacing)
             nx, ny, nz = c.shape
             x, y = np.meshgrid(self.origin[0] + self.spacing * np.arange(1, nx - 2),
                                self.origin[1] + self.spacing * np.arange(1, ny - 2), indexing="ij")
