@@ -7,6 +7,7 @@ import tempfile
 import numpy as np
 import pytest
 import trimesh
+from numba.core import event as numba_event
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # Under pytest-xdist each worker gets a home of its own, so that Qt's test-mode settings, recent
@@ -43,6 +44,34 @@ FILE_ORDER = (
     "test_controller_field_choice.py", "test_controller_surface_brush.py", "test_controller_loaded_target.py",
     "test_controller_limit_notices.py", "test_controller_region_undo.py", "test_controller.py",
 )
+
+
+class _CollectionCompiles(numba_event.Listener):
+    """The kernels numba compiles (a compile, not a load from its cache) while the tests are collected."""
+
+    def __init__(self):
+        self.names = set()
+
+    def on_start(self, ev):
+        self.names.add(getattr(getattr(ev.data.get("dispatcher"), "py_func", None), "__qualname__", "?"))
+
+    def on_end(self, ev):
+        pass
+
+
+_COLLECTION_COMPILES = _CollectionCompiles()
+numba_event.register("numba:compile", _COLLECTION_COMPILES)
+
+
+def pytest_collection_finish(session):
+    """Regression guard (collection_builds_a_tool): a test module that built a scene's tools at import
+    time compiled the distance grid's kernels in every worker before its first test (19 s a worker on
+    a cold clone, the two at once).  Nothing is compiled while the tests are collected."""
+    numba_event.unregister("numba:compile", _COLLECTION_COMPILES)
+    if _COLLECTION_COMPILES.names:
+        raise pytest.UsageError("numba kernels were compiled while the tests were collected (a test module "
+                                "computes at import time; do it in a test or a fixture): "
+                                + ", ".join(sorted(_COLLECTION_COMPILES.names)))
 
 
 def pytest_collection_modifyitems(items):

@@ -39,6 +39,20 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False) and not c.playing
 
 
+def test_second_footprint_at_the_same_spot_starts_clear_of_the_first():
+    """Regression: the second press began with the first print's rim inside the tool (found in the
+    window; the window's demo is the controller's ``start_print``, test_gui.py plays one there)."""
+    c = SculptController(make_tool("sphere"))
+    tris = []
+    for _ in range(2):
+        c.start_print("footprint")
+        _finish(c)
+        tris.append(c.tris)
+    assert len(c.undo_stack) == 2
+    assert tris[1] < 2 * tris[0]
+    assert abs(c.drift_pct) < 0.05
+
+
 def test_start_print_leaves_fine_detail_off_without_remeshing():
     c = SculptController(settings=FieldSettings(remesh=False))
     c.start_print("handprint")

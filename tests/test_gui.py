@@ -305,20 +305,6 @@ def test_footprint_demo_presses_and_lifts(window, qtbot, boxes):
     assert np.array_equal(c.session.vertices, before)
 
 
-def test_second_footprint_at_the_same_spot_starts_clear_of_the_first(window, qtbot, boxes):
-    """Regression: the second press began with the first print's rim inside the tool."""
-    c = window.controller
-    tris = []
-    for press in range(2):
-        window.footprint_demo(tool="sphere")
-        qtbot.waitUntil(lambda: not c.playing, timeout=60000)
-        tris.append(c.tris)
-    assert not boxes
-    assert len(c.undo_stack) == 2
-    assert tris[1] < 2 * tris[0]
-    assert abs(c.drift_pct) < 0.05
-
-
 def test_d_key_toggles_fine_detail_under_the_tool(window, qtbot):
     c = window.controller
     was = c.band_detail

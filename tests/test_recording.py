@@ -124,15 +124,19 @@ def test_play_an_effect_scene_in_the_window(window, qtbot):
     assert np.abs(v[:n0] - sf.scene_target(sf.load_scene(path))[0]).max() > 0.1       # and it did twist
 
 
-@pytest.mark.parametrize("text, words", [
-    ("format = \"curlsculpt-scene\"\nversion = 5\n", "version: this CurlSculpt reads scene files of version 1"),
-    (sf.to_toml(sf.scene_to_dict(builtin_scene("press"))).replace("R = 0.1", "R = -1"),
+# The bad files are written when the test runs, not at collection: the clap's file form builds its
+# fists, whose tool grids (and a cold clone's compile of the grid kernels) cost every worker 19 s before
+# its first test.
+@pytest.mark.parametrize("make_text, words", [
+    (lambda: "format = \"curlsculpt-scene\"\nversion = 5\n", "version: this CurlSculpt reads scene files of version 1"),
+    (lambda: sf.to_toml(sf.scene_to_dict(builtin_scene("press"))).replace("R = 0.1", "R = -1"),
      "field.R: must be a positive number, got -1"),
-    (sf.to_toml(sf.scene_to_dict(builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
-                                                                    "[-1.2575000000000003, 0.0]", 1),
+    (lambda: sf.to_toml(sf.scene_to_dict(builtin_scene("clap"))).replace("[-1.2575000000000003, 0.0, 0.0]",
+                                                                            "[-1.2575000000000003, 0.0]", 1),
      "tools[0].keys[0].position: must be 3 finite numbers"),
-])
-def test_a_bad_scene_file_is_a_dialog_and_the_scene_is_kept(window, tmp_path, monkeypatch, text, words):
+], ids=["version", "radius", "position"])
+def test_a_bad_scene_file_is_a_dialog_and_the_scene_is_kept(window, tmp_path, monkeypatch, make_text, words):
+    text = make_text()
     shown = []
     monkeypatch.setattr(QtWidgets.QMessageBox, "warning", lambda parent, title, msg: shown.append((title, msg)))
     path = tmp_path / "bad.toml"

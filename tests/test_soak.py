@@ -8,10 +8,11 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
     # R from the upper half of the slider and strokes at most 0.3 of the tool's height deep: the stroke
     # kinds are what this test is for, not the pleats of a deep drag at a small R, whose backstop takes
     # minutes in the worker (docs/benchmarks.md, "Soak"); `bench --soak` draws from the whole range.
-    result = soak(strokes=8, seed=3, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.05, 0.3))
+    # Seed 1 draws a drag, a press, a drag, a reset and an effect: four of the six kinds in five strokes.
+    result = soak(strokes=5, seed=1, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.05, 0.3))
     rows = result["rows"]
     assert result["exceptions"] == 0, result["exception_samples"]
-    assert len(rows) == 8 and {r["kind"] for r in rows} >= {"press", "drag"}
+    assert len(rows) == 5 and {r["kind"] for r in rows} >= {"press", "drag", "reset", "effect"}
     assert result["not_closed"] == 0 and all(r["closed"] for r in rows)
     assert result["most_triangles"] == max([16654] + [r["tris"] for r in rows])   # the default slab, then each stroke
     assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows)
