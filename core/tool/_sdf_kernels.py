@@ -132,7 +132,12 @@ def _corner_dots(q, ab, ac):
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _tri_d2(px, py, pz, tri, t):
-    """Squared distance from p to triangle t (Ericson's closest-point regions)."""
+    """Squared distance from p to triangle t (Ericson's closest-point regions).
+
+    The edge regions and the degenerate case (the nearest of the three edges) pick their corners
+    (``_EDGE_CORNERS``) for one call site of :func:`_seg_d2`, not six: numba inlines at IR level, and
+    each inlined copy cost the distance grid's cold compile time (the same arithmetic, the same bits).
+    """
     ax, ay, az = tri[t, 0, 0], tri[t, 0, 1], tri[t, 0, 2]
     bx, by, bz = tri[t, 1, 0], tri[t, 1, 1], tri[t, 1, 2]
     cx, cy, cz = tri[t, 2, 0], tri[t, 2, 1], tri[t, 2, 2]
@@ -147,28 +152,40 @@ def _tri_d2(px, py, pz, tri, t):
     if d3 >= 0.0 and d4 <= d3:
         return pb2
     vc = d1 * d4 - d3 * d2
-    if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
-        return _seg_d2(px, py, pz, ax, ay, az, bx, by, bz)
-    d5, d6, pc2 = _corner_dots((px - cx, py - cy, pz - cz), ab, ac)
-    if d6 >= 0.0 and d5 <= d6:
-        return pc2
-    vb = d5 * d2 - d1 * d6
-    if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
-        return _seg_d2(px, py, pz, ax, ay, az, cx, cy, cz)
-    va = d3 * d6 - d5 * d4
-    if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
-        return _seg_d2(px, py, pz, bx, by, bz, cx, cy, cz)
-    den = va + vb + vc
-    if not den > 0.0:  # degenerate triangle: nearest of its edges
-        return min(_seg_d2(px, py, pz, ax, ay, az, bx, by, bz),
-                   _seg_d2(px, py, pz, bx, by, bz, cx, cy, cz),
-                   _seg_d2(px, py, pz, cx, cy, cz, ax, ay, az))
-    v = vb / den
-    w = vc / den
-    qx = ax + abx * v + acx * w - px
-    qy = ay + aby * v + acy * w - py
-    qz = az + abz * v + acz * w - pz
-    return qx * qx + qy * qy + qz * qz
+    first, edges = 0, 1                                  # edges first .. first + edges - 1 of _EDGE_CORNERS
+    if not (vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0):      # not edge ab
+        d5, d6, pc2 = _corner_dots((px - cx, py - cy, pz - cz), ab, ac)
+        if d6 >= 0.0 and d5 <= d6:
+            return pc2
+        vb = d5 * d2 - d1 * d6
+        if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
+            first = 1                                    # edge ac
+        else:
+            va = d3 * d6 - d5 * d4
+            if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
+                first = 2                                # edge bc
+            else:
+                den = va + vb + vc
+                if den > 0.0:
+                    v = vb / den
+                    w = vc / den
+                    qx = ax + abx * v + acx * w - px
+                    qy = ay + aby * v + acy * w - py
+                    qz = az + abz * v + acz * w - pz
+                    return qx * qx + qy * qy + qz * qz
+                first, edges = 3, 3                      # degenerate triangle: nearest of ab, bc, ca
+    best = np.inf
+    for e in range(first, first + edges):
+        i, j = _EDGE_CORNERS[e]
+        d = _seg_d2(px, py, pz, tri[t, i, 0], tri[t, i, 1], tri[t, i, 2], tri[t, j, 0], tri[t, j, 1], tri[t, j, 2])
+        if d < best:
+            best = d
+    return best
+
+
+#: The corners (i, j) of the segments :func:`_tri_d2` measures: ab, ac, bc, then ab, bc, ca (a
+#: degenerate triangle's three edges, in the order of the nearest-of-three it replaced).
+_EDGE_CORNERS = ((0, 1), (0, 2), (1, 2), (0, 1), (1, 2), (2, 0))
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
