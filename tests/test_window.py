@@ -278,13 +278,15 @@ def test_esc_stops_a_demo_with_a_message_and_its_settings_back(window, monkeypat
     assert (c.R, c.falloff, c.band_detail) == settings_before
 
 
-@pytest.mark.parametrize("limit", [[], ["--exit-after-frames", "100000"]], ids=["to-the-end", "limit-beyond-the-end"])
-def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path, limit):
+def test_gui_play_screenshot_writes_an_image_of_target_and_tool(tmp_path):
     """``curlsculpt gui --scene footprint --tool sphere --play --screenshot F`` plays the demo, writes F and exits 0.
 
     Regression (limit beyond the end): a frame limit the demo never reaches
-    kept the scripted run waiting forever after the demo had played.
+    kept the scripted run waiting forever after the demo had played.  The
+    run without a limit ends by the same test (the demo has played), so one
+    run, with the limit, shows both (a second run took 14 s of the suite).
     """
+    limit = ["--exit-after-frames", "100000"]
     import subprocess
     import sys
 
