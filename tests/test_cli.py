@@ -281,10 +281,13 @@ def test_tool_scale_mismatch_is_brought_to_the_targets_scale_with_a_message(caps
 
 
 def test_a_tool_size_given_is_used_as_given_even_far_from_the_targets_scale(capsys, scan_in_millimetres):
-    assert main(["run", "press", "--tool", str(scan_in_millimetres), "--tool-size", "0.3", "--frames", "20",
+    # 1.2 across, not the 0.6 that scaling gives: a grid for a tool this size is built in a second (at 0.3,
+    # its band as wide as the tool, the grid took 8 s).
+    assert main(["run", "press", "--tool", str(scan_in_millimetres), "--tool-size", "1.2", "--frames", "20",
                  "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     assert "tool_scaled" not in r and "tool_scale" not in r
+    assert r["print_depth"] > 0.5 * r["press_depth"] > 0           # the file's bunny, 1.2 across, prints
 
 
 def test_run_brush_strokes_a_groove_along_the_surface_and_reports_trail_depth(capsys):

@@ -79,8 +79,8 @@ def test_the_size_field_shows_the_tools_size_and_rebuilds_it_at_a_new_one(window
     window.choose_tool("foot_left")
     qtbot.waitUntil(lambda: window._job is None and c.tool.name == "foot_left", timeout=120_000)
     assert spin.value() == pytest.approx(0.8, abs=1e-3)         # the library size, longest side
-    spin.setValue(0.5)
+    spin.setValue(1.2)        # larger, not smaller: the grid's band is R's widest, so a small tool's grid costs more
     spin.editingFinished.emit()                                 # a mesh tool: built on the worker thread
-    qtbot.waitUntil(lambda: window._job is None and tool_size(c.tool) == pytest.approx(0.5, rel=1e-6),
+    qtbot.waitUntil(lambda: window._job is None and tool_size(c.tool) == pytest.approx(1.2, rel=1e-6),
                     timeout=120_000)
-    assert c.tool.name == "foot_left" and spin.value() == pytest.approx(0.5, abs=1e-4)
+    assert c.tool.name == "foot_left" and spin.value() == pytest.approx(1.2, abs=1e-4)

@@ -267,10 +267,11 @@ def test_a_mirror_mode_session_with_a_mesh_tool_records_its_mirror_image_and_rep
                                                                                                tmp_path):
     """The mirror image is written as the tool with ``mirror = "x"`` (version 2): built with the
     window's ``mirrored_tool``, the reflected grid, so the replay is the window's mesh."""
-    from curlsculpt.app.controller import R_MAX
+    from curlsculpt.app.controller import TOOL_BAND
     from curlsculpt.core.tool.spec import make_tool
     c = window.controller
-    window._tool_ready(make_tool("fist", size=c.library_size("fist"), max_band=R_MAX * c.unit))
+    # built as the window builds a library tool (tool_actions.py): the grid the clap's fists share
+    window._tool_ready(make_tool("fist", size=c.library_size("fist"), max_band=TOOL_BAND * c.unit))
     assert c.tool.name == "fist" and c.tool.vertices is not None
     path = tmp_path / "fists.toml"
     session, scene = _record_in_mirror_mode(window, path)

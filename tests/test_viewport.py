@@ -47,7 +47,10 @@ def sphere():
 
 @pytest.fixture(scope="module")
 def bunny():
-    return make_tool("bunny", max_band=0.2)
+    # The band the engine's scenes build the bunny's grid for (fig. 5's press, Table 1): the run's
+    # shared grid cache then builds it once (6 s), not once more for a band of its own.
+    from curlsculpt.core.constants import TOOL_GRID_BAND
+    return make_tool("bunny", max_band=TOOL_GRID_BAND)
 
 
 def _extent(mesh):
