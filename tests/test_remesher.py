@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from curlsculpt.core import constants
 from curlsculpt.core.geometry import kernel_primitives
 from curlsculpt.core.geometry.mesh import closed_manifold_problems, min_angles_deg, signed_volume, unique_edges
 from curlsculpt.core.geometry.shapes import earth_slab
@@ -311,7 +312,7 @@ def test_bunny_drag_stops_the_stroke_when_the_surface_folds_instead_of_running_a
     from curlsculpt.core.scenes import make_target
     from curlsculpt.core.tool.spec import make_tool
     v, f, top = make_target("slab")
-    spec = make_tool("bunny", max_band=0.2)
+    spec = make_tool("bunny", max_band=constants.TOOL_GRID_BAND)   # the scenes' band: one grid a run
     stroke = [(p.moved((0, 0, top)), e) for p, e in drag_stroke(spec, R, 0.1, 0.4, 60)][:26]
     remesher = Remesher(spec.sdf.spacing, band_detail=True)
     s = SculptSession(v, f, spec.sdf, stroke[0][0], R=R, remesher=remesher, field="paper")

@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from curlsculpt.core import constants
 from curlsculpt.core.flow.motion import Pose, rotation_matrix
 from curlsculpt.core.geometry.mesh import closed_manifold_problems
 from curlsculpt.core.geometry.shapes import earth_slab
@@ -175,7 +176,7 @@ def test_second_press_at_the_same_spot_does_not_run_away():
     from curlsculpt.core.sculpt.remesher import Remesher
     from curlsculpt.core.tool.spec import make_tool
     v, f = earth_slab(70, size=2.0, thickness=0.5)
-    spec = make_tool("bunny", max_band=0.2)
+    spec = make_tool("bunny", max_band=constants.TOOL_GRID_BAND)   # the scenes' band: one grid a run
     s = None
     tris = []
     for press in range(2):
