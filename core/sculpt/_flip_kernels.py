@@ -181,7 +181,7 @@ def _edges_at_comparable(P, sp, Q, sq, sin2):
     return lo > sin2 * hi
 
 
-@nb.njit(inline="always", **NUMBA_FLAGS)
+@nb.njit(**NUMBA_FLAGS)
 def _pair_apart(fi, fj, P, Q, sin2):
     """A cheap sufficient test that faces ``fi``, ``fj`` (corners ``P``, ``Q``) do not cross.
 
@@ -197,6 +197,11 @@ def _pair_apart(fi, fj, P, Q, sin2):
     has a normal of noise, and one with a corner next to the shared vertex
     lies within the pair test's tolerances of it.  Otherwise False (the
     full test decides).
+
+    An ordinary kernel, not inlined: its one caller (:func:`_rows_cross`) and the prefilter's tests
+    share one compile of it (cold: 3.2 s, where inlined it cost 5 s in ``_rows_cross`` and 6 s again
+    in the tests' kernel), and a call with tuple arguments costs no reference counts (engine ms a
+    frame, footprint and handprint, the same within this machine's noise).
     """
     k = 0
     si = 0
