@@ -18,26 +18,21 @@ from curlsculpt.core.flow._field_kernels import _carve_scalars, _field_point, _g
 def _advect_points(batch, lo, hi, f0, f1, frames, tool, field):
     """RK4 through frames f0..f1-1 for ``batch.points[batch.index[lo:hi]]``, in place (see :func:`advect_frames`).
 
-    The tool's kind is read per evaluation (a branch the processor predicts), not made a constant
-    of two inlined copies of the loop: numba's IR inliner took 22 of the 30 s of a cold compile of
-    :func:`_advect_span` with two copies and 10 of 14 s with one, and the copies bought no speed
-    (engine ms a frame, this machine, best of 3 after warm-up: press 1.22 -> 1.24, footprint 14.9
-    -> 9.7-12.0, handprint 25.3 -> 20.8).  The loop over points lives here, not in the kernels,
-    because a function inlined into a loop's body holds references to its array arguments for each
-    pass (two atomic reference counts each, some 20 a point, shared by the threads); inlined once
-    per call, it holds them once.
+    ``batch.work[k]`` receives the substeps integrated for point k: frames
+    whose bounding sphere the point is outside of are skipped and not
+    counted.  The tool's kind (0 the sphere, 1 the grid) is read per
+    evaluation (a branch the processor predicts), not made a constant of
+    two inlined copies of the loop: numba's IR inliner took 22 of the 30 s
+    of a cold compile of :func:`_advect_span` with two copies and 10 of
+    14 s with one, and the copies bought no speed (engine ms a frame, this
+    machine, best of 3 after warm-up: press 1.22 -> 1.24, footprint 14.9
+    -> 9.7-12.0, handprint 25.3 -> 20.8).  The loop over points lives
+    here, not in the kernels, because a function inlined into a loop's body
+    holds references to its array arguments for each pass (two atomic
+    reference counts each, some 20 a point, shared by the threads); inlined
+    once per call, it holds them once.
     """
-    _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, tool.kind)
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _rk4_points(batch, lo, hi, f0, f1, frames, tool, field, kind):
-    """RK4 through frames f0..f1-1 for ``batch.points[batch.index[lo:hi]]`` (inlined into :func:`_advect_points`).
-
-    ``kind`` is the tool's kind (0 the sphere, 1 the grid).  ``batch.work[k]`` receives
-    the substeps integrated for point k: frames whose bounding sphere the
-    point is outside of are skipped and not counted.
-    """
+    kind = tool.kind
     points, index, changed, work = batch
     pose_off, substeps, fv, fw, fbound, centres, rots = frames
     coeffs = tool.coeffs
