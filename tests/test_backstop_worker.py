@@ -186,3 +186,53 @@ def test_a_forgotten_job_does_not_hold_the_next_one_back():
     taken = second.take(wait=True)
     assert not second.inline and s2.apply_backstop(*taken) > 0
     assert len(find_crossings(s2.vertices, s2.faces)) == 0
+
+
+def _push_through_after_the_stroke(s):
+    """The print's lowest vertex pushed down through the slab's bottom after the stroke ended (an edit outside it)."""
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    i = int(top[np.argmin(s.vertices[top, 2])])
+    v = s.vertices.copy()
+    v[i, 2] = s.rest[:, 2].min() - 0.08
+    s.replace_mesh(v, s.faces.copy(), v)
+    assert len(find_crossings(s.vertices, s.faces)) > 0
+
+
+@pytest.mark.parametrize("defer", [False, True])
+def test_an_edit_of_the_whole_mesh_gets_the_backstop_and_a_deferred_job_finds_its_pairs(defer):
+    """``note_edit`` (an effect let go): every crossing of the mesh is resolved, at once or by a job that
+    finds the pairs itself, with the volume kept."""
+    s = _pressed_session()
+    s.defer_backstop = defer
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)
+    assert s.backstop_job() is None                    # the stroke itself left none
+    _push_through_after_the_stroke(s)
+    volume = s.volume
+    resolved = s.note_edit()
+    if defer:
+        assert resolved == 0 and s.backstop_due
+        with pytest.raises(RuntimeError, match="deferred backstop"):
+            s.step(Pose([0.0, 0.0, 0.9]), engaged=True)
+        job = s.backstop_job()
+        assert job.find_pairs and job.pairs.shape == (0, 2)
+        runner = BackstopRunner(inline=True)
+        runner.submit(job, s)
+        assert runner.pairs == 0 and runner.busy
+        resolved = s.apply_backstop(*runner.take())
+    assert resolved > 0 and not s.backstop_due
+    assert len(find_crossings(s.vertices, s.faces)) == 0
+    assert abs(s.volume - volume) <= 1e-9 * abs(volume)
+
+
+def test_an_edit_without_crossings_lands_unchanged():
+    s = _pressed_session()
+    s.defer_backstop = True
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)
+    s.backstop_job()
+    v, f = s.vertices.copy(), s.faces.copy()
+    s.note_edit()
+    runner = BackstopRunner(inline=True)
+    runner.submit(s.backstop_job(), s)
+    assert s.apply_backstop(*runner.take()) == 0
+    np.testing.assert_array_equal(s.vertices, v)
+    np.testing.assert_array_equal(s.faces, f)

@@ -104,3 +104,36 @@ def test_effect_axis_of_the_applied_effect():
     assert half == pytest.approx(0.6 * np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
     c.effect_release()
     assert c.effect_axis_name is None
+
+
+def test_bend_crossings_are_resolved_when_the_effect_key_is_let_go():
+    """A bend of a pressed slab left crossing pairs that nothing resolved (soak seed 11: 15, 43 and 80).
+    Letting the key go hands the whole mesh to the backstop, whose job finds them; the status bar
+    says it checks meanwhile.  Here the crossing is put in by hand before a short bend."""
+    import time
+
+    from curlsculpt.core.geometry.crossings import find_crossings
+    c = SculptController()
+    s = c.session
+    top = np.flatnonzero(s.vertices[:, 2] == s.vertices[:, 2].max())
+    i = int(top[len(top) // 2])
+    v = s.vertices.copy()
+    v[i, 2] = s.vertices[:, 2].min() - 0.08               # through the slab's bottom
+    s.replace_mesh(v, s.faces.copy(), v)
+    volume = c.volume
+    c.set_effect("bend")
+    c.effect_key(+1)
+    for _ in range(3):
+        c.tick()
+    assert len(find_crossings(c.session_now.vertices, c.session_now.faces)) > 0
+    c.effect_release()
+    assert c.backstop_busy and c.backstop_status == "checking for crossings..."
+    while c.backstop_busy:
+        c.tick()
+        time.sleep(0.01)
+    s = c.session
+    assert c.stroke_resolved > 0 and c.backstop_status is None
+    assert len(find_crossings(s.vertices, s.faces)) == 0
+    assert abs(c.volume - volume) <= 1e-3 * volume          # the bend's own drift, not the backstop's
+    assert c.undo()                                        # the bend and its backstop are one step
+    np.testing.assert_array_equal(c.session.vertices, v)

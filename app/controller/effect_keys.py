@@ -17,6 +17,7 @@ from .tick_result import TickResult
 if TYPE_CHECKING:
     from .history import Snapshot, UndoHistory
     from .input_goals import InputGoals
+    from .stroke_backstop import StrokeBackstop
 
 
 class EffectsHost(Stage, Protocol):
@@ -24,6 +25,7 @@ class EffectsHost(Stage, Protocol):
 
     goals: InputGoals
     history: UndoHistory
+    backstop: StrokeBackstop
 
 
 class EffectKeys:
@@ -85,6 +87,21 @@ class EffectKeys:
         self.stroke = EffectStroke(s.vertices, s.faces, effect, split_length=split,
                                    max_triangles=remesher.max_triangles if remesher is not None else 2_000_000)
         self.direction = direction
+
+    def finish(self) -> None:
+        """The effect key let go: stop applying the effect, and hand the shape's crossings to the backstop.
+
+        An effect's flow is exact, but its linear triangles can cross where
+        it folds the surface tight (a bend of a pressed slab left 15 to 80
+        pairs).  The backstop finds them over the whole mesh and resolves
+        them in the worker, as it does at a tool stroke's end
+        (``SculptSession.note_edit``); the status bar says so meanwhile.
+        """
+        advanced = self.stroke is not None and self.stroke.t != 0.0
+        self.release()
+        if advanced:
+            self._c.session.note_edit()
+            self._c.backstop.start()
 
     def release(self) -> None:
         """Stop applying the effect (the shape stays)."""

@@ -101,9 +101,9 @@ class InputGoals:
         self.held.discard(direction)
 
     def release_all(self) -> None:
-        """Forget every held key (motion and effect)."""
+        """Forget every held key (motion and effect; an effect let go so gets its backstop, ``EffectKeys.finish``)."""
         self.release_keys()
-        self._c.effects.release()
+        self._c.effects.finish()
 
     def timed_motion(self) -> None:
         """Move the goal by what the timed keys held since their motion was last counted."""

@@ -194,7 +194,7 @@ class SculptController:
         if self.playback.scene_tools:        # a several-tool scene playing sets each frame's flags itself
             return self.engaged
         if on:
-            self.effects.release()
+            self.effects.finish()              # an effect held ends, with its backstop (waited for below)
         if on and not self.engaged:
             session = self.session
             inside = session.vertices_inside_tool(self.pose)
@@ -390,7 +390,7 @@ class SculptController:
     set_effect = _Forward("effects", "set")
     make_effect = _Forward("effects", "make")
     effect_key = _Forward("effects", "key")
-    effect_release = _Forward("effects", "release")
+    effect_release = _Forward("effects", "finish")
     applying_effect = _Forward("effects", "applying")
     effect_stroke = _Forward("effects", "stroke")
     current_effect = _Forward("effects", "current")

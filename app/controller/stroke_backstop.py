@@ -41,10 +41,13 @@ class StrokeBackstop:
 
     @property
     def status(self) -> str | None:
-        """What the status bar says while the backstop runs ("resolving 416 crossings..."); None otherwise."""
-        n = self.runner.pairs
-        if not n:
+        """What the status bar says while the backstop runs ("resolving 416 crossings...", or "checking for
+        crossings..." after an effect, whose job finds its pairs); None otherwise."""
+        if not self.busy:
             return None
+        n = self.runner.pairs
+        if not n:                               # a job that finds its pairs (after an effect)
+            return "checking for crossings..."
         return f"resolving {n:,} crossing{'s' if n != 1 else ''}..."
 
     def start(self) -> None:

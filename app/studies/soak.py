@@ -173,6 +173,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                     c.tick()
                     slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
                 c.effect_release()
+                slowest = max(slowest, _tick_until_landed(c))
             elif kind == "undo":
                 c.undo()
             elif kind == "redo":

@@ -216,6 +216,11 @@ class BackstopJob:
         Origin of the volume's tetrahedra.
     token : int
         Which of the session's jobs this is (a result is taken back only for the job still open).
+    find_pairs : bool
+        Whether the job finds the crossing pairs itself, over the whole mesh
+        (``pairs`` is then empty): an edit that moved every vertex (an effect)
+        leaves no region to check, and the check of a large mesh takes
+        seconds, too long for the window's tick (124,722 triangles: 2.0 s).
     """
 
     vertices: np.ndarray
@@ -224,11 +229,17 @@ class BackstopJob:
     volume: float
     origin: np.ndarray
     token: int
+    find_pairs: bool = False
 
 
 def run_backstop_job(job: BackstopJob) -> BackstopResult:
-    """:func:`resolve_crossings` of ``job``'s mesh and pairs, keeping its volume (a module-level function: it pickles)."""
-    return resolve_crossings(job.vertices, job.faces, job.pairs, volume=job.volume, origin=job.origin)
+    """:func:`resolve_crossings` of ``job``'s mesh and pairs, keeping its volume (a module-level function: it pickles).
+
+    With ``job.find_pairs`` the pairs are those :func:`find_crossings` finds over the whole mesh first
+    (none: the mesh comes back unchanged).
+    """
+    pairs = find_crossings(job.vertices, job.faces) if job.find_pairs else job.pairs
+    return resolve_crossings(job.vertices, job.faces, pairs, volume=job.volume, origin=job.origin)
 
 
 def _check_inputs(vertices, faces, pairs):

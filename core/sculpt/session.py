@@ -267,6 +267,8 @@ class SculptSession:
         # The deferred backstop (defer_backstop): the region of the strokes whose end it waits for,
         # the token of the job out (None: none) and the last token given.
         self._backstop_due: np.ndarray | None = None
+        # An edit outside the strokes (note_edit) whose crossings, anywhere, the deferred backstop finds.
+        self._edit_due = False
         self._open_job: int | None = None
         self._jobs_made = 0
         self.mesh = EditableMesh(vertices, faces)
@@ -570,7 +572,7 @@ class SculptSession:
                     raise ToolInsideTargetError(
                         f"{which} is inside the target ({len(inside)} vertices deeper than "
                         f"{constants.INSIDE_TOLERANCE:g} R): lift it clear before engaging")
-        if any(e for _, _, e in moves) and (self._open_job is not None or self._backstop_due is not None):
+        if any(e for _, _, e in moves) and self.backstop_due:
             raise RuntimeError("a stroke's deferred backstop is still due: apply_backstop (or drop_backstop) "
                                "before the next engaged frame")
         if any(e for _, _, e in moves) and not any(self._engaged_before) and self.remesher is not None:
@@ -745,7 +747,26 @@ class SculptSession:
     @property
     def backstop_due(self) -> bool:
         """Whether a deferred backstop waits: a stroke's region to check, or a job out (:attr:`defer_backstop`)."""
-        return self._backstop_due is not None or self._open_job is not None
+        return self._backstop_due is not None or self._edit_due or self._open_job is not None
+
+    def note_edit(self) -> int:
+        """Note an edit outside the session's strokes that moved the whole mesh (an effect, put in place
+        with :meth:`replace_mesh`): its crossings, anywhere, get the backstop; returns the pairs resolved.
+
+        At once, over the whole mesh; with :attr:`defer_backstop`, in the
+        next :meth:`backstop_job`, which then finds the pairs itself
+        (``BackstopJob.find_pairs``: the check of a large mesh takes
+        seconds) and returns 0 here.  An effect's flow is exact and smooth,
+        but its linear triangles can still cross where it folds the surface
+        tight (a bend of a pressed slab: 15 to 80 pairs, soak seed 11).
+        Nothing when :attr:`backstop` is off.
+        """
+        if not self.backstop:
+            return 0
+        if self.defer_backstop:
+            self._edit_due = True
+            return 0
+        return self.resolve(find_crossings(self.vertices, self.faces))
 
     def backstop_job(self) -> BackstopJob | None:
         """Check the region of the strokes ended since (:attr:`defer_backstop`) and hand out their backstop.
@@ -758,16 +779,20 @@ class SculptSession:
         already out is dropped.
         """
         region, self._backstop_due = self._backstop_due, None
+        whole, self._edit_due = self._edit_due, False
         self._open_job = None
-        if region is None:
+        if whole:                          # an edit of the whole mesh (note_edit): the job finds the pairs
+            pairs = np.empty((0, 2), np.int64)
+        elif region is None:
             return None
-        pairs = self.crossings_in_ball(region)
-        if len(pairs) == 0:
-            return None
+        else:
+            pairs = np.asarray(self.crossings_in_ball(region), dtype=np.int64)
+            if len(pairs) == 0:
+                return None
         self._jobs_made += 1
         self._open_job = self._jobs_made
-        return BackstopJob(self.vertices.copy(), self.faces.copy(), np.asarray(pairs, dtype=np.int64),
-                           float(self.mesh.volume), np.array(self.mesh.origin, dtype=np.float64), self._jobs_made)
+        return BackstopJob(self.vertices.copy(), self.faces.copy(), pairs, float(self.mesh.volume),
+                           np.array(self.mesh.origin, dtype=np.float64), self._jobs_made, find_pairs=whole)
 
     def apply_backstop(self, job: BackstopJob, result: BackstopResult, new_rest: np.ndarray | None = None) -> int:
         """Take the result of :meth:`backstop_job`'s ``job`` (``run_backstop_job(job)``); returns the pairs resolved.
@@ -791,6 +816,7 @@ class SculptSession:
     def drop_backstop(self) -> None:
         """Forget the deferred backstop: the region due and the job out (its result will be refused)."""
         self._backstop_due = None
+        self._edit_due = False
         self._open_job = None
 
     def stroke_region(self) -> np.ndarray | None:
