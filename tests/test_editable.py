@@ -246,7 +246,8 @@ def test_split_kernel_by_faces_reads_the_seeds_like_the_walk():
         s.mesh.reserve(10 ** 4, 2 * 10 ** 4)
         band = _remesh_kernels.SplitBand(s.R, (1.2 * h) * (1.2 * h), (1.2 * h) * (1.2 * h))
         got = _remesh_kernels.split_around(s.mesh._buffers(), len(s.vertices), len(s.faces), seeds,
-                                           s.tool_at_pose(), band, 10 ** 6, 1.1 * h, by_faces)
+                                           s.tool_at_pose(), band, 10 ** 6, 1.1 * h, by_faces,
+                                           _remesh_kernels.NO_STRETCH)
         assert not s.mesh._vmark.any()
         nv, nf = got[0], got[1]
         out.append((got, s.mesh._V[:nv].copy(), s.mesh._F[:nf].copy()))

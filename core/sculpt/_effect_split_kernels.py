@@ -12,9 +12,14 @@ from curlsculpt.core.sculpt._remesh_kernels import split_listed, too_long_stretc
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_stretched(mesh, nv, nf, stretch, max_splits):
+def split_stretched(mesh, nv, nf, stretch, tool, band, max_splits):
     """Split, by longest-edge bisection, every edge with a moving end that is too long for ``stretch``.
 
+    ``tool`` and ``band`` are stand-ins, never read (a
+    :class:`~curlsculpt.core.tool.tool_arrays.ToolAtPose` and
+    ``_remesh_kernels.NO_BAND``, passed in rather than read as globals, which numba would freeze
+    as constants of other types): :func:`split_listed` then gets the types the session's split
+    passes it, and compiles once for both.
     ``stretch`` is a :class:`curlsculpt.core.sculpt._remesh_kernels.SplitStretch`
     (the rule :func:`too_long_stretched`, the effect and ``moving``, of the
     vertex capacity).  Every edge of the mesh with an end where ``moving``
@@ -46,7 +51,8 @@ def split_stretched(mesh, nv, nf, stretch, max_splits):
                 work[top] = a
                 work[top + 1] = b
                 top += 2
-    nv, nf, splits, _, full = split_listed(mesh, nv, nf, work, top, None, None, stretch, max_splits)
+    # np.bool_: a literal True would have numba prune the branches and compile split_listed once more.
+    nv, nf, splits, _, full = split_listed(mesh, nv, nf, work, top, tool, band, stretch, np.bool_(True), max_splits)
     return nv, nf, splits, full
 
 

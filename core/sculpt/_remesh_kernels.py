@@ -246,6 +246,14 @@ class SplitStretch(NamedTuple):
     kt: float
 
 
+#: Stand-ins for the bundle :func:`split_listed` does not use (see there),
+#: passed in as arguments (a global would be frozen as a constant of
+#: another type): :func:`split_around` takes :data:`NO_STRETCH`, the effect
+#: stroke's split :data:`NO_BAND`.  Never read.
+NO_BAND = SplitBand(0.0, 0.0, 0.0)
+NO_STRETCH = SplitStretch(0.0, 0.0, np.zeros(1, np.uint8), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0, 0.0, 0.0, 0.0, 0.0)
+
+
 class CollapseRule(NamedTuple):
     """What :func:`collapse_around` may collapse.
 
@@ -286,14 +294,18 @@ def too_long_stretched(V, Rr, a, b, split2, ratio2):
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
+def split_listed(mesh, nv, nf, work, top, tool, band, stretch, by_stretch, max_splits):
     """Split the edges listed on the stack ``work`` (``top`` entries, vertex pairs) by longest-edge bisection.
 
-    The one split loop of :func:`split_around` (``stretch`` None: the rule
-    ``band``, a :class:`SplitBand` with ``tool``, a :class:`ToolAtPose`, and
-    new vertices at their edges' midpoints) and of the effect stroke's
-    split (``stretch`` a :class:`SplitStretch`: its rule and placement;
-    ``tool`` and ``band`` None).  A listed edge that is still an edge is
+    The one split loop of :func:`split_around` (``by_stretch`` False: the
+    rule ``band``, a :class:`SplitBand` with ``tool``, a :class:`ToolAtPose`,
+    and new vertices at their edges' midpoints) and of the effect stroke's
+    split (``by_stretch`` True: the rule and placement of ``stretch``, a
+    :class:`SplitStretch`).  Both callers pass all three bundles, the ones
+    unused being stand-ins of the same types (:data:`NO_BAND`,
+    :data:`NO_STRETCH`, the effect stroke's stand-in tool), so that numba
+    compiles this loop once for both (it compiled it twice, once per
+    None-pruned variant: 19 s of a fresh clone's test run).  A listed edge that is still an edge is
     still too long (no vertex moves here, and two vertices a split parted
     are never joined again); it is split once it is the longest edge of
     both its faces (Rivara's longest-edge propagation path), so no
@@ -309,9 +321,9 @@ def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
     """
     V, Rr, F, head, nxt, prv = mesh.vertices, mesh.rest, mesh.faces, mesh.head, mesh.nxt, mesh.prv
     fvol, origin, vmark = mesh.fvol, mesh.origin, mesh.vmark
-    # One of band, stretch is None: numba compiles only the branches under
-    # ``if x is not None`` of the other (branches on a None argument are pruned).
-    if band is not None:
+    inv_sp = 0.0
+    R = fine2 = outside2 = 0.0
+    if not by_stretch:
         inv_sp = 1.0 / tool.spacing
         R, fine2, outside2 = band.R, band.fine2, band.outside2
     cap_v = V.shape[0]
@@ -346,11 +358,11 @@ def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
             w = path[ptop - 1]
             m = nv
             nv += 1
-            if band is not None:
+            if not by_stretch:
                 for q in range(3):
                     V[m, q] = 0.5 * (V[u, q] + V[w, q])
                     Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
-            if stretch is not None:
+            if by_stretch:
                 for q in range(3):
                     Rr[m, q] = 0.5 * (Rr[u, q] + Rr[w, q])
                 s = stretch
@@ -366,7 +378,7 @@ def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
                 delta += fvol[g]
             splits += 1
             ptop -= 2
-            if band is not None:
+            if not by_stretch:
                 if not ((vmark[u] | vmark[w]) & NEAR):
                     continue              # a propagation step away from the seeds
                 vmark[m] |= NEAR
@@ -374,11 +386,11 @@ def split_listed(mesh, nv, nf, work, top, tool, band, stretch, max_splits):
             for e in range(4):
                 o = u if e == 0 else (w if e == 1 else (c1 if e == 2 else c2))
                 long = False
-                if band is not None:
+                if not by_stretch:
                     l2 = _len2(V, m, o)
                     long = l2 > fine2 and (l2 > outside2 or _midpoint_in_band(
                         V, m, o, tool, inv_sp, R))
-                if stretch is not None:
+                if by_stretch:
                     long = too_long_stretched(V, Rr, m, o, stretch.split2, stretch.ratio2)
                 if long:
                     work[top] = m
@@ -394,7 +406,7 @@ _LONG_AT = 32    # ``split_around``'s pass over the faces: a seed with an edge o
 
 
 @nb.njit(**NUMBA_FLAGS)
-def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
+def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces, no_stretch):
     """Split every too-long edge around ``seeds`` by longest-edge bisection, in place.
 
     The edges of the faces around ``seeds`` (k,) and every edge a split
@@ -427,6 +439,8 @@ def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
     first round (``pairs``): those of them that survive the splits keep
     their length, so a collapse after the splits need not walk the seeds
     again.
+
+    ``no_stretch`` is :data:`NO_STRETCH`, the stand-in :func:`split_listed` is passed (never read).
 
     Stops after ``max_splits`` splits or when a buffer is full.  Returns
     (nv, nf, splits, any long edge around the seeds, shortest edge length
@@ -530,7 +544,9 @@ def split_around(mesh, nv, nf, seeds, tool, band, max_splits, short, by_faces):
                     work[top + 1] = b
                     top += 2
     any_long = top > 0
-    nv, nf, splits, delta, full = split_listed(mesh, nv, nf, work, top, tool, band, None, max_splits)
+    # np.bool_: a literal False would have numba prune the branches and compile split_listed once more.
+    nv, nf, splits, delta, full = split_listed(mesh, nv, nf, work, top, tool, band, no_stretch, np.bool_(False),
+                                               max_splits)
     for k in range(seeds.shape[0]):
         vmark[seeds[k]] &= ~NEAR
     if not full:                          # (full: the caller goes on from the flagged ones)

@@ -163,7 +163,8 @@ class EditableMesh:
             self.reserve(room, 2 * room)
             nv, nf, k, any_long, shortest, delta, full, pairs = _remesh_kernels.split_around(
                 self._buffers(), len(self.vertices), len(self.faces), seeds, tool, band, int(max_splits) - total,
-                float(short) if first is None else 0.0, 6 * len(seeds) > len(self.faces))
+                float(short) if first is None else 0.0, 6 * len(seeds) > len(self.faces),
+                _remesh_kernels.NO_STRETCH)
             self._set_counts(nv, nf)
             self.volume += delta
             total += k

@@ -15,13 +15,14 @@ from curlsculpt.core.flow import effect_flow_kernels
 from curlsculpt.core.flow.effects import Effect
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
 from curlsculpt.core.sculpt import _effect_split_kernels
-from curlsculpt.core.sculpt._remesh_kernels import SplitStretch
+from curlsculpt.core.sculpt._remesh_kernels import NO_BAND, SplitStretch
 from curlsculpt.core.sculpt.editable import EditableMesh
 from curlsculpt.core.tool.sdf import SphereSDF, tool_at_pose
 
-#: The coarsening's stand-in tool: ``collapse_around`` evaluates a tool's
-#: band only between its ``fine`` and ``outside`` lengths, and an effect
-#: stroke passes them equal, so this tool's distance is never evaluated.
+#: The stand-in tool of the coarsening and the split: ``collapse_around``
+#: evaluates a tool's band only between its ``fine`` and ``outside``
+#: lengths, and an effect stroke passes them equal, and the split's loop
+#: reads it only for the session's rule; so its distance is never evaluated.
 _NO_TOOL = tool_at_pose(SphereSDF(1.0), np.zeros(3), np.eye(3))
 
 
@@ -159,7 +160,7 @@ class EffectStroke:
                 self._moving = grown
             nv, nf, k, full = _effect_split_kernels.split_stretched(
                 mesh._buffers(), len(mesh.vertices), len(mesh.faces),
-                SplitStretch(split * split, ratio2, self._moving, *args), budget - total)
+                SplitStretch(split * split, ratio2, self._moving, *args), _NO_TOOL, NO_BAND, budget - total)
             mesh._set_counts(nv, nf)
             total += k
             if not full:
