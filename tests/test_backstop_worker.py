@@ -21,12 +21,17 @@ def _pressed_session(frames=4, depth=0.1, R=0.1):
     return s
 
 
+def _print_bottom(s):
+    """The print's lowest vertex: of the slab's top as it rests, the one pressed deepest."""
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    return int(top[np.argmin(s.vertices[top, 2])])
+
+
 def _crossing_session(defer=True):
     """The press, its print's lowest vertex pushed down through the slab's bottom, the stroke ended lifted."""
     s = _pressed_session()
     s.defer_backstop = defer
-    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
-    i = int(top[np.argmin(s.vertices[top, 2])])
+    i = _print_bottom(s)
     s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
     s.mesh.refresh_volume(np.array([i]))
     s.step(Pose([0.0, 0.0, 1.0]), engaged=False)       # the stroke's end: deferred, only noted
@@ -147,8 +152,7 @@ def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, m
     while c.playing:
         window.tick()
     s = c.session
-    top_ids = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
-    i = int(top_ids[np.argmin(s.vertices[top_ids, 2])])
+    i = _print_bottom(s)
     s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
     s.mesh.refresh_volume(np.array([i]))
     up = stroke[-1][0].moved((0, 0, 0.2))
@@ -190,10 +194,8 @@ def test_a_forgotten_job_does_not_hold_the_next_one_back():
 
 def _push_through_after_the_stroke(s):
     """The print's lowest vertex pushed down through the slab's bottom after the stroke ended (an edit outside it)."""
-    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
-    i = int(top[np.argmin(s.vertices[top, 2])])
     v = s.vertices.copy()
-    v[i, 2] = s.rest[:, 2].min() - 0.08
+    v[_print_bottom(s), 2] = s.rest[:, 2].min() - 0.08
     s.replace_mesh(v, s.faces.copy(), v)
     assert len(find_crossings(s.vertices, s.faces)) > 0
 

@@ -746,7 +746,8 @@ class SculptSession:
 
     @property
     def backstop_due(self) -> bool:
-        """Whether a deferred backstop waits: a stroke's region to check, or a job out (:attr:`defer_backstop`)."""
+        """Whether a deferred backstop waits: a stroke's region or a noted edit (:meth:`note_edit`) to check,
+        or a job out (:attr:`defer_backstop`)."""
         return self._backstop_due is not None or self._edit_due or self._open_job is not None
 
     def note_edit(self) -> int:
