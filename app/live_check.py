@@ -64,13 +64,24 @@ class LiveCrossingCheck:
     ``generation`` is a value the caller changes when earlier results no
     longer apply (a new stroke, an undo): a result comes back with the
     generation it was started in.
+
+    ``gate``: the event a check waits on before each step (:meth:`hold`
+    clears it), shared with another check so that one hold holds both (the
+    stroke-end check of the backstop shares the live check's); None: its own.
     """
 
-    def __init__(self):
+    def __init__(self, gate: threading.Event | None = None):
         self._thread: threading.Thread | None = None
         self._result = None
-        self._go = threading.Event()
-        self._go.set()
+        if gate is None:
+            gate = threading.Event()
+            gate.set()
+        self._go = gate
+
+    @property
+    def gate(self) -> threading.Event:
+        """The event the check waits on before each step (set: it runs)."""
+        return self._go
 
     def hold(self) -> None:
         """Make a running check wait before its next step (within about a millisecond) until :meth:`release`."""
@@ -89,18 +100,32 @@ class LiveCrossingCheck:
         return self._thread is not None and self._thread.is_alive()
 
     def submit(self, generation, vertices: np.ndarray, faces: np.ndarray, region) -> bool:
-        """Start checking copies of the mesh in ``region``; False (nothing started) while busy."""
+        """Start counting the crossing pairs of copies of the mesh in ``region``; False (nothing started) while busy."""
         if self.busy:
             return False
         v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
         region = np.array(region, dtype=np.float64)
+        return self._start(generation, lambda: crossings_in_region(v, f, region, pause=self._go.wait))
+
+    def submit_pairs(self, generation, vertices: np.ndarray, faces: np.ndarray, query: np.ndarray) -> bool:
+        """Start finding the crossing pairs (p, 2) int64 of copies of the mesh with a face in ``query`` (k,) int64
+        (``find_crossings(vertices, faces, query)``); False (nothing started) while busy."""
+        if self.busy:
+            return False
+        v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
+        q = np.array(query, dtype=np.int64)
+        return self._start(generation, lambda: find_crossings(v, f, q, pause=self._go.wait))
+
+    def _start(self, generation, work) -> bool:
+        if self.busy:
+            return False
 
         def run():
             try:
                 # Submitted from a tick, the check starts held: even its set-up (a few ms of
                 # numpy) waits for the draw, never running beside the engine.
                 self._go.wait()
-                self._result = (generation, crossings_in_region(v, f, region, pause=self._go.wait))
+                self._result = (generation, work())
             except Exception:  # noqa: BLE001 - a failed check reports None, the window says so
                 self._result = (generation, None)
 

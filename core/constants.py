@@ -171,6 +171,10 @@ CROSSING_SHARED_EDGE_EPS = 1e-8
 CROSSING_SHARED_VERTEX_EPS = 1e-14
 CROSSING_CELL_FACTOR = 2.0
 CROSSING_PARALLEL_MIN_QUERY = 8192
+#: A deferred stroke-end backstop whose region holds this many faces or more
+#: is checked on a thread beside the lifted frames (the window's
+#: ``StrokeBackstop``), a smaller one in the tick (some 10-50 ms).
+BACKSTOP_THREAD_CHECK_MIN_FACES = 4096
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.

@@ -267,12 +267,14 @@ def test_undo_after_a_resolved_stroke_restores_the_snapshot():
 
 # ----------------------------------------------------------------------------- the app
 def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
-    """The first lifted frame after a stroke hands its crossings to the backstop's worker; the tick
-    its result lands in reports a changed mesh (the window redraws and checks it), the tool held
-    still until then, and the controller counts them for the status bar."""
+    """The first lifted frame after a stroke starts the check of its region on a thread, and the lifted
+    frames go on beside it; the pairs it finds go to the backstop's worker, the tool held still until
+    its result lands; the tick it lands in reports a changed mesh (the window redraws and checks it),
+    and the controller counts them for the status bar."""
     import time
 
     from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.constants import BACKSTOP_THREAD_CHECK_MIN_FACES
     from curlsculpt.core.scenes import press_stroke
     c = SculptController()
     top = float(c.session.vertices[:, 2].max())
@@ -283,9 +285,20 @@ def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
     s = c.session
     _push_through(s)
     up = stroke[-1][0].moved((0, 0, 0.2))
-    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False), (up.moved((0, 0, 0.2)), False)])
-    first = c.tick()                                   # the lifted frame: the stroke ends, the job goes out
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False), (up.moved((0, 0, 0.2)), False),
+                   (up.moved((0, 0, 0.3)), False)])
+    c.live_check.hold()                                # the check waits (as while the window computes a frame)
+    first = c.tick()                                   # the lifted frame: the stroke ends, its check starts
     assert first.stats is not None and not first.stats.engaged and c.backstop_busy
+    assert c.backstop.checking and len(c.backstop._checking[1].query) >= BACKSTOP_THREAD_CHECK_MIN_FACES
+    assert c.backstop_status == "checking for crossings..." and not c.backstop_runner.busy
+    second = c.tick()                                  # a lifted frame goes on beside the check
+    assert second.stats is not None and not second.mesh_changed and c.pose is not first
+    c.live_check.release()
+    while c.backstop.checking:
+        c.tick()
+        time.sleep(0.01)
+    assert c.backstop_runner.busy                      # it found the pairs: the job is out
     assert c.backstop_status == f"resolving {c.backstop_runner.pairs:,} crossings..."
     held = c.pose
     results = []
@@ -302,6 +315,37 @@ def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
         c.tick()
     assert c.pose is not held
     assert c.undo() and c.stroke_resolved == 0
+
+
+def test_an_engaged_frame_waits_for_the_stroke_end_check_on_the_thread():
+    """While a stroke's region is checked on the thread, the tick of an engaged frame holds the tool (the
+    frame would change what the check reads); the frame plays once the check is in, and the check's
+    pairs (none here) are the region's."""
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.scenes import press_stroke
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.06, 6, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        c.tick()
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0.0, 0, -0.15)), True)])
+    c.live_check.hold()
+    assert c.tick().stats is not None and c.backstop.checking
+    for _ in range(200):                               # the lifted travel plays, then the engaged pose waits
+        pose = c.pose
+        held = c.tick()
+        assert c.backstop.checking and (held.stats is None or not held.stats.engaged)
+        if held.stats is None:
+            break
+    assert held.stats is None and c.pose is pose and c.tick().stats is None
+    c.live_check.release()
+    c.backstop.check.wait()
+    played = c.tick()                                  # the check is in (no pair: no job), the frame plays
+    assert not c.backstop.checking and not c.backstop_runner.busy
+    assert played.stats is not None and played.stats.engaged and c.pose is not pose
+    assert not c.session_now.backstop_due or c.session_now._open_job is None
 
 
 def test_an_action_on_the_target_waits_for_the_backstop_out():

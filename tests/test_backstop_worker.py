@@ -55,6 +55,27 @@ def test_a_deferred_stroke_end_is_due_and_refuses_engaged_frames_until_applied()
         s.apply_backstop(*taken)                       # taken once only
 
 
+def test_a_region_check_found_elsewhere_gives_the_job_the_session_would_make():
+    """``region_check``'s faces, checked on a copy (as the window's thread does), give ``backstop_job`` the
+    pairs its own check finds; for a region no longer due (dropped, then a stroke ended again) they are
+    not taken, and the session checks itself."""
+    s = _crossing_session()
+    check = s.region_check()
+    assert check is not None and len(check.query) > 0
+    found = find_crossings(s.vertices.copy(), s.faces.copy(), check.query)
+    assert np.array_equal(found, s.crossings_in_ball(s._backstop_due)) and len(found) > 0
+    job = s.backstop_job(check, found)
+    assert np.array_equal(job.pairs, found) and s.region_check() is None     # a job is out: nothing to check
+    s.drop_backstop()
+    s2 = _crossing_session()
+    stale = s2.region_check()
+    s2.drop_backstop()
+    s2._backstop_due = s2.stroke_region()               # the region due again, as after a later stroke's end
+    s2._due_version += 1
+    job2 = s2.backstop_job(stale, np.empty((0, 2), np.int64))    # stale: its (empty) pairs are not taken
+    assert job2 is not None and np.array_equal(job2.pairs, found)
+
+
 def _canonical(faces):
     """Each face's corners rolled to start at its smallest id (the same oriented triangle): a worker that has run
     jobs before can start a remade face at another corner."""

@@ -101,7 +101,7 @@ class UndoHistory:
         Counts the crossings the backstop resolved in it (a stroke's end, lifted).
         """
         c = self._c
-        mesh_changed = engaged and (stats.vertices_moved > 0 or c.session.faces is not faces_before)
+        mesh_changed = engaged and (stats.vertices_moved > 0 or c.session_now.faces is not faces_before)
         mesh_changed |= stats.crossings_resolved > 0         # the backstop at a stroke's end (lifted)
         c.crossings.stroke_resolved += stats.crossings_resolved
         if snapshot is not None and mesh_changed:

@@ -42,7 +42,7 @@ class LiveCrossings:
         if done is not None and done[0] == self._generation and done[1] is not None:
             self.stroke_crossings = max(self.stroke_crossings, done[1])
         if not self.check.busy:
-            session = self._c.session
+            session = self._c.session_now     # as it is: a tick does not wait for a stroke-end check
             region = session.take_unchecked_region()
             if region is not None:
                 self.check.submit(self._generation, session.vertices, session.faces, region)

@@ -136,7 +136,10 @@ class SculptController:
     @property
     def session(self) -> SculptSession:
         """The target's session.  While a stroke's backstop runs in the worker this waits for it
-        (what it gives is the shape every action must act on); :meth:`tick` does not wait."""
+        (what it gives is the shape every action must act on), as for a stroke's region being checked on the
+        thread; :meth:`tick` does not wait."""
+        if self.backstop.checking:
+            self.backstop.take_check(wait=True)
         if self.backstop.busy:
             self.backstop.land(wait=True)
         return self._session
@@ -220,13 +223,26 @@ class SculptController:
     # ------------------------------------------------------------------ timer
     def tick(self) -> TickResult:
         """One timer tick (:meth:`_tick`), unless a stroke's backstop runs in the worker: then the
-        tool holds still, and the tick that its result lands in says the mesh changed."""
+        tool holds still, and the tick that its result lands in says the mesh changed.  While a
+        stroke's region is checked on the thread (``StrokeBackstop.checking``) lifted frames go on;
+        a frame that would change the mesh waits, the tool held, as for the worker."""
         landed = self.backstop.land() > 0
-        if self.backstop.busy:
+        self.backstop.take_check()
+        if self.backstop.busy or (self.backstop.checking and not self._next_frame_lifted()):
             return TickResult(None, False, False, False)
         result = self._tick()
         self.backstop.start()
         return replace(result, mesh_changed=True) if landed else result
+
+    def _next_frame_lifted(self) -> bool:
+        """Whether the next tick's frame surely changes nothing of the mesh: the tool moved lifted (no effect,
+        scene, brush stroke or engaged frame due)."""
+        if self.effects.applying or self.playback.scene_tools or self.brush.stroke is not None:
+            return False
+        stroke = self.playback.stroke
+        if stroke is not None:        # a stroke's poses are stepped as given; travel to the next is lifted
+            return not (_same(self.pose, self.goal) and stroke[0][1])
+        return not self.engaged
 
     def _tick(self) -> TickResult:
         """One timer tick: move the tool one bounded step and step the engine
@@ -270,10 +286,12 @@ class SculptController:
             engaged = self.engaged if playback.stroke is None else False
         if _same(pose, self.pose):
             return TickResult(None, False, False, finished)
+        # A lifted frame changes nothing a stroke-end check on the thread reads: it need not wait for it.
+        session = self.session if engaged else self.session_now
         snapshot = self.history.take_pending(engaged)
-        faces_before = self.session.faces
+        faces_before = session.faces
         try:
-            stats = self.reflection.step(self.session, pose, engaged)
+            stats = self.reflection.step(session, pose, engaged)
         except ToolInsideTargetError:
             # Engaged while a new session began (R or falloff changed) with the
             # tool in the target: lift it, as set_engaged would have refused.
@@ -284,7 +302,7 @@ class SculptController:
         mesh_changed = self.history.after_frame(snapshot, stats, engaged, faces_before)
         self.pose = pose
         self.last_stats = stats
-        if self.session.stroke_stopped is not None and (self.engaged or self.playback.stroke is not None):
+        if session.stroke_stopped is not None and (self.engaged or self.playback.stroke is not None):
             # The engine ended the stroke (triangle cap, or folding faster
             # than refinement): lift the tool so it stays a clean stop.
             self.reports.stop_notice = self.session.stroke_stopped
@@ -422,7 +440,7 @@ class SculptController:
     finish_live_check = _Forward("crossings", "finish")
     # the stroke-end backstop (stroke_backstop.py)
     backstop_runner = _Forward("backstop", "runner", settable=True)
-    backstop_busy = _Forward("backstop", "busy")
+    backstop_busy = _Forward("backstop", "active")
     backstop_status = _Forward("backstop", "status")
     longest_backstop_s = _Forward("backstop", "longest_s", settable=True)
     # limit notices (limit_notices.py)

@@ -27,8 +27,10 @@ class Stage(Protocol):
     notice: str | None
     #: What the last engine frame did (None after a change that started no frame).
     last_stats: StepStats | None
-    #: The target's session (waits for a stroke-end backstop running in the worker).
+    #: The target's session (waits for a stroke-end backstop running in the worker or being checked).
     session: SculptSession
+    #: The session as it is, without waiting (for what a tick reads).
+    session_now: SculptSession
 
     def new_session(self, vertices, faces, pose: Pose, tool: ToolSpec | None = None) -> SculptSession:
         """A session on ``vertices, faces`` with the field in force."""

@@ -2,15 +2,28 @@
 
 The sessions defer it: while it runs the tool holds still, and the controller's ``session``
 waits for it.
+
+Its first part, the check of the stroke's region for crossing pairs, runs on a
+thread (:class:`~curlsculpt.app.live_check.LiveCrossingCheck`, held with the live
+check while a frame is computed) when the region holds
+``BACKSTOP_THREAD_CHECK_MIN_FACES`` faces or more.  In the tick it took up to 453 ms
+on a refined trail of 17,628 faces (soak seed 11, the slowest ticks there), and the
+lifted frames that follow a stroke change nothing it reads, so the tool goes on
+moving meanwhile; only an engaged frame (or an effect, or a scene's tick) waits for
+it, holding the tool as a job out does.  A smaller region is checked in the tick,
+as before.  Decision: the threshold keeps a small target's strokes exactly as they
+were, tick for tick (most tests tick a fixed number of times).
 """
 from __future__ import annotations
 
 import time
 from typing import TYPE_CHECKING, Protocol
 
-from curlsculpt.core.sculpt.session import SculptSession
+from curlsculpt.core.constants import BACKSTOP_THREAD_CHECK_MIN_FACES
+from curlsculpt.core.sculpt.session import RegionCheck, SculptSession
 
 from ..backstop_worker import BackstopRunner
+from ..live_check import LiveCrossingCheck
 from .stage import Stage
 
 if TYPE_CHECKING:
@@ -20,7 +33,6 @@ if TYPE_CHECKING:
 class BackstopHost(Stage, Protocol):
     """What :class:`StrokeBackstop` needs of the controller."""
 
-    session_now: SculptSession
     crossings: LiveCrossings
 
 
@@ -30,9 +42,12 @@ class StrokeBackstop:
     def __init__(self, host: BackstopHost):
         self._c = host
         self.runner = BackstopRunner()
+        #: The stroke-end check of a large region, on a thread; it waits whenever the live check is held.
+        self.check = LiveCrossingCheck(gate=host.crossings.check.gate)
         #: Seconds the longest stroke-end backstop took, from its stroke's end to its landing.
         self.longest_s = 0.0
         self._started = 0.0
+        self._checking: tuple[SculptSession, RegionCheck] | None = None
 
     @property
     def busy(self) -> bool:
@@ -40,24 +55,68 @@ class StrokeBackstop:
         return self.runner.busy
 
     @property
+    def active(self) -> bool:
+        """Whether a stroke's backstop goes on: its region checked on the thread, or its job in the worker."""
+        return self.busy or self.checking
+
+    @property
+    def checking(self) -> bool:
+        """Whether a stroke's region is being checked on the thread (lifted frames go on meanwhile)."""
+        return self._checking is not None
+
+    @property
     def status(self) -> str | None:
         """What the status bar says while the backstop runs ("resolving 416 crossings...", or "checking for
-        crossings..." after an effect, whose job finds its pairs); None otherwise."""
+        crossings..." while a region is checked on the thread and after an effect, whose job finds its
+        pairs); None otherwise."""
         if not self.busy:
-            return None
+            return "checking for crossings..." if self.checking else None
         n = self.runner.pairs
         if not n:                               # a job that finds its pairs (after an effect)
             return "checking for crossings..."
         return f"resolving {n:,} crossing{'s' if n != 1 else ''}..."
 
     def start(self) -> None:
-        """Hand a stroke's due backstop (its pairs found here) to the worker; nothing if none is due or no pair."""
+        """Start a stroke's due backstop: the check of a large region on the thread, else the check here and
+        its job (if it found pairs) in the worker; nothing if none is due, or one is out or being checked."""
         s = self._c.session_now
-        if not s.backstop_due or self.busy:
+        if not s.backstop_due or self.busy or self.checking:
             return
-        job = s.backstop_job()
-        if job is not None:
+        check = s.region_check()
+        if check is not None and len(check.query) >= BACKSTOP_THREAD_CHECK_MIN_FACES:
             self._started = time.perf_counter()
+            self._checking = (s, check)
+            self.check.submit_pairs(check.version, s.vertices, s.faces, check.query)
+            return
+        self._submit(s, s.backstop_job())
+
+    def take_check(self, wait: bool = False) -> None:
+        """Take the thread's finished check (with ``wait``, wait for it): its job to the worker if it found pairs.
+
+        A check of a session since replaced is dropped; a failed one is made again here.
+        """
+        if self._checking is None:
+            return
+        if wait:
+            self.check.wait()
+        done = self.check.poll()
+        if done is None:
+            return
+        session, check = self._checking
+        self._checking = None
+        if session is not self._c.session_now:
+            return
+        pairs = done[1]
+        if pairs is None:                         # the check failed on the thread: the session checks itself
+            job = session.backstop_job()
+        else:
+            job = session.backstop_job(check, pairs)
+        self._submit(session, job, started=self._started)
+
+    def _submit(self, s: SculptSession, job, started: float | None = None) -> None:
+        """Hand ``job`` (None: nothing) to the worker; ``started``: when its stroke ended (now if None)."""
+        if job is not None:
+            self._started = time.perf_counter() if started is None else started
             self.runner.submit(job, s)
 
     def land(self, wait: bool = False) -> int:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -45,6 +45,22 @@ def enclosing_sphere(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 class ToolInsideTargetError(ValueError):
     """An engaged frame would start with target vertices inside the tool."""
+
+
+class RegionCheck(NamedTuple):
+    """The check of a deferred stroke-end backstop's region, to run elsewhere (:meth:`SculptSession.region_check`).
+
+    Attributes
+    ----------
+    version : int
+        Which region due it was made for (:meth:`SculptSession.backstop_job` takes its pairs only for that one).
+    query : (k,) int64
+        The faces with a vertex in the region: the crossing pairs due are
+        ``find_crossings(vertices, faces, query)``.
+    """
+
+    version: int
+    query: np.ndarray
 
 
 def backstop_new_points(result: BackstopResult) -> np.ndarray:
@@ -271,6 +287,8 @@ class SculptSession:
         self._edit_due = False
         self._open_job: int | None = None
         self._jobs_made = 0
+        # Counts the changes of _backstop_due: a RegionCheck is taken back only for the region it was made for.
+        self._due_version = 0
         self.mesh = EditableMesh(vertices, faces)
         self.culler = BandCuller(2.0 * self.band_max)
         self.volume_start = self.volume
@@ -769,7 +787,24 @@ class SculptSession:
             return 0
         return self.resolve(find_crossings(self.vertices, self.faces))
 
-    def backstop_job(self) -> BackstopJob | None:
+    def region_check(self) -> RegionCheck | None:
+        """The check a deferred stroke-end backstop starts with, to run elsewhere (:attr:`defer_backstop`).
+
+        The faces with a vertex in the region of the strokes ended since:
+        their crossing pairs (``find_crossings(vertices, faces, query)``, on
+        a copy of the mesh) are what :meth:`backstop_job` would find itself.
+        The window runs that check on a thread beside the lifted frames
+        (which change nothing it reads) and hands the pairs to
+        :meth:`backstop_job`.  None when no stroke's region waits, an edit
+        does (:meth:`note_edit`: its job finds its own pairs), or a job is out.
+        """
+        if self._backstop_due is None or self._edit_due or self._open_job is not None:
+            return None
+        cx, cy, cz, radius = self._backstop_due
+        near = _culling_kernels.points_in_ball(self.vertices, cx, cy, cz, radius)
+        return RegionCheck(self._due_version, np.asarray(self.mesh.faces_around(near), dtype=np.int64))
+
+    def backstop_job(self, check: RegionCheck | None = None, pairs=None) -> BackstopJob | None:
         """Check the region of the strokes ended since (:attr:`defer_backstop`) and hand out their backstop.
 
         Returns None, and nothing is due any more, when the region has no
@@ -778,16 +813,26 @@ class SculptSession:
         the mesh, open until :meth:`apply_backstop` takes its result or
         :meth:`drop_backstop` (or a :meth:`replace_mesh`) drops it.  A job
         already out is dropped.
+
+        ``check, pairs``: a :meth:`region_check` and the crossing pairs
+        (p, 2) int64 of its query, found elsewhere; they stand in for the
+        check here while the region they were made for is still the one due
+        (otherwise, and for an edit due, they are ignored).
         """
         region, self._backstop_due = self._backstop_due, None
         whole, self._edit_due = self._edit_due, False
         self._open_job = None
+        found = check is not None and check.version == self._due_version
+        self._due_version += 1
         if whole:                          # an edit of the whole mesh (note_edit): the job finds the pairs
             pairs = np.empty((0, 2), np.int64)
         elif region is None:
             return None
         else:
-            pairs = np.asarray(self.crossings_in_ball(region), dtype=np.int64)
+            if found:
+                pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+            else:
+                pairs = np.asarray(self.crossings_in_ball(region), dtype=np.int64)
             if len(pairs) == 0:
                 return None
         self._jobs_made += 1
@@ -817,6 +862,7 @@ class SculptSession:
     def drop_backstop(self) -> None:
         """Forget the deferred backstop: the region due and the job out (its result will be refused)."""
         self._backstop_due = None
+        self._due_version += 1
         self._edit_due = False
         self._open_job = None
 
@@ -874,6 +920,7 @@ class SculptSession:
             if region is not None:
                 due = self._backstop_due
                 self._backstop_due = region if due is None else enclosing_sphere(due, region)
+                self._due_version += 1
             return 0
         t0 = time.perf_counter()
         resolved = self.resolve_stroke()
