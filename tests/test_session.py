@@ -284,3 +284,32 @@ def test_vertices_in_band_of_a_turned_grid_tool_match_the_numpy_spline():
     expected = np.flatnonzero(d < R)
     assert len(expected) > 100
     np.testing.assert_array_equal(np.sort(s.vertices_in_band()), expected)
+
+
+def test_a_sphere_turning_about_its_centre_moves_nothing_in_the_lever_field(slab40):
+    """A sphere's surface moves within itself as it turns (``u·n = 0``): the lever field leaves its turn out,
+    so a spin in place moves no vertex, and a drag with a turn gives the drag's own mesh (to rounding: the
+    turned tool frame rounds the distances differently).  The paper's field keeps the turn, whose slip
+    shears the band."""
+    v, f = slab40
+    top = float(v[:, 2].max())
+    z = top + 0.3 - 0.08
+    turned = [Pose([0.0, 0.0, z], rotation_matrix([0.0, 0.6, 0.8], np.radians(4.0 * k))) for k in range(1, 31)]
+    moved = {}
+    for field in ("lever", "paper"):
+        s = SculptSession(v, f, SphereSDF(0.3), Pose([0.0, 0.0, top + 0.3 + 0.2]), R=R, field=field)
+        s.step(Pose([0.0, 0.0, z]))
+        pressed = s.vertices.copy()
+        for p in turned:
+            s.step(p)
+        assert len(s.vertices) >= len(pressed)
+        moved[field] = float(np.abs(s.vertices[:len(pressed)] - pressed).max())
+    assert moved["lever"] == 0.0 and moved["paper"] > 0.05
+    runs = []
+    for turn in (0.0, 1.0):
+        s = SculptSession(v, f, SphereSDF(0.3), Pose([0.0, 0.0, top + 0.3 + 0.2]), R=R)
+        s.step(Pose([0.0, 0.0, z]))
+        for k in range(1, 21):
+            s.step(Pose([0.01 * k, 0.0, z], rotation_matrix([0.0, 0.6, 0.8], turn * np.radians(6.0 * k))))
+        runs.append((s.vertices.copy(), s.faces.copy()))
+    assert np.array_equal(runs[0][1], runs[1][1]) and np.abs(runs[0][0] - runs[1][0]).max() <= 1e-12

@@ -186,7 +186,11 @@ class SculptSession:
         tool and widens beside it, where the motion's lever is long, up to
         ``band_max`` (:class:`curlsculpt.core.flow.fields.LeverBand`), so
         that what a tool displaces has room to pass; ``"paper"``: the
-        paper's band, R thick everywhere.
+        paper's band, R thick everywhere.  With ``"lever"`` a sphere tool's
+        turn (its ``omega``) is left out of the field: a sphere turning
+        about its centre (the pivot) displaces nothing, since its surface
+        moves within itself (``u·n = 0``), but the turn's slip sheared the
+        band into pleats (docs/method.md, "A sphere's turn").
     mode : str
         ``"paper"`` (default here): the field carries what the tool
         displaces round to its back; ``"carve"``: the field is windowed to
@@ -629,7 +633,12 @@ class SculptSession:
             ms[key] = ms.get(key, 0.0) + value
         t0 = time.perf_counter()
         tool, rec = self.tools[t], self.recordings[t]
-        plan = plan_frame(self.poses[t], pose, tool.bounding_radius, self.R, self.substep_fraction,
+        start = self.poses[t]
+        if self.field == "lever" and tool.kind == constants.TOOL_SPHERE:
+            pose_moved = Pose(pose.position, start.rotation)   # a sphere's turn displaces nothing (class docstring)
+        else:
+            pose_moved = pose
+        plan = plan_frame(start, pose_moved, tool.bounding_radius, self.R, self.substep_fraction,
                           reach=self.band_max)
         k = rec.append(plan)
         self._timeline.append(t)
