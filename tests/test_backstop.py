@@ -266,6 +266,20 @@ def test_undo_after_a_resolved_stroke_restores_the_snapshot():
 
 
 # ----------------------------------------------------------------------------- the app
+def _controller_pressed(depth, frames):
+    """A controller on the default slab, its tool pressed ``depth`` in ``frames`` frames, still engaged at the
+    bottom; and the stroke it played."""
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.scenes import press_stroke
+    c = SculptController()
+    top = float(c.session.vertices[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, depth, frames, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        c.tick()
+    return c, stroke
+
+
 def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
     """The first lifted frame after a stroke starts the check of its region on a thread, and the lifted
     frames go on beside it; the pairs it finds go to the backstop's worker, the tool held still until
@@ -273,15 +287,8 @@ def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
     and the controller counts them for the status bar."""
     import time
 
-    from curlsculpt.app.controller import SculptController
     from curlsculpt.core.constants import BACKSTOP_THREAD_CHECK_MIN_FACES
-    from curlsculpt.core.scenes import press_stroke
-    c = SculptController()
-    top = float(c.session.vertices[:, 2].max())
-    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
-    c.play_stroke(stroke)
-    while c.playing:
-        c.tick()
+    c, stroke = _controller_pressed(0.08, 8)
     s = c.session
     _push_through(s)
     up = stroke[-1][0].moved((0, 0, 0.2))
@@ -321,14 +328,7 @@ def test_an_engaged_frame_waits_for_the_stroke_end_check_on_the_thread():
     """While a stroke's region is checked on the thread, the tick of an engaged frame holds the tool (the
     frame would change what the check reads); the frame plays once the check is in, and the check's
     pairs (none here) are the region's."""
-    from curlsculpt.app.controller import SculptController
-    from curlsculpt.core.scenes import press_stroke
-    c = SculptController()
-    top = float(c.session.vertices[:, 2].max())
-    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.06, 6, lift=False)]
-    c.play_stroke(stroke)
-    while c.playing:
-        c.tick()
+    c, stroke = _controller_pressed(0.06, 6)
     up = stroke[-1][0].moved((0, 0, 0.2))
     c.play_stroke([(up, False), (up.moved((0.0, 0, -0.15)), True)])
     c.live_check.hold()
@@ -350,14 +350,7 @@ def test_an_engaged_frame_waits_for_the_stroke_end_check_on_the_thread():
 
 def test_an_action_on_the_target_waits_for_the_backstop_out():
     """While the worker runs, ``session`` (what undo, a save or a new tool act on) waits for its result."""
-    from curlsculpt.app.controller import SculptController
-    from curlsculpt.core.scenes import press_stroke
-    c = SculptController()
-    top = float(c.session.vertices[:, 2].max())
-    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
-    c.play_stroke(stroke)
-    while c.playing:
-        c.tick()
+    c, stroke = _controller_pressed(0.08, 8)
     _push_through(c.session)
     up = stroke[-1][0].moved((0, 0, 0.2))
     c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])

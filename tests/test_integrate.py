@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from curlsculpt.core.flow import integrate
-from curlsculpt.core.flow.motion import Pose, Recording, plan_frame, rotation_matrix, substep_count
+from curlsculpt.core.flow.motion import Pose, Recording, plan_frame, rotation_matrix, substep_count, without_twist
 from curlsculpt.core.tool.sdf import SphereSDF
 
 R = 0.1
@@ -173,3 +173,19 @@ def test_slerp_and_turn_toward_follow_the_geodesic_between_two_rotations():
     assert np.allclose(step @ step.T, np.eye(3), atol=1e-15)
     assert np.allclose(step, rotation_matrix((1.0, 0.5, 2.0), 0.25) @ r0, atol=1e-14)
     assert turn_toward(r0, r1, 3.0) is r1
+
+
+def test_without_twist_keeps_the_axis_where_the_turn_takes_it_and_drops_only_the_twist():
+    rng = np.random.default_rng(3)
+    axis = np.array([0.0, 0.0, 1.0])
+    for _ in range(20):
+        start = rotation_matrix(rng.normal(size=3), rng.uniform(0.0, 3.0))
+        end = rotation_matrix(rng.normal(size=3), rng.uniform(0.0, 3.0)) @ start
+        kept = without_twist(start, end, axis)
+        assert np.abs(kept.T @ kept - np.eye(3)).max() < 1e-14 and abs(np.linalg.det(kept) - 1.0) < 1e-14
+        assert np.abs(kept @ axis - end @ axis).max() < 1e-14          # the axis goes where the turn takes it
+        assert np.abs((kept.T @ end) @ axis - axis).max() < 1e-14      # the rest is a turn about the axis
+    start = rotation_matrix([1.0, 2.0, 3.0], 0.7)
+    assert np.abs(without_twist(start, start @ rotation_matrix(axis, 1.3), axis) - start).max() < 1e-15
+    swing = rotation_matrix(start @ np.array([1.0, 0.0, 0.0]), 0.9) @ start
+    assert np.abs(without_twist(start, swing, axis) - swing).max() < 1e-15

@@ -313,3 +313,23 @@ def test_a_sphere_turning_about_its_centre_moves_nothing_in_the_lever_field(slab
             s.step(Pose([0.01 * k, 0.0, z], rotation_matrix([0.0, 0.6, 0.8], turn * np.radians(6.0 * k))))
         runs.append((s.vertices.copy(), s.faces.copy()))
     assert np.array_equal(runs[0][1], runs[1][1]) and np.abs(runs[0][0] - runs[1][0]).max() <= 1e-12
+
+
+def test_a_pawn_twisting_about_its_axis_moves_nothing_in_the_lever_field(slab40):
+    """The pawn is a solid of revolution about its z axis: the lever field leaves its twist about that axis
+    out (``without_twist``), so a twist in place moves no vertex, while a tilt of the axis still deforms."""
+    from curlsculpt.core.tool.spec import make_tool
+    v, f = slab40
+    pawn = make_tool("pawn", max_band=0.3)
+    assert np.array_equal(pawn.sdf.revolution_axis, [0.0, 0.0, 1.0])
+    top = float(v[:, 2].max())
+    z = top - pawn.lowest - 0.06
+    s = SculptSession(v, f, pawn.sdf, Pose([0.0, 0.0, z + 0.2]), R=R)
+    s.step(Pose([0.0, 0.0, z]))
+    pressed = s.vertices.copy()
+    for k in range(1, 21):
+        s.step(Pose([0.0, 0.0, z], rotation_matrix([0.0, 0.0, 1.0], np.radians(9.0 * k))))
+    assert len(s.vertices) == len(pressed) and np.array_equal(s.vertices, pressed)
+    s.step(Pose([0.0, 0.0, z], rotation_matrix([0.0, 0.0, 1.0], np.radians(180.0)) @ rotation_matrix([1.0, 0.0, 0.0], 0.2)))
+    assert np.abs(s.vertices[:len(pressed)] - pressed).max() > 0.005
+

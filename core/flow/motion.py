@@ -59,6 +59,38 @@ def _log_rotation(R: np.ndarray) -> np.ndarray:
     return Rotation.from_matrix(R).as_rotvec()
 
 
+def without_twist(start: np.ndarray, end: np.ndarray, axis) -> np.ndarray:
+    """The end rotation (3, 3) of the turn ``start`` -> ``end`` (both (3, 3)) less its twist about ``axis``.
+
+    ``axis`` (3,) is a unit vector of the tool's own frame.  The relative turn
+    ``Q = end start^T`` splits into a swing and a twist about the axis as it
+    lies at the start, ``a = start axis``: ``Q = S T`` with ``T`` a rotation
+    about ``a`` (the swing-twist split, by quaternions).  Returns ``S start``,
+    which carries ``axis`` where ``end`` does and differs from ``end`` by a
+    turn about ``axis`` in the tool frame only: ``(S start)^T end = start^T T
+    start``.  A tool that is a solid of revolution about ``axis`` has the same
+    shape at both.  A half turn about a line across the axis has no twist
+    part (``end`` itself).
+    """
+    rel = end @ start.T
+    rv = _log_rotation(rel)
+    theta = float(np.linalg.norm(rv))
+    if theta == 0.0:
+        return end.copy()
+    w, v = math.cos(0.5 * theta), math.sin(0.5 * theta) * (rv / theta)
+    a = start @ np.asarray(axis, dtype=np.float64)
+    p = float(v @ a) * a
+    norm = math.sqrt(w * w + float(p @ p))
+    if norm < 1e-12:
+        return end.copy()
+    tw, tv = w / norm, p / norm
+    s0 = w * tw + float(v @ tv)                       # the swing: q times the twist's conjugate
+    sv = tw * v - w * tv - np.cross(v, tv)
+    K = np.array([[0.0, -sv[2], sv[1]], [sv[2], 0.0, -sv[0]], [-sv[1], sv[0], 0.0]])
+    swing = np.eye(3) + 2.0 * s0 * K + 2.0 * (K @ K)
+    return swing @ start
+
+
 def slerp(r0: np.ndarray, r1: np.ndarray, t: float) -> np.ndarray:
     """(3, 3) rotation a fraction ``t`` of the way from ``r0`` to ``r1`` (both (3, 3)) along the geodesic.
 

@@ -18,7 +18,7 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.flow.fields import CarveWindow, LeverBand, carve_drop, lever_kernel_args
 from curlsculpt.core.flow.integrate import advect_recorded, field_params
-from curlsculpt.core.flow.motion import Pose, Recording, plan_frame
+from curlsculpt.core.flow.motion import Pose, Recording, plan_frame, without_twist
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.matrix3 import det3, solve3
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
@@ -186,11 +186,13 @@ class SculptSession:
         tool and widens beside it, where the motion's lever is long, up to
         ``band_max`` (:class:`curlsculpt.core.flow.fields.LeverBand`), so
         that what a tool displaces has room to pass; ``"paper"``: the
-        paper's band, R thick everywhere.  With ``"lever"`` a sphere tool's
-        turn (its ``omega``) is left out of the field: a sphere turning
-        about its centre (the pivot) displaces nothing, since its surface
-        moves within itself (``u·n = 0``), but the turn's slip sheared the
-        band into pleats (docs/method.md, "A sphere's turn").
+        paper's band, R thick everywhere.  With ``"lever"`` a turn that
+        carries the tool into itself is left out of the field: all of a
+        sphere tool's turn (about its centre, the pivot), and a solid of
+        revolution's twist about its axis (the pawn's): such a turn
+        displaces nothing, its surface moving within itself (``u·n = 0``),
+        but its slip sheared the band into pleats (docs/method.md, "A
+        turn into itself").
     mode : str
         ``"paper"`` (default here): the field carries what the tool
         displaces round to its back; ``"carve"``: the field is windowed to
@@ -627,6 +629,23 @@ class SculptSession:
                          replay_substeps=self.replay_work - replay_work, crossings=sums["crossings"],
                          crossings_resolved=sums["resolved"])
 
+    def _displacing_rotation(self, tool, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """The end rotation of the part of the turn ``start`` -> ``end`` (both (3, 3)) that displaces material.
+
+        With the lever field, a turn into itself moves nothing and is left
+        out (the class docstring): all of a sphere's, and a solid of
+        revolution's twist about its axis (``tool.revolution_axis``,
+        :func:`~curlsculpt.core.flow.motion.without_twist`).  The paper's
+        field keeps every turn.
+        """
+        if self.field != "lever":
+            return end
+        if tool.kind == constants.TOOL_SPHERE:
+            return start
+        if tool.revolution_axis is not None and not np.array_equal(start, end):
+            return without_twist(start, end, tool.revolution_axis)
+        return end
+
     def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict) -> None:
         """Tool ``t``'s engaged part of a frame, ending at ``pose``: plan, cull, advect, remesh, check."""
         def add(key, value):
@@ -634,12 +653,8 @@ class SculptSession:
         t0 = time.perf_counter()
         tool, rec = self.tools[t], self.recordings[t]
         start = self.poses[t]
-        if self.field == "lever" and tool.kind == constants.TOOL_SPHERE:
-            pose_moved = Pose(pose.position, start.rotation)   # a sphere's turn displaces nothing (class docstring)
-        else:
-            pose_moved = pose
-        plan = plan_frame(start, pose_moved, tool.bounding_radius, self.R, self.substep_fraction,
-                          reach=self.band_max)
+        plan = plan_frame(start, Pose(pose.position, self._displacing_rotation(tool, start.rotation, pose.rotation)),
+                          tool.bounding_radius, self.R, self.substep_fraction, reach=self.band_max)
         k = rec.append(plan)
         self._timeline.append(t)
         self._note_run(t, k)

@@ -85,6 +85,9 @@ class ToolMesh:
         where the tool is procedural (``hand``, ``sphere``); None otherwise.
     source : str
         File or function the mesh came from.
+    revolution_axis : tuple of 3 float or None
+        The axis through the pivot of a tool built as a solid of revolution
+        (the pawn: z), else None.
     """
     vertices: np.ndarray
     faces: np.ndarray
@@ -96,6 +99,8 @@ class ToolMesh:
     radius: float | None = None
     implicit: Callable | None = field(default=None, compare=False)
     source: str = ""
+    #: (3,) unit axis through the pivot of a solid of revolution (the pawn's z), else None.
+    revolution_axis: tuple | None = None
 
 
 def _rot_x(deg: float) -> np.ndarray:
@@ -274,7 +279,9 @@ def load_tool(name_or_path, size: float | None = None) -> ToolMesh:
         v, f = loop_subdivide(v, f, spec.loop_levels)
     v, scale, centre = _normalise(v, size)
     implicit = _scaled_implicit(shapes.open_hand_sdf, scale, centre) if key == "hand" else None
-    return ToolMesh(v, f, key, np.zeros(3), size, spec.default_size, implicit=implicit, source=source)
+    axis = (0.0, 0.0, 1.0) if key == "pawn" else None      # shapes.pawn revolves its outline about z
+    return ToolMesh(v, f, key, np.zeros(3), size, spec.default_size, implicit=implicit, source=source,
+                    revolution_axis=axis)
 
 
 def load_target(name_or_path, repair: bool = False) -> tuple[np.ndarray, np.ndarray]:

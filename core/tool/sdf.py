@@ -31,6 +31,15 @@ from curlsculpt.core.tool._sdf_kernels import _bvh_bounds, _bvh_build, _grid_uns
 from curlsculpt.core.tool.tool_arrays import ToolAtPose, ToolShape, TriangleBvh
 
 
+def _unit_axis(axis) -> np.ndarray:
+    """``axis`` as a (3,) float64 unit vector; ValueError for anything else."""
+    a = np.asarray(axis, dtype=np.float64)
+    n = float(np.linalg.norm(a)) if a.shape == (3,) else 0.0
+    if not (np.isfinite(n) and n > 0.0):
+        raise ValueError(f"revolution_axis must be a finite non-zero 3-vector, got {axis!r}")
+    return a / n
+
+
 class SphereSDF:
     """Analytic signed distance of a sphere centred on the tool pivot.
 
@@ -49,6 +58,8 @@ class SphereSDF:
         self.radius = radius
         self.bounding_radius = radius
         self.max_band = np.inf
+        #: The sphere turns into itself about every axis through its centre (the session knows it by ``kind``).
+        self.revolution_axis = None
         self.spacing = radius / 16.0  # feature size used for detail refinement
         # Built once: the kernels read them every frame.
         self._args = ToolShape(self.kind, np.array([radius]), np.zeros((1, 1, 1)), np.zeros(3), 1.0)
@@ -109,12 +120,16 @@ class SignedDistanceGrid:
 
     kind = constants.TOOL_GRID
 
-    def __init__(self, coeffs, origin, spacing, max_band, bounding_radius):
+    def __init__(self, coeffs, origin, spacing, max_band, bounding_radius, revolution_axis=None):
         self.coeffs = np.ascontiguousarray(coeffs, dtype=np.float64)
         self.origin = np.ascontiguousarray(origin, dtype=np.float64).reshape(3)
         self.spacing = float(spacing)
         self.max_band = float(max_band)
         self.bounding_radius = float(bounding_radius)
+        #: (3,) unit vector of the tool frame, the axis through the pivot of a tool that is a solid of
+        #: revolution (the pawn), else None: a turn about it displaces nothing (the lever field leaves
+        #: it out, ``SculptSession``).
+        self.revolution_axis = None if revolution_axis is None else _unit_axis(revolution_axis)
         self._reach_down: float | None = None
 
     # -- construction -------------------------------------------------------------

@@ -75,6 +75,8 @@ def make_tool(name: str = "sphere", size: float | None = None, max_band: float =
     mesh = load_tool(name, size=size)
     vertices = mesh.vertices - mesh.pivot
     grid, _ = cached_grid(vertices, mesh.faces, max_band=max_band, resolution=resolution)
+    if mesh.revolution_axis is not None:
+        grid.revolution_axis = np.array(mesh.revolution_axis, dtype=np.float64)
     return ToolSpec(mesh.name, grid, float(vertices[:, 2].min()), vertices, mesh.faces)
 
 
@@ -95,7 +97,9 @@ def mirrored_tool(spec: ToolSpec) -> ToolSpec:
         nx = sdf.coeffs.shape[0]
         origin = sdf.origin.copy()
         origin[0] = -(origin[0] + (nx - 1) * sdf.spacing)
-        sdf = SignedDistanceGrid(sdf.coeffs[::-1].copy(), origin, sdf.spacing, sdf.max_band, sdf.bounding_radius)
+        axis = None if sdf.revolution_axis is None else sdf.revolution_axis * np.array([-1.0, 1.0, 1.0])
+        sdf = SignedDistanceGrid(sdf.coeffs[::-1].copy(), origin, sdf.spacing, sdf.max_band, sdf.bounding_radius,
+                                 revolution_axis=axis)
     vertices = faces = None
     if spec.vertices is not None:
         vertices = spec.vertices * np.array([-1.0, 1.0, 1.0])
