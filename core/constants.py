@@ -175,6 +175,11 @@ CROSSING_PARALLEL_MIN_QUERY = 8192
 #: is checked on a thread beside the lifted frames (the window's
 #: ``StrokeBackstop``), a smaller one in the tick (some 10-50 ms).
 BACKSTOP_THREAD_CHECK_MIN_FACES = 4096
+#: A stroke-end backstop that changed the mesh has its region checked again
+#: and, where pairs are left (a pass whose clean-up or volume step made new
+#: ones, or pairs beside its region: soak seed 11, stroke 44, 11 pairs), run
+#: again on its result, this many times at most.
+BACKSTOP_RECHECKS = 2
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.

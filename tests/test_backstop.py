@@ -229,6 +229,56 @@ def test_a_stroke_ends_with_its_crossings_resolved():
     assert s.step(Pose([0.0, 0.0, 1.1]), engaged=False).crossings_resolved == 0   # once only
 
 
+def _push_two_through(s):
+    """Push two top vertices, 0.6 apart, down through the slab's bottom; (their ids, b's place before, all pairs)."""
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    a = int(top[np.argmin(s.vertices[top, 2])])
+    b = int(top[np.argmin(np.abs(np.linalg.norm(s.vertices[top, :2] - s.vertices[a, :2], axis=1) - 0.6))])
+    b_before = s.vertices[b].copy()
+    for i in (a, b):
+        s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
+    s.mesh.refresh_volume(np.array([a, b]))
+    return (a, b), b_before, find_crossings(s.vertices, s.faces)
+
+
+@pytest.mark.parametrize("rechecks", [constants.BACKSTOP_RECHECKS, 0])
+def test_a_stroke_end_backstop_that_leaves_pairs_is_checked_again_and_run_again(monkeypatch, rechecks):
+    """Soak seed 11, stroke 44: a stroke-end backstop left 11 pairs it did not count, there until a later
+    stroke's region covered them.  The session checks again what a backstop changed and resolves what is
+    left.  The first pass here resolves one spike and leaves the other where it was (as if out of its
+    reach); with no recheck (the control) that spike's pairs stay."""
+    import curlsculpt.core.sculpt.session as session_module
+    monkeypatch.setattr(constants, "BACKSTOP_RECHECKS", rechecks)
+    s = _pressed_session()
+    (a, b), b_before, pairs = _push_two_through(s)
+    pushed_b = s.vertices[b].copy()
+    calls = []
+    real = session_module.resolve_crossings
+
+    def first_pass_misses_b(V, F, P, **kw):
+        calls.append(len(P))
+        if len(calls) > 1:
+            return real(V, F, P, **kw)
+        W = V.copy()
+        W[b] = b_before
+        result = real(W, F, find_crossings(W, F), **kw)
+        (k,) = np.flatnonzero(result.source == b)
+        result.vertices[k] = V[b]                  # b as it was given: the pass did not touch it
+        return result
+
+    monkeypatch.setattr(session_module, "resolve_crossings", first_pass_misses_b)
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)          # the stroke's end
+    left = find_crossings(s.vertices, s.faces)
+    if rechecks:
+        assert len(calls) == 2 and len(left) == 0
+        _assert_clean(s.vertices, s.faces)
+        _assert_exact_rest(s)
+    else:
+        assert len(calls) == 1 and len(left) > 0
+        (k,) = np.flatnonzero((s.vertices == pushed_b).all(axis=1))
+        assert (s.faces[left] == k).any(axis=(1, 2)).all()           # every pair left is b's spike's
+
+
 def test_a_session_with_the_backstop_off_leaves_them():
     s = _pressed_session()
     s.backstop = False
@@ -309,15 +359,20 @@ def test_the_controller_counts_what_a_lift_resolved_and_redraws_it():
     assert c.backstop_status == f"resolving {c.backstop_runner.pairs:,} crossings..."
     held = c.pose
     results = []
-    while c.backstop_busy:
+    while c.backstop_runner.busy:
         results.append(c.tick())
-        if c.backstop_busy:
+        if c.backstop_runner.busy:
             assert c.pose is held and results[-1].stats is None    # the tool holds still while it runs
         time.sleep(0.01)
     landed = [r for r in results if r.mesh_changed]
     assert landed == [results[-1]]                     # the tick it lands in (which plays on: the next frame)
-    assert c.stroke_resolved > 0 and c.backstop_status is None
+    assert c.stroke_resolved > 0
     assert len(find_crossings(s.vertices, s.faces)) == 0
+    while c.backstop_busy:                             # what it changed is checked once more, and is clean
+        assert c.backstop.checking and not c.backstop_runner.busy
+        c.tick()
+        time.sleep(0.01)
+    assert c.backstop_status is None and not c.session.backstop_due
     while c.playing:                                   # the rest of the stroke plays on
         c.tick()
     assert c.pose is not held

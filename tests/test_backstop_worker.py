@@ -50,9 +50,52 @@ def test_a_deferred_stroke_end_is_due_and_refuses_engaged_frames_until_applied()
     taken = runner.take()
     assert taken is not None and not runner.busy
     assert s.apply_backstop(*taken) > 0
-    assert not s.backstop_due and len(find_crossings(s.vertices, s.faces)) == 0
+    assert len(find_crossings(s.vertices, s.faces)) == 0
+    assert s.backstop_due                              # what it changed is checked once more ...
+    assert s.backstop_job() is None and not s.backstop_due     # ... and is clean
     with pytest.raises(ValueError, match="not the one open"):
         s.apply_backstop(*taken)                       # taken once only
+
+
+def test_a_deferred_backstop_that_leaves_pairs_is_due_again_until_its_region_is_clean(monkeypatch):
+    """Soak seed 11, stroke 44 (11 pairs left by a stroke-end backstop in the worker): the session checks
+    again what a job changed, and a pair left there makes a new job.  The first job here resolves one of two
+    spikes and leaves the other as it was."""
+    from curlsculpt.core.sculpt import backstop as backstop_module
+    s = _pressed_session()
+    s.defer_backstop = True
+    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
+    a = _print_bottom(s)
+    b = int(top[np.argmin(np.abs(np.linalg.norm(s.vertices[top, :2] - s.vertices[a, :2], axis=1) - 0.6))])
+    b_before = s.vertices[b].copy()
+    for i in (a, b):
+        s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
+    s.mesh.refresh_volume(np.array([a, b]))
+    s.step(Pose([0.0, 0.0, 1.0]), engaged=False)
+    real = backstop_module.resolve_crossings
+    calls = []
+
+    def first_job_misses_b(V, F, P, **kw):
+        calls.append(len(P))
+        if len(calls) > 1:
+            return real(V, F, P, **kw)
+        W = V.copy()
+        W[b] = b_before
+        result = real(W, F, find_crossings(W, F), **kw)
+        (k,) = np.flatnonzero(result.source == b)
+        result.vertices[k] = V[b]
+        return result
+
+    monkeypatch.setattr(backstop_module, "resolve_crossings", first_job_misses_b)
+    runner = BackstopRunner(inline=True)
+    for n in (1, 2):
+        job = s.backstop_job()
+        assert job is not None
+        runner.submit(job, s)
+        s.apply_backstop(*runner.take())
+        assert len(calls) == n and s.backstop_due
+    assert len(find_crossings(s.vertices, s.faces)) == 0
+    assert s.backstop_job() is None and not s.backstop_due
 
 
 def test_a_region_check_found_elsewhere_gives_the_job_the_session_would_make():
@@ -242,6 +285,8 @@ def test_an_edit_of_the_whole_mesh_gets_the_backstop_and_a_deferred_job_finds_it
         runner.submit(job, s)
         assert runner.pairs == 0 and runner.busy
         resolved = s.apply_backstop(*runner.take())
+        assert s.backstop_due                          # the faces it changed are checked once more ...
+        assert s.backstop_job() is None                # ... in a region, not the whole mesh again: clean
     assert resolved > 0 and not s.backstop_due
     assert len(find_crossings(s.vertices, s.faces)) == 0
     assert abs(s.volume - volume) <= 1e-9 * abs(volume)

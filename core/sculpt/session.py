@@ -295,6 +295,10 @@ class SculptSession:
         self._jobs_made = 0
         # Counts the changes of _backstop_due: a RegionCheck is taken back only for the region it was made for.
         self._due_version = 0
+        # The region (a ball, or None for the whole mesh) of the job out, and how many more times a
+        # backstop's region may be checked again after it changed the mesh (constants.BACKSTOP_RECHECKS).
+        self._job_region: np.ndarray | None = None
+        self._rechecks_left = constants.BACKSTOP_RECHECKS
         self.mesh = EditableMesh(vertices, faces)
         self.culler = BandCuller(2.0 * self.band_max)
         self.volume_start = self.volume
@@ -808,6 +812,7 @@ class SculptSession:
             return 0
         if self.defer_backstop:
             self._edit_due = True
+            self._rechecks_left = constants.BACKSTOP_RECHECKS
             return 0
         return self.resolve(find_crossings(self.vertices, self.faces))
 
@@ -861,6 +866,7 @@ class SculptSession:
                 return None
         self._jobs_made += 1
         self._open_job = self._jobs_made
+        self._job_region = None if whole else region
         return BackstopJob(self.vertices.copy(), self.faces.copy(), pairs, float(self.mesh.volume),
                            np.array(self.mesh.origin, dtype=np.float64), self._jobs_made, find_pairs=whole)
 
@@ -881,7 +887,26 @@ class SculptSession:
             raise ValueError(f"backstop job {job.token} is not the one open ({self._open_job}): "
                              "the mesh changed since it was made")
         self._open_job = None
-        return self._take_backstop(result, new_rest)
+        resolved = self._take_backstop(result, new_rest)
+        if result.changed and result.manifold and self._rechecks_left > 0:
+            # Check again what it changed: a pass can leave pairs (or make them beside its region).
+            self._rechecks_left -= 1
+            due = self._recheck_region(self._job_region, result)
+            if due is not None:
+                self._backstop_due = due if self._backstop_due is None else enclosing_sphere(self._backstop_due, due)
+                self._due_version += 1
+        return resolved
+
+    @staticmethod
+    def _recheck_region(region: np.ndarray | None, result: BackstopResult) -> np.ndarray | None:
+        """The ball (4,) to check again after ``result``: ``region`` (None: none, a job over the whole mesh) and
+        every vertex of the faces the result changed; None if both are empty."""
+        if len(result.changed_faces) == 0:
+            return region
+        points = result.vertices[np.unique(result.faces[result.changed_faces])]
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        ball = np.array([*centre, float(np.linalg.norm(points - centre, axis=1).max())])
+        return ball if region is None else enclosing_sphere(region, ball)
 
     def drop_backstop(self) -> None:
         """Forget the deferred backstop: the region due and the job out (its result will be refused)."""
@@ -911,7 +936,17 @@ class SculptSession:
         region = self.stroke_region()
         if region is None:
             return 0
-        return self.resolve(self.crossings_in_ball(region))
+        resolved = self.resolve(self.crossings_in_ball(region))
+        for _ in range(constants.BACKSTOP_RECHECKS):
+            result = self.last_backstop
+            if not resolved or result is None or not (result.changed and result.manifold):
+                break
+            region = self._recheck_region(region, result)
+            more = self.resolve(self.crossings_in_ball(region))
+            if not more:
+                break
+            resolved += more
+        return resolved
 
     def end_stroke(self) -> int:
         """End the stroke now, as its first lifted frame would; returns the crossing pairs resolved.
@@ -945,6 +980,7 @@ class SculptSession:
                 due = self._backstop_due
                 self._backstop_due = region if due is None else enclosing_sphere(due, region)
                 self._due_version += 1
+                self._rechecks_left = constants.BACKSTOP_RECHECKS
             return 0
         t0 = time.perf_counter()
         resolved = self.resolve_stroke()
