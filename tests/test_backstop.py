@@ -2,6 +2,7 @@
 import igl.predicates
 import numpy as np
 import pytest
+from backstop_passes import first_pass_misses, two_spikes
 
 from curlsculpt.core import constants
 from curlsculpt.core.flow.motion import Pose
@@ -229,18 +230,6 @@ def test_a_stroke_ends_with_its_crossings_resolved():
     assert s.step(Pose([0.0, 0.0, 1.1]), engaged=False).crossings_resolved == 0   # once only
 
 
-def _push_two_through(s):
-    """Push two top vertices, 0.6 apart, down through the slab's bottom; (their ids, b's place before, all pairs)."""
-    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
-    a = int(top[np.argmin(s.vertices[top, 2])])
-    b = int(top[np.argmin(np.abs(np.linalg.norm(s.vertices[top, :2] - s.vertices[a, :2], axis=1) - 0.6))])
-    b_before = s.vertices[b].copy()
-    for i in (a, b):
-        s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
-    s.mesh.refresh_volume(np.array([a, b]))
-    return (a, b), b_before, find_crossings(s.vertices, s.faces)
-
-
 @pytest.mark.parametrize("rechecks", [constants.BACKSTOP_RECHECKS, 0])
 def test_a_stroke_end_backstop_that_leaves_pairs_is_checked_again_and_run_again(monkeypatch, rechecks):
     """Soak seed 11, stroke 44: a stroke-end backstop left 11 pairs it did not count, there until a later
@@ -250,23 +239,11 @@ def test_a_stroke_end_backstop_that_leaves_pairs_is_checked_again_and_run_again(
     import curlsculpt.core.sculpt.session as session_module
     monkeypatch.setattr(constants, "BACKSTOP_RECHECKS", rechecks)
     s = _pressed_session()
-    (a, b), b_before, pairs = _push_two_through(s)
+    _, b, b_before = two_spikes(s)
     pushed_b = s.vertices[b].copy()
     calls = []
-    real = session_module.resolve_crossings
-
-    def first_pass_misses_b(V, F, P, **kw):
-        calls.append(len(P))
-        if len(calls) > 1:
-            return real(V, F, P, **kw)
-        W = V.copy()
-        W[b] = b_before
-        result = real(W, F, find_crossings(W, F), **kw)
-        (k,) = np.flatnonzero(result.source == b)
-        result.vertices[k] = V[b]                  # b as it was given: the pass did not touch it
-        return result
-
-    monkeypatch.setattr(session_module, "resolve_crossings", first_pass_misses_b)
+    monkeypatch.setattr(session_module, "resolve_crossings",
+                        first_pass_misses(session_module.resolve_crossings, b, b_before, calls))
     s.step(Pose([0.0, 0.0, 1.0]), engaged=False)          # the stroke's end
     left = find_crossings(s.vertices, s.faces)
     if rechecks:

@@ -1,6 +1,7 @@
 """The stroke-end backstop in a worker process (app/backstop_worker.py): the same result as in the session."""
 import numpy as np
 import pytest
+from backstop_passes import first_pass_misses, two_spikes
 
 from curlsculpt.app.backstop_worker import BackstopRunner
 from curlsculpt.core.flow.motion import Pose
@@ -64,29 +65,11 @@ def test_a_deferred_backstop_that_leaves_pairs_is_due_again_until_its_region_is_
     from curlsculpt.core.sculpt import backstop as backstop_module
     s = _pressed_session()
     s.defer_backstop = True
-    top = np.flatnonzero(s.rest[:, 2] == s.rest[:, 2].max())
-    a = _print_bottom(s)
-    b = int(top[np.argmin(np.abs(np.linalg.norm(s.vertices[top, :2] - s.vertices[a, :2], axis=1) - 0.6))])
-    b_before = s.vertices[b].copy()
-    for i in (a, b):
-        s.mesh.vertices[i, 2] = s.rest[:, 2].min() - 0.08
-    s.mesh.refresh_volume(np.array([a, b]))
+    _, b, b_before = two_spikes(s)
     s.step(Pose([0.0, 0.0, 1.0]), engaged=False)
-    real = backstop_module.resolve_crossings
     calls = []
-
-    def first_job_misses_b(V, F, P, **kw):
-        calls.append(len(P))
-        if len(calls) > 1:
-            return real(V, F, P, **kw)
-        W = V.copy()
-        W[b] = b_before
-        result = real(W, F, find_crossings(W, F), **kw)
-        (k,) = np.flatnonzero(result.source == b)
-        result.vertices[k] = V[b]
-        return result
-
-    monkeypatch.setattr(backstop_module, "resolve_crossings", first_job_misses_b)
+    monkeypatch.setattr(backstop_module, "resolve_crossings",
+                        first_pass_misses(backstop_module.resolve_crossings, b, b_before, calls))
     runner = BackstopRunner(inline=True)
     for n in (1, 2):
         job = s.backstop_job()
