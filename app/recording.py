@@ -59,6 +59,7 @@ from typing import Protocol
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
+from curlsculpt.core.constants import REPLAY_HISTORY_FRAMES
 from curlsculpt.core.geometry.io import save_mesh
 from curlsculpt.core.scene_file import (
     FieldSettings,
@@ -199,6 +200,7 @@ class RecordingActions:
         self.recording = Recording(Path(path), session, remesher, c.tool, len(c.undo_stack),
                                    session.vertices.copy(), session.faces.copy(), target_name, field,
                                    [[pose_key(0, pose, False)] for pose in session.poses])
+        c.replay_history_frames = None      # the recording plays this session's frames: keep it
         self._set_record_text("Stop recording and write the scene file")
         self._status(f"Recording to {os.path.basename(str(path))}: File ▸ Stop recording writes it", 8000)
         return True
@@ -281,6 +283,7 @@ class RecordingActions:
         if rec is None:
             return None
         self.recording = None
+        self.controller.replay_history_frames = REPLAY_HISTORY_FRAMES
         self._set_record_text(None)
         ended = f"Recording ended ({why}): " if why else ""
         if rec.frames < 1:

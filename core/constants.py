@@ -180,6 +180,13 @@ BACKSTOP_THREAD_CHECK_MIN_FACES = 4096
 #: ones, or pairs beside its region: soak seed 11, stroke 44, 11 pairs), run
 #: again on its result, this many times at most.
 BACKSTOP_RECHECKS = 2
+#: The window rebases a session's rest shape on the current one (a fresh
+#: session on the shape, as a change of R or an effect starts) once a stroke
+#: has ended with this many tool-frames recorded: every new vertex is
+#: replayed through every recorded frame whose band reaches it, so a long
+#: session's replay grows with its history (soak seed 1, stroke 42: a tick of
+#: 615 ms, 511 of them replay).  Replay stays exact within the last session.
+REPLAY_HISTORY_FRAMES = 600
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 from PySide6 import QtWidgets
 
+from curlsculpt.core import constants
 from curlsculpt.core import scene_file as sf
 from curlsculpt.core.scene_registry import builtin_scene
 
@@ -334,3 +335,22 @@ def test_gui_scene_file_plays_it_and_writes_a_screenshot(tmp_path):
     assert ((b > r + 40) & (b > 150)).mean() > 0.002                      # the pale blue tool, lifted
     bad = subprocess.run(cmd + ["nothing"], capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "a scene file (NAME.toml)" in bad.stderr
+
+
+def test_a_recording_keeps_its_session_past_the_replay_history_bound(window, tmp_path):
+    """The controller rebases a long recording on a fresh session once a stroke ends
+    (``replay_history_frames``); a scene file being recorded plays that session's frames, so the rebase
+    waits until the recording stops, and two strokes longer than the bound record and replay whole."""
+    c = window.controller
+    c.replay_history_frames = 8
+    path = tmp_path / "long.toml"
+    assert window.start_recording(path)
+    assert c.replay_history_frames is None
+    _stroke(window, turn=False)
+    _hold(window, "left", 12)
+    _stroke(window, turn=False)
+    assert c.history_rebases == 0 and c.session.recorded_frames > 8 and window.recording is not None
+    session = c.session
+    assert window.stop_recording() == path
+    _assert_same_mesh(sf.play_scene(sf.load_scene(path)), session)
+    assert c.replay_history_frames == constants.REPLAY_HISTORY_FRAMES

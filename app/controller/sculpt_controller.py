@@ -41,6 +41,7 @@ from operator import attrgetter
 
 import numpy as np
 
+from curlsculpt.core import constants
 from curlsculpt.core.flow.motion import Pose
 from curlsculpt.core.sculpt.session import SculptSession, StepStats, ToolInsideTargetError
 from curlsculpt.core.tool.spec import ToolSpec, make_tool
@@ -129,6 +130,11 @@ class SculptController:
         self.history = UndoHistory(self, undo_depth)
         self.crossings = LiveCrossings(self)
         self.backstop = StrokeBackstop(self)
+        #: Tool-frames after which an ended stroke's session is rebased: a fresh one on the shape (:meth:`_bound_history`;
+        #: ``constants.REPLAY_HISTORY_FRAMES``); None: never (a scene file being recorded needs its session).
+        self.replay_history_frames: int | None = constants.REPLAY_HISTORY_FRAMES
+        #: How many times the rest shape was rebased on the current one (:meth:`_bound_history`).
+        self.history_rebases = 0
         self.reports = LimitNotices(self)
         self.target.set(target)
 
@@ -232,7 +238,21 @@ class SculptController:
             return TickResult(None, False, False, False)
         result = self._tick()
         self.backstop.start()
+        self._bound_history()
         return replace(result, mesh_changed=True) if landed else result
+
+    def _bound_history(self) -> None:
+        """Rebase the rest shape on the current one (a fresh session on it, :meth:`restart_session`) once a
+        stroke has ended with :attr:`replay_history_frames` tool-frames or more recorded and nothing is open:
+        no stroke, backstop, effect, scene or brush stroke.  The shape, the undo steps (an earlier session's)
+        and the settings stay; new vertices are replayed exactly through the motion since."""
+        limit, s = self.replay_history_frames, self._session
+        if (limit is None or s.recorded_frames < limit or s.stroke_open or s.backstop_due or self.backstop.active
+                or self.playing or self.effects.applying or self.playback.scene_tools
+                or self.brush.stroke is not None):
+            return
+        self.restart_session()
+        self.history_rebases += 1
 
     def _next_frame_lifted(self) -> bool:
         """Whether the next tick's frame surely changes nothing of the mesh: the tool moved lifted (no effect,

@@ -358,6 +358,11 @@ class SculptSession:
         return self.recordings[self.active]
 
     @property
+    def stroke_open(self) -> bool:
+        """Whether a stroke is open: some tool's last frame was engaged (its lifted frame ends it)."""
+        return any(self._engaged_before)
+
+    @property
     def recorded_frames(self) -> int:
         """Engaged tool-frames recorded so far, all tools together (what undo truncates to)."""
         return len(self._timeline)
