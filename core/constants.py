@@ -184,8 +184,9 @@ BACKSTOP_RECHECKS = 2
 #: session on the shape, as a change of R or an effect starts) once a stroke
 #: has ended with this many tool-frames recorded: every new vertex is
 #: replayed through every recorded frame whose band reaches it, so a long
-#: session's replay grows with its history (soak seed 1, stroke 42: a tick of
-#: 615 ms, 511 of them replay).  Replay stays exact within the last session.
+#: session's replay grows with its history (30 presses at one spot: a stroke's
+#: replay from 18 ms to 700 ms, docs/remeshing.md).  Replay stays exact within
+#: the last session.
 REPLAY_HISTORY_FRAMES = 600
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
