@@ -639,11 +639,13 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         if busy:
             return busy
         n = self.crossings
+        resolved = self.controller.stroke_resolved         # by the session's backstop, this stroke
         if n is None:
+            if resolved:                                # the live count is what the backstop resolved: stale
+                return f"{resolved:,} crossings resolved, checking..."
             if self.controller.stroke_crossings:        # the per-frame check, while the stroke goes on
                 return f"{self.controller.stroke_crossings:,}+ crossings"
             return "crossings ?" if self._checked_version == self._shape_version else "crossings ..."
-        resolved = self.controller.stroke_resolved         # by the session's backstop, this stroke
         if n == 0:
             return f"{resolved:,} crossings resolved" if resolved else "no crossings"
         return f"{n:,} crossings" + (f" ({resolved:,} resolved)" if resolved else "")
@@ -658,7 +660,9 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         lab["drift"].setText(f"drift {c.drift_pct:+.4f} %")
         lab["tris"].setText(f"{c.tris:,} tris")
         lab["crossings"].setText(self._crossings_text())
-        crossed = self.crossings if self.crossings is not None else self.controller.stroke_crossings
+        crossed = self.crossings
+        if crossed is None:                             # the live count, unless the backstop has resolved it
+            crossed = 0 if c.stroke_resolved else c.stroke_crossings
         lab["crossings"].setStyleSheet("color: #d02020; font-weight: bold;" if crossed else "")
         lab["engine"].setText(f"engine {st.engine_ms:.1f} ms" if st is not None else "engine - ms")
         lab["fps"].setText(self.fps_text())

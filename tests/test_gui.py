@@ -661,3 +661,15 @@ def test_crossings_label_shows_the_live_count_until_the_exact_check_answers(wind
     window._update_labels()
     assert window.labels["crossings"].text() == "7+ crossings"
     assert "d02020" in window.labels["crossings"].styleSheet()
+
+
+def test_crossings_label_drops_the_live_count_once_the_backstop_resolved_it(window):
+    """Regression: after a stroke whose backstop had resolved every pair, the label still read
+    "1,397+ crossings" in red for the 6 s the exact check of the 56,682-triangle shape took."""
+    c = window.controller
+    c.stroke_crossings = 1397
+    c.crossings.stroke_resolved = 10313
+    window._shape_version += 1                          # the resolved shape, not checked yet
+    window._update_labels()
+    assert window.labels["crossings"].text() == "10,313 crossings resolved, checking..."
+    assert "d02020" not in window.labels["crossings"].styleSheet()
