@@ -151,5 +151,11 @@ class BackstopRunner:
         self._forget()
         return job, done[0], done[1]
 
+    def cancel(self) -> None:
+        """Forget the job out and stop the worker running it (the next job starts a new worker)."""
+        if self._future is not None and not self._future.done():
+            shutdown(kill=True)
+        self._forget()
+
     def _forget(self) -> None:
         self.job, self._future, self._done, self._session = None, None, None, None

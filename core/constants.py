@@ -188,6 +188,11 @@ BACKSTOP_RECHECKS = 2
 #: replay from 18 ms to 700 ms, docs/remeshing.md).  Replay stays exact within
 #: the last session.
 REPLAY_HISTORY_FRAMES = 600
+#: A stroke-end backstop still running in the window's worker this many
+#: seconds after its stroke ended is given up: the worker is stopped and the
+#: stroke undone, with a notice (the tool was held all the while, and an undo
+#: waited for it: soak seed 1, stroke 42, still running after 26 minutes).
+BACKSTOP_GIVE_UP_S = 60.0
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.

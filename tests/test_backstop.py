@@ -432,3 +432,82 @@ def test_a_stroke_that_ends_engaged_still_gets_the_backstop_at_end_stroke():
     assert resolved > 0 and len(find_crossings(s.vertices, s.faces)) == 0
     assert s.volume == pytest.approx(volume, rel=1e-9)
     assert s.end_stroke() == 0                                          # no stroke open any more
+
+
+class _StuckRunner:
+    """A backstop worker whose job never finishes (soak seed 1, stroke 42: still running after 26 min)."""
+
+    def __init__(self):
+        self.job, self.cancelled = None, 0
+
+    busy = property(lambda self: self.job is not None)
+    pairs = property(lambda self: 0 if self.job is None else len(self.job.pairs))
+
+    def submit(self, job, session):
+        self.job = job
+
+    def done(self):
+        return False
+
+    def take(self, wait=False):
+        if wait:
+            raise AssertionError("something waited for a backstop that never ends")
+        return None
+
+    def cancel(self):
+        self.job = None
+        self.cancelled += 1
+
+
+def _stuck_stroke(give_up_s):
+    """A controller whose stroke left crossings, its stroke-end job out in a worker that never finishes."""
+    import time
+
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.core.scenes import press_stroke
+    c = SculptController()
+    c.backstop.give_up_s = give_up_s
+    v0, f0 = c.session.vertices.copy(), c.session.faces.copy()
+    runner = c.backstop.runner = _StuckRunner()
+    top = float(v0[:, 2].max())
+    stroke = [(p.moved((0, 0, top)), e) for p, e in press_stroke(c.tool, c.R, 0.08, 8, lift=False)]
+    c.play_stroke(stroke)
+    while c.playing:
+        c.tick()
+    _push_through(c.session)
+    up = stroke[-1][0].moved((0, 0, 0.3))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    deadline = time.perf_counter() + 30
+    while not runner.busy and time.perf_counter() < deadline:     # the region's check, then the job
+        c.tick()
+        time.sleep(0.01)
+    assert runner.busy
+    return c, runner, v0, f0
+
+
+def test_a_stroke_end_backstop_that_runs_too_long_is_given_up_and_its_stroke_undone():
+    """Soak seed 1, stroke 42: a stroke-end backstop ran for more than 26 minutes, the tool held all the
+    while.  Past ``give_up_s`` (``constants.BACKSTOP_GIVE_UP_S``) the controller stops the worker and undoes the stroke: the shape
+    before it comes back, clean, and the notice says why; the stroke is not offered for redo."""
+    import time
+    c, runner, v0, f0 = _stuck_stroke(0.2)
+    deadline = time.perf_counter() + 10
+    while c.backstop_busy and time.perf_counter() < deadline:
+        c.tick()
+        time.sleep(0.02)
+    assert runner.cancelled == 1 and c.backstops_given_up == 1 and not c.backstop_busy
+    np.testing.assert_array_equal(c.session.vertices, v0)
+    np.testing.assert_array_equal(c.session.faces, f0)
+    assert len(find_crossings(c.session.vertices, c.session.faces)) == 0 and not c.session.backstop_due
+    assert "too many to resolve in 0 s: it was undone" in c.notice
+    assert not c.redo()
+
+
+def test_undo_stops_a_running_stroke_end_backstop_instead_of_waiting_for_it():
+    c, runner, v0, f0 = _stuck_stroke(3600.0)
+    assert c.backstop_busy and not c.backstop.overdue
+    assert c.undo()                                  # at once: the stuck runner fails any wait
+    assert runner.cancelled == 1 and not c.backstop_busy and c.backstops_given_up == 0
+    np.testing.assert_array_equal(c.session.vertices, v0)
+    np.testing.assert_array_equal(c.session.faces, f0)
+    assert "Undo stopped the stroke's backstop" in c.notice and not c.redo()

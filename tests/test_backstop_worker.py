@@ -222,6 +222,26 @@ def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, m
     assert len(find_crossings(c.session.vertices, c.session.faces)) == 0
 
 
+def test_a_cancelled_job_stops_its_worker_and_the_next_job_gets_a_new_one():
+    """``BackstopRunner.cancel`` (the window giving up a backstop that runs too long, or an undo while it
+    runs): the runner is free at once, the worker running the job is stopped, and the next job runs in a
+    new worker to the same result as the session's own backstop."""
+    import curlsculpt.app.backstop_worker as worker
+    s = _crossing_session()
+    runner = BackstopRunner()
+    runner.submit(s.backstop_job(), s)
+    running = worker._RUNNING
+    runner.cancel()
+    assert not runner.busy and runner.take() is None
+    assert worker._RUNNING is None and worker._POOL is None and running is not None
+    s.drop_backstop()
+    s2 = _crossing_session()
+    runner.submit(s2.backstop_job(), s2)
+    taken = runner.take(wait=True)
+    assert not runner.inline and s2.apply_backstop(*taken) > 0
+    assert len(find_crossings(s2.vertices, s2.faces)) == 0
+
+
 def test_a_forgotten_job_does_not_hold_the_next_one_back():
     """Regression (CI: a test's job left running in the one worker held every later test's job for minutes):
     a job given while the worker still runs one nobody waits for kills that worker and starts another."""

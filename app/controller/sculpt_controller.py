@@ -133,6 +133,8 @@ class SculptController:
         #: Tool-frames after which an ended stroke's session is rebased: a fresh one on the shape (:meth:`_bound_history`;
         #: ``constants.REPLAY_HISTORY_FRAMES``); None: never (a scene file being recorded needs its session).
         self.replay_history_frames: int | None = constants.REPLAY_HISTORY_FRAMES
+        #: How many stroke-end backstops ran too long and were given up, their strokes undone (:meth:`give_up_backstop`).
+        self.backstops_given_up = 0
         #: How many times the rest shape was rebased on the current one (:meth:`_bound_history`).
         self.history_rebases = 0
         self.reports = LimitNotices(self)
@@ -232,6 +234,8 @@ class SculptController:
         tool holds still, and the tick that its result lands in says the mesh changed.  While a
         stroke's region is checked on the thread (``StrokeBackstop.checking``) lifted frames go on;
         a frame that would change the mesh waits, the tool held, as for the worker."""
+        if self.backstop.overdue:
+            self.give_up_backstop()
         landed = self.backstop.land() > 0
         self.backstop.take_check()
         if self.backstop.busy or (self.backstop.checking and not self._next_frame_lifted()):
@@ -240,6 +244,21 @@ class SculptController:
         self.backstop.start()
         self._bound_history()
         return replace(result, mesh_changed=True) if landed else result
+
+    def give_up_backstop(self) -> bool:
+        """Stop a stroke's backstop that runs too long (``StrokeBackstop.give_up_s``) and undo its stroke: the
+        shape before it, clean, comes back, and a notice says why.  The stroke is not offered for redo (it
+        left the crossings the backstop could not resolve in time).  False if no backstop was out."""
+        if not self.backstop.busy:
+            return False
+        pairs = self.backstop.runner.pairs
+        self.backstop.cancel()
+        self.backstops_given_up += 1
+        if self.history.undo():
+            self.history.redo_stack.pop()
+        self.notice = (f"The stroke folded the surface into {pairs:,} crossing pairs, too many to resolve "
+                       f"in {self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
+        return True
 
     def _bound_history(self) -> None:
         """Rebase the rest shape on the current one (a fresh session on it, :meth:`restart_session`) once a
@@ -447,7 +466,22 @@ class SculptController:
     press_site = _Forward("demos", "press_site")
     start_print = _Forward("demos", "start_print")
     # undo and redo (history.py)
-    undo = _Forward("history", "undo")
+
+    def undo(self) -> bool:
+        """Put the target back as it was before the last stroke or effect (``UndoHistory.undo``); False if
+        there is none.  While a stroke's backstop runs in the worker, undo stops it and takes that stroke
+        back at once instead of waiting for it (it can run for minutes); that stroke is not offered for redo."""
+        if self.backstop.busy and not self.backstop.runner.done():
+            pairs = self.backstop.runner.pairs
+            self.backstop.cancel()
+            if not self.history.undo():
+                return False
+            self.history.redo_stack.pop()
+            self.notice = (f"Undo stopped the stroke's backstop ({pairs:,} crossing pairs) and took the stroke "
+                           "back; it cannot be redone")
+            return True
+        return self.history.undo()
+
     redo = _Forward("history", "redo")
     undo_stack = _Forward("history", "undo_stack")
     redo_stack = _Forward("history", "redo_stack")

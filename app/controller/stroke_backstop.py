@@ -19,7 +19,7 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING, Protocol
 
-from curlsculpt.core.constants import BACKSTOP_THREAD_CHECK_MIN_FACES
+from curlsculpt.core.constants import BACKSTOP_GIVE_UP_S, BACKSTOP_THREAD_CHECK_MIN_FACES
 from curlsculpt.core.sculpt.session import RegionCheck, SculptSession
 
 from ..backstop_worker import BackstopRunner
@@ -48,6 +48,8 @@ class StrokeBackstop:
         self.longest_s = 0.0
         self._started = 0.0
         self._checking: tuple[SculptSession, RegionCheck] | None = None
+        #: Seconds after its stroke's end that a job still running is given up (:attr:`overdue`).
+        self.give_up_s = BACKSTOP_GIVE_UP_S
 
     @property
     def busy(self) -> bool:
@@ -118,6 +120,18 @@ class StrokeBackstop:
         if job is not None:
             self._started = time.perf_counter() if started is None else started
             self.runner.submit(job, s)
+
+    @property
+    def overdue(self) -> bool:
+        """Whether the job out has run :attr:`give_up_s` or more since its stroke ended, unfinished."""
+        return (self.runner.busy and not self.runner.done()
+                and time.perf_counter() - self._started >= self.give_up_s)
+
+    def cancel(self) -> None:
+        """Stop the stroke's backstop (the worker's job, the thread's check) and forget it in the session."""
+        self.runner.cancel()
+        self._checking = None
+        self._c.session_now.drop_backstop()
 
     def land(self, wait: bool = False) -> int:
         """Take the worker's result into the session once it has come (with ``wait``, wait for it);
