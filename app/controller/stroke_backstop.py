@@ -129,6 +129,8 @@ class StrokeBackstop:
 
     def cancel(self) -> None:
         """Stop the stroke's backstop (the worker's job, the thread's check) and forget it in the session."""
+        if self.runner.busy:
+            self.longest_s = max(self.longest_s, time.perf_counter() - self._started)
         self.runner.cancel()
         self._checking = None
         self._c.session_now.drop_backstop()

@@ -121,7 +121,9 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     ``peak_memory_mb``, ``slowest_tick_ms`` (the window's ticks: a stroke's
     backstop runs in the worker meanwhile, the soak ticking every
     ``BACKSTOP_POLL_S`` until it lands), ``longest_backstop_s`` (from a
-    stroke's end to its backstop landing), ``not_closed`` (strokes that
+    stroke's end to its backstop landing, or to its giving up),
+    ``backstops_given_up`` (strokes whose backstop ran past
+    ``StrokeBackstop.give_up_s`` and were undone), ``not_closed`` (strokes that
     left a mesh that is not closed and manifold) and ``rows`` (one per stroke).
     """
     if int(strokes) != strokes or strokes < 1:
@@ -139,7 +141,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     kinds, weights = list(KINDS), np.array(list(KINDS.values()))
     out = {"strokes": int(strokes), "exceptions": 0, "exception_samples": [], "crossed": 0,
            "worst_stroke_drift_pct": 0.0, "cumulative_drift_pct": 0.0, "most_triangles": c.tris,
-           "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "rows": []}
+           "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "backstops_given_up": 0, "rows": []}
+    given_up = 0
     crossings = 0
     for i in range(int(strokes)):
         kind = str(rng.choice(kinds, p=weights / weights.sum()))
@@ -191,8 +194,11 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         drift = 100.0 * (c.volume - before_volume) / before_volume
         closed = not closed_manifold_problems(s.vertices, s.faces)
         row.update(crossings=crossings, stroke_drift_pct=drift, cumulative_drift_pct=c.drift_pct,
-                   tris=c.tris, slowest_tick_ms=slowest, closed=closed, backstop_s=c.longest_backstop_s)
+                   tris=c.tris, slowest_tick_ms=slowest, closed=closed, backstop_s=c.longest_backstop_s,
+                   given_up=c.backstops_given_up - given_up)
         c.longest_backstop_s = 0.0
+        given_up = c.backstops_given_up
+        out["backstops_given_up"] = given_up
         if clean_before and crossings:
             out["crossed"] += 1
         out["not_closed"] += int(not closed)
