@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import multiprocessing
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 
 import numpy as np
 
@@ -131,9 +132,9 @@ class BackstopRunner:
             return False
         return self._done is not None or (self._future is not None and self._future.done())
 
-    def take(self, wait: bool = False) -> tuple[BackstopJob, BackstopResult, np.ndarray] | None:
+    def take(self, wait: bool = False, timeout: float | None = None) -> tuple[BackstopJob, BackstopResult, np.ndarray] | None:
         """The job out, its result and the rest positions of the vertices it made or moved, once it has them
-        (with ``wait``, after waiting for them); None otherwise.
+        (with ``wait``, after waiting for them, at most ``timeout`` seconds if given); None otherwise.
 
         The runner is then free.  A worker that died is replaced by an
         inline run of the same job.
@@ -143,7 +144,9 @@ class BackstopRunner:
         job, done = self.job, self._done
         if done is None:
             try:
-                done = self._future.result()
+                done = self._future.result(timeout=timeout)
+            except FutureTimeout:
+                return None
             except Exception:  # noqa: BLE001 - the worker died (or could not start): run it here
                 shutdown()
                 self.inline = True

@@ -1,4 +1,6 @@
 """The crossing backstop (core/sculpt/backstop.py) and its hooks in the session."""
+import time
+
 import igl.predicates
 import numpy as np
 import pytest
@@ -449,9 +451,11 @@ class _StuckRunner:
     def done(self):
         return False
 
-    def take(self, wait=False):
+    def take(self, wait=False, timeout=None):
+        if wait and timeout is None:
+            raise AssertionError("something waited without end for a backstop that never ends")
         if wait:
-            raise AssertionError("something waited for a backstop that never ends")
+            time.sleep(timeout)
         return None
 
     def cancel(self):
@@ -511,3 +515,17 @@ def test_undo_stops_a_running_stroke_end_backstop_instead_of_waiting_for_it():
     np.testing.assert_array_equal(c.session.vertices, v0)
     np.testing.assert_array_equal(c.session.faces, f0)
     assert "Undo stopped the stroke's backstop" in c.notice and not c.redo()
+
+
+def test_an_action_that_waits_for_a_backstop_waits_only_until_it_is_given_up():
+    """Soak seed 1, stroke 42: the soak (as a save, a new tool or R in the window would) asked for the
+    controller's session while the backstop ran, and waited on it for over 26 minutes, so the give-up
+    in ``tick`` never came.  ``session`` waits at most until the give-up time, then gives it up."""
+    import time
+    c, runner, v0, f0 = _stuck_stroke(0.5)
+    t0 = time.perf_counter()
+    s = c.session
+    assert time.perf_counter() - t0 < 5.0
+    assert runner.cancelled == 1 and c.backstops_given_up == 1 and not c.backstop_busy
+    np.testing.assert_array_equal(s.vertices, v0)
+    np.testing.assert_array_equal(s.faces, f0)

@@ -183,10 +183,12 @@ def test_the_window_goes_on_while_the_backstop_runs_and_says_so(window, qtbot, m
         def done(self):
             return self.job is not None and "r" in self._out
 
-        def take(self, wait=False):
+        def take(self, wait=False, timeout=None):
             if self.job is None or not (wait or self.done()):
                 return None
-            self._thread.join()
+            self._thread.join(timeout)
+            if self._thread.is_alive():
+                return None
             job, (result, rest) = self.job, self._out["r"]
             self._forget()
             return job, result, rest

@@ -149,7 +149,9 @@ class SculptController:
         if self.backstop.checking:
             self.backstop.take_check(wait=True)
         if self.backstop.busy:
-            self.backstop.land(wait=True)
+            self.backstop.land(wait=True, timeout=self.backstop.time_left())
+            if self.backstop.busy:                # still running when its time is up: given up, as in tick
+                self.give_up_backstop()
         return self._session
 
     @session.setter

@@ -127,6 +127,10 @@ class StrokeBackstop:
         return (self.runner.busy and not self.runner.done()
                 and time.perf_counter() - self._started >= self.give_up_s)
 
+    def time_left(self) -> float:
+        """Seconds until the job out is given up (:attr:`give_up_s` after its stroke ended), at least 0."""
+        return max(0.0, self.give_up_s - (time.perf_counter() - self._started))
+
     def cancel(self) -> None:
         """Stop the stroke's backstop (the worker's job, the thread's check) and forget it in the session."""
         if self.runner.busy:
@@ -135,10 +139,10 @@ class StrokeBackstop:
         self._checking = None
         self._c.session_now.drop_backstop()
 
-    def land(self, wait: bool = False) -> int:
-        """Take the worker's result into the session once it has come (with ``wait``, wait for it);
-        the pairs resolved."""
-        done = self.runner.take(wait=wait)
+    def land(self, wait: bool = False, timeout: float | None = None) -> int:
+        """Take the worker's result into the session once it has come (with ``wait``, wait for it, at most
+        ``timeout`` seconds if given); the pairs resolved."""
+        done = self.runner.take(wait=wait, timeout=timeout)
         if done is None:
             return 0
         job, result, new_rest = done
