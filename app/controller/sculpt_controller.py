@@ -253,14 +253,21 @@ class SculptController:
         left the crossings the backstop could not resolve in time).  False if no backstop was out."""
         if not self.backstop.busy:
             return False
-        pairs = self.backstop.runner.pairs
-        self.backstop.cancel()
+        pairs, _ = self._stop_backstop_and_undo()
         self.backstops_given_up += 1
-        if self.history.undo():
-            self.history.redo_stack.pop()
         self.notice = (f"The stroke folded the surface into {pairs:,} crossing pairs, too many to resolve "
                        f"in {self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
         return True
+
+    def _stop_backstop_and_undo(self) -> tuple[int, bool]:
+        """Stop the stroke's backstop out and undo its stroke, which leaves the redo history (it is the shape
+        with the crossings); (the pairs the job had, whether there was a step to undo)."""
+        pairs = self.backstop.runner.pairs
+        self.backstop.cancel()
+        undone = self.history.undo()
+        if undone:
+            self.history.redo_stack.pop()
+        return pairs, undone
 
     def _bound_history(self) -> None:
         """Rebase the rest shape on the current one (a fresh session on it, :meth:`restart_session`) once a
@@ -346,7 +353,7 @@ class SculptController:
         if session.stroke_stopped is not None and (self.engaged or self.playback.stroke is not None):
             # The engine ended the stroke (triangle cap, or folding faster
             # than refinement): lift the tool so it stays a clean stop.
-            self.reports.stop_notice = self.session.stroke_stopped
+            self.reports.stop_notice = session.stroke_stopped
             finished = finished or self.playback.stroke is not None
             mesh_changed |= self.stop_stroke() > 0          # the backstop over the stopped stroke's region
         if finished:
@@ -474,11 +481,9 @@ class SculptController:
         there is none.  While a stroke's backstop runs in the worker, undo stops it and takes that stroke
         back at once instead of waiting for it (it can run for minutes); that stroke is not offered for redo."""
         if self.backstop.busy and not self.backstop.runner.done():
-            pairs = self.backstop.runner.pairs
-            self.backstop.cancel()
-            if not self.history.undo():
+            pairs, undone = self._stop_backstop_and_undo()
+            if not undone:
                 return False
-            self.history.redo_stack.pop()
             self.notice = (f"Undo stopped the stroke's backstop ({pairs:,} crossing pairs) and took the stroke "
                            "back; it cannot be redone")
             return True
