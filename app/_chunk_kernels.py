@@ -1,13 +1,11 @@
 """numba kernels of :mod:`curlsculpt.app.render_chunks`: which render chunks a frame touched, and their faces.
 
-A large target is drawn as up to :data:`MAX_CHUNKS` chunks (as Blender's PBVH keeps
+A large target is drawn as up to 64 chunks (as Blender's PBVH keeps
 nodes): each face belongs to one chunk (``fchunk``), the one its centroid
 fell in when its row was last written, and each vertex
-carries a bitmask ``vmask`` (a row of :data:`MASK_WORDS` uint64 words, chunk k
-bit ``k % 64`` of word ``k // 64``) with a bit set for every chunk one of
+carries a bitmask ``vmask`` (uint64) with a bit set for every chunk one of
 its faces belongs to (a superset: bits are added, never removed, until the
-next full build).  A set of chunks is such a row too (``(MASK_WORDS,)``
-uint64).  From one frame to the next:
+next full build).  From one frame to the next:
 
 * The chunks are runs of the Morton order of the faces' centroids, cut
   into equal counts when the target is set (:func:`_cell`): compact in
@@ -33,37 +31,8 @@ import numpy as np
 
 from curlsculpt.core.constants import NUMBA_FLAGS
 
-#: Words of a chunk mask, and the most chunks: one bit each.
-MASK_WORDS = 4
-MAX_CHUNKS = 64 * MASK_WORDS
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _set_bit(mask, row, k):
-    """Set chunk ``k``'s bit in ``mask[row]`` (a (rows, MASK_WORDS) uint64 array)."""
-    mask[row, k >> 6] |= np.uint64(1) << np.uint64(k & 63)
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _has_bit(mask, row, k):
-    """Whether chunk ``k``'s bit is set in ``mask[row]``."""
-    return ((mask[row, k >> 6] >> np.uint64(k & 63)) & np.uint64(1)) != np.uint64(0)
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _or_into(out, row, mask, v):
-    """``out[row] |= mask[v]`` (rows of MASK_WORDS words)."""
-    for w in range(MASK_WORDS):
-        out[row, w] |= mask[v, w]
-
-
-@nb.njit(inline="always", **NUMBA_FLAGS)
-def _empty(mask, v):
-    """Whether ``mask[v]`` has no bit set."""
-    for w in range(MASK_WORDS):
-        if mask[v, w] != np.uint64(0):
-            return False
-    return True
+#: The most chunks: one bit each in a uint64 mask.
+MAX_CHUNKS = 64
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -111,41 +80,38 @@ def _cell(vertices, a, b, c, lo, scale, cuts):
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _join(vmask, a, b, c):
     """The lowest chunk every vertex of a, b, c with a chunk is in, or -1 when they share none (or have none)."""
-    for w in range(MASK_WORDS):
-        both = ~np.uint64(0)
-        seen = False
-        for v in (a, b, c):
-            if not _empty(vmask, v):
-                both &= vmask[v, w]
-                seen = True
-        if not seen:
-            return -1
-        if both != np.uint64(0):
-            k = 0
-            while ((both >> np.uint64(k)) & np.uint64(1)) == np.uint64(0):
-                k += 1
-            return 64 * w + k
-    return -1
+    both = ~np.uint64(0)
+    seen = False
+    for v in (a, b, c):
+        if vmask[v] != np.uint64(0):
+            both &= vmask[v]
+            seen = True
+    if not seen or both == np.uint64(0):
+        return -1
+    k = 0
+    while ((both >> np.uint64(k)) & np.uint64(1)) == np.uint64(0):
+        k += 1
+    return k
 
 
 @nb.njit(**NUMBA_FLAGS)
 def assign_faces(vertices, faces, lo, scale, cuts, fchunk, vmask):
-    """Put every face in its chunk (``fchunk`` (>= m,) int16: :func:`_cell`) and set ``vmask`` (>= n,
-    MASK_WORDS) uint64 from scratch; returns the mask (MASK_WORDS,) uint64 of chunks with faces."""
+    """Put every face in its chunk (``fchunk`` (>= m,) int16: :func:`_cell`) and set ``vmask`` (>= n,) uint64
+    from scratch; returns the mask of chunks with faces."""
     n = vertices.shape[0]
     for v in range(n):
-        for w in range(MASK_WORDS):
-            vmask[v, w] = 0
-    used = np.zeros((1, MASK_WORDS), np.uint64)
+        vmask[v] = 0
+    used = np.uint64(0)
     for f in range(faces.shape[0]):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         k = _cell(vertices, a, b, c, lo, scale, cuts)
         fchunk[f] = k
-        _set_bit(vmask, a, k)
-        _set_bit(vmask, b, k)
-        _set_bit(vmask, c, k)
-        _set_bit(used, 0, k)
-    return used[0]
+        bit = np.uint64(1) << np.uint64(k)
+        vmask[a] |= bit
+        vmask[b] |= bit
+        vmask[c] |= bit
+        used |= bit
+    return used
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -156,12 +122,12 @@ def diff_mesh(vertices, faces, seen, fchunk, vmask, grid, moved, changes):
     (``lo``, ``scale``, ``cuts``), ``changes`` a :class:`~curlsculpt.app.render_arrays.RowChanges`
     (``rows``, ``old_bits``, ``new_bits``, ``gainers``).
 
-    Returns ``(dirty, relocal, gained, k, g)``: masks (MASK_WORDS,) uint64 of the chunks
+    Returns ``(dirty, relocal, gained, k, g)``: uint64 masks of the chunks
     whose drawing changed, of those whose faces' rows changed (their local
     mesh is made again), and of those a vertex with faces already joined
     (that vertex's other faces join their lists: the ``g`` vertices
     ``gainers`` (>= n,) int64 lists); and the number ``k`` of rows that changed, were added or were
-    dropped, listed in ``rows`` (>= max(m, m_seen),) int64 with the chunks (rows of ``(>= max(m, m_seen), MASK_WORDS)`` uint64)
+    dropped, listed in ``rows`` (>= max(m, m_seen),) int64 with the chunks
     whose lists held them (``old_bits``, the masks of their old vertices)
     and should hold them now (``new_bits``, 0 for a dropped row).
 
@@ -184,8 +150,7 @@ def diff_mesh(vertices, faces, seen, fchunk, vmask, grid, moved, changes):
     for v in range(n):
         if v >= n_seen:
             moved[v] = 1
-            for w in range(MASK_WORDS):
-                vmask[v, w] = 0
+            vmask[v] = 0
         elif vertices[v, 0] != seen_v[v, 0] or vertices[v, 1] != seen_v[v, 1] or vertices[v, 2] != seen_v[v, 2]:
             moved[v] = 1
         else:
@@ -194,7 +159,10 @@ def diff_mesh(vertices, faces, seen, fchunk, vmask, grid, moved, changes):
         seen_v[v, 0] = vertices[v, 0]
         seen_v[v, 1] = vertices[v, 1]
         seen_v[v, 2] = vertices[v, 2]
-    acc = np.zeros((3, MASK_WORDS), np.uint64)        # rows: dirty, relocal, gained
+    dirty = np.uint64(0)
+    relocal = np.uint64(0)
+    gained = np.uint64(0)
+    one = np.uint64(1)
     zero = np.uint64(0)
     k = 0
     g = 0
@@ -202,54 +170,45 @@ def diff_mesh(vertices, faces, seen, fchunk, vmask, grid, moved, changes):
         a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
         if f < m_seen and a == seen_f[f, 0] and b == seen_f[f, 1] and c == seen_f[f, 2]:
             if moved[a] | moved[b] | moved[c]:
-                for w in range(MASK_WORDS):
-                    acc[0, w] |= vmask[a, w] | vmask[b, w] | vmask[c, w]
+                dirty |= vmask[a] | vmask[b] | vmask[c]
             continue
-        for w in range(MASK_WORDS):
-            old_bits[k, w] = zero
+        old = zero
         if f < m_seen:
-            _set_bit(old_bits, k, fchunk[f])
-            for v in (seen_f[f, 0], seen_f[f, 1], seen_f[f, 2]):
-                _or_into(old_bits, k, vmask, v)
+            old = (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
         ch = _join(vmask, a, b, c)
         if ch < 0:
             ch = _cell(vertices, a, b, c, lo, scale, cuts)
         fchunk[f] = ch
+        bit = one << np.uint64(ch)
         for v in (a, b, c):
-            if not _has_bit(vmask, v, ch):
+            if (vmask[v] & bit) == zero:
                 if v < n_seen:
-                    _set_bit(acc, 2, ch)   # a vertex that may have had faces joins a chunk
+                    gained |= bit          # a vertex that may have had faces joins a chunk
                     gainers[g] = v
                     g += 1
-                _set_bit(vmask, v, ch)
-        for w in range(MASK_WORDS):
-            acc[1, w] |= old_bits[k, w]
+                vmask[v] |= bit
         rows[k] = f
+        old_bits[k] = old
         k += 1
+        relocal |= old
         seen_f[f, 0] = a
         seen_f[f, 1] = b
         seen_f[f, 2] = c
     # A new vertex takes the bits of its faces' chunks one row at a time: the rows read before its last
-    # bit came are read again, so that every chunk it is in lists all its faces (its halo).
+    # bit came are read again here, so that every chunk it is in lists all its faces (its halo).
     for i in range(k):
         f = rows[i]
-        for w in range(MASK_WORDS):
-            new_bits[i, w] = vmask[faces[f, 0], w] | vmask[faces[f, 1], w] | vmask[faces[f, 2], w]
-            acc[1, w] |= new_bits[i, w]
+        now = vmask[faces[f, 0]] | vmask[faces[f, 1]] | vmask[faces[f, 2]]
+        new_bits[i] = now
+        relocal |= now
     for f in range(m, m_seen):
-        for w in range(MASK_WORDS):
-            old_bits[k, w] = zero
-            new_bits[k, w] = zero
-        _set_bit(old_bits, k, fchunk[f])
-        for v in (seen_f[f, 0], seen_f[f, 1], seen_f[f, 2]):
-            _or_into(old_bits, k, vmask, v)
-        for w in range(MASK_WORDS):
-            acc[1, w] |= old_bits[k, w]
+        old = (one << np.uint64(fchunk[f])) | vmask[seen_f[f, 0]] | vmask[seen_f[f, 1]] | vmask[seen_f[f, 2]]
         rows[k] = f
+        old_bits[k] = old
+        new_bits[k] = zero
         k += 1
-    for w in range(MASK_WORDS):
-        acc[0, w] |= acc[1, w]
-    return acc[0].copy(), acc[1].copy(), acc[2].copy(), k, g
+        relocal |= old
+    return dirty | relocal, relocal, gained, k, g
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -275,21 +234,16 @@ def _walk_chunk_faces(faces, fchunk, vmask, chunks, fill, members, core, write):
     ``write`` (a literal) ``members[fill[i]] = f`` and ``core[fill[i]]`` = whether it is the chunk's own
     (``fchunk``) before the increment."""
     k = chunks.shape[0]
-    want = np.zeros((1, MASK_WORDS), np.uint64)
+    one = np.uint64(1)
+    want = np.uint64(0)
     for i in range(k):
-        _set_bit(want, 0, chunks[i])
-    bits = np.zeros((1, MASK_WORDS), np.uint64)
+        want |= one << np.uint64(chunks[i])
     for f in range(faces.shape[0]):
-        hit = False
-        for w in range(MASK_WORDS):
-            x = (vmask[faces[f, 0], w] | vmask[faces[f, 1], w] | vmask[faces[f, 2], w]) & want[0, w]
-            bits[0, w] = x
-            if x != np.uint64(0):
-                hit = True
-        if not hit:
+        bits = (vmask[faces[f, 0]] | vmask[faces[f, 1]] | vmask[faces[f, 2]]) & want
+        if bits == 0:
             continue
         for i in range(k):
-            if _has_bit(bits, 0, chunks[i]):
+            if (bits >> np.uint64(chunks[i])) & one:
                 j = fill[i]
                 if write:
                     members[j] = f
@@ -383,24 +337,24 @@ def update_list(members, leave, join, out):
 
 @nb.njit(**NUMBA_FLAGS)
 def contact_bits(old, new, mark, vmask):
-    """The chunks (mask (MASK_WORDS,) uint64) of the vertices in exactly one of ``old`` and ``new`` (int64
-    indices) whose contact state changed.  ``mark`` (uint8, > every index) is all zero and left so."""
+    """The chunks (uint64 mask) of the vertices in exactly one of ``old`` and ``new`` (int64 indices) whose
+    contact state changed.  ``mark`` (uint8, > every index) is all zero and left so."""
     for i in range(old.shape[0]):
         mark[old[i]] |= 1
     for i in range(new.shape[0]):
         mark[new[i]] |= 2
-    bits = np.zeros((1, MASK_WORDS), np.uint64)
+    bits = np.uint64(0)
     for i in range(old.shape[0]):
         if mark[old[i]] == 1:
-            _or_into(bits, 0, vmask, old[i])
+            bits |= vmask[old[i]]
     for i in range(new.shape[0]):
         if mark[new[i]] == 2:
-            _or_into(bits, 0, vmask, new[i])
+            bits |= vmask[new[i]]
     for i in range(old.shape[0]):
         mark[old[i]] = 0
     for i in range(new.shape[0]):
         mark[new[i]] = 0
-    return bits[0]
+    return bits
 
 
 @nb.njit(**NUMBA_FLAGS)
@@ -450,39 +404,25 @@ def update_list_reference(members, leave, join) -> np.ndarray:
     return np.union1d(np.setdiff1d(members, leave), join)
 
 
-def mask_int(mask) -> int:
-    """A chunk mask ((MASK_WORDS,) uint64) as a Python int: chunk k is bit k."""
-    return sum(int(x) << (64 * w) for w, x in enumerate(np.asarray(mask, np.uint64)))
-
-
-def mask_words(bits: int) -> np.ndarray:
-    """The chunk mask (MASK_WORDS,) uint64 of the Python int ``bits`` (chunk k is bit k)."""
-    return np.array([(int(bits) >> (64 * w)) & 0xFFFFFFFFFFFFFFFF for w in range(MASK_WORDS)], np.uint64)
-
-
 def contact_bits_reference(old, new, vmask) -> int:
-    """:func:`contact_bits` by numpy's set operations (as a Python int)."""
+    """:func:`contact_bits` by numpy's set operations."""
     changed = np.setxor1d(old, new)
-    return mask_int(np.bitwise_or.reduce(vmask[changed], axis=0)) if len(changed) else 0
+    return int(np.bitwise_or.reduce(vmask[changed])) if len(changed) else 0
 
 
 def vmask_reference(faces, fchunk, n) -> np.ndarray:
-    """(n, MASK_WORDS) uint64: for each vertex the bits of its faces' chunks (what :func:`assign_faces` writes)."""
-    vmask = np.zeros((n, MASK_WORDS), np.uint64)
-    fchunk = np.asarray(fchunk, np.int64)
-    bits = np.left_shift(np.uint64(1), (fchunk & 63).astype(np.uint64))
+    """(n,) uint64: for each vertex the bits of its faces' chunks (what :func:`assign_faces` writes)."""
+    vmask = np.zeros(n, np.uint64)
+    bits = np.left_shift(np.uint64(1), np.asarray(fchunk, np.uint64))
     for j in range(3):
-        for w in range(MASK_WORDS):
-            sel = (fchunk >> 6) == w
-            np.bitwise_or.at(vmask[:, w], faces[sel, j], bits[sel])
+        np.bitwise_or.at(vmask, faces[:, j], bits)
     return vmask
 
 
 def gather_reference(faces, fchunk, vmask, chunk) -> tuple[np.ndarray, np.ndarray]:
     """(members, core) of one chunk, as :func:`gather_faces` lists them."""
-    bit = np.uint64(1) << np.uint64(chunk & 63)
-    col = vmask[:, chunk >> 6]
-    hit = ((col[faces[:, 0]] | col[faces[:, 1]] | col[faces[:, 2]]) & bit) != 0
+    bit = np.uint64(1) << np.uint64(chunk)
+    hit = ((vmask[faces[:, 0]] | vmask[faces[:, 1]] | vmask[faces[:, 2]]) & bit) != 0
     members = np.flatnonzero(hit)
     return members, (np.asarray(fchunk)[members] == chunk).astype(np.uint8)
 

@@ -31,8 +31,8 @@ from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 from curlsculpt.app import _chunk_kernels, _viewport_kernels
 from curlsculpt.app.render_arrays import RowChanges, SeenMesh
 
-#: Faces a chunk is aimed at (at most :data:`~curlsculpt.app._chunk_kernels.MAX_CHUNKS` chunks).
-CHUNK_FACES = 6_000
+#: Faces a chunk is aimed at (at most 64 chunks).
+CHUNK_FACES = 24_000
 
 
 class ChunkGrid(NamedTuple):
@@ -46,7 +46,7 @@ class ChunkGrid(NamedTuple):
 
 
 def chunk_grid(vertices: np.ndarray, faces: np.ndarray, chunk_faces: int = CHUNK_FACES) -> ChunkGrid:
-    """Chunks of about ``chunk_faces`` of ``faces`` (m, 3) each (at most MAX_CHUNKS): runs of the Morton order of
+    """Chunks of about ``chunk_faces`` of ``faces`` (m, 3) each (at most 64): runs of the Morton order of
     their centroids over the box of ``vertices`` (n, 3), cut at equal counts.
 
     New faces past the box go to the nearest lattice cell; a face whose
@@ -116,13 +116,13 @@ class ChunkedRenderMesh:
         self._seen_v = np.empty((0, 3))
         self._seen_f = np.empty((0, 3), np.int64)
         self._fchunk = np.empty(0, np.int16)
-        self._vmask = np.empty((0, _chunk_kernels.MASK_WORDS), np.uint64)
+        self._vmask = np.empty(0, np.uint64)
         self._moved = np.empty(0, np.uint8)
         self._gmap = np.empty(0, np.int64)
         self._mark = np.zeros(0, np.uint8)
         self._contact = np.empty(0, np.int64)      # the vertices tinted now
         self._rows = np.empty(0, np.int64)         # diff_mesh's changed rows and their chunks' masks
-        self._old_bits = self._new_bits = np.empty((0, _chunk_kernels.MASK_WORDS), np.uint64)
+        self._old_bits = self._new_bits = np.empty(0, np.uint64)
         self._gainers = np.empty(0, np.int64)
         self.n = self.m = 0
         self.grid: ChunkGrid | None = None
@@ -133,7 +133,7 @@ class ChunkedRenderMesh:
     def _reserve(self, n: int, m: int) -> None:
         if len(self._seen_v) < n:
             cap = n + n // 4 + 64
-            for name, shape, dtype, fill in (("_seen_v", (cap, 3), np.float64, None), ("_vmask", (cap, _chunk_kernels.MASK_WORDS), np.uint64, 0),
+            for name, shape, dtype, fill in (("_seen_v", (cap, 3), np.float64, None), ("_vmask", cap, np.uint64, 0),
                                              ("_moved", cap, np.uint8, None), ("_gmap", cap, np.int64, -1),
                                              ("_mark", cap, np.uint8, 0)):
                 old = getattr(self, name)
@@ -161,7 +161,6 @@ class ChunkedRenderMesh:
         self._seen_v[:n] = vertices
         self._seen_f[:m] = faces
         self.n, self.m = n, m
-        used = _chunk_kernels.mask_int(used)
         self._redo(vertices, faces, used, used)
 
     def update(self, vertices: np.ndarray, faces: np.ndarray) -> list[int]:
@@ -177,14 +176,13 @@ class ChunkedRenderMesh:
         cap = max(m, self.m)
         if len(self._rows) < cap:
             self._rows = np.empty(cap + cap // 4, np.int64)
-            self._old_bits = np.empty((len(self._rows), _chunk_kernels.MASK_WORDS), np.uint64)
-            self._new_bits = np.empty((len(self._rows), _chunk_kernels.MASK_WORDS), np.uint64)
+            self._old_bits = np.empty(len(self._rows), np.uint64)
+            self._new_bits = np.empty(len(self._rows), np.uint64)
         if len(self._gainers) < n:
             self._gainers = np.empty(n + n // 4, np.int64)
         dirty, relocal, gained, k, n_gain = _chunk_kernels.diff_mesh(
             vertices, faces, SeenMesh(self._seen_v, self._seen_f, self.n, self.m), self._fchunk, self._vmask, g,
             self._moved, RowChanges(self._rows, self._old_bits, self._new_bits, self._gainers))
-        dirty, relocal, gained = (_chunk_kernels.mask_int(x) for x in (dirty, relocal, gained))
         self.n, self.m = n, m
         regather = 0
         if k:
@@ -192,18 +190,18 @@ class ChunkedRenderMesh:
             around = bits_around = None
             if n_gain:            # the faces around the vertices that joined chunks join those chunks' lists
                 around = _chunk_kernels.faces_touching(faces, self._gainers[:n_gain], self._mark)
-                bits_around = self._vmask[faces[around]]          # (a, 3, MASK_WORDS)
+                bits_around = self._vmask[faces[around]]
                 bits_around = bits_around[:, 0] | bits_around[:, 1] | bits_around[:, 2]
-            for c in self._ids(relocal | gained):
+            for c in self._ids(int(relocal) | int(gained)):
                 chunk = self.chunks.get(c)
                 if chunk is None:
                     regather |= 1 << c
                     continue
-                word, bit = c >> 6, np.uint64(1) << np.uint64(c & 63)
-                leave = rows[((old[:, word] & bit) != 0) & ((new[:, word] & bit) == 0)]
-                join = rows[(new[:, word] & bit) != 0]
-                if around is not None and (gained >> c) & 1:
-                    join = np.union1d(join, around[(bits_around[:, word] & bit) != 0])
+                bit = np.uint64(1) << np.uint64(c)
+                leave = rows[((old & bit) != 0) & ((new & bit) == 0)]
+                join = rows[(new & bit) != 0]
+                if around is not None and (int(gained) >> c) & 1:
+                    join = np.union1d(join, around[(bits_around & bit) != 0])
                     leave = leave[~np.isin(leave, join)]
                 members = chunk.lists[0]
                 out = np.empty(len(members) + len(join), np.int64)
@@ -307,7 +305,7 @@ class ChunkedRenderMesh:
         vertex's state changed are written."""
         old = self._contact[self._contact < self.n]
         self._contact = index
-        bits = _chunk_kernels.mask_int(_chunk_kernels.contact_bits(old, index, self._mark, self._vmask))
+        bits = int(_chunk_kernels.contact_bits(old, index, self._mark, self._vmask))
         if bits:
             self._tint_chunks([k for k in self.chunks if (bits >> k) & 1], index)
 

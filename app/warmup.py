@@ -53,13 +53,12 @@ def warm_up() -> float:
     # the chunks' kernels
     g = chunk_grid(vertices, faces, max(len(faces) // 4, 1))
     n, m = len(vertices), len(faces)
-    words = _chunk_kernels.MASK_WORDS
-    fchunk, vmask = np.empty(m, np.int16), np.empty((n, words), np.uint64)
+    fchunk, vmask = np.empty(m, np.int16), np.empty(n, np.uint64)
     _chunk_kernels.assign_faces(vertices, faces, g.lo, g.scale, g.cuts, fchunk, vmask)
     seen_v, seen_f, moved = vertices.copy(), faces.copy(), np.empty(n, np.uint8)
     _chunk_kernels.diff_mesh(vertices, faces, SeenMesh(seen_v, seen_f, n, m), fchunk, vmask, g, moved,
-                             RowChanges(np.empty(m, np.int64), np.empty((m, words), np.uint64),
-                                        np.empty((m, words), np.uint64), np.empty(n, np.int64)))
+                             RowChanges(np.empty(m, np.int64), np.empty(m, np.uint64), np.empty(m, np.uint64),
+                                        np.empty(n, np.int64)))
     _chunk_kernels.faces_touching(faces, np.arange(2, dtype=np.int64), np.zeros(n, np.uint8))
     _chunk_kernels.take_rows(vertices, np.arange(n, dtype=np.int64), n, np.empty((n, 3)))
     ids = np.unique(fchunk).astype(np.int64)

@@ -148,17 +148,16 @@ def test_a_chunked_target_draws_what_one_polydata_draws(qtbot):
 # ---------------------------------------------------------------------------- kernels against numpy
 
 def test_chunk_kernels_agree_with_their_numpy_references():
-    v, f = icosphere_target(0.8, frequency=20)
-    g = chunk_grid(v, f, 100)                  # 80 chunks: masks of more than one word
+    v, f = icosphere_target(0.8, frequency=10)
+    g = chunk_grid(v, f, 100)
     assert len(g.cuts) == round(len(f) / 100) - 1
-    fchunk, vmask = np.empty(len(f), np.int16), np.empty((len(v), ck.MASK_WORDS), np.uint64)
+    fchunk, vmask = np.empty(len(f), np.int16), np.empty(len(v), np.uint64)
     used = ck.assign_faces(v, f, g.lo, g.scale, g.cuts, fchunk, vmask)
     np.testing.assert_array_equal(fchunk, ck.cells_reference(v, f, g.lo, g.scale, g.cuts))
     sizes = np.bincount(fchunk)
     assert len(sizes) == len(g.cuts) + 1 and sizes.min() >= 90 and sizes.max() <= 110     # equal counts
     np.testing.assert_array_equal(vmask, ck.vmask_reference(f, fchunk, len(v)))
-    assert fchunk.max() >= 64 and ck.mask_int(used) == sum(1 << int(k) for k in np.unique(fchunk))
-    assert ck.mask_int(ck.mask_words(ck.mask_int(used))) == ck.mask_int(used)
+    assert int(used) == int(np.bitwise_or.reduce(np.left_shift(np.uint64(1), fchunk.astype(np.uint64))))
     ids = np.unique(fchunk)[::3].astype(np.int64)
     start = np.empty(len(ids) + 1, np.int64)
     ck.count_faces(f, vmask, ids, start)
@@ -187,13 +186,12 @@ def test_chunk_kernels_agree_with_their_numpy_references():
         got = out[:ck.update_list(members, leave[~np.isin(leave, join)], join, out)]
         np.testing.assert_array_equal(got, ck.update_list_reference(members, leave[~np.isin(leave, join)], join))
         old, new = (np.unique(rng.integers(0, len(v), rng.integers(0, 40))) for _ in range(2))
-        assert ck.mask_int(ck.contact_bits(old, new, np.zeros(len(v), np.uint8), vmask)) == \
+        assert int(ck.contact_bits(old, new, np.zeros(len(v), np.uint8), vmask)) == \
             ck.contact_bits_reference(old, new, vmask)
     # diff_mesh: a moved vertex dirties the chunks of the vertices of its faces; a changed row is listed
     seen_v, seen_f = v.copy(), f.copy()
     moved = np.empty(len(v), np.uint8)
-    rows = np.empty(len(f), np.int64)
-    old_bits, new_bits = (np.empty((len(f), ck.MASK_WORDS), np.uint64) for _ in range(2))
+    rows, old_bits, new_bits = np.empty(len(f), np.int64), np.empty(len(f), np.uint64), np.empty(len(f), np.uint64)
     w = v.copy()
     w[7] += 1e-3
     gainers = np.empty(len(v), np.int64)
@@ -201,18 +199,17 @@ def test_chunk_kernels_agree_with_their_numpy_references():
     dirty, relocal, gained, k, _ = ck.diff_mesh(w, f, SeenMesh(seen_v, seen_f, len(v), len(f)), fchunk, vmask, g,
                                                 moved, changes)
     around = np.flatnonzero((f == 7).any(axis=1))
-    want = ck.mask_int(np.bitwise_or.reduce(vmask[f[around].ravel()], axis=0))
-    assert ck.mask_int(dirty) == want and ck.mask_int(relocal) == ck.mask_int(gained) == k == 0
+    want = np.bitwise_or.reduce(vmask[f[around].ravel()])
+    assert int(dirty) == int(want) and int(relocal) == int(gained) == k == 0
     assert np.flatnonzero(moved).tolist() == [7] and np.array_equal(seen_v, w)
     g2 = f.copy()
     g2[[0, 1]] = g2[[1, 0]]
     dirty, relocal, gained, k, _ = ck.diff_mesh(w, g2, SeenMesh(seen_v, seen_f, len(v), len(f)), fchunk, vmask, g,
                                                 moved, changes)
-    assert k == 2 and rows[:2].tolist() == [0, 1] and ck.mask_int(relocal) != 0
-    assert ck.mask_int(dirty) == ck.mask_int(relocal)
+    assert k == 2 and rows[:2].tolist() == [0, 1] and int(relocal) != 0 and int(dirty) == int(relocal)
     assert np.array_equal(seen_f, g2)
     for i in range(2):
-        assert ck.mask_int(new_bits[i]) == ck.mask_int(np.bitwise_or.reduce(vmask[g2[rows[i]]], axis=0))
+        assert int(new_bits[i]) == int(np.bitwise_or.reduce(vmask[g2[rows[i]]]))
 
 
 def test_chunks_follow_a_remeshed_stroke_and_split_only_what_it_touched(qtbot):
@@ -221,22 +218,15 @@ def test_chunks_follow_a_remeshed_stroke_and_split_only_what_it_touched(qtbot):
     _follow_a_remeshed_press(qtbot, chunk_faces=120, x0=-0.5)
 
 
-def test_chunks_past_the_64th_follow_a_remeshed_stroke(qtbot):
-    """86 chunks of 20 faces (masks of two words), the press among those past the 64th (+x in Morton order)."""
-    ever, chunks = _follow_a_remeshed_press(qtbot, chunk_faces=20, x0=0.5)
-    assert chunks == 86 and max(ever) >= 64
-
-
 def test_a_new_vertex_on_a_chunk_border_is_shaded_by_all_its_faces(qtbot):
     """A split of an edge between two chunks makes a vertex in both; the chunk whose face came first in
     the rows did not list the other's face, and the vertex's normal there missed it (a shading seam)."""
     _follow_a_remeshed_press(qtbot, chunk_faces=30, x0=0.5)
 
 
-def _follow_a_remeshed_press(qtbot, chunk_faces: int, x0: float):
+def _follow_a_remeshed_press(qtbot, chunk_faces: int, x0: float) -> None:
     """Press the 0.15 sphere into a slab at (x0, -0.5) with remeshing, cut into chunks of ``chunk_faces``,
-    checking every frame that the chunks assembled are the whole mesh's split; returns (the chunks ever
-    split again, the chunks)."""
+    checking every frame that the chunks assembled are the whole mesh's split."""
     from curlsculpt.core.flow.motion import Pose
     from curlsculpt.core.sculpt.remesher import Remesher
     from curlsculpt.core.sculpt.session import SculptSession
@@ -259,4 +249,3 @@ def _follow_a_remeshed_press(qtbot, chunk_faces: int, x0: float):
     assert len(s.faces) > len(f)                                   # remeshed
     assert 0 < len(ever) < len(vp.chunks.chunks) // 2              # the far side never split
     assert len(vp.chunks.chunks) == round(len(f) / chunk_faces)
-    return ever, len(vp.chunks.chunks)
