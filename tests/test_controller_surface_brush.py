@@ -64,15 +64,57 @@ def test_a_brush_press_far_away_while_engaged_restarts_the_stroke_there():
 
 
 def test_a_refused_brush_engage_cancels_the_stroke_with_the_reason(monkeypatch):
-    """The press's travel ends with the tool in the target: the engage is refused and says why."""
+    """The press's travel ends with the tool in the target (and no raise may clear it): the engage is
+    refused and says why."""
+    import curlsculpt.app.controller.limits as limits
     import curlsculpt.app.controller.surface_brush as ctl
     c, clock, down = _brush_controller()
     monkeypatch.setattr(ctl, "HOVER_CLEARANCE_R", -0.5)      # "hovering" 0.05 inside the slab
+    monkeypatch.setattr(limits, "BRUSH_CLEAR_RAISES", 0)
     assert c.brush_press(down(0.0, 0.0), [0.0, -3.0, 3.0])
     clock.t += 1 / 30
     c.tick()
     assert not c.brushing and not c.engaged
     assert "inside the target" in c.notice
+
+
+def test_a_brush_press_beside_a_wall_starts_above_it_and_goes_in():
+    """Issue 23: a press beside the wall of an earlier groove put the hovering tool into the wall, and the
+    engage was refused ("the tool is inside the target").  Now the start is raised until the tool is
+    clear, the tool is engaged there and comes down to the set depth, pressing into the wall beside it."""
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems
+    c, clock, down = _brush_controller()
+    v, f = earth_slab(48)
+    v = v.copy()
+    wall = (v[:, 2] == 0.0) & (v[:, 1] > 0.24) & (v[:, 1] < 0.32) & (np.abs(v[:, 0]) < 0.6)
+    v[wall, 2] = 0.3                                        # a ridge 0.3 high beside the press
+    c.set_target((v, f), name="slab with a wall")
+    c.set_brush(depth=0.05)
+    volume = c.volume
+    hit = down(0.0, 0.45)
+    from curlsculpt.app.brush import tool_pose
+    old = tool_pose(hit.point, hit.normal, -c.hover_clearance, c.tool, c.pose.rotation, c.brush_settings.along_normal)
+    assert len(c.session.vertices_inside_tool(old)) > 0    # where the tool used to start: in the wall
+    hover = c.brush.hover_pose(hit)                         # shown where the press will start
+    assert hover.position[2] > old.position[2] and len(c.session.vertices_inside_tool(hover)) == 0
+    assert c.brush_press(hit, [0.0, -3.0, 3.0])
+    clock.t += 1 / 30
+    c.tick()
+    assert c.brushing and c.engaged and c.notice is None
+    np.testing.assert_allclose(c.pose.position, hover.position, atol=1e-12)
+    for _ in range(200):
+        clock.t += 1 / 30
+        c.tick()
+        if c.brush_stroke.settled:
+            break
+    assert c.brush_stroke.settled
+    assert -(c.pose.position[2] + c.tool.lowest) == pytest.approx(0.05, abs=1e-12)
+    assert c.brush_release()
+    c.finish_live_check()
+    s = c.session
+    assert not closed_manifold_problems(s.vertices, s.faces)
+    assert c.volume == pytest.approx(volume, rel=5e-4)
 
 
 def test_brush_depth_steps_and_stays_in_range():

@@ -5,14 +5,14 @@ the ranges and speeds it offers are in :mod:`curlsculpt.app.controller.limits`.
 """
 from .field_choice import FieldSettings, R_refusal
 from .history import Snapshot
-from .limits import (BRUSH_DEPTH, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, DIRECTIONS, DRIFT_WARNING_PCT,
+from .limits import (BRUSH_CLEAR_RAISES, BRUSH_DEPTH, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, DIRECTIONS, DRIFT_WARNING_PCT,
                      EFFECT_AXIS_HALF_LENGTH, EFFECT_TURN_PER_TICK, FALLOFF_NAMES, FIELD_NAMES, HOVER_CLEARANCE_R,
                      KEY_MAX_DT, KEY_SPEED, KEY_TICK_S, KEY_TURN_RATE, LAZY_MAX, LAZY_STEP, MAX_TOOLS, MODE_NAMES,
                      R_EDGE_FRACTION, R_MAX, R_MIN, R_STEP, TOOL_BAND)
 from .sculpt_controller import SculptController
 from .tick_result import TickResult
 
-__all__ = ["BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "DIRECTIONS", "DRIFT_WARNING_PCT",
+__all__ = ["BRUSH_CLEAR_RAISES", "BRUSH_DEPTH", "BRUSH_DEPTH_MAX", "BRUSH_DEPTH_STEP", "DIRECTIONS", "DRIFT_WARNING_PCT",
            "EFFECT_AXIS_HALF_LENGTH", "EFFECT_TURN_PER_TICK", "FALLOFF_NAMES", "FIELD_NAMES", "FieldSettings",
            "HOVER_CLEARANCE_R", "KEY_MAX_DT", "KEY_SPEED", "KEY_TICK_S", "KEY_TURN_RATE", "LAZY_MAX", "LAZY_STEP",
            "MAX_TOOLS", "MODE_NAMES", "R_EDGE_FRACTION", "R_MAX", "R_MIN", "R_STEP", "R_refusal", "SculptController",

@@ -42,6 +42,9 @@ BRUSH_DEPTH = 0.05
 BRUSH_DEPTH_STEP = 0.005
 BRUSH_DEPTH_MAX = 0.3
 HOVER_CLEARANCE_R = 1.05
+#: A brush press where the hovering tool would meet the target (beside the walls of an earlier groove)
+#: starts it higher: at most this many raises, each by the deepest vertex inside it and the clearance.
+BRUSH_CLEAR_RAISES = 8
 #: The lazy-mouse radius's range and step in the panel (unit 1).
 LAZY_MAX, LAZY_STEP = 0.2, 0.005
 

@@ -13,6 +13,7 @@ import numpy as np
 from curlsculpt.core.flow.motion import Pose
 
 from ..brush import BrushSettings, BrushStroke, tool_pose
+from . import limits
 from .limits import BRUSH_DEPTH, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, HOVER_CLEARANCE_R, KEY_MAX_DT
 from .stage import Stage
 
@@ -81,10 +82,12 @@ class SurfaceBrush:
         return self.set(depth=depth).depth
 
     def hover_pose(self, hit) -> Pose:
-        """The lifted tool over ``hit`` (a ``RayHit``): its contact point ``hover_clearance`` above the surface."""
+        """The lifted tool over ``hit`` (a ``RayHit``): its contact point ``hover_clearance`` above the surface,
+        or higher where the target beside would be inside it there (:meth:`clear_offset`), as a press
+        there would start."""
         c = self._c
-        return tool_pose(hit.point, hit.normal, -self.hover_clearance, c.tool, c.pose.rotation,
-                         self.settings.along_normal)
+        offset = self.clear_offset(hit.point, hit.normal, c.pose.rotation, -self.hover_clearance)
+        return tool_pose(hit.point, hit.normal, offset, c.tool, c.pose.rotation, self.settings.along_normal)
 
     def hover(self, hit) -> bool:
         """Show the lifted tool over ``hit``, where a press there would start (at the next tick).
@@ -116,9 +119,32 @@ class SurfaceBrush:
         c.goals.release_keys()
         self.stroke = BrushStroke(c.session.vertices, c.session.faces, hit, eye, self.settings,
                                   c.tool, c.pose.rotation, start_offset=-self.hover_clearance)
+        self.stroke.offset = self.clear_offset(self.stroke.point, self.stroke.normal, self.stroke.rotation,
+                                               self.stroke.offset)
         self._pending = True
         self._time = c.clock()
         return True
+
+    def clear_offset(self, point, normal, rotation, offset: float) -> float:
+        """``offset`` (the tool's contact point that far below ``point`` along the push direction; negative:
+        above), raised until no target vertex lies inside the tool there.
+
+        A press beside the walls of an earlier groove (carve mode's side ridges) put the hovering tool
+        into them, and engaging was refused ("the tool is inside the target"). Blender's and SculptGL's
+        brushes start wherever the pointer is; so the start is raised along the push direction by the
+        deepest vertex inside the tool and the hover clearance, at most ``BRUSH_CLEAR_RAISES`` times
+        (more than that, and the engage is refused as before: the notice says why).  The tool then
+        comes down to the depth at the press speed, engaged, pressing into what is beside it.
+        """
+        c = self._c
+        for _ in range(limits.BRUSH_CLEAR_RAISES):
+            pose = tool_pose(point, normal, offset, c.tool, rotation, self.settings.along_normal)
+            inside = c.session.vertices_inside_tool(pose)
+            if len(inside) == 0:
+                break
+            d, _ = c.tool.sdf.evaluate((c.session.vertices[inside] - pose.position) @ pose.rotation)
+            offset -= float(-d.min()) + max(self.hover_clearance, 0.0)
+        return offset
 
     def aim(self, origin, direction):
         """Aim the brush stroke going on along a pointer ray (a drag); the hit on its surface, or None."""
