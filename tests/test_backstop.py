@@ -507,6 +507,18 @@ def test_a_stroke_end_backstop_that_runs_too_long_is_given_up_and_its_stroke_und
     assert not c.redo()
 
 
+def test_the_tick_that_gives_a_backstop_up_says_the_mesh_changed():
+    """The give-up's undo puts the shape before the stroke back, but its tick said nothing of it, so the
+    window went on drawing the stroke's shape (the status bar read the slab's 16,654 triangles beside a
+    sculpted viewport)."""
+    import time
+    c, runner, v0, f0 = _stuck_stroke(0.2)
+    time.sleep(0.25)
+    result = c.tick()
+    assert c.backstops_given_up == 1 and result.mesh_changed
+    np.testing.assert_array_equal(c.session.faces, f0)
+
+
 def test_undo_stops_a_running_stroke_end_backstop_instead_of_waiting_for_it():
     c, runner, v0, f0 = _stuck_stroke(3600.0)
     assert c.backstop_busy and not c.backstop.overdue

@@ -236,12 +236,12 @@ class SculptController:
         tool holds still, and the tick that its result lands in says the mesh changed.  While a
         stroke's region is checked on the thread (``StrokeBackstop.checking``) lifted frames go on;
         a frame that would change the mesh waits, the tool held, as for the worker."""
-        if self.backstop.overdue:
-            self.give_up_backstop()
-        landed = self.backstop.land() > 0
+        # The give-up undoes the stroke: the tick says the mesh changed, or the window keeps drawing it.
+        gave_up = self.backstop.overdue and self.give_up_backstop()
+        landed = self.backstop.land() > 0 or gave_up
         self.backstop.take_check()
         if self.backstop.busy or (self.backstop.checking and not self._next_frame_lifted()):
-            return TickResult(None, False, False, False)
+            return TickResult(None, False, landed, False)
         result = self._tick()
         self.backstop.start()
         self._bound_history()
