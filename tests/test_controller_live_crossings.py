@@ -12,7 +12,7 @@ def test_stroke_crossings_come_from_the_live_check_and_clear_on_undo():
     paper's field: the lever band's foot press leaves no crossing to see."""
     for name, crosses in (("sphere", False), ("foot", True)):
         tool = make_tool(name)
-        c = SculptController(tool, settings=FieldSettings(field="paper"))
+        c = SculptController(tool, settings=FieldSettings(field="paper", R=0.1))   # the issue's foot press, R 0.1
         seen = 0
         c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                        for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])
@@ -31,7 +31,7 @@ def test_live_check_counts_what_the_exact_check_of_the_region_finds():
     from curlsculpt.app.live_check import LiveCrossingCheck, crossings_in_region
     from curlsculpt.core.geometry.crossings import find_crossings
     tool = make_tool("foot")
-    c = SculptController(tool, settings=FieldSettings(field="paper"))        # the paper's field: its foot press crosses
+    c = SculptController(tool, settings=FieldSettings(field="paper", R=0.1))   # the paper's field at R 0.1: it crosses
     c.session.backstop = False                       # left as it crossed, for the checks to count
     c.play_stroke([(p.moved((0, 0, c.session.vertices[:, 2].max())), e)
                    for p, e in press_stroke(tool, c.R, min(tool.height / 3, 0.15), 60)])

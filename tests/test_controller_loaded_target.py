@@ -45,7 +45,7 @@ def test_a_target_in_other_units_scales_the_scene_with_it(ico_tool_mesh, ico_gri
         mesh_tool = ToolSpec("ico", ico_grid, -0.3, *ico_tool_mesh)
         c = SculptController() if scale == 1.0 else SculptController(mesh_tool, settings=FieldSettings(R=0.1))
         c.set_target((v * scale, f), name="slab")
-        assert c.unit == scale and c.R == pytest.approx(0.1 * scale)
+        assert c.unit == scale and c.R == pytest.approx((FieldSettings().R if scale == 1.0 else 0.1) * scale)
         assert c.tool.name == "sphere" and c.tool.sdf.radius == pytest.approx(SPHERE_RADIUS * scale)
         assert c.speed == pytest.approx(unit_run.speed * scale)
         assert c.R_range == pytest.approx(tuple(x * scale for x in unit_run.R_range))

@@ -18,15 +18,15 @@ def test_print_tool_keeps_a_tool_of_the_scene_s_kind():
 
 def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_first():
     from curlsculpt.core.scenes import FOOTPRINT, highest_under
-    c = SculptController()
-    assert not c.band_detail
+    c = SculptController(settings=FieldSettings(R=0.12))      # not the demo's R: it must be put back
+    assert not c.band_detail and FOOTPRINT["R"] != 0.12
     assert c.start_print("footprint") == FOOTPRINT["depth"]
     assert c.playing and c.band_detail and c.session.remesher.band_detail
     assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])
     x, y, top = c.press_site()
     _finish(c)
     assert not c.playing and not c.engaged and len(c.undo_stack) == 1
-    assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False)     # the demo's settings put back
+    assert (c.R, c.falloff, c.band_detail) == (0.12, "paper", False)     # the demo's settings put back
     assert c.session.vertices[:, 2].min() < -0.05                     # a print below the top
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
     # the print raised a rim: the lever band's is low and wide, beside the tool's reach
@@ -36,7 +36,7 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     c.start_print("footprint")
     assert c.goal.position[2] + c.tool.lowest == pytest.approx(highest + 1.05 * c.R)   # clear of the first
     c.stop_stroke()                                                   # Esc: settings back at once
-    assert (c.R, c.falloff, c.band_detail) == (0.1, "paper", False) and not c.playing
+    assert (c.R, c.falloff, c.band_detail) == (0.12, "paper", False) and not c.playing
 
 
 def test_second_footprint_at_the_same_spot_starts_clear_of_the_first():

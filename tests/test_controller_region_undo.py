@@ -5,7 +5,7 @@ has the rest).
 """
 import numpy as np
 
-from curlsculpt.app.controller import SculptController
+from curlsculpt.app.controller import FieldSettings, SculptController
 from curlsculpt.core.scenes import press_stroke
 
 from controller_ticks import tick_until_done as _finish
@@ -33,7 +33,7 @@ def test_undo_then_redo_of_remeshed_strokes_gives_the_arrays_back_exactly():
     """Two presses with remeshing (splits, flips, collapses renumber rows): undo puts back the
     arrays before each, bit for bit, and redo those after, with the recording as it was; each
     undo step keeps only the stroke's region."""
-    c = SculptController(target="slab")
+    c = SculptController(target="slab", settings=FieldSettings(R=0.1))
     s = c.session
     top = float(s.vertices[:, 2].max())
     states = [_state(c)]

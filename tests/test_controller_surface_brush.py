@@ -127,3 +127,39 @@ def test_brush_depth_steps_and_stays_in_range():
     with pytest.raises(ValueError, match="lazy_radius"):
         c.set_brush(lazy_radius=-1.0)
     assert c.brush_settings.lazy_radius == 0.0
+
+
+def test_two_brush_strokes_side_by_side_at_the_default_R_fold_nothing():
+    """A new user's first two strokes (carve, 0.05 deep, the second beside the first's wall): at the old
+    default R 0.1 the second folded the slab into 11,862 crossing pairs, whose backstop took 58 s (the
+    give-up, which undoes the stroke, is at 60 s), and the first left 144.  At the default R 0.15 (the
+    prints' R) neither folds."""
+    import time
+
+    from curlsculpt.app.controller import FieldSettings
+    from curlsculpt.core.geometry.crossings import find_crossings
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems
+    c, clock, down = _brush_controller()
+    assert c.R == FieldSettings().R == 0.15 and c.mode == "carve"
+    volume = c.volume
+    c.set_brush(depth=0.05)
+    for y in (-0.3, 0.05):
+        assert c.brush_press(down(-0.5, y), [-0.5, y - 3.0, 3.0])
+        for k in range(25):
+            clock.t += 0.1                                    # a window at 10 frames a second
+            x = -0.5 + 0.9 * min(1.0, (k + 1) / 15)
+            eye = np.array([x, y - 3.0, 3.0])
+            c.brush_aim(eye, np.array([x, y, 0.0]) - eye)
+            c.tick()
+        assert c.brush_release()
+        clock.t += 0.1
+        c.tick()
+        while c.backstop_busy:                               # its check runs on a thread: give it the GIL
+            time.sleep(0.01)
+            clock.t += 0.1
+            c.tick()
+    s = c.session
+    assert c.crossings.stroke_resolved == 0 and len(find_crossings(s.vertices, s.faces)) == 0
+    assert c.backstops_given_up == 0 and not closed_manifold_problems(s.vertices, s.faces)
+    assert s.vertices[:, 2].min() < -0.045                    # the grooves are there
+    assert abs(c.volume - volume) <= 5e-4 * volume

@@ -122,13 +122,14 @@ def test_lifted_tool_moves_without_deforming(window, qtbot):
 def test_engaging_with_the_tool_inside_the_target_is_refused_with_a_message(window, qtbot, boxes):
     c = window.controller
     before = c.session.vertices.copy()
-    hold(qtbot, window, Qt.Key_PageDown, 15)   # lifted, the sphere sinks 0.045 into the slab
+    assert c.pose.position[2] + c.tool.lowest == pytest.approx(1.05 * c.R)    # 0.1575 above the slab
+    hold(qtbot, window, Qt.Key_PageDown, 21)   # lifted, the sphere sinks 0.0525 into the slab
     qtbot.keyClick(window.viewport.widget, Qt.Key_Space)
     assert not c.engaged
     assert "inside the target" in window.statusBar().currentMessage()
     qtbot.wait(100)
     assert np.array_equal(c.session.vertices, before) and not boxes
-    hold(qtbot, window, Qt.Key_PageUp, 15)     # back clear of the surface: engaging works
+    hold(qtbot, window, Qt.Key_PageUp, 21)     # back clear of the surface: engaging works
     qtbot.keyClick(window.viewport.widget, Qt.Key_Space)
     assert c.engaged
 
@@ -187,10 +188,11 @@ def test_switch_falloff_and_radius(window, qtbot):
     c = window.controller
     window.panel.falloff_combo.setCurrentText("smooth")
     assert c.falloff == "smooth" and c.session.falloff == "smooth"
+    R = c.R
     window.panel.r_slider.setValue(window.panel.r_slider.value() + 6)        # +0.03
-    assert c.R == pytest.approx(0.13)
-    assert c.session.R == pytest.approx(0.13)
-    assert window.panel.r_label.text() == "0.13-0.39"        # the lever band: R ahead, up to 3 R beside
+    assert c.R == pytest.approx(R + 0.03)
+    assert c.session.R == pytest.approx(R + 0.03)
+    assert window.panel.r_label.text() == f"{R + 0.03:.2f}-{3 * (R + 0.03):.2f}"   # the lever band: up to 3 R beside
     press_into_target(qtbot, window, frames=8)
     assert abs(c.drift_pct) < 0.5
     window.panel.remesh_check.setChecked(False)

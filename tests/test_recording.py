@@ -91,7 +91,7 @@ def test_an_undo_ends_the_recording_and_keeps_what_was_recorded(window, tmp_path
 def test_a_change_of_R_ends_the_recording(window, tmp_path):
     assert window.start_recording(tmp_path / "r.toml")
     _hold(window, "down", 2)
-    window.set_R(0.15)
+    window.set_R(0.12)
     window.tick()
     assert window.recording is None
     assert "Recording ended (the session started again" in window.statusBar().currentMessage()
@@ -308,7 +308,7 @@ def test_stopping_a_recording_with_zero_frames_writes_no_unloadable_file(window,
     assert window.menu_actions["record_dialog"].text() == "Record strokes to a scene file..."
     # Ended by itself before a frame (a change of R): the same, with the reason.
     assert window.start_recording(path)
-    window.set_R(0.15)
+    window.set_R(0.12)
     window.tick()
     assert window.recording is None and not path.exists()
     message = window.statusBar().currentMessage()

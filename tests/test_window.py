@@ -361,15 +361,17 @@ def test_a_target_in_millimetres_scales_the_tool_R_and_the_band(window, tmp_path
     v, f = earth_slab()
     path = tmp_path / "slab_mm.ply"
     save_mesh(path, v * 1e-3, f)
+    from curlsculpt.app.controller import FieldSettings
     c = window.controller
+    R = FieldSettings().R * 1e-3                       # the default R (0.15 at unit 1), in millimetres' units
     assert window.load_target_file(str(path))
-    assert c.unit == 1e-3 and c.R == pytest.approx(1e-4) and c.tool.sdf.radius == pytest.approx(3e-4)
+    assert c.unit == 1e-3 and c.R == pytest.approx(R) and c.tool.sdf.radius == pytest.approx(3e-4)
     assert window.panel.slider_R() == pytest.approx(c.R)
     box = np.array(window.viewport.band_actor.GetBounds())
-    np.testing.assert_allclose(box[1::2] - box[::2], 2 * (3e-4 + 1e-4), rtol=1e-3)
+    np.testing.assert_allclose(box[1::2] - box[::2], 2 * (3e-4 + R), rtol=1e-3)
     window.trigger("larger_R")
-    assert c.R == pytest.approx(1e-4 + c.R_range[2])
-    assert "0.000105" in window.panel.r_label.text()
+    assert c.R == pytest.approx(R + c.R_range[2]) and c.R_range[2] == pytest.approx(5e-6)
+    assert f"{R + 5e-6:.3g}" in window.panel.r_label.text()
 
 
 def test_the_window_opens_with_a_hint_of_how_to_sculpt(window):

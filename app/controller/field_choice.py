@@ -40,7 +40,7 @@ class FieldSettings:
     band_detail : bool, refine under the tool down to its SDF spacing (with remesh)
     """
 
-    R: float = 0.1
+    R: float = 0.15
     falloff: str = "paper"
     field: str = constants.DEFAULT_FIELD
     mode: str = constants.DEFAULT_MODE
