@@ -28,3 +28,26 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
 def test_bad_soak_settings_raise_value_error_saying_what_it_got(kwargs, match):
     with pytest.raises(ValueError, match=match):
         soak(warm=False, **kwargs)
+
+
+def test_a_stroke_that_crossed_is_saved_for_a_look_after_the_run(tmp_path, monkeypatch):
+    """Soak seed 11, stroke 127 crossed, and a second run parted before it (the give-up is on the wall
+    clock): with ``save_crossed`` such a stroke is written, its mesh before and after and its poses."""
+    import numpy as np
+
+    import curlsculpt.app.studies.soak as soak_module
+    real = soak_module.find_crossings
+    fake = np.array([[0, 1]], np.int64)
+    monkeypatch.setattr(soak_module, "find_crossings", lambda v, f: fake)    # every stroke "crosses"
+    result = soak(strokes=2, seed=1, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.05, 0.3),
+                  save_crossed=tmp_path)
+    rows = result["rows"]
+    assert rows[0]["kind"] == "drag" and result["crossed"] == 1               # the next began crossed
+    assert [p.name for p in tmp_path.iterdir()] == ["stroke0.npz"]
+    saved = np.load(tmp_path / "stroke0.npz")
+    assert len(saved["before_faces"]) == 16654 and len(saved["after_faces"]) == rows[0]["tris"]
+    assert np.array_equal(saved["pairs"], fake)
+    k = len(saved["positions"])
+    assert saved["rotations"].shape == (k, 3, 3) and saved["engaged"].shape == (k,) and saved["engaged"].any()
+    assert float(saved["R"]) == rows[0]["R"] and str(saved["tool"]) == "sphere" and str(saved["kind"]) == "drag"
+    assert len(real(saved["after_vertices"], saved["after_faces"])) == 0        # the real check: it did not cross

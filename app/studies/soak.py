@@ -94,8 +94,33 @@ def warm_up() -> None:
     c.backstop_runner.take(wait=True)
 
 
+def save_crossed_stroke(directory, i: int, row: dict, before, session, stroke) -> str:
+    """Write stroke ``i`` that crossed to ``directory``/``stroke{i}.npz`` (atomically); returns the path.
+
+    Arrays: ``before_vertices`` (n, 3) and ``before_faces`` (m, 3), the mesh the stroke began on;
+    ``after_vertices``, ``after_faces`` and ``pairs`` (p, 2), what it left; the stroke's poses,
+    ``positions`` (k, 3), ``rotations`` (k, 3, 3) and ``engaged`` (k,); and the row's scalars
+    (``tool``, ``R``, ``depth``, ``distance``, ``spin``, ``kind``) as 0-d arrays.
+    """
+    import io
+    import os
+
+    from curlsculpt.core.geometry.io import write_atomically
+    path = os.path.join(os.fspath(directory), f"stroke{i}.npz")
+    arrays = dict(before_vertices=before[0], before_faces=before[1], after_vertices=session.vertices,
+                  after_faces=session.faces, pairs=find_crossings(session.vertices, session.faces),
+                  positions=np.array([p.position for p, _ in stroke]),
+                  rotations=np.array([p.rotation for p, _ in stroke]),
+                  engaged=np.array([e for _, e in stroke], bool))
+    arrays.update({k: np.array(row[k]) for k in ("tool", "R", "depth", "distance", "spin", "kind") if k in row})
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    write_atomically(path, lambda fh: fh.write(buf.getvalue()))
+    return path
+
+
 def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bool = True,
-         r_range=(R_MIN, R_MAX), depth_range=DEPTH_RANGE) -> dict:
+         r_range=(R_MIN, R_MAX), depth_range=DEPTH_RANGE, save_crossed=None) -> dict:
     """Play ``strokes`` random strokes; returns the figures of the soak.
 
     Parameters
@@ -111,6 +136,10 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         The range R is drawn from (default: the slider's, R_MIN to R_MAX).
     depth_range : (float, float)
         The range a stroke's depth is drawn from, in tool heights (default: :data:`DEPTH_RANGE`).
+    save_crossed : str or os.PathLike, optional
+        A directory: each stroke that crossed is written there (:func:`save_crossed_stroke`), so that
+        it can be looked at after the run (two runs of one seed part where a backstop ends near its
+        give-up time, which is on the wall clock: a crossed stroke is not always played again).
 
     Returns
     -------
@@ -156,6 +185,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                     specs[name] = make_tool(name, max_band=TOOL_BAND)
                 spec = specs[name]
                 stroke, params = _stroke(c, spec, rng, kind, r_range, depth_range)
+                if save_crossed is not None:
+                    before = (c.session.vertices.copy(), c.session.faces.copy())
                 row.update(tool=name, **params)
                 c.play_stroke(stroke)
                 for _ in range(MAX_TICKS):
@@ -201,6 +232,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         out["backstops_given_up"] = given_up
         if clean_before and crossings:
             out["crossed"] += 1
+            if save_crossed is not None and kind in ("press", "drag"):
+                save_crossed_stroke(save_crossed, i, row, before, s, stroke)
         out["not_closed"] += int(not closed)
         out["worst_stroke_drift_pct"] = max(out["worst_stroke_drift_pct"], abs(drift))
         out["cumulative_drift_pct"] = max(out["cumulative_drift_pct"], abs(c.drift_pct))
