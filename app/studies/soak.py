@@ -60,7 +60,8 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
 
 
 def _tick_until_landed(c: SculptController) -> float:
-    """Tick, as the window's timer does (every ``BACKSTOP_POLL_S``), until the stroke's backstop has landed; the slowest tick (ms)."""
+    """Tick, as the window's timer does (every ``BACKSTOP_POLL_S``), until the stroke's backstop has landed;
+    the slowest tick (ms)."""
     slowest = 0.0
     while c.backstop_busy:
         time.sleep(BACKSTOP_POLL_S)
