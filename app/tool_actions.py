@@ -13,13 +13,27 @@ import math
 from functools import partial
 from typing import Protocol
 
-from curlsculpt.core.tool.spec import make_tool, tool_size
+from curlsculpt.core.flow.fields import carve_drop
+from curlsculpt.core.tool.spec import ToolSpec, make_tool, tool_size
 
 from . import keymap
 from .controller import TOOL_BAND
 from .jobs import Job
 from .panel import resizable
 from .window_core import JobWindow
+
+
+def tool_for_the_window(tool: ToolSpec) -> ToolSpec:
+    """``tool``, with what a new session on it computes once per grid already computed (on the building
+    thread): carve mode's drop (``SignedDistanceGrid.reach_down``, kept by the grid), 45 ms for the foot
+    that the tick taking the tool spent before (docs/benchmarks.md, "The footprint's first peak")."""
+    carve_drop(tool.sdf)
+    return tool
+
+
+def _build_tool(name: str, size: float, max_band: float) -> ToolSpec:
+    """:func:`make_tool` on the building thread, ready for the window (:func:`tool_for_the_window`)."""
+    return tool_for_the_window(make_tool(name, size=size, max_band=max_band))
 
 
 class ToolWindow(JobWindow, Protocol):
@@ -95,7 +109,7 @@ class ToolActions:
         if name == "sphere":
             self._tool_ready(make_tool("sphere", size=size, max_band=TOOL_BAND * c.unit))
             return
-        self._start_job(Job(partial(make_tool, name, size=size, max_band=TOOL_BAND * c.unit)), name, None,
+        self._start_job(Job(partial(_build_tool, name, size, TOOL_BAND * c.unit)), name, None,
                         f"Building the distance grid of {name} at size {size:.4g}...")
 
     def _sync_parked(self) -> None:

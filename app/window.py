@@ -34,7 +34,7 @@ from .menus import build_menus
 from .panel import Panel
 from .recording import RecordingActions
 from .status_bar import ElidingStatusBar
-from .tool_actions import ToolActions
+from .tool_actions import ToolActions, tool_for_the_window
 from .view_actions import ViewActions
 from .viewport import Viewport
 
@@ -86,8 +86,8 @@ def _make_tool_job(name: str, size: float | None, max_band: float, unit: float =
     brought to the target's scale when it is more than ten times off (:func:`fit_tool_file`:
     the target's ``unit`` and its longest side ``extent``)."""
     scaled = fit_tool_file(name, unit, extent) if size is None and extent is not None else KEPT
-    return FittedTool(make_tool(name, size=size if scaled.size is None else scaled.size, max_band=max_band),
-                      scaled)
+    return FittedTool(tool_for_the_window(make_tool(name, size=size if scaled.size is None else scaled.size,
+                                                    max_band=max_band)), scaled)
 
 
 def _tool_message(tool: ToolSpec, scaled: ToolScale | None) -> str:

@@ -168,3 +168,24 @@ def test_recording_in_mirror_mode_writes_the_tool_and_its_mirror_image(window, t
     c.key_up("down")
     window.stop_recording()
     assert [t.name for t in sf.load_scene(tmp_path / "m.toml").tools] == ["sphere", "sphere"]
+
+
+def test_a_tool_built_for_the_window_has_its_carve_drop_ready_before_the_tick_takes_it(monkeypatch):
+    """The footprint's first peak tick (169 ms) was the tick that took the built foot: 45 ms of it was carve
+    mode's drop (``reach_down``), which a new session computes once per grid.  The building thread now
+    computes it, and the session on the tool takes it as it is."""
+    from curlsculpt.app.controller import TOOL_BAND, SculptController
+    from curlsculpt.app.tool_actions import tool_for_the_window
+    from curlsculpt.core.tool.sdf import SignedDistanceGrid
+    from curlsculpt.core.tool.spec import make_tool
+    foot = make_tool("foot_left", max_band=TOOL_BAND)
+    assert foot.sdf._reach_down is None
+    assert tool_for_the_window(foot) is foot and foot.sdf._reach_down is not None
+    calls = []
+    evaluate = SignedDistanceGrid.evaluate
+    monkeypatch.setattr(SignedDistanceGrid, "evaluate",
+                        lambda self, *a, **k: calls.append(1) or evaluate(self, *a, **k))
+    c = SculptController()
+    c.set_mode("carve")
+    c.set_tool(foot)
+    assert c.tool is foot and calls == []                     # the session did not evaluate the grid again
