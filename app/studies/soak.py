@@ -95,12 +95,12 @@ def warm_up() -> None:
     c.backstop_runner.take(wait=True)
 
 
-def save_crossed_stroke(directory, i: int, row: dict, before, session, stroke) -> str:
+def save_crossed_stroke(directory, i: int, row: dict, before, session, pairs, stroke) -> str:
     """Write stroke ``i`` that crossed to ``directory``/``stroke{i}.npz`` (atomically); returns the path.
 
     Arrays: ``before_vertices`` (n, 3) and ``before_faces`` (m, 3), the mesh the stroke began on;
-    ``after_vertices``, ``after_faces`` and ``pairs`` (p, 2), what it left; the stroke's poses,
-    ``positions`` (k, 3), ``rotations`` (k, 3, 3) and ``engaged`` (k,); and the row's scalars
+    ``after_vertices``, ``after_faces`` and ``pairs`` (p, 2; the soak's own check of them), what it left;
+    the stroke's poses, ``positions`` (k, 3), ``rotations`` (k, 3, 3) and ``engaged`` (k,); and the row's scalars
     (``tool``, ``R``, ``depth``, ``distance``, ``spin``, ``kind``) as 0-d arrays.
     """
     import io
@@ -109,7 +109,7 @@ def save_crossed_stroke(directory, i: int, row: dict, before, session, stroke) -
     from curlsculpt.core.geometry.io import write_atomically
     path = os.path.join(os.fspath(directory), f"stroke{i}.npz")
     arrays = dict(before_vertices=before[0], before_faces=before[1], after_vertices=session.vertices,
-                  after_faces=session.faces, pairs=find_crossings(session.vertices, session.faces),
+                  after_faces=session.faces, pairs=pairs,
                   positions=np.array([p.position for p, _ in stroke]),
                   rotations=np.array([p.rotation for p, _ in stroke]),
                   engaged=np.array([e for _, e in stroke], bool))
@@ -222,7 +222,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
             c.release_all()
             c.stop_stroke()
         s = c.session
-        crossings = int(len(find_crossings(s.vertices, s.faces)))
+        pairs = find_crossings(s.vertices, s.faces)
+        crossings = int(len(pairs))
         drift = 100.0 * (c.volume - before_volume) / before_volume
         closed = not closed_manifold_problems(s.vertices, s.faces)
         row.update(crossings=crossings, stroke_drift_pct=drift, cumulative_drift_pct=c.drift_pct,
@@ -234,7 +235,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         if clean_before and crossings:
             out["crossed"] += 1
             if save_crossed is not None and kind in ("press", "drag"):
-                save_crossed_stroke(save_crossed, i, row, before, s, stroke)
+                save_crossed_stroke(save_crossed, i, row, before, s, pairs, stroke)
         out["not_closed"] += int(not closed)
         out["worst_stroke_drift_pct"] = max(out["worst_stroke_drift_pct"], abs(drift))
         out["cumulative_drift_pct"] = max(out["cumulative_drift_pct"], abs(c.drift_pct))
