@@ -66,11 +66,10 @@ def test_a_brush_press_far_away_while_engaged_restarts_the_stroke_there():
 def test_a_refused_brush_engage_cancels_the_stroke_with_the_reason(monkeypatch):
     """The press's travel ends with the tool in the target (and no raise may clear it): the engage is
     refused and says why."""
-    import curlsculpt.app.controller.limits as limits
     import curlsculpt.app.controller.surface_brush as ctl
     c, clock, down = _brush_controller()
     monkeypatch.setattr(ctl, "HOVER_CLEARANCE_R", -0.5)      # "hovering" 0.05 inside the slab
-    monkeypatch.setattr(limits, "BRUSH_CLEAR_RAISES", 0)
+    monkeypatch.setattr(ctl, "BRUSH_CLEAR_RAISES", 0)
     assert c.brush_press(down(0.0, 0.0), [0.0, -3.0, 3.0])
     clock.t += 1 / 30
     c.tick()

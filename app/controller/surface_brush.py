@@ -13,8 +13,7 @@ import numpy as np
 from curlsculpt.core.flow.motion import Pose
 
 from ..brush import BrushSettings, BrushStroke, tool_pose
-from . import limits
-from .limits import BRUSH_DEPTH, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, HOVER_CLEARANCE_R, KEY_MAX_DT
+from .limits import BRUSH_CLEAR_RAISES, BRUSH_DEPTH, BRUSH_DEPTH_MAX, BRUSH_DEPTH_STEP, HOVER_CLEARANCE_R, KEY_MAX_DT
 from .stage import Stage
 
 if TYPE_CHECKING:
@@ -137,7 +136,7 @@ class SurfaceBrush:
         comes down to the depth at the press speed, engaged, pressing into what is beside it.
         """
         c = self._c
-        for _ in range(limits.BRUSH_CLEAR_RAISES):
+        for _ in range(BRUSH_CLEAR_RAISES):
             pose = tool_pose(point, normal, offset, c.tool, rotation, self.settings.along_normal)
             inside = c.session.vertices_inside_tool(pose)
             if len(inside) == 0:
