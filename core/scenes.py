@@ -517,16 +517,19 @@ def session_figures(session, stats, vertices, faces, stopped, check_crossings: b
 #: falloff and R = 0.1 the shear at the toe tips folds triangles between
 #: remeshing passes (docs/remeshing.md, "The footprint's field").  Band
 #: detail refines under the foot to its SDF spacing (0.0125), so the toes
-#: print.
+#: print.  The paper's mode, which the window's demo plays too: a straight
+#: press has no leading side for carve mode's window, and carve printed the
+#: same depth to four digits at 16-19 % more engine time a frame (docs/app.md,
+#: "The footprint demo").
 FOOTPRINT = {"tool": "foot", "R": 0.15, "falloff": "smooth", "depth": 0.08, "frames": 60,
-             "band_detail": True}
+             "band_detail": True, "mode": "paper"}
 
 
 #: The handprint demo: the open right hand, palm down, pressed 0.06 into the
 #: default slab with the footprint's field: with R = 0.1 (depth 0.05) the
 #: finger tips fold the slab (docs/app.md, "The handprint demo").
 HANDPRINT = {"tool": "hand", "R": 0.15, "falloff": "smooth", "depth": 0.06, "frames": 60,
-             "band_detail": True}
+             "band_detail": True, "mode": "paper"}
 
 
 def run_print(scene: str = "footprint", **overrides) -> dict:

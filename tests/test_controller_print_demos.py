@@ -23,10 +23,12 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert c.start_print("footprint") == FOOTPRINT["depth"]
     assert c.playing and c.band_detail and c.session.remesher.band_detail
     assert (c.R, c.falloff) == (FOOTPRINT["R"], FOOTPRINT["falloff"])
+    assert c.field_choice.mode == c.session.mode == FOOTPRINT["mode"] == "paper"   # the scene's mode, not carve
     x, y, top = c.press_site()
     _finish(c)
     assert not c.playing and not c.engaged and len(c.undo_stack) == 1
     assert (c.R, c.falloff, c.band_detail) == (0.12, "paper", False)     # the demo's settings put back
+    assert c.field_choice.mode == c.session.mode == "carve"               # and the window's mode
     assert c.session.vertices[:, 2].min() < -0.05                     # a print below the top
     assert c.pose.position[2] + c.tool.lowest > 0                     # lifted clear again
     # the print raised a rim: the lever band's is low and wide, beside the tool's reach
@@ -37,6 +39,7 @@ def test_start_print_plays_the_scene_s_press_and_a_second_starts_clear_of_the_fi
     assert c.goal.position[2] + c.tool.lowest == pytest.approx(highest + 1.05 * c.R)   # clear of the first
     c.stop_stroke()                                                   # Esc: settings back at once
     assert (c.R, c.falloff, c.band_detail) == (0.12, "paper", False) and not c.playing
+    assert c.session.mode == "carve"
 
 
 def test_second_footprint_at_the_same_spot_starts_clear_of_the_first():

@@ -176,8 +176,8 @@ class FieldChoice:
         if field != self.field:
             self.restart(field=field)
 
-    def set_field(self, R: float, falloff: str, check: bool = True) -> None:
-        """Set R and the falloff together (one restart at most).
+    def set_field(self, R: float, falloff: str, check: bool = True, mode: str | None = None) -> None:
+        """Set R and the falloff together, and the mode if given (one restart at most).
 
         Raises ValueError with the reason for an R that cannot work in this
         scene (:func:`R_refusal`), and changes nothing.  ``check=False`` is
@@ -191,8 +191,11 @@ class FieldChoice:
             why = R_refusal(self._c, R)
             if why is not None:
                 raise ValueError(why)
-        if R != self.R or falloff != self.falloff:
-            self.restart(R=R, falloff=falloff)
+        mode = self.mode if mode is None else mode
+        if mode not in constants.MODES:
+            raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
+        if R != self.R or falloff != self.falloff or mode != self.mode:
+            self.restart(R=R, falloff=falloff, mode=mode)
 
     def _set_remesher(self) -> None:
         c = self._c

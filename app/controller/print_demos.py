@@ -72,8 +72,9 @@ class PrintDemos:
 
         Fine detail under the tool goes on where the scene asks for it and
         remeshing is on, so the toes print, and the field takes the scene's
-        R and falloff: with R = 0.1, the paper falloff and a third of the
-        foot's height, the toe tips fold the slab (docs/app.md, "The
+        R, falloff and mode: with R = 0.1, the paper falloff and a third of
+        the foot's height, the toe tips fold the slab, and a straight press
+        has no leading side for carve mode's window (docs/app.md, "The
         footprint demo").  The press starts clear of whatever rises under the
         tool (an earlier print's rim).
         """
@@ -83,11 +84,11 @@ class PrintDemos:
         settings["R"] *= c.target.unit          # the scene's lengths are stated for unit 1
         settings["depth"] *= c.target.unit
         if self._saved is None:
-            self._saved = (fc.R, fc.falloff, fc.band_detail)
+            self._saved = (fc.R, fc.falloff, fc.band_detail, fc.mode)
         if settings.get("band_detail") and fc.remesh and not fc.band_detail:
             fc.set_band_detail(True)
         x, y, top = self.press_site()
-        fc.set_field(settings["R"], settings["falloff"], check=False)
+        fc.set_field(settings["R"], settings["falloff"], check=False, mode=settings.get("mode"))
         rim = max(0.0, highest_under(c.session.vertices, x, y, c.tool.sdf.bounding_radius) - top)
         # The tool keeps the orientation the user gave it (a heel-first step,
         # a rolled hand): the press starts clear of its lowest point as turned.
@@ -105,11 +106,11 @@ class PrintDemos:
         return settings["depth"]
 
     def end(self) -> None:
-        """Put back the R, falloff and fine-detail settings a demo changed (at its end or on Esc)."""
+        """Put back the R, falloff, mode and fine-detail settings a demo changed (at its end or on Esc)."""
         if self._saved is None:
             return
         fc = self._c.field_choice
-        (R, falloff, detail), self._saved = self._saved, None
+        (R, falloff, detail, mode), self._saved = self._saved, None
         if detail != fc.band_detail:
             fc.set_band_detail(detail)
-        fc.set_field(R, falloff, check=False)
+        fc.set_field(R, falloff, check=False, mode=mode)
