@@ -37,9 +37,14 @@ DEFAULT_MODE = "carve"
 #: ``CARVE_DROP_BAND * R`` below the tool's lowest point
 #: (``flow.fields.CarveWindow``; docs/method.md, "Carve mode").
 CARVE_RAMP_RATIO = 2.0
-CARVE_BLEND_RATIO = 3.0
+CARVE_BLEND_RATIO = 2.5
 CARVE_SIDE_SHARE = 0.5
 CARVE_DROP_BAND = 0.0
+#: The window's return flow runs towards a floor shaped like a groove: the drop line under the tool,
+#: rising to ``CARVE_FLOOR_RATIO`` of the tool's bounding radius at the side (``floor``), with the
+#: bottom's width ``sqrt(2 rho floor)`` (a sphere's, for a groove that deep); docs/method.md, "The
+#: floor of the return flow".
+CARVE_FLOOR_RATIO = 1.0 / 6.0
 #: The edge gauge's line lies ``drop`` from the pivot across the motion, towards the tool's underside, faded
 #: out (C2) where the sine of the angle between the motion and the tool's up falls below ``CARVE_TILT``
 #: (a press: the line of motion itself).

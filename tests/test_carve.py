@@ -18,6 +18,9 @@ ROT = rotation_matrix([1.0, 2.0, 0.5], 0.7)
 VEL = np.array([0.02, -0.01, -0.03])
 OMEGA = np.array([0.05, 0.1, -0.08])
 CARVE = fields.CarveWindow(ramp=0.2, side=0.5, drop=0.3, blend=0.3)
+#: With the curved floor of the return flow (docs/method.md, "The floor of the return flow").
+FLOORED = fields.CarveWindow(ramp=0.2, side=0.5, drop=0.3, blend=0.3, floor=0.05, width=0.17)
+WINDOWS = pytest.mark.parametrize("carve", [CARVE, FLOORED], ids=["flat floor", "curved floor"])
 
 
 def shell_points(n, rng, radius=0.3, lo=-0.1, hi=0.1):
@@ -41,24 +44,26 @@ def curl(fn, points, eps=1e-6):
     return np.stack([d[:, 2, 1] - d[:, 1, 2], d[:, 0, 2] - d[:, 2, 0], d[:, 1, 0] - d[:, 0, 1]], axis=1)
 
 
+@WINDOWS
 @pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
-def test_carve_field_divergence_vanishes(lever):
+def test_carve_field_divergence_vanishes(lever, carve):
     rng = np.random.default_rng(20)
     p = shell_points(6000, rng)
-    J = jacobian(p, SphereSDF(0.3), CARVE, lever)
+    J = jacobian(p, SphereSDF(0.3), carve, lever)
     div = np.trace(J, axis1=1, axis2=2)
     scale = np.linalg.norm(J, axis=(1, 2)).max()
     assert scale > 0.1
     assert np.abs(div).max() <= 1e-6 * scale
 
 
-def test_carve_field_divergence_vanishes_for_mesh_tool_grid(ico_grid):
+@WINDOWS
+def test_carve_field_divergence_vanishes_for_mesh_tool_grid(ico_grid, carve):
     rng = np.random.default_rng(21)
     local = rng.uniform(-0.4, 0.4, size=(60000, 3))
     d, _ = ico_grid.evaluate(local)
     local = local[(np.abs(d) > 0.005) & (np.abs(d) < 0.095)][:6000]
     p = CENTRE + local @ ROT.T
-    J = jacobian(p, ico_grid, CARVE, eps=1e-7)
+    J = jacobian(p, ico_grid, carve, eps=1e-7)
     div = np.trace(J, axis1=1, axis2=2)
     scale = np.linalg.norm(J, axis=(1, 2)).max()
     assert scale > 0.1
@@ -70,27 +75,54 @@ def test_carve_gauge_has_the_rigid_velocity_as_its_curl():
     r = rng.normal(scale=0.3, size=(3000, 3))
     for side in (0.0, 0.5, 1.0):
         for motion in ((VEL, OMEGA), (np.array([0.0, 0.0, -0.02]), np.zeros(3))):   # any motion, and a press
-            v, w = motion
-            got = curl(lambda x: fields.carve_potential(x, v, w, ROT[:, 2], 0.3, side, 0.35), r)
-            np.testing.assert_allclose(got, v + np.cross(w, r), rtol=0, atol=1e-8)
+            for floor in (0.0, 0.05):
+                v, w = motion
+                got = curl(lambda x: fields.carve_potential(x, v, w, ROT[:, 2], 0.3, side, 0.35, floor, 0.17), r)
+                np.testing.assert_allclose(got, v + np.cross(w, r), rtol=0, atol=1e-8)
 
 
-def test_carve_field_is_the_curl_of_its_windowed_potential():
+def test_carve_floor_term_is_the_gradient_of_its_potential():
+    """The curved floor changes the edge gauge by a gradient, so the blend ``grad(lam phi)`` stays a gauge."""
+    rng = np.random.default_rng(29)
+    r = rng.normal(scale=0.3, size=(3000, 3))
+    eps = 1e-6
+    term, pot = fields.carve_floor(r, VEL, ROT[:, 2], 0.05, 0.17)
+    grad = np.stack([(fields.carve_floor(r + eps * e, VEL, ROT[:, 2], 0.05, 0.17)[1]
+                      - fields.carve_floor(r - eps * e, VEL, ROT[:, 2], 0.05, 0.17)[1]) / (2 * eps)
+                     for e in np.eye(3)], axis=1)
+    assert np.abs(term).max() > 1e-3
+    np.testing.assert_allclose(grad, term, rtol=0, atol=1e-9)
+
+
+def test_carve_floor_rises_from_the_drop_line_under_the_tool_to_its_height_beside_it():
+    """The return flow ``-|v| (zeta + drop - g(eta)) p_hat`` (a motion across the up) stops on the floor
+    ``g``: 0 under the tool's middle, ``floor / 2`` at ``eta = width``, nearly ``floor`` far beside it."""
+    v = np.array([0.01, 0.0, 0.0])
+    up = np.array([0.0, 0.0, 1.0])                       # q_hat = v_hat x up = -y: eta = -y
+    y = np.array([0.0, 0.17, 1.7])
+    term, _ = fields.carve_floor(np.column_stack([np.zeros(3), y, np.zeros(3)]), v, up, 0.05, 0.17)
+    g = -term @ np.array([0.0, -1.0, 0.0]) / 0.01     # -|v| g q_hat, q_hat = -y
+    np.testing.assert_allclose(g, [0.0, 0.025, 0.05 * 100 / 101], rtol=1e-12, atol=1e-15)
+
+
+@WINDOWS
+def test_carve_field_is_the_curl_of_its_windowed_potential(carve):
     rng = np.random.default_rng(23)
     p = shell_points(2000, rng, lo=0.005, hi=0.095)
     sdf = SphereSDF(0.3)
-    got = curl(lambda x: fields.potential(x, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=CARVE), p)
-    np.testing.assert_allclose(got, fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=CARVE),
+    got = curl(lambda x: fields.potential(x, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=carve), p)
+    np.testing.assert_allclose(got, fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, carve=carve),
                                rtol=0, atol=1e-8)
 
 
+@WINDOWS
 @pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
-def test_carve_normal_velocity_is_the_tools_on_the_leading_side_and_zero_behind_the_window(lever):
+def test_carve_normal_velocity_is_the_tools_on_the_leading_side_and_zero_behind_the_window(lever, carve):
     rng = np.random.default_rng(24)
     n = rng.normal(size=(20000, 3))
     n /= np.linalg.norm(n, axis=1)[:, None]
     x = CENTRE + 0.3 * n
-    V = fields.tool_field(x, CENTRE, ROT, VEL, OMEGA, SphereSDF(0.3), R, "paper", lever, CARVE)
+    V = fields.tool_field(x, CENTRE, ROT, VEL, OMEGA, SphereSDF(0.3), R, "paper", lever, carve)
     u = VEL + np.cross(OMEGA, x - CENTRE)
     xi = (x - CENTRE) @ (VEL / np.linalg.norm(VEL))
     lead = xi >= 0.0
@@ -121,32 +153,36 @@ def test_carve_window_is_a_c2_step_behind_the_pivots_plane():
     assert np.abs(grad[:, 1:]).max() == 0.0
 
 
+@WINDOWS
 @pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
-def test_numba_carve_field_matches_numpy_reference(ico_grid, lever):
+def test_numba_carve_field_matches_numpy_reference(ico_grid, lever, carve):
     rng = np.random.default_rng(26)
     for sdf in (SphereSDF(0.3), ico_grid):
         p = shell_points(4000, rng, lo=-0.12, hi=0.12)
-        ref = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, CARVE)
-        got = integrate.field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, CARVE)
+        ref = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, carve)
+        got = integrate.field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, carve)
         assert np.abs(ref).max() > 0.01
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
-def test_carve_advection_matches_the_numpy_reference():
+@WINDOWS
+def test_carve_advection_matches_the_numpy_reference(carve):
     from curlsculpt.core.flow.motion import plan_frame
     rng = np.random.default_rng(27)
     sdf = SphereSDF(0.3)
     plan = plan_frame(Pose([0.0, 0.0, 0.0]), Pose([0.05, 0.01, -0.02], rotation_matrix([0, 0, 1], 0.1)), 0.3, R)
     p = rng.normal(size=(500, 3))
     p = 0.3 * p / np.linalg.norm(p, axis=1)[:, None] * rng.uniform(1.01, 1.3, (500, 1))
-    got = integrate.advect(p, plan, sdf, R, carve=CARVE)
-    ref = integrate.advect_reference(p, plan, sdf, R, carve=CARVE)
+    got = integrate.advect(p, plan, sdf, R, carve=carve)
+    ref = integrate.advect_reference(p, plan, sdf, R, carve=carve)
     assert np.abs(got - p).max() > 1e-3
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("bad", [dict(ramp=0.0), dict(ramp=np.inf), dict(ramp=0.1, side=1.5),
-                                 dict(ramp=0.1, drop=-0.1), dict(ramp=0.1, blend=0.0), dict(ramp="0.1")])
+                                 dict(ramp=0.1, drop=-0.1), dict(ramp=0.1, blend=0.0), dict(ramp="0.1"),
+                                 dict(ramp=0.1, floor=-0.01), dict(ramp=0.1, floor=0.05, width=0.0),
+                                 dict(ramp=0.1, floor=np.nan)])
 def test_carve_window_refuses_bad_numbers(bad):
     with pytest.raises(ValueError, match="carve"):
         fields.CarveWindow(**bad)
@@ -230,10 +266,28 @@ def test_carve_window_edge_pushes_nothing_into_the_tool_where_it_touches_the_sur
     contact = n @ up_slope < -(a - 0.06) / a
     assert contact.sum() > 500
     x = a * n[contact]
-    carve = fields.CarveWindow(0.2, 0.5, a, 0.3)
-    V = fields.tool_field(x, np.zeros(3), np.eye(3), v, np.zeros(3), SphereSDF(a), R, "paper", lever, carve)
-    rel = ((V - v) * n[contact]).sum(axis=1) / np.linalg.norm(v)
-    assert rel.min() >= -1e-12
+    # the curved floor as a session makes it for this sphere: width sqrt(2 a floor), under the tool's profile
+    floored = fields.CarveWindow(0.2, 0.5, a, 0.3, 0.05, np.sqrt(2 * a * 0.05))
+    for carve in (fields.CarveWindow(0.2, 0.5, a, 0.3), floored):
+        V = fields.tool_field(x, np.zeros(3), np.eye(3), v, np.zeros(3), SphereSDF(a), R, "paper", lever, carve)
+        rel = ((V - v) * n[contact]).sum(axis=1) / np.linalg.norm(v)
+        assert rel.min() >= -1e-12
     naive = fields.CarveWindow(0.2, 0.5, 0.0, 0.3)                        # the paper's potential, windowed
     V = fields.tool_field(x, np.zeros(3), np.eye(3), v, np.zeros(3), SphereSDF(a), R, "paper", lever, naive)
     assert ((V - v) * n[contact]).sum(axis=1).min() / np.linalg.norm(v) < -1.0
+
+
+def test_a_carve_brush_leaves_the_slab_beside_its_groove_where_it_was():
+    """Regression: the return flow ran down to the drop line across the whole band, so a brush stroke
+    0.05 deep lowered the slab 0.05 out to 0.25 from its line (1.5 times the tool's half-chord, 0.166),
+    and its end stood 0.37 high (0.29 now); the curved floor keeps the surface beside the groove (docs/method.md,
+    "The floor of the return flow")."""
+    from curlsculpt.core.geometry.raycast import first_hit
+    from curlsculpt.core.scenes import run_brush
+    r = run_brush(path=(-0.4, 0.0, 0.4, 0.0), depth=0.05, frames=40, R=0.15)
+    s = r["session"]
+    height = {y: first_hit(s.vertices, s.faces, [0.0, y, 2.0], [0, 0, -1]).point[2] for y in (0.0, 0.25)}
+    assert height[0.0] < -0.048                       # the groove, the tool's depth
+    assert height[0.25] > -0.035                      # beside it, the slab not pulled down with it
+    assert s.vertices[:, 2].max() < 0.33              # no wall at the stroke's end 7.4 times the depth
+    assert abs(r["drift_pct"]) <= 0.05

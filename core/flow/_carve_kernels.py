@@ -67,10 +67,11 @@ def _apply_m(a, h, p, q, c):
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def carve_potential(r, motion, up, blend, side, drop):
+def carve_potential(r, motion, up, blend, side, drop, floor, width):
     """``B_g`` (3 floats), the carve gauge (``curl B_g = u``) about the tool's up ``e``
-    (``fields.carve_potential``); the paper's ``B`` when v = 0.  ``r`` is the offset from the pivot and
-    ``up`` the tool's unit up (tuples of 3), ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``."""
+    (``fields.carve_potential``, with its curved floor ``fields.carve_floor``); the paper's ``B`` when v = 0.
+    ``r`` is the offset from the pivot and ``up`` the tool's unit up (tuples of 3), ``motion`` the frame's
+    ``(v0, v1, v2, w0, w1, w2)``."""
     rx, ry, rz = r
     v0, v1, v2, w0, w1, w2 = motion
     ex, ey, ez = up
@@ -97,9 +98,11 @@ def carve_potential(r, motion, up, blend, side, drop):
     # the drop along p_hat (across the motion, towards the tool's up), faded where the motion nears the up
     pn = np.sqrt(px * px + py * py + pz * pz)
     dsc = 0.0
+    fade = 0.0
     if pn > 0.0:
         tt = min(pn / tilt, 1.0)
-        dsc = drop * (tt * tt * tt * (10.0 + tt * (-15.0 + 6.0 * tt))) / pn
+        fade = tt * tt * tt * (10.0 + tt * (-15.0 + 6.0 * tt))
+        dsc = drop * fade / pn
     dx, dy, dz = _apply_m((dsc * px, dsc * py, dsc * pz), h, pp, qq, 0.5)
     bfx = v1 * fz - v2 * fy                       # B_f = v x M_side r
     bfy = v2 * fx - v0 * fz
@@ -120,6 +123,19 @@ def carve_potential(r, motion, up, blend, side, drop):
         dlam = -30.0 * t * t * (1.0 - t) * (1.0 - t) / blend
     # phi = 1/2 r . (v x (M_0 - M_side) r) + r . c, grad phi = B_e - B_f
     phi = 0.5 * (rx * (bex - bfx) + ry * (bey - bfy) + rz * (bez - bfz)) + (rx * cx + ry * cy + rz * cz)
+    tilt_share = 0.5 * (3.0 * pn * pn - 1.0)
+    if floor > 0.0 and tilt_share > 0.0:
+        # the curved floor (fields.carve_floor): B_e - |v| S m g(eta) q_hat, phi - |v| S m G(eta),
+        # eta = r . q_hat (|q| = |p|), m = (3 |p|^2 - 1) / 2
+        inv_pn = 1.0 / pn
+        eta = (rx * qx + ry * qy + rz * qz) * inv_pn
+        e2 = eta * eta
+        sm = speed * fade * tilt_share
+        a = -sm * floor * e2 / (width * width + e2) * inv_pn
+        cx += a * qx
+        cy += a * qy
+        cz += a * qz
+        phi -= sm * floor * (eta - width * np.arctan(eta / width))
     pd = phi * dlam
     return (bfx + lam * (bex + cx - bfx) + pd * hx - r2h * w0, bfy + lam * (bey + cy - bfy) + pd * hy - r2h * w1,
             bfz + lam * (bez + cz - bfz) + pd * hz - r2h * w2)

@@ -206,7 +206,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     The rest are tuples of scalars, built by the callers once a frame or a call (:func:`_grid_scalars`):
     ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``, ``band`` its ``(R, 1 / R, falloff, clev,
     delta2)``, ``grid`` the tool's ``(radius, ox, oy, oz, 1 / spacing)`` (its grid's origin and spacing),
-    ``carve`` the window ``(ramp, side, drop, blend)``; the arrays are the poses (``centres`` (p, 3),
+    ``carve`` the window ``(ramp, side, drop, blend, floor, width)``; the arrays are the poses (``centres`` (p, 3),
     ``rots`` (p, 9)) and the tool's B-spline ``coeffs``.
 
     The same maths as :func:`curlsculpt.core.flow.fields.tool_field`.  Poses are read in
@@ -222,7 +222,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     it saved once the spline was vector code (one more read of a grid-sized
     array per evaluation: footprint peak 250 -> 310 ns per point-substep,
     bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).
-    ``carve`` is carve mode's window ``(ramp, side, drop, blend)`` (``fields.CarveWindow``), ramp 0 for
+    ``carve`` is carve mode's window ``(ramp, side, drop, blend, floor, width)`` (``fields.CarveWindow``), ramp 0 for
     none; with a ramp the field is ``chi (w u + grad w x B_g) + w grad chi x B_g`` with the carve gauge
     ``B_g`` (:mod:`curlsculpt.core.flow._carve_kernels`), and zero behind the window.
     """
@@ -230,7 +230,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     v0, v1, v2, w0, w1, w2 = motion
     R, inv_r, falloff, clev, delta2 = band
     radius, ox, oy, oz, inv_sp = grid
-    ramp, side, drop, blend = carve
+    ramp = carve[0]
     kx = 0.0
     ky = 0.0
     kz = 0.0
@@ -354,13 +354,14 @@ def _windowed_curl(r, motion, wt, dw, g, b, rots, pi, carve, window):
     rx, ry, rz = r
     v0, v1, v2, w0, w1, w2 = motion
     gx, gy, gz = g
-    ramp, side, drop, blend = carve
+    ramp, side, drop, blend, floor, width = carve
     uxx = v0 + (w1 * rz - w2 * ry)
     uyy = v1 + (w2 * rx - w0 * rz)
     uzz = v2 + (w0 * ry - w1 * rx)
     if ramp > 0.0:
         chi, cgx, cgy, cgz = window
-        cbx, cby, cbz = carve_potential(r, motion, (rots[pi, 2], rots[pi, 5], rots[pi, 8]), blend, side, drop)
+        cbx, cby, cbz = carve_potential(r, motion, (rots[pi, 2], rots[pi, 5], rots[pi, 8]), blend, side, drop, floor,
+                                        width)
         return (chi * (wt * uxx + dw * (gy * cbz - gz * cby)) + wt * (cgy * cbz - cgz * cby),
                 chi * (wt * uyy + dw * (gz * cbx - gx * cbz)) + wt * (cgz * cbx - cgx * cbz),
                 chi * (wt * uzz + dw * (gx * cby - gy * cbx)) + wt * (cgx * cby - cgy * cbx))
@@ -393,8 +394,8 @@ def _grid_scalars(tool):
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
 def _carve_scalars(carve):
-    """The carve window (4,) array as the tuple :func:`_field_point` reads."""
-    return carve[0], carve[1], carve[2], carve[3]
+    """The carve window (6,) array as the tuple :func:`_field_point` reads."""
+    return carve[0], carve[1], carve[2], carve[3], carve[4], carve[5]
 
 
 @nb.njit(**NUMBA_FLAGS)

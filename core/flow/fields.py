@@ -118,6 +118,15 @@ class CarveWindow:
     has air (docs/method.md, "Carve mode").  A turn in place (``v = 0``) has no leading side: it is
     the paper's field.
 
+    With ``floor > 0`` the return flow converges on a curved floor instead of the drop's flat one:
+    ``B_e - |v| S m g(eta) q_hat`` (``m`` in :func:`carve_floor`), ``eta = r . q_hat`` the offset across the
+    motion, ``g(eta) = floor eta^2 / (width^2 + eta^2)`` (0 under the tool, ``floor`` beside it), ``S`` the
+    drop's tilt fade;
+    its curl is the same (``q_hat x q_hat = 0``) and it differs from ``B_e`` by the gradient of
+    ``-|v| S m G(eta)``, ``G = floor (eta - width atan(eta / width))``.  The surface beside the groove,
+    ``floor`` above the tool's lowest point, is then left where it is instead of pulled down to it
+    (docs/method.md, "The floor of the return flow").
+
     Parameters
     ----------
     ramp : float, L (scene units, > 0): how far behind the pivot's plane the window falls to 0
@@ -127,12 +136,18 @@ class CarveWindow:
         edge gauge's line lies: the tool's reach down (:func:`carve_drop`)
     blend : float, optional (scene units, > 0; default ``ramp``): the length over which the gauge
         goes from ``B_f`` to ``B_e``
+    floor : float, optional (scene units, >= 0; default 0, the flat floor): how far above the drop line
+        the return flow's floor lies beside the tool
+    width : float, optional (scene units, > 0): the floor's bottom, where it rises from the drop line
+        (half its height at ``eta = width``)
     """
 
     ramp: float
     side: float = constants.CARVE_SIDE_SHARE
     drop: float = 0.0
     blend: float | None = None
+    floor: float = 0.0
+    width: float = 1.0
 
     def __post_init__(self):
         def real(value):
@@ -147,10 +162,15 @@ class CarveWindow:
             object.__setattr__(self, "blend", float(self.ramp))
         if not (real(self.blend) and self.blend > 0):
             raise ValueError(f"carve blend must be a positive finite length, got {self.blend!r}")
+        if not (real(self.floor) and self.floor >= 0):
+            raise ValueError(f"carve floor must be a finite length >= 0, got {self.floor!r}")
+        if not (real(self.width) and self.width > 0):
+            raise ValueError(f"carve floor width must be a positive finite length, got {self.width!r}")
 
     def kernel_args(self) -> np.ndarray:
-        """``[ramp, side, drop, blend]`` (4,) float64, as the kernels take it."""
-        return np.array([float(self.ramp), float(self.side), float(self.drop), float(self.blend)])
+        """``[ramp, side, drop, blend, floor, width]`` (6,) float64, as the kernels take it."""
+        return np.array([float(self.ramp), float(self.side), float(self.drop), float(self.blend),
+                         float(self.floor), float(self.width)])
 
 
 def carve_drop(sdf) -> float:
@@ -166,11 +186,11 @@ def carve_drop(sdf) -> float:
 
 
 #: What the kernels take for "no carve window" (the paper's and the lever band's field).
-NO_CARVE = np.zeros(4)
+NO_CARVE = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
 
 
 def carve_kernel_args(carve: CarveWindow | None) -> np.ndarray:
-    """The window's kernel arguments (3,); :data:`NO_CARVE` (ramp 0) for None."""
+    """The window's kernel arguments (6,); :data:`NO_CARVE` (ramp 0) for None."""
     if carve is None:
         return NO_CARVE
     if not isinstance(carve, CarveWindow):
@@ -210,26 +230,63 @@ def _cross_matrix(v) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+def _tilt_fade(vh, up) -> tuple[float, np.ndarray]:
+    """``(S(|p| / CARVE_TILT), p)`` with ``p = e - (e . v_hat) v_hat`` (3,): the fade of the edge gauge's
+    drop and floor where the motion nears the up (a press: the line of motion itself)."""
+    p = up - (up @ vh) * vh
+    t = min(float(np.linalg.norm(p)) / constants.CARVE_TILT, 1.0)
+    return t * t * t * (10.0 + t * (-15.0 + 6.0 * t)), p
+
+
 def _drop_direction(vh, up) -> np.ndarray:
     """Where the edge gauge's line lies from the pivot, per unit of ``drop`` (3,): ``-p_hat`` towards the tool's
     underside across the motion, ``p = e - (e . v_hat) v_hat``, faded by ``S(|p| / CARVE_TILT)`` where the
     motion nears the up (a press: the line of motion itself).  Returned as ``+p_hat`` times that fade: the
     potential takes ``r + drop * this``."""
-    p = up - (up @ vh) * vh
+    fade, p = _tilt_fade(vh, up)
     n = float(np.linalg.norm(p))
     if n == 0.0:
         return np.zeros(3)
-    t = min(n / constants.CARVE_TILT, 1.0)
-    return (t * t * t * (10.0 + t * (-15.0 + 6.0 * t)) / n) * p
+    return (fade / n) * p
 
 
-def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: float) -> np.ndarray:
+def carve_floor(r, velocity, up, floor: float, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """The curved floor's terms of the edge gauge at offsets ``r`` (n, 3): ``(-|v| S m g(eta) q_hat`` (n, 3),
+    ``-|v| S m G(eta)`` (n,))``, the first the gradient of the second (:class:`CarveWindow`, ``floor``).
+
+    ``m = max(0, (3 |p|^2 - 1) / 2)``, 1 for a motion across the up.  A tilted motion's ``M_0`` also
+    draws the return flow across it, ``-|v| (1 - |p|^2) / 2 eta q_hat``; ``M_0``'s share along ``p_hat``
+    is ``a = (1 + |p|^2) / 2``, and the flow stops at ``m / a`` of the floor.  Under a sphere of radius
+    ``rho`` with ``width^2 = 2 rho floor``, that floor lies below the tool's bottom by at least what
+    the sideways draw takes, ``(1 - |p|^2) / (1 + |p|^2) eta^2 / rho``, so nothing is pushed into the
+    tool where it touches the surface at any tilt (``tests/test_carve.py``)."""
+    r = np.asarray(r, dtype=np.float64)
+    velocity = np.asarray(velocity, dtype=np.float64)
+    speed = float(np.linalg.norm(velocity))
+    if speed == 0.0 or floor == 0.0:
+        return np.zeros_like(r), np.zeros(len(r))
+    vh = velocity / speed
+    fade, p = _tilt_fade(vh, np.asarray(up, dtype=np.float64))
+    n = float(np.linalg.norm(p))
+    if n == 0.0:
+        return np.zeros_like(r), np.zeros(len(r))
+    qh = np.cross(vh, p) / n
+    eta = r @ qh
+    g = floor * eta * eta / (width * width + eta * eta)
+    G = floor * (eta - width * np.arctan(eta / width))
+    m = speed * fade * max(0.0, 0.5 * (3.0 * n * n - 1.0))
+    return (-m * g)[:, None] * qh, -m * G
+
+
+def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: float, floor: float = 0.0,
+                    width: float = 1.0) -> np.ndarray:
     """The carve gauge of the rigid potential, ``B_g`` (n, 3) (:class:`CarveWindow`); ``curl B_g = u``.
 
     ``B_g = B_f + grad(lam phi) - 1/2 |r|^2 omega``: ``B_f = v x M_side r`` ahead of the pivot's plane
     (``lam = 0`` from ``r . v_hat >= blend``), ``B_e = B_f + grad phi = v x M_0 (r + drop p_hat)`` behind it
-    (``lam = 1`` for ``r . v_hat <= 0``), ``lam`` the C2 quintic step between.  ``up`` (3,) is the
-    tool's unit up (world frame); with ``velocity = 0`` this is ``potential_B``.
+    (``lam = 1`` for ``r . v_hat <= 0``), with the curved floor's term (:func:`carve_floor`) when
+    ``floor > 0``; ``lam`` the C2 quintic step between.  ``up`` (3,) is the tool's unit up (world frame);
+    with ``velocity = 0`` this is ``potential_B``.
     """
     r = np.asarray(r, dtype=np.float64)
     velocity, omega, up = (np.asarray(a, dtype=np.float64) for a in (velocity, omega, up))
@@ -241,9 +298,10 @@ def carve_potential(r, velocity, omega, up, blend: float, side: float, drop: flo
     vx = _cross_matrix(velocity)
     bf = r @ (vx @ mf).T
     c = vx @ me @ (drop * _drop_direction(vh, up))
-    be = r @ (vx @ me).T + c
+    bg, G = carve_floor(r, velocity, up, floor, width)
+    be = r @ (vx @ me).T + c + bg
     k = vx @ (me - mf)                                # symmetric: v x N r is a gradient
-    phi = 0.5 * np.einsum("ij,ij->i", r @ k.T, r) + r @ c
+    phi = 0.5 * np.einsum("ij,ij->i", r @ k.T, r) + r @ c + G
     t = np.clip(1.0 - (r @ vh) / blend, 0.0, 1.0)
     lam = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
     dlam = -30.0 * t * t * (1.0 - t) * (1.0 - t) / blend
@@ -375,7 +433,8 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     chi, gchi, Bg = np.ones(len(r)), np.zeros_like(r), B
     if carve_kernel_args(carve)[0] > 0.0:
         chi, gchi = carve_window(r, velocity, carve.ramp)
-        Bg = carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop)
+        Bg = carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop,
+                             carve.floor, carve.width)
     finite = np.isfinite(d)
     d = np.where(finite, d, np.inf)
     if lever_kernel_args(lever, R)[0] == 0.0:
@@ -414,7 +473,7 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
     if carve_kernel_args(carve)[0] > 0.0:
         chi, _ = carve_window(r, velocity, carve.ramp)
         B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side,
-                                           carve.drop)
+                                           carve.drop, carve.floor, carve.width)
     return w[:, None] * B
 
 

@@ -322,11 +322,16 @@ class SculptSession:
         return self.R if self.lever is None else self.lever.reach(self.R)
 
     def _carve_window(self, tool) -> CarveWindow | None:
-        """Carve mode's window for ``tool`` (its ramp from R, its drop its reach down); None in paper mode."""
+        """Carve mode's window for ``tool`` (its ramp from R, its drop its reach down, its floor from its
+        bounding radius ``rho``: ``CARVE_FLOOR_RATIO rho`` high, ``sqrt(2 rho floor)`` wide at the bottom);
+        None in paper mode."""
         if self.mode != "carve":
             return None
+        rho = float(tool.bounding_radius)
+        floor = constants.CARVE_FLOOR_RATIO * rho
         return CarveWindow(constants.CARVE_RAMP_RATIO * self.R, constants.CARVE_SIDE_SHARE,
-                           carve_drop(tool) + constants.CARVE_DROP_BAND * self.R, constants.CARVE_BLEND_RATIO * self.R)
+                           carve_drop(tool) + constants.CARVE_DROP_BAND * self.R, constants.CARVE_BLEND_RATIO * self.R,
+                           floor, float(np.sqrt(2.0 * rho * floor)) if floor > 0 else 1.0)
 
     @property
     def lever_args(self) -> tuple[float, float]:
