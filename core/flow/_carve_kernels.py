@@ -124,9 +124,10 @@ def carve_potential(r, motion, up, blend, side, drop, floor, width):
     # phi = 1/2 r . (v x (M_0 - M_side) r) + r . c, grad phi = B_e - B_f
     phi = 0.5 * (rx * (bex - bfx) + ry * (bey - bfy) + rz * (bez - bfz)) + (rx * cx + ry * cy + rz * cz)
     tilt_share = 0.5 * (3.0 * pn * pn - 1.0)
-    if floor > 0.0 and tilt_share > 0.0:
+    if floor > 0.0 and tilt_share > 0.0 and lam > 0.0:
         # the curved floor (fields.carve_floor): B_e - |v| S m g(eta) q_hat, phi - |v| S m G(eta),
-        # eta = r . q_hat (|q| = |p|), m = (3 |p|^2 - 1) / 2
+        # eta = r . q_hat (|q| = |p|), m = (3 |p|^2 - 1) / 2; B_e is read only where lam > 0 and phi only
+        # where its slope is not 0 (the blend), so the arc tangent is taken there only
         inv_pn = 1.0 / pn
         eta = (rx * qx + ry * qy + rz * qz) * inv_pn
         e2 = eta * eta
@@ -135,7 +136,8 @@ def carve_potential(r, motion, up, blend, side, drop, floor, width):
         cx += a * qx
         cy += a * qy
         cz += a * qz
-        phi -= sm * floor * (eta - width * np.arctan(eta / width))
+        if dlam != 0.0:
+            phi -= sm * floor * (eta - width * np.arctan(eta / width))
     pd = phi * dlam
     return (bfx + lam * (bex + cx - bfx) + pd * hx - r2h * w0, bfy + lam * (bey + cy - bfy) + pd * hy - r2h * w1,
             bfz + lam * (bez + cz - bfz) + pd * hz - r2h * w2)
