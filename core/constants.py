@@ -36,7 +36,7 @@ DEFAULT_MODE = "carve"
 #: (1: all of it); the window's return flow runs down towards a line
 #: ``CARVE_DROP_BAND * R`` below the tool's lowest point
 #: (``flow.fields.CarveWindow``; docs/method.md, "Carve mode").
-CARVE_RAMP_RATIO = 2.0
+CARVE_RAMP_RATIO = 3.0
 CARVE_BLEND_RATIO = 2.5
 CARVE_SIDE_SHARE = 0.5
 CARVE_DROP_BAND = 0.0

@@ -274,13 +274,13 @@ def large_target_frames(app, window, vertices=None, faces=None) -> dict:
 
 # ---------------------------------------------------------------------------- the surface brush
 #: The brush strokes: (case, target, start and end of the stroke as fractions of the target's box in x
-#: and y, cast down onto its top, the session's mode).  The bunny's stroke runs the paper's mode: in
-#: carve mode it leaves crossing pairs whose backstop ran for minutes (a finding for carve mode; this
-#: row measures the brush: its depth and lag do not depend on the mode).
+#: and y, cast down onto its top, the session's mode).  Both run carve mode, the window's default; the
+#: bunny's ran the paper's until carve's curved floor and 3 R ramp (eighth session): before them carve
+#: folded the bunny's back (docs/limits.md, "Carve mode on curved targets").
 BRUSH_STROKES = (
     ("surface brush, slab: pointer stroke 0.8 at 0.05 deep (carve)", "slab", (0.3, 0.4), (0.7, 0.6), "carve"),
-    ("surface brush, bunny: pointer stroke 0.75 along its back at 0.05 deep (paper)", "bunny", (0.4, 0.3),
-     (0.75, 0.3), "paper"),
+    ("surface brush, bunny: pointer stroke 0.75 along its back at 0.05 deep (carve)", "bunny", (0.4, 0.3),
+     (0.75, 0.3), "carve"),
 )
 BRUSH_DEPTH = 0.05
 BRUSH_SECONDS = 1.5
