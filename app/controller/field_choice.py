@@ -164,10 +164,7 @@ class FieldChoice:
     def set_mode(self, mode: str) -> None:
         """The session's mode: ``"carve"`` or ``"paper"`` (a fresh session from the current shape); the brush
         and every stroke from now on use it."""
-        if mode not in constants.MODES:
-            raise ValueError(f"mode must be one of {list(constants.MODES)}, got {mode!r}")
-        if mode != self.mode:
-            self.restart(mode=mode)
+        self.set_field(self.R, self.falloff, mode=mode)
 
     def set_field_kind(self, field: str) -> None:
         """The session's field: ``"lever"`` or ``"paper"`` (a fresh session from the current shape)."""

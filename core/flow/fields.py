@@ -121,9 +121,8 @@ class CarveWindow:
     With ``floor > 0`` the return flow converges on a curved floor instead of the drop's flat one:
     ``B_e - |v| S m g(eta) q_hat`` (``m`` in :func:`carve_floor`), ``eta = r . q_hat`` the offset across the
     motion, ``g(eta) = floor eta^2 / (width^2 + eta^2)`` (0 under the tool, ``floor`` beside it), ``S`` the
-    drop's tilt fade;
-    its curl is the same (``q_hat x q_hat = 0``) and it differs from ``B_e`` by the gradient of
-    ``-|v| S m G(eta)``, ``G = floor (eta - width atan(eta / width))``.  The surface beside the groove,
+    drop's tilt fade; its curl is the same (``q_hat x q_hat = 0``) and it differs from ``B_e`` by the
+    gradient of ``-|v| S m G(eta)``, ``G = floor (eta - width atan(eta / width))``.  The surface beside the groove,
     ``floor`` above the tool's lowest point, is then left where it is instead of pulled down to it
     (docs/method.md, "The floor of the return flow").
 
