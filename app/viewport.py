@@ -418,6 +418,11 @@ class Viewport:
         prop.SetDiffuse(0.85)
         prop.SetSpecular(0.12)
         prop.SetSpecularPower(18.0)
+        # Every target is closed and wound outward (the loader refuses or repairs what is not), so
+        # its back faces are always hidden behind its front ones: culling them changes no pixel
+        # and spares software OpenGL their rasterisation (the 1.3M-triangle sphere's draw in the
+        # window 226-295 -> 142-176 ms; docs/benchmarks.md, "A 1.3M-triangle target").
+        prop.BackfaceCullingOn()
         self.plotter.add_actor(self.target_actor, reset_camera=False, name="target")
         self.tool_actor = None
         self.axis_actor = None

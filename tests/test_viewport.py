@@ -393,3 +393,26 @@ def test_contact_tint_is_written_in_place_and_dropped_when_the_render_vertices_c
     np.testing.assert_array_equal(vp.target_mesh.point_data["Contact"], expected(first))
     with pytest.raises(ValueError, match="-2"):
         vp.set_contact([1, -2])
+
+
+@pytest.mark.parametrize("view", ["front", "right", "top"])
+def test_culling_the_targets_back_faces_changes_no_pixel(vp, view):
+    """The target is drawn with its back faces culled (software OpenGL then rasterises half the
+    triangles); a closed target wound outward looks the same with or without it, from any side,
+    dented too (a dent's inner walls face the camera or are hidden)."""
+    from curlsculpt.core.geometry.shapes import icosphere_target
+    v, f = icosphere_target(0.8, frequency=12)
+    dent = v.copy()
+    dent[v[:, 2] > 0.5] *= 0.8
+    vp.set_target(dent, f)
+    vp.view_preset(view)
+    prop = vp.target_actor.GetProperty()
+    assert prop.GetBackfaceCulling()
+    images = []
+    for cull in (True, False):
+        prop.SetBackfaceCulling(cull)
+        vp.render()
+        images.append(np.asarray(vp.screenshot()).astype(int))
+    prop.SetBackfaceCulling(True)
+    assert (images[0] != images[0][0, 0]).any(axis=-1).mean() > 0.05      # the target is in the picture
+    assert np.abs(images[0] - images[1]).max() <= 1
