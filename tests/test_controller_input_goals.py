@@ -36,18 +36,23 @@ def test_tilt_and_roll_keys_turn_the_tool_about_horizontal_axes():
 
 def test_the_tool_reaches_a_dragged_goal_at_the_next_tick_however_far():
     """Regression: the tool's speed was capped per tick, so at 12 fps it reached
-    the end of a 1.45 s drag 6.8 s late.  A drag now costs substeps, not lag."""
+    the end of a 1.45 s drag 6.8 s late.  A drag now costs substeps, not lag: one
+    tick, one step of the session, played as recorded frames of at most
+    MOST_FRAME_SUBSTEPS substeps each (the session's fast strokes)."""
+    from curlsculpt.core import constants
     c = SculptController()
     top = float(c.session.vertices[:, 2].max())
     c.set_goal_z(top + c.R - c.tool.lowest + 0.01)
     c.tick()
     assert c.set_engaged(True)
-    start = c.session.recording.n_frames
+    start, frame = c.session.recording.n_frames, c.session.frame
     far = c.pose.position[:2] + [0.5, 0.0]
     c.set_goal_xy(*far)
     c.tick()
     np.testing.assert_array_equal(c.pose.position[:2], far)
-    assert c.session.recording.n_frames == start + 1
+    assert c.session.frame == frame + 1
+    substeps = c.session.recording.arrays().substeps[start:]
+    assert len(substeps) > 1 and substeps.max() <= constants.MOST_FRAME_SUBSTEPS
     c.key_down("left")                      # keys still move a bounded step per tick
     c.tick()
     c.key_up("left")

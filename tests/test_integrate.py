@@ -39,6 +39,29 @@ def test_substep_rule_limits_sweep_to_quarter_band():
     assert (0.26 + 0.5 * 0.3) / (n - 1) > 0.25 * R
 
 
+@pytest.mark.parametrize("turn", [0.0, 1.3])
+def test_motion_parts_follow_the_frames_path_in_the_fewest_parts_of_few_enough_substeps(turn):
+    """motion_parts cuts a motion into k equal parts on plan_frame's own path (lerp and slerp), none
+    needing more than the given substeps, and k - 1 parts would need more."""
+    from curlsculpt.core.flow.motion import motion_parts
+    Q0 = rotation_matrix([1, 0, 0], 0.2)
+    Q1 = rotation_matrix([0, 0, 1], turn) @ Q0
+    start, end = Pose([0.1, -0.2, 0.3], Q0), Pose([0.5, 0.1, -0.2], Q1)
+    whole = plan_frame(start, end, 0.3, R)
+    parts = motion_parts(start, end, 0.3, R, 4)
+    k = len(parts)
+    assert k == -(-whole.substeps // 4) > 1 and parts[-1] is end
+    prev = start
+    for j, part in enumerate(parts, 1):
+        np.testing.assert_allclose(part.position, start.position + j / k * (end.position - start.position), atol=1e-15)
+        np.testing.assert_allclose(part.rotation, rotation_matrix([0, 0, 1], turn * j / k) @ Q0, atol=1e-14)
+        assert plan_frame(prev, part, 0.3, R).substeps <= 4
+        prev = part
+    assert motion_parts(start, end, 0.3, R, whole.substeps) == [end]
+    with pytest.raises(ValueError, match="most_substeps"):
+        motion_parts(start, end, 0.3, R, 0)
+
+
 def test_plan_poses_follow_lerp_and_slerp():
     Q0 = rotation_matrix([1, 0, 0], 0.2)
     Q1 = rotation_matrix([0, 1, 0], 0.3) @ Q0

@@ -333,3 +333,45 @@ def test_a_pawn_twisting_about_its_axis_moves_nothing_in_the_lever_field(slab40)
     s.step(Pose([0.0, 0.0, z], rotation_matrix([0.0, 0.0, 1.0], np.radians(180.0)) @ rotation_matrix([1.0, 0.0, 0.0], 0.2)))
     assert np.abs(s.vertices[:len(pressed)] - pressed).max() > 0.005
 
+
+
+@pytest.mark.parametrize("frames, depth, R", [(4, 0.3, 0.03), (10, 0.45, 0.03)])
+def test_a_fast_deep_press_at_a_small_R_keeps_its_volume(frames, depth, R):
+    """Regression (soak seed 1, strokes 12 and 117: a deep press at a small R drifted 0.10 %): a
+    step whose motion needs more than MOST_FRAME_SUBSTEPS substeps is played as several recorded
+    frames, each remeshed before the next, so the triangles follow the stretch.  Played as one
+    frame a step, the same presses drift 0.108 % and 0.087 %."""
+    result = run_press(frames=frames, depth=depth, R=R)
+    s = result["session"]
+    rec = s.recordings[0]
+    assert s.most_frame_substeps == constants.MOST_FRAME_SUBSTEPS
+    assert rec.n_frames > frames // 2 and (rec.arrays().substeps <= constants.MOST_FRAME_SUBSTEPS).all()
+    assert abs(result["drift_pct"]) < 0.025 and not result["stopped"]
+    # replay is exact through the split frames (the vertices the remesher left off the surface aside:
+    # kept at a chord's midpoint where the exact place would fold a triangle)
+    on = np.setdiff1d(np.arange(len(s.vertices)), s.off_surface())
+    assert len(on) > 0.85 * len(s.vertices)      # 88 % at 0.45 deep (86 % with one frame a step)
+    np.testing.assert_array_equal(s.replay(s.rest[on]), s.vertices[on])
+
+
+def test_one_recorded_frame_a_step_drifts_on_a_fast_deep_press(monkeypatch):
+    """The control of the test above: the same press with one recorded frame a step (the paper
+    field's way) drifts more than issue 22's 0.05 %."""
+    init = SculptSession.__init__
+
+    def one_frame_a_step(self, *args, **kwargs):
+        init(self, *args, **kwargs)
+        self.most_frame_substeps = None
+    monkeypatch.setattr(SculptSession, "__init__", one_frame_a_step)
+    result = run_press(frames=4, depth=0.3, R=0.03)
+    assert result["session"].recordings[0].n_frames == 2
+    assert abs(result["drift_pct"]) > 0.05
+
+
+def test_the_paper_field_plays_one_recorded_frame_a_step():
+    """Table 1 and the figures time the paper's frames: with field="paper" a step is one recorded
+    frame whatever its motion."""
+    result = run_press(frames=4, depth=0.3, R=0.03, field="paper")
+    s = result["session"]
+    assert s.most_frame_substeps is None and s.recordings[0].n_frames == 2
+    assert s.recordings[0].arrays().substeps.max() > constants.MOST_FRAME_SUBSTEPS

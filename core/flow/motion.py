@@ -214,6 +214,44 @@ def plan_frame(start: Pose, end: Pose, bounding_radius: float, R: float,
     bound = np.array([mid[0], mid[1], mid[2], 0.5 * speed + bounding_radius + band])
     return FramePlan(centres, rotations, v, omega, n, bound)
 
+def motion_parts(start: Pose, end: Pose, bounding_radius: float, R: float, most_substeps: int,
+                 fraction: float = constants.SUBSTEP_FRACTION) -> list[Pose]:
+    """The end poses of the fewest equal parts of the motion ``start`` -> ``end`` that need at most
+    ``most_substeps`` substeps each (:func:`substep_count`).
+
+    The parts follow :func:`plan_frame`'s own path (positions in a straight
+    line, the rotation turning at a constant rate about one axis), so
+    playing them one after the other moves the tool as the whole frame
+    would; the last pose is ``end`` itself.
+
+    Parameters
+    ----------
+    start, end : Pose
+    bounding_radius : float, the tool's (scene units)
+    R : float, the band's thinnest (scene units)
+    most_substeps : int, >= 1
+    fraction : float, a substep's sweep in R (``constants.SUBSTEP_FRACTION``)
+
+    Returns
+    -------
+    list of Pose, ``k >= 1`` of them
+    """
+    if isinstance(most_substeps, bool) or not isinstance(most_substeps, (int, np.integer)) or most_substeps < 1:
+        raise ValueError(f"most_substeps must be an integer >= 1, got {most_substeps!r}")
+    v = end.position - start.position
+    turned = not np.array_equal(end.rotation, start.rotation)
+    omega = _log_rotation(end.rotation @ start.rotation.T) if turned else np.zeros(3)
+    n = substep_count(v, omega, bounding_radius, R, fraction)
+    k = -(-n // int(most_substeps))
+    if k <= 1:
+        return [end]
+    parts = []
+    for j in range(1, k):
+        t = j / k
+        rotation = _rodrigues(t * omega) @ start.rotation if turned else start.rotation
+        parts.append(Pose(start.position + t * v, rotation))
+    return parts + [end]
+
 
 class Recording:
     """The engaged frames of a session, packed for the replay kernel.

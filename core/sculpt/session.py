@@ -18,7 +18,7 @@ import numpy as np
 from curlsculpt.core import constants
 from curlsculpt.core.flow.fields import CarveWindow, LeverBand, carve_drop, lever_kernel_args
 from curlsculpt.core.flow.integrate import advect_recorded, field_params
-from curlsculpt.core.flow.motion import Pose, Recording, plan_frame, without_twist
+from curlsculpt.core.flow.motion import Pose, Recording, motion_parts, plan_frame, without_twist
 from curlsculpt.core.geometry.crossings import find_crossings
 from curlsculpt.core.geometry.matrix3 import det3, solve3
 from curlsculpt.core.geometry.mesh import as_faces, as_vertices, require_closed_manifold
@@ -273,6 +273,13 @@ class SculptSession:
         self._unchecked: np.ndarray | None = None
         self.falloff = falloff
         self.substep_fraction = substep_fraction
+        #: The most substeps one recorded frame integrates: a step whose motion needs more is played
+        #: as several recorded frames along its path, each remeshed before the next, so that the
+        #: surface is refined as fast as a fast tool stretches it (``constants.MOST_FRAME_SUBSTEPS``
+        #: with the lever field; None, one frame a step whatever its motion, with the paper's, whose
+        #: Table 1 and figures time the paper's frames).  Replay follows the recorded frames, so it
+        #: stays exact either way.
+        self.most_frame_substeps = constants.MOST_FRAME_SUBSTEPS if field == "lever" else None
         self.remesher = remesher
         self.check_crossings = bool(check_crossings)
         self.frame = 0
@@ -661,14 +668,30 @@ class SculptSession:
         return end
 
     def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict) -> None:
-        """Tool ``t``'s engaged part of a frame, ending at ``pose``: plan, cull, advect, remesh, check."""
+        """Tool ``t``'s engaged part of a frame, ending at ``pose``: one recorded frame, or, where the
+        motion needs more than :attr:`most_frame_substeps` substeps, several in a row along its path
+        (:func:`~curlsculpt.core.flow.motion.motion_parts`), each remeshed before the next."""
+        tool, start = self.tools[t], self.poses[t]
+        end = Pose(pose.position, self._displacing_rotation(tool, start.rotation, pose.rotation))
+        parts = [end]
+        if self.most_frame_substeps is not None:
+            parts = motion_parts(start, end, tool.bounding_radius, self.R, self.most_frame_substeps,
+                                 self.substep_fraction)
+        for j, part in enumerate(parts):
+            if j and self.stroke_stopped is not None:
+                break                          # stopped part way: the tool moves on as if lifted
+            self._recorded_part(t, start, part, pose if j == len(parts) - 1 else part, ms, sums)
+            start = part
+        self.poses[t] = pose
+
+    def _recorded_part(self, t: int, start: Pose, end: Pose, pose: Pose, ms: dict, sums: dict) -> None:
+        """One recorded frame of tool ``t`` from ``start`` to ``end`` (the displacing part of its motion):
+        plan, cull, advect, remesh (the tool at ``pose``), check."""
         def add(key, value):
             ms[key] = ms.get(key, 0.0) + value
         t0 = time.perf_counter()
         tool, rec = self.tools[t], self.recordings[t]
-        start = self.poses[t]
-        plan = plan_frame(start, Pose(pose.position, self._displacing_rotation(tool, start.rotation, pose.rotation)),
-                          tool.bounding_radius, self.R, self.substep_fraction, reach=self.band_max)
+        plan = plan_frame(start, end, tool.bounding_radius, self.R, self.substep_fraction, reach=self.band_max)
         k = rec.append(plan)
         self._timeline.append(t)
         self._note_run(t, k)
