@@ -64,11 +64,11 @@ TOOL_GRID_BAND = 0.3
 #: A substep may move the tool (or sweep a tool surface point) by at most
 #: ``SUBSTEP_FRACTION * R``.
 SUBSTEP_FRACTION = 0.25
-#: With the lever field an engaged frame whose motion needs more substeps than this is played as
-#: several frames, each remeshed before the next (``SculptSession.most_frame_substeps``): a tool
-#: that sweeps more than about R in one frame stretches the surface beyond what its triangles
-#: follow before the remesher sees it (docs/method.md, "Fast strokes").
-MOST_FRAME_SUBSTEPS = 4
+#: With the lever field an engaged frame whose motion needs more substeps than this (a tool point
+#: sweeping more than R / 2) is played as several frames, each remeshed before the next
+#: (``SculptSession.most_frame_substeps``): a fast tool stretches the surface beyond what its
+#: triangles follow before the remesher sees it (docs/method.md, "Fast strokes").
+MOST_FRAME_SUBSTEPS = 2
 
 #: An engaged stroke may not begin with target vertices deeper inside the
 #: tool than this fraction of R (``SculptSession.vertices_inside_tool``):
