@@ -3,6 +3,7 @@
     curlsculpt                      start the GUI on the default scene
     curlsculpt run press [...]      headless press stroke, writes a mesh
     curlsculpt bench [--json]       benchmark table
+    curlsculpt precompile           compile the kernels once after install
 """
 from __future__ import annotations
 
@@ -591,6 +592,14 @@ def cmd_gui(args) -> int:
     return gui_main(args)
 
 
+def cmd_precompile(args) -> int:
+    from curlsculpt.app.precompile import precompile
+    print("compiling the numba kernels into their cache (once after install; a few minutes on 2 cores)")
+    seconds = precompile(report=lambda line: print(f"  {line}", flush=True))
+    print(f"done in {seconds['total']:.0f} s")
+    return 0
+
+
 def cmd_render(args) -> int:
     reason = _no_display()
     if reason:
@@ -707,6 +716,10 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--width", type=int, default=960, help="pixels (default 960)")
     render.add_argument("--height", type=int, default=640, help="pixels (default 640)")
     render.set_defaults(func=cmd_render)
+
+    pre = sub.add_parser("precompile", help="compile the numba kernels into their on-disk cache, so that no first "
+                                            "stroke waits for them (.ci/bootstrap runs it)")
+    pre.set_defaults(func=cmd_precompile)
 
     info = sub.add_parser("info", help="describe a mesh file and what is wrong with it")
     info.add_argument("--repair", action="store_true",

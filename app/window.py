@@ -39,6 +39,11 @@ from .view_actions import ViewActions
 from .viewport import Viewport
 
 TICK_MS = 16
+#: The window says the kernels are still compiling when its warm-up (app/warmup.py) runs longer than
+#: this (seconds); from a filled cache it takes about 2 s.
+WARM_UP_NOTICE_S = 4.0
+WARM_UP_NOTICE = ("Compiling the sculpting kernels (once after an install; `curlsculpt precompile` does it "
+                  "ahead): the first strokes may wait for them")
 
 #: A pause longer than this between one render and the next tick that draws makes that tick's
 #: frame the first of a new run: its time is its own tick's, not the pause (seconds).
@@ -161,6 +166,8 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         self.timer.start()
         # The first stroke's kernels loaded on a thread now, not in its first frames (app/warmup.py).
         self._warm_up = Job(warm_up)
+        self._warm_up_started = time.perf_counter()
+        self._warm_up_noticed = False
         self.autosave_timer = QtCore.QTimer(self)
         self.autosave_timer.setInterval(int(settings.AUTOSAVE_S * 1000))
         self.autosave_timer.timeout.connect(self.autosave)
@@ -509,6 +516,8 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
         start = time.perf_counter()
         if self._job is not None:
             self._poll_job()
+        if self._warm_up is not None:
+            self._poll_warm_up(start)
         self.scene_before_tick()
         result = self._step()
         self.scene_after_tick(result)
@@ -528,6 +537,20 @@ class MainWindow(FileActions, ViewActions, ToolActions, RecordingActions, Figure
             self._frame_drawn(start, time.perf_counter())
             self.frames_drawn += 1
         self._update_labels()
+
+    def _poll_warm_up(self, now: float) -> None:
+        """Say so while the first stroke's kernels are still loading after ``WARM_UP_NOTICE_S`` (a cache
+        left cold: the install did not run ``curlsculpt precompile``, app/precompile.py), and when they are
+        in.  Neither replaces a message of the user's own doing: only the start hint, or the notice itself."""
+        bar = self.statusBar()
+        if self._warm_up.done():
+            if self._warm_up_noticed and bar.currentMessage() == WARM_UP_NOTICE:
+                self._status(f"Sculpting kernels ready ({now - self._warm_up_started:.0f} s)")
+            self._warm_up = None
+        elif not self._warm_up_noticed and now - self._warm_up_started > WARM_UP_NOTICE_S:
+            self._warm_up_noticed = True
+            if bar.currentMessage() in ("", start_hint()):
+                self._status(WARM_UP_NOTICE, 0)
 
     def _step(self):
         """The controller's tick (None after an error, which lifts the tool and is shown)."""

@@ -575,3 +575,34 @@ def test_tool_scale_mismatch_the_window_opened_with_a_tool_file_brings_it_to_the
     qtbot.addWidget(w)
     assert tool_size(w.controller.tool) == pytest.approx(0.6)
     assert w.statusBar().currentMessage().startswith("Tool scan_mm scaled by 0.004724 to 0.6")
+
+
+class _RunningJob:
+    """A warm-up job still running (a cold kernel cache), until ``finished`` is set."""
+
+    def __init__(self):
+        self.finished = False
+
+    def done(self):
+        return self.finished
+
+
+def test_a_cold_kernel_cache_is_said_in_the_status_bar_while_the_warm_up_compiles(window):
+    """A fresh install that did not run ``curlsculpt precompile`` compiles the kernels at the first
+    stroke: the window says so once its warm-up has run ``WARM_UP_NOTICE_S``, and again when it is done."""
+    import time
+    from curlsculpt.app.window import WARM_UP_NOTICE_S
+    job = _RunningJob()
+    window._warm_up, window._warm_up_noticed = job, False
+    window._warm_up_started = time.perf_counter()
+    window.tick()
+    assert "Compiling the sculpting kernels" not in window.statusBar().currentMessage()
+    window._warm_up_started = time.perf_counter() - WARM_UP_NOTICE_S - 1.0
+    window.tick()
+    assert "Compiling the sculpting kernels" in window.statusBar().currentMessage()
+    job.finished = True
+    window.tick()
+    assert "Sculpting kernels ready" in window.statusBar().currentMessage()
+    assert window._warm_up is None
+    window.tick()                                   # nothing more is said
+    assert "Sculpting kernels ready" in window.statusBar().currentMessage()
