@@ -4,18 +4,20 @@ numba compiles a kernel at its first call and keeps the machine code in a
 cache beside its module (``__pycache__``, keyed by the source file and the
 CPU).  A fresh install has none: measured on a fresh clone of this 2-core
 machine, the first ``curlsculpt run press`` took 179 s against 4.4 s once
-compiled, and the first carve drag 69 s more.  In the window the same
-compiling lands on the first strokes (the warm-up thread, app/warmup.py,
-only loads what is cached in a second or two): the window froze for
-minutes on a new user's first press.
+compiled, and the first carve drag 69 s more.  In the window the warm-up
+thread (app/warmup.py) then compiles for minutes instead of loading for a
+second or two, and a first stroke meanwhile waits for numba's compiler
+lock: the window froze on a new user's first press.
 
 :func:`precompile` plays one small stroke of each kind the window and the
-headless scenes reach (the default press, a carve drag, the footprint's
-band detail, a twist, a bend, a brush stroke, the handprint, a tool's
-distance grid built from a mesh, the window's warm-up of its render and undo kernels), so
-that every kernel they call is compiled once.  ``.ci/bootstrap`` runs it
-after installing (``curlsculpt precompile``); run it again by hand after
-changing a kernel's source, or leave it to the first stroke.
+headless scenes reach (the window's warm-up of its render and undo
+kernels, the default press, a carve drag, the footprint's band detail, a
+twist, a bend, a brush stroke, the handprint, a tool's distance grid built
+from a mesh, a large target's indexed cull and two-thread ray cast, and
+the controller's own strokes), so that every kernel they call is compiled
+once.  ``.ci/bootstrap`` runs it after installing (``curlsculpt
+precompile``); run it again by hand after changing a kernel's source, or
+leave it to the first stroke.
 """
 from __future__ import annotations
 
@@ -49,6 +51,28 @@ def _tool_grid() -> None:
 
     mesh = trimesh.creation.icosphere(subdivisions=2, radius=0.25)
     SignedDistanceGrid.from_mesh(mesh.vertices, mesh.faces, max_band=0.2, resolution=24)
+
+
+def _large_mesh_paths() -> None:
+    """The kernels only a large target reaches, on arrays just large enough to take those paths: the
+    cell-indexed cull (``CULL_INDEX_MIN_VERTICES`` vertices steady for ``CULL_INDEX_AFTER_FRAMES``
+    frames), the ray cast on both threads, and the crease split of the off-screen render."""
+    import numpy as np
+
+    from curlsculpt.core import constants
+    from curlsculpt.core.geometry.mesh import crease_split_normals
+    from curlsculpt.core.geometry.raycast import first_hit
+    from curlsculpt.core.geometry.shapes import earth_slab
+    from curlsculpt.core.sculpt.culling import BandCuller
+
+    points = np.random.default_rng(0).uniform(-1.0, 1.0, (constants.CULL_INDEX_MIN_VERTICES, 3))
+    culler = BandCuller(0.2)
+    for _ in range(constants.CULL_INDEX_AFTER_FRAMES + 2):
+        culler.cull(points, (0.0, 0.0, 0.0, 0.3), 0)
+    culler.note_moved(points, np.arange(8, dtype=np.int64))
+    v, f = earth_slab(8)
+    first_hit(v, f, [0.0, 0.0, 3.0], [0.0, 0.0, -1.0], parallel=True)
+    crease_split_normals(v, f, 30.0)
 
 
 def _controller_strokes() -> None:
@@ -130,6 +154,7 @@ def precompile(report=print) -> dict[str, float]:
         for scene, extra in SCENES:
             timed(scene, lambda s=scene, e=extra: play(s, e))
         timed("tool grid", _tool_grid)
+        timed("large meshes", _large_mesh_paths)
         timed("controller", _controller_strokes)
     seconds["total"] = time.perf_counter() - start
     return seconds

@@ -19,7 +19,7 @@ def test_each_precompile_stroke_is_a_run_command_of_a_registered_scene():
 
 def test_precompile_reaches_the_kernels_of_a_first_press_a_carve_drag_and_the_window(tmp_path):
     """In a fresh process (no kernel called yet), after ``precompile``: every public kernel of the
-    flow, the remesher and its flips, the window's chunks and viewport and the region undo has a
+    flow, the remesher and its flips, the cull, the ray cast, the window's chunks and viewport and the region undo has a
     compiled signature, but for those only ever inlined into other kernels or reached by rarer paths,
     listed here."""
     script = tmp_path / "probe.py"
@@ -30,9 +30,10 @@ def test_precompile_reaches_the_kernels_of_a_first_press_a_carve_drag_and_the_wi
             from curlsculpt.app import _chunk_kernels, _viewport_kernels
             from curlsculpt.app.precompile import precompile
             from curlsculpt.core.flow import _advect_kernels, _field_kernels
-            from curlsculpt.core.sculpt import _flip_kernels, _region_kernels, _remesh_kernels
+            from curlsculpt.core.geometry import _raycast_kernels
+            from curlsculpt.core.sculpt import _culling_kernels, _flip_kernels, _region_kernels, _remesh_kernels
             modules = (_advect_kernels, _field_kernels, _remesh_kernels, _flip_kernels, _region_kernels,
-                       _chunk_kernels, _viewport_kernels)
+                       _culling_kernels, _raycast_kernels, _chunk_kernels, _viewport_kernels)
             kernels = [(m.__name__, n, k) for m in modules for n, k in vars(m).items()
                        if isinstance(k, CPUDispatcher) and k.__module__ == m.__name__ and not n.startswith("_")]
             assert not any(k.signatures for _, _, k in kernels), "a kernel ran before precompile"
