@@ -42,8 +42,9 @@ TICK_MS = 16
 #: The window says the kernels are still compiling when its warm-up (app/warmup.py) runs longer than
 #: this (seconds); from a filled cache it takes about 2 s.
 WARM_UP_NOTICE_S = 4.0
-WARM_UP_NOTICE = ("Compiling the sculpting kernels (once after an install; `curlsculpt precompile` does it "
-                  "ahead): the first strokes may wait for them")
+#: Short enough for the status bar beside its labels at the window's size ("curlsculpt precompile" does it
+#: ahead: docs/cli.md).
+WARM_UP_NOTICE = "Compiling the sculpting kernels (first start after an install): strokes may wait"
 
 #: A pause longer than this between one render and the next tick that draws makes that tick's
 #: frame the first of a new run: its time is its own tick's, not the pause (seconds).
