@@ -66,3 +66,60 @@ def test_a_target_in_other_units_that_cannot_be_used_changes_nothing():
     with pytest.raises(ValueError):
         c.set_target((np.array([[0, 0, 0], [1e3, 0, 0], [0, 1e3, 0.0]]), np.array([[0, 1, 2]])))
     assert (c.R, c.tool, c.unit) == (R, tool, unit)
+
+
+def test_a_key_held_after_a_fold_stop_does_not_wait_for_the_backstop(monkeypatch):
+    """Holding PageDown for 3 s in the window pushed the sphere through the slab, the fold stop ended the
+    stroke and its backstop went to the worker; the next tick, Right still held, clamped the goal to the
+    target's box through ``SculptController.session``, which waits for that backstop: the window froze for
+    46 s.  Lifted key motion and the brush's hover read the shape as it is and never touch ``session``."""
+    from controller_ticks import brush_controller
+    c, clock, down = brush_controller()
+    hit = down(0.2, 0.1)                                   # the pointer's ray, cast as the window does
+    waited = []
+    real = SculptController.session
+
+    def session_that_waits(self):
+        waited.append(True)
+        return real.fget(self)
+    monkeypatch.setattr(SculptController, "session", property(session_that_waits, real.fset))
+    start = c.pose.position.copy()
+    c.key_down("right", timed=True)
+    for _ in range(3):
+        clock.t += 1 / 30
+        c.tick()
+    c.key_up("right")
+    assert c.pose.position[0] > start[0]                   # the held key moved the tool, lifted
+    assert c.brush_hover(hit)
+    clock.t += 1 / 30
+    c.tick()
+    assert waited == []
+
+
+def test_holding_pagedown_stops_the_tool_R_above_the_slabs_bottom_instead_of_pushing_it_through():
+    """In the window, PageDown held for 3 s took the sphere 0.75 down (0.25 a second), through the
+    0.5-thick slab and out of its underside; the drag after it folded the surface (the fold stop,
+    drift -0.11 %).  Engaged key motion now stops where the tool's lowest point is R above the
+    target's bottom, says so once, and the stroke goes on unstopped with its volume kept."""
+    from controller_ticks import FakeClock
+    clock = FakeClock()
+    c = SculptController(clock=clock)
+    bottom = float(c.session.vertices[:, 2].min())
+    assert c.set_engaged(True)
+    c.key_down("down", timed=True)
+    notices = []
+    for _ in range(90):
+        clock.t += 1 / 30
+        c.tick()
+        if c.notice:
+            notices.append(c.notice)
+            c.notice = None
+    c.key_up("down")
+    assert c.engaged and c.session.stroke_stopped is None
+    assert c.pose.position[2] + c.tool.lowest == pytest.approx(bottom + c.R, abs=1e-12)
+    assert len(notices) == 1 and "R above the target's bottom" in notices[0]
+    assert abs(c.drift_pct) < 0.05
+    c.key_down("up", timed=True)                 # up is free: the floor never holds a tool down
+    clock.t += 1 / 30
+    c.tick()
+    assert c.pose.position[2] + c.tool.lowest > bottom + c.R

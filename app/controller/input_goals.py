@@ -139,7 +139,7 @@ class InputGoals:
         p = np.asarray(position, dtype=np.float64)
         if p.shape != (3,) or not np.isfinite(p).all():
             return
-        c.goal = Pose(c.target.clamp(p), c.goal.rotation)
+        c.goal = Pose(c.target.clamp(p, c.goal.rotation), c.goal.rotation)
         self.pointer_goal = True
         if press and c.engaged and float(np.linalg.norm(c.goal.position - c.pose.position)) > c.R:
             self.catch_up = c.clock()
@@ -197,7 +197,7 @@ class InputGoals:
         for amount, axis in ((turn, (0.0, 0.0, 1.0)), (tilt, -self.view_right), (roll, self.view_forward)):
             if amount:
                 rotation = rotation_matrix(axis, np.sign(amount) * angle) @ rotation
-        c.goal = Pose(c.target.clamp(position), rotation)
+        c.goal = Pose(c.target.clamp(position, rotation), rotation)
         self.pointer_goal = timed
 
     def approach(self, current: Pose, goal: Pose) -> Pose:

@@ -16,6 +16,14 @@ from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
 
 from .limits import TOOL_BAND
+
+
+def tool_lowest(tool: ToolSpec, rotation: np.ndarray) -> float:
+    """The z of ``tool``'s lowest point below its pivot when turned by ``rotation`` (3, 3): its mesh's
+    lowest vertex, or ``tool.lowest`` for a tool without one (the sphere, the same at every turn)."""
+    if tool.vertices is None:
+        return float(tool.lowest)
+    return float((tool.vertices @ np.asarray(rotation, dtype=np.float64)[2]).min())
 from .stage import Stage
 
 if TYPE_CHECKING:
@@ -54,6 +62,10 @@ class LoadedTarget:
         #: Median edge length of the target as loaded: the base of every
         #: session's split length (see :meth:`set`).
         self.base_length: float | None = None
+        #: Whether the last engaged goal was held up by the floor (:meth:`clamp`).
+        self.floored = False
+        #: The lowest z of the target as loaded: the floor's base (a press bulges the current one down).
+        self.bottom = 0.0
         self.name: str | None = None
         #: (vertices, faces) of the target as loaded (:meth:`reset` goes back to it).
         self.base: tuple | None = None
@@ -106,6 +118,7 @@ class LoadedTarget:
         self.base_length = median_edge_length(session.rest, session.faces)
         self.name = name
         self.base = (vertices.copy(), faces.copy())
+        self.bottom = float(bounding_box(vertices)[0][2])
         c.install(session, pose)
         c.history.clear()
         self.volume_origin = session.volume_start
@@ -140,10 +153,35 @@ class LoadedTarget:
         """The size to build library tool ``name`` at in this scene (None: a file keeps its own)."""
         return library_tool_size(name, self.unit)
 
-    def clamp(self, p: np.ndarray) -> np.ndarray:
-        """(3,) ``p`` kept within one unit of the target's box."""
-        lo, hi = bounding_box(self._c.session.vertices)
-        return np.clip(p, lo - self.unit, hi + self.unit)
+    def clamp(self, p: np.ndarray, rotation: np.ndarray | None = None) -> np.ndarray:
+        """(3,) ``p`` kept within one unit of the target's box; engaged, with the goal's ``rotation``
+        (3, 3), also no lower than puts the tool's lowest point R above the target's bottom as loaded
+        (the layer squeezed under a press bulges the bottom itself down: the floor would sink with it).
+
+        The floor: holding PageDown for 3 s took the sphere 0.75 down, through the 0.5-thick slab and
+        out of its underside, and the drag after it folded the surface (a fold stop, drift -0.11 %).
+        The field cannot squeeze the layer under a tool thinner than nothing; a press that leaves R/2
+        under it keeps its volume (0.0046 %), so key and pointer motion stop the tool at R
+        (``floored``, with a notice).  A goal already lower is not raised, and scripted strokes
+        (scenes, the soak) are not clamped at all: they play what they say.
+
+        Reads the shape as it is (``session_now``): every pointer move and every tick a key is held
+        clamps the goal, and ``session`` would wait for a stroke's backstop out in the worker (a key
+        held after a fold stop froze the window for 46 s)."""
+        c = self._c
+        lo, hi = bounding_box(c.session_now.vertices)
+        q = np.clip(p, lo - self.unit, hi + self.unit)
+        floored = False
+        if rotation is not None and c.engaged:
+            floor = min(self.bottom + c.R - tool_lowest(c.tool, rotation), c.pose.position[2])
+            if q[2] < floor:
+                q[2] = floor
+                floored = True
+        if floored and not self.floored:
+            c.notice = ("The tool stops R above the target's bottom: the field cannot squeeze the layer "
+                        "under it thinner (lift it to go on)")
+        self.floored = floored
+        return q
 
     def touch_point(self) -> np.ndarray | None:
         """(3,) the target's highest point straight below the tool's pivot, None if none lies below.

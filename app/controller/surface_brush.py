@@ -136,12 +136,13 @@ class SurfaceBrush:
         comes down to the depth at the press speed, engaged, pressing into what is beside it.
         """
         c = self._c
+        s = c.session_now        # the shape as it is: a hover must not wait for a backstop (a press has waited)
         for _ in range(BRUSH_CLEAR_RAISES):
             pose = tool_pose(point, normal, offset, c.tool, rotation, self.settings.along_normal)
-            inside = c.session.vertices_inside_tool(pose)
+            inside = s.vertices_inside_tool(pose)
             if len(inside) == 0:
                 break
-            d, _ = c.tool.sdf.evaluate((c.session.vertices[inside] - pose.position) @ pose.rotation)
+            d, _ = c.tool.sdf.evaluate((s.vertices[inside] - pose.position) @ pose.rotation)
             offset -= float(-d.min()) + max(self.hover_clearance, 0.0)
         return offset
 
