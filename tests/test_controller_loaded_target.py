@@ -123,3 +123,28 @@ def test_holding_pagedown_stops_the_tool_R_above_the_slabs_bottom_instead_of_pus
     clock.t += 1 / 30
     c.tick()
     assert c.pose.position[2] + c.tool.lowest > bottom + c.R
+
+
+def test_engaging_a_brush_press_or_an_effect_while_a_backstop_runs_says_so_instead_of_freezing(monkeypatch):
+    """Space, a brush press or T while the last stroke's backstop ran in the worker went through
+    ``SculptController.session``, which waits for it on the GUI thread (up to 60 s).  Each is refused
+    now with a notice that says what to do, nothing starts, and nothing waits."""
+    from curlsculpt.app.controller.stroke_backstop import StrokeBackstop
+    from controller_ticks import brush_controller
+    c, clock, down = brush_controller()
+    hit = down(0.0, 0.0)
+    before = c.session.vertices.copy()
+    monkeypatch.setattr(StrokeBackstop, "busy", property(lambda self: True))
+    monkeypatch.setattr(type(c.backstop.runner), "done", lambda self: False)
+    monkeypatch.setattr(type(c.backstop.runner), "pairs", property(lambda self: 416), raising=False)
+
+    def no_waiting(self):
+        raise AssertionError("waited for the backstop")
+    monkeypatch.setattr(SculptController, "session", property(no_waiting))
+    for act in (lambda: c.set_engaged(True), lambda: c.brush_press(hit, [0.0, -3.0, 3.0]),
+                lambda: c.effect_key(1)):
+        c.notice = None
+        assert not act()
+        assert "Still resolving the last stroke's 416 crossing pairs" in c.notice
+    assert not c.engaged and not c.brushing and not c.applying_effect
+    np.testing.assert_array_equal(c.session_now.vertices, before)

@@ -27,6 +27,8 @@ class EffectsHost(Stage, Protocol):
     history: UndoHistory
     backstop: StrokeBackstop
 
+    def refuse_while_resolving(self) -> bool: ...
+
 
 class EffectKeys:
     """The effect T applies (:attr:`kind`, :attr:`axis`, :attr:`region`) and the one being applied."""
@@ -76,6 +78,8 @@ class EffectKeys:
             self.direction = direction
             return
         c = self._c
+        if c.refuse_while_resolving():               # the notice says why; nothing starts
+            return
         s = c.session
         effect = self.make(s.vertices)              # raises (changing nothing) if it cannot act
         c.stop_stroke()

@@ -65,3 +65,7 @@ EFFECT_AXIS_HALF_LENGTH = 0.6
 
 #: At most this many tools in the scene, the one moving included.
 MAX_TOOLS = 4
+#: Engaging, a brush press or an effect key wait at most this long (seconds) for the last stroke's backstop
+#: in the worker, then are refused with a notice (``SculptController.refuse_while_resolving``): a backstop
+#: of a few pairs lands well within it, a pleated stroke's ran for up to a minute on the GUI thread.
+RESOLVE_WAIT_S = 2.0

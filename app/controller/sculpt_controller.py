@@ -51,7 +51,7 @@ from .field_choice import FieldChoice, FieldSettings
 from .history import UndoHistory
 from .input_goals import InputGoals
 from .limit_notices import LimitNotices
-from .limits import KEY_TICK_S, MAX_TOOLS
+from .limits import KEY_TICK_S, MAX_TOOLS, RESOLVE_WAIT_S
 from .live_crossings import LiveCrossings
 from .loaded_target import LoadedTarget
 from .mirror import Mirror
@@ -206,6 +206,8 @@ class SculptController:
         on = bool(on)
         if self.playback.scene_tools:        # a several-tool scene playing sets each frame's flags itself
             return self.engaged
+        if on and not self.engaged and self.refuse_while_resolving():
+            return False
         if on:
             self.effects.finish()              # an effect held ends, with its backstop (waited for below)
         if on and not self.engaged:
@@ -220,6 +222,21 @@ class SculptController:
             self.history.snapshot_pending = True   # taken at the first engaged frame
         self.engaged = on
         return self.engaged
+
+    def refuse_while_resolving(self) -> bool:
+        """True, with a notice, while a stroke's backstop still runs in the worker after a short wait
+        (``RESOLVE_WAIT_S``): an action that must act on the shape it gives (engaging, a brush press, an
+        effect key) waited for it through :attr:`session` on the GUI thread, up to ``give_up_s`` (60 s).
+        A backstop of a few pairs lands within the wait and the action goes on as before; a long one is
+        left running, the tick holds the tool still meanwhile, the camera and menus go on, and undo takes
+        the stroke back at once (:meth:`undo`)."""
+        if self.backstop.busy and not self.backstop.runner.done():
+            self.backstop.land(wait=True, timeout=min(RESOLVE_WAIT_S, self.backstop.time_left()))
+        if self.backstop.busy and not self.backstop.runner.done():
+            self.notice = (f"Still resolving the last stroke's {self.backstop.runner.pairs:,} crossing pairs: "
+                           "wait for it, or undo (Ctrl+Z) to take that stroke back")
+            return True
+        return False
 
     def toggle_engaged(self) -> bool:
         self.set_engaged(not self.engaged)
@@ -238,7 +255,8 @@ class SculptController:
         a frame that would change the mesh waits, the tool held, as for the worker."""
         # The give-up undoes the stroke: the tick says the mesh changed, or the window keeps drawing it.
         gave_up = self.backstop.overdue and self.give_up_backstop()
-        landed = self.backstop.land() > 0 or gave_up
+        landed = self.backstop.land() > 0 or gave_up or self.backstop.landed_unseen
+        self.backstop.landed_unseen = False    # a result taken in outside a tick (an action waited) is drawn now
         self.backstop.take_check()
         if self.backstop.busy or (self.backstop.checking and not self._next_frame_lifted()):
             return TickResult(None, False, landed, False)

@@ -50,6 +50,8 @@ class StrokeBackstop:
         self._checking: tuple[SculptSession, RegionCheck] | None = None
         #: Seconds after its stroke's end that a job still running is given up (:attr:`overdue`).
         self.give_up_s = BACKSTOP_GIVE_UP_S
+        #: Whether a result changed the mesh outside a tick (an action waited for it): the next tick says so.
+        self.landed_unseen = False
 
     @property
     def busy(self) -> bool:
@@ -152,4 +154,5 @@ class StrokeBackstop:
         except ValueError:                      # the shape changed since (a new session): nothing to take
             return 0
         self._c.crossings.stroke_resolved += resolved
+        self.landed_unseen = self.landed_unseen or resolved > 0
         return resolved

@@ -36,6 +36,8 @@ class BrushHost(Stage, Protocol):
 
     def set_engaged(self, on: bool) -> bool: ...
 
+    def refuse_while_resolving(self) -> bool: ...
+
 
 class SurfaceBrush:
     """The brush's :attr:`settings` and the :attr:`stroke` going on (None when none is)."""
@@ -108,11 +110,14 @@ class SurfaceBrush:
         along.  The first tick moves the tool, lifted, over the press (``hover_clearance``
         above it); then it is engaged and goes in to the depth at the press speed, and follows
         the pointer along the surface as it is now (:class:`curlsculpt.app.brush.BrushStroke`).
-        Returns False (and sets the notice) while a stroke or scene plays or an effect is held.
+        Returns False (and sets the notice) while a stroke or scene plays, an effect is held or the last
+        stroke's backstop runs in the worker.
         """
         c = self._c
         if c.playback.playing or c.effects.applying or c.playback.scene_tools:
             c.notice = "Wait for the playing stroke to end (Esc stops it)" if not c.effects.applying else None
+            return False
+        if c.refuse_while_resolving():
             return False
         c.stop_stroke()
         c.goals.release_keys()
