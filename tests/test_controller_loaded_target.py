@@ -148,3 +148,10 @@ def test_engaging_a_brush_press_or_an_effect_while_a_backstop_runs_says_so_inste
         assert "Still resolving the last stroke's 416 crossing pairs" in c.notice
     assert not c.engaged and not c.brushing and not c.applying_effect
     np.testing.assert_array_equal(c.session_now.vertices, before)
+    # The same while the stroke's region is still checked on the thread, before any job: in the window
+    # (a drag 0.5 deep that the fold stop ended) Space waited 55.6 s there, through check and job.
+    monkeypatch.setattr(StrokeBackstop, "busy", property(lambda self: False))
+    monkeypatch.setattr(StrokeBackstop, "checking", property(lambda self: True))
+    c.notice = None
+    assert not c.set_engaged(True)
+    assert "Still resolving the last stroke's crossings" in c.notice

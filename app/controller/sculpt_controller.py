@@ -224,17 +224,22 @@ class SculptController:
         return self.engaged
 
     def refuse_while_resolving(self) -> bool:
-        """True, with a notice, while a stroke's backstop still runs in the worker after a short wait
-        (``RESOLVE_WAIT_S``): an action that must act on the shape it gives (engaging, a brush press, an
+        """True, with a notice, while a stroke's backstop (its region's check on the thread, then its job in
+        the worker) still runs after a short wait (``RESOLVE_WAIT_S``): an action that must act on the shape it gives (engaging, a brush press, an
         effect key) waited for it through :attr:`session` on the GUI thread, up to ``give_up_s`` (60 s).
         A backstop of a few pairs lands within the wait and the action goes on as before; a long one is
         left running, the tick holds the tool still meanwhile, the camera and menus go on, and undo takes
         the stroke back at once (:meth:`undo`)."""
-        if self.backstop.busy and not self.backstop.runner.done():
-            self.backstop.land(wait=True, timeout=min(RESOLVE_WAIT_S, self.backstop.time_left()))
-        if self.backstop.busy and not self.backstop.runner.done():
-            self.notice = (f"Still resolving the last stroke's {self.backstop.runner.pairs:,} crossing pairs: "
-                           "wait for it, or undo (Ctrl+Z) to take that stroke back")
+        b = self.backstop
+        deadline = time.perf_counter() + RESOLVE_WAIT_S
+        if b.checking:                          # the stroke's region checked on the thread, then its job
+            b.take_check(wait=True, timeout=RESOLVE_WAIT_S)
+        if b.busy and not b.runner.done():
+            b.land(wait=True, timeout=max(0.0, min(deadline - time.perf_counter(), b.time_left())))
+        if b.checking or (b.busy and not b.runner.done()):
+            what = f"{b.runner.pairs:,} crossing pairs" if b.busy and b.runner.pairs else "crossings"
+            self.notice = (f"Still resolving the last stroke's {what}: wait for it, or undo (Ctrl+Z) to take "
+                           "that stroke back")
             return True
         return False
 

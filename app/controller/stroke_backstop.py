@@ -94,15 +94,16 @@ class StrokeBackstop:
             return
         self._submit(s, s.backstop_job())
 
-    def take_check(self, wait: bool = False) -> None:
-        """Take the thread's finished check (with ``wait``, wait for it): its job to the worker if it found pairs.
+    def take_check(self, wait: bool = False, timeout: float | None = None) -> None:
+        """Take the thread's finished check (with ``wait``, wait for it, at most ``timeout`` seconds if given):
+        its job to the worker if it found pairs.
 
         A check of a session since replaced is dropped; a failed one is made again here.
         """
         if self._checking is None:
             return
         if wait:
-            self.check.wait()
+            self.check.wait(timeout)
         done = self.check.poll()
         if done is None:
             return
