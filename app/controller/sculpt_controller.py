@@ -238,8 +238,7 @@ class SculptController:
             b.land(wait=True, timeout=max(0.0, min(deadline - time.perf_counter(), b.time_left())))
         if b.checking or (b.busy and not b.runner.done()):
             what = f"{b.runner.pairs:,} crossing pairs" if b.busy and b.runner.pairs else "crossings"
-            self.notice = (f"Still resolving the last stroke's {what}: wait for it, or undo (Ctrl+Z) to take "
-                           "that stroke back")
+            self.notice = f"Still resolving the last stroke's {what}: wait, or Ctrl+Z undoes it"
             return True
         return False
 
