@@ -82,6 +82,7 @@ def _controller_strokes() -> None:
     import numpy as np
 
     from curlsculpt.app.controller import SculptController
+    from curlsculpt.app.studies.soak import tick_until_landed
     from curlsculpt.app.studies.soak import warm_up as soak_warm_up
     from curlsculpt.core.geometry.raycast import first_hit
 
@@ -102,18 +103,14 @@ def _controller_strokes() -> None:
     c.brush_release()
     for _ in range(4):
         c.tick()
-    while c.backstop_busy:
-        time.sleep(0.05)
-        c.tick()
+    tick_until_landed(c)
     c.undo()
     c.redo()
     c.effect_key(1)
     for _ in range(3):
         c.tick()
     c.effect_release()
-    while c.backstop_busy:
-        time.sleep(0.05)
-        c.tick()
+    tick_until_landed(c)
 
 
 def precompile(report=print) -> dict[str, float]:

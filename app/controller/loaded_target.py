@@ -15,15 +15,8 @@ from curlsculpt.core.scenes import make_target, scene_unit
 from curlsculpt.core.sculpt.session import SculptSession
 from curlsculpt.core.tool.spec import SPHERE_RADIUS, ToolSpec, library_tool_size, make_tool
 
+from ..brush import UP, lowest_along
 from .limits import TOOL_BAND
-
-
-def tool_lowest(tool: ToolSpec, rotation: np.ndarray) -> float:
-    """The z of ``tool``'s lowest point below its pivot when turned by ``rotation`` (3, 3): its mesh's
-    lowest vertex, or ``tool.lowest`` for a tool without one (the sphere, the same at every turn)."""
-    if tool.vertices is None:
-        return float(tool.lowest)
-    return float((tool.vertices @ np.asarray(rotation, dtype=np.float64)[2]).min())
 from .stage import Stage
 
 if TYPE_CHECKING:
@@ -173,7 +166,7 @@ class LoadedTarget:
         q = np.clip(p, lo - self.unit, hi + self.unit)
         floored = False
         if rotation is not None and c.engaged:
-            floor = min(self.bottom + c.R - tool_lowest(c.tool, rotation), c.pose.position[2])
+            floor = min(self.bottom + c.R - lowest_along(c.tool, rotation, UP), c.pose.position[2])
             if q[2] < floor:
                 q[2] = floor
                 floored = True

@@ -225,8 +225,9 @@ class SculptController:
 
     def refuse_while_resolving(self) -> bool:
         """True, with a notice, while a stroke's backstop (its region's check on the thread, then its job in
-        the worker) still runs after a short wait (``RESOLVE_WAIT_S``): an action that must act on the shape it gives (engaging, a brush press, an
-        effect key) waited for it through :attr:`session` on the GUI thread, up to ``give_up_s`` (60 s).
+        the worker) still runs after a short wait (``RESOLVE_WAIT_S``): an action that must act on the
+        shape it gives (engaging, a brush press, an effect key) waited for it through :attr:`session` on
+        the GUI thread, up to ``give_up_s`` (60 s).
         A backstop of a few pairs lands within the wait and the action goes on as before; a long one is
         left running, the tick holds the tool still meanwhile, the camera and menus go on, and undo takes
         the stroke back at once (:meth:`undo`)."""

@@ -59,7 +59,7 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
     return [(p.moved((x, y, top)), e) for p, e in stroke], dict(R=R, depth=depth, distance=distance, spin=spin)
 
 
-def _tick_until_landed(c: SculptController) -> float:
+def tick_until_landed(c: SculptController) -> float:
     """Tick, as the window's timer does (every ``BACKSTOP_POLL_S``), until the stroke's backstop has landed;
     the slowest tick (ms)."""
     slowest = 0.0
@@ -82,7 +82,7 @@ def warm_up() -> None:
     while c.playing:
         c.tick()
     c.stop_stroke()
-    _tick_until_landed(c)
+    tick_until_landed(c)
     s = c.session
     find_crossings(s.vertices, s.faces)
     from curlsculpt.core.sculpt.backstop import BackstopJob
@@ -197,7 +197,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                     c.tick()
                     slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
                 c.stop_stroke()
-                slowest = max(slowest, _tick_until_landed(c))
+                slowest = max(slowest, tick_until_landed(c))
             elif kind == "effect":
                 effect = str(rng.choice(EFFECTS))
                 row["effect"] = effect
@@ -208,7 +208,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                     c.tick()
                     slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
                 c.effect_release()
-                slowest = max(slowest, _tick_until_landed(c))
+                slowest = max(slowest, tick_until_landed(c))
             elif kind == "undo":
                 c.undo()
             elif kind == "redo":
