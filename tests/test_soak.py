@@ -51,3 +51,28 @@ def test_a_stroke_that_crossed_is_saved_for_a_look_after_the_run(tmp_path, monke
     assert saved["rotations"].shape == (k, 3, 3) and saved["engaged"].shape == (k,) and saved["engaged"].any()
     assert float(saved["R"]) == rows[0]["R"] and str(saved["tool"]) == "sphere" and str(saved["kind"]) == "drag"
     assert len(real(saved["after_vertices"], saved["after_faces"])) == 0        # the real check: it did not cross
+
+
+def test_soak_strokes_go_no_deeper_than_the_windows_floor_lets_a_user():
+    """Soak seed 11's worst stroke in three runs (0.055-0.059 %, a fold stop headless) was the sphere
+    dragged 1.74 at 0.46 deep in the 0.5-thick slab, its lowest point 0.04 above the slab's bottom.
+    Keys and the pointer stop an engaged tool R above that bottom (``LoadedTarget.floor``); the
+    soak plays what a user can do, so its drawn depths stop there too, and shallower ones are kept."""
+    import numpy as np
+
+    from curlsculpt.app.brush import lowest_along
+    from curlsculpt.app.controller import TOOL_BAND, SculptController
+    from curlsculpt.app.studies.soak import _stroke
+    from curlsculpt.core.tool.spec import make_tool
+    c = SculptController()
+    spec = make_tool("sphere", max_band=TOOL_BAND)
+    up = np.array([0.0, 0.0, 1.0])
+    floor = float(c.session.vertices[:, 2].min()) + 0.1
+    for depth_range, floored in (((1.0, 1.0), True), ((0.2, 0.2), False)):
+        stroke, params = _stroke(c, spec, np.random.default_rng(0), "drag", (0.1, 0.1), depth_range)
+        lowest = min(p.position[2] + lowest_along(spec, p.rotation, up) for p, engaged in stroke if engaged)
+        assert params["floored"] is floored and c.target.floor == pytest.approx(floor, abs=1e-12)
+        if floored:                                 # a tool height deep is through the 0.5-thick slab
+            assert lowest == pytest.approx(floor, abs=1e-9) and params["depth"] < spec.height
+        else:
+            assert lowest > floor and params["depth"] == pytest.approx(0.2 * spec.height)

@@ -146,6 +146,12 @@ class LoadedTarget:
         """The size to build library tool ``name`` at in this scene (None: a file keeps its own)."""
         return library_tool_size(name, self.unit)
 
+    @property
+    def floor(self) -> float:
+        """The lowest z that keys and the pointer take an engaged tool's lowest point to: R above the
+        target's bottom as loaded (:meth:`clamp`)."""
+        return self.bottom + self._c.R
+
     def clamp(self, p: np.ndarray, rotation: np.ndarray | None = None) -> np.ndarray:
         """(3,) ``p`` kept within one unit of the target's box; engaged, with the goal's ``rotation``
         (3, 3), also no lower than puts the tool's lowest point R above the target's bottom as loaded
@@ -166,7 +172,7 @@ class LoadedTarget:
         q = np.clip(p, lo - self.unit, hi + self.unit)
         floored = False
         if rotation is not None and c.engaged:
-            floor = min(self.bottom + c.R - lowest_along(c.tool, rotation, UP), c.pose.position[2])
+            floor = min(self.floor - lowest_along(c.tool, rotation, UP), c.pose.position[2])
             if q[2] < floor:
                 q[2] = floor
                 floored = True

@@ -3,8 +3,9 @@
 Each stroke is one of the things a user does with the window: press a
 built-in tool into the target and lift it, drag it sideways while turning
 it and lift it, hold an effect key, undo, redo or reset.  Tools, R (over the
-slider's range), depths (up to the tool's height), drags (up to three tool
-sizes) and turns (up to 360 degrees) are drawn at random.  After every
+slider's range), depths (up to the tool's height, and no deeper than the
+window's floor lets a user go: the tool's lowest point R above the target's
+bottom as loaded), drags (up to three tool sizes) and turns (up to 360 degrees) are drawn at random.  After every
 stroke that changed the target, the target is checked: crossing triangle
 pairs (exact predicates), closed and manifold, the volume change of the
 stroke.  Nothing here imports Qt: the controller is the window's own.
@@ -45,6 +46,15 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
     lo, hi = v[:, :2].min(axis=0), v[:, :2].max(axis=0)
     x, y = lo + (hi - lo) * rng.uniform(0.25, 0.75, 2)
     depth = float(rng.uniform(*depth_range) * spec.height)
+    near = (np.abs(v[:, 0] - x) < spec.sdf.bounding_radius) & (np.abs(v[:, 1] - y) < spec.sdf.bounding_radius)
+    top = float(v[near, 2].max()) if near.any() else float(v[:, 2].max())
+    # The window's floor (LoadedTarget.clamp): keys and the pointer stop an engaged tool's lowest point
+    # R above the target's bottom as loaded, so no user stroke goes deeper; the drag and its turn about
+    # the vertical keep the lowest point's height.
+    # (press_stroke wants a depth > 0: where the top already lies at the floor the stroke only grazes it.)
+    room = top - c.target.floor
+    floored = depth > room
+    depth = max(min(depth, room), 1e-9 * spec.height)
     if kind == "press":
         distance, spin = 0.0, 0.0
     else:
@@ -54,9 +64,8 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
     angle = rng.uniform(0, 2 * np.pi)
     stroke = drag_stroke(spec, R, depth, distance, frames, direction=(np.cos(angle), np.sin(angle)),
                          spin_deg=spin, lift_frames=max(2, frames // 4))
-    near = (np.abs(v[:, 0] - x) < spec.sdf.bounding_radius) & (np.abs(v[:, 1] - y) < spec.sdf.bounding_radius)
-    top = float(v[near, 2].max()) if near.any() else float(v[:, 2].max())
-    return [(p.moved((x, y, top)), e) for p, e in stroke], dict(R=R, depth=depth, distance=distance, spin=spin)
+    return [(p.moved((x, y, top)), e) for p, e in stroke], dict(R=R, depth=depth, distance=distance, spin=spin,
+                                                                floored=floored)
 
 
 def tick_until_landed(c: SculptController) -> float:
@@ -154,7 +163,9 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     stroke's end to its backstop landing, or to its giving up),
     ``backstops_given_up`` (strokes whose backstop ran past
     ``StrokeBackstop.give_up_s`` and were undone), ``not_closed`` (strokes that
-    left a mesh that is not closed and manifold) and ``rows`` (one per stroke).
+    left a mesh that is not closed and manifold), ``floored`` (strokes whose
+    drawn depth the window's floor held up, ``LoadedTarget.floor``) and ``rows``
+    (one per stroke).
     """
     if int(strokes) != strokes or strokes < 1:
         raise ValueError(f"strokes must be a positive integer, got {strokes!r}")
@@ -171,7 +182,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     kinds, weights = list(KINDS), np.array(list(KINDS.values()))
     out = {"strokes": int(strokes), "exceptions": 0, "exception_samples": [], "crossed": 0,
            "worst_stroke_drift_pct": 0.0, "cumulative_drift_pct": 0.0, "most_triangles": c.tris,
-           "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "backstops_given_up": 0, "rows": []}
+           "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "backstops_given_up": 0, "floored": 0,
+           "rows": []}
     given_up = 0
     crossings = 0
     for i in range(int(strokes)):
@@ -189,6 +201,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                 if save_crossed is not None:
                     before = (c.session.vertices.copy(), c.session.faces.copy())
                 row.update(tool=name, **params)
+                out["floored"] += int(params["floored"])
                 c.play_stroke(stroke)
                 for _ in range(MAX_TICKS):
                     if not c.playing:
