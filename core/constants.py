@@ -56,6 +56,10 @@ CARVE_TILT = 0.5
 #: ``bench --integrity`` (docs/benchmarks.md, "The lever band").
 LEVER_SLOPE = 1.5
 LEVER_BAND_RATIO = 3.0
+#: The lever band's sole gauge (``fields.sole_gauge``): ``phi = (w . e) (c^2 (r . e) / 2 - R(x) |r_perp|^2 / 4)``,
+#: its ring ``c = SOLE_RING * rho`` (rho the tool's bounding radius), where the slip of a turn across the
+#: tool's side walls changes sign.  Chosen by the foot turned in place (docs/method.md, "The sole gauge").
+SOLE_RING = 0.78
 #: The band the library tools' distance grids are built for, in the unit
 #: scene (``make_tool(max_band=...)`` in the headless scenes and the app):
 #: the lever band's widest at the default R (0.1).

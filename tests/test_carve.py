@@ -157,10 +157,11 @@ def test_carve_window_is_a_c2_step_behind_the_pivots_plane():
 @pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
 def test_numba_carve_field_matches_numpy_reference(ico_grid, lever, carve):
     rng = np.random.default_rng(26)
-    for sdf in (SphereSDF(0.3), ico_grid):
+    # and with the pivot still (a turn in place: paper mode's field, with the lever band's sole gauge)
+    for sdf, vel in ((SphereSDF(0.3), VEL), (ico_grid, VEL), (ico_grid, np.zeros(3))):
         p = shell_points(4000, rng, lo=-0.12, hi=0.12)
-        ref = fields.tool_field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, carve)
-        got = integrate.field(p, CENTRE, ROT, VEL, OMEGA, sdf, R, "paper", lever, carve)
+        ref = fields.tool_field(p, CENTRE, ROT, vel, OMEGA, sdf, R, "paper", lever, carve)
+        got = integrate.field(p, CENTRE, ROT, vel, OMEGA, sdf, R, "paper", lever, carve)
         assert np.abs(ref).max() > 0.01
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 

@@ -256,6 +256,9 @@ def test_lever_band_refuses_bad_numbers(bad):
         fields.LeverBand(band_max=0.3, slope=bad)
     with pytest.raises(ValueError, match="lever band band_max"):
         fields.LeverBand(band_max=bad)
+    if bad != 0.0:                                  # a ring of 0 is none: the sole gauge's R(x) term alone
+        with pytest.raises(ValueError, match="lever band ring"):
+            fields.LeverBand(band_max=0.3, ring=bad)
 
 
 def test_lever_band_no_wider_than_R_is_the_paper_band():
@@ -322,10 +325,74 @@ def test_lever_field_normal_velocity_matches_tool_and_slip_is_w_prime_over_band(
     err = np.einsum("ij,ij->i", V - rigid, n)
     assert np.abs(err).max() <= 1e-10 * np.abs(rigid).max()
     B = 0.5 * np.cross(VEL, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * OMEGA
-    Rx, _ = fields.band_radius(r, VEL, OMEGA, 0.3, R, LEVER)
+    Rx, gR = fields.band_radius(r, VEL, OMEGA, 0.3, R, LEVER)
     w_prime0 = -2.0 if falloff == "paper" else 0.0
+    if falloff == "paper":                 # written in the sole gauge (fields.sole_gauge)
+        B = B + fields.sole_gauge(r, ROT[:, 2], OMEGA, Rx, gR, LEVER.ring2(0.3))
     np.testing.assert_allclose(V, rigid + (w_prime0 / Rx)[:, None] * np.cross(n, B), rtol=0, atol=1e-12)
     assert np.median(Rx) > 2.0 * R
+
+
+class _FlatSole:
+    """A tool filling the half-space above the plane ``z = -h`` (local frame), its sole that plane."""
+
+    bounding_radius = 0.4
+
+    def __init__(self, h):
+        self.h = h
+
+    def evaluate(self, p):
+        p = np.asarray(p, dtype=np.float64)
+        return -self.h - p[:, 2], np.tile([0.0, 0.0, -1.0], (len(p), 1))
+
+
+def test_a_turn_about_the_tools_up_slides_over_the_floor_under_its_sole_instead_of_carrying_it_round():
+    """A foot turned in place folded the thin target under its toes at about 45 degrees (docs/remeshing.md,
+    "Fold stop"): on a face looking down the paper's B is parallel to the turn, n x B = 0, and the field
+    there was the turn's own velocity, so the sole carried the floor round and the layer below sheared.
+    In the sole gauge the turn's velocity on the sole is cancelled but for the part R(x)'s own slope
+    leaves (under 40 % at mid-radius, under 15 % at the ends of a foot-sized sole); the field is still
+    divergence-free and V . n = u . n."""
+    lever = fields.LeverBand(band_max=0.3, slope=1.5)
+    sole = _FlatSole(0.15)
+    radius = np.linspace(0.02, 0.4, 8)
+    p = CENTRE + np.c_[radius, np.zeros(8), np.full(8, -0.15)] @ ROT.T
+    omega = 0.05 * ROT[:, 2]                             # a turn about the tool's up, no translation
+    u = np.cross(omega, p - CENTRE)
+    V = fields.tool_field(p, CENTRE, ROT, np.zeros(3), omega, sole, R, "paper", lever)
+    slip = np.linalg.norm(V, axis=1) / np.linalg.norm(u, axis=1)     # V . n = u . n = 0 on the sole
+    assert np.all(slip < 0.4) and np.all(slip[radius >= 0.29] < 0.15)
+    np.testing.assert_allclose(V @ ROT[:, 2], 0.0, atol=1e-15)
+    no_slip = fields.tool_field(p, CENTRE, ROT, np.zeros(3), omega, sole, R, "smooth", lever)
+    np.testing.assert_allclose(no_slip, u, rtol=1e-12)     # the smooth falloff: w'(0) = 0, no slip, no gauge
+    carve = fields.CarveWindow(ramp=0.2, side=0.5, drop=0.3, blend=0.3, floor=0.05, width=0.17)
+    in_carve = fields.tool_field(p, CENTRE, ROT, np.zeros(3), omega, sole, R, "paper", lever, carve)
+    np.testing.assert_array_equal(in_carve, V)             # a turn in place has no leading side: paper mode's
+    q = p + np.array([0.01, -0.02, -0.03]) @ ROT.T                      # inside the band, below the sole
+    J = np.stack([(fields.tool_field(q + 1e-6 * e, CENTRE, ROT, np.zeros(3), omega, sole, R, "paper", lever)
+                   - fields.tool_field(q - 1e-6 * e, CENTRE, ROT, np.zeros(3), omega, sole, R, "paper", lever))
+                  / 2e-6 for e in np.eye(3)], axis=2)
+    assert np.abs(np.trace(J, axis1=1, axis2=2)).max() <= 1e-7 * np.abs(J).max()
+
+
+def test_the_sole_gauges_ring_is_where_a_turns_slip_across_a_side_wall_changes_sign():
+    """On a side wall (normal n across the up e) the paper's gauge slips a turn by |r|^2 (w . e) / R(x)
+    along the wall, against the turn; the ring's constant term makes it (|r|^2 - c^2) (w . e) / R(x),
+    zero on the ring |r| = c instead of at the pivot.  On a sphere's equator the gauge's R(x) term adds
+    nothing (r_perp and grad R(x) are along n there), so the field is exactly u minus that slip."""
+    sphere = SphereSDF(0.3)
+    e = ROT[:, 2]
+    n = ROT[:, 0]                                        # the equator's normal at local x
+    p = (CENTRE + 0.3 * n)[None]
+    turn = 0.05
+    for ring in (0.0, 0.5):
+        lever = fields.LeverBand(band_max=0.3, slope=1.5, ring=ring)
+        c2 = lever.ring2(sphere.bounding_radius)
+        assert c2 == pytest.approx((ring * 0.3) ** 2)
+        Rx, _ = fields.band_radius(p - CENTRE, np.zeros(3), turn * e, 0.3, R, lever)
+        V = fields.tool_field(p, CENTRE, ROT, np.zeros(3), turn * e, sphere, R, "paper", lever)[0]
+        expected = turn * (0.3 - (0.3 ** 2 - c2) / Rx[0]) * np.cross(e, n)
+        np.testing.assert_allclose(V, expected, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("falloff", ["paper", "smooth"])

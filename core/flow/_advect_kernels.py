@@ -44,6 +44,7 @@ def _advect_points(batch, lo, hi, f0, f1, frames, tool, field):
     rho = field.rho
     carve = _carve_scalars(field.carve)
     inv_r = 1.0 / R
+    ring2 = field.ring2
     for k in range(lo, hi):
         i = index[k]
         x = points[i, 0]
@@ -64,7 +65,7 @@ def _advect_points(batch, lo, hi, f0, f1, frames, tool, field):
             p = pose_off[f]
             motion = (fv[f, 0], fv[f, 1], fv[f, 2], fw[f, 0], fw[f, 1], fw[f, 2])
             clev = _lever_coefficient(kappa2, delta2, rho, motion)
-            band = (R, inv_r, falloff, clev, delta2)
+            band = (R, inv_r, falloff, clev, delta2, ring2)
             for s in range(n):
                 sx = 0.0
                 sy = 0.0

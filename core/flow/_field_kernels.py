@@ -205,7 +205,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
 
     The rest are tuples of scalars, built by the callers once a frame or a call (:func:`_grid_scalars`):
     ``motion`` the frame's ``(v0, v1, v2, w0, w1, w2)``, ``band`` its ``(R, 1 / R, falloff, clev,
-    delta2)``, ``grid`` the tool's ``(radius, ox, oy, oz, 1 / spacing)`` (its grid's origin and spacing),
+    delta2, ring2)``, ``grid`` the tool's ``(radius, ox, oy, oz, 1 / spacing)`` (its grid's origin and spacing),
     ``carve`` the window ``(ramp, side, drop, blend, floor, width)``; the arrays are the poses (``centres`` (p, 3),
     ``rots`` (p, 9)) and the tool's B-spline ``coeffs``.
 
@@ -224,13 +224,20 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     bunny press 260 -> 420, with 3 % and 21 % of the evaluations skippable).
     ``carve`` is carve mode's window ``(ramp, side, drop, blend, floor, width)`` (``fields.CarveWindow``), ramp 0 for
     none; with a ramp the field is ``chi (w u + grad w x B_g) + w grad chi x B_g`` with the carve gauge
-    ``B_g`` (:mod:`curlsculpt.core.flow._carve_kernels`), and zero behind the window.
+    ``B_g`` (:mod:`curlsculpt.core.flow._carve_kernels`), and zero behind the window.  The lever band with the
+    paper's falloff writes ``B`` in the sole gauge (:func:`_sole_gauge`; in carve mode only while the pivot is
+    still, when the window is 1 and its gauge the paper's).
     """
     px, py, pz = p
     v0, v1, v2, w0, w1, w2 = motion
-    R, inv_r, falloff, clev, delta2 = band
+    R, inv_r, falloff, clev, delta2, ring2 = band
     radius, ox, oy, oz, inv_sp = grid
     ramp = carve[0]
+    if ramp > 0.0 and v0 == 0.0 and v1 == 0.0 and v2 == 0.0:
+        # Carve mode with the pivot still (a turn in place): its window is 1 and its gauge the paper's B
+        # (carve_window, carve_potential), so the field is paper mode's, the sole gauge with it.
+        ramp = 0.0
+        carve = (0.0, carve[1], carve[2], carve[3], carve[4], carve[5])
     kx = 0.0
     ky = 0.0
     kz = 0.0
@@ -313,6 +320,20 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
                 hx = (sg * gx - gr * ((bby * v2 - bbz * v1) - bw * rx)) * inv_b
                 hy = (sg * gy - gr * ((bbz * v0 - bbx * v2) - bw * ry)) * inv_b
                 hz = (sg * gz - gr * ((bbx * v1 - bby * v0) - bw * rz)) * inv_b
+                if falloff == 0 and not ramp > 0.0 and (w0 != 0.0 or w1 != 0.0 or w2 != 0.0):
+                    # The sole gauge (fields.sole_gauge): B + grad phi, so that a turn about the tool's up
+                    # does not carry the floor under its sole round with it.  grad R(x) = gq grad |B|^2.
+                    # (A frame that does not turn, a press or a drag, reads nothing more.)
+                    ex, ey, ez = rots[pi, 2], rots[pi, 5], rots[pi, 8]
+                    turn = w0 * ex + w1 * ey + w2 * ez
+                    gq = 0.5 * clev * delta2 * (inv_t * inv_t * inv_t) * inv_b
+                    sx, sy, sz = _sole_gauge((rx, ry, rz), (ex, ey, ez), turn, rxb, ring2,
+                                             (gq * ((bby * v2 - bbz * v1) - bw * rx),
+                                              gq * ((bbz * v0 - bbx * v2) - bw * ry),
+                                              gq * ((bbx * v1 - bby * v0) - bw * rz)))
+                    bbx += sx
+                    bby += sy
+                    bbz += sz
     elif valid and ad < R and d < R:
         inside_band = True
         sr = ad * inv_r
@@ -328,6 +349,26 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
         kx, ky, kz = _windowed_curl((rx, ry, rz), motion, wt, dw, (hx, hy, hz), (bbx, bby, bbz), rots, pi, carve,
                                     (chi, cgx, cgy, cgz))
     return kx, ky, kz
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def _sole_gauge(r, up, turn, rx_band, ring2, grad_band):
+    """``grad phi`` (3 floats) of the sole gauge ``phi = turn (c^2 (r . e) / 2 - R(x) |r_perp|^2 / 4)``
+    (``fields.sole_gauge``): ``r`` the offset from the pivot, ``up`` the tool's unit up ``e``, ``turn`` the turn
+    about it (``w . e``), ``rx_band`` R(x), ``ring2`` the ring's ``c^2`` and ``grad_band`` R(x)'s gradient
+    (tuples of 3); ``r_perp = r - (r . e) e``."""
+    rx, ry, rz = r
+    ex, ey, ez = up
+    re = rx * ex + ry * ey + rz * ez
+    px = rx - re * ex
+    py = ry - re * ey
+    pz = rz - re * ez
+    p2 = px * px + py * py + pz * pz
+    c = -0.25 * turn
+    h = 0.5 * turn * ring2
+    gx, gy, gz = grad_band
+    return (h * ex + c * (2.0 * rx_band * px + p2 * gx), h * ey + c * (2.0 * rx_band * py + p2 * gy),
+            h * ez + c * (2.0 * rx_band * pz + p2 * gz))
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
@@ -408,7 +449,7 @@ def field_many(points, c, rot, v, w, tool, field):
     clev = _lever_coefficient(field.kappa2, field.delta2, field.rho, motion)
     centres = c.reshape(1, 3)
     rots = rot.reshape(1, 9)
-    band = (R, 1.0 / R, field.falloff, clev, field.delta2)
+    band = (R, 1.0 / R, field.falloff, clev, field.delta2, field.ring2)
     grid = _grid_scalars(tool)
     carve = _carve_scalars(field.carve)
     coeffs = tool.coeffs

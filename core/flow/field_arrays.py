@@ -18,7 +18,8 @@ class FieldParams(NamedTuple):
     kappa2: float           # lever band k^2 (fields.LeverBand.kernel_args); 0 for the paper's band
     delta2: float           # lever band D = R_max^2 - R^2; 0 for the paper's band
     rho: float              # the tool's bounding radius
-    carve: np.ndarray       # (4,) float64, carve window [ramp, side, drop, blend]; ramp 0 for none (fields.NO_CARVE)
+    carve: np.ndarray       # (6,) float64, carve window [ramp, side, drop, blend, floor, width]; ramp 0 for none (fields.NO_CARVE)
+    ring2: float = 0.0      # the lever band's sole-gauge ring c^2 (fields.LeverBand.ring2); 0 for none
 
 
 class FrameArrays(NamedTuple):

@@ -20,7 +20,11 @@ falloff is ``w(s)`` with ``s = d / R(x)``:
 It is still a curl, so ``div V = 0``; on the tool's surface ``s = 0``,
 ``w = 1`` and ``grad s = n / R(x)``, so ``V . n = u . n`` still holds
 exactly, and ``V = 0`` where ``d >= R(x)`` (docs/method.md, "The lever
-band").
+band").  With the paper's falloff the lever band writes ``B`` in the
+sole gauge, ``B + grad phi`` (:func:`sole_gauge`): the turn about the
+tool's up then slides over the floor under its sole instead of carrying
+it round.  ``curl(w grad phi) = grad w x grad phi`` is tangential on the
+tool, so neither property changes.
 
 With a :class:`CarveWindow` (carve mode) the potential is windowed to the
 tool's leading side and written in a gauge that sends the window's return
@@ -71,16 +75,25 @@ class LeverBand:
     ----------
     band_max : float, R_max (scene units, > 0): the widest the band gets
     slope : float, k (> 0): band thickness per unit of lever
+    ring : float, the sole gauge's ring ``c`` over the tool's bounding radius (>= 0; :func:`sole_gauge`)
     """
 
     band_max: float
     slope: float = constants.LEVER_SLOPE
+    ring: float = constants.SOLE_RING
 
     def __post_init__(self):
         for name in ("slope", "band_max"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float, np.integer, np.floating)) and np.isfinite(value) and value > 0):
                 raise ValueError(f"lever band {name} must be a positive finite number, got {value!r}")
+        ring = self.ring
+        if not (isinstance(ring, (int, float, np.integer, np.floating)) and np.isfinite(ring) and ring >= 0):
+            raise ValueError(f"lever band ring must be a finite number >= 0, got {ring!r}")
+
+    def ring2(self, bounding_radius: float) -> float:
+        """``c^2`` of the sole gauge (:func:`sole_gauge`) for a tool of ``bounding_radius``: ``(ring rho)^2``."""
+        return (float(self.ring) * float(bounding_radius)) ** 2
 
     def reach(self, R: float) -> float:
         """The widest band this lever band gives with R: ``max(R, R_max)``."""
@@ -323,6 +336,47 @@ def potential_B(r, velocity, omega) -> np.ndarray:
     return 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * np.asarray(omega)
 
 
+def sole_gauge(r, up, omega, Rx, grad_Rx, c2: float = 0.0) -> np.ndarray:
+    """``grad phi`` (n, 3) of the sole gauge, added to the lever band's ``B``:
+
+        phi = (omega . e) (c^2 (r . e) / 2 - R(x) |r_perp|^2 / 4),   r_perp = r - (r . e) e.
+
+    On the tool's surface the paper's falloff (``w'(0) = -2``) gives the
+    field ``u + (2 / R(x)) (B x n)``.  For a turn about the tool's up
+    ``e`` the paper's ``B = -|r|^2 omega / 2`` is parallel to ``e``, so on
+    a face looking down (``n = -e``, a foot's sole) the field is the
+    turn's own velocity: the sole carries the floor under it round, the
+    floor just below lags it, and a foot turned in place shears that
+    layer into pleats (docs/remeshing.md, "Fold stop").  With ``grad phi``
+    added, ``(2 / R(x)) (grad phi x n) = -(omega . e) e x r`` there: the
+    turn's velocity cancels on such a face, and the sole slides over the
+    floor.  A gradient, so the curl of ``w (B + grad phi)`` keeps
+    ``div V = 0``, and ``grad w`` is normal to the tool on its surface, so
+    ``V . n = u . n`` is kept too.  Elsewhere on the tool the slip it adds
+    is at most the turn's speed ``|omega . e| |r_perp|`` (on side walls,
+    along ``e``), not the lever over R.  The ring term ``c^2 (omega . e) e / 2``
+    (a constant, the gradient of the first term) does nothing on such a
+    face; across the side walls it makes the turn's slip ``(|r|^2 - c^2)
+    (omega . e) / R(x)`` instead of ``|r|^2 (omega . e) / R(x)``: zero on the
+    ring ``|r| = c`` instead of at the pivot.
+
+    Parameters
+    ----------
+    r : (n, 3) float64, offsets from the pivot (world frame)
+    up : (3,) float64, the tool's unit up ``e`` (its rotation's third column)
+    omega : (3,) float64, the turn (radians per frame)
+    Rx : (n,) float64, the band's thickness R(x) there (:func:`band_radius`)
+    grad_Rx : (n, 3) float64, its gradient
+    c2 : float, the ring's ``c^2`` (:meth:`LeverBand.ring2`; scene units squared)
+    """
+    r = np.asarray(r, dtype=np.float64)
+    e = np.asarray(up, dtype=np.float64)
+    perp = r - (r @ e)[:, None] * e
+    p2 = np.einsum("ij,ij->i", perp, perp)
+    turn = float(np.asarray(omega, dtype=np.float64) @ e)
+    return turn * (0.5 * float(c2) * e - 0.25 * (2.0 * np.asarray(Rx)[:, None] * perp + p2[:, None] * np.asarray(grad_Rx)))
+
+
 def band_radius(r, velocity, omega, bounding_radius: float, R: float, lever: LeverBand | None = None):
     """The band's thickness ``R(x)`` at offsets ``r = x - c`` from the pivot, and its gradient.
 
@@ -442,6 +496,9 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     else:
         # w(s), s = d / R(x): falloff_weight at unit band gives w(s) and dw/ds.
         Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
+        if falloff == "paper" and (carve_kernel_args(carve)[0] == 0.0 or not np.any(velocity)):
+            # (carve mode with the pivot still is paper mode: chi = 1 and B_g = B)
+            Bg = Bg + sole_gauge(r, np.asarray(rotation)[:, 2], omega, Rx, gR, lever.ring2(sdf.bounding_radius))
         s = d / Rx
         w, dws = falloff_weight(s, 1.0, falloff)
         grad_s = (grad - np.where(np.isfinite(s), s, 0.0)[:, None] * gR) / Rx[:, None]
@@ -468,11 +525,15 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
     if lever_kernel_args(lever, R)[0] == 0.0:
         w, _ = falloff_weight(d, R, falloff)
     else:
-        w, _ = falloff_weight(d / band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)[0], 1.0, falloff)
+        Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
+        w, _ = falloff_weight(d / Rx, 1.0, falloff)
     if carve_kernel_args(carve)[0] > 0.0:
         chi, _ = carve_window(r, velocity, carve.ramp)
         B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side,
                                            carve.drop, carve.floor, carve.width)
+    if (lever_kernel_args(lever, R)[0] != 0.0 and falloff == "paper"
+            and (carve_kernel_args(carve)[0] == 0.0 or not np.any(velocity))):
+        B = B + sole_gauge(r, np.asarray(rotation)[:, 2], omega, Rx, gR, lever.ring2(sdf.bounding_radius))
     return w[:, None] * B
 
 

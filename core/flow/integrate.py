@@ -99,8 +99,9 @@ def field_params(sdf, R: float, falloff: str = "paper", lever: LeverBand | None 
                  carve: CarveWindow | None = None) -> FieldParams:
     """The field kernels' bundle of the band and mode (checks ``falloff``, ``lever`` and ``carve``)."""
     kappa2, delta2 = lever_kernel_args(lever, R)
+    ring2 = lever.ring2(sdf.bounding_radius) if kappa2 > 0.0 else 0.0
     return FieldParams(float(R), falloff_code(falloff), kappa2, delta2, float(sdf.bounding_radius),
-                       carve_kernel_args(carve))
+                       carve_kernel_args(carve), float(ring2))
 
 
 def field(points, centre, rotation, velocity, omega, sdf, R: float, falloff: str = "paper",

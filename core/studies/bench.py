@@ -167,7 +167,8 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
     frames = rec.arrays()
     b = frames.bound
     field = FieldParams(float(session.R), falloff_code(session.falloff), *session.lever_args,
-                        float(tool.bounding_radius), np.zeros(4))
+                        float(tool.bounding_radius), np.zeros(6),
+                        session.lever.ring2(tool.bounding_radius) if session.lever_args[0] > 0.0 else 0.0)
     last = rec.n_frames - 1
     live = np.flatnonzero(((session.vertices - b[last, :3]) ** 2).sum(axis=1) < b[last, 3] ** 2)
     moved = np.flatnonzero((session.rest != session.vertices).any(axis=1))
