@@ -364,7 +364,7 @@ def test_a_turn_about_the_tools_up_slides_over_the_floor_under_its_sole_instead_
     assert np.all(slip < 0.4) and np.all(slip[radius >= 0.29] < 0.15)
     np.testing.assert_allclose(V @ ROT[:, 2], 0.0, atol=1e-15)
     no_slip = fields.tool_field(p, CENTRE, ROT, np.zeros(3), omega, sole, R, "smooth", lever)
-    np.testing.assert_allclose(no_slip, u, rtol=1e-12)     # the smooth falloff: w'(0) = 0, no slip, no gauge
+    np.testing.assert_allclose(no_slip, u, rtol=1e-12)     # the smooth falloff: w'(0) = 0, no slip whatever the gauge
     carve = fields.CarveWindow(ramp=0.2, side=0.5, drop=0.3, blend=0.3, floor=0.05, width=0.17)
     in_carve = fields.tool_field(p, CENTRE, ROT, np.zeros(3), omega, sole, R, "paper", lever, carve)
     np.testing.assert_array_equal(in_carve, V)             # a turn in place has no leading side: paper mode's

@@ -113,7 +113,7 @@ def test_replay_skipping_the_frames_before_the_batch_is_reached_is_bit_identical
                                                     rec.n_frames)
     assert 0 < first < rec.n_frames // 2               # the early frames are skipped
     full = {}
-    field = FieldParams(0.1, 0, 0.0, 0.0, 0.3, np.zeros(4))
+    field = FieldParams(0.1, 0, 0.0, 0.0, 0.3, np.zeros(6))
     for name in ("advect_frames_serial", "advect_frames"):
         out = pts.copy()
         batch = PathBatch(out, np.arange(300), np.empty(300, np.bool_), np.empty(300, np.int64))

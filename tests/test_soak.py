@@ -76,3 +76,7 @@ def test_soak_strokes_go_no_deeper_than_the_windows_floor_lets_a_user():
             assert lowest == pytest.approx(floor, abs=1e-9) and params["depth"] < spec.height
         else:
             assert lowest > floor and params["depth"] == pytest.approx(0.2 * spec.height)
+    c.target.bottom = 0.0                          # the top (z = 0) now lies R under the floor, as in a dug pit
+    stroke, params = _stroke(c, spec, np.random.default_rng(0), "press", (0.1, 0.1), (0.2, 0.2))
+    lowest = min(p.position[2] + lowest_along(spec, p.rotation, up) for p, engaged in stroke if engaged)
+    assert params["floored"] and lowest == pytest.approx(c.target.floor, abs=1e-9)    # held at the floor

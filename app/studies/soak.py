@@ -51,7 +51,9 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
     # The window's floor (LoadedTarget.clamp): keys and the pointer stop an engaged tool's lowest point
     # R above the target's bottom as loaded, so no user stroke goes deeper; the drag and its turn about
     # the vertical keep the lowest point's height.
-    # (press_stroke wants a depth > 0: where the top already lies at the floor the stroke only grazes it.)
+    # Where earlier strokes dug the top below the floor, the tool stops at the floor, above the surface:
+    # the stroke starts over the floor and only grazes it (press_stroke wants a depth > 0).
+    top = max(top, c.target.floor)
     room = top - c.target.floor
     floored = depth > room
     depth = max(min(depth, room), 1e-9 * spec.height)
