@@ -377,6 +377,14 @@ def sole_gauge(r, up, omega, Rx, grad_Rx, c2: float = 0.0) -> np.ndarray:
     return turn * (0.5 * float(c2) * e - 0.25 * (2.0 * np.asarray(Rx)[:, None] * perp + p2[:, None] * np.asarray(grad_Rx)))
 
 
+def _lever_gauge(r, rotation, velocity, omega, sdf, falloff: str, lever: LeverBand, carve, Rx, grad_Rx):
+    """The lever band's :func:`sole_gauge` (n, 3) where it applies, else 0: the paper's falloff, and no carve
+    window or a pivot that does not move (then carve's window is 1 and its gauge the paper's ``B``)."""
+    if falloff != "paper" or (carve_kernel_args(carve)[0] > 0.0 and np.any(velocity)):
+        return 0.0
+    return sole_gauge(r, np.asarray(rotation)[:, 2], omega, Rx, grad_Rx, lever.ring2(sdf.bounding_radius))
+
+
 def band_radius(r, velocity, omega, bounding_radius: float, R: float, lever: LeverBand | None = None):
     """The band's thickness ``R(x)`` at offsets ``r = x - c`` from the pivot, and its gradient.
 
@@ -496,9 +504,7 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     else:
         # w(s), s = d / R(x): falloff_weight at unit band gives w(s) and dw/ds.
         Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
-        if falloff == "paper" and (carve_kernel_args(carve)[0] == 0.0 or not np.any(velocity)):
-            # (carve mode with the pivot still is paper mode: chi = 1 and B_g = B)
-            Bg = Bg + sole_gauge(r, np.asarray(rotation)[:, 2], omega, Rx, gR, lever.ring2(sdf.bounding_radius))
+        Bg = Bg + _lever_gauge(r, rotation, velocity, omega, sdf, falloff, lever, carve, Rx, gR)
         s = d / Rx
         w, dws = falloff_weight(s, 1.0, falloff)
         grad_s = (grad - np.where(np.isfinite(s), s, 0.0)[:, None] * gR) / Rx[:, None]
@@ -522,19 +528,18 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
     d, _ = sdf.evaluate(r @ rotation)
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
     d = np.where(np.isfinite(d), d, np.inf)
+    gauge = 0.0
     if lever_kernel_args(lever, R)[0] == 0.0:
         w, _ = falloff_weight(d, R, falloff)
     else:
         Rx, gR = band_radius(r, velocity, omega, sdf.bounding_radius, R, lever)
         w, _ = falloff_weight(d / Rx, 1.0, falloff)
+        gauge = _lever_gauge(r, rotation, velocity, omega, sdf, falloff, lever, carve, Rx, gR)
     if carve_kernel_args(carve)[0] > 0.0:
         chi, _ = carve_window(r, velocity, carve.ramp)
         B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side,
                                            carve.drop, carve.floor, carve.width)
-    if (lever_kernel_args(lever, R)[0] != 0.0 and falloff == "paper"
-            and (carve_kernel_args(carve)[0] == 0.0 or not np.any(velocity))):
-        B = B + sole_gauge(r, np.asarray(rotation)[:, 2], omega, Rx, gR, lever.ring2(sdf.bounding_radius))
-    return w[:, None] * B
+    return w[:, None] * (B + gauge)
 
 
 def summed_field(points, motions, R: float, falloff: str = constants.DEFAULT_FALLOFF,

@@ -157,18 +157,15 @@ def field_kernel_table(repeats: int = 9, replay_points: int = 4000) -> list[dict
 
     import numba
 
-    from curlsculpt.core.flow.field_arrays import FieldParams, PathBatch
-    from curlsculpt.core.flow.fields import falloff_code
-    from curlsculpt.core.flow.integrate import advect_batch
+    from curlsculpt.core.flow.field_arrays import PathBatch
+    from curlsculpt.core.flow.integrate import advect_batch, field_params
 
     r = run_footprint()
     session = r["session"]
     rec, tool = session.recordings[0], session.tools[0]
     frames = rec.arrays()
     b = frames.bound
-    field = FieldParams(float(session.R), falloff_code(session.falloff), *session.lever_args,
-                        float(tool.bounding_radius), np.zeros(6),
-                        session.lever.ring2(tool.bounding_radius) if session.lever_args[0] > 0.0 else 0.0)
+    field = field_params(tool, session.R, session.falloff, session.lever, session.carves[0])   # as the session's
     last = rec.n_frames - 1
     live = np.flatnonzero(((session.vertices - b[last, :3]) ** 2).sum(axis=1) < b[last, 3] ** 2)
     moved = np.flatnonzero((session.rest != session.vertices).any(axis=1))
