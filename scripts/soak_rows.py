@@ -5,7 +5,7 @@
 ``curlsculpt bench --soak`` prints its summary only at the end, and a
 200-stroke soak runs for hours on this machine; this writes one line a
 stroke (seconds since the start, the stroke's kind, tool, R, depth,
-crossing pairs left on the mesh, drift, slowest tick, backstop seconds),
+crossing pairs left on the mesh, drift, slowest tick and its engine parts, backstop seconds),
 so a run that is stopped still leaves what it did, then a last line with
 the summary (``{"summary": {...}}``) when it ends.
 """
@@ -29,7 +29,7 @@ def main() -> None:
     start = time.time()
     with open(args.out, "w") as fh:
         def progress(i, row):
-            scalars = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool, type(None)))}
+            scalars = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool, type(None), dict))}
             fh.write(json.dumps({"t": round(time.time() - start, 1), **scalars}) + "\n")
             fh.flush()
         result = soak(args.strokes, args.seed, progress=progress, save_crossed=args.save_crossed)

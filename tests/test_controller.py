@@ -28,3 +28,41 @@ def test_a_new_session_starting_engaged_inside_the_target_lifts_the_tool_with_a_
     assert "inside the target" in c.notice
     assert (c.session.vertices == before).all()
     assert c.undo_stack == []                 # the refused frame left no snapshot behind
+
+
+def _fast_deep_drag(budget):
+    """The default controller after a sphere pressed 0.25 deep in 3 frames and dragged 0.3 in 3 more
+    (steps of several parts), with ``step_work_budget = budget``; (controller, ticks, poses stepped)."""
+    import numpy as np
+
+    from curlsculpt.core.scenes import drag_stroke
+    from controller_ticks import tick_until_done
+    c = SculptController()
+    c.step_work_budget = budget
+    top = float(c.session.vertices[:, 2].max())
+    stroke = drag_stroke(c.tool, 0.1, 0.25, 0.3, 6, lift_frames=2)
+    stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in stroke]
+    c.play_stroke(stroke)
+    ticks, stepped = 0, []
+    while c.playing:
+        c.tick()
+        ticks += 1
+        stepped.append(c.pose.position.copy())
+    tick_until_done(c)
+    c.stop_stroke()
+    return c, ticks, np.array(stepped), stroke
+
+
+def test_a_tick_plays_a_fast_step_only_up_to_its_work_budget_and_the_stroke_still_ends_where_it_says():
+    import numpy as np
+
+    from curlsculpt.core.geometry.mesh import closed_manifold_problems
+    whole, ticks_whole, _, stroke = _fast_deep_drag(None)
+    c, ticks, stepped, _ = _fast_deep_drag(1)
+    assert ticks > ticks_whole                                  # the budget split steps over ticks
+    np.testing.assert_array_equal(c.pose.position, stroke[-1][0].position)
+    # every stroke pose is reached, in order, and the tool never goes past the next one
+    reached = [np.flatnonzero(np.all(stepped == p.position, axis=1)) for p, _ in stroke[1:]]
+    assert all(len(r) for r in reached) and all(a[0] < b[0] for a, b in zip(reached, reached[1:]))
+    assert closed_manifold_problems(c.session.vertices, c.session.faces) == []
+    assert abs(c.drift_pct - whole.drift_pct) < 2e-3

@@ -404,3 +404,65 @@ def test_split_longer_than_refuses_a_bad_length(slab, length):
     rest, faces = slab
     with pytest.raises(ValueError, match="length must be a positive number"):
         split_longer_than(rest, faces, length)
+
+
+def _budget_drag(budget, splits=None, key="replay_substeps"):
+    """(session, remesher, per-frame ``key``) of the sphere dragged 0.15 deep with a replay ``budget`` and
+    a split budget ``splits``."""
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing, replay_budget=budget, split_budget=splits)
+    stroke = drag_stroke(tool, R, 0.15, 0.3, 20)
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    work = [getattr(s.step(pose, engaged), key) for pose, engaged in stroke[1:]]
+    return s, remesher, work
+
+
+def test_a_replay_budget_no_frame_reaches_changes_nothing():
+    s0, r0, work = _budget_drag(None)
+    s1, r1, _ = _budget_drag(max(work) + 1)
+    assert r1.deferred == 0
+    np.testing.assert_array_equal(s1.faces, s0.faces)
+    np.testing.assert_array_equal(s1.vertices, s0.vertices)
+
+
+def test_a_replay_budget_bounds_each_frames_replay_and_leaves_the_rest_at_their_midpoints():
+    _, _, work = _budget_drag(None)
+    budget = max(work) // 4
+    s, remesher, capped = _budget_drag(budget)
+    assert remesher.deferred > 0
+    # the last chunk may overrun what was left: by the work of the points the budget paid for
+    assert max(capped) < 2 * budget and max(capped) < max(work)
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+    assert abs(s.drift_pct) < 0.05
+    # a vertex left at its midpoint is off the exact surface, as a replay fallback is
+    assert len(s.off_surface()) <= remesher.fallbacks + remesher.deferred + remesher.pushed_out
+
+
+def test_a_split_budget_no_frame_reaches_changes_nothing():
+    s0, _, splits = _budget_drag(None, key="splits")
+    s1, r1, _ = _budget_drag(None, max(splits) + 1)
+    assert r1.split_deferred == 0
+    np.testing.assert_array_equal(s1.faces, s0.faces)
+    np.testing.assert_array_equal(s1.vertices, s0.vertices)
+
+
+def test_a_split_budget_bounds_each_frames_splits_and_the_stroke_goes_on():
+    _, _, splits = _budget_drag(None, key="splits")
+    cap = max(splits) // 3
+    s, remesher, capped = _budget_drag(None, cap, key="splits")
+    assert remesher.split_deferred > 0 and remesher.stop_reason is None and s.stroke_stopped is None
+    assert max(capped) <= cap
+    assert sum(capped) > 0.8 * sum(splits)          # the later frames split what the earlier left
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []
+    assert abs(s.drift_pct) < 0.05
+
+
+@pytest.mark.parametrize("budget", [0, -5, 2.5, "many"])
+def test_a_bad_replay_or_split_budget_is_refused(budget):
+    with pytest.raises(ValueError, match="replay_budget"):
+        Remesher(0.01, replay_budget=budget)
+    with pytest.raises(ValueError, match="split_budget"):
+        Remesher(0.01, split_budget=budget)

@@ -375,3 +375,42 @@ def test_the_paper_field_plays_one_recorded_frame_a_step():
     s = result["session"]
     assert s.most_frame_substeps is None and s.recordings[0].n_frames == 2
     assert s.recordings[0].arrays().substeps.max() > constants.MOST_FRAME_SUBSTEPS
+
+
+def _fast_press_session():
+    """A session over the slab with the sphere just above it, and the pose 0.3 below (a step of many parts)."""
+    from curlsculpt.core.sculpt.remesher import Remesher
+    v, f = earth_slab(40, size=1.6, thickness=0.5)
+    sdf = SphereSDF(0.3)
+    top = float(v[:, 2].max())
+    s = SculptSession(v, f, sdf, Pose([0.0, 0.0, top + 0.3]), R=0.03, remesher=Remesher(sdf.spacing))
+    return s, Pose([0.0, 0.0, top]), Pose([0.0, 0.0, top + 0.3 - 0.3])
+
+
+def test_a_work_budget_stops_a_fast_step_between_its_parts_and_the_next_step_finishes_it():
+    whole, _, goal = _fast_press_session()
+    one = whole.step(goal)
+    assert one.reached and whole.recordings[0].n_frames > 4          # a step of several recorded frames
+    s, _, _ = _fast_press_session()
+    first = s.step(goal, work_budget=1)
+    assert not first.reached and s.recordings[0].n_frames == 1        # one part, then the budget is spent
+    assert first.substeps == constants.MOST_FRAME_SUBSTEPS
+    assert goal.position[2] < s.pose.position[2] < 0.3 + goal.position[2]
+    steps = 1
+    while not s.step(goal, work_budget=1).reached:
+        steps += 1
+    assert np.array_equal(s.pose.position, goal.position)
+    # a part of two substeps spent more than the budget: the rest went in parts of one substep, one a step
+    substeps = s.recordings[0].arrays().substeps
+    assert steps + 1 == len(substeps) and (substeps[1:] == 1).all()
+    assert substeps.sum() == whole.recordings[0].arrays().substeps.sum()
+    # the same motion in finer parts: a closed shape, and the volume kept as well as in one step
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert abs(s.drift_pct - whole.drift_pct) < 5e-3
+
+
+@pytest.mark.parametrize("budget", [0, -3, 1.5])
+def test_a_bad_work_budget_is_refused(budget):
+    s, _, goal = _fast_press_session()
+    with pytest.raises(ValueError, match="work_budget"):
+        s.step(goal, work_budget=budget)

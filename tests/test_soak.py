@@ -17,6 +17,12 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
     assert result["most_triangles"] == max([16654] + [r["tris"] for r in rows])   # the default slab, then each stroke
     assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows)
     assert 0 <= result["crossed"] <= sum(1 for r in rows if r["crossings"])
+    assert result["slowest_tick_ms"] == max(r["slowest_tick_ms"] for r in rows if "slowest_tick_ms" in r)
+    # the slowest tick's engine parts (its frame's StepStats.ms) are within the tick's own time
+    stroked = [r for r in rows if r["kind"] in ("press", "drag")]
+    assert all(r["slowest_tick_parts"] for r in stroked)
+    assert all(sum(r["slowest_tick_parts"].values()) <= r["slowest_tick_ms"] + 0.5 for r in rows
+               if "slowest_tick_parts" in r)
 
 
 @pytest.mark.parametrize("kwargs, match", [

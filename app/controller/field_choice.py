@@ -124,10 +124,17 @@ class FieldChoice:
         return session
 
     def remesher(self, tool: ToolSpec, base_length: float | None) -> Remesher | None:
-        """None with remeshing off; ``base_length`` None: taken from the session's mesh."""
+        """None with remeshing off; ``base_length`` None: taken from the session's mesh.
+
+        The window's remesher has a frame budget (``constants.WINDOW_REPLAY_BUDGET``,
+        ``WINDOW_SPLIT_BUDGET``): a frame where the surface folds faster than splitting resolves it
+        splits thousands of edges, and their exact replay alone took 150-300 ms of a tick; past the
+        budgets new vertices stay at their edges' midpoints and long edges wait for the next frame
+        (docs/remeshing.md, "The window's frame budget")."""
         if not self.remesh:
             return None
-        return Remesher(tool.sdf.spacing, band_detail=self.band_detail, base_length=base_length)
+        return Remesher(tool.sdf.spacing, band_detail=self.band_detail, base_length=base_length,
+                        replay_budget=constants.WINDOW_REPLAY_BUDGET, split_budget=constants.WINDOW_SPLIT_BUDGET)
 
     @property
     def R_range(self) -> tuple[float, float, float]:  # noqa: N802 - R is the paper's name

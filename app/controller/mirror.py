@@ -86,8 +86,9 @@ class Mirror:
         c.last_stats = None
         return self.on
 
-    def step(self, session: SculptSession, pose: Pose, engaged: bool) -> StepStats:
-        """One frame of ``session``: the tool, and in mirror mode its mirror image with it."""
+    def step(self, session: SculptSession, pose: Pose, engaged: bool, work_budget: int | None = None) -> StepStats:
+        """One frame of ``session``: the tool, and in mirror mode its mirror image with it (whole: the
+        ``work_budget`` of :meth:`SculptSession.step` is for one tool)."""
         if len(session.tools) > 1:
             return session.step_tools([pose, self.pose(pose)], [engaged, engaged])
-        return session.step(pose, engaged=engaged)
+        return session.step(pose, engaged=engaged, work_budget=work_budget)

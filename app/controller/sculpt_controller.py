@@ -133,6 +133,11 @@ class SculptController:
         #: Tool-frames after which an ended stroke's session is rebased: a fresh one on the shape (:meth:`_bound_history`;
         #: ``constants.REPLAY_HISTORY_FRAMES``); None: never (a scene file being recorded needs its session).
         self.replay_history_frames: int | None = constants.REPLAY_HISTORY_FRAMES
+        #: What one tick's engaged frame may advect (point-substeps, ``constants.WINDOW_STEP_BUDGET``): a motion
+        #: played in parts stops after the part that spends it and goes on in the next tick
+        #: (``SculptSession.step``'s ``work_budget``; one tool only).  None: every step in one tick.
+        self.step_work_budget: int | None = constants.WINDOW_STEP_BUDGET
+        self._step_left = False        # a stroke's pose the last tick's frame stopped short of (its budget)
         #: How many stroke-end backstops ran too long and were given up, their strokes undone (:meth:`give_up_backstop`).
         self.backstops_given_up = 0
         #: How many times the rest shape was rebased on the current one (:meth:`_bound_history`).
@@ -338,7 +343,10 @@ class SculptController:
         """The tool one step toward its goal (a stroke's next pose, the keys', the pointer's), and the engine."""
         playback, goals = self.playback, self.goals
         finished = False
-        if playback.stroke is not None and _same(self.pose, self.goal):
+        if self._step_left and playback.stroke is not None:
+            # The last frame stopped short of the stroke's pose (its work budget): the rest of it, engaged.
+            pose, engaged = self.goal, True
+        elif playback.stroke is not None and _same(self.pose, self.goal):
             pose, engaged = playback.stroke.popleft()
             if self.set_engaged(engaged) != engaged:
                 self.stop_stroke()          # the stroke would start inside the target
@@ -361,8 +369,11 @@ class SculptController:
         session = self.session if engaged else self.session_now
         snapshot = self.history.take_pending(engaged)
         faces_before = session.faces
+        # The stroke's last pose is stepped whole: a stroke ends where its last pose says.
+        budget = None if finished else self.step_work_budget
+        self._step_left = False
         try:
-            stats = self.reflection.step(session, pose, engaged)
+            stats = self.reflection.step(session, pose, engaged, budget)
         except ToolInsideTargetError:
             # Engaged while a new session began (R or falloff changed) with the
             # tool in the target: lift it, as set_engaged would have refused.
@@ -371,7 +382,11 @@ class SculptController:
                            "before engaging")
             return TickResult(None, False, False, finished)
         mesh_changed = self.history.after_frame(snapshot, stats, engaged, faces_before)
-        self.pose = pose
+        if stats.reached:
+            self.pose = pose
+        else:                          # the budget stopped the frame part way: the rest next tick
+            self.pose = session.pose
+            self._step_left = playback.stroke is not None
         self.last_stats = stats
         if session.stroke_stopped is not None and (self.engaged or self.playback.stroke is not None):
             # The engine ended the stroke (triangle cap, or folding faster

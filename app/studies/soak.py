@@ -70,16 +70,38 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
                                                                 floored=floored)
 
 
-def tick_until_landed(c: SculptController) -> float:
+class SlowestTick:
+    """The slowest of the ticks timed through it: ``ms``, ``parts``, what the engine's frame in it
+    spent (``StepStats.ms``, rounded; empty for a tick that stepped no engine frame), and ``work``, what
+    that frame did (splits, collapses, point-substeps advected and replayed)."""
+
+    def __init__(self):
+        self.ms = 0.0
+        self.parts: dict = {}
+        self.work: dict = {}
+
+    def tick(self, c: SculptController):
+        """``c.tick()``, timed; its TickResult."""
+        t0 = time.perf_counter()
+        result = c.tick()
+        ms = 1e3 * (time.perf_counter() - t0)
+        if ms > self.ms:
+            self.ms = ms
+            stats = getattr(result, "stats", None)
+            self.parts = {} if stats is None else {k: round(v, 1) for k, v in stats.ms.items()}
+            self.work = {} if stats is None else {k: int(getattr(stats, k)) for k in
+                                                  ("splits", "collapses", "advect_substeps", "replay_substeps")}
+        return result
+
+
+def tick_until_landed(c: SculptController, slowest: SlowestTick | None = None) -> float:
     """Tick, as the window's timer does (every ``BACKSTOP_POLL_S``), until the stroke's backstop has landed;
     the slowest tick (ms)."""
-    slowest = 0.0
+    slowest = SlowestTick() if slowest is None else slowest
     while c.backstop_busy:
         time.sleep(BACKSTOP_POLL_S)
-        t0 = time.perf_counter()
-        c.tick()
-        slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
-    return slowest
+        slowest.tick(c)
+    return slowest.ms
 
 
 def warm_up() -> None:
@@ -192,7 +214,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         kind = str(rng.choice(kinds, p=weights / weights.sum()))
         before_volume, clean_before = c.volume, crossings == 0
         row = {"stroke": i, "kind": kind}
-        slowest = 0.0
+        slowest = SlowestTick()
         try:
             if kind in ("press", "drag"):
                 name = str(rng.choice(names))
@@ -208,22 +230,18 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                 for _ in range(MAX_TICKS):
                     if not c.playing:
                         break
-                    t0 = time.perf_counter()
-                    c.tick()
-                    slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
+                    slowest.tick(c)
                 c.stop_stroke()
-                slowest = max(slowest, tick_until_landed(c))
+                tick_until_landed(c, slowest)
             elif kind == "effect":
                 effect = str(rng.choice(EFFECTS))
                 row["effect"] = effect
                 c.set_effect(effect)
                 c.effect_key(int(rng.choice([1, -1])))
                 for _ in range(int(rng.integers(5, 40))):
-                    t0 = time.perf_counter()
-                    c.tick()
-                    slowest = max(slowest, 1e3 * (time.perf_counter() - t0))
+                    slowest.tick(c)
                 c.effect_release()
-                slowest = max(slowest, tick_until_landed(c))
+                tick_until_landed(c, slowest)
             elif kind == "undo":
                 c.undo()
             elif kind == "redo":
@@ -242,7 +260,9 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         drift = 100.0 * (c.volume - before_volume) / before_volume
         closed = not closed_manifold_problems(s.vertices, s.faces)
         row.update(crossings=crossings, stroke_drift_pct=drift, cumulative_drift_pct=c.drift_pct,
-                   tris=c.tris, slowest_tick_ms=slowest, closed=closed, backstop_s=c.longest_backstop_s,
+                   tris=c.tris, slowest_tick_ms=slowest.ms, slowest_tick_parts=slowest.parts,
+                   slowest_tick_work=slowest.work, closed=closed,
+                   backstop_s=c.longest_backstop_s,
                    given_up=c.backstops_given_up - given_up)
         c.longest_backstop_s = 0.0
         given_up = c.backstops_given_up
@@ -255,7 +275,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         out["worst_stroke_drift_pct"] = max(out["worst_stroke_drift_pct"], abs(drift))
         out["cumulative_drift_pct"] = max(out["cumulative_drift_pct"], abs(c.drift_pct))
         out["most_triangles"] = max(out["most_triangles"], c.tris)
-        out["slowest_tick_ms"] = max(out["slowest_tick_ms"], slowest)
+        out["slowest_tick_ms"] = max(out["slowest_tick_ms"], slowest.ms)
         out["longest_backstop_s"] = max(out["longest_backstop_s"], row["backstop_s"])
         out["rows"].append(row)
         if progress is not None:

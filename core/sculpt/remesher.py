@@ -62,6 +62,8 @@ from curlsculpt.core.constants import (
     FOLD_STOP_FRACTION,
     FOLD_STOP_MIN,
     INSIDE_MARGIN_R,
+    REPLAY_CHUNK,
+    REPLAY_CHUNK_MAX,
     REPLAY_MIN_ANGLE_DEG,
     REPLAY_MIN_NORMAL_COS,
     TRAIL_MARGIN_SPLITS,
@@ -176,6 +178,23 @@ class RemeshSettings:
         triangles around the moved vertices (see
         :func:`curlsculpt.core.sculpt._flip_kernels.flip_edges`).  Without flips, a deep drag shears
         triangles into needles that splits and collapses only multiply.
+    replay_budget : int or None
+        The most point-substeps of RK4 the placements by replay of one session frame may integrate
+        (its new vertices, its merged ones, its coarsening's).  The vertices are replayed in the order they were made, in
+        chunks (``constants.REPLAY_CHUNK`` points first), until the frame's budget is spent; the rest stay at their
+        edges' midpoints, on the piecewise-linear surface, as a replay fallback does
+        (``Remesher.deferred`` counts them).  A new vertex is replayed through every recorded frame
+        that reaches it, so where the surface folds faster than splitting resolves it (thousands
+        of new vertices a frame, each through the stroke's frames) replay alone took 150-300 ms of a
+        frame.  None (the default): no budget, every new vertex is replayed (headless runs and the
+        benchmarks); the window sets ``constants.WINDOW_REPLAY_BUDGET``.
+    split_budget : int or None
+        The most edges one session frame may split (all its parts together).  Past it the frame's
+        remaining long edges wait for the next frame, whose split pass finds them again (the
+        bisection is conforming after every split, so the mesh is whole wherever it stops), and
+        the stroke goes on (``Remesher.split_deferred`` counts the frames).  The splits' own work
+        (bisection, collapses, flips around them) follows their count.  None (the default): no
+        budget; the window sets ``constants.WINDOW_SPLIT_BUDGET``.
 
     Raises
     ------
@@ -198,6 +217,8 @@ class RemeshSettings:
     coarsen_new_edge: float = 0.7
     coarsen_flat_deg: float = 15.0
     coarsen_min_angle_deg: float = 20.0
+    replay_budget: int | None = None
+    split_budget: int | None = None
 
     def __post_init__(self):
         def put(name, value):
@@ -243,6 +264,14 @@ class RemeshSettings:
             raise ValueError(f"coarsen_min_angle_deg must be an angle in [0, 60) degrees, got {min_angle!r}")
         put("coarsen_min_angle_deg", float(min_angle))
         put("coarsen_new_edge", float(new_edge))
+        budget = self.replay_budget
+        if budget is not None and not (_number(budget) and int(budget) == budget and budget > 0):
+            raise ValueError(f"replay_budget must be a positive integer (point-substeps) or None, got {budget!r}")
+        put("replay_budget", None if budget is None else int(budget))
+        budget = self.split_budget
+        if budget is not None and not (_number(budget) and int(budget) == budget and budget > 0):
+            raise ValueError(f"split_budget must be a positive integer (splits a frame) or None, got {budget!r}")
+        put("split_budget", None if budget is None else int(budget))
         base_length = self.base_length
         if base_length is not None and not (_number(base_length) and np.isfinite(base_length) and base_length > 0):
             raise ValueError(f"base_length must be a positive length or None, got {base_length!r}")
@@ -297,6 +326,14 @@ class Remesher:
         #: Remeshing itself never switches off; :meth:`new_stroke` clears it.
         self.stop_reason: str | None = None
         self.fallbacks = 0
+        #: New or merged vertices left at their midpoints because the placement's
+        #: ``replay_budget`` was spent, all strokes together.
+        self.deferred = 0
+        self._replay_left: int | None = None        # what the frame's budget has left (None: no budget)
+        self._budget_frame: tuple | None = None     # the (session, frame) it is for
+        self._splits_left: int | None = None        # the same for the split budget
+        #: Frames whose split budget left long edges for the next, all strokes together.
+        self.split_deferred = 0
         #: A replayed vertex may turn an incident triangle's normal at most
         #: this far (cosine) and leave its smallest angle at least this many
         #: degrees; otherwise it stays at its edge's midpoint.
@@ -334,27 +371,47 @@ class Remesher:
             short *= min(1.0, self.feature_size / self.split_length())
         return short
 
-    def _place_by_replay(self, session, new) -> float:
+    def _place_by_replay(self, session, new) -> tuple[float, int]:
         """Move the vertices ``new`` (k,) int64 from their midpoints to their replayed positions.
 
         Does nothing with ``placement="midpoint"``; returns the milliseconds
-        spent.  A replayed vertex lies on the exact deformed surface, but
+        spent and how many vertices were tested (all of ``new``, or those the
+        ``replay_budget`` reached).  A replayed vertex lies on the exact deformed surface, but
         the neighbouring triangles are chords of it: where the surface bends
         sharply within one edge, the exact point can fold a triangle over.
         Each vertex whose replay would turn an incident triangle's normal by
         more than 60 degrees (against the midpoint placement) or leave it an
         angle under ``min_angle_deg`` stays at its midpoint;
-        ``self.fallbacks`` counts them.  The session's volume is updated.
+        ``self.fallbacks`` counts them.  Past the budget the rest stay at their
+        midpoints untested (``self.deferred``).  The session's volume is updated.
         """
         if self.placement != "replay" or len(new) == 0:
-            return 0.0
+            return 0.0, 0
         t0 = time.perf_counter()
-        exact = session.replay(session.rest[new])
-        self.fallbacks += session.mesh.place_unless_folding(new, exact, self.min_normal_cos,
+        if self._replay_left is None:
+            placed, exact = new, session.replay(session.rest[new])
+        else:
+            # Chunked, each chunk one replay call: per point the same kernel and frames, so the
+            # positions are those of one call, and under the budget the placement is the same.  The
+            # first chunk is small; each next one as many points as the budget left pays for at the
+            # work per point so far.
+            parts, done, size, work = [np.empty((0, 3))], 0, REPLAY_CHUNK, 0
+            while done < len(new) and self._replay_left > 0:
+                chunk = new[done:done + size]
+                before = session.replay_work
+                parts.append(session.replay(session.rest[chunk]))
+                spent = session.replay_work - before
+                self._replay_left -= spent
+                work += spent
+                done += len(chunk)
+                size = int(min(max(1.0, self._replay_left * done / max(work, 1)), REPLAY_CHUNK_MAX))
+            placed, exact = new[:done], np.concatenate(parts)
+            self.deferred += len(new) - done
+        self.fallbacks += session.mesh.place_unless_folding(placed, exact, self.min_normal_cos,
                                                             float(np.cos(np.radians(self.min_angle_deg))))
         self._push_out_of_tool(session, session.vertices, new)
         session.mesh.refresh_volume(new)
-        return 1e3 * (time.perf_counter() - t0)
+        return 1e3 * (time.perf_counter() - t0), len(placed)
 
     def _push_out_of_tool(self, session, vertices, index):
         """Move vertices ``index`` that ended inside the tool onto its surface.
@@ -453,7 +510,7 @@ class Remesher:
         if len(merged) == 0:
             return count, 0.0
         at_midpoint = session.vertices[merged].copy()
-        ms = self._place_by_replay(session, merged)
+        ms = self._place_by_replay(session, merged)[0]
         t0 = time.perf_counter()
         self._undo_crossing_placements(session, merged, at_midpoint)
         return count, ms + 1e3 * (time.perf_counter() - t0)
@@ -520,6 +577,13 @@ class Remesher:
         if self.stop_reason is not None:
             return 0, 0, 0.0, 0.0
         t0 = time.perf_counter()
+        frame = (id(session), session.frame)        # one budget a frame: its parts' splits, collapses, coarsening
+        if frame != self._budget_frame:
+            self._budget_frame, self._replay_left, self._splits_left = frame, self.replay_budget, self.split_budget
+        if self.replay_budget is None:
+            self._replay_left = None
+        if self.split_budget is None:
+            self._splits_left = None
         fine, outside = self._split_lengths()
         if self._stroke_start is None:
             self._stroke_start = len(session.faces)
@@ -527,12 +591,17 @@ class Remesher:
         stroke_room = (np.inf if self.stroke_triangles is None
                        else self._stroke_start + self.stroke_triangles - len(session.faces))
         budget = int(max(0, min(room, stroke_room) // 2))
+        frame_cap = budget if self._splits_left is None else min(budget, max(self._splits_left, 0))
         tool = session.tool_at_pose()
         # The split's pass over the moved vertices also notes their short
         # edges, for the collapse after it (collapse_after_split).
-        new, any_long, shortest, stopped = session.mesh.split_around(moved, tool, session.R, fine, outside, budget,
-                                                                     short=self.collapse_length())
-        if stopped:
+        new, any_long, shortest, stopped = session.mesh.split_around(moved, tool, session.R, fine, outside,
+                                                                     frame_cap, short=self.collapse_length())
+        if self._splits_left is not None:
+            self._splits_left -= len(new)
+        if stopped and frame_cap < budget:
+            self.split_deferred += 1                # the frame's budget, not the triangles': the next frame goes on
+        elif stopped:
             self.capped = True
             if room <= stroke_room:
                 self.stop_reason = (f"stroke stopped: {self.max_triangles:,} triangles reached, the most this "
@@ -546,12 +615,13 @@ class Remesher:
             return 0, n_coarse, 1e3 * (time.perf_counter() - t0) - coarse_ms, coarse_ms
         n_splits = len(new)
         kept = self.fallbacks
-        replay_ms = self._place_by_replay(session, new)
+        replay_ms, tested = self._place_by_replay(session, new)
         kept = self.fallbacks - kept
         # The fold stop: the surface folds around the tool faster than splitting resolves it.  With
         # the lever band only a mesh tool turned in place deep still does so (docs/remeshing.md,
-        # "Fold stop"); without the stop its refinement runs to the stroke's triangle budget.
-        if n_splits >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * n_splits and self.stop_reason is None:
+        # "Fold stop"); without the stop its refinement runs to the stroke's triangle budget.  Of
+        # the vertices tested: those past a replay budget were not.
+        if tested >= FOLD_STOP_MIN and kept > FOLD_STOP_FRACTION * tested and self.stop_reason is None:
             self.stop_reason = (f"stroke stopped: the surface folds around the tool faster than it can be "
                                 f"refined ({kept:,} of {n_splits:,} new vertices would fold a triangle); "
                                 "lift the tool or press less deep")
@@ -562,7 +632,7 @@ class Remesher:
             merged, n_collapses = session.mesh.collapse_after_split(self.collapse_length(), tool, session.R,
                                                                     fine, outside)
             if len(merged):
-                replay_ms += self._place_by_replay(session, merged)
+                replay_ms += self._place_by_replay(session, merged)[0]
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).

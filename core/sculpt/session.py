@@ -280,6 +280,9 @@ class SculptSession:
         #: Table 1 and figures time the paper's frames).  Replay follows the recorded frames, so it
         #: stays exact either way.
         self.most_frame_substeps = constants.MOST_FRAME_SUBSTEPS if field == "lever" else None
+        #: Point-substeps the last engaged recorded frame advected per substep (a step's work budget
+        #: asks it whether a part of :attr:`most_frame_substeps` would overspend).
+        self._work_per_substep = 0.0
         self.remesher = remesher
         self.check_crossings = bool(check_crossings)
         self.frame = 0
@@ -545,7 +548,7 @@ class SculptSession:
                                                 tool_at_pose(sdf, c, pose.rotation))
 
     # ------------------------------------------------------------------
-    def step(self, pose: Pose, engaged: bool = True) -> StepStats:
+    def step(self, pose: Pose, engaged: bool = True, work_budget: int | None = None) -> StepStats:
         """Move tool 0 to ``pose`` over one frame (other tools stay where they are, lifted).
 
         Engaged, the target follows the field (and is remeshed if a remesher
@@ -553,6 +556,17 @@ class SculptSession:
 
         An engaged frame after the stroke was stopped
         (:attr:`stroke_stopped`) is played disengaged.
+
+        ``work_budget`` (point-substeps of advection, > 0; None: no budget): a
+        motion played in parts (:attr:`most_frame_substeps`) stops after the part
+        that spends it, with the tool at that part's end (:attr:`pose`) and
+        ``StepStats.reached`` False; the caller steps the rest of the motion next
+        (the window does so in its next tick, so that a fast deep stroke's frame
+        does not hold the window).  Each part is a recorded frame, remeshed before
+        the next, so stopping between two is the same as two steps.  Where the last
+        engaged part advected more than the budget in :attr:`most_frame_substeps`
+        substeps, the parts are of one substep each (the band is large: a part of the
+        usual substeps would overspend on its own).
 
         Raises :class:`ToolInsideTargetError` (a ValueError), and changes
         nothing, when an engaged frame follows
@@ -562,7 +576,9 @@ class SculptSession:
         """
         if not isinstance(pose, Pose):
             raise TypeError(f"pose must be a curlsculpt.core.flow.motion.Pose, got {type(pose).__name__}")
-        return self._frame([(0, pose, bool(engaged))])
+        if work_budget is not None and not (isinstance(work_budget, (int, np.integer)) and work_budget > 0):
+            raise ValueError(f"work_budget must be a positive integer (point-substeps) or None, got {work_budget!r}")
+        return self._frame([(0, pose, bool(engaged))], work_budget)
 
     def step_tools(self, poses, engaged) -> StepStats:
         """Move every tool over one frame: tool ``t`` to ``poses[t]``, deforming if ``engaged[t]``.
@@ -603,8 +619,9 @@ class SculptSession:
                 raise TypeError(f"poses[{t}] must be a curlsculpt.core.flow.motion.Pose, got {type(p).__name__}")
         return self._frame([(t, p, bool(e)) for t, (p, e) in enumerate(zip(poses, engaged))])
 
-    def _frame(self, moves) -> StepStats:
-        """One frame: ``moves`` is a list of (tool index, pose, engaged) in the order they act."""
+    def _frame(self, moves, work_budget: int | None = None) -> StepStats:
+        """One frame: ``moves`` is a list of (tool index, pose, engaged) in the order they act; a
+        ``work_budget`` (one tool only: :meth:`step`) may stop it part way."""
         if not any(e for _, _, e in moves):
             self.stroke_stopped = None         # a frame with every tool lifted ends a stopped stroke
         elif self.stroke_stopped is not None:
@@ -627,6 +644,7 @@ class SculptSession:
         sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0, resolved=0)
         replay_work = self.replay_work
         any_engaged = False
+        reached = True
         try:
             for t, p, e in moves:
                 self.active = t
@@ -635,8 +653,9 @@ class SculptSession:
                 self._engaged_before[t] = e
                 if e:
                     any_engaged = True
-                    self._tool_part(t, p, ms, sums)
-                self.poses[t] = p
+                    reached = self._tool_part(t, p, ms, sums, work_budget)
+                if reached:
+                    self.poses[t] = p
         finally:
             self.active = 0
         if stroke_ends:
@@ -648,7 +667,7 @@ class SculptSession:
                          splits=sums["splits"], collapses=sums["collapses"], ms=ms,
                          advect_substeps=sums["advect_work"],
                          replay_substeps=self.replay_work - replay_work, crossings=sums["crossings"],
-                         crossings_resolved=sums["resolved"])
+                         crossings_resolved=sums["resolved"], reached=reached)
 
     def _displacing_rotation(self, tool, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """The end rotation of the part of the turn ``start`` -> ``end`` (both (3, 3)) that displaces material.
@@ -667,22 +686,31 @@ class SculptSession:
             return without_twist(start, end, tool.revolution_axis)
         return end
 
-    def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict) -> None:
+    def _tool_part(self, t: int, pose: Pose, ms: dict, sums: dict, work_budget: int | None = None) -> bool:
         """Tool ``t``'s engaged part of a frame, ending at ``pose``: one recorded frame, or, where the
         motion needs more than :attr:`most_frame_substeps` substeps, several in a row along its path
-        (:func:`~curlsculpt.core.flow.motion.motion_parts`), each remeshed before the next."""
+        (:func:`~curlsculpt.core.flow.motion.motion_parts`), each remeshed before the next.  Whether it
+        reached ``pose``: False when ``work_budget`` (point-substeps advected) stopped it after a part,
+        the tool then at that part's end."""
         tool, start = self.tools[t], self.poses[t]
         end = Pose(pose.position, self._displacing_rotation(tool, start.rotation, pose.rotation))
         parts = [end]
-        if self.most_frame_substeps is not None:
-            parts = motion_parts(start, end, tool.bounding_radius, self.R, self.most_frame_substeps,
-                                 self.substep_fraction)
+        most = self.most_frame_substeps
+        if (most is not None and work_budget is not None and most > 1
+                and self._work_per_substep * most > work_budget):
+            most = 1        # a part of the usual substeps would spend more than the budget: parts of one
+        if most is not None:
+            parts = motion_parts(start, end, tool.bounding_radius, self.R, most, self.substep_fraction)
         for j, part in enumerate(parts):
             if j and self.stroke_stopped is not None:
                 break                          # stopped part way: the tool moves on as if lifted
+            if j and work_budget is not None and sums["advect_work"] >= work_budget:
+                self.poses[t] = start          # the budget is spent: the rest is the caller's next step
+                return False
             self._recorded_part(t, start, part, pose if j == len(parts) - 1 else part, ms, sums)
             start = part
         self.poses[t] = pose
+        return True
 
     def _recorded_part(self, t: int, start: Pose, end: Pose, pose: Pose, ms: dict, sums: dict) -> None:
         """One recorded frame of tool ``t`` from ``start`` to ``end`` (the displacing part of its motion):
@@ -708,6 +736,7 @@ class SculptSession:
                                                return_work=True)
         add("advect", 1e3 * (time.perf_counter() - t2))
         sums["advect_work"] += advect_work
+        self._work_per_substep = advect_work / max(plan.substeps, 1)
         sums["advected"] += len(index)
         moved_index = index[changed]
         moved = len(moved_index)

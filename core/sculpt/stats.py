@@ -38,6 +38,10 @@ class StepStats:
     #: the frame that ends a stroke those its region held
     #: (``ms["backstop"]`` times it).
     crossings_resolved: int = 0
+    #: False when the frame stopped part way to its pose, its work budget spent
+    #: (``SculptSession.step(..., work_budget=...)``): the tool is where the session's
+    #: ``pose`` says, and the rest of the motion is the caller's to step next.
+    reached: bool = True
 
     @property
     def engine_ms(self) -> float:
