@@ -163,15 +163,14 @@ REPLAY_MIN_ANGLE_DEG = 2.0
 #: The window's frame budget (``RemeshSettings.replay_budget`` and ``split_budget``): the
 #: point-substeps of RK4 one frame's placements by replay may integrate (past it the frame's
 #: remaining new vertices stay at their edges' midpoints), and the edges it may split (past it
-#: long edges wait for the next frame).  Some 60-110 ms of a grid tool's replay in the soak on
-#: this 2-core machine; the default press and footprint reach neither (docs/remeshing.md,
-#: "The window's frame budget").
-WINDOW_REPLAY_BUDGET = 30_000
-WINDOW_SPLIT_BUDGET = 2_000
+#: long edges wait for the next frame).  The replay's is some 35-65 ms of a grid tool's replay in
+#: the soak on this 2-core machine (docs/remeshing.md, "The window's frame budget").
+WINDOW_REPLAY_BUDGET = 20_000
+WINDOW_SPLIT_BUDGET = 1_500
 #: What one tick's engaged frame in the window may advect, in point-substeps
 #: (``SculptController.step_work_budget``, ``SculptSession.step``'s ``work_budget``): a fast deep
-#: stroke's motion is played in parts (``MOST_FRAME_SUBSTEPS``), and the frame stops after the part
-#: that spends this, going on in the next tick.
+#: stroke's motion is played in parts (``MOST_FRAME_SUBSTEPS``), and the frame stops before the part
+#: that would overspend this, going on in the next tick.
 WINDOW_STEP_BUDGET = 40_000
 #: Vertices of the first replay call under a budget (the budget is checked between calls; each
 #: later call takes what the budget left pays for at the work per point so far, at most

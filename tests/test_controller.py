@@ -42,7 +42,7 @@ def _fast_deep_drag(budget):
     top = float(c.session.vertices[:, 2].max())
     stroke = drag_stroke(c.tool, 0.1, 0.25, 0.3, 6, lift_frames=2)
     stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in stroke]
-    c.play_stroke(stroke)
+    c.play_stroke(stroke, exact=False)
     ticks, stepped = 0, []
     while c.playing:
         c.tick()
@@ -66,3 +66,21 @@ def test_a_tick_plays_a_fast_step_only_up_to_its_work_budget_and_the_stroke_stil
     assert all(len(r) for r in reached) and all(a[0] < b[0] for a, b in zip(reached, reached[1:]))
     assert closed_manifold_problems(c.session.vertices, c.session.faces) == []
     assert abs(c.drift_pct - whole.drift_pct) < 2e-3
+
+
+def test_a_stroke_played_exact_is_stepped_whole_whatever_the_budget():
+    """Scene files and the print demos play exact (as headless): a work budget does not split their steps."""
+    import numpy as np
+    c0, ticks0, _, _ = _fast_deep_drag(None)
+    c = SculptController()
+    c.step_work_budget = 1
+    top = float(c.session.vertices[:, 2].max())
+    from curlsculpt.core.scenes import drag_stroke
+    stroke = drag_stroke(c.tool, 0.1, 0.25, 0.3, 6, lift_frames=2)
+    c.play_stroke([(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+    ticks = 0
+    while c.playing:
+        c.tick()
+        ticks += 1
+    assert ticks == ticks0
+    np.testing.assert_array_equal(c.session.vertices, c0.session.vertices)

@@ -414,7 +414,8 @@ def _budget_drag(budget, splits=None, key="replay_substeps"):
     remesher = Remesher(tool.sdf.spacing, replay_budget=budget, split_budget=splits)
     stroke = drag_stroke(tool, R, 0.15, 0.3, 20)
     s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
-    work = [getattr(s.step(pose, engaged), key) for pose, engaged in stroke[1:]]
+    # the remesher's budgets apply in the frames of a step with a work budget (one that never binds here)
+    work = [getattr(s.step(pose, engaged, work_budget=10**12), key) for pose, engaged in stroke[1:]]
     return s, remesher, work
 
 
@@ -458,6 +459,22 @@ def test_a_split_budget_bounds_each_frames_splits_and_the_stroke_goes_on():
     assert closed_manifold_problems(s.vertices, s.faces) == []
     assert incidence_problems(s) == []
     assert abs(s.drift_pct) < 0.05
+
+
+def test_the_remeshers_budgets_apply_only_to_a_step_with_a_work_budget():
+    """A scene file or a demo played in the window (steps without a work budget) remeshes as headless."""
+    v, f = earth_slab(40, size=1.6, thickness=0.4)
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    stroke = drag_stroke(tool, R, 0.15, 0.3, 20)
+    meshes = []
+    for budget in (None, 1):
+        s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=Remesher(tool.sdf.spacing, replay_budget=budget,
+                                                                               split_budget=budget))
+        run_stroke(s, stroke)
+        assert s.remesher.deferred == 0 and s.remesher.split_deferred == 0
+        meshes.append((s.vertices, s.faces))
+    np.testing.assert_array_equal(meshes[0][0], meshes[1][0])
+    np.testing.assert_array_equal(meshes[0][1], meshes[1][1])
 
 
 @pytest.mark.parametrize("budget", [0, -5, 2.5, "many"])

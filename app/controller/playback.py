@@ -59,17 +59,23 @@ class Playback:
         self.scene_tools: list[ToolSpec] = []
         self.scene_engaged: list[bool] = []
         self._progress: list[int] | None = None    # [frames played, frames in all]
+        #: Whether the stroke playing is stepped whole each tick, as headless (scene files, the print
+        #: demos), or within the window's frame budget, as a live stroke (``play_stroke(..., exact=False)``).
+        self.exact = True
         self._scene_stop: str | None = None        # the engine's stop reason last reported in it
 
     @property
     def playing(self) -> bool:
         return self.stroke is not None
 
-    def play_stroke(self, stroke) -> None:
+    def play_stroke(self, stroke, exact: bool = True) -> None:
         """Play a ``[(Pose, engaged), ...]`` stroke (``curlsculpt.core.scenes`` format), one frame a tick.
 
         The tool first travels lifted to the stroke's first pose at the
-        bounded speed.
+        bounded speed.  ``exact``: each pose is stepped whole, to the mesh a
+        headless run of the stroke makes (a scene file, a demo); False: within
+        the window's frame budget, as a stroke of the pointer's or the keys'
+        (``SculptController.step_work_budget``; the soak plays its strokes so).
         """
         c = self._c
         stroke = list(stroke)
@@ -79,6 +85,7 @@ class Playback:
         c.set_engaged(False)
         c.goal = stroke[0][0]
         self.stroke = deque(stroke[1:])
+        self.exact = bool(exact)
 
     def stop_stroke(self) -> int:
         """Stop the stroke playing (or held) now: lift the tool, end the demo or scene.

@@ -369,8 +369,10 @@ class SculptController:
         session = self.session if engaged else self.session_now
         snapshot = self.history.take_pending(engaged)
         faces_before = session.faces
-        # The stroke's last pose is stepped whole: a stroke ends where its last pose says.
-        budget = None if finished else self.step_work_budget
+        # A stroke played exact (a scene file, a demo) is stepped whole, as headless, and so is a
+        # stroke's last pose: a stroke ends where its last pose says.
+        exact = finished or (playback.stroke is not None and playback.exact)
+        budget = None if exact else self.step_work_budget
         self._step_left = False
         try:
             stats = self.reflection.step(session, pose, engaged, budget)

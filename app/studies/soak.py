@@ -226,7 +226,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
                     before = (c.session.vertices.copy(), c.session.faces.copy())
                 row.update(tool=name, **params)
                 out["floored"] += int(params["floored"])
-                c.play_stroke(stroke)
+                c.play_stroke(stroke, exact=False)      # as a user's stroke: within the frame budget
                 for _ in range(MAX_TICKS):
                     if not c.playing:
                         break

@@ -186,15 +186,18 @@ class RemeshSettings:
         (``Remesher.deferred`` counts them).  A new vertex is replayed through every recorded frame
         that reaches it, so where the surface folds faster than splitting resolves it (thousands
         of new vertices a frame, each through the stroke's frames) replay alone took 150-300 ms of a
-        frame.  None (the default): no budget, every new vertex is replayed (headless runs and the
-        benchmarks); the window sets ``constants.WINDOW_REPLAY_BUDGET``.
+        frame.  It applies in the frames of a step with a work budget only
+        (``SculptSession.step(..., work_budget=...)``, :attr:`Remesher.budgeted`): the window's
+        live strokes, not its scene files and demos, nor headless runs.  None (the default): no
+        budget, every new vertex is replayed; the window sets ``constants.WINDOW_REPLAY_BUDGET``.
     split_budget : int or None
         The most edges one session frame may split (all its parts together).  Past it the frame's
         remaining long edges wait for the next frame, whose split pass finds them again (the
         bisection is conforming after every split, so the mesh is whole wherever it stops), and
         the stroke goes on (``Remesher.split_deferred`` counts the frames).  The splits' own work
         (bisection, collapses, flips around them) follows their count.  None (the default): no
-        budget; the window sets ``constants.WINDOW_SPLIT_BUDGET``.
+        budget; the window sets ``constants.WINDOW_SPLIT_BUDGET``.  Like ``replay_budget``, in the
+        frames of a step with a work budget only.
 
     Raises
     ------
@@ -332,6 +335,9 @@ class Remesher:
         self._replay_left: int | None = None        # what the frame's budget has left (None: no budget)
         self._budget_frame: tuple | None = None     # the (session, frame) it is for
         self._splits_left: int | None = None        # the same for the split budget
+        #: Whether this frame's step has a work budget (set by the session each frame): the replay and
+        #: split budgets apply only then.
+        self.budgeted = False
         #: Frames whose split budget left long edges for the next, all strokes together.
         self.split_deferred = 0
         #: A replayed vertex may turn an incident triangle's normal at most
@@ -580,9 +586,9 @@ class Remesher:
         frame = (id(session), session.frame)        # one budget a frame: its parts' splits, collapses, coarsening
         if frame != self._budget_frame:
             self._budget_frame, self._replay_left, self._splits_left = frame, self.replay_budget, self.split_budget
-        if self.replay_budget is None:
+        if self.replay_budget is None or not self.budgeted:
             self._replay_left = None
-        if self.split_budget is None:
+        if self.split_budget is None or not self.budgeted:
             self._splits_left = None
         fine, outside = self._split_lengths()
         if self._stroke_start is None:

@@ -558,11 +558,14 @@ class SculptSession:
         (:attr:`stroke_stopped`) is played disengaged.
 
         ``work_budget`` (point-substeps of advection, > 0; None: no budget): a
-        motion played in parts (:attr:`most_frame_substeps`) stops after the part
-        that spends it, with the tool at that part's end (:attr:`pose`) and
+        motion played in parts (:attr:`most_frame_substeps`) stops before the part
+        that would overspend it (at the last part's work per substep; the first part
+        is always played), with the tool at the last part's end (:attr:`pose`) and
         ``StepStats.reached`` False; the caller steps the rest of the motion next
         (the window does so in its next tick, so that a fast deep stroke's frame
-        does not hold the window).  Each part is a recorded frame, remeshed before
+        does not hold the window), and the remesher's own frame budgets
+        (``RemeshSettings.replay_budget``, ``split_budget``) apply to such a step only.
+        Each part is a recorded frame, remeshed before
         the next, so stopping between two is the same as two steps.  Where the last
         engaged part advected more than the budget in :attr:`most_frame_substeps`
         substeps, the parts are of one substep each (the band is large: a part of the
@@ -639,6 +642,8 @@ class SculptSession:
                                "before the next engaged frame")
         if any(e for _, _, e in moves) and not any(self._engaged_before) and self.remesher is not None:
             self.remesher.new_stroke()
+        if self.remesher is not None:
+            self.remesher.budgeted = work_budget is not None    # its replay and split budgets: this frame's too
         stroke_ends = self._stroke_bounds(moves)
         ms: dict[str, float] = {}
         sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0, resolved=0)
@@ -704,8 +709,10 @@ class SculptSession:
         for j, part in enumerate(parts):
             if j and self.stroke_stopped is not None:
                 break                          # stopped part way: the tool moves on as if lifted
-            if j and work_budget is not None and sums["advect_work"] >= work_budget:
-                self.poses[t] = start          # the budget is spent: the rest is the caller's next step
+            # After the first part, stop where the next (at the last part's work per substep) would
+            # overspend: the rest is the caller's next step.
+            if j and work_budget is not None and sums["advect_work"] + self._work_per_substep * (most or 1) > work_budget:
+                self.poses[t] = start
                 return False
             self._recorded_part(t, start, part, pose if j == len(parts) - 1 else part, ms, sums)
             start = part
