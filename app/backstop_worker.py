@@ -30,6 +30,11 @@ Decisions:
 - One worker process for the whole app, made on first use ("spawn": a fork
   of a process running Qt and numba threads is not safe) and kept; its
   first job pays for the process start and imports (about 2-5 s here).
+- The worker dies with the app (Linux: the parent-death signal, ``prctl(PR_SET_PDEATHSIG,
+  SIGKILL)``, set as it starts): a job of pleats runs for minutes inside CGAL, holding the
+  worker's GIL, and an app killed meanwhile (a crash, ``kill``) left it running to the end
+  (two such workers held a core of the 2 for 90 minutes). Elsewhere it ends once its job
+  does, as before.
 - ``inline=True`` runs each job at once in the calling thread, exactly as
   the session's own backstop would (tests; machines where a process cannot
   start).  A worker that fails to start or dies falls back to it, once,
@@ -38,6 +43,8 @@ Decisions:
 from __future__ import annotations
 
 import multiprocessing
+import signal
+import sys
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures import TimeoutError as FutureTimeout
 
@@ -51,11 +58,24 @@ _POOL: ProcessPoolExecutor | None = None
 _RUNNING: Future | None = None
 
 
+def die_with_parent() -> None:
+    """Ask the kernel to kill this process when its parent dies (Linux; elsewhere nothing): the worker's
+    initializer."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGKILL))    # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 def _pool() -> ProcessPoolExecutor:
     """The app's one backstop worker process (made on first use)."""
     global _POOL
     if _POOL is None:
-        _POOL = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        _POOL = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                                    initializer=die_with_parent)
     return _POOL
 
 

@@ -1,4 +1,6 @@
 """The stroke-end backstop in a worker process (app/backstop_worker.py): the same result as in the session."""
+import sys
+
 import numpy as np
 import pytest
 from backstop_passes import first_pass_misses, two_spikes
@@ -309,3 +311,47 @@ def test_an_edit_without_crossings_lands_unchanged():
     assert s.apply_backstop(*runner.take()) == 0
     np.testing.assert_array_equal(s.vertices, v)
     np.testing.assert_array_equal(s.faces, f)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the parent-death signal is Linux's")
+def test_the_worker_dies_with_an_app_killed_mid_job(tmp_path):
+    """Regression: a soak (or the window) killed while its worker ran a long CGAL job left the worker
+    running to the job's end, holding a core for 90 minutes."""
+    import os
+    import signal
+    import subprocess
+    import textwrap
+    import time
+    script = tmp_path / "app.py"
+    script.write_text(textwrap.dedent("""
+        import time
+        from curlsculpt.app import backstop_worker
+        if __name__ == "__main__":
+            future = backstop_worker._pool().submit(time.sleep, 600)
+            while not backstop_worker._pool()._processes:
+                time.sleep(0.05)
+            print(*backstop_worker._pool()._processes, flush=True)
+            time.sleep(600)
+    """))
+    app = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        worker = int(app.stdout.readline().split()[0])
+        time.sleep(1.0)                               # the worker has started its job
+        os.kill(worker, 0)                            # it runs
+        app.send_signal(signal.SIGKILL)
+        app.wait(10)
+        deadline = time.time() + 10
+        while time.time() < deadline:
+            try:
+                os.kill(worker, 0)
+            except ProcessLookupError:
+                return
+            with open(f"/proc/{worker}/stat") as fh:   # a zombie waiting for its reaper is gone too
+                if fh.read().split()[2] == "Z":
+                    return
+            time.sleep(0.1)
+        os.kill(worker, signal.SIGKILL)
+        raise AssertionError("the worker outlived the app")
+    finally:
+        if app.poll() is None:
+            app.kill()
