@@ -59,7 +59,7 @@ from typing import Protocol
 import numpy as np
 from PySide6 import QtCore, QtGui, QtWidgets
 
-from curlsculpt.core.constants import REPLAY_HISTORY_FRAMES, WINDOW_REPLAY_BUDGET, WINDOW_SPLIT_BUDGET, WINDOW_STEP_BUDGET
+from curlsculpt.core.constants import REPLAY_HISTORY_FRAMES, WINDOW_STEP_BUDGET
 from curlsculpt.core.geometry.io import save_mesh
 from curlsculpt.core.scene_file import (
     FieldSettings,
@@ -201,9 +201,8 @@ class RecordingActions:
                                    session.vertices.copy(), session.faces.copy(), target_name, field,
                                    [[pose_key(0, pose, False)] for pose in session.poses])
         c.replay_history_frames = None      # the recording plays this session's frames: keep it
-        if remesher is not None:
-            # The file plays headless with no frame budget: the session records as it will play.
-            remesher.replay_budget = remesher.split_budget = None
+        # The file plays headless with no frame budget: the session records as it will play (without a
+        # step's work budget the remesher's replay and split budgets are off too).
         c.step_work_budget = None
         self._set_record_text("Stop recording and write the scene file")
         self._status(f"Recording to {os.path.basename(str(path))}: File ▸ Stop recording writes it", 8000)
@@ -288,8 +287,6 @@ class RecordingActions:
             return None
         self.recording = None
         self.controller.replay_history_frames = REPLAY_HISTORY_FRAMES
-        if rec.remesher is not None:
-            rec.remesher.replay_budget, rec.remesher.split_budget = WINDOW_REPLAY_BUDGET, WINDOW_SPLIT_BUDGET
         self.controller.step_work_budget = WINDOW_STEP_BUDGET
         self._set_record_text(None)
         ended = f"Recording ended ({why}): " if why else ""

@@ -180,14 +180,14 @@ class RemeshSettings:
         triangles into needles that splits and collapses only multiply.
     replay_budget : int or None
         The most point-substeps of RK4 the placements by replay of one session frame may integrate
-        (its new vertices, its merged ones, its coarsening's).  The vertices are replayed in the order they were made, in
-        chunks (``constants.REPLAY_CHUNK`` points first), until the frame's budget is spent; the rest stay at their
-        edges' midpoints, on the piecewise-linear surface, as a replay fallback does
+        (its new vertices, its merged ones, its coarsening's).  The vertices are replayed in the
+        order they were made, in chunks (``constants.REPLAY_CHUNK`` points first), until the
+        frame's budget is spent; the rest stay at their edges' midpoints, on the piecewise-linear surface, as a replay fallback does
         (``Remesher.deferred`` counts them).  A new vertex is replayed through every recorded frame
         that reaches it, so where the surface folds faster than splitting resolves it (thousands
         of new vertices a frame, each through the stroke's frames) replay alone took 150-300 ms of a
         frame.  It applies in the frames of a step with a work budget only
-        (``SculptSession.step(..., work_budget=...)``, :attr:`Remesher.budgeted`): the window's
+        (``SculptSession.step(..., work_budget=...)``, :meth:`Remesher.new_frame`): the window's
         live strokes, not its scene files and demos, nor headless runs.  None (the default): no
         budget, every new vertex is replayed; the window sets ``constants.WINDOW_REPLAY_BUDGET``.
     split_budget : int or None
@@ -332,12 +332,8 @@ class Remesher:
         #: New or merged vertices left at their midpoints because the placement's
         #: ``replay_budget`` was spent, all strokes together.
         self.deferred = 0
-        self._replay_left: int | None = None        # what the frame's budget has left (None: no budget)
-        self._budget_frame: tuple | None = None     # the (session, frame) it is for
-        self._splits_left: int | None = None        # the same for the split budget
-        #: Whether this frame's step has a work budget (set by the session each frame): the replay and
-        #: split budgets apply only then.
-        self.budgeted = False
+        self._replay_left: int | None = None        # what the frame's replay budget has left (None: no budget)
+        self._splits_left: int | None = None        # the same for the split budget (:meth:`new_frame`)
         #: Frames whose split budget left long edges for the next, all strokes together.
         self.split_deferred = 0
         #: A replayed vertex may turn an incident triangle's normal at most
@@ -562,6 +558,13 @@ class Remesher:
         session.mesh.refresh_volume(merged[back])
         self.coarsen_kept += int(back.sum())
 
+    def new_frame(self, budgeted: bool) -> None:
+        """Start a session frame's budgets (called by the session before the frame's parts): one budget
+        for all its parts' splits, collapses and coarsening; ``budgeted`` False (the frame's step has no
+        work budget: headless, a scene file, a demo) turns the replay and split budgets off."""
+        self._replay_left = self.replay_budget if budgeted else None
+        self._splits_left = self.split_budget if budgeted else None
+
     def attach(self, session) -> None:
         """Fix the base length, unless given, from the session's rest mesh (called when the session starts)."""
         if self.base_length is None:
@@ -583,13 +586,6 @@ class Remesher:
         if self.stop_reason is not None:
             return 0, 0, 0.0, 0.0
         t0 = time.perf_counter()
-        frame = (id(session), session.frame)        # one budget a frame: its parts' splits, collapses, coarsening
-        if frame != self._budget_frame:
-            self._budget_frame, self._replay_left, self._splits_left = frame, self.replay_budget, self.split_budget
-        if self.replay_budget is None or not self.budgeted:
-            self._replay_left = None
-        if self.split_budget is None or not self.budgeted:
-            self._splits_left = None
         fine, outside = self._split_lengths()
         if self._stroke_start is None:
             self._stroke_start = len(session.faces)

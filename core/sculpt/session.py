@@ -130,7 +130,8 @@ class SessionRemesher(Protocol):
     """What :class:`SculptSession` asks of its remesher (:class:`curlsculpt.core.sculpt.remesher.Remesher`).
 
     ``attach(session)`` when the session starts, ``new_stroke()`` when a
-    stroke begins, ``remesher(session, moved_index)`` after each engaged
+    stroke begins, ``new_frame(budgeted)`` before each frame (whether its
+    step has a work budget), ``remesher(session, moved_index)`` after each engaged
     frame (returning ``(splits, collapses, ms_remesh, ms_replay)``), and
     ``stop_reason``: None, or why the stroke must stop.
     """
@@ -140,6 +141,8 @@ class SessionRemesher(Protocol):
     def attach(self, session) -> None: ...
 
     def new_stroke(self) -> None: ...
+
+    def new_frame(self, budgeted: bool) -> None: ...
 
     def __call__(self, session, moved: np.ndarray) -> tuple[int, int, float, float]: ...
 
@@ -159,6 +162,9 @@ class FrameRemesher:
 
     def new_stroke(self) -> None:
         """Nothing to forget when a stroke begins."""
+
+    def new_frame(self, budgeted: bool) -> None:
+        """No budget to start."""
 
     def __call__(self, session, moved: np.ndarray) -> tuple[int, int, float, float]:
         return self.fn(session, moved)
@@ -643,7 +649,7 @@ class SculptSession:
         if any(e for _, _, e in moves) and not any(self._engaged_before) and self.remesher is not None:
             self.remesher.new_stroke()
         if self.remesher is not None:
-            self.remesher.budgeted = work_budget is not None    # its replay and split budgets: this frame's too
+            self.remesher.new_frame(work_budget is not None)    # its replay and split budgets: this frame's too
         stroke_ends = self._stroke_bounds(moves)
         ms: dict[str, float] = {}
         sums = dict(advected=0, moved=0, substeps=0, advect_work=0, crossings=0, splits=0, collapses=0, resolved=0)
@@ -695,8 +701,8 @@ class SculptSession:
         """Tool ``t``'s engaged part of a frame, ending at ``pose``: one recorded frame, or, where the
         motion needs more than :attr:`most_frame_substeps` substeps, several in a row along its path
         (:func:`~curlsculpt.core.flow.motion.motion_parts`), each remeshed before the next.  Whether it
-        reached ``pose``: False when ``work_budget`` (point-substeps advected) stopped it after a part,
-        the tool then at that part's end."""
+        reached ``pose``: False when ``work_budget`` (point-substeps advected) stopped it before a part
+        that would overspend it, the tool then at the last part's end."""
         tool, start = self.tools[t], self.poses[t]
         end = Pose(pose.position, self._displacing_rotation(tool, start.rotation, pose.rotation))
         parts = [end]
@@ -711,7 +717,7 @@ class SculptSession:
                 break                          # stopped part way: the tool moves on as if lifted
             # After the first part, stop where the next (at the last part's work per substep) would
             # overspend: the rest is the caller's next step.
-            if j and work_budget is not None and sums["advect_work"] + self._work_per_substep * (most or 1) > work_budget:
+            if j and work_budget is not None and sums["advect_work"] + self._work_per_substep * most > work_budget:
                 self.poses[t] = start
                 return False
             self._recorded_part(t, start, part, pose if j == len(parts) - 1 else part, ms, sums)
