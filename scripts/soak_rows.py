@@ -29,7 +29,7 @@ def main() -> None:
     start = time.time()
     with open(args.out, "w") as fh:
         def progress(i, row):
-            scalars = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool, type(None), dict))}
+            scalars = {k: v for k, v in row.items() if isinstance(v, (int, float, str, bool, type(None), dict, list))}
             fh.write(json.dumps({"t": round(time.time() - start, 1), **scalars}) + "\n")
             fh.flush()
         result = soak(args.strokes, args.seed, progress=progress, save_crossed=args.save_crossed)

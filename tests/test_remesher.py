@@ -75,6 +75,8 @@ def long_stroke_session():
             "splits": st.splits,
             "collapses": st.collapses,
             "tables": incidence_problems(s),
+            "remesh_ms": st.ms.get("remesh", 0.0),
+            "stage_ms": dict(remesher.stage_ms),
         })
     return s, remesher, records
 
@@ -94,6 +96,21 @@ def test_in_place_remeshing_keeps_incidence_and_volumes_exact(long_stroke_sessio
     assert sum(r["collapses"] for r in records) > 0   # both edits were exercised
     for k, r in enumerate(records):
         assert r["tables"] == [], f"frame {k}: {r['tables']}"
+
+
+def test_the_remeshers_own_stages_add_up_within_its_frames_remesh_time(long_stroke_session):
+    """``Remesher.stage_ms`` (the soak logs a slow tick's stages by its difference) counts each frame's
+    split, collapse, flip and coarsening, all inside the frame's ``StepStats.ms["remesh"]``."""
+    _, remesher, records = long_stroke_session
+    before = {k: 0.0 for k in remesher.stage_ms}
+    for r in records:
+        spent = {k: r["stage_ms"][k] - before[k] for k in before}
+        assert all(ms >= 0.0 for ms in spent.values())
+        assert sum(spent.values()) <= r["remesh_ms"] + 1e-6
+        if r["splits"]:
+            assert spent["split"] > 0.0
+        before = r["stage_ms"]
+    assert set(before) == {"split", "collapse", "flip", "coarsen"} and before["flip"] > 0.0
 
 
 def test_every_frame_has_no_sliver_triangles(long_stroke_session):

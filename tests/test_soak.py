@@ -4,11 +4,13 @@ import pytest
 from curlsculpt.app.studies.soak import soak
 
 
-def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
+def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception(monkeypatch):
     # R from the upper half of the slider and strokes at most 0.3 of the tool's height deep: the stroke
     # kinds are what this test is for, not the pleats of a deep drag at a small R, whose backstop takes
     # minutes in the worker (docs/benchmarks.md, "Soak"); `bench --soak` draws from the whole range.
     # Seed 1 draws a drag, a press, a drag, a reset and an effect: four of the six kinds in five strokes.
+    import curlsculpt.app.studies.soak as soak_module
+    monkeypatch.setattr(soak_module, "SLOW_TICK_MS", 0.0)        # every tick is logged with its stages
     result = soak(strokes=5, seed=1, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.05, 0.3))
     rows = result["rows"]
     assert result["exceptions"] == 0, result["exception_samples"]
@@ -23,6 +25,13 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception():
     assert all(r["slowest_tick_parts"] for r in stroked)
     assert all(sum(r["slowest_tick_parts"].values()) <= r["slowest_tick_ms"] + 0.5 for r in rows
                if "slowest_tick_parts" in r)
+    # each tick logged: the slowest among them, and the remesher's own stages and the collector within each
+    for r in stroked:
+        assert max(t["ms"] for t in r["slow_ticks"]) == pytest.approx(r["slowest_tick_ms"], abs=0.05)
+        assert all(set(t["remesher_ms"]) == {"split", "collapse", "flip", "coarsen"} for t in r["slow_ticks"])
+        assert all(sum(t["remesher_ms"].values()) <= t["ms"] + 0.1 and 0 <= t["gc_ms"] <= t["ms"] + 0.1
+                   for t in r["slow_ticks"])
+        assert any(t["remesher_ms"]["split"] > 0 for t in r["slow_ticks"])
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -86,3 +95,47 @@ def test_soak_strokes_go_no_deeper_than_the_windows_floor_lets_a_user():
     stroke, params = _stroke(c, spec, np.random.default_rng(0), "press", (0.1, 0.1), (0.2, 0.2))
     lowest = min(p.position[2] + lowest_along(spec, p.rotation, up) for p, engaged in stroke if engaged)
     assert params["floored"] and lowest == pytest.approx(c.target.floor, abs=1e-9)    # held at the floor
+
+
+def test_a_tick_over_the_slow_tick_bound_is_logged_with_the_kernels_it_compiled(monkeypatch):
+    """Soak seed 11's one tick over 250 ms (617 ms, stroke 80) did not come back when the stroke was
+    replayed from a capture, whose kernels numba had cached by then: a tick that compiles a kernel for
+    a new argument type now says so (``compiled``), beside the remesher's stages and the collector."""
+    import sys
+    import types
+
+    import numba
+    import numpy as np
+
+    import curlsculpt.app.studies.soak as soak_module
+
+    module = types.ModuleType("curlsculpt._soak_test_kernels")
+
+    @numba.njit
+    def twice(x):
+        return 2 * x
+
+    module.twice = twice
+    monkeypatch.setitem(sys.modules, module.__name__, module)
+    monkeypatch.setattr(soak_module, "SLOW_TICK_MS", 0.0)        # every tick is logged
+
+    class Session:
+        remesher = None
+        faces = np.zeros((4, 3), np.int64)
+
+    class Controller:
+        session = Session()
+        argument = 1.5
+
+        def tick(self):
+            twice(self.argument)
+
+    c, slowest = Controller(), soak_module.SlowestTick()
+    name = f"{twice.py_func.__module__}.twice"
+    slowest.tick(c)                 # compiles twice(float64)
+    slowest.tick(c)                 # the same type: nothing new
+    c.argument = 3                  # int64: a new signature
+    slowest.tick(c)
+    assert [t["compiled"] for t in slowest.slow] == [[name], [], [name]]
+    assert all(t["tris"] == 4 and t["remesher_ms"] == {} and t["parts"] == {} for t in slowest.slow)
+    assert slowest.ms == pytest.approx(max(t["ms"] for t in slowest.slow), abs=0.05)

@@ -12,7 +12,9 @@ stroke.  Nothing here imports Qt: the controller is the window's own.
 """
 from __future__ import annotations
 
+import gc
 import resource
+import sys
 import time
 
 import numpy as np
@@ -70,27 +72,89 @@ def _stroke(c: SculptController, spec, rng, kind: str, r_range, depth_range):
                                                                 floored=floored)
 
 
+#: A tick slower than this (ms, the soak's target) is logged with what it spent (:attr:`SlowestTick.slow`).
+SLOW_TICK_MS = 250.0
+
+
+class _GcClock:
+    """Milliseconds the garbage collector has run while installed in ``gc.callbacks``."""
+
+    def __init__(self):
+        self.ms = 0.0
+        self._start = None
+
+    def __call__(self, phase, info):
+        if phase == "start":
+            self._start = time.perf_counter()
+        elif self._start is not None:
+            self.ms += 1e3 * (time.perf_counter() - self._start)
+            self._start = None
+
+
+class _Compilations:
+    """The numba kernels of the loaded ``curlsculpt`` modules and how many signatures each has compiled:
+    a tick that compiles one (a new argument type the warm-up did not reach) names it."""
+
+    def __init__(self):
+        self._modules = -1
+        self._kernels: dict = {}
+
+    def counts(self) -> dict:
+        """{kernel name: signatures compiled}."""
+        if len(sys.modules) != self._modules:
+            from numba.core.dispatcher import Dispatcher
+            self._modules = len(sys.modules)
+            for name, module in list(sys.modules.items()):
+                if name.startswith("curlsculpt.") and module is not None:
+                    for obj in list(vars(module).values()):
+                        if isinstance(obj, Dispatcher):
+                            self._kernels[f"{obj.py_func.__module__}.{obj.py_func.__name__}"] = obj
+        return {name: len(k.signatures) for name, k in self._kernels.items()}
+
+
+_GC_CLOCK = _GcClock()
+_COMPILATIONS = _Compilations()
+
+
 class SlowestTick:
     """The slowest of the ticks timed through it: ``ms``, ``parts``, what the engine's frame in it
     spent (``StepStats.ms``, rounded; empty for a tick that stepped no engine frame), and ``work``, what
-    that frame did (splits, collapses, point-substeps advected and replayed)."""
+    that frame did (splits, collapses, point-substeps advected and replayed).
+
+    ``slow`` lists every tick over :data:`SLOW_TICK_MS` with its ``ms``, ``parts``, ``work``, the
+    remesher's own stages in it (``remesher_ms``: split, collapse, flip, coarsen), the garbage
+    collector's time in it (``gc_ms``, while :func:`soak` runs), the kernels it compiled (``compiled``)
+    and the triangles after it (``tris``).
+    """
 
     def __init__(self):
         self.ms = 0.0
         self.parts: dict = {}
         self.work: dict = {}
+        self.slow: list[dict] = []
 
     def tick(self, c: SculptController):
         """``c.tick()``, timed; its TickResult."""
+        stages = getattr(c.session.remesher, "stage_ms", None)
+        stages0 = dict(stages) if stages is not None else {}
+        gc0 = _GC_CLOCK.ms
+        compiled0 = _COMPILATIONS.counts()
         t0 = time.perf_counter()
         result = c.tick()
         ms = 1e3 * (time.perf_counter() - t0)
+        stats = getattr(result, "stats", None)
+        parts = {} if stats is None else {k: round(v, 1) for k, v in stats.ms.items()}
+        work = {} if stats is None else {k: int(getattr(stats, k)) for k in
+                                         ("splits", "collapses", "advect_substeps", "replay_substeps")}
         if ms > self.ms:
-            self.ms = ms
-            stats = getattr(result, "stats", None)
-            self.parts = {} if stats is None else {k: round(v, 1) for k, v in stats.ms.items()}
-            self.work = {} if stats is None else {k: int(getattr(stats, k)) for k in
-                                                  ("splits", "collapses", "advect_substeps", "replay_substeps")}
+            self.ms, self.parts, self.work = ms, parts, work
+        if ms > SLOW_TICK_MS:
+            stages = getattr(c.session.remesher, "stage_ms", None) or {}
+            compiled = _COMPILATIONS.counts()
+            self.slow.append(dict(ms=round(ms, 1), parts=parts, work=work, tris=int(len(c.session.faces)),
+                                  remesher_ms={k: round(v - stages0.get(k, 0.0), 1) for k, v in stages.items()},
+                                  gc_ms=round(_GC_CLOCK.ms - gc0, 1),
+                                  compiled=sorted(k for k, n in compiled.items() if n > compiled0.get(k, 0))))
         return result
 
 
@@ -189,7 +253,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     ``StrokeBackstop.give_up_s`` and were undone), ``not_closed`` (strokes that
     left a mesh that is not closed and manifold), ``floored`` (strokes whose
     drawn depth the window's floor held up, ``LoadedTarget.floor``) and ``rows``
-    (one per stroke).
+    (one per stroke; ``slow_ticks`` lists a stroke's ticks over :data:`SLOW_TICK_MS` with what
+    they spent, :class:`SlowestTick`).
     """
     if int(strokes) != strokes or strokes < 1:
         raise ValueError(f"strokes must be a positive integer, got {strokes!r}")
@@ -199,6 +264,16 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         raise ValueError(f"depth_range must be (low, high) tool heights within (0, 1], got {depth_range!r}")
     if warm:
         warm_up()
+    if _GC_CLOCK not in gc.callbacks:
+        gc.callbacks.append(_GC_CLOCK)
+    try:
+        return _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed)
+    finally:
+        gc.callbacks.remove(_GC_CLOCK)
+
+
+def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) -> dict:
+    """:func:`soak`'s strokes, its arguments checked."""
     rng = np.random.default_rng(seed)
     names = list(tools) if tools else [n for n in tool_names() if n != "bunny_low"]
     specs = {}
@@ -261,7 +336,7 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
         closed = not closed_manifold_problems(s.vertices, s.faces)
         row.update(crossings=crossings, stroke_drift_pct=drift, cumulative_drift_pct=c.drift_pct,
                    tris=c.tris, slowest_tick_ms=slowest.ms, slowest_tick_parts=slowest.parts,
-                   slowest_tick_work=slowest.work, closed=closed,
+                   slowest_tick_work=slowest.work, slow_ticks=slowest.slow, closed=closed,
                    backstop_s=c.longest_backstop_s,
                    given_up=c.backstops_given_up - given_up)
         c.longest_backstop_s = 0.0

@@ -312,6 +312,10 @@ class Remesher:
             setattr(self, field.name, getattr(settings, field.name))
         self.n_flips = 0
         self._flip_phase = 0
+        #: Milliseconds spent in each of the remesher's own stages (``split``, ``collapse``, ``flip``,
+        #: ``coarsen``), all frames together: a caller times one frame's stages by the difference
+        #: (the soak does so for its slow ticks).  The replay's placements are in none of them.
+        self.stage_ms: dict[str, float] = {"split": 0.0, "collapse": 0.0, "flip": 0.0, "coarsen": 0.0}
         #: The trail starts this many outside split lengths beyond the tool's reach.
         self.trail_margin = TRAIL_MARGIN_SPLITS
         #: Collapses made by coarsening, all strokes together.
@@ -504,10 +508,12 @@ class Remesher:
         if len(seeds) < 2:
             return 0, 0.0
         longest = self.coarsen_new_edge * self.split_length()
+        t_coarsen = time.perf_counter()
         merged, count = session.mesh.collapse_around(seeds, short, session.tool_at_pose(), session.R, longest,
                                                      longest, max_normal_turn_deg=self.coarsen_turn_deg,
                                                      flat_deg=self.coarsen_flat_deg,
                                                      min_angle_deg=self.coarsen_min_angle_deg)
+        self.stage_ms["coarsen"] += 1e3 * (time.perf_counter() - t_coarsen)
         self.coarsened += count
         if len(merged) == 0:
             return count, 0.0
@@ -597,8 +603,10 @@ class Remesher:
         tool = session.tool_at_pose()
         # The split's pass over the moved vertices also notes their short
         # edges, for the collapse after it (collapse_after_split).
+        t_split = time.perf_counter()
         new, any_long, shortest, stopped = session.mesh.split_around(moved, tool, session.R, fine, outside,
                                                                      frame_cap, short=self.collapse_length())
+        self.stage_ms["split"] += 1e3 * (time.perf_counter() - t_split)
         if self._splits_left is not None:
             self._splits_left -= len(new)
         if stopped and frame_cap < budget:
@@ -631,8 +639,10 @@ class Remesher:
         if need_collapse:
             # The seeds are the moved vertices and then the new ones; only the
             # new ones moved since the split (placed by replay).
+            t_collapse = time.perf_counter()
             merged, n_collapses = session.mesh.collapse_after_split(self.collapse_length(), tool, session.R,
                                                                     fine, outside)
+            self.stage_ms["collapse"] += 1e3 * (time.perf_counter() - t_collapse)
             if len(merged):
                 replay_ms += self._place_by_replay(session, merged)[0]
         if self.flips:
@@ -641,7 +651,9 @@ class Remesher:
             self._flip_phase = (self._flip_phase + 1) % FLIP_EVERY
             seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
             seeds = seeds[seeds < len(session.vertices)]
+            t_flip = time.perf_counter()
             self.n_flips += session.mesh.flip_edges(seeds)
+            self.stage_ms["flip"] += 1e3 * (time.perf_counter() - t_flip)
         # Coarsening last: its collapses renumber vertices, and the flips'
         # seeds (this frame's new vertices, appended last, are the first to
         # be moved into the holes) must be looked at before that.
