@@ -32,6 +32,8 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception(monkeypatch
         assert all(sum(t["remesher_ms"].values()) <= t["ms"] + 0.1 and 0 <= t["gc_ms"] <= t["ms"] + 0.1
                    for t in r["slow_ticks"])
         assert any(t["remesher_ms"]["split"] > 0 for t in r["slow_ticks"])
+        assert all(0 <= t["thread_cpu_ms"] <= t["process_cpu_ms"] + 0.1 and t["steal_ms"] >= 0
+                   for t in r["slow_ticks"])
 
 
 @pytest.mark.parametrize("kwargs, match", [

@@ -13,6 +13,7 @@ stroke.  Nothing here imports Qt: the controller is the window's own.
 from __future__ import annotations
 
 import gc
+import os
 import resource
 import sys
 import time
@@ -112,6 +113,16 @@ class _Compilations:
         return {name: len(k.signatures) for name, k in self._kernels.items()}
 
 
+def _steal_jiffies() -> int:
+    """The machine's CPU time stolen by its host (``/proc/stat``'s steal column, in clock ticks; 0 where
+    there is no such file): a virtual machine's vCPU descheduled stalls a tick however cheap its work."""
+    try:
+        with open("/proc/stat") as fh:
+            return int(fh.readline().split()[8])
+    except (OSError, IndexError, ValueError):
+        return 0
+
+
 _GC_CLOCK = _GcClock()
 _COMPILATIONS = _Compilations()
 
@@ -139,9 +150,12 @@ class SlowestTick:
         stages0 = dict(stages) if stages is not None else {}
         gc0 = _GC_CLOCK.ms
         compiled0 = _COMPILATIONS.counts()
+        steal0 = _steal_jiffies()
+        cpu0, process0 = time.thread_time(), time.process_time()
         t0 = time.perf_counter()
         result = c.tick()
         ms = 1e3 * (time.perf_counter() - t0)
+        cpu, process = 1e3 * (time.thread_time() - cpu0), 1e3 * (time.process_time() - process0)
         stats = getattr(result, "stats", None)
         parts = {} if stats is None else {k: round(v, 1) for k, v in stats.ms.items()}
         work = {} if stats is None else {k: int(getattr(stats, k)) for k in
@@ -153,7 +167,9 @@ class SlowestTick:
             compiled = _COMPILATIONS.counts()
             self.slow.append(dict(ms=round(ms, 1), parts=parts, work=work, tris=int(len(c.session.faces)),
                                   remesher_ms={k: round(v - stages0.get(k, 0.0), 1) for k, v in stages.items()},
-                                  gc_ms=round(_GC_CLOCK.ms - gc0, 1),
+                                  gc_ms=round(_GC_CLOCK.ms - gc0, 1), thread_cpu_ms=round(cpu, 1),
+                                  process_cpu_ms=round(process, 1),
+                                  steal_ms=round(1e3 * (_steal_jiffies() - steal0) / os.sysconf("SC_CLK_TCK"), 1),
                                   compiled=sorted(k for k, n in compiled.items() if n > compiled0.get(k, 0))))
         return result
 
