@@ -126,8 +126,12 @@ def test_a_tick_over_the_slow_tick_bound_is_logged_with_the_kernels_it_compiled(
         faces = np.zeros((4, 3), np.int64)
 
     class Controller:
-        session = Session()
+        session_now = Session()     # what a tick reads, without waiting for a backstop (as the soak's ticks)
         argument = 1.5
+
+        @property
+        def session(self):          # waits for a stroke-end check: the first version's log blocked each tick so
+            raise AssertionError("SlowestTick.tick waited for the session")
 
         def tick(self):
             twice(self.argument)

@@ -145,8 +145,9 @@ class SlowestTick:
         self.slow: list[dict] = []
 
     def tick(self, c: SculptController):
-        """``c.tick()``, timed; its TickResult."""
-        stages = getattr(c.session.remesher, "stage_ms", None)
+        """``c.tick()``, timed; its TickResult.  What it reads of the session is ``c.session_now``:
+        ``c.session`` would wait for a stroke-end check or backstop, which a tick does not."""
+        stages = getattr(c.session_now.remesher, "stage_ms", None)
         stages0 = dict(stages) if stages is not None else {}
         gc0 = _GC_CLOCK.ms
         compiled0 = _COMPILATIONS.counts()
@@ -163,9 +164,9 @@ class SlowestTick:
         if ms > self.ms:
             self.ms, self.parts, self.work = ms, parts, work
         if ms > SLOW_TICK_MS:
-            stages = getattr(c.session.remesher, "stage_ms", None) or {}
+            stages = getattr(c.session_now.remesher, "stage_ms", None) or {}
             compiled = _COMPILATIONS.counts()
-            self.slow.append(dict(ms=round(ms, 1), parts=parts, work=work, tris=int(len(c.session.faces)),
+            self.slow.append(dict(ms=round(ms, 1), parts=parts, work=work, tris=int(len(c.session_now.faces)),
                                   remesher_ms={k: round(v - stages0.get(k, 0.0), 1) for k, v in stages.items()},
                                   gc_ms=round(_GC_CLOCK.ms - gc0, 1), thread_cpu_ms=round(cpu, 1),
                                   process_cpu_ms=round(process, 1),
