@@ -58,6 +58,10 @@ def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region, pause=N
     return int(len(find_crossings(vertices, faces, query, parallel=False, pause=pause)))
 
 
+class CheckCancelled(Exception):
+    """Raised at a cancelled check's next step, on its thread (:meth:`LiveCrossingCheck.cancel`)."""
+
+
 class LiveCrossingCheck:
     """One check at a time on a daemon thread; :meth:`poll` hands back the finished ones.
 
@@ -72,7 +76,8 @@ class LiveCrossingCheck:
 
     def __init__(self, gate: threading.Event | None = None):
         self._thread: threading.Thread | None = None
-        self._result = None
+        self._box: dict = {}                       # the running check's result, once it has one
+        self._cancelled = threading.Event()        # the running check's stop
         if gate is None:
             gate = threading.Event()
             gate.set()
@@ -105,7 +110,7 @@ class LiveCrossingCheck:
             return False
         v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
         region = np.array(region, dtype=np.float64)
-        return self._start(generation, lambda: crossings_in_region(v, f, region, pause=self._go.wait))
+        return self._start(generation, lambda pause: crossings_in_region(v, f, region, pause=pause))
 
     def submit_pairs(self, generation, vertices: np.ndarray, faces: np.ndarray, query: np.ndarray) -> bool:
         """Start finding the crossing pairs (p, 2) int64 of copies of the mesh with a face in ``query`` (k,) int64
@@ -114,31 +119,51 @@ class LiveCrossingCheck:
             return False
         v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
         q = np.array(query, dtype=np.int64)
-        return self._start(generation, lambda: find_crossings(v, f, q, pause=self._go.wait))
+        return self._start(generation, lambda pause: find_crossings(v, f, q, pause=pause))
 
     def _start(self, generation, work) -> bool:
+        """Run ``work(pause)`` on a new thread; ``pause()`` waits at the gate and raises
+        :class:`CheckCancelled` once :meth:`cancel` was called."""
         if self.busy:
             return False
+        cancelled = threading.Event()
+        box: dict = {}
+
+        def pause():
+            self._go.wait()
+            if cancelled.is_set():
+                raise CheckCancelled
 
         def run():
             try:
                 # Submitted from a tick, the check starts held: even its set-up (a few ms of
                 # numpy) waits for the draw, never running beside the engine.
-                self._go.wait()
-                self._result = (generation, work())
+                pause()
+                box["result"] = (generation, work(pause))
+            except CheckCancelled:
+                pass
             except Exception:  # noqa: BLE001 - a failed check reports None, the window says so
-                self._result = (generation, None)
+                box["result"] = (generation, None)
 
-        self._result = None
+        self._box, self._cancelled = box, cancelled
         self._thread = threading.Thread(target=run, daemon=True, name="curlsculpt-live-check")
         self._thread.start()
         return True
 
+    def cancel(self) -> None:
+        """Stop the check running: its thread ends at its next step (within about a millisecond of work,
+        or when the gate opens if it is held there), its result is dropped, and a new check may start at
+        once.  A check of a pleated region ran for over 9 minutes (soak seed 11, stroke 186)."""
+        if self._thread is None:
+            return
+        self._cancelled.set()
+        self._thread, self._box = None, {}
+
     def poll(self):
         """``(generation, pairs)`` of a check that finished since the last poll, else None."""
-        if self.busy or self._result is None:
+        if self.busy or "result" not in self._box:
             return None
-        result, self._result = self._result, None
+        result = self._box.pop("result")
         self._thread = None
         return result
 

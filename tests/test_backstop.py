@@ -541,3 +541,95 @@ def test_an_action_that_waits_for_a_backstop_waits_only_until_it_is_given_up():
     assert runner.cancelled == 1 and c.backstops_given_up == 1 and not c.backstop_busy
     np.testing.assert_array_equal(s.vertices, v0)
     np.testing.assert_array_equal(s.faces, f0)
+
+
+def _endless_check(monkeypatch):
+    """The thread's stroke-end check made endless (soak seed 11, stroke 186: a check of a pleated region
+    ran for over 9 minutes): it calls ``pause()`` between steps, as ``find_crossings`` does, forever."""
+    import time
+
+    import curlsculpt.app.live_check as live_check
+    steps = []
+
+    def endless(v, f, q, pause):
+        while True:
+            pause()
+            steps.append(time.perf_counter())
+            time.sleep(0.001)
+
+    monkeypatch.setattr(live_check, "find_crossings", endless)
+    return steps
+
+
+def _checking_stroke(monkeypatch, give_up_s):
+    """A controller whose stroke's region is being checked on the thread, endlessly; the check's steps."""
+    steps = _endless_check(monkeypatch)
+    c, stroke = _controller_pressed(0.08, 8)
+    c.backstop.give_up_s = give_up_s
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    c.tick()                                           # the lifted frame: the stroke ends, its check starts
+    assert c.backstop.checking
+    return c, steps
+
+
+def test_a_stroke_end_check_that_runs_too_long_is_given_up_and_its_stroke_undone(monkeypatch):
+    """Soak seed 11, stroke 186: the check of the stroke's region ran on the thread for over 9 minutes and
+    nothing gave it up (the give-up clock ran only for the worker's job); the next stroke waited for it.
+    Past ``give_up_s`` from the stroke's end the tick now gives the check up, stops its thread and
+    undoes the stroke, as for a job; the notice says why."""
+    import time
+
+    from curlsculpt.app.controller import SculptController
+    v0 = SculptController().session.vertices
+    c, steps = _checking_stroke(monkeypatch, 0.3)
+    deadline = time.perf_counter() + 10
+    while c.backstop.active and time.perf_counter() < deadline:
+        c.tick()
+        time.sleep(0.02)
+    assert not c.backstop.active and c.backstops_given_up == 1
+    assert "checking it for crossings took over 0 s: it was undone" in c.notice
+    np.testing.assert_array_equal(c.session.vertices, v0)         # the slab as loaded: the stroke undone
+    assert not c.session.backstop_due and not c.redo()
+    n = len(steps)
+    time.sleep(0.1)
+    assert len(steps) <= n + 1                          # the check's thread stopped at its next step
+
+
+def test_an_action_that_waits_for_a_stroke_end_check_waits_only_until_it_is_given_up(monkeypatch):
+    """``session`` (a save, a new tool, the soak's next stroke) waited for the thread's check without end."""
+    import time
+    c, steps = _checking_stroke(monkeypatch, 0.5)
+    t0 = time.perf_counter()
+    s = c.session
+    assert time.perf_counter() - t0 < 5.0
+    assert not c.backstop.active and c.backstops_given_up == 1 and not s.backstop_due
+
+
+def test_undo_stops_a_long_stroke_end_check_instead_of_waiting_for_it(monkeypatch):
+    import time
+    c, steps = _checking_stroke(monkeypatch, 3600.0)
+    assert not c.backstop.overdue
+    t0 = time.perf_counter()
+    assert c.undo()
+    assert time.perf_counter() - t0 < 5.0               # the short wait (RESOLVE_WAIT_S), then the stop
+    assert not c.backstop.active and c.backstops_given_up == 0
+    assert "Undo stopped the stroke's check for crossings" in c.notice and not c.redo()
+
+
+def test_a_cancelled_check_drops_its_result_and_a_new_check_starts_at_once():
+    import threading
+
+    from curlsculpt.app.live_check import LiveCrossingCheck
+    gate = threading.Event()                           # held: the first check waits at its first step
+    check = LiveCrossingCheck(gate=gate)
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float64)
+    f = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]], np.int64)
+    assert check.submit_pairs("first", v, f, np.arange(4))
+    check.cancel()
+    assert not check.busy and check.poll() is None
+    assert check.submit_pairs("second", v, f, np.arange(4))
+    check.wait(5.0)                                    # releases the gate: the first thread stops, the second runs
+    generation, pairs = check.poll()
+    assert generation == "second" and pairs.shape == (0, 2)
+    assert check.poll() is None

@@ -323,10 +323,13 @@ def test_the_worker_dies_with_an_app_killed_mid_job(tmp_path):
     import textwrap
     import time
     script = tmp_path / "app.py"
-    script.write_text(textwrap.dedent("""
+    started = tmp_path / "started"
+    script.write_text(textwrap.dedent(f"""
+        import os
         import time
         from curlsculpt.app import backstop_worker
         if __name__ == "__main__":
+            backstop_worker._pool().submit(os.mkdir, {str(started)!r})    # run once the worker has started
             future = backstop_worker._pool().submit(time.sleep, 600)
             while not backstop_worker._pool()._processes:
                 time.sleep(0.05)
@@ -336,7 +339,11 @@ def test_the_worker_dies_with_an_app_killed_mid_job(tmp_path):
     app = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
     try:
         worker = int(app.stdout.readline().split()[0])
-        time.sleep(1.0)                               # the worker has started its job
+        deadline = time.time() + 120                  # a loaded machine imports the worker's modules slowly
+        while not started.exists() and time.time() < deadline:
+            time.sleep(0.05)
+        assert started.exists(), "the worker did not start"
+        time.sleep(0.2)                               # it has started its long job
         os.kill(worker, 0)                            # it runs
         app.send_signal(signal.SIGKILL)
         app.wait(10)

@@ -152,7 +152,9 @@ class SculptController:
         (what it gives is the shape every action must act on), as for a stroke's region being checked on the
         thread; :meth:`tick` does not wait."""
         if self.backstop.checking:
-            self.backstop.take_check(wait=True)
+            self.backstop.take_check(wait=True, timeout=self.backstop.time_left())
+            if self.backstop.checking:            # its check still running when its time is up: given up
+                self.give_up_backstop()
         if self.backstop.busy:
             self.backstop.land(wait=True, timeout=self.backstop.time_left())
             if self.backstop.busy:                # still running when its time is up: given up, as in tick
@@ -279,12 +281,17 @@ class SculptController:
         """Stop a stroke's backstop that runs too long (``StrokeBackstop.give_up_s``) and undo its stroke: the
         shape before it, clean, comes back, and a notice says why.  The stroke is not offered for redo (it
         left the crossings the backstop could not resolve in time).  False if no backstop was out."""
-        if not self.backstop.busy:
+        if not self.backstop.active:
             return False
+        checking = self.backstop.checking
         pairs, _ = self._stop_backstop_and_undo()
         self.backstops_given_up += 1
-        self.notice = (f"The stroke folded the surface into {pairs:,} crossing pairs, too many to resolve "
-                       f"in {self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
+        if checking:
+            self.notice = (f"The stroke folded the surface so much that checking it for crossings took over "
+                           f"{self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
+        else:
+            self.notice = (f"The stroke folded the surface into {pairs:,} crossing pairs, too many to resolve "
+                           f"in {self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
         return True
 
     def _stop_backstop_and_undo(self) -> tuple[int, bool]:
@@ -518,14 +525,18 @@ class SculptController:
 
     def undo(self) -> bool:
         """Put the target back as it was before the last stroke or effect (``UndoHistory.undo``); False if
-        there is none.  While a stroke's backstop runs in the worker, undo stops it and takes that stroke
-        back at once instead of waiting for it (it can run for minutes); that stroke is not offered for redo."""
-        if self.backstop.busy and not self.backstop.runner.done():
+        there is none.  While a stroke's backstop runs in the worker, or its region's check on the thread
+        still runs after a short wait (``RESOLVE_WAIT_S``), undo stops it and takes that stroke back at once
+        instead of waiting for it (either can run for minutes); that stroke is not offered for redo."""
+        if self.backstop.checking:               # a short check lands (its job may then go out); a long one is stopped
+            self.backstop.take_check(wait=True, timeout=RESOLVE_WAIT_S)
+        if self.backstop.checking or (self.backstop.busy and not self.backstop.runner.done()):
+            checking = self.backstop.checking
             pairs, undone = self._stop_backstop_and_undo()
             if not undone:
                 return False
-            self.notice = (f"Undo stopped the stroke's backstop ({pairs:,} crossing pairs) and took the stroke "
-                           "back; it cannot be redone")
+            what = "check for crossings" if checking else f"backstop ({pairs:,} crossing pairs)"
+            self.notice = f"Undo stopped the stroke's {what} and took the stroke back; it cannot be redone"
             return True
         return self.history.undo()
 

@@ -126,12 +126,16 @@ class StrokeBackstop:
 
     @property
     def overdue(self) -> bool:
-        """Whether the job out has run :attr:`give_up_s` or more since its stroke ended, unfinished."""
-        return (self.runner.busy and not self.runner.done()
-                and time.perf_counter() - self._started >= self.give_up_s)
+        """Whether the backstop has run :attr:`give_up_s` or more since its stroke ended, unfinished: its
+        region still being checked on the thread, or its job out in the worker.  The check of a pleated
+        region can itself run for minutes (soak seed 11, stroke 186: over 9), and was not given up."""
+        if time.perf_counter() - self._started < self.give_up_s:
+            return False
+        return self.checking or (self.runner.busy and not self.runner.done())
 
     def time_left(self) -> float:
-        """Seconds until the job out is given up (:attr:`give_up_s` after its stroke ended), at least 0."""
+        """Seconds until the backstop (its check, then its job) is given up (:attr:`give_up_s` after its
+        stroke ended), at least 0."""
         return max(0.0, self.give_up_s - (time.perf_counter() - self._started))
 
     def cancel(self) -> None:
@@ -139,6 +143,9 @@ class StrokeBackstop:
         if self.runner.busy:
             self.longest_s = max(self.longest_s, time.perf_counter() - self._started)
         self.runner.cancel()
+        if self._checking is not None:
+            self.longest_s = max(self.longest_s, time.perf_counter() - self._started)
+            self.check.cancel()
         self._checking = None
         self._c.session_now.drop_backstop()
 
