@@ -125,15 +125,27 @@ def test_a_tick_over_the_slow_tick_bound_is_logged_with_the_kernels_it_compiled(
         remesher = None
         faces = np.zeros((4, 3), np.int64)
 
+    class LiveCheck:
+        held = False
+
+        def hold(self):
+            self.held = True
+
+        def release(self):
+            self.held = False
+
     class Controller:
         session_now = Session()     # what a tick reads, without waiting for a backstop (as the soak's ticks)
         argument = 1.5
+        live_check = LiveCheck()
+        held_in_tick = []
 
         @property
         def session(self):          # waits for a stroke-end check: the first version's log blocked each tick so
             raise AssertionError("SlowestTick.tick waited for the session")
 
         def tick(self):
+            self.held_in_tick.append(self.live_check.held)
             twice(self.argument)
 
     c, slowest = Controller(), soak_module.SlowestTick()
@@ -145,3 +157,29 @@ def test_a_tick_over_the_slow_tick_bound_is_logged_with_the_kernels_it_compiled(
     assert [t["compiled"] for t in slowest.slow] == [[name], [], [name]]
     assert all(t["tris"] == 4 and t["remesher_ms"] == {} and t["parts"] == {} for t in slowest.slow)
     assert slowest.ms == pytest.approx(max(t["ms"] for t in slowest.slow), abs=0.05)
+
+
+def test_the_soak_holds_the_live_check_through_each_tick_as_the_window_does():
+    """Soak seed 11, stroke 80: a tick whose own thread computed 107 ms took 640 ms (replay 569 ms), the
+    process's other threads busy meanwhile.  The window holds the live crossing check from the start
+    of a tick to its draw (``MainWindow.tick``); the soak did not, so the check of the stroke's region
+    ran on the second core beside the engine's two threads.  The soak's ticks hold it now."""
+    import numpy as np
+
+    from curlsculpt.app.controller import SculptController
+    from curlsculpt.app.studies.soak import SlowestTick
+    c = SculptController()
+    gate = c.live_check.gate
+    held = []
+    real_tick = c._tick
+
+    def tick():
+        held.append(not gate.is_set())
+        return real_tick()
+
+    c._tick = tick
+    slowest = SlowestTick()
+    for _ in range(3):
+        slowest.tick(c)
+    assert held == [True, True, True] and gate.is_set()
+    assert np.isfinite(slowest.ms)

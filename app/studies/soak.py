@@ -145,16 +145,26 @@ class SlowestTick:
         self.slow: list[dict] = []
 
     def tick(self, c: SculptController):
-        """``c.tick()``, timed; its TickResult.  What it reads of the session is ``c.session_now``:
-        ``c.session`` would wait for a stroke-end check or backstop, which a tick does not."""
+        """``c.tick()``, timed, with the live check held as the window holds it; its TickResult.  What it
+        reads of the session is ``c.session_now``: ``c.session`` would wait for a stroke-end check or
+        backstop, which a tick does not."""
         stages = getattr(c.session_now.remesher, "stage_ms", None)
         stages0 = dict(stages) if stages is not None else {}
         gc0 = _GC_CLOCK.ms
         compiled0 = _COMPILATIONS.counts()
         steal0 = _steal_jiffies()
         cpu0, process0 = time.thread_time(), time.process_time()
+        live = c.live_check
         t0 = time.perf_counter()
-        result = c.tick()
+        # As the window's tick (MainWindow.tick): the live crossing check, and the stroke-end check that
+        # shares its gate, wait while the engine computes; they run between ticks.  Unheld, the live check
+        # of the region a stroke swept ran on the second core beside the engine's two threads, and a tick
+        # whose own thread computed 107 ms took 640 ms (soak seed 11, stroke 80).
+        live.hold()
+        try:
+            result = c.tick()
+        finally:
+            live.release()
         ms = 1e3 * (time.perf_counter() - t0)
         cpu, process = 1e3 * (time.thread_time() - cpu0), 1e3 * (time.process_time() - process0)
         stats = getattr(result, "stats", None)
