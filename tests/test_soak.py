@@ -16,6 +16,7 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception(monkeypatch
     assert result["exceptions"] == 0, result["exception_samples"]
     assert len(rows) == 5 and {r["kind"] for r in rows} >= {"press", "drag", "reset", "effect"}
     assert result["not_closed"] == 0 and all(r["closed"] for r in rows)
+    assert result["stopped"] == sum(r["stopped"] is not None for r in rows)
     assert result["most_triangles"] == max([16654] + [r["tris"] for r in rows])   # the default slab, then each stroke
     assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows)
     assert 0 <= result["crossed"] <= sum(1 for r in rows if r["crossings"])
@@ -32,7 +33,9 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception(monkeypatch
         assert all(sum(t["remesher_ms"].values()) <= t["ms"] + 0.1 and 0 <= t["gc_ms"] <= t["ms"] + 0.1
                    for t in r["slow_ticks"])
         assert any(t["remesher_ms"]["split"] > 0 for t in r["slow_ticks"])
-        assert all(0 <= t["thread_cpu_ms"] <= t["process_cpu_ms"] + 0.1 and t["steal_ms"] >= 0
+        # the ticking thread's CPU time is part of the process's (the two clocks are read a moment
+        # apart, and the process's sums its threads less finely: a millisecond's slack)
+        assert all(0 <= t["thread_cpu_ms"] <= t["process_cpu_ms"] + 1.0 and t["steal_ms"] >= 0
                    for t in r["slow_ticks"])
 
 

@@ -278,7 +278,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     stroke's end to its backstop landing, or to its giving up),
     ``backstops_given_up`` (strokes whose backstop ran past
     ``StrokeBackstop.give_up_s`` and were undone), ``not_closed`` (strokes that
-    left a mesh that is not closed and manifold), ``floored`` (strokes whose
+    left a mesh that is not closed and manifold), ``stopped`` (strokes the engine
+    ended: the fold stop or a triangle budget; each row's ``stopped`` is the reason), ``floored`` (strokes whose
     drawn depth the window's floor held up, ``LoadedTarget.floor``) and ``rows``
     (one per stroke; ``slow_ticks`` lists a stroke's ticks over :data:`SLOW_TICK_MS` with what
     they spent, :class:`SlowestTick`).
@@ -309,6 +310,7 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
     out = {"strokes": int(strokes), "exceptions": 0, "exception_samples": [], "crossed": 0,
            "worst_stroke_drift_pct": 0.0, "cumulative_drift_pct": 0.0, "most_triangles": c.tris,
            "slowest_tick_ms": 0.0, "longest_backstop_s": 0.0, "not_closed": 0, "backstops_given_up": 0, "floored": 0,
+           "stopped": 0,
            "rows": []}
     given_up = 0
     crossings = 0
@@ -317,6 +319,7 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
         before_volume, clean_before = c.volume, crossings == 0
         row = {"stroke": i, "kind": kind}
         slowest = SlowestTick()
+        stopped = None                          # the engine's reason, where it ended the stroke (a fold, a budget)
         try:
             if kind in ("press", "drag"):
                 name = str(rng.choice(names))
@@ -333,6 +336,7 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
                     if not c.playing:
                         break
                     slowest.tick(c)
+                    stopped = stopped or c.session_now.stroke_stopped
                 c.stop_stroke()
                 tick_until_landed(c, slowest)
             elif kind == "effect":
@@ -365,7 +369,8 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
                    tris=c.tris, slowest_tick_ms=slowest.ms, slowest_tick_parts=slowest.parts,
                    slowest_tick_work=slowest.work, slow_ticks=slowest.slow, closed=closed,
                    backstop_s=c.longest_backstop_s,
-                   given_up=c.backstops_given_up - given_up)
+                   given_up=c.backstops_given_up - given_up, stopped=stopped)
+        out["stopped"] += int(stopped is not None)
         c.longest_backstop_s = 0.0
         given_up = c.backstops_given_up
         out["backstops_given_up"] = given_up
