@@ -140,11 +140,10 @@ class StrokeBackstop:
 
     def cancel(self) -> None:
         """Stop the stroke's backstop (the worker's job, the thread's check) and forget it in the session."""
-        if self.runner.busy:
+        if self.active:
             self.longest_s = max(self.longest_s, time.perf_counter() - self._started)
         self.runner.cancel()
         if self._checking is not None:
-            self.longest_s = max(self.longest_s, time.perf_counter() - self._started)
             self.check.cancel()
         self._checking = None
         self._c.session_now.drop_backstop()

@@ -134,8 +134,11 @@ class SlowestTick:
 
     ``slow`` lists every tick over :data:`SLOW_TICK_MS` with its ``ms``, ``parts``, ``work``, the
     remesher's own stages in it (``remesher_ms``: split, collapse, flip, coarsen), the garbage
-    collector's time in it (``gc_ms``, while :func:`soak` runs), the kernels it compiled (``compiled``)
-    and the triangles after it (``tris``).
+    collector's time in it (``gc_ms``, while :func:`soak` runs), the kernels it compiled (``compiled``),
+    the triangles after it (``tris``), the CPU time of the ticking thread and of the whole process
+    (``thread_cpu_ms``, ``process_cpu_ms``: a tick whose thread computed for much less than its wall
+    time waited, on the other threads of a parallel kernel or for the core) and the CPU time the host
+    stole from the machine meanwhile (``steal_ms``, from ``/proc/stat``).
     """
 
     def __init__(self):
