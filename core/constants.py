@@ -49,6 +49,14 @@ CARVE_FLOOR_RATIO = 1.0 / 6.0
 #: out (C2) where the sine of the angle between the motion and the tool's up falls below ``CARVE_TILT``
 #: (a press: the line of motion itself).
 CARVE_TILT = 0.5
+#: A motion into the tool's underside (a press) is the paper's field, not carve's: the window becomes
+#: ``a + (1 - a) chi``, ``a`` the C2 step of the sine of the motion's angle below the tool's horizontal from
+#: ``CARVE_PRESS_FROM`` (0 below it: carve) to ``CARVE_PRESS_FULL`` (1 from it: the paper's field), where
+#: the edge gauge's line has faded into the line of motion (``CARVE_TILT``) and the window's edge would push
+#: the rim that the press raises up the tool's sides into the tool (docs/method.md, "A press is the paper's
+#: field").
+CARVE_PRESS_FROM = 0.5
+CARVE_PRESS_FULL = 0.866
 #: The lever band: ``R(x)^2 = R^2 + D sig(k^2 l^2 / D)``, ``D = R_max^2 - R^2``, ``sig(t) = t / sqrt(1 + t^2)``,
 #: ``l = 2 |B| / U`` (the distance from the line of motion, for a drag or a
 #: press), slope ``k = LEVER_SLOPE``, and by default ``R_max =

@@ -143,6 +143,88 @@ def test_carve_without_motion_of_the_pivot_is_the_papers_field():
     np.testing.assert_allclose(carve, paper, rtol=0, atol=1e-15)
 
 
+def test_press_share_is_a_c2_step_of_the_motions_descent_below_the_tools_horizontal():
+    up = ROT[:, 2]
+    side = np.cross(up, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    angles = np.radians(np.linspace(-90.0, 90.0, 721))           # the motion's angle below the horizontal
+    a = np.array([fields.press_share(0.02 * (np.cos(t) * side - np.sin(t) * up), up) for t in angles])
+    sin = np.sin(angles)
+    assert (a[sin <= constants.CARVE_PRESS_FROM] == 0.0).all()     # a drag, a climb, a lift: carve's window
+    assert (a[sin >= constants.CARVE_PRESS_FULL] == 1.0).all()     # a press: the paper's field
+    assert np.all(np.diff(a) >= 0.0)
+    assert fields.press_share(np.zeros(3), up) == 0.0
+    chi, grad = fields.carve_window(np.zeros((1, 3)) - 0.5 * up, -0.02 * up, 0.2, up)   # behind, a press
+    assert chi[0] == 1.0 and np.abs(grad).max() == 0.0
+
+
+#: A motion 43 degrees below the tool's horizontal: half a press (``press_share`` about 0.5).
+HALF_PRESS = 0.03 * (np.cos(np.radians(43.0)) * np.cross(ROT[:, 2], [1.0, 0.0, 0.0])
+                     / np.linalg.norm(np.cross(ROT[:, 2], [1.0, 0.0, 0.0])) - np.sin(np.radians(43.0)) * ROT[:, 2])
+
+
+@WINDOWS
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_a_half_press_field_is_divergence_free_the_curl_of_its_potential_and_the_kernels(lever, carve):
+    assert 0.3 < fields.press_share(HALF_PRESS, ROT[:, 2]) < 0.7
+    rng = np.random.default_rng(29)
+    sdf = SphereSDF(0.3)
+    p = shell_points(4000, rng)
+    J = jacobian(p, sdf, carve, lever, motion=(HALF_PRESS, OMEGA))
+    scale = np.linalg.norm(J, axis=(1, 2)).max()
+    assert scale > 0.1
+    assert np.abs(np.trace(J, axis1=1, axis2=2)).max() <= 1e-6 * scale
+    q = shell_points(2000, rng, lo=0.005, hi=0.095)
+    if lever is None:          # the lever band's potential is w(d / R(x)) B: its curl is checked in test_fields
+        got = curl(lambda x: fields.potential(x, CENTRE, ROT, HALF_PRESS, OMEGA, sdf, R, carve=carve), q)
+        np.testing.assert_allclose(got, fields.tool_field(q, CENTRE, ROT, HALF_PRESS, OMEGA, sdf, R, carve=carve),
+                                   rtol=0, atol=1e-8)
+    ref = fields.tool_field(p, CENTRE, ROT, HALF_PRESS, OMEGA, sdf, R, "paper", lever, carve)
+    got = integrate.field(p, CENTRE, ROT, HALF_PRESS, OMEGA, sdf, R, "paper", lever, carve)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+@WINDOWS
+@pytest.mark.parametrize("lever", [None, fields.LeverBand(0.3)], ids=["paper band", "lever band"])
+def test_a_carve_press_pushes_no_rim_into_the_tool(lever, carve):
+    """A press straight down is the paper's field in carve mode: its window was 0 above the pivot's plane
+    and its edge there drew the rim that the press raises up the tool's sides into the tool (a sphere
+    pressed 0.47 deep at R 0.03 in the soak of seed 1: 1,440 vertices up to 5.8 R inside, the fold stop)."""
+    rng = np.random.default_rng(30)
+    n = rng.normal(size=(20000, 3))
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    x = CENTRE + 0.3 * n
+    press = -0.03 * ROT[:, 2]
+    V = fields.tool_field(x, CENTRE, ROT, press, np.zeros(3), SphereSDF(0.3), R, "paper", lever, carve)
+    np.testing.assert_allclose((V * n).sum(axis=1), n @ press, rtol=0, atol=1e-13)   # the whole tool
+    p, sdf, still = shell_points(4000, rng), SphereSDF(0.3), np.zeros(3)
+    carved = fields.tool_field(p, CENTRE, ROT, press, still, sdf, R, "paper", lever, carve)
+    np.testing.assert_allclose(carved, fields.tool_field(p, CENTRE, ROT, press, still, sdf, R, "paper", lever),
+                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(integrate.field(p, CENTRE, ROT, press, still, sdf, R, "paper", lever, carve), carved,
+                               rtol=0, atol=1e-12)
+
+
+def test_a_deep_carve_press_at_a_small_R_leaves_no_vertex_inside_the_tool():
+    """The engine's side of :func:`test_a_carve_press_pushes_no_rim_into_the_tool`: the default sphere
+    pressed 0.35 deep at R 0.05 into the slab, remeshed, in carve mode.  Before, 6,987 vertices lay inside
+    the tool and the fold stop ended the press."""
+    from curlsculpt.core.scenes import make_target, press_stroke
+    from curlsculpt.core.sculpt.remesher import Remesher
+    from curlsculpt.core.sculpt.session import SculptSession
+    from curlsculpt.core.tool.spec import make_tool
+    spec = make_tool("sphere", max_band=0.3)
+    vertices, faces, top = make_target("slab")
+    stroke = [(p.moved((0.0, 0.0, top)), e) for p, e in press_stroke(spec, 0.05, 0.35, 10, lift=False)]
+    s = SculptSession(vertices, faces, spec.sdf, stroke[0][0], R=0.05, mode="carve",
+                      remesher=Remesher(spec.sdf.spacing, band_detail=True))
+    for pose, engaged in stroke[1:]:
+        s.step(pose, engaged)
+        assert len(s.vertices_inside_tool()) == 0
+    assert s.stroke_stopped is None
+    assert abs(s.drift_pct) < 0.05
+
+
 def test_carve_window_is_a_c2_step_behind_the_pivots_plane():
     r = np.column_stack([np.linspace(-0.3, 0.1, 401), np.zeros(401), np.zeros(401)])
     chi, grad = fields.carve_window(r, np.array([0.5, 0.0, 0.0]), 0.2)

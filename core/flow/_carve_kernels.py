@@ -14,17 +14,38 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from curlsculpt.core.constants import CARVE_TILT, NUMBA_FLAGS
+from curlsculpt.core.constants import CARVE_PRESS_FROM, CARVE_PRESS_FULL, CARVE_TILT, NUMBA_FLAGS
 
 tilt = CARVE_TILT
+press_from = CARVE_PRESS_FROM
+press_full = CARVE_PRESS_FULL
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def carve_window(rx, ry, rz, v0, v1, v2, ramp):
-    """``(chi, d chi/dx, d chi/dy, d chi/dz)`` at offset r from the pivot: 1 ahead of the plane through
-    the pivot across v, 0 from ``ramp`` behind it, the C2 quintic between; (1, 0, 0, 0) when v = 0."""
+def press_share(v0, v1, v2, ex, ey, ez):
+    """``a``: how much of a press the motion v is, the C2 step of ``-v_hat . e`` (``e`` the tool's unit up)
+    from ``CARVE_PRESS_FROM`` (0) to ``CARVE_PRESS_FULL`` (1); 0 when v = 0 (``fields.press_share``)."""
     speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     if speed == 0.0:
+        return 0.0
+    t = (-(v0 * ex + v1 * ey + v2 * ez) / speed - press_from) / (press_full - press_from)
+    if t <= 0.0:
+        return 0.0
+    if t >= 1.0:
+        return 1.0
+    return t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+
+
+@nb.njit(inline="always", **NUMBA_FLAGS)
+def carve_window(rx, ry, rz, v0, v1, v2, ramp, ex, ey, ez):
+    """``(chi, d chi/dx, d chi/dy, d chi/dz)`` at offset r from the pivot: 1 ahead of the plane through
+    the pivot across v, 0 from ``ramp`` behind it, the C2 quintic between, and that raised to
+    ``a + (1 - a) chi`` for a press (:func:`press_share` about the tool's up e); (1, 0, 0, 0) when v = 0."""
+    speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+    if speed == 0.0:
+        return 1.0, 0.0, 0.0, 0.0
+    a = press_share(v0, v1, v2, ex, ey, ez)
+    if a >= 1.0:
         return 1.0, 0.0, 0.0, 0.0
     inv = 1.0 / speed
     hx = v0 * inv
@@ -34,10 +55,10 @@ def carve_window(rx, ry, rz, v0, v1, v2, ramp):
     if t >= 1.0:
         return 1.0, 0.0, 0.0, 0.0
     if t <= 0.0:
-        return 0.0, 0.0, 0.0, 0.0
+        return a, 0.0, 0.0, 0.0
     chi = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
-    dchi = 30.0 * t * t * (1.0 - t) * (1.0 - t) / ramp
-    return chi, dchi * hx, dchi * hy, dchi * hz
+    dchi = (1.0 - a) * 30.0 * t * t * (1.0 - t) * (1.0 - t) / ramp
+    return a + (1.0 - a) * chi, dchi * hx, dchi * hy, dchi * hz
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)

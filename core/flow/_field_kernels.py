@@ -249,7 +249,7 @@ def _field_point(p, pi, centres, rots, coeffs, motion, band, kind, grid, carve):
     cgy = 0.0
     cgz = 0.0
     if ramp > 0.0:
-        chi, cgx, cgy, cgz = carve_window(rx, ry, rz, v0, v1, v2, ramp)
+        chi, cgx, cgy, cgz = carve_window(rx, ry, rz, v0, v1, v2, ramp, rots[pi, 2], rots[pi, 5], rots[pi, 8])
         if chi == 0.0:
             return kx, ky, kz
     valid = True

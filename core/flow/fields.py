@@ -129,7 +129,11 @@ class CarveWindow:
     the window's return flow ``w grad chi x B_g`` converges on that line, so it leaves the tool's
     underside, where it touches the material, and enters the tool from above, where a carving tool
     has air (docs/method.md, "Carve mode").  A turn in place (``v = 0``) has no leading side: it is
-    the paper's field.
+    the paper's field.  A press is too: the window is ``a + (1 - a) chi``, ``a`` = :func:`press_share` of
+    the motion about the tool's up (0 for a drag, 1 from 60 degrees below the tool's horizontal on), since
+    there the edge gauge's line has faded into the line of motion and the window's edge would draw the
+    rim that a press raises up the tool's sides into the tool (docs/method.md, "A press is the paper's
+    field").
 
     With ``floor > 0`` the return flow converges on a curved floor instead of the drop's flat one:
     ``B_e - |v| S m g(eta) q_hat`` (``m`` in :func:`carve_floor`), ``eta = r . q_hat`` the offset across the
@@ -210,22 +214,39 @@ def carve_kernel_args(carve: CarveWindow | None) -> np.ndarray:
     return carve.kernel_args()
 
 
-def carve_window(r, velocity, ramp: float):
+def press_share(velocity, up) -> float:
+    """How much of a press the motion is, ``a`` in [0, 1]: the C2 quintic step of ``-v_hat . e`` (the sine
+    of the motion's angle below the plane across the tool's unit up ``e``) from ``CARVE_PRESS_FROM`` (0:
+    carve's window) to ``CARVE_PRESS_FULL`` (1: the paper's field); 0 when the pivot does not move."""
+    velocity = np.asarray(velocity, dtype=np.float64)
+    speed = float(np.linalg.norm(velocity))
+    if speed == 0.0:
+        return 0.0
+    t = (-float(velocity @ np.asarray(up, dtype=np.float64)) / speed - constants.CARVE_PRESS_FROM) / (
+        constants.CARVE_PRESS_FULL - constants.CARVE_PRESS_FROM)
+    t = min(max(t, 0.0), 1.0)
+    return t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+
+
+def carve_window(r, velocity, ramp: float, up=None):
     """The window ``chi`` (n,) and its gradient (n, 3) at offsets ``r`` (n, 3) from the pivot.
 
     1 where ``r . v_hat >= 0``, 0 where ``r . v_hat <= -ramp``; 1 everywhere (gradient 0)
-    when the pivot does not move.
+    when the pivot does not move.  With the tool's unit up ``up`` (3,), a press is the paper's field:
+    the window is ``a + (1 - a) chi`` with ``a`` = :func:`press_share` (a constant through a frame, so the
+    field stays the curl of a windowed potential, divergence-free); without it, ``a = 0``.
     """
     r = np.asarray(r, dtype=np.float64)
     velocity = np.asarray(velocity, dtype=np.float64)
     speed = float(np.linalg.norm(velocity))
     if speed == 0.0:
         return np.ones(len(r)), np.zeros_like(r)
+    a = 0.0 if up is None else press_share(velocity, up)
     vh = velocity / speed
     t = np.clip((r @ vh + ramp) / ramp, 0.0, 1.0)
     chi = t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
     dchi = 30.0 * t * t * (1.0 - t) * (1.0 - t) / ramp
-    return chi, dchi[:, None] * vh
+    return a + (1.0 - a) * chi, ((1.0 - a) * dchi)[:, None] * vh
 
 
 def _carve_matrix(vh, up, side: float) -> np.ndarray:
@@ -493,7 +514,7 @@ def tool_field(points, centre, rotation, velocity, omega, sdf, R: float,
     B = 0.5 * np.cross(velocity, r) - 0.5 * np.einsum("ij,ij->i", r, r)[:, None] * omega
     chi, gchi, Bg = np.ones(len(r)), np.zeros_like(r), B
     if carve_kernel_args(carve)[0] > 0.0:
-        chi, gchi = carve_window(r, velocity, carve.ramp)
+        chi, gchi = carve_window(r, velocity, carve.ramp, np.asarray(rotation)[:, 2])
         Bg = carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side, carve.drop,
                              carve.floor, carve.width)
     finite = np.isfinite(d)
@@ -536,7 +557,7 @@ def potential(points, centre, rotation, velocity, omega, sdf, R: float,
         w, _ = falloff_weight(d / Rx, 1.0, falloff)
         gauge = _lever_gauge(r, rotation, velocity, omega, sdf, falloff, lever, carve, Rx, gR)
     if carve_kernel_args(carve)[0] > 0.0:
-        chi, _ = carve_window(r, velocity, carve.ramp)
+        chi, _ = carve_window(r, velocity, carve.ramp, np.asarray(rotation)[:, 2])
         B = chi[:, None] * carve_potential(r, velocity, omega, np.asarray(rotation)[:, 2], carve.blend, carve.side,
                                            carve.drop, carve.floor, carve.width)
     return w[:, None] * (B + gauge)
