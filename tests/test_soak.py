@@ -186,3 +186,17 @@ def test_the_soak_holds_the_live_check_through_each_tick_as_the_window_does():
         slowest.tick(c)
     assert held == [True, True, True] and gate.is_set()
     assert np.isfinite(slowest.ms)
+
+
+def test_a_stroke_the_engine_stopped_is_reported_in_its_row(monkeypatch):
+    """The rows read the session's ``stroke_stopped`` after each tick, but the controller's tick lifts a
+    stopped stroke's tool and that clears it: no row said ``stopped``, though the fold stop had ended
+    seed 1's stroke 150.  A fold stop made to fire at the first split must be reported."""
+    import curlsculpt.core.sculpt.remesher as remesher_module
+    monkeypatch.setattr(remesher_module, "FOLD_STOP_MIN", 1)
+    monkeypatch.setattr(remesher_module, "FOLD_STOP_FRACTION", -1.0)     # any frame that splits stops
+    result = soak(strokes=1, seed=1, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.2, 0.3))
+    row = result["rows"][0]
+    assert row["kind"] == "drag"
+    assert row["stopped"].startswith("stroke stopped: the surface folds around the tool")
+    assert result["stopped"] == 1

@@ -334,12 +334,15 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
                     before = (c.session.vertices.copy(), c.session.faces.copy())
                 row.update(tool=name, **params)
                 out["floored"] += int(params["floored"])
+                c.reports.stop_notice = None
                 c.play_stroke(stroke, exact=False)      # as a user's stroke: within the frame budget
                 for _ in range(MAX_TICKS):
                     if not c.playing:
                         break
                     slowest.tick(c)
-                    stopped = stopped or c.session_now.stroke_stopped
+                    # The engine's reason, as the window's status bar gets it: the controller's tick lifts a
+                    # stopped stroke's tool, which clears the session's own stroke_stopped in the same tick.
+                    stopped = stopped or c.reports.stop_notice
                 c.stop_stroke()
                 tick_until_landed(c, slowest)
             elif kind == "effect":
