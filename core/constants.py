@@ -137,10 +137,11 @@ CULL_INDEX_AFTER_FRAMES = 4
 #: further split only feeds the next: a bunny drag 0.1 deep went from 96k
 #: to 700k triangles in four frames, 12 s a frame).  Remeshing stays on:
 #: the next stroke remeshes.  Healthy strokes keep under 6 % (footprint:
-#: 11 of 22,831 in all).  With the lever band (``field = "lever"``) only a
-#: mesh tool turned in place deep still folds so (``bench --integrity``'s
-#: spin-foot-270-thin); the strokes that used to stop (deep bunny and hand
-#: drags) no longer do.
+#: 11 of 22,831 in all).  With the lever band (``field = "lever"``) the paper
+#: mode's deep bunny and hand drags that used to stop no longer do; a mesh
+#: tool turned in place deep still folds so (``bench --integrity``'s
+#: spin-foot-270-thin), and so do carve mode's drags deeper than about half
+#: the tool's radius at R 0.1 and less (docs/limits.md).
 FOLD_STOP_FRACTION = 0.5
 FOLD_STOP_MIN = 200
 
