@@ -18,7 +18,8 @@ def test_a_short_soak_runs_every_kind_of_stroke_without_an_exception(monkeypatch
     assert result["not_closed"] == 0 and all(r["closed"] for r in rows)
     assert result["stopped"] == sum(r["stopped"] is not None for r in rows)
     assert result["most_triangles"] == max([16654] + [r["tris"] for r in rows])   # the default slab, then each stroke
-    assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows)
+    assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows
+                                                   if r["kind"] in ("press", "drag", "effect"))
     assert 0 <= result["crossed"] <= sum(1 for r in rows if r["crossings"])
     assert result["slowest_tick_ms"] == max(r["slowest_tick_ms"] for r in rows if "slowest_tick_ms" in r)
     # the slowest tick's engine parts (its frame's StepStats.ms) are within the tick's own time
@@ -200,3 +201,16 @@ def test_a_stroke_the_engine_stopped_is_reported_in_its_row(monkeypatch):
     assert row["kind"] == "drag"
     assert row["stopped"].startswith("stroke stopped: the surface folds around the tool")
     assert result["stopped"] == 1
+
+
+def test_a_reset_is_not_counted_as_a_strokes_drift():
+    """Soak seed 1, stroke 146: a reset, which puts back the target as loaded, showed the cumulative drift it
+    took away (-0.039 %) as its own and was the run's worst stroke drift.  Seed 1's fourth stroke is a reset
+    after three that drift; the worst stroke drift is that of the strokes."""
+    result = soak(strokes=4, seed=1, tools=["sphere"], warm=False, r_range=(0.1, 0.2), depth_range=(0.05, 0.3))
+    rows = result["rows"]
+    assert [r["kind"] for r in rows] == ["drag", "press", "drag", "reset"]
+    assert rows[3]["stroke_drift_pct"] == pytest.approx(-100.0 * (1.0 - 1.0 / (1.0 + rows[2]["cumulative_drift_pct"] / 100.0)))
+    assert abs(rows[3]["stroke_drift_pct"]) > 0.0
+    assert result["worst_stroke_drift_pct"] == max(abs(r["stroke_drift_pct"]) for r in rows[:3])
+    assert rows[3]["cumulative_drift_pct"] == 0.0

@@ -31,6 +31,11 @@ from curlsculpt.core.tool.spec import make_tool
 #: What a soak stroke is, and how often each comes.
 KINDS = {"press": 0.3, "drag": 0.35, "effect": 0.1, "undo": 0.12, "redo": 0.08, "reset": 0.05}
 
+#: The kinds whose volume change is a stroke's drift (``worst_stroke_drift_pct``).  Undo, redo and reset put
+#: back a shape the history kept (bit for bit): the change they show is that of the strokes they take back or
+#: bring again, or, for reset, the cumulative drift they return to the target as loaded (soak seed 1, stroke
+#: 146: a reset counted as a stroke's -0.039 %, the worst of the run).
+STROKE_KINDS = ("press", "drag", "effect")
 #: A stroke that runs past this many ticks is stopped (a guard; none should).
 MAX_TICKS = 2000
 #: The depths a stroke is drawn from, in tool heights.
@@ -273,7 +278,8 @@ def soak(strokes: int = 1000, seed: int = 0, tools=None, progress=None, warm: bo
     -------
     dict: ``strokes``, ``exceptions`` (count) and ``exception_samples``,
     ``crossed`` (strokes that began on a surface without crossings and
-    ended with some), ``worst_stroke_drift_pct``, ``cumulative_drift_pct``
+    ended with some), ``worst_stroke_drift_pct`` (of the presses, drags and effects: :data:`STROKE_KINDS`;
+    each row's ``stroke_drift_pct`` is its volume change, whatever its kind), ``cumulative_drift_pct``
     (the worst, against the target as loaded), ``most_triangles``,
     ``peak_memory_mb``, ``slowest_tick_ms`` (the window's ticks: a stroke's
     backstop runs in the worker meanwhile, the soak ticking every
@@ -385,7 +391,8 @@ def _soak(strokes, seed, tools, progress, r_range, depth_range, save_crossed) ->
             if save_crossed is not None and kind in ("press", "drag"):
                 save_crossed_stroke(save_crossed, i, row, before, s, pairs, stroke)
         out["not_closed"] += int(not closed)
-        out["worst_stroke_drift_pct"] = max(out["worst_stroke_drift_pct"], abs(drift))
+        if kind in STROKE_KINDS:
+            out["worst_stroke_drift_pct"] = max(out["worst_stroke_drift_pct"], abs(drift))
         out["cumulative_drift_pct"] = max(out["cumulative_drift_pct"], abs(c.drift_pct))
         out["most_triangles"] = max(out["most_triangles"], c.tris)
         out["slowest_tick_ms"] = max(out["slowest_tick_ms"], slowest.ms)
