@@ -176,6 +176,12 @@ REPLAY_MIN_ANGLE_DEG = 2.0
 #: the soak on this 2-core machine (docs/remeshing.md, "The window's frame budget").
 WINDOW_REPLAY_BUDGET = 20_000
 WINDOW_SPLIT_BUDGET = 1_500
+#: What one stroke in the window may add (``Remesher.stroke_triangles``; headless runs keep the remesher's
+#: 1,000,000): a deep drag that pleats faster than it is refined but not fast enough for the fold stop
+#: otherwise refines at the split budget every tick without end (soak seed 11, stroke 21: the left foot
+#: 0.37 deep at R 0.044 went from 68,816 to 344,468 triangles in 62 ticks of 255-429 ms, then its backstop
+#: was given up and the stroke undone).  The soaks' strokes otherwise add under 100,000.
+WINDOW_STROKE_TRIANGLES = 150_000
 #: What one tick's engaged frame in the window may advect, in point-substeps
 #: (``SculptController.step_work_budget``, ``SculptSession.step``'s ``work_budget``): a fast deep
 #: stroke's motion is played in parts (``MOST_FRAME_SUBSTEPS``), and the frame stops before the part

@@ -59,3 +59,22 @@ def test_an_R_that_cannot_work_is_refused_by_the_controller_with_the_reason_and_
     assert c.R == R and c.session is session
     c.set_R(0.07)                                    # above a quarter of the edges: taken
     assert c.R == 0.07
+
+
+def test_a_window_stroke_that_refines_without_end_is_ended_by_its_triangle_budget(monkeypatch):
+    """Soak seed 11, stroke 21: a deep drag refined the slab from 68,816 to 344,468 triangles at the split
+    budget every tick (ticks of 255-429 ms) until its backstop was given up.  The window's remesher bounds
+    what one stroke adds (``constants.WINDOW_STROKE_TRIANGLES``); past it the stroke ends with the reason."""
+    from curlsculpt.core import constants
+    c = SculptController()
+    assert c.session.remesher.stroke_triangles == constants.WINDOW_STROKE_TRIANGLES
+    monkeypatch.setattr(constants, "WINDOW_STROKE_TRIANGLES", 500)    # the press below adds about 1,800
+    c.set_R(0.11)                                          # a fresh session: its remesher takes the budget
+    assert c.session.remesher.stroke_triangles == 500
+    top = float(c.session.vertices[:, 2].max())
+    start = c.tris
+    stroke = press_stroke(c.tool, c.R, 0.15, 30)
+    _play(c, [(p.moved((0.0, 0.0, top)), e) for p, e in stroke])
+    assert c.reports.take() == ["Stroke stopped: it added 500 triangles, the most one stroke may add "
+                                "(lift the tool and stroke again to go on)"]
+    assert start + 500 <= c.tris <= start + 500 + 2 * constants.WINDOW_SPLIT_BUDGET

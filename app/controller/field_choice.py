@@ -130,11 +130,13 @@ class FieldChoice:
         ``WINDOW_SPLIT_BUDGET``): a frame where the surface folds faster than splitting resolves it
         splits thousands of edges, and their exact replay alone took 150-300 ms of a tick; past the
         budgets new vertices stay at their edges' midpoints and long edges wait for the next frame
-        (docs/remeshing.md, "The window's frame budget")."""
+        (docs/remeshing.md, "The window's frame budget").  One stroke may add at most
+        ``constants.WINDOW_STROKE_TRIANGLES``: past it the stroke ends, saying so."""
         if not self.remesh:
             return None
         return Remesher(tool.sdf.spacing, band_detail=self.band_detail, base_length=base_length,
-                        replay_budget=constants.WINDOW_REPLAY_BUDGET, split_budget=constants.WINDOW_SPLIT_BUDGET)
+                        replay_budget=constants.WINDOW_REPLAY_BUDGET, split_budget=constants.WINDOW_SPLIT_BUDGET,
+                        stroke_triangles=constants.WINDOW_STROKE_TRIANGLES)
 
     @property
     def R_range(self) -> tuple[float, float, float]:  # noqa: N802 - R is the paper's name
