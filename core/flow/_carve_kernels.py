@@ -22,13 +22,10 @@ press_full = CARVE_PRESS_FULL
 
 
 @nb.njit(inline="always", **NUMBA_FLAGS)
-def press_share(v0, v1, v2, ex, ey, ez):
-    """``a``: how much of a press the motion v is, the C2 step of ``-v_hat . e`` (``e`` the tool's unit up)
-    from ``CARVE_PRESS_FROM`` (0) to ``CARVE_PRESS_FULL`` (1); 0 when v = 0 (``fields.press_share``)."""
-    speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    if speed == 0.0:
-        return 0.0
-    t = (-(v0 * ex + v1 * ey + v2 * ez) / speed - press_from) / (press_full - press_from)
+def press_share(descent):
+    """``a``: how much of a press a motion is, from ``descent = -v_hat . e`` (``e`` the tool's unit up): the C2
+    step from ``CARVE_PRESS_FROM`` (0) to ``CARVE_PRESS_FULL`` (1) (``fields.press_share``)."""
+    t = (descent - press_from) / (press_full - press_from)
     if t <= 0.0:
         return 0.0
     if t >= 1.0:
@@ -44,13 +41,13 @@ def carve_window(rx, ry, rz, v0, v1, v2, ramp, ex, ey, ez):
     speed = np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
     if speed == 0.0:
         return 1.0, 0.0, 0.0, 0.0
-    a = press_share(v0, v1, v2, ex, ey, ez)
-    if a >= 1.0:
-        return 1.0, 0.0, 0.0, 0.0
     inv = 1.0 / speed
     hx = v0 * inv
     hy = v1 * inv
     hz = v2 * inv
+    a = press_share(-(hx * ex + hy * ey + hz * ez))
+    if a >= 1.0:
+        return 1.0, 0.0, 0.0, 0.0
     t = (rx * hx + ry * hy + rz * hz + ramp) / ramp
     if t >= 1.0:
         return 1.0, 0.0, 0.0, 0.0
