@@ -500,3 +500,43 @@ def test_a_bad_replay_or_split_budget_is_refused(budget):
         Remesher(0.01, replay_budget=budget)
     with pytest.raises(ValueError, match="split_budget"):
         Remesher(0.01, split_budget=budget)
+
+
+def test_a_collapse_that_renumbers_the_mesh_sends_no_flip_far_from_the_tool():
+    """Soak seed 11, stroke 83: a collapse fills the rows it frees with the mesh's last rows, and the flips
+    then took their seeds by the indices chosen before it.  After a stroke-end backstop the last rows are
+    the vertices it made, wherever its region was: the flips re-triangulated faces 1.48 from the fist and
+    made 4 crossing pairs there, outside every region the checks look at.  Here the last rows are
+    sliver-prone vertices far from the tool, and the frames collapse much more than they split (a base
+    length four times the tessellation's): nothing beyond the tool's reach may change."""
+    n = 40
+    v, f = earth_slab(n, size=1.6, thickness=0.4)
+    h = 1.6 / n
+    top = (v[:, 2] > -1e-12) & np.all(np.abs(v[:, :2]) < 0.8 - 1e-9, axis=1)
+    far = np.flatnonzero(top & (v[:, 0] > 0.55))
+    v = v.copy()
+    v[far, :2] += np.random.default_rng(0).uniform(-0.3 * h, 0.3 * h, (len(far), 2))    # triangles flips would fix
+    order = np.concatenate([np.setdiff1d(np.arange(len(v)), far), far])                  # ... in the last rows
+    inverse = np.empty_like(order)
+    inverse[order] = np.arange(len(order))
+    v, f = v[order], inverse[f]
+    tool = ToolSpec("sphere", SphereSDF(0.3), -0.3)
+    remesher = Remesher(tool.sdf.spacing, base_length=4 * h)
+    stroke = [(p.moved((-0.55, 0.0, 0.0)), e) for p, e in drag_stroke(tool, R, 0.08, 0.2, 20)]
+    s = SculptSession(v, f, tool.sdf, stroke[0][0], R=R, remesher=remesher)
+    reach = max(p.position[0] for p, _ in stroke) + tool.sdf.bounding_radius + s.band_max + remesher.split_length()
+    assert reach < 0.55
+
+    def far_faces():
+        corners = s.vertices[s.faces]
+        return {tuple(sorted(map(tuple, c))) for c in corners[corners[:, :, 0].min(axis=1) > reach]}
+
+    before = far_faces()
+    collapses = splits = 0
+    for pose, engaged in stroke[1:]:
+        st = s.step(pose, engaged)
+        collapses, splits = collapses + st.collapses, splits + st.splits
+    assert collapses > 2 * splits + 100                  # the frames renumber: more rows freed than made
+    assert far_faces() == before
+    assert closed_manifold_problems(s.vertices, s.faces) == []
+    assert incidence_problems(s) == []

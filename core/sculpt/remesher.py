@@ -281,6 +281,38 @@ class RemeshSettings:
         put("base_length", None if base_length is None else float(base_length))
 
 
+
+def flip_seeds_after_renumbering(vertices: np.ndarray, seeds: np.ndarray, seeds_at: np.ndarray,
+                                 merged: np.ndarray) -> np.ndarray:
+    """The flip seeds that still name the vertices chosen, after a collapse renumbered the mesh.
+
+    A collapse fills the rows of the vertices it removes with the last live
+    rows (``EditableMesh.collapse_around``), so an index chosen before it may
+    name another vertex after it: after a stroke-end backstop the last rows
+    are the vertices it made, wherever its region was, and flips there made
+    crossings far from the tool, outside every region the checks look at
+    (soak seed 11, stroke 83: 4 pairs 1.48 from the fist).  A seed is kept
+    where its row still holds the position it had when it was chosen (a
+    vertex that moved in collapsed or was placed again has another); the
+    collapse's ``merged`` vertices, already renumbered, are added.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64, after the collapse
+    seeds : (k,) int64, indices chosen before it
+    seeds_at : (k, 3) float64, their positions then
+    merged : (t,) int64, the collapse's merged vertices (indices after it)
+
+    Returns
+    -------
+    (j,) int64, seeds that name the same vertex as before, then ``merged``
+    """
+    live = seeds < len(vertices)
+    same = np.zeros(len(seeds), dtype=bool)
+    same[live] = np.all(vertices[seeds[live]] == seeds_at[live], axis=1)
+    return np.concatenate([seeds[same], np.asarray(merged, dtype=np.int64)])
+
+
 class Remesher:
     """Split/collapse glue called by :class:`curlsculpt.core.sculpt.session.SculptSession` each frame.
 
@@ -636,20 +668,26 @@ class Remesher:
                                 f"refined ({kept:,} of {n_splits:,} new vertices would fold a triangle); "
                                 "lift the tool or press less deep")
         n_collapses = 0
-        if need_collapse:
-            # The seeds are the moved vertices and then the new ones; only the
-            # new ones moved since the split (placed by replay).
-            t_collapse = time.perf_counter()
-            merged, n_collapses = session.mesh.collapse_after_split(self.collapse_length(), tool, session.R,
-                                                                    fine, outside)
-            self.stage_ms["collapse"] += 1e3 * (time.perf_counter() - t_collapse)
-            if len(merged):
-                replay_ms += self._place_by_replay(session, merged)[0]
         if self.flips:
             # Advection shears triangles slowly: each frame looks at a
             # quarter of the moved vertices in turn (and every new one).
             self._flip_phase = (self._flip_phase + 1) % FLIP_EVERY
             seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
+            seeds_at = session.vertices[seeds]
+        merged = np.empty(0, dtype=np.int64)
+        if need_collapse:
+            # The seeds are the moved vertices and then the new ones; only the
+            # new ones moved since the split (placed by replay).
+            t_collapse = time.perf_counter()
+            numbering = session.mesh.renumbered
+            merged, n_collapses = session.mesh.collapse_after_split(self.collapse_length(), tool, session.R,
+                                                                    fine, outside)
+            self.stage_ms["collapse"] += 1e3 * (time.perf_counter() - t_collapse)
+            if len(merged):
+                replay_ms += self._place_by_replay(session, merged)[0]
+            if self.flips and session.mesh.renumbered != numbering:
+                seeds = flip_seeds_after_renumbering(session.vertices, seeds, seeds_at, merged)
+        if self.flips:
             seeds = seeds[seeds < len(session.vertices)]
             t_flip = time.perf_counter()
             self.n_flips += session.mesh.flip_edges(seeds)
