@@ -1,5 +1,7 @@
 """curlsculpt.core.geometry.crossings: find_crossings against igl.predicates.find_self_intersections."""
 
+import threading
+import time
 import zlib
 
 import igl.predicates
@@ -601,3 +603,40 @@ def test_a_face_covering_more_cells_than_the_query_has_faces_is_tested_directly(
     ref = _reference(V, F)
     np.testing.assert_array_equal(got, ref[np.isin(ref, query).any(axis=1)])
     assert np.isin(got, len(F1) + np.arange(len(big.faces))).any()   # the box's faces were found
+
+
+def test_unique_pair_rows_is_numpys_unique_rows():
+    rng = np.random.default_rng(5)
+    m = 1_000
+    pairs = np.sort(rng.integers(0, m, (5_000, 2)), axis=1).astype(np.int64)
+    pairs = np.concatenate([pairs, pairs[rng.integers(0, len(pairs), 2_000)], [[m - 1, m - 1], [0, 0]]])
+    assert np.array_equal(_k._unique_pair_rows(pairs, m), np.unique(pairs, axis=0))
+
+
+def test_a_check_deduping_millions_of_pairs_on_a_thread_lets_the_window_give_up_meanwhile():
+    """Soak seed 11: a stroke-end check of a pleated region ends in ``np.unique(pairs, axis=0)`` over
+    millions of pairs, which sorts them as structured values holding the GIL: the thread the window's
+    give-up runs on waited for it (a backstop given up after 234 s instead of 60, gdb: the main thread in
+    ``take_gil``, the check in numpy's ``VOID_compare``).  The check's dedupe now runs in a kernel without
+    the GIL: a thread doing it leaves the caller's loop running."""
+    rng = np.random.default_rng(0)
+    m = 2_000_000
+    pairs = np.sort(rng.integers(0, m, (3_000_000, 2)), axis=1).astype(np.int64)
+    _k._unique_pair_rows(pairs[:4], m)               # compiled before the thread starts
+    done, box = threading.Event(), {}
+
+    def dedupe():
+        box["rows"] = _k._unique_pair_rows(pairs, m)
+        done.set()
+
+    worker = threading.Thread(target=dedupe)
+    gaps, last = [], time.perf_counter()
+    worker.start()
+    while not done.is_set():
+        time.sleep(0.001)
+        now = time.perf_counter()
+        gaps.append(now - last)
+        last = now
+    worker.join()
+    assert len(box["rows"]) == len(np.unique(pairs[:, 0] * m + pairs[:, 1]))
+    assert max(gaps) < 0.5      # numpy's sort of rows: 9.3 s without a break at 5M pairs, the kernel 5 ms

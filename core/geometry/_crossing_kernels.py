@@ -1057,6 +1057,24 @@ def _sorted_pairs(pairs, m):
 
 
 @numba.njit(**_FLAGS)
+def _unique_pair_rows(pairs, m):
+    """The distinct rows of ``pairs`` (p, 2) int64 (ids in [0, m)), sorted: ``np.unique(pairs, axis=0)``
+    without the GIL (numpy's sorts the rows as structured values holding it: on a pleated region's
+    millions of pairs, for seconds, while the window's thread waited)."""
+    keys = np.sort(pairs[:, 0] * m + pairs[:, 1])
+    n = 0
+    for i in range(keys.shape[0]):
+        if i == 0 or keys[i] != keys[i - 1]:
+            keys[n] = keys[i]
+            n += 1
+    out = np.empty((n, 2), dtype=np.int64)
+    for i in range(n):
+        out[i, 0] = keys[i] // m
+        out[i, 1] = keys[i] % m
+    return out
+
+
+@numba.njit(**_FLAGS)
 def crossing_pairs(V, F, query, stream, stream_is_query, cell_factor):
     """All crossing pairs with at least one face in ``query`` (one thread).
 

@@ -139,7 +139,9 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
     Each part's two passes over its stream (count, then write) go in
     blocks of ``CROSSING_STEP_FACES`` faces: every step is one kernel call,
     which releases the GIL.  A pair of query faces in two parts is found
-    from both; the union is made unique at the end.
+    from both; the union is made unique at the end, in a kernel (``_unique_pair_rows``): numpy's
+    ``unique(axis=0)`` sorts rows holding the GIL, for seconds on a pleated region's millions of pairs,
+    and the window's give-up waited for it (soak seed 11: a backstop given up after 234 s, not 60).
     """
     m = F.shape[0]
     pause()
@@ -186,4 +188,5 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
     pairs = np.concatenate(found) if found else none
     if len(pairs) == 0:
         return none
-    return np.unique(pairs, axis=0)
+    pause()
+    return _ck._unique_pair_rows(pairs, m)
