@@ -33,7 +33,7 @@ import threading
 
 import numpy as np
 
-from curlsculpt.core.geometry.crossings import find_crossings
+from curlsculpt.core.geometry.crossings import TooManyCrossings, find_crossings
 
 
 def crossings_in_region(vertices: np.ndarray, faces: np.ndarray, region, pause=None) -> int:
@@ -112,14 +112,23 @@ class LiveCrossingCheck:
         region = np.array(region, dtype=np.float64)
         return self._start(generation, lambda pause: crossings_in_region(v, f, region, pause=pause))
 
-    def submit_pairs(self, generation, vertices: np.ndarray, faces: np.ndarray, query: np.ndarray) -> bool:
+    def submit_pairs(self, generation, vertices: np.ndarray, faces: np.ndarray, query: np.ndarray,
+                     max_pairs: int | None = None) -> bool:
         """Start finding the crossing pairs (p, 2) int64 of copies of the mesh with a face in ``query`` (k,) int64
-        (``find_crossings(vertices, faces, query)``); False (nothing started) while busy."""
+        (``find_crossings(vertices, faces, query, max_pairs=max_pairs)``); False (nothing started) while busy.
+        A check that finds more than ``max_pairs`` gives the :class:`TooManyCrossings` it raised as its pairs."""
         if self.busy:
             return False
         v, f = np.array(vertices, dtype=np.float64), np.array(faces, dtype=np.int64)
         q = np.array(query, dtype=np.int64)
-        return self._start(generation, lambda pause: find_crossings(v, f, q, pause=pause))
+
+        def work(pause):
+            try:
+                return find_crossings(v, f, q, pause=pause, max_pairs=max_pairs)
+            except TooManyCrossings as too_many:
+                return too_many
+
+        return self._start(generation, work)
 
     def _start(self, generation, work) -> bool:
         """Run ``work(pause)`` on a new thread; ``pause()`` waits at the gate and raises

@@ -239,6 +239,12 @@ REPLAY_HISTORY_FRAMES = 600
 #: stroke undone, with a notice (the tool was held all the while, and an undo
 #: waited for it: soak seed 1, stroke 42, still running after 26 minutes).
 BACKSTOP_GIVE_UP_S = 60.0
+#: A stroke-end check that finds more crossing pairs than this gives its backstop up at once: the stroke is
+#: undone with a notice instead of after ``BACKSTOP_GIVE_UP_S``.  The backstop resolves about 110 pairs a
+#: second on this machine (soak seed 11: 6,599 pairs in 58 s, 1,328 in 19 s), so a job this large could not
+#: land in time; the check stops counting once past it, before writing its pairs (a pleated region's
+#: millions took 8 GB and minutes).
+BACKSTOP_MAX_PAIRS = 20_000
 
 #: Ray casts (``geometry.raycast.first_hit(..., parallel=True)``): the faces
 #: are scanned in ``RAYCAST_BLOCKS_PER_THREAD`` blocks per numba thread.

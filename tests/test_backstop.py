@@ -551,7 +551,7 @@ def _endless_check(monkeypatch):
     import curlsculpt.app.live_check as live_check
     steps = []
 
-    def endless(v, f, q, pause):
+    def endless(v, f, q, pause, max_pairs=None):
         while True:
             pause()
             steps.append(time.perf_counter())
@@ -633,3 +633,34 @@ def test_a_cancelled_check_drops_its_result_and_a_new_check_starts_at_once():
     generation, pairs = check.poll()
     assert generation == "second" and pairs.shape == (0, 2)
     assert check.poll() is None
+
+
+@pytest.mark.parametrize("on_thread", [True, False])
+def test_a_stroke_end_check_over_max_pairs_gives_the_backstop_up_at_once(monkeypatch, on_thread):
+    """Soak seed 11, stroke 94: a pleated region's check found millions of pairs (8 GB) and its backstop
+    could only be given up 60 s later.  A check over ``max_pairs`` (``constants.BACKSTOP_MAX_PAIRS``: more
+    than a job resolves in the give-up time) now gives the backstop up at once, on the thread or in the
+    tick: no job goes to the worker, the stroke is undone and the notice says why."""
+    import time
+
+    import curlsculpt.app.controller.stroke_backstop as stroke_backstop
+    from curlsculpt.app.controller import SculptController
+    v0 = SculptController().session.vertices
+    monkeypatch.setattr(stroke_backstop, "BACKSTOP_THREAD_CHECK_MIN_FACES", 0 if on_thread else 10 ** 9)
+    c, stroke = _controller_pressed(0.08, 8)
+    _push_through(c.session)
+    c.backstop.max_pairs = 0
+    submitted = []
+    monkeypatch.setattr(c.backstop.runner, "submit", lambda job, session: submitted.append(job))
+    up = stroke[-1][0].moved((0, 0, 0.2))
+    c.play_stroke([(up, False), (up.moved((0, 0, 0.1)), False)])
+    t0 = time.perf_counter()
+    c.tick()                                           # the lifted frame: the stroke ends, its check starts
+    while c.backstop.active and time.perf_counter() - t0 < 10:
+        c.tick()
+        time.sleep(0.01)
+    assert time.perf_counter() - t0 < 5.0 and not c.backstop.active and c.backstops_given_up == 1
+    assert submitted == []
+    assert "crossing pairs, too many to resolve" in c.notice and "or more" in c.notice
+    np.testing.assert_array_equal(c.session.vertices, v0)
+    assert not c.session.backstop_due and not c.redo()

@@ -640,3 +640,20 @@ def test_a_check_deduping_millions_of_pairs_on_a_thread_lets_the_window_give_up_
     worker.join()
     assert len(box["rows"]) == len(np.unique(pairs[:, 0] * m + pairs[:, 1]))
     assert max(gaps) < 0.5      # numpy's sort of rows: 9.3 s without a break at 5M pairs, the kernel 5 ms
+
+
+@pytest.mark.parametrize("steps", [False, True])
+def test_max_pairs_raises_past_the_bound_and_changes_nothing_within_it(steps):
+    a = trimesh.creation.icosphere(subdivisions=3)
+    b = trimesh.creation.icosphere(subdivisions=3)
+    V = np.vstack([a.vertices, b.vertices + (0.9, 0.2, 0.1)])
+    F = np.vstack([a.faces, b.faces + len(a.vertices)]).astype(np.int64)
+    pause = (lambda: None) if steps else None
+    pairs = itg.find_crossings(V, F, pause=pause)
+    assert len(pairs) > 20
+    assert np.array_equal(itg.find_crossings(V, F, pause=pause, max_pairs=len(pairs)), pairs)
+    with pytest.raises(itg.TooManyCrossings) as raised:
+        itg.find_crossings(V, F, pause=pause, max_pairs=len(pairs) // 4)
+    assert len(pairs) // 4 < raised.value.at_least <= len(pairs)
+    with pytest.raises(ValueError, match="max_pairs"):
+        itg.find_crossings(V, F, max_pairs=-1)

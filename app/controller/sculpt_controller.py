@@ -159,6 +159,8 @@ class SculptController:
             self.backstop.land(wait=True, timeout=self.backstop.time_left())
             if self.backstop.busy:                # still running when its time is up: given up, as in tick
                 self.give_up_backstop()
+        if self.backstop.too_many:                # more pairs than a job resolves in time
+            self.give_up_backstop()
         return self._session
 
     @session.setter
@@ -283,10 +285,13 @@ class SculptController:
         left the crossings the backstop could not resolve in time).  False if no backstop was out."""
         if not self.backstop.active:
             return False
-        checking = self.backstop.checking
+        checking, too_many = self.backstop.checking, self.backstop.too_many
         pairs, _ = self._stop_backstop_and_undo()
         self.backstops_given_up += 1
-        if checking:
+        if too_many:
+            self.notice = (f"The stroke folded the surface into {too_many:,} or more crossing pairs, too many to "
+                           f"resolve in {self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
+        elif checking:
             self.notice = (f"The stroke folded the surface so much that checking it for crossings took over "
                            f"{self.backstop.give_up_s:.0f} s: it was undone. Press less deep, or raise R")
         else:

@@ -19,7 +19,8 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING, Protocol
 
-from curlsculpt.core.constants import BACKSTOP_GIVE_UP_S, BACKSTOP_THREAD_CHECK_MIN_FACES
+from curlsculpt.core.constants import BACKSTOP_GIVE_UP_S, BACKSTOP_MAX_PAIRS, BACKSTOP_THREAD_CHECK_MIN_FACES
+from curlsculpt.core.geometry.crossings import TooManyCrossings
 from curlsculpt.core.sculpt.session import RegionCheck, SculptSession
 
 from ..backstop_worker import BackstopRunner
@@ -52,6 +53,11 @@ class StrokeBackstop:
         self.give_up_s = BACKSTOP_GIVE_UP_S
         #: Whether a result changed the mesh outside a tick (an action waited for it): the next tick says so.
         self.landed_unseen = False
+        #: Crossing pairs a job could not resolve in time: with more than this the backstop is given up at once.
+        self.max_pairs = BACKSTOP_MAX_PAIRS
+        #: How many pairs (at least) the stroke's check found when over :attr:`max_pairs` (0: not over): the
+        #: backstop is then :attr:`overdue` at once and given up.
+        self.too_many = 0
 
     @property
     def busy(self) -> bool:
@@ -60,8 +66,9 @@ class StrokeBackstop:
 
     @property
     def active(self) -> bool:
-        """Whether a stroke's backstop goes on: its region checked on the thread, or its job in the worker."""
-        return self.busy or self.checking
+        """Whether a stroke's backstop goes on: its region checked on the thread, its job in the worker, or
+        a check over :attr:`max_pairs` waiting to be given up."""
+        return self.busy or self.checking or self.too_many > 0
 
     @property
     def checking(self) -> bool:
@@ -90,7 +97,7 @@ class StrokeBackstop:
         if check is not None and len(check.query) >= BACKSTOP_THREAD_CHECK_MIN_FACES:
             self._started = time.perf_counter()
             self._checking = (s, check)
-            self.check.submit_pairs(check.version, s.vertices, s.faces, check.query)
+            self.check.submit_pairs(check.version, s.vertices, s.faces, check.query, max_pairs=self.max_pairs)
             return
         self._submit(s, s.backstop_job())
 
@@ -112,6 +119,10 @@ class StrokeBackstop:
         if session is not self._c.session_now:
             return
         pairs = done[1]
+        if isinstance(pairs, TooManyCrossings):   # no job could land in time: given up at once (overdue)
+            self._c.session_now.drop_backstop()
+            self.too_many = pairs.at_least
+            return
         if pairs is None:                         # the check failed on the thread: the session checks itself
             job = session.backstop_job()
         else:
@@ -119,7 +130,12 @@ class StrokeBackstop:
         self._submit(session, job, started=self._started)
 
     def _submit(self, s: SculptSession, job, started: float | None = None) -> None:
-        """Hand ``job`` (None: nothing) to the worker; ``started``: when its stroke ended (now if None)."""
+        """Hand ``job`` (None: nothing) to the worker; ``started``: when its stroke ended (now if None).  A job
+        of more than :attr:`max_pairs` pairs is not handed out: the backstop is given up at once."""
+        if job is not None and len(job.pairs) > self.max_pairs:
+            s.drop_backstop()
+            self.too_many = int(len(job.pairs))
+            return
         if job is not None:
             self._started = time.perf_counter() if started is None else started
             self.runner.submit(job, s)
@@ -129,6 +145,8 @@ class StrokeBackstop:
         """Whether the backstop has run :attr:`give_up_s` or more since its stroke ended, unfinished: its
         region still being checked on the thread, or its job out in the worker.  The check of a pleated
         region can itself run for minutes (soak seed 11, stroke 186: over 9), and was not given up."""
+        if self.too_many:
+            return True
         if time.perf_counter() - self._started < self.give_up_s:
             return False
         return self.checking or (self.runner.busy and not self.runner.done())
@@ -146,6 +164,7 @@ class StrokeBackstop:
         if self._checking is not None:
             self.check.cancel()
         self._checking = None
+        self.too_many = 0
         self._c.session_now.drop_backstop()
 
     def land(self, wait: bool = False, timeout: float | None = None) -> int:

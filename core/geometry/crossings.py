@@ -65,7 +65,19 @@ def _as_face_ids(ids, m, name):
 #: default; below it one thread is faster (no wake-up / barrier cost).
 
 
-def find_crossings(V, F, query=None, candidates=None, parallel=None, pause=None):
+class TooManyCrossings(Exception):
+    """Raised by :func:`find_crossings` given ``max_pairs`` once it knows of more pairs than that.
+
+    ``at_least``: how many it had counted then (more than ``max_pairs``).
+    """
+
+    def __init__(self, at_least: int, max_pairs: int):
+        super().__init__(f"more than {max_pairs:,} crossing pairs (at least {at_least:,})")
+        self.at_least = int(at_least)
+        self.max_pairs = int(max_pairs)
+
+
+def find_crossings(V, F, query=None, candidates=None, parallel=None, pause=None, max_pairs=None):
     """Pairs of crossing triangles, as libigl's find_self_intersections.
 
     Parameters
@@ -92,6 +104,10 @@ def find_crossings(V, F, query=None, candidates=None, parallel=None, pause=None)
         each: a background check that must give the CPU back to
         other work waits there (the window's live check waits while the
         frame is computed).  The same pairs.
+    max_pairs : int, optional
+        Raise :class:`TooManyCrossings` when there are more pairs than this
+        (with ``pause``, as soon as a part's count passes it, before its
+        pairs are written).  None (default): no bound.
 
     Returns
     -------
@@ -121,15 +137,20 @@ def find_crossings(V, F, query=None, candidates=None, parallel=None, pause=None)
             stream, is_query = merge_stream(q, c)
     if len(q) == 0:
         return np.empty((0, 2), dtype=np.int64)
+    if max_pairs is not None and not (isinstance(max_pairs, (int, np.integer)) and max_pairs >= 0):
+        raise ValueError(f"max_pairs must be an int >= 0 or None, got {max_pairs!r}")
     if pause is not None:
-        return _crossing_pairs_in_steps(V, F, q, stream, is_query, pause)
+        return _crossing_pairs_in_steps(V, F, q, stream, is_query, pause, max_pairs)
     if parallel is None:
         parallel = len(q) >= CROSSING_PARALLEL_MIN_QUERY
     kernel = crossing_pairs_parallel if parallel else crossing_pairs
-    return kernel(V, F, q, stream, is_query, CROSSING_CELL_FACTOR)
+    pairs = kernel(V, F, q, stream, is_query, CROSSING_CELL_FACTOR)
+    if max_pairs is not None and len(pairs) > max_pairs:
+        raise TooManyCrossings(len(pairs), max_pairs)
+    return pairs
 
 
-def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
+def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause, max_pairs=None):
     """:func:`curlsculpt.core.geometry._crossing_kernels.crossing_pairs` in steps, ``pause()`` before each.
 
     The query is cut into spatially coherent parts of
@@ -158,6 +179,7 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
     in_part = np.zeros(m, dtype=np.bool_)
     none = np.empty((0, 2), dtype=np.int64)
     found = []
+    counted = 0
     for first in range(0, len(order), CROSSING_STEP_QUERY):
         pause()
         part = np.sort(order[first:first + CROSSING_STEP_QUERY])
@@ -179,6 +201,9 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
             _ck._scan(V, F, near, part_is_query, counts, False, begin, min(ns, begin + CROSSING_STEP_FACES),
                       grid, _ck.ScanSink(counts, none, counts))
         offsets, hits = _ck._offsets_and_hits(counts)
+        counted += int(offsets[ns])           # a pair of two query faces in two parts is counted twice:
+        if max_pairs is not None and counted > 2 * max_pairs:    # an upper bound, so wait for twice the bound
+            raise TooManyCrossings(counted // 2, max_pairs)
         pairs = np.empty((offsets[ns], 2), dtype=np.int64)
         for begin in range(0, len(hits), CROSSING_STEP_FACES):
             pause()
@@ -189,4 +214,7 @@ def _crossing_pairs_in_steps(V, F, q, stream, is_query, pause):
     if len(pairs) == 0:
         return none
     pause()
-    return _ck._unique_pair_rows(pairs, m)
+    pairs = _ck._unique_pair_rows(pairs, m)
+    if max_pairs is not None and len(pairs) > max_pairs:
+        raise TooManyCrossings(len(pairs), max_pairs)
+    return pairs
