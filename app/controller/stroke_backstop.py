@@ -120,7 +120,7 @@ class StrokeBackstop:
             return
         pairs = done[1]
         if isinstance(pairs, TooManyCrossings):   # no job could land in time: given up at once (overdue)
-            self._c.session_now.drop_backstop()
+            session.drop_backstop()
             self.too_many = pairs.at_least
             return
         if pairs is None:                         # the check failed on the thread: the session checks itself

@@ -281,7 +281,6 @@ class RemeshSettings:
         put("base_length", None if base_length is None else float(base_length))
 
 
-
 def flip_seeds_after_renumbering(vertices: np.ndarray, seeds: np.ndarray, seeds_at: np.ndarray,
                                  merged: np.ndarray) -> np.ndarray:
     """The flip seeds that still name the vertices chosen, after a collapse renumbered the mesh.
@@ -673,8 +672,7 @@ class Remesher:
             # quarter of the moved vertices in turn (and every new one).
             self._flip_phase = (self._flip_phase + 1) % FLIP_EVERY
             seeds = np.concatenate([moved[self._flip_phase::FLIP_EVERY], new])
-            seeds_at = session.vertices[seeds]
-        merged = np.empty(0, dtype=np.int64)
+            seeds_at = session.vertices[seeds] if need_collapse else None    # a collapse may renumber them
         if need_collapse:
             # The seeds are the moved vertices and then the new ones; only the
             # new ones moved since the split (placed by replay).
